@@ -1,0 +1,60 @@
+# Bearing test-rig emulator: the two commands of the quick start are `make demo` and
+# `make test`. Every target bootstraps what it needs (venv, pinned wheels, colcon build)
+# and skips what is already up to date (stamp files in .venv/.stamps).
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+VENV ?= $(ROOT)/.venv
+STAMPS := $(VENV)/.stamps
+export VENV
+
+# Everything colcon builds from: a change to any of these rebuilds the workspace.
+PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_sim $(ROOT)/bearing_diag \
+    -type f \( -name '*.py' -o -name '*.msg' -o -name '*.xml' -o -name '*.txt' -o -name '*.cfg' \
+    -o -name '*.yaml' -o -name '*.csv' \) -not -path '*/test/*' -not -path '*/__pycache__/*' 2>/dev/null)
+
+# Run a command inside the suite's environment (venv + ROS 2 + install space).
+IN_ENV := . $(ROOT)/tools/env.sh &&
+
+.PHONY: all bootstrap build test test-unit test-integration demo validate bench clean distclean help
+
+help:
+	@echo "make demo       the main job: the seed's experiment on the node suite, with a report"
+	@echo "make test       every test (unit and integration)"
+	@echo "make validate   model validation against the seed (reports/validation.*)"
+	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md)"
+	@echo "make build      bootstrap .venv and colcon build the workspace only"
+	@echo "make clean      remove the colcon build/install/log (keeps .venv)"
+
+bootstrap: $(STAMPS)/venv
+build: $(STAMPS)/build
+
+$(STAMPS)/venv: $(ROOT)/requirements.txt $(ROOT)/requirements-common.txt $(ROOT)/tools/bootstrap.sh $(ROOT)/tools/fix_rosidl_paths.py
+	@$(ROOT)/tools/bootstrap.sh venv
+
+$(STAMPS)/build: $(STAMPS)/venv $(PKG_SOURCES)
+	@$(ROOT)/tools/bootstrap.sh build
+
+test: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python -m pytest
+
+test-unit: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_sim/test bearing_diag/test
+
+test-integration: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python -m pytest tests
+
+demo: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python tools/demo.py
+
+validate: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python tools/validate.py
+
+bench: $(STAMPS)/build
+	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
+
+clean:
+	rm -rf $(ROOT)/ros_ws/build $(ROOT)/ros_ws/install $(ROOT)/ros_ws/log $(ROOT)/ros_ws/build.log $(STAMPS)/build
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,21 @@
+# Source this file to get the suite's environment in a shell:
+#   . tools/env.sh
+# It activates .venv, adds the ROS 2 wheels' prefix (when ROS 2 comes from PyPI) and
+# sources the workspace install space, as `source install/setup.bash` does on a ROS box.
+_bearing_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
+_bearing_venv="${VENV:-$_bearing_root/.venv}"
+if [ ! -f "$_bearing_venv/.stamps/build" ]; then
+  echo "tools/env.sh: the workspace is not built yet; run 'make build' first" >&2
+  return 1 2>/dev/null || exit 1
+fi
+. "$_bearing_venv/bin/activate"
+if [ "$(cat "$_bearing_venv/.stamps/mode")" = wheels ]; then
+  case ":${AMENT_PREFIX_PATH:-}:" in *":$VIRTUAL_ENV:"*) ;; *)
+    export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}";;
+  esac
+fi
+. "$_bearing_root/ros_ws/install/setup.sh"
+export PATH="$_bearing_root/tools/bin:$PATH"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export BEARING_RIG_ROOT="$_bearing_root"
+unset _bearing_root _bearing_venv
