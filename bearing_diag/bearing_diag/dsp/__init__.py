@@ -1,0 +1,11 @@
+"""Signal processing for bearing diagnostics: pure numpy/scipy functions, no ROS imports.
+
+Modules
+-------
+spectrum      amplitude spectrum, sub-bin peak estimation
+envelope      band-pass + squared envelope spectrum (SES)
+kurtogram     spectral kurtosis / fast kurtogram band selection
+order         computed order tracking (angular resampling), order spectrum
+detection     fault-line search with slip tolerance, harmonics, noise floor, persistence
+speed         tacho-less shaft speed estimation from the vibration
+"""
