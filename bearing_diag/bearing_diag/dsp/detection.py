@@ -1,0 +1,270 @@
+"""Fault-line search in a squared envelope spectrum: harmonics, slip, noise floor, persistence.
+
+A bearing fault of type T (BPFO, BPFI, BSF, FTF) at kinematic frequency ``f_T``
+(:mod:`bearing_diag.bearing`) shows in the squared envelope spectrum (SES) as a
+series of lines at ``h * f_T * (1 - s)``, h = 1, 2, ..., where the slip ``s`` of real
+bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
+
+1. around each harmonic ``h f_T`` a window of ``+/- slip_tolerance * h f_T`` (at least
+   ``min_search_bins`` bins) is searched for the largest bin, refined below one bin
+   (:func:`~bearing_diag.dsp.spectrum.refine_peak`);
+2. the local noise floor is the median SES in ``+/- floor_halfwidth`` around the line,
+   the line's own bins excluded; SNR = 10 log10(line / floor) (the SES is a power-like
+   quantity, (m/s^2)^2, so 10 log10);
+3. a harmonic is *found* when its SNR >= ``snr_db`` and its frequency agrees with
+   ``h`` times the fundamental found (within the bin resolution plus 0.5 %), so that
+   random peaks in separate windows do not add up;
+4. evidence holds in a window when the fundamental and at least ``min_harmonics``
+   harmonics in total are found;
+5. :class:`Persistence` turns evidence into a detection after ``persistence``
+   consecutive windows;
+6. :func:`arbitrate` resolves lines claimed by two fault types (3 x BPFO and 2 x BPFI
+   are within 0.7 % of each other for most ball bearings): a fault keeps a line only
+   if it is the fault whose harmonic lies closer to the line, and a fault whose
+   evidence is recomputed from the lines it keeps. This is what keeps an inner-race
+   fault from being reported as an outer-race fault;
+7. cage (FTF) lines are secondary while a race fault holds: ball-diameter variation and
+   the cage's passage through the load zone modulate race-fault impacts at FTF, so a
+   race fault puts an FTF line into the SES (seen on CWRU OR007@6, 12.06 Hz at
+   SNR 11-13 dB). FTF evidence is therefore not reported while BPFO or BPFI holds.
+
+References
+----------
+R. B. Randall, J. Antoni, "Rolling element bearing diagnostics -- A tutorial",
+MSSP 25 (2011) 485-520.
+W. A. Smith, R. B. Randall, "Rolling element bearing diagnostics using the Case
+Western Reserve University data: A benchmark study", MSSP 64-65 (2015) 100-131.
+MathWorks Predictive Maintenance Toolbox, ``faultBandMetrics`` (peak over band).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from .spectrum import refine_peak
+
+#: Fault types whose evidence makes cage (FTF) lines secondary (module doc, step 7).
+RACE_FAULTS = ('BPFO', 'BPFI')
+
+
+@dataclass(frozen=True)
+class DetectionConfig:
+    """Thresholds of the fault-line search (defaults justified in docs/diagnostics.md)."""
+
+    harmonics: int = 3                 # harmonics searched, h = 1..harmonics
+    min_harmonics: int = 2             # found harmonics (fundamental included) for evidence
+    snr_db: float = 8.0                # line over local median floor [dB]
+    slip_tolerance: float = 0.03       # relative search half width around h * f_T [-]
+    min_search_bins: float = 1.5       # search half width is at least this many bins
+    floor_halfwidth_rel: float = 0.25  # floor window half width, fraction of f_T [-]
+    floor_min_bins: int = 12           # floor window half width, at least this many bins
+    persistence: int = 3               # consecutive windows with evidence for a detection
+
+    def validate(self) -> None:
+        def bad(name, why):
+            return ValueError(f'{name} {why} (got {getattr(self, name)!r})')
+        if self.harmonics < 1:
+            raise bad('harmonics', 'must be >= 1')
+        if not 1 <= self.min_harmonics <= self.harmonics:
+            raise bad('min_harmonics', f'must be in [1, harmonics={self.harmonics}]')
+        if not (0.0 < self.slip_tolerance < 0.2):
+            raise bad('slip_tolerance', 'must be in (0, 0.2); real slip is 0.01-0.02')
+        if not math.isfinite(self.snr_db) or self.snr_db < 0:
+            raise bad('snr_db', 'must be a finite number >= 0 dB')
+        if self.persistence < 1:
+            raise bad('persistence', 'must be >= 1')
+
+
+@dataclass
+class HarmonicLine:
+    harmonic: int
+    expected_hz: float
+    measured_hz: float        # nan if outside the spectrum
+    amplitude: float          # SES amplitude [(m/s^2)^2]
+    floor: float              # local median floor [(m/s^2)^2]
+    snr_db: float
+    found: bool = False
+
+
+@dataclass
+class FaultEvidence:
+    """Result of the search for one fault type in one SES."""
+
+    fault_type: str
+    expected_hz: float
+    lines: List[HarmonicLine] = field(default_factory=list)
+    evidence: bool = False
+
+    @property
+    def harmonics_found(self) -> int:
+        return sum(1 for ln in self.lines if ln.found)
+
+    @property
+    def fundamental(self) -> HarmonicLine:
+        return self.lines[0]
+
+    @property
+    def measured_hz(self) -> float:
+        """Fundamental estimated from the found harmonics (least squares through 0) [Hz]."""
+        found = [ln for ln in self.lines if ln.found]
+        if not found:
+            return 0.0
+        h = np.array([ln.harmonic for ln in found], float)
+        f = np.array([ln.measured_hz for ln in found], float)
+        return float((h * f).sum() / (h * h).sum())
+
+    @property
+    def score(self) -> float:
+        """Sum of the SNRs [dB] of the found harmonics (0 when none)."""
+        return float(sum(ln.snr_db for ln in self.lines if ln.found))
+
+    @property
+    def confidence(self) -> float:
+        """0..1: fraction of harmonics found, weighted by how far the SNR clears 6 dB more."""
+        if not self.lines:
+            return 0.0
+        c = [min(1.0, max(0.0, ln.snr_db / 20.0)) if ln.found else 0.0 for ln in self.lines]
+        return float(np.mean(c))
+
+
+def local_floor(spec: np.ndarray, k: int, halfwidth_bins: int, exclude_bins: int) -> float:
+    """Median of ``spec`` in ``[k - halfwidth, k + halfwidth]`` without ``k +/- exclude``."""
+    lo, hi = max(0, k - halfwidth_bins), min(spec.size, k + halfwidth_bins + 1)
+    seg = np.concatenate([spec[lo:max(lo, k - exclude_bins)], spec[min(hi, k + exclude_bins + 1):hi]])
+    if seg.size == 0:
+        return float('nan')
+    return float(np.median(seg))
+
+
+def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
+                       cfg: DetectionConfig = DetectionConfig()) -> FaultEvidence:
+    """Search the harmonics of ``fault_hz`` in a squared envelope spectrum.
+
+    Parameters
+    ----------
+    freqs : array_like, shape (m,)
+        Equally spaced SES frequencies [Hz], starting at 0.
+    ses : array_like, shape (m,)
+        SES amplitude [(m/s^2)^2].
+    fault_type : str
+        Label, e.g. ``'BPFO'``.
+    fault_hz : float
+        Kinematic fault frequency at the current shaft speed [Hz]
+        (:meth:`bearing_diag.bearing.Bearing.fault_frequencies_hz`).
+    cfg : DetectionConfig
+        Thresholds.
+
+    Returns
+    -------
+    FaultEvidence
+    """
+    f = np.asarray(freqs, dtype=np.float64)
+    s = np.asarray(ses, dtype=np.float64)
+    df = f[1] - f[0]
+    ev = FaultEvidence(fault_type, float(fault_hz))
+    if not (fault_hz > 0 and math.isfinite(fault_hz)):
+        return ev
+    half_floor = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * fault_hz / df))
+    f1 = None
+    for h in range(1, cfg.harmonics + 1):
+        fe = h * fault_hz
+        search = max(cfg.slip_tolerance * fe, cfg.min_search_bins * df)
+        fm, am = refine_peak(f, s, fe, search)
+        if not math.isfinite(fm) or fe + search > f[-1]:
+            ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
+            continue
+        k = int(round((fm - f[0]) / df))
+        excl = max(2, int(math.ceil(0.02 * fe / df)) if h > 1 else 2)
+        floor = local_floor(s, k, half_floor, excl)
+        snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
+        ln = HarmonicLine(h, fe, fm, am, floor, snr)
+        ln.found = snr >= cfg.snr_db
+        if ln.found and h == 1:
+            f1 = fm
+        elif ln.found and f1 is not None:
+            # harmonic must sit at h x the measured fundamental (slip is common to all)
+            ln.found = abs(fm - h * f1) <= 1.5 * df + 0.005 * fe
+        elif ln.found and f1 is None:
+            ln.found = False          # no harmonic without its fundamental
+        ev.lines.append(ln)
+    ev.evidence = bool(ev.lines and ev.lines[0].found and ev.harmonics_found >= cfg.min_harmonics)
+    return ev
+
+
+def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1) -> None:
+    """Resolve lines claimed by several fault types, in place (see module doc, step 6).
+
+    A found line of fault A that lies within ``2 df`` (or 0.5 %) of a found line of
+    fault B is kept only by the fault whose nominal harmonic ``h f`` is closer to it.
+    Evidence is then recomputed from the remaining lines (fundamental required).
+    """
+    found = [(ev, ln) for ev in evidences for ln in ev.lines if ln.found]
+    for ev_a, ln_a in found:
+        for ev_b, ln_b in found:
+            if ev_a is ev_b or not (ln_a.found and ln_b.found):
+                continue
+            tol = max(2.0 * df, 0.005 * ln_a.measured_hz)
+            if abs(ln_a.measured_hz - ln_b.measured_hz) <= tol:
+                da = abs(ln_a.measured_hz - ln_a.expected_hz) / ln_a.expected_hz
+                db = abs(ln_b.measured_hz - ln_b.expected_hz) / ln_b.expected_hz
+                loser = ln_a if da > db else ln_b
+                loser.found = False
+    for ev in evidences:
+        ev.evidence = bool(ev.evidence and ev.lines[0].found and ev.harmonics_found >= min_harmonics)
+    if any(ev.evidence for ev in evidences if ev.fault_type in RACE_FAULTS):
+        for ev in evidences:
+            if ev.fault_type == 'FTF':
+                ev.evidence = False
+
+
+def detect_faults(freqs, ses, fault_hz: Dict[str, float],
+                  cfg: DetectionConfig = DetectionConfig()) -> Dict[str, FaultEvidence]:
+    """Search every fault type of ``fault_hz`` in one SES and arbitrate shared lines.
+
+    Parameters
+    ----------
+    freqs, ses : array_like
+        Squared envelope spectrum (see :func:`search_fault_lines`).
+    fault_hz : dict
+        Fault type -> kinematic frequency [Hz], e.g.
+        ``bearing.fault_frequencies_hz(shaft_hz)``.
+    cfg : DetectionConfig
+
+    Returns
+    -------
+    dict
+        Fault type -> :class:`FaultEvidence` (``evidence`` says whether it holds).
+    """
+    f = np.asarray(freqs, dtype=np.float64)
+    out = {}
+    for name, fhz in fault_hz.items():
+        out[name] = search_fault_lines(f, ses, name, fhz, cfg)
+    arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics)
+    return out
+
+
+class Persistence:
+    """Counts consecutive windows with evidence per key; detection after ``n`` windows."""
+
+    def __init__(self, n: int):
+        if n < 1:
+            raise ValueError(f'persistence must be >= 1 window, got {n}')
+        self.n = n
+        self._count: Dict[object, int] = {}
+
+    def update(self, key, evidence: bool) -> tuple:
+        """Feed one window; returns ``(detected, consecutive_windows)``."""
+        c = self._count.get(key, 0) + 1 if evidence else 0
+        self._count[key] = c
+        return c >= self.n, c
+
+    def reset(self, key=None) -> None:
+        """Forget the history of ``key`` (all keys when None), e.g. after a data gap."""
+        if key is None:
+            self._count.clear()
+        else:
+            self._count.pop(key, None)

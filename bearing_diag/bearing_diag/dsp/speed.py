@@ -1,0 +1,97 @@
+"""Tacho-less shaft speed estimation from the vibration itself.
+
+Shaft-locked excitations (unbalance, misalignment, coupling) put a harmonic series
+``h * f_shaft`` into the acceleration spectrum. The estimate is the fundamental of the
+strongest harmonic series in a search range: the amplitude spectrum is whitened by its
+running median (so that resonances do not dominate), and for every candidate
+fundamental ``f`` the score is ``sum_h log(max(1, S(h f)))`` over ``h = 1..H``, with
+``S`` the whitened spectrum maximised over +/- 1 bin. A sub-harmonic ``f/2`` collects
+only half of the lines and loses; the fundamental must itself stand out (octave check
+against ``2 f``). The winner is refined below one bin on its harmonics.
+
+This is a harmonic-sum pitch estimator (Hermes 1988) applied to the shaft series, the
+spectral-comb form of the tacho-less methods reviewed by Leclere et al. (2016).
+
+References
+----------
+D. J. Hermes, "Measurement of pitch by subharmonic summation", JASA 83 (1988) 257-264.
+Q. Leclere, H. Andre, J. Antoni, "A multi-order probabilistic approach for
+Instantaneous Angular Speed tracking", MSSP 81 (2016) 375-386.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d, median_filter
+
+from .spectrum import refine_peak
+
+
+@dataclass
+class SpeedEstimate:
+    shaft_hz: float        # estimated shaft frequency [Hz]
+    score: float           # harmonic-sum score of the winner [-]
+    margin: float          # winner score / best score outside +/- 5 % of it [-] (> 1.3: clear)
+
+
+def whiten_median(amplitude, width_bins: int) -> np.ndarray:
+    """Spectrum divided by its running median over ``width_bins`` (>= 3) bins."""
+    a = np.asarray(amplitude, dtype=np.float64)
+    med = median_filter(a, size=max(3, int(width_bins) | 1), mode='nearest')
+    return a / np.maximum(med, np.finfo(float).tiny)
+
+
+def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
+                      harmonics: int = 6) -> SpeedEstimate:
+    """Shaft frequency [Hz] from the harmonic series in an amplitude spectrum.
+
+    Parameters
+    ----------
+    freqs : array_like, shape (m,)
+        Equally spaced frequencies [Hz] from 0.
+    amplitude : array_like, shape (m,)
+        Amplitude spectrum (any unit), e.g. from
+        :func:`~bearing_diag.dsp.spectrum.amplitude_spectrum` (average over channels
+        for a multi-channel sensor).
+    f_min_hz, f_max_hz : float
+        Search range of the shaft frequency [Hz] (the machine's speed range).
+    harmonics : int
+        Harmonics summed.
+
+    Returns
+    -------
+    SpeedEstimate
+    """
+    f = np.asarray(freqs, dtype=np.float64)
+    a = np.asarray(amplitude, dtype=np.float64)
+    df = f[1] - f[0]
+    if not (0 < f_min_hz < f_max_hz) or harmonics * f_max_hz > f[-1]:
+        f_max_hz = min(f_max_hz, f[-1] / harmonics)
+        if not (0 < f_min_hz < f_max_hz):
+            raise ValueError(f'speed search range [{f_min_hz}, {f_max_hz}] Hz is empty or beyond the '
+                             f'spectrum (max {f[-1]:g} Hz / {harmonics} harmonics)')
+    width = max(9, int(round(0.5 * f_min_hz / df)) * 2 + 1)
+    s = maximum_filter1d(np.log(np.maximum(whiten_median(a, width), 1.0)), size=3, mode='nearest')
+    cand = np.arange(max(1, int(math.ceil(f_min_hz / df))), int(f_max_hz / df) + 1)
+    score = np.zeros(cand.size)
+    for h in range(1, harmonics + 1):
+        score += s[np.minimum(np.round(cand * h).astype(np.intp), s.size - 1)]
+    fund = s[cand]
+    score = np.where(fund > 0, score, 0.0)          # the fundamental itself must stand out
+    i = int(np.argmax(score))
+    best = score[i]
+    far = np.abs(cand - cand[i]) > 0.05 * cand[i]
+    margin = float(best / max(score[far].max(), 1e-12)) if far.any() else float('inf')
+    # refine on the strongest low harmonics
+    fs_est = []
+    w = []
+    for h in range(1, harmonics + 1):
+        fh, ah = refine_peak(f, a, h * cand[i] * df, 1.5 * df)
+        if math.isfinite(fh) and s[int(round(fh / df))] > 1.0:
+            fs_est.append(fh / h)
+            w.append(h * h)
+    shaft = float(np.average(fs_est, weights=w)) if fs_est else float(cand[i] * df)
+    return SpeedEstimate(shaft, float(best), margin)
