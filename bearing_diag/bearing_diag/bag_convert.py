@@ -19,18 +19,7 @@ from pathlib import Path
 
 from bearing_diag.bag import BagError
 from bearing_diag.bag.convert import recording_to_bag
-from bearing_diag.bag.recordings import load_recording
-
-
-def default_output(recording: Path, kind: str) -> Path:
-    """``bags/<dataset>_<label>`` for a recording file (e.g. bags/cwru_OR007_6_0_130)."""
-    stem = recording.stem.replace('@', '_')
-    for prefix in ('12k_Drive_End_', '48k_Drive_End_', '12k_Fan_End_'):
-        stem = stem.replace(prefix, '')
-    tag = kind if kind != 'auto' else ('cwru' if recording.suffix == '.mat' and
-                                       recording.name[0].isdigit() or
-                                       recording.name.startswith('normal_') else 'bag')
-    return Path('bags') / f'{tag}_{stem}'
+from bearing_diag.bag.recordings import bag_name, load_recording
 
 
 def main(args=None) -> int:
@@ -50,7 +39,7 @@ def main(args=None) -> int:
         parser.error(f'--start-time {ns.start_time} must be a finite number >= 0 s')
     try:
         rec = load_recording(ns.recording, ns.meta, ns.kind)
-        out = ns.output or default_output(ns.recording, ns.kind)
+        out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
         from rclpy.serialization import serialize_message
         w = recording_to_bag(rec, out, serialize_message, ns.block_duration,
                              int(round(ns.start_time * 1e9)))

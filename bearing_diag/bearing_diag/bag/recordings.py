@@ -326,17 +326,39 @@ def load_generic(data_path, meta_path) -> Recording:
                      ratio_to_motor=float(meta.get('ratio_to_motor', 0.0)))
 
 
+def detect_kind(path) -> str:
+    """``cwru`` for CWRU file names, ``mfpt`` for other .mat files, else ``generic``."""
+    path = Path(path)
+    if path.suffix.lower() == '.mat':
+        return 'cwru' if (_CWRU_RE.match(path.name) or _CWRU_NORMAL_RE.match(path.name)) \
+            else 'mfpt'
+    return 'generic'
+
+
+def bag_name(path, kind: str = 'auto') -> str:
+    """Default bag name of a recording, e.g. ``cwru_OR007_6_0`` for
+    ``12k_Drive_End_OR007@6_0_130.mat``, ``cwru_normal_0``, ``mfpt_OuterRaceFault_vload_1``."""
+    path = Path(path)
+    kind = detect_kind(path) if kind == 'auto' else kind
+    if kind == 'cwru':
+        m = _CWRU_RE.match(path.name)
+        if m:
+            return f"cwru_{m.group('fault').replace('@', '_')}_{m.group('hp')}"
+        m = _CWRU_NORMAL_RE.match(path.name)
+        if m:
+            return f"cwru_normal_{m.group('hp')}"
+    if kind == 'mfpt':
+        return f'mfpt_{path.stem}'
+    return path.stem
+
+
 def load_recording(path, meta_path=None, kind: str = 'auto') -> Recording:
     """Load a recording; ``kind`` is ``cwru``, ``mfpt``, ``generic`` or ``auto``."""
     path = Path(path)
     if not path.is_file():
         raise BagError(f'{path}: no such file')
     if kind == 'auto':
-        if path.suffix.lower() == '.mat':
-            kind = 'cwru' if (_CWRU_RE.match(path.name) or _CWRU_NORMAL_RE.match(path.name)) \
-                else 'mfpt'
-        else:
-            kind = 'generic'
+        kind = detect_kind(path)
     if kind == 'cwru':
         return load_cwru(path)
     if kind == 'mfpt':
