@@ -176,8 +176,10 @@ def load_bearing(name: str, path: Optional[Path] = None) -> Bearing:
                            f'(catalog {path or CATALOG_PATH})')
     e = dict(entries[name])
     try:
-        material = Material(**cat['materials'][e.pop('material')])
-        lubricant = Lubricant(**cat['lubricants'][e.pop('lubricant')])
+        # YAML 1.1 reads '2.08e11' (no sign in the exponent) as a string: coerce.
+        material = Material(**{k: float(v) for k, v in cat['materials'][e.pop('material')].items()})
+        lubricant = Lubricant(**{k: float(v) for k, v in
+                                 cat['lubricants'][e.pop('lubricant')].items()})
     except KeyError as exc:
         raise CatalogError(f'bearing {name!r}: material or lubricant {exc} is not in the catalog')
     float_fields = {f.name for f in fields(Bearing) if f.type in ('float', float)}
