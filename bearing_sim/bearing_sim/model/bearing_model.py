@@ -1,0 +1,289 @@
+"""The bearing model: carried state, block-wise advance, anti-aliased output.
+
+See ``docs/model.md`` for the physics and ``docs/architecture.md`` (Model API) for the
+contract with the simulation node.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+import numpy as np
+
+from . import kernels as kn
+from .antialias import StreamingDecimator
+from .config import Defect, ModelConfig, ModelDivergedError
+from .defect_geometry import effective_radius
+from .hertz import ball_flat_stiffness, ball_race_stiffness, series_stiffness
+from .load_sharing import ball_loads
+
+GRAVITY_M_S2 = 9.80665
+V0_MIN_M_S = 0.5          # floor of the impact velocity in seed Eq. 1 (persistent contacts)
+U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll ratio
+CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
+
+
+@dataclass
+class BearingBlock:
+    """One block of model output (see the Model API in docs/architecture.md)."""
+
+    t0_s: float
+    first_sample_index: int
+    sample_rate_hz: float
+    accel_m_s2: np.ndarray
+    states: Dict[str, np.ndarray] = field(default_factory=dict)
+
+
+class BearingModel:
+    """Planar multi-body (or reduced) model of a radially loaded rolling-element bearing.
+
+    Parameters
+    ----------
+    config : ModelConfig
+        Validated configuration.
+    """
+
+    def __init__(self, config: ModelConfig):
+        if not isinstance(config, ModelConfig):
+            raise ValueError(f'config must be a ModelConfig, got {type(config).__name__}')
+        self.config = cfg = config
+        self.bearing = b = cfg.bearing_data
+        fs = cfg.output_rate_hz
+        self.factor = max(1, int(math.ceil(1.0 / (fs * cfg.step_limit_s) - 1e-9)))
+        self.dt_s = 1.0 / (self.factor * fs)
+        self._dec = StreamingDecimator(self.factor, fs)
+        self.z = b.num_elements
+        self.ball_radius_m = 0.5 * b.element_diameter_m
+        self.inner_race_radius_m = 0.5 * b.inner_raceway_diameter_m
+        self.outer_race_radius_m = 0.5 * b.outer_raceway_diameter_m
+        self.pitch_radius_m = 0.5 * b.pitch_diameter_m
+        self.k_inner, self.k_outer = ball_race_stiffness(b)
+        self.k_total = series_stiffness(self.k_inner, self.k_outer)
+        self.ftf_order = b.fault_orders()['FTF']
+        self._P = self._params()
+        self._D = np.zeros(kn.D_LEN)
+        self.defect: Optional[Defect] = None
+        self.set_defect(cfg.defect)
+        self._S = np.zeros(kn.S_LEN)
+        self._B = np.zeros((self.z, 6))
+        self._V0 = np.zeros((self.z, 3))
+        self._started = False
+        self._g_sim = 0
+        self._k = 0
+        self._pending = None
+
+    # ------------------------------------------------------------------ public
+    @property
+    def sample_index(self) -> int:
+        """Index of the next output sample."""
+        return self._k
+
+    @property
+    def time_s(self) -> float:
+        """Time of the next output sample [s]."""
+        return self._k / self.config.output_rate_hz
+
+    def set_defect(self, defect: Optional[Defect]) -> None:
+        """Switch the health state; effective from the next integrated step."""
+        D = self._D
+        D[:] = 0.0
+        if defect is None:
+            self.defect = None
+            return
+        if not isinstance(defect, Defect):
+            raise ValueError(f'defect must be a Defect or None, got {defect!r}')
+        defect.check_fits(self.bearing)
+        rb, ri, ro = self.ball_radius_m, self.inner_race_radius_m, self.outer_race_radius_m
+        kind = {'outer_race': 1, 'inner_race': 2, 'ball': 3}[defect.kind]
+        r_surface = {1: ro, 2: ri, 3: rb}[kind]
+        half = 0.5 * defect.diameter_m
+        D[kn.D_KIND] = kind
+        D[kn.D_HALF] = half
+        D[kn.D_DEPTH] = defect.depth_m
+        D[kn.D_ANGLE] = defect.angle
+        D[kn.D_REFFI] = effective_radius(rb, ri, outer=False)
+        D[kn.D_REFFO] = effective_radius(rb, ro, outer=True)
+        D[kn.D_COSLIM] = math.cos(min(math.pi, 1.5 * half / r_surface))
+        self.defect = defect
+
+    def advance(self, n_samples: int, speed_t_s, speed_rad_s) -> BearingBlock:
+        """Integrate and return the next ``n_samples`` output samples.
+
+        Parameters
+        ----------
+        n_samples : int
+            Number of output samples (>= 1).
+        speed_t_s, speed_rad_s : array_like
+            Shaft (inner ring) speed knots: absolute times [s] (strictly increasing) and
+            speeds [rad/s] (>= 0), piecewise linear, covering
+            ``[time_s, time_s + n_samples / output_rate_hz]``; one knot = constant speed.
+
+        Returns
+        -------
+        BearingBlock
+
+        Raises
+        ------
+        ValueError
+            Bad arguments (the message names which).
+        ModelDivergedError
+            Non-finite or runaway state; nothing of the block is returned.
+        """
+        fs = self.config.output_rate_hz
+        if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) \
+                or not 1 <= n_samples <= 100_000_000:
+            raise ValueError(f'n_samples must be an integer in [1, 1e8], got {n_samples!r}')
+        n = int(n_samples)
+        kt = np.atleast_1d(np.asarray(speed_t_s, dtype=float))
+        kw = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
+        if kt.ndim != 1 or kt.shape != kw.shape or kt.size == 0:
+            raise ValueError('speed_t_s and speed_rad_s must be 1-D arrays of the same length >= 1 '
+                             f'(got shapes {kt.shape} and {kw.shape})')
+        if not (np.all(np.isfinite(kt)) and np.all(np.isfinite(kw))):
+            raise ValueError('speed_t_s / speed_rad_s contain NaN or inf; give finite knots')
+        if np.any(kw < 0):
+            raise ValueError(f'speed_rad_s must be >= 0 (shaft turning forward), got min '
+                             f'{kw.min()!r} rad/s')
+        if kt.size > 1:
+            if np.any(np.diff(kt) <= 0):
+                raise ValueError('speed_t_s must be strictly increasing')
+            t_end = (self._k + n) / fs
+            tol = 0.5 / fs
+            if kt[0] > self.time_s + tol or kt[-1] < t_end - tol:
+                raise ValueError(f'speed knots cover [{kt[0]:.6f}, {kt[-1]:.6f}] s but the block '
+                                 f'needs [{self.time_s:.6f}, {t_end:.6f}] s; extend speed_t_s')
+        if not self._started:
+            self._start(float(np.interp(self.time_s, kt, kw)))
+        R, dt = self.factor, self.dt_s
+        target = (self._k + n) * R + self._dec.delay
+        count = target - self._g_sim
+        g0 = self._g_sim
+        t_mid = (g0 + np.arange(count) + 0.5) * dt
+        omega = np.interp(t_mid, kt, kw)
+        acc = np.empty((count, 2))
+        nrec = count // R
+        rec_base = g0 // R
+        rec_wc = np.empty(nrec)
+        rec_fmax = np.empty(nrec)
+        rec_xi = np.empty((nrec, 2))
+        if self.config.mode == 'multibody':
+            rec_spin = np.empty((nrec, self.z))
+            status = kn.multibody_run(count, dt, omega, g0, R, rec_base, self._S, self._B,
+                                      self._V0, self._P, self._D, acc, rec_wc, rec_fmax,
+                                      rec_spin, rec_xi)
+        else:
+            status = kn.reduced_run(count, dt, omega, g0, R, rec_base, self._S, self._V0[:, 0],
+                                    self._P, self._D, acc, rec_wc, rec_fmax, rec_xi)
+            spin = -rec_wc * self.pitch_radius_m / self.ball_radius_m
+            rec_spin = np.repeat(spin[:, None], self.z, axis=1)
+        if status != 0 or not np.all(np.isfinite(acc)):
+            raise ModelDivergedError(
+                f'bearing model diverged (non-finite or runaway state) between t = {g0 * dt:.6f} s '
+                f'and {(g0 + count) * dt:.6f} s (mode {self.config.mode}, step {dt:.3g} s); '
+                f'reduce max_step_s or the load/speed')
+        self._g_sim = target
+        self._dec.push(acc)
+        rec = {'cage_speed_rad_s': rec_wc, 'max_contact_force_n': rec_fmax,
+               'ball_spin_rad_s': rec_spin, 'inner_ring_xy_m': rec_xi}
+        if self._pending is None:
+            self._pending = rec
+        else:
+            self._pending = {k: np.concatenate([self._pending[k], v]) for k, v in rec.items()}
+        accel = self._dec.pull(self._k, n)
+        states = {k: v[:n] for k, v in self._pending.items()}
+        self._pending = {k: v[n:] for k, v in self._pending.items()}
+        t_out = (self._k + np.arange(n)) / fs
+        w_out = np.interp(t_out, kt, kw)
+        states['shaft_speed_rad_s'] = w_out
+        kin = self.ftf_order * w_out
+        states['cage_slip'] = np.where(kin > 1e-9, 1.0 - states['cage_speed_rad_s'] /
+                                       np.maximum(kin, 1e-9), 0.0)
+        blk = BearingBlock(t0_s=self.time_s, first_sample_index=self._k, sample_rate_hz=fs,
+                           accel_m_s2=accel, states=states)
+        self._k += n
+        return blk
+
+    # ----------------------------------------------------------------- private
+    def _params(self) -> np.ndarray:
+        cfg, b = self.config, self.bearing
+        P = np.zeros(kn.P_LEN)
+        rb = self.ball_radius_m
+        mb = b.element_mass_kg
+        mo = b.outer_ring_mass_kg + cfg.housing_mass_kg
+        eta = b.lubricant.dynamic_viscosity_pa_s
+        kc = ball_flat_stiffness(b.element_diameter_m, b.material.youngs_modulus_pa,
+                                 b.material.poisson_ratio)
+        P[kn.P_Z] = self.z
+        P[kn.P_RB] = rb
+        P[kn.P_RI] = self.inner_race_radius_m
+        P[kn.P_RO] = self.outer_race_radius_m
+        P[kn.P_CR] = b.radial_clearance_m
+        P[kn.P_KI] = self.k_inner
+        P[kn.P_KO] = self.k_outer
+        P[kn.P_KC] = kc
+        P[kn.P_KG] = kc
+        P[kn.P_MB] = mb
+        P[kn.P_IB] = 0.4 * mb * rb ** 2
+        P[kn.P_MI] = b.inner_ring_mass_kg + cfg.shaft_mass_kg
+        P[kn.P_MO] = mo
+        P[kn.P_MC] = b.cage_mass_kg
+        P[kn.P_IC] = b.cage_mass_kg * self.pitch_radius_m ** 2
+        P[kn.P_FR] = cfg.radial_load_n
+        P[kn.P_G] = GRAVITY_M_S2
+        P[kn.P_KH] = cfg.housing_stiffness_n_m
+        P[kn.P_CH] = 2.0 * cfg.housing_damping_ratio * math.sqrt(cfg.housing_stiffness_n_m * mo)
+        P[kn.P_DFAC] = 3.0 * (1.0 - cfg.restitution ** 2) / 4.0
+        P[kn.P_V0MIN] = V0_MIN_M_S
+        P[kn.P_MUMAX] = b.lubricant.traction_mu_max
+        P[kn.P_KNEE] = b.lubricant.traction_sr_knee
+        P[kn.P_UMIN] = U_MIN_M_S
+        P[kn.P_CDRAG] = 3.0 * math.pi * eta * b.element_diameter_m          # Stokes drag
+        P[kn.P_CSPIN] = math.pi * eta * b.element_diameter_m ** 3           # Stokes torque
+        P[kn.P_RM] = self.pitch_radius_m
+        P[kn.P_CP] = cfg.cage_pocket_clearance_m
+        P[kn.P_CG] = cfg.cage_guide_clearance_m
+        P[kn.P_CCAGE] = 0.0
+        P[kn.P_C1] = math.cos(2 * math.pi / self.z)
+        P[kn.P_S1] = math.sin(2 * math.pi / self.z)
+        P[kn.P_KTOT] = self.k_total
+        P[kn.P_FTF] = self.ftf_order
+        P[kn.P_SLIP] = cfg.cage_slip if cfg.mode == 'reduced' else 0.0
+        return P
+
+    def _start(self, omega0: float) -> None:
+        """Static equilibrium under load and gravity, kinematic speeds at ``omega0``."""
+        P, S, B = self._P, self._S, self._B
+        g = GRAVITY_M_S2
+        mi, mo, mb, mc = P[kn.P_MI], P[kn.P_MO], P[kn.P_MB], P[kn.P_MC]
+        f_total = self.config.radial_load_n + mi * g
+        _, e = ball_loads(f_total, self.k_total, self.z, self.bearing.radial_clearance_m,
+                          CAGE_ANGLE0_RAD)
+        yo = -(f_total + (mo + self.z * mb + mc) * g) / P[kn.P_KH]
+        S[kn.S_YO] = yo
+        S[kn.S_YI] = yo - e
+        S[kn.S_THC] = CAGE_ANGLE0_RAD
+        wc = self.ftf_order * omega0
+        if self.config.mode == 'reduced':
+            S[kn.S_WC] = wc * (1.0 - self.config.cage_slip)
+            S[kn.S_XC] = 0.0
+            self._started = True
+            return
+        S[kn.S_XC], S[kn.S_YC] = 0.0, yo
+        S[kn.S_WC] = wc
+        rng = np.random.default_rng(self.config.seed)
+        jitter = rng.uniform(-0.5, 0.5, self.z) * P[kn.P_CP] / self.pitch_radius_m
+        split = self.k_outer ** (2 / 3) / (self.k_inner ** (2 / 3) + self.k_outer ** (2 / 3))
+        rb, ri, rm = self.ball_radius_m, self.inner_race_radius_m, self.pitch_radius_m
+        for j in range(self.z):
+            psi = CAGE_ANGLE0_RAD + 2 * math.pi * j / self.z + jitter[j]
+            d_tot = e * (-math.sin(psi)) - self.bearing.radial_clearance_m
+            d_in = split * d_tot if d_tot > 0 else 0.0
+            r = ri + rb - d_in
+            B[j, kn.B_X] = r * math.cos(psi)
+            B[j, kn.B_Y] = S[kn.S_YI] + r * math.sin(psi)
+            B[j, kn.B_VX] = -wc * rm * math.sin(psi)
+            B[j, kn.B_VY] = wc * rm * math.cos(psi)
+            B[j, kn.B_W] = -wc * rm / rb
+        self._started = True

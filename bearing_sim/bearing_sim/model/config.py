@@ -1,0 +1,200 @@
+"""Configuration of the bearing model: :class:`ModelConfig`, :class:`Defect`, errors.
+
+Everything is validated on construction; a bad value raises ``ValueError`` whose
+message names the parameter and says what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from bearing_diag.bearing import Bearing, CatalogError, bearing_names, load_bearing
+
+DEFECT_KINDS = ('outer_race', 'inner_race', 'ball')
+MODES = ('multibody', 'reduced')
+
+
+class ModelDivergedError(RuntimeError):
+    """The integration produced a non-finite or runaway state (nothing is published)."""
+
+
+def _finite(name: str, v, lo=None, hi=None, lo_open=False) -> float:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a number, got {v!r}') from None
+    if not math.isfinite(v):
+        raise ValueError(f'{name} must be finite, got {v!r}')
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ValueError(f'{name} must be {">" if lo_open else ">="} {lo}, got {v!r}')
+    if hi is not None and v > hi:
+        raise ValueError(f'{name} must be <= {hi}, got {v!r}')
+    return v
+
+
+@dataclass(frozen=True)
+class Defect:
+    """A localized spall, described as raceway or ball geometry.
+
+    Parameters
+    ----------
+    kind : {'outer_race', 'inner_race', 'ball'}
+        Where the spall is. Inner-race spalls turn with the inner ring; a ball spall sits
+        on ball 0 and orbits and spins with it.
+    diameter_m : float
+        Length of the spall in the rolling direction [m] (seed: 2 mm).
+    depth_m : float
+        Depth of the pit [m]. The ball centre drops by at most
+        ``R_eff - sqrt(R_eff^2 - (L/2)^2)``, so a deep pit is limited by its length.
+    width_m : float, optional
+        Extent across the raceway [m]; default = ``diameter_m`` (round spall). Only checked
+        against the raceway (the planar model has no axial extent).
+    angle_rad : float, optional
+        Angular position [rad], counter-clockwise from +x (horizontal): the outer-race
+        spall's fixed position (default -pi/2, the centre of the load zone, load in -y);
+        the inner-race spall's position at t = 0 (default -pi/2); the ball spall's
+        direction on ball 0 at t = 0 (default 0).
+    """
+
+    kind: str = 'outer_race'
+    diameter_m: float = 2.0e-3
+    depth_m: float = 0.2e-3
+    width_m: Optional[float] = None
+    angle_rad: Optional[float] = None
+
+    def __post_init__(self):
+        if self.kind not in DEFECT_KINDS:
+            raise ValueError(f'defect.kind must be one of {", ".join(DEFECT_KINDS)}, '
+                             f'got {self.kind!r}')
+        _finite('defect.diameter_m', self.diameter_m, 0.0, lo_open=True)
+        _finite('defect.depth_m', self.depth_m, 0.0, lo_open=True)
+        if self.width_m is not None:
+            _finite('defect.width_m', self.width_m, 0.0, lo_open=True)
+        if self.angle_rad is not None:
+            _finite('defect.angle_rad', self.angle_rad)
+
+    @property
+    def width(self) -> float:
+        return self.diameter_m if self.width_m is None else float(self.width_m)
+
+    @property
+    def angle(self) -> float:
+        if self.angle_rad is not None:
+            return float(self.angle_rad)
+        return 0.0 if self.kind == 'ball' else -0.5 * math.pi
+
+    def check_fits(self, b: Bearing) -> None:
+        """Raise ``ValueError`` if the spall is larger than the surface it sits on."""
+        if self.kind == 'outer_race':
+            circ, thick = math.pi * b.outer_raceway_diameter_m, \
+                0.5 * (b.outer_diameter_m - b.outer_raceway_diameter_m)
+        elif self.kind == 'inner_race':
+            circ, thick = math.pi * b.inner_raceway_diameter_m, \
+                0.5 * (b.inner_raceway_diameter_m - b.bore_m)
+        else:
+            circ, thick = 0.5 * math.pi * b.element_diameter_m, 0.5 * b.element_diameter_m
+        limit = circ / b.num_elements if self.kind != 'ball' else circ
+        if self.diameter_m >= limit:
+            raise ValueError(
+                f'defect.diameter_m = {self.diameter_m} m is larger than the {self.kind} of '
+                f'{b.name} allows for a localized spall (< {limit:.4g} m: '
+                f'{"one ball spacing" if self.kind != "ball" else "half the ball circumference"});'
+                f' give a smaller diameter')
+        if self.width >= min(b.width_m, b.element_diameter_m):
+            raise ValueError(f'defect.width_m = {self.width} m is wider than the raceway of '
+                             f'{b.name} (< {min(b.width_m, b.element_diameter_m):.4g} m)')
+        if self.depth_m >= thick:
+            raise ValueError(f'defect.depth_m = {self.depth_m} m goes through the {self.kind} '
+                             f'of {b.name} (< {thick:.4g} m)')
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Parameters of :class:`~bearing_sim.model.BearingModel` (SI units).
+
+    Parameters
+    ----------
+    bearing : str
+        Catalog name (``bearing_diag/catalog/bearings.yaml``): ER16K, SKF_6205_2RS, MFPT_NICE.
+    radial_load_n : float
+        Radial load on the shaft [N], acting in -y (vertical, down), >= 0.
+    defect : Defect or None
+        None = healthy.
+    mode : {'multibody', 'reduced'}
+        'multibody': rings, Z balls and cage as rigid bodies (planar Newton-Euler, Hertz,
+        EHL traction). 'reduced': massless quasi-static balls, kinematic cage with slip
+        (Sawalhi & Randall 2008), ~50x faster.
+    output_rate_hz : float
+        Output sample rate [Hz] (1 kHz .. 400 kHz).
+    seed : int
+        Seed of the random initial ball spacing within the pocket clearance.
+    shaft_mass_kg, housing_mass_kg : float
+        Mass of the shaft carried by the inner ring / of the housing moving with the outer
+        ring [kg] (estimates for the SpectraQuest intermediate shaft and bearing block).
+    housing_stiffness_n_m, housing_damping_ratio : float
+        Restraint of the outer ring by the housing [N/m], [-] (x and y alike).
+    restitution : float
+        Coefficient of restitution c_e of the ball-race contacts (seed Eq. 1), 0 < c_e <= 1.
+    cage_pocket_clearance_m, cage_guide_clearance_m : float
+        Ball-pocket clearance per side and cage-ring radial guidance clearance [m].
+    cage_slip : float
+        Reduced mode only: cage speed = (1 - cage_slip) x kinematic FTF speed.
+    max_step_s : float or None
+        Largest integration step [s]; None = 2.5e-6 s (multibody) / 5e-6 s (reduced).
+        The step is 1/(output_rate_hz * R) with the smallest integer R that satisfies it.
+    """
+
+    bearing: str = 'ER16K'
+    radial_load_n: float = 500.0
+    defect: Optional[Defect] = None
+    mode: str = 'multibody'
+    output_rate_hz: float = 51200.0
+    seed: int = 0
+    shaft_mass_kg: float = 0.5
+    housing_mass_kg: float = 0.5
+    housing_stiffness_n_m: float = 2.0e8
+    housing_damping_ratio: float = 0.05
+    restitution: float = 0.8
+    cage_pocket_clearance_m: float = 0.1e-3
+    cage_guide_clearance_m: float = 0.5e-3
+    cage_slip: float = 0.01
+    max_step_s: Optional[float] = None
+    bearing_data: Bearing = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        try:
+            b = load_bearing(self.bearing)
+        except CatalogError as exc:
+            raise ValueError(f'bearing: {exc}') from None
+        except TypeError:
+            raise ValueError(f'bearing must be a catalog name ({", ".join(bearing_names())}), '
+                             f'got {self.bearing!r}') from None
+        object.__setattr__(self, 'bearing_data', b)
+        _finite('radial_load_n', self.radial_load_n, 0.0, 1e6)
+        if self.mode not in MODES:
+            raise ValueError(f'mode must be one of {", ".join(MODES)}, got {self.mode!r}')
+        _finite('output_rate_hz', self.output_rate_hz, 1000.0, 400000.0)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError(f'seed must be an integer >= 0, got {self.seed!r}')
+        _finite('shaft_mass_kg', self.shaft_mass_kg, 0.0, 1e3)
+        _finite('housing_mass_kg', self.housing_mass_kg, 0.0, 1e3)
+        _finite('housing_stiffness_n_m', self.housing_stiffness_n_m, 1e5, 1e12)
+        _finite('housing_damping_ratio', self.housing_damping_ratio, 0.0, 1.0)
+        _finite('restitution', self.restitution, 0.0, 1.0, lo_open=True)
+        _finite('cage_pocket_clearance_m', self.cage_pocket_clearance_m, 0.0, 0.2 * b.element_diameter_m)
+        _finite('cage_guide_clearance_m', self.cage_guide_clearance_m, 0.0, 0.2 * b.element_diameter_m)
+        _finite('cage_slip', self.cage_slip, 0.0, 0.5)
+        if self.max_step_s is not None:
+            _finite('max_step_s', self.max_step_s, 1e-8, 1e-4)
+        if self.defect is not None:
+            if not isinstance(self.defect, Defect):
+                raise ValueError(f'defect must be a Defect or None, got {self.defect!r}')
+            self.defect.check_fits(b)
+
+    @property
+    def step_limit_s(self) -> float:
+        if self.max_step_s is not None:
+            return float(self.max_step_s)
+        return 2.5e-6 if self.mode == 'multibody' else 5.0e-6

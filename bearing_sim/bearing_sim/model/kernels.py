@@ -1,0 +1,366 @@
+"""Compiled inner loops (numba) of the two model modes.
+
+One call integrates ``n_steps`` fixed steps ``dt`` and writes the outer-ring acceleration
+of every step (the step's mean acceleration, i.e. an exact box average) plus the
+plotted states every ``rec_every`` steps. State arrays are updated in place, so calls
+chain block after block. Return value: 0 = ok, 1 = non-finite or runaway state.
+
+Integrator: semi-implicit (symplectic) Euler -- velocities from the forces at the start of
+the step, then positions from the new velocities. Stable for omega_max * dt < 2; the
+Hertz contact modes of the balls (~30 kHz) give omega*dt ~ 0.5 at the 2.5 us default step.
+The EHL traction is stiff at low rolling speed (d f_T / d u_slip = mu_max F_N /
+(sr_knee u_roll)); it is integrated implicitly per ball (linearised backward Euler on the
+ball's tangential velocity and spin, a 2x2 solve), which is unconditionally stable.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .defect_geometry import spall_drop
+
+# indices of the parameter vector P
+(P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
+ P_FR, P_G, P_KH, P_CH, P_DFAC, P_V0MIN, P_MUMAX, P_KNEE, P_UMIN, P_CDRAG, P_CSPIN, P_RM,
+ P_CP, P_CG, P_CCAGE, P_C1, P_S1, P_KTOT, P_FTF, P_SLIP, P_LEN) = range(36)
+# indices of the defect vector D: kind (0 none, 1 outer race, 2 inner race, 3 ball),
+# half length [m], depth [m], angle [rad], r_eff inner [m], r_eff outer [m], cos of the
+# angular half width used to skip far balls
+D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
+# ring/cage state vector S
+(S_XI, S_YI, S_VXI, S_VYI, S_THI, S_XO, S_YO, S_VXO, S_VYO, S_XC, S_YC, S_VXC, S_VYC,
+ S_THC, S_WC, S_LEN) = range(16)
+# ball state columns
+B_X, B_Y, B_VX, B_VY, B_PHI, B_W = range(6)
+
+
+@njit(cache=True, inline='always')
+def _arc(nx, ny, ux, uy, radius):
+    """Arc length [m] on a circle of ``radius`` between unit directions n and u."""
+    return radius * math.atan2(ux * ny - uy * nx, ux * nx + uy * ny)
+
+
+@njit(cache=True)
+def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
+                  acc, rec_wc, rec_fmax, rec_spin, rec_xi):
+    Z = int(P[P_Z])
+    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
+    ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
+    mb, ib, mi, mo, mc, ic = P[P_MB], P[P_IB], P[P_MI], P[P_MO], P[P_MC], P[P_IC]
+    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
+    dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
+    cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
+    c1, s1 = P[P_C1], P[P_S1]
+    dkind = int(D[D_KIND])
+    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
+                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    for k in range(n_steps):
+        wi = omega[k]
+        xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
+        xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
+        xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
+        fxi = 0.0
+        fyi = -fr - mi * grav
+        fxo = -kh * xo - ch * vxo
+        fyo = -kh * yo - ch * vyo - mo * grav
+        fxc = 0.0
+        fyc = -mc * grav
+        tc = -ccage * wc
+        udx = 0.0
+        udy = 0.0
+        if dkind == 1:
+            udx, udy = math.cos(dang), math.sin(dang)
+        elif dkind == 2:
+            udx, udy = math.cos(dang + thi), math.sin(dang + thi)
+        elif dkind == 3:
+            udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
+        cj, sj = math.cos(thc), math.sin(thc)
+        fmax = 0.0
+        for j in range(Z):
+            bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
+            # ---- ball - inner race
+            dx = bx - xi
+            dy = by - yi
+            rho = math.sqrt(dx * dx + dy * dy)
+            nx = dx / rho
+            ny = dy / rho
+            tx = -ny
+            ty = nx
+            depth = 0.0
+            if dkind == 2 and nx * udx + ny * udy > coslim:
+                depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
+            elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
+                depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+            rvx = bvx - vxi
+            rvy = bvy - vyi
+            vt = rvx * tx + rvy * ty
+            di = ri + rb - rho - depth
+            fni = 0.0
+            fti = 0.0
+            gi = 0.0
+            if di > 0.0:
+                ddot = -(rvx * nx + rvy * ny)
+                if V0[j, 0] == 0.0:
+                    V0[j, 0] = max(abs(ddot), v0min)
+                fni = ki * di * math.sqrt(di) * (1.0 + dfac * ddot / V0[j, 0])
+                if fni < 0.0:
+                    fni = 0.0
+                us = vt - bw * rb - wi * (rho - rb)
+                ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+                th = math.tanh(us / (knee * ur))
+                fti = -mumax * th * fni
+                gi = mumax * fni / (knee * ur) * (1.0 - th * th)
+            else:
+                V0[j, 0] = 0.0
+            # ---- ball - outer race
+            ex = bx - xo
+            ey = by - yo
+            rho_o = math.sqrt(ex * ex + ey * ey)
+            mx = ex / rho_o
+            my = ey / rho_o
+            qx = -my
+            qy = mx
+            depth = 0.0
+            if dkind == 1 and mx * udx + my * udy > coslim:
+                depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
+            elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
+                depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+            wvx = bvx - vxo
+            wvy = bvy - vyo
+            wt = wvx * qx + wvy * qy
+            do = rho_o + rb - ro - cr - depth
+            fno = 0.0
+            fto = 0.0
+            go = 0.0
+            if do > 0.0:
+                ddot = wvx * mx + wvy * my
+                if V0[j, 1] == 0.0:
+                    V0[j, 1] = max(abs(ddot), v0min)
+                fno = ko * do * math.sqrt(do) * (1.0 + dfac * ddot / V0[j, 1])
+                if fno < 0.0:
+                    fno = 0.0
+                us = wt + bw * rb
+                ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+                th = math.tanh(us / (knee * ur))
+                fto = -mumax * th * fno
+                go = mumax * fno / (knee * ur) * (1.0 - th * th)
+            else:
+                V0[j, 1] = 0.0
+            # ---- ball - cage pocket j (Hertz, tangential to the pitch circle)
+            pcx = xc + rm * cj
+            pcy = yc + rm * sj
+            e = (bx - pcx) * (-sj) + (by - pcy) * cj
+            fcx = 0.0
+            fcy = 0.0
+            if abs(e) > cp:
+                sg = 1.0 if e > 0.0 else -1.0
+                relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+                ddot = sg * relv
+                dcp = abs(e) - cp
+                if V0[j, 2] == 0.0:
+                    V0[j, 2] = max(abs(ddot), v0min)
+                fc = kc * dcp * math.sqrt(dcp) * (1.0 + dfac * ddot / V0[j, 2])
+                if fc < 0.0:
+                    fc = 0.0
+                # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
+                fcx = -sg * fc * (-sj)
+                fcy = -sg * fc * cj
+                fxc -= fcx
+                fyc -= fcy
+                tc += rm * sg * fc
+            else:
+                V0[j, 2] = 0.0
+            # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
+            fbx = fni * nx + fti * tx - fno * mx + fto * qx + fcx - cdrag * bvx
+            fby = fni * ny + fti * ty - fno * my + fto * qy + fcy - cdrag * bvy - mb * grav
+            tb = -rb * fti + rb * fto - cspin * bw
+            ft = fbx * tx + fby * ty
+            fn = fbx * nx + fby * ny
+            a11 = mb + dt * (gi + go)
+            a12 = dt * rb * (go - gi)
+            a22 = ib + dt * rb * rb * (gi + go)
+            b1 = dt * ft
+            b2 = dt * tb
+            det = a11 * a22 - a12 * a12
+            dvt = (b1 * a22 - a12 * b2) / det
+            dw = (a11 * b2 - a12 * b1) / det
+            dvn = dt * fn / mb
+            bvx += dvn * nx + dvt * tx
+            bvy += dvn * ny + dvt * ty
+            bw += dw
+            fti -= gi * (dvt - rb * dw)
+            fto -= go * (dvt + rb * dw)
+            fxi -= fni * nx + fti * tx
+            fyi -= fni * ny + fti * ty
+            fxo += fno * mx - fto * qx
+            fyo += fno * my - fto * qy
+            B[j, B_VX] = bvx
+            B[j, B_VY] = bvy
+            B[j, B_W] = bw
+            B[j, B_X] = bx + dt * bvx
+            B[j, B_Y] = by + dt * bvy
+            B[j, B_PHI] += dt * bw
+            if fni > fmax:
+                fmax = fni
+            if fno > fmax:
+                fmax = fno
+            # next pocket angle
+            cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
+        # ---- cage - outer ring guidance: nonlinear spring between centres
+        gx = xc - xo
+        gy = yc - yo
+        dgc = math.sqrt(gx * gx + gy * gy)
+        if dgc > cg:
+            pen = dgc - cg
+            fg = kg * pen * math.sqrt(pen)
+            fxc -= fg * gx / dgc
+            fyc -= fg * gy / dgc
+            fxo += fg * gx / dgc
+            fyo += fg * gy / dgc
+        # ---- rings and cage (explicit)
+        axo = fxo / mo
+        ayo = fyo / mo
+        acc[k, 0] = axo
+        acc[k, 1] = ayo
+        vxi += dt * fxi / mi
+        vyi += dt * fyi / mi
+        S[S_VXI] = vxi
+        S[S_VYI] = vyi
+        S[S_XI] = xi + dt * vxi
+        S[S_YI] = yi + dt * vyi
+        S[S_THI] = thi + dt * wi
+        vxo += dt * axo
+        vyo += dt * ayo
+        S[S_VXO] = vxo
+        S[S_VYO] = vyo
+        S[S_XO] = xo + dt * vxo
+        S[S_YO] = yo + dt * vyo
+        vxc += dt * fxc / mc
+        vyc += dt * fyc / mc
+        wc += dt * tc / ic
+        S[S_VXC] = vxc
+        S[S_VYC] = vyc
+        S[S_XC] = xc + dt * vxc
+        S[S_YC] = yc + dt * vyc
+        S[S_WC] = wc
+        S[S_THC] = thc + dt * wc
+        if (g0 + k) % rec_every == 0:
+            r = (g0 + k) // rec_every - rec_base
+            rec_wc[r] = wc
+            rec_fmax[r] = fmax
+            for j in range(Z):
+                rec_spin[r, j] = B[j, B_W]
+            rec_xi[r, 0] = S[S_XI]
+            rec_xi[r, 1] = S[S_YI]
+            chk = S[S_XI] + S[S_YI] + S[S_XO] + S[S_YO] + wc + S[S_XC] + S[S_YC]
+            for j in range(Z):
+                chk += B[j, B_X] + B[j, B_Y] + B[j, B_W]
+            if not math.isfinite(chk) or abs(S[S_XI]) + abs(S[S_YI]) > 1e-3:
+                return 1
+            for j in range(Z):
+                if math.hypot(B[j, B_X] - S[S_XO], B[j, B_Y] - S[S_YO]) > ro:
+                    return 1
+    return 0
+
+
+@njit(cache=True)
+def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
+                acc, rec_wc, rec_fmax, rec_xi):
+    """Massless quasi-static balls (Sawalhi & Randall 2008): rings dynamic, cage kinematic.
+
+    ``S[S_THC]`` is the cage angle, ``S[S_XC]`` holds ball 0's rotation angle [rad].
+    """
+    Z = int(P[P_Z])
+    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
+    ktot, mi, mo = P[P_KTOT], P[P_MI], P[P_MO]
+    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
+    dfac, v0min, rm = P[P_DFAC], P[P_V0MIN], P[P_RM]
+    c1, s1, ftf, slip = P[P_C1], P[P_S1], P[P_FTF], P[P_SLIP]
+    dkind = int(D[D_KIND])
+    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
+                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    for k in range(n_steps):
+        wi = omega[k]
+        wc = wi * ftf * (1.0 - slip)
+        xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
+        xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
+        thc, phib = S[S_THC], S[S_XC]
+        fxi = 0.0
+        fyi = -fr - mi * grav
+        fxo = -kh * xo - ch * vxo
+        fyo = -kh * yo - ch * vyo - mo * grav
+        udx = 0.0
+        udy = 0.0
+        if dkind == 1:
+            udx, udy = math.cos(dang), math.sin(dang)
+        elif dkind == 2:
+            udx, udy = math.cos(dang + thi), math.sin(dang + thi)
+        elif dkind == 3:
+            udx, udy = math.cos(dang + phib), math.sin(dang + phib)
+        cj, sj = math.cos(thc), math.sin(thc)
+        rx = xi - xo
+        ry = yi - yo
+        rvx = vxi - vxo
+        rvy = vyi - vyo
+        fmax = 0.0
+        for j in range(Z):
+            depth = 0.0
+            if dkind == 1 and cj * udx + sj * udy > coslim:
+                depth = spall_drop(_arc(cj, sj, udx, udy, ro), dhalf, ddepth, reffo)
+            elif dkind == 2 and cj * udx + sj * udy > coslim:
+                depth = spall_drop(_arc(cj, sj, udx, udy, ri), dhalf, ddepth, reffi)
+            elif dkind == 3 and j == 0:
+                if cj * udx + sj * udy > coslim:
+                    depth = spall_drop(_arc(cj, sj, udx, udy, rb), dhalf, ddepth, reffo)
+                elif -(cj * udx + sj * udy) > coslim:
+                    depth = spall_drop(_arc(-cj, -sj, udx, udy, rb), dhalf, ddepth, reffi)
+            d = rx * cj + ry * sj - cr - depth
+            if d > 0.0:
+                ddot = rvx * cj + rvy * sj
+                if V0[j] == 0.0:
+                    V0[j] = max(abs(ddot), v0min)
+                f = ktot * d * math.sqrt(d) * (1.0 + dfac * ddot / V0[j])
+                if f < 0.0:
+                    f = 0.0
+                fxi -= f * cj
+                fyi -= f * sj
+                fxo += f * cj
+                fyo += f * sj
+                if f > fmax:
+                    fmax = f
+            else:
+                V0[j] = 0.0
+            cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
+        axo = fxo / mo
+        ayo = fyo / mo
+        acc[k, 0] = axo
+        acc[k, 1] = ayo
+        vxi += dt * fxi / mi
+        vyi += dt * fyi / mi
+        S[S_VXI] = vxi
+        S[S_VYI] = vyi
+        S[S_XI] = xi + dt * vxi
+        S[S_YI] = yi + dt * vyi
+        S[S_THI] = thi + dt * wi
+        vxo += dt * axo
+        vyo += dt * ayo
+        S[S_VXO] = vxo
+        S[S_VYO] = vyo
+        S[S_XO] = xo + dt * vxo
+        S[S_YO] = yo + dt * vyo
+        S[S_THC] = thc + dt * wc
+        S[S_WC] = wc
+        S[S_XC] = phib - dt * wc * rm / rb
+        if (g0 + k) % rec_every == 0:
+            r = (g0 + k) // rec_every - rec_base
+            rec_wc[r] = wc
+            rec_fmax[r] = fmax
+            rec_xi[r, 0] = S[S_XI]
+            rec_xi[r, 1] = S[S_YI]
+            chk = S[S_XI] + S[S_YI] + S[S_XO] + S[S_YO]
+            if not math.isfinite(chk) or abs(S[S_XI]) + abs(S[S_YI]) > 1e-3:
+                return 1
+    return 0
