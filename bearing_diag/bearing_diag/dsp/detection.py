@@ -23,7 +23,12 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
    if it is the fault whose harmonic lies closer to the line, and a fault whose
    evidence is recomputed from the lines it keeps. This is what keeps an inner-race
    fault from being reported as an outer-race fault;
-7. cage (FTF) lines are secondary while a race fault holds: ball-diameter variation and
+7. an inner-race fault is modulated by the shaft rotation (the spall moves through the
+   load zone once per turn), so its SES carries sidebands ``h BPFI +/- k f_shaft``;
+   while BPFI holds, BSF and FTF lines that coincide with such a sideband (k = 1..3)
+   belong to the inner-race fault and are not counted (CWRU IR007: BPFI - 3 f_shaft
+   = 72.3 Hz lies 2.5 % above BSF = 70.5 Hz);
+8. cage (FTF) lines are secondary while a race fault holds: ball-diameter variation and
    the cage's passage through the load zone modulate race-fault impacts at FTF, so a
    race fault puts an FTF line into the SES (seen on CWRU OR007@6, 12.06 Hz at
    SNR 11-13 dB). FTF evidence is therefore not reported while BPFO or BPFI holds.
@@ -195,12 +200,15 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
     return ev
 
 
-def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1) -> None:
+def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1,
+              shaft_hz: float = 0.0) -> None:
     """Resolve lines claimed by several fault types, in place (see module doc, step 6).
 
     A found line of fault A that lies within ``2 df`` (or 0.5 %) of a found line of
     fault B is kept only by the fault whose nominal harmonic ``h f`` is closer to it.
     Evidence is then recomputed from the remaining lines (fundamental required).
+    With ``shaft_hz`` > 0 [Hz, same axis as the SES], BSF/FTF lines on BPFI's shaft
+    sidebands are removed while BPFI holds (module doc, step 7).
     """
     found = [(ev, ln) for ev in evidences for ln in ev.lines if ln.found]
     for ev_a, ln_a in found:
@@ -215,6 +223,18 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
                 loser.found = False
     for ev in evidences:
         ev.evidence = bool(ev.evidence and ev.lines[0].found and ev.harmonics_found >= min_harmonics)
+    inner = [ev for ev in evidences if ev.fault_type == 'BPFI' and ev.evidence]
+    if inner and shaft_hz > 0:
+        sidebands = np.array([ln.measured_hz + k * shaft_hz for ln in inner[0].lines if ln.found
+                              for k in (-3, -2, -1, 1, 2, 3)])
+        for ev in evidences:
+            if ev.fault_type not in ('BSF', 'FTF'):
+                continue
+            for ln in ev.lines:
+                tol = max(2.0 * df, 0.005 * ln.expected_hz)
+                if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
+                    ln.found = False
+            ev.evidence = bool(ev.evidence and ev.lines[0].found and ev.harmonics_found >= min_harmonics)
     if any(ev.evidence for ev in evidences if ev.fault_type in RACE_FAULTS):
         for ev in evidences:
             if ev.fault_type == 'FTF':
@@ -222,7 +242,8 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
 
 
 def detect_faults(freqs, ses, fault_hz: Dict[str, float],
-                  cfg: DetectionConfig = DetectionConfig()) -> Dict[str, FaultEvidence]:
+                  cfg: DetectionConfig = DetectionConfig(),
+                  shaft_hz: float = 0.0) -> Dict[str, FaultEvidence]:
     """Search every fault type of ``fault_hz`` in one SES and arbitrate shared lines.
 
     Parameters
@@ -233,6 +254,9 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
         Fault type -> kinematic frequency [Hz], e.g.
         ``bearing.fault_frequencies_hz(shaft_hz)``.
     cfg : DetectionConfig
+    shaft_hz : float
+        Shaft frequency on the same axis [Hz] (1.0 on an order axis); enables the
+        inner-race sideband rule of :func:`arbitrate`. 0 disables it.
 
     Returns
     -------
@@ -243,7 +267,7 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
     out = {}
     for name, fhz in fault_hz.items():
         out[name] = search_fault_lines(f, ses, name, fhz, cfg)
-    arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics)
+    arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics, shaft_hz)
     return out
 
 
