@@ -1,0 +1,168 @@
+"""The rig's signal chain: from the bearing's outer-ring acceleration to the published streams.
+
+Per block, at the rig's internal rate (the bearing model's output rate, 51.2 kHz by default)::
+
+    bearing outer ring (x, y)  ----+
+    shaft harmonics, gear meshes --+--> housing modes (x, y, z) --> accelerometer --> DAQ filter
+    broadband structural noise ----+    (transmissibility)         (per sensor)       + decimation
+                                                                                      -> stream rate
+
+The bearing acceleration comes from :mod:`bearing_sim.model` (passed in by the caller, so
+this module has no dependency on how it is computed). The DAQ filter delays every stream
+by the same ``lookahead_s``; the caller runs the sources that much ahead of the stream
+time (sample ``m`` of the sources is at stream time ``m / fs + lookahead_s``), so the
+published sample ``i`` of a stream is the acceleration at ``stamp + i / rate``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Sequence, Tuple
+
+import numpy as np
+
+from .gearbox import Gearbox, drivetrain_vibration, number_of_phases
+from .housing import HousingModes
+from .resample import DaqDecimator, numtaps_for
+from .sensors import Accelerometer, sensor_model
+
+
+def axis_label(axis: Sequence[float]) -> str:
+    """The AccelerometerBlock ``channel_axes`` text of a unit axis: '+x'/'-y'... or 'ux,uy,uz'."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    for i, name in enumerate('xyz'):
+        if abs(abs(a[i]) - 1.0) < 1e-9:
+            return ('+' if a[i] > 0 else '-') + name
+    return ','.join(f'{v:.6g}' for v in a)
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """One accelerometer stream: which sensor, its axes and its sample rate."""
+
+    sensor_id: str
+    rate_hz: float
+    sensor_model: str
+    channel_names: Tuple[str, ...]
+    axes: Tuple[Tuple[float, float, float], ...]   # unit measuring axes in the housing frame
+    frame_id: str
+    sensitivity_error: float = 0.0
+
+    @property
+    def channel_axes(self) -> List[str]:
+        return [axis_label(a) for a in self.axes]
+
+
+def default_streams(triaxial_rate_hz: float = 25600.0, uniaxial_rate_hz: float = 51200.0,
+                    uniaxial_angles_rad: Sequence[float] = (math.pi / 2, 0.0)) -> Tuple[StreamSpec, StreamSpec]:
+    """The seed's sensors: a PCB 356A17 triaxial (x, y, z) and two IMI 608A11 uniaxials mounted
+    radially at ``uniaxial_angles_rad`` from +x towards +y (default: vertical, horizontal)."""
+    uni_axes = tuple((math.cos(a), math.sin(a), 0.0) for a in uniaxial_angles_rad)
+    uni_axes = tuple(tuple(0.0 if abs(v) < 1e-12 else v for v in ax) for ax in uni_axes)
+    return (StreamSpec('triaxial', triaxial_rate_hz, 'PCB_356A17', ('x', 'y', 'z'),
+                       ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), 'housing_triaxial'),
+            StreamSpec('uniaxial', uniaxial_rate_hz, 'IMI_608A11',
+                       tuple(f'uniaxial_{chr(ord("a") + i)}' for i in range(len(uni_axes))),
+                       uni_axes, 'housing'))
+
+
+@dataclass
+class RigConfig:
+    """Everything the housing sees besides the bearing, and the sensors (SI units)."""
+
+    model_rate_hz: float = 51200.0
+    block_duration_s: float = 0.1
+    streams: Tuple[StreamSpec, ...] = field(default_factory=default_streams)
+    gearbox: Gearbox = field(default_factory=Gearbox)
+    shaft_1x_m_s2: Tuple[float, float, float] = (0.05, 0.08, 0.04)
+    shaft_harmonics: int = 3
+    mesh_m_s2: Tuple[float, float] = (0.5, 0.3)
+    mesh_harmonics: int = 3
+    mesh_modulation: float = 0.2
+    reference_speed_rad_s: float = 600.0 * 2 * math.pi / 60.0
+    housing_modes_hz: Tuple[float, ...] = (3200.0, 7400.0)
+    housing_damping: Tuple[float, ...] = (0.04, 0.03)
+    housing_participation: Tuple[float, ...] = (0.6, 0.3)
+    structural_noise_m_s2: float = 0.05
+    sensor_noise: bool = True
+    seed: int = 0
+
+
+class RigChain:
+    """Streaming signal chain of :class:`RigConfig` (state carried from block to block).
+
+    Attributes
+    ----------
+    n_model : int
+        Samples per block at the internal rate.
+    n_stream : dict
+        Samples per block of each stream.
+    lookahead_s : float
+        How far ahead of the stream time the sources must run [s] (the DAQ filter delay).
+    """
+
+    def __init__(self, cfg: RigConfig):
+        self.cfg = cfg
+        fs = float(cfg.model_rate_hz)
+        n = cfg.block_duration_s * fs
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise ValueError(f'block_duration_s {cfg.block_duration_s} s x model rate {fs} Hz = {n} samples; '
+                             'choose a block duration that is a whole number of samples')
+        self.n_model = int(round(n))
+        self.factors = {}
+        for s in cfg.streams:
+            f = fs / s.rate_hz
+            if abs(f - round(f)) > 1e-9 or round(f) < 1:
+                raise ValueError(f'{s.sensor_id} rate {s.rate_hz} Hz must divide the model rate {fs} Hz '
+                                 '(integer decimation); e.g. 25600 or 51200 Hz with a 51200 Hz model')
+            if self.n_model % int(round(f)):
+                raise ValueError(f'{s.sensor_id}: a block of {self.n_model} model samples does not split into '
+                                 f'whole samples at {s.rate_hz} Hz; change block_duration_s')
+            self.factors[s.sensor_id] = int(round(f))
+        numtaps = max(numtaps_for(f) for f in self.factors.values())
+        self.decimators = {s.sensor_id: DaqDecimator(self.factors[s.sensor_id], numtaps, len(s.axes))
+                           for s in cfg.streams}
+        self.delay_samples = next(iter(self.decimators.values())).delay_samples
+        self.lookahead_s = self.delay_samples / fs
+        self.n_stream = {k: self.n_model // f for k, f in self.factors.items()}
+        self.housing = HousingModes(cfg.housing_modes_hz, cfg.housing_damping, cfg.housing_participation, fs, 3)
+        seeds = np.random.SeedSequence(cfg.seed).spawn(2 + len(cfg.streams))
+        self.sensors = {s.sensor_id: Accelerometer(sensor_model(s.sensor_model), s.axes, fs,
+                                                   s.sensitivity_error, cfg.sensor_noise, seeds[2 + i])
+                        for i, s in enumerate(cfg.streams)}
+        self._rng = np.random.default_rng(seeds[0])
+        self._phases = np.random.default_rng(seeds[1]).uniform(
+            0, 2 * np.pi, number_of_phases(cfg.shaft_harmonics, cfg.mesh_harmonics))
+        self.theta_rad = 0.0          # intermediate shaft angle at the last processed sample
+        self.dt = 1.0 / fs
+
+    def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> np.ndarray:
+        """Acceleration at the housing mounting [m/s^2], ``(n, 3)``: bearing + drivetrain + noise."""
+        c = self.cfg
+        w = np.asarray(shaft_speed_rad_s, dtype=float)
+        theta = self.theta_rad + self.dt * np.cumsum(w)
+        self.theta_rad = float(theta[-1])
+        x = drivetrain_vibration(theta, w, c.gearbox, c.shaft_1x_m_s2, c.shaft_harmonics, c.mesh_m_s2,
+                                 c.mesh_harmonics, c.mesh_modulation, c.reference_speed_rad_s, self._phases)
+        x[:, :2] += bearing_xy
+        if c.structural_noise_m_s2 > 0:
+            scale = (w / c.reference_speed_rad_s) ** 2
+            x += self._rng.normal(0.0, c.structural_noise_m_s2, x.shape) * scale[:, None]
+        return x
+
+    def process(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
+        """One block: bearing acceleration ``(n_model, 2)`` [m/s^2] and the shaft speed at each
+        internal sample [rad/s] -> ``{sensor_id: (n_channels, n_stream) float32}`` [m/s^2]."""
+        b = np.asarray(bearing_xy, dtype=float)
+        if b.shape != (self.n_model, 2):
+            raise ValueError(f'bearing block has shape {b.shape}; expected ({self.n_model}, 2)')
+        if not np.all(np.isfinite(b)):
+            raise ValueError('bearing block contains NaN or inf; the model diverged')
+        housed = self.housing.process(self.housing_input(b, shaft_speed_rad_s))
+        out = {}
+        for s in self.cfg.streams:
+            y = self.decimators[s.sensor_id].process(self.sensors[s.sensor_id].process(housed))
+            out[s.sensor_id] = np.ascontiguousarray(y.T, dtype=np.float32)
+        return out

@@ -1,0 +1,154 @@
+"""Two-stage spur gearbox kinematics and the periodic vibration it puts on the bearing housing.
+
+Shafts (SpectraQuest Gearbox Prognostics Simulator, seed section 3): ``input`` (driven by
+the motor) carries pinion z1; ``intermediate`` (the monitored bearing's shaft) carries
+gear z2 and pinion z3; ``output`` carries gear z4. Speed ratios::
+
+    motor / intermediate = z2 / z1   (first stage, 5/2 in the seed)
+    intermediate / output = z4 / z3  (second stage)
+
+Gear-mesh frequencies: ``f_mesh1 = z1 f_input = z2 f_intermediate``,
+``f_mesh2 = z3 f_intermediate = z4 f_output``.
+
+What a housing accelerometer sees from the drivetrain (Randall, *Vibration-based
+Condition Monitoring*, Wiley 2011, ch. 2): harmonics of each shaft's speed (residual
+unbalance, misalignment, run-out) and harmonics of each gear-mesh frequency (transmission
+error), amplitude-modulated by the speeds of the two shafts of the mesh (sidebands at
+``k f_mesh +- f_shaft``). Both are inertial excitations: the acceleration they cause grows
+with the square of the speed, so amplitudes are given at a reference speed and scaled by
+``(w / w_ref)**2``. All phases come from the integrated shaft angle, so the components
+follow any speed profile and stay continuous from block to block.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+SHAFTS = ('input', 'intermediate', 'output')
+
+#: Direction cosines (x horizontal, y vertical, z axial) of the gear-mesh force of each
+#: stage at the monitored housing: along the line of action of a 20 deg pressure-angle
+#: spur mesh; spur gears put almost nothing axially (5 % from misalignment).
+MESH_DIRECTIONS = (
+    (math.cos(math.radians(20.0)), math.sin(math.radians(20.0)), 0.05),
+    (math.cos(math.radians(160.0)), math.sin(math.radians(160.0)), 0.05),
+)
+#: Share of a shaft harmonic seen axially (misalignment couples radial run-out into z).
+SHAFT_AXIAL_SHARE = 0.3
+
+
+@dataclass(frozen=True)
+class Gearbox:
+    """Teeth counts of the two spur stages.
+
+    Parameters
+    ----------
+    z1, z2 : int
+        Teeth of the first-stage pinion (input shaft) and gear (intermediate shaft).
+    z3, z4 : int
+        Teeth of the second-stage pinion (intermediate shaft) and gear (output shaft).
+    """
+
+    z1: int = 32
+    z2: int = 80
+    z3: int = 48
+    z4: int = 72
+
+    def __post_init__(self):
+        for name in ('z1', 'z2', 'z3', 'z4'):
+            z = getattr(self, name)
+            if int(z) != z or z < 8:
+                raise ValueError(f'gear teeth {name} = {z}: a spur gear needs an integer >= 8 teeth '
+                                 '(below ~17 teeth it undercuts; 8 is the hard floor here)')
+
+    @property
+    def first_stage_ratio(self) -> float:
+        """Motor (input) speed / intermediate shaft speed."""
+        return self.z2 / self.z1
+
+    @property
+    def second_stage_ratio(self) -> float:
+        """Intermediate shaft speed / output shaft speed."""
+        return self.z4 / self.z3
+
+    def shaft_orders(self) -> dict:
+        """Speed of each shaft as a multiple of the intermediate (monitored) shaft speed."""
+        return {'input': self.first_stage_ratio, 'intermediate': 1.0, 'output': 1.0 / self.second_stage_ratio}
+
+    def mesh_orders(self) -> tuple:
+        """Gear-mesh frequencies of stage 1 and 2 as multiples of the intermediate shaft speed."""
+        return (float(self.z2), float(self.z3))
+
+
+def drivetrain_vibration(theta_rad, speed_rad_s, gearbox: Gearbox, shaft_1x_m_s2: Sequence[float],
+                         shaft_harmonics: int, mesh_m_s2: Sequence[float], mesh_harmonics: int,
+                         mesh_modulation: float, reference_speed_rad_s: float,
+                         phases_rad: np.ndarray) -> np.ndarray:
+    """Housing acceleration from shaft harmonics and gear meshes, per sample.
+
+    Parameters
+    ----------
+    theta_rad : (n,) ndarray
+        Unwrapped angle of the intermediate shaft at each sample [rad].
+    speed_rad_s : (n,) ndarray
+        Intermediate shaft speed at each sample [rad/s] (for the ``(w/w_ref)**2`` scaling).
+    gearbox : Gearbox
+        Teeth counts.
+    shaft_1x_m_s2 : 3 floats
+        Amplitude [m/s^2, peak] of the 1x line of the input, intermediate and output shafts
+        at the reference speed; harmonic ``h`` has amplitude ``1x / h``.
+    shaft_harmonics : int
+        Number of harmonics per shaft (>= 0).
+    mesh_m_s2 : 2 floats
+        Amplitude [m/s^2, peak] of the first mesh harmonic of stage 1 and 2 at the reference
+        speed; harmonic ``h`` has ``1/h`` of it.
+    mesh_harmonics : int
+        Number of mesh harmonics per stage (>= 0).
+    mesh_modulation : float
+        Depth of the amplitude modulation of each mesh by each of its two shafts (0..0.5).
+    reference_speed_rad_s : float
+        Intermediate shaft speed at which the amplitudes are given [rad/s].
+    phases_rad : ndarray
+        Fixed random phases, at least ``3 * shaft_harmonics + 2 * mesh_harmonics`` values.
+
+    Returns
+    -------
+    (n, 3) ndarray
+        Acceleration [m/s^2] along x (horizontal), y (vertical), z (axial).
+    """
+    theta = np.asarray(theta_rad, dtype=float)
+    scale = (np.asarray(speed_rad_s, dtype=float) / reference_speed_rad_s) ** 2
+    out = np.zeros((theta.size, 3))
+    orders = gearbox.shaft_orders()
+    k = 0
+    for s, name in enumerate(SHAFTS):
+        for h in range(1, shaft_harmonics + 1):
+            a = shaft_1x_m_s2[s] / h * scale
+            ph = h * orders[name] * theta + phases_rad[k]
+            k += 1
+            c, sn = np.cos(ph), np.sin(ph)
+            # A rotating excitation (unbalance-like): x and y in quadrature.
+            out[:, 0] += a * c
+            out[:, 1] += a * sn
+            out[:, 2] += SHAFT_AXIAL_SHARE * a * sn
+    shafts_of_mesh = (('input', 'intermediate'), ('intermediate', 'output'))
+    for st, mesh_order in enumerate(gearbox.mesh_orders()):
+        sa, sb = shafts_of_mesh[st]
+        am = 1.0 + mesh_modulation * (np.cos(orders[sa] * theta) + np.cos(orders[sb] * theta))
+        g = np.zeros(theta.size)
+        for h in range(1, mesh_harmonics + 1):
+            g += mesh_m_s2[st] / h * np.cos(h * mesh_order * theta + phases_rad[k])
+            k += 1
+        g *= am * scale
+        d = MESH_DIRECTIONS[st]
+        out += g[:, None] * np.asarray(d)[None, :]
+    return out
+
+
+def number_of_phases(shaft_harmonics: int, mesh_harmonics: int) -> int:
+    """How many fixed phases :func:`drivetrain_vibration` needs."""
+    return 3 * shaft_harmonics + 2 * mesh_harmonics
