@@ -209,9 +209,9 @@ def main(args=None) -> int:
             node.stop()
             error = error or node.error
             if not error:
-                node.get_logger().info(
-                    f'published {node.published} messages, max lateness '
-                    f'{node.max_lateness_s * 1e3:.1f} ms, {node.late_messages} late (>10 ms)')
+                print(f'player: published {node.published} messages, max lateness '
+                      f'{node.max_lateness_s * 1e3:.1f} ms, {node.late_messages} late (>10 ms)',
+                      file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
     if error:

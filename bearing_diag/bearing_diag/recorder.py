@@ -236,8 +236,8 @@ def main(args=None) -> int:
     finally:
         if node is not None:
             error = node.finish() or error
-            node.get_logger().info(f'bag {node.output}: {node._thread.written} of '
-                                   f'{node.received} received messages written')
+            print(f'recorder: bag {node.output}: {node._thread.written} of {node.received} '
+                  'received messages written', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
     if error:

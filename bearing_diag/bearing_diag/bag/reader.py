@@ -178,7 +178,7 @@ class BagReader:
                     reader = make_reader(fh, validate_crcs=True)
                     for schema, channel, msg in reader.iter_messages(
                             topics=list(topics) if topics is not None else None,
-                            start_time=start_ns, log_time_order=True):
+                            starting_at=start_ns, log_time_order=True):
                         yield BagMessage(channel.topic, schema.name, msg.log_time,
                                          msg.publish_time, msg.data)
             except McapError as exc:
