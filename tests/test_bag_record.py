@@ -1,0 +1,112 @@
+"""The recorder as a process records what a publisher process sends over DDS, byte for byte;
+after SIGKILL the repaired bag keeps every complete chunk."""
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigtest import ROOT, ros_env
+
+pytestmark = pytest.mark.integration
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from bag_talker import expected_block  # noqa: E402
+
+
+def _talker(tmp_path, n, rate, samples=5120):
+    log = open(tmp_path / 'talker.log', 'w')
+    return subprocess.Popen([sys.executable, str(HERE / 'bag_talker.py'), str(n), str(rate),
+                             str(samples), str(tmp_path / 'sent.sha256')],
+                            env=ros_env(), stdout=log, stderr=subprocess.STDOUT)
+
+
+def _rig_run(*args, timeout=60):
+    return subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), *args],
+                          env=ros_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
+    import hashlib
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+    from bearing_diag.bag.schema import type_hash
+    bag = tmp_path / 'rec'
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                     '-p', 'topics:=[accel/uniaxial]')
+    assert rec.wait_for_output('recording'), rec.output()
+    n = 150                                       # 3 s at 50 blocks/s of 40 kB = 2 MB/s
+    talker = _talker(tmp_path, n, 50.0)
+    assert talker.wait(timeout=60) == 0, (tmp_path / 'talker.log').read_text()
+    assert rec.stop(signal.SIGINT) == 0, rec.output()
+    assert f'{n} of {n} received messages written' in rec.output()
+    sent = (tmp_path / 'sent.sha256').read_text().split()
+    assert len(sent) == n
+    files = sorted(bag.glob('*.mcap'))
+    got = []
+    for f in files:
+        with open(f, 'rb') as fh:
+            r = make_reader(fh, validate_crcs=True)
+            for schema, ch, m in r.iter_messages():
+                assert ch.topic == '/accel/uniaxial'
+                assert schema.name == 'bearing_msgs/msg/AccelerometerBlock'
+                assert ch.metadata['topic_type_hash'] == \
+                    type_hash('bearing_msgs/msg/AccelerometerBlock')
+                assert 'reliability: reliable' in ch.metadata['offered_qos_profiles']
+                got.append(hashlib.sha256(m.data).hexdigest())
+    assert got == sent                            # every message, in order, byte-exact
+    with AnyReader([bag]) as r:
+        assert r.message_count == n
+        blocks = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages()]
+    assert [b.first_sample_index for b in blocks] == [k * 5120 for k in range(n)]
+    for k in (0, n // 2, n - 1):
+        ref = expected_block(k, 5120)
+        assert blocks[k].header.stamp.sec == ref.header.stamp.sec
+        assert blocks[k].header.stamp.nanosec == ref.header.stamp.nanosec
+        np.testing.assert_array_equal(np.frombuffer(blocks[k].data, np.float32),
+                                      np.frombuffer(ref.data, np.float32))
+
+
+def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
+    from bearing_diag.bag import BagError
+    from bearing_diag.bag.reader import BagReader
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / 'killed'
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                     '-p', 'flush_interval_s:=0.2', '-p', 'chunk_size_kb:=256')
+    assert rec.wait_for_output('recording'), rec.output()
+    talker = _talker(tmp_path, 100000, 50.0)
+    try:
+        assert rec.wait_for_output('subscribed to /accel/uniaxial', timeout=30), rec.output()
+        time.sleep(3.0)
+        rec.proc.send_signal(signal.SIGKILL)
+        rec.proc.wait(timeout=10)
+    finally:
+        talker.terminate()
+        talker.wait(timeout=10)
+    with pytest.raises(BagError, match='truncated'):
+        BagReader(bag)
+    res = _rig_run('bearing_diag', 'bag_repair', str(bag))
+    assert res.returncode == 0, res.stderr
+    assert 'repaired' in res.stdout
+    with AnyReader([bag]) as r:
+        idx = [r.deserialize(raw, c.msgtype).first_sample_index // 5120
+               for c, _, raw in r.messages() if c.topic == '/accel/uniaxial']
+    # 3 s at 50 blocks/s, chunks closed every 0.2 s: at most ~0.2 s (+ discovery) lost.
+    assert len(idx) >= 100, len(idx)
+    assert idx == list(range(idx[0], idx[0] + len(idx)))     # no gap: complete chunks only
+
+
+def test_unwritable_output_is_a_clear_error(tmp_path):
+    blocker = tmp_path / 'not_a_dir'
+    blocker.write_text('')
+    t0 = time.monotonic()
+    res = _rig_run('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={blocker}/bag',
+                   timeout=30)
+    assert res.returncode == 1
+    assert f'{blocker}/bag: cannot create the bag folder' in res.stderr
+    assert 'choose a writable output path' in res.stderr
+    assert time.monotonic() - t0 < 20          # exits, does not retry in a loop
