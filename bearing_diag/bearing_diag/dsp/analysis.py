@@ -352,3 +352,161 @@ class FaultTracker:
 
     def reset(self) -> None:
         self._p.reset()
+
+
+@dataclass
+class Detection:
+    """The state of one fault type on one channel after one window."""
+
+    channel: str
+    fault_type: str
+    detected: bool
+    consecutive_windows: int
+    evidence: FaultEvidence
+    band: Tuple[float, float]
+
+
+@dataclass
+class SpeedInfo:
+    """Shaft speed for one window: what the node knows about the reference shaft."""
+
+    shaft_hz: float                                           # mean over the window [Hz]; 0 unknown
+    angle_knots: Optional[Tuple[np.ndarray, np.ndarray]] = None   # (t_s, angle_rad) covering it
+    source: str = 'parameter'                                 # 'shaft_state', 'tachometer', 'parameter', 'estimate'
+
+
+class StreamDiagnoser:
+    """The per-stream pipeline of the diagnostic node: buffer -> windows -> analysis -> persistence.
+
+    Parameters
+    ----------
+    cfg : AnalysisConfig
+    fault_orders : dict
+        Fault type -> order (:meth:`bearing_diag.bearing.Bearing.fault_orders`).
+    hop_s : float
+        Time between analyses [s] (> 0).
+    kurtogram_every : int
+        The kurtogram band is recomputed every this many windows (>= 1) and reused in
+        between; it changes only with the machine's state, and it is the costliest step.
+    channels : sequence of str, optional
+        Channels to analyse (names); None = all.
+    """
+
+    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: float,
+                 kurtogram_every: int = 4, channels: Optional[Sequence[str]] = None):
+        cfg.validate()
+        if not (hop_s > 0 and math.isfinite(hop_s)):
+            raise ValueError(f'hop_s must be > 0 s (got {hop_s!r})')
+        if kurtogram_every < 1:
+            raise ValueError(f'kurtogram_every must be >= 1 (got {kurtogram_every})')
+        self.cfg, self.fault_orders, self.hop_s = cfg, dict(fault_orders), float(hop_s)
+        self.kurtogram_every = int(kurtogram_every)
+        self.want_channels = tuple(channels) if channels else None
+        self.buffer: Optional[StreamBuffer] = None
+        self.tracker = FaultTracker(cfg.detection.persistence)
+        self._band = None
+        self._count = 0
+        self.fs = None
+
+    def reset(self) -> None:
+        """Forget the buffered samples, the band and the persistence (after a gap)."""
+        if self.buffer is not None:
+            self.buffer.reset()
+        self.tracker.reset()
+        self._band = None
+        self._count = 0
+
+    def _select(self, channels: Sequence[str]) -> List[int]:
+        if self.want_channels is None:
+            return list(range(len(channels)))
+        idx = [i for i, c in enumerate(channels) if c in self.want_channels]
+        if not idx:
+            raise ValueError(f'none of the channels {list(self.want_channels)} is in the stream '
+                             f'(it has {list(channels)}); set the channels parameter to some of these')
+        return idx
+
+    def push(self, first_index: int, fs: float, channels: Sequence[str], data, stamp_s: float,
+             speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+        """Feed one block (see :meth:`StreamBuffer.push`); returns (events, analysed windows).
+
+        ``speed_for_window(t0_s, t1_s) -> SpeedInfo`` supplies the shaft speed (and angle,
+        if known) for a window; the fault search is skipped when its ``shaft_hz`` is 0.
+        """
+        if not (math.isfinite(fs) and fs > 0):
+            raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
+        if self.buffer is None or fs != self.fs:
+            n = window_samples(self.cfg.window_s, fs)
+            hop = max(1, int(round(self.hop_s * fs)))
+            self.buffer = StreamBuffer(n, hop)
+            self.fs = fs
+            self.reset()
+        sel = self._select(channels)
+        names = [channels[i] for i in sel]
+        data = np.asarray(data)
+        if len(sel) != data.shape[0]:
+            data = data[sel]
+        events, windows = self.buffer.push(first_index, fs, names, data, stamp_s)
+        if events:
+            self.tracker.reset()
+            self._band = None
+            self._count = 0
+        out = []
+        for x, _, t0 in windows:
+            if not np.all(np.isfinite(x)):
+                events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
+                self.tracker.reset()
+                continue
+            n = x.shape[-1]
+            sp = speed_for_window(t0, t0 + n / fs)
+            band = self._band if (self._count % self.kurtogram_every) else None
+            res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
+                                 sp.shaft_hz, sp.angle_knots, band)
+            self._band = (res.band[0], res.band[1], res.band_kurtosis)
+            self._count += 1
+            dets = []
+            for c, ev in enumerate(res.evidence):
+                state = self.tracker.update(names[c], ev)
+                for k, (d, cnt) in state.items():
+                    dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
+            out.append((res, dets))
+        return events, out
+
+
+def constant_speed(shaft_hz: float):
+    """A ``speed_for_window`` callback for a constant, known shaft frequency [Hz]."""
+    def _f(t0, t1):
+        return SpeedInfo(float(shaft_hz), None, 'parameter')
+    return _f
+
+
+def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: float,
+                       cfg: AnalysisConfig = AnalysisConfig(), hop_s: float = 0.25,
+                       block: int = 4096, channels: Sequence[str] = ('ch0',),
+                       kurtogram_every: int = 4) -> List[Tuple[WindowResult, List[Detection]]]:
+    """Run the node's pipeline over a whole recording at constant speed (offline use, tests).
+
+    Parameters
+    ----------
+    x : array_like, shape (C, N) or (N,)
+        Recording [m/s^2].
+    fs : float
+        Sample rate [Hz].
+    fault_orders : dict
+        Fault type -> order.
+    shaft_hz : float
+        Shaft frequency [Hz].
+
+    Returns
+    -------
+    list of (WindowResult, [Detection, ...]) in time order.
+    """
+    x = np.atleast_2d(np.asarray(x))
+    if len(channels) != x.shape[0]:
+        channels = tuple(f'ch{i}' for i in range(x.shape[0]))
+    d = StreamDiagnoser(cfg, fault_orders, hop_s, kurtogram_every)
+    out = []
+    speed = constant_speed(shaft_hz)
+    for i0 in range(0, x.shape[1], block):
+        _, o = d.push(i0, fs, channels, x[:, i0:i0 + block], i0 / fs, speed)
+        out.extend(o)
+    return out

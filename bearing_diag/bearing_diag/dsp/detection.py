@@ -5,15 +5,17 @@ A bearing fault of type T (BPFO, BPFI, BSF, FTF) at kinematic frequency ``f_T``
 series of lines at ``h * f_T * (1 - s)``, h = 1, 2, ..., where the slip ``s`` of real
 bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
 
-1. around each harmonic ``h f_T`` a window of ``+/- slip_tolerance * h f_T`` (at least
-   ``min_search_bins`` bins) is searched for the largest bin, refined below one bin
-   (:func:`~bearing_diag.dsp.spectrum.refine_peak`);
+1. the fundamental is searched in ``[f_T (1 - slip_tolerance), f_T (1 + slip_tolerance/3)]``
+   (slip only slows the elements; the small upper margin covers speed error), at least
+   ``+/- min_search_bins`` bins, and refined below one bin
+   (:func:`~bearing_diag.dsp.spectrum.refine_peak`); harmonic ``h`` is then searched at
+   ``h`` times the measured fundamental, +/- max(``min_search_bins`` bins, 0.3 %), since
+   the slip is common to the whole series. Narrow searches keep the false-alarm rate low:
+   the largest of K noise bins grows like ln K;
 2. the local noise floor is the median SES in ``+/- floor_halfwidth`` around the line,
    the line's own bins excluded; SNR = 10 log10(line / floor) (the SES is a power-like
    quantity, (m/s^2)^2, so 10 log10);
-3. a harmonic is *found* when its SNR >= ``snr_db`` and its frequency agrees with
-   ``h`` times the fundamental found (within the bin resolution plus 0.5 %), so that
-   random peaks in separate windows do not add up;
+3. a harmonic is *found* when its SNR >= ``snr_db`` and the fundamental was found;
 4. evidence holds in a window when the fundamental and at least ``min_harmonics``
    harmonics in total are found;
 5. :class:`Persistence` turns evidence into a detection after ``persistence``
@@ -177,24 +179,26 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
     f1 = None
     for h in range(1, cfg.harmonics + 1):
         fe = h * fault_hz
-        search = max(cfg.slip_tolerance * fe, cfg.min_search_bins * df)
-        fm, am = refine_peak(f, s, fe, search)
-        if not math.isfinite(fm) or fe + search > f[-1]:
+        if f1 is None:
+            # slip only slows the rolling elements: search [fe (1 - tol), fe (1 + tol / 3)]
+            centre = fe * (1.0 - cfg.slip_tolerance / 3.0)
+            search = max(2.0 / 3.0 * cfg.slip_tolerance * fe, cfg.min_search_bins * df)
+        else:
+            # the slip is common to all harmonics: h x the measured fundamental
+            centre = h * f1
+            search = max(cfg.min_search_bins * df, 0.003 * centre)
+        fm, am = refine_peak(f, s, centre, search)
+        if not math.isfinite(fm) or centre + search > f[-1]:
             ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
             continue
         k = int(round((fm - f[0]) / df))
-        excl = max(2, int(math.ceil(0.02 * fe / df)) if h > 1 else 2)
+        excl = max(2, int(math.ceil(0.01 * fe / df)))
         floor = local_floor(s, k, half_floor, excl)
         snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
         ln = HarmonicLine(h, fe, fm, am, floor, snr)
-        ln.found = snr >= cfg.snr_db
+        ln.found = bool(snr >= cfg.snr_db) and (h == 1 or f1 is not None)
         if ln.found and h == 1:
             f1 = fm
-        elif ln.found and f1 is not None:
-            # harmonic must sit at h x the measured fundamental (slip is common to all)
-            ln.found = abs(fm - h * f1) <= 1.5 * df + 0.005 * fe
-        elif ln.found and f1 is None:
-            ln.found = False          # no harmonic without its fundamental
         ev.lines.append(ln)
     ev.evidence = bool(ev.lines and ev.lines[0].found and ev.harmonics_found >= cfg.min_harmonics)
     return ev

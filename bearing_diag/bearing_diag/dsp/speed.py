@@ -85,13 +85,17 @@ def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
     best = score[i]
     far = np.abs(cand - cand[i]) > 0.05 * cand[i]
     margin = float(best / max(score[far].max(), 1e-12)) if far.any() else float('inf')
-    # refine on the strongest low harmonics
-    fs_est = []
-    w = []
-    for h in range(1, harmonics + 1):
-        fh, ah = refine_peak(f, a, h * cand[i] * df, 1.5 * df)
-        if math.isfinite(fh) and s[int(round(fh / df))] > 1.0:
-            fs_est.append(fh / h)
-            w.append(h * h)
-    shaft = float(np.average(fs_est, weights=w)) if fs_est else float(cand[i] * df)
+    # refine: fundamental first, then each clear harmonic at h x the running estimate
+    est = float(cand[i] * df)
+    f1, _ = refine_peak(f, a, est, 1.0 * df)
+    if math.isfinite(f1):
+        est = f1
+    num, den = est, 1.0            # h = 1 term of sum(h f_h), sum(h^2)
+    for h in range(2, harmonics + 1):
+        fh, _ = refine_peak(f, a, h * est, 1.0 * df)
+        if math.isfinite(fh) and s[int(round(fh / df))] > math.log(3.0):     # line >= 3 x floor
+            num += h * fh           # least squares through the origin: sum(h f_h) / sum(h^2)
+            den += h * h
+            est = num / den
+    shaft = est
     return SpeedEstimate(shaft, float(best), margin)

@@ -1,0 +1,108 @@
+"""bearing_diag.dsp.detection: harmonics, slip tolerance, noise floor, arbitration, persistence."""
+import numpy as np
+import pytest
+
+from bearing_diag.bearing import load_bearing
+from bearing_diag.dsp.detection import (DetectionConfig, Persistence, detect_faults,
+                                        search_fault_lines)
+
+DF = 0.25                                   # SES resolution [Hz] (4 s window)
+F = np.arange(0, 1000, DF)
+
+
+def floor(seed=0):
+    """An SES-like noise floor: Rayleigh magnitudes (|complex Gaussian|) around 1e-3 (m/s^2)^2."""
+    return np.random.default_rng(seed).rayleigh(1e-3, F.size)
+
+
+def add_line(s, f, amp):
+    k = int(round(f / DF))
+    s[k] += amp
+    return s
+
+
+SKF = load_bearing('SKF_6205_2RS')
+SHAFT = 29.95
+FH = SKF.fault_frequencies_hz(SHAFT)
+
+
+def test_outer_race_series_with_slip_is_found_as_bpfo_only():
+    s = floor()
+    slip = 0.012                               # 1.2 % below kinematic, typical
+    for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
+        add_line(s, h * FH['BPFO'] * (1 - slip), a)
+    ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert ev['BPFO'].evidence and ev['BPFO'].harmonics_found == 3
+    assert ev['BPFO'].measured_hz == pytest.approx(FH['BPFO'] * (1 - slip), abs=DF)
+    assert not any(ev[k].evidence for k in ('BPFI', 'BSF', 'FTF'))
+
+
+def test_line_beyond_the_slip_tolerance_is_not_a_fault_line():
+    s = floor(1)
+    for h in (1, 2, 3):
+        add_line(s, h * FH['BPFO'] * (1 - 0.06), 0.05)     # 6 % off: another component
+    ev = search_fault_lines(F, s, 'BPFO', FH['BPFO'], DetectionConfig(slip_tolerance=0.03))
+    assert not ev.evidence
+
+
+def test_harmonics_without_fundamental_do_not_make_evidence():
+    s = floor(2)
+    add_line(s, 2 * FH['BPFO'], 0.05)
+    add_line(s, 3 * FH['BPFO'], 0.05)
+    assert not search_fault_lines(F, s, 'BPFO', FH['BPFO']).evidence
+
+
+def test_weak_lines_under_the_snr_threshold_are_not_found():
+    # A line 3 dB over the median floor is not evidence at snr_db = 8.
+    s = floor(3)
+    med = np.median(s)
+    for h in (1, 2, 3):
+        add_line(s, h * FH['BPFO'], 2.0 * med - s[int(round(h * FH['BPFO'] / DF))])
+    ev = search_fault_lines(F, s, 'BPFO', FH['BPFO'])
+    assert ev.fundamental.snr_db == pytest.approx(3.0, abs=1.0)
+    assert not ev.evidence
+
+
+def test_inner_race_is_not_reported_as_outer_race():
+    # Inner-race SES: BPFI harmonics with +/- shaft sidebands. 2 x BPFI (324.4 Hz) lies 0.7 %
+    # from 3 x BPFO (322.1 Hz) and BPFI - 3 fr near BSF: arbitration must keep them with BPFI.
+    s = floor(4)
+    bpfi = FH['BPFI'] * 0.99
+    for h, a in ((1, 0.06), (2, 0.04), (3, 0.03)):
+        add_line(s, h * bpfi, a)
+        for k in (1, 2, 3):
+            add_line(s, h * bpfi - k * SHAFT, a / (1 + k))
+            add_line(s, h * bpfi + k * SHAFT, a / (1 + k))
+    ev = detect_faults(F, s, FH, DetectionConfig(min_harmonics=1), SHAFT)
+    assert ev['BPFI'].evidence
+    assert not ev['BPFO'].evidence
+    assert not ev['BSF'].evidence and not ev['FTF'].evidence
+
+
+def test_gaussian_noise_gives_no_evidence_in_300_windows():
+    # The null hypothesis, processed as the node does: SES of Gaussian noise (12 kHz,
+    # 16384 samples, pre-whitened full band). Measured 99th percentile of the fundamental's
+    # SNR: 5.4 dB < snr_db = 8 dB; zero windows with evidence for any of the 4 faults.
+    from bearing_diag.dsp.envelope import envelope_spectrum
+    fs, n = 12000.0, 16384
+    hits = 0
+    for i in range(300):
+        x = np.random.default_rng(1000 + i).normal(size=n)
+        f, s = envelope_spectrum(x, fs, 2 * fs / n, fs / 2.56)
+        hits += any(e.evidence for e in detect_faults(f, s, FH, DetectionConfig(), SHAFT).values())
+    assert hits == 0
+
+
+def test_persistence_counts_consecutive_windows_and_resets():
+    p = Persistence(3)
+    seq = [p.update('BPFO', e) for e in (True, True, False, True, True, True, True)]
+    assert seq == [(False, 1), (False, 2), (False, 0), (False, 1), (False, 2), (True, 3), (True, 4)]
+    p.reset()
+    assert p.update('BPFO', True) == (False, 1)
+
+
+def test_invalid_thresholds_name_the_parameter():
+    with pytest.raises(ValueError, match='min_harmonics'):
+        DetectionConfig(harmonics=2, min_harmonics=3).validate()
+    with pytest.raises(ValueError, match='slip_tolerance'):
+        DetectionConfig(slip_tolerance=0.5).validate()

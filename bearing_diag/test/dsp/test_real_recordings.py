@@ -1,0 +1,75 @@
+"""Detection on real recordings (../shared/data/real), through the node's own pipeline.
+
+Each record is streamed block by block through StreamDiagnoser at its stated constant
+speed with the default thresholds (1 s window, 0.25 s hop, persistence 3). Pass criteria:
+- a faulty record: the expected fault is *detected* (persistence met) in at least half of
+  the windows after the first detection could occur, and its line lies within
+  [-3 %, +1 %] of the kinematic frequency (slip makes real lines 1-2 % low; CWRU speeds
+  are nominal to ~0.5 %);
+- the other race fault is never detected in any window;
+- the healthy record: no fault of any type is detected in any window.
+"""
+import numpy as np
+import pytest
+
+from bearing_diag.bearing import load_bearing
+from bearing_diag.dsp.analysis import diagnose_recording
+
+from diag_realdata import cwru, mfpt
+
+SKF = load_bearing('SKF_6205_2RS').fault_orders()
+NICE = load_bearing('MFPT_NICE').fault_orders()
+
+
+def run(x, fs, shaft_hz, orders):
+    out = diagnose_recording(x, fs, orders, shaft_hz)
+    assert out, 'record shorter than one window'
+    det = {k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
+    lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1 for _, dets in out for d in dets
+                 if d.fault_type == k and d.detected] for k in orders}
+    return out, det, lines
+
+
+def assert_detected(det, lines, fault, other, persistence=3):
+    usable = det[fault][persistence - 1:]
+    assert sum(usable) >= 0.5 * len(usable), f'{fault} detected in {sum(usable)}/{len(usable)} windows'
+    assert not any(det[other]), f'{other} reported on a {fault} fault'
+    err = np.array(lines[fault])
+    assert np.all((err > -0.03) & (err < 0.01)), f'{fault} line off theory by {err.min():.3%}..{err.max():.3%}'
+
+
+def test_cwru_outer_race_0hp_is_bpfo():
+    x, fs, shaft = cwru('12k_Drive_End_OR007@6_0_130')
+    _, det, lines = run(x, fs, shaft, SKF)
+    assert_detected(det, lines, 'BPFO', 'BPFI')
+
+
+def test_cwru_outer_race_1hp_is_bpfo():
+    x, fs, shaft = cwru('12k_Drive_End_OR007@6_1_131')
+    _, det, lines = run(x, fs, shaft, SKF)
+    assert_detected(det, lines, 'BPFO', 'BPFI')
+
+
+def test_mfpt_outer_race_is_bpfo():
+    x, fs, shaft = mfpt('OuterRaceFault_vload_1')
+    _, det, lines = run(x, fs, shaft, NICE)
+    assert_detected(det, lines, 'BPFO', 'BPFI')
+
+
+def test_cwru_inner_race_is_bpfi_not_bpfo():
+    x, fs, shaft = cwru('12k_Drive_End_IR007_0_105')
+    _, det, lines = run(x, fs, shaft, SKF)
+    assert_detected(det, lines, 'BPFI', 'BPFO')
+
+
+def test_mfpt_inner_race_is_bpfi_not_bpfo():
+    x, fs, shaft = mfpt('InnerRaceFault_vload_1')
+    _, det, lines = run(x, fs, shaft, NICE)
+    assert_detected(det, lines, 'BPFI', 'BPFO')
+
+
+def test_cwru_normal_48k_raises_no_alarm():
+    x, fs, shaft = cwru('normal_0_97')
+    out, det, _ = run(x, fs, shaft, SKF)
+    assert len(out) >= 10
+    assert not any(any(v) for v in det.values()), {k: sum(v) for k, v in det.items()}
