@@ -1,0 +1,122 @@
+"""bearing_diag.dsp.analysis: stream bookkeeping and the window pipeline on closed-form signals."""
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import iirpeak, lfilter
+
+from bearing_diag.bearing import load_bearing
+from bearing_diag.dsp.analysis import (AnalysisConfig, SpeedInfo, StreamBuffer, StreamDiagnoser,
+                                       analyze_window, constant_speed, window_samples)
+from bearing_diag.dsp.order import angle_from_pulses
+
+ER16K = load_bearing('ER16K').fault_orders()
+
+
+def test_windows_follow_the_hop_and_carry_the_time_of_their_first_sample():
+    sb = StreamBuffer(4096, 1024)
+    fs, t_start = 1000.0, 12.5
+    starts, t0s = [], []
+    for i in range(0, 10000, 700):
+        ev, wins = sb.push(i, fs, ['a', 'b'], np.vstack([np.arange(i, i + 700)] * 2), t_start + i / fs)
+        assert not ev
+        for x, idx, t0 in wins:
+            np.testing.assert_array_equal(x[0], np.arange(idx, idx + 4096))   # exact samples, in order
+            starts.append(idx)
+            t0s.append(t0)
+    assert starts == list(range(0, 10500 - 4096 + 1, 1024))          # 0, 1024, ..., 6144
+    np.testing.assert_allclose(t0s, [t_start + s / fs for s in starts], atol=1e-12)
+
+
+def test_gap_and_repeat_are_reported_and_reset_the_window():
+    sb = StreamBuffer(1024, 512)
+    blk = np.zeros((1, 256))
+    for i in range(0, 2048, 256):
+        sb.push(i, 100.0, ['a'], blk, i / 100.0)
+    ev, wins = sb.push(2048 + 100, 100.0, ['a'], blk, 21.48)           # 100 samples lost
+    assert [e.kind for e in ev] == ['gap'] and '100 samples missing' in ev[0].message
+    assert wins == []                                                  # never stitched
+    got = []
+    for i in range(2148 + 256, 2148 + 4 * 256, 256):
+        got += sb.push(i, 100.0, ['a'], blk, i / 100.0)[1]
+    assert [w[1] for w in got] == [2148]                               # restarts at the new index
+    ev, _ = sb.push(2148, 100.0, ['a'], blk, 21.48)                    # repeated block
+    assert [e.kind for e in ev] == ['overlap']
+    ev, _ = sb.push(10 ** 6, 200.0, ['a'], blk, 0.0)                   # rate change
+    assert 'format' in [e.kind for e in ev]
+
+
+def impacts_at_order(fs, t, theta, order, fr=3000.0, q=8.0, seed=0):
+    """Impacts each time the shaft angle crosses a multiple of 2 pi / order, ringing at fr."""
+    k = np.floor(theta * order / (2 * np.pi))
+    x = np.zeros(t.size)
+    x[1:][np.diff(k) > 0] = 1.0
+    y = lfilter(*iirpeak(fr, q, fs=fs), x)
+    return y / y.std() + np.random.default_rng(seed).normal(0, 0.5, t.size)
+
+
+def test_outer_race_order_on_a_speed_ramp_is_found_within_half_a_percent():
+    # 240 -> 400 rpm over the window (the seed's ramp), tachometer once per rev.
+    fs = 12800.0
+    n = window_samples(10.0, fs)                       # 131072 samples = 10.24 s
+    t = np.arange(n) / fs
+    f0, f1 = 4.0, 400 / 60
+    a = (f1 - f0) / (n / fs)
+    theta = 2 * np.pi * (f0 * t + 0.5 * a * t * t)
+    x = impacts_at_order(fs, t, theta, ER16K['BPFO'])
+    k = np.arange(1, int(theta[-1] / (2 * np.pi)) + 2)
+    pulses = (-f0 + np.sqrt(f0 * f0 + 2 * a * k)) / a
+    knots = angle_from_pulses(pulses, 1, 1)
+    knots = (np.r_[0.0, knots[0]], np.r_[0.0, knots[1]])
+    res = analyze_window(x[None], fs, 0.0, AnalysisConfig(band_mode='fixed', band_low_hz=2000.0,
+                         band_high_hz=4000.0), ER16K, angle_knots=knots)
+    assert res.domain == 'order'
+    assert res.shaft_hz == pytest.approx((f0 + f1) / 2, rel=1e-3)
+    ev = res.evidence[0]
+    assert ev['BPFO'].evidence and not ev['BPFI'].evidence
+    bpoo = ev['BPFO'].measured_hz / res.shaft_hz
+    assert bpoo == pytest.approx(ER16K['BPFO'], rel=0.005)
+    # Without order tracking (constant mean speed assumed) the ramp smears the line away.
+    res_hz = analyze_window(x[None], fs, 0.0, AnalysisConfig(band_mode='fixed', band_low_hz=2000.0,
+                            band_high_hz=4000.0), ER16K, shaft_hz=res.shaft_hz)
+    assert not res_hz.evidence[0]['BPFO'].evidence
+    # order track of BPFO present and far above the 1x track of this pure-impact signal
+    assert res.order_tracks['BPFO'][0] == pytest.approx(ER16K['BPFO'])
+
+
+def test_diagnoser_reports_bpfo_after_persistence_and_resets_on_gap():
+    fs = 25600.0
+    shaft = 10.0                                       # 600 rpm
+    T = 6.0
+    t = np.arange(int(T * fs)) / fs
+    x = impacts_at_order(fs, t, 2 * np.pi * shaft * t, ER16K['BPFO'], fr=5000.0)
+    d = StreamDiagnoser(AnalysisConfig(), ER16K, hop_s=0.25)
+    states, events = [], []
+    blk = 2560
+    for i in range(0, t.size, blk):
+        j = i + (blk if i >= 3 * fs else 0)            # a 0.1 s gap at 3 s
+        if j + blk > t.size:
+            break
+        ev, out = d.push(j, fs, ['x'], x[None, j:j + blk], j / fs, constant_speed(shaft))
+        events += ev
+        for res, dets in out:
+            states.append({dd.fault_type: (dd.detected, dd.consecutive_windows) for dd in dets})
+    assert [e.kind for e in events] == ['gap']
+    counts = [s['BPFO'][1] for s in states]
+    assert counts[:3] == [1, 2, 3] and states[2]['BPFO'][0]           # persistence 3
+    assert not any(s['BPFI'][0] for s in states)
+    # after the gap the count starts again from 1
+    assert 1 in counts[3:] and counts[counts.index(1, 3):][:3] == [1, 2, 3]
+
+
+def test_unknown_channel_selection_names_the_channels():
+    d = StreamDiagnoser(AnalysisConfig(), ER16K, hop_s=0.5, channels=['drive_end'])
+    with pytest.raises(ValueError, match=r"\['x', 'y'\]"):
+        d.push(0, 1000.0, ['x', 'y'], np.zeros((2, 100)), 0.0, constant_speed(10.0))
+
+
+def test_invalid_config_is_rejected():
+    with pytest.raises(ValueError, match='band_mode'):
+        AnalysisConfig(band_mode='magic').validate()
+    with pytest.raises(ValueError, match='band_low_hz'):
+        AnalysisConfig(band_mode='fixed', band_low_hz=5.0, band_high_hz=1.0).validate()
