@@ -19,6 +19,8 @@ Parameters:
   clock           bool      publish /clock (rosgraph_msgs/Clock) with the bag time
   clock_hz        double    /clock rate [Hz of wall time] (1..1000, default 100)
   delay_s         double    wait before the first message [s], e.g. for discovery
+  wait_for_subscribers int  before playing, wait until every played topic has at least
+                            this many matched subscriptions (default 0 = do not wait)
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ import time
 from typing import Dict, List, Optional
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -92,6 +95,9 @@ class Player(Node):
         self.declare_parameter('delay_s', 0.0, d(
             description='wait before the first message [s]',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)]))
+        self.declare_parameter('wait_for_subscribers', 0, d(
+            description='wait until every played topic has this many matched subscriptions',
+            integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
         p = self.get_parameter
         path = p('bag').value
         if not path:
@@ -110,10 +116,14 @@ class Player(Node):
         self.start_offset_ns = int(p('start_offset_s').value * 1e9)
         self.clock_period_s = 1.0 / p('clock_hz').value
         self.delay_s = p('delay_s').value
+        self.wait_for_subscribers = p('wait_for_subscribers').value
         self._pubs: Dict[str, object] = {}
         for name in (self.topics or sorted(self.reader.topics)):
             info = self.reader.topics[name]
-            cls = import_message_type(info.type)
+            try:
+                cls = import_message_type(info.type)
+            except BagError as exc:
+                raise BagError(f'{path}: topic {name}: {exc}') from None
             self._pubs[name] = self.create_publisher(cls, name,
                                                      qos_from_profiles(info.offered_qos_profiles))
         self._clock_pub = self.create_publisher(Clock, '/clock', 10) if p('clock').value else None
@@ -153,6 +163,11 @@ class Player(Node):
 
     def _run(self) -> None:
         try:
+            while self.wait_for_subscribers and any(
+                    pub.get_subscription_count() < self.wait_for_subscribers
+                    for pub in self._pubs.values()):
+                if self._stop.wait(0.05):
+                    return
             if self.delay_s and self._stop.wait(self.delay_s):
                 return
             bag0 = self.reader.start_ns + self.start_offset_ns

@@ -1,0 +1,130 @@
+"""The player as a process: a foreign (rosbags-written) bag and a converted CWRU bag replay
+over DDS with their timing, /clock, topic selection and offset; broken files are refused."""
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigtest import ROOT, Collector, ros_env, spin_until
+
+pytestmark = pytest.mark.integration
+CWRU_OR = ROOT.parent / 'shared' / 'data' / 'real' / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
+
+
+def _qos():
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _rosbags_bag(path: Path, n: int = 40):
+    """A bag written by rosbags (an independent producer), CDR by rosbags' serializer."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from bearing_diag.bag.schema import SEPARATOR, msg_definition
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts.register(get_types_from_msg(msg_definition('bearing_msgs/msg/AccelerometerBlock')
+                                   .split(SEPARATOR)[0], 'bearing_msgs/msg/AccelerometerBlock'))
+    Block = ts.types['bearing_msgs/msg/AccelerometerBlock']
+    Header = ts.types['std_msgs/msg/Header']
+    Time = ts.types['builtin_interfaces/msg/Time']
+    samples = []
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conn = w.add_connection('/accel/uniaxial', 'bearing_msgs/msg/AccelerometerBlock',
+                                typestore=ts)
+        for k in range(n):
+            t_ns = 5_000_000_000 + k * 25_000_000          # 40 blocks/s from t = 5 s
+            data = np.random.default_rng(k).normal(size=2 * 256).astype(np.float32)
+            samples.append(data)
+            msg = Block(Header(Time(t_ns // 10**9, t_ns % 10**9), 'housing'), 'uniaxial',
+                        10240.0, k * 256, 256, ['a', 'b'], ['+x', '+y'], data)
+            w.write(conn, t_ns, ts.serialize_cdr(msg, Block.__msgtype__))
+    return samples
+
+
+def test_foreign_rosbags_bag_replays_with_timing_and_clock(rclpy_node, start_node, tmp_path):
+    from bearing_msgs.msg import AccelerometerBlock
+    from rosgraph_msgs.msg import Clock
+    bag = tmp_path / 'foreign'
+    samples = _rosbags_bag(bag)
+    blocks, clocks = Collector(), Collector()
+    rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
+    rclpy_node.create_subscription(Clock, '/clock', clocks, 100)
+    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
+                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 40, timeout=30), player.output()
+    spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
+    assert player.proc.returncode == 0, player.output()
+    got = blocks.msgs()
+    assert [m.first_sample_index for m in got] == [k * 256 for k in range(40)]
+    for m, ref in zip(got, samples):
+        np.testing.assert_array_equal(np.frombuffer(m.data, np.float32), ref)
+    # Original timing: 39 intervals of 25 ms of bag time at rate 2 = 0.4875 s of wall time.
+    t = [ts for ts, _ in blocks.items]
+    assert t[-1] - t[0] == pytest.approx(0.4875, abs=0.15)
+    c = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clocks.msgs()]
+    assert len(c) >= 10 and all(b >= a for a, b in zip(c, c[1:]))
+    assert 5.0 <= c[0] and c[-1] <= 5.0 + 39 * 0.025 + 0.02
+
+
+def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_path):
+    from bearing_msgs.msg import AccelerometerBlock, ShaftState
+    bag = tmp_path / 'cwru'
+    conv = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+                           'bag_convert', str(CWRU_OR), '-o', str(bag)], env=ros_env(),
+                          capture_output=True, text=True, timeout=60)
+    assert conv.returncode == 0, conv.stderr
+    blocks, shafts = Collector(), Collector()
+    rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
+    rclpy_node.create_subscription(ShaftState, '/shaft_state', shafts, _qos())
+    player = start_node('bearing_diag', 'player', '--ros-args', '-p', f'bag:={bag}',
+                        '-p', 'rate:=5.0', '-p', 'topics:=[accel/uniaxial]',
+                        '-p', 'start_offset_s:=7.0', '-p', 'wait_for_subscribers:=1',
+                        '-p', 'delay_s:=0.5')
+    # Blocks from 7.0 s to the end (10.17 s): indices 84000 .. 121200 step 1200 = 32 blocks.
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 32, timeout=30), (len(blocks), player.output())
+    spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
+    assert player.proc.returncode == 0, player.output()
+    got = blocks.msgs()
+    assert [m.first_sample_index for m in got] == list(range(84000, 121991, 1200))
+    assert len(shafts) == 0                             # not selected
+    t = [ts for ts, _ in blocks.items]
+    assert t[-1] - t[0] == pytest.approx((121200 - 84000) / 12000 / 5.0, abs=0.15)
+
+
+def _player_error(path):
+    res = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+                          'player', str(path)], env=ros_env(), capture_output=True, text=True,
+                         timeout=60)
+    return res.returncode, res.stderr
+
+
+def test_broken_files_are_refused_with_a_clear_error(tmp_path):
+    from mcap.writer import Writer
+    from bearing_diag.bag.writer import BagWriter
+    w = BagWriter(tmp_path / 'ok', chunk_size=4096)
+    w.add_topic('/shaft_state', 'bearing_msgs/msg/ShaftState')
+    for i in range(300):
+        w.write('/shaft_state', bytes(64), i * 10**7)
+    w.close()
+    data = (tmp_path / 'ok' / 'ok_0.mcap').read_bytes()
+    (tmp_path / 'truncated.mcap').write_bytes(data[:len(data) * 2 // 3])
+    (tmp_path / 'text.mcap').write_text('hello')
+    with open(tmp_path / 'protobuf.mcap', 'wb') as f:
+        mw = Writer(f)
+        mw.start(profile='protobuf', library='x')
+        mw.finish()
+    u = BagWriter(tmp_path / 'unknown')
+    u.add_topic('/thing', 'no_such_pkg/msg/Thing', definition='int32 x\n',
+                type_description_hash='')
+    u.write('/thing', bytes(8), 0)
+    u.close()
+    cases = {'truncated.mcap': 'truncated', 'text.mcap': 'not an MCAP file',
+             'protobuf.mcap': "MCAP profile is 'protobuf', not 'ros2'",
+             'unknown': 'no_such_pkg/msg/Thing is not installed'}
+    for name, problem in cases.items():
+        rc, err = _player_error(tmp_path / name)
+        assert rc == 1, (name, err)
+        assert str(tmp_path / name) in err and problem in err, (name, err)
