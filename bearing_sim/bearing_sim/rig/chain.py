@@ -76,16 +76,16 @@ class RigConfig:
     block_duration_s: float = 0.1
     streams: Tuple[StreamSpec, ...] = field(default_factory=default_streams)
     gearbox: Gearbox = field(default_factory=Gearbox)
-    shaft_1x_m_s2: Tuple[float, float, float] = (0.05, 0.08, 0.04)
+    shaft_1x_m_s2: Tuple[float, float, float] = (0.2, 0.3, 0.15)
     shaft_harmonics: int = 3
-    mesh_m_s2: Tuple[float, float] = (0.5, 0.3)
+    mesh_m_s2: Tuple[float, float] = (2.0, 1.2)
     mesh_harmonics: int = 3
     mesh_modulation: float = 0.2
     reference_speed_rad_s: float = 600.0 * 2 * math.pi / 60.0
-    housing_modes_hz: Tuple[float, ...] = (3200.0, 7400.0)
-    housing_damping: Tuple[float, ...] = (0.04, 0.03)
-    housing_participation: Tuple[float, ...] = (0.6, 0.3)
-    structural_noise_m_s2: float = 0.05
+    housing_modes_hz: Tuple[float, ...] = (5600.0, 9300.0)
+    housing_damping: Tuple[float, ...] = (0.03, 0.02)
+    housing_participation: Tuple[float, ...] = (0.25, 0.1)
+    structural_noise_m_s2: float = 0.3
     sensor_noise: bool = True
     seed: int = 0
 

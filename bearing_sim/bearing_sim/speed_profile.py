@@ -1,0 +1,263 @@
+"""speed_profile node: the rig's drive-motor controller.
+
+Publishes the state of the monitored (intermediate) shaft on ``shaft_state``
+(bearing_msgs/ShaftState: speed, acceleration, unwrapped angle, motor speed) on a steady
+grid of ``publish_rate_hz``, and once-per-revolution pulse times on ``tachometer``
+(bearing_msgs/Tachometer, each message carrying the pulses since the previous one), all
+stamped with the node's clock. The motor follows a profile (constant, ramp, steps, a
+YAML/CSV sequence or a seed preset, see :mod:`bearing_sim.rig.profiles`); the first gear
+stage (``first_stage_ratio``, 5/2 in the seed) maps it to the shaft.
+
+With ``use_sim_time:=true`` it follows ``/clock``: the profile starts at the first clock
+message, and on every clock message it publishes every grid state due up to that time,
+plus one state at exactly the clock time when that falls between grid points, so a
+node that owns the clock (the simulation in fast mode) always gets a state covering
+the time it advanced to.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
+from rclpy.executors import ExternalShutdownException
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from bearing_msgs.msg import ShaftState, Tachometer
+from bearing_sim.rig.profiles import (ProfileError, SpeedProfile, constant_profile, load_preset,
+                                      load_profile_file, preset_names, rad_s_to_rpm, ramp_profile,
+                                      steps_profile)
+
+PROFILES = ('constant', 'ramp', 'steps', 'file')
+
+
+class ParameterError(ValueError):
+    """A node parameter is invalid; the message names it and says how to fix it."""
+
+
+def declare(node: Node, name: str, default, description: str, lo=None, hi=None, read_only=True,
+            choices=None):
+    """Declare a parameter with a description and (for numbers) a range; return its value.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, the value given and what is allowed.
+    """
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    rng = ''
+    if lo is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        rng = f' (allowed: {lo} .. {hi})'
+    if choices:
+        d.additional_constraints = 'one of: ' + ', '.join(choices)
+    try:
+        value = node.declare_parameter(name, default, d).value
+    except InvalidParameterValueException:
+        given = _override(node, name)
+        raise ParameterError(f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
+    except InvalidParameterTypeException as exc:
+        raise ParameterError(f'parameter {name!r} has the wrong type ({exc}); expected '
+                             f'{type(default).__name__} like {default!r}: {description}') from None
+    except ParameterUninitializedException:
+        raise ParameterError(f'parameter {name!r} has no value; give one like {default!r}') from None
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
+    if isinstance(value, (list, tuple)) and any(isinstance(v, float) and not math.isfinite(v) for v in value):
+        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite number')
+    if choices and value not in choices:
+        raise ParameterError(f'parameter {name!r} = {value!r} is not one of {", ".join(choices)}')
+    return value
+
+
+def _override(node: Node, name: str):
+    p = node._parameter_overrides.get(name)   # what the user gave (command line / params file)
+    return p.value if p is not None else None
+
+
+def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
+    """The motor profile selected by the parameters (``preset`` wins when set)."""
+    if preset:
+        return load_preset(preset)
+    if kind == 'constant':
+        return constant_profile(p['motor_speed_rpm'])
+    if kind == 'ramp':
+        return ramp_profile(p['ramp_start_rpm'], p['ramp_end_rpm'], p['ramp_duration_s'], p['ramp_delay_s'])
+    if kind == 'steps':
+        return steps_profile(p['steps_rpm'], p['step_duration_s'], p['step_transition_s'])
+    if not p['profile_file']:
+        raise ProfileError("profile 'file' needs profile_file:=<path to .yaml or .csv>")
+    return load_profile_file(p['profile_file'])
+
+
+class SpeedProfileNode(Node):
+    """Publishes shaft_state and tachometer of the monitored shaft from a motor speed profile."""
+
+    def __init__(self):
+        super().__init__('speed_profile')
+        kind = declare(self, 'profile', 'constant', 'motor profile: constant, ramp, steps or file',
+                       choices=PROFILES)
+        preset = declare(self, 'preset', '', 'name of a bundled profile (overrides profile): '
+                         + ', '.join(preset_names()))
+        if preset and preset not in preset_names():
+            raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
+                                 f'{", ".join(preset_names())}')
+        rpm_max = 6000.0
+        p = {
+            'motor_speed_rpm': declare(self, 'motor_speed_rpm', 1500.0,
+                                       'constant profile: drive motor speed [rpm]', 0.0, rpm_max),
+            'ramp_start_rpm': declare(self, 'ramp_start_rpm', 600.0, 'ramp: start motor speed [rpm]',
+                                      0.0, rpm_max),
+            'ramp_end_rpm': declare(self, 'ramp_end_rpm', 1000.0, 'ramp: end motor speed [rpm]', 0.0, rpm_max),
+            'ramp_duration_s': declare(self, 'ramp_duration_s', 9.6, 'ramp: duration [s]', 1e-3, 1e6),
+            'ramp_delay_s': declare(self, 'ramp_delay_s', 0.0, 'ramp: hold at the start speed first [s]',
+                                    0.0, 1e6),
+            'steps_rpm': declare(self, 'steps_rpm', [250.0, 500.0, 1000.0, 1500.0],
+                                 'steps: motor speeds [rpm], each held step_duration_s'),
+            'step_duration_s': declare(self, 'step_duration_s', 10.0, 'steps: time per step [s]', 1e-3, 1e6),
+            'step_transition_s': declare(self, 'step_transition_s', 1.0,
+                                         'steps: linear speed change at the start of each step [s]', 1e-3, 1e5),
+            'profile_file': declare(self, 'profile_file', '',
+                                    'file profile: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)'),
+        }
+        if any((not math.isfinite(v)) or v < 0 or v > rpm_max for v in p['steps_rpm']):
+            raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must be '
+                                 f'between 0 and {rpm_max} rpm')
+        self.first_stage_ratio = declare(self, 'first_stage_ratio', 2.5,
+                                         'motor speed / monitored shaft speed (seed: 5/2)', 0.1, 100.0)
+        self.rate_hz = declare(self, 'publish_rate_hz', 200.0, 'shaft_state rate [Hz]', 1.0, 5000.0)
+        self.tach_rate_hz = declare(self, 'tachometer_rate_hz', 20.0,
+                                    'tachometer message rate [Hz] (pulses are exact times)', 0.1, 5000.0)
+        self.ppr = declare(self, 'pulses_per_revolution', 1, 'tachometer pulses per shaft revolution', 1, 4096)
+        self.shaft_id = declare(self, 'shaft_id', 'intermediate', 'shaft_id written in the messages')
+        try:
+            motor = build_profile(kind, preset, p)
+        except ProfileError as exc:
+            raise ParameterError(f'speed profile: {exc}') from None
+        self.motor = motor
+        self.shaft = motor.scaled(1.0 / self.first_stage_ratio)
+        self.pub_state = self.create_publisher(ShaftState, 'shaft_state', QoSProfile(depth=100))
+        self.pub_tach = self.create_publisher(Tachometer, 'tachometer', QoSProfile(depth=100))
+        self.origin_ns = None       # node-clock time of profile time 0
+        self.k_next = 0             # next grid state to publish
+        self.last_state_ns = None   # stamp of the last state published (grid or clock-aligned)
+        self.tach_from_ns = None    # start of the interval the next tachometer message covers
+        self.tach_period_ns = int(round(1e9 / self.tach_rate_hz))
+        self.period_ns = 1e9 / self.rate_hz
+        self.sim_time = self.get_parameter('use_sim_time').value
+        if self.sim_time:
+            # Own subscription: each clock message drives publishing (and a clock of 0 counts).
+            self.create_subscription(Clock, '/clock', self._on_clock,
+                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        else:
+            self.origin_ns = self.get_clock().now().nanoseconds
+            self.create_timer(1.0 / self.rate_hz, self._on_timer)
+        w0 = float(self.shaft.speed(0.0))
+        self.get_logger().info(
+            f'profile: {motor.description}; shaft speed at start {rad_s_to_rpm(w0):.1f} rpm '
+            f'({w0:.3f} rad/s), motor/shaft ratio {self.first_stage_ratio:g}; shaft_state at '
+            f'{self.rate_hz:g} Hz, tachometer {self.ppr} pulse(s)/rev at {self.tach_rate_hz:g} Hz'
+            + ('; following /clock' if self.sim_time else ''))
+
+    # -- publishing ---------------------------------------------------------------------
+    def _state(self, stamp_ns: int) -> ShaftState:
+        tau = (stamp_ns - self.origin_ns) * 1e-9
+        m = ShaftState()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        m.header.frame_id = self.shaft_id
+        m.shaft_id = self.shaft_id
+        m.speed_rad_s = float(self.shaft.speed(tau))
+        m.acceleration_rad_s2 = float(self.shaft.acceleration(tau))
+        m.angle_rad = float(self.shaft.angle(tau))
+        m.motor_speed_rad_s = float(self.motor.speed(tau))
+        m.ratio_to_motor = 1.0 / self.first_stage_ratio
+        return m
+
+    def _tach(self, to_ns: int) -> None:
+        """Publish the pulses in (tach_from, to] (pulse 0 at the origin goes in the first message)."""
+        a = (self.tach_from_ns - self.origin_ns) * 1e-9 if self.tach_from_ns is not None else -1.0
+        b = (to_ns - self.origin_ns) * 1e-9
+        first, times = self.shaft.pulse_times(a, b, self.ppr)
+        ref_ns = self.tach_from_ns if self.tach_from_ns is not None else self.origin_ns
+        m = Tachometer()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ref_ns), 1_000_000_000)
+        m.header.frame_id = self.shaft_id
+        m.shaft_id = self.shaft_id
+        m.pulses_per_revolution = int(self.ppr)
+        m.first_pulse_index = int(first)
+        ref = (ref_ns - self.origin_ns) * 1e-9
+        m.pulse_offsets_s = [max(float(t - ref), 0.0) for t in times]
+        self.pub_tach.publish(m)
+        self.tach_from_ns = to_ns
+
+    def publish_due(self, now_ns: int, clock_aligned: bool) -> int:
+        """Publish every grid state with stamp <= ``now_ns`` (and, if ``clock_aligned``, one at
+        ``now_ns`` itself when it lies between grid points). Returns how many were published."""
+        n = 0
+        while True:
+            t_ns = self.origin_ns + int(round(self.k_next * self.period_ns))
+            if t_ns > now_ns:
+                break
+            if self.last_state_ns is None or t_ns > self.last_state_ns:
+                self.pub_state.publish(self._state(t_ns))
+                self.last_state_ns = t_ns
+                n += 1
+            if self.tach_from_ns is None or t_ns - self.tach_from_ns >= self.tach_period_ns:
+                self._tach(t_ns)
+            self.k_next += 1
+        if clock_aligned and (self.last_state_ns is None or now_ns > self.last_state_ns):
+            self.pub_state.publish(self._state(now_ns))
+            self.last_state_ns = now_ns
+            n += 1
+        return n
+
+    def _on_timer(self) -> None:
+        self.publish_due(self.get_clock().now().nanoseconds, clock_aligned=False)
+
+    def _on_clock(self, msg: Clock) -> None:
+        now_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if self.origin_ns is None:
+            self.origin_ns = now_ns
+            self.get_logger().info(f'first /clock at {now_ns * 1e-9:.3f} s: profile time 0')
+        if self.last_state_ns is not None and now_ns < self.last_state_ns:
+            self.get_logger().warning('/clock went backwards; ignoring it until it passes '
+                                      f'{self.last_state_ns * 1e-9:.3f} s', throttle_duration_sec=5.0)
+            return
+        self.publish_due(now_ns, clock_aligned=True)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = SpeedProfileNode()
+    except ParameterError as exc:
+        rclpy.logging.get_logger('speed_profile').fatal(str(exc))
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RCLError:
+        if rclpy.ok():          # a real failure, not a publish cut short by Ctrl-C/SIGTERM
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
