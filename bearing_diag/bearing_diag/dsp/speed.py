@@ -99,3 +99,70 @@ def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
             est = num / den
     shaft = est
     return SpeedEstimate(shaft, float(best), margin)
+
+
+class AngleHistory:
+    """Shaft-angle knots from an encoder (ShaftState) or a tachometer, for order tracking.
+
+    Keeps ``(t [s], unwrapped angle [rad])`` knots of the last ``keep_s`` seconds and
+    answers, for an analysis window ``[t0, t1]``, the knots that cover it. A window may
+    extend past the newest knot by ``max_extrapolation_s`` (the speed message of the
+    window's end may arrive after the accelerometer block); beyond that the speed is
+    stale and the window gets no speed.
+    """
+
+    def __init__(self, keep_s: float = 120.0, max_extrapolation_s: float = 0.5):
+        self.keep_s = float(keep_s)
+        self.max_extrapolation_s = float(max_extrapolation_s)
+        self._t: list = []
+        self._a: list = []
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    @property
+    def latest_t(self) -> float:
+        return self._t[-1] if self._t else float('-inf')
+
+    def add(self, t_s: float, angle_rad: float) -> bool:
+        """Add one knot; knots must come in time order with non-decreasing angle.
+
+        Returns False (knot ignored) for an out-of-order or backwards knot.
+        """
+        if not (math.isfinite(t_s) and math.isfinite(angle_rad)):
+            return False
+        if self._t and (t_s <= self._t[-1] or angle_rad < self._a[-1]):
+            if t_s < self._t[-1] - 1.0 or angle_rad < self._a[-1] - 1e-9:
+                self.clear()          # time jumped back (bag looped, rig restarted): start over
+            else:
+                return False
+        self._t.append(float(t_s))
+        self._a.append(float(angle_rad))
+        cut = 0
+        while cut < len(self._t) and self._t[cut] < self._t[-1] - self.keep_s:
+            cut += 1
+        if cut:
+            del self._t[:cut]
+            del self._a[:cut]
+        return True
+
+    def add_pulses(self, t_ref_s: float, offsets_s, first_pulse_index: int, ppr: int) -> None:
+        """Tachometer pulses: pulse k at ``t_ref + offsets[k]`` has angle 2 pi (first + k) / ppr."""
+        for k, off in enumerate(offsets_s):
+            self.add(t_ref_s + float(off), 2.0 * math.pi * (first_pulse_index + k) / max(1, ppr))
+
+    def clear(self) -> None:
+        self._t.clear()
+        self._a.clear()
+
+    def knots_for(self, t0_s: float, t1_s: float):
+        """``(t, angle)`` arrays covering ``[t0_s, t1_s]``, or None when they do not."""
+        if (len(self._t) < 2 or self._t[0] > t0_s + self.max_extrapolation_s
+                or self._t[-1] < t1_s - self.max_extrapolation_s):
+            return None
+        t = np.asarray(self._t)
+        i0 = max(0, int(np.searchsorted(t, t0_s)) - 2)
+        i1 = min(t.size, int(np.searchsorted(t, t1_s)) + 2)
+        if i1 - i0 < 2:
+            return None
+        return t[i0:i1], np.asarray(self._a[i0:i1])
