@@ -1,0 +1,116 @@
+"""The diagnostic node as a separate process over real DDS, fed a real CWRU outer-race record."""
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigtest import Collector, spin_until
+
+pytestmark = pytest.mark.integration
+REPO = Path(__file__).resolve().parents[1]
+REAL = REPO.parent / 'shared' / 'data' / 'real'
+G = 9.80665
+
+
+def cwru_de(name):
+    from scipy.io import loadmat
+    path = REAL / 'cwru' / f'{name}.mat'
+    if not path.exists():
+        pytest.fail(f'{path} missing: the tests need ../shared/data/real next to the repo')
+    d = loadmat(path)
+    rec = name.split('_')[-1].zfill(3)
+    return d[f'X{rec}_DE_time'].ravel() * G, float(np.ravel(d[f'X{rec}RPM'])[0])
+
+
+def block(i0, x, fs, sensor='cwru'):
+    import array
+    from bearing_msgs.msg import AccelerometerBlock
+    m = AccelerometerBlock(sensor_id=sensor, sample_rate_hz=fs, first_sample_index=i0,
+                           num_samples=x.size, channel_names=['drive_end'], channel_axes=['+y'])
+    t = i0 / fs
+    m.header.stamp.sec = int(t)
+    m.header.stamp.nanosec = int(round((t - int(t)) * 1e9))
+    m.header.frame_id = 'cwru_drive_end'
+    m.data = array.array('f', x.astype(np.float32).tobytes())
+    return m
+
+
+def as_int(b):
+    """DiagnosticStatus levels are bytes in rclpy (b'\x00'...)."""
+    return b[0] if isinstance(b, (bytes, bytearray)) else int(b)
+
+
+def level(st):
+    return as_int(st.level)
+
+
+def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy_node, start_node):
+    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    x, rpm = cwru_de('12k_Drive_End_OR007@6_0_130')
+    fs = 12000.0
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', f'shaft_speed_rpm:={rpm}', '-p', 'accel_topics:=[accel/cwru]',
+                      '-p', 'stale_timeout_s:=1.5', '-p', 'diagnostics_period_s:=0.25',
+                      '-p', 'publish_spectra:=false')
+    assert node.wait_for_output('diagnosing bearing SKF_6205_2RS', 30.0), node.output()
+    faults, diags = Collector(), Collector()
+    rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 200)
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 50)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/cwru', 50)
+    assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0), node.output()
+    blk = 1200                                           # 0.1 s blocks, sent at ~5x real time
+    gap_at = 6 * 12000                                   # drop 0.5 s of data at 6 s
+    i = 0
+    while i + blk <= x.size:
+        if i == gap_at:
+            i += 6000
+            continue
+        pub.publish(block(i, x[i:i + blk], fs))
+        i += blk
+        spin_until(rclpy_node, lambda: False, 0.02)
+    t_stop = time.monotonic()
+    # STALE within stale_timeout + a diagnostics period after the data stops
+    def stale():
+        return any(level(s) == as_int(DiagnosticStatus.STALE) and s.name == 'bearing_diag: cwru'
+                   for t_rx, a in list(diags.items) if t_rx > t_stop for s in a.status)
+    assert spin_until(rclpy_node, stale, 10.0), [(s.name, s.level, s.message) for a in diags.msgs()[-3:] for s in a.status]
+    msgs = [m for m in faults.msgs() if m.sensor_id == 'cwru']
+    bpfo = [m for m in msgs if m.fault_type == 'BPFO']
+    assert len(bpfo) >= 20, f'{len(bpfo)} BPFO messages; log:\n{node.output()[-3000:]}'
+    assert sum(m.detected for m in bpfo) >= 0.5 * len(bpfo)
+    assert not any(m.detected for m in msgs if m.fault_type == 'BPFI')
+    det = [m for m in bpfo if m.detected]
+    expected = 3.5848 * rpm / 60.0                       # CWRU's published BPFO multiple
+    for m in det:
+        assert m.expected_hz == pytest.approx(expected, rel=1e-3)
+        assert -3.0 < m.error_pct < 1.0                  # slip-aware window
+        assert m.shaft_speed_rad_s == pytest.approx(2 * np.pi * rpm / 60, rel=1e-9)
+        assert m.channel_name == 'drive_end' and m.bearing == 'SKF_6205_2RS'
+    # the gap reset persistence: the count restarts at 1 after it, then climbs again
+    counts = [m.consecutive_windows for m in bpfo]
+    peak = counts.index(max(counts[:len(counts) // 2 + 5]))
+    assert 1 in counts[peak:], counts
+    j = counts.index(1, peak)
+    assert counts[j:j + 3] == [1, 2, 3], counts
+    # header stamp = first sample of the window: the gap is visible in the stamps too
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in bpfo]
+    assert stamps[j] >= gap_at / fs + 0.5 - 1e-6
+    # /diagnostics: ERROR naming BPFO while the fault held, a gap reported, STALE at the end
+    statuses = [s for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: cwru']
+    levels = [level(s) for s in statuses]
+    assert as_int(DiagnosticStatus.ERROR) in levels
+    assert any('BPFO' in s.message for s in statuses if level(s) == as_int(DiagnosticStatus.ERROR))
+    assert any('gap' in s.message for s in statuses), [s.message for s in statuses]
+    assert node.alive()
+
+
+def test_invalid_parameters_exit_non_zero_with_the_reason(start_node):
+    bad = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205')
+    bad.proc.wait(timeout=30)
+    assert bad.proc.returncode == 2
+    assert "parameter 'bearing'" in bad.output() and 'SKF_6205_2RS' in bad.output()
+    rng = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'persistence:=0')
+    rng.proc.wait(timeout=30)
+    assert rng.proc.returncode == 2 and 'persistence' in rng.output()
