@@ -105,6 +105,8 @@ class SimulationNode(Node):
         self.fast = d('fast_clock', False, 'own /clock and run as fast as the model computes')
         self.duration_s = d('duration_s', 0.0, 'stop streaming after this much stream time [s]; 0 = never',
                             0.0, 1e9)
+        self.min_subs = d('start_after_subscribers', 0, 'fast_clock: hold /clock until every accel topic has '
+                          'this many subscribers, so a batch run or test loses no block', 0, 1000)
         self.timeout_s = d('shaft_state_timeout_s', 0.5, 'shaft_state older than this is stale [s]', 0.01, 60.0)
         seed = d('seed', 0, 'seed of every random generator (noise, phases, ball spacing)', 0, 2 ** 31 - 1)
         teeth = d('gear_teeth', [32, 80, 48, 72], 'teeth z1 (input pinion), z2 (intermediate gear), '
@@ -207,8 +209,9 @@ class SimulationNode(Node):
             self.clock_ns = 0
             self.pub_clock = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
             self.last_progress_wall = time.monotonic()
+            self.clock_started = False
             self.create_timer(0.05, self._fast_keepalive, clock=wall)
-            self._publish_clock(0)
+            self._fast_keepalive()
         else:
             self.create_timer(min(0.01, self.block_s / 4), self._on_timer)
         self.get_logger().info(
@@ -312,7 +315,7 @@ class SimulationNode(Node):
                 f'shaft_state says motor/shaft = {ratio:.4g} but gear_teeth give z2/z1 = '
                 f'{self.gearbox.first_stage_ratio:.4g}: make first_stage_ratio (speed_profile) and '
                 'gear_teeth (simulation) agree', throttle_duration_sec=10.0)
-        if self.fast:
+        if self.fast and self.clock_started:
             self._fast_advance()
 
     # -- block production ---------------------------------------------------------------------
@@ -417,6 +420,15 @@ class SimulationNode(Node):
         """Re-send the clock when nothing moved for a while (a lost /clock message must not
         stall the rig); warn when shaft states do not come."""
         if self.done:
+            return
+        if not self.clock_started:
+            if min(p.get_subscription_count() for p in self.pubs.values()) < self.min_subs:
+                self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
+                                       'starting /clock', throttle_duration_sec=5.0)
+                return
+            self.clock_started = True
+            self.last_progress_wall = time.monotonic()
+            self._publish_clock(0)
             return
         if time.monotonic() - self.last_progress_wall > 0.05:
             self._publish_clock(self.clock_ns)
