@@ -1,0 +1,221 @@
+"""Benchmarks of the bag tools (`make bench`; keys merged into reports/bench.json).
+
+- ``recorder_mb_s``: sustained BagWriter throughput [MB/s] (zstd chunks, 40 kB blocks of
+  float32 noise like the rig's, in-process, no DDS).
+- ``recorder_loss_10x``: messages lost by the recorder process when a publisher process
+  sends the default rig streams at 10x real time over DDS (3 ch x 25.6 kHz + 2 ch x
+  51.2 kHz float32 in 0.1 s blocks = 7.2 MB/s, plus shaft_state at 100 msg/s) for
+  ``LOSS_WALL_S`` s; also ``recorder_published_10x`` and ``recorder_e2e_mb_s``.
+- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20 at which the player
+  publishes a full-rate rig bag with no message later than 10 ms and every message
+  received by a subscriber process.
+
+Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script.
+"""
+import array
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RIG_RUN = [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run')]
+LOSS_WALL_S = 20.0
+STREAMS = (('triaxial', 3, 25600.0, ['x', 'y', 'z']),
+           ('uniaxial', 2, 51200.0, ['uniaxial_a', 'uniaxial_b']))
+
+
+def _env():
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(101 + os.getpid() % 100)     # away from the tests' 1..100
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def _block(sensor, ch, fs, names, k, rng):
+    from bearing_msgs.msg import AccelerometerBlock
+    n = int(fs * 0.1)
+    m = AccelerometerBlock()
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 100_000_000, 10**9)
+    m.header.frame_id = 'housing'
+    m.sensor_id, m.sample_rate_hz = sensor, fs
+    m.first_sample_index, m.num_samples = k * n, n
+    m.channel_names, m.channel_axes = names, ['+z'] * ch
+    m.data = array.array('f', rng.normal(0, 5, ch * n).astype(np.float32).tobytes())
+    return m
+
+
+def writer_throughput(total_mb: float = 200.0) -> dict:
+    from rclpy.serialization import serialize_message
+    from bearing_diag.bag.writer import BagWriter
+    rng = np.random.default_rng(0)
+    # 200 distinct blocks (8 MB): more than zstd's window, so repeats do not flatter it.
+    payloads = [serialize_message(_block('uniaxial', 2, 51200.0, ['a', 'b'], k, rng))
+                for k in range(200)]
+    n = int(total_mb * 1e6 / len(payloads[0]))
+    with tempfile.TemporaryDirectory() as d:
+        w = BagWriter(Path(d) / 'bench')
+        w.add_topic('/accel/uniaxial', 'bearing_msgs/msg/AccelerometerBlock')
+        t0 = time.perf_counter()
+        for k in range(n):
+            w.write('/accel/uniaxial', payloads[k % len(payloads)], k * 100_000_000)
+        w.close()
+        dt = time.perf_counter() - t0
+        ratio = w.bytes_written / (n * len(payloads[0]))
+    return {'recorder_mb_s': round(n * len(payloads[0]) / dt / 1e6, 1),
+            'recorder_file_to_payload_ratio': round(ratio, 3)}
+
+
+def _talk(seconds: float, speedup: float) -> None:
+    """Publisher process: the rig streams at ``speedup`` x real time for ``seconds`` of wall time."""
+    import rclpy
+    from bearing_msgs.msg import AccelerometerBlock, ShaftState
+    from rclpy.qos import QoSProfile
+    rclpy.init()
+    node = rclpy.create_node('bench_bag_talker')
+    rng = np.random.default_rng(1)
+    pubs = {s[0]: node.create_publisher(AccelerometerBlock, f'accel/{s[0]}', QoSProfile(depth=50))
+            for s in STREAMS}
+    shaft = node.create_publisher(ShaftState, 'shaft_state', QoSProfile(depth=100))
+    msgs = {s[0]: _block(*s, 0, rng) for s in STREAMS}
+    while any(p.get_subscription_count() == 0 for p in [*pubs.values(), shaft]):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    sent = {'accel/triaxial': 0, 'accel/uniaxial': 0, 'shaft_state': 0}
+    t0 = time.monotonic()
+    k = 0
+    period = 0.1 / speedup
+    while time.monotonic() - t0 < seconds:
+        due = t0 + k * period
+        while time.monotonic() < due:
+            time.sleep(max(0.0, min(0.002, due - time.monotonic())))
+        for s in STREAMS:
+            m = msgs[s[0]]
+            # fresh noise in every block, so the recorder compresses real-looking data
+            m.data = array.array('f', rng.standard_normal(s[1] * m.num_samples,
+                                                          dtype=np.float32).tobytes())
+            m.first_sample_index = k * m.num_samples
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 100_000_000, 10**9)
+            pubs[s[0]].publish(m)
+            sent[f'accel/{s[0]}'] += 1
+        st = ShaftState()
+        st.speed_rad_s = 41.9
+        shaft.publish(st)
+        sent['shaft_state'] += 1
+        k += 1
+    time.sleep(1.0)
+    print(json.dumps(sent), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def recorder_loss_10x() -> dict:
+    from rosbags.highlevel import AnyReader
+    env = _env()
+    with tempfile.TemporaryDirectory() as d:
+        bag = Path(d) / 'loss'
+        rec = subprocess.Popen(RIG_RUN + ['bearing_diag', 'recorder', '--ros-args', '-p',
+                                          f'output:={bag}'], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+        try:
+            talk = subprocess.run([sys.executable, __file__, 'talk', str(LOSS_WALL_S), '10'],
+                                  env=env, capture_output=True, text=True,
+                                  timeout=LOSS_WALL_S + 60)
+        finally:
+            rec.send_signal(signal.SIGINT)
+            out, _ = rec.communicate(timeout=60)
+        sent = json.loads(talk.stdout.strip().splitlines()[-1])
+        if rec.returncode != 0:
+            raise RuntimeError(f'recorder exited with {rec.returncode}: {out[-2000:]}')
+        with AnyReader([bag]) as r:
+            got = {c.topic.lstrip('/'): c.msgcount for c in r.connections}
+            payload = sum(len(raw) for _, _, raw in r.messages())
+    lost = sum(max(0, n - got.get(t, 0)) for t, n in sent.items())
+    return {'recorder_loss_10x': lost, 'recorder_published_10x': sum(sent.values()),
+            'recorder_e2e_mb_s': round(payload / LOSS_WALL_S / 1e6, 2)}
+
+
+def _rig_bag(path: Path, seconds: float = 5.0) -> int:
+    from rclpy.serialization import serialize_message
+    from bearing_diag.bag.writer import BagWriter
+    rng = np.random.default_rng(2)
+    w = BagWriter(path)
+    for s in STREAMS:
+        w.add_topic(f'/accel/{s[0]}', 'bearing_msgs/msg/AccelerometerBlock')
+    n = 0
+    for k in range(int(seconds / 0.1)):
+        for s in STREAMS:
+            w.write(f'/accel/{s[0]}', serialize_message(_block(*s, k, rng)), k * 100_000_000)
+            n += 1
+    w.close()
+    return n
+
+
+def player_max_rate() -> dict:
+    import rclpy
+    from bearing_msgs.msg import AccelerometerBlock
+    from rclpy.qos import QoSProfile
+    env = _env()
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    best, detail = 0.0, {}
+    with tempfile.TemporaryDirectory() as d:
+        bag = Path(d) / 'rig'
+        total = _rig_bag(bag)
+        rclpy.init()
+        node = rclpy.create_node('bench_bag_listener')
+        count = [0]
+        for s in STREAMS:
+            node.create_subscription(AccelerometerBlock, f'/accel/{s[0]}',
+                                     lambda _m: count.__setitem__(0, count[0] + 1),
+                                     QoSProfile(depth=1000), raw=True)
+        try:
+            for rate in (1.0, 2.0, 5.0, 10.0, 20.0):
+                count[0] = 0
+                p = subprocess.Popen(RIG_RUN + ['bearing_diag', 'player', str(bag), '--ros-args',
+                                                '-p', f'rate:={rate}', '-p', 'clock:=false',
+                                                '-p', 'wait_for_subscribers:=1',
+                                                '-p', 'delay_s:=0.5'],
+                                     env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True)
+                while p.poll() is None:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                end = time.monotonic() + 2.0
+                while count[0] < total and time.monotonic() < end:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                out = p.stdout.read()
+                m = re.search(r'max lateness ([\d.]+) ms, (\d+) late', out)
+                late = int(m.group(2)) if m else -1
+                detail[f'player_max_lateness_ms_{rate:g}x'] = float(m.group(1)) if m else None
+                ok = m is not None and late == 0 and count[0] == total
+                if ok:
+                    best = rate
+                else:
+                    break
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    return {'player_max_rate': best, **detail}
+
+
+def run() -> dict:
+    out = {}
+    out.update(writer_throughput())
+    out.update(recorder_loss_10x())
+    out.update(player_max_rate())
+    return out
+
+
+if __name__ == '__main__':
+    if len(sys.argv) > 1 and sys.argv[1] == 'talk':
+        _talk(float(sys.argv[2]), float(sys.argv[3]))
+    else:
+        print(json.dumps(run(), indent=1))
