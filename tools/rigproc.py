@@ -1,0 +1,110 @@
+"""Real nodes as separate processes over DDS: used by the integration tests and `make demo`.
+
+Every test run gets its own ``ROS_DOMAIN_ID`` (derived from the pytest process id) and
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so that parallel runs and other ROS
+graphs on the machine never see each other. Nodes are started with ``rig-run`` (the
+``ros2 run`` equivalent: ament index, then ``<prefix>/lib/<pkg>/<exe>``) and stopped
+with SIGINT, then SIGKILL if they do not exit.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Callable, List, Optional
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def isolated_domain_id() -> int:
+    """A ROS_DOMAIN_ID for this test run (1..100, the range Fast DDS accepts)."""
+    return 1 + (os.getpid() % 100)
+
+
+def ros_env(extra: Optional[dict] = None) -> dict:
+    """The environment for a node process of this test run."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = env.get('BEARING_TEST_DOMAIN_ID', str(isolated_domain_id()))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    env.pop('ROS_STATIC_PEERS', None)
+    if extra:
+        env.update({k: str(v) for k, v in extra.items()})
+    return env
+
+
+class NodeProcess:
+    """A node started as a separate process; its output is kept for assertions."""
+
+    def __init__(self, pkg: str, exe: str, args: List[str], env: dict, log_dir: Path):
+        self.name = f'{pkg}/{exe}'
+        self.log_path = log_dir / f'{pkg}.{exe}.{int(time.time() * 1000)}.log'
+        self._log = open(self.log_path, 'w+b')
+        self.proc = subprocess.Popen(
+            [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), pkg, exe, *args],
+            env=env, stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def output(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def wait_for_output(self, text: str, timeout: float = 20.0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.output():
+                return True
+            if self.proc.poll() is not None:
+                return text in self.output()
+            time.sleep(0.1)
+        return False
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Send ``sig`` and wait; SIGKILL after ``timeout``. Returns the exit code."""
+        if self.proc.poll() is None:
+            try:
+                self.proc.send_signal(sig)
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=5)
+        self._log.flush()
+        return self.proc.returncode
+
+
+def spin_until(node, predicate: Callable[[], bool], timeout: float) -> bool:
+    """Spin an rclpy node until ``predicate()`` is true or ``timeout`` [s] passes."""
+    import rclpy
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if predicate():
+            return True
+    return predicate()
+
+
+class Collector:
+    """Thread-safe list of received messages with their receive times."""
+
+    def __init__(self):
+        self.items = []
+        self._lock = threading.Lock()
+
+    def __call__(self, msg):
+        with self._lock:
+            self.items.append((time.monotonic(), msg))
+
+    def msgs(self):
+        with self._lock:
+            return [m for _, m in self.items]
+
+    def __len__(self):
+        with self._lock:
+            return len(self.items)
