@@ -128,3 +128,44 @@ def test_broken_files_are_refused_with_a_clear_error(tmp_path):
         rc, err = _player_error(tmp_path / name)
         assert rc == 1, (name, err)
         assert str(tmp_path / name) in err and problem in err, (name, err)
+
+
+def test_replay_into_recorder_in_clock_mode_is_byte_exact(start_node, tmp_path):
+    """player (/clock) -> DDS -> recorder with use_sim_time: the same payloads, stamped with
+    the bag's time instead of the wall clock."""
+    from bearing_diag.bag.reader import BagReader
+    src = ROOT / 'bags' / 'cwru_OR007_6_0'
+    out = tmp_path / 'rerecorded'
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={out}',
+                     '-p', 'use_sim_time:=true', '-p', 'topics:=[/clock, accel/uniaxial]')
+    assert rec.wait_for_output('recording'), rec.output()
+    player = start_node('bearing_diag', 'player', str(src), '--ros-args', '-p', 'rate:=10.0',
+                        '-p', 'topics:=[accel/uniaxial]', '-p', 'wait_for_subscribers:=1',
+                        '-p', 'delay_s:=1.0')
+    end = time.monotonic() + 40
+    while player.alive() and time.monotonic() < end:
+        time.sleep(0.1)
+    assert player.proc.returncode == 0, player.output()
+    time.sleep(0.5)
+    assert rec.stop() == 0, rec.output()
+    want = [m.data for m in BagReader(src).messages(['/accel/uniaxial'])]
+    got = list(BagReader(out).messages(['/accel/uniaxial']))
+    assert [m.data for m in got] == want
+    # log time = sim time from /clock (100 Hz at rate 10: 0.1 s of bag time resolution),
+    # within the bag's 0..10.2 s, not the wall clock (~1.7e9 s).
+    t = np.array([m.log_time_ns for m in got]) * 1e-9
+    stamps = np.arange(len(got)) * 0.1
+    assert np.all(np.abs(t - stamps) < 0.35), np.max(np.abs(t - stamps))
+
+
+def test_loop_replays_the_bag_again(rclpy_node, start_node, tmp_path):
+    from bearing_msgs.msg import AccelerometerBlock
+    bag = tmp_path / 'short'
+    _rosbags_bag(bag, n=10)
+    blocks = Collector()
+    rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
+    start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'loop:=true',
+               '-p', 'rate:=4.0', '-p', 'wait_for_subscribers:=1', '-p', 'clock:=false')
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 25, timeout=30)
+    idx = [m.first_sample_index // 256 for m in blocks.msgs()][:25]
+    assert idx == [k % 10 for k in range(25)]

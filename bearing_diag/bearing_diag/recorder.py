@@ -33,6 +33,7 @@ import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -156,7 +157,9 @@ class Recorder(Node):
         self._skipped: set = set()
         self.received = 0
         self._discover()
-        self._timer = self.create_timer(p('discovery_interval_s').value, self._discover)
+        # Steady clock: with use_sim_time the discovery must run before any /clock arrives.
+        self._timer = self.create_timer(p('discovery_interval_s').value, self._discover,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         what = ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'
         self.get_logger().info(f'recording {what} to {self.output}')
 
