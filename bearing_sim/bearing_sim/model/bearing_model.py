@@ -22,7 +22,9 @@ from .load_sharing import ball_loads
 GRAVITY_M_S2 = 9.80665
 V0_MIN_M_S = 0.5          # floor of the impact velocity in seed Eq. 1 (persistent contacts)
 U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll ratio
-CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
+CAGE_ANGLE0_RAD = -0.5 * math.pi
+FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
+FILM_RANGE_M = 20e-6      # squeeze film acts within this gap   # ball 0 starts at the bottom (load-zone centre)
 
 
 @dataclass
@@ -250,6 +252,9 @@ class BearingModel:
         P[kn.P_KTOT] = self.k_total
         P[kn.P_FTF] = self.ftf_order
         P[kn.P_SLIP] = cfg.cage_slip if cfg.mode == 'reduced' else 0.0
+        P[kn.P_SQ] = 6.0 * math.pi * eta * rb ** 2      # squeeze film F = 6 pi eta R^2 h_dot / h
+        P[kn.P_HMIN] = FILM_MIN_M
+        P[kn.P_HON] = FILM_RANGE_M
         return P
 
     def _start(self, omega0: float) -> None:

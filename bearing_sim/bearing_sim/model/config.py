@@ -157,8 +157,8 @@ class ModelConfig:
     housing_stiffness_n_m: float = 2.0e8
     housing_damping_ratio: float = 0.05
     restitution: float = 0.8
-    cage_pocket_clearance_m: float = 0.1e-3
-    cage_guide_clearance_m: float = 0.5e-3
+    cage_pocket_clearance_m: float = 0.05e-3
+    cage_guide_clearance_m: float = 0.05e-3
     cage_slip: float = 0.01
     max_step_s: Optional[float] = None
     bearing_data: Bearing = field(init=False, repr=False, compare=False)

@@ -25,7 +25,8 @@ from .defect_geometry import spall_drop
 # indices of the parameter vector P
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
  P_FR, P_G, P_KH, P_CH, P_DFAC, P_V0MIN, P_MUMAX, P_KNEE, P_UMIN, P_CDRAG, P_CSPIN, P_RM,
- P_CP, P_CG, P_CCAGE, P_C1, P_S1, P_KTOT, P_FTF, P_SLIP, P_LEN) = range(36)
+ P_CP, P_CG, P_CCAGE, P_C1, P_S1, P_KTOT, P_FTF, P_SLIP, P_SQ, P_HMIN, P_HON,
+ P_LEN) = range(39)
 # indices of the defect vector D: kind (0 none, 1 outer race, 2 inner race, 3 ball),
 # half length [m], depth [m], angle [rad], r_eff inner [m], r_eff outer [m], cos of the
 # angular half width used to skip far balls
@@ -54,6 +55,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
     cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
     c1, s1 = P[P_C1], P[P_S1]
+    sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
@@ -115,6 +117,12 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 gi = mumax * fni / (knee * ur) * (1.0 - th * th)
             else:
                 V0[j, 0] = 0.0
+            # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
+            fsi = 0.0
+            if di > -hon:
+                ddot = -(rvx * nx + rvy * ny)
+                if ddot > 0.0:
+                    fsi = sq * ddot / max(-di, hmin)
             # ---- ball - outer race
             ex = bx - xo
             ey = by - yo
@@ -149,33 +157,41 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 go = mumax * fno / (knee * ur) * (1.0 - th * th)
             else:
                 V0[j, 1] = 0.0
-            # ---- ball - cage pocket j (Hertz, tangential to the pitch circle)
+            fso = 0.0
+            if do > -hon:
+                ddot = wvx * mx + wvy * my
+                if ddot > 0.0:
+                    fso = sq * ddot / max(-do, hmin)
+            # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
+            # t_c), plus the squeeze film of the oil in the pocket on approach
             pcx = xc + rm * cj
             pcy = yc + rm * sj
             e = (bx - pcx) * (-sj) + (by - pcy) * cj
-            fcx = 0.0
-            fcy = 0.0
+            relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+            sg = 1.0 if e > 0.0 else -1.0
+            ddot = sg * relv                   # approach speed to the face on e's side
+            fc = 0.0
             if abs(e) > cp:
-                sg = 1.0 if e > 0.0 else -1.0
-                relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
-                ddot = sg * relv
                 dcp = abs(e) - cp
                 if V0[j, 2] == 0.0:
                     V0[j, 2] = max(abs(ddot), v0min)
                 fc = kc * dcp * math.sqrt(dcp) * (1.0 + dfac * ddot / V0[j, 2])
                 if fc < 0.0:
                     fc = 0.0
-                # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
-                fcx = -sg * fc * (-sj)
-                fcy = -sg * fc * cj
-                fxc -= fcx
-                fyc -= fcy
-                tc += rm * sg * fc
             else:
                 V0[j, 2] = 0.0
+            if ddot > 0.0 and abs(e) > cp - hon:
+                fc += sq * ddot / max(cp - abs(e), hmin)
+            # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
+            fcx = sg * fc * sj
+            fcy = -sg * fc * cj
+            fxc -= fcx
+            fyc -= fcy
+            tc += rm * sg * fc
             # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
-            fbx = fni * nx + fti * tx - fno * mx + fto * qx + fcx - cdrag * bvx
-            fby = fni * ny + fti * ty - fno * my + fto * qy + fcy - cdrag * bvy - mb * grav
+            fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
+            fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
+                - mb * grav
             tb = -rb * fti + rb * fto - cspin * bw
             ft = fbx * tx + fby * ty
             fn = fbx * nx + fby * ny
@@ -193,10 +209,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             bw += dw
             fti -= gi * (dvt - rb * dw)
             fto -= go * (dvt + rb * dw)
-            fxi -= fni * nx + fti * tx
-            fyi -= fni * ny + fti * ty
-            fxo += fno * mx - fto * qx
-            fyo += fno * my - fto * qy
+            fxi -= (fni + fsi) * nx + fti * tx
+            fyi -= (fni + fsi) * ny + fti * ty
+            fxo += (fno + fso) * mx - fto * qx
+            fyo += (fno + fso) * my - fto * qy
             B[j, B_VX] = bvx
             B[j, B_VY] = bvy
             B[j, B_W] = bw
@@ -215,7 +231,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
         dgc = math.sqrt(gx * gx + gy * gy)
         if dgc > cg:
             pen = dgc - cg
-            fg = kg * pen * math.sqrt(pen)
+            pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
+            fg = kg * pen * math.sqrt(pen) * (1.0 + dfac * pdot / v0min)
+            if fg < 0.0:
+                fg = 0.0
             fxc -= fg * gx / dgc
             fyc -= fg * gy / dgc
             fxo += fg * gx / dgc

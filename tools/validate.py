@@ -1,0 +1,273 @@
+#!/usr/bin/env python3
+"""Validate the multi-body bearing model against the seed (Leturiondo et al. 2016, Tables 2-3).
+
+Writes reports/validation.json and reports/validation.md. Run: `make validate`.
+
+- Table 2: damaged outer race (2 mm spall in the load zone), 100/200/400/600 rpm, 60 shaft
+  turns each after a 0.5 s settling time: BPFO and 2xBPFO located in the amplitude spectrum
+  of the vertical (load-direction) housing acceleration (Hann, 8x zero-padded, Gaussian
+  sub-bin interpolation: bearing_diag.dsp.spectrum.refine_peak), vs seed Eq. 11.
+- Table 3: 240 -> 400 rpm in 9.6 s: computed order tracking with the exact shaft angle
+  (bearing_diag.dsp.order.resample_to_angle), order spectrum, BPOO and 2xBPOO.
+- healthy vs damaged: level of the lines at k x BPFO (k = 1..3) above the local floor, on
+  the model output plus the PCB 356A17's electrical noise (bearing_sim.rig.sensors), in the
+  spectrum and in the squared envelope spectrum (SES) of the housing-resonance band.
+- physical checks: static load sharing vs Stribeck, cage slip at each speed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import butter, sosfiltfilt
+
+ROOT = Path(__file__).resolve().parents[1]
+for p in (ROOT / 'bearing_sim', ROOT / 'bearing_diag'):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+from bearing_diag.dsp.envelope import envelope_spectrum  # noqa: E402
+from bearing_diag.dsp.order import order_spectrum, resample_to_angle  # noqa: E402
+from bearing_diag.dsp.spectrum import amplitude_spectrum, next_pow2, refine_peak  # noqa: E402
+from bearing_sim.model import BearingModel, Defect, ModelConfig  # noqa: E402
+from bearing_sim.model.load_sharing import ball_loads  # noqa: E402
+from bearing_sim.model.run import simulate  # noqa: E402
+from bearing_sim.rig.sensors import sensor_model  # noqa: E402
+
+FS = 25600.0              # the triaxial accelerometer's rate
+SETTLE_S = 0.5
+SPEEDS_RPM = (100.0, 200.0, 400.0, 600.0)
+TURNS = 60
+RAMP = (240.0, 400.0, 9.6)
+GOAL_PCT = 0.5
+STANDOUT_DB = 10.0        # a line "stands out" when >= 10 dB above the local floor
+HEALTHY_MAX_DB = 6.0      # healthy: every k x BPFO line < 6 dB above the local floor
+FLOOR_HALF_BINS = 60      # local floor: median of +-60 raw bins ...
+FLOOR_EXCL_BINS = 4       # ... without the +-4 bins around the line
+SEARCH_FRAC = 0.03        # peak search +-3 % around the theoretical line
+PAD = 8
+
+
+def rpm_to_rad_s(rpm):
+    return rpm * 2.0 * math.pi / 60.0
+
+
+def line_level_db(freqs, spec, f_line, df_raw):
+    """Level [dB] of the peak near f_line over the median floor around it."""
+    fp, ap = refine_peak(freqs, spec, f_line, SEARCH_FRAC * f_line)
+    df = freqs[1] - freqs[0]
+    k = int(round(fp / df))
+    step = max(1, int(round(df_raw / df)))
+    idx = k + step * np.r_[np.arange(-FLOOR_HALF_BINS, -FLOOR_EXCL_BINS),
+                           np.arange(FLOOR_EXCL_BINS + 1, FLOOR_HALF_BINS + 1)]
+    idx = idx[(idx > 0) & (idx < len(spec))]
+    floor = float(np.median(spec[idx]))
+    return fp, ap, 20.0 * math.log10(max(ap, 1e-300) / max(floor, 1e-300))
+
+
+def sensor_noise(n, seed):
+    s = sensor_model('PCB_356A17')
+    lo, hi = s.noise_band_hz
+    density = s.noise_rms_m_s2 / math.sqrt(hi - lo)          # [m/s^2 / sqrt(Hz)]
+    sigma = density * math.sqrt(FS / 2.0)
+    return np.random.default_rng(seed).normal(0.0, sigma, n), s.noise_rms_m_s2
+
+
+def housing_band(cfg):
+    m = BearingModel(cfg)
+    mo = m._P[m._P.dtype.type(0).__class__(0)] if False else None  # noqa: F841 (keep simple)
+    b = cfg.bearing_data
+    f_h = math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg)) / (2 * math.pi)
+    return 0.5 * f_h, min(4.0 * f_h, 0.4 * FS), f_h
+
+
+def main() -> int:
+    t_start = time.time()
+    out = {'settings': {'fs_hz': FS, 'settle_s': SETTLE_S, 'turns': TURNS, 'window': 'hann',
+                        'zero_padding': PAD, 'peak': 'bearing_diag.dsp.spectrum.refine_peak',
+                        'goal_pct': GOAL_PCT, 'standout_db': STANDOUT_DB,
+                        'healthy_max_db': HEALTHY_MAX_DB,
+                        'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without +-{FLOOR_EXCL_BINS}'},
+           'table2': [], 'table2_envelope': [], 'table3': [], 'healthy': [], 'checks': {}}
+    base = ModelConfig(output_rate_hz=FS)
+    b = base.bearing_data
+    orders = b.fault_orders()
+    bpoo = orders['BPFO']
+    lo_hz, hi_hz, f_h = housing_band(base)
+    out['settings']['envelope_band_hz'] = [lo_hz, hi_hz]
+    noise_rms = None
+    signals = {}
+    for rpm in SPEEDS_RPM:
+        w = rpm_to_rad_s(rpm)
+        n_hz = rpm / 60.0
+        dur = TURNS / n_hz
+        for cond, defect in (('damaged', Defect(kind='outer_race')), ('healthy', None)):
+            cfg = ModelConfig(output_rate_hz=FS, defect=defect)
+            t0 = time.time()
+            _, acc, st = simulate(cfg, [0.0, 1e6], [w, w], SETTLE_S + dur)
+            wall = time.time() - t0
+            i0 = int(round(SETTLE_S * FS))
+            y = acc[i0:, 1]
+            slip = float(np.mean(st['cage_slip'][i0:]))
+            signals[(rpm, cond)] = (y, slip, wall, float(np.max(st['max_contact_force_n'][i0:])))
+            print(f'{cond:8s} {rpm:5.0f} rpm: {dur:5.1f} s simulated in {wall:5.1f} s, '
+                  f'cage slip {100 * slip:+.3f} %', flush=True)
+        # Table 2 (noise-free model output)
+        y, slip, wall, fmax = signals[(rpm, 'damaged')]
+        n = len(y)
+        f, s = amplitude_spectrum(y, FS, nfft=PAD * next_pow2(n))
+        fe, se = envelope_spectrum(y, FS, lo_hz, hi_hz)
+        se_f, se_s = fe, se
+        for h in (1, 2):
+            th = h * bpoo * n_hz
+            fp, _ = refine_peak(f, s, th, SEARCH_FRAC * th)
+            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * 2.5, 'harmonic': h,
+                                  'theory_hz': th, 'model_hz': fp,
+                                  'error_pct': 100.0 * (fp - th) / th,
+                                  'cage_slip_pct': 100.0 * slip})
+            fpe, _ = refine_peak(se_f, se_s, th, SEARCH_FRAC * th)
+            out['table2_envelope'].append({'speed_rpm': rpm, 'harmonic': h, 'theory_hz': th,
+                                           'model_hz': fpe, 'error_pct': 100.0 * (fpe - th) / th})
+        # healthy vs damaged, with the accelerometer's noise
+        for cond in ('healthy', 'damaged'):
+            y, slip, wall, fmax = signals[(rpm, cond)]
+            noise, noise_rms = sensor_noise(len(y), seed=int(rpm))
+            yn = y + noise
+            f, s = amplitude_spectrum(yn, FS, nfft=PAD * next_pow2(len(yn)))
+            fe, se = envelope_spectrum(yn, FS, lo_hz, hi_hz)
+            df_raw = FS / len(yn)
+            row = {'speed_rpm': rpm, 'condition': cond, 'cage_slip_pct': 100 * slip,
+                   'max_contact_force_n': fmax, 'sim_wall_s': wall}
+            for h in (1, 2, 3):
+                th = h * bpoo * n_hz
+                _, _, db = line_level_db(f, s, th, df_raw)
+                _, _, dbe = line_level_db(fe, se, th, fe[1] - fe[0])
+                _, _, db0 = line_level_db(*amplitude_spectrum(y, FS, nfft=PAD * next_pow2(len(y))), th, df_raw)
+                row[f'spectrum_db_{h}x'] = db
+                row[f'ses_db_{h}x'] = dbe
+                row[f'noise_free_spectrum_db_{h}x'] = db0
+            if cond == 'healthy':
+                row['pass'] = bool(max(row[f'ses_db_{h}x'] for h in (1, 2, 3)) < HEALTHY_MAX_DB and
+                                   max(row[f'spectrum_db_{h}x'] for h in (1, 2, 3)) < HEALTHY_MAX_DB)
+            else:
+                row['pass'] = bool(row['ses_db_1x'] >= STANDOUT_DB and row['ses_db_2x'] >= STANDOUT_DB)
+            out['healthy'].append(row)
+    out['settings']['sensor_noise_rms_m_s2'] = noise_rms
+    # Table 3: ramp
+    r0, r1, tr = RAMP
+    kt = np.array([0.0, SETTLE_S, SETTLE_S + tr])
+    kw = rpm_to_rad_s(np.array([r0, r0, r1]))
+    for cond, defect in (('damaged', Defect(kind='outer_race')),):
+        cfg = ModelConfig(output_rate_hz=FS, defect=defect)
+        t0 = time.time()
+        t, acc, st = simulate(cfg, kt, kw, SETTLE_S + tr)
+        wall = time.time() - t0
+        print(f'ramp {cond}: {tr} s simulated in {wall:.1f} s', flush=True)
+        i0 = int(round(SETTLE_S * FS))
+        y = acc[i0:, 1]
+        sos = butter(8, 100.0, fs=FS, output='sos')
+        y_lp = sosfiltfilt(sos, acc[:, 1])[i0:]
+        # exact shaft angle of the piecewise-linear speed, on a dense grid
+        tg = np.linspace(SETTLE_S, SETTLE_S + tr, 20001)
+        wg = np.interp(tg, kt, kw)
+        ang = np.concatenate([[0.0], np.cumsum(0.5 * (wg[1:] + wg[:-1]) * np.diff(tg))])
+        xa, _ = resample_to_angle(y_lp, FS, SETTLE_S, tg, ang, 64)
+        nrev = len(xa) / 64.0
+        o, so = order_spectrum(xa, 64, nfft=PAD * next_pow2(len(xa)))
+        for h in (1, 2):
+            th = h * bpoo
+            op, _ = refine_peak(o, so, th, SEARCH_FRAC * th)
+            out['table3'].append({'harmonic': h, 'theory_order': th, 'model_order': op,
+                                  'error_pct': 100.0 * (op - th) / th, 'revolutions': nrev})
+    # physical checks
+    f_tot = base.radial_load_n
+    m = BearingModel(base)
+    loads, _ = ball_loads(f_tot, m.k_total, b.num_elements)
+    out['checks']['stribeck'] = {
+        'radial_load_n': f_tot, 'max_ball_load_n': float(loads.max()),
+        'ratio_qmax_z_over_fr': float(loads.max() * b.num_elements / f_tot),
+        'stribeck_constant': 4.37}
+    out['checks']['k_n_n_m15'] = {'inner': m.k_inner, 'outer': m.k_outer, 'ball_total': m.k_total}
+    out['checks']['integration'] = {'step_s': m.dt_s, 'steps_per_output_sample': m.factor,
+                                    'antialias_taps': len(m._dec.taps)}
+    out['summary'] = {
+        'table2_max_abs_error_pct': max(abs(r['error_pct']) for r in out['table2']),
+        'table3_max_abs_error_pct': max(abs(r['error_pct']) for r in out['table3']),
+        'table2_pass': all(abs(r['error_pct']) <= GOAL_PCT for r in out['table2']),
+        'table3_pass': all(abs(r['error_pct']) <= GOAL_PCT for r in out['table3']),
+        'healthy_damaged_pass': all(r['pass'] for r in out['healthy']),
+        'wall_s': time.time() - t_start}
+    rep = ROOT / 'reports'
+    rep.mkdir(exist_ok=True)
+    (rep / 'validation.json').write_text(json.dumps(out, indent=2))
+    (rep / 'validation.md').write_text(markdown(out))
+    print(json.dumps(out['summary'], indent=2))
+    return 0
+
+
+def markdown(r) -> str:
+    s = r['settings']
+    L = ['# Model validation against the seed (Leturiondo et al. 2016)', '',
+         f"Multi-body model, ER16K, {ModelConfig().radial_load_n:g} N radial load, output "
+         f"{s['fs_hz']:g} Hz, {s['turns']} shaft turns after {s['settle_s']} s settling. "
+         f"Peaks: Hann, {s['zero_padding']}x zero padding, {s['peak']}. Goal: |error| <= "
+         f"{s['goal_pct']} % (seed: <= 1.6 % / 3.25 %).", '',
+         '## Table 2: damaged outer race, spectrum of the vertical housing acceleration', '',
+         '| shaft rpm (motor) | line | Eq. 11 [Hz] | model [Hz] | error [%] | cage slip [%] |',
+         '|---|---|---|---|---|---|']
+    for x in r['table2']:
+        L.append(f"| {x['speed_rpm']:.0f} ({x['motor_rpm']:.0f}) | {x['harmonic']}xBPFO | "
+                 f"{x['theory_hz']:.4f} | {x['model_hz']:.4f} | {x['error_pct']:+.3f} | "
+                 f"{x['cage_slip_pct']:+.3f} |")
+    L += ['', 'Same lines in the squared envelope spectrum (band '
+          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing mode):", '',
+          '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] |', '|---|---|---|---|---|']
+    for x in r['table2_envelope']:
+        L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
+                 f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} |")
+    L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)', '',
+          '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
+    for x in r['table3']:
+        L.append(f"| {x['harmonic']}xBPOO | {x['theory_order']:.4f} | {x['model_order']:.4f} | "
+                 f"{x['error_pct']:+.3f} |")
+    L += ['', '## Healthy vs damaged: lines at k x BPFO over the local floor [dB]', '',
+          f"Model output plus the PCB 356A17's electrical noise ({s['sensor_noise_rms_m_s2']:.2e} m/s^2 rms, "
+          f"1 Hz-10 kHz). Floor: {s['floor']}. Criterion: healthy passes when every line (k = 1..3) "
+          f"is < {s['healthy_max_db']} dB above the floor in the spectrum and in the SES; damaged "
+          f"passes when the SES lines at 1x and 2x BPFO are >= {s['standout_db']} dB above it. "
+          'The noise-free column shows the model alone (a healthy bearing still has a weak '
+          'varying-compliance line at the ball-pass rate).', '',
+          '| rpm | condition | spectrum 1x/2x/3x | SES 1x/2x/3x | noise-free spectrum 1x/2x/3x | pass |',
+          '|---|---|---|---|---|---|']
+    for x in r['healthy']:
+        f3 = lambda p: '/'.join(f"{x[f'{p}_{h}x']:.1f}" for h in (1, 2, 3))  # noqa: E731
+        L.append(f"| {x['speed_rpm']:.0f} | {x['condition']} | {f3('spectrum_db')} | {f3('ses_db')} | "
+                 f"{f3('noise_free_spectrum_db')} | {'yes' if x['pass'] else 'NO'} |")
+    c = r['checks']
+    L += ['', '## Physical checks', '',
+          f"- Static load sharing (zero clearance): Q_max Z / F_r = {c['stribeck']['ratio_qmax_z_over_fr']:.3f} "
+          f"(Stribeck: 4.37; 9 discrete balls with one at the bottom: 4.385).",
+          f"- Hertz constants K_n [N/m^1.5]: inner {c['k_n_n_m15']['inner']:.4g}, outer "
+          f"{c['k_n_n_m15']['outer']:.4g}, ball in series {c['k_n_n_m15']['ball_total']:.4g}.",
+          f"- Integration step {c['integration']['step_s'] * 1e6:.3f} us "
+          f"({c['integration']['steps_per_output_sample']} per output sample), anti-alias FIR "
+          f"{c['integration']['antialias_taps']} taps.", '',
+          '## Summary', '']
+    sm = r['summary']
+    L.append(f"- Table 2: max |error| {sm['table2_max_abs_error_pct']:.3f} % -> "
+             f"{'goal met' if sm['table2_pass'] else 'GOAL NOT MET'} (<= {s['goal_pct']} %).")
+    L.append(f"- Table 3: max |error| {sm['table3_max_abs_error_pct']:.3f} % -> "
+             f"{'goal met' if sm['table3_pass'] else 'GOAL NOT MET'}.")
+    L.append(f"- Healthy/damaged criterion: {'met' if sm['healthy_damaged_pass'] else 'NOT MET for some rows'}.")
+    L.append(f"- Wall time {sm['wall_s']:.0f} s.")
+    return '\n'.join(L) + '\n'
+
+
+if __name__ == '__main__':
+    sys.exit(main())
