@@ -1,0 +1,143 @@
+"""Bags feed the diagnostic node: a recorded live stream, replayed, gives the same detections
+as the live stream did; a bag written by rosbags (a foreign producer) is analysed."""
+import array
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigtest import ROOT, Collector, spin_until
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+CWRU_OR = ROOT.parent / 'shared' / 'data' / 'real' / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
+G = 9.80665
+FS = 12000.0
+BLK = 1200                                    # 0.1 s blocks
+SECONDS = 6.0                                 # of the record, enough for ~20 windows
+
+
+def _cwru_de():
+    from scipy.io import loadmat
+    d = loadmat(str(CWRU_OR))
+    return d['X130_DE_time'].ravel() * G, float(np.ravel(d['X130RPM'])[0])
+
+
+def _block(i0, x):
+    from bearing_msgs.msg import AccelerometerBlock
+    m = AccelerometerBlock(sensor_id='cwru', sample_rate_hz=FS, first_sample_index=i0,
+                           num_samples=x.size, channel_names=['drive_end'], channel_axes=['+z'])
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(round(i0 * 1e9 / FS), 10**9)
+    m.header.frame_id = 'housing'
+    m.data = array.array('f', x.astype(np.float32).tobytes())
+    return m
+
+
+def _diag(start_node, rpm):
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', f'shaft_speed_rpm:={rpm}', '-p', 'accel_topics:=[accel/cwru]',
+                      '-p', 'publish_spectra:=false')
+    assert node.wait_for_output('diagnosing bearing SKF_6205_2RS', 30.0), node.output()
+    return node
+
+
+def _matched(node, sub, timeout=30.0):
+    """Wait until the diagnostic node's fault_detection publisher reached our subscription."""
+    assert spin_until(node, lambda: sub.get_publisher_count() >= 1, timeout)
+
+
+def _key(m):
+    """What a detection says, bit for bit."""
+    return (m.header.stamp.sec, m.header.stamp.nanosec, m.fault_type, m.channel_name, m.detected,
+            m.consecutive_windows, m.measured_hz, m.expected_hz, m.harmonics_found,
+            m.amplitude, m.snr_db, m.band_low_hz, m.band_high_hz)
+
+
+def _settle(node, got, quiet_s=2.0, timeout=30.0):
+    """Spin until no new message arrived for ``quiet_s``."""
+    end = time.monotonic() + timeout
+    last, t_last = -1, time.monotonic()
+    while time.monotonic() < end:
+        spin_until(node, lambda: False, 0.1)
+        if len(got) != last:
+            last, t_last = len(got), time.monotonic()
+        elif time.monotonic() - t_last > quiet_s:
+            return
+
+
+def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path):
+    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
+    x, rpm = _cwru_de()
+    n = int(SECONDS * FS)
+    bag = tmp_path / 'live'
+    # Live: the test publishes the record over DDS; the diagnostic node and the recorder listen.
+    diag = _diag(start_node, rpm)
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                     '-p', 'topics:=[accel/cwru]')
+    live = Collector()
+    sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', live, 500)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/cwru', 50)
+    _matched(rclpy_node, sub)
+    assert spin_until(rclpy_node, lambda: pub.get_subscription_count() >= 2, 30.0), \
+        diag.output() + rec.output()
+    spin_until(rclpy_node, lambda: False, 0.5)
+    for i in range(0, n, BLK):
+        pub.publish(_block(i, x[i:i + BLK]))
+        spin_until(rclpy_node, lambda: False, 0.02)          # ~5x real time
+    _settle(rclpy_node, live)
+    assert rec.stop() == 0, rec.output()
+    diag.stop()
+    rclpy_node.destroy_subscription(sub)
+    live_keys = [_key(m) for m in live.msgs() if m.sensor_id == 'cwru']
+    assert sum(k[2] == 'BPFO' and k[4] for k in live_keys) >= 5, live_keys[:8]
+    # Replay: a fresh diagnostic node fed by the player from the recorded bag.
+    diag2 = _diag(start_node, rpm)
+    replay = Collector()
+    _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
+                                                        replay, 500))
+    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=5.0',
+                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+    assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
+    assert player.proc.returncode == 0, player.output()
+    _settle(rclpy_node, replay)
+    replay_keys = [_key(m) for m in replay.msgs() if m.sensor_id == 'cwru']
+    assert replay_keys == live_keys
+    assert diag2.alive()
+
+
+def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
+    """A bag from an independent producer (rosbags' writer and CDR serializer) replays and
+    the diagnostic node finds the outer-race fault at CWRU's BPFO = 3.5848 x shaft."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from bearing_msgs.msg import FaultDetection
+    from bearing_diag.bag.schema import SEPARATOR, msg_definition
+    x, rpm = _cwru_de()
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts.register(get_types_from_msg(msg_definition('bearing_msgs/msg/AccelerometerBlock')
+                                   .split(SEPARATOR)[0], 'bearing_msgs/msg/AccelerometerBlock'))
+    Block = ts.types['bearing_msgs/msg/AccelerometerBlock']
+    Header, Time = ts.types['std_msgs/msg/Header'], ts.types['builtin_interfaces/msg/Time']
+    bag = tmp_path / 'foreign'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection('/accel/cwru', Block.__msgtype__, typestore=ts)
+        for i in range(0, int(SECONDS * FS), BLK):
+            t = round(i * 1e9 / FS)
+            m = Block(Header(Time(t // 10**9, t % 10**9), 'housing'), 'cwru', FS, i, BLK,
+                      ['drive_end'], ['+z'], x[i:i + BLK].astype(np.float32))
+            w.write(c, t, ts.serialize_cdr(m, Block.__msgtype__))
+    _diag(start_node, rpm)
+    got = Collector()
+    _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
+                                                        got, 500))
+    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=5.0',
+                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+    assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
+    assert player.proc.returncode == 0, player.output()
+    _settle(rclpy_node, got)
+    bpfo = [m for m in got.msgs() if m.fault_type == 'BPFO']
+    assert len(bpfo) >= 10
+    assert sum(m.detected for m in bpfo) >= 0.5 * len(bpfo)
+    for m in bpfo:
+        assert m.expected_hz == pytest.approx(3.5848 * rpm / 60.0, rel=1e-3)   # CWRU multiple
+    assert not any(m.detected for m in got.msgs() if m.fault_type == 'BPFI')
