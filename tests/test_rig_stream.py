@@ -20,13 +20,14 @@ import pytest
 from scipy import signal
 
 from bearing_diag.bearing import load_bearing
-from rigtest import Collector, spin_until
+from rigtest import ROOT, Collector, spin_until
 
 pytestmark = pytest.mark.integration
 
 SHAFT_HZ = 10.0          # seed preset seed_600rpm: motor 1500 rpm / 2.5
 CAGE_SLIP = 0.01         # the simulation's default cage_slip
 BLOCK_S = 0.1
+PARAMS = ROOT / 'bearing_sim' / 'bearing_sim' / 'config' / 'rig.yaml'
 
 
 def _subscribe(node, ns=''):
@@ -74,7 +75,10 @@ def _envelope_spectrum(x, fs):
 
 
 def _run_fast(start_node, rclpy_node, condition, duration_s=6.0):
+    from rosgraph_msgs.msg import Clock
     got = _subscribe(rclpy_node)
+    got['clock'] = Collector()
+    rclpy_node.create_subscription(Clock, '/clock', got['clock'], 100)
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
                '-p', 'preset:=seed_600rpm')
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
@@ -100,6 +104,10 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition):
     assert _t(tri[0].header.stamp) == _t(uni[0].header.stamp)        # both streams start together
     health = got['health'].msgs()
     assert health and health[0].condition == condition and list(health[0].first_sample_indices) == [0, 0]
+    # /clock (owned by the simulation) only moves forward and has passed the end of every block.
+    clock = [_t(c.clock) for c in got['clock'].msgs()]
+    assert clock and all(b >= a for a, b in zip(clock, clock[1:]))
+    assert clock[-1] >= _t(tri[-1].header.stamp) + BLOCK_S
 
     # Declared rate vs content: stage-1 mesh line at 80 x 10 Hz = 800 Hz (1/6 Hz bins; +-0.5 Hz).
     x = _channel(tri, 'x')
@@ -128,10 +136,15 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition):
 def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rclpy_node):
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
+    from bearing_msgs.msg import ShaftState, Tachometer
     got = _subscribe(rclpy_node, '/rig2/')
     other = _subscribe(rclpy_node, '/')          # the un-namespaced topics must stay silent
-    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '-p', 'preset:=seed_600rpm')
-    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2')
+    states, tach = Collector(), Collector()
+    rclpy_node.create_subscription(ShaftState, '/rig2/shaft_state', states, 100)
+    rclpy_node.create_subscription(Tachometer, '/rig2/tachometer', tach, 100)
+    # The shipped parameter file (preset seed_600rpm) applies in any namespace (/** keys).
+    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
     assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5, timeout=60.0), sim.output()[-3000:]
     client = AsyncParameterClient(rclpy_node, '/rig2/simulation')
     assert client.wait_for_services(timeout_sec=10.0)
@@ -168,6 +181,22 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     for rx, m in got['uniaxial'].items:
         assert _t(m.header.stamp) + BLOCK_S <= rx + wall_minus_mono + 1e-3
     assert len(other['triaxial']) == 0 and len(other['uniaxial']) == 0
+    # shaft_state: a 200 Hz grid (5 ms apart, exact), 600 rpm = 62.83 rad/s, angle advancing
+    # by speed x 5 ms, motor 2.5 x faster.
+    st = states.msgs()
+    ts_ns = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in st], dtype=np.int64)
+    assert len(st) > 100 and np.all(np.abs(np.diff(ts_ns) - 5_000_000) <= 1)   # 1 ns rounding
+    assert all(m.shaft_id == 'intermediate' and m.speed_rad_s == pytest.approx(20 * math.pi) and
+               m.motor_speed_rad_s == pytest.approx(50 * math.pi) for m in st)
+    np.testing.assert_allclose(np.diff([m.angle_rad for m in st]), 20 * math.pi * 0.005, rtol=1e-9)
+    # tachometer: one pulse per revolution = every 0.1 s, running index continuous over messages.
+    tm = tach.msgs()
+    pulses = np.concatenate([(m.header.stamp.sec - tm[0].header.stamp.sec)   # relative: ns resolution
+                             + (m.header.stamp.nanosec - tm[0].header.stamp.nanosec) * 1e-9
+                             + np.asarray(m.pulse_offsets_s) for m in tm])
+    idx = np.concatenate([m.first_pulse_index + np.arange(len(m.pulse_offsets_s)) for m in tm])
+    assert pulses.size > 10 and np.all(np.diff(idx) == 1)
+    np.testing.assert_allclose(np.diff(pulses), 0.1, atol=1e-8)
     # Clean shutdown on SIGTERM.
     assert sim.stop(os_signal.SIGTERM) == 0 and sp.stop(os_signal.SIGTERM) == 0
 
@@ -184,3 +213,16 @@ def test_bad_parameters_exit_non_zero_naming_the_parameter(start_node, exe, args
     p.proc.wait(timeout=30)
     assert p.proc.returncode not in (0, None)
     assert name in p.output(), p.output()
+
+
+def test_fast_clock_runs_are_deterministic(start_node, rclpy_node):
+    """Same parameters and seed -> the same samples, bit for bit: in /clock mode nothing depends on
+    wall time (sample counts come from the clock, speed knots from the clock's grid)."""
+    runs = []
+    for _ in range(2):
+        got, sim, _n = _run_fast(start_node, rclpy_node, 'outer_race', duration_s=1.0)
+        runs.append([bytes(m.data) for m in got['uniaxial'].msgs()] + [bytes(m.data) for m in got['triaxial'].msgs()])
+        sim.stop()
+        for c in got.values():
+            c.items.clear()
+    assert len(runs[0]) == 20 and runs[0] == runs[1]

@@ -422,9 +422,10 @@ class SimulationNode(Node):
         if self.done:
             return
         if not self.clock_started:
-            if min(p.get_subscription_count() for p in self.pubs.values()) < self.min_subs:
+            counts = {k: p.get_subscription_count() for k, p in self.pubs.items()}
+            if min(counts.values()) < self.min_subs:
                 self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
-                                       'starting /clock', throttle_duration_sec=5.0)
+                                       f'starting /clock (now {counts})', throttle_duration_sec=5.0)
                 return
             self.clock_started = True
             self.last_progress_wall = time.monotonic()
