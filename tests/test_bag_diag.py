@@ -2,7 +2,6 @@
 as the live stream did; a bag written by rosbags (a foreign producer) is analysed."""
 import array
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -42,6 +42,7 @@ from rosgraph_msgs.msg import Clock
 
 from bearing_diag.bag import BagError
 from bearing_diag.bag.reader import BagReader
+from bearing_diag.recorder import parameter_error_text
 
 
 def import_message_type(type_name: str):
@@ -217,8 +218,10 @@ def main(args=None) -> int:
         error = node.error
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (BagError, InvalidParameterValueException) as exc:
+    except BagError as exc:
         error = str(exc)
+    except InvalidParameterValueException as exc:
+        error = parameter_error_text(exc)
     finally:
         if node is not None:
             node.stop()

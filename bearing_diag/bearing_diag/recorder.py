@@ -23,11 +23,12 @@ from __future__ import annotations
 
 import os
 import queue
+import re
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, Optional
 
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -217,6 +218,15 @@ class Recorder(Node):
         return self._thread.error
 
 
+def parameter_error_text(exc) -> str:
+    """A readable text for rclpy's InvalidParameterValueException (names parameter and fix)."""
+    text = str(exc)
+    m = re.search(r'Reason: (.*): (\w+)$', text)
+    if m:
+        return f"parameter '{m.group(2)}': {m.group(1)}; give a value inside the range"
+    return text
+
+
 def _import_type(type_name: str):
     import importlib
     pkg, kind, name = type_name.split('/')
@@ -234,8 +244,10 @@ def main(args=None) -> int:
         pass
     except SystemExit as exc:
         error = str(exc)
-    except (BagError, InvalidParameterValueException) as exc:
+    except BagError as exc:
         error = str(exc)
+    except InvalidParameterValueException as exc:
+        error = parameter_error_text(exc)
     finally:
         if node is not None:
             error = node.finish() or error

@@ -95,5 +95,6 @@ def parse_qos_profiles(value: Union[str, List[Dict[str, Any]], None]) -> List[Di
         except yaml.YAMLError as exc:
             raise BagError(f'offered_qos_profiles is not valid YAML: {exc}') from None
     if not isinstance(value, list):
-        raise BagError(f'offered_qos_profiles must be a list of profiles, got {type(value).__name__}')
+        raise BagError('offered_qos_profiles must be a list of profiles, got '
+                       f'{type(value).__name__}')
     return [_normalize(p) for p in value]

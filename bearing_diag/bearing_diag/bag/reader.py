@@ -11,7 +11,7 @@ import io
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Dict, Iterator, Optional, Sequence
 
 import zstandard
 from mcap.exceptions import McapError

@@ -259,7 +259,8 @@ def load_generic(data_path, meta_path) -> Recording:
     _check_bearing(meta_path, bearing)
     condition = str(need('condition'))
     if condition not in CONDITIONS:
-        raise BagError(f'{meta_path}: condition {condition!r} is not one of {", ".join(CONDITIONS)}')
+        raise BagError(f'{meta_path}: condition {condition!r} is not one of '
+                       f'{", ".join(CONDITIONS)}')
     if 'shaft_speed_rpm' in meta:
         speed = rpm_to_rad_s(float(meta['shaft_speed_rpm']))
     elif 'shaft_hz' in meta:

@@ -19,13 +19,13 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
-from mcap.reader import breakup_chunk
+from mcap.reader import breakup_chunk, make_reader
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import BagError
-from .metadata import METADATA_FILE, FileInfo, TopicInfo, build_metadata, dump_metadata, \
-    read_metadata, write_metadata
+from .metadata import METADATA_FILE, FileInfo, TopicInfo, build_metadata, read_metadata, \
+    write_metadata
 from .qos import parse_qos_profiles
 from .reader import MCAP_MAGIC, check_mcap_file
 from .writer import LIBRARY, _DirectFile
@@ -202,7 +202,6 @@ def repair_bag(path, keep_backup: bool = True) -> List[FileRepair]:
     reports = [repair_file(f, keep_backup) for f in files]
     topics: Dict[str, TopicInfo] = {}
     infos: List[FileInfo] = []
-    from mcap.reader import make_reader
     for f in files:
         with open(f, 'rb') as fh:
             summary = make_reader(fh, validate_crcs=True).get_summary()
@@ -225,4 +224,4 @@ def repair_bag(path, keep_backup: bool = True) -> List[FileRepair]:
     return reports
 
 
-__all__ = ['FileRepair', 'repair_file', 'repair_bag', 'dump_metadata']
+__all__ = ['FileRepair', 'repair_file', 'repair_bag']

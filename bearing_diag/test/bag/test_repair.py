@@ -1,6 +1,4 @@
 """Repair after a hard kill keeps exactly the messages of every complete chunk."""
-import shutil
-
 import numpy as np
 import pytest
 from mcap.reader import make_reader
