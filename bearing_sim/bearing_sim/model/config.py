@@ -142,7 +142,7 @@ class ModelConfig:
     cage_slip : float
         Reduced mode only: cage speed = (1 - cage_slip) x kinematic FTF speed.
     max_step_s : float or None
-        Largest integration step [s]; None = 2.5e-6 s (multibody) / 5e-6 s (reduced).
+        Largest integration step [s]; None = 2.5e-6 s (multibody) / 1e-5 s (reduced).
         The step is 1/(output_rate_hz * R) with the smallest integer R that satisfies it.
     """
 
@@ -197,4 +197,4 @@ class ModelConfig:
     def step_limit_s(self) -> float:
         if self.max_step_s is not None:
             return float(self.max_step_s)
-        return 2.5e-6 if self.mode == 'multibody' else 5.0e-6
+        return 2.5e-6 if self.mode == "multibody" else 1.0e-5

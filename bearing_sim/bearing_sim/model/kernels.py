@@ -22,6 +22,9 @@ from numba import njit
 
 from .defect_geometry import spall_drop
 
+# fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid
+_FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
+
 # indices of the parameter vector P
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
  P_FR, P_G, P_KH, P_CH, P_DFAC, P_V0MIN, P_MUMAX, P_KNEE, P_UMIN, P_CDRAG, P_CSPIN, P_RM,
@@ -44,7 +47,7 @@ def _arc(nx, ny, ux, uy, radius):
     return radius * math.atan2(ux * ny - uy * nx, ux * nx + uy * ny)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                   acc, rec_wc, rec_fmax, rec_spin, rec_xi):
     Z = int(P[P_Z])
@@ -285,7 +288,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
                 acc, rec_wc, rec_fmax, rec_xi):
     """Massless quasi-static balls (Sawalhi & Randall 2008): rings dynamic, cage kinematic.
