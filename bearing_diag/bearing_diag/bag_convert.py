@@ -40,9 +40,7 @@ def main(args=None) -> int:
     try:
         rec = load_recording(ns.recording, ns.meta, ns.kind)
         out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
-        from rclpy.serialization import serialize_message
-        w = recording_to_bag(rec, out, serialize_message, ns.block_duration,
-                             int(round(ns.start_time * 1e9)))
+        w = recording_to_bag(rec, out, ns.block_duration, int(round(ns.start_time * 1e9)))
     except BagError as exc:
         print(f'bag_convert: error: {exc}', file=sys.stderr)
         return 1

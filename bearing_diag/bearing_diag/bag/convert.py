@@ -11,30 +11,50 @@ Topics (as the rig publishes them, docs/architecture.md), absolute names as rosb
   (reliable, transient_local, depth 10).
 
 Labels and provenance go to ``metadata.yaml`` ``custom_data`` and to an MCAP metadata
-record ``bearing_rig``. Serialization is injected (``serialize(msg) -> bytes``, e.g.
-``rclpy.serialization.serialize_message``) so this module has no rclpy import.
+record ``bearing_rig``.
+
+CDR serialization: rosbags' serializer on the installed ``bearing_msgs`` definitions (the
+same ``.msg`` text as the bag's schema). It writes zero padding, so a conversion is
+byte-for-byte reproducible and the payloads equal what DDS delivers to a recorder;
+``rclpy.serialization.serialize_message`` leaves CDR padding bytes uninitialised (the
+bytes differ from run to run). No rclpy import.
 """
 
 from __future__ import annotations
 
-import array
 import heapq
-from typing import Callable, Iterator, Tuple
+from functools import lru_cache
+from typing import Iterator, Tuple
 
 import numpy as np
 
 from .qos import make_profile
 from .recordings import Recording, block_bounds
+from .schema import SEPARATOR, msg_definition
 from .writer import BagWriter
+
+MSG_TYPES = ('bearing_msgs/msg/AccelerometerBlock', 'bearing_msgs/msg/ShaftState',
+             'bearing_msgs/msg/BearingHealth')
 
 ACCEL_QOS = make_profile(depth=50)
 SHAFT_QOS = make_profile(depth=100)
 HEALTH_QOS = make_profile(depth=10, durability='transient_local')
 
 
-def _stamp(msg, t_ns: int) -> None:
-    msg.header.stamp.sec = int(t_ns // 1_000_000_000)
-    msg.header.stamp.nanosec = int(t_ns % 1_000_000_000)
+@lru_cache(maxsize=None)
+def typestore():
+    """A rosbags type store with ROS 2 Jazzy's types and the installed bearing_msgs."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    for name in MSG_TYPES:
+        ts.register(get_types_from_msg(msg_definition(name).split(SEPARATOR)[0], name))
+    return ts
+
+
+def _header(ts, t_ns: int, frame_id: str):
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return ts.types['std_msgs/msg/Header'](ts.types['builtin_interfaces/msg/Time'](sec, nsec),
+                                           frame_id)
 
 
 def sample_time_ns(start_time_ns: int, index: int, sample_rate_hz: float) -> int:
@@ -43,57 +63,46 @@ def sample_time_ns(start_time_ns: int, index: int, sample_rate_hz: float) -> int
 
 
 def recording_messages(rec: Recording, block_duration_s: float = 0.1,
-                       start_time_ns: int = 0) -> Iterator[Tuple[int, int, str, object]]:
-    """The messages of a recording in time order: ``(t_ns, order, topic, msg)``."""
-    from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
+                       start_time_ns: int = 0) -> Iterator[Tuple[int, int, str, bytes]]:
+    """The serialized messages of a recording in time order: ``(t_ns, order, topic, cdr)``."""
+    ts = typestore()
+    Block = ts.types['bearing_msgs/msg/AccelerometerBlock']
+    Shaft = ts.types['bearing_msgs/msg/ShaftState']
+    Health = ts.types['bearing_msgs/msg/BearingHealth']
+    def ser(msg, typename):
+        return bytes(ts.serialize_cdr(msg, typename))
 
-    health = BearingHealth()
-    _stamp(health, start_time_ns)
-    health.header.frame_id = rec.streams[0].frame_id
-    health.bearing = rec.bearing
-    health.condition = rec.condition
-    health.defect_diameter_m = float(rec.defect_diameter_m)
-    health.sensor_ids = [s.sensor_id for s in rec.streams]
-    health.first_sample_indices = [0] * len(rec.streams)
-    yield start_time_ns, 0, '/bearing_health', health
+    health = Health(_header(ts, start_time_ns, rec.streams[0].frame_id), rec.bearing,
+                    rec.condition, float(rec.defect_diameter_m), 0.0, 0.0, 0.0,
+                    [s.sensor_id for s in rec.streams],
+                    np.zeros(len(rec.streams), dtype=np.uint64))
+    yield start_time_ns, 0, '/bearing_health', ser(health, Health.__msgtype__)
 
     def shaft_states():
         ref = rec.streams[0]
+        motor = rec.shaft_speed_rad_s / rec.ratio_to_motor if rec.ratio_to_motor > 0 else 0.0
         for first, _ in block_bounds(ref.num_samples, ref.sample_rate_hz, block_duration_s):
             t_ns = sample_time_ns(start_time_ns, first, ref.sample_rate_hz)
-            m = ShaftState()
-            _stamp(m, t_ns)
-            m.shaft_id = rec.shaft_id
-            m.speed_rad_s = float(rec.shaft_speed_rad_s)
-            m.acceleration_rad_s2 = 0.0
-            m.angle_rad = float(rec.shaft_speed_rad_s * (t_ns - start_time_ns) * 1e-9)
-            m.ratio_to_motor = float(rec.ratio_to_motor)
-            m.motor_speed_rad_s = float(rec.shaft_speed_rad_s / rec.ratio_to_motor) \
-                if rec.ratio_to_motor > 0 else 0.0
-            yield t_ns, 1, '/shaft_state', m
+            m = Shaft(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, float(rec.shaft_speed_rad_s),
+                      0.0, float(rec.shaft_speed_rad_s * (t_ns - start_time_ns) * 1e-9),
+                      float(motor), float(rec.ratio_to_motor))
+            yield t_ns, 1, '/shaft_state', ser(m, Shaft.__msgtype__)
 
     def blocks(stream):
         data32 = np.ascontiguousarray(stream.data_m_s2, dtype=np.float32)
         for first, n in block_bounds(stream.num_samples, stream.sample_rate_hz, block_duration_s):
             t_ns = sample_time_ns(start_time_ns, first, stream.sample_rate_hz)
-            m = AccelerometerBlock()
-            _stamp(m, t_ns)
-            m.header.frame_id = stream.frame_id
-            m.sensor_id = stream.sensor_id
-            m.sample_rate_hz = float(stream.sample_rate_hz)
-            m.first_sample_index = first
-            m.num_samples = n
-            m.channel_names = list(stream.channel_names)
-            m.channel_axes = list(stream.channel_axes)
-            m.data = array.array('f', np.ascontiguousarray(data32[:, first:first + n]).tobytes())
-            yield t_ns, 2, '/' + stream.topic, m
+            m = Block(_header(ts, t_ns, stream.frame_id), stream.sensor_id,
+                      float(stream.sample_rate_hz), first, n, list(stream.channel_names),
+                      list(stream.channel_axes), data32[:, first:first + n].ravel())
+            yield t_ns, 2, '/' + stream.topic, ser(m, Block.__msgtype__)
 
     yield from heapq.merge(shaft_states(), *[blocks(s) for s in rec.streams],
                            key=lambda item: (item[0], item[1]))
 
 
-def recording_to_bag(rec: Recording, bag_dir, serialize: Callable[[object], bytes],
-                     block_duration_s: float = 0.1, start_time_ns: int = 0) -> BagWriter:
+def recording_to_bag(rec: Recording, bag_dir, block_duration_s: float = 0.1,
+                     start_time_ns: int = 0) -> BagWriter:
     """Write ``rec`` as a bag at ``bag_dir`` (see module doc); returns the closed writer."""
     custom = rec.custom_data()
     custom['block_duration_s'] = repr(float(block_duration_s))
@@ -103,8 +112,8 @@ def recording_to_bag(rec: Recording, bag_dir, serialize: Callable[[object], byte
     for s in rec.streams:
         w.add_topic('/' + s.topic, 'bearing_msgs/msg/AccelerometerBlock', [ACCEL_QOS])
     try:
-        for t_ns, _, topic, msg in recording_messages(rec, block_duration_s, start_time_ns):
-            w.write(topic, serialize(msg), t_ns)
+        for t_ns, _, topic, data in recording_messages(rec, block_duration_s, start_time_ns):
+            w.write(topic, data, t_ns)
     finally:
         w.close()
     return w

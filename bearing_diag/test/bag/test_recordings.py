@@ -18,11 +18,6 @@ CWRU_OR = SHARED_REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
 G = 9.80665   # standard gravity [m/s^2], BIPM
 
 
-def _serialize(msg):
-    from rclpy.serialization import serialize_message
-    return serialize_message(msg)
-
-
 def _read_bag(bag):
     from rosbags.highlevel import AnyReader
     out = {}
@@ -52,7 +47,7 @@ def test_cwru_outer_race_bag(tmp_path):
     assert rec.shaft_speed_rad_s == pytest.approx(1796 * 2 * math.pi / 60, rel=1e-12)
     assert bag_name(CWRU_OR) == 'cwru_OR007_6_0'
     bag = tmp_path / 'cwru'
-    recording_to_bag(rec, bag, _serialize)
+    recording_to_bag(rec, bag)
     msgs, _ = _read_bag(bag)
     blocks = [m for _, m in msgs['/accel/uniaxial']]
     assert [b.first_sample_index for b in blocks] == [a for a, _ in block_bounds(121991, 12e3)]
@@ -90,7 +85,7 @@ def test_mfpt_outer_race_converted_at_test_time(tmp_path):
     s = rec.streams[0]
     assert s.sample_rate_hz == 48828.0 and s.num_samples == 146484
     np.testing.assert_allclose(s.data_m_s2[0], b.gs * STANDARD_GRAVITY_M_S2, rtol=1e-15)
-    recording_to_bag(rec, tmp_path / 'mfpt', _serialize)
+    recording_to_bag(rec, tmp_path / 'mfpt')
     msgs, _ = _read_bag(tmp_path / 'mfpt')
     assert sum(m.num_samples for _, m in msgs['/accel/uniaxial']) == 146484
     assert msgs['/accel/uniaxial'][1][1].num_samples == 4883        # round(0.1 s * 48828 Hz)
@@ -142,3 +137,29 @@ def test_generic_bad_inputs_name_the_problem(tmp_path):
         load_generic(csv, _meta(tmp_path, condition='broken'))
     with pytest.raises(BagError, match='not a CWRU file name'):
         load_recording(tmp_path / 'meta.yaml', kind='cwru')
+
+
+def test_conversion_is_reproducible_and_rclpy_reads_the_same_values(tmp_path):
+    """Same bytes on every run (zero CDR padding), and rclpy's own deserializer agrees."""
+    from rclpy.serialization import deserialize_message
+    from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
+    from bearing_diag.bag.convert import recording_messages
+    rec = load_recording(CWRU_OR)
+    rec.streams[0].data_m_s2 = rec.streams[0].data_m_s2[:, :3000]
+    a = list(recording_messages(rec))
+    b = list(recording_messages(rec))
+    assert [m[3] for m in a] == [m[3] for m in b]
+    types = {'/accel/uniaxial': AccelerometerBlock, '/shaft_state': ShaftState,
+             '/bearing_health': BearingHealth}
+    for t_ns, _, topic, data in a:
+        m = deserialize_message(data, types[topic])
+        assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == t_ns
+        if topic == '/accel/uniaxial':
+            ref = rec.streams[0].data_m_s2[:, m.first_sample_index:
+                                           m.first_sample_index + m.num_samples]
+            np.testing.assert_array_equal(np.frombuffer(m.data, np.float32).reshape(3, -1),
+                                          ref.astype(np.float32))
+        elif topic == '/shaft_state':
+            assert m.speed_rad_s == rec.shaft_speed_rad_s and m.ratio_to_motor == 1.0
+        else:
+            assert m.condition == 'outer_race' and list(m.sensor_ids) == ['uniaxial']
