@@ -10,7 +10,9 @@
   publishes a full-rate rig bag with no message later than 10 ms and every message
   received by a subscriber process.
 
-Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script.
+Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script;
+``python bench/bench_bag.py loss 600 1`` is the 10-minute run at real time (not part of
+``make bench``: too long).
 """
 import array
 import json
@@ -117,7 +119,8 @@ def _talk(seconds: float, speedup: float) -> None:
     rclpy.try_shutdown()
 
 
-def recorder_loss_10x() -> dict:
+def recorder_loss(seconds: float, speedup: float) -> dict:
+    """Published vs recorded messages, recorder and publisher as processes over DDS."""
     from rosbags.highlevel import AnyReader
     env = _env()
     with tempfile.TemporaryDirectory() as d:
@@ -126,9 +129,8 @@ def recorder_loss_10x() -> dict:
                                           f'output:={bag}'], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
         try:
-            talk = subprocess.run([sys.executable, __file__, 'talk', str(LOSS_WALL_S), '10'],
-                                  env=env, capture_output=True, text=True,
-                                  timeout=LOSS_WALL_S + 60)
+            talk = subprocess.run([sys.executable, __file__, 'talk', str(seconds), str(speedup)],
+                                  env=env, capture_output=True, text=True, timeout=seconds + 60)
         finally:
             rec.send_signal(signal.SIGINT)
             out, _ = rec.communicate(timeout=60)
@@ -139,8 +141,14 @@ def recorder_loss_10x() -> dict:
             got = {c.topic.lstrip('/'): c.msgcount for c in r.connections}
             payload = sum(len(raw) for _, _, raw in r.messages())
     lost = sum(max(0, n - got.get(t, 0)) for t, n in sent.items())
-    return {'recorder_loss_10x': lost, 'recorder_published_10x': sum(sent.values()),
-            'recorder_e2e_mb_s': round(payload / LOSS_WALL_S / 1e6, 2)}
+    return {'lost': lost, 'published': sum(sent.values()),
+            'mb_s': round(payload / seconds / 1e6, 2)}
+
+
+def recorder_loss_10x() -> dict:
+    r = recorder_loss(LOSS_WALL_S, 10.0)
+    return {'recorder_loss_10x': r['lost'], 'recorder_published_10x': r['published'],
+            'recorder_e2e_mb_s': r['mb_s']}
 
 
 def _rig_bag(path: Path, seconds: float = 5.0) -> int:
@@ -217,5 +225,7 @@ def run() -> dict:
 if __name__ == '__main__':
     if len(sys.argv) > 1 and sys.argv[1] == 'talk':
         _talk(float(sys.argv[2]), float(sys.argv[3]))
+    elif len(sys.argv) > 1 and sys.argv[1] == 'loss':     # e.g. loss 600 1: the 10-minute run
+        print(json.dumps(recorder_loss(float(sys.argv[2]), float(sys.argv[3]))))
     else:
         print(json.dumps(run(), indent=1))
