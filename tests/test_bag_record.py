@@ -110,3 +110,38 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     assert f'{blocker}/bag: cannot create the bag folder' in res.stderr
     assert 'choose a writable output path' in res.stderr
     assert time.monotonic() - t0 < 20          # exits, does not retry in a loop
+
+
+def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_path):
+    """A write that the OS refuses (here RLIMIT_FSIZE -> EFBIG, as a full disk gives ENOSPC)
+    stops the recording with a clear error and exit code 1; the chunks written stay valid."""
+    import resource
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / 'limited'
+    limit = 3_000_000
+
+    def limit_file_size():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    log = open(tmp_path / 'rec.log', 'w+')
+    rec = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+                            'recorder', '--ros-args', '-p', f'output:={bag}',
+                            '-p', 'chunk_size_kb:=256'],
+                           env=ros_env(), stdout=log, stderr=subprocess.STDOUT,
+                           preexec_fn=limit_file_size)
+    talker = _talker(tmp_path, 400, 50.0)        # 16 MB in 8 s: the limit is hit after ~1.5 s
+    try:
+        rc = rec.wait(timeout=60)
+    finally:
+        talker.terminate()
+        talker.wait(timeout=10)
+    out = (tmp_path / 'rec.log').read_text()
+    assert rc == 1, out
+    assert 'limited_0.mcap: write failed: File too large' in out and 'bag_repair' in out, out
+    assert out.count('recording stopped') == 1, out               # once, not in a loop
+    res = _rig_run('bearing_diag', 'bag_repair', str(bag))
+    assert res.returncode == 0, res.stderr
+    with AnyReader([bag]) as r:
+        idx = [r.deserialize(raw, c.msgtype).first_sample_index // 5120
+               for c, _, raw in r.messages() if c.topic == '/accel/uniaxial']
+    assert len(idx) >= 30 and idx == list(range(idx[0], idx[0] + len(idx)))

@@ -238,7 +238,7 @@ class BagWriter:
         path = self._stream.path if self._stream else self.bag_dir
         why = 'the disk is full' if exc.errno == errno.ENOSPC else (exc.strerror or str(exc))
         self._failed = (f'{path}: write failed: {why}. Recording stopped; the complete chunks '
-                        f'already written are kept. Free space, then run '
+                        f'already written are kept. Fix the cause (e.g. free space), then run '
                         f'`rig-run bearing_diag bag_repair {self.bag_dir}` to restore the '
                         'summary and metadata.yaml')
         if self._stream:
