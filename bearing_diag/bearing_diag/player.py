@@ -152,13 +152,13 @@ class Player(Node):
             now = time.monotonic()
             if self._stop.is_set():
                 return False
-            if now >= due:
-                return True
             if self._clock_pub is not None and now >= self._next_clock:
                 self._publish_clock(bag0 + (now - wall0) * self.rate * 1e9)
                 self._next_clock += self.clock_period_s
                 if self._next_clock < now:
                     self._next_clock = now + self.clock_period_s
+            if now >= due:
+                return True
             nxt = min(due, self._next_clock) if self._clock_pub is not None else due
             time.sleep(max(0.0, min(nxt - now, 0.05)))
 
@@ -176,6 +176,7 @@ class Player(Node):
                 wall0 = time.monotonic()
                 self._next_clock = wall0
                 self._publish_clock(bag0)
+                before = self.published
                 for m in self.reader.messages(self.topics, bag0):
                     due = wall0 + (m.log_time_ns - bag0) * 1e-9 / self.rate
                     if not self._wait_until(due, wall0, bag0):
@@ -190,7 +191,7 @@ class Player(Node):
                         self.max_lateness_s = late
                     if late > 0.010:
                         self.late_messages += 1
-                if not self.loop:
+                if not self.loop or self.published == before:     # nothing to loop over
                     break
         except BagError as exc:
             self.error = str(exc)
