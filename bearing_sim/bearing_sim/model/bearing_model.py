@@ -15,7 +15,7 @@ import numpy as np
 from . import kernels as kn
 from .antialias import StreamingDecimator
 from .config import Defect, ModelConfig, ModelDivergedError
-from .defect_geometry import effective_radius
+from .defect_geometry import effective_radius, spall_drop
 from .hertz import ball_flat_stiffness, ball_race_stiffness, series_stiffness
 from .load_sharing import ball_loads
 
@@ -281,11 +281,19 @@ class BearingModel:
         jitter = rng.uniform(-0.5, 0.5, self.z) * P[kn.P_CP] / self.pitch_radius_m
         split = self.k_outer ** (2 / 3) / (self.k_inner ** (2 / 3) + self.k_outer ** (2 / 3))
         rb, ri, rm = self.ball_radius_m, self.inner_race_radius_m, self.pitch_radius_m
+        D = self._D
         for j in range(self.z):
             psi = CAGE_ANGLE0_RAD + 2 * math.pi * j / self.z + jitter[j]
-            d_tot = e * (-math.sin(psi)) - self.bearing.radial_clearance_m
+            drop_i = drop_o = 0.0          # a ball that starts on a race spall sits in it
+            if D[kn.D_KIND] in (1, 2):
+                r_race = self.outer_race_radius_m if D[kn.D_KIND] == 1 else ri
+                arc = r_race * math.remainder(psi - D[kn.D_ANGLE], 2 * math.pi)
+                r_eff = D[kn.D_REFFO] if D[kn.D_KIND] == 1 else D[kn.D_REFFI]
+                drop = spall_drop(arc, D[kn.D_HALF], D[kn.D_DEPTH], r_eff)
+                drop_o, drop_i = (drop, 0.0) if D[kn.D_KIND] == 1 else (0.0, drop)
+            d_tot = e * (-math.sin(psi)) - self.bearing.radial_clearance_m - drop_i - drop_o
             d_in = split * d_tot if d_tot > 0 else 0.0
-            r = ri + rb - d_in
+            r = ri + rb - drop_i - d_in
             B[j, kn.B_X] = r * math.cos(psi)
             B[j, kn.B_Y] = S[kn.S_YI] + r * math.sin(psi)
             B[j, kn.B_VX] = -wc * rm * math.sin(psi)

@@ -103,6 +103,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             rvy = bvy - vyi
             vt = rvx * tx + rvy * ty
             di = ri + rb - rho - depth
+            ci = 0.0
             fni = 0.0
             fti = 0.0
             gi = 0.0
@@ -110,9 +111,12 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 ddot = -(rvx * nx + rvy * ny)
                 if V0[j, 0] == 0.0:
                     V0[j, 0] = max(abs(ddot), v0min)
-                fni = ki * di * math.sqrt(di) * (1.0 + dfac * ddot / V0[j, 0])
+                fhz = ki * di * math.sqrt(di)
+                fni = fhz * (1.0 + dfac * ddot / V0[j, 0])
                 if fni < 0.0:
                     fni = 0.0
+                else:
+                    ci = fhz * dfac / V0[j, 0]
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
                 th = math.tanh(us / (knee * ur))
@@ -125,7 +129,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             if di > -hon:
                 ddot = -(rvx * nx + rvy * ny)
                 if ddot > 0.0:
-                    fsi = sq * ddot / max(-di, hmin)
+                    csq = sq / max(-di, hmin)
+                    fsi = csq * ddot
+                    ci += csq
             # ---- ball - outer race
             ex = bx - xo
             ey = by - yo
@@ -143,6 +149,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             wvy = bvy - vyo
             wt = wvx * qx + wvy * qy
             do = rho_o + rb - ro - cr - depth
+            co = 0.0
             fno = 0.0
             fto = 0.0
             go = 0.0
@@ -150,9 +157,12 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 ddot = wvx * mx + wvy * my
                 if V0[j, 1] == 0.0:
                     V0[j, 1] = max(abs(ddot), v0min)
-                fno = ko * do * math.sqrt(do) * (1.0 + dfac * ddot / V0[j, 1])
+                fhz = ko * do * math.sqrt(do)
+                fno = fhz * (1.0 + dfac * ddot / V0[j, 1])
                 if fno < 0.0:
                     fno = 0.0
+                else:
+                    co = fhz * dfac / V0[j, 1]
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
                 th = math.tanh(us / (knee * ur))
@@ -164,7 +174,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             if do > -hon:
                 ddot = wvx * mx + wvy * my
                 if ddot > 0.0:
-                    fso = sq * ddot / max(-do, hmin)
+                    csq = sq / max(-do, hmin)
+                    fso = csq * ddot
+                    co += csq
             # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
             # t_c), plus the squeeze film of the oil in the pocket on approach
             pcx = xc + rm * cj
@@ -206,12 +218,16 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             det = a11 * a22 - a12 * a12
             dvt = (b1 * a22 - a12 * b2) / det
             dw = (a11 * b2 - a12 * b1) / det
-            dvn = dt * fn / mb
+            # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
+            # it grows with the force and would limit an explicit step
+            dvn = dt * fn / (mb + dt * (ci + co))
             bvx += dvn * nx + dvt * tx
             bvy += dvn * ny + dvt * ty
             bw += dw
             fti -= gi * (dvt - rb * dw)
             fto -= go * (dvt + rb * dw)
+            fsi -= ci * dvn
+            fso += co * dvn
             fxi -= (fni + fsi) * nx + fti * tx
             fyi -= (fni + fsi) * ny + fti * ty
             fxo += (fno + fso) * mx - fto * qx

@@ -1,0 +1,78 @@
+"""Bad input gives an error that names the parameter."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bearing_diag.bearing import CatalogError, load_bearing
+from bearing_sim.model import BearingModel, Defect, ModelConfig
+
+
+@pytest.mark.parametrize('kw,word', [
+    (dict(radial_load_n=-1.0), 'radial_load_n'),
+    (dict(radial_load_n=float('nan')), 'radial_load_n'),
+    (dict(mode='fast'), 'mode'),
+    (dict(output_rate_hz=0.0), 'output_rate_hz'),
+    (dict(restitution=0.0), 'restitution'),
+    (dict(seed=-3), 'seed'),
+    (dict(max_step_s=float('inf')), 'max_step_s'),
+])
+def test_bad_config_names_the_parameter(kw, word):
+    with pytest.raises(ValueError, match=word):
+        ModelConfig(**kw)
+
+
+def test_unknown_bearing_lists_the_valid_names():
+    with pytest.raises(ValueError) as exc:
+        ModelConfig(bearing='6205')
+    assert 'ER16K' in str(exc.value) and 'SKF_6205_2RS' in str(exc.value) and 'MFPT_NICE' in str(exc.value)
+
+
+def test_ball_diameter_not_below_pitch_diameter_is_rejected(tmp_path):
+    src = open(load_bearing.__globals__['CATALOG_PATH']).read()
+    p = tmp_path / 'c.yaml'
+    p.write_text(src.replace('pitch_diameter_m: 38.51e-3', 'pitch_diameter_m: 7.0e-3'))
+    with pytest.raises(CatalogError, match='element_diameter_m'):
+        load_bearing('ER16K', p)
+
+
+@pytest.mark.parametrize('defect,word', [
+    (Defect(kind='outer_race', diameter_m=20e-3), 'defect.diameter_m'),
+    (Defect(kind='outer_race', width_m=30e-3), 'defect.width_m'),
+    (Defect(kind='inner_race', depth_m=5e-3), 'defect.depth_m'),
+    (Defect(kind='ball', diameter_m=13e-3), 'defect.diameter_m'),
+])
+def test_defect_larger_than_its_surface_is_rejected(defect, word):
+    with pytest.raises(ValueError, match=word):
+        ModelConfig(defect=defect)
+
+
+def test_bad_defect_fields():
+    with pytest.raises(ValueError, match='defect.kind'):
+        Defect(kind='cage')
+    with pytest.raises(ValueError, match='defect.diameter_m'):
+        Defect(diameter_m=-1e-3)
+
+
+@pytest.fixture(scope='module')
+def model():
+    return BearingModel(ModelConfig(mode='reduced', output_rate_hz=25600.0))
+
+
+@pytest.mark.parametrize('t,w,word', [
+    ([0.0, 1.0], [-1.0, 1.0], 'speed_rad_s'),
+    ([0.0, 1.0], [float('nan'), 1.0], 'NaN'),
+    ([0.0, 0.01], [1.0, 1.0], 'extend speed_t_s'),
+    ([1.0, 0.0], [1.0, 1.0], 'strictly increasing'),
+    ([0.0, 1.0], [1.0], 'same length'),
+])
+def test_bad_speed_knots(model, t, w, word):
+    with pytest.raises(ValueError, match=word):
+        model.advance(2560, t, w)
+    assert model.sample_index == 0          # nothing advanced
+
+
+def test_bad_sample_count(model):
+    with pytest.raises(ValueError, match='n_samples'):
+        model.advance(0, [0.0], [1.0])

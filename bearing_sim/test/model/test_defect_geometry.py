@@ -1,0 +1,68 @@
+"""Spall depth function and where the defect's excitation shows up."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bearing_diag.dsp.envelope import envelope_spectrum
+from bearing_diag.dsp.spectrum import refine_peak
+from bearing_sim.model import Defect, ModelConfig
+from bearing_sim.model.defect_geometry import effective_radius, spall_drop
+from bearing_sim.model.run import simulate
+
+
+def test_drop_profile_of_a_2mm_spall():
+    r, half = 4e-3, 1e-3
+    assert spall_drop(1.0e-3, half, 1e-3, r) == 0.0          # edge
+    assert spall_drop(-1.5e-3, half, 1e-3, r) == 0.0         # outside
+    # centre: ball rests on both edges -> r - sqrt(r^2 - (L/2)^2) = 4 - sqrt(15) mm
+    assert spall_drop(0.0, half, 1e-3, r) == pytest.approx(4e-3 - math.sqrt(15e-6), rel=1e-12)
+    assert spall_drop(0.0, half, 50e-6, r) == 50e-6           # shallow pit: its depth
+    s = np.linspace(-1e-3, 0, 50)
+    d = np.array([spall_drop(x, half, 1e-3, r) for x in s])
+    assert np.all(np.diff(d) >= 0)                            # deepens towards the centre
+    assert spall_drop(0.3e-3, half, 1e-3, r) == spall_drop(-0.3e-3, half, 1e-3, r)
+
+
+def test_effective_radius():
+    assert effective_radius(4e-3, 20e-3, outer=True) == pytest.approx(1 / (1 / 4e-3 - 1 / 20e-3))
+    assert effective_radius(4e-3, 15e-3, outer=False) == pytest.approx(1 / (1 / 4e-3 + 1 / 15e-3))
+
+
+def _ses_peak(kind, order, rpm=600.0, dur=2.0):
+    cfg = ModelConfig(mode='reduced', output_rate_hz=25600.0, cage_slip=0.0,
+                      defect=Defect(kind=kind))
+    w = rpm * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], dur + 0.2, keep_states=False)
+    y = acc[int(0.2 * 25600):, 1]
+    f, s = envelope_spectrum(y, 25600.0, 1000.0, 8000.0)
+    th = order * rpm / 60
+    fp, _ = refine_peak(f, s, th, 0.05 * th)
+    return fp, th
+
+
+@pytest.mark.parametrize('kind,key,mult', [('outer_race', 'BPFO', 1.0), ('inner_race', 'BPFI', 1.0),
+                                           ('ball', 'BSF', 2.0)])
+def test_defect_kind_excites_its_characteristic_frequency(kind, key, mult):
+    """Reduced mode without slip: the envelope line sits at the kinematic frequency
+    (ball spall: it hits both races once per spin turn, 2 x BSF). Resolution 0.5 Hz;
+    tolerance 1 %."""
+    from bearing_diag.bearing import load_bearing
+    order = mult * load_bearing('ER16K').fault_orders()[key]
+    fp, th = _ses_peak(kind, order)
+    assert fp == pytest.approx(th, rel=0.01)
+
+
+def test_inner_race_defect_moves_with_the_inner_ring():
+    """An inner-race spall passes the load zone once per shaft turn: the envelope has
+    sidebands at BPFI +- shaft frequency (an outer-race spall has none)."""
+    cfg = ModelConfig(mode='reduced', output_rate_hz=25600.0, cage_slip=0.0,
+                      defect=Defect(kind='inner_race'))
+    w = 600 * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
+    f, s = envelope_spectrum(acc[int(0.2 * 25600):, 1], 25600.0, 1000.0, 8000.0)
+    fp, a_line = refine_peak(f, s, 54.28, 1.0)
+    _, a_side = refine_peak(f, s, 54.28 - 10.0, 0.6)
+    floor = np.median(s[(f > 20) & (f < 100)])
+    assert a_side > 5 * floor
