@@ -105,8 +105,9 @@ class SimulationNode(Node):
         self.fast = d('fast_clock', False, 'own /clock and run as fast as the model computes')
         self.duration_s = d('duration_s', 0.0, 'stop streaming after this much stream time [s]; 0 = never',
                             0.0, 1e9)
-        self.min_subs = d('start_after_subscribers', 0, 'fast_clock: hold /clock until every accel topic has '
-                          'this many subscribers, so a batch run or test loses no block', 0, 1000)
+        self.min_subs = d('start_after_subscribers', 0, 'start the stream (fast_clock: the /clock) only once '
+                          'every accel topic has this many subscribers, so a batch run or test loses no block',
+                          0, 1000)
         self.timeout_s = d('shaft_state_timeout_s', 0.5, 'shaft_state older than this is stale [s]', 0.01, 60.0)
         seed = d('seed', 0, 'seed of every random generator (noise, phases, ball spacing)', 0, 2 ** 31 - 1)
         teeth = d('gear_teeth', [32, 80, 48, 72], 'teeth z1 (input pinion), z2 (intermediate gear), '
@@ -181,6 +182,7 @@ class SimulationNode(Node):
         except ValueError as exc:
             raise ParameterError(f'bearing model parameters: {exc}') from None
         self.gearbox = gearbox
+        self._warm_up(seed, cage_slip, defect)
 
         # -- streaming state -----------------------------------------------------------------
         self.block_ns = self.block_s * NS
@@ -222,6 +224,18 @@ class SimulationNode(Node):
             + f'; blocks of {self.block_s:g} s; gear teeth {list(teeth)}; '
             + ('fast /clock mode' if self.fast else 'real-time pacing')
             + f'; DAQ filter delay compensated ({self.lookahead_s * 1e3:.2f} ms lookahead)')
+
+    def _warm_up(self, seed, cage_slip, defect) -> None:
+        """Run one throw-away block through a scratch model and chain, so JIT compilation and
+        first-call costs are paid before the stream starts, not by its first blocks."""
+        t = time.monotonic()
+        scratch = BearingModel(ModelConfig(bearing=self.bearing, radial_load_n=self.radial_load_n,
+                                           defect=defect, mode=self.model_mode,
+                                           output_rate_hz=self.model_rate_hz, seed=seed, cage_slip=cage_slip))
+        w = 2 * math.pi * 10.0
+        blk = scratch.advance(self.chain.n_model, [0.0], [w])
+        RigChain(self.chain.cfg).process(blk.accel_m_s2, np.full(self.chain.n_model, w))
+        self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
     # -- health ------------------------------------------------------------------------------
     def _defect(self, h: dict):
@@ -289,11 +303,22 @@ class SimulationNode(Node):
         self.get_logger().info(f'bearing_health: {self._health_text(h)} from t = {t_ns * 1e-9:.6f} s, '
                                + ', '.join(f'{k} sample {v}' for k, v in first.items()))
 
+    def _subscribers_ready(self) -> bool:
+        """start_after_subscribers: True once every accel topic has that many subscribers."""
+        counts = {k: p.get_subscription_count() for k, p in self.pubs.items()}
+        if min(counts.values()) >= self.min_subs:
+            return True
+        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
+                               f'starting the stream (now {counts})', throttle_duration_sec=5.0)
+        return False
+
     # -- speed input -----------------------------------------------------------------------
     def _on_shaft_state(self, msg: ShaftState) -> None:
         t_ns = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
         if self.t_start_ns is None:
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0):
+                return
+            if not self._subscribers_ready():
                 return
             self.t_start_ns = t_ns
             self.get_logger().info(f'first shaft_state at t = {t_ns * 1e-9:.6f} s '
@@ -317,6 +342,8 @@ class SimulationNode(Node):
                 'gear_teeth (simulation) agree', throttle_duration_sec=10.0)
         if self.fast and self.clock_started:
             self._fast_advance()
+        elif not self.fast:
+            self._on_timer()        # the state that completes a due block's coverage: compute it now
 
     # -- block production ---------------------------------------------------------------------
     def _window(self, k: int):
@@ -422,10 +449,7 @@ class SimulationNode(Node):
         if self.done:
             return
         if not self.clock_started:
-            counts = {k: p.get_subscription_count() for k, p in self.pubs.items()}
-            if min(counts.values()) < self.min_subs:
-                self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
-                                       f'starting /clock (now {counts})', throttle_duration_sec=5.0)
+            if not self._subscribers_ready():
                 return
             self.clock_started = True
             self.last_progress_wall = time.monotonic()

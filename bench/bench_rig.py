@@ -1,0 +1,149 @@
+"""Rig streaming benchmarks (`make bench`): speed_profile + simulation as separate processes.
+
+Keys:
+- ``rig_stream_rtf``: sustained publish rate of both accelerometer streams at default rates in
+  /clock mode (reduced model), as a multiple of real time (stream seconds received per wall
+  second, between the first and the last block; the slower stream counts). Goal >= 2.
+- ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (why the default is
+  'reduced').
+- ``rig_late_blocks``: over a real-time run of ``BENCH_RIG_SOAK_S`` seconds (default 600) at
+  default rates: blocks that arrived more than one block period after their last sample
+  (``late``), and blocks missing from the index sequence (``lost``), both streams. Goal 0 and 0.
+- ``rig_block_latency_ms``: median / 99th percentile / max of (arrival - end of block) [ms].
+
+Environment: BENCH_RIG_FAST_S (stream seconds of the /clock run, default 60),
+BENCH_RIG_MB_S (multibody, default 2), BENCH_RIG_SOAK_S (real-time soak, default 600).
+"""
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCK_S = 0.1
+RATES = {'triaxial': 25600.0, 'uniaxial': 51200.0}
+
+
+def _env():
+    env = dict(os.environ)
+    env.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def _start(exe, args, log):
+    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
+                             '--ros-args', *args], env=_env(), stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=5)
+
+
+def _run(ns, sp_args, sim_args, until, timeout_s):
+    """Start the two nodes in namespace ``ns``, collect (arrival wall time, stamp, index, n) per
+    stream until ``until(blocks)`` or ``timeout_s``; stop them."""
+    import rclpy
+    from rclpy.qos import QoSProfile
+
+    from bearing_msgs.msg import AccelerometerBlock
+    os.environ.update({k: v for k, v in _env().items() if k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    rclpy.init()
+    node = rclpy.create_node('bench_rig_listener')
+    blocks = {k: [] for k in RATES}
+    for sid in RATES:
+        node.create_subscription(
+            AccelerometerBlock, f'{ns}/accel/{sid}',
+            lambda m, sid=sid: blocks[sid].append((time.time(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
+                                                   m.first_sample_index, m.num_samples)), QoSProfile(depth=200))
+    log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_', suffix='.log', delete=False)
+    procs = [_start('speed_profile', ['-r', f'__ns:={ns}', *sp_args], log),
+             _start('simulation', ['-r', f'__ns:={ns}', *sim_args], log)]
+    end = time.monotonic() + timeout_s
+    try:
+        while time.monotonic() < end and not until(blocks):
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if any(p.poll() is not None for p in procs):
+                break
+    finally:
+        _stop(procs)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    log.seek(0)
+    return blocks, log.read().decode(errors='replace')
+
+
+def _fast_rtf(mode, stream_s):
+    n = int(round(stream_s / BLOCK_S))
+    blocks, log = _run('/bench_rig_fast', ['-p', 'use_sim_time:=true', '-p', 'preset:=seed_600rpm'],
+                       ['-p', 'fast_clock:=true', '-p', 'condition:=outer_race', '-p', f'model_mode:={mode}',
+                        '-p', f'duration_s:={stream_s}', '-p', 'start_after_subscribers:=1'],
+                       lambda b: all(len(v) >= n for v in b.values()), timeout_s=120 + 200 * stream_s)
+    rtf = []
+    for sid, v in blocks.items():
+        if len(v) < 2:
+            raise RuntimeError(f'{mode}: only {len(v)} {sid} blocks received; log:\n{log[-2000:]}')
+        span = v[-1][0] - v[0][0]
+        rtf.append((len(v) - 1) * BLOCK_S / span)
+    return round(min(rtf), 2)
+
+
+def _soak(soak_s):
+    blocks, log = _run('/bench_rig_rt', ['-p', 'preset:=seed_600rpm'],
+                       ['-p', 'condition:=outer_race', '-p', 'start_after_subscribers:=1'],
+                       lambda b: False, timeout_s=soak_s + 10.0)
+    late = lost = total = 0
+    lat = []
+    for sid, v in blocks.items():
+        if not v:
+            raise RuntimeError(f'no {sid} blocks in the soak; log:\n{log[-2000:]}')
+        rate = RATES[sid]
+        idx = np.array([b[2] for b in v])
+        n = v[0][3]
+        expected = (idx[-1] - idx[0]) // n + 1
+        lost += int(expected - len(set(idx.tolist())))
+        if idx[0] != 0:
+            lost += int(idx[0] // n)            # blocks before the first one received
+        t_end = np.array([b[1] for b in v]) * 1e-9 + n / rate
+        d = np.array([b[0] for b in v]) - t_end
+        lat.append(d)
+        late += int(np.sum(d > BLOCK_S))
+        if os.environ.get('BENCH_RIG_VERBOSE'):
+            print(sid, 'late blocks at', [(int(i // n), round(float(x), 3)) for i, x in zip(idx, d) if x > BLOCK_S])
+        total += len(v)
+    lat = np.concatenate(lat) * 1e3
+    return ({'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s},
+            {'median': round(float(np.median(lat)), 2), 'p99': round(float(np.percentile(lat, 99)), 2),
+             'max': round(float(lat.max()), 2)})
+
+
+def run() -> dict:
+    out = {'rig_stream_rtf': _fast_rtf('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60')))}
+    try:
+        out['rig_stream_rtf_multibody'] = _fast_rtf('multibody', float(os.environ.get('BENCH_RIG_MB_S', '2')))
+    except RuntimeError as exc:           # the multibody kernel is still being written: report, go on
+        out['rig_stream_rtf_multibody'] = f'failed: {str(exc).splitlines()[0]}'
+    late, latency = _soak(float(os.environ.get('BENCH_RIG_SOAK_S', '600')))
+    out['rig_late_blocks'] = late
+    out['rig_block_latency_ms'] = latency
+    return out
+
+
+if __name__ == '__main__':
+    import json
+    print(json.dumps(run(), indent=2))
