@@ -22,9 +22,9 @@ from .load_sharing import ball_loads
 GRAVITY_M_S2 = 9.80665
 V0_MIN_M_S = 0.5          # floor of the impact velocity in seed Eq. 1 (persistent contacts)
 U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll ratio
-CAGE_ANGLE0_RAD = -0.5 * math.pi
+CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
-FILM_RANGE_M = 20e-6      # squeeze film acts within this gap   # ball 0 starts at the bottom (load-zone centre)
+FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
 
 
 @dataclass
