@@ -53,7 +53,7 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
     node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
                       '-p', f'shaft_speed_rpm:={rpm}', '-p', 'accel_topics:=[accel/cwru]',
                       '-p', 'stale_timeout_s:=1.5', '-p', 'diagnostics_period_s:=0.25',
-                      '-p', 'publish_spectra:=false')
+                      '-p', 'publish_spectra:=false', '-p', 'hop_s:=0.25')
     assert node.wait_for_output('diagnosing bearing SKF_6205_2RS', 30.0), node.output()
     faults, diags = Collector(), Collector()
     rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 200)

@@ -32,8 +32,8 @@ from bearing_msgs.msg import (AccelerometerBlock, FaultDetection, OrderTrack, Sh
                               Spectrum, Tachometer)
 
 from bearing_diag.bearing import CatalogError, bearing_names, load_bearing
-from bearing_diag.dsp.analysis import (BAND_MODES, AnalysisConfig, SpeedInfo, StreamDiagnoser,
-                                       WindowResult)
+from bearing_diag.dsp.analysis import (BAND_MODES, DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, AnalysisConfig,
+                                       SpeedInfo, StreamDiagnoser, WindowResult)
 from bearing_diag.dsp.detection import DetectionConfig
 from bearing_diag.dsp.spectrum import amplitude_spectrum
 from bearing_diag.dsp.speed import AngleHistory, estimate_shaft_hz
@@ -73,19 +73,21 @@ PARAMS = {
     'sensors': ([''], 'sensor_id values to analyse; empty = all', None),
     'channels': ([''], 'channel names to analyse (e.g. drive_end); empty = all', None),
     'window_s': (1.0, 'analysis window [s]; rounded up to a power-of-two number of samples', (0.05, 120.0)),
-    'overlap': (0.75, 'overlap of consecutive windows (0..0.95); hop = window * (1 - overlap)', (0.0, 0.95)),
-    'hop_s': (0.0, 'time between analyses [s]; 0 = from window_s and overlap', (0.0, 600.0)),
+    'overlap': (DEFAULT_OVERLAP, 'overlap of consecutive windows (0..0.95) as a fraction of the actual '
+                '(power-of-two) window; hop = window * (1 - overlap)', (0.0, 0.95)),
+    'hop_s': (0.0, 'time between analyses [s]; 0 = from the window and overlap', (0.0, 600.0)),
     'window': ('hann', 'window of the amplitude spectrum (scipy.signal.get_window name)', None),
     'band_mode': ('auto', 'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, '
                   'whitened, fixed', None),
     'band_low_hz': (0.0, 'fixed demodulation band, low edge [Hz] (band_mode fixed)', (0.0, 1e6)),
     'band_high_hz': (0.0, 'fixed demodulation band, high edge [Hz] (band_mode fixed)', (0.0, 1e6)),
-    'kurtogram_every': (4, 'recompute the kurtogram band every N windows', (1, 1000)),
+    'kurtogram_every': (DEFAULT_KURTOGRAM_EVERY, 'recompute the kurtogram band every N windows (and at once '
+                        'when rms or kurtosis change)', (1, 1000)),
     'snr_db': (8.0, 'fault line over local median floor of the SES [dB]', (0.0, 60.0)),
     'harmonics': (3, 'harmonics of each fault frequency searched', (1, 10)),
     'min_harmonics': (2, 'harmonics found (fundamental included) for evidence', (1, 10)),
     'slip_tolerance': (0.03, 'relative search below the kinematic frequency (slip) [-]', (0.001, 0.19)),
-    'persistence': (3, 'consecutive windows with evidence before a fault is reported', (1, 100)),
+    'persistence': (2, 'consecutive windows with evidence before a fault is reported', (1, 100)),
     'order_max': (40.0, 'highest order of the order spectrum [orders]', (1.0, 500.0)),
     'speed_search_min_hz': (2.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]', (0.1, 1000.0)),
     'speed_search_max_hz': (60.0, 'tacho-less speed estimate: highest shaft frequency [Hz]', (0.2, 2000.0)),
@@ -142,7 +144,8 @@ class DiagnosticNode(Node):
         self.start_time = self._now()
         self.get_logger().info(
             f'diagnosing bearing {self.bearing.name} on {", ".join(self.p["accel_topics"])}; '
-            f'window {self.p["window_s"]:g} s, hop {self.hop_s:g} s, band {self.p["band_mode"]}, '
+            f'window {self.p["window_s"]:g} s, '
+            f'{"hop %g s" % self.hop_s if self.hop_s else "overlap %g" % self.p["overlap"]}, band {self.p["band_mode"]}, '
             f'speed: {"%.1f rpm parameter" % self.p["shaft_speed_rpm"] if self.p["shaft_speed_rpm"] > 0 else "topics or estimate"}')
 
     # ---------------------------------------------------------------- parameters
@@ -170,7 +173,7 @@ class DiagnosticNode(Node):
             raise ParameterError("parameters 'speed_search_min_hz' < 'speed_search_max_hz' required")
         if not p['accel_topics'] or not all(p['accel_topics']):
             raise ParameterError("parameter 'accel_topics': give at least one topic name")
-        self.hop_s = p['hop_s'] if p['hop_s'] > 0 else p['window_s'] * (1.0 - p['overlap'])
+        self.hop_s = p['hop_s'] if p['hop_s'] > 0 else None       # None: from overlap, per stream
         det = DetectionConfig(harmonics=p['harmonics'], min_harmonics=p['min_harmonics'],
                               snr_db=p['snr_db'], slip_tolerance=p['slip_tolerance'],
                               persistence=p['persistence'])
@@ -248,7 +251,7 @@ class DiagnosticNode(Node):
         if d is None:
             try:
                 d = StreamDiagnoser(self.cfg, self.fault_orders, self.hop_s, self.p['kurtogram_every'],
-                                    self.channel_filter)
+                                    self.channel_filter, self.p['overlap'])
             except ValueError as exc:
                 self.get_logger().error(str(exc))
                 return
@@ -340,7 +343,8 @@ class DiagnosticNode(Node):
         m.window = self.p['window'] if kind == Spectrum.KIND_AMPLITUDE else 'hann'
         m.window_duration_s = float(res.n / res.fs)
         m.averages = 1
-        m.overlap = float(max(0.0, 1.0 - self.hop_s / (res.n / res.fs)))
+        hop = self.hop_s if self.hop_s else (res.n / res.fs) * (1.0 - self.p['overlap'])
+        m.overlap = float(max(0.0, 1.0 - hop / (res.n / res.fs)))
         m.shaft_speed_rad_s = float(shaft_rad_s)
         return m
 

@@ -24,12 +24,20 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .detection import DetectionConfig, FaultEvidence, Persistence, RACE_FAULTS, detect_faults
-from .envelope import analytic_band, band_bins, prewhiten, segment_dft
+import scipy.fft as sfft
+
+from .envelope import (decimated_window, prewhiten, segment_dft, windowed_ses,
+                       windowed_squared_envelope)
 from .kurtogram import fast_kurtogram
-from .order import angle_at, lowpass_decimate, order_spectrum, resample_to_angle
-from .spectrum import amplitude_spectrum, next_pow2, refine_peak
+from .order import angle_at, lowpass_decimate, resample_to_angle
+from .spectrum import amplitude_from_dft, next_pow2, refine_peak
 
 BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
+#: Node defaults (justified in docs/diagnostics.md): no overlap, so that every sample is
+#: analysed once (the rig's 5 channels at 179 kS/s in real time at >= 50x), and the
+#: kurtogram every 8th window (10 s) or at once on a change of rms/kurtosis.
+DEFAULT_OVERLAP = 0.0
+DEFAULT_KURTOGRAM_EVERY = 8
 
 
 @dataclass(frozen=True)
@@ -85,18 +93,6 @@ class WindowResult:
     domain: str = 'frequency'             # 'frequency' or 'order' (where faults were searched)
 
 
-def _squared_envelope(X, n, fs, lo, hi):
-    k_lo, k_hi = band_bins(n, fs, lo, hi)
-    z, m = analytic_band(X, n, k_lo, k_hi)
-    e = z.real ** 2 + z.imag ** 2
-    e -= e.mean(axis=-1, keepdims=True)
-    return e, fs * m / n
-
-
-def _ses(e, fs_e):
-    return amplitude_spectrum(e, fs_e, window='hann')
-
-
 def _merge(evs: Sequence[Dict[str, FaultEvidence]]) -> Tuple[Dict[str, FaultEvidence], Dict[str, int]]:
     """Per fault type, the evidence of the band that supports it best."""
     out, which = {}, {}
@@ -143,11 +139,12 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
     -------
     WindowResult
     """
-    x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+    x = np.atleast_2d(np.asarray(x))
     n = x.shape[-1]
-    x = x - x.mean(axis=-1, keepdims=True)
-    freqs, amp = amplitude_spectrum(x, fs, window=cfg.window)
-    X = segment_dft(x)
+    # One FFT of the windowed segment (single precision) serves every spectrum below.
+    X = segment_dft(x, cfg.window, dtype=np.float32)
+    freqs = np.fft.rfftfreq(n, 1.0 / fs)
+    amp = amplitude_from_dft(X, n, cfg.window)
     t1_s = t0_s + n / fs
     if angle_knots is not None:
         kt, ka = angle_knots
@@ -156,55 +153,45 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
     f_fault = {k: v * shaft_hz for k, v in (fault_orders or {}).items()} if shaft_hz > 0 else {}
     fmax = max(f_fault.values()) if f_fault else 0.0
     usable = fs / 2.56
-    # demodulation bands
-    bands: List[Tuple[float, float, float, bool]] = []     # (lo, hi, sk, whitened)
+    # demodulation bands: (lo, hi, sk, whitened)
+    bands: List[Tuple[float, float, float, bool]] = []
     if cfg.band_mode == 'fixed':
         bands.append((cfg.band_low_hz, min(cfg.band_high_hz, fs / 2), float('nan'), False))
     if cfg.band_mode in ('auto', 'kurtogram'):
         if band is None:
             kg = fast_kurtogram(x, fs, min_bandwidth_hz=cfg.min_bandwidth_factor * fmax,
-                                max_high_hz=usable, X=X)
+                                max_high_hz=usable, X=X, window=cfg.window)
             band = (kg.best.low_hz, kg.best.high_hz, kg.best.kurtosis)
         bands.append((band[0], band[1], band[2], False))
     if cfg.band_mode in ('auto', 'whitened'):
         bands.append((2.0 * fs / n, usable, float('nan'), True))
-    env = []
-    Xw = None
-    for lo, hi, _, white in bands:
-        if white and Xw is None:
-            Xw = prewhiten(X)
-        e, fs_e = _squared_envelope(Xw if white else X, n, fs, lo, hi)
-        env.append((e, fs_e))
-    e0, fs_e0 = env[0]
-    ses_f, ses = _ses(e0, fs_e0)
+    env = [windowed_squared_envelope(prewhiten(X) if white else X, n, fs, lo, hi, cfg.window)
+           for lo, hi, _, white in bands]
+    ses_f, ses = windowed_ses(*env[0])
     res = WindowResult(t0_s, n, fs, shaft_hz, freqs, amp, (bands[0][0], bands[0][1]),
                        bands[0][2], ses_f, ses)
-    # order domain
+    # order domain: low-pass the windowed segment from X, resample it and its window
     if angle_knots is not None and shaft_hz > 0:
         kt, ka = angle_knots
-        smin = _min_speed_hz(kt, ka, t0_s, t1_s)
-        xl, fs_l = lowpass_decimate(x, fs, cfg.order_max * max(shaft_hz, smin) * 1.2)
+        smax = _max_speed_hz(kt, ka, t0_s, t1_s)
         spr = next_pow2(int(math.ceil(2.5 * cfg.order_max)))
-        xa, _ = resample_to_angle(xl, fs_l, t0_s, kt, ka, spr)
-        res.orders, res.order_amplitude = order_spectrum(xa, spr)
+        res.orders, res.order_amplitude = _order_spectrum_from_dft(
+            X, n, fs, t0_s, kt, ka, cfg.order_max * smax * 1.2, spr, cfg.window)
         res.domain = 'order'
     # fault search
     if f_fault:
         om = max(fault_orders.values()) * (cfg.detection.harmonics + 1)
         per_band_specs = []
-        for (lo, hi, _, white), (e, fs_e) in zip(bands, env):
+        for i, (e_w, w2, fs_e) in enumerate(env):
             if res.domain == 'order':
                 kt, ka = angle_knots
-                el, fs_el = lowpass_decimate(e, fs_e, om * shaft_hz * 1.5)
                 spr_e = next_pow2(int(math.ceil(2.5 * om)))
-                ea, _ = resample_to_angle(el, fs_el, t0_s, kt, ka, spr_e)
-                ea -= ea.mean(axis=-1, keepdims=True)
-                ax, spec = order_spectrum(ea, spr_e)
+                ax, spec = _envelope_order_spectrum(e_w, w2, fs_e, t0_s, kt, ka, spr_e)
                 if res.env_orders is None:
                     res.env_orders, res.env_order_amplitude = ax, spec
                 per_band_specs.append((ax, spec, dict(fault_orders), 1.0))
             else:
-                ax, spec = (ses_f, ses) if e is e0 else _ses(e, fs_e)
+                ax, spec = (ses_f, ses) if i == 0 else windowed_ses(e_w, w2, fs_e)
                 per_band_specs.append((ax, spec, f_fault, shaft_hz))
         for c in range(x.shape[0]):
             evs = [detect_faults(ax, spec[c], targets, cfg.detection, sh) for ax, spec, targets, sh in per_band_specs]
@@ -229,6 +216,39 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
     return res
 
 
+def _order_spectrum_from_dft(X, n, fs, t0_s, kt, ka, cutoff_hz, spr, window):
+    """Order amplitude spectrum of the windowed segment: low-pass from its DFT, then COT.
+
+    The window travels with the signal (resampled alongside it), and the order spectrum
+    is normalised by the resampled window's sum, so a constant-order component of peak
+    amplitude A shows A (the window in angle is the time window warped by the speed).
+    """
+    kc = min(n // 2, int(math.ceil(cutoff_hz * n / fs)))
+    m = min(n, next_pow2(int(math.ceil(2.5 * kc))))
+    Y = np.zeros(X.shape[:-1] + (m // 2 + 1,), dtype=X.dtype)
+    k = min(kc + 1, m // 2 + 1)
+    Y[..., :k] = X[..., :k]
+    y = sfft.irfft(Y, n=m, axis=-1) * (m / n)
+    w = decimated_window(window, m)
+    ya, _ = resample_to_angle(np.concatenate([y, w[None]], axis=0), fs * m / n, t0_s, kt, ka, spr)
+    wa = ya[-1]
+    S = np.abs(sfft.rfft(ya[:-1], axis=-1)) * (2.0 / wa.sum())
+    S[..., 0] *= 0.5
+    return np.fft.rfftfreq(ya.shape[-1], 1.0 / spr), S
+
+
+def _envelope_order_spectrum(e_w, w2, fs_e, t0_s, kt, ka, spr):
+    """Envelope order spectrum: the ``w^2``-weighted squared envelope resampled to angle."""
+    stack = np.concatenate([e_w, w2[None].astype(e_w.dtype)], axis=0)
+    # low-pass to the angular Nyquist at the lowest speed before resampling
+    smin = _min_speed_hz(kt, ka, t0_s, t0_s + e_w.shape[-1] / fs_e)
+    cutoff = 0.4 * spr * max(smin, 1e-6)
+    if cutoff < fs_e / 2:
+        stack, fs_e = lowpass_decimate(stack, fs_e, cutoff)
+    ea, _ = resample_to_angle(stack, fs_e, t0_s, kt, ka, spr)
+    return windowed_ses(ea[:-1], ea[-1], float(spr))
+
+
 def _track(axis, spec, order, tol=0.03):
     d = axis[1] - axis[0]
     return np.array([refine_peak(axis, s, order, max(tol * order, 1.5 * d))[1] for s in spec])
@@ -238,6 +258,12 @@ def _min_speed_hz(kt, ka, t0, t1):
     t = np.linspace(t0, t1, 9)
     th = angle_at(t, kt, ka)
     return float(np.min(np.diff(th)) / (t[1] - t[0]) / (2 * math.pi))
+
+
+def _max_speed_hz(kt, ka, t0, t1):
+    t = np.linspace(t0, t1, 9)
+    th = angle_at(t, kt, ka)
+    return float(np.max(np.diff(th)) / (t[1] - t[0]) / (2 * math.pi))
 
 
 @dataclass
@@ -336,7 +362,7 @@ class StreamBuffer:
             i0 = self._next_window - self._start_index
             if i0 >= 0:
                 t0 = self._t_ref[1] + (self._next_window - self._t_ref[0]) / fs
-                windows.append((self._buf[:, i0:i0 + self.n].astype(np.float64), self._next_window, t0))
+                windows.append((self._buf[:, i0:i0 + self.n].copy(), self._next_window, t0))
             self._next_window += self.hop
         return events, windows
 
@@ -384,28 +410,40 @@ class StreamDiagnoser:
     fault_orders : dict
         Fault type -> order (:meth:`bearing_diag.bearing.Bearing.fault_orders`).
     hop_s : float
-        Time between analyses [s] (> 0).
+        Time between analyses [s] (> 0), or None to derive it from ``overlap``.
+    overlap : float
+        Overlap of consecutive windows, a fraction of the actual (power-of-two) window,
+        used when ``hop_s`` is None (0 = every sample analysed once).
     kurtogram_every : int
         The kurtogram band is recomputed every this many windows (>= 1) and reused in
         between; it changes only with the machine's state, and it is the costliest step.
+        It is also recomputed at once when the window's rms changes by more than 50 % or
+        its excess kurtosis by more than 1 + 50 % of its value at the last kurtogram (a new
+        fault makes the signal impulsive), so a state change does not wait for the schedule.
     channels : sequence of str, optional
         Channels to analyse (names); None = all.
     """
 
-    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: float,
-                 kurtogram_every: int = 4, channels: Optional[Sequence[str]] = None):
+    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: Optional[float] = None,
+                 kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY, channels: Optional[Sequence[str]] = None,
+                 overlap: float = DEFAULT_OVERLAP):
         cfg.validate()
-        if not (hop_s > 0 and math.isfinite(hop_s)):
+        if hop_s is not None and not (hop_s > 0 and math.isfinite(hop_s)):
             raise ValueError(f'hop_s must be > 0 s (got {hop_s!r})')
+        if not (0.0 <= overlap < 1.0):
+            raise ValueError(f'overlap must be in [0, 1) (got {overlap!r})')
+        self.overlap = float(overlap)
         if kurtogram_every < 1:
             raise ValueError(f'kurtogram_every must be >= 1 (got {kurtogram_every})')
-        self.cfg, self.fault_orders, self.hop_s = cfg, dict(fault_orders), float(hop_s)
+        self.cfg, self.fault_orders = cfg, dict(fault_orders)
+        self.hop_s = None if hop_s is None else float(hop_s)
         self.kurtogram_every = int(kurtogram_every)
         self.want_channels = tuple(channels) if channels else None
         self.buffer: Optional[StreamBuffer] = None
         self.tracker = FaultTracker(cfg.detection.persistence)
         self._band = None
         self._count = 0
+        self._stats = None          # (rms, kurtosis) per channel at the last kurtogram
         self.fs = None
 
     def reset(self) -> None:
@@ -429,14 +467,16 @@ class StreamDiagnoser:
              speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
         """Feed one block (see :meth:`StreamBuffer.push`); returns (events, analysed windows).
 
-        ``speed_for_window(t0_s, t1_s) -> SpeedInfo`` supplies the shaft speed (and angle,
-        if known) for a window; the fault search is skipped when its ``shaft_hz`` is 0.
+        ``speed_for_window(t0_s, t1_s, x, fs) -> SpeedInfo`` supplies the shaft speed (and
+        angle, if known) for a window ``x`` (C, n); the fault search is skipped when its
+        ``shaft_hz`` is 0.
         """
         if not (math.isfinite(fs) and fs > 0):
             raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
-            hop = max(1, int(round(self.hop_s * fs)))
+            hop = max(1, int(round(self.hop_s * fs)) if self.hop_s is not None
+                      else int(round(n * (1.0 - self.overlap))))
             self.buffer = StreamBuffer(n, hop)
             self.fs = fs
             self.reset()
@@ -457,8 +497,12 @@ class StreamDiagnoser:
                 self.tracker.reset()
                 continue
             n = x.shape[-1]
-            sp = speed_for_window(t0, t0 + n / fs)
-            band = self._band if (self._count % self.kurtogram_every) else None
+            sp = speed_for_window(t0, t0 + n / fs, x, fs)
+            stats = _rms_kurtosis(x)
+            changed = self._stats is None or _changed(self._stats, stats)
+            band = None if (changed or self._count % self.kurtogram_every == 0) else self._band
+            if band is None:
+                self._stats = stats
             res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
                                  sp.shaft_hz, sp.angle_knots, band)
             self._band = (res.band[0], res.band[1], res.band_kurtosis)
@@ -472,15 +516,33 @@ class StreamDiagnoser:
         return events, out
 
 
+def _rms_kurtosis(x) -> Tuple[np.ndarray, np.ndarray]:
+    """Per-channel rms and excess kurtosis of a window (cheap state-change detector)."""
+    xc = x - x.mean(axis=-1, keepdims=True)
+    x2 = xc * xc
+    m2 = x2.mean(axis=-1, dtype=np.float64)
+    m4 = (x2 * x2).mean(axis=-1, dtype=np.float64)
+    return np.sqrt(m2), np.where(m2 > 0, m4 / np.maximum(m2 * m2, 1e-300) - 3.0, 0.0)
+
+
+def _changed(old, new) -> bool:
+    r0, k0 = old
+    r1, k1 = new
+    if r0.shape != r1.shape:
+        return True
+    ratio = np.where(r0 > 0, r1 / np.maximum(r0, 1e-300), np.inf)
+    return bool(np.any((ratio > 1.5) | (ratio < 1 / 1.5) | (np.abs(k1 - k0) > 1.0 + 0.5 * np.abs(k0))))
+
+
 def constant_speed(shaft_hz: float):
     """A ``speed_for_window`` callback for a constant, known shaft frequency [Hz]."""
-    def _f(t0, t1):
+    def _f(t0, t1, x=None, fs=None):
         return SpeedInfo(float(shaft_hz), None, 'parameter')
     return _f
 
 
 def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: float,
-                       cfg: AnalysisConfig = AnalysisConfig(), hop_s: float = 0.25,
+                       cfg: AnalysisConfig = AnalysisConfig(), hop_s: Optional[float] = 0.25,
                        block: int = 4096, channels: Sequence[str] = ('ch0',),
                        kurtogram_every: int = 4) -> List[Tuple[WindowResult, List[Detection]]]:
     """Run the node's pipeline over a whole recording at constant speed (offline use, tests).

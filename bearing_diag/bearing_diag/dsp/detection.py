@@ -15,7 +15,8 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
 2. the local noise floor is the median SES in ``+/- floor_halfwidth`` around the line,
    the line's own bins excluded; SNR = 10 log10(line / floor) (the SES is a power-like
    quantity, (m/s^2)^2, so 10 log10);
-3. a harmonic is *found* when its SNR >= ``snr_db`` and the fundamental was found;
+3. a harmonic is *found* when it is a local maximum of the SES (not the slope of a line
+   outside the search range), its SNR >= ``snr_db``, and the fundamental was found;
 4. evidence holds in a window when the fundamental and at least ``min_harmonics``
    harmonics in total are found;
 5. :class:`Persistence` turns evidence into a detection after ``persistence``
@@ -69,7 +70,7 @@ class DetectionConfig:
     min_search_bins: float = 1.5       # search half width is at least this many bins
     floor_halfwidth_rel: float = 0.25  # floor window half width, fraction of f_T [-]
     floor_min_bins: int = 12           # floor window half width, at least this many bins
-    persistence: int = 3               # consecutive windows with evidence for a detection
+    persistence: int = 2               # consecutive windows with evidence for a detection
 
     def validate(self) -> None:
         def bad(name, why):
@@ -144,7 +145,9 @@ def local_floor(spec: np.ndarray, k: int, halfwidth_bins: int, exclude_bins: int
     seg = np.concatenate([spec[lo:max(lo, k - exclude_bins)], spec[min(hi, k + exclude_bins + 1):hi]])
     if seg.size == 0:
         return float('nan')
-    return float(np.median(seg))
+    h = seg.size // 2                      # np.partition: the median without np.median's overhead
+    part = np.partition(seg, [h - 1, h] if seg.size % 2 == 0 else h)
+    return float(part[h] if seg.size % 2 else 0.5 * (part[h - 1] + part[h]))
 
 
 def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
@@ -179,6 +182,10 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
     f1 = None
     for h in range(1, cfg.harmonics + 1):
         fe = h * fault_hz
+        if h > 1 and f1 is None:
+            # no fundamental, no series: the harmonics are not searched (saves 2/3 of the work)
+            ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
+            continue
         if f1 is None:
             # slip only slows the rolling elements: search [fe (1 - tol), fe (1 + tol / 3)]
             centre = fe * (1.0 - cfg.slip_tolerance / 3.0)
@@ -196,7 +203,11 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
         floor = local_floor(s, k, half_floor, excl)
         snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
         ln = HarmonicLine(h, fe, fm, am, floor, snr)
-        ln.found = bool(snr >= cfg.snr_db) and (h == 1 or f1 is not None)
+        # a line is a local maximum of the SES; the largest bin of the search range sitting
+        # on a slope at its edge is the skirt of something outside the range, not a line
+        kk = int(round((fm - f[0]) / df))
+        peak = 0 < kk < s.size - 1 and s[kk] >= s[kk - 1] and s[kk] >= s[kk + 1]
+        ln.found = bool(snr >= cfg.snr_db) and peak and (h == 1 or f1 is not None)
         if ln.found and h == 1:
             f1 = fm
         ev.lines.append(ln)

@@ -1,8 +1,8 @@
 """Band-limited analytic signals and the squared envelope spectrum (SES).
 
-The band-pass filter is an ideal (brick-wall) filter applied to the DFT of a tapered
-segment, and the band is shifted to base band and inverse transformed at a reduced
-length. The result is the complex envelope of the band, decimated to the smallest
+The band-pass filter is an ideal (brick-wall) filter applied to the DFT of the windowed
+segment (the same single FFT that gives the amplitude spectrum), and the band is
+shifted to base band and inverse transformed at a reduced length. The result is the complex envelope of the band, decimated to the smallest
 power-of-two rate that holds its squared magnitude without aliasing. Squaring the
 magnitude is invariant to the frequency shift, so ``|z|^2`` is exactly the squared
 envelope of the band-passed signal. This is the same operation as the filter bank of
@@ -24,7 +24,9 @@ from typing import Tuple
 import numpy as np
 from scipy.signal.windows import tukey
 
-from .spectrum import amplitude_spectrum, next_pow2
+import scipy.fft as sfft
+
+from .spectrum import _window, next_pow2, windowed_dft
 
 #: Fraction of the segment tapered (half at each end) before the band-pass DFT, so that
 #: the circular ideal filter sees no jump at the segment edges.
@@ -38,20 +40,38 @@ def _taper(n: int) -> np.ndarray:
     return w
 
 
-def segment_dft(x) -> np.ndarray:
-    """DFT (rfft) of a Tukey-tapered segment, the input of :func:`analytic_band`.
+def segment_dft(x, window: str = 'hann', dtype=np.float64) -> np.ndarray:
+    """DFT (rfft) of the windowed, mean-free segment: the input of :func:`analytic_band`.
+
+    The analysis window ``w`` makes the circular ideal band-pass see no jump at the
+    segment edges; the complex envelope of the band then carries ``w`` as an amplitude
+    weighting, ``|z|^2 = w^2 |z_0|^2``, accounted for by :func:`windowed_ses` (SES with
+    the window ``w^2``) and by the spectral kurtosis (which divides it out).
 
     Parameters
     ----------
     x : array_like, shape (..., n)
         Signal(s), unit U; last axis time.
+    window : str
+        :func:`scipy.signal.get_window` name, periodic.
+    dtype : numpy dtype
+        ``np.float32`` for speed (see :func:`~bearing_diag.dsp.spectrum.windowed_dft`).
 
     Returns
     -------
     ndarray, complex, shape (..., n // 2 + 1)
     """
-    x = np.asarray(x, dtype=np.float64)
-    return np.fft.rfft(x * _taper(x.shape[-1]), axis=-1)
+    x = np.asarray(x, dtype=dtype)
+    return windowed_dft(x - x.mean(axis=-1, keepdims=True), window, dtype=dtype)
+
+
+def decimated_window(window: str, m: int) -> np.ndarray:
+    """The analysis window at the decimated envelope's sample times (length ``m``).
+
+    For the periodic windows of :func:`scipy.signal.get_window` the window of length
+    ``n`` sampled every ``n / m`` samples is the window of length ``m``.
+    """
+    return _window(window, m)
 
 
 def prewhiten(X) -> np.ndarray:
@@ -103,7 +123,7 @@ def analytic_band(X, n: int, k_lo: int, k_hi: int) -> Tuple[np.ndarray, int]:
     Parameters
     ----------
     X : ndarray, complex, shape (..., n // 2 + 1)
-        rfft of the (tapered) segment of length ``n`` (see :func:`segment_dft`).
+        rfft of the windowed segment of length ``n`` (see :func:`segment_dft`).
     n : int
         Length of the segment [samples].
     k_lo, k_hi : int
@@ -114,21 +134,24 @@ def analytic_band(X, n: int, k_lo: int, k_hi: int) -> Tuple[np.ndarray, int]:
     z : ndarray, complex, shape (..., m)
         Complex envelope: the analytic signal of the band-passed segment shifted down by
         ``k_lo * fs / n`` Hz, at the decimated rate ``fs * m / n``. For a tone of
-        amplitude A inside the band, ``|z| == A`` (times the taper).
+        amplitude A inside the band, ``|z| == A`` times the analysis window.
     m : int
         Decimated length, ``next_pow2(2 * (k_hi - k_lo))`` capped at ``n``.
     """
     nb = k_hi - k_lo
     m = min(n, next_pow2(2 * nb))
-    Z = np.zeros(X.shape[:-1] + (m,), dtype=np.complex128)
+    Z = np.zeros(X.shape[:-1] + (m,), dtype=X.dtype)
     Z[..., :nb] = X[..., k_lo:k_hi]
-    z = np.fft.ifft(Z, axis=-1)
+    z = sfft.ifft(Z, axis=-1, overwrite_x=True)
     z *= 2.0 * m / n
     return z, m
 
 
 def squared_envelope(x, fs: float, low_hz: float, high_hz: float) -> Tuple[np.ndarray, float]:
     """Squared envelope ``|analytic(bandpass(x))|^2`` of the band ``[low_hz, high_hz)``.
+
+    Circular (boxcar) DFT band-pass with a 10 % Tukey taper: exact for a periodic
+    segment, with the taper's ends deviating. For spectra use :func:`envelope_spectrum`.
 
     Parameters
     ----------
@@ -149,18 +172,54 @@ def squared_envelope(x, fs: float, low_hz: float, high_hz: float) -> Tuple[np.nd
     x = np.asarray(x, dtype=np.float64)
     n = x.shape[-1]
     k_lo, k_hi = band_bins(n, fs, low_hz, high_hz)
-    z, m = analytic_band(segment_dft(x), n, k_lo, k_hi)
+    z, m = analytic_band(np.fft.rfft(x * _taper(n), axis=-1), n, k_lo, k_hi)
     return np.abs(z) ** 2, fs * m / n
 
 
+def windowed_squared_envelope(X, n: int, fs: float, low_hz: float, high_hz: float,
+                              window: str = 'hann') -> Tuple[np.ndarray, np.ndarray, float]:
+    """Squared envelope of a band from the windowed DFT, with its window weighting.
+
+    Returns
+    -------
+    e_w : ndarray, shape (..., m)
+        ``|z|^2``, the squared envelope weighted by ``w^2`` [U^2].
+    w2 : ndarray, shape (m,)
+        ``w^2`` at the envelope's samples.
+    fs_env : float
+        Envelope rate [Hz].
+    """
+    k_lo, k_hi = band_bins(n, fs, low_hz, high_hz)
+    z, m = analytic_band(X, n, k_lo, k_hi)
+    w = decimated_window(window, m).astype(z.real.dtype, copy=False)
+    return z.real ** 2 + z.imag ** 2, w * w, fs * m / n
+
+
+def windowed_ses(e_w, w2, fs_env: float) -> Tuple[np.ndarray, np.ndarray]:
+    """SES from a ``w^2``-weighted squared envelope: window ``w^2``, amplitude-correct.
+
+    The weighted mean ``sum(e_w) / sum(w2)`` is removed as ``mean * w2`` (so the DC of
+    the envelope does not leak through the window), and the DFT is divided by the
+    coherent gain ``sum(w2)`` and doubled: a component ``B cos(2 pi f t)`` of the squared
+    envelope shows as ``B`` at ``f``.
+    """
+    w2s = float(w2.sum())
+    s = e_w - (e_w.sum(axis=-1, keepdims=True) / w2s) * w2
+    S = np.abs(sfft.rfft(s, axis=-1))
+    S *= 2.0 / w2s
+    S[..., 0] *= 0.5
+    return np.fft.rfftfreq(e_w.shape[-1], 1.0 / fs_env), S
+
+
 def envelope_spectrum(x, fs: float, low_hz: float, high_hz: float,
-                      X=None) -> Tuple[np.ndarray, np.ndarray]:
+                      X=None, window: str = 'hann') -> Tuple[np.ndarray, np.ndarray]:
     """Squared envelope spectrum (SES) of the band ``[low_hz, high_hz)``.
 
-    The squared envelope has its mean removed and is Hann-windowed; the result is an
-    amplitude spectrum (:func:`~bearing_diag.dsp.spectrum.amplitude_spectrum`), so a
-    squared-envelope component ``B cos(2 pi f t)`` shows as ``B`` at ``f``. Example: an AM
-    signal ``(1 + mu cos(2 pi fm t)) cos(2 pi fc t)`` has squared envelope
+    One FFT of the windowed segment, an ideal band-pass on it, the decimated complex
+    envelope, and the amplitude spectrum of its squared magnitude with the window
+    ``w^2`` (:func:`windowed_ses`). A squared-envelope component ``B cos(2 pi f t)``
+    shows as ``B`` at ``f``. Example: an AM signal
+    ``(1 + mu cos(2 pi fm t)) cos(2 pi fc t)`` has squared envelope
     ``1 + mu^2/2 + 2 mu cos(2 pi fm t) + mu^2/2 cos(4 pi fm t)``: lines ``2 mu`` at fm
     and ``mu^2 / 2`` at 2 fm.
 
@@ -174,8 +233,10 @@ def envelope_spectrum(x, fs: float, low_hz: float, high_hz: float,
         Demodulation band [Hz]; it should hold a structural resonance excited by the
         impacts (choose it with :func:`bearing_diag.dsp.kurtogram.fast_kurtogram`).
     X : ndarray, optional
-        Precomputed :func:`segment_dft` of ``x`` (saves the forward FFT when several
-        bands or a kurtogram are computed on the same segment).
+        Precomputed :func:`segment_dft` of ``x`` with the same ``window`` (saves the
+        forward FFT when several bands or a kurtogram are computed on one segment).
+    window : str
+        Analysis window.
 
     Returns
     -------
@@ -184,12 +245,9 @@ def envelope_spectrum(x, fs: float, low_hz: float, high_hz: float,
     ses : ndarray, shape (..., m // 2 + 1)
         SES amplitude [U^2].
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.asarray(x)
     n = x.shape[-1]
-    k_lo, k_hi = band_bins(n, fs, low_hz, high_hz)
     if X is None:
-        X = segment_dft(x)
-    z, m = analytic_band(X, n, k_lo, k_hi)
-    e = z.real ** 2 + z.imag ** 2
-    e -= e.mean(axis=-1, keepdims=True)
-    return amplitude_spectrum(e, fs * m / n, window='hann')
+        X = segment_dft(x, window)
+    e_w, w2, fs_e = windowed_squared_envelope(X, n, fs, low_hz, high_hz, window)
+    return windowed_ses(e_w, w2, fs_e)

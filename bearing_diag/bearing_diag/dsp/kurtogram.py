@@ -26,12 +26,11 @@ from typing import List, Optional
 
 import numpy as np
 
-from .envelope import segment_dft
+import scipy.fft as sfft
+
+from .envelope import decimated_window, segment_dft
 from .spectrum import next_pow2
 
-#: Fraction of each decimated envelope dropped at both ends before the SK estimate
-#: (the segment taper and the circular filter leave transients there).
-EDGE_FRACTION = 0.06
 
 
 @dataclass
@@ -52,13 +51,14 @@ class Kurtogram:
     best: KurtogramBand
 
 
-def spectral_kurtosis_of_bands(X, n: int, starts, nb: int, segments: int = 1) -> np.ndarray:
+def spectral_kurtosis_of_bands(X, n: int, starts, nb: int, segments: int = 1,
+                               window: str = 'hann') -> np.ndarray:
     """SK of the complex envelopes of equal-width bands ``[s, s + nb)`` (bins).
 
     Parameters
     ----------
     X : ndarray, complex, shape (..., n // 2 + 1)
-        rfft of the tapered segment (:func:`~bearing_diag.dsp.envelope.segment_dft`).
+        rfft of the windowed segment (:func:`~bearing_diag.dsp.envelope.segment_dft`).
     n : int
         Segment length [samples].
     starts : array_like of int, shape (b,)
@@ -69,6 +69,10 @@ def spectral_kurtosis_of_bands(X, n: int, starts, nb: int, segments: int = 1) ->
         The envelope is split into this many equal parts, the SK estimated in each and
         the median returned. A fault repeats its impacts in every part; a single
         spike (electrical glitch, knock) lifts one part only, so the median ignores it.
+    window : str
+        Analysis window of ``X``; the envelope is divided by it where it exceeds 1/2
+        (so the amplitude weighting does not count as non-stationarity) and the rest
+        is not used.
 
     Returns
     -------
@@ -78,11 +82,12 @@ def spectral_kurtosis_of_bands(X, n: int, starts, nb: int, segments: int = 1) ->
     starts = np.asarray(starts, dtype=np.intp)
     m = min(n, next_pow2(2 * nb))
     idx = starts[:, None] + np.arange(nb)[None, :]
-    Z = np.zeros(X.shape[:-1] + (starts.size, m), dtype=np.complex128)
+    Z = np.zeros(X.shape[:-1] + (starts.size, m), dtype=X.dtype)
     Z[..., :nb] = X[..., idx]
-    z = np.fft.ifft(Z, axis=-1)
-    cut = max(1, int(EDGE_FRACTION * m))
-    e = (z.real ** 2 + z.imag ** 2)[..., cut:m - cut]
+    z = sfft.ifft(Z, axis=-1, overwrite_x=True)
+    w2 = decimated_window(window, m) ** 2
+    keep = w2 >= 0.25
+    e = (z.real ** 2 + z.imag ** 2)[..., keep] / w2[keep].astype(z.real.dtype)
     seg = max(1, min(int(segments), e.shape[-1] // 16))
     L = e.shape[-1] // seg
     e = e[..., :seg * L].reshape(e.shape[:-1] + (seg, L))
@@ -106,7 +111,7 @@ def kurtogram_levels(max_level: int) -> List[tuple]:
 def fast_kurtogram(x, fs: float, max_level: Optional[int] = None,
                    min_bandwidth_hz: float = 0.0, min_low_hz: float = 0.0,
                    max_high_hz: Optional[float] = None, segments: int = 8,
-                   X=None) -> Kurtogram:
+                   X=None, window: str = 'hann') -> Kurtogram:
     """Fast kurtogram of ``x`` and the band of maximal spectral kurtosis.
 
     Parameters
@@ -135,20 +140,21 @@ def fast_kurtogram(x, fs: float, max_level: Optional[int] = None,
         :func:`spectral_kurtosis_of_bands`); 1 gives Antoni's plain estimator.
     X : ndarray, optional
         Precomputed :func:`~bearing_diag.dsp.envelope.segment_dft` of ``x``.
+    window : str
+        Analysis window of ``X``.
 
     Returns
     -------
     Kurtogram
-        The SK grid and ``best`` (a :class:`KurtogramBand`). When no band meets the
-        constraints, ``best`` is the full usable band ``[0, max_high_hz]``.
+        The SK grid (NaN for bands outside the constraints, which are not computed;
+        rows narrower than ``min_bandwidth_hz`` are left out) and ``best`` (a
+        :class:`KurtogramBand`). When no band meets the constraints, ``best`` is the
+        full usable band ``[0, max_high_hz]``.
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.asarray(x)
     n = x.shape[-1]
     if X is None:
-        X = segment_dft(x - x.mean(axis=-1, keepdims=True))
-    else:
-        X = X.copy()
-        X[..., 0] = 0.0
+        X = segment_dft(x, window)
     if max_level is None:
         max_level = max(1, int(math.floor(math.log2(n))) - 7)
     if max_high_hz is None:
@@ -158,22 +164,23 @@ def fast_kurtogram(x, fs: float, max_level: Optional[int] = None,
     best = KurtogramBand(0.0, fs / 2.0, 0.0, -np.inf)
     for level, nbands in kurtogram_levels(max_level):
         nb = half // nbands
-        if nb < 4:
-            break
+        bw = nb * fs / n
+        if nb < 4 or bw < min_bandwidth_hz:
+            continue
         starts = np.round(np.arange(nbands) * half / nbands).astype(np.intp)
-        sk = spectral_kurtosis_of_bands(X, n, starts, nb, segments)
         edges = np.append(starts, starts[-1] + nb) * fs / n
+        ok = (edges[:-1] >= min_low_hz) & (edges[1:] <= max_high_hz + 0.5 * fs / n)
+        sk = np.full(X.shape[:-1] + (nbands,), np.nan)
+        if ok.any():          # only the candidate bands are computed
+            sk[..., ok] = spectral_kurtosis_of_bands(X, n, starts[ok], nb, segments, window)
         levels.append(level)
         edges_all.append(edges)
         sk_all.append(sk)
-        score = sk.reshape(-1, nbands).mean(axis=0)
-        bw = nb * fs / n
-        ok = (bw >= min_bandwidth_hz) & (edges[:-1] >= min_low_hz) & (edges[1:] <= max_high_hz + 0.5 * fs / n)
         if ok.any():
-            i = int(np.argmax(np.where(ok, score, -np.inf)))
+            score = np.where(ok, sk.reshape(-1, nbands).mean(axis=0), -np.inf)
+            i = int(np.argmax(score))
             if score[i] > best.kurtosis:
                 best = KurtogramBand(float(edges[i]), float(edges[i] + bw), level, float(score[i]))
     if not np.isfinite(best.kurtosis):
-        best = KurtogramBand(0.0, min(fs / 2.0, max_high_hz), 0.0,
-                             float(sk_all[0].mean()) if sk_all else 0.0)
+        best = KurtogramBand(0.0, min(fs / 2.0, max_high_hz), 0.0, 0.0)
     return Kurtogram(levels, edges_all, sk_all, best)

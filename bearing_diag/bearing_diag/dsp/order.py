@@ -23,6 +23,7 @@ import math
 from typing import Tuple
 
 import numpy as np
+import scipy.fft as sfft
 from scipy.interpolate import PchipInterpolator
 
 from .spectrum import amplitude_spectrum, next_pow2
@@ -64,8 +65,10 @@ def angle_at(t_s, knot_t_s, knot_angle_rad) -> np.ndarray:
     """Shaft angle [rad] at times ``t_s`` [s] by monotone cubic (PCHIP) interpolation.
 
     PCHIP keeps the angle monotone between knots (no backward rotation), and is exact
-    to second order for a constant acceleration between tachometer pulses. Times
-    outside the knots are extrapolated linearly from the end speeds.
+    to second order for a constant acceleration between tachometer pulses. Dense knots
+    (encoder angle every <= 20 ms, as ShaftState gives) are interpolated linearly: the
+    error for an acceleration a is a dt^2 / 8, below 1e-3 rad for a <= 2 pi x 3 Hz/s.
+    Times outside the knots are extrapolated linearly from the end speeds.
     """
     kt = np.asarray(knot_t_s, dtype=np.float64)
     ka = np.asarray(knot_angle_rad, dtype=np.float64)
@@ -74,8 +77,10 @@ def angle_at(t_s, knot_t_s, knot_angle_rad) -> np.ndarray:
         raise ValueError('need at least two angle knots')
     if kt.size == 2:
         return ka[0] + (t - kt[0]) * (ka[1] - ka[0]) / (kt[1] - kt[0])
-    p = PchipInterpolator(kt, ka, extrapolate=False)
-    out = p(t)
+    if (kt[-1] - kt[0]) / (kt.size - 1) <= 0.02:
+        out = np.interp(t, kt, ka)
+    else:
+        out = PchipInterpolator(kt, ka, extrapolate=False)(t)
     lo, hi = t < kt[0], t > kt[-1]
     if lo.any():
         w0 = (ka[1] - ka[0]) / (kt[1] - kt[0])
@@ -104,14 +109,14 @@ def lowpass_decimate(x, fs: float, cutoff_hz: float) -> Tuple[np.ndarray, float]
         Low-passed signal at rate ``fs * m / n``.
     fs_new : float
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.asarray(x)
     n = x.shape[-1]
-    X = np.fft.rfft(x, axis=-1)
+    X = sfft.rfft(x, axis=-1)
     kc = min(n // 2, int(math.ceil(cutoff_hz * n / fs)))
     m = min(n, next_pow2(int(math.ceil(2.5 * kc))))
-    Y = np.zeros(X.shape[:-1] + (m // 2 + 1,), dtype=np.complex128)
+    Y = np.zeros(X.shape[:-1] + (m // 2 + 1,), dtype=X.dtype)
     Y[..., :min(kc + 1, m // 2 + 1)] = X[..., :min(kc + 1, m // 2 + 1)]
-    return np.fft.irfft(Y, n=m, axis=-1) * (m / n), fs * m / n
+    return sfft.irfft(Y, n=m, axis=-1) * (m / n), fs * m / n
 
 
 def resample_to_angle(x, fs: float, t0_s: float, knot_t_s, knot_angle_rad,

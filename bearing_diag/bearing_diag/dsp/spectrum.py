@@ -18,6 +18,7 @@ from functools import lru_cache
 from typing import Optional, Tuple
 
 import numpy as np
+import scipy.fft as sfft
 from scipy.signal import get_window
 
 
@@ -34,8 +35,44 @@ def next_pow2(n: int) -> int:
     return 1 << max(0, int(np.ceil(np.log2(max(1, int(n))))))
 
 
+def windowed_dft(x, window: str = 'hann', nfft: Optional[int] = None, dtype=np.float64) -> np.ndarray:
+    """rfft of the windowed segment(s): the one FFT a window's analysis needs.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., n)
+        Signal(s); last axis time.
+    window : str
+        :func:`scipy.signal.get_window` name (periodic form).
+    nfft : int, optional
+        FFT length >= n; default n.
+    dtype : numpy dtype
+        ``np.float32`` halves the cost (pocketfft single precision; ~1e-7 relative
+        error, 140 dB dynamic range, ample for vibration); default double.
+
+    Returns
+    -------
+    ndarray, complex, shape (..., nfft // 2 + 1)
+    """
+    x = np.asarray(x, dtype=dtype)
+    n = x.shape[-1]
+    w = _window(window, n).astype(dtype, copy=False)
+    return sfft.rfft(x * w, n=nfft, axis=-1)
+
+
+def amplitude_from_dft(X, n: int, window: str = 'hann', nfft: Optional[int] = None) -> np.ndarray:
+    """Single-sided peak amplitude from :func:`windowed_dft` output (coherent-gain corrected)."""
+    nfft = n if nfft is None else int(nfft)
+    spec = np.abs(X)
+    spec *= 2.0 / _window(window, n).sum()
+    spec[..., 0] *= 0.5
+    if nfft % 2 == 0:
+        spec[..., -1] *= 0.5
+    return spec
+
+
 def amplitude_spectrum(x, fs: float, window: str = 'hann',
-                       nfft: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
+                       nfft: Optional[int] = None, dtype=np.float64) -> Tuple[np.ndarray, np.ndarray]:
     """Single-sided amplitude spectrum, amplitude-correct for a tone.
 
     A tone ``A cos(2 pi f t + phi)`` whose frequency falls on a bin gives a peak of
@@ -56,6 +93,8 @@ def amplitude_spectrum(x, fs: float, window: str = 'hann',
     nfft : int, optional
         FFT length >= n (zero-padding interpolates the spectrum; it does not add
         resolution). Default ``n``.
+    dtype : numpy dtype
+        Computation precision (see :func:`windowed_dft`).
 
     Returns
     -------
@@ -64,7 +103,7 @@ def amplitude_spectrum(x, fs: float, window: str = 'hann',
     amplitude : ndarray, shape (..., nfft // 2 + 1)
         Peak amplitude [U].
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.asarray(x)
     if x.shape[-1] < 2:
         raise ValueError(f'need at least 2 samples, got {x.shape[-1]}')
     if not (np.isfinite(fs) and fs > 0):
@@ -73,13 +112,8 @@ def amplitude_spectrum(x, fs: float, window: str = 'hann',
     nfft = n if nfft is None else int(nfft)
     if nfft < n:
         raise ValueError(f'nfft ({nfft}) must be >= the number of samples ({n})')
-    w = _window(window, n)
-    spec = np.abs(np.fft.rfft(x * w, n=nfft, axis=-1))
-    spec *= 2.0 / w.sum()
-    spec[..., 0] *= 0.5
-    if nfft % 2 == 0:
-        spec[..., -1] *= 0.5
-    return np.fft.rfftfreq(nfft, 1.0 / fs), spec
+    X = windowed_dft(x, window, nfft, dtype)
+    return np.fft.rfftfreq(nfft, 1.0 / fs), amplitude_from_dft(X, n, window, nfft)
 
 
 def _parabolic(ym1: float, y0: float, yp1: float) -> Tuple[float, float]:

@@ -103,7 +103,8 @@ def test_diagnoser_reports_bpfo_after_persistence_and_resets_on_gap():
             states.append({dd.fault_type: (dd.detected, dd.consecutive_windows) for dd in dets})
     assert [e.kind for e in events] == ['gap']
     counts = [s['BPFO'][1] for s in states]
-    assert counts[:3] == [1, 2, 3] and states[2]['BPFO'][0]           # persistence 3
+    assert counts[:3] == [1, 2, 3]
+    assert not states[0]['BPFO'][0] and states[1]['BPFO'][0]            # persistence 2 (default)
     assert not any(s['BPFI'][0] for s in states)
     # after the gap the count starts again from 1
     assert 1 in counts[3:] and counts[counts.index(1, 3):][:3] == [1, 2, 3]

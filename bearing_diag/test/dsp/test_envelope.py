@@ -18,12 +18,13 @@ def test_am_signal_gives_its_envelope_lines():
     assert f[1] - f[0] == pytest.approx(fs / n)              # resolution of the segment
     k = int(np.argmax(ses[5:])) + 5
     assert f[k] == pytest.approx(fm, abs=1e-9)
-    # 1 %: the 10 % Tukey taper under the Hann window costs < 0.2 % of the line.
-    assert ses[k] == pytest.approx(2 * mu * A ** 2, rel=0.01)
-    assert ses[int(round(2 * fm))] == pytest.approx(mu ** 2 * A ** 2 / 2, rel=0.01)
-    # nothing else above 0.5 % of the main line
+    # On-bin lines are exact up to float rounding (coherent gain of the w^2 window).
+    assert ses[k] == pytest.approx(2 * mu * A ** 2, rel=1e-6)
+    assert ses[int(round(2 * fm))] == pytest.approx(mu ** 2 * A ** 2 / 2, rel=1e-6)
+    # nothing else above 0.5 % of the main line outside the Hann^2 main lobes (+/- 2 bins)
     mask = np.ones_like(ses, bool)
-    mask[[0, 1, k - 1, k, k + 1, 2 * k - 1, 2 * k, 2 * k + 1]] = False
+    for c in (0, k, 2 * k):
+        mask[max(0, c - 2):c + 3] = False
     assert ses[mask].max() < 0.005 * ses[k]
 
 

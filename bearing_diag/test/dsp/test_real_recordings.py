@@ -1,8 +1,8 @@
 """Detection on real recordings (../shared/data/real), through the node's own pipeline.
 
 Each record is streamed block by block through StreamDiagnoser at its stated constant
-speed with the default thresholds (1 s window, 0.25 s hop, persistence 3). Pass criteria:
-- a faulty record: the expected fault is *detected* (persistence met) in at least half of
+speed with the default thresholds (1 s window) but a 0.25 s hop, for more windows. Pass criteria:
+- a faulty record: the expected fault is *detected* (default persistence) in at least half of
   the windows after the first detection could occur, and its line lies within
   [-3 %, +1 %] of the kinematic frequency (slip makes real lines 1-2 % low; CWRU speeds
   are nominal to ~0.5 %);
@@ -14,6 +14,7 @@ import pytest
 
 from bearing_diag.bearing import load_bearing
 from bearing_diag.dsp.analysis import diagnose_recording
+from bearing_diag.dsp.detection import DetectionConfig
 
 from diag_realdata import cwru, mfpt
 
@@ -30,7 +31,7 @@ def run(x, fs, shaft_hz, orders):
     return out, det, lines
 
 
-def assert_detected(det, lines, fault, other, persistence=3):
+def assert_detected(det, lines, fault, other, persistence=DetectionConfig().persistence):
     usable = det[fault][persistence - 1:]
     assert sum(usable) >= 0.5 * len(usable), f'{fault} detected in {sum(usable)}/{len(usable)} windows'
     assert not any(det[other]), f'{other} reported on a {fault} fault'
