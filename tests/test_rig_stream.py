@@ -144,7 +144,8 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     rclpy_node.create_subscription(Tachometer, '/rig2/tachometer', tach, 100)
     # The shipped parameter file (preset seed_600rpm) applies in any namespace (/** keys).
     sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
-    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS),
+                     '-p', 'start_after_subscribers:=1')
     assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5, timeout=60.0), sim.output()[-3000:]
     client = AsyncParameterClient(rclpy_node, '/rig2/simulation')
     assert client.wait_for_services(timeout_sec=10.0)
