@@ -66,3 +66,26 @@ def test_inner_race_defect_moves_with_the_inner_ring():
     _, a_side = refine_peak(f, s, 54.28 - 10.0, 0.6)
     floor = np.median(s[(f > 20) & (f < 100)])
     assert a_side > 5 * floor
+
+
+@pytest.mark.parametrize('bearing,kind,key,mult,tol', [
+    ('ER16K', 'inner_race', 'BPFI', 1.0, 0.005),
+    ('ER16K', 'ball', 'BSF', 2.0, 0.01),
+    ('SKF_6205_2RS', 'outer_race', 'BPFO', 1.0, 0.005),
+    ('SKF_6205_2RS', 'inner_race', 'BPFI', 1.0, 0.005),
+])
+def test_multibody_lines_from_the_dynamics(bearing, kind, key, mult, tol):
+    """Multi-body mode (cage speed and ball spin from the dynamics, not imposed): the
+    envelope line of each defect lies near the kinematic value (published CWRU 6205
+    multiples: BPFO 3.5848, BPFI 5.4152). 2 s at 600 rpm, sub-bin peak. Tolerance 0.5 %
+    for race spalls (the cage's dynamic slip is < 0.3 %), 1 % for the ball spall (the
+    spin of an unloaded ball decays under oil drag: measured -0.6 %)."""
+    from bearing_diag.bearing import load_bearing
+    order = mult * load_bearing(bearing).fault_orders()[key]
+    cfg = ModelConfig(bearing=bearing, output_rate_hz=25600.0, defect=Defect(kind=kind))
+    w = 600 * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
+    f, s = envelope_spectrum(acc[int(0.2 * 25600):, 1], 25600.0, 1000.0, 8000.0)
+    th = order * 10.0
+    fp, _ = refine_peak(f, s, th, 0.03 * th)
+    assert fp == pytest.approx(th, rel=tol)
