@@ -22,6 +22,7 @@ import numpy as np
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -131,7 +132,10 @@ class DiagnosticNode(Node):
             self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(50))
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(100))
         self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(100))
-        self.create_timer(self.p['diagnostics_period_s'], self._publish_diagnostics)
+        # /diagnostics and staleness run on the steady (wall) clock: with use_sim_time a stopped
+        # /clock must not freeze the STALE report (stamps still follow the node clock).
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.p['diagnostics_period_s'], self._publish_diagnostics, clock=self._steady)
 
         self.streams: Dict[str, StreamDiagnoser] = {}
         self.last_rx: Dict[str, float] = {}          # node-clock time of the last block [s]
@@ -195,7 +199,8 @@ class DiagnosticNode(Node):
 
     # ---------------------------------------------------------------- clock
     def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+        """Steady time [s] for ages and staleness (independent of /clock)."""
+        return self._steady.now().nanoseconds * 1e-9
 
     # ---------------------------------------------------------------- speed
     def _on_shaft_state(self, msg: ShaftState) -> None:

@@ -1,0 +1,65 @@
+"""End to end on the emulated rig: speed_profile + simulation (fast /clock) + diagnostic.
+
+All three run as separate processes with use_sim_time; the simulation owns /clock. An
+outer-race spall at 600 rpm (motor 1500 rpm) must be reported as BPFO from the order
+domain (shaft angle from shaft_state), with order spectra and order tracks published,
+and /diagnostics must go STALE once the stream ends (the /clock stops with it, so the
+staleness is judged on the steady clock).
+"""
+import pytest
+
+from rigtest import Collector, spin_until
+
+pytestmark = pytest.mark.integration
+
+
+def as_int(b):
+    return b[0] if isinstance(b, (bytes, bytearray)) else int(b)
+
+
+def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_end(rclpy_node, start_node):
+    from bearing_msgs.msg import FaultDetection, OrderTrack, Spectrum
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    faults, tracks, orders, diags = Collector(), Collector(), Collector(), Collector()
+    rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 500)
+    rclpy_node.create_subscription(OrderTrack, 'order_track', tracks, 100)
+    rclpy_node.create_subscription(Spectrum, 'order_spectrum', orders, 100)
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 100)
+    diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true',
+                      '-p', 'stale_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.5')
+    assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
+                     '-p', 'condition:=outer_race', '-p', 'duration_s:=8.0',
+                     '-p', 'start_after_subscribers:=1')
+    done = lambda: sum(m.detected for m in faults.msgs() if m.fault_type == 'BPFO') >= 6  # noqa: E731
+    ok = spin_until(rclpy_node, done, 120.0)
+    assert ok, (f'{len(faults)} detections\n--- diag:\n{diag.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
+                f'\n--- speed:\n{speed.output()[-1000:]}')
+    msgs = faults.msgs()
+    bpfo = [m for m in msgs if m.fault_type == 'BPFO' and m.detected]
+    assert not any(m.detected for m in msgs if m.fault_type == 'BPFI')
+    theory = 3.572 * 10.0                                 # ER16K BPFO multiple x 10 Hz shaft
+    for m in bpfo:
+        assert m.shaft_speed_rad_s == pytest.approx(2 * 3.141592653589793 * 10.0, rel=2e-3)   # from shaft_state
+        assert -3.0 < 100 * (m.measured_hz / theory - 1) < 0.5          # the model's cage slips 1 %
+    assert {m.sensor_id for m in bpfo} == {'triaxial', 'uniaxial'}
+    assert spin_until(rclpy_node, lambda: len(orders) > 0 and len(tracks) > 0, 10.0)
+    o = orders.msgs()[0]
+    assert o.axis == Spectrum.AXIS_ORDER and o.kind == Spectrum.KIND_ORDER
+    t = tracks.msgs()[-1]
+    assert 'BPFO' in t.order_names and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3)
+
+    def stale():
+        for a in diags.msgs()[-2:]:
+            st = {s.name: as_int(s.level) for s in a.status}
+            if st.get('bearing_diag: triaxial') == as_int(DiagnosticStatus.STALE):
+                return True
+        return False
+    assert spin_until(rclpy_node, stale, 30.0), [(s.name, s.message) for a in diags.msgs()[-1:] for s in a.status]
+    # while the fault held, the sensor status was ERROR and the speed came from shaft_state
+    seen = [(as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
+            for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: triaxial']
+    err = [v for lv, msg, v in seen if lv == as_int(DiagnosticStatus.ERROR)]
+    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order' for v in err)
