@@ -257,15 +257,33 @@ class BearingModel:
         P[kn.P_HON] = FILM_RANGE_M
         return P
 
+    def _race_drops(self, psi: float):
+        """(inner, outer) drop [m] of a ball at angle ``psi`` into a race spall at t = 0."""
+        D = self._D
+        if D[kn.D_KIND] not in (1, 2):
+            return 0.0, 0.0
+        outer = D[kn.D_KIND] == 1
+        r_race = self.outer_race_radius_m if outer else self.inner_race_radius_m
+        arc = r_race * math.remainder(psi - D[kn.D_ANGLE], 2 * math.pi)
+        drop = spall_drop(arc, D[kn.D_HALF], D[kn.D_DEPTH], D[kn.D_REFFO] if outer else D[kn.D_REFFI])
+        return (0.0, drop) if outer else (drop, 0.0)
+
     def _start(self, omega0: float) -> None:
         """Static equilibrium under load and gravity, kinematic speeds at ``omega0``."""
         P, S, B = self._P, self._S, self._B
         g = GRAVITY_M_S2
         mi, mo, mb, mc = P[kn.P_MI], P[kn.P_MO], P[kn.P_MB], P[kn.P_MC]
         f_total = self.config.radial_load_n + mi * g
-        _, e = ball_loads(f_total, self.k_total, self.z, self.bearing.radial_clearance_m,
-                          CAGE_ANGLE0_RAD)
-        yo = -(f_total + (mo + self.z * mb + mc) * g) / P[kn.P_KH]
+        rng = np.random.default_rng(self.config.seed)
+        jitter = rng.uniform(-0.5, 0.5, self.z) * P[kn.P_CP] / self.pitch_radius_m
+        if self.config.mode == 'reduced':
+            jitter[:] = 0.0
+        psi = CAGE_ANGLE0_RAD + 2 * math.pi * np.arange(self.z) / self.z + jitter
+        drops = np.array([self._race_drops(p) for p in psi])      # (Z, 2): inner, outer
+        _, e = ball_loads(f_total, self.k_total, self.z,
+                          self.bearing.radial_clearance_m + drops.sum(axis=1), CAGE_ANGLE0_RAD)
+        carried = mo + (self.z * mb + mc if self.config.mode == 'multibody' else 0.0)
+        yo = -(f_total + carried * g) / P[kn.P_KH]
         S[kn.S_YO] = yo
         S[kn.S_YI] = yo - e
         S[kn.S_THC] = CAGE_ANGLE0_RAD
@@ -275,22 +293,13 @@ class BearingModel:
             S[kn.S_XC] = 0.0
             self._started = True
             return
-        S[kn.S_XC], S[kn.S_YC] = 0.0, yo
+        S[kn.S_XC], S[kn.S_YC] = 0.0, yo - self.config.cage_guide_clearance_m  # on its land
         S[kn.S_WC] = wc
-        rng = np.random.default_rng(self.config.seed)
-        jitter = rng.uniform(-0.5, 0.5, self.z) * P[kn.P_CP] / self.pitch_radius_m
         split = self.k_outer ** (2 / 3) / (self.k_inner ** (2 / 3) + self.k_outer ** (2 / 3))
         rb, ri, rm = self.ball_radius_m, self.inner_race_radius_m, self.pitch_radius_m
-        D = self._D
         for j in range(self.z):
+            drop_i, drop_o = drops[j]      # a ball that starts on a race spall sits in it
             psi = CAGE_ANGLE0_RAD + 2 * math.pi * j / self.z + jitter[j]
-            drop_i = drop_o = 0.0          # a ball that starts on a race spall sits in it
-            if D[kn.D_KIND] in (1, 2):
-                r_race = self.outer_race_radius_m if D[kn.D_KIND] == 1 else ri
-                arc = r_race * math.remainder(psi - D[kn.D_ANGLE], 2 * math.pi)
-                r_eff = D[kn.D_REFFO] if D[kn.D_KIND] == 1 else D[kn.D_REFFI]
-                drop = spall_drop(arc, D[kn.D_HALF], D[kn.D_DEPTH], r_eff)
-                drop_o, drop_i = (drop, 0.0) if D[kn.D_KIND] == 1 else (0.0, drop)
             d_tot = e * (-math.sin(psi)) - self.bearing.radial_clearance_m - drop_i - drop_o
             d_in = split * d_tot if d_tot > 0 else 0.0
             r = ri + rb - drop_i - d_in

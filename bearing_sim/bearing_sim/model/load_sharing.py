@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 
-def ball_loads(radial_load_n: float, k_total: float, num_balls: int, clearance_m: float = 0.0,
+def ball_loads(radial_load_n: float, k_total: float, num_balls: int, clearance_m=0.0,
                cage_angle_rad: float = -0.5 * math.pi, n: float = 1.5):
     """Ball loads in static equilibrium under a radial load in -y.
 
@@ -26,8 +26,8 @@ def ball_loads(radial_load_n: float, k_total: float, num_balls: int, clearance_m
         Hertz constant of one ball between both races [N/m^n].
     num_balls : int
         Z.
-    clearance_m : float
-        Radial clearance [m].
+    clearance_m : float or array_like (Z,)
+        Radial clearance [m]; per ball, it can hold the drop of a ball into a spall.
     cage_angle_rad : float
         Angular position of ball 0 [rad] (default: at the bottom, the load-zone centre).
 
@@ -45,7 +45,8 @@ def ball_loads(radial_load_n: float, k_total: float, num_balls: int, clearance_m
 
     if radial_load_n <= 0:
         return np.zeros(num_balls), 0.0
-    hi = clearance_m + (radial_load_n / k_total) ** (1 / n) + 1e-9
+    clearance_m = np.broadcast_to(np.asarray(clearance_m, dtype=float), psi.shape)
+    hi = float(np.max(clearance_m)) + (radial_load_n / k_total) ** (1 / n) + 1e-9
     while np.sum(loads(hi) * proj) < radial_load_n:
         hi *= 2.0
     e = brentq(lambda e: np.sum(loads(e) * proj) - radial_load_n, 0.0, hi, xtol=1e-15, rtol=1e-13)
