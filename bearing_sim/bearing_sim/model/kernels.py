@@ -50,6 +50,39 @@ def _arc(nx, ny, ux, uy, radius):
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                   acc, rec_wc, rec_fmax, rec_spin, rec_xi):
+    """Integrate the planar multi-body bearing (seed Eqs. 1-10) for ``n_steps`` steps.
+
+    Parameters
+    ----------
+    n_steps : int
+        Steps to take.
+    dt : float
+        Step [s].
+    omega : ndarray (n_steps,)
+        Shaft (inner ring) speed at the middle of each step [rad/s].
+    g0 : int
+        Global index of the first step (states are recorded where ``(g0 + k) % rec_every == 0``,
+        into row ``(g0 + k) // rec_every - rec_base``).
+    S : ndarray (S_LEN,)
+        Ring and cage state [m, m/s, rad, rad/s], updated in place.
+    B : ndarray (Z, 6)
+        Ball states x, y, vx, vy [m, m/s], rotation [rad], spin [rad/s], in place.
+    V0 : ndarray (Z, 3)
+        Impact velocities of the open inner / outer / pocket contacts [m/s] (0 = no
+        contact), the ``delta_dot_0`` of seed Eq. 1, in place.
+    P, D : ndarray
+        Parameters (P_* indices) and defect (D_* indices), SI units.
+    acc : ndarray (n_steps, 2)
+        Out: outer-ring acceleration of each step [m/s^2] (exact step mean).
+    rec_wc, rec_fmax, rec_spin, rec_xi : ndarray
+        Out: cage speed [rad/s], largest ball-race normal force [N], ball spins [rad/s],
+        inner-ring position [m] at the recorded steps.
+
+    Returns
+    -------
+    int
+        0 = ok, 1 = non-finite or runaway state (the caller raises ModelDivergedError).
+    """
     Z = int(P[P_Z])
     rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
     ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
@@ -309,7 +342,15 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
                 acc, rec_wc, rec_fmax, rec_xi):
     """Massless quasi-static balls (Sawalhi & Randall 2008): rings dynamic, cage kinematic.
 
+    Each ball is the Hertz contact pair in series (``P[P_KTOT]``) between the rings, with
+    the seed's Eq. 1 damping and the spall depth function; the cage turns at
+    ``(1 - P[P_SLIP]) * FTF * omega``. Arguments as :func:`multibody_run` (``V0`` is (Z,));
     ``S[S_THC]`` is the cage angle, ``S[S_XC]`` holds ball 0's rotation angle [rad].
+
+    Returns
+    -------
+    int
+        0 = ok, 1 = non-finite or runaway state.
     """
     Z = int(P[P_Z])
     rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
