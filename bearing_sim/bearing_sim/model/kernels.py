@@ -42,6 +42,23 @@ B_X, B_Y, B_VX, B_VY, B_PHI, B_W = range(6)
 
 
 @njit(cache=True, inline='always')
+def hertz_damped_force(delta_m, delta_dot_m_s, k_n, delta_dot0_m_s, damping_factor):
+    """Normal contact force of seed Eq. 1 (Hertz with Lankarani-Nikravesh dissipation) [N].
+
+    ``f = K_n delta^1.5 (1 + damping_factor * delta_dot / delta_dot0)``, with
+    ``damping_factor = 3 (1 - c_e^2) / 4`` (c_e: coefficient of restitution), never
+    negative (no adhesion). ``delta`` > 0 is the deflection [m], ``delta_dot`` its rate
+    (> 0 approaching) [m/s], ``delta_dot0`` the approach speed at the contact's onset [m/s].
+
+    References: H. M. Lankarani, P. E. Nikravesh, J. Mech. Des. 112 (1990) 369-376;
+    P. Flores et al., Kinematics and dynamics of multibody systems with imperfect joints,
+    Springer 2008.
+    """
+    f = k_n * delta_m * math.sqrt(delta_m) * (1.0 + damping_factor * delta_dot_m_s / delta_dot0_m_s)
+    return f if f > 0.0 else 0.0
+
+
+@njit(cache=True, inline='always')
 def _arc(nx, ny, ux, uy, radius):
     """Arc length [m] on a circle of ``radius`` between unit directions n and u."""
     return radius * math.atan2(ux * ny - uy * nx, ux * nx + uy * ny)
@@ -223,9 +240,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 dcp = abs(e) - cp
                 if V0[j, 2] == 0.0:
                     V0[j, 2] = max(abs(ddot), v0min)
-                fc = kc * dcp * math.sqrt(dcp) * (1.0 + dfac * ddot / V0[j, 2])
-                if fc < 0.0:
-                    fc = 0.0
+                fc = hertz_damped_force(dcp, ddot, kc, V0[j, 2], dfac)
             else:
                 V0[j, 2] = 0.0
             if ddot > 0.0 and abs(e) > cp - hon:
@@ -284,9 +299,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
         if dgc > cg:
             pen = dgc - cg
             pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
-            fg = kg * pen * math.sqrt(pen) * (1.0 + dfac * pdot / v0min)
-            if fg < 0.0:
-                fg = 0.0
+            fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
             fxc -= fg * gx / dgc
             fyc -= fg * gy / dgc
             fxo += fg * gx / dgc
@@ -401,9 +414,7 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
                 ddot = rvx * cj + rvy * sj
                 if V0[j] == 0.0:
                     V0[j] = max(abs(ddot), v0min)
-                f = ktot * d * math.sqrt(d) * (1.0 + dfac * ddot / V0[j])
-                if f < 0.0:
-                    f = 0.0
+                f = hertz_damped_force(d, ddot, ktot, V0[j], dfac)
                 fxi -= f * cj
                 fyi -= f * sj
                 fxo += f * cj
