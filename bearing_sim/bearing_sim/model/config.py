@@ -171,6 +171,10 @@ class ModelConfig:
         except TypeError:
             raise ValueError(f'bearing must be a catalog name ({", ".join(bearing_names())}), '
                              f'got {self.bearing!r}') from None
+        if b.element_type != 'ball':
+            raise ValueError(f'bearing {b.name!r} has {b.element_type} elements; the model has ball '
+                             f'contacts only (Hertz n = 3/2): choose a ball bearing '
+                             f'({", ".join(bearing_names())})')
         object.__setattr__(self, 'bearing_data', b)
         _finite('radial_load_n', self.radial_load_n, 0.0, 1e6)
         if self.mode not in MODES:
