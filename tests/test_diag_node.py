@@ -114,3 +114,52 @@ def test_invalid_parameters_exit_non_zero_with_the_reason(start_node):
     rng = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'persistence:=0')
     rng.proc.wait(timeout=30)
     assert rng.proc.returncode == 2 and 'persistence' in rng.output()
+
+
+def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_node):
+    """No speed topic, no parameter: the node estimates the shaft speed from the 1x series."""
+    from bearing_msgs.msg import AccelerometerBlock
+    from diagnostic_msgs.msg import DiagnosticArray
+    fs, shaft = 12000.0, 23.7                               # 1422 rpm
+    rng = np.random.default_rng(0)
+    t = np.arange(int(8 * fs)) / fs
+    x = sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6)) + rng.normal(0, 0.2, t.size)
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', 'accel_topics:=[accel/est]', '-p', 'diagnostics_period_s:=0.25',
+                      '-p', 'publish_spectra:=false')
+    assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
+    diags = Collector()
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 50)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/est', 50)
+    assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
+    for i in range(0, t.size - 1200 + 1, 1200):
+        pub.publish(block(i, x[i:i + 1200], fs, sensor='est'))
+        spin_until(rclpy_node, lambda: False, 0.02)
+
+    def estimate():
+        for a in diags.msgs()[::-1]:
+            for s in a.status:
+                kv = {k.key: k.value for k in s.values}
+                if s.name == 'bearing_diag: est' and kv.get('speed_source') == 'estimate':
+                    return float(kv['speed_estimate_rpm'])
+        return None
+    assert spin_until(rclpy_node, lambda: estimate() is not None, 10.0), node.output()
+    # 0.2 %: the harmonic-sum estimate refined on 5 harmonics of a 1.37 s window (bin 0.73 Hz)
+    assert estimate() == pytest.approx(60 * shaft, rel=0.002)
+    speed_status = [s for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: shaft speed']
+    assert any('estimated from the vibration' in s.message for s in speed_status)
+
+
+def test_parameters_load_from_a_params_file(start_node, tmp_path):
+    good = tmp_path / 'diag.yaml'
+    good.write_text('diagnostic:\n  ros__parameters:\n    bearing: MFPT_NICE\n    band_mode: fixed\n'
+                    '    band_low_hz: 2000.0\n    band_high_hz: 5000.0\n    window_s: 2.0\n')
+    ok = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(good))
+    assert ok.wait_for_output('diagnosing bearing MFPT_NICE', 30.0), ok.output()
+    assert 'window 2 s' in ok.output() and 'band fixed' in ok.output()
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('diagnostic:\n  ros__parameters:\n    band_mode: fixed\n    band_low_hz: 5000.0\n'
+                   '    band_high_hz: 2000.0\n')
+    p = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(bad))
+    p.proc.wait(timeout=30)
+    assert p.proc.returncode == 2 and 'band_low_hz' in p.output()
