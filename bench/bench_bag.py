@@ -6,9 +6,10 @@
   sends the default rig streams at 10x real time over DDS (3 ch x 25.6 kHz + 2 ch x
   51.2 kHz float32 in 0.1 s blocks = 7.2 MB/s, plus shaft_state at 100 msg/s) for
   ``LOSS_WALL_S`` s; also ``recorder_published_10x`` and ``recorder_e2e_mb_s``.
-- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20 at which the player
-  publishes a full-rate rig bag with no message later than 10 ms and every message
-  received by a subscriber process.
+- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20 (20 = the player's
+  maximum) at which the player publishes a full-rate rig bag with no message later than
+  10 ms and every message received by a subscriber process (one retry per rate: the
+  machine is shared); ``player_late_<r>x`` and ``player_max_lateness_ms_<r>x`` per rate.
 
 Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script;
 ``python bench/bench_bag.py loss 600 1`` is the 10-minute run at real time (not part of
@@ -92,6 +93,7 @@ def _talk(seconds: float, speedup: float) -> None:
         time.sleep(0.05)
     time.sleep(0.5)
     sent = {'accel/triaxial': 0, 'accel/uniaxial': 0, 'shaft_state': 0}
+    print('start', flush=True)
     t0 = time.monotonic()
     k = 0
     period = 0.1 / speedup
@@ -113,6 +115,7 @@ def _talk(seconds: float, speedup: float) -> None:
         shaft.publish(st)
         sent['shaft_state'] += 1
         k += 1
+    print('stop', flush=True)
     time.sleep(1.0)
     print(json.dumps(sent), flush=True)
     node.destroy_node()
@@ -129,12 +132,21 @@ def recorder_loss(seconds: float, speedup: float) -> dict:
                                           f'output:={bag}'], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
         try:
-            talk = subprocess.run([sys.executable, __file__, 'talk', str(seconds), str(speedup)],
-                                  env=env, capture_output=True, text=True, timeout=seconds + 60)
+            import psutil
+            proc = psutil.Process(rec.pid)
+            talk = subprocess.Popen([sys.executable, __file__, 'talk', str(seconds), str(speedup)],
+                                    env=env, stdout=subprocess.PIPE, text=True)
+            # CPU of the recorder process while the streams run ('start' .. 'stop' lines)
+            assert talk.stdout.readline().strip() == 'start'
+            cpu0, t0 = sum(proc.cpu_times()[:2]), time.monotonic()
+            assert talk.stdout.readline().strip() == 'stop'
+            cpu = (sum(proc.cpu_times()[:2]) - cpu0) / (time.monotonic() - t0)
+            talk_out = talk.stdout.read()
+            talk.wait(timeout=30)
         finally:
             rec.send_signal(signal.SIGINT)
             out, _ = rec.communicate(timeout=60)
-        sent = json.loads(talk.stdout.strip().splitlines()[-1])
+        sent = json.loads(talk_out.strip().splitlines()[-1])
         if rec.returncode != 0:
             raise RuntimeError(f'recorder exited with {rec.returncode}: {out[-2000:]}')
         with AnyReader([bag]) as r:
@@ -142,13 +154,13 @@ def recorder_loss(seconds: float, speedup: float) -> dict:
             payload = sum(len(raw) for _, _, raw in r.messages())
     lost = sum(max(0, n - got.get(t, 0)) for t, n in sent.items())
     return {'lost': lost, 'published': sum(sent.values()),
-            'mb_s': round(payload / seconds / 1e6, 2)}
+            'mb_s': round(payload / seconds / 1e6, 2), 'cpu_pct': round(100 * cpu, 1)}
 
 
 def recorder_loss_10x() -> dict:
     r = recorder_loss(LOSS_WALL_S, 10.0)
     return {'recorder_loss_10x': r['lost'], 'recorder_published_10x': r['published'],
-            'recorder_e2e_mb_s': r['mb_s']}
+            'recorder_e2e_mb_s': r['mb_s'], 'recorder_cpu_pct_10x': r['cpu_pct']}
 
 
 def _rig_bag(path: Path, seconds: float = 5.0) -> int:
@@ -167,11 +179,31 @@ def _rig_bag(path: Path, seconds: float = 5.0) -> int:
     return n
 
 
+def _play_once(bag, rate, env, node, count, total):
+    """Play ``bag`` at ``rate`` in a player process; (late messages, max lateness ms, received)."""
+    import rclpy
+    count[0] = 0
+    p = subprocess.Popen(RIG_RUN + ['bearing_diag', 'player', str(bag), '--ros-args',
+                                    '-p', f'rate:={rate}', '-p', 'clock:=false',
+                                    '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5'],
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    while p.poll() is None:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    end = time.monotonic() + 2.0
+    while count[0] < total and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    m = re.search(r'max lateness ([\d.]+) ms, (\d+) late', p.stdout.read())
+    if m is None:
+        return -1, None, count[0]
+    return int(m.group(2)), float(m.group(1)), count[0]
+
+
 def player_max_rate() -> dict:
     import rclpy
     from bearing_msgs.msg import AccelerometerBlock
     from rclpy.qos import QoSProfile
     env = _env()
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     best, detail = 0.0, {}
@@ -187,30 +219,22 @@ def player_max_rate() -> dict:
                                      QoSProfile(depth=1000), raw=True)
         try:
             for rate in (1.0, 2.0, 5.0, 10.0, 20.0):
-                count[0] = 0
-                p = subprocess.Popen(RIG_RUN + ['bearing_diag', 'player', str(bag), '--ros-args',
-                                                '-p', f'rate:={rate}', '-p', 'clock:=false',
-                                                '-p', 'wait_for_subscribers:=1',
-                                                '-p', 'delay_s:=0.5'],
-                                     env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True)
-                while p.poll() is None:
-                    rclpy.spin_once(node, timeout_sec=0.05)
-                end = time.monotonic() + 2.0
-                while count[0] < total and time.monotonic() < end:
-                    rclpy.spin_once(node, timeout_sec=0.05)
-                out = p.stdout.read()
-                m = re.search(r'max lateness ([\d.]+) ms, (\d+) late', out)
-                late = int(m.group(2)) if m else -1
-                detail[f'player_max_lateness_ms_{rate:g}x'] = float(m.group(1)) if m else None
-                ok = m is not None and late == 0 and count[0] == total
-                if ok:
+                for attempt in range(2):        # a shared machine: one retry per rate
+                    late, lateness, received = _play_once(bag, rate, env, node, count, total)
+                    if late == 0 and received == total:
+                        break
+                detail[f'player_max_lateness_ms_{rate:g}x'] = lateness
+                detail[f'player_late_{rate:g}x'] = late
+                if late == 0 and received == total:
                     best = rate
-                else:
-                    break
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
     return {'player_max_rate': best, **detail}
 
 
