@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import array
 import importlib
-import math
 import resource
 import subprocess
 import sys
@@ -47,6 +46,7 @@ for _p in ('bearing_diag', 'bearing_sim'):
 from bearing_diag.bearing import load_bearing  # noqa: E402
 from bearing_diag.dsp.analysis import (AnalysisConfig, SpeedInfo, StreamDiagnoser,  # noqa: E402
                                        analyze_window, constant_speed)
+from bearing_diag.dsp.envelope import segment_dft  # noqa: E402
 from bearing_diag.dsp.spectrum import refine_peak  # noqa: E402
 
 G = 9.80665
@@ -268,7 +268,7 @@ def peers():
                         'band_hz': [round(v) for v in r.band]},
                'truth': truth}
 
-        from bearing_diag.dsp.envelope import envelope_spectrum, segment_dft
+        from bearing_diag.dsp.envelope import envelope_spectrum
         from bearing_diag.dsp.kurtogram import fast_kurtogram
 
         def ours_kurt_ses():            # like for like with openconmo: kurtogram + SES, no detection
@@ -318,7 +318,7 @@ def peers():
     fs, x, _ = streams['triaxial']
     y = x[1].astype(np.float64)
     er = load_bearing('ER16K').fault_orders()
-    from bearing_diag.dsp.envelope import segment_dft, windowed_squared_envelope
+    from bearing_diag.dsp.envelope import windowed_squared_envelope
     from bearing_diag.dsp.order import order_spectrum, resample_to_angle, lowpass_decimate
     band = analyze_window(y[None], fs, 0.0, cfg, er, angle_knots=(kt, ka)).band
 

@@ -15,8 +15,7 @@ from __future__ import annotations
 import array
 import math
 import sys
-import time
-from typing import Dict, List, Optional
+from typing import Dict, Optional
 
 import numpy as np
 import rclpy
@@ -32,7 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from bearing_msgs.msg import (AccelerometerBlock, FaultDetection, OrderTrack, ShaftState,
                               Spectrum, Tachometer)
 
-from bearing_diag.bearing import CatalogError, bearing_names, load_bearing
+from bearing_diag.bearing import CatalogError, load_bearing
 from bearing_diag.dsp.analysis import (BAND_MODES, DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, AnalysisConfig,
                                        SpeedInfo, StreamDiagnoser, WindowResult)
 from bearing_diag.dsp.detection import DetectionConfig

@@ -1,12 +1,11 @@
 """bearing_diag.dsp.analysis: stream bookkeeping and the window pipeline on closed-form signals."""
-import math
 
 import numpy as np
 import pytest
 from scipy.signal import iirpeak, lfilter
 
 from bearing_diag.bearing import load_bearing
-from bearing_diag.dsp.analysis import (AnalysisConfig, SpeedInfo, StreamBuffer, StreamDiagnoser,
+from bearing_diag.dsp.analysis import (AnalysisConfig, StreamBuffer, StreamDiagnoser,
                                        analyze_window, constant_speed, window_samples)
 from bearing_diag.dsp.order import angle_from_pulses
 

@@ -42,7 +42,6 @@ def test_impulse_train_through_resonance_gives_ses_peak_within_one_bin():
     # Impacts at 97.3 Hz excite a 3 kHz, 2 % damped resonance; white noise at SNR ~ 0 dB.
     rng = np.random.default_rng(1)
     fs, n = 25600.0, 32768
-    t = np.arange(n) / fs
     fr, zeta, rate = 3000.0, 0.02, 97.3
     h_t = np.arange(int(0.01 * fs)) / fs
     h = np.exp(-zeta * 2 * np.pi * fr * h_t) * np.sin(2 * np.pi * fr * h_t)

@@ -1,5 +1,4 @@
 """Closed-form truths for bearing_diag.dsp.order (computed order tracking)."""
-import math
 
 import numpy as np
 import pytest

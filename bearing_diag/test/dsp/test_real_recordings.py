@@ -10,7 +10,6 @@ speed with the default thresholds (1 s window) but a 0.25 s hop, for more window
 - the healthy record: no fault of any type is detected in any window.
 """
 import numpy as np
-import pytest
 
 from bearing_diag.bearing import load_bearing
 from bearing_diag.dsp.analysis import diagnose_recording
