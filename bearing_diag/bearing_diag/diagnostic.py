@@ -89,8 +89,9 @@ PARAMS = {
     'slip_tolerance': (0.03, 'relative search below the kinematic frequency (slip) [-]', (0.001, 0.19)),
     'persistence': (2, 'consecutive windows with evidence before a fault is reported', (1, 100)),
     'order_max': (40.0, 'highest order of the order spectrum [orders]', (1.0, 500.0)),
-    'speed_search_min_hz': (2.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]', (0.1, 1000.0)),
-    'speed_search_max_hz': (60.0, 'tacho-less speed estimate: highest shaft frequency [Hz]', (0.2, 2000.0)),
+    'speed_search_min_hz': (1.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]', (0.1, 1000.0)),
+    'speed_search_max_hz': (40.0, 'tacho-less speed estimate: highest shaft frequency [Hz] (keep mains '
+                            'and 2-pole motor lines at 50/60 Hz out when the shaft is slower)', (0.2, 2000.0)),
     'stale_timeout_s': (2.0, 'data or speed older than this is STALE on /diagnostics [s]', (0.1, 600.0)),
     'diagnostics_period_s': (1.0, 'period of /diagnostics [s]', (0.05, 60.0)),
     'publish_spectra': (True, 'publish spectrum/envelope_spectrum/order_spectrum (off: detections only)', None),
@@ -143,7 +144,8 @@ class DiagnosticNode(Node):
         self.encoder = AngleHistory()
         self.tacho = AngleHistory()
         self.speed_rx = {'shaft_state': None, 'tachometer': None}   # node time of last message
-        self.speed_estimate: Dict[str, tuple] = {}   # sensor -> (shaft_hz, margin, window count)
+        self.speed_estimate: Dict[str, tuple] = {}   # sensor -> (shaft_hz, margin, windows used)
+        self.speed_history: Dict[str, list] = {}     # sensor -> last (shaft_hz, margin) per window
         self.start_time = self._now()
         self.get_logger().info(
             f'diagnosing bearing {self.bearing.name} on {", ".join(self.p["accel_topics"])}; '
@@ -227,13 +229,21 @@ class DiagnosticNode(Node):
                 return SpeedInfo(0.0, None, 'stale')       # topic existed but does not cover the window
             if self.p['shaft_speed_rpm'] > 0:
                 return SpeedInfo(self.p['shaft_speed_rpm'] / 60.0, None, 'parameter')
-            est = self.speed_estimate.get(sensor)
-            if est is None or est[2] % 8 == 0:              # re-estimate every 8 windows
-                f, a = amplitude_spectrum(x.mean(axis=0) if x.shape[0] > 1 else x[0], fs)
-                e = estimate_shaft_hz(f, a, self.p['speed_search_min_hz'], self.p['speed_search_max_hz'])
-                est = (e.shaft_hz, e.margin, 0)
-            self.speed_estimate[sensor] = (est[0], est[1], est[2] + 1)
-            return SpeedInfo(est[0], None, 'estimate')
+            f, a = amplitude_spectrum(x.mean(axis=0) if x.shape[0] > 1 else x[0], fs, dtype=np.float32)
+            e = estimate_shaft_hz(f, a, self.p['speed_search_min_hz'], self.p['speed_search_max_hz'])
+            hist = self.speed_history.setdefault(sensor, [])
+            hist.append((e.shaft_hz, e.margin))
+            del hist[:-5]
+            # median of the last 5 window estimates: one window locking on another series
+            # (a fault line, mains) does not move the speed used
+            hz = float(np.median([h for h, _ in hist]))
+            margin = float(np.median([m for _, m in hist]))
+            recent = [h for h, _ in hist[-3:]]
+            stable = len(recent) >= 3 and max(recent) <= 1.01 * min(recent)
+            self.speed_estimate[sensor] = (hz, margin, len(hist), stable)
+            # an unstable estimate (windows disagree by > 1 %) pauses the fault search: a wrong
+            # speed would put the fault frequencies on other lines
+            return SpeedInfo(hz if stable else 0.0, None, 'estimate')
         return speed
 
     # ---------------------------------------------------------------- data
@@ -331,7 +341,9 @@ class DiagnosticNode(Node):
             return 'shaft_state' if self.encoder.knots_for(res.t0_s, res.t0_s + res.n / res.fs) is not None \
                 else 'tachometer'
         if res.shaft_hz == 0:
-            return 'stale' if self._speed_source_seen() else 'none'
+            if self._speed_source_seen():
+                return 'stale'
+            return 'estimate_unstable' if sensor in self.speed_estimate else 'none'
         return 'parameter' if self.p['shaft_speed_rpm'] > 0 and self._speed_source_seen() is None else \
             ('estimate' if sensor in self.speed_estimate else 'parameter')
 
@@ -374,6 +386,10 @@ class DiagnosticNode(Node):
             elif s['speed_source'] in ('stale', 'none'):
                 st.level = DiagnosticStatus.STALE
                 st.message = 'shaft speed stopped arriving; fault search paused'
+            elif s['speed_source'] == 'estimate_unstable':
+                st.level = DiagnosticStatus.WARN
+                st.message = ('speed estimated from the vibration is unstable (windows disagree by > 1 %); '
+                              'fault search paused; set shaft_speed_rpm or publish shaft_state')
             elif s['detected']:
                 st.level = DiagnosticStatus.ERROR
                 st.message = 'bearing fault: ' + ', '.join(s['detected'])
@@ -395,7 +411,7 @@ class DiagnosticNode(Node):
                          ('speed_source', s['speed_source']), ('analysis_domain', s['domain']),
                          ('band_hz', f"{s['band'][0]:.0f}-{s['band'][1]:.0f}")]
                 est = self.speed_estimate.get(sensor)
-                if s['speed_source'] == 'estimate' and est is not None:
+                if s['speed_source'].startswith('estimate') and est is not None:
                     vals += [('speed_estimate_rpm', f'{60 * est[0]:.1f}'),
                              ('speed_estimate_margin', f'{est[1]:.2f}')]
             st.values = [KeyValue(key=k, value=v) for k, v in vals]
@@ -415,10 +431,11 @@ class DiagnosticNode(Node):
         elif self.p['shaft_speed_rpm'] > 0:
             st.level, st.message = DiagnosticStatus.OK, f"parameter shaft_speed_rpm = {self.p['shaft_speed_rpm']:g}"
         elif self.speed_estimate:
-            hz, margin, _ = next(iter(self.speed_estimate.values()))
-            st.level = DiagnosticStatus.OK if margin >= 1.3 else DiagnosticStatus.WARN
+            hz, margin, _, stable = next(iter(self.speed_estimate.values()))
+            ok = margin >= 1.3 and stable
+            st.level = DiagnosticStatus.OK if ok else DiagnosticStatus.WARN
             st.message = (f'estimated from the vibration: {60 * hz:.1f} rpm'
-                          + ('' if margin >= 1.3 else ' (ambiguous harmonic series; give shaft_speed_rpm)'))
+                          + ('' if ok else ' (ambiguous or unstable; give shaft_speed_rpm)'))
         else:
             st.level, st.message = DiagnosticStatus.OK, 'no speed yet'
         st.level = _byte(st.level)
