@@ -140,8 +140,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             dx = bx - xi
             dy = by - yi
             rho = math.sqrt(dx * dx + dy * dy)
-            nx = dx / rho
-            ny = dy / rho
+            irho = 1.0 / rho
+            nx = dx * irho
+            ny = dy * irho
             tx = -ny
             ty = nx
             depth = 0.0
@@ -169,9 +170,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     ci = fhz * dfac / V0[j, 0]
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
-                th = math.tanh(us / (knee * ur))
+                isr = 1.0 / (knee * ur)
+                th = math.tanh(us * isr)
                 fti = -mumax * th * fni
-                gi = mumax * fni / (knee * ur) * (1.0 - th * th)
+                gi = mumax * fni * isr * (1.0 - th * th)
             else:
                 V0[j, 0] = 0.0
             # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
@@ -186,8 +188,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             ex = bx - xo
             ey = by - yo
             rho_o = math.sqrt(ex * ex + ey * ey)
-            mx = ex / rho_o
-            my = ey / rho_o
+            irho = 1.0 / rho_o
+            mx = ex * irho
+            my = ey * irho
             qx = -my
             qy = mx
             depth = 0.0
@@ -215,9 +218,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     co = fhz * dfac / V0[j, 1]
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
-                th = math.tanh(us / (knee * ur))
+                isr = 1.0 / (knee * ur)
+                th = math.tanh(us * isr)
                 fto = -mumax * th * fno
-                go = mumax * fno / (knee * ur) * (1.0 - th * th)
+                go = mumax * fno * isr * (1.0 - th * th)
             else:
                 V0[j, 1] = 0.0
             fso = 0.0
@@ -263,9 +267,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             a22 = ib + dt * rb * rb * (gi + go)
             b1 = dt * ft
             b2 = dt * tb
-            det = a11 * a22 - a12 * a12
-            dvt = (b1 * a22 - a12 * b2) / det
-            dw = (a11 * b2 - a12 * b1) / det
+            idet = 1.0 / (a11 * a22 - a12 * a12)
+            dvt = (b1 * a22 - a12 * b2) * idet
+            dw = (a11 * b2 - a12 * b1) * idet
             # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
             # it grows with the force and would limit an explicit step
             dvn = dt * fn / (mb + dt * (ci + co))
