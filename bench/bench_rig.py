@@ -74,18 +74,25 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_', suffix='.log', delete=False)
     procs = [_start('speed_profile', ['-r', f'__ns:={ns}', *sp_args], log),
              _start('simulation', ['-r', f'__ns:={ns}', *sim_args], log)]
-    end = time.monotonic() + timeout_s
+    t_begin = time.monotonic()
+    end = t_begin + timeout_s
+    died = None
     try:
         while time.monotonic() < end and not until(blocks):
             rclpy.spin_once(node, timeout_sec=0.05)
             if any(p.poll() is not None for p in procs):
+                died = [(p.args[3], p.returncode) for p in procs if p.poll() is not None]
                 break
     finally:
         _stop(procs)
         node.destroy_node()
         rclpy.try_shutdown()
     log.seek(0)
-    return blocks, log.read().decode(errors='replace')
+    text = log.read().decode(errors='replace')
+    if died and not until(blocks):
+        raise RuntimeError(f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): {died}; '
+                           f'log {log.name}:\n{text[-2000:]}')
+    return blocks, text
 
 
 def _fast_rtf(mode, stream_s):

@@ -161,6 +161,7 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     # Read-only parameters cannot change at run time.
     assert not set_params(uniaxial_rate_hz=12800.0).successful
     n_before = len(got['uniaxial'])
+    t_request = time.time()
     assert set_params(condition='outer_race', defect_depth_m=0.2e-3).successful
     assert spin_until(rclpy_node, lambda: any(h.condition == 'outer_race' for h in got['health'].msgs()),
                       timeout=10.0), sim.output()[-3000:]
@@ -177,6 +178,9 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     t0 = _t(uni[0].header.stamp)
     assert _t(h.header.stamp) == pytest.approx(t0 + first['uniaxial'] / 51200.0, abs=1 / 51200.0)
     assert _t(h.header.stamp) == pytest.approx(t0 + first['triaxial'] / 25600.0, abs=1 / 25600.0)
+    # Never retroactive: the first damaged sample is not older than the request (same machine
+    # clock; 1 ms for the float resolution of wall-clock seconds and clock reads).
+    assert _t(h.header.stamp) >= t_request - 1e-3
     # Real-time pacing: a block never describes the future (its end is before it arrives).
     wall_minus_mono = time.time() - time.monotonic()
     for rx, m in got['uniaxial'].items:

@@ -250,7 +250,7 @@ class SimulationNode(Node):
         return dfx
 
     def _on_set_parameters(self, params):
-        new = dict(self.health)
+        new = dict(self.pending_health[0] if self.pending_health is not None else self.health)
         touched = False
         for p in params:
             if p.name in HEALTH_PARAMS:
@@ -268,9 +268,15 @@ class SimulationNode(Node):
             defect = self._defect(new)
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self.pending_health = (new, defect)
-        self.get_logger().info(f'health switch requested: {self._health_text(new)}; effective at the next '
-                               f'block boundary (block {self.k})')
+        if self.t_start_ns is None:       # not streaming yet: block 0 starts with it
+            self.health = new
+            self.model.set_defect(defect)
+            return SetParametersResult(successful=True)
+        now_ns = self.clock_ns if self.fast else self.get_clock().now().nanoseconds
+        request_s = (now_ns - self.t_start_ns) * 1e-9
+        self.pending_health = (new, defect, request_s)
+        self.get_logger().info(f'health switch requested at stream time {request_s:.6f} s: '
+                               f'{self._health_text(new)}; effective at the first block boundary after it')
         return SetParametersResult(successful=True)
 
     @staticmethod
@@ -353,12 +359,14 @@ class SimulationNode(Node):
 
     def _compute_block(self) -> None:
         k = self.k
-        if self.pending_health is not None:
-            self.health, defect = self.pending_health
+        a, b = self._window(k)
+        # A health switch takes effect at the first block boundary at or after the request (the
+        # model's first new sample is at stream time a), never retroactively.
+        if self.pending_health is not None and a >= self.pending_health[2]:
+            self.health, defect, _ = self.pending_health
             self.pending_health = None
             self.model.set_defect(defect)
             self._publish_health(k)
-        a, b = self._window(k)
         kt, kw = self.track.knots(a, b)
         inner = (kt > a) & (kt < b)
         kt = np.concatenate([[a], kt[inner], [b]])

@@ -31,9 +31,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from bearing_msgs.msg import ShaftState, Tachometer
-from bearing_sim.rig.profiles import (ProfileError, SpeedProfile, constant_profile, load_preset,
-                                      load_profile_file, preset_names, rad_s_to_rpm, ramp_profile,
-                                      steps_profile)
+from bearing_sim.rig.profiles import (SEED_FIRST_STAGE_RATIO, ProfileError, SpeedProfile, constant_profile,
+                                      load_preset, load_profile_file, preset_names, rad_s_to_rpm,
+                                      ramp_profile, steps_profile)
 
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 
@@ -135,7 +135,7 @@ class SpeedProfileNode(Node):
         if any((not math.isfinite(v)) or v < 0 or v > rpm_max for v in p['steps_rpm']):
             raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must be '
                                  f'between 0 and {rpm_max} rpm')
-        self.first_stage_ratio = declare(self, 'first_stage_ratio', 2.5,
+        self.first_stage_ratio = declare(self, 'first_stage_ratio', SEED_FIRST_STAGE_RATIO,
                                          'motor speed / monitored shaft speed (seed: 5/2)', 0.1, 100.0)
         self.rate_hz = declare(self, 'publish_rate_hz', 200.0, 'shaft_state rate [Hz]', 1.0, 5000.0)
         self.tach_rate_hz = declare(self, 'tachometer_rate_hz', 20.0,
