@@ -98,7 +98,8 @@ def main() -> int:
                         'goal_pct': GOAL_PCT, 'standout_db': STANDOUT_DB,
                         'healthy_max_db': HEALTHY_MAX_DB,
                         'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without +-{FLOOR_EXCL_BINS}'},
-           'table2': [], 'table2_envelope': [], 'table3': [], 'healthy': [], 'checks': {}}
+           'table2': [], 'table2_envelope': [], 'table2_reduced': [], 'table3': [], 'healthy': [],
+           'checks': {}}
     base = ModelConfig(output_rate_hz=FS)
     b = base.bearing_data
     orders = b.fault_orders()
@@ -138,6 +139,17 @@ def main() -> int:
             fpe, _ = refine_peak(se_f, se_s, th, SEARCH_FRAC * th)
             out['table2_envelope'].append({'speed_rpm': rpm, 'harmonic': h, 'theory_hz': th,
                                            'model_hz': fpe, 'error_pct': 100.0 * (fpe - th) / th})
+        # the reduced mode (what the simulation node runs by default), same measurement
+        rcfg = ModelConfig(output_rate_hz=FS, defect=Defect(kind='outer_race'), mode='reduced')
+        _, racc, _ = simulate(rcfg, [0.0, 1e6], [w, w], SETTLE_S + dur, keep_states=False)
+        yr = racc[int(round(SETTLE_S * FS)):, 1]
+        fr_, sr_ = envelope_spectrum(yr, FS, lo_hz, hi_hz)
+        for h in (1, 2):
+            th = h * bpoo * n_hz
+            fp, _ = refine_peak(fr_, sr_, th, SEARCH_FRAC * th)
+            out['table2_reduced'].append({'speed_rpm': rpm, 'harmonic': h, 'theory_hz': th,
+                                          'model_hz': fp, 'error_pct': 100.0 * (fp - th) / th,
+                                          'cage_slip_pct': 100.0 * rcfg.cage_slip})
         # healthy vs damaged, with the accelerometer's noise
         for cond in ('healthy', 'damaged'):     # healthy first: the damaged row compares to it
             y, slip, wall, fmax = signals[(rpm, cond)]
@@ -244,6 +256,13 @@ def markdown(r) -> str:
     for x in r['table2_envelope']:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} |")
+    L += ['', "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the simulation "
+          "node's default), SES:", '',
+          '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] | imposed cage slip [%] |',
+          '|---|---|---|---|---|---|']
+    for x in r['table2_reduced']:
+        L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
+                 f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} | {x['cage_slip_pct']:.1f} |")
     L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)', '',
           '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
     for x in r['table3']:
