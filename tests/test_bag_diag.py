@@ -140,3 +140,52 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
     for m in bpfo:
         assert m.expected_hz == pytest.approx(3.5848 * rpm / 60.0, rel=1e-3)   # CWRU multiple
     assert not any(m.detected for m in got.msgs() if m.fault_type == 'BPFI')
+
+
+def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_node, start_node,
+                                                                       tmp_path):
+    """The rig (speed_profile + simulation in /clock mode, outer-race spall, 600 rpm) is
+    recorded while a diagnostic node analyses it live; the bag replayed into a fresh
+    diagnostic node gives the same detections, bit for bit."""
+    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
+    bag = tmp_path / 'rig'
+    # Both diagnostic runs take the speed from the parameter (shaft_state remapped away),
+    # so the only input is the accelerometer stream that the bag carries.
+    diag_args = ('--ros-args', '-p', 'bearing:=ER16K', '-p', 'shaft_speed_rpm:=600.0',
+                 '-p', 'publish_spectra:=false', '-r', 'shaft_state:=/unused/shaft_state',
+                 '-r', 'tachometer:=/unused/tachometer')
+    diag = start_node('bearing_diag', 'diagnostic', *diag_args)
+    assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                     '-p', 'topics:=[accel/triaxial, accel/uniaxial, shaft_state, bearing_health]')
+    assert rec.wait_for_output('recording', 30.0), rec.output()
+    live, blocks = Collector(), Collector()
+    sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', live, 500)
+    rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 100)
+    rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', Collector(), 100)
+    _matched(rclpy_node, sub)
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'preset:=seed_600rpm')
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
+                     '-p', 'condition:=outer_race', '-p', 'duration_s:=4.0',
+                     '-p', 'start_after_subscribers:=3')      # diagnostic, recorder, this test
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 40, 90.0), sim.output()[-2000:]
+    _settle(rclpy_node, live)
+    assert rec.stop() == 0, rec.output()
+    diag.stop()
+    rclpy_node.destroy_subscription(sub)
+    live_keys = [_key(m) for m in live.msgs()]
+    assert sum(k[2] == 'BPFO' and k[4] for k in live_keys) >= 3, live_keys[:8]
+
+    diag2 = start_node('bearing_diag', 'diagnostic', *diag_args)
+    assert diag2.wait_for_output('diagnosing bearing ER16K', 30.0), diag2.output()
+    replay = Collector()
+    _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
+                                                        replay, 500))
+    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
+                        '-p', 'topics:=[accel/triaxial, accel/uniaxial]',
+                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+    assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
+    assert player.proc.returncode == 0, player.output()
+    _settle(rclpy_node, replay)
+    assert [_key(m) for m in replay.msgs()] == live_keys
