@@ -163,3 +163,31 @@ def test_parameters_load_from_a_params_file(start_node, tmp_path):
     p = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(bad))
     p.proc.wait(timeout=30)
     assert p.proc.returncode == 2 and 'band_low_hz' in p.output()
+
+
+def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_node, start_node):
+    from bearing_msgs.msg import AccelerometerBlock
+    from diagnostic_msgs.msg import DiagnosticArray
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', 'shaft_speed_rpm:=1797.0', '-p', 'accel_topics:=[accel/bad]',
+                      '-p', 'diagnostics_period_s:=0.2', '-p', 'publish_spectra:=false')
+    assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
+    diags = Collector()
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 100)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/bad', 50)
+    assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
+    fs = 12000.0
+    x = np.random.default_rng(1).normal(size=int(4 * fs))
+    x[int(1.0 * fs)] = np.nan
+    for i in range(0, x.size, 1200):
+        m = block(i, x[i:i + 1200], fs, sensor='bad')
+        if i == 2400:
+            m.num_samples = 1000                     # data holds 1200: malformed
+        pub.publish(m)
+        spin_until(rclpy_node, lambda: False, 0.02)
+
+    def messages():
+        return [s.message for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: bad']
+    assert spin_until(rclpy_node, lambda: any('malformed' in m for m in messages())
+                      and any('NaN' in m for m in messages()), 10.0), messages()
+    assert node.alive()

@@ -139,7 +139,7 @@ class DiagnosticNode(Node):
 
         self.streams: Dict[str, StreamDiagnoser] = {}
         self.last_rx: Dict[str, float] = {}          # node-clock time of the last block [s]
-        self.stream_note: Dict[str, tuple] = {}      # sensor -> (level, message, until node time)
+        self.stream_note: Dict[str, list] = {}       # sensor -> [(level, message, until steady time)]
         self.last_state: Dict[str, dict] = {}        # sensor -> summary of the last window
         self.encoder = AngleHistory()
         self.tacho = AngleHistory()
@@ -248,7 +248,10 @@ class DiagnosticNode(Node):
 
     # ---------------------------------------------------------------- data
     def _note(self, sensor: str, level: bytes, message: str, hold_s: float = 5.0) -> None:
-        self.stream_note[sensor] = (level, message, self._now() + hold_s)
+        """Keep ``message`` on the sensor's /diagnostics status for ``hold_s`` (last 3 kept)."""
+        notes = [n for n in self.stream_note.get(sensor, []) if n[1] != message]
+        notes.append((level, message, self._now() + hold_s))
+        self.stream_note[sensor] = notes[-3:]
 
     def _on_block(self, msg: AccelerometerBlock) -> None:
         sensor = msg.sensor_id or 'unnamed'
@@ -378,7 +381,7 @@ class DiagnosticNode(Node):
         for sensor, t_rx in sorted(self.last_rx.items()):
             st = DiagnosticStatus(name=f'bearing_diag: {sensor}', hardware_id=sensor)
             s = self.last_state.get(sensor)
-            note = self.stream_note.get(sensor)
+            notes = [n for n in self.stream_note.get(sensor, []) if now <= n[2]]
             if now - t_rx > stale:
                 st.level, st.message = DiagnosticStatus.STALE, f'no data for {now - t_rx:.1f} s'
             elif s is None:
@@ -398,11 +401,11 @@ class DiagnosticNode(Node):
                 st.message = 'fault evidence, not yet persistent: ' + ', '.join(s['evidence'])
             else:
                 st.level, st.message = DiagnosticStatus.OK, 'no bearing fault'
-            if note is not None and now <= note[2]:
-                # a recent gap/malformed block raises OK to WARN; never lowers ERROR or STALE
-                if _byte(st.level) == _byte(DiagnosticStatus.OK):
-                    st.level = note[0]
-                st.message = f'{st.message}; {note[1]}'
+            for level, text, _ in notes:
+                # a recent gap/malformed block raises OK to WARN (or ERROR); never lowers a level
+                if _byte(level)[0] > _byte(st.level)[0] and _byte(st.level) != _byte(DiagnosticStatus.STALE):
+                    st.level = level
+                st.message = f'{st.message}; {text}'
             st.level = _byte(st.level)
             vals = [('bearing', self.bearing.name), ('data_age_s', f'{now - t_rx:.2f}')]
             if s is not None:

@@ -120,3 +120,18 @@ def test_invalid_config_is_rejected():
         AnalysisConfig(band_mode='magic').validate()
     with pytest.raises(ValueError, match='band_low_hz'):
         AnalysisConfig(band_mode='fixed', band_low_hz=5.0, band_high_hz=1.0).validate()
+
+
+def test_nan_window_is_skipped_reported_and_resets_persistence():
+    d = StreamDiagnoser(AnalysisConfig(window_s=1.0), ER16K, hop_s=0.5)
+    fs = 2048.0
+    x = np.random.default_rng(0).normal(size=(1, int(4 * fs)))
+    x[0, int(2.2 * fs)] = np.nan
+    kinds, analysed = [], []
+    for i in range(0, x.shape[1], 512):
+        ev, out = d.push(i, fs, ['x'], x[:, i:i + 512], i / fs, constant_speed(10.0))
+        kinds += [e.kind for e in ev]
+        analysed += [res.t0_s for res, _ in out]
+    assert 'nonfinite' in kinds
+    # windows [1.5, 2.5) and [2.0, 3.0) hold the NaN: not analysed, the others are
+    assert analysed == [0.0, 0.5, 1.0, 2.5, 3.0]
