@@ -25,6 +25,7 @@ U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll rati
 CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
 FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
+MAX_BLOCK_S = 10.0        # longest block per advance() call (memory ~32 B per step)
 
 
 @dataclass
@@ -134,9 +135,11 @@ class BearingModel:
             Non-finite or runaway state; nothing of the block is returned.
         """
         fs = self.config.output_rate_hz
+        n_max = int(MAX_BLOCK_S * fs)
         if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) \
-                or not 1 <= n_samples <= 100_000_000:
-            raise ValueError(f'n_samples must be an integer in [1, 1e8], got {n_samples!r}')
+                or not 1 <= n_samples <= n_max:
+            raise ValueError(f'n_samples must be an integer in [1, {n_max}] ({MAX_BLOCK_S:g} s per '
+                             f'call; call advance() block after block), got {n_samples!r}')
         n = int(n_samples)
         kt = np.atleast_1d(np.asarray(speed_t_s, dtype=float))
         kw = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
