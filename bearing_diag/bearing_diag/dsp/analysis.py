@@ -302,6 +302,12 @@ class StreamBuffer:
         self._len = 0
         self._expected = None
 
+    def schedule(self, start_index: int) -> None:
+        """Start the next window at ``start_index`` if that is earlier than planned (and its
+        samples are still held); the hop continues from there."""
+        if self._next_window is not None and self._start_index <= start_index < self._next_window:
+            self._next_window = int(start_index)
+
     def push(self, first_index: int, fs: float, channels: Sequence[str], data,
              stamp_s: float) -> Tuple[List[StreamEvent], List[Tuple[np.ndarray, int, float]]]:
         """Add one block; returns (events, windows) with windows as (x (C, n), start_index, t0_s).
@@ -422,17 +428,24 @@ class StreamDiagnoser:
         fault makes the signal impulsive), so a state change does not wait for the schedule.
     channels : sequence of str, optional
         Channels to analyse (names); None = all.
+    confirm_early : bool
+        When a window shows evidence of a fault type that no channel of the stream reports
+        yet, the next window
+        starts half a window later instead of one hop later (when that is sooner), so that
+        a new fault is confirmed sooner; the hop resumes from there. Costs nothing in a
+        steady state (healthy, or fault already detected).
     """
 
     def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: Optional[float] = None,
                  kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY, channels: Optional[Sequence[str]] = None,
-                 overlap: float = DEFAULT_OVERLAP):
+                 overlap: float = DEFAULT_OVERLAP, confirm_early: bool = True):
         cfg.validate()
         if hop_s is not None and not (hop_s > 0 and math.isfinite(hop_s)):
             raise ValueError(f'hop_s must be > 0 s (got {hop_s!r})')
         if not (0.0 <= overlap < 1.0):
             raise ValueError(f'overlap must be in [0, 1) (got {overlap!r})')
         self.overlap = float(overlap)
+        self.confirm_early = bool(confirm_early)
         if kurtogram_every < 1:
             raise ValueError(f'kurtogram_every must be >= 1 (got {kurtogram_every})')
         self.cfg, self.fault_orders = cfg, dict(fault_orders)
@@ -491,7 +504,7 @@ class StreamDiagnoser:
             self._band = None
             self._count = 0
         out = []
-        for x, _, t0 in windows:
+        for x, start, t0 in windows:
             if not np.all(np.isfinite(x)):
                 events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
                 self.tracker.reset()
@@ -513,6 +526,10 @@ class StreamDiagnoser:
                 for k, (d, cnt) in state.items():
                     dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
             out.append((res, dets))
+            held = {dd.fault_type for dd in dets if dd.detected}
+            if self.confirm_early and any(dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
+                # new evidence: confirm it with a window half a window later instead of a full hop
+                self.buffer.schedule(start + n // 2)
         return events, out
 
 
