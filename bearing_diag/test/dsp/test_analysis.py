@@ -135,3 +135,31 @@ def test_nan_window_is_skipped_reported_and_resets_persistence():
     assert 'nonfinite' in kinds
     # windows [1.5, 2.5) and [2.0, 3.0) hold the NaN: not analysed, the others are
     assert analysed == [0.0, 0.5, 1.0, 2.5, 3.0]
+
+
+def test_new_evidence_is_confirmed_half_a_window_later():
+    # Noise, then an outer-race impact train from 4 s on: the first window with evidence is
+    # followed by one starting n/2 later (not n), which confirms the fault (persistence 2).
+    fs, shaft = 25600.0, 10.0
+    t = np.arange(int(9 * fs)) / fs
+    imp = impacts_at_order(fs, t, 2 * np.pi * shaft * t, ER16K['BPFO'], fr=5000.0)
+    x = np.where(t >= 4.0, imp, np.random.default_rng(3).normal(0, 0.5, t.size))[None]
+    starts = {}
+    for confirm in (True, False):
+        d = StreamDiagnoser(AnalysisConfig(), ER16K, confirm_early=confirm)
+        n = None
+        seq = []
+        for i in range(0, t.size - 2560 + 1, 2560):
+            for res, dets in d.push(i, fs, ['x'], x[:, i:i + 2560], i / fs, constant_speed(shaft))[1]:
+                n = res.n
+                bp = [dd for dd in dets if dd.fault_type == 'BPFO'][0]
+                seq.append((int(round(res.t0_s * fs)), bp.consecutive_windows, bp.detected))
+        starts[confirm] = seq
+    first = next(i for i, s in enumerate(starts[True]) if s[1] == 1)
+    s0, s1 = starts[True][first], starts[True][first + 1]
+    assert s1[0] - s0[0] == n // 2 and s1[2]                 # confirmed half a window later
+    j = next(i for i, s in enumerate(starts[False]) if s[1] == 1)
+    assert starts[False][j + 1][0] - starts[False][j][0] == n  # without: a full hop
+    # the detection comes n/2 samples earlier in data time
+    det_t = lambda seq: next(s[0] for s in seq if s[2]) + n     # noqa: E731
+    assert det_t(starts[False]) - det_t(starts[True]) == n // 2
