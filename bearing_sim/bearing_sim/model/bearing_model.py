@@ -25,7 +25,7 @@ U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll rati
 CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
 FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
-MAX_BLOCK_S = 10.0        # longest block per advance() call (memory ~32 B per step)
+MAX_PIECE_S = 1.0         # longer advance() calls are integrated in 1 s pieces (~32 B per step)
 
 
 @dataclass
@@ -135,11 +135,9 @@ class BearingModel:
             Non-finite or runaway state; nothing of the block is returned.
         """
         fs = self.config.output_rate_hz
-        n_max = int(MAX_BLOCK_S * fs)
         if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) \
-                or not 1 <= n_samples <= n_max:
-            raise ValueError(f'n_samples must be an integer in [1, {n_max}] ({MAX_BLOCK_S:g} s per '
-                             f'call; call advance() block after block), got {n_samples!r}')
+                or not 1 <= n_samples <= 1_000_000_000:
+            raise ValueError(f'n_samples must be an integer in [1, 1e9], got {n_samples!r}')
         n = int(n_samples)
         kt = np.atleast_1d(np.asarray(speed_t_s, dtype=float))
         kw = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
@@ -161,6 +159,21 @@ class BearingModel:
                                  f'needs [{self.time_s:.6f}, {t_end:.6f}] s; extend speed_t_s')
         if not self._started:
             self._start(float(np.interp(self.time_s, kt, kw)))
+        # long calls are integrated in pieces of <= MAX_PIECE_S (bounded memory)
+        piece = max(1, int(MAX_PIECE_S * fs))
+        if n <= piece:
+            return self._advance(n, kt, kw)
+        t0, k0 = self.time_s, self._k
+        parts = []
+        while self._k < k0 + n:
+            parts.append(self._advance(min(piece, k0 + n - self._k), kt, kw))
+        states = {k: np.concatenate([b.states[k] for b in parts]) for k in parts[0].states}
+        return BearingBlock(t0_s=t0, first_sample_index=k0, sample_rate_hz=fs,
+                            accel_m_s2=np.concatenate([b.accel_m_s2 for b in parts]), states=states)
+
+    def _advance(self, n: int, kt: np.ndarray, kw: np.ndarray) -> BearingBlock:
+        """Integrate ``n`` output samples (arguments already validated)."""
+        fs = self.config.output_rate_hz
         R, dt = self.factor, self.dt_s
         target = (self._k + n) * R + self._dec.delay
         count = target - self._g_sim

@@ -121,3 +121,13 @@ def test_tone_above_nyquist_does_not_alias():
     dec.push(np.sin(2 * np.pi * 20000.0 * t)[:, None])
     y = dec.pull(0, n_out)[dec.delay // R + 64:, 0]
     assert np.max(np.abs(y)) < 10 ** (-80 / 20)
+
+
+def test_long_call_equals_blocks():
+    """A 2.5 s call (integrated internally in 1 s pieces) equals 25 blocks of 0.1 s."""
+    cfg = ModelConfig(mode='reduced', output_rate_hz=FS, defect=Defect())
+    one = BearingModel(cfg).advance(64000, [0.0, 10.0], [W600, W600])
+    m = BearingModel(cfg)
+    blocks = [m.advance(2560, [0.0, 10.0], [W600, W600]) for _ in range(25)]
+    np.testing.assert_array_equal(one.accel_m_s2, np.concatenate([b.accel_m_s2 for b in blocks]))
+    assert one.states['max_contact_force_n'].shape == (64000,) and one.first_sample_index == 0
