@@ -1,0 +1,292 @@
+#!/usr/bin/env python3
+"""`make demo`: the seed's experiment (Leturiondo et al. 2016, sections 3-4) on the node suite.
+
+For each test of the seed -- monitored shaft at 100, 200, 400 and 600 rpm for 60 shaft
+turns, and the 240 -> 400 rpm ramp in 9.6 s -- with a healthy and with a damaged bearing
+(2 mm outer-race spall), the demo starts the suite as separate processes on its own
+ROS domain:
+
+    speed_profile (use_sim_time)  ->  simulation (fast /clock)  ->  diagnostic x 2  ->  recorder
+
+* ``diagnostic`` runs with its defaults (1 s windows): the rolling detections a user
+  would watch, hence the detection timeline;
+* ``table/diagnostic`` is the same executable with one window as long as the test allows
+  (as the seed analysed each 60-turn record as a whole): its envelope spectra give the
+  model's BPFO and 2xBPFO (Table 2), its order spectra the BPOO (Table 3);
+* ``recorder`` writes every topic to an MCAP bag under bags/demo_<time>/<scenario>/.
+
+Then a real outer-race recording (CWRU OR007@6, bags/cwru_OR007_6_0) is replayed by the
+player through the same diagnostic node. The report (reports/demo.md + PNG figures) is
+built from the recorded bags only: nothing in it is typed in, except the seed's own
+experimental values, which are quoted as such.
+
+Usage: python tools/demo.py [--quick] [--model-mode reduced|multibody] [--out reports]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from rigproc import ROOT, NodeProcess, ros_env  # noqa: E402
+
+TABLE_NS = '/table'
+
+
+@dataclass
+class Scenario:
+    """One run of the rig: a speed profile preset and a health condition."""
+
+    name: str
+    preset: str               # bundled speed profile of bearing_sim (config/<preset>.yaml)
+    duration_s: float         # simulated time [s]
+    condition: str            # 'healthy' or 'outer_race'
+    shaft_rpm: Optional[float] = None   # constant tests: monitored shaft speed [rpm]
+    ramp_rpm: Optional[tuple] = None    # ramp: (start, end) shaft rpm
+
+    @property
+    def table_window_s(self) -> float:
+        """Longest power-of-two window [s] of the 51.2 kHz stream that fits in the test."""
+        n = 2 ** int(math.floor(math.log2(self.duration_s * 51200.0)))
+        return n / 51200.0
+
+
+def seed_scenarios(quick: bool) -> List[Scenario]:
+    """The seed's test matrix (section 3), or its shortened form for the integration test."""
+    if quick:
+        return [Scenario(f'600rpm_{c}', 'seed_600rpm', 3.0, c, shaft_rpm=600.0)
+                for c in ('healthy', 'outer_race')]
+    out = []
+    for rpm, turns in ((100, 60), (200, 60), (400, 60), (600, 60)):
+        for c in ('healthy', 'outer_race'):
+            out.append(Scenario(f'{rpm}rpm_{c}', f'seed_{rpm}rpm', turns * 60.0 / rpm, c, shaft_rpm=float(rpm)))
+    for c in ('healthy', 'outer_race'):
+        out.append(Scenario(f'ramp_{c}', 'seed_ramp', 9.6, c, ramp_rpm=(240.0, 400.0)))
+    return out
+
+
+class Progress:
+    """Progress over all scenarios, weighted by simulated time."""
+
+    def __init__(self, scenarios: List[Scenario]):
+        self.total = sum(s.duration_s for s in scenarios) + 10.0   # + the real-data replay
+        self.done = 0.0
+        self.t0 = time.monotonic()
+        self.n = len(scenarios) + 1
+        self._last = 0.0
+
+    def show(self, i: int, name: str, sim_t: float, dur: float, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._last < 2.0:
+            return
+        self._last = now
+        frac = min(1.0, (self.done + min(sim_t, dur)) / self.total)
+        el = now - self.t0
+        left = el / frac * (1 - frac) if frac > 0.02 else float('nan')
+        left_s = f'{int(left // 60)}:{int(left % 60):02d}' if math.isfinite(left) else '?'
+        print(f'[demo] {i}/{self.n} {name:<22} {100 * min(1.0, sim_t / dur):5.1f} %  '
+              f'(sim {sim_t:5.1f}/{dur:.1f} s)  total {100 * frac:5.1f} %  '
+              f'elapsed {int(el // 60)}:{int(el % 60):02d}  left ~{left_s}', flush=True)
+
+
+class ClockWatch:
+    """Follows /clock and the table instance's detections from the demo process."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.qos import QoSProfile
+        from rosgraph_msgs.msg import Clock
+        from bearing_msgs.msg import FaultDetection
+        self.rclpy = rclpy
+        rclpy.init()
+        self.node = rclpy.create_node('demo_monitor')
+        self.sim_t = 0.0
+        self.last_table_t = -1.0
+        self.node.create_subscription(Clock, '/clock', self._clock, QoSProfile(depth=10))
+        self.node.create_subscription(FaultDetection, f'{TABLE_NS}/fault_detection', self._det,
+                                      QoSProfile(depth=100))
+
+    def _clock(self, msg) -> None:
+        self.sim_t = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def _det(self, msg) -> None:
+        self.last_table_t = max(self.last_table_t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def reset(self) -> None:
+        self.sim_t, self.last_table_t = 0.0, -1.0
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.rclpy.spin_once(self.node, timeout_sec=0.05)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def _fail(msg: str, procs: List[NodeProcess]) -> None:
+    print(f'[demo] FAILED: {msg}', file=sys.stderr)
+    for p in procs:
+        print(f'--- last output of {p.name} ({p.log_path}):', file=sys.stderr)
+        print('\n'.join(p.output().splitlines()[-15:]), file=sys.stderr)
+    for p in procs:
+        p.stop()
+    sys.exit(1)
+
+
+def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env: dict,
+                 watch: ClockWatch, progress: Progress) -> Path:
+    """Run one scenario of the rig to the end and return its bag folder."""
+    bag = bag_root / sc.name
+    procs: List[NodeProcess] = []
+
+    def start(pkg, exe, *ros_args):
+        p = NodeProcess(pkg, exe, ['--ros-args', *ros_args], env, log_dir)
+        procs.append(p)
+        return p
+
+    rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
+    diag_common = ['-p', 'use_sim_time:=true', '-p', 'bearing:=ER16K']
+    start('bearing_diag', 'diagnostic', *diag_common)
+    table_hop = max(1.0, sc.table_window_s / 4)
+    start('bearing_diag', 'diagnostic', '-r', f'__ns:={TABLE_NS}', *diag_common,
+          '-p', "accel_topics:=['/accel/uniaxial']", '-r', 'shaft_state:=/shaft_state',
+          '-r', 'tachometer:=/tachometer', '-p', f'window_s:={sc.table_window_s}',
+          '-p', f'hop_s:={table_hop}', '-p', 'persistence:=1')
+    start('bearing_sim', 'speed_profile', '-p', 'use_sim_time:=true', '-p', f'preset:={sc.preset}')
+    # Start the rig only when both diagnostic nodes listen, so that no one misses the first
+    # blocks; the recorder subscribes once the accel publishers exist, and the simulation
+    # holds its /clock until it does (start_after_subscribers: recorder + diagnostic).
+    need = {'/accel/uniaxial': 2, '/accel/triaxial': 1, '/shaft_state': 3}
+    deadline = time.monotonic() + 60.0
+    while any(watch.node.count_subscribers(t) < n for t, n in need.items()):
+        watch.spin(0.1)
+        if time.monotonic() > deadline or any(not p.alive() for p in procs):
+            _fail(f'the consumers of {sc.name} did not come up: ' + ', '.join(
+                f'{t} {watch.node.count_subscribers(t)}/{n}' for t, n in need.items()), procs)
+    start('bearing_sim', 'simulation', '-p', 'fast_clock:=true', '-p', f'duration_s:={sc.duration_s}',
+          '-p', f'condition:={sc.condition}', '-p', f'model_mode:={args.model_mode}',
+          '-p', 'start_after_subscribers:=2')
+    watch.reset()
+    last_window_t0 = sc.duration_s - sc.table_window_s - 1e-6
+    deadline = time.monotonic() + args.scenario_timeout_s
+    while watch.sim_t < sc.duration_s - 1e-6 or watch.last_table_t < last_window_t0 - table_hop:
+        watch.spin(0.2)
+        progress.show(i, sc.name, watch.sim_t, sc.duration_s)
+        dead = [p for p in procs if not p.alive()]
+        if dead:
+            _fail(f'{dead[0].name} exited with code {dead[0].proc.returncode} during {sc.name}', procs)
+        if time.monotonic() > deadline:
+            _fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time {watch.sim_t:.1f} s)',
+                  procs)
+    watch.spin(1.0)   # let the last detections reach the recorder
+    progress.show(i, sc.name, sc.duration_s, sc.duration_s, force=True)
+    for p in procs[::-1]:   # rig first, recorder last, so the bag holds everything
+        code = p.stop()
+        if code not in (0, -2, 130) and p is not rec:
+            print(f'[demo] note: {p.name} exited with {code}', file=sys.stderr)
+    if rec.proc.returncode not in (0,):
+        _fail(f'recorder exited with {rec.proc.returncode}; bag {bag} may be incomplete', [rec])
+    progress.done += sc.duration_s
+    return bag
+
+
+def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: dict,
+               watch: ClockWatch, progress: Progress) -> Path:
+    """Replay a real recording through the diagnostic node; record the node's output."""
+    bag = bag_root / f'replay_{src_bag.name}'
+    procs: List[NodeProcess] = []
+
+    def start(pkg, exe, *ros_args):
+        p = NodeProcess(pkg, exe, ['--ros-args', *ros_args], env, log_dir)
+        procs.append(p)
+        return p
+
+    rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
+    start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS')
+    # Play the measurement topics once the diagnostic node and the recorder both listen.
+    player = start('bearing_diag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
+                   '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
+    deadline = time.monotonic() + args.scenario_timeout_s
+    while player.alive():
+        watch.spin(0.2)
+        progress.show(i, f'replay {src_bag.name}', watch.sim_t, 10.0)
+        if time.monotonic() > deadline:
+            _fail(f'replay of {src_bag} did not finish within {args.scenario_timeout_s} s', procs)
+    if player.proc.returncode != 0:
+        _fail(f'player exited with {player.proc.returncode}', procs)
+    watch.spin(1.5)
+    for p in procs[::-1]:
+        p.stop()
+    if rec.proc.returncode != 0:
+        _fail(f'recorder exited with {rec.proc.returncode}', [rec])
+    progress.done += 10.0
+    return bag
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--quick', action='store_true',
+                    help='shortened pipeline (600 rpm, healthy and damaged, 3 s each) for the integration test')
+    ap.add_argument('--model-mode', default='reduced', choices=('reduced', 'multibody'),
+                    help='bearing model of the simulation node (default: reduced, see docs/model.md)')
+    ap.add_argument('--out', default=str(ROOT / 'reports'), help='report folder')
+    ap.add_argument('--bags', default=str(ROOT / 'bags'), help='folder for the recorded bags')
+    ap.add_argument('--real-bag', default=str(ROOT / 'bags' / 'cwru_OR007_6_0'),
+                    help='real outer-race recording to replay through the diagnostic node')
+    ap.add_argument('--replay-rate', type=float, default=5.0, help='player rate for the real-data replay')
+    ap.add_argument('--scenario-timeout-s', type=float, default=300.0)
+    args = ap.parse_args(argv)
+
+    out = Path(args.out)
+    stamp = time.strftime('%Y%m%d-%H%M%S')
+    bag_root = Path(args.bags) / f'demo_{stamp}'
+    log_dir = bag_root / 'logs'
+    log_dir.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    env = ros_env({'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))})
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    real_bag = Path(args.real_bag)
+    if not (real_bag / 'metadata.yaml').exists():
+        print(f'[demo] FAILED: real recording {real_bag} not found (it ships in bags/)', file=sys.stderr)
+        return 1
+
+    scenarios = seed_scenarios(args.quick)
+    print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s simulated, '
+          f'model {args.model_mode}) + replay of {real_bag.name}; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; '
+          f'bags -> {bag_root}', flush=True)
+    progress = Progress(scenarios)
+    watch = ClockWatch()
+    runs = []
+    try:
+        for i, sc in enumerate(scenarios, 1):
+            runs.append((sc, run_scenario(i, sc, args, bag_root, log_dir, env, watch, progress)))
+        replay = run_replay(len(scenarios) + 1, real_bag, args, bag_root, log_dir, env, watch, progress)
+    finally:
+        watch.close()
+
+    import report
+    print('[demo] analysing the bags and writing the report ...', flush=True)
+    summary = report.build(runs, replay, real_bag, out, model_mode=args.model_mode, quick=args.quick)
+    (out / 'demo.json').write_text(json.dumps(summary, indent=2) + '\n')
+    el = time.monotonic() - progress.t0
+    print(f'[demo] done in {int(el // 60)}:{int(el % 60):02d}')
+    print(f'[demo] report: {out / "demo.md"} (figures in {out / "figures"}), data: {out / "demo.json"}')
+    print(f'[demo] bags:   {bag_root}/ (one per scenario; open with Foxglove, rosbags, or '
+          f'rig-run bearing_diag player <bag>)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
