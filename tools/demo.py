@@ -134,27 +134,48 @@ class ClockWatch:
         self.rclpy.try_shutdown()
 
 
-def _fail(msg: str, procs: List[NodeProcess]) -> None:
-    print(f'[demo] FAILED: {msg}', file=sys.stderr)
-    for p in procs:
-        print(f'--- last output of {p.name} ({p.log_path}):', file=sys.stderr)
-        print('\n'.join(p.output().splitlines()[-15:]), file=sys.stderr)
-    for p in procs:
-        p.stop()
-    sys.exit(1)
+class Pipeline:
+    """The node processes of one run: started in order, stopped in reverse order."""
+
+    def __init__(self, env: dict, log_dir: Path):
+        self.env, self.log_dir = env, log_dir
+        self.procs: List[NodeProcess] = []
+
+    def start(self, pkg: str, exe: str, *ros_args: str) -> NodeProcess:
+        p = NodeProcess(pkg, exe, ['--ros-args', *ros_args], self.env, self.log_dir)
+        self.procs.append(p)
+        return p
+
+    def check_alive(self, what: str) -> None:
+        dead = [p for p in self.procs if not p.alive()]
+        if dead:
+            self.fail(f'{dead[0].name} exited with code {dead[0].proc.returncode} during {what}')
+
+    def stop_all(self) -> None:
+        for p in self.procs[::-1]:   # producers first, recorder (started first) last
+            p.stop()
+
+    def fail(self, msg: str) -> None:
+        print(f'[demo] FAILED: {msg}', file=sys.stderr)
+        for p in self.procs:
+            print(f'--- last output of {p.name} ({p.log_path}):', file=sys.stderr)
+            print('\n'.join(p.output().splitlines()[-15:]), file=sys.stderr)
+        self.stop_all()
+        sys.exit(1)
+
+    def stop_recorder_last(self, rec: NodeProcess, bag: Path) -> None:
+        self.stop_all()
+        if rec.proc.returncode != 0:
+            self.procs = [rec]
+            self.fail(f'recorder exited with {rec.proc.returncode}; bag {bag} may be incomplete')
 
 
 def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env: dict,
                  watch: ClockWatch, progress: Progress) -> Path:
     """Run one scenario of the rig to the end and return its bag folder."""
     bag = bag_root / sc.name
-    procs: List[NodeProcess] = []
-
-    def start(pkg, exe, *ros_args):
-        p = NodeProcess(pkg, exe, ['--ros-args', *ros_args], env, log_dir)
-        procs.append(p)
-        return p
-
+    run = Pipeline(env, log_dir)
+    start = run.start
     rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
     diag_common = ['-p', 'use_sim_time:=true', '-p', 'bearing:=ER16K']
     start('bearing_diag', 'diagnostic', *diag_common)
@@ -171,9 +192,10 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     deadline = time.monotonic() + 60.0
     while any(watch.node.count_subscribers(t) < n for t, n in need.items()):
         watch.spin(0.1)
-        if time.monotonic() > deadline or any(not p.alive() for p in procs):
-            _fail(f'the consumers of {sc.name} did not come up: ' + ', '.join(
-                f'{t} {watch.node.count_subscribers(t)}/{n}' for t, n in need.items()), procs)
+        run.check_alive(sc.name)
+        if time.monotonic() > deadline:
+            run.fail(f'the consumers of {sc.name} did not come up: ' + ', '.join(
+                f'{t} {watch.node.count_subscribers(t)}/{n}' for t, n in need.items()))
     start('bearing_sim', 'simulation', '-p', 'fast_clock:=true', '-p', f'duration_s:={sc.duration_s}',
           '-p', f'condition:={sc.condition}', '-p', f'model_mode:={args.model_mode}',
           '-p', 'start_after_subscribers:=2')
@@ -183,20 +205,12 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     while watch.sim_t < sc.duration_s - 1e-6 or watch.last_table_t < last_window_t0 - table_hop:
         watch.spin(0.2)
         progress.show(i, sc.name, watch.sim_t, sc.duration_s)
-        dead = [p for p in procs if not p.alive()]
-        if dead:
-            _fail(f'{dead[0].name} exited with code {dead[0].proc.returncode} during {sc.name}', procs)
+        run.check_alive(sc.name)
         if time.monotonic() > deadline:
-            _fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time {watch.sim_t:.1f} s)',
-                  procs)
+            run.fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time {watch.sim_t:.1f} s)')
     watch.spin(1.0)   # let the last detections reach the recorder
     progress.show(i, sc.name, sc.duration_s, sc.duration_s, force=True)
-    for p in procs[::-1]:   # rig first, recorder last, so the bag holds everything
-        code = p.stop()
-        if code not in (0, -2, 130) and p is not rec:
-            print(f'[demo] note: {p.name} exited with {code}', file=sys.stderr)
-    if rec.proc.returncode not in (0,):
-        _fail(f'recorder exited with {rec.proc.returncode}; bag {bag} may be incomplete', [rec])
+    run.stop_recorder_last(rec, bag)
     progress.done += sc.duration_s
     return bag
 
@@ -205,13 +219,8 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
                watch: ClockWatch, progress: Progress) -> Path:
     """Replay a real recording through the diagnostic node; record the node's output."""
     bag = bag_root / f'replay_{src_bag.name}'
-    procs: List[NodeProcess] = []
-
-    def start(pkg, exe, *ros_args):
-        p = NodeProcess(pkg, exe, ['--ros-args', *ros_args], env, log_dir)
-        procs.append(p)
-        return p
-
+    run = Pipeline(env, log_dir)
+    start = run.start
     rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
     start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS')
     # Play the measurement topics once the diagnostic node and the recorder both listen.
@@ -222,14 +231,11 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
         watch.spin(0.2)
         progress.show(i, f'replay {src_bag.name}', watch.sim_t, 10.0)
         if time.monotonic() > deadline:
-            _fail(f'replay of {src_bag} did not finish within {args.scenario_timeout_s} s', procs)
+            run.fail(f'replay of {src_bag} did not finish within {args.scenario_timeout_s} s')
     if player.proc.returncode != 0:
-        _fail(f'player exited with {player.proc.returncode}', procs)
+        run.fail(f'player exited with {player.proc.returncode}')
     watch.spin(1.5)
-    for p in procs[::-1]:
-        p.stop()
-    if rec.proc.returncode != 0:
-        _fail(f'recorder exited with {rec.proc.returncode}', [rec])
+    run.stop_recorder_last(rec, bag)
     progress.done += 10.0
     return bag
 
