@@ -1,8 +1,6 @@
 """Bad input gives an error that names the parameter."""
 
-import math
 
-import numpy as np
 import pytest
 
 from bearing_diag.bearing import CatalogError, load_bearing

@@ -1,6 +1,5 @@
 """Seed Eq. 1: Hertz contact with Lankarani-Nikravesh dissipation."""
 
-import math
 
 import pytest
 
