@@ -74,7 +74,8 @@ PARAMS = {
     'channels': ([''], 'channel names to analyse (e.g. drive_end); empty = all', None),
     'window_s': (1.0, 'analysis window [s]; rounded up to a power-of-two number of samples', (0.05, 120.0)),
     'overlap': (DEFAULT_OVERLAP, 'overlap of consecutive windows (0..0.95) as a fraction of the actual '
-                '(power-of-two) window; hop = window * (1 - overlap)', (0.0, 0.95)),
+                '(power-of-two) window, hop = window * (1 - overlap); -1 = automatic: '
+                'clip(1 - channels x fs / 48 kS/s, 0, 0.75) per stream', (-1.0, 0.95)),
     'hop_s': (0.0, 'time between analyses [s]; 0 = from the window and overlap', (0.0, 600.0)),
     'window': ('hann', 'window of the amplitude spectrum (scipy.signal.get_window name)', None),
     'band_mode': ('auto', 'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, '
@@ -150,7 +151,8 @@ class DiagnosticNode(Node):
         self.get_logger().info(
             f'diagnosing bearing {self.bearing.name} on {", ".join(self.p["accel_topics"])}; '
             f'window {self.p["window_s"]:g} s, '
-            f'{"hop %g s" % self.hop_s if self.hop_s else "overlap %g" % self.p["overlap"]}, band {self.p["band_mode"]}, '
+            f'{"hop %g s" % self.hop_s if self.hop_s else ("overlap %g" % self.p["overlap"] if self.p["overlap"] >= 0 else "overlap auto")}, '
+            f'band {self.p["band_mode"]}, '
             f'speed: {"%.1f rpm parameter" % self.p["shaft_speed_rpm"] if self.p["shaft_speed_rpm"] > 0 else "topics or estimate"}')
 
     # ---------------------------------------------------------------- parameters
@@ -362,8 +364,9 @@ class DiagnosticNode(Node):
         m.window = self.p['window'] if kind == Spectrum.KIND_AMPLITUDE else 'hann'
         m.window_duration_s = float(res.n / res.fs)
         m.averages = 1
-        hop = self.hop_s if self.hop_s else (res.n / res.fs) * (1.0 - self.p['overlap'])
-        m.overlap = float(max(0.0, 1.0 - hop / (res.n / res.fs)))
+        d = self.streams.get(sensor)
+        m.overlap = float(max(0.0, d.effective_overlap if d is not None and d.effective_overlap is not None
+                              else 0.0))
         m.shaft_speed_rad_s = float(shaft_rad_s)
         return m
 

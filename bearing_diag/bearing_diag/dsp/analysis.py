@@ -36,8 +36,21 @@ BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
 #: Node defaults (justified in docs/diagnostics.md): no overlap, so that every sample is
 #: analysed once (the rig's 5 channels at 179 kS/s in real time at >= 50x), and the
 #: kurtogram every 8th window (10 s) or at once on a change of rms/kurtosis.
-DEFAULT_OVERLAP = 0.0
+DEFAULT_OVERLAP = -1.0          # < 0: auto_overlap()
 DEFAULT_KURTOGRAM_EVERY = 8
+#: Sample rate (channels x fs) whose analysis without overlap is the per-stream budget of
+#: auto_overlap: one 48 kS/s channel. Slower streams get overlap up to 0.75 for the same cost.
+AUTO_OVERLAP_BUDGET_SPS = 48000.0
+
+
+def auto_overlap(channels: int, fs: float) -> float:
+    """Overlap that keeps a stream's cost at that of one 48 kS/s channel without overlap.
+
+    ``overlap = clip(1 - channels * fs / 48 kS/s, 0, 0.75)``: the rig's streams (3 x 25.6 and
+    2 x 51.2 kHz) get 0, every sample analysed once; a single 12 kHz channel (CWRU) gets 0.75,
+    i.e. a window every 0.34 s, for more windows per record and a faster confirmation.
+    """
+    return float(min(0.75, max(0.0, 1.0 - channels * fs / AUTO_OVERLAP_BUDGET_SPS)))
 
 
 @dataclass(frozen=True)
@@ -419,7 +432,8 @@ class StreamDiagnoser:
         Time between analyses [s] (> 0), or None to derive it from ``overlap``.
     overlap : float
         Overlap of consecutive windows, a fraction of the actual (power-of-two) window,
-        used when ``hop_s`` is None (0 = every sample analysed once).
+        used when ``hop_s`` is None (0 = every sample analysed once; negative =
+        :func:`auto_overlap`).
     kurtogram_every : int
         The kurtogram band is recomputed every this many windows (>= 1) and reused in
         between; it changes only with the machine's state, and it is the costliest step.
@@ -442,9 +456,10 @@ class StreamDiagnoser:
         cfg.validate()
         if hop_s is not None and not (hop_s > 0 and math.isfinite(hop_s)):
             raise ValueError(f'hop_s must be > 0 s (got {hop_s!r})')
-        if not (0.0 <= overlap < 1.0):
-            raise ValueError(f'overlap must be in [0, 1) (got {overlap!r})')
+        if not (overlap < 1.0):
+            raise ValueError(f'overlap must be < 1 (got {overlap!r}); negative = automatic')
         self.overlap = float(overlap)
+        self.effective_overlap = None
         self.confirm_early = bool(confirm_early)
         if kurtogram_every < 1:
             raise ValueError(f'kurtogram_every must be >= 1 (got {kurtogram_every})')
@@ -488,8 +503,10 @@ class StreamDiagnoser:
             raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
+            ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)), fs)
             hop = max(1, int(round(self.hop_s * fs)) if self.hop_s is not None
-                      else int(round(n * (1.0 - self.overlap))))
+                      else int(round(n * (1.0 - ov))))
+            self.effective_overlap = 1.0 - hop / n
             self.buffer = StreamBuffer(n, hop)
             self.fs = fs
             self.reset()

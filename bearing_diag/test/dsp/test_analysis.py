@@ -146,7 +146,7 @@ def test_new_evidence_is_confirmed_half_a_window_later():
     x = np.where(t >= 4.0, imp, np.random.default_rng(3).normal(0, 0.5, t.size))[None]
     starts = {}
     for confirm in (True, False):
-        d = StreamDiagnoser(AnalysisConfig(), ER16K, confirm_early=confirm)
+        d = StreamDiagnoser(AnalysisConfig(), ER16K, confirm_early=confirm, overlap=0.0)
         n = None
         seq = []
         for i in range(0, t.size - 2560 + 1, 2560):
@@ -163,3 +163,13 @@ def test_new_evidence_is_confirmed_half_a_window_later():
     # the detection comes n/2 samples earlier in data time
     det_t = lambda seq: next(s[0] for s in seq if s[2]) + n     # noqa: E731
     assert det_t(starts[False]) - det_t(starts[True]) == n // 2
+
+
+def test_auto_overlap_keeps_the_rig_streams_unoverlapped_and_overlaps_slow_ones():
+    from bearing_diag.dsp.analysis import auto_overlap
+    assert auto_overlap(3, 25600.0) == 0.0 and auto_overlap(2, 51200.0) == 0.0     # the rig
+    assert auto_overlap(1, 12000.0) == 0.75                                         # CWRU 12k
+    assert auto_overlap(1, 24000.0) == pytest.approx(0.5)
+    d = StreamDiagnoser(AnalysisConfig(), ER16K)                                    # overlap auto
+    d.push(0, 12000.0, ['de'], np.zeros((1, 1200)), 0.0, constant_speed(30.0))
+    assert d.buffer.hop == d.buffer.n // 4
