@@ -138,7 +138,7 @@ def test_replay_into_recorder_in_clock_mode_is_byte_exact(start_node, tmp_path):
     out = tmp_path / 'rerecorded'
     rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={out}',
                      '-p', 'use_sim_time:=true', '-p', 'topics:=[/clock, accel/uniaxial]')
-    assert rec.wait_for_output('recording'), rec.output()
+    assert rec.wait_for_output('recording', 60.0), rec.output()
     player = start_node('bearing_diag', 'player', str(src), '--ros-args', '-p', 'rate:=10.0',
                         '-p', 'topics:=[accel/uniaxial]', '-p', 'wait_for_subscribers:=1',
                         '-p', 'delay_s:=1.0')

@@ -37,7 +37,7 @@ def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
     bag = tmp_path / 'rec'
     rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'topics:=[accel/uniaxial]')
-    assert rec.wait_for_output('recording'), rec.output()
+    assert rec.wait_for_output('recording', 60.0), rec.output()
     n = 150                                       # 3 s at 50 blocks/s of 40 kB = 2 MB/s
     talker = _talker(tmp_path, n, 50.0)
     assert talker.wait(timeout=60) == 0, (tmp_path / 'talker.log').read_text()
@@ -77,7 +77,7 @@ def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
     bag = tmp_path / 'killed'
     rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'flush_interval_s:=0.2', '-p', 'chunk_size_kb:=256')
-    assert rec.wait_for_output('recording'), rec.output()
+    assert rec.wait_for_output('recording', 60.0), rec.output()
     talker = _talker(tmp_path, 100000, 50.0)
     try:
         assert rec.wait_for_output('subscribed to /accel/uniaxial', timeout=30), rec.output()
