@@ -35,8 +35,10 @@ def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
     from rosbags.highlevel import AnyReader
     from bearing_diag.bag.schema import type_hash
     bag = tmp_path / 'rec'
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
-                     '-p', 'topics:=[accel/uniaxial]')
+    params = tmp_path / 'recorder.yaml'           # parameters from a file, as with ros2 run
+    params.write_text(f'recorder:\n  ros__parameters:\n    output: {bag}\n'
+                      '    topics: [accel/uniaxial]\n    chunk_size_kb: 512\n')
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '--params-file', str(params))
     assert rec.wait_for_output('recording', 60.0), rec.output()
     n = 150                                       # 3 s at 50 blocks/s of 40 kB = 2 MB/s
     talker = _talker(tmp_path, n, 50.0)

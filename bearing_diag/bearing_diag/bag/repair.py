@@ -24,8 +24,8 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import BagError
-from .metadata import METADATA_FILE, FileInfo, TopicInfo, build_metadata, read_metadata, \
-    write_metadata
+from .metadata import METADATA_FILE, FileInfo, TopicInfo, build_metadata, dump_metadata, \
+    read_metadata, write_metadata
 from .qos import parse_qos_profiles
 from .reader import MCAP_MAGIC, check_mcap_file
 from .writer import LIBRARY, _DirectFile
@@ -107,6 +107,24 @@ def _scan(path: Path) -> _Scan:
     return _Scan(header, schemas, channels, messages, metadata, chunks, good_end, problem)
 
 
+def _file_metadata_text(path: Path, scan: _Scan) -> str:
+    """The ``rosbag2`` metadata record text of a repaired file (as rosbag2 writes per file)."""
+    counts: Dict[int, int] = {}
+    for m in scan.messages:
+        counts[m.channel_id] = counts.get(m.channel_id, 0) + 1
+    topics = []
+    for cid, ch in sorted(scan.channels.items()):
+        schema = scan.schemas.get(ch.schema_id)
+        topics.append(TopicInfo(ch.topic, schema.name if schema else '',
+                                parse_qos_profiles(ch.metadata.get('offered_qos_profiles', '')),
+                                ch.metadata.get('topic_type_hash', ''),
+                                message_count=counts.get(cid, 0)))
+    times = [m.log_time for m in scan.messages]
+    info = FileInfo(path.name, min(times) if times else 0,
+                    max(times) - min(times) if times else 0, len(times))
+    return dump_metadata(build_metadata(topics, [info])['rosbag2_bagfile_information'])
+
+
 def repair_file(path, keep_backup: bool = True) -> FileRepair:
     """Rewrite one MCAP file with every complete record and a fresh summary.
 
@@ -157,6 +175,7 @@ def repair_file(path, keep_backup: bool = True) -> FileRepair:
                 w.add_message(channel_ids[m.channel_id], m.log_time, m.data, m.publish_time,
                               m.sequence)
                 kept += 1
+        w.add_metadata('rosbag2', {'serialized_metadata': _file_metadata_text(path, scan)})
         w.finish()
         os.fsync(stream._fd)
     except OSError as exc:

@@ -55,6 +55,11 @@ def test_repair_keeps_every_complete_chunk(tmp_path, cut):
     from rosbags.highlevel import AnyReader
     with AnyReader([bag]) as r:
         assert r.message_count == expected
+    # The per-file rosbag2 record, as rosbag2 writes it, describes what was kept.
+    import yaml
+    rec = BagReader(bag).metadata_records['rosbag2']
+    info = yaml.safe_load(rec['serialized_metadata'])
+    assert info['message_count'] == expected and info['version'] == 9
 
 
 def test_complete_bag_left_alone_and_metadata_rebuilt(tmp_path):
