@@ -43,7 +43,7 @@ def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
     n = 150                                       # 3 s at 50 blocks/s of 40 kB = 2 MB/s
     talker = _talker(tmp_path, n, 50.0)
     assert talker.wait(timeout=60) == 0, (tmp_path / 'talker.log').read_text()
-    assert rec.stop(signal.SIGINT) == 0, rec.output()
+    assert rec.stop(signal.SIGTERM) == 0, rec.output()     # SIGTERM finalizes like Ctrl-C
     assert f'{n} of {n} received messages written' in rec.output()
     sent = (tmp_path / 'sent.sha256').read_text().split()
     assert len(sent) == n
