@@ -78,7 +78,7 @@ def writer_throughput(total_mb: float = 200.0) -> dict:
 
 
 def _talk(seconds: float, speedup: float) -> None:
-    """Publisher process: the rig streams at ``speedup`` x real time for ``seconds`` of wall time."""
+    """Publisher process: the rig streams at ``speedup`` x real time for ``seconds`` (wall)."""
     import rclpy
     from bearing_msgs.msg import AccelerometerBlock, ShaftState
     from rclpy.qos import QoSProfile

@@ -84,7 +84,8 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
                         '-p', 'start_offset_s:=7.0', '-p', 'wait_for_subscribers:=1',
                         '-p', 'delay_s:=0.5')
     # Blocks from 7.0 s to the end (10.17 s): indices 84000 .. 121200 step 1200 = 32 blocks.
-    assert spin_until(rclpy_node, lambda: len(blocks) >= 32, timeout=30), (len(blocks), player.output())
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 32, timeout=30), \
+        (len(blocks), player.output())
     spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
     assert player.proc.returncode == 0, player.output()
     got = blocks.msgs()

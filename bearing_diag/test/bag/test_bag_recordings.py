@@ -1,4 +1,4 @@
-"""Converters of real recordings: units, labels, blocks and stamps, checked against the raw files."""
+"""Converters of real recordings: units, labels, blocks and stamps, checked against raw files."""
 import math
 from pathlib import Path
 
