@@ -58,9 +58,9 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
     faults, diags = Collector(), Collector()
     rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 200)
     rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 50)
-    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/cwru', 50)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/cwru', 500)
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0), node.output()
-    blk = 1200                                           # 0.1 s blocks, sent at ~5x real time
+    blk = 1200                                           # 0.1 s blocks, sent at ~2.5x real time
     gap_at = 6 * 12000                                   # drop 0.5 s of data at 6 s
     i = 0
     while i + blk <= x.size:
@@ -69,7 +69,7 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
             continue
         pub.publish(block(i, x[i:i + blk], fs))
         i += blk
-        spin_until(rclpy_node, lambda: False, 0.02)
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
     t_stop = time.monotonic()
     # STALE within stale_timeout + a diagnostics period after the data stops
     def stale():
@@ -130,11 +130,11 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
     assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
     diags = Collector()
     rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 50)
-    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/est', 50)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/est', 500)
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
     for i in range(0, t.size - 1200 + 1, 1200):
         pub.publish(block(i, x[i:i + 1200], fs, sensor='est'))
-        spin_until(rclpy_node, lambda: False, 0.02)
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
 
     def estimate():
         for a in diags.msgs()[::-1]:
@@ -174,7 +174,7 @@ def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_
     assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
     diags = Collector()
     rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 100)
-    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/bad', 50)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, 'accel/bad', 500)
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
     fs = 12000.0
     x = np.random.default_rng(1).normal(size=int(4 * fs))
@@ -184,7 +184,7 @@ def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_
         if i == 2400:
             m.num_samples = 1000                     # data holds 1200: malformed
         pub.publish(m)
-        spin_until(rclpy_node, lambda: False, 0.02)
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
 
     def messages():
         return [s.message for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: bad']
