@@ -53,6 +53,7 @@ class _Scan:
     chunks: int
     good_end: int
     problem: str
+    corrupt_chunks: int = 0
 
 
 def _scan(path: Path) -> _Scan:
@@ -62,6 +63,7 @@ def _scan(path: Path) -> _Scan:
     metadata: List[Metadata] = []
     header = None
     chunks = 0
+    corrupt = 0
     good_end = 8
     problem = ''
     with open(path, 'rb') as f:
@@ -83,8 +85,12 @@ def _scan(path: Path) -> _Scan:
                 try:
                     inner = list(breakup_chunk(rec, validate_crc=True))
                 except Exception as exc:
-                    problem = f'corrupt chunk ({exc})'
-                    break
+                    # The record's framing held (its length was read), only its content is
+                    # bad (CRC, zstd): drop this chunk, keep reading the ones after it.
+                    corrupt += 1
+                    problem = f'{corrupt} corrupt chunk(s) dropped ({exc})'
+                    good_end = f.tell()
+                    continue
                 chunks += 1
                 for r in inner:
                     if isinstance(r, Schema):
@@ -104,7 +110,8 @@ def _scan(path: Path) -> _Scan:
             elif isinstance(rec, Metadata):
                 metadata.append(rec)
             good_end = f.tell()
-    return _Scan(header, schemas, channels, messages, metadata, chunks, good_end, problem)
+    return _Scan(header, schemas, channels, messages, metadata, chunks, good_end, problem,
+                 corrupt)
 
 
 def _file_metadata_text(path: Path, scan: _Scan) -> str:
@@ -128,7 +135,9 @@ def _file_metadata_text(path: Path, scan: _Scan) -> str:
 def repair_file(path, keep_backup: bool = True) -> FileRepair:
     """Rewrite one MCAP file with every complete record and a fresh summary.
 
-    A file that is already complete (footer present, summary readable) is left as it is.
+    A file that is already complete (footer present, every chunk's CRC right) is left as it
+    is. A chunk whose content is corrupt (CRC, compression) but whose record framing holds
+    is dropped and the chunks after it are kept.
 
     Parameters
     ----------
@@ -144,7 +153,7 @@ def repair_file(path, keep_backup: bool = True) -> FileRepair:
     except BagError:
         complete = False
     scan = _scan(path)
-    if complete:
+    if complete and not scan.corrupt_chunks:
         return FileRepair(path, True, len(scan.messages), scan.chunks, 0)
     if scan.header is None:
         raise BagError(f'{path}: no complete MCAP header; nothing can be recovered')

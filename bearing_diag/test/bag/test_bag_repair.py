@@ -94,3 +94,21 @@ def test_not_mcap_is_not_repaired(tmp_path):
     (d / 'x_0.mcap').write_bytes(b'hello world, not a bag')
     with pytest.raises(BagError, match='not an MCAP file'):
         repair_bag(d)
+
+
+def test_corrupt_chunk_in_a_complete_file_is_dropped_and_the_rest_kept(tmp_path):
+    src, payloads = _complete_bag(tmp_path / 'b')
+    with open(src, 'rb') as fh:
+        cis = make_reader(fh).get_summary().chunk_indexes
+    ends = _chunk_ends(src)
+    k = 3
+    first, last = ends[k - 1][1], ends[k][1]            # messages [first, last) are in chunk k
+    data = bytearray(src.read_bytes())
+    data[cis[k].chunk_start_offset + cis[k].chunk_length - 20] ^= 0x55   # content, not framing
+    src.write_bytes(bytes(data))
+    with pytest.raises(BagError, match='corrupt MCAP data'):
+        list(BagReader(tmp_path / 'b').messages())
+    (rep,) = repair_bag(tmp_path / 'b')
+    assert not rep.was_complete and 'corrupt chunk' in rep.problem
+    got = [m.data for m in BagReader(tmp_path / 'b').messages()]
+    assert got == payloads[:first] + payloads[last:]
