@@ -45,6 +45,9 @@ from bearing_diag.bag.schema import msg_definition
 from bearing_diag.bag.writer import BagWriter, default_bag_name
 
 
+STATUS_PERIOD_S = 10.0      # progress line in the log [s]
+
+
 def qos_to_dict(q) -> dict:
     """An rclpy QoSProfile as a rosbag2 QoS profile dict."""
     return make_profile(history=q.history.name.lower(), depth=q.depth,
@@ -157,6 +160,7 @@ class Recorder(Node):
         self._subs: Dict[str, object] = {}
         self._skipped: set = set()
         self.received = 0
+        self._last_status = time.monotonic()
         self._discover()
         # Steady clock: with use_sim_time the discovery must run before any /clock arrives.
         self._timer = self.create_timer(p('discovery_interval_s').value, self._discover,
@@ -168,6 +172,11 @@ class Recorder(Node):
     def _discover(self) -> None:
         if self._thread.error:
             raise SystemExit(self._thread.error)
+        now = time.monotonic()
+        if now - self._last_status >= STATUS_PERIOD_S:
+            self._last_status = now
+            self.get_logger().info(f'{self._thread.written} messages written '
+                                   f'({len(self._subs)} topics), {self.received} received')
         for name, types in self.get_topic_names_and_types():
             if name in self._subs or name in self._skipped or name in self._exclude:
                 continue
