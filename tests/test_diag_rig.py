@@ -3,8 +3,8 @@
 All three run as separate processes with use_sim_time; the simulation owns /clock. An
 outer-race spall at 600 rpm (motor 1500 rpm) must be reported as BPFO from the order
 domain (shaft angle from shaft_state), with order spectra and order tracks published,
-and /diagnostics must go STALE once the stream ends (the /clock stops with it, so the
-staleness is judged on the steady clock).
+and /diagnostics must go STALE (sensor and shaft speed) once the stream ends (the /clock
+stops with it, so the staleness is judged on the steady clock).
 """
 import pytest
 
@@ -51,10 +51,11 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     t = tracks.msgs()[-1]
     assert 'BPFO' in t.order_names and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3)
 
-    def stale():
+    def stale():                 # data and speed both stopped with the stream
         for a in diags.msgs()[-2:]:
             st = {s.name: as_int(s.level) for s in a.status}
-            if st.get('bearing_diag: triaxial') == as_int(DiagnosticStatus.STALE):
+            if (st.get('bearing_diag: triaxial') == as_int(DiagnosticStatus.STALE)
+                    and st.get('bearing_diag: shaft speed') == as_int(DiagnosticStatus.STALE)):
                 return True
         return False
     assert spin_until(rclpy_node, stale, 30.0), [(s.name, s.message) for a in diags.msgs()[-1:] for s in a.status]
