@@ -48,6 +48,8 @@ def main(args=None) -> int:
     print(f'bag_convert: wrote {out} ({w.message_count} messages, {dur:.2f} s, '
           f'{w.bytes_written / 1e6:.2f} MB; bearing {rec.bearing}, {rec.condition}, '
           f'{rec.shaft_speed_rad_s * 60 / (2 * math.pi):.0f} rpm)')
+    if 'licence' in rec.provenance:
+        print(f'bag_convert: licence of the source data: {rec.provenance["licence"]}')
     return 0
 
 
