@@ -90,8 +90,9 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died and not until(blocks):
-        raise RuntimeError(f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): {died}; '
-                           f'log {log.name}:\n{text[-2000:]}')
+        note = f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): {died}; log {log.name}'
+        print(f'[bench_rig] {note}', file=sys.stderr)
+        text = 'EXITED EARLY: ' + note + '\n' + text
     return blocks, text
 
 
@@ -102,6 +103,8 @@ def _fast_rtf(mode, stream_s):
                         '-p', f'duration_s:={stream_s}', '-p', 'start_after_subscribers:=1'],
                        lambda b: all(len(v) >= n for v in b.values()), timeout_s=120 + 200 * stream_s)
     rtf = []
+    if log.startswith('EXITED EARLY'):
+        raise RuntimeError(log.splitlines()[0])
     for sid, v in blocks.items():
         if len(v) < 2:
             raise RuntimeError(f'{mode}: only {len(v)} {sid} blocks received; log:\n{log[-2000:]}')
@@ -134,7 +137,13 @@ def _soak(soak_s):
             print(sid, 'late blocks at', [(int(i // n), round(float(x), 3)) for i, x in zip(idx, d) if x > BLOCK_S])
         total += len(v)
     lat = np.concatenate(lat) * 1e3
-    return ({'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s},
+    res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
+    if log.startswith('EXITED EARLY'):
+        # Report what was measured, and say that the run was cut short (by whom is not knowable here:
+        # exit code 0 = the node got SIGINT/SIGTERM from outside).
+        res['interrupted'] = log.splitlines()[0]
+        res['soak_s'] = round(total / 2 * BLOCK_S, 1)
+    return (res,
             {'median': round(float(np.median(lat)), 2), 'p99': round(float(np.percentile(lat, 99)), 2),
              'max': round(float(lat.max()), 2)})
 

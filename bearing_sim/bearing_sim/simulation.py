@@ -193,6 +193,7 @@ class SimulationNode(Node):
         self.track = ShaftSpeedTrack()   # knots in stream time (s since t_start)
         self.pending_health = None
         self.last_state_wall = None
+        self.any_state = False
         self.done = False
         self.max_blocks = int(math.ceil(self.duration_s / self.block_s - 1e-9)) if self.duration_s > 0 else None
         # Index offset of the first sample carrying a health switch made at a block boundary:
@@ -321,6 +322,7 @@ class SimulationNode(Node):
     # -- speed input -----------------------------------------------------------------------
     def _on_shaft_state(self, msg: ShaftState) -> None:
         t_ns = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        self.any_state = True
         if self.t_start_ns is None:
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0):
                 return
@@ -402,7 +404,7 @@ class SimulationNode(Node):
     def _on_timer(self) -> None:
         """Real-time pacing: publish every block whose end the clock has passed."""
         if self.t_start_ns is None or self.done:
-            if self.t_start_ns is None:
+            if self.t_start_ns is None and not self.any_state:
                 self.get_logger().warning('no shaft_state received yet: is speed_profile running (same '
                                           'namespace)?', throttle_duration_sec=5.0)
             return
