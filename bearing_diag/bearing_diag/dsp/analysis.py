@@ -501,6 +501,10 @@ class StreamDiagnoser:
         """
         if not (math.isfinite(fs) and fs > 0):
             raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
+        pre = []
+        if self.buffer is not None and fs != self.fs:
+            pre.append(StreamEvent('format', 0, first_index, f'sample rate changed {self.fs:g} -> {fs:g} Hz; '
+                                   'analysis restarted'))
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
             ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)), fs)
@@ -516,6 +520,7 @@ class StreamDiagnoser:
         if len(sel) != data.shape[0]:
             data = data[sel]
         events, windows = self.buffer.push(first_index, fs, names, data, stamp_s)
+        events = pre + events
         if events:
             self.tracker.reset()
             self._band = None

@@ -173,3 +173,10 @@ def test_auto_overlap_keeps_the_rig_streams_unoverlapped_and_overlaps_slow_ones(
     d = StreamDiagnoser(AnalysisConfig(), ER16K)                                    # overlap auto
     d.push(0, 12000.0, ['de'], np.zeros((1, 1200)), 0.0, constant_speed(30.0))
     assert d.buffer.hop == d.buffer.n // 4
+
+
+def test_sample_rate_change_is_reported_by_the_diagnoser():
+    d = StreamDiagnoser(AnalysisConfig(), ER16K)
+    d.push(0, 12000.0, ['de'], np.zeros((1, 1200)), 0.0, constant_speed(30.0))
+    ev, _ = d.push(1200, 24000.0, ['de'], np.zeros((1, 2400)), 0.1, constant_speed(30.0))
+    assert [e.kind for e in ev] == ['format'] and '12000 -> 24000' in ev[0].message
