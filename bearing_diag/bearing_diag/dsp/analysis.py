@@ -10,7 +10,9 @@ it can be tested and benchmarked directly:
   the squared envelope spectrum (band from the fast kurtogram, from cepstral
   pre-whitening over the usable band, or fixed), the envelope order spectrum and the
   order spectrum when the shaft angle is known, order tracks, and the fault evidence;
-* :class:`FaultTracker` applies persistence per (channel, fault type).
+* :class:`FaultTracker` applies persistence per (channel, fault type);
+* :class:`StreamDiagnoser` chains them for one stream: what the node runs per sensor;
+* :func:`diagnose_recording` runs that over a whole recording (offline, tests).
 
 Physical units: input in m/s^2, frequencies in Hz, orders in cycles/rev.
 """
@@ -22,10 +24,9 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-
-from .detection import DetectionConfig, FaultEvidence, Persistence, RACE_FAULTS, detect_faults
 import scipy.fft as sfft
 
+from .detection import RACE_FAULTS, DetectionConfig, FaultEvidence, Persistence, detect_faults
 from .envelope import (decimated_window, prewhiten, segment_dft, windowed_ses,
                        windowed_squared_envelope)
 from .kurtogram import fast_kurtogram
@@ -33,8 +34,8 @@ from .order import angle_at, lowpass_decimate, resample_to_angle
 from .spectrum import amplitude_from_dft, next_pow2, refine_peak
 
 BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
-#: Node defaults (justified in docs/diagnostics.md): no overlap, so that every sample is
-#: analysed once (the rig's 5 channels at 179 kS/s in real time at >= 50x), and the
+#: Node defaults (justified in docs/diagnostics.md): automatic overlap (none for the rig's
+#: streams, so that their 5 channels at 179 kS/s run at >= 50x real time), and the
 #: kurtogram every 8th window (10 s) or at once on a change of rms/kurtosis.
 DEFAULT_OVERLAP = -1.0          # < 0: auto_overlap()
 DEFAULT_KURTOGRAM_EVERY = 8
