@@ -28,8 +28,9 @@ import scipy.fft as sfft
 
 from .spectrum import _window, next_pow2, windowed_dft
 
-#: Fraction of the segment tapered (half at each end) before the band-pass DFT, so that
-#: the circular ideal filter sees no jump at the segment edges.
+#: Fraction of the segment tapered (half at each end) by :func:`squared_envelope` before
+#: its circular band-pass, so that the ideal filter sees no jump at the segment edges.
+#: (Spectra use the analysis window for the same purpose, see :func:`segment_dft`.)
 TAPER_ALPHA = 0.1
 
 
