@@ -95,6 +95,8 @@ PARAMS = {
                             'and 2-pole motor lines at 50/60 Hz out when the shaft is slower)', (0.2, 2000.0)),
     'stale_timeout_s': (2.0, 'data or speed older than this is STALE on /diagnostics [s]', (0.1, 600.0)),
     'diagnostics_period_s': (1.0, 'period of /diagnostics [s]', (0.05, 60.0)),
+    'queue_depth': (200, 'subscription depth of each accel topic [blocks]; deep enough that a long analysis '
+                    'window never makes the node drop blocks of a faster-than-real-time stream', (1, 100000)),
     'publish_spectra': (True, 'publish spectrum/envelope_spectrum/order_spectrum (off: detections only)', None),
 }
 
@@ -130,9 +132,11 @@ class DiagnosticNode(Node):
         self.pub_fault = self.create_publisher(FaultDetection, 'fault_detection', qos(50))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', qos(10))
         for topic in self.p['accel_topics']:
-            self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(50))
-        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(100))
-        self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(100))
+            self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(self.p['queue_depth']))
+        # speed messages come ~20x as often as blocks (200 Hz vs 10 Hz on the rig): keep as much time
+        speed_depth = 20 * self.p['queue_depth']
+        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth))
+        self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(speed_depth))
         # /diagnostics and staleness run on the steady (wall) clock: with use_sim_time a stopped
         # /clock must not freeze the STALE report (stamps still follow the node clock).
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
