@@ -222,7 +222,10 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
     run = Pipeline(env, log_dir)
     start = run.start
     rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
-    start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS')
+    # CWRU: the drive-end accelerometer sits on the SKF 6205 under test; fan_end and base see
+    # other bearings (the fan-end one is a 6203), so only drive_end is diagnosed.
+    start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS',
+          '-p', "channels:=['drive_end']")
     # Play the measurement topics once the diagnostic node and the recorder both listen.
     player = start('bearing_diag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
                    '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
