@@ -15,6 +15,7 @@ from __future__ import annotations
 import array
 import math
 import sys
+from collections import deque
 from typing import Dict, Optional
 
 import numpy as np
@@ -151,6 +152,7 @@ class DiagnosticNode(Node):
         self.speed_rx = {'shaft_state': None, 'tachometer': None}   # node time of last message
         self.speed_estimate: Dict[str, tuple] = {}   # sensor -> (shaft_hz, margin, windows used)
         self.speed_history: Dict[str, list] = {}     # sensor -> last (shaft_hz, margin) per window
+        self.pending: Dict[str, deque] = {}          # sensor -> blocks waiting for the speed
         self.start_time = self._now()
         self.get_logger().info(
             f'diagnosing bearing {self.bearing.name} on {", ".join(self.p["accel_topics"])}; '
@@ -213,11 +215,42 @@ class DiagnosticNode(Node):
     def _on_shaft_state(self, msg: ShaftState) -> None:
         if self.encoder.add(_t(msg.header.stamp), msg.angle_rad):
             self.speed_rx['shaft_state'] = self._now()
+            self._flush_all()
 
     def _on_tachometer(self, msg: Tachometer) -> None:
         self.tacho.add_pulses(_t(msg.header.stamp), msg.pulse_offsets_s, msg.first_pulse_index,
                               msg.pulses_per_revolution)
         self.speed_rx['tachometer'] = self._now()
+        self._flush_all()
+
+    # Blocks wait for the speed: shaft_state and the accelerometer blocks travel on separate
+    # topics, and a fast /clock (or a busy machine) can deliver the data ahead of the speed.
+    # A block is analysed once the live speed source covers its end; after stale_timeout_s
+    # of waiting (steady clock), or beyond MAX_PENDING blocks, it is analysed anyway (and
+    # its windows get no speed: STALE).
+    MAX_PENDING = 200
+
+    def _speed_covers(self, t_end: float) -> bool:
+        src = self._speed_source_seen()
+        if src is None or self._now() - self.speed_rx[src] > self.p['stale_timeout_s']:
+            return True                                       # no live speed topic: do not wait
+        hist = self.encoder if src == 'shaft_state' else self.tacho
+        return hist.latest_t >= t_end - hist.max_extrapolation_s
+
+    def _flush(self, sensor: str) -> None:
+        q = self.pending.get(sensor)
+        now = self._now()
+        while q:
+            msg, t_end, t_rx = q[0]
+            if not (self._speed_covers(t_end) or now - t_rx > self.p['stale_timeout_s']
+                    or len(q) > self.MAX_PENDING):
+                return
+            q.popleft()
+            self._process_block(sensor, msg)
+
+    def _flush_all(self) -> None:
+        for sensor in list(self.pending):
+            self._flush(sensor)
 
     def _speed_source_seen(self) -> Optional[str]:
         for name in ('shaft_state', 'tachometer'):
@@ -263,7 +296,14 @@ class DiagnosticNode(Node):
         sensor = msg.sensor_id or 'unnamed'
         if self.sensor_filter and sensor not in self.sensor_filter:
             return
-        self.last_rx[sensor] = self._now()
+        now = self._now()
+        self.last_rx[sensor] = now
+        fs = float(msg.sample_rate_hz)
+        t_end = _t(msg.header.stamp) + (int(msg.num_samples) / fs if fs > 0 else 0.0)
+        self.pending.setdefault(sensor, deque()).append((msg, t_end, now))
+        self._flush(sensor)
+
+    def _process_block(self, sensor: str, msg: AccelerometerBlock) -> None:
         nch, ns = len(msg.channel_names), int(msg.num_samples)
         data = np.frombuffer(msg.data, np.float32)
         if nch == 0 or ns == 0 or data.size != nch * ns:
@@ -376,6 +416,7 @@ class DiagnosticNode(Node):
 
     # ---------------------------------------------------------------- /diagnostics
     def _publish_diagnostics(self) -> None:
+        self._flush_all()                                     # blocks that waited too long
         now = self._now()
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
