@@ -8,6 +8,7 @@
   operation (spectra, SES, order spectra, order tracks, detections). Also
   ``diag_rtf_pipeline`` (the dsp pipeline alone, no messages) and
   ``diag_rtf_constant_speed`` (pipeline with a constant speed parameter, no order tracking).
+  Best of 5 runs each: the machine is shared, the best run is the least disturbed one.
 - ``diag_latency_s``: data time from a healthy -> damaged switch at 600 rpm to the end of
   the first window in which BPFO is *detected* (persistence met) on any channel, node
   defaults (1 s -> 1.28 s window, no overlap, persistence 2), rig data from the bearing
@@ -103,7 +104,7 @@ def knots_speed(kt, ka):
 
 
 # ------------------------------------------------------------------ ours
-def pipeline_rtf(streams, speed, blocks=0.1, repeat=3):
+def pipeline_rtf(streams, speed, blocks=0.1, repeat=5):
     """Best of ``repeat`` runs (the machine is shared: the best run is the least disturbed)."""
     fo = load_bearing('ER16K').fault_orders()
     dur = min(x.shape[1] / fs for fs, x, _ in streams.values())
@@ -120,7 +121,7 @@ def pipeline_rtf(streams, speed, blocks=0.1, repeat=3):
     return best
 
 
-def node_rtf(streams, kt, ka, blocks=0.1, repeat=3):
+def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
     """DiagnosticNode in-process: every block as a message through its callback, real publishers.
 
     Best of ``repeat`` runs, each with a fresh node; the first 2 s of each run (imports,
