@@ -15,8 +15,10 @@ import numpy as np
 from . import kernels as kn
 from .antialias import StreamingDecimator
 from .config import Defect, ModelConfig, ModelDivergedError
+from .ehl import film_coefficients
 from .defect_geometry import effective_radius, spall_drop
-from .hertz import ball_flat_stiffness, ball_race_stiffness, series_stiffness
+from .hertz import (ball_flat_stiffness, ball_race_half_width_coefficients, ball_race_stiffness,
+                    series_stiffness)
 from .load_sharing import ball_loads
 
 GRAVITY_M_S2 = 9.80665
@@ -70,8 +72,8 @@ class BearingModel:
         self.defect: Optional[Defect] = None
         self.set_defect(cfg.defect)
         self._S = np.zeros(kn.S_LEN)
-        self._B = np.zeros((self.z, 6))
-        self._V0 = np.zeros((self.z, 3))
+        self._B = np.zeros((self.z, kn.B_LEN))
+        self._V0 = np.zeros((self.z, kn.C_LEN))
         self._started = False
         self._g_sim = 0
         self._k = 0
@@ -254,6 +256,7 @@ class BearingModel:
         P[kn.P_CH] = 2.0 * cfg.housing_damping_ratio * math.sqrt(cfg.housing_stiffness_n_m * mo)
         P[kn.P_DFAC] = 3.0 * (1.0 - cfg.restitution ** 2) / 4.0
         P[kn.P_V0MIN] = V0_MIN_M_S
+        P[kn.P_V0P] = V0_MIN_M_S
         P[kn.P_MUMAX] = b.lubricant.traction_mu_max
         P[kn.P_KNEE] = b.lubricant.traction_sr_knee
         P[kn.P_UMIN] = U_MIN_M_S
@@ -271,6 +274,10 @@ class BearingModel:
         P[kn.P_SQ] = 6.0 * math.pi * eta * rb ** 2      # squeeze film F = 6 pi eta R^2 h_dot / h
         P[kn.P_HMIN] = FILM_MIN_M
         P[kn.P_HON] = FILM_RANGE_M
+        P[kn.P_BI], P[kn.P_BO] = ball_race_half_width_coefficients(b)
+        (P[kn.P_HCI], P[kn.P_PCI]), (P[kn.P_HCO], P[kn.P_PCO]) = film_coefficients(b)
+        P[kn.P_ETA] = eta
+        P[kn.P_ALPHA] = b.lubricant.pressure_viscosity_pa_inv
         return P
 
     def _race_drops(self, psi: float):
@@ -292,12 +299,17 @@ class BearingModel:
         f_total = self.config.radial_load_n + mi * g
         rng = np.random.default_rng(self.config.seed)
         jitter = rng.uniform(-0.5, 0.5, self.z) * P[kn.P_CP] / self.pitch_radius_m
+        # ball diameters of one lot: uniform within the lot diameter variation (ISO 3290-1)
+        excess = rng.uniform(-0.5, 0.5, self.z) * self.config.ball_diameter_variation_m
         if self.config.mode == 'reduced':
             jitter[:] = 0.0
+            excess[:] = 0.0
+        B[:, kn.B_DR] = 0.5 * excess
         psi = CAGE_ANGLE0_RAD + 2 * math.pi * np.arange(self.z) / self.z + jitter
         drops = np.array([self._race_drops(p) for p in psi])      # (Z, 2): inner, outer
         _, e = ball_loads(f_total, self.k_total, self.z,
-                          self.bearing.radial_clearance_m + drops.sum(axis=1), CAGE_ANGLE0_RAD)
+                          self.bearing.radial_clearance_m + drops.sum(axis=1) - excess,
+                          CAGE_ANGLE0_RAD)
         carried = mo + (self.z * mb + mc if self.config.mode == 'multibody' else 0.0)
         yo = -(f_total + carried * g) / P[kn.P_KH]
         S[kn.S_YO] = yo
@@ -316,9 +328,10 @@ class BearingModel:
         for j in range(self.z):
             drop_i, drop_o = drops[j]      # a ball that starts on a race spall sits in it
             psi = CAGE_ANGLE0_RAD + 2 * math.pi * j / self.z + jitter[j]
-            d_tot = e * (-math.sin(psi)) - self.bearing.radial_clearance_m - drop_i - drop_o
+            d_tot = (e * (-math.sin(psi)) - self.bearing.radial_clearance_m - drop_i - drop_o
+                     + excess[j])
             d_in = split * d_tot if d_tot > 0 else 0.0
-            r = ri + rb - drop_i - d_in
+            r = ri + rb + B[j, kn.B_DR] - drop_i - d_in
             B[j, kn.B_X] = r * math.cos(psi)
             B[j, kn.B_Y] = S[kn.S_YI] + r * math.sin(psi)
             B[j, kn.B_VX] = -wc * rm * math.sin(psi)

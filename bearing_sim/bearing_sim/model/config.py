@@ -129,7 +129,8 @@ class ModelConfig:
     output_rate_hz : float
         Output sample rate [Hz] (1 kHz .. 400 kHz).
     seed : int
-        Seed of the random initial ball spacing within the pocket clearance.
+        Seed of the random initial ball spacing within the pocket clearance and of the
+        ball diameters.
     shaft_mass_kg, housing_mass_kg : float
         Mass of the shaft carried by the inner ring / of the housing moving with the outer
         ring [kg] (estimates for the SpectraQuest intermediate shaft and bearing block).
@@ -141,6 +142,10 @@ class ModelConfig:
         Ball-pocket clearance per side and cage-ring radial guidance clearance [m].
     cage_slip : float
         Reduced mode only: cage speed = (1 - cage_slip) x kinematic FTF speed.
+    ball_diameter_variation_m : float
+        Multibody only: spread of the ball diameters of one bearing [m]; each ball's diameter
+        is drawn (``seed``) uniformly within +-half of it. Default 0.5 um: the lot diameter
+        variation V_DwL of ball grade G10 (ISO 3290-1:2014, Table 1).
     max_step_s : float or None
         Largest integration step [s]; None = 2.5e-6 s (multibody) / 1e-5 s (reduced).
         The step is 1/(output_rate_hz * R) with the smallest integer R that satisfies it.
@@ -161,6 +166,7 @@ class ModelConfig:
     cage_guide_clearance_m: float = 0.05e-3
     cage_slip: float = 0.01
     max_step_s: Optional[float] = None
+    ball_diameter_variation_m: float = 0.5e-6
     bearing_data: Bearing = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -190,6 +196,8 @@ class ModelConfig:
         _finite('cage_pocket_clearance_m', self.cage_pocket_clearance_m, 0.0, 0.2 * b.element_diameter_m)
         _finite('cage_guide_clearance_m', self.cage_guide_clearance_m, 0.0, 0.2 * b.element_diameter_m)
         _finite('cage_slip', self.cage_slip, 0.0, 0.5)
+        _finite('ball_diameter_variation_m', self.ball_diameter_variation_m, 0.0,
+                0.01 * b.element_diameter_m)
         if self.max_step_s is not None:
             _finite('max_step_s', self.max_step_s, 1e-8, 1e-4)
         if self.defect is not None:

@@ -79,6 +79,24 @@ def hertz_point_stiffness(sum_rho_1_m: float, f_rho: float, youngs_modulus_pa: f
     return (d_star * sum_rho_1_m / 2.0) ** -1.5 * 2.0 * sum_rho_1_m / (3.0 * eta)
 
 
+def contact_half_width_coefficient(sum_rho_1_m: float, f_rho: float, youngs_modulus_pa: float,
+                                   poisson_ratio: float) -> float:
+    """Coefficient ``c_b`` of the contact ellipse's semi-minor axis, ``b = c_b Q^(1/3)`` [m/N^(1/3)].
+
+    Harris & Kotzalas ch. 6: ``b = b* (3 Q eta / (2 sum_rho))^(1/3)``, ``b* = (2 E(m) /
+    (pi kappa))^(1/3)`` (kappa the ellipticity a/b, E the complete elliptic integral of the
+    second kind with m = 1 - 1/kappa^2), ``eta = 2 (1 - nu^2) / E``. For a ball in a groove
+    the semi-minor axis lies along the rolling direction. Arguments as
+    :func:`hertz_point_stiffness`.
+    """
+    if not sum_rho_1_m > 0:
+        raise ValueError(f'curvature sum must be > 0 1/m, got {sum_rho_1_m!r}')
+    eta = 2.0 * (1.0 - poisson_ratio ** 2) / youngs_modulus_pa
+    kappa = ellipticity(f_rho)
+    b_star = (2.0 * ellipe(1.0 - 1.0 / kappa ** 2) / (math.pi * kappa)) ** (1.0 / 3.0)
+    return b_star * (3.0 * eta / (2.0 * sum_rho_1_m)) ** (1.0 / 3.0)
+
+
 def ball_race_curvatures(ball_diameter_m: float, raceway_diameter_m: float,
                          groove_radius_m: float, outer: bool) -> Tuple[float, float]:
     """Curvature sum [1/m] and difference [-] of a ball on a raceway groove, contact angle 0.
@@ -96,13 +114,23 @@ def ball_race_curvatures(ball_diameter_m: float, raceway_diameter_m: float,
 
 def ball_race_stiffness(bearing) -> Tuple[float, float]:
     """Hertz constants ``(K_inner, K_outer)`` [N/m^1.5] of one ball of a catalog bearing."""
+    return _per_race(bearing, hertz_point_stiffness)
+
+
+def ball_race_half_width_coefficients(bearing) -> Tuple[float, float]:
+    """``(c_b inner, c_b outer)`` [m/N^(1/3)]: contact half-width b = c_b Q^(1/3) along the
+    rolling direction (:func:`contact_half_width_coefficient`) of a catalog bearing."""
+    return _per_race(bearing, contact_half_width_coefficient)
+
+
+def _per_race(bearing, fn) -> Tuple[float, float]:
     mat = bearing.material
     out = []
     for outer in (False, True):
         d_race = bearing.outer_raceway_diameter_m if outer else bearing.inner_raceway_diameter_m
         r_groove = bearing.outer_groove_radius_m if outer else bearing.inner_groove_radius_m
         s, f = ball_race_curvatures(bearing.element_diameter_m, d_race, r_groove, outer)
-        out.append(hertz_point_stiffness(s, f, mat.youngs_modulus_pa, mat.poisson_ratio))
+        out.append(fn(s, f, mat.youngs_modulus_pa, mat.poisson_ratio))
     return out[0], out[1]
 
 

@@ -28,7 +28,7 @@ _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
  P_FR, P_G, P_KH, P_CH, P_DFAC, P_V0MIN, P_MUMAX, P_KNEE, P_UMIN, P_CDRAG, P_CSPIN, P_RM,
  P_CP, P_CG, P_CCAGE, P_C1, P_S1, P_KTOT, P_FTF, P_SLIP, P_SQ, P_HMIN, P_HON,
- P_LEN) = range(39)
+ P_BI, P_BO, P_V0P, P_HCI, P_HCO, P_PCI, P_PCO, P_ETA, P_ALPHA, P_LEN) = range(48)
 # indices of the defect vector D: kind (0 none, 1 outer race, 2 inner race, 3 ball),
 # half length [m], depth [m], angle [rad], r_eff inner [m], r_eff outer [m], cos of the
 # angular half width used to skip far balls
@@ -36,8 +36,71 @@ D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 # ring/cage state vector S
 (S_XI, S_YI, S_VXI, S_VYI, S_THI, S_XO, S_YO, S_VXO, S_VYO, S_XC, S_YC, S_VXC, S_VYC,
  S_THC, S_WC, S_LEN) = range(16)
-# ball state columns
-B_X, B_Y, B_VX, B_VY, B_PHI, B_W = range(6)
+# ball state columns (B_DR: the ball's radius minus the nominal one [m], a constant)
+B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
+# per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
+# (seed Eq. 1's delta_dot_0) and the traction coefficients carried by the inner / outer films
+C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_LEN = range(6)
+
+
+@njit(cache=True, inline='always')
+def traction_knee(sr_knee, mu_max, load_n, rolling_speed_m_s, c_h, c_p, eta0_pa_s, alpha_pa_inv):
+    """Slide-to-roll ratio scale ``s`` of the traction law ``mu = mu_max tanh(SR / s)`` [-].
+
+    Two regimes of an EHL film in series (the Maxwell picture of Johnson & Tevaarwerk 1977):
+    the lubricant's limiting curve (``sr_knee``, catalog; elastic-plastic film at high
+    pressure), and the Newtonian film at light load, whose shear stress is
+    ``eta(p) u_s / h`` -- with ``u_s = SR u_r`` it gives ``mu = SR / s_N``,
+    ``s_N = mu_max h p / (eta(p) u_r)``. ``s = sr_knee + s_N``: the initial slope of the
+    curve is the series combination. p = mean Hertz pressure ``c_p Q^(1/3)``, ``eta(p) =
+    eta0 exp(alpha p)`` (Barus), h = Hamrock-Dowson central film ``c_h u_r^0.67 Q^-0.067``
+    (``ehl.film_coefficients``). At the load-zone centre (p ~ 1 GPa) s_N ~ 1e-6 and the
+    catalog curve governs; a ball entering the load zone (Q of a few N, p ~ 0.2-0.4 GPa) is
+    in the Newtonian regime, s_N ~ 0.1-3: it is gripped progressively as its load rises.
+
+    Parameters
+    ----------
+    sr_knee, mu_max : float
+        Limiting traction curve: knee [-] and limiting coefficient [-].
+    load_n : float
+        Normal load Q (> 0) [N].
+    rolling_speed_m_s : float
+        Mean rolling speed u_r (> 0) [m/s].
+    c_h, c_p : float
+        Film coefficient [m (s/m)^0.67 N^0.067] and pressure coefficient [Pa N^-1/3].
+    eta0_pa_s, alpha_pa_inv : float
+        Ambient viscosity [Pa s] and pressure-viscosity coefficient [1/Pa].
+    """
+    q3 = load_n ** (1.0 / 3.0)
+    p = c_p * q3
+    h = c_h * math.exp(0.67 * math.log(rolling_speed_m_s) - 0.067 * math.log(load_n))
+    return sr_knee + mu_max * h * p * math.exp(-alpha_pa_inv * p) / (eta0_pa_s * rolling_speed_m_s)
+
+
+@njit(cache=True, inline='always')
+def traction_relaxation_weight(dt_s, half_width_m, rolling_speed_m_s):
+    """Weight ``lam`` of the backward-Euler step of the contact's traction relaxation [-].
+
+    The traction coefficient of an EHL contact follows the slip with a first-order lag:
+    ``tau d(mu)/dt + mu = mu_ss(SR)``, ``tau = 2 b / u_r`` -- the time the lubricant takes
+    to cross the contact (length 2 b in the rolling direction, rolling speed u_r): each fluid
+    element enters unstressed and builds its shear stress on the way through (Maxwell
+    viscoelastic film, Johnson & Tevaarwerk 1977; the 'relaxation length' of transient
+    rolling contact, Kalker 1990, is of the order of the contact length). The step
+    ``mu_new = mu_old + lam (mu_ss - mu_old)`` with ``lam = (dt/tau) / (1 + dt/tau)`` is
+    unconditionally stable.
+
+    Parameters
+    ----------
+    dt_s : float
+        Step [s].
+    half_width_m : float
+        Hertz contact semi-axis b in the rolling direction [m].
+    rolling_speed_m_s : float
+        Mean rolling speed of the two surfaces (> 0) [m/s].
+    """
+    r = dt_s * rolling_speed_m_s / (2.0 * half_width_m)
+    return r / (1.0 + r)
 
 
 @njit(cache=True, inline='always')
@@ -108,6 +171,11 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
     c1, s1 = P[P_C1], P[P_S1]
     sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
+    bci, bco = P[P_BI], P[P_BO]
+    bmin = 1e-9
+    v0pkt = P[P_V0P]
+    hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
+    fmin = 1e-12
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
@@ -152,7 +220,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             rvx = bvx - vxi
             rvy = bvy - vyi
             vt = rvx * tx + rvy * ty
-            di = ri + rb - rho - depth
+            di = ri + rb + B[j, B_DR] - rho - depth
             ci = 0.0
             fni = 0.0
             fti = 0.0
@@ -169,12 +237,15 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     ci = fhz * dfac / V0[j, 0]
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
-                isr = 1.0 / (knee * ur)
+                isr = 1.0 / (traction_knee(knee, mumax, fni + fmin, ur, hci, pci, eta0, alpha) * ur)
                 th = math.tanh(us * isr)
-                fti = -mumax * th * fni
-                gi = mumax * fni * isr * (1.0 - th * th)
+                lam = traction_relaxation_weight(dt, bci * fni ** (1.0 / 3.0) + bmin, ur)
+                mui = V0[j, 3] + lam * (-mumax * th - V0[j, 3])
+                fti = mui * fni
+                gi = lam * mumax * fni * isr * (1.0 - th * th)
             else:
                 V0[j, 0] = 0.0
+                V0[j, 3] = 0.0
             # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
             fsi = 0.0
             if di > -hon:
@@ -200,7 +271,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             wvx = bvx - vxo
             wvy = bvy - vyo
             wt = wvx * qx + wvy * qy
-            do = rho_o + rb - ro - cr - depth
+            do = rho_o + rb + B[j, B_DR] - ro - cr - depth
             co = 0.0
             fno = 0.0
             fto = 0.0
@@ -217,12 +288,15 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     co = fhz * dfac / V0[j, 1]
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
-                isr = 1.0 / (knee * ur)
+                isr = 1.0 / (traction_knee(knee, mumax, fno + fmin, ur, hco, pco, eta0, alpha) * ur)
                 th = math.tanh(us * isr)
-                fto = -mumax * th * fno
-                go = mumax * fno * isr * (1.0 - th * th)
+                lam = traction_relaxation_weight(dt, bco * fno ** (1.0 / 3.0) + bmin, ur)
+                muo = V0[j, 4] + lam * (-mumax * th - V0[j, 4])
+                fto = muo * fno
+                go = lam * mumax * fno * isr * (1.0 - th * th)
             else:
                 V0[j, 1] = 0.0
+                V0[j, 4] = 0.0
             fso = 0.0
             if do > -hon:
                 ddot = wvx * mx + wvy * my
@@ -242,7 +316,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             if abs(e) > cp:
                 dcp = abs(e) - cp
                 if V0[j, 2] == 0.0:
-                    V0[j, 2] = max(abs(ddot), v0min)
+                    V0[j, 2] = max(abs(ddot), v0pkt)
                 fc = hertz_damped_force(dcp, ddot, kc, V0[j, 2], dfac)
             else:
                 V0[j, 2] = 0.0
@@ -277,6 +351,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             bw += dw
             fti -= gi * (dvt - rb * dw)
             fto -= go * (dvt + rb * dw)
+            if fni > 0.0:
+                V0[j, 3] = fti / fni
+            if fno > 0.0:
+                V0[j, 4] = fto / fno
             fsi -= ci * dvn
             fso += co * dvn
             fxi -= (fni + fsi) * nx + fti * tx
