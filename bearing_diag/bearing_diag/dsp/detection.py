@@ -23,9 +23,9 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
    consecutive windows;
 6. :func:`arbitrate` resolves lines claimed by two fault types (3 x BPFO and 2 x BPFI
    are within 0.7 % of each other for most ball bearings): a fault keeps a line only
-   if it is the fault whose harmonic lies closer to the line, and a fault whose
-   evidence is recomputed from the lines it keeps. This is what keeps an inner-race
-   fault from being reported as an outer-race fault;
+   if it is the fault whose harmonic lies closer to the line, and each fault's
+   evidence is then recomputed from the lines it keeps. This is what keeps an
+   inner-race fault from being reported as an outer-race fault;
 7. an inner-race fault is modulated by the shaft rotation (the spall moves through the
    load zone once per turn), so its SES carries sidebands ``h BPFI +/- k f_shaft``;
    while BPFI holds, BSF and FTF lines that coincide with such a sideband (k = 1..3)
