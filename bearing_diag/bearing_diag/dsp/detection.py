@@ -132,7 +132,7 @@ class FaultEvidence:
 
     @property
     def confidence(self) -> float:
-        """0..1: fraction of harmonics found, weighted by how far the SNR clears 6 dB more."""
+        """0..1: mean over the searched harmonics of min(1, SNR / 20 dB), 0 for lines not found."""
         if not self.lines:
             return 0.0
         c = [min(1.0, max(0.0, ln.snr_db / 20.0)) if ln.found else 0.0 for ln in self.lines]
