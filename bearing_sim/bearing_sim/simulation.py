@@ -194,6 +194,7 @@ class SimulationNode(Node):
         self.pending_health = None
         self.last_state_wall = None
         self.any_state = False
+        self.late_blocks = 0
         self.done = False
         self.max_blocks = int(math.ceil(self.duration_s / self.block_s - 1e-9)) if self.duration_s > 0 else None
         # Index offset of the first sample carrying a health switch made at a block boundary:
@@ -428,7 +429,17 @@ class SimulationNode(Node):
                     self.track.hold_until(b)
                 else:
                     return
+            t_wall = time.monotonic()
             self._compute_block()
+            # Report real-time misses (the block left more than one block period after its end),
+            # with where the time went, so a user can tell a busy machine from a slow model.
+            late_s = (self.get_clock().now().nanoseconds - t_end_ns) * 1e-9
+            if late_s > self.block_s:
+                self.late_blocks += 1
+                self.get_logger().warning(
+                    f'block {self.k - 1} published {late_s * 1e3:.0f} ms after its end (computing it took '
+                    f'{(time.monotonic() - t_wall) * 1e3:.0f} ms; the rest was waiting for the CPU or for '
+                    f'shaft_state); {self.late_blocks} late so far', throttle_duration_sec=5.0)
 
     # -- fast /clock mode ------------------------------------------------------------------------
     def _publish_clock(self, t_ns: int) -> None:
