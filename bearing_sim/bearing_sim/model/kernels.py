@@ -44,17 +44,18 @@ C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_LEN = range(6)
 
 
 @njit(cache=True, inline='always')
-def traction_knee(sr_knee, mu_max, load_n, rolling_speed_m_s, c_h, c_p, eta0_pa_s, alpha_pa_inv):
+def traction_knee(sr_knee, mu_max, load_cbrt, speed_factor, c_h, c_p, eta0_pa_s, alpha_pa_inv):
     """Slide-to-roll ratio scale ``s`` of the traction law ``mu = mu_max tanh(SR / s)`` [-].
 
     Two regimes of an EHL film in series (the Maxwell picture of Johnson & Tevaarwerk 1977):
     the lubricant's limiting curve (``sr_knee``, catalog; elastic-plastic film at high
     pressure), and the Newtonian film at light load, whose shear stress is
-    ``eta(p) u_s / h`` -- with ``u_s = SR u_r`` it gives ``mu = SR / s_N``,
-    ``s_N = mu_max h p / (eta(p) u_r)``. ``s = sr_knee + s_N``: the initial slope of the
+    ``eta(p) u_s / h`` -- with ``u_s = SR u`` it gives ``mu = SR / s_N``,
+    ``s_N = mu_max h p / (eta(p) u)``. ``s = sr_knee + s_N``: the initial slope of the
     curve is the series combination. p = mean Hertz pressure ``c_p Q^(1/3)``, ``eta(p) =
-    eta0 exp(alpha p)`` (Barus), h = Hamrock-Dowson central film ``c_h u_r^0.67 Q^-0.067``
-    (``ehl.film_coefficients``). At the load-zone centre (p ~ 1 GPa) s_N ~ 1e-6 and the
+    eta0 exp(alpha p)`` (Barus), h = Hamrock-Dowson central film ``c_h u^0.67 Q^-0.067``
+    (``ehl.film_coefficients``), u = entrainment speed, so ``s_N = mu_max c_h p u^-0.33
+    Q^-0.067 exp(-alpha p) / eta0``. At the load-zone centre (p ~ 1 GPa) s_N ~ 1e-6 and the
     catalog curve governs; a ball entering the load zone (Q of a few N, p ~ 0.2-0.4 GPa) is
     in the Newtonian regime, s_N ~ 0.1-3: it is gripped progressively as its load rises.
 
@@ -62,19 +63,18 @@ def traction_knee(sr_knee, mu_max, load_n, rolling_speed_m_s, c_h, c_p, eta0_pa_
     ----------
     sr_knee, mu_max : float
         Limiting traction curve: knee [-] and limiting coefficient [-].
-    load_n : float
-        Normal load Q (> 0) [N].
-    rolling_speed_m_s : float
-        Mean rolling speed u_r (> 0) [m/s].
+    load_cbrt : float
+        Cube root of the normal load, Q^(1/3) (> 0) [N^(1/3)].
+    speed_factor : float
+        ``u^-0.33`` of the entrainment speed u [m/s] (computed once per step).
     c_h, c_p : float
         Film coefficient [m (s/m)^0.67 N^0.067] and pressure coefficient [Pa N^-1/3].
     eta0_pa_s, alpha_pa_inv : float
         Ambient viscosity [Pa s] and pressure-viscosity coefficient [1/Pa].
     """
-    q3 = load_n ** (1.0 / 3.0)
-    p = c_p * q3
-    h = c_h * math.exp(0.67 * math.log(rolling_speed_m_s) - 0.067 * math.log(load_n))
-    return sr_knee + mu_max * h * p * math.exp(-alpha_pa_inv * p) / (eta0_pa_s * rolling_speed_m_s)
+    p = c_p * load_cbrt
+    return sr_knee + mu_max * c_h * p * speed_factor / eta0_pa_s * math.exp(
+        -0.201 * math.log(load_cbrt) - alpha_pa_inv * p)
 
 
 @njit(cache=True, inline='always')
@@ -176,6 +176,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     v0pkt = P[P_V0P]
     hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
     fmin = 1e-12
+    k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
@@ -184,6 +185,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
         xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
         xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
         xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
+        # film entrainment speed (mean surface speed of the rolling contacts) this step
+        ufac = (abs(wi - wc) * ri + umin) ** -0.33
         fxi = 0.0
         fyi = -fr - mi * grav
         fxo = -kh * xo - ch * vxo
@@ -229,7 +232,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 ddot = -(rvx * nx + rvy * ny)
                 if V0[j, 0] == 0.0:
                     V0[j, 0] = max(abs(ddot), v0min)
-                fhz = ki * di * math.sqrt(di)
+                sqi = math.sqrt(di)
+                fhz = ki * di * sqi
                 fni = fhz * (1.0 + dfac * ddot / V0[j, 0])
                 if fni < 0.0:
                     fni = 0.0
@@ -237,9 +241,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     ci = fhz * dfac / V0[j, 0]
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
-                isr = 1.0 / (traction_knee(knee, mumax, fni + fmin, ur, hci, pci, eta0, alpha) * ur)
+                q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
+                isr = 1.0 / (traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha) * ur)
                 th = math.tanh(us * isr)
-                lam = traction_relaxation_weight(dt, bci * fni ** (1.0 / 3.0) + bmin, ur)
+                lam = traction_relaxation_weight(dt, bci * q3 + bmin, ur)
                 mui = V0[j, 3] + lam * (-mumax * th - V0[j, 3])
                 fti = mui * fni
                 gi = lam * mumax * fni * isr * (1.0 - th * th)
@@ -280,7 +285,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 ddot = wvx * mx + wvy * my
                 if V0[j, 1] == 0.0:
                     V0[j, 1] = max(abs(ddot), v0min)
-                fhz = ko * do * math.sqrt(do)
+                sqo = math.sqrt(do)
+                fhz = ko * do * sqo
                 fno = fhz * (1.0 + dfac * ddot / V0[j, 1])
                 if fno < 0.0:
                     fno = 0.0
@@ -288,9 +294,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                     co = fhz * dfac / V0[j, 1]
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
-                isr = 1.0 / (traction_knee(knee, mumax, fno + fmin, ur, hco, pco, eta0, alpha) * ur)
+                q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
+                isr = 1.0 / (traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha) * ur)
                 th = math.tanh(us * isr)
-                lam = traction_relaxation_weight(dt, bco * fno ** (1.0 / 3.0) + bmin, ur)
+                lam = traction_relaxation_weight(dt, bco * q3 + bmin, ur)
                 muo = V0[j, 4] + lam * (-mumax * th - V0[j, 4])
                 fto = muo * fno
                 go = lam * mumax * fno * isr * (1.0 - th * th)
