@@ -114,6 +114,13 @@ class ClockWatch:
         self.node.create_subscription(Clock, '/clock', self._clock, QoSProfile(depth=10))
         self.node.create_subscription(FaultDetection, f'{TABLE_NS}/fault_detection', self._det,
                                       QoSProfile(depth=100))
+        # What the long-window node published, to check the bag against (message counts).
+        from bearing_msgs.msg import Spectrum
+        self.table_counts = {}
+        for topic in ('envelope_spectrum', 'order_spectrum', 'spectrum'):
+            name = f'{TABLE_NS}/{topic}'
+            self.node.create_subscription(Spectrum, name, lambda m, n=name: self._count(n),
+                                          QoSProfile(depth=100))
 
     def _clock(self, msg) -> None:
         self.sim_t = msg.clock.sec + msg.clock.nanosec * 1e-9
@@ -121,8 +128,12 @@ class ClockWatch:
     def _det(self, msg) -> None:
         self.last_table_t = max(self.last_table_t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
+    def _count(self, name: str) -> None:
+        self.table_counts[name] = self.table_counts.get(name, 0) + 1
+
     def reset(self) -> None:
         self.sim_t, self.last_table_t = 0.0, -1.0
+        self.table_counts = {}
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -211,8 +222,19 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     watch.spin(1.0)   # let the last detections reach the recorder
     progress.show(i, sc.name, sc.duration_s, sc.duration_s, force=True)
     run.stop_recorder_last(rec, bag)
+    check_bag(bag, watch.table_counts)
     progress.done += sc.duration_s
     return bag
+
+
+def check_bag(bag: Path, published: Dict[str, int]) -> None:
+    """Warn when the bag holds fewer messages of a topic than the demo process received."""
+    from bearing_diag.bag.reader import BagReader
+    counts = {k: v.message_count for k, v in BagReader(bag).topics.items()}
+    for topic, n in sorted(published.items()):
+        if counts.get(topic, 0) < n:
+            print(f'[demo] WARNING: {bag.name}: the bag has {counts.get(topic, 0)} messages of {topic}, '
+                  f'the demo received {n}', file=sys.stderr)
 
 
 def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: dict,
@@ -255,6 +277,8 @@ def main(argv=None) -> int:
                     help='real outer-race recording to replay through the diagnostic node')
     ap.add_argument('--replay-rate', type=float, default=5.0, help='player rate for the real-data replay')
     ap.add_argument('--scenario-timeout-s', type=float, default=300.0)
+    ap.add_argument('--only', nargs='*', default=None, metavar='SCENARIO',
+                    help='run only these scenarios (e.g. 400rpm_healthy ramp_outer_race)')
     args = ap.parse_args(argv)
 
     out = Path(args.out)
@@ -272,6 +296,11 @@ def main(argv=None) -> int:
         return 1
 
     scenarios = seed_scenarios(args.quick)
+    if args.only:
+        unknown = sorted(set(args.only) - {s.name for s in scenarios})
+        if unknown:
+            ap.error(f'unknown scenario(s) {", ".join(unknown)}; valid: {", ".join(s.name for s in scenarios)}')
+        scenarios = [s for s in scenarios if s.name in args.only]
     print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s simulated, '
           f'model {args.model_mode}) + replay of {real_bag.name}; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; '
           f'bags -> {bag_root}', flush=True)

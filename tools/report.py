@@ -207,8 +207,9 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
     axes[0].legend(fontsize=7, loc='upper right')
     axes[-1].set_xlabel('frequency [Hz]')
     title = 'Squared envelope spectrum' if kind == 'envelope' else 'Acceleration spectrum'
+    window = next((f', window {m.window_duration_s:.2f} s' for m in (r.ses for r in pair) if m is not None), '')
     fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {2.5 * rpm:.0f} rpm), sensor {pair[0].sensor}/'
-                 f'{pair[0].channel}, window {pair[0].ses.window_duration_s:.2f} s')
+                 f'{pair[0].channel}{window}')
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
