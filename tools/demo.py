@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rigproc import ROOT, NodeProcess, ros_env  # noqa: E402
+from rigproc import ROOT, NodeProcess, isolated_domain_id, ros_env  # noqa: E402
 
 TABLE_NS = '/table'
 
@@ -287,7 +287,7 @@ def main(argv=None) -> int:
     log_dir = bag_root / 'logs'
     log_dir.mkdir(parents=True, exist_ok=True)
     out.mkdir(parents=True, exist_ok=True)
-    env = ros_env({'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))})
+    env = ros_env({'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID') or str(isolated_domain_id())})
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     real_bag = Path(args.real_bag)

@@ -21,9 +21,33 @@ from typing import Callable, List, Optional
 ROOT = Path(__file__).resolve().parents[1]
 
 
+_DOMAIN_LOCK = None      # (domain id, open lock file) of this process
+
+
 def isolated_domain_id() -> int:
-    """A ROS_DOMAIN_ID for this test run (1..100, the range Fast DDS accepts)."""
-    return 1 + (os.getpid() % 100)
+    """A ROS_DOMAIN_ID for this run that no other run on this machine holds (1..100).
+
+    Each run takes an exclusive lock on ``/tmp/bearing_rig_domain_<id>.lock`` for the
+    lifetime of the process (released by the OS when it exits, even on a crash), starting
+    from a pid-derived id, so concurrent test runs and demos never share a DDS domain.
+    """
+    global _DOMAIN_LOCK
+    if _DOMAIN_LOCK is not None:
+        return _DOMAIN_LOCK[0]
+    import fcntl
+    import tempfile
+    start = os.getpid() % 100
+    for k in range(100):
+        domain = 1 + (start + k) % 100
+        f = open(os.path.join(tempfile.gettempdir(), f'bearing_rig_domain_{domain}.lock'), 'w')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _DOMAIN_LOCK = (domain, f)
+        return domain
+    raise RuntimeError('all ROS domain ids 1..100 are held by other runs on this machine')
 
 
 def ros_env(extra: Optional[dict] = None) -> dict:
