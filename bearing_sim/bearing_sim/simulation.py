@@ -329,6 +329,8 @@ class SimulationNode(Node):
                 return
             if not self._subscribers_ready():
                 return
+            if not self.fast and self.get_clock().now().nanoseconds - t_ns > self.block_ns:
+                return      # a backlog from start-up: start the stream on a current state, not a stale one
             self.t_start_ns = t_ns
             self.get_logger().info(f'first shaft_state at t = {t_ns * 1e-9:.6f} s '
                                    f'({msg.speed_rad_s:.3f} rad/s): stream starts here')
@@ -472,6 +474,8 @@ class SimulationNode(Node):
         if not self.clock_started:
             if not self._subscribers_ready():
                 return
+            if not self.fast and self.get_clock().now().nanoseconds - t_ns > self.block_ns:
+                return      # a backlog from start-up: start the stream on a current state, not a stale one
             self.clock_started = True
             self.last_progress_wall = time.monotonic()
             self._publish_clock(0)
