@@ -40,7 +40,11 @@ D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
 # (seed Eq. 1's delta_dot_0) and the traction coefficients carried by the inner / outer films
-C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_LEN = range(6)
+# and their traction-law scales s (kernels.traction_knee, refreshed every KNEE_EVERY steps)
+C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_LEN = range(8)
+# the light-load traction scale changes with the load and speed over the contact transit
+# time (>= 50 us); it is re-evaluated every 8 steps (~20 us) and on every contact onset
+KNEE_EVERY = 8
 
 
 @njit(cache=True, inline='always')
@@ -177,6 +181,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
     fmin = 1e-12
     k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
+    ufac = (abs(omega[0] - S[S_WC]) * ri + umin) ** -0.33
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
@@ -186,7 +191,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
         xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
         xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
         # film entrainment speed (mean surface speed of the rolling contacts) this step
-        ufac = (abs(wi - wc) * ri + umin) ** -0.33
+        upd = (g0 + k) % KNEE_EVERY == 0
+        ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
         fxi = 0.0
         fyi = -fr - mi * grav
         fxo = -kh * xo - ch * vxo
@@ -242,7 +248,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
                 q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
-                isr = 1.0 / (traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha) * ur)
+                if upd or V0[j, 5] == 0.0:
+                    V0[j, 5] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
+                isr = 1.0 / (V0[j, 5] * ur)
                 th = math.tanh(us * isr)
                 lam = traction_relaxation_weight(dt, bci * q3 + bmin, ur)
                 mui = V0[j, 3] + lam * (-mumax * th - V0[j, 3])
@@ -251,6 +259,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             else:
                 V0[j, 0] = 0.0
                 V0[j, 3] = 0.0
+                V0[j, 5] = 0.0
             # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
             fsi = 0.0
             if di > -hon:
@@ -295,7 +304,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
                 q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
-                isr = 1.0 / (traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha) * ur)
+                if upd or V0[j, 6] == 0.0:
+                    V0[j, 6] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
+                isr = 1.0 / (V0[j, 6] * ur)
                 th = math.tanh(us * isr)
                 lam = traction_relaxation_weight(dt, bco * q3 + bmin, ur)
                 muo = V0[j, 4] + lam * (-mumax * th - V0[j, 4])
@@ -304,6 +315,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             else:
                 V0[j, 1] = 0.0
                 V0[j, 4] = 0.0
+                V0[j, 6] = 0.0
             fso = 0.0
             if do > -hon:
                 ddot = wvx * mx + wvy * my
