@@ -75,7 +75,8 @@ class ScenarioResult:
     """What the report needs of one scenario's bag."""
 
     TOPICS = ['/fault_detection', f'{TABLE}/fault_detection', f'{TABLE}/envelope_spectrum',
-              f'{TABLE}/spectrum', f'{TABLE}/order_spectrum', '/order_spectrum', '/bearing_health']
+              f'{TABLE}/spectrum', f'{TABLE}/order_spectrum', f'{TABLE}/envelope_order_spectrum',
+              '/envelope_order_spectrum', '/bearing_health']
 
     def __init__(self, sc, bag: Path, sensor='uniaxial', channel='uniaxial_a'):
         self.sc, self.bag, self.sensor, self.channel = sc, bag, sensor, channel
@@ -86,6 +87,7 @@ class ScenarioResult:
         self.ses = _last(self.msgs[f'{TABLE}/envelope_spectrum'], sensor, channel)
         self.spec = _last(self.msgs[f'{TABLE}/spectrum'], sensor, channel)
         self.order = _last(self.msgs[f'{TABLE}/order_spectrum'], sensor, channel)
+        self.env_order = _last(self.msgs[f'{TABLE}/envelope_order_spectrum'], sensor, channel)
 
     def last_table_detection(self, fault: str):
         sel = [d for d in self.table_dets if d.fault_type == fault]
@@ -147,10 +149,13 @@ def healthy_rows(results: Dict[str, ScenarioResult]) -> List[dict]:
 def table3_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
     rows = []
     for name, r in results.items():
-        if r.sc.ramp_rpm is None or r.sc.condition == 'healthy' or r.order is None:
+        if r.sc.ramp_rpm is None or r.sc.condition == 'healthy' or r.env_order is None:
             continue
-        o = _axis(r.order)
-        vals = np.asarray(r.order.values, dtype=np.float64)
+        # The node's envelope order spectrum: the raw order spectrum of the housing is
+        # dominated by the shafts' and gears' orders (see the figure), BPOO stands out after
+        # demodulation.
+        o = _axis(r.env_order)
+        vals = np.asarray(r.env_order.values, dtype=np.float64)
         theory = bearing.fault_orders()['BPFO']
         o1 = refine_peak(o, vals, theory, 0.03 * theory)[0]
         o2 = refine_peak(o, vals, 2 * o1, 2 * r.order.axis_resolution)[0]
@@ -159,7 +164,7 @@ def table3_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
             rows.append({'harmonic': h, 'theory_order': round(th, 4), 'model_order': round(float(om), 4),
                          'error_pct': round(100 * (om - th) / th, 3),
                          'seed_theory_order': SEED_TABLE3_THEORY[h],
-                         'resolution_orders': round(r.order.axis_resolution, 4)})
+                         'resolution_orders': round(r.env_order.axis_resolution, 4)})
     return rows
 
 
@@ -216,39 +221,45 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
 
 
 def fig_ramp(pair, bearing, path_orders: Path, path_map: Path) -> None:
+    """Seed Fig. 6: order spectra of the ramp (raw and envelope), and an rpm-order map."""
     plt = _plt()
     bpoo = bearing.fault_orders()['BPFO']
-    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
-    for ax, r in zip(axes, pair):
-        if r.order is None:
-            continue
-        o = _axis(r.order)
-        v = np.asarray(r.order.values)
-        sel = o <= 12
-        ax.plot(o[sel], v[sel], lw=0.7, color='k')
-        _mark(ax, [k * bpoo for k in (1, 2, 3)], 'tab:red', 'BPOO harmonics')
-        _mark(ax, [1, 2, 3], 'tab:blue', 'shaft orders', ':')
-        ax.set_yscale('log')
-        ax.set_ylabel(f'{r.sc.condition}\n[m/s$^2$]')
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
-    axes[-1].set_xlabel('order [cycles / shaft revolution]')
-    fig.suptitle('Order spectrum of the 240 -> 400 rpm ramp (seed Fig. 6)')
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5.5), sharex=True)
+    for row, r in zip(axes, pair):
+        for ax, msg, unit, what in ((row[0], r.order, 'm/s$^2$', 'order spectrum'),
+                                    (row[1], r.env_order, '(m/s$^2$)$^2$', 'envelope order spectrum')):
+            if msg is None:
+                continue
+            o = _axis(msg)
+            v = np.asarray(msg.values)
+            sel = o <= 12
+            ax.plot(o[sel], v[sel], lw=0.7, color='k')
+            _mark(ax, [k * bpoo for k in (1, 2, 3)], 'tab:red', 'BPOO harmonics')
+            _mark(ax, [1, 2, 3], 'tab:blue', 'shaft orders', ':')
+            ax.set_yscale('log')
+            ax.set_ylabel(f'{r.sc.condition}\n[{unit}]')
+            ax.set_title(what, fontsize=9)
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel('order [cycles / shaft revolution]')
+    fig.suptitle('The 240 -> 400 rpm ramp in the order domain (seed Fig. 6), long-window node, '
+                 f'{pair[0].sensor}/{pair[0].channel}')
     fig.tight_layout()
     fig.savefig(path_orders, dpi=110)
     plt.close(fig)
-    # rpm-order map from the rolling diagnostic node's order spectra (damaged run)
+    # rpm-order map from the rolling diagnostic node's envelope order spectra (damaged run)
     dmg = pair[-1]
-    msgs = [m for m in dmg.msgs['/order_spectrum'] if m.sensor_id == dmg.sensor and m.channel_name == dmg.channel]
+    msgs = [m for m in dmg.msgs['/envelope_order_spectrum']
+            if m.sensor_id == dmg.sensor and m.channel_name == dmg.channel]
     if not msgs:
         return
     grid = np.linspace(0, 12, 600)
     rows, rpms = [], []
     for m in msgs:
-        o = _axis(m)
-        rows.append(np.interp(grid, o, np.asarray(m.values), right=np.nan))
+        rows.append(np.interp(grid, _axis(m), np.asarray(m.values), right=np.nan))
         rpms.append(m.shaft_speed_rad_s * 60 / (2 * math.pi))
-    img = 20 * np.log10(np.maximum(np.array(rows), 1e-9))
+    img = 10 * np.log10(np.maximum(np.array(rows), 1e-12))
     fig, ax = plt.subplots(figsize=(9, 4.5))
     pc = ax.pcolormesh(grid, np.array(rpms), img, shading='nearest', cmap='magma',
                        vmin=np.nanpercentile(img, 5), vmax=np.nanmax(img))
@@ -256,8 +267,8 @@ def fig_ramp(pair, bearing, path_orders: Path, path_map: Path) -> None:
         ax.axvline(k * bpoo, color='c', ls='--', lw=0.7)
     ax.set_xlabel('order')
     ax.set_ylabel('shaft speed [rpm]')
-    fig.colorbar(pc, label='dB re 1 m/s$^2$')
-    ax.set_title('rpm-order map of the damaged ramp (rolling order spectra, BPOO harmonics dashed)')
+    fig.colorbar(pc, label='dB re 1 (m/s$^2$)$^2$')
+    ax.set_title('rpm-order map of the damaged ramp (rolling envelope order spectra, BPOO harmonics dashed)')
     fig.tight_layout()
     fig.savefig(path_map, dpi=110)
     plt.close(fig)

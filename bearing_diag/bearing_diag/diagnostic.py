@@ -129,6 +129,7 @@ class DiagnosticNode(Node):
         self.pub_spec = self.create_publisher(Spectrum, 'spectrum', qos(10))
         self.pub_env = self.create_publisher(Spectrum, 'envelope_spectrum', qos(10))
         self.pub_ord = self.create_publisher(Spectrum, 'order_spectrum', qos(10))
+        self.pub_env_ord = self.create_publisher(Spectrum, 'envelope_order_spectrum', qos(10))
         self.pub_track = self.create_publisher(OrderTrack, 'order_track', qos(10))
         self.pub_fault = self.create_publisher(FaultDetection, 'fault_detection', qos(50))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', qos(10))
@@ -350,6 +351,11 @@ class DiagnosticNode(Node):
                     o = self._spectrum(stamp, sensor, ch, Spectrum.KIND_ORDER, Spectrum.AXIS_ORDER,
                                        res.orders, res.order_amplitude[c], res, shaft_rad_s)
                     self.pub_ord.publish(o)
+                if res.env_orders is not None:
+                    eo = self._spectrum(stamp, sensor, ch, Spectrum.KIND_ENVELOPE, Spectrum.AXIS_ORDER,
+                                        res.env_orders, res.env_order_amplitude[c], res, shaft_rad_s)
+                    eo.band_low_hz, eo.band_high_hz = float(res.band[0]), float(res.band[1])
+                    self.pub_env_ord.publish(eo)
         if res.order_tracks:
             for c, ch in enumerate(names):
                 m = OrderTrack(header=self._header(stamp), sensor_id=sensor, channel_name=ch,

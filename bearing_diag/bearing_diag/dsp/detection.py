@@ -71,6 +71,8 @@ class DetectionConfig:
     floor_halfwidth_rel: float = 0.25  # floor window half width, fraction of f_T [-]
     floor_min_bins: int = 12           # floor window half width, at least this many bins
     persistence: int = 2               # consecutive windows with evidence for a detection
+    min_line_bins: float = 4.0         # a line nearer DC than this many bins is not searched: the
+    #                                    envelope's mean and its window leakage fill the first bins
 
     def validate(self) -> None:
         def bad(name, why):
@@ -81,6 +83,8 @@ class DetectionConfig:
             raise bad('min_harmonics', f'must be in [1, harmonics={self.harmonics}]')
         if not (0.0 < self.slip_tolerance < 0.2):
             raise bad('slip_tolerance', 'must be in (0, 0.2); real slip is 0.01-0.02')
+        if not (self.min_line_bins >= 1.0 and math.isfinite(self.min_line_bins)):
+            raise bad('min_line_bins', 'must be >= 1 bin')
         if not math.isfinite(self.snr_db) or self.snr_db < 0:
             raise bad('snr_db', 'must be a finite number >= 0 dB')
         if self.persistence < 1:
@@ -195,7 +199,7 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
             centre = h * f1
             search = max(cfg.min_search_bins * df, 0.003 * centre)
         fm, am = refine_peak(f, s, centre, search)
-        if not math.isfinite(fm) or centre + search > f[-1]:
+        if not math.isfinite(fm) or centre + search > f[-1] or fe < cfg.min_line_bins * df:
             ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
             continue
         k = int(round((fm - f[0]) / df))

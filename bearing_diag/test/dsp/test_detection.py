@@ -45,6 +45,26 @@ def test_line_beyond_the_slip_tolerance_is_not_a_fault_line():
     assert not ev.evidence
 
 
+def test_a_fault_frequency_within_the_first_bins_is_not_searched():
+    """FTF at 100 rpm (0.66 Hz) in a 1 s window (1 Hz bins) sits in the skirt of the
+    envelope's mean: a decaying low-frequency skirt must not be taken for a cage line."""
+    df = 1.0
+    f = np.arange(0, 500, df)
+    s = np.random.default_rng(3).rayleigh(1e-3, f.size) + 1.0 / (1.0 + f ** 2)   # DC skirt
+    er16k = load_bearing('ER16K').fault_frequencies_hz(100 / 60)
+    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'], DetectionConfig(harmonics=3, min_harmonics=2))
+    assert not ev.evidence and ev.harmonics_found == 0
+    # with a 16 s window (1/16 Hz bins) the same cage line is 10.6 bins out and is found
+    df = 1.0 / 16
+    f = np.arange(0, 100, df)
+    # Hann leakage of the envelope's mean falls as k^-3 with the bin distance k
+    s = np.random.default_rng(4).rayleigh(1e-3, f.size) + 1.0 / (1.0 + (f / df) ** 3)
+    for h in (1, 2):
+        s[int(round(h * er16k['FTF'] / df))] += 0.05
+    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'], DetectionConfig(harmonics=3, min_harmonics=2))
+    assert ev.evidence and ev.measured_hz == pytest.approx(er16k['FTF'], abs=df)
+
+
 def test_harmonics_without_fundamental_do_not_make_evidence():
     s = floor(2)
     add_line(s, 2 * FH['BPFO'], 0.05)
