@@ -196,7 +196,7 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
             continue
         f = _axis(msg)
         v = np.asarray(msg.values)
-        sel = f <= fmax
+        sel = (f > 2 * msg.axis_resolution) & (f <= fmax)      # leave out the DC bins
         ax.plot(f[sel], v[sel], lw=0.7, color='k')
         _mark(ax, [k * bpfo for k in range(1, 7) if k * bpfo < fmax], 'tab:red', 'BPFO harmonics')
         so = gearbox.shaft_orders()
@@ -232,7 +232,7 @@ def fig_ramp(pair, bearing, path_orders: Path, path_map: Path) -> None:
                 continue
             o = _axis(msg)
             v = np.asarray(msg.values)
-            sel = o <= 12
+            sel = (o > 2 * msg.axis_resolution) & (o <= 12)    # leave out the DC bins
             ax.plot(o[sel], v[sel], lw=0.7, color='k')
             _mark(ax, [k * bpoo for k in (1, 2, 3)], 'tab:red', 'BPOO harmonics')
             _mark(ax, [1, 2, 3], 'tab:blue', 'shaft orders', ':')
@@ -268,7 +268,7 @@ def fig_ramp(pair, bearing, path_orders: Path, path_map: Path) -> None:
     ax.set_xlabel('order')
     ax.set_ylabel('shaft speed [rpm]')
     fig.colorbar(pc, label='dB re 1 (m/s$^2$)$^2$')
-    ax.set_title('rpm-order map of the damaged ramp (rolling envelope order spectra, BPOO harmonics dashed)')
+    ax.set_title('Damaged ramp: rolling envelope order spectra (BPOO harmonics dashed)')
     fig.tight_layout()
     fig.savefig(path_map, dpi=110)
     plt.close(fig)
@@ -306,7 +306,7 @@ def fig_real(msgs, bearing, shaft_hz, path: Path, channel='drive_end') -> None:
     m = ses[-1]
     f, v = _axis(m), np.asarray(m.values)
     ff = bearing.fault_frequencies_hz(shaft_hz)
-    sel = f < 5.5 * ff['BPFO']
+    sel = (f > 2 * m.axis_resolution) & (f < 5.5 * ff['BPFO'])
     fig, ax = plt.subplots(figsize=(9, 3.5))
     ax.plot(f[sel], v[sel], lw=0.7, color='k')
     _mark(ax, [k * ff['BPFO'] for k in range(1, 6)], 'tab:red', 'BPFO harmonics')
