@@ -9,8 +9,9 @@ Integrator: semi-implicit (symplectic) Euler -- velocities from the forces at th
 the step, then positions from the new velocities. Stable for omega_max * dt < 2; the
 Hertz contact modes of the balls (~30 kHz) give omega*dt ~ 0.5 at the 2.5 us default step.
 The EHL traction is stiff at low rolling speed (d f_T / d u_slip = mu_max F_N /
-(sr_knee u_roll)); it is integrated implicitly per ball (linearised backward Euler on the
-ball's tangential velocity and spin, a 2x2 solve), which is unconditionally stable.
+(s u_roll)); it is integrated implicitly per ball (linearised backward Euler on the
+ball's tangential velocity and spin, a 2x2 solve, with the film's relaxation lag folded
+in), which is unconditionally stable.
 """
 
 from __future__ import annotations
@@ -148,11 +149,14 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
         into row ``(g0 + k) // rec_every - rec_base``).
     S : ndarray (S_LEN,)
         Ring and cage state [m, m/s, rad, rad/s], updated in place.
-    B : ndarray (Z, 6)
-        Ball states x, y, vx, vy [m, m/s], rotation [rad], spin [rad/s], in place.
-    V0 : ndarray (Z, 3)
-        Impact velocities of the open inner / outer / pocket contacts [m/s] (0 = no
-        contact), the ``delta_dot_0`` of seed Eq. 1, in place.
+    B : ndarray (Z, B_LEN)
+        Ball states x, y, vx, vy [m, m/s], rotation [rad], spin [rad/s], in place, and the
+        ball's radius excess over the nominal one [m] (constant).
+    V0 : ndarray (Z, C_LEN)
+        Per-ball contact state, in place: impact velocities of the open inner / outer /
+        pocket contacts [m/s] (0 = no contact), the ``delta_dot_0`` of seed Eq. 1; the
+        traction coefficients carried by the inner / outer films [-]; their traction-law
+        scales s [-] (0 = to be evaluated).
     P, D : ndarray
         Parameters (P_* indices) and defect (D_* indices), SI units.
     acc : ndarray (n_steps, 2)
@@ -248,18 +252,18 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 us = vt - bw * rb - wi * (rho - rb)
                 ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
                 q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, 5] == 0.0:
-                    V0[j, 5] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
-                isr = 1.0 / (V0[j, 5] * ur)
+                if upd or V0[j, C_SI] == 0.0:
+                    V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
+                isr = 1.0 / (V0[j, C_SI] * ur)
                 th = math.tanh(us * isr)
                 lam = traction_relaxation_weight(dt, bci * q3 + bmin, ur)
-                mui = V0[j, 3] + lam * (-mumax * th - V0[j, 3])
+                mui = V0[j, C_MUI] + lam * (-mumax * th - V0[j, C_MUI])
                 fti = mui * fni
                 gi = lam * mumax * fni * isr * (1.0 - th * th)
             else:
                 V0[j, 0] = 0.0
-                V0[j, 3] = 0.0
-                V0[j, 5] = 0.0
+                V0[j, C_MUI] = 0.0
+                V0[j, C_SI] = 0.0
             # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
             fsi = 0.0
             if di > -hon:
@@ -304,18 +308,18 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 us = wt + bw * rb
                 ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
                 q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, 6] == 0.0:
-                    V0[j, 6] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
-                isr = 1.0 / (V0[j, 6] * ur)
+                if upd or V0[j, C_SO] == 0.0:
+                    V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
+                isr = 1.0 / (V0[j, C_SO] * ur)
                 th = math.tanh(us * isr)
                 lam = traction_relaxation_weight(dt, bco * q3 + bmin, ur)
-                muo = V0[j, 4] + lam * (-mumax * th - V0[j, 4])
+                muo = V0[j, C_MUO] + lam * (-mumax * th - V0[j, C_MUO])
                 fto = muo * fno
                 go = lam * mumax * fno * isr * (1.0 - th * th)
             else:
                 V0[j, 1] = 0.0
-                V0[j, 4] = 0.0
-                V0[j, 6] = 0.0
+                V0[j, C_MUO] = 0.0
+                V0[j, C_SO] = 0.0
             fso = 0.0
             if do > -hon:
                 ddot = wvx * mx + wvy * my
@@ -371,9 +375,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             fti -= gi * (dvt - rb * dw)
             fto -= go * (dvt + rb * dw)
             if fni > 0.0:
-                V0[j, 3] = fti / fni
+                V0[j, C_MUI] = fti / fni
             if fno > 0.0:
-                V0[j, 4] = fto / fno
+                V0[j, C_MUO] = fto / fno
             fsi -= ci * dvn
             fso += co * dvn
             fxi -= (fni + fsi) * nx + fti * tx
