@@ -256,7 +256,6 @@ class BearingModel:
         P[kn.P_CH] = 2.0 * cfg.housing_damping_ratio * math.sqrt(cfg.housing_stiffness_n_m * mo)
         P[kn.P_DFAC] = 3.0 * (1.0 - cfg.restitution ** 2) / 4.0
         P[kn.P_V0MIN] = V0_MIN_M_S
-        P[kn.P_V0P] = V0_MIN_M_S
         P[kn.P_MUMAX] = b.lubricant.traction_mu_max
         P[kn.P_KNEE] = b.lubricant.traction_sr_knee
         P[kn.P_UMIN] = U_MIN_M_S

@@ -29,7 +29,7 @@ _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
  P_FR, P_G, P_KH, P_CH, P_DFAC, P_V0MIN, P_MUMAX, P_KNEE, P_UMIN, P_CDRAG, P_CSPIN, P_RM,
  P_CP, P_CG, P_CCAGE, P_C1, P_S1, P_KTOT, P_FTF, P_SLIP, P_SQ, P_HMIN, P_HON,
- P_BI, P_BO, P_V0P, P_HCI, P_HCO, P_PCI, P_PCO, P_ETA, P_ALPHA, P_LEN) = range(48)
+ P_BI, P_BO, P_HCI, P_HCO, P_PCI, P_PCO, P_ETA, P_ALPHA, P_LEN) = range(47)
 # indices of the defect vector D: kind (0 none, 1 outer race, 2 inner race, 3 ball),
 # half length [m], depth [m], angle [rad], r_eff inner [m], r_eff outer [m], cos of the
 # angular half width used to skip far balls
@@ -181,7 +181,6 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
     bci, bco = P[P_BI], P[P_BO]
     bmin = 1e-9
-    v0pkt = P[P_V0P]
     hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
     fmin = 1e-12
     k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
@@ -339,7 +338,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             if abs(e) > cp:
                 dcp = abs(e) - cp
                 if V0[j, 2] == 0.0:
-                    V0[j, 2] = max(abs(ddot), v0pkt)
+                    V0[j, 2] = max(abs(ddot), v0min)
                 fc = hertz_damped_force(dcp, ddot, kc, V0[j, 2], dfac)
             else:
                 V0[j, 2] = 0.0
