@@ -16,7 +16,12 @@ Parameters (``--ros-args -p name:=value`` or ``--params-file``):
   discovery_interval_s double    how often to look for new topics [s]
   queue_depth          int       subscription queue depth [messages]
 
-Stop with Ctrl-C or SIGTERM: the bag is finalized. After SIGKILL run bag_repair.
+Stop with Ctrl-C or SIGTERM: what the subscriptions already hold is still taken (until
+nothing came for 0.3 s, at most 5 s; a second signal cuts this short), then the bag is
+finalized. After SIGKILL run bag_repair.
+
+No loss needs the Fast DDS profile ``bag/fastdds_no_loss.xml`` in the publishers
+(``FASTRTPS_DEFAULT_PROFILES_FILE``, docs/bags.md); the recorder warns when it is not set.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from __future__ import annotations
 import os
 import queue
 import re
+import signal
 import sys
 import threading
 import time
@@ -35,9 +41,10 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 ParameterType)
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from bearing_diag.bag import BagError
 from bearing_diag.bag.qos import make_profile
@@ -46,6 +53,10 @@ from bearing_diag.bag.writer import BagWriter, default_bag_name
 
 
 STATUS_PERIOD_S = 10.0      # progress line in the log [s]
+DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
+DRAIN_MAX_S = 5.0           # ... or after this long [s]
+PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+PROFILE_PATH = Path(__file__).resolve().parent / 'bag' / 'fastdds_no_loss.xml'
 
 
 def qos_to_dict(q) -> dict:
@@ -167,6 +178,12 @@ class Recorder(Node):
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
         what = ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'
         self.get_logger().info(f'recording {what} to {self.output}')
+        if not os.environ.get(PROFILE_ENV) and \
+                os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp':
+            self.get_logger().warning(
+                f'{PROFILE_ENV} is not set: with Fast DDS defaults a publisher that sends more '
+                'than 512 KiB in a burst loses samples for every subscriber (docs/bags.md). '
+                f'Fix: export {PROFILE_ENV}={PROFILE_PATH} in every process of the system')
 
     # -- discovery -------------------------------------------------------------------
     def _discover(self) -> None:
@@ -220,6 +237,24 @@ class Recorder(Node):
             put(('msg', name, data, clock.now().nanoseconds))
         return on_message
 
+    def drain(self, executor, idle_s: float = DRAIN_IDLE_S, max_s: float = DRAIN_MAX_S) -> int:
+        """Take what the subscriptions already hold, until none came for ``idle_s`` [s].
+
+        Called after the stop signal, before :meth:`finish`; at most ``max_s`` [s].
+        Returns the number of messages taken.
+        """
+        before = self.received
+        end = time.monotonic() + max_s
+        last, seen = time.monotonic(), self.received
+        while time.monotonic() < end and rclpy.ok() and self._thread.error is None:
+            executor.spin_once(timeout_sec=0.02)
+            now = time.monotonic()
+            if self.received != seen:
+                last, seen = now, self.received
+            elif now - last >= idle_s:
+                break
+        return self.received - before
+
     def finish(self) -> Optional[str]:
         """Stop the writer thread, finalize the bag; returns the error, if any."""
         self._thread.stopping.set()
@@ -242,13 +277,34 @@ def _import_type(type_name: str):
     return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
 
 
+def _stop_on_signals() -> threading.Event:
+    """SIGINT/SIGTERM set the returned event (a second one interrupts the drain)."""
+    stop = threading.Event()
+
+    def handler(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    return stop
+
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    # Own signal handling: rclpy's would shut the context down at once, and what DDS had
+    # already delivered to the subscriptions but the executor had not taken yet was lost.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _stop_on_signals()
     node = None
     error = None
     try:
         node = Recorder()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        drained = node.drain(executor)
+        node.get_logger().info(f'stopping: {drained} messages taken after the stop signal')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:
