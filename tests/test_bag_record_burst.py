@@ -8,9 +8,11 @@ the later samples of a burst do not fit the publisher's segment, their first sen
 dropped, and reliable delivery repairs them only on the writer's heartbeat (3 s by default),
 so 0-6 of the 8 order spectra reached the bag (measured 2026-12-12, 11 of 11 runs lost).
 """
+import re
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -50,3 +52,36 @@ def test_recorder_keeps_every_message_of_large_and_small_bursts(start_node, tmp_
             seen.setdefault(c.topic, []).append((m.header.stamp.sec, m.channel_name))
     want = sorted((k, ch) for k in range(BURSTS) for ch in CHANNELS)
     assert {t: sorted(v) for t, v in seen.items()} == {t: want for t in expected}
+
+
+def test_stop_signal_during_a_burst_keeps_what_dds_delivered(start_node, tmp_path):
+    """SIGINT right after a fast burst: what DDS already delivered to the recorder's
+    subscription but the executor had not taken yet is still written. Before the drain
+    (rclpy's signal handler shut the context at once) 8 and 360 of the 400 blocks reached the
+    bag in two runs; now all 400, in order, from block 0."""
+    from rosbags.highlevel import AnyReader
+    dds = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(PROFILE)}
+    bag = tmp_path / 'stopped'
+    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                     '-p', 'topics:=[accel/uniaxial]', env=dds)
+    assert rec.wait_for_output('recording', 60.0), rec.output()
+    log_path = tmp_path / 'talker.log'
+    n = 400                                     # 400 x 40 kB as fast as the talker can
+    talker = subprocess.Popen([sys.executable, str(HERE / 'bag_talker.py'), str(n), '100000'],
+                              env=ros_env(dds), stdout=open(log_path, 'w'),
+                              stderr=subprocess.STDOUT)
+    try:
+        end = time.monotonic() + 60.0
+        while f'published {n}' not in log_path.read_text() and time.monotonic() < end:
+            time.sleep(0.005)
+        assert rec.stop(signal.SIGINT) == 0, rec.output()
+    finally:
+        talker.terminate()
+        talker.wait(timeout=10)
+    out = rec.output()
+    m = re.search(r'stopping: (\d+) messages taken after the stop signal', out)
+    assert m, out
+    with AnyReader([bag]) as r:
+        idx = [r.deserialize(raw, c.msgtype).first_sample_index // 5120
+               for c, _, raw in r.messages()]
+    assert idx == list(range(n)), (len(idx), out)
