@@ -40,6 +40,9 @@ def _env():
     env['ROS_DOMAIN_ID'] = str(101 + os.getpid() % 100)     # away from the tests' 1..100
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONUNBUFFERED'] = '1'
+    # the rig's Fast DDS profile (docs/bags.md, "No message loss"), unless one is set
+    env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                   str(ROOT / 'bearing_diag' / 'bearing_diag' / 'bag' / 'fastdds_no_loss.xml'))
     return env
 
 
