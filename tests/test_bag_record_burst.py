@@ -6,7 +6,8 @@ its last burst (the demo stops the producers before the recorder).
 Without the rig's Fast DDS profile (FASTRTPS_DEFAULT_PROFILES_FILE, docs/bags.md) this fails:
 the later samples of a burst do not fit the publisher's segment, their first send is
 dropped, and reliable delivery repairs them only on the writer's heartbeat (3 s by default),
-so 0-6 of the 8 order spectra reached the bag (measured 2026-12-12, 11 of 11 runs lost).
+so 0-6 of the 8 samples of a small-spectrum topic reached the bag (2026-12-12: 8 of 8 runs
+lost; numbers in docs/bags.md).
 """
 import re
 import signal
