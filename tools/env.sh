@@ -18,4 +18,7 @@ fi
 export PATH="$_bearing_root/tools/bin:$PATH"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export BEARING_RIG_ROOT="$_bearing_root"
+# Fast DDS profile of the rig: a 16 MiB shared-memory segment and a 100 ms heartbeat, so a
+# burst of large spectra is neither dropped nor repaired seconds late (docs/bags.md).
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_bearing_root/bearing_diag/bearing_diag/bag/fastdds_no_loss.xml}"
 unset _bearing_root _bearing_venv
