@@ -211,14 +211,25 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
           '-p', f'condition:={sc.condition}', '-p', f'model_mode:={args.model_mode}',
           '-p', 'start_after_subscribers:=2')
     watch.reset()
-    last_window_t0 = sc.duration_s - sc.table_window_s - 1e-6
     deadline = time.monotonic() + args.scenario_timeout_s
-    while watch.sim_t < sc.duration_s - 1e-6 or watch.last_table_t < last_window_t0 - table_hop:
+    while watch.sim_t < sc.duration_s - 1e-6:
         watch.spin(0.2)
         progress.show(i, sc.name, watch.sim_t, sc.duration_s)
         run.check_alive(sc.name)
         if time.monotonic() > deadline:
             run.fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time {watch.sim_t:.1f} s)')
+    # The long-window node analyses the windows starting at k * hop that fit in the test;
+    # wait for the last one (bounded: a missing window is reported, the run goes on).
+    last_window_t0 = math.floor((sc.duration_s - sc.table_window_s) / table_hop + 1e-9) * table_hop
+    drain_end = time.monotonic() + args.drain_timeout_s
+    while watch.last_table_t < last_window_t0 - 1e-3:
+        watch.spin(0.2)
+        run.check_alive(sc.name)
+        if time.monotonic() > drain_end:
+            print(f'[demo] WARNING: {sc.name}: the long-window node did not publish its last window '
+                  f'(t0 = {last_window_t0:.2f} s; last seen {watch.last_table_t:.2f} s) within '
+                  f'{args.drain_timeout_s} s after the rig finished', file=sys.stderr)
+            break
     watch.spin(1.0)   # let the last detections reach the recorder
     progress.show(i, sc.name, sc.duration_s, sc.duration_s, force=True)
     run.stop_recorder_last(rec, bag)
@@ -276,7 +287,10 @@ def main(argv=None) -> int:
     ap.add_argument('--real-bag', default=str(ROOT / 'bags' / 'cwru_OR007_6_0'),
                     help='real outer-race recording to replay through the diagnostic node')
     ap.add_argument('--replay-rate', type=float, default=5.0, help='player rate for the real-data replay')
-    ap.add_argument('--scenario-timeout-s', type=float, default=300.0)
+    ap.add_argument('--scenario-timeout-s', type=float, default=300.0,
+                    help='longest wall time one scenario may take to simulate [s]')
+    ap.add_argument('--drain-timeout-s', type=float, default=30.0,
+                    help='longest wait for the last long analysis window after the rig finished [s]')
     ap.add_argument('--only', nargs='*', default=None, metavar='SCENARIO',
                     help='run only these scenarios (e.g. 400rpm_healthy ramp_outer_race)')
     args = ap.parse_args(argv)
