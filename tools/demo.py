@@ -192,14 +192,17 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     start('bearing_diag', 'diagnostic', *diag_common)
     table_hop = max(1.0, sc.table_window_s / 4)
     start('bearing_diag', 'diagnostic', '-r', f'__ns:={TABLE_NS}', *diag_common,
-          '-p', "accel_topics:=['/accel/uniaxial']", '-r', 'shaft_state:=/shaft_state',
+          # it listens to both accel topics (so that the rig can wait for all three consumers
+          # of each) and analyses the uniaxial stream only
+          '-p', "accel_topics:=['/accel/uniaxial', '/accel/triaxial']", '-p', "sensors:=['uniaxial']",
+          '-r', 'shaft_state:=/shaft_state',
           '-r', 'tachometer:=/tachometer', '-p', f'window_s:={sc.table_window_s}',
           '-p', f'hop_s:={table_hop}', '-p', 'persistence:=1')
     start('bearing_sim', 'speed_profile', '-p', 'use_sim_time:=true', '-p', f'preset:={sc.preset}')
-    # Start the rig only when both diagnostic nodes listen, so that no one misses the first
-    # blocks; the recorder subscribes once the accel publishers exist, and the simulation
-    # holds its /clock until it does (start_after_subscribers: recorder + diagnostic).
-    need = {'/accel/uniaxial': 2, '/accel/triaxial': 1, '/shaft_state': 3}
+    # Start the rig only when both diagnostic nodes listen; the recorder subscribes once the
+    # accel publishers exist, and the simulation holds its stream until its publishers are
+    # matched with all three consumers, so that no one misses the first blocks.
+    need = {'/accel/uniaxial': 2, '/accel/triaxial': 2, '/shaft_state': 3}
     deadline = time.monotonic() + 60.0
     while any(watch.node.count_subscribers(t) < n for t, n in need.items()):
         watch.spin(0.1)
@@ -209,7 +212,7 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
                 f'{t} {watch.node.count_subscribers(t)}/{n}' for t, n in need.items()))
     start('bearing_sim', 'simulation', '-p', 'fast_clock:=true', '-p', f'duration_s:={sc.duration_s}',
           '-p', f'condition:={sc.condition}', '-p', f'model_mode:={args.model_mode}',
-          '-p', 'start_after_subscribers:=2')
+          '-p', 'start_after_subscribers:=3')
     watch.reset()
     deadline = time.monotonic() + args.scenario_timeout_s
     while watch.sim_t < sc.duration_s - 1e-6:
