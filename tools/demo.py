@@ -40,6 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rigproc import ROOT, NodeProcess, isolated_domain_id, ros_env  # noqa: E402
 
 TABLE_NS = '/table'
+RIG_TOPICS = ('/accel/uniaxial', '/accel/triaxial', '/shaft_state')
 
 
 @dataclass
@@ -135,6 +136,18 @@ class ClockWatch:
         self.sim_t, self.last_table_t = 0.0, -1.0
         self.table_counts = {}
 
+    def wait_graph_empty(self, topics, timeout_s: float = 30.0) -> None:
+        """Wait until no endpoint of the previous run is left on ``topics``: a stale reader
+        would satisfy the next run's subscriber counts before its own nodes listen."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if not any(self.node.count_subscribers(t) or self.node.count_publishers(t) for t in topics):
+                return
+            self.spin(0.1)
+        left = {t: (self.node.count_publishers(t), self.node.count_subscribers(t)) for t in topics}
+        print(f'[demo] WARNING: endpoints of the previous run still in the graph after {timeout_s} s '
+              f'(publishers, subscribers): {left}', file=sys.stderr)
+
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -164,7 +177,9 @@ class Pipeline:
 
     def stop_all(self) -> None:
         for p in self.procs[::-1]:   # producers first, recorder (started first) last
-            p.stop()
+            if p.stop() == -9:
+                print(f'[demo] note: {p.name} did not stop on SIGINT within 10 s and was killed',
+                      file=sys.stderr)
 
     def fail(self, msg: str) -> None:
         print(f'[demo] FAILED: {msg}', file=sys.stderr)
@@ -185,6 +200,7 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
                  watch: ClockWatch, progress: Progress) -> Path:
     """Run one scenario of the rig to the end and return its bag folder."""
     bag = bag_root / sc.name
+    watch.wait_graph_empty(RIG_TOPICS)
     run = Pipeline(env, log_dir)
     start = run.start
     rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
@@ -255,6 +271,7 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
                watch: ClockWatch, progress: Progress) -> Path:
     """Replay a real recording through the diagnostic node; record the node's output."""
     bag = bag_root / f'replay_{src_bag.name}'
+    watch.wait_graph_empty(RIG_TOPICS)
     run = Pipeline(env, log_dir)
     start = run.start
     rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
@@ -263,6 +280,12 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
     start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS',
           '-p', "channels:=['drive_end']")
     # Play the measurement topics once the diagnostic node and the recorder both listen.
+    deadline = time.monotonic() + 60.0
+    while watch.node.count_subscribers('/accel/uniaxial') < 1 or watch.node.count_subscribers('/shaft_state') < 1:
+        watch.spin(0.1)
+        run.check_alive('the replay start')
+        if time.monotonic() > deadline:
+            run.fail('the diagnostic node of the replay did not subscribe within 60 s')
     player = start('bearing_diag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
                    '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
     deadline = time.monotonic() + args.scenario_timeout_s
