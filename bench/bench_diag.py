@@ -211,8 +211,9 @@ def ensure_peers():
         for mod in ('openconmo', 'pybearing', 'rota'):
             importlib.import_module(mod)
     except ImportError:
+        # constrained by the suite's own pins, so the peers never move numpy/scipy under the tests
         subprocess.check_call([sys.executable, '-m', 'pip', 'install', '-q', '-r',
-                               str(ROOT / 'requirements-bench.txt')])
+                               str(ROOT / 'requirements-bench.txt'), '-c', str(ROOT / 'requirements-common.txt')])
         importlib.invalidate_caches()
 
 
