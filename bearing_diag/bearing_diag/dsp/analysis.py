@@ -30,7 +30,7 @@ from .detection import RACE_FAULTS, DetectionConfig, FaultEvidence, Persistence,
 from .envelope import (decimated_window, prewhiten, segment_dft, windowed_ses,
                        windowed_squared_envelope)
 from .kurtogram import fast_kurtogram
-from .order import angle_at, lowpass_decimate, resample_to_angle
+from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
 from .spectrum import amplitude_from_dft, next_pow2, refine_peak
 
 BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
@@ -254,11 +254,13 @@ def _order_spectrum_from_dft(X, n, fs, t0_s, kt, ka, cutoff_hz, spr, window):
 def _envelope_order_spectrum(e_w, w2, fs_e, t0_s, kt, ka, spr):
     """Envelope order spectrum: the ``w^2``-weighted squared envelope resampled to angle."""
     stack = np.concatenate([e_w, w2[None].astype(e_w.dtype)], axis=0)
-    # low-pass to the angular Nyquist at the lowest speed before resampling
+    # low-pass to the angular Nyquist at the lowest speed before resampling, and keep the
+    # envelope COT_OVERSAMPLE x oversampled, so that the linear interpolation of
+    # resample_to_angle leaves no image in the order band (docs/diagnostics.md: at 80
+    # samples/rev onto 64, 6 x BPFO of the ER16K imaged onto BPFI at 13 % of its level)
     smin = _min_speed_hz(kt, ka, t0_s, t0_s + e_w.shape[-1] / fs_e)
-    cutoff = 0.4 * spr * max(smin, 1e-6)
-    if cutoff < fs_e / 2:
-        stack, fs_e = lowpass_decimate(stack, fs_e, cutoff)
+    cutoff = min(0.4 * spr * max(smin, 1e-6), fs_e / 2)
+    stack, fs_e = lowpass_decimate(stack, fs_e, cutoff, COT_OVERSAMPLE)
     ea, _ = resample_to_angle(stack, fs_e, t0_s, kt, ka, spr)
     return windowed_ses(ea[:-1], ea[-1], float(spr))
 

@@ -29,6 +29,13 @@ from scipy.interpolate import PchipInterpolator
 from .spectrum import amplitude_spectrum, next_pow2
 
 TWO_PI = 2.0 * math.pi
+#: Oversampling (rate / highest frequency) of a signal before :func:`resample_to_angle`'s
+#: linear interpolation. Linear interpolation passes a component at f (rate fs) with gain
+#: sinc^2(f/fs) and leaves an image at fs - f with gain sinc^2(1 - f/fs), which the
+#: resampling to angle folds back into the order band: at f/fs = 1/32 the image is 0.1 %
+#: of the line (-30 dB), at the former 1/2.5..1/5 it was 4-15 % (an envelope line at 6 x BPFO
+#: of the ER16K imaged onto BPFI: docs/diagnostics.md, "Computed order tracking").
+COT_OVERSAMPLE = 32.0
 
 
 def angle_from_pulses(pulse_times_s, pulses_per_revolution: int = 1,
@@ -91,8 +98,8 @@ def angle_at(t_s, knot_t_s, knot_angle_rad) -> np.ndarray:
     return out
 
 
-def lowpass_decimate(x, fs: float, cutoff_hz: float) -> Tuple[np.ndarray, float]:
-    """Ideal (DFT) low-pass to ``cutoff_hz`` and decimation to a power-of-two fraction of fs.
+def lowpass_decimate(x, fs: float, cutoff_hz: float, oversample: float = 2.5) -> Tuple[np.ndarray, float]:
+    """Ideal (DFT) low-pass to ``cutoff_hz`` and resampling to a power-of-two multiple of fs / n.
 
     Parameters
     ----------
@@ -101,7 +108,11 @@ def lowpass_decimate(x, fs: float, cutoff_hz: float) -> Tuple[np.ndarray, float]
     fs : float
         Sample rate [Hz].
     cutoff_hz : float
-        Cut-off [Hz]; the new rate is at least ``2.5 * cutoff_hz``.
+        Cut-off [Hz].
+    oversample : float
+        The new rate is at least ``oversample * cutoff_hz`` (>= 2); when that is above
+        ``fs`` the signal is interpolated band-limited (zero-padded DFT). Before linear
+        interpolation (:func:`resample_to_angle`) use :data:`COT_OVERSAMPLE`.
 
     Returns
     -------
@@ -112,10 +123,14 @@ def lowpass_decimate(x, fs: float, cutoff_hz: float) -> Tuple[np.ndarray, float]
     x = np.asarray(x)
     n = x.shape[-1]
     X = sfft.rfft(x, axis=-1)
+    if not oversample >= 2.0:
+        raise ValueError(f'oversample must be >= 2 (Nyquist), got {oversample!r}')
     kc = min(n // 2, int(math.ceil(cutoff_hz * n / fs)))
-    m = min(n, next_pow2(int(math.ceil(2.5 * kc))))
+    m = next_pow2(max(2, int(math.ceil(oversample * kc))))    # > n: band-limited interpolation
     Y = np.zeros(X.shape[:-1] + (m // 2 + 1,), dtype=X.dtype)
-    Y[..., :min(kc + 1, m // 2 + 1)] = X[..., :min(kc + 1, m // 2 + 1)]
+    # upsampling: the input's Nyquist bin is not copied (it would be doubled)
+    k = min(kc + 1, m // 2 + 1, n // 2 if m > n else n // 2 + 1)
+    Y[..., :k] = X[..., :k]
     return sfft.irfft(Y, n=m, axis=-1) * (m / n), fs * m / n
 
 

@@ -180,3 +180,58 @@ def test_sample_rate_change_is_reported_by_the_diagnoser():
     d.push(0, 12000.0, ['de'], np.zeros((1, 1200)), 0.0, constant_speed(30.0))
     ev, _ = d.push(1200, 24000.0, ['de'], np.zeros((1, 2400)), 0.1, constant_speed(30.0))
     assert [e.kind for e in ev] == ['format'] and '12000 -> 24000' in ev[0].message
+
+
+def _am_window(mod_orders, fs=51200.0, n=65536, shaft_hz=10.0, carrier_hz=16000.0):
+    """A carrier whose squared envelope is 1 + sum of cosines at ``mod_orders`` x shaft_hz."""
+    t = np.arange(n) / fs
+    env = 1.0 + sum(0.3 * np.cos(2 * np.pi * o * shaft_hz * t) for o in mod_orders)
+    return (np.sqrt(env) * np.cos(2 * np.pi * carrier_hz * t))[None], fs, n
+
+
+def test_envelope_order_spectrum_has_no_interpolation_images():
+    """Computed order tracking of a squared envelope with one line at 21.47 orders (6 x BPFO
+    of the ER16K at 600 rpm) must show that line and nothing else. Resampling an envelope
+    decimated to 80 samples/rev onto 64 samples/rev by linear interpolation mixed every line o
+    to |o - 16| (the interpolation weights repeat 16 times per rev), with the linear
+    interpolator's image gain sinc^2(1 - f/fs) / sinc^2(f/fs) = 0.13 at f/fs = 0.27: a line at
+    5.47 orders, on top of BPFI (5.43), 13 % of the true one. An ideal resampler has no image;
+    tolerance: 0.2 % of the true line (the residual of the oversampled interpolation is
+    sinc^2(31/32) = 0.1 %)."""
+    o_line = 6 * ER16K['BPFO']
+    x, fs, n = _am_window([o_line])
+    t0 = 0.0
+    kt = np.array([-0.1, n / fs + 0.1])
+    res = analyze_window(x, fs, t0, AnalysisConfig(band_mode='fixed', band_low_hz=12800.0,
+                                                   band_high_hz=19200.0), ER16K, 10.0,
+                         (kt, 2 * np.pi * 10.0 * kt))
+    o, s = res.env_orders, res.env_order_amplitude[0]
+    do = o[1] - o[0]
+    true = s[np.abs(o - o_line) <= 3 * do].max()
+    assert true == pytest.approx(0.3, rel=0.05)       # the line, amplitude-correct (hann^2 scalloping < 5 %)
+    elsewhere = (np.abs(o - o_line) > 4 * do) & (o > 4 * do)
+    assert s[elsewhere].max() < 2e-3 * true
+
+
+def test_outer_race_impacts_in_the_order_domain_are_not_reported_as_bpfi():
+    """Outer-race impacts with strong envelope harmonics (a 3 ms-decaying 16 kHz resonance
+    struck at BPFO, as the multibody model's 2 mm spall at 600 rpm), analysed with a shaft
+    angle (order domain, as the node does with shaft_state): BPFO holds, BPFI must not
+    (the interpolation image of 6 x BPFO at 5.47 orders gave BPFI evidence before)."""
+    fs, n, shaft_hz = 51200.0, 65536, 10.0
+    t = np.arange(n) / fs
+    bpfo_hz = ER16K['BPFO'] * shaft_hz
+    x = np.zeros(n)
+    for ti in np.arange(0.0, n / fs, 1.0 / bpfo_hz):
+        k = int(round(ti * fs))
+        tt = t[k:] - t[k]
+        x[k:] += np.exp(-tt / 3e-4) * np.sin(2 * np.pi * 16000.0 * tt)
+    x += np.random.default_rng(3).normal(0.0, 0.02, n)
+    kt = np.array([-0.1, n / fs + 0.1])
+    res = analyze_window(x[None], fs, 0.0, AnalysisConfig(band_mode='fixed', band_low_hz=12800.0,
+                                                          band_high_hz=19200.0), ER16K, shaft_hz,
+                         (kt, 2 * np.pi * shaft_hz * kt))
+    assert res.domain == 'order'
+    ev = res.evidence[0]
+    assert ev['BPFO'].evidence
+    assert not ev['BPFI'].evidence and not ev['BPFI'].fundamental.found
