@@ -238,7 +238,8 @@ def _order_spectrum_from_dft(X, n, fs, t0_s, kt, ka, cutoff_hz, spr, window):
     amplitude A shows A (the window in angle is the time window warped by the speed).
     """
     kc = min(n // 2, int(math.ceil(cutoff_hz * n / fs)))
-    m = min(n, next_pow2(int(math.ceil(2.5 * kc))))
+    # COT_OVERSAMPLE x the cut-off: no interpolation image, flat pass band (order.py)
+    m = min(n, next_pow2(int(math.ceil(COT_OVERSAMPLE * kc))))
     Y = np.zeros(X.shape[:-1] + (m // 2 + 1,), dtype=X.dtype)
     k = min(kc + 1, m // 2 + 1)
     Y[..., :k] = X[..., :k]

@@ -235,3 +235,28 @@ def test_outer_race_impacts_in_the_order_domain_are_not_reported_as_bpfi():
     ev = res.evidence[0]
     assert ev['BPFO'].evidence
     assert not ev['BPFI'].evidence and not ev['BPFI'].fundamental.found
+
+
+def test_order_spectrum_has_no_interpolation_images():
+    """A gear-mesh-like tone at 40 orders (order_max) and a 1x line: the order spectrum shows
+    both at their amplitude and nothing else. Linear interpolation from a signal low-passed and
+    decimated to 160 samples/rev onto 128 left an image of the 40-order tone at 8 orders with
+    the gain sinc^2(0.75) / sinc^2(0.25) = 0.18. Tolerance: 0.2 % of the tone (oversampled
+    interpolation residual sinc^2(31/32) = 0.1 %); amplitudes within 2 % (the record in angle
+    has floor(12.8 revs x 128) samples, so the lines sit up to 0.1 bin off: hann scalloping
+    <= 0.7 %; the linear interpolator's pass band loses 1 - sinc^2(1/64) = 0.1 %; before the
+    fix the 40-order tone came out at 0.72)."""
+    fs, n, shaft_hz = 25600.0, 32768, 10.0
+    t = np.arange(n) / fs
+    revs = n / fs * shaft_hz                      # 12.8 revs: orders 40 and 1 on exact bins
+    o_tone = round(40.0 * revs) / revs
+    x = np.cos(2 * np.pi * o_tone * shaft_hz * t) + 0.1 * np.cos(2 * np.pi * 1.25 * shaft_hz * t)
+    kt = np.array([-0.1, n / fs + 0.1])
+    res = analyze_window(x[None], fs, 0.0, AnalysisConfig(), None, 0.0, (kt, 2 * np.pi * shaft_hz * kt))
+    o, a = res.orders, res.order_amplitude[0]
+    do = o[1] - o[0]
+    assert a[np.argmin(np.abs(o - o_tone))] == pytest.approx(1.0, rel=0.02)
+    assert a[np.argmin(np.abs(o - 1.25))] == pytest.approx(0.1, rel=0.02)
+    # beyond the hann leakage of a line 0.1 bin off its bin (at 5.1 bins: 0.08 %)
+    away = (np.abs(o - o_tone) > 5 * do) & (np.abs(o - 1.25) > 5 * do)
+    assert a[away].max() < 2e-3
