@@ -57,6 +57,20 @@ def test_lowpass_decimate_keeps_inband_and_removes_outband():
     assert a.sum() - a.max() < 1e-9
 
 
+
+def test_lowpass_decimate_interpolates_band_limited_when_oversampling_asks_for_more_samples():
+    # 256 samples of a 10 Hz tone at 256 Hz, cut-off 40 Hz, 32x oversampled: 1280 Hz -> 2048
+    # samples (power of two). The zero-padded DFT is the exact band-limited interpolation of a
+    # tone on its bin: the tone at the new instants to 1e-9; a bad factor is refused.
+    fs, n = 256.0, 256
+    x = np.cos(2 * np.pi * 10 * np.arange(n) / fs + 0.3)
+    y, fs2 = lowpass_decimate(x, fs, 40.0, oversample=32.0)
+    assert y.size == 2048 and fs2 == pytest.approx(2048.0)
+    np.testing.assert_allclose(y, np.cos(2 * np.pi * 10 * np.arange(y.size) / fs2 + 0.3), atol=1e-9)
+    with pytest.raises(ValueError, match='oversample'):
+        lowpass_decimate(x, fs, 40.0, oversample=1.5)
+
+
 def test_reversing_shaft_is_rejected():
     with pytest.raises(ValueError, match='increase'):
         resample_to_angle(np.ones(100), 100.0, 0.0, [0.0, 0.5, 1.0], [0.0, 1.0, 0.5], 16)
