@@ -306,8 +306,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--quick', action='store_true',
                     help='shortened pipeline (600 rpm, healthy and damaged, 3 s each) for the integration test')
-    ap.add_argument('--model-mode', default='reduced', choices=('reduced', 'multibody'),
-                    help='bearing model of the simulation node (default: reduced, see docs/model.md)')
+    ap.add_argument('--model-mode', default='multibody', choices=('reduced', 'multibody'),
+                    help='bearing model of the simulation node (default: the multi-body model of the seed; '
+                         'reduced: massless balls with an imposed cage slip, see docs/model.md)')
     ap.add_argument('--out', default=str(ROOT / 'reports'), help='report folder')
     ap.add_argument('--bags', default=str(ROOT / 'bags'), help='folder for the recorded bags')
     ap.add_argument('--real-bag', default=str(ROOT / 'bags' / 'cwru_OR007_6_0'),
