@@ -131,6 +131,36 @@ def _arc(nx, ny, ux, uy, radius):
     return radius * math.atan2(ux * ny - uy * nx, ux * nx + uy * ny)
 
 
+@njit(cache=True, inline='always')
+def step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo):
+    """One semi-implicit Euler step of the inner ring (+ shaft share) and the outer ring
+    (+ housing) under the summed forces [N]; masses in kg, step ``dt`` in s.
+
+    Writes the new velocities and positions into the state ``S`` and the outer ring's
+    acceleration [m/s^2] (what the housing sensors see) into ``acc[k]``; the inner ring's
+    rotation follows the imposed shaft speed ``wi`` [rad/s]. Returns the new
+    (vxi, vyi, vxo, vyo) [m/s]. Shared by both kernels.
+    """
+    axo = fxo / mo
+    ayo = fyo / mo
+    acc[k, 0] = axo
+    acc[k, 1] = ayo
+    vxi += dt * fxi / mi
+    vyi += dt * fyi / mi
+    S[S_VXI] = vxi
+    S[S_VYI] = vyi
+    S[S_XI] = xi + dt * vxi
+    S[S_YI] = yi + dt * vyi
+    S[S_THI] = thi + dt * wi
+    vxo += dt * axo
+    vyo += dt * ayo
+    S[S_VXO] = vxo
+    S[S_VYO] = vyo
+    S[S_XO] = xo + dt * vxo
+    S[S_YO] = yo + dt * vyo
+    return vxi, vyi, vxo, vyo
+
+
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                   acc, rec_wc, rec_fmax, rec_spin, rec_xi):
@@ -407,24 +437,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             fyc -= fg * gy / dgc
             fxo += fg * gx / dgc
             fyo += fg * gy / dgc
-        # ---- rings and cage (explicit)
-        axo = fxo / mo
-        ayo = fyo / mo
-        acc[k, 0] = axo
-        acc[k, 1] = ayo
-        vxi += dt * fxi / mi
-        vyi += dt * fyi / mi
-        S[S_VXI] = vxi
-        S[S_VYI] = vyi
-        S[S_XI] = xi + dt * vxi
-        S[S_YI] = yi + dt * vyi
-        S[S_THI] = thi + dt * wi
-        vxo += dt * axo
-        vyo += dt * ayo
-        S[S_VXO] = vxo
-        S[S_VYO] = vyo
-        S[S_XO] = xo + dt * vxo
-        S[S_YO] = yo + dt * vyo
+        # ---- rings (explicit), then the cage
+        vxi, vyi, vxo, vyo = step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo,
+                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
         vxc += dt * fxc / mc
         vyc += dt * fyc / mc
         wc += dt * tc / ic
@@ -527,23 +542,8 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
             else:
                 V0[j] = 0.0
             cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
-        axo = fxo / mo
-        ayo = fyo / mo
-        acc[k, 0] = axo
-        acc[k, 1] = ayo
-        vxi += dt * fxi / mi
-        vyi += dt * fyi / mi
-        S[S_VXI] = vxi
-        S[S_VYI] = vyi
-        S[S_XI] = xi + dt * vxi
-        S[S_YI] = yi + dt * vyi
-        S[S_THI] = thi + dt * wi
-        vxo += dt * axo
-        vyo += dt * ayo
-        S[S_VXO] = vxo
-        S[S_VYO] = vyo
-        S[S_XO] = xo + dt * vxo
-        S[S_YO] = yo + dt * vyo
+        vxi, vyi, vxo, vyo = step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo,
+                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
         S[S_THC] = thc + dt * wc
         S[S_WC] = wc
         S[S_XC] = phib - dt * wc * rm / rb
