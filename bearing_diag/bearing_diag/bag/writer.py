@@ -217,12 +217,7 @@ class BagWriter:
         if self._failed:
             self._write_metadata_quietly()
             return
-        try:
-            self._finish_file()
-            write_metadata(self.bag_dir, self.metadata())
-        except OSError as exc:
-            self._fail(exc)
-            raise self._error() from None
+        self._finish_file_and_metadata()
 
     # -- internals -----------------------------------------------------------------
     def _check_open(self) -> None:
@@ -292,12 +287,17 @@ class BagWriter:
         os.fsync(self._stream._fd)
         self._stream.close()
 
-    def _split(self) -> None:
+    def _finish_file_and_metadata(self) -> None:
+        """Complete the open .mcap file and rewrite metadata.yaml; an OSError (full disk,
+        lost permission) marks the bag failed and is raised as a BagError naming the file."""
         try:
             self._finish_file()
             write_metadata(self.bag_dir, self.metadata())
         except OSError as exc:
             self._fail(exc)
             raise self._error() from None
+
+    def _split(self) -> None:
+        self._finish_file_and_metadata()
         self._open_file()
 
