@@ -1,11 +1,13 @@
 # Bearing test-rig emulator: the two commands of the quick start are `make demo` and
 # `make test`. Every target bootstraps what it needs (venv, pinned wheels, colcon build)
-# and skips what is already up to date (stamp files in .venv/.stamps).
+# and skips what is already up to date (stamp files: .venv/.stamps/venv for the venv,
+# ros_ws/.build-stamp for this tree's workspace, so several clones may share one VENV).
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 VENV ?= $(ROOT)/.venv
 STAMPS := $(VENV)/.stamps
+BUILD_STAMP := $(ROOT)/ros_ws/.build-stamp
 export VENV
 
 # Everything colcon builds from: a change to any of these rebuilds the workspace.
@@ -27,34 +29,34 @@ help:
 	@echo "make clean      remove the colcon build/install/log (keeps .venv)"
 
 bootstrap: $(STAMPS)/venv
-build: $(STAMPS)/build
+build: $(BUILD_STAMP)
 
 $(STAMPS)/venv: $(ROOT)/requirements.txt $(ROOT)/requirements-common.txt $(ROOT)/tools/bootstrap.sh $(ROOT)/tools/fix_rosidl_paths.py
 	@$(ROOT)/tools/bootstrap.sh venv
 
-$(STAMPS)/build: $(STAMPS)/venv $(PKG_SOURCES)
+$(BUILD_STAMP): $(STAMPS)/venv $(PKG_SOURCES)
 	@$(ROOT)/tools/bootstrap.sh build
 
-test: $(STAMPS)/build
+test: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest
 
-test-unit: $(STAMPS)/build
+test-unit: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_sim/test bearing_diag/test
 
-test-integration: $(STAMPS)/build
+test-integration: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest tests
 
-demo: $(STAMPS)/build
+demo: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/demo.py
 
-validate: $(STAMPS)/build
+validate: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/validate.py
 
-bench: $(STAMPS)/build
+bench: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
 
 clean:
-	rm -rf $(ROOT)/ros_ws/build $(ROOT)/ros_ws/install $(ROOT)/ros_ws/log $(ROOT)/ros_ws/build.log $(STAMPS)/build
+	rm -rf $(ROOT)/ros_ws/build $(ROOT)/ros_ws/install $(ROOT)/ros_ws/log $(ROOT)/ros_ws/build.log $(BUILD_STAMP)
 
 distclean: clean
 	rm -rf $(VENV)

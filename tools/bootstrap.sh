@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Bootstrap steps behind the Makefile. Each step is idempotent; make's stamp files
-# (.venv/.stamps/*) keep a second run from repeating a step whose inputs did not change.
+# (.venv/.stamps/venv, ros_ws/.build-stamp) keep a second run from repeating a step whose
+# inputs did not change.
 #
 #   tools/bootstrap.sh venv    create .venv and install the pinned dependencies
 #   tools/bootstrap.sh build   colcon build of ros_ws (bearing_msgs, bearing_sim, bearing_diag)
@@ -90,7 +91,7 @@ step_build() {
       "the lines above name the package and the error; a missing compiler or a broken venv is fixed by rm -rf .venv ros_ws/build ros_ws/install and rerunning make"
   fi
   tail -n 3 "$ROOT/ros_ws/build.log"
-  touch "$STAMPS/build"
+  touch "$ROOT/ros_ws/.build-stamp"
   say "workspace built: ros_ws/install"
 }
 

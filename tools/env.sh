@@ -4,7 +4,7 @@
 # sources the workspace install space, as `source install/setup.bash` does on a ROS box.
 _bearing_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
 _bearing_venv="${VENV:-$_bearing_root/.venv}"
-if [ ! -f "$_bearing_venv/.stamps/build" ]; then
+if [ ! -f "$_bearing_root/ros_ws/.build-stamp" ] || [ ! -f "$_bearing_venv/.stamps/mode" ]; then
   echo "tools/env.sh: the workspace is not built yet; run 'make build' first" >&2
   return 1 2>/dev/null || exit 1
 fi
