@@ -11,18 +11,18 @@ BUILD_STAMP := $(ROOT)/ros_ws/.build-stamp
 export VENV
 
 # Everything colcon builds from: a change to any of these rebuilds the workspace.
-PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_sim $(ROOT)/bearing_diag \
+PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_common $(ROOT)/bearing_bag $(ROOT)/bearing_sim $(ROOT)/bearing_diag \
     -type f \( -name '*.py' -o -name '*.msg' -o -name '*.xml' -o -name '*.txt' -o -name '*.cfg' \
     -o -name '*.yaml' -o -name '*.csv' \) -not -path '*/test/*' -not -path '*/__pycache__/*' 2>/dev/null)
 
 # Run a command inside the suite's environment (venv + ROS 2 + install space).
 IN_ENV := . $(ROOT)/tools/env.sh &&
 
-.PHONY: all bootstrap build test test-unit test-integration demo validate bench clean distclean help
+.PHONY: all bootstrap build lint test test-unit test-integration demo validate bench clean distclean help
 
 help:
 	@echo "make demo       the main job: the seed's experiment on the node suite, with a report"
-	@echo "make test       every test (unit and integration)"
+	@echo "make test       the lint gate (ruff) and every test (unit and integration)"
 	@echo "make validate   model validation against the seed (reports/validation.*)"
 	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md)"
 	@echo "make build      bootstrap .venv and colcon build the workspace only"
@@ -37,11 +37,14 @@ $(STAMPS)/venv: $(ROOT)/requirements.txt $(ROOT)/requirements-common.txt $(ROOT)
 $(BUILD_STAMP): $(STAMPS)/venv $(PKG_SOURCES)
 	@$(ROOT)/tools/bootstrap.sh build
 
-test: $(BUILD_STAMP)
+lint: $(STAMPS)/venv
+	@cd $(ROOT) && $(VENV)/bin/ruff check .
+
+test: $(BUILD_STAMP) lint
 	@$(IN_ENV) cd $(ROOT) && python -m pytest
 
 test-unit: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_sim/test bearing_diag/test
+	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test
 
 test-integration: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest tests

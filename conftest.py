@@ -4,6 +4,7 @@ first when a source changed."""
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent
-for pkg in ('bearing_sim', 'bearing_diag'):
-    sys.path.insert(0, str(ROOT / pkg))
+sys.path.insert(0, str(Path(__file__).resolve().parent / 'tools'))
+from srcpath import add_source_paths  # noqa: E402
+
+add_source_paths()

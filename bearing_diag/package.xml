@@ -3,7 +3,7 @@
 <package format="3">
   <name>bearing_diag</name>
   <version>0.1.0</version>
-  <description>Bearing diagnostics: rolling spectra, envelope analysis with kurtogram band selection, computed order tracking, BPFO/BPFI/BSF/FTF detection; the bearing catalog; MCAP bag recorder, player and converters of real recordings.</description>
+  <description>Bearing diagnostics: rolling spectra, envelope analysis with kurtogram band selection, computed order tracking, BPFO/BPFI/BSF/FTF detection, REP-107 /diagnostics.</description>
   <maintainer email="maintainers@bearing-rig.invalid">bearing-rig maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,10 +12,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>bearing_msgs</exec_depend>
+  <exec_depend>bearing_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

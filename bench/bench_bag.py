@@ -42,7 +42,7 @@ def _env():
     env['PYTHONUNBUFFERED'] = '1'
     # the rig's Fast DDS profile (docs/bags.md, "No message loss"), unless one is set
     env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
-                   str(ROOT / 'bearing_diag' / 'bearing_diag' / 'bag' / 'fastdds_no_loss.xml'))
+                   str(ROOT / 'bearing_bag' / 'bearing_bag' / 'fastdds_no_loss.xml'))
     return env
 
 
@@ -61,7 +61,8 @@ def _block(sensor, ch, fs, names, k, rng):
 
 def writer_throughput(total_mb: float = 200.0) -> dict:
     from rclpy.serialization import serialize_message
-    from bearing_diag.bag.writer import BagWriter
+
+    from bearing_bag.writer import BagWriter
     rng = np.random.default_rng(0)
     # 200 distinct blocks (8 MB): more than zstd's window, so repeats do not flatter it.
     payloads = [serialize_message(_block('uniaxial', 2, 51200.0, ['a', 'b'], k, rng))
@@ -83,8 +84,9 @@ def writer_throughput(total_mb: float = 200.0) -> dict:
 def _talk(seconds: float, speedup: float) -> None:
     """Publisher process: the rig streams at ``speedup`` x real time for ``seconds`` (wall)."""
     import rclpy
-    from bearing_msgs.msg import AccelerometerBlock, ShaftState
     from rclpy.qos import QoSProfile
+
+    from bearing_msgs.msg import AccelerometerBlock, ShaftState
     rclpy.init()
     node = rclpy.create_node('bench_bag_talker')
     rng = np.random.default_rng(1)
@@ -131,7 +133,7 @@ def recorder_loss(seconds: float, speedup: float) -> dict:
     env = _env()
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / 'loss'
-        rec = subprocess.Popen(RIG_RUN + ['bearing_diag', 'recorder', '--ros-args', '-p',
+        rec = subprocess.Popen(RIG_RUN + ['bearing_bag', 'recorder', '--ros-args', '-p',
                                           f'output:={bag}'], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
         try:
@@ -168,7 +170,8 @@ def recorder_loss_10x() -> dict:
 
 def _rig_bag(path: Path, seconds: float = 5.0) -> int:
     from rclpy.serialization import serialize_message
-    from bearing_diag.bag.writer import BagWriter
+
+    from bearing_bag.writer import BagWriter
     rng = np.random.default_rng(2)
     w = BagWriter(path)
     for s in STREAMS:
@@ -186,7 +189,7 @@ def _play_once(bag, rate, env, node, count, total):
     """Play ``bag`` at ``rate`` in a player process; (late messages, max lateness ms, received)."""
     import rclpy
     count[0] = 0
-    p = subprocess.Popen(RIG_RUN + ['bearing_diag', 'player', str(bag), '--ros-args',
+    p = subprocess.Popen(RIG_RUN + ['bearing_bag', 'player', str(bag), '--ros-args',
                                     '-p', f'rate:={rate}', '-p', 'clock:=false',
                                     '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5'],
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -203,8 +206,9 @@ def _play_once(bag, rate, env, node, count, total):
 
 def player_max_rate() -> dict:
     import rclpy
-    from bearing_msgs.msg import AccelerometerBlock
     from rclpy.qos import QoSProfile
+
+    from bearing_msgs.msg import AccelerometerBlock
     env = _env()
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
@@ -222,7 +226,7 @@ def player_max_rate() -> dict:
                                      QoSProfile(depth=1000), raw=True)
         try:
             for rate in (1.0, 2.0, 5.0, 10.0, 20.0):
-                for attempt in range(2):        # a shared machine: one retry per rate
+                for _attempt in range(2):        # a shared machine: one retry per rate
                     late, lateness, received = _play_once(bag, rate, env, node, count, total)
                     if late == 0 and received == total:
                         break

@@ -41,12 +41,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-for _p in ('bearing_diag', 'bearing_sim'):
-    sys.path.insert(0, str(ROOT / _p))
+sys.path.insert(0, str(ROOT / 'tools'))
+from srcpath import add_source_paths  # noqa: E402
 
-from bearing_diag.bearing import load_bearing  # noqa: E402
-from bearing_diag.dsp.analysis import (AnalysisConfig, SpeedInfo, StreamDiagnoser,  # noqa: E402
-                                       analyze_window, constant_speed)
+add_source_paths()
+
+from bearing_common.catalog import load_bearing  # noqa: E402
+from bearing_diag.dsp.analysis import AnalysisConfig, SpeedInfo, StreamDiagnoser, analyze_window, constant_speed  # noqa: E402
 from bearing_diag.dsp.envelope import segment_dft  # noqa: E402
 from bearing_diag.dsp.spectrum import refine_peak  # noqa: E402
 
@@ -126,9 +127,11 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
 
     Best of ``repeat`` runs, each with a fresh node; the first 2 s of each run (imports,
     first kurtograms) are not timed."""
-    import rclpy
-    from bearing_msgs.msg import AccelerometerBlock, ShaftState
     import os
+
+    import rclpy
+
+    from bearing_msgs.msg import AccelerometerBlock, ShaftState
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 80))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     from bearing_diag.diagnostic import DiagnosticNode
@@ -246,7 +249,8 @@ def timed(fn, repeat=3):
 def peers():
     ensure_peers()
     import scipy.signal
-    from openconmo.benchmark_methods import benchmark_method, envelope as oc_envelope
+    from openconmo.benchmark_methods import benchmark_method
+    from openconmo.benchmark_methods import envelope as oc_envelope
     from openconmo.kurtogram import fast_kurtogram as oc_kurtogram
     from pybearing.analysis.envelope_analysis import envelope_extraction
     from rota.angle import angular_resample
@@ -321,7 +325,7 @@ def peers():
     y = x[1].astype(np.float64)
     er = load_bearing('ER16K').fault_orders()
     from bearing_diag.dsp.envelope import windowed_squared_envelope
-    from bearing_diag.dsp.order import order_spectrum, resample_to_angle, lowpass_decimate
+    from bearing_diag.dsp.order import lowpass_decimate, order_spectrum, resample_to_angle
     band = analyze_window(y[None], fs, 0.0, cfg, er, angle_knots=(kt, ka)).band
 
     def ours_cot():

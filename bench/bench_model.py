@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 _CASE = r'''
 import json, resource, sys, time
-sys.path[:0] = [{sim!r}, {diag!r}]
+sys.path[:0] = [{sim!r}, {common!r}]
 import numpy as np
 from bearing_sim.model import BearingModel, Defect, ModelConfig
 mode, fs, dur = {mode!r}, {fs!r}, {dur!r}
@@ -38,7 +38,7 @@ print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first,
 
 
 def _case(mode: str, fs: float, dur: float) -> dict:
-    code = _CASE.format(sim=str(ROOT / 'bearing_sim'), diag=str(ROOT / 'bearing_diag'),
+    code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
                         mode=mode, fs=fs, dur=dur)
     out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True, text=True,
                          env=dict(os.environ), timeout=600)

@@ -22,9 +22,10 @@ CHANNELS = ('x', 'y')
 
 def main():
     import rclpy
-    from bearing_msgs.msg import Spectrum
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
+
+    from bearing_msgs.msg import Spectrum
     bursts, period_s, linger_s = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
     rclpy.init()
     node = rclpy.create_node('burst_talker')

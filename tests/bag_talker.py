@@ -8,8 +8,8 @@ every published payload is written there (one hex line each), so a test can chec
 recorded bytes exactly (serialize_message leaves CDR padding bytes undefined, so
 re-serializing is not a reference).
 """
-import hashlib
 import array
+import hashlib
 import sys
 import time
 
@@ -38,8 +38,9 @@ def expected_block(k: int, n: int):
 
 def main():
     import rclpy
-    from bearing_msgs.msg import AccelerometerBlock
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from bearing_msgs.msg import AccelerometerBlock
     total, rate = int(sys.argv[1]), float(sys.argv[2])
     n = int(sys.argv[3]) if len(sys.argv) > 3 else 5120
     hash_file = open(sys.argv[4], 'w') if len(sys.argv) > 4 else None

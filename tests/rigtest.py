@@ -4,5 +4,4 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tools'))
 
-from rigproc import (ROOT, Collector, NodeProcess, isolated_domain_id, ros_env,  # noqa: E402,F401
-                     spin_until)
+from rigproc import ROOT, Collector, NodeProcess, isolated_domain_id, ros_env, spin_until  # noqa: E402,F401

@@ -71,7 +71,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     bag = tmp_path / 'live'
     # Live: the test publishes the record over DDS; the diagnostic node and the recorder listen.
     diag = _diag(start_node, rpm)
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'topics:=[accel/cwru]')
     live = Collector()
     sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', live, 500)
@@ -96,7 +96,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     replay = Collector()
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         replay, 500))
-    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
+    player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
@@ -111,8 +111,9 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
     the diagnostic node finds the outer-race fault at CWRU's BPFO = 3.5848 x shaft."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from bearing_bag.schema import SEPARATOR, msg_definition
     from bearing_msgs.msg import FaultDetection
-    from bearing_diag.bag.schema import SEPARATOR, msg_definition
     x, rpm = _cwru_de()
     ts = get_typestore(Stores.ROS2_JAZZY)
     ts.register(get_types_from_msg(msg_definition('bearing_msgs/msg/AccelerometerBlock')
@@ -131,7 +132,7 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
     got = Collector()
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         got, 500))
-    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
+    player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
@@ -159,7 +160,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
                  '-r', 'tachometer:=/unused/tachometer')
     diag = start_node('bearing_diag', 'diagnostic', *diag_args)
     assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'topics:=[accel/triaxial, accel/uniaxial, shaft_state, bearing_health]')
     assert rec.wait_for_output('recording', 60.0), rec.output()
     live, blocks = Collector(), Collector()
@@ -186,7 +187,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     replay = Collector()
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         replay, 500))
-    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=1.0',
+    player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=1.0',
                         '-p', 'topics:=[accel/triaxial, accel/uniaxial]',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()

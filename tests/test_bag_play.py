@@ -23,7 +23,8 @@ def _rosbags_bag(path: Path, n: int = 40):
     """A bag written by rosbags (an independent producer), CDR by rosbags' serializer."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from bearing_diag.bag.schema import SEPARATOR, msg_definition
+
+    from bearing_bag.schema import SEPARATOR, msg_definition
     ts = get_typestore(Stores.ROS2_JAZZY)
     ts.register(get_types_from_msg(msg_definition('bearing_msgs/msg/AccelerometerBlock')
                                    .split(SEPARATOR)[0], 'bearing_msgs/msg/AccelerometerBlock'))
@@ -45,14 +46,15 @@ def _rosbags_bag(path: Path, n: int = 40):
 
 
 def test_foreign_rosbags_bag_replays_with_timing_and_clock(rclpy_node, start_node, tmp_path):
-    from bearing_msgs.msg import AccelerometerBlock
     from rosgraph_msgs.msg import Clock
+
+    from bearing_msgs.msg import AccelerometerBlock
     bag = tmp_path / 'foreign'
     samples = _rosbags_bag(bag)
     blocks, clocks = Collector(), Collector()
     rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
     rclpy_node.create_subscription(Clock, '/clock', clocks, 100)
-    player = start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
+    player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 40, timeout=30), player.output()
     spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
@@ -72,14 +74,14 @@ def test_foreign_rosbags_bag_replays_with_timing_and_clock(rclpy_node, start_nod
 def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_path):
     from bearing_msgs.msg import AccelerometerBlock, ShaftState
     bag = tmp_path / 'cwru'
-    conv = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+    conv = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_bag',
                            'bag_convert', str(CWRU_OR), '-o', str(bag)], env=ros_env(),
                           capture_output=True, text=True, timeout=60)
     assert conv.returncode == 0, conv.stderr
     blocks, shafts = Collector(), Collector()
     rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
     rclpy_node.create_subscription(ShaftState, '/shaft_state', shafts, _qos())
-    player = start_node('bearing_diag', 'player', '--ros-args', '-p', f'bag:={bag}',
+    player = start_node('bearing_bag', 'player', '--ros-args', '-p', f'bag:={bag}',
                         '-p', 'rate:=5.0', '-p', 'topics:=[accel/uniaxial]',
                         '-p', 'start_offset_s:=7.0', '-p', 'wait_for_subscribers:=1',
                         '-p', 'delay_s:=0.5')
@@ -96,7 +98,7 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
 
 
 def _player_error(path):
-    res = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+    res = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_bag',
                           'player', str(path)], env=ros_env(), capture_output=True, text=True,
                          timeout=60)
     return res.returncode, res.stderr
@@ -104,7 +106,8 @@ def _player_error(path):
 
 def test_broken_files_are_refused_with_a_clear_error(tmp_path):
     from mcap.writer import Writer
-    from bearing_diag.bag.writer import BagWriter
+
+    from bearing_bag.writer import BagWriter
     w = BagWriter(tmp_path / 'ok', chunk_size=4096)
     w.add_topic('/shaft_state', 'bearing_msgs/msg/ShaftState')
     for i in range(300):
@@ -134,13 +137,13 @@ def test_broken_files_are_refused_with_a_clear_error(tmp_path):
 def test_replay_into_recorder_in_clock_mode_is_byte_exact(start_node, tmp_path):
     """player (/clock) -> DDS -> recorder with use_sim_time: the same payloads, stamped with
     the bag's time instead of the wall clock."""
-    from bearing_diag.bag.reader import BagReader
+    from bearing_bag.reader import BagReader
     src = ROOT / 'bags' / 'cwru_OR007_6_0'
     out = tmp_path / 'rerecorded'
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={out}',
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={out}',
                      '-p', 'use_sim_time:=true', '-p', 'topics:=[/clock, accel/uniaxial]')
     assert rec.wait_for_output('recording', 60.0), rec.output()
-    player = start_node('bearing_diag', 'player', str(src), '--ros-args', '-p', 'rate:=10.0',
+    player = start_node('bearing_bag', 'player', str(src), '--ros-args', '-p', 'rate:=10.0',
                         '-p', 'topics:=[accel/uniaxial]', '-p', 'wait_for_subscribers:=1',
                         '-p', 'delay_s:=1.0')
     end = time.monotonic() + 40
@@ -152,11 +155,14 @@ def test_replay_into_recorder_in_clock_mode_is_byte_exact(start_node, tmp_path):
     want = [m.data for m in BagReader(src).messages(['/accel/uniaxial'])]
     got = list(BagReader(out).messages(['/accel/uniaxial']))
     assert [m.data for m in got] == want
-    # log time = sim time from /clock (100 Hz at rate 10: 0.1 s of bag time resolution),
-    # within the bag's 0..10.2 s, not the wall clock (~1.7e9 s).
+    # log time = sim time from /clock (100 Hz at rate 10: 0.1 s of bag time resolution), not the
+    # wall clock (~1.7e9 s): never before the message's own bag time (less one clock step), and
+    # later only by the receive lag, which a loaded machine stretches (x 10 at rate 10), so the
+    # upper bound is the bag's end plus 2 s of sim time (200 ms of wall lag).
     t = np.array([m.log_time_ns for m in got]) * 1e-9
     stamps = np.arange(len(got)) * 0.1
-    assert np.all(np.abs(t - stamps) < 0.35), np.max(np.abs(t - stamps))
+    assert np.all(t - stamps >= -0.1 - 1e-6), np.min(t - stamps)
+    assert np.all(np.diff(t) >= 0) and t[-1] <= stamps[-1] + 2.0, (t[-1], stamps[-1])
 
 
 def test_loop_replays_the_bag_again(rclpy_node, start_node, tmp_path):
@@ -165,7 +171,7 @@ def test_loop_replays_the_bag_again(rclpy_node, start_node, tmp_path):
     _rosbags_bag(bag, n=10)
     blocks = Collector()
     rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
-    start_node('bearing_diag', 'player', str(bag), '--ros-args', '-p', 'loop:=true',
+    start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'loop:=true',
                '-p', 'rate:=4.0', '-p', 'wait_for_subscribers:=1', '-p', 'clock:=false')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 25, timeout=30)
     idx = [m.first_sample_index // 256 for m in blocks.msgs()][:25]

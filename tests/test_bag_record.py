@@ -31,14 +31,16 @@ def _rig_run(*args, timeout=60):
 
 def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
     import hashlib
+
     from mcap.reader import make_reader
     from rosbags.highlevel import AnyReader
-    from bearing_diag.bag.schema import type_hash
+
+    from bearing_bag.schema import type_hash
     bag = tmp_path / 'rec'
     params = tmp_path / 'recorder.yaml'           # parameters from a file, as with ros2 run
     params.write_text(f'recorder:\n  ros__parameters:\n    output: {bag}\n'
                       '    topics: [accel/uniaxial]\n    chunk_size_kb: 512\n')
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '--params-file', str(params))
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '--params-file', str(params))
     assert rec.wait_for_output('recording', 60.0), rec.output()
     n = 150                                       # 3 s at 50 blocks/s of 40 kB = 2 MB/s
     talker = _talker(tmp_path, n, 50.0)
@@ -73,11 +75,12 @@ def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
 
 
 def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
-    from bearing_diag.bag import BagError
-    from bearing_diag.bag.reader import BagReader
     from rosbags.highlevel import AnyReader
+
+    from bearing_bag import BagError
+    from bearing_bag.reader import BagReader
     bag = tmp_path / 'killed'
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'flush_interval_s:=0.2', '-p', 'chunk_size_kb:=256')
     assert rec.wait_for_output('recording', 60.0), rec.output()
     talker = _talker(tmp_path, 100000, 50.0)
@@ -91,7 +94,7 @@ def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
         talker.wait(timeout=10)
     with pytest.raises(BagError, match='truncated'):
         BagReader(bag)
-    res = _rig_run('bearing_diag', 'bag_repair', str(bag))
+    res = _rig_run('bearing_bag', 'bag_repair', str(bag))
     assert res.returncode == 0, res.stderr
     assert 'repaired' in res.stdout
     with AnyReader([bag]) as r:
@@ -106,7 +109,7 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     blocker = tmp_path / 'not_a_dir'
     blocker.write_text('')
     t0 = time.monotonic()
-    res = _rig_run('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={blocker}/bag',
+    res = _rig_run('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={blocker}/bag',
                    timeout=30)
     assert res.returncode == 1
     assert f'{blocker}/bag: cannot create the bag folder' in res.stderr
@@ -118,6 +121,7 @@ def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_pa
     """A write that the OS refuses (here RLIMIT_FSIZE -> EFBIG, as a full disk gives ENOSPC)
     stops the recording with a clear error and exit code 1; the chunks written stay valid."""
     import resource
+
     from rosbags.highlevel import AnyReader
     bag = tmp_path / 'limited'
     limit = 3_000_000
@@ -126,7 +130,7 @@ def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_pa
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     log = open(tmp_path / 'rec.log', 'w+')
-    rec = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag',
+    rec = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_bag',
                             'recorder', '--ros-args', '-p', f'output:={bag}',
                             '-p', 'chunk_size_kb:=256'],
                            env=ros_env(), stdout=log, stderr=subprocess.STDOUT,
@@ -141,7 +145,7 @@ def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_pa
     assert rc == 1, out
     assert 'limited_0.mcap: write failed: File too large' in out and 'bag_repair' in out, out
     assert out.count('recording stopped') == 1, out               # once, not in a loop
-    res = _rig_run('bearing_diag', 'bag_repair', str(bag))
+    res = _rig_run('bearing_bag', 'bag_repair', str(bag))
     assert res.returncode == 0, res.stderr
     with AnyReader([bag]) as r:
         idx = [r.deserialize(raw, c.msgtype).first_sample_index // 5120

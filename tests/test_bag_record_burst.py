@@ -25,16 +25,17 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from bag_burst_talker import CHANNELS, TOPICS  # noqa: E402
 
-PROFILE = ROOT / 'bearing_diag' / 'bearing_diag' / 'bag' / 'fastdds_no_loss.xml'
+PROFILE = ROOT / 'bearing_bag' / 'bearing_bag' / 'fastdds_no_loss.xml'
 BURSTS = 4
 
 
 def test_recorder_keeps_every_message_of_large_and_small_bursts(start_node, tmp_path):
-    from bearing_diag.bag.reader import BagReader
     from rosbags.highlevel import AnyReader
+
+    from bearing_bag.reader import BagReader
     dds = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(PROFILE)}
     bag = tmp_path / 'burst'
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}', env=dds)
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}', env=dds)
     assert rec.wait_for_output('recording', 60.0), rec.output()
     log = open(tmp_path / 'talker.log', 'w')
     talker = subprocess.Popen([sys.executable, str(HERE / 'bag_burst_talker.py'), str(BURSTS),
@@ -63,7 +64,7 @@ def test_stop_signal_during_a_burst_keeps_what_dds_delivered(start_node, tmp_pat
     from rosbags.highlevel import AnyReader
     dds = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(PROFILE)}
     bag = tmp_path / 'stopped'
-    rec = start_node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                      '-p', 'topics:=[accel/uniaxial]', env=dds)
     assert rec.wait_for_output('recording', 60.0), rec.output()
     log_path = tmp_path / 'talker.log'

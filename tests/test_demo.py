@@ -1,6 +1,5 @@
 """`make demo` in its shortened form: the whole pipeline, real processes, report checked."""
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path

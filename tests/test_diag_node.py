@@ -25,6 +25,7 @@ def cwru_de(name):
 
 def block(i0, x, fs, sensor='cwru'):
     import array
+
     from bearing_msgs.msg import AccelerometerBlock
     m = AccelerometerBlock(sensor_id=sensor, sample_rate_hz=fs, first_sample_index=i0,
                            num_samples=x.size, channel_names=['drive_end'], channel_axes=['+y'])
@@ -46,8 +47,9 @@ def level(st):
 
 
 def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy_node, start_node):
-    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
     x, rpm = cwru_de('12k_Drive_End_OR007@6_0_130')
     fs = 12000.0
     node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
@@ -75,7 +77,8 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
     def stale():
         return any(level(s) == as_int(DiagnosticStatus.STALE) and s.name == 'bearing_diag: cwru'
                    for t_rx, a in list(diags.items) if t_rx > t_stop for s in a.status)
-    assert spin_until(rclpy_node, stale, 10.0), [(s.name, s.level, s.message) for a in diags.msgs()[-3:] for s in a.status]
+    assert spin_until(rclpy_node, stale, 10.0), \
+        [(s.name, s.level, s.message) for a in diags.msgs()[-3:] for s in a.status]
     msgs = [m for m in faults.msgs() if m.sensor_id == 'cwru']
     bpfo = [m for m in msgs if m.fault_type == 'BPFO']
     assert len(bpfo) >= 20, f'{len(bpfo)} BPFO messages; log:\n{node.output()[-3000:]}'
@@ -118,8 +121,9 @@ def test_invalid_parameters_exit_non_zero_with_the_reason(start_node):
 
 def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_node):
     """No speed topic, no parameter: the node estimates the shaft speed from the 1x series."""
-    from bearing_msgs.msg import AccelerometerBlock
     from diagnostic_msgs.msg import DiagnosticArray
+
+    from bearing_msgs.msg import AccelerometerBlock
     fs, shaft = 12000.0, 23.7                               # 1422 rpm
     rng = np.random.default_rng(0)
     t = np.arange(int(8 * fs)) / fs
@@ -166,8 +170,9 @@ def test_parameters_load_from_a_params_file(start_node, tmp_path):
 
 
 def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_node, start_node):
-    from bearing_msgs.msg import AccelerometerBlock
     from diagnostic_msgs.msg import DiagnosticArray
+
+    from bearing_msgs.msg import AccelerometerBlock
     node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
                       '-p', 'shaft_speed_rpm:=1797.0', '-p', 'accel_topics:=[accel/bad]',
                       '-p', 'diagnostics_period_s:=0.2', '-p', 'publish_spectra:=false')

@@ -18,8 +18,9 @@ def as_int(b):
 
 
 def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_end(rclpy_node, start_node):
-    from bearing_msgs.msg import FaultDetection, OrderTrack, Spectrum
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from bearing_msgs.msg import FaultDetection, OrderTrack, Spectrum
     faults, tracks, orders, diags = Collector(), Collector(), Collector(), Collector()
     rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 500)
     rclpy_node.create_subscription(OrderTrack, 'order_track', tracks, 100)

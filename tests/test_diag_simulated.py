@@ -10,7 +10,7 @@ BPFO per bin, so this also checks the sub-bin peak estimate.
 import numpy as np
 import pytest
 
-from bearing_diag.bearing import load_bearing
+from bearing_common.catalog import load_bearing
 from bearing_diag.dsp.analysis import AnalysisConfig, analyze_window
 
 FS = 25600.0

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bearing_diag.bearing import load_bearing
+from bearing_common.catalog import load_bearing
 from rigtest import ROOT, Collector, spin_until
 
 pytestmark = pytest.mark.integration
@@ -136,6 +136,7 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition):
 def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rclpy_node):
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
+
     from bearing_msgs.msg import ShaftState, Tachometer
     got = _subscribe(rclpy_node, '/rig2/')
     other = _subscribe(rclpy_node, '/')          # the un-namespaced topics must stay silent

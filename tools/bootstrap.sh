@@ -4,7 +4,7 @@
 # inputs did not change.
 #
 #   tools/bootstrap.sh venv    create .venv and install the pinned dependencies
-#   tools/bootstrap.sh build   colcon build of ros_ws (bearing_msgs, bearing_sim, bearing_diag)
+#   tools/bootstrap.sh build   colcon build of ros_ws (every package linked into ros_ws/src)
 #
 # Two ways to get ROS 2 Jazzy:
 #   - a sourced installation (ROS_DISTRO=jazzy, e.g. /opt/ros/jazzy/setup.bash): the venv
@@ -82,7 +82,7 @@ step_build() {
     export AMENT_PREFIX_PATH="$VIRTUAL_ENV" CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
   fi
   command -v colcon >/dev/null || fail "colcon is not installed in $VENV" "rm -rf $VENV and rerun make"
-  say "colcon build (bearing_msgs, bearing_diag, bearing_sim) in ros_ws/"
+  say "colcon build of ros_ws/src (bearing_msgs, bearing_common, bearing_bag, bearing_sim, bearing_diag)"
   cd "$ROOT/ros_ws"
   if ! colcon build \
         --cmake-args -DBUILD_TESTING=OFF > "$ROOT/ros_ws/build.log" 2>&1; then

@@ -29,10 +29,9 @@ import argparse
 import json
 import math
 import os
-import shutil
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -106,6 +105,7 @@ class ClockWatch:
         import rclpy
         from rclpy.qos import QoSProfile
         from rosgraph_msgs.msg import Clock
+
         from bearing_msgs.msg import FaultDetection
         self.rclpy = rclpy
         rclpy.init()
@@ -203,7 +203,7 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     watch.wait_graph_empty(RIG_TOPICS)
     run = Pipeline(env, log_dir)
     start = run.start
-    rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
+    rec = start('bearing_bag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
     diag_common = ['-p', 'use_sim_time:=true', '-p', 'bearing:=ER16K']
     start('bearing_diag', 'diagnostic', *diag_common)
     table_hop = max(1.0, sc.table_window_s / 4)
@@ -259,7 +259,7 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
 
 def check_bag(bag: Path, published: Dict[str, int]) -> None:
     """Warn when the bag holds fewer messages of a topic than the demo process received."""
-    from bearing_diag.bag.reader import BagReader
+    from bearing_bag.reader import BagReader
     counts = {k: v.message_count for k, v in BagReader(bag).topics.items()}
     for topic, n in sorted(published.items()):
         if counts.get(topic, 0) < n:
@@ -274,7 +274,7 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
     watch.wait_graph_empty(RIG_TOPICS)
     run = Pipeline(env, log_dir)
     start = run.start
-    rec = start('bearing_diag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
+    rec = start('bearing_bag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
     # CWRU: the drive-end accelerometer sits on the SKF 6205 under test; fan_end and base see
     # other bearings (the fan-end one is a 6203), so only drive_end is diagnosed.
     start('bearing_diag', 'diagnostic', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS',
@@ -286,7 +286,7 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
         run.check_alive('the replay start')
         if time.monotonic() > deadline:
             run.fail('the diagnostic node of the replay did not subscribe within 60 s')
-    player = start('bearing_diag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
+    player = start('bearing_bag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
                    '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
     deadline = time.monotonic() + args.scenario_timeout_s
     while player.alive():
@@ -363,7 +363,7 @@ def main(argv=None) -> int:
     print(f'[demo] done in {int(el // 60)}:{int(el % 60):02d}')
     print(f'[demo] report: {out / "demo.md"} (figures in {out / "figures"}), data: {out / "demo.json"}')
     print(f'[demo] bags:   {bag_root}/ (one per scenario; open with Foxglove, rosbags, or '
-          f'rig-run bearing_diag player <bag>)')
+          f'rig-run bearing_bag player <bag>)')
     return 0
 
 

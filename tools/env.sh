@@ -20,5 +20,5 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST
 export BEARING_RIG_ROOT="$_bearing_root"
 # Fast DDS profile of the rig: a 16 MiB shared-memory segment and a 100 ms heartbeat, so a
 # burst of large spectra is neither dropped nor repaired seconds late (docs/bags.md).
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_bearing_root/bearing_diag/bearing_diag/bag/fastdds_no_loss.xml}"
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_bearing_root/bearing_bag/bearing_bag/fastdds_no_loss.xml}"
 unset _bearing_root _bearing_venv

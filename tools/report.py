@@ -10,14 +10,14 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 
-from bearing_diag.bag.reader import BagReader
-from bearing_diag.bearing import load_bearing
+from bearing_bag.reader import BagReader
+from bearing_common.catalog import load_bearing
+from bearing_common.node import import_message_type
 from bearing_diag.dsp.spectrum import refine_peak
-from bearing_diag.player import import_message_type
 from bearing_sim.rig.gearbox import Gearbox
 
 TABLE = '/table'
@@ -96,7 +96,7 @@ class ScenarioResult:
 
 def table2_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
     rows = []
-    for name, r in results.items():
+    for r in results.values():
         sc = r.sc
         if sc.shaft_rpm is None or sc.condition == 'healthy' or r.ses is None:
             continue
@@ -148,7 +148,7 @@ def healthy_rows(results: Dict[str, ScenarioResult]) -> List[dict]:
 
 def table3_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
     rows = []
-    for name, r in results.items():
+    for r in results.values():
         if r.sc.ramp_rpm is None or r.sc.condition == 'healthy' or r.env_order is None:
             continue
         # The node's envelope order spectrum: the raw order spectrum of the housing is

@@ -29,10 +29,12 @@ import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
 ROOT = Path(__file__).resolve().parents[1]
-for p in (ROOT / 'bearing_sim', ROOT / 'bearing_diag'):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
+sys.path.insert(0, str(ROOT / 'tools'))
+from srcpath import add_source_paths  # noqa: E402
 
+add_source_paths()
+
+from bearing_common.units import rpm_to_rad_s  # noqa: E402
 from bearing_diag.dsp.envelope import envelope_spectrum  # noqa: E402
 from bearing_diag.dsp.order import order_spectrum, resample_to_angle  # noqa: E402
 from bearing_diag.dsp.spectrum import amplitude_spectrum, next_pow2, refine_peak  # noqa: E402
@@ -60,10 +62,6 @@ FLOOR_HALF_BINS = 60      # local floor: median of +-60 raw bins ...
 FLOOR_EXCL_BINS = 4       # ... without the +-4 bins around the line
 SEARCH_FRAC = 0.03        # peak search +-3 % around the theoretical line
 PAD = 8
-
-
-def rpm_to_rad_s(rpm):
-    return rpm * 2.0 * math.pi / 60.0
 
 
 def line_level_db(freqs, spec, f_line, df_raw):
@@ -323,11 +321,14 @@ def markdown(r) -> str:
           'The noise-free column is the model alone: a healthy bearing still has a weak, '
           'perfectly periodic varying-compliance excitation at the ball-pass rate, which stands '
           'out of a noise-free floor and, after demodulation (SES), even of the rig noise.', '',
-          '| rpm | condition | rms model / noise [m/s^2] | spectrum 1x/2x/3x | SES 1x/2x/3x | SES of the noise alone 1x/2x/3x | noise-free spectrum 1x/2x/3x | pass |',
+          '| rpm | condition | rms model / noise [m/s^2] | spectrum 1x/2x/3x | SES 1x/2x/3x '
+          '| SES of the noise alone 1x/2x/3x | noise-free spectrum 1x/2x/3x | pass |',
           '|---|---|---|---|---|---|---|---|']
     for x in r['healthy']:
-        f3 = lambda p: '/'.join(f"{x[f'{p}_{h}x']:.1f}" for h in (1, 2, 3))  # noqa: E731
-        L.append(f"| {x['speed_rpm']:.0f} | {x['condition']} | {x['signal_rms_m_s2']:.2g} / {x['noise_rms_m_s2']:.2g} | "
+        def f3(p, x=x):
+            return '/'.join(f"{x[f'{p}_{h}x']:.1f}" for h in (1, 2, 3))
+        L.append(f"| {x['speed_rpm']:.0f} | {x['condition']} | "
+                 f"{x['signal_rms_m_s2']:.2g} / {x['noise_rms_m_s2']:.2g} | "
                  f"{f3('spectrum_db')} | {f3('ses_db')} | {f3('ses_noise_alone_db')} | "
                  f"{f3('noise_free_spectrum_db')} | {'yes' if x['pass'] else 'NO'} |")
     c = r['checks']

@@ -19,46 +19,34 @@ from collections import deque
 from typing import Dict, Optional
 
 import numpy as np
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from bearing_msgs.msg import (AccelerometerBlock, FaultDetection, OrderTrack, ShaftState,
-                              Spectrum, Tachometer)
-
-from bearing_diag.bearing import CatalogError, load_bearing
-from bearing_diag.dsp.analysis import (BAND_MODES, DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, AnalysisConfig,
-                                       SpeedInfo, StreamDiagnoser, WindowResult)
+from bearing_common.catalog import CatalogError, load_bearing
+from bearing_common.node import ParameterError, run_node, seconds_to_stamp, stamp_to_seconds
+from bearing_diag.dsp.analysis import (
+    BAND_MODES,
+    DEFAULT_KURTOGRAM_EVERY,
+    DEFAULT_OVERLAP,
+    AnalysisConfig,
+    SpeedInfo,
+    StreamDiagnoser,
+    WindowResult,
+)
 from bearing_diag.dsp.detection import DetectionConfig
 from bearing_diag.dsp.spectrum import amplitude_spectrum
 from bearing_diag.dsp.speed import AngleHistory, estimate_shaft_hz
+from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, ShaftState, Spectrum, Tachometer
 
 TWO_PI = 2.0 * math.pi
-
-
-class ParameterError(ValueError):
-    """A parameter value the node cannot work with (message names it and the fix)."""
 
 
 def _f32(a) -> array.array:
     """float32[] field from a numpy array without the element-wise copy of rclpy."""
     return array.array('f', np.asarray(a).astype(np.float32, copy=False).tobytes())
-
-
-def _stamp(t_s: float):
-    from builtin_interfaces.msg import Time
-    sec = math.floor(t_s)
-    return Time(sec=int(sec), nanosec=min(999_999_999, int(round((t_s - sec) * 1e9))))
-
-
-def _t(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def _byte(level: bytes) -> bytes:
@@ -155,12 +143,13 @@ class DiagnosticNode(Node):
         self.speed_history: Dict[str, list] = {}     # sensor -> last (shaft_hz, margin) per window
         self.pending: Dict[str, deque] = {}          # sensor -> blocks waiting for the speed
         self.start_time = self._now()
+        p = self.p
+        hop = (f'hop {self.hop_s:g} s' if self.hop_s else
+               f'overlap {p["overlap"]:g}' if p['overlap'] >= 0 else 'overlap auto')
+        speed = f'{p["shaft_speed_rpm"]:.1f} rpm parameter' if p['shaft_speed_rpm'] > 0 else 'topics or estimate'
         self.get_logger().info(
-            f'diagnosing bearing {self.bearing.name} on {", ".join(self.p["accel_topics"])}; '
-            f'window {self.p["window_s"]:g} s, '
-            f'{"hop %g s" % self.hop_s if self.hop_s else ("overlap %g" % self.p["overlap"] if self.p["overlap"] >= 0 else "overlap auto")}, '
-            f'band {self.p["band_mode"]}, '
-            f'speed: {"%.1f rpm parameter" % self.p["shaft_speed_rpm"] if self.p["shaft_speed_rpm"] > 0 else "topics or estimate"}')
+            f'diagnosing bearing {self.bearing.name} on {", ".join(p["accel_topics"])}; '
+            f'window {p["window_s"]:g} s, {hop}, band {p["band_mode"]}, speed: {speed}')
 
     # ---------------------------------------------------------------- parameters
     def _configure(self) -> None:
@@ -168,13 +157,13 @@ class DiagnosticNode(Node):
         try:
             self.bearing = load_bearing(p['bearing'])
         except CatalogError as exc:
-            raise ParameterError(f"parameter 'bearing': {exc}")
+            raise ParameterError(f"parameter 'bearing': {exc}") from None
         from scipy.signal import get_window
         try:
             get_window(p['window'], 8)
         except (ValueError, TypeError):
             raise ParameterError(f"parameter 'window': {p['window']!r} is not a scipy.signal window; "
-                                 "use e.g. hann, hamming, flattop, boxcar")
+                                 "use e.g. hann, hamming, flattop, boxcar") from None
         if p['band_mode'] not in BAND_MODES:
             raise ParameterError(f"parameter 'band_mode': {p['band_mode']!r}; use one of {', '.join(BAND_MODES)}")
         if p['band_mode'] == 'fixed' and not (p['band_low_hz'] < p['band_high_hz']):
@@ -197,7 +186,7 @@ class DiagnosticNode(Node):
         try:
             self.cfg.validate()
         except ValueError as exc:
-            raise ParameterError(f'parameter {exc}')
+            raise ParameterError(f'parameter {exc}') from None
         self.sensor_filter = {s for s in p['sensors'] if s}
         self.channel_filter = [c for c in p['channels'] if c] or None
         self.fault_orders = self.bearing.fault_orders()
@@ -214,12 +203,12 @@ class DiagnosticNode(Node):
 
     # ---------------------------------------------------------------- speed
     def _on_shaft_state(self, msg: ShaftState) -> None:
-        if self.encoder.add(_t(msg.header.stamp), msg.angle_rad):
+        if self.encoder.add(stamp_to_seconds(msg.header.stamp), msg.angle_rad):
             self.speed_rx['shaft_state'] = self._now()
             self._flush_all()
 
     def _on_tachometer(self, msg: Tachometer) -> None:
-        self.tacho.add_pulses(_t(msg.header.stamp), msg.pulse_offsets_s, msg.first_pulse_index,
+        self.tacho.add_pulses(stamp_to_seconds(msg.header.stamp), msg.pulse_offsets_s, msg.first_pulse_index,
                               msg.pulses_per_revolution)
         self.speed_rx['tachometer'] = self._now()
         self._flush_all()
@@ -300,7 +289,7 @@ class DiagnosticNode(Node):
         now = self._now()
         self.last_rx[sensor] = now
         fs = float(msg.sample_rate_hz)
-        t_end = _t(msg.header.stamp) + (int(msg.num_samples) / fs if fs > 0 else 0.0)
+        t_end = stamp_to_seconds(msg.header.stamp) + (int(msg.num_samples) / fs if fs > 0 else 0.0)
         self.pending.setdefault(sensor, deque()).append((msg, t_end, now))
         self._flush(sensor)
 
@@ -322,7 +311,7 @@ class DiagnosticNode(Node):
             self.streams[sensor] = d
         try:
             events, out = d.push(int(msg.first_sample_index), float(msg.sample_rate_hz),
-                                 list(msg.channel_names), data.reshape(nch, ns), _t(msg.header.stamp),
+                                 list(msg.channel_names), data.reshape(nch, ns), stamp_to_seconds(msg.header.stamp),
                                  self._speed_for(sensor))
         except ValueError as exc:
             self._note(sensor, DiagnosticStatus.ERROR, f'{exc}')
@@ -336,7 +325,7 @@ class DiagnosticNode(Node):
 
     def _publish_window(self, sensor: str, d: StreamDiagnoser, res: WindowResult, dets) -> None:
         names = list(d.buffer.channels)
-        stamp = _stamp(res.t0_s)
+        stamp = seconds_to_stamp(res.t0_s)
         shaft_rad_s = TWO_PI * res.shaft_hz
         if self.p['publish_spectra']:
             for c, ch in enumerate(names):
@@ -500,26 +489,7 @@ class DiagnosticNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = DiagnosticNode()
-        rclpy.spin(node)
-    except ParameterError as exc:
-        print(f'[diagnostic] invalid parameter: {exc}', file=sys.stderr, flush=True)
-        code = 2
-    except ParameterException as exc:       # out of range or wrong type at declaration
-        print(f'[diagnostic] invalid parameter: {exc}. Allowed ranges: see the parameter '
-              f'descriptions (docs/diagnostics.md)', file=sys.stderr, flush=True)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(DiagnosticNode, args, name='diagnostic')
 
 
 if __name__ == '__main__':

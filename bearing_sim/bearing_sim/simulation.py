@@ -40,32 +40,26 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
-from rclpy.executors import ExternalShutdownException
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 
-from bearing_diag.bearing import CatalogError, bearing_names, load_bearing
+from bearing_common.catalog import CatalogError, bearing_names, load_bearing
+from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node
+from bearing_common.units import NS_PER_S, rpm_to_rad_s
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.model import BearingModel, Defect, ModelConfig, ModelDivergedError
 from bearing_sim.rig.chain import RigChain, RigConfig, default_streams
 from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.sensors import SENSOR_MODELS
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
-from bearing_sim.speed_profile import ParameterError, declare
 
 CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
 HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m', 'defect_angle_rad')
-NS = 1_000_000_000
-
-
-def _stamp(msg_header, t_ns: int) -> None:
-    msg_header.stamp.sec, msg_header.stamp.nanosec = divmod(int(t_ns), NS)
+NS = NS_PER_S
 
 
 class SimulationNode(Node):
@@ -166,7 +160,7 @@ class SimulationNode(Node):
             self.chain = RigChain(RigConfig(
                 model_rate_hz=self.model_rate_hz, block_duration_s=self.block_s, streams=self.streams,
                 gearbox=gearbox, shaft_1x_m_s2=tuple(shaft_1x), shaft_harmonics=shaft_h, mesh_m_s2=tuple(mesh),
-                mesh_harmonics=mesh_h, mesh_modulation=mesh_mod, reference_speed_rad_s=ref_rpm * math.pi / 30,
+                mesh_harmonics=mesh_h, mesh_modulation=mesh_mod, reference_speed_rad_s=rpm_to_rad_s(ref_rpm),
                 housing_modes_hz=tuple(modes), housing_damping=tuple(damp), housing_participation=tuple(part),
                 structural_noise_m_s2=snoise, sensor_noise=sensor_noise, seed=seed))
         except ValueError as exc:
@@ -226,6 +220,14 @@ class SimulationNode(Node):
             + f'; blocks of {self.block_s:g} s; gear teeth {list(teeth)}; '
             + ('fast /clock mode' if self.fast else 'real-time pacing')
             + f'; DAQ filter delay compensated ({self.lookahead_s * 1e3:.2f} ms lookahead)')
+
+    def failure_text(self, exc) -> str:
+        """run_node's message for a failure in a callback."""
+        if isinstance(exc, ModelDivergedError):
+            return (f'bearing model diverged at block {self.k}: {exc}; nothing of that block was '
+                    'published. Lower defect_depth_m or radial_load_n, or use model_mode reduced')
+        import traceback
+        return f'{type(exc).__name__}: {exc}\n{traceback.format_exc()}'
 
     def _warm_up(self, seed, cage_slip, defect) -> None:
         """Run one throw-away block through a scratch model and chain, so JIT compilation and
@@ -296,7 +298,7 @@ class SimulationNode(Node):
                  for s in self.streams}
         t_ns = self.t_start_ns + int(round(block_k * self.block_ns)) + (
             int(round(self.lookahead_s * NS)) if block_k > 0 else 0)
-        _stamp(m.header, t_ns)
+        ns_to_stamp(t_ns, m.header.stamp)
         m.header.frame_id = 'housing'
         m.bearing = self.bearing
         m.condition = h['condition']
@@ -384,7 +386,7 @@ class SimulationNode(Node):
         for s in self.streams:
             n = self.chain.n_stream[s.sensor_id]
             m = AccelerometerBlock()
-            _stamp(m.header, t_ns)
+            ns_to_stamp(t_ns, m.header.stamp)
             m.header.frame_id = s.frame_id
             m.sensor_id = s.sensor_id
             m.sample_rate_hz = float(s.rate_hz)
@@ -474,8 +476,6 @@ class SimulationNode(Node):
         if not self.clock_started:
             if not self._subscribers_ready():
                 return
-            if not self.fast and self.get_clock().now().nanoseconds - t_ns > self.block_ns:
-                return      # a backlog from start-up: start the stream on a current state, not a stale one
             self.clock_started = True
             self.last_progress_wall = time.monotonic()
             self._publish_clock(0)
@@ -489,29 +489,7 @@ class SimulationNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = SimulationNode()
-    except ParameterError as exc:
-        rclpy.logging.get_logger('simulation').fatal(str(exc))
-        rclpy.try_shutdown()
-        return 2
-    code = 0
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():          # a real failure, not a publish cut short by Ctrl-C/SIGTERM
-            raise
-    except ModelDivergedError as exc:
-        node.get_logger().fatal(f'bearing model diverged at block {node.k}: {exc}; nothing of that block was '
-                                'published. Lower defect_depth_m or radial_load_n, or use model_mode reduced')
-        code = 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(SimulationNode, args, name='simulation')
 
 
 if __name__ == '__main__':

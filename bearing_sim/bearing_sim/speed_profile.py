@@ -20,71 +20,26 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterUninitializedException)
-from rclpy.executors import ExternalShutdownException
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node
+from bearing_common.units import rad_s_to_rpm
 from bearing_msgs.msg import ShaftState, Tachometer
-from bearing_sim.rig.profiles import (SEED_FIRST_STAGE_RATIO, ProfileError, SpeedProfile, constant_profile,
-                                      load_preset, load_profile_file, preset_names, rad_s_to_rpm,
-                                      ramp_profile, steps_profile)
+from bearing_sim.rig.profiles import (
+    SEED_FIRST_STAGE_RATIO,
+    ProfileError,
+    SpeedProfile,
+    constant_profile,
+    load_preset,
+    load_profile_file,
+    preset_names,
+    ramp_profile,
+    steps_profile,
+)
 
 PROFILES = ('constant', 'ramp', 'steps', 'file')
-
-
-class ParameterError(ValueError):
-    """A node parameter is invalid; the message names it and says how to fix it."""
-
-
-def declare(node: Node, name: str, default, description: str, lo=None, hi=None, read_only=True,
-            choices=None):
-    """Declare a parameter with a description and (for numbers) a range; return its value.
-
-    Raises
-    ------
-    ParameterError
-        Naming the parameter, the value given and what is allowed.
-    """
-    d = ParameterDescriptor(description=description, read_only=read_only)
-    rng = ''
-    if lo is not None:
-        if isinstance(default, bool):
-            pass
-        elif isinstance(default, int):
-            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
-        else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-        rng = f' (allowed: {lo} .. {hi})'
-    if choices:
-        d.additional_constraints = 'one of: ' + ', '.join(choices)
-    try:
-        value = node.declare_parameter(name, default, d).value
-    except InvalidParameterValueException:
-        given = _override(node, name)
-        raise ParameterError(f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
-    except InvalidParameterTypeException as exc:
-        raise ParameterError(f'parameter {name!r} has the wrong type ({exc}); expected '
-                             f'{type(default).__name__} like {default!r}: {description}') from None
-    except ParameterUninitializedException:
-        raise ParameterError(f'parameter {name!r} has no value; give one like {default!r}') from None
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
-    if isinstance(value, (list, tuple)) and any(isinstance(v, float) and not math.isfinite(v) for v in value):
-        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite number')
-    if choices and value not in choices:
-        raise ParameterError(f'parameter {name!r} = {value!r} is not one of {", ".join(choices)}')
-    return value
-
-
-def _override(node: Node, name: str):
-    p = node._parameter_overrides.get(name)   # what the user gave (command line / params file)
-    return p.value if p is not None else None
 
 
 def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
@@ -175,7 +130,7 @@ class SpeedProfileNode(Node):
     def _state(self, stamp_ns: int) -> ShaftState:
         tau = (stamp_ns - self.origin_ns) * 1e-9
         m = ShaftState()
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        ns_to_stamp(stamp_ns, m.header.stamp)
         m.header.frame_id = self.shaft_id
         m.shaft_id = self.shaft_id
         m.speed_rad_s = float(self.shaft.speed(tau))
@@ -192,7 +147,7 @@ class SpeedProfileNode(Node):
         first, times = self.shaft.pulse_times(a, b, self.ppr)
         ref_ns = self.tach_from_ns if self.tach_from_ns is not None else self.origin_ns
         m = Tachometer()
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ref_ns), 1_000_000_000)
+        ns_to_stamp(ref_ns, m.header.stamp)
         m.header.frame_id = self.shaft_id
         m.shaft_id = self.shaft_id
         m.pulses_per_revolution = int(self.ppr)
@@ -239,24 +194,7 @@ class SpeedProfileNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = SpeedProfileNode()
-    except ParameterError as exc:
-        rclpy.logging.get_logger('speed_profile').fatal(str(exc))
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():          # a real failure, not a publish cut short by Ctrl-C/SIGTERM
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SpeedProfileNode, args, name='speed_profile')
 
 
 if __name__ == '__main__':

@@ -27,8 +27,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from .detection import RACE_FAULTS, DetectionConfig, FaultEvidence, Persistence, detect_faults
-from .envelope import (decimated_window, prewhiten, segment_dft, windowed_ses,
-                       windowed_squared_envelope)
+from .envelope import decimated_window, prewhiten, segment_dft, windowed_ses, windowed_squared_envelope
 from .kurtogram import fast_kurtogram
 from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
 from .spectrum import amplitude_from_dft, next_pow2, refine_peak
@@ -136,7 +135,7 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
         Time of the first sample [s].
     cfg : AnalysisConfig
     fault_orders : dict, optional
-        Fault type -> kinematic order (:meth:`bearing_diag.bearing.Bearing.fault_orders`).
+        Fault type -> kinematic order (:meth:`bearing_common.catalog.Bearing.fault_orders`).
         No fault search without it.
     shaft_hz : float
         Mean shaft frequency over the window [Hz] (0 = unknown). Used when
@@ -431,7 +430,7 @@ class StreamDiagnoser:
     ----------
     cfg : AnalysisConfig
     fault_orders : dict
-        Fault type -> order (:meth:`bearing_diag.bearing.Bearing.fault_orders`).
+        Fault type -> order (:meth:`bearing_common.catalog.Bearing.fault_orders`).
     hop_s : float
         Time between analyses [s] (> 0), or None to derive it from ``overlap``.
     overlap : float

@@ -1,7 +1,7 @@
 """Fault-line search in a squared envelope spectrum: harmonics, slip, noise floor, persistence.
 
 A bearing fault of type T (BPFO, BPFI, BSF, FTF) at kinematic frequency ``f_T``
-(:mod:`bearing_diag.bearing`) shows in the squared envelope spectrum (SES) as a
+(:mod:`bearing_common.catalog`) shows in the squared envelope spectrum (SES) as a
 series of lines at ``h * f_T * (1 - s)``, h = 1, 2, ..., where the slip ``s`` of real
 bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
 
@@ -168,7 +168,7 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
         Label, e.g. ``'BPFO'``.
     fault_hz : float
         Kinematic fault frequency at the current shaft speed [Hz]
-        (:meth:`bearing_diag.bearing.Bearing.fault_frequencies_hz`).
+        (:meth:`bearing_common.catalog.Bearing.fault_frequencies_hz`).
     cfg : DetectionConfig
         Thresholds.
 

@@ -2,11 +2,11 @@
 
 The band-pass filter is an ideal (brick-wall) filter applied to the DFT of the windowed
 segment (the same single FFT that gives the amplitude spectrum), and the band is
-shifted to base band and inverse transformed at a reduced length. The result is the complex envelope of the band, decimated to the smallest
-power-of-two rate that holds its squared magnitude without aliasing. Squaring the
-magnitude is invariant to the frequency shift, so ``|z|^2`` is exactly the squared
-envelope of the band-passed signal. This is the same operation as the filter bank of
-the fast kurtogram (:mod:`bearing_diag.dsp.kurtogram`), so both share it.
+shifted to base band and inverse transformed at a reduced length. The result is the
+complex envelope of the band, decimated to the smallest power-of-two rate that holds its
+squared magnitude without aliasing. Squaring the magnitude is invariant to the frequency
+shift, so ``|z|^2`` is exactly the squared envelope of the band-passed signal. This is
+the same operation as the filter bank of the fast kurtogram (:mod:`bearing_diag.dsp.kurtogram`), so both share it.
 
 References
 ----------
@@ -22,9 +22,8 @@ from functools import lru_cache
 from typing import Tuple
 
 import numpy as np
-from scipy.signal.windows import tukey
-
 import scipy.fft as sfft
+from scipy.signal.windows import tukey
 
 from .spectrum import _window, next_pow2, windowed_dft
 

@@ -25,12 +25,10 @@ from dataclasses import dataclass
 from typing import List, Optional
 
 import numpy as np
-
 import scipy.fft as sfft
 
 from .envelope import decimated_window, segment_dft
 from .spectrum import next_pow2
-
 
 
 @dataclass

@@ -4,9 +4,15 @@ import numpy as np
 import pytest
 from scipy.signal import iirpeak, lfilter
 
-from bearing_diag.bearing import load_bearing
-from bearing_diag.dsp.analysis import (AnalysisConfig, StreamBuffer, StreamDiagnoser,
-                                       analyze_window, constant_speed, window_samples)
+from bearing_common.catalog import load_bearing
+from bearing_diag.dsp.analysis import (
+    AnalysisConfig,
+    StreamBuffer,
+    StreamDiagnoser,
+    analyze_window,
+    constant_speed,
+    window_samples,
+)
 from bearing_diag.dsp.order import angle_from_pulses
 
 ER16K = load_bearing('ER16K').fault_orders()
@@ -98,7 +104,7 @@ def test_diagnoser_reports_bpfo_after_persistence_and_resets_on_gap():
             break
         ev, out = d.push(j, fs, ['x'], x[None, j:j + blk], j / fs, constant_speed(shaft))
         events += ev
-        for res, dets in out:
+        for _res, dets in out:
             states.append({dd.fault_type: (dd.detected, dd.consecutive_windows) for dd in dets})
     assert [e.kind for e in events] == ['gap']
     counts = [s['BPFO'][1] for s in states]

@@ -2,9 +2,8 @@
 import numpy as np
 import pytest
 
-from bearing_diag.bearing import load_bearing
-from bearing_diag.dsp.detection import (DetectionConfig, Persistence, detect_faults,
-                                        search_fault_lines)
+from bearing_common.catalog import load_bearing
+from bearing_diag.dsp.detection import DetectionConfig, Persistence, detect_faults, search_fault_lines
 
 DF = 0.25                                   # SES resolution [Hz] (4 s window)
 F = np.arange(0, 1000, DF)

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from bearing_diag.dsp.kurtogram import fast_kurtogram, kurtogram_levels, spectral_kurtosis_of_bands
 from bearing_diag.dsp.envelope import segment_dft
+from bearing_diag.dsp.kurtogram import fast_kurtogram, kurtogram_levels, spectral_kurtosis_of_bands
 
 
 def transients(fs, n, fr, rate, q=10.0, amp=1.0, seed=0):

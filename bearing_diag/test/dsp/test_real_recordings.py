@@ -10,12 +10,11 @@ speed with the default thresholds (1 s window) but a 0.25 s hop, for more window
 - the healthy record: no fault of any type is detected in any window.
 """
 import numpy as np
+from diag_realdata import cwru, mfpt
 
-from bearing_diag.bearing import load_bearing
+from bearing_common.catalog import load_bearing
 from bearing_diag.dsp.analysis import diagnose_recording
 from bearing_diag.dsp.detection import DetectionConfig
-
-from diag_realdata import cwru, mfpt
 
 SKF = load_bearing('SKF_6205_2RS').fault_orders()
 NICE = load_bearing('MFPT_NICE').fault_orders()
@@ -30,7 +29,10 @@ def run(x, fs, shaft_hz, orders):
     return out, det, lines
 
 
-def assert_detected(det, lines, fault, other, persistence=DetectionConfig().persistence):
+PERSISTENCE = DetectionConfig().persistence
+
+
+def assert_detected(det, lines, fault, other, persistence=PERSISTENCE):
     usable = det[fault][persistence - 1:]
     assert sum(usable) >= 0.5 * len(usable), f'{fault} detected in {sum(usable)}/{len(usable)} windows'
     assert not any(det[other]), f'{other} reported on a {fault} fault'

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from bearing_diag.dsp.speed import estimate_shaft_hz
 from bearing_diag.dsp.spectrum import amplitude_spectrum
+from bearing_diag.dsp.speed import estimate_shaft_hz
 
 
 @pytest.mark.parametrize('shaft_hz', [7.31, 23.7, 41.05])

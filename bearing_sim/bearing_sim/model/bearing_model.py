@@ -12,17 +12,17 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from bearing_common.units import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
+
 from . import kernels as kn
 from .antialias import StreamingDecimator
 from .cage import bearing_cage_pocket_stiffness
 from .config import Defect, ModelConfig, ModelDivergedError
-from .ehl import film_coefficients
 from .defect_geometry import effective_radius, spall_drop
-from .hertz import (ball_flat_stiffness, ball_race_half_width_coefficients, ball_race_stiffness,
-                    series_stiffness)
+from .ehl import film_coefficients
+from .hertz import ball_flat_stiffness, ball_race_half_width_coefficients, ball_race_stiffness, series_stiffness
 from .load_sharing import ball_loads
 
-GRAVITY_M_S2 = 9.80665
 V0_MIN_M_S = 0.5          # floor of the impact velocity in seed Eq. 1 (persistent contacts)
 U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll ratio
 CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)

@@ -67,7 +67,7 @@ def cage_pocket_stiffness(youngs_modulus_pa: float, bar_width_m: float,
 
 
 def bearing_cage_pocket_stiffness(bearing) -> float:
-    """:func:`cage_pocket_stiffness` of a catalog bearing (``bearing_diag.bearing.Bearing``) [N/m]."""
+    """:func:`cage_pocket_stiffness` of a catalog bearing (``bearing_common.catalog.Bearing``) [N/m]."""
     return cage_pocket_stiffness(
         bearing.material.youngs_modulus_pa, bearing.cage_bar_width_m,
         bearing.cage_sheet_thickness_m,

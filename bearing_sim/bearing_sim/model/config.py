@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
-from bearing_diag.bearing import Bearing, CatalogError, bearing_names, load_bearing
+from bearing_common.catalog import Bearing, CatalogError, bearing_names, load_bearing
 
 DEFECT_KINDS = ('outer_race', 'inner_race', 'ball')
 MODES = ('multibody', 'reduced')
@@ -117,7 +117,7 @@ class ModelConfig:
     Parameters
     ----------
     bearing : str
-        Catalog name (``bearing_diag/catalog/bearings.yaml``): ER16K, SKF_6205_2RS, MFPT_NICE.
+        Catalog name (``bearing_common/bearings.yaml``): ER16K, SKF_6205_2RS, MFPT_NICE.
     radial_load_n : float
         Radial load on the shaft [N], acting in -y (vertical, down), >= 0.
     defect : Defect or None

@@ -25,6 +25,8 @@ from typing import Iterable, Sequence, Tuple
 import numpy as np
 import yaml
 
+from bearing_common.units import rpm_to_rad_s
+
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 #: Ratio of the first gear stage of the SpectraQuest gearbox: motor speed / intermediate
 #: (monitored) shaft speed (seed, section 3: motor 250 rpm -> shaft 100 rpm).
@@ -33,16 +35,6 @@ SEED_FIRST_STAGE_RATIO = 2.5
 
 class ProfileError(ValueError):
     """A speed profile is not valid; the message names the problem and the fix."""
-
-
-def rpm_to_rad_s(rpm):
-    """Convert revolutions per minute to rad/s."""
-    return np.asarray(rpm, dtype=float) * (2.0 * math.pi / 60.0)
-
-
-def rad_s_to_rpm(w):
-    """Convert rad/s to revolutions per minute."""
-    return np.asarray(w, dtype=float) * (60.0 / (2.0 * math.pi))
 
 
 @dataclass(frozen=True)
@@ -224,7 +216,7 @@ def _knots_from_rows(rows: Iterable, where: str) -> Tuple[list, list]:
         try:
             ti, ri = float(row[0]), float(row[1])
         except (TypeError, ValueError, IndexError):
-            raise ProfileError(f'{where}: row {n + 1} is {row!r}; each knot is [time_s, motor_rpm]')
+            raise ProfileError(f'{where}: row {n + 1} is {row!r}; each knot is [time_s, motor_rpm]') from None
         t.append(ti)
         w.append(ri)
     return t, w
@@ -244,7 +236,7 @@ def load_profile_file(path) -> SpeedProfile:
         try:
             doc = yaml.safe_load(p.read_text(encoding='utf-8'))
         except yaml.YAMLError as exc:
-            raise ProfileError(f'{p}: not valid YAML ({exc})')
+            raise ProfileError(f'{p}: not valid YAML ({exc})') from None
         if not isinstance(doc, dict) or 'motor_rpm' not in doc:
             raise ProfileError(f'{p}: a profile YAML needs a key motor_rpm: [[time_s, rpm], ...]')
         t, w = _knots_from_rows(doc['motor_rpm'] or [], str(p))

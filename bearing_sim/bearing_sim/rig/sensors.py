@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-G0 = 9.80665  # standard gravity [m/s^2], to read datasheets given in g
+from bearing_common.units import STANDARD_GRAVITY_M_S2 as G0  # to read datasheets given in g
 
 
 @dataclass(frozen=True)

@@ -5,9 +5,8 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from bearing_diag.bearing import load_bearing
-from bearing_sim.model.cage import (bearing_cage_pocket_stiffness, cage_bar_length,
-                                    cage_pocket_stiffness)
+from bearing_common.catalog import load_bearing
+from bearing_sim.model.cage import bearing_cage_pocket_stiffness, cage_bar_length, cage_pocket_stiffness
 from bearing_sim.model.hertz import ball_flat_stiffness
 from bearing_sim.model.kernels import series_hertz_deflection
 

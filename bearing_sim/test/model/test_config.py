@@ -3,7 +3,7 @@
 
 import pytest
 
-from bearing_diag.bearing import CatalogError, load_bearing
+from bearing_common.catalog import CatalogError, load_bearing
 from bearing_sim.model import BearingModel, Defect, ModelConfig
 
 

@@ -5,12 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from bearing_diag.bearing import load_bearing
+from bearing_common.catalog import load_bearing
 from bearing_sim.model import BearingModel, ModelConfig
 from bearing_sim.model import kernels as kn
 from bearing_sim.model.ehl import central_film_thickness, film_coefficients
-from bearing_sim.model.hertz import (ball_race_curvatures, ball_race_half_width_coefficients,
-                                     contact_half_width_coefficient)
+from bearing_sim.model.hertz import (
+    ball_race_curvatures,
+    ball_race_half_width_coefficients,
+    contact_half_width_coefficient,
+)
 
 E, NU = 2.08e11, 0.3
 

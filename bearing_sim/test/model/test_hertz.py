@@ -4,11 +4,17 @@ import math
 
 import pytest
 
-from bearing_diag.bearing import load_bearing
-from bearing_sim.model.hertz import (ball_flat_stiffness, ball_race_curvatures,
-                                     ball_race_stiffness, curvature_difference,
-                                     dimensionless_deflection, ellipticity,
-                                     hertz_point_stiffness, series_stiffness)
+from bearing_common.catalog import load_bearing
+from bearing_sim.model.hertz import (
+    ball_flat_stiffness,
+    ball_race_curvatures,
+    ball_race_stiffness,
+    curvature_difference,
+    dimensionless_deflection,
+    ellipticity,
+    hertz_point_stiffness,
+    series_stiffness,
+)
 
 E, NU = 2.08e11, 0.3
 

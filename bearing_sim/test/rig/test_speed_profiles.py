@@ -4,9 +4,17 @@ import math
 import numpy as np
 import pytest
 
-from bearing_sim.rig.profiles import (SEED_FIRST_STAGE_RATIO, ProfileError, SpeedProfile, constant_profile,
-                                      load_preset, load_profile_file, preset_names, ramp_profile,
-                                      rpm_to_rad_s, steps_profile)
+from bearing_sim.rig.profiles import (
+    SEED_FIRST_STAGE_RATIO,
+    ProfileError,
+    SpeedProfile,
+    constant_profile,
+    load_preset,
+    load_profile_file,
+    preset_names,
+    ramp_profile,
+    steps_profile,
+)
 
 RPM = 2 * math.pi / 60
 
@@ -107,6 +115,3 @@ def test_bad_files_name_the_problem(tmp_path):
     with pytest.raises(ProfileError, match='>= 0'):
         load_profile_file(g)
 
-
-def test_rpm_conversion():
-    assert float(rpm_to_rad_s(60.0)) == pytest.approx(2 * math.pi)

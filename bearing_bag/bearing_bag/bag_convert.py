@@ -1,0 +1,57 @@
+"""bag_convert: a real bearing recording (CWRU/MFPT .mat, CSV/WAV + YAML) -> a rosbag2 MCAP bag.
+
+Usage::
+
+    rig-run bearing_bag bag_convert RECORDING [--meta META.yaml] [--kind auto|cwru|mfpt|generic]
+                                     [-o BAG_DIR] [--block-duration 0.1] [--start-time 0]
+
+The bag has the simulation's topics and types (/accel/<sensor>, /shaft_state,
+/bearing_health); labels and provenance are in metadata.yaml custom_data and in the MCAP
+metadata record ``bearing_rig``. See docs/bags.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from bearing_bag import BagError
+from bearing_bag.convert import recording_to_bag
+from bearing_bag.recordings import bag_name, load_recording
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog='bag_convert', description=__doc__.split('\n')[0])
+    parser.add_argument('recording', type=Path)
+    parser.add_argument('--meta', type=Path, help='metadata YAML of a CSV/WAV recording')
+    parser.add_argument('--kind', default='auto', choices=('auto', 'cwru', 'mfpt', 'generic'))
+    parser.add_argument('-o', '--output', type=Path, help='bag folder to create')
+    parser.add_argument('--block-duration', type=float, default=0.1,
+                        help='accelerometer block length [s] (0.001..10, default 0.1)')
+    parser.add_argument('--start-time', type=float, default=0.0,
+                        help='time of the first sample [s since the epoch] (default 0)')
+    ns = parser.parse_args(sys.argv[1:] if args is None else args)
+    if not (math.isfinite(ns.block_duration) and 0.001 <= ns.block_duration <= 10.0):
+        parser.error(f'--block-duration {ns.block_duration} s is out of range; use 0.001..10 s')
+    if not (math.isfinite(ns.start_time) and ns.start_time >= 0):
+        parser.error(f'--start-time {ns.start_time} must be a finite number >= 0 s')
+    try:
+        rec = load_recording(ns.recording, ns.meta, ns.kind)
+        out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
+        w = recording_to_bag(rec, out, ns.block_duration, int(round(ns.start_time * 1e9)))
+    except BagError as exc:
+        print(f'bag_convert: error: {exc}', file=sys.stderr)
+        return 1
+    dur = max(s.duration_s for s in rec.streams)
+    print(f'bag_convert: wrote {out} ({w.message_count} messages, {dur:.2f} s, '
+          f'{w.bytes_written / 1e6:.2f} MB; bearing {rec.bearing}, {rec.condition}, '
+          f'{rec.shaft_speed_rad_s * 60 / (2 * math.pi):.0f} rpm)')
+    if 'licence' in rec.provenance:
+        print(f'bag_convert: licence of the source data: {rec.provenance["licence"]}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,211 @@
+"""player: publish a rosbag2 MCAP bag with its original timing, and /clock.
+
+Usage::
+
+    rig-run bearing_bag player BAG [--ros-args -p rate:=2.0 -p loop:=true ...]
+
+Serialized messages are published as they are (no deserialization); each topic's type
+is imported from its schema name (``pkg/msg/Type`` -> ``pkg.msg.Type``) and its QoS is
+the one recorded (``offered_qos_profiles``). A bag that cannot be played (truncated,
+corrupt, not MCAP, not profile ros2, unknown type) is refused before anything is
+published, with an error naming the file and the problem, exit code 1.
+
+Parameters:
+  bag             string    bag folder or .mcap file (or the first positional argument)
+  rate            double    playback speed factor (0.1..20, default 1)
+  loop            bool      start over at the end (default false)
+  topics          string[]  topics to play; empty = all
+  start_offset_s  double    skip this much of the bag's start [s]
+  clock           bool      publish /clock (rosgraph_msgs/Clock) with the bag time
+  clock_hz        double    /clock rate [Hz of wall time] (1..1000, default 100)
+  delay_s         double    wait before the first message [s], e.g. for discovery
+  wait_for_subscribers int  before playing, wait until every played topic has at least
+                            this many matched subscriptions (default 0 = do not wait)
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from typing import Dict, List, Optional
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from bearing_bag.errors import BagError
+from bearing_bag.reader import BagReader
+from bearing_common.node import MessageTypeError, import_message_type, run_node
+
+
+def qos_from_profiles(profiles: List[dict]) -> QoSProfile:
+    """The publisher QoS for recorded offered profiles: reliable unless one was best effort,
+    transient_local when all were, keep_last with at least depth 100."""
+    rel = [p['reliability'] for p in profiles]
+    dur = [p['durability'] for p in profiles]
+    depth = max([p['depth'] for p in profiles if p['history'] == 'keep_last'] + [100])
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT if 'best_effort' in rel
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if dur and all(
+            d == 'transient_local' for d in dur) else DurabilityPolicy.VOLATILE)
+
+
+class Player(Node):
+    """Publishes a bag (see module doc)."""
+
+    def __init__(self, bag: Optional[str] = None):
+        super().__init__('player')
+        d = ParameterDescriptor
+        self.declare_parameter('bag', bag or '', d(description='bag folder or .mcap file'))
+        self.declare_parameter('rate', 1.0, d(
+            description='playback speed factor',
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=20.0)]))
+        self.declare_parameter('loop', False, d(description='start over at the end'))
+        self.declare_parameter('topics', [''], d(
+            description='topics to play; empty = all', type=ParameterType.PARAMETER_STRING_ARRAY))
+        self.declare_parameter('start_offset_s', 0.0, d(
+            description="skip this much of the bag's start [s]",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)]))
+        self.declare_parameter('clock', True, d(description='publish /clock with the bag time'))
+        self.declare_parameter('clock_hz', 100.0, d(
+            description='/clock publication rate [Hz of wall time]',
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0)]))
+        self.declare_parameter('delay_s', 0.0, d(
+            description='wait before the first message [s]',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)]))
+        self.declare_parameter('wait_for_subscribers', 0, d(
+            description='wait until every played topic has this many matched subscriptions',
+            integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
+        p = self.get_parameter
+        path = p('bag').value
+        if not path:
+            raise BagError("no bag given: pass it as the first argument or with "
+                           "--ros-args -p bag:=<folder or .mcap>")
+        self.reader = BagReader(path)
+        wanted = [t for t in p('topics').value if t]
+        self.topics = [self.resolve_topic_name(t) for t in wanted] if wanted else None
+        if self.topics:
+            unknown = sorted(set(self.topics) - set(self.reader.topics))
+            if unknown:
+                raise BagError(f'{path}: no topic {", ".join(unknown)} in the bag; topics: '
+                               f'{", ".join(sorted(self.reader.topics))}')
+        self.rate = p('rate').value
+        self.loop = p('loop').value
+        self.start_offset_ns = int(p('start_offset_s').value * 1e9)
+        self.clock_period_s = 1.0 / p('clock_hz').value
+        self.delay_s = p('delay_s').value
+        self.wait_for_subscribers = p('wait_for_subscribers').value
+        self._pubs: Dict[str, object] = {}
+        for name in (self.topics or sorted(self.reader.topics)):
+            info = self.reader.topics[name]
+            try:
+                cls = import_message_type(info.type)
+            except MessageTypeError as exc:
+                raise BagError(f'{path}: topic {name}: {exc}, or leave the topic out with '
+                               '-p topics:=[...]') from None
+            self._pubs[name] = self.create_publisher(cls, name,
+                                                     qos_from_profiles(info.offered_qos_profiles))
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10) if p('clock').value else None
+        self.published = 0
+        self.max_lateness_s = 0.0
+        self.late_messages = 0          # published more than 10 ms after their due time
+        self.done = threading.Event()
+        self.error: Optional[str] = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='bag-player', daemon=True)
+        self.get_logger().info(
+            f'playing {path}: {self.reader.message_count} messages, '
+            f'{self.reader.duration_ns * 1e-9:.2f} s, {len(self._pubs)} topics, rate {self.rate}')
+        self._thread.start()
+
+    def _publish_clock(self, t_ns: int) -> None:
+        if self._clock_pub is not None:
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+            self._clock_pub.publish(c)
+
+    def _wait_until(self, due: float, wall0: float, bag0: int) -> bool:
+        """Sleep until monotonic time ``due``, publishing /clock meanwhile; False if stopped."""
+        while True:
+            now = time.monotonic()
+            if self._stop.is_set():
+                return False
+            if self._clock_pub is not None and now >= self._next_clock:
+                self._publish_clock(bag0 + (now - wall0) * self.rate * 1e9)
+                self._next_clock += self.clock_period_s
+                if self._next_clock < now:
+                    self._next_clock = now + self.clock_period_s
+            if now >= due:
+                return True
+            nxt = min(due, self._next_clock) if self._clock_pub is not None else due
+            time.sleep(max(0.0, min(nxt - now, 0.05)))
+
+    def _run(self) -> None:
+        try:
+            while self.wait_for_subscribers and any(
+                    pub.get_subscription_count() < self.wait_for_subscribers
+                    for pub in self._pubs.values()):
+                if self._stop.wait(0.05):
+                    return
+            if self.delay_s and self._stop.wait(self.delay_s):
+                return
+            bag0 = self.reader.start_ns + self.start_offset_ns
+            while not self._stop.is_set():
+                wall0 = time.monotonic()
+                self._next_clock = wall0
+                self._publish_clock(bag0)
+                before = self.published
+                for m in self.reader.messages(self.topics, bag0):
+                    due = wall0 + (m.log_time_ns - bag0) * 1e-9 / self.rate
+                    if not self._wait_until(due, wall0, bag0):
+                        return
+                    pub = self._pubs.get(m.topic)
+                    if pub is None:
+                        continue
+                    pub.publish(m.data)
+                    self.published += 1
+                    late = time.monotonic() - due
+                    if late > self.max_lateness_s:
+                        self.max_lateness_s = late
+                    if late > 0.010:
+                        self.late_messages += 1
+                if not self.loop or self.published == before:     # nothing to loop over
+                    break
+        except BagError as exc:
+            self.error = str(exc)
+        except Exception as exc:       # a publisher failing after shutdown, etc.
+            if not self._stop.is_set():
+                self.error = f'{type(exc).__name__}: {exc}'
+        finally:
+            self.done.set()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+    @property
+    def finished(self) -> threading.Event:
+        """Set at the end of the bag (or on an error): run_node stops spinning then."""
+        return self.done
+
+    def on_stop(self, executor) -> Optional[str]:
+        """run_node's stop hook: stop the playback thread and report."""
+        self.stop()
+        if not self.error:
+            print(f'player: published {self.published} messages, max lateness '
+                  f'{self.max_lateness_s * 1e3:.1f} ms, {self.late_messages} late (>10 ms)',
+                  file=sys.stderr)
+        return self.error
+
+
+def main(args=None) -> int:
+    return run_node(lambda rest: Player(rest[0] if rest else None), args, name='player',
+                    positional=True, fatal_errors=(BagError,))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,273 @@
+"""recorder: record topics (or all topics, also ones that appear later) into a rosbag2 MCAP bag.
+
+Raw subscriptions (serialized CDR, no deserialize/serialize), QoS adapted to the
+publishers (reliable when all offer reliable, transient_local when all do) with deep
+queues; the offered QoS profiles and the type hash go into the bag. Writing happens on
+a separate thread (zstd chunks), so the executor only queues bytes.
+
+Parameters (``--ros-args -p name:=value`` or ``--params-file``):
+  topics               string[]  topics to record; empty = all (default)
+  exclude_topics       string[]  never recorded (default /rosout, /parameter_events)
+  output               string    bag folder; '' = bags/rosbag2_<date>-<time>
+  max_bag_size_mb      double    split files above this size [MB]; 0 = no split
+  max_bag_duration_s   double    split files longer than this [s]; 0 = no split
+  chunk_size_kb        int       MCAP chunk size [KiB] (64..65536, default 1024)
+  flush_interval_s     double    close a chunk at least this often [s] (bounds SIGKILL loss)
+  discovery_interval_s double    how often to look for new topics [s]
+  queue_depth          int       subscription queue depth [messages]
+
+Stop with Ctrl-C or SIGTERM: what the subscriptions already hold is still taken (until
+nothing came for 0.3 s, at most 5 s; a second signal cuts this short), then the bag is
+finalized. After SIGKILL run bag_repair.
+
+No loss needs the Fast DDS profile ``bearing_bag/fastdds_no_loss.xml`` in the publishers
+(``FASTRTPS_DEFAULT_PROFILES_FILE``, docs/bags.md); the recorder warns when it is not set.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Dict, Optional
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from bearing_bag.errors import BagError
+from bearing_bag.qos import make_profile
+from bearing_bag.schema import msg_definition
+from bearing_bag.writer import BagWriter, default_bag_name
+from bearing_common.node import MessageTypeError, import_message_type, run_node
+
+STATUS_PERIOD_S = 10.0      # progress line in the log [s]
+DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
+DRAIN_MAX_S = 5.0           # ... or after this long [s]
+PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+PROFILE_PATH = Path(__file__).resolve().parent / 'fastdds_no_loss.xml'
+
+
+def qos_to_dict(q) -> dict:
+    """An rclpy QoSProfile as a rosbag2 QoS profile dict."""
+    return make_profile(history=q.history.name.lower(), depth=q.depth,
+                        reliability=q.reliability.name.lower(),
+                        durability=q.durability.name.lower(),
+                        deadline_ns=q.deadline.nanoseconds, lifespan_ns=q.lifespan.nanoseconds,
+                        liveliness=q.liveliness.name.lower(),
+                        liveliness_lease_ns=q.liveliness_lease_duration.nanoseconds,
+                        avoid_ros_namespace_conventions=q.avoid_ros_namespace_conventions)
+
+
+def default_bags_dir() -> Path:
+    root = os.environ.get('BEARING_RIG_ROOT')
+    return Path(root) / 'bags' if root else Path('bags')
+
+
+class _WriterThread(threading.Thread):
+    """Owns the BagWriter: takes ('topic', ...) and ('msg', ...) items from a queue."""
+
+    def __init__(self, writer: BagWriter, flush_interval_s: float, logger):
+        super().__init__(name='bag-writer', daemon=True)
+        self.writer = writer
+        self.queue: 'queue.SimpleQueue' = queue.SimpleQueue()
+        self.flush_interval_s = flush_interval_s
+        self.logger = logger
+        self.error: Optional[str] = None
+        self.stopping = threading.Event()
+        self.written = 0
+
+    def run(self) -> None:
+        last_flush = time.monotonic()
+        w = self.writer
+        while True:
+            try:
+                item = self.queue.get(timeout=0.05)
+            except queue.Empty:
+                item = None
+                if self.stopping.is_set():
+                    break
+            try:
+                if item is not None and self.error is None:
+                    if item[0] == 'msg':
+                        w.write(item[1], item[2], item[3])
+                        self.written += 1
+                    else:
+                        _, name, type_name, profiles, type_hash, definition = item
+                        w.add_topic(name, type_name, profiles, type_hash, definition)
+                now = time.monotonic()
+                if self.error is None and now - last_flush >= self.flush_interval_s:
+                    w.flush()
+                    last_flush = now
+            except BagError as exc:
+                self.error = str(exc)
+                self.logger.error(f'recording stopped: {exc}')
+        if self.error is None:
+            try:
+                w.close()
+            except BagError as exc:
+                self.error = str(exc)
+                self.logger.error(str(exc))
+        else:
+            w.close()
+
+
+class Recorder(Node):
+    """Records topics into a rosbag2 MCAP bag (see module doc)."""
+
+    def __init__(self):
+        super().__init__('recorder')
+        d = ParameterDescriptor
+        self.declare_parameter('topics', [''], d(
+            description='topics to record; empty list = all topics, including ones that '
+                        'appear later', type=ParameterType.PARAMETER_STRING_ARRAY))
+        self.declare_parameter('exclude_topics', ['/rosout', '/parameter_events'], d(
+            description='topics never recorded', type=ParameterType.PARAMETER_STRING_ARRAY))
+        self.declare_parameter('output', '', d(
+            description="bag folder to create; '' = bags/rosbag2_<date>-<time>"))
+        self.declare_parameter('max_bag_size_mb', 0.0, d(
+            description='split to a new .mcap file above this size [MB]; 0 = no split',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)]))
+        self.declare_parameter('max_bag_duration_s', 0.0, d(
+            description='split to a new .mcap file after this span [s]; 0 = no split',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)]))
+        self.declare_parameter('chunk_size_kb', 1024, d(
+            description='MCAP chunk size [KiB] before zstd compression',
+            integer_range=[IntegerRange(from_value=64, to_value=65536, step=1)]))
+        self.declare_parameter('flush_interval_s', 1.0, d(
+            description='close the open chunk at least this often [s]; bounds what a hard '
+                        'kill loses', floating_point_range=[FloatingPointRange(
+                            from_value=0.05, to_value=600.0)]))
+        self.declare_parameter('discovery_interval_s', 0.5, d(
+            description='period of the search for new topics [s]',
+            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
+        self.declare_parameter('queue_depth', 1000, d(
+            description='subscription queue depth [messages] (reliable, keep_last)',
+            integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)]))
+
+        p = self.get_parameter
+        wanted = [t for t in p('topics').value if t]
+        self._wanted = {self.resolve_topic_name(t) for t in wanted} if wanted else None
+        self._exclude = {self.resolve_topic_name(t) for t in p('exclude_topics').value if t}
+        out = p('output').value or str(default_bags_dir() / default_bag_name())
+        self.output = Path(out)
+        self._queue_depth = p('queue_depth').value
+        writer = BagWriter(self.output, chunk_size=p('chunk_size_kb').value * 1024,
+                           max_file_bytes=int(p('max_bag_size_mb').value * 1e6),
+                           max_file_duration_s=p('max_bag_duration_s').value)
+        self._thread = _WriterThread(writer, p('flush_interval_s').value, self.get_logger())
+        self._thread.start()
+        self._subs: Dict[str, object] = {}
+        self._skipped: set = set()
+        self.received = 0
+        self._last_status = time.monotonic()
+        self._discover()
+        # Steady clock: with use_sim_time the discovery must run before any /clock arrives.
+        self._timer = self.create_timer(p('discovery_interval_s').value, self._discover,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        what = ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'
+        self.get_logger().info(f'recording {what} to {self.output}')
+        if not os.environ.get(PROFILE_ENV) and \
+                os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp':
+            self.get_logger().warning(
+                f'{PROFILE_ENV} is not set: with Fast DDS defaults a publisher that sends more '
+                'than 512 KiB in a burst loses samples for every subscriber (docs/bags.md). '
+                f'Fix: export {PROFILE_ENV}={PROFILE_PATH} in every process of the system')
+
+    # -- discovery -------------------------------------------------------------------
+    def _discover(self) -> None:
+        if self._thread.error:
+            raise BagError(self._thread.error)
+        now = time.monotonic()
+        if now - self._last_status >= STATUS_PERIOD_S:
+            self._last_status = now
+            self.get_logger().info(f'{self._thread.written} messages written '
+                                   f'({len(self._subs)} topics), {self.received} received')
+        for name, _types in self.get_topic_names_and_types():
+            if name in self._subs or name in self._skipped or name in self._exclude:
+                continue
+            if self._wanted is not None and name not in self._wanted:
+                continue
+            pubs = self.get_publishers_info_by_topic(name)
+            if not pubs:
+                continue                       # only subscribers so far
+            type_name = pubs[0].topic_type
+            try:
+                definition = msg_definition(type_name)
+                msg_class = import_message_type(type_name)
+            except (BagError, MessageTypeError) as exc:
+                self.get_logger().warning(f'not recording {name}: {exc}')
+                self._skipped.add(name)
+                continue
+            profiles = [qos_to_dict(i.qos_profile) for i in pubs if i.topic_type == type_name]
+            type_hash = str(pubs[0].topic_type_hash)
+            self._thread.queue.put(('topic', name, type_name, profiles,
+                                    type_hash if type_hash.startswith('RIHS') else None,
+                                    definition))
+            qos = self._subscription_qos(pubs)
+            self._subs[name] = self.create_subscription(
+                msg_class, name, self._make_callback(name), qos, raw=True)
+            self.get_logger().info(f'subscribed to {name} [{type_name}]')
+
+    def _subscription_qos(self, pubs) -> QoSProfile:
+        reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in pubs)
+        latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=self._queue_depth,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+    def _make_callback(self, name: str):
+        put = self._thread.queue.put
+        clock = self.get_clock()
+
+        def on_message(data: bytes) -> None:
+            self.received += 1
+            put(('msg', name, data, clock.now().nanoseconds))
+        return on_message
+
+    def drain(self, executor, idle_s: float = DRAIN_IDLE_S, max_s: float = DRAIN_MAX_S) -> int:
+        """Take what the subscriptions already hold, until none came for ``idle_s`` [s].
+
+        Called after the stop signal, before :meth:`finish`; at most ``max_s`` [s].
+        Returns the number of messages taken.
+        """
+        before = self.received
+        end = time.monotonic() + max_s
+        last, seen = time.monotonic(), self.received
+        while time.monotonic() < end and rclpy.ok() and self._thread.error is None:
+            executor.spin_once(timeout_sec=0.02)
+            now = time.monotonic()
+            if self.received != seen:
+                last, seen = now, self.received
+            elif now - last >= idle_s:
+                break
+        return self.received - before
+
+    def finish(self) -> Optional[str]:
+        """Stop the writer thread, finalize the bag; returns the error, if any."""
+        self._thread.stopping.set()
+        self._thread.join()
+        return self._thread.error
+
+    def on_stop(self, executor) -> Optional[str]:
+        """run_node's stop hook (also after a failure): drain, finalize the bag, report."""
+        drained = self.drain(executor)
+        self.get_logger().info(f'stopping: {drained} messages taken after the stop signal')
+        error = self.finish()
+        print(f'recorder: bag {self.output}: {self._thread.written} of {self.received} '
+              'received messages written', file=sys.stderr)
+        return error
+
+
+def main(args=None) -> int:
+    return run_node(Recorder, args, name='recorder', fatal_errors=(BagError,))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""Converters of real recordings: units, labels, blocks and stamps, checked against raw files."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bearing_bag import BagError
+from bearing_bag.convert import recording_to_bag
+from bearing_bag.recordings import STANDARD_GRAVITY_M_S2, bag_name, block_bounds, load_generic, load_recording
+
+ROOT = Path(__file__).resolve().parents[2]
+SHARED_REAL = ROOT.parent / 'shared' / 'data' / 'real'      # CI: ../shared next to the clone
+CWRU_OR = SHARED_REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
+
+G = 9.80665   # standard gravity [m/s^2], BIPM
+
+
+def _read_bag(bag):
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([Path(bag)]) as r:
+        for c, t, raw in r.messages():
+            out.setdefault(c.topic, []).append((t, r.deserialize(raw, c.msgtype)))
+        meta = r.custom_data if hasattr(r, 'custom_data') else None
+    return out, meta
+
+
+def test_block_bounds_cover_the_stream():
+    b = block_bounds(121991, 12000.0, 0.1)
+    assert b[0] == (0, 1200) and b[-1] == (121200, 791)
+    assert sum(n for _, n in b) == 121991
+    assert all(a + n == c for (a, n), (c, _) in zip(b, b[1:]))
+    assert block_bounds(10, 48828.0, 0.1) == [(0, 10)]      # round(4882.8) = 4883 > 10
+    with pytest.raises(BagError):
+        block_bounds(10, float('nan'))
+
+
+def test_cwru_outer_race_bag(tmp_path):
+    from scipy.io import loadmat
+    raw = loadmat(str(CWRU_OR))
+    rec = load_recording(CWRU_OR)
+    assert rec.bearing == 'SKF_6205_2RS' and rec.condition == 'outer_race'
+    assert rec.defect_diameter_m == pytest.approx(0.007 * 0.0254, rel=1e-12)
+    assert rec.shaft_speed_rad_s == pytest.approx(1796 * 2 * math.pi / 60, rel=1e-12)
+    assert bag_name(CWRU_OR) == 'cwru_OR007_6_0'
+    bag = tmp_path / 'cwru'
+    recording_to_bag(rec, bag)
+    msgs, _ = _read_bag(bag)
+    blocks = [m for _, m in msgs['/accel/uniaxial']]
+    assert [b.first_sample_index for b in blocks] == [a for a, _ in block_bounds(121991, 12e3)]
+    de = np.concatenate([np.frombuffer(b.data, np.float32).reshape(3, b.num_samples)[0]
+                         for b in blocks])
+    # g -> m/s^2 with g_n = 9.80665, stored as float32 (relative error <= 2^-24).
+    np.testing.assert_array_equal(de, (raw['X130_DE_time'].ravel() * G).astype(np.float32))
+    for t, b in msgs['/accel/uniaxial']:
+        assert b.sample_rate_hz == 12000.0 and list(b.channel_names) == ['drive_end', 'fan_end',
+                                                                          'base']
+        stamp_ns = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
+        assert stamp_ns == t == round(b.first_sample_index * 1e9 / 12000.0)
+    for t, s in msgs['/shaft_state']:
+        assert s.speed_rad_s == pytest.approx(188.0767, abs=1e-4)
+        assert s.angle_rad == pytest.approx(s.speed_rad_s * t * 1e-9, rel=1e-12)
+    (_, health), = msgs['/bearing_health']
+    assert health.condition == 'outer_race' and health.bearing == 'SKF_6205_2RS'
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    cd = meta['custom_data']
+    assert cd['fault_label'] == 'OR007@6' and cd['load'] == '0 hp'
+    assert cd['sample_rate_hz.uniaxial'] == '12000.0'
+    from bearing_bag.reader import BagReader
+    assert BagReader(bag).metadata_records['bearing_rig'] == cd
+
+
+def test_mfpt_outer_race_converted_at_test_time(tmp_path):
+    """MFPT is CC BY-NC-SA: converted from ../shared at test time, never committed."""
+    src = SHARED_REAL / 'mfpt' / 'OuterRaceFault_vload_1.mat'
+    from scipy.io import loadmat
+    b = loadmat(str(src), squeeze_me=True, struct_as_record=False)['bearing']
+    rec = load_recording(src)
+    assert rec.bearing == 'MFPT_NICE' and rec.condition == 'outer_race'
+    assert rec.shaft_speed_rad_s == pytest.approx(2 * math.pi * 25.0)
+    assert rec.load == '25 lbf'
+    s = rec.streams[0]
+    assert s.sample_rate_hz == 48828.0 and s.num_samples == 146484
+    np.testing.assert_allclose(s.data_m_s2[0], b.gs * STANDARD_GRAVITY_M_S2, rtol=1e-15)
+    recording_to_bag(rec, tmp_path / 'mfpt')
+    msgs, _ = _read_bag(tmp_path / 'mfpt')
+    assert sum(m.num_samples for _, m in msgs['/accel/uniaxial']) == 146484
+    assert msgs['/accel/uniaxial'][1][1].num_samples == 4883        # round(0.1 s * 48828 Hz)
+
+
+def _meta(tmp_path, **kw):
+    d = {'bearing': 'ER16K', 'condition': 'outer_race', 'shaft_speed_rpm': 600,
+         'sample_rate_hz': 1000.0, 'units': 'g'}
+    d.update(kw)
+    p = tmp_path / 'meta.yaml'
+    p.write_text(yaml.safe_dump(d))
+    return p
+
+
+def test_generic_csv_in_g(tmp_path):
+    t = np.arange(2500) / 1000.0
+    x = 0.5 * np.sin(2 * np.pi * 50 * t)          # 0.5 g amplitude
+    csv = tmp_path / 'rec.csv'
+    np.savetxt(csv, np.c_[x, -x], delimiter=',', header='a,b', comments='', fmt='%.9f')
+    rec = load_generic(csv, _meta(tmp_path))
+    s = rec.streams[0]
+    assert s.channel_names == ['a', 'b'] and s.sample_rate_hz == 1000.0
+    assert np.max(np.abs(s.data_m_s2[0])) == pytest.approx(0.5 * G, rel=1e-6)
+    assert rec.shaft_speed_rad_s == pytest.approx(20 * math.pi)      # 600 rpm = 10 Hz
+
+
+def test_generic_wav_int16_with_scale(tmp_path):
+    from scipy.io import wavfile
+    fs = 8000
+    x = (10000 * np.sin(2 * np.pi * 100 * np.arange(fs) / fs)).astype(np.int16)
+    wav = tmp_path / 'rec.wav'
+    wavfile.write(wav, fs, x)
+    rec = load_generic(wav, _meta(tmp_path, units='m/s^2', scale=1e-3, sample_rate_hz=None))
+    assert rec.streams[0].sample_rate_hz == fs
+    np.testing.assert_allclose(rec.streams[0].data_m_s2[0], x * 1e-3)
+
+
+def test_generic_bad_inputs_name_the_problem(tmp_path):
+    csv = tmp_path / 'rec.csv'
+    csv.write_text('1.0\n2.0\nnan\n4.0\n')
+    with pytest.raises(BagError, match=r'rec\.csv: channel ch0 has 1 non-finite samples .*index 2'):
+        load_generic(csv, _meta(tmp_path))
+    csv.write_text('1.0\n2.0\n')
+    with pytest.raises(BagError, match=r"unknown bearing 'NOPE'.*valid names: ER16K"):
+        load_generic(csv, _meta(tmp_path, bearing='NOPE'))
+    with pytest.raises(BagError, match="missing key 'sample_rate_hz'"):
+        load_generic(csv, _meta(tmp_path, sample_rate_hz=None))
+    with pytest.raises(BagError, match='condition .* is not one of'):
+        load_generic(csv, _meta(tmp_path, condition='broken'))
+    with pytest.raises(BagError, match='not a CWRU file name'):
+        load_recording(tmp_path / 'meta.yaml', kind='cwru')
+
+
+def test_conversion_is_reproducible_and_rclpy_reads_the_same_values(tmp_path):
+    """Same bytes on every run (zero CDR padding), and rclpy's own deserializer agrees."""
+    from rclpy.serialization import deserialize_message
+
+    from bearing_bag.convert import recording_messages
+    from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
+    rec = load_recording(CWRU_OR)
+    rec.streams[0].data_m_s2 = rec.streams[0].data_m_s2[:, :3000]
+    a = list(recording_messages(rec))
+    b = list(recording_messages(rec))
+    assert [m[3] for m in a] == [m[3] for m in b]
+    types = {'/accel/uniaxial': AccelerometerBlock, '/shaft_state': ShaftState,
+             '/bearing_health': BearingHealth}
+    for t_ns, _, topic, data in a:
+        m = deserialize_message(data, types[topic])
+        assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == t_ns
+        if topic == '/accel/uniaxial':
+            ref = rec.streams[0].data_m_s2[:, m.first_sample_index:
+                                           m.first_sample_index + m.num_samples]
+            np.testing.assert_array_equal(np.frombuffer(m.data, np.float32).reshape(3, -1),
+                                          ref.astype(np.float32))
+        elif topic == '/shaft_state':
+            assert m.speed_rad_s == rec.shaft_speed_rad_s and m.ratio_to_motor == 1.0
+        else:
+            assert m.condition == 'outer_race' and list(m.sensor_ids) == ['uniaxial']

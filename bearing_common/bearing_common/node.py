@@ -1,0 +1,316 @@
+"""Node helpers every executable of the suite uses: parameters, start/stop, exit codes.
+
+One way to declare a parameter (:func:`declare`), one error type for a bad one
+(:class:`~bearing_common.errors.ParameterError`), one text for rclpy's own parameter
+exceptions (:func:`parameter_error_text`), one start/spin/stop path (:func:`run_node`)
+with the exit codes the README promises:
+
+* 0 -- stopped cleanly (Ctrl-C, SIGTERM, or the node finished its job);
+* 2 -- bad parameter or argument (one line naming it and what is allowed);
+* 1 -- runtime failure (a message, or a traceback for the unexpected).
+
+:func:`run_node` installs its own SIGINT/SIGTERM handlers instead of rclpy's: rclpy's
+handler shuts the context down at once, from inside whatever callback is running, so a
+timer that publishes at that moment raises from rcl ("Unable to convert call argument",
+``RCLError``) and the process exits 1 with a traceback. Here a signal only sets a flag;
+the executor finishes the callback it is in, the loop ends, the node drains and is
+destroyed, and only then is the context shut down.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import math
+import re
+import signal
+import sys
+import threading
+import traceback
+from typing import Callable, Optional, Sequence
+
+from .errors import ParameterError
+
+__all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
+           'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
+           'seconds_to_stamp', 'run_node']
+
+
+class MessageTypeError(ValueError):
+    """A message type name cannot be resolved to an installed Python class."""
+
+
+# ---------------------------------------------------------------------------- parameters
+def declare(node, name: str, default, description: str, lo=None, hi=None, read_only=True,
+            choices=None):
+    """Declare a parameter with a description and (for numbers) a range; return its value.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    name : str
+    default
+        Default value; its type is the parameter's type.
+    description : str
+        What the parameter is, with its unit.
+    lo, hi : number, optional
+        Allowed range (inclusive), enforced by rclpy and named in the error.
+    read_only : bool
+        False for parameters that may change at run time.
+    choices : sequence of str, optional
+        The allowed values of a string parameter.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, the value given and what is allowed.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import (
+        InvalidParameterTypeException,
+        InvalidParameterValueException,
+        ParameterUninitializedException,
+    )
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    rng = ''
+    if lo is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        rng = f' (allowed: {lo} .. {hi})'
+    if choices:
+        d.additional_constraints = 'one of: ' + ', '.join(choices)
+    try:
+        value = node.declare_parameter(name, default, d).value
+    except InvalidParameterValueException:
+        given = _override(node, name)
+        raise ParameterError(f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
+    except InvalidParameterTypeException as exc:
+        raise ParameterError(f'parameter {name!r} has the wrong type ({exc}); expected '
+                             f'{type(default).__name__} like {default!r}: {description}') from None
+    except ParameterUninitializedException:
+        raise ParameterError(f'parameter {name!r} has no value; give one like {default!r}') from None
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
+    if isinstance(value, (list, tuple)) and any(isinstance(v, float) and not math.isfinite(v) for v in value):
+        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite number')
+    if choices and value not in choices:
+        raise ParameterError(f'parameter {name!r} = {value!r} is not one of {", ".join(choices)}')
+    return value
+
+
+def _override(node, name: str):
+    p = node._parameter_overrides.get(name)   # what the user gave (command line / params file)
+    return p.value if p is not None else None
+
+
+def parameter_error_text(exc) -> str:
+    """A readable one-line text for one of rclpy's parameter exceptions."""
+    text = str(exc)
+    m = re.search(r'Reason: (.*): (\w+)$', text)
+    if m:
+        return f"parameter '{m.group(2)}': {m.group(1)}; give a value inside the range"
+    return text
+
+
+def unknown_parameters(node) -> list:
+    """Overrides given to ``node`` (command line, params file) that it never declared,
+    each with the nearest declared name (or None)."""
+    declared = set(node._parameters)
+    out = []
+    for name in sorted(set(node._parameter_overrides) - declared):
+        near = difflib.get_close_matches(name, sorted(declared), n=1)
+        out.append((name, near[0] if near else None))
+    return out
+
+
+# ---------------------------------------------------------------------------- messages
+def import_message_type(type_name: str):
+    """The Python class of ``pkg/msg/Type`` (imports ``pkg.msg``, returns attribute ``Type``).
+
+    Raises
+    ------
+    MessageTypeError
+        When the name is malformed or the package is not installed.
+    """
+    parts = type_name.split('/')
+    if len(parts) != 3:
+        raise MessageTypeError(f'message type {type_name!r} is not of the form pkg/msg/Type')
+    pkg, kind, name = parts
+    try:
+        return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+    except (ImportError, AttributeError):
+        raise MessageTypeError(f'message type {type_name} is not installed (no Python module '
+                               f'{pkg}.{kind} with {name}); build/source the package that defines it') from None
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(t_ns: int, stamp=None):
+    """Integer nanoseconds -> builtin_interfaces/Time (filled in place when ``stamp`` is given)."""
+    if stamp is None:
+        from builtin_interfaces.msg import Time
+        stamp = Time()
+    stamp.sec, stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+    return stamp
+
+
+def stamp_to_seconds(stamp) -> float:
+    """builtin_interfaces/Time -> seconds (float)."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def seconds_to_stamp(t_s: float, stamp=None):
+    """Seconds -> builtin_interfaces/Time, rounded to the nearest nanosecond.
+
+    The whole seconds are split off first, so an epoch time keeps the nanoseconds its
+    float carries (``t_s * 1e9`` would round to 256 ns there).
+    """
+    sec = math.floor(t_s)
+    nsec = int(round((t_s - sec) * 1e9))
+    return ns_to_stamp(int(sec) * 1_000_000_000 + nsec, stamp)
+
+
+# ---------------------------------------------------------------------------- start / stop
+def _stop_event() -> threading.Event:
+    """SIGINT/SIGTERM set the returned event; a second signal raises KeyboardInterrupt
+    (to cut a long drain short)."""
+    stop = threading.Event()
+
+    def handler(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    return stop
+
+
+def _finished(node) -> bool:
+    f = getattr(node, 'finished', None)
+    if f is None:
+        return False
+    return f.is_set() if hasattr(f, 'is_set') else bool(f())
+
+
+def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name: str,
+             positional: bool = False, fatal_errors: tuple = ()) -> int:
+    """Initialise rclpy, build one node, spin it until a stop, shut down; return the exit code.
+
+    Parameters
+    ----------
+    make_node : callable
+        The node class (or a factory). Called with no argument, or, with
+        ``positional=True``, with the list of non-ROS command-line arguments.
+    args : sequence of str, optional
+        Command line (default ``sys.argv``).
+    name : str
+        Executable name for messages.
+    positional : bool
+        The executable takes positional arguments (e.g. the player's bag path); otherwise
+        any non-ROS argument is refused (a misspelt ``--ros-args`` would silently leave
+        every parameter at its default).
+    fatal_errors : tuple of exception types
+        Domain errors whose message is enough (e.g. ``BagError``): reported as one line,
+        exit 1, no traceback.
+
+    The node may offer three hooks:
+
+    * ``finished``: an Event (or a callable) that ends spinning when set (the player at
+      the end of its bag);
+    * ``on_stop(executor) -> str or None``: called once after spinning ends and before the
+      node is destroyed, with the executor still usable (drain queues, close files);
+      returns an error text for exit 1, or None;
+    * ``failure_text(exc) -> str``: the message for a runtime failure raised in a
+      callback (e.g. the model diverged), instead of a traceback.
+
+    Returns
+    -------
+    int
+        0 clean stop, 2 bad parameter or argument, 1 runtime failure.
+    """
+    import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv if args is None else args)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:
+        print(f'[{name}] invalid command-line arguments: {_first_line(exc)}. ROS arguments are '
+              "'--ros-args -p name:=value' and '--ros-args --params-file <existing file>'",
+              file=sys.stderr, flush=True)
+        return 2
+    stop = _stop_event()
+    logger = rclpy.logging.get_logger(name)
+    rest = remove_ros_args(argv)[1:]
+    if rest and not positional:
+        hint = " (did you mean '--ros-args'?)" if any(r.startswith('--ros') for r in rest) else ''
+        logger.fatal(f'unexpected argument(s) {" ".join(rest)}{hint}; parameters go after --ros-args '
+                     f'as -p name:=value')
+        rclpy.try_shutdown()
+        return 2
+    node = None
+    executor = None
+    code = 0
+    try:
+        node = make_node(rest) if positional else make_node()
+        unknown = unknown_parameters(node)
+        if unknown:
+            raise ParameterError('unknown parameter(s): ' + '; '.join(
+                f'{n!r}' + (f' (did you mean {near!r}?)' if near else '') for n, near in unknown)
+                + f'; {node.get_name()} declares: {", ".join(sorted(node._parameters))}')
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and not _finished(node) and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except ParameterError as exc:
+        logger.fatal(str(exc))
+        code = 2
+    except ParameterException as exc:
+        logger.fatal(parameter_error_text(exc))
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except fatal_errors as exc:
+        logger.fatal(str(exc))
+        code = 1
+    except Exception as exc:  # noqa: BLE001 -- any other failure: message, exit 1
+        text = getattr(node, 'failure_text', None)
+        logger.fatal(text(exc) if text is not None else
+                     f'{type(exc).__name__}: {exc}\n{traceback.format_exc()}')
+        code = 1
+    finally:
+        if node is not None:
+            code = _on_stop(node, executor, logger, code)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def _on_stop(node, executor, logger, code: int) -> int:
+    """The node's ``on_stop`` hook, also after a failure (a recorder must close its bag)."""
+    hook = getattr(node, 'on_stop', None)
+    if hook is None:
+        return code
+    try:
+        err = hook(executor)
+    except KeyboardInterrupt:
+        return code
+    if err:
+        logger.error(str(err))
+        return code or 1
+    return code
+
+
+def _first_line(exc) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

@@ -1,0 +1,45 @@
+"""SI units and constants used across the suite (no ROS imports).
+
+Topics carry SI units (m/s^2, rad/s, Hz); people give speeds in rpm and datasheets give
+acceleration in g. Every conversion lives here, once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.constants import g as STANDARD_GRAVITY_M_S2  # 9.80665 m/s^2 (CGPM 1901, exact)
+
+__all__ = ['STANDARD_GRAVITY_M_S2', 'NS_PER_S', 'rpm_to_rad_s', 'rad_s_to_rpm', 'g_to_m_s2',
+           'seconds_to_ns', 'ns_to_seconds']
+
+#: Nanoseconds per second (ROS time stamps are integer nanoseconds).
+NS_PER_S = 1_000_000_000
+
+
+def rpm_to_rad_s(rpm):
+    """Revolutions per minute -> rad/s (scalar or array, returned as float / float64 array)."""
+    w = np.asarray(rpm, dtype=np.float64) * (2.0 * math.pi / 60.0)
+    return float(w) if w.ndim == 0 else w
+
+
+def rad_s_to_rpm(w):
+    """rad/s -> revolutions per minute (scalar or array)."""
+    rpm = np.asarray(w, dtype=np.float64) * (60.0 / (2.0 * math.pi))
+    return float(rpm) if rpm.ndim == 0 else rpm
+
+
+def g_to_m_s2(x_g):
+    """Acceleration in standard gravities [g] -> [m/s^2] (g_n = 9.80665 m/s^2)."""
+    return np.asarray(x_g, dtype=np.float64) * STANDARD_GRAVITY_M_S2
+
+
+def seconds_to_ns(t_s: float) -> int:
+    """Time [s] -> integer nanoseconds, rounded to the nearest ns."""
+    return int(round(float(t_s) * NS_PER_S))
+
+
+def ns_to_seconds(t_ns: int) -> float:
+    """Integer nanoseconds -> time [s]."""
+    return int(t_ns) / NS_PER_S
