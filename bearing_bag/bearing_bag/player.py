@@ -10,7 +10,8 @@ the one recorded (``offered_qos_profiles``). A bag that cannot be played (trunca
 corrupt, not MCAP, not profile ros2, unknown type) is refused before anything is
 published, with an error naming the file and the problem, exit code 1.
 
-Parameters:
+Parameters
+----------
   bag             string    bag folder or .mcap file (or the first positional argument)
   rate            double    playback speed factor (0.1..20, default 1)
   loop            bool      start over at the end (default false)

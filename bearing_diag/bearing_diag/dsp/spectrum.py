@@ -36,7 +36,7 @@ def next_pow2(n: int) -> int:
 
 
 def windowed_dft(x, window: str = 'hann', nfft: Optional[int] = None, dtype=np.float64) -> np.ndarray:
-    """rfft of the windowed segment(s): the one FFT a window's analysis needs.
+    """Rfft of the windowed segment(s): the one FFT a window's analysis needs.
 
     Parameters
     ----------
