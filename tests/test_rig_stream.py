@@ -216,7 +216,7 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
 ])
 def test_bad_parameters_exit_non_zero_naming_the_parameter(start_node, exe, args, name):
     p = start_node('bearing_sim', exe, '--ros-args', *args)
-    p.proc.wait(timeout=30)
+    p.proc.wait(timeout=120)     # an upper bound: start-up (numba, rclpy) is slow on a loaded machine
     assert p.proc.returncode not in (0, None)
     assert name in p.output(), p.output()
 
