@@ -202,21 +202,17 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
                 ax, spec = _envelope_order_spectrum(e_w, w2, fs_e, t0_s, kt, ka, spr_e)
                 if res.env_orders is None:
                     res.env_orders, res.env_order_amplitude = ax, spec
-                per_band_specs.append((ax, spec, dict(fault_orders), 1.0))
+                # order axis: lines in orders, and in Hz at the window's mean speed
+                per_band_specs.append((ax, spec, dict(fault_orders), 1.0, shaft_hz))
             else:
                 ax, spec = (ses_f, ses) if i == 0 else windowed_ses(e_w, w2, fs_e)
-                per_band_specs.append((ax, spec, f_fault, shaft_hz))
+                per_band_specs.append((ax, spec, f_fault, shaft_hz, 1.0))
         for c in range(x.shape[0]):
-            evs = [detect_faults(ax, spec[c], targets, cfg.detection, sh) for ax, spec, targets, sh in per_band_specs]
+            evs = [detect_faults(ax, spec[c], targets, cfg.detection, sh, u)
+                   for ax, spec, targets, sh, u in per_band_specs]
             merged, which = _merge(evs)
             res.evidence.append(merged)
             res.evidence_band.append({k: (bands[i][0], bands[i][1]) for k, i in which.items()})
-            if res.domain == 'order':          # report in Hz at the window's mean speed
-                for ev in merged.values():
-                    ev.expected_hz *= shaft_hz
-                    for ln in ev.lines:
-                        ln.expected_hz *= shaft_hz
-                        ln.measured_hz *= shaft_hz
     # order tracks: shaft orders from the order spectrum, fault orders from the envelope
     if res.orders is not None:
         for h in (1, 2, 3):

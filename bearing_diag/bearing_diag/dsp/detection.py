@@ -93,6 +93,13 @@ class DetectionConfig:
 
 @dataclass
 class HarmonicLine:
+    """One harmonic of a fault series, in Hz and in orders (both set once, at the search).
+
+    A search on an order axis (envelope order spectrum) reports its lines in Hz at the
+    window's mean speed too, a search on a frequency axis reports orders when the shaft
+    frequency is known (``nan`` otherwise).
+    """
+
     harmonic: int
     expected_hz: float
     measured_hz: float        # nan if outside the spectrum
@@ -100,16 +107,23 @@ class HarmonicLine:
     floor: float              # local median floor [(m/s^2)^2]
     snr_db: float
     found: bool = False
+    expected_order: float = float('nan')   # [orders]
+    measured_order: float = float('nan')   # [orders]
 
 
 @dataclass
 class FaultEvidence:
-    """Result of the search for one fault type in one SES."""
+    """Result of the search for one fault type in one SES.
+
+    ``expected_hz`` [Hz] and ``expected_order`` [orders] are set once by
+    :func:`search_fault_lines`, whichever axis was searched.
+    """
 
     fault_type: str
     expected_hz: float
     lines: List[HarmonicLine] = field(default_factory=list)
     evidence: bool = False
+    expected_order: float = float('nan')
 
     @property
     def harmonics_found(self) -> int:
@@ -128,6 +142,16 @@ class FaultEvidence:
         h = np.array([ln.harmonic for ln in found], float)
         f = np.array([ln.measured_hz for ln in found], float)
         return float((h * f).sum() / (h * h).sum())
+
+    @property
+    def measured_order(self) -> float:
+        """Fundamental in orders from the found harmonics (nan when the speed is unknown, 0 when none)."""
+        found = [ln for ln in self.lines if ln.found]
+        if not found:
+            return 0.0
+        h = np.array([ln.harmonic for ln in found], float)
+        o = np.array([ln.measured_order for ln in found], float)
+        return float((h * o).sum() / (h * h).sum())
 
     @property
     def score(self) -> float:
@@ -155,7 +179,8 @@ def local_floor(spec: np.ndarray, k: int, halfwidth_bins: int, exclude_bins: int
 
 
 def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
-                       cfg: DetectionConfig = DetectionConfig()) -> FaultEvidence:
+                       cfg: DetectionConfig = DetectionConfig(), shaft: float = 0.0,
+                       unit_hz: float = 1.0) -> FaultEvidence:
     """Search the harmonics of ``fault_hz`` in a squared envelope spectrum.
 
     Parameters
@@ -171,15 +196,29 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
         (:meth:`bearing_common.catalog.Bearing.fault_frequencies_hz`).
     cfg : DetectionConfig
         Thresholds.
+    shaft : float
+        Shaft frequency on the same axis (1.0 on an order axis, the shaft frequency [Hz]
+        on a frequency axis; 0 = unknown): gives the lines' orders.
+    unit_hz : float
+        Hz per unit of the axis: 1.0 on a frequency axis, the window's mean shaft
+        frequency [Hz] on an order axis (gives the lines in Hz).
 
     Returns
     -------
     FaultEvidence
+        ``freqs``, ``fault_hz`` on an order axis give lines in orders and, through
+        ``unit_hz``, in Hz; both are set here, never rescaled afterwards.
     """
     f = np.asarray(freqs, dtype=np.float64)
     s = np.asarray(ses, dtype=np.float64)
     df = f[1] - f[0]
-    ev = FaultEvidence(fault_type, float(fault_hz))
+    to_order = 1.0 / shaft if shaft > 0 else float('nan')
+    ev = FaultEvidence(fault_type, float(fault_hz) * unit_hz, expected_order=float(fault_hz) * to_order)
+
+    def line(h, fe, fm, am, floor, snr):
+        return HarmonicLine(h, fe * unit_hz, fm * unit_hz, am, floor, snr,
+                            expected_order=fe * to_order, measured_order=fm * to_order)
+
     if not (fault_hz > 0 and math.isfinite(fault_hz)):
         return ev
     half_floor = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * fault_hz / df))
@@ -188,7 +227,7 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
         fe = h * fault_hz
         if h > 1 and f1 is None:
             # no fundamental, no series: the harmonics are not searched (saves 2/3 of the work)
-            ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
+            ev.lines.append(line(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
             continue
         if f1 is None:
             # slip only slows the rolling elements: search [fe (1 - tol), fe (1 + tol / 3)]
@@ -200,13 +239,13 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
             search = max(cfg.min_search_bins * df, 0.003 * centre)
         fm, am = refine_peak(f, s, centre, search)
         if not math.isfinite(fm) or centre + search > f[-1] or fe < cfg.min_line_bins * df:
-            ev.lines.append(HarmonicLine(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
+            ev.lines.append(line(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
             continue
         k = int(round((fm - f[0]) / df))
         excl = max(2, int(math.ceil(0.01 * fe / df)))
         floor = local_floor(s, k, half_floor, excl)
         snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
-        ln = HarmonicLine(h, fe, fm, am, floor, snr)
+        ln = line(h, fe, fm, am, floor, snr)
         # a line is a local maximum of the SES; the largest bin of the search range sitting
         # on a slope at its edge is the skirt of something outside the range, not a line
         kk = int(round((fm - f[0]) / df))
@@ -220,15 +259,18 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
 
 
 def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1,
-              shaft_hz: float = 0.0) -> None:
+              shaft_hz: float = 0.0, unit_hz: float = 1.0) -> None:
     """Resolve lines claimed by several fault types, in place (see module doc, step 6).
 
     A found line of fault A that lies within ``2 df`` (or 0.5 %) of a found line of
     fault B is kept only by the fault whose nominal harmonic ``h f`` is closer to it.
     Evidence is then recomputed from the remaining lines (fundamental required).
     With ``shaft_hz`` > 0 [Hz, same axis as the SES], BSF/FTF lines on BPFI's shaft
-    sidebands are removed while BPFI holds (module doc, step 7).
+    sidebands are removed while BPFI holds (module doc, step 7). ``unit_hz`` is the Hz
+    per unit of that axis (the lines are compared in Hz).
     """
+    df = df * unit_hz
+    shaft_hz = shaft_hz * unit_hz
     found = [(ev, ln) for ev in evidences for ln in ev.lines if ln.found]
     for ev_a, ln_a in found:
         for ev_b, ln_b in found:
@@ -262,7 +304,7 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
 
 def detect_faults(freqs, ses, fault_hz: Dict[str, float],
                   cfg: DetectionConfig = DetectionConfig(),
-                  shaft_hz: float = 0.0) -> Dict[str, FaultEvidence]:
+                  shaft_hz: float = 0.0, unit_hz: float = 1.0) -> Dict[str, FaultEvidence]:
     """Search every fault type of ``fault_hz`` in one SES and arbitrate shared lines.
 
     Parameters
@@ -275,7 +317,10 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
     cfg : DetectionConfig
     shaft_hz : float
         Shaft frequency on the same axis [Hz] (1.0 on an order axis); enables the
-        inner-race sideband rule of :func:`arbitrate`. 0 disables it.
+        inner-race sideband rule of :func:`arbitrate` and the lines' orders. 0 disables both.
+    unit_hz : float
+        Hz per unit of the axis (the window's mean shaft frequency on an order axis):
+        the evidence is reported in Hz and in orders.
 
     Returns
     -------
@@ -285,8 +330,8 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
     f = np.asarray(freqs, dtype=np.float64)
     out = {}
     for name, fhz in fault_hz.items():
-        out[name] = search_fault_lines(f, ses, name, fhz, cfg)
-    arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics, shaft_hz)
+        out[name] = search_fault_lines(f, ses, name, fhz, cfg, shaft_hz, unit_hz)
+    arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics, shaft_hz, unit_hz)
     return out
 
 

@@ -81,10 +81,17 @@ def test_outer_race_order_on_a_speed_ramp_is_found_within_half_a_percent():
     assert ev['BPFO'].evidence and not ev['BPFI'].evidence
     bpoo = ev['BPFO'].measured_hz / res.shaft_hz
     assert bpoo == pytest.approx(ER16K['BPFO'], rel=0.005)
+    # searched in orders, reported in both units, set once (no rescaling after the search)
+    assert ev['BPFO'].expected_order == pytest.approx(ER16K['BPFO'], rel=1e-12)
+    assert ev['BPFO'].expected_hz == pytest.approx(ER16K['BPFO'] * res.shaft_hz, rel=1e-12)
+    assert ev['BPFO'].measured_order == pytest.approx(bpoo, rel=1e-9)
+    assert ev['BPFO'].lines[1].expected_order == pytest.approx(2 * ER16K['BPFO'], rel=1e-12)
     # Without order tracking (constant mean speed assumed) the ramp smears the line away.
     res_hz = analyze_window(x[None], fs, 0.0, AnalysisConfig(band_mode='fixed', band_low_hz=2000.0,
                             band_high_hz=4000.0), ER16K, shaft_hz=res.shaft_hz)
     assert not res_hz.evidence[0]['BPFO'].evidence
+    assert res_hz.evidence[0]['BPFO'].expected_order == pytest.approx(ER16K['BPFO'], rel=1e-12)
+    assert res_hz.evidence[0]['BPFO'].expected_hz == pytest.approx(ER16K['BPFO'] * res.shaft_hz, rel=1e-12)
     # order track of BPFO present and far above the 1x track of this pure-impact signal
     assert res.order_tracks['BPFO'][0] == pytest.approx(ER16K['BPFO'])
 
