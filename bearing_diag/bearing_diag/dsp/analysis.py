@@ -12,7 +12,11 @@ it can be tested and benchmarked directly:
   order spectrum when the shaft angle is known, order tracks, and the fault evidence;
 * :class:`FaultTracker` applies persistence per (channel, fault type);
 * :class:`StreamDiagnoser` chains them for one stream: what the node runs per sensor;
-* :func:`diagnose_recording` runs that over a whole recording (offline, tests).
+* :func:`diagnose_recording` runs that over a whole recording (offline, tests);
+* :func:`plan_windows` chooses window and overlap from a known record length (batch use),
+  :meth:`StreamDiagnoser.flush` analyses the tail of a stream that ended;
+* :func:`tacholess_speed` is the ``speed_for_window`` callback of the tacho-less
+  tracker (:class:`~bearing_diag.dsp.speed.TachoLessSpeed`).
 
 Physical units: input in m/s^2, frequencies in Hz, orders in cycles/rev.
 """
@@ -31,6 +35,7 @@ from .envelope import decimated_window, prewhiten, segment_dft, windowed_ses, wi
 from .kurtogram import fast_kurtogram
 from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
 from .spectrum import amplitude_from_dft, next_pow2, refine_peak
+from .speed import TachoLessResult, TachoLessSpeed
 
 BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
 #: Node defaults (justified in docs/diagnostics.md): automatic overlap (none for the rig's
@@ -82,6 +87,72 @@ def window_samples(window_s: float, fs: float) -> int:
     return next_pow2(int(math.ceil(window_s * fs - 1e-9)))
 
 
+#: Shortest window :func:`plan_windows` and :meth:`StreamDiagnoser.flush` go down to [samples].
+MIN_WINDOW = 1024
+
+
+@dataclass(frozen=True)
+class WindowPlan:
+    """Window length and overlap chosen for a record of known length (:func:`plan_windows`)."""
+
+    n: int                 # window [samples], a power of two
+    hop: int               # samples between window starts
+    overlap: float         # 1 - hop / n
+    windows: int           # windows the record holds
+    window_s: float        # n / fs [s]: pass as AnalysisConfig.window_s
+    note: str              # '' or why the plan differs from the requested window/overlap
+
+
+def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: float = 0.0,
+                 min_windows: int = 3, max_overlap: float = 0.75) -> WindowPlan:
+    """Window and overlap for a record of ``n_samples`` at ``fs`` [Hz], for batch analysis.
+
+    The requested window (:func:`window_samples` of ``window_s``) is kept when the
+    record holds ``min_windows`` of it at an overlap between ``overlap`` and
+    ``max_overlap`` (the smallest such overlap is taken: fewer, more independent windows);
+    otherwise the window is halved (coarser resolution, ``fs / n``) until it does, down to
+    ``MIN_WINDOW`` samples; a record shorter than that is an error. ``min_windows`` should
+    be ``persistence + 1``, so that a fault can be confirmed and then seen once more.
+
+    Examples: MFPT, 146 484 samples at 48 828 Hz, 1 s -> 65 536 samples, overlap 0.5, 3
+    windows (2 without overlap); IMS, 20 480 samples at 20 kHz -> 8 192 samples (0.41 s,
+    2.4 Hz bins), overlap 0.25, 3 windows (the 1 s window, 32 768 samples, is longer than
+    the record).
+    """
+    n_samples, fs = int(n_samples), float(fs)
+    if not (fs > 0 and math.isfinite(fs)) or n_samples < 1:
+        raise ValueError(f'a record needs samples and a positive sample rate (got {n_samples} samples at {fs!r} Hz)')
+    if not (0.0 <= overlap <= max_overlap < 1.0) or min_windows < 1:
+        raise ValueError(f'need 0 <= overlap <= max_overlap < 1 and min_windows >= 1 '
+                         f'(got {overlap}, {max_overlap}, {min_windows})')
+    if n_samples < MIN_WINDOW:
+        raise ValueError(f'record of {n_samples} samples ({n_samples / fs:.3g} s) is shorter than the shortest '
+                         f'analysis window ({MIN_WINDOW} samples); it cannot be analysed')
+    want = window_samples(window_s, fs)
+    n = want
+    while True:
+        if n <= n_samples:
+            # windows(hop) = 1 + (N - n) // hop >= min_windows  <=>  hop <= (N - n) / (min_windows - 1)
+            hop_max = (n_samples - n) // (min_windows - 1) if min_windows > 1 else n
+            hop = min(int(round(n * (1.0 - overlap))), hop_max)
+            if hop >= max(1, int(math.ceil(n * (1.0 - max_overlap) - 1e-9))) or n // 2 < MIN_WINDOW:
+                hop = max(1, hop)
+                break
+        if n // 2 < MIN_WINDOW:
+            n = min(n, 1 << int(math.floor(math.log2(n_samples))))
+            hop = max(1, n_samples - n) if n < n_samples else n
+            break
+        n //= 2
+    windows = 1 + (n_samples - n) // hop
+    notes = []
+    if n < want:
+        notes.append(f'window shortened from {want} to {n} samples ({n / fs:.3g} s, {fs / n:.3g} Hz bins): '
+                     f'the record ({n_samples / fs:.3g} s) holds too few {want}-sample windows')
+    if windows < min_windows:
+        notes.append(f'only {windows} window(s), fewer than the {min_windows} wanted')
+    return WindowPlan(n, hop, 1.0 - hop / n, windows, n / fs, '; '.join(notes))
+
+
 @dataclass
 class WindowResult:
     """Everything computed for one window (arrays have a leading channel axis)."""
@@ -104,6 +175,7 @@ class WindowResult:
     evidence: List[Dict[str, FaultEvidence]] = field(default_factory=list)   # per channel
     evidence_band: List[Dict[str, Tuple[float, float]]] = field(default_factory=list)
     domain: str = 'frequency'             # 'frequency' or 'order' (where faults were searched)
+    speed: Optional['SpeedInfo'] = None   # what speed_for_window said for this window
 
 
 def _merge(evs: Sequence[Dict[str, FaultEvidence]]) -> Tuple[Dict[str, FaultEvidence], Dict[str, int]]:
@@ -280,7 +352,8 @@ def _max_speed_hz(kt, ka, t0, t1):
 
 @dataclass
 class StreamEvent:
-    kind: str          # 'gap', 'overlap' (repeat/reorder), 'format' (rate or channels changed)
+    kind: str          # 'gap', 'overlap' (repeat/reorder), 'format' (rate or channels changed),
+    #                    'nonfinite', 'tail' (flush analysed the end), 'short' (record shorter than the window)
     expected_index: int
     got_index: int
     message: str
@@ -308,11 +381,13 @@ class StreamBuffer:
         self._start_index = 0       # stream index of _buf[:, 0]
         self._expected = None       # next first_sample_index
         self._next_window = None    # stream index of the next window's start
+        self._last_end = None       # stream index after the last window handed out (None: none yet)
         self._t_ref = (0, 0.0)      # (stream index, time [s]) of the latest block
 
     def reset(self) -> None:
         self._len = 0
         self._expected = None
+        self._last_end = None
 
     def schedule(self, start_index: int) -> None:
         """Start the next window at ``start_index`` if that is earlier than planned (and its
@@ -361,6 +436,7 @@ class StreamBuffer:
         if self._len == 0:
             self._start_index = first_index
             self._next_window = first_index
+            self._last_end = None
         ns = data.shape[1]
         if self._len + ns > self._buf.shape[1]:
             keep = min(self._len, self.n)
@@ -381,8 +457,35 @@ class StreamBuffer:
             if i0 >= 0:
                 t0 = self._t_ref[1] + (self._next_window - self._t_ref[0]) / fs
                 windows.append((self._buf[:, i0:i0 + self.n].copy(), self._next_window, t0))
+                self._last_end = self._next_window + self.n
             self._next_window += self.hop
         return events, windows
+
+
+    def tail(self) -> Optional[Tuple[np.ndarray, int, float, bool]]:
+        """The window ending at the last sample held, if its samples were not all analysed.
+
+        Returns ``(x (C, m), start_index, t0_s, short)`` or None. ``m`` is the window length
+        when at least that many samples are held (``short`` False), else the largest power
+        of two held (>= ``MIN_WINDOW``; ``short`` True). None when the last window already
+        ended at the last sample or too few samples are held.
+        """
+        if self._buf is None or self._len == 0 or self._next_window is None:
+            return None
+        end = self._start_index + self._len
+        if self._last_end is not None and self._last_end >= end:
+            return None                                         # the last window ended at the last sample
+        if self._len >= self.n:
+            m, short = self.n, False
+        else:
+            if self._len < MIN_WINDOW:
+                return None
+            m, short = 1 << int(math.floor(math.log2(self._len))), True
+        start = end - m
+        i0 = start - self._start_index
+        t0 = self._t_ref[1] + (start - self._t_ref[0]) / self.fs
+        self._last_end = end                                    # a second flush returns None
+        return self._buf[:, i0:i0 + m].copy(), start, t0, short
 
 
 class FaultTracker:
@@ -417,6 +520,7 @@ class SpeedInfo:
     shaft_hz: float                                           # mean over the window [Hz]; 0 unknown
     angle_knots: Optional[Tuple[np.ndarray, np.ndarray]] = None   # (t_s, angle_rad) covering it
     source: str = 'parameter'                                 # 'shaft_state', 'tachometer', 'parameter', 'estimate'
+    estimate: Optional[TachoLessResult] = None                # tacho-less state (source 'estimate')
 
 
 class StreamDiagnoser:
@@ -526,32 +630,76 @@ class StreamDiagnoser:
             self._count = 0
         out = []
         for x, start, t0 in windows:
-            if not np.all(np.isfinite(x)):
-                events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
-                self.tracker.reset()
-                continue
-            n = x.shape[-1]
-            sp = speed_for_window(t0, t0 + n / fs, x, fs)
-            stats = _rms_kurtosis(x)
-            changed = self._stats is None or _changed(self._stats, stats)
-            band = None if (changed or self._count % self.kurtogram_every == 0) else self._band
-            if band is None:
-                self._stats = stats
-            res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
-                                 sp.shaft_hz, sp.angle_knots, band)
-            self._band = (res.band[0], res.band[1], res.band_kurtosis)
-            self._count += 1
-            dets = []
-            for c, ev in enumerate(res.evidence):
-                state = self.tracker.update(names[c], ev)
-                for k, (d, cnt) in state.items():
-                    dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
-            out.append((res, dets))
-            held = {dd.fault_type for dd in dets if dd.detected}
-            if self.confirm_early and any(dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
-                # new evidence: confirm it with a window half a window later instead of a full hop
-                self.buffer.schedule(start + n // 2)
+            self._analyse(x, start, t0, names, speed_for_window, events, out)
         return events, out
+
+    def flush(self, speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+        """Analyse the tail of a stream that ended (end of a recording, last block of a bag).
+
+        The window ending at the last sample is analysed when the scheduled windows left
+        samples after the last one (a record is rarely a whole number of hops), with a
+        ``'tail'`` event. A stream shorter than one window, which :meth:`push` never
+        analyses, is analysed once with the largest power-of-two window it holds
+        (>= ``MIN_WINDOW`` samples, coarser resolution), with a ``'short'`` event saying so;
+        a stream too short even for that gets a ``'short'`` event and no analysis.
+        Returns (events, analysed windows) like :meth:`push`; a second flush without new
+        samples analyses nothing.
+        """
+        events: List[StreamEvent] = []
+        out: list = []
+        b = self.buffer
+        if b is None or b.fs is None:
+            return events, out
+        held = b._len
+        tail = b.tail()
+        if tail is None:
+            if held > 0 and b._last_end is None:
+                events.append(StreamEvent('short', b._start_index, b._start_index + held,
+                                          f'stream ended after {held} samples ({held / b.fs:.3g} s), fewer than '
+                                          f'the shortest analysis window ({MIN_WINDOW} samples); not analysed'))
+            return events, out
+        x, start, t0, short = tail
+        m = x.shape[-1]
+        if short:
+            events.append(StreamEvent('short', start, start + m,
+                                      f'stream ended after {held} samples ({held / b.fs:.3g} s), shorter than the '
+                                      f'{b.n}-sample window; its last {m} samples ({m / b.fs:.3g} s) analysed with '
+                                      f'a {m}-sample window ({b.fs / m:.3g} Hz bins instead of {b.fs / b.n:.3g} Hz)'))
+        else:
+            events.append(StreamEvent('tail', start, start + m,
+                                      f'stream ended: the last {m} samples ({m / b.fs:.3g} s, ending at the last '
+                                      f'sample) analysed as a final window'))
+        self._analyse(x, start, t0, list(b.channels), speed_for_window, events, out)
+        return events, out
+
+    def _analyse(self, x, start, t0, names, speed_for_window, events, out) -> None:
+        fs = self.fs
+        if not np.all(np.isfinite(x)):
+            events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
+            self.tracker.reset()
+            return
+        n = x.shape[-1]
+        sp = speed_for_window(t0, t0 + n / fs, x, fs)
+        stats = _rms_kurtosis(x)
+        changed = self._stats is None or _changed(self._stats, stats)
+        band = None if (changed or self._count % self.kurtogram_every == 0) else self._band
+        if band is None:
+            self._stats = stats
+        res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
+                             sp.shaft_hz, sp.angle_knots, band)
+        res.speed = sp
+        self._band = (res.band[0], res.band[1], res.band_kurtosis)
+        self._count += 1
+        dets = []
+        for c, ev in enumerate(res.evidence):
+            state = self.tracker.update(names[c], ev)
+            for k, (d, cnt) in state.items():
+                dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
+        out.append((res, dets))
+        held = {dd.fault_type for dd in dets if dd.detected}
+        if self.confirm_early and any(dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
+            # new evidence: confirm it with a window half a window later instead of a full hop
+            self.buffer.schedule(start + n // 2)
 
 
 def _rms_kurtosis(x) -> Tuple[np.ndarray, np.ndarray]:
@@ -579,10 +727,26 @@ def constant_speed(shaft_hz: float):
     return _f
 
 
-def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: float,
+def tacholess_speed(tracker: TachoLessSpeed):
+    """A ``speed_for_window`` callback estimating the speed from each window's vibration.
+
+    Each window updates ``tracker``; the window gets the estimate only while it is
+    ``'locked'``, else ``shaft_hz`` 0 (fault search paused: a wrong speed would put the
+    fault frequencies on other lines). ``SpeedInfo.estimate`` carries the tracker's result
+    (state, candidates with scores, windows used) for the status message.
+    """
+    def _f(t0, t1, x, fs):
+        r = tracker.update(x, fs)
+        return SpeedInfo(r.shaft_hz if r.locked else 0.0, None, 'estimate', r)
+    return _f
+
+
+def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: Optional[float],
                        cfg: AnalysisConfig = AnalysisConfig(), hop_s: Optional[float] = 0.25,
                        block: int = 4096, channels: Sequence[str] = ('ch0',),
-                       kurtogram_every: int = 4) -> List[Tuple[WindowResult, List[Detection]]]:
+                       kurtogram_every: int = 4, flush: bool = False,
+                       speed_range_hz: Tuple[float, float] = (1.0, 40.0),
+                       overlap: float = DEFAULT_OVERLAP) -> List[Tuple[WindowResult, List[Detection]]]:
     """Run the node's pipeline over a whole recording at constant speed (offline use, tests).
 
     Parameters
@@ -593,8 +757,14 @@ def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: f
         Sample rate [Hz].
     fault_orders : dict
         Fault type -> order.
-    shaft_hz : float
-        Shaft frequency [Hz].
+    shaft_hz : float or None
+        Shaft frequency [Hz]; None: estimated from the vibration, window by window
+        (:class:`~bearing_diag.dsp.speed.TachoLessSpeed` over ``speed_range_hz``, as the
+        node does without a speed input).
+    hop_s : float or None
+        Hop [s]; None: from ``overlap`` (see :class:`StreamDiagnoser`).
+    flush : bool
+        Analyse the tail of the recording too (:meth:`StreamDiagnoser.flush`).
 
     Returns
     -------
@@ -603,10 +773,13 @@ def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: f
     x = np.atleast_2d(np.asarray(x))
     if len(channels) != x.shape[0]:
         channels = tuple(f'ch{i}' for i in range(x.shape[0]))
-    d = StreamDiagnoser(cfg, fault_orders, hop_s, kurtogram_every)
+    d = StreamDiagnoser(cfg, fault_orders, hop_s, kurtogram_every, overlap=overlap)
     out = []
-    speed = constant_speed(shaft_hz)
+    speed = (constant_speed(shaft_hz) if shaft_hz is not None
+             else tacholess_speed(TachoLessSpeed(speed_range_hz[0], speed_range_hz[1], fault_orders)))
     for i0 in range(0, x.shape[1], block):
         _, o = d.push(i0, fs, channels, x[:, i0:i0 + block], i0 / fs, speed)
         out.extend(o)
+    if flush:
+        out.extend(d.flush(speed)[1])
     return out

@@ -172,3 +172,355 @@ class AngleHistory:
         if i1 - i0 < 2:
             return None
         return t[i0:i1], np.asarray(self._a[i0:i1])
+
+
+# ---------------------------------------------------------------------------------------
+# Tacho-less speed with fault-line explanation, across channels and windows
+# ---------------------------------------------------------------------------------------
+
+#: Relative step of the candidate grid of :func:`shaft_candidates` [-].
+GRID_STEP = 0.001
+#: Whitened level a line must reach to count as a line (amplitude over its running median).
+LINE_LEVEL = 3.0
+#: Comb score (relative to the window's best) from which a hypothesis competes on the envelope.
+COMPETITIVE_COMB = 0.7
+
+
+@dataclass
+class SpeedCandidate:
+    """One shaft-frequency hypothesis of one window (or pooled over windows)."""
+
+    shaft_hz: float        # refined shaft frequency [Hz]
+    comb: float            # raw-spectrum harmonic-sum score, normalised to the best candidate [-]
+    explained: float       # share of the envelope lines this hypothesis explains, 0..1 [-]
+    score: float           # comb + explained [-]
+
+
+@dataclass
+class TachoLessResult:
+    """What :class:`TachoLessSpeed` knows after one window."""
+
+    shaft_hz: float                    # best estimate [Hz] (also when uncertain: do not use it then)
+    state: str                         # 'locked' or 'uncertain'
+    candidates: list                   # [SpeedCandidate], best first (pooled scores)
+    windows_used: int                  # windows pooled into this result
+    margin: float                      # best score / best score of a distinct candidate [-]
+
+    @property
+    def locked(self) -> bool:
+        return self.state == 'locked'
+
+    def describe(self, n: int = 3) -> str:
+        """'1796.0 rpm (1.93), 359.2 rpm (1.71)': the candidates for a status message."""
+        return ', '.join(f'{60 * c.shaft_hz:.1f} rpm ({c.score:.2f})' for c in self.candidates[:n])
+
+
+def log_whitened(amplitude, df: float, f_min_hz: float) -> np.ndarray:
+    """``log(max(1, A / floor(A)))``, max-filtered over +/- 1 bin, along the last axis.
+
+    The floor is the median of blocks of about half the lowest shaft frequency (>= 9
+    bins), interpolated linearly between the block centres: a line is measured against
+    its local floor, not against a resonance, at O(n) cost (a running median costs
+    ~10 x more and gives the same lines).
+    """
+    a = np.asarray(amplitude, dtype=np.float64)
+    width = max(9, int(round(0.5 * f_min_hz / df)) * 2 + 1)
+    m = a.shape[-1]
+    nb = max(1, m // width)
+    blocks = a[..., :nb * width].reshape(a.shape[:-1] + (nb, width))
+    med = np.median(blocks, axis=-1)
+    centres = (np.arange(nb) + 0.5) * width - 0.5
+    k = np.arange(m)
+    floor = np.stack([np.interp(k, centres, r) for r in med.reshape(-1, nb)]).reshape(a.shape)
+    s = np.log(np.maximum(a / np.maximum(floor, np.finfo(float).tiny), 1.0))
+    return maximum_filter1d(s, size=3, axis=-1, mode='nearest')
+
+
+def harmonic_comb(s, df: float, grid_hz, harmonics: int, inter_weight: float = 0.5) -> np.ndarray:
+    """Harmonic-sum score of each fundamental in ``grid_hz`` [Hz] on a log-whitened spectrum.
+
+    ``sum_h s(h f) - inter_weight * sum_h s((h - 1/2) f)``, h = 1..harmonics: the
+    subharmonic summation of Hermes (1988) with the inter-harmonics subtracted, so that
+    ``2 f`` (whose comb is a subset of that of ``f``) does not win when the odd harmonics
+    of ``f`` are there. Harmonics beyond the spectrum count 0.
+    """
+    g = np.asarray(grid_hz, dtype=np.float64)
+    h = np.arange(1, harmonics + 1, dtype=np.float64)
+    k = np.rint(np.outer(g, h) / df).astype(np.intp)
+    ki = np.rint(np.outer(g, h - 0.5) / df).astype(np.intp)
+    ok, oki = k < s.size, ki < s.size
+    sc = np.where(ok, s[np.minimum(k, s.size - 1)], 0.0).sum(axis=1)
+    sc -= inter_weight * np.where(oki, s[np.minimum(ki, s.size - 1)], 0.0).sum(axis=1)
+    return sc
+
+
+def envelope_lines(s_env, df_env: float, f_hi_hz: float, min_bins: float = 4.0, top: int = 8):
+    """The ``top`` strongest local maxima of a log-whitened SES over ``log LINE_LEVEL``, below ``f_hi_hz``.
+
+    Returns (frequencies [Hz], strengths [log]) of the lines.
+    """
+    s = np.asarray(s_env)
+    kmax = min(s.size - 1, int(f_hi_hz / df_env))
+    k0 = max(1, int(math.ceil(min_bins)))
+    if kmax <= k0 + 1:
+        return np.zeros(0), np.zeros(0)
+    seg = s[k0:kmax]
+    # raw (unfiltered) maxima: a plateau of the max filter marks the line's bin
+    pk = np.where((seg[1:-1] >= seg[:-2]) & (seg[1:-1] > seg[2:]) & (seg[1:-1] > math.log(LINE_LEVEL)))[0] + 1
+    if pk.size > top:
+        pk = pk[np.argsort(seg[pk])[::-1][:top]]
+    return (pk + k0) * df_env, seg[pk]
+
+
+def explained_share(shaft_hz: float, line_hz, line_strength, fault_orders, df_env: float,
+                    shaft_orders: int = 3, fault_harmonics: int = 3, sidebands: int = 2,
+                    slip=(-0.01, 0.03)) -> float:
+    """Share (by strength) of the envelope lines a shaft frequency explains, 0..1.
+
+    Under the hypothesis ``shaft_hz``, an SES line is explained when it is a low shaft
+    order (``h f``, h <= ``shaft_orders``), a catalog fault series ``k o f (1 - s)``
+    (k <= ``fault_harmonics``, slip ``s`` in ``slip``, orders BPFO, BPFI, BSF and 2 x BSF),
+    or such a line's sideband at ``+/- j f`` or, for the ball, ``+/- j FTF``
+    (j <= ``sidebands``; Randall & Antoni 2011, Sec. 2.1). Fault orders are not integers,
+    so a sub-multiple ``f / m`` of the true speed, whose comb picks up the fault lines
+    and their intermodulation in the raw spectrum, explains the envelope's fault lines
+    only as high shaft orders, which are not counted: that is what lets the fault series
+    decide between ``f`` and ``f / 5`` on CWRU OR007 (BPFO = 3.585 f ~ 18 f / 5).
+    """
+    lf = np.asarray(line_hz, dtype=np.float64)
+    ls = np.asarray(line_strength, dtype=np.float64)
+    if lf.size == 0 or not shaft_hz > 0:
+        return 0.0
+    f = float(shaft_hz)
+    tol = np.maximum(1.5 * df_env, 0.003 * lf)
+    fo = dict(fault_orders or {})
+    ftf = fo.get('FTF', 0.0)
+    lo, hi = [np.arange(1, shaft_orders + 1) * f], [np.arange(1, shaft_orders + 1) * f]
+    j = np.arange(-sidebands, sidebands + 1, dtype=np.float64)
+    k = np.arange(1, fault_harmonics + 1, dtype=np.float64)
+    # fault series with their physical modulation: the outer race is fixed in the load zone
+    # (no sidebands), the inner race turns with the shaft (+/- j f), the ball with the cage (+/- j FTF)
+    series = []
+    if 'BPFO' in fo:
+        series.append((fo['BPFO'], 0.0))
+    if 'BPFI' in fo:
+        series.append((fo['BPFI'], f))
+    if 'BSF' in fo:
+        series += [(fo['BSF'], ftf * f), (2 * fo['BSF'], ftf * f)]
+    for o, spacing in series:
+        base = k[:, None] * o * f
+        side = (j * spacing)[None, :]
+        lo.append((base * (1 - slip[1]) + side).ravel())
+        hi.append((base * (1 - slip[0]) + side).ravel())
+    lo, hi = np.concatenate(lo), np.concatenate(hi)
+    hit = np.any((lf[:, None] >= lo[None] - tol[:, None]) & (lf[:, None] <= hi[None] + tol[:, None]), axis=1)
+    total = ls.sum()
+    return float(ls[hit].sum() / total) if total > 0 else 0.0
+
+
+def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> float:
+    """Shaft frequency below one bin from its clear harmonics (least squares through 0).
+
+    Harmonic ``h`` is located with :func:`~bearing_diag.dsp.spectrum.refine_peak` within
+    +/- 1 bin of ``h`` times the running estimate, and used when it stands ``LINE_LEVEL``
+    over the floor; the running estimate is ``sum(h f_h) / sum(h^2)`` over the lines so
+    far, so each harmonic is searched where the lower ones put it.
+    """
+    f = np.asarray(freqs)
+    df = f[1] - f[0]
+    est = float(f0)
+    num = den = 0.0
+    for h in range(1, harmonics + 1):
+        if h * est + df > f[-1]:
+            break
+        fh, _ = refine_peak(f, amplitude, h * est, df)
+        if not math.isfinite(fh):
+            continue
+        if s_log[int(round(fh / df))] > math.log(LINE_LEVEL) and abs(fh - h * est) <= df:
+            num += h * fh
+            den += h * h
+            est = num / den
+    return est if den > 0 else float(f0)
+
+
+def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_orders=None,
+                     harmonics: int = 6, max_candidates: int = 6, window: str = 'hann'):
+    """Shaft-frequency hypotheses of one window, scored on the raw and the envelope spectrum.
+
+    Parameters
+    ----------
+    x : array_like, shape (C, n) or (n,)
+        Window [any unit]; all channels see the same shaft.
+    fs : float
+        Sample rate [Hz].
+    f_min_hz, f_max_hz : float
+        Search range of the shaft frequency [Hz].
+    fault_orders : dict, optional
+        Catalog fault orders of the monitored bearing
+        (:meth:`~bearing_diag.bearing.Bearing.fault_orders`); used to explain envelope lines.
+    harmonics : int
+        Shaft harmonics of the comb.
+    max_candidates : int
+        Hypotheses returned.
+
+    Returns
+    -------
+    list of SpeedCandidate, best first (empty when no comb stands out).
+
+    Notes
+    -----
+    1. Raw amplitude spectrum of each channel, whitened by its running median, log,
+       averaged over channels (a line common to the channels adds up, a channel's own
+       resonance does not dominate).
+    2. Comb score (:func:`harmonic_comb`) on a relative grid of ``GRID_STEP`` (0.1 %),
+       so the comb follows the harmonics up to ``harmonics`` without bin rounding.
+       The local maxima whose fundamental stands ``LINE_LEVEL`` over the floor are the
+       hypotheses, each refined on its harmonics (:func:`refine_shaft_hz`).
+    3. Squared envelope spectrum of the cepstrally pre-whitened window over the usable
+       band; its strongest lines are explained or not by each hypothesis
+       (:func:`explained_share`).
+    4. ``score = comb / max(comb) + explained``.
+    """
+    from .envelope import prewhiten, segment_dft, windowed_squared_envelope, windowed_ses
+    from .spectrum import amplitude_from_dft
+    x = np.atleast_2d(np.asarray(x))
+    n = x.shape[-1]
+    df = fs / n
+    X = segment_dft(x, window, dtype=np.float32)
+    amp = amplitude_from_dft(X, n, window)
+    freqs = np.arange(amp.shape[-1]) * df
+    f_max_hz = min(f_max_hz, freqs[-1] / harmonics)
+    f_min_hz = max(f_min_hz, 8.0 * df)
+    if not (0 < f_min_hz < f_max_hz):
+        raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this resolution '
+                         f'({df:g} Hz bins, {harmonics} harmonics below {freqs[-1]:g} Hz); lengthen the '
+                         f'window or change speed_search_min_hz/speed_search_max_hz')
+    # only the comb's band is needed: (harmonics + 1) x f_max plus a floor block
+    kc = min(amp.shape[-1], int((harmonics + 1) * f_max_hz / df) + max(9, int(0.5 * f_min_hz / df)) + 2)
+    amp, freqs = amp[..., :kc], freqs[:kc]
+    s = log_whitened(amp, df, f_min_hz).mean(axis=0)
+    a_mean = amp.mean(axis=0)
+    grid = f_min_hz * np.exp(np.arange(int(math.log(f_max_hz / f_min_hz) / GRID_STEP) + 1) * GRID_STEP)
+    comb = harmonic_comb(s, df, grid, harmonics)
+    fund_ok = s[np.minimum(np.rint(grid / df).astype(np.intp), s.size - 1)] > math.log(LINE_LEVEL)
+    comb = np.where(fund_ok, comb, -np.inf)
+    # local maxima of the comb, strongest first, at least 2 % apart
+    loc = np.where((comb[1:-1] >= comb[:-2]) & (comb[1:-1] > comb[2:]) & np.isfinite(comb[1:-1]))[0] + 1
+    loc = loc[np.argsort(comb[loc])[::-1]]
+    picked: list = []
+    for i in loc:
+        if all(abs(grid[i] / grid[j] - 1) > 0.02 for j in picked):
+            picked.append(int(i))
+        if len(picked) >= max_candidates:
+            break
+    if not picked or comb[picked[0]] <= 0:
+        return []
+    best_comb = comb[picked[0]]
+    # envelope lines
+    e_w, w2, fs_e = windowed_squared_envelope(prewhiten(X), n, fs, 2.0 * fs / n, fs / 2.56, window)
+    fe, ses = windowed_ses(e_w, w2, fs_e)
+    dfe = fe[1] - fe[0]
+    omax = max([3.0] + [v for v in (fault_orders or {}).values()] + [2 * (fault_orders or {}).get('BSF', 0.0)])
+    f_hi = 3.2 * omax * f_max_hz
+    ke = min(ses.shape[-1], int(f_hi / dfe) + max(9, int(0.5 * f_min_hz / dfe)) + 2)
+    se = log_whitened(ses[..., :ke], dfe, f_min_hz).mean(axis=0)
+    lf, ls = envelope_lines(se, dfe, f_hi)
+    out = []
+    for i in picked:
+        f0 = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
+        if abs(f0 / grid[i] - 1) > 0.01 or any(abs(f0 / c.shaft_hz - 1) <= 0.01 for c in out):
+            continue                 # the flank of another comb maximum, or refined onto the same series
+        c = max(0.0, float(harmonic_comb(s, df, [f0], harmonics)[0] / best_comb))
+        # the envelope arbitrates between competitive combs only (sub-multiples of the
+        # speed whose comb picks up the fault lattice); a weak comb gets no bonus
+        e = explained_share(f0, lf, ls, fault_orders, dfe) if c >= COMPETITIVE_COMB else 0.0
+        out.append(SpeedCandidate(f0, c, e, c + e))
+    out.sort(key=lambda c: c.score, reverse=True)
+    return out
+
+
+class TachoLessSpeed:
+    """Shaft speed from the vibration alone, window after window, with a lock state.
+
+    Each window is scored by :func:`shaft_candidates`; the hypotheses of the last
+    ``history`` windows are pooled (scores of hypotheses within ``cluster_tol`` of each
+    other add up, a window missing a hypothesis adds 0 for it). The estimate is
+    *locked* when the pooled best beats every distinct hypothesis by ``min_margin`` and
+    the latest window supports it (its own best within ``cluster_tol``), else
+    *uncertain*: the node then pauses the fault search and shows the candidates.
+    A clear window locks on its own (MFPT's 3 s records hold 2 windows).
+
+    Parameters
+    ----------
+    f_min_hz, f_max_hz : float
+        Search range of the shaft frequency [Hz].
+    fault_orders : dict, optional
+        Catalog fault orders of the monitored bearing.
+    history : int
+        Windows pooled (>= 1).
+    min_margin : float
+        Pooled best / best distinct pooled score needed to lock (> 1).
+    cluster_tol : float
+        Relative distance under which two hypotheses are the same speed [-].
+    harmonics : int
+        Shaft harmonics of the comb.
+    """
+
+    def __init__(self, f_min_hz: float, f_max_hz: float, fault_orders=None, history: int = 5,
+                 min_margin: float = 1.25, cluster_tol: float = 0.01, harmonics: int = 6):
+        if not (0 < f_min_hz < f_max_hz and math.isfinite(f_max_hz)):
+            raise ValueError(f'speed search range needs 0 < f_min_hz < f_max_hz (got {f_min_hz}, {f_max_hz})')
+        if history < 1 or not min_margin > 1.0 or not 0 < cluster_tol < 0.1:
+            raise ValueError(f'history >= 1, min_margin > 1 and 0 < cluster_tol < 0.1 required '
+                             f'(got {history}, {min_margin}, {cluster_tol})')
+        self.f_min_hz, self.f_max_hz = float(f_min_hz), float(f_max_hz)
+        self.fault_orders = dict(fault_orders or {})
+        self.history, self.min_margin, self.cluster_tol = int(history), float(min_margin), float(cluster_tol)
+        self.harmonics = int(harmonics)
+        self._windows: list = []
+
+    def reset(self) -> None:
+        """Forget the pooled windows (after a gap or a speed change)."""
+        self._windows.clear()
+
+    def update(self, x, fs: float) -> TachoLessResult:
+        """Score one window ``x`` (C, n) sampled at ``fs`` [Hz] and return the pooled state."""
+        cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders, self.harmonics)
+        self._windows.append(cands)
+        del self._windows[:-self.history]
+        return self._pool()
+
+    def _pool(self) -> TachoLessResult:
+        # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz]]
+        clusters: list = []
+        for w in self._windows:      # oldest first: a newer window's refined value replaces an older one
+            seen = set()
+            for c in w:              # best first within a window
+                for ic, cl in enumerate(clusters):
+                    if abs(c.shaft_hz / cl[0] - 1) <= self.cluster_tol:
+                        if ic in seen:
+                            break    # a window counts once per cluster (its best member)
+                        seen.add(ic)
+                        cl[0] = c.shaft_hz
+                        cl[1] += c.score
+                        cl[2] += c.comb
+                        cl[3] += c.explained
+                        cl[4].append(c.shaft_hz)
+                        break
+                else:
+                    seen.add(len(clusters))
+                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz]])
+        nw = len(self._windows)
+        if not clusters:
+            return TachoLessResult(0.0, 'uncertain', [], nw, 0.0)
+        clusters.sort(key=lambda cl: cl[1], reverse=True)
+        # the median over the windows of a hypothesis: one window's refinement off by a
+        # fraction of a bin does not move the speed used
+        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw) for cl in clusters]
+        best = pooled[0]
+        others = [c.score for c in pooled[1:]]
+        margin = best.score / max(others) if others and max(others) > 0 else float('inf')
+        latest = self._windows[-1]
+        supported = bool(latest) and abs(latest[0].shaft_hz / best.shaft_hz - 1) <= self.cluster_tol
+        state = 'locked' if (margin >= self.min_margin and supported) else 'uncertain'
+        return TachoLessResult(best.shaft_hz, state, pooled, nw, float(margin))
