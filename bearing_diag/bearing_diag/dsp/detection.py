@@ -34,7 +34,13 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
 8. cage (FTF) lines are secondary while a race fault holds: ball-diameter variation and
    the cage's passage through the load zone modulate race-fault impacts at FTF, so a
    race fault puts an FTF line into the SES (seen on CWRU OR007@6, 12.06 Hz at
-   SNR 11-13 dB). FTF evidence is therefore not reported while BPFO or BPFI holds.
+   SNR 11-13 dB). FTF evidence is therefore not reported while BPFO or BPFI holds;
+9. a ball defect strikes both races once per spin turn (``2 BSF``) and passes the load
+   zone once per cage turn, so its SES shows ``2 BSF +/- j FTF``
+   (:func:`search_ball_pattern`); BSF evidence holds on that pattern even without the
+   BSF line itself, FTF is then its modulation (not reported), and a BPFI or BPFO
+   fundamental on a line of the ball family without its own signature is the ball's
+   (:func:`resolve_ball`): on SKF 6205 ``2 BSF + 2 FTF`` slipped 1.5 % falls on BPFI.
 
 References
 ----------
@@ -49,7 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Sequence
+from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -109,6 +115,7 @@ class HarmonicLine:
     found: bool = False
     expected_order: float = float('nan')   # [orders]
     measured_order: float = float('nan')   # [orders]
+    sideband: int = 0                      # j of a sideband h f + j spacing (0: the harmonic itself)
 
 
 @dataclass
@@ -124,6 +131,9 @@ class FaultEvidence:
     lines: List[HarmonicLine] = field(default_factory=list)
     evidence: bool = False
     expected_order: float = float('nan')
+    sidebands: List[HarmonicLine] = field(default_factory=list)   # BSF: 2 x BSF +/- j FTF (ball pattern)
+    pattern: bool = False              # BSF: the ball pattern (2 x BSF with an FTF sideband) holds
+    explained_by: str = ''             # BPFI: 'BSF' when its lines were found to be the ball's (step 9)
 
     @property
     def harmonics_found(self) -> int:
@@ -176,6 +186,29 @@ def local_floor(spec: np.ndarray, k: int, halfwidth_bins: int, exclude_bins: int
     h = seg.size // 2                      # np.partition: the median without np.median's overhead
     part = np.partition(seg, [h - 1, h] if seg.size % 2 == 0 else h)
     return float(part[h] if seg.size % 2 else 0.5 * (part[h - 1] + part[h]))
+
+
+def measure_line(f, s, centre: float, search: float, fe: float, half_floor: int,
+                 cfg: DetectionConfig) -> Tuple[float, float, float, float, bool]:
+    """The largest SES line in ``centre +/- search`` and whether it counts as found.
+
+    Returns ``(f_line, amplitude, floor, snr_db, found)`` (axis units of ``f``; ``nan``
+    frequency when the range is outside the spectrum or ``fe`` is nearer DC than
+    ``min_line_bins``). Found: SNR over the local median floor (``half_floor`` bins each
+    side, the line's +/- 1 % excluded) >= ``snr_db`` and a local maximum of the SES (the
+    largest bin of a range sitting on a slope at its edge is the skirt of something
+    outside the range, not a line).
+    """
+    df = f[1] - f[0]
+    fm, am = refine_peak(f, s, centre, search)
+    if not math.isfinite(fm) or centre + search > f[-1] or fe < cfg.min_line_bins * df:
+        return float('nan'), 0.0, float('nan'), -np.inf, False
+    k = int(round((fm - f[0]) / df))
+    excl = max(2, int(math.ceil(0.01 * fe / df)))
+    floor = local_floor(s, k, half_floor, excl)
+    snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
+    peak = 0 < k < s.size - 1 and s[k] >= s[k - 1] and s[k] >= s[k + 1]
+    return fm, am, floor, snr, bool(snr >= cfg.snr_db) and peak
 
 
 def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
@@ -237,25 +270,127 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
             # the slip is common to all harmonics: h x the measured fundamental
             centre = h * f1
             search = max(cfg.min_search_bins * df, 0.003 * centre)
-        fm, am = refine_peak(f, s, centre, search)
-        if not math.isfinite(fm) or centre + search > f[-1] or fe < cfg.min_line_bins * df:
+        fm, am, floor, snr, ok = measure_line(f, s, centre, search, fe, half_floor, cfg)
+        if not math.isfinite(fm):
             ev.lines.append(line(h, fe, float('nan'), 0.0, float('nan'), -np.inf))
             continue
-        k = int(round((fm - f[0]) / df))
-        excl = max(2, int(math.ceil(0.01 * fe / df)))
-        floor = local_floor(s, k, half_floor, excl)
-        snr = 10.0 * math.log10(am / floor) if floor > 0 and am > 0 else -np.inf
         ln = line(h, fe, fm, am, floor, snr)
-        # a line is a local maximum of the SES; the largest bin of the search range sitting
-        # on a slope at its edge is the skirt of something outside the range, not a line
-        kk = int(round((fm - f[0]) / df))
-        peak = 0 < kk < s.size - 1 and s[kk] >= s[kk - 1] and s[kk] >= s[kk + 1]
-        ln.found = bool(snr >= cfg.snr_db) and peak and (h == 1 or f1 is not None)
+        ln.found = ok and (h == 1 or f1 is not None)
         if ln.found and h == 1:
             f1 = fm
         ev.lines.append(ln)
     ev.evidence = bool(ev.lines and ev.lines[0].found and ev.harmonics_found >= cfg.min_harmonics)
     return ev
+
+
+def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig = DetectionConfig(),
+                        shaft: float = 0.0, unit_hz: float = 1.0) -> FaultEvidence:
+    """BSF evidence: the BSF series, or the ball pattern, 2 x BSF with FTF sidebands.
+
+    A spall on a ball strikes both races once per spin turn, so its SES line is
+    ``2 BSF`` (often above the BSF line itself), and the ball carries the spall through
+    the load zone once per cage turn, so that line has sidebands at ``+/- j FTF``
+    (Randall & Antoni 2011, Sec. 2.1). The BSF series is searched as every fault
+    (:func:`search_fault_lines`); in addition ``2 BSF`` is searched on its own (same slip
+    range as a fundamental) and, when found, its sidebands ``j = +/-1, +/-2`` at the FTF
+    scaled by the same slip. The pattern holds when ``2 BSF`` and at least one sideband
+    are found; BSF evidence holds when the series or the pattern does.
+
+    Parameters
+    ----------
+    freqs, ses : array_like
+        SES (see :func:`search_fault_lines`).
+    bsf, ftf : float
+        Kinematic ball-spin and cage frequencies on the axis of ``freqs``.
+    cfg, shaft, unit_hz
+        As for :func:`search_fault_lines`.
+    """
+    f = np.asarray(freqs, dtype=np.float64)
+    s = np.asarray(ses, dtype=np.float64)
+    ev = search_fault_lines(f, s, 'BSF', bsf, cfg, shaft, unit_hz)
+    if not (bsf > 0 and ftf > 0 and math.isfinite(bsf) and math.isfinite(ftf)) or len(ev.lines) < 2:
+        return ev
+    df = f[1] - f[0]
+    to_order = 1.0 / shaft if shaft > 0 else float('nan')
+    half_floor = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * 2 * bsf / df))
+    two = ev.lines[1]
+    if not two.found:
+        fe = 2.0 * bsf
+        fm, am, floor, snr, ok = measure_line(
+            f, s, fe * (1.0 - cfg.slip_tolerance / 3.0),
+            max(2.0 / 3.0 * cfg.slip_tolerance * fe, cfg.min_search_bins * df), fe, half_floor, cfg)
+        if math.isfinite(fm):
+            two = HarmonicLine(2, fe * unit_hz, fm * unit_hz, am, floor, snr, ok, fe * to_order, fm * to_order)
+            ev.lines[1] = two
+    if not two.found:
+        return ev
+    m2 = two.measured_hz / unit_hz
+    ftf_eff = ftf * m2 / (2.0 * bsf)          # the cage slips with the balls
+    for j in (-2, -1, 1, 2):
+        c = m2 + j * ftf_eff
+        fm, am, floor, snr, ok = measure_line(f, s, c, max(cfg.min_search_bins * df, 0.003 * c), c,
+                                              max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * ftf / df)), cfg)
+        if math.isfinite(fm):
+            ev.sidebands.append(HarmonicLine(2, c * unit_hz, fm * unit_hz, am, floor, snr, ok,
+                                             c * to_order, fm * to_order, sideband=j))
+    ev.pattern = any(sb.found for sb in ev.sidebands)
+    ev.evidence = bool(ev.evidence or ev.pattern)
+    return ev
+
+
+def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
+                 cfg: DetectionConfig = DetectionConfig(), unit_hz: float = 1.0) -> None:
+    """Withdraw race-fault evidence made of the ball pattern's lines, in place (module doc, step 9).
+
+    For the usual ball bearings ``2 BSF + 2 FTF`` lies within 2 % above BPFI (SKF 6205:
+    5.51 vs 5.415 orders) and ``BSF + 3 FTF`` 2 % below BPFO (3.55 vs 3.585), inside their
+    slip ranges once the balls slip 1-2 %: a ball defect also shows "BPFI" or "BPFO"
+    with harmonics. While the ball pattern holds, a race fault whose fundamental lies
+    on the ball family (``k BSF + j FTF`` as measured, k = 1..4, |j| <= 4) is withdrawn
+    (``explained_by = 'BSF'``) unless its own signature is there: for BPFI the inner-race
+    modulation, a sideband at ``BPFI +/- f_shaft``; for BPFO (not modulated) a series
+    stronger (summed SNR) than the ball pattern. When BPFI stands with its sidebands, the
+    ball pattern's sidebands on BPFI's lines are not counted.
+    """
+    ball = evidences.get('BSF')
+    if ball is None or not ball.pattern:
+        return
+    f = np.asarray(freqs, dtype=np.float64)
+    s = np.asarray(ses, dtype=np.float64)
+    df = f[1] - f[0]
+    m1 = ball.lines[1].measured_hz / unit_hz / 2.0            # BSF as measured (slip included)
+    sb = next(x for x in ball.sidebands if x.found)
+    ftf_eff = abs(sb.expected_hz - ball.lines[1].measured_hz) / unit_hz / abs(sb.sideband)
+    family = np.array([k * m1 + j * ftf_eff for k in (1, 2, 3, 4) for j in range(-4, 5)])
+    ball_score = ball.lines[1].snr_db + sum(x.snr_db for x in ball.sidebands if x.found)
+    for race in ('BPFI', 'BPFO'):
+        ev = evidences.get(race)
+        if ev is None or not ev.evidence:
+            continue
+        fi = ev.lines[0].measured_hz / unit_hz
+        if not np.any(np.abs(family - fi) <= max(2.0 * df, 0.005 * fi)):
+            continue                          # a fundamental of its own: both faults stand
+        if race == 'BPFI':
+            own = False
+            if shaft > 0:
+                hf = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * shaft / df))
+                for c in (fi - shaft, fi + shaft):
+                    own |= measure_line(f, s, c, max(cfg.min_search_bins * df, 0.003 * c), c, hf, cfg)[4]
+        else:
+            own = ev.score > ball_score
+        if not own:
+            for ln in ev.lines:
+                ln.found = False
+            ev.evidence = False
+            ev.explained_by = 'BSF'
+            continue
+        for x in ball.sidebands:
+            if x.found and abs(x.measured_hz / unit_hz - fi) <= max(2.0 * df, 0.005 * fi):
+                x.found = False
+        ball.pattern = any(x.found for x in ball.sidebands)
+        ball.evidence = bool((ball.lines[0].found and ball.harmonics_found >= cfg.min_harmonics) or ball.pattern)
+        if not ball.pattern:
+            return
 
 
 def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1,
@@ -330,8 +465,14 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
     f = np.asarray(freqs, dtype=np.float64)
     out = {}
     for name, fhz in fault_hz.items():
-        out[name] = search_fault_lines(f, ses, name, fhz, cfg, shaft_hz, unit_hz)
+        if name == 'BSF' and 'FTF' in fault_hz:
+            out[name] = search_ball_pattern(f, ses, fhz, fault_hz['FTF'], cfg, shaft_hz, unit_hz)
+        else:
+            out[name] = search_fault_lines(f, ses, name, fhz, cfg, shaft_hz, unit_hz)
     arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics, shaft_hz, unit_hz)
+    resolve_ball(out, f, ses, shaft_hz, cfg, unit_hz)
+    if 'FTF' in out and out.get('BSF') is not None and out['BSF'].pattern:
+        out['FTF'].evidence = False           # the ball pattern's own cage modulation (step 9)
     return out
 
 
