@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Tuple
 
 import numpy as np
 from scipy.ndimage import maximum_filter1d, median_filter
@@ -194,6 +195,7 @@ class SpeedCandidate:
     comb: float            # raw-spectrum harmonic-sum score, normalised to the best candidate [-]
     explained: float       # share of the envelope lines this hypothesis explains, 0..1 [-]
     score: float           # comb + explained [-]
+    lines: int = 0         # shaft harmonics standing LINE_LEVEL over the floor (of ``harmonics``)
 
 
 @dataclass
@@ -318,18 +320,21 @@ def explained_share(shaft_hz: float, line_hz, line_strength, fault_orders, df_en
     return float(ls[hit].sum() / total) if total > 0 else 0.0
 
 
-def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> float:
+def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple[float, int]:
     """Shaft frequency below one bin from its clear harmonics (least squares through 0).
 
     Harmonic ``h`` is located with :func:`~bearing_diag.dsp.spectrum.refine_peak` within
     +/- 1 bin of ``h`` times the running estimate, and used when it stands ``LINE_LEVEL``
     over the floor; the running estimate is ``sum(h f_h) / sum(h^2)`` over the lines so
     far, so each harmonic is searched where the lower ones put it.
+
+    Returns (shaft frequency [Hz], number of harmonics used).
     """
     f = np.asarray(freqs)
     df = f[1] - f[0]
     est = float(f0)
     num = den = 0.0
+    used = 0
     for h in range(1, harmonics + 1):
         if h * est + df > f[-1]:
             break
@@ -340,7 +345,8 @@ def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> float
             num += h * fh
             den += h * h
             est = num / den
-    return est if den > 0 else float(f0)
+            used += 1
+    return (est if den > 0 else float(f0)), used
 
 
 def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_orders=None,
@@ -427,14 +433,14 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     lf, ls = envelope_lines(se, dfe, f_hi)
     out = []
     for i in picked:
-        f0 = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
+        f0, used = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
         if abs(f0 / grid[i] - 1) > 0.01 or any(abs(f0 / c.shaft_hz - 1) <= 0.01 for c in out):
             continue                 # the flank of another comb maximum, or refined onto the same series
         c = max(0.0, float(harmonic_comb(s, df, [f0], harmonics)[0] / best_comb))
         # the envelope arbitrates between competitive combs only (sub-multiples of the
         # speed whose comb picks up the fault lattice); a weak comb gets no bonus
         e = explained_share(f0, lf, ls, fault_orders, dfe) if c >= COMPETITIVE_COMB else 0.0
-        out.append(SpeedCandidate(f0, c, e, c + e))
+        out.append(SpeedCandidate(f0, c, e, c + e, used))
     out.sort(key=lambda c: c.score, reverse=True)
     return out
 
@@ -464,10 +470,14 @@ class TachoLessSpeed:
         Relative distance under which two hypotheses are the same speed [-].
     harmonics : int
         Shaft harmonics of the comb.
+    min_lines : int
+        Harmonics of the latest window's best hypothesis that must stand ``LINE_LEVEL``
+        over the floor to lock (noise alone has a best comb too).
     """
 
     def __init__(self, f_min_hz: float, f_max_hz: float, fault_orders=None, history: int = 5,
-                 min_margin: float = 1.25, cluster_tol: float = 0.01, harmonics: int = 6):
+                 min_margin: float = 1.25, cluster_tol: float = 0.01, harmonics: int = 6,
+                 min_lines: int = 3):
         if not (0 < f_min_hz < f_max_hz and math.isfinite(f_max_hz)):
             raise ValueError(f'speed search range needs 0 < f_min_hz < f_max_hz (got {f_min_hz}, {f_max_hz})')
         if history < 1 or not min_margin > 1.0 or not 0 < cluster_tol < 0.1:
@@ -477,6 +487,7 @@ class TachoLessSpeed:
         self.fault_orders = dict(fault_orders or {})
         self.history, self.min_margin, self.cluster_tol = int(history), float(min_margin), float(cluster_tol)
         self.harmonics = int(harmonics)
+        self.min_lines = int(min_lines)
         self._windows: list = []
 
     def reset(self) -> None:
@@ -491,7 +502,7 @@ class TachoLessSpeed:
         return self._pool()
 
     def _pool(self) -> TachoLessResult:
-        # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz]]
+        # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz], lines]
         clusters: list = []
         for w in self._windows:      # oldest first: a newer window's refined value replaces an older one
             seen = set()
@@ -506,21 +517,24 @@ class TachoLessSpeed:
                         cl[2] += c.comb
                         cl[3] += c.explained
                         cl[4].append(c.shaft_hz)
+                        cl[5] = c.lines
                         break
                 else:
                     seen.add(len(clusters))
-                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz]])
+                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines])
         nw = len(self._windows)
         if not clusters:
             return TachoLessResult(0.0, 'uncertain', [], nw, 0.0)
         clusters.sort(key=lambda cl: cl[1], reverse=True)
         # the median over the windows of a hypothesis: one window's refinement off by a
         # fraction of a bin does not move the speed used
-        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw) for cl in clusters]
+        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw, cl[5])
+                  for cl in clusters]
         best = pooled[0]
         others = [c.score for c in pooled[1:]]
         margin = best.score / max(others) if others and max(others) > 0 else float('inf')
         latest = self._windows[-1]
-        supported = bool(latest) and abs(latest[0].shaft_hz / best.shaft_hz - 1) <= self.cluster_tol
+        supported = (bool(latest) and abs(latest[0].shaft_hz / best.shaft_hz - 1) <= self.cluster_tol
+                     and latest[0].lines >= self.min_lines)
         state = 'locked' if (margin >= self.min_margin and supported) else 'uncertain'
         return TachoLessResult(best.shaft_hz, state, pooled, nw, float(margin))

@@ -6,13 +6,18 @@ from scipy.signal import iirpeak, lfilter
 
 from bearing_common.catalog import load_bearing
 from bearing_diag.dsp.analysis import (
+    MIN_WINDOW,
     AnalysisConfig,
     StreamBuffer,
     StreamDiagnoser,
     analyze_window,
     constant_speed,
+    diagnose_recording,
+    plan_windows,
+    tacholess_speed,
     window_samples,
 )
+from bearing_diag.dsp.speed import TachoLessSpeed
 from bearing_diag.dsp.order import angle_from_pulses
 
 ER16K = load_bearing('ER16K').fault_orders()
@@ -273,3 +278,100 @@ def test_order_spectrum_has_no_interpolation_images():
     # beyond the hann leakage of a line 0.1 bin off its bin (at 5.1 bins: 0.08 %)
     away = (np.abs(o - o_tone) > 5 * do) & (np.abs(o - 1.25) > 5 * do)
     assert a[away].max() < 2e-3
+
+
+# ---------------------------------------------------------------- end of stream, short records
+def _impacts(fs, T, shaft=10.0, seed=0):
+    t = np.arange(int(T * fs)) / fs
+    return impacts_at_order(fs, t, 2 * np.pi * shaft * t, ER16K['BPFO'], fr=5000.0, seed=seed)
+
+
+def test_flush_analyses_the_last_window_ending_at_the_last_sample():
+    fs, T = 25600.0, 2.0                      # n = 32768 (1.28 s), hop 0.5 s: windows at 0, 0.5 s
+    x = _impacts(fs, T)
+    d = StreamDiagnoser(AnalysisConfig(), ER16K, hop_s=0.5, confirm_early=False)
+    starts = []
+    for i in range(0, x.size, 2560):
+        _, out = d.push(i, fs, ['x'], x[None, i:i + 2560], i / fs, constant_speed(10.0))
+        starts += [r.t0_s for r, _ in out]
+    assert starts == pytest.approx([0.0, 0.5])            # 0.5 s + 1.28 s <= 2.0 s < 1.0 s + 1.28 s
+    ev, out = d.flush(constant_speed(10.0))
+    assert [e.kind for e in ev] == ['tail'] and len(out) == 1
+    res = out[0][0]
+    assert res.n == 32768 and res.t0_s == pytest.approx((x.size - 32768) / fs)
+    assert any(dd.fault_type == 'BPFO' and dd.evidence.evidence for dd in out[0][1])
+    assert d.flush(constant_speed(10.0)) == ([], [])       # nothing new: nothing analysed twice
+
+
+def test_flush_after_a_window_that_ended_at_the_last_sample_analyses_nothing():
+    fs = 25600.0
+    n = window_samples(1.0, fs)
+    x = _impacts(fs, n / fs)
+    d = StreamDiagnoser(AnalysisConfig(), ER16K, hop_s=0.5)
+    _, out = d.push(0, fs, ['x'], x[None], 0.0, constant_speed(10.0))
+    assert len(out) == 1
+    assert d.flush(constant_speed(10.0)) == ([], [])
+
+
+def test_record_shorter_than_the_window_is_analysed_at_flush_with_a_shorter_window():
+    """IMS-like: 1.024 s at 20 kHz (20 480 samples) with a 1 s window (32 768 samples):
+    push never analyses it; flush analyses its last 16 384 samples and says so."""
+    fs = 20000.0
+    x = _impacts(fs, 1.024)
+    d = StreamDiagnoser(AnalysisConfig(), ER16K)
+    _, out = d.push(0, fs, ['x'], x[None], 0.0, constant_speed(10.0))
+    assert out == []
+    ev, out = d.flush(constant_speed(10.0))
+    assert [e.kind for e in ev] == ['short'] and '16384 samples' in ev[0].message and '32768' in ev[0].message
+    res, dets = out[0]
+    assert res.n == 16384 and res.t0_s == pytest.approx((20480 - 16384) / fs)
+    assert any(dd.fault_type == 'BPFO' and dd.evidence.evidence for dd in dets)
+
+
+def test_stream_too_short_for_any_window_is_reported_not_analysed():
+    d = StreamDiagnoser(AnalysisConfig(), ER16K)
+    d.push(0, 20000.0, ['x'], np.zeros((1, MIN_WINDOW - 1)), 0.0, constant_speed(10.0))
+    ev, out = d.flush(constant_speed(10.0))
+    assert out == [] and [e.kind for e in ev] == ['short'] and 'not analysed' in ev[0].message
+
+
+def test_plan_windows_gives_short_records_enough_windows():
+    # MFPT: 3 s at 48 828 Hz -> the 1 s window (65 536) stays; the smallest overlap giving
+    # 3 windows: hop (146 484 - 65 536) // 2 = 40 474 (overlap 0.38)
+    p = plan_windows(146484, 48828.0, 1.0, min_windows=3)
+    assert (p.n, p.hop, p.windows) == (65536, 40474, 3) and p.note == ''
+    assert 1 + (146484 - p.n) // p.hop == p.windows
+    # IMS: 1.024 s at 20 kHz -> 8 192 samples, 3 windows, and the plan says why
+    p = plan_windows(20480, 20000.0, 1.0, min_windows=3)
+    assert p.n == 8192 and p.windows >= 3 and 'shortened from 32768 to 8192' in p.note
+    assert p.window_s == pytest.approx(8192 / 20000.0) and window_samples(p.window_s, 20000.0) == 8192
+    # a long record keeps the requested window and overlap
+    p = plan_windows(120000, 12000.0, 1.0, overlap=0.0, min_windows=3)
+    assert (p.n, p.hop, p.overlap) == (16384, 16384, 0.0)
+    with pytest.raises(ValueError, match='shorter than the shortest analysis window'):
+        plan_windows(MIN_WINDOW - 1, 20000.0)
+
+
+def test_planned_short_record_gets_a_detection():
+    """A 3 s record at the node's defaults (no overlap at 48.8 kHz) has 2 windows; with
+    persistence 2 a fault is detected once at most. With plan_windows it gets 3."""
+    fs = 48828.0
+    x = _impacts(fs, 3.0, shaft=25.0)
+    p = plan_windows(x.size, fs, 1.0, min_windows=3)
+    cfg = AnalysisConfig(window_s=p.window_s)
+    out = diagnose_recording(x, fs, ER16K, 25.0, cfg, hop_s=p.hop / fs)
+    assert len(out) == 3
+    assert sum(any(dd.detected for dd in dets if dd.fault_type == 'BPFO') for _, dets in out) == 2
+
+
+def test_tacholess_callback_pauses_the_fault_search_while_uncertain():
+    """White noise gives no shaft series: the window gets shaft_hz 0 (no fault search) and
+    carries the tracker's 'uncertain' result for the status."""
+    rng = np.random.default_rng(2)
+    x = rng.normal(0, 1, (1, 3 * 16384))
+    d = StreamDiagnoser(AnalysisConfig(), ER16K)
+    _, out = d.push(0, 12000.0, ['x'], x, 0.0, tacholess_speed(TachoLessSpeed(1.0, 40.0, ER16K)))
+    assert out
+    for res, dets in out:
+        assert res.speed.source == 'estimate' and res.speed.shaft_hz == 0.0
+        assert res.speed.estimate.state == 'uncertain' and dets == [] and res.evidence == []

@@ -25,3 +25,150 @@ def test_empty_search_range_is_an_error():
     f = np.linspace(0, 100, 1001)
     with pytest.raises(ValueError, match='speed search range'):
         estimate_shaft_hz(f, np.ones_like(f), 50.0, 40.0)
+
+
+# ---------------------------------------------------------------- tacho-less tracker
+from bearing_diag.bearing import load_bearing                      # noqa: E402
+from bearing_diag.dsp.analysis import auto_overlap, window_samples  # noqa: E402
+from bearing_diag.dsp.speed import (TachoLessSpeed, explained_share, harmonic_comb,  # noqa: E402
+                                    log_whitened)
+from bearing_diag.dsp.spectrum import refine_peak                   # noqa: E402
+
+from diag_realdata import cwru, mfpt                                # noqa: E402
+
+SKF = load_bearing('SKF_6205_2RS').fault_orders()
+NICE = load_bearing('MFPT_NICE').fault_orders()
+
+
+def test_inter_harmonic_penalty_keeps_the_comb_off_the_octave():
+    # harmonics 1..6 of f: the comb of 2 f is a subset of that of f; with the odd
+    # harmonics present the inter-harmonic term makes f win by their summed level
+    df, f0 = 0.25, 20.0
+    s = np.zeros(2000)
+    for h in range(1, 7):
+        s[int(round(h * f0 / df))] = 2.0
+    c = harmonic_comb(s, df, [f0, 2 * f0], 6)
+    assert c[0] == pytest.approx(12.0) and c[1] == pytest.approx(6.0 - 0.5 * 6.0)
+
+
+def test_envelope_fault_series_is_explained_by_the_true_speed_not_by_a_fifth_of_it():
+    # SES lines at k BPFO (slip 1 %) and 1x: f explains all; f / 5 (the CWRU OR007 trap,
+    # BPFO = 3.585 f ~ 18 f/5) explains 1x and 1 BPFO only as orders 5 and 18 (not counted),
+    # 2 and 3 BPFO at most by chance on its own fault series (BPFI(f/5) + f/5 is within the
+    # slip range of 1 BPFO): at most half of the lines
+    f = 29.93
+    lines = np.array([f, *(k * SKF['BPFO'] * f * 0.99 for k in (1, 2, 3))])
+    strength = np.ones(lines.size)
+    assert explained_share(f, lines, strength, SKF, 0.73) == pytest.approx(1.0)
+    assert explained_share(f / 5, lines, strength, SKF, 0.73) <= 0.5
+    assert explained_share(3 * f / 5, lines, strength, SKF, 0.73) <= 0.5
+
+
+def _node_windows(x, fs):
+    n = window_samples(1.0, fs)
+    hop = int(round(n * (1.0 - auto_overlap(1, fs))))
+    return [x[None, i:i + n] for i in range(0, x.size - n + 1, hop)]
+
+
+def _record_shaft_hz(x, fs, nominal_hz, harmonics=(1, 2, 4, 5, 7, 8)):
+    """Reference speed from the whole record: 2^19-point zero-padded spectrum (0.09 Hz bins at
+    48.8 kHz), median of f_h / h over shaft harmonics (a method independent of the tracker)."""
+    from bearing_diag.dsp.spectrum import amplitude_spectrum
+    f, a = amplitude_spectrum(x, fs, nfft=1 << 19)
+    return float(np.median([refine_peak(f, a, h * nominal_hz, 0.015 * h * nominal_hz)[0] / h
+                            for h in harmonics]))
+
+
+CWRU = ['12k_Drive_End_B007_0_118', '12k_Drive_End_IR007_0_105', '12k_Drive_End_OR007@6_0_130',
+        '12k_Drive_End_OR007@6_1_131', 'normal_0_97']
+
+
+@pytest.mark.parametrize('name', CWRU)
+def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
+    """The node's windows (1 s -> 16384 samples at 12 kHz, overlap 0.75; 65536 at 48 kHz).
+    Truth: the record's RPM variable. Tolerance 0.5 % (issue 14). On OR007 the
+    harmonic-sum estimate alone locks on f/5 or 3f/5 (the fault lattice a BPFO + b f with
+    BPFO ~ 18 f/5); the envelope's fault series decides for f. A window may be
+    'uncertain' (search paused), never locked on a wrong speed."""
+    x, fs, shaft = cwru(name)
+    tr = TachoLessSpeed(1.0, 40.0, SKF)
+    res = [tr.update(w, fs) for w in _node_windows(x, fs)]
+    assert res[0].locked, res[0].describe()
+    locked = [r for r in res if r.locked]
+    err = np.array([r.shaft_hz / shaft - 1 for r in locked])
+    assert np.all(np.abs(err) < 0.005), f'{err.min():+.3%} .. {err.max():+.3%}'
+    assert len(locked) >= 0.9 * len(res)
+
+
+@pytest.mark.parametrize('name', ['InnerRaceFault_vload_1', 'OuterRaceFault_vload_1'])
+def test_mfpt_speed_from_one_window_of_a_three_second_record(name):
+    """3 s at 48 828 Hz holds 2 node windows: the first locks on its own. MFPT's 25 Hz is
+    nominal: the record's shaft harmonics (whole record) put the shaft at 24.76 / 24.83 Hz,
+    0.7-1 % low (the README: lines ~1 % low). Tolerances: 0.6 % of that record
+    speed (the window's 0.75 Hz bins, and a second series near 3x and 6x on the
+    inner-race record), 1 % of the nominal."""
+    x, fs, nominal = mfpt(name)
+    ref = _record_shaft_hz(x, fs, nominal)
+    assert ref == pytest.approx(nominal, rel=0.012)
+    tr = TachoLessSpeed(1.0, 40.0, NICE)
+    res = [tr.update(w, fs) for w in _node_windows(x, fs)]
+    assert len(res) == 2 and res[0].locked and res[0].windows_used == 1
+    for r in res:
+        if r.locked:
+            assert r.shaft_hz == pytest.approx(ref, rel=0.006)
+            assert r.shaft_hz == pytest.approx(nominal, rel=0.01)
+
+
+def test_noise_is_uncertain_and_never_locks():
+    """White noise has no shaft series: no window may lock (a doubtful estimate must not
+    let the fault search run)."""
+    rng = np.random.default_rng(0)
+    tr = TachoLessSpeed(1.0, 40.0, SKF)
+    states = [tr.update(rng.normal(0, 1, (2, 16384)), 12000.0).state for _ in range(6)]
+    assert states == ['uncertain'] * 6
+
+
+def test_two_candidate_series_of_equal_strength_are_uncertain_with_both_candidates():
+    """Two shaft-like series (17 and 23 Hz, equal lines): no hypothesis beats the other
+    by the lock margin, so the state is 'uncertain' and both are listed."""
+    fs, n = 4096.0, 16384
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(3)
+    x = sum(np.cos(2 * np.pi * h * f * t + h) for f in (17.0, 23.0) for h in range(1, 7))
+    x = x + rng.normal(0, 0.5, n)
+    r = TachoLessSpeed(1.0, 40.0, SKF).update(x[None], fs)
+    assert r.state == 'uncertain'
+    top = sorted(c.shaft_hz for c in r.candidates[:2])
+    assert top == pytest.approx([17.0, 23.0], rel=2e-3)
+    assert '1020.0 rpm' in r.describe() or '1380.0 rpm' in r.describe()
+
+
+def test_a_series_common_to_the_channels_beats_one_channels_own_series():
+    """Channel consistency: a shaft series on all 3 channels (lines ~10 x the floor) wins
+    over a stronger series (~100 x) on one channel only, which that channel alone would
+    pick: the whitened log spectra are averaged over the channels."""
+    fs, n, f, g = 4096.0, 16384, 13.7, 23.3
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(5)
+    common = sum(0.3 * np.cos(2 * np.pi * h * f * t + h) for h in range(1, 7))
+    own = sum(3.0 * np.cos(2 * np.pi * h * g * t + h) for h in range(1, 7))
+    x = np.stack([common + rng.normal(0, 1.0, n) for _ in range(3)])
+    x[0] += own
+    alone = TachoLessSpeed(1.0, 40.0, SKF).update(x[:1], fs)
+    assert alone.shaft_hz == pytest.approx(g, rel=1e-3)
+    r = TachoLessSpeed(1.0, 40.0, SKF).update(x, fs)
+    assert r.locked and r.shaft_hz == pytest.approx(f, rel=1e-3)
+
+
+def test_bad_search_range_is_an_error():
+    with pytest.raises(ValueError, match='speed search range'):
+        TachoLessSpeed(40.0, 10.0)
+    with pytest.raises(ValueError, match='speed search range'):
+        TachoLessSpeed(1.0, 40.0).update(np.zeros((1, 64)), 100.0)
+
+
+def test_log_whitened_measures_a_line_against_its_local_floor():
+    a = np.ones(1000)
+    a[500] = 10.0
+    s = log_whitened(a, 0.1, 1.0)
+    assert np.exp(s[500]) == pytest.approx(10.0) and np.exp(s[200]) == pytest.approx(1.0)
