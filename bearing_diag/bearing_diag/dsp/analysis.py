@@ -183,9 +183,16 @@ def _merge(evs: Sequence[Dict[str, FaultEvidence]]) -> Tuple[Dict[str, FaultEvid
     out, which = {}, {}
     for name in evs[0]:
         cands = [e[name] for e in evs]
-        i = max(range(len(cands)), key=lambda j: (cands[j].evidence, cands[j].score))
+        ball = [j for j, c in enumerate(cands) if c.explained_by]
+        if ball:
+            # a band where the ball pattern explains this race fault's lines outranks a band
+            # that sees the race-fault lines without the pattern (detection step 9)
+            i = ball[0]
+        else:
+            i = max(range(len(cands)), key=lambda j: (cands[j].evidence, cands[j].score))
         out[name], which[name] = cands[i], i
-    if any(out[r].evidence for r in RACE_FAULTS if r in out) and 'FTF' in out:
+    if 'FTF' in out and (any(out[r].evidence for r in RACE_FAULTS if r in out)
+                         or ('BSF' in out and out['BSF'].pattern)):
         out['FTF'].evidence = False
     return out, which
 

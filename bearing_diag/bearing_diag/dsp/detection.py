@@ -350,7 +350,9 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
     (``explained_by = 'BSF'``) unless its own signature is there: for BPFI the inner-race
     modulation, a sideband at ``BPFI +/- f_shaft``; for BPFO (not modulated) a series
     stronger (summed SNR) than the ball pattern. When BPFI stands with its sidebands, the
-    ball pattern's sidebands on BPFI's lines are not counted.
+    ball pattern's sidebands on BPFI's lines are not counted. Conversely, a race fault
+    that stands takes the pattern away when the "2 BSF" line lies on its own family
+    ``k R + j f`` (k <= 3, |j| <= 2).
     """
     ball = evidences.get('BSF')
     if ball is None or not ball.pattern:
@@ -387,10 +389,31 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
         for x in ball.sidebands:
             if x.found and abs(x.measured_hz / unit_hz - fi) <= max(2.0 * df, 0.005 * fi):
                 x.found = False
-        ball.pattern = any(x.found for x in ball.sidebands)
-        ball.evidence = bool((ball.lines[0].found and ball.harmonics_found >= cfg.min_harmonics) or ball.pattern)
+        ball.evidence = _holds(ball, cfg.min_harmonics)
         if not ball.pattern:
             return
+    # a race fault that stands claims a "2 BSF" line on its own family, k R + j f
+    # (CWRU OR007@6: BPFO + f = 4.585 f lies in 2 BSF's slip range, 4.57..4.73 f)
+    m2 = ball.lines[1].measured_hz / unit_hz
+    for race in ('BPFI', 'BPFO'):
+        ev = evidences.get(race)
+        if ev is None or not ev.evidence:
+            continue
+        fr = ev.measured_hz / unit_hz
+        fam = np.array([k * fr + j * shaft for k in (1, 2, 3) for j in (-2, -1, 0, 1, 2)])
+        if np.any(np.abs(fam - m2) <= max(2.0 * df, 0.005 * m2)):
+            ball.pattern = False
+            ball.evidence = _holds(ball, cfg.min_harmonics)
+            return
+
+
+def _holds(ev: FaultEvidence, min_harmonics: int) -> bool:
+    """Evidence from the lines still found: the series (fundamental + harmonics) or, for
+    BSF, the ball pattern (2 x BSF and a sideband; ``ev.pattern`` is updated)."""
+    if ev.sidebands:
+        ev.pattern = bool(ev.pattern and len(ev.lines) > 1 and ev.lines[1].found
+                          and any(sb.found for sb in ev.sidebands))
+    return bool((ev.lines and ev.lines[0].found and ev.harmonics_found >= min_harmonics) or ev.pattern)
 
 
 def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1,
@@ -418,7 +441,7 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
                 loser = ln_a if da > db else ln_b
                 loser.found = False
     for ev in evidences:
-        ev.evidence = bool(ev.evidence and ev.lines[0].found and ev.harmonics_found >= min_harmonics)
+        ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
     inner = [ev for ev in evidences if ev.fault_type == 'BPFI' and ev.evidence]
     if inner and shaft_hz > 0:
         sidebands = np.array([ln.measured_hz + k * shaft_hz for ln in inner[0].lines if ln.found
@@ -430,7 +453,11 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
                 tol = max(2.0 * df, 0.005 * ln.expected_hz)
                 if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
                     ln.found = False
-            ev.evidence = bool(ev.evidence and ev.lines[0].found and ev.harmonics_found >= min_harmonics)
+            for ln in ev.sidebands:
+                tol = max(2.0 * df, 0.005 * ln.expected_hz)
+                if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
+                    ln.found = False
+            ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
     if any(ev.evidence for ev in evidences if ev.fault_type in RACE_FAULTS):
         for ev in evidences:
             if ev.fault_type == 'FTF':

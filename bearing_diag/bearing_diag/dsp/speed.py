@@ -451,9 +451,12 @@ class TachoLessSpeed:
     Each window is scored by :func:`shaft_candidates`; the hypotheses of the last
     ``history`` windows are pooled (scores of hypotheses within ``cluster_tol`` of each
     other add up, a window missing a hypothesis adds 0 for it). The estimate is
-    *locked* when the pooled best beats every distinct hypothesis by ``min_margin`` and
-    the latest window supports it (its own best within ``cluster_tol``), else
-    *uncertain*: the node then pauses the fault search and shows the candidates.
+    *locked* when the pooled best beats every distinct hypothesis by ``min_margin``, had
+    ``min_lines`` clear harmonics in one of the pooled windows, and the latest window does
+    not contradict it (its own best is another speed with ``min_lines`` clear harmonics
+    that beats the pooled best there by ``min_margin``, or the pooled best is absent
+    from it); else *uncertain*: the node then pauses the fault search and shows the
+    candidates.
     A clear window locks on its own (MFPT's 3 s records hold 2 windows).
 
     Parameters
@@ -471,8 +474,8 @@ class TachoLessSpeed:
     harmonics : int
         Shaft harmonics of the comb.
     min_lines : int
-        Harmonics of the latest window's best hypothesis that must stand ``LINE_LEVEL``
-        over the floor to lock (noise alone has a best comb too).
+        Harmonics that must stand ``LINE_LEVEL`` over the floor, in one pooled window, for
+        a hypothesis to lock (noise alone has a best comb too).
     """
 
     def __init__(self, f_min_hz: float, f_max_hz: float, fault_orders=None, history: int = 5,
@@ -502,7 +505,8 @@ class TachoLessSpeed:
         return self._pool()
 
     def _pool(self) -> TachoLessResult:
-        # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz], lines]
+        # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz],
+        #           lines in the newest member, most lines in a member]
         clusters: list = []
         for w in self._windows:      # oldest first: a newer window's refined value replaces an older one
             seen = set()
@@ -518,10 +522,11 @@ class TachoLessSpeed:
                         cl[3] += c.explained
                         cl[4].append(c.shaft_hz)
                         cl[5] = c.lines
+                        cl[6] = max(cl[6], c.lines)
                         break
                 else:
                     seen.add(len(clusters))
-                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines])
+                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines, c.lines])
         nw = len(self._windows)
         if not clusters:
             return TachoLessResult(0.0, 'uncertain', [], nw, 0.0)
@@ -533,8 +538,13 @@ class TachoLessSpeed:
         best = pooled[0]
         others = [c.score for c in pooled[1:]]
         margin = best.score / max(others) if others and max(others) > 0 else float('inf')
+        # the latest window must not contradict the pooled best: its own best, if it is
+        # another speed with clear harmonics, beats what it gives the pooled best
         latest = self._windows[-1]
-        supported = (bool(latest) and abs(latest[0].shaft_hz / best.shaft_hz - 1) <= self.cluster_tol
-                     and latest[0].lines >= self.min_lines)
-        state = 'locked' if (margin >= self.min_margin and supported) else 'uncertain'
+        mine = [c for c in latest if abs(c.shaft_hz / best.shaft_hz - 1) <= self.cluster_tol]
+        contradicted = bool(latest) and not mine and latest[0].lines >= self.min_lines
+        if mine and latest and latest[0] is not mine[0]:
+            contradicted = latest[0].lines >= self.min_lines and latest[0].score > mine[0].score * self.min_margin
+        clear = clusters[0][6] >= self.min_lines          # seen with clear harmonics in some window
+        state = 'locked' if (margin >= self.min_margin and clear and not contradicted) else 'uncertain'
         return TachoLessResult(best.shaft_hz, state, pooled, nw, float(margin))

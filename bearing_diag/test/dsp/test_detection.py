@@ -125,3 +125,104 @@ def test_invalid_thresholds_name_the_parameter():
         DetectionConfig(harmonics=2, min_harmonics=3).validate()
     with pytest.raises(ValueError, match='slip_tolerance'):
         DetectionConfig(slip_tolerance=0.5).validate()
+
+
+# ---------------------------------------------------------------- ball pattern (step 9)
+def test_ball_pattern_in_an_ses_is_bsf_not_bpfi():
+    """SES lines of a ball spall (slip 1.5 %): 2 BSF, 2 BSF +/- FTF, +/- 2 FTF, 4 BSF and
+    4 BSF + 4 FTF; on SKF 6205 2 BSF + 2 FTF = 5.444 f falls in BPFI's slip range
+    (5.25..5.47 f) and 4 BSF + 4 FTF = 10.89 f on 2 BPFI: BPFI would hold. The pattern
+    explains them: BSF holds, BPFI does not (no BPFI +/- f sideband)."""
+    o = SKF.fault_orders()
+    bsf, ftf = o['BSF'] * SHAFT * 0.985, o['FTF'] * SHAFT * 0.985
+    s = floor(3)
+    for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02), (2 * bsf - 2 * ftf, 0.015),
+                  (2 * bsf + 2 * ftf, 0.015), (4 * bsf, 0.02), (4 * bsf + 4 * ftf, 0.01)]:
+        add_line(s, fl, a)
+    cfg = DetectionConfig(min_harmonics=2)
+    # without the pattern rule, BPFI holds on these lines
+    assert search_fault_lines(F, s, 'BPFI', FH['BPFI'], cfg).evidence
+    ev = detect_faults(F, s, FH, cfg, SHAFT)
+    assert ev['BSF'].evidence and ev['BSF'].pattern
+    assert ev['BSF'].measured_hz == pytest.approx(bsf, rel=0.002)
+    assert not ev['BPFI'].evidence and ev['BPFI'].explained_by == 'BSF'
+    assert not ev['BPFO'].evidence and not ev['FTF'].evidence
+
+
+def test_inner_race_with_shaft_sidebands_stays_bpfi_next_to_a_ball_pattern():
+    """The same ball lines plus BPFI's own signature, sidebands at BPFI +/- f: both faults
+    stand (a ball line on BPFI's fundamental does not take it away)."""
+    o = SKF.fault_orders()
+    bsf, ftf = o['BSF'] * SHAFT * 0.985, o['FTF'] * SHAFT * 0.985
+    s = floor(4)
+    for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02),
+                  (2 * bsf + 2 * ftf, 0.015), (4 * bsf + 4 * ftf, 0.01)]:
+        add_line(s, fl, a)
+    fi = 2 * bsf + 2 * ftf
+    add_line(s, fi - SHAFT, 0.01)
+    add_line(s, fi + SHAFT, 0.01)
+    ev = detect_faults(F, s, FH, DetectionConfig(min_harmonics=2), SHAFT)
+    assert ev['BPFI'].evidence and ev['BPFI'].explained_by == ''
+    assert ev['BSF'].evidence
+
+
+def test_inner_race_series_alone_raises_no_ball_pattern():
+    s = floor(5)
+    for h in (1, 2, 3):
+        add_line(s, h * FH['BPFI'] * 0.99, 0.03 / h)
+        for k in (-1, 1):
+            add_line(s, h * FH['BPFI'] * 0.99 + k * SHAFT, 0.01 / h)
+    ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert ev['BPFI'].evidence and not ev['BSF'].evidence and not ev['BSF'].pattern
+
+
+def _ball_impacts(fs, T, shaft, slip=0.015, seed=0, noise=1.0):
+    """Closed-form ball spall: an impact at each strike, 2 BSF (both races per spin turn,
+    timing jitter 1 %), alternately on the outer and inner race (inner 1.5 x stronger),
+    weighted by the load on the ball, max(0, cos(cage angle))^1.5 (load zone centred at
+    cage angle 0, the ball passes it once per cage turn, FTF), ringing at 3.5 kHz (Q 8),
+    a 1x line and white noise."""
+    from scipy.signal import iirpeak, lfilter
+    o = SKF.fault_orders()
+    rng = np.random.default_rng(seed)
+    bsf, ftf = o['BSF'] * shaft * (1 - slip), o['FTF'] * shaft * (1 - slip)
+    n = int(T * fs)
+    tk = np.arange(int(T * 2 * bsf)) / (2 * bsf)
+    tk = tk + rng.normal(0, 0.01 / (2 * bsf), tk.size)
+    tk = tk[(tk > 0) & (tk < T)]
+    amp = np.maximum(0.0, np.cos(2 * np.pi * ftf * tk)) ** 1.5 * (1.0 + 0.5 * (np.arange(tk.size) % 2))
+    x = np.zeros(n)
+    np.add.at(x, (tk * fs).astype(int), amp)
+    y = lfilter(*iirpeak(3500.0, 8.0, fs=fs), x)
+    t = np.arange(n) / fs
+    return y / y.std() + 0.3 * np.cos(2 * np.pi * shaft * t) + rng.normal(0, noise, n)
+
+
+def test_closed_form_ball_impacts_give_bsf_and_never_bpfi():
+    """12 kHz, 10 s, the node's defaults with a 0.25 s hop: without the ball pattern rule
+    BPFI is detected in 5 of 35 windows and FTF in 11 (the load-zone modulation)."""
+    from bearing_diag.dsp.analysis import diagnose_recording
+    x = _ball_impacts(12000.0, 10.0, SHAFT)
+    out = diagnose_recording(x, 12000.0, SKF.fault_orders(), SHAFT)
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
+    assert det['BSF'] >= 0.8 * len(out)
+    assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det
+
+
+def test_simulated_ball_defect_is_bsf_not_bpfi():
+    """bearing_sim reduced model, SKF 6205, ball spall, 1797 rpm, 25.6 kHz, 2.2 s (first
+    0.2 s dropped), speed given: BPFI was detected in every window but the first before
+    the ball pattern rule."""
+    import math
+    from bearing_sim.model.config import Defect, ModelConfig
+    from bearing_sim.model.run import simulate
+
+    from bearing_diag.dsp.analysis import diagnose_recording
+    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0, defect=Defect(kind='ball'))
+    w = 1797 * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
+    x = acc[int(0.2 * 25600):].T
+    out = diagnose_recording(x, 25600.0, SKF.fault_orders(), 1797 / 60)
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
+    assert det['BSF'] >= len(out) - 1
+    assert det['BPFI'] == 0 and det['BPFO'] == 0, det

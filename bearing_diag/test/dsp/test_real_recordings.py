@@ -10,6 +10,7 @@ speed with the default thresholds (1 s window) but a 0.25 s hop, for more window
 - the healthy record: no fault of any type is detected in any window.
 """
 import numpy as np
+import pytest
 from diag_realdata import cwru, mfpt
 
 from bearing_common.catalog import load_bearing
@@ -75,3 +76,41 @@ def test_cwru_normal_48k_raises_no_alarm():
     out, det, _ = run(x, fs, shaft, SKF)
     assert len(out) >= 10
     assert not any(any(v) for v in det.values()), {k: sum(v) for k, v in det.items()}
+
+
+# ---------------------------------------------------------------- no speed input (tacho-less)
+RECORDS = [('cwru', '12k_Drive_End_OR007@6_0_130', SKF), ('cwru', '12k_Drive_End_OR007@6_1_131', SKF),
+           ('cwru', '12k_Drive_End_IR007_0_105', SKF), ('cwru', '12k_Drive_End_B007_0_118', SKF),
+           ('cwru', 'normal_0_97', SKF), ('mfpt', 'InnerRaceFault_vload_1', NICE),
+           ('mfpt', 'OuterRaceFault_vload_1', NICE)]
+
+
+@pytest.mark.parametrize('kind,name,orders', RECORDS, ids=[r[1] for r in RECORDS])
+def test_tacholess_verdict_equals_the_verdict_with_the_speed_given(kind, name, orders):
+    """The node's defaults (1 s window, automatic overlap) and the tail window, once with
+    the record's speed and once estimated from the vibration (TachoLessSpeed over 1-40 Hz).
+    The fault types detected in at least one window are the same; the expected fault is
+    detected in at least half as many windows as with the speed given (a window whose
+    speed is 'uncertain' is not searched). Before the tracker, OR007@6 (0 and 1 HP)
+    locked on f/5 or 3f/5 and MFPT's 2 windows never reached 3 agreeing estimates."""
+    x, fs, shaft = (cwru if kind == 'cwru' else mfpt)(name)
+    given = diagnose_recording(x, fs, orders, shaft, hop_s=None, flush=True)
+    est = diagnose_recording(x, fs, orders, None, hop_s=None, flush=True)
+    assert len(given) == len(est)
+
+    def detected(out):
+        return {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    dg, de = detected(given), detected(est)
+    assert {k for k, v in dg.items() if v} == {k for k, v in de.items() if v}, (dg, de)
+    for k, v in dg.items():
+        assert de[k] >= 0.5 * v, (k, dg, de)
+    locked = [r.speed.shaft_hz for r, _ in est if r.speed.shaft_hz > 0]
+    assert locked and abs(locked[0] / shaft - 1) < (0.01 if kind == 'mfpt' else 0.005)
+
+
+def test_cwru_ball_b007_is_never_read_as_inner_race():
+    """B007_0 (record 118) carries no clear ball signature (the README: its strongest envelope
+    line is not at BSF); whatever it shows, BPFI and BPFO must not be reported."""
+    x, fs, shaft = cwru('12k_Drive_End_B007_0_118')
+    _, det, _ = run(x, fs, shaft, SKF)
+    assert not any(det['BPFI']) and not any(det['BPFO'])
