@@ -28,7 +28,8 @@ from typing import Tuple
 import numpy as np
 from scipy.ndimage import maximum_filter1d, median_filter
 
-from .spectrum import refine_peak
+from .envelope import prewhiten, segment_dft, windowed_ses, windowed_squared_envelope
+from .spectrum import amplitude_from_dft, refine_peak
 
 
 @dataclass
@@ -363,7 +364,7 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
         Search range of the shaft frequency [Hz].
     fault_orders : dict, optional
         Catalog fault orders of the monitored bearing
-        (:meth:`~bearing_diag.bearing.Bearing.fault_orders`); used to explain envelope lines.
+        (:meth:`~bearing_common.catalog.Bearing.fault_orders`); used to explain envelope lines.
     harmonics : int
         Shaft harmonics of the comb.
     max_candidates : int
@@ -387,8 +388,6 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
        (:func:`explained_share`).
     4. ``score = comb / max(comb) + explained``.
     """
-    from .envelope import prewhiten, segment_dft, windowed_squared_envelope, windowed_ses
-    from .spectrum import amplitude_from_dft
     x = np.atleast_2d(np.asarray(x))
     n = x.shape[-1]
     df = fs / n

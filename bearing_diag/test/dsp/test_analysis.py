@@ -17,8 +17,8 @@ from bearing_diag.dsp.analysis import (
     tacholess_speed,
     window_samples,
 )
-from bearing_diag.dsp.speed import TachoLessSpeed
 from bearing_diag.dsp.order import angle_from_pulses
+from bearing_diag.dsp.speed import TachoLessSpeed
 
 ER16K = load_bearing('ER16K').fault_orders()
 

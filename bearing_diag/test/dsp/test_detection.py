@@ -207,22 +207,3 @@ def test_closed_form_ball_impacts_give_bsf_and_never_bpfi():
     det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
     assert det['BSF'] >= 0.8 * len(out)
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det
-
-
-def test_simulated_ball_defect_is_bsf_not_bpfi():
-    """bearing_sim reduced model, SKF 6205, ball spall, 1797 rpm, 25.6 kHz, 2.2 s (first
-    0.2 s dropped), speed given: BPFI was detected in every window but the first before
-    the ball pattern rule."""
-    import math
-    from bearing_sim.model.config import Defect, ModelConfig
-    from bearing_sim.model.run import simulate
-
-    from bearing_diag.dsp.analysis import diagnose_recording
-    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0, defect=Defect(kind='ball'))
-    w = 1797 * 2 * math.pi / 60
-    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
-    x = acc[int(0.2 * 25600):].T
-    out = diagnose_recording(x, 25600.0, SKF.fault_orders(), 1797 / 60)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
-    assert det['BSF'] >= len(out) - 1
-    assert det['BPFI'] == 0 and det['BPFO'] == 0, det

@@ -1,9 +1,18 @@
 """bearing_diag.dsp.speed: tacho-less shaft speed from a harmonic series."""
 import numpy as np
 import pytest
+from diag_realdata import cwru, mfpt
 
-from bearing_diag.dsp.spectrum import amplitude_spectrum
-from bearing_diag.dsp.speed import estimate_shaft_hz
+from bearing_common.catalog import load_bearing
+from bearing_diag.dsp.analysis import auto_overlap, window_samples
+from bearing_diag.dsp.spectrum import amplitude_spectrum, refine_peak
+from bearing_diag.dsp.speed import (
+    TachoLessSpeed,
+    estimate_shaft_hz,
+    explained_share,
+    harmonic_comb,
+    log_whitened,
+)
 
 
 @pytest.mark.parametrize('shaft_hz', [7.31, 23.7, 41.05])
@@ -28,14 +37,6 @@ def test_empty_search_range_is_an_error():
 
 
 # ---------------------------------------------------------------- tacho-less tracker
-from bearing_diag.bearing import load_bearing                      # noqa: E402
-from bearing_diag.dsp.analysis import auto_overlap, window_samples  # noqa: E402
-from bearing_diag.dsp.speed import (TachoLessSpeed, explained_share, harmonic_comb,  # noqa: E402
-                                    log_whitened)
-from bearing_diag.dsp.spectrum import refine_peak                   # noqa: E402
-
-from diag_realdata import cwru, mfpt                                # noqa: E402
-
 SKF = load_bearing('SKF_6205_2RS').fault_orders()
 NICE = load_bearing('MFPT_NICE').fault_orders()
 
@@ -73,7 +74,6 @@ def _node_windows(x, fs):
 def _record_shaft_hz(x, fs, nominal_hz, harmonics=(1, 2, 4, 5, 7, 8)):
     """Reference speed from the whole record: 2^19-point zero-padded spectrum (0.09 Hz bins at
     48.8 kHz), median of f_h / h over shaft harmonics (a method independent of the tracker)."""
-    from bearing_diag.dsp.spectrum import amplitude_spectrum
     f, a = amplitude_spectrum(x, fs, nfft=1 << 19)
     return float(np.median([refine_peak(f, a, h * nominal_hz, 0.015 * h * nominal_hz)[0] / h
                             for h in harmonics]))

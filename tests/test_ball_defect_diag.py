@@ -1,0 +1,25 @@
+"""A simulated ball spall through the diagnostic pipeline: reported as BSF, never as an inner-
+or outer-race fault (model + dsp, hence a cross-package test)."""
+
+import math
+
+from bearing_common.catalog import load_bearing
+from bearing_diag.dsp.analysis import diagnose_recording
+from bearing_sim.model import Defect, ModelConfig
+from bearing_sim.model.run import simulate
+
+
+def test_simulated_ball_defect_is_bsf_not_bpfi():
+    """bearing_sim reduced model, SKF 6205, ball spall, 1797 rpm, 25.6 kHz, 2.2 s (first
+    0.2 s dropped), speed given, the node's defaults with a 0.25 s hop. Before the ball
+    pattern rule (bearing_diag.dsp.detection, step 9) BPFI was detected in every window
+    but the first: 2 BSF + 2 FTF, slipped 1.5 %, lies in BPFI's slip range."""
+    orders = load_bearing('SKF_6205_2RS').fault_orders()
+    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0, defect=Defect(kind='ball'))
+    w = 1797 * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
+    x = acc[int(0.2 * 25600):].T
+    out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    assert det['BSF'] >= len(out) - 1
+    assert det['BPFI'] == 0 and det['BPFO'] == 0, det
