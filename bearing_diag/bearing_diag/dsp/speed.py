@@ -432,6 +432,12 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     lf, ls = envelope_lines(se, dfe, f_hi)
     out = []
     for i in picked:
+        if comb[i] < 0.5 * best_comb:
+            # a weak comb only competes for the lock margin: no refinement (half the cost)
+            if not any(abs(grid[i] / c.shaft_hz - 1) <= 0.01 for c in out):
+                out.append(SpeedCandidate(float(grid[i]), float(comb[i] / best_comb), 0.0,
+                                          float(comb[i] / best_comb), 0))
+            continue
         f0, used = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
         if abs(f0 / grid[i] - 1) > 0.01 or any(abs(f0 / c.shaft_hz - 1) <= 0.01 for c in out):
             continue                 # the flank of another comb maximum, or refined onto the same series

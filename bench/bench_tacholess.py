@@ -1,0 +1,123 @@
+"""Benchmark of the tacho-less speed estimate on the shared real recordings (`make bench`).
+
+For every recording in ../shared/data/real (CWRU 12k drive end B007, IR007, OR007@6 at 0
+and 1 HP, normal 48k; MFPT inner and outer race), first stream (drive end for CWRU), the
+node's defaults (1 s window, automatic overlap, and the tail window of
+:meth:`StreamDiagnoser.flush`), once with the recording's stated speed and once estimated
+from the vibration by :class:`~bearing_diag.dsp.speed.TachoLessSpeed` (1-40 Hz):
+
+- ``tacholess_speed_error_pct``: largest |estimate / stated speed - 1| over the locked
+  windows of all recordings [%] (MFPT's 25 Hz is nominal: its shaft lines sit at
+  24.76 / 24.83 Hz, so the MFPT part of this is mostly the nominal's own error);
+  ``tacholess_speed_error_cwru_pct`` the same over the CWRU records (RPM measured);
+- ``tacholess_windows_to_lock``: largest number of windows before the first locked one;
+- ``tacholess_locked_share``: smallest share of locked windows in a recording;
+- ``tacholess_verdicts_equal``: recordings whose detected fault types equal those with
+  the speed given, of all (``tacholess_detail`` per recording: true rpm, first estimate,
+  error %, windows to lock, detected types given / estimated);
+- ``tacholess_ms_per_window`` [ms]: the tracker's CPU time per window (best of 5) on a
+  CWRU 12 kHz 2-channel 16384-sample, a 48 kHz and a 48.8 kHz 65536-sample window, next to the harmonic-sum
+  estimate it replaces (``..._harmonic_sum``) and the window's analysis itself
+  (``..._analysis``, :func:`analyze_window` with fault search): the tracker runs only when
+  no speed input exists, once per window.
+
+Run alone: ``python tools/bench.py tacholess``.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'tools'))
+from srcpath import add_source_paths  # noqa: E402
+
+add_source_paths()
+
+from bearing_bag.recordings import load_recording  # noqa: E402
+from bearing_common.catalog import load_bearing  # noqa: E402
+from bearing_diag.dsp.analysis import AnalysisConfig, analyze_window, diagnose_recording  # noqa: E402
+from bearing_diag.dsp.spectrum import amplitude_spectrum  # noqa: E402
+from bearing_diag.dsp.speed import TachoLessSpeed, estimate_shaft_hz  # noqa: E402
+
+REAL = ROOT.parent / 'shared' / 'data' / 'real'
+
+
+def _recordings():
+    for p in sorted(REAL.glob('*/*.mat')):
+        rec = load_recording(p)
+        s = rec.streams[0]
+        yield p.stem, rec, s
+
+
+def _detected(out, orders):
+    return sorted(k for k in orders if any(any(d.detected for d in dets if d.fault_type == k) for _, dets in out))
+
+
+def _best_ms(fn, repeat=5):
+    """CPU time of one call [ms], best of ``repeat`` (process time: the machine is shared,
+    and these single-threaded steps are what the node pays per window)."""
+    best = float('inf')
+    for _ in range(repeat):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return 1e3 * best
+
+
+def run() -> dict:
+    detail, errs, errs_cwru, to_lock, share, equal = {}, [], [], [], [], 0
+    windows = {}
+    for name, rec, s in _recordings():
+        orders = load_bearing(rec.bearing).fault_orders()
+        shaft = rec.shaft_speed_rad_s / (2 * np.pi)
+        x, fs = s.data_m_s2, s.sample_rate_hz
+        given = diagnose_recording(x, fs, orders, shaft, hop_s=None, flush=True)
+        est = diagnose_recording(x, fs, orders, None, hop_s=None, flush=True)
+        hz = [r.speed.shaft_hz for r, _ in est]
+        locked = [h for h in hz if h > 0]
+        e = [100 * abs(h / shaft - 1) for h in locked]
+        first = next((i for i, h in enumerate(hz) if h > 0), len(hz))
+        dg, de = _detected(given, orders), _detected(est, orders)
+        equal += dg == de
+        errs += e
+        if 'cwru' in str(REAL / name) or name.startswith(('12k', 'normal')):
+            errs_cwru += e
+        to_lock.append(first + 1)
+        share.append(len(locked) / max(1, len(hz)))
+        detail[name] = {'true_rpm': round(60 * shaft, 1),
+                        'first_estimate_rpm': round(60 * locked[0], 1) if locked else None,
+                        'first_error_pct': round(100 * (locked[0] / shaft - 1), 3) if locked else None,
+                        'max_error_pct': round(max(e), 3) if e else None,
+                        'windows_to_lock': first + 1, 'windows': len(hz), 'locked_windows': len(locked),
+                        'detected_given': dg, 'detected_estimated': de}
+        if fs not in windows:
+            n = 1 << int(np.ceil(np.log2(fs)))
+            windows[fs] = (x[:, :n], orders, shaft)
+    ms = {}
+    for fs, (w, orders, shaft) in sorted(windows.items()):
+        key = f'{fs / 1000:g}k'
+        tr = TachoLessSpeed(1.0, 40.0, orders)
+        ms[key] = {
+            'tracker': round(_best_ms(lambda: tr.update(w, fs)), 2),
+            'harmonic_sum': round(_best_ms(lambda: estimate_shaft_hz(
+                *amplitude_spectrum(w[0], fs, dtype=np.float32), 1.0, 40.0)), 2),
+            'analysis': round(_best_ms(lambda: analyze_window(w, fs, 0.0, AnalysisConfig(), orders, shaft)), 2),
+        }
+    return {
+        'tacholess_speed_error_pct': round(max(errs), 3),
+        'tacholess_speed_error_cwru_pct': round(max(errs_cwru), 3),
+        'tacholess_windows_to_lock': int(max(to_lock)),
+        'tacholess_locked_share': round(min(share), 3),
+        'tacholess_verdicts_equal': f'{equal}/{len(detail)}',
+        'tacholess_ms_per_window': ms,
+        'tacholess_detail': detail,
+    }
+
+
+if __name__ == '__main__':
+    import json
+    print(json.dumps(run(), indent=2))
