@@ -1,22 +1,33 @@
 """Tacho-less shaft speed estimation from the vibration itself.
 
 Shaft-locked excitations (unbalance, misalignment, coupling) put a harmonic series
-``h * f_shaft`` into the acceleration spectrum. The estimate is the fundamental of the
-strongest harmonic series in a search range: the amplitude spectrum is whitened by its
-running median (so that resonances do not dominate), and for every candidate
-fundamental ``f`` the score is ``sum_h log(max(1, S(h f)))`` over ``h = 1..H``, with
-``S`` the whitened spectrum maximised over +/- 1 bin. A sub-harmonic ``f/2`` collects
-only half of the lines and loses; the fundamental must itself stand out (octave check
-against ``2 f``). The winner is refined below one bin on its harmonics.
+``h * f_shaft`` into the acceleration spectrum.
 
-This is a harmonic-sum pitch estimator (Hermes 1988) applied to the shaft series, the
-spectral-comb form of the tacho-less methods reviewed by Leclere et al. (2016).
+:func:`estimate_shaft_hz` (one spectrum) is the fundamental of the strongest harmonic
+series in a search range: the amplitude spectrum is whitened by its running median (so
+that resonances do not dominate), and for every candidate fundamental ``f`` the score is
+``sum_h log(max(1, S(h f)))`` over ``h = 1..H``, with ``S`` the whitened spectrum
+maximised over +/- 1 bin. A sub-harmonic ``f/2`` collects only half of the lines and
+loses; the fundamental must itself stand out. The winner is refined below one bin on its
+harmonics. This is a harmonic-sum pitch estimator (Hermes 1988) applied to the shaft
+series, the spectral-comb form of the tacho-less methods reviewed by Leclere et al. (2016).
+
+:class:`TachoLessSpeed` (window after window, what the node runs without a speed input)
+adds what bearing data need (docs/diagnostics.md, "Tacho-less speed"): an inter-harmonic
+penalty in the comb, the channels averaged, the hypotheses tested on the envelope
+spectrum against the catalog's fault orders (fault lines are not shaft orders: on CWRU
+OR007 the lattice ``a BPFO + b f`` with BPFO = 3.585 f ~ 18 f/5 makes the raw comb pick
+``f/5``), pooling over windows and a 'locked' / 'uncertain' state.
 
 References
 ----------
 D. J. Hermes, "Measurement of pitch by subharmonic summation", JASA 83 (1988) 257-264.
 Q. Leclere, H. Andre, J. Antoni, "A multi-order probabilistic approach for
 Instantaneous Angular Speed tracking", MSSP 81 (2016) 375-386.
+R. B. Randall, J. Antoni, "Rolling element bearing diagnostics -- A tutorial",
+MSSP 25 (2011) 485-520 (fault frequencies, slip, modulation sidebands).
+N. Sawalhi, R. B. Randall, "Signal pre-whitening using cepstrum editing (liftering) to
+enhance fault detection in rolling element bearings", COMADEM 2011.
 """
 
 from __future__ import annotations
@@ -458,11 +469,12 @@ class TachoLessSpeed:
     other add up, a window missing a hypothesis adds 0 for it). The estimate is
     *locked* when the pooled best beats every distinct hypothesis by ``min_margin``, had
     ``min_lines`` clear harmonics in one of the pooled windows, and the latest window does
-    not contradict it (its own best is another speed with ``min_lines`` clear harmonics
-    that beats the pooled best there by ``min_margin``, or the pooled best is absent
-    from it); else *uncertain*: the node then pauses the fault search and shows the
-    candidates.
-    A clear window locks on its own (MFPT's 3 s records hold 2 windows).
+    not contradict it (contradiction: its own best is another speed with ``min_lines``
+    clear harmonics and the pooled best is absent from it or scores ``min_margin`` times
+    less there); else *uncertain*: the node then pauses the fault search and shows the
+    candidates. A clear window locks on its own (MFPT's 3 s records hold 2 windows).
+    After a speed change the new speed contradicts the pooled one at once ('uncertain')
+    and takes over when it leads the pool; call :meth:`reset` after a gap.
 
     Parameters
     ----------
