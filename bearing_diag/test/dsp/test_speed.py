@@ -172,3 +172,22 @@ def test_log_whitened_measures_a_line_against_its_local_floor():
     a[500] = 10.0
     s = log_whitened(a, 0.1, 1.0)
     assert np.exp(s[500]) == pytest.approx(10.0) and np.exp(s[200]) == pytest.approx(1.0)
+
+
+def test_speed_step_is_uncertain_at_once_and_relocks_on_the_new_speed():
+    """5 windows of a 20 Hz series, then 25 Hz: the first 25 Hz window contradicts the pool
+    (never locked at 20 Hz on 25 Hz data), and the tracker relocks on 25 Hz within the
+    pool's 5 windows."""
+    fs, n = 4096.0, 16384
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(7)
+
+    def win(f):
+        return (sum(np.cos(2 * np.pi * h * f * t + h) / h for h in range(1, 7)) + rng.normal(0, 0.3, n))[None]
+    tr = TachoLessSpeed(1.0, 40.0, SKF)
+    before = [tr.update(win(20.0), fs) for _ in range(5)]
+    assert all(r.locked and r.shaft_hz == pytest.approx(20.0, rel=1e-3) for r in before)
+    after = [tr.update(win(25.0), fs) for _ in range(5)]
+    assert not any(r.locked and abs(r.shaft_hz / 20.0 - 1) < 0.01 for r in after)
+    assert after[0].state == 'uncertain'
+    assert after[-1].locked and after[-1].shaft_hz == pytest.approx(25.0, rel=1e-3)
