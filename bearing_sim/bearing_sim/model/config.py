@@ -181,6 +181,10 @@ class ModelConfig:
             raise ValueError(f'bearing {b.name!r} has {b.element_type} elements; the model has ball '
                              f'contacts only (Hertz n = 3/2): choose a ball bearing '
                              f'({", ".join(bearing_names())})')
+        try:
+            b.require_model_fields('the physics model')
+        except CatalogError as exc:
+            raise ValueError(f'bearing: {exc}') from None
         object.__setattr__(self, 'bearing_data', b)
         _finite('radial_load_n', self.radial_load_n, 0.0, 1e6)
         if self.mode not in MODES:

@@ -74,3 +74,15 @@ def test_bad_speed_knots(model, t, w, word):
 def test_bad_sample_count(model):
     with pytest.raises(ValueError, match='n_samples'):
         model.advance(0, [0.0], [1.0])
+
+
+def test_diagnostics_only_catalog_entry_is_refused_naming_the_missing_fields(tmp_path, monkeypatch):
+    import yaml
+    p = tmp_path / 'user.yaml'
+    p.write_text(yaml.safe_dump({'bearings': {'FAN': {
+        'element_type': 'ball', 'num_elements': 8, 'element_diameter_m': 6.7e-3,
+        'pitch_diameter_m': 28.5e-3, 'contact_angle_rad': 0.0}}}))
+    monkeypatch.setenv('BEARING_CATALOG', str(p))
+    with pytest.raises(ValueError, match=r"bearing: bearing 'FAN' .*user.yaml.* diagnostics-only entry: "
+                                         r'the physics model also needs inner_groove_radius_m'):
+        ModelConfig(bearing='FAN')
