@@ -13,6 +13,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>bearing_msgs</exec_depend>
   <exec_depend>bearing_common</exec_depend>
+  <!-- analyze_dataset only (loaders and bag reader); the diagnostic node does not use it -->
+  <exec_depend>bearing_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 

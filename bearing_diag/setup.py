@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'diagnostic = bearing_diag.diagnostic:main',
+            'analyze_dataset = bearing_diag.analyze_dataset:main',
         ],
     },
 )

@@ -2,10 +2,15 @@
 #   . tools/env.sh
 # It activates .venv, adds the ROS 2 wheels' prefix (when ROS 2 comes from PyPI) and
 # sources the workspace install space, as `source install/setup.bash` does on a ROS box.
+# Works under `set -u` (nounset) too: the venv's and colcon's setup scripts read variables
+# that may be unset, so nounset is switched off while they run and restored afterwards.
+case $- in *u*) _bearing_nounset=1; set +u;; *) _bearing_nounset=;; esac
 _bearing_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
 _bearing_venv="${VENV:-$_bearing_root/.venv}"
 if [ ! -f "$_bearing_root/ros_ws/.build-stamp" ] || [ ! -f "$_bearing_venv/.stamps/mode" ]; then
   echo "tools/env.sh: the workspace is not built yet; run 'make build' first" >&2
+  [ -n "$_bearing_nounset" ] && set -u
+  unset _bearing_root _bearing_venv _bearing_nounset
   return 1 2>/dev/null || exit 1
 fi
 . "$_bearing_venv/bin/activate"
@@ -21,4 +26,5 @@ export BEARING_RIG_ROOT="$_bearing_root"
 # Fast DDS profile of the rig: a 16 MiB shared-memory segment and a 100 ms heartbeat, so a
 # burst of large spectra is neither dropped nor repaired seconds late (docs/bags.md).
 export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_bearing_root/bearing_bag/bearing_bag/fastdds_no_loss.xml}"
-unset _bearing_root _bearing_venv
+[ -n "$_bearing_nounset" ] && set -u
+unset _bearing_root _bearing_venv _bearing_nounset

@@ -10,6 +10,12 @@ Topics (as the rig publishes them, docs/architecture.md), absolute names as rosb
 * ``/bearing_health``: one bearing_msgs/BearingHealth at the start with the label
   (reliable, transient_local, depth 10).
 
+A recording with a speed channel (``Recording.speed_profile``) gets ``/shaft_state`` from
+it every ``SPEED_STATE_PERIOD_S`` (measured speed, its gradient, angle = its integral)
+instead of the constant speed; one with a tachometer channel (``Recording.tach_pulses_s``)
+gets ``/tachometer`` (bearing_msgs/Tachometer, one message per block with the pulses in
+that block) and no ``/shaft_state``, so the diagnostic node takes the speed from the pulses.
+
 Labels and provenance go to ``metadata.yaml`` ``custom_data`` and to an MCAP metadata
 record ``bearing_rig``.
 
@@ -34,7 +40,7 @@ from .schema import SEPARATOR, msg_definition
 from .writer import BagWriter
 
 MSG_TYPES = ('bearing_msgs/msg/AccelerometerBlock', 'bearing_msgs/msg/ShaftState',
-             'bearing_msgs/msg/BearingHealth')
+             'bearing_msgs/msg/BearingHealth', 'bearing_msgs/msg/Tachometer')
 
 ACCEL_QOS = make_profile(depth=50)
 SHAFT_QOS = make_profile(depth=100)
@@ -79,6 +85,9 @@ def recording_messages(rec: Recording, block_duration_s: float = 0.1,
     yield start_time_ns, 0, '/bearing_health', ser(health, Health.__msgtype__)
 
     def shaft_states():
+        if rec.speed_profile is not None:
+            yield from _profile_states(ts, Shaft, ser, rec, start_time_ns)
+            return
         ref = rec.streams[0]
         motor = rec.shaft_speed_rad_s / rec.ratio_to_motor if rec.ratio_to_motor > 0 else 0.0
         for first, _ in block_bounds(ref.num_samples, ref.sample_rate_hz, block_duration_s):
@@ -97,8 +106,44 @@ def recording_messages(rec: Recording, block_duration_s: float = 0.1,
                       list(stream.channel_axes), data32[:, first:first + n].ravel())
             yield t_ns, 2, '/' + stream.topic, ser(m, Block.__msgtype__)
 
-    yield from heapq.merge(shaft_states(), *[blocks(s) for s in rec.streams],
+    speed = _tach_messages(ts, ser, rec, block_duration_s, start_time_ns) \
+        if rec.tach_pulses_s is not None else shaft_states()
+    yield from heapq.merge(speed, *[blocks(s) for s in rec.streams],
                            key=lambda item: (item[0], item[1]))
+
+
+#: Period of the shaft_state messages written from a speed channel [s] (the rig's 200 Hz).
+SPEED_STATE_PERIOD_S = 0.005
+
+
+def _profile_states(ts, Shaft, ser, rec: Recording, start_time_ns: int):
+    """shaft_state from a measured speed: every SPEED_STATE_PERIOD_S, angle = trapezoidal
+    integral of the speed from the first sample."""
+    t, w = rec.speed_profile
+    ang = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
+    acc = np.gradient(w, t) if w.size > 1 else np.zeros_like(w)
+    step = max(1, int(round(SPEED_STATE_PERIOD_S / (t[1] - t[0])))) if t.size > 1 else 1
+    for k in range(0, t.size, step):
+        t_ns = start_time_ns + int(round(t[k] * 1e9))
+        motor = w[k] / rec.ratio_to_motor if rec.ratio_to_motor > 0 else 0.0
+        m = Shaft(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, float(w[k]), float(acc[k]),
+                  float(ang[k]), float(motor), float(rec.ratio_to_motor))
+        yield t_ns, 1, '/shaft_state', ser(m, Shaft.__msgtype__)
+
+
+def _tach_messages(ts, ser, rec: Recording, block_duration_s: float, start_time_ns: int):
+    """One Tachometer message per block: header.stamp = block start, the block's pulses."""
+    Tach = ts.types['bearing_msgs/msg/Tachometer']
+    ref = rec.streams[0]
+    p = np.asarray(rec.tach_pulses_s, dtype=np.float64)
+    for first, n in block_bounds(ref.num_samples, ref.sample_rate_hz, block_duration_s):
+        t0, t1 = first / ref.sample_rate_hz, (first + n) / ref.sample_rate_hz
+        i0, i1 = np.searchsorted(p, [t0, t1], side='left')
+        t_ns = sample_time_ns(start_time_ns, first, ref.sample_rate_hz)
+        t_ref = (t_ns - start_time_ns) * 1e-9
+        m = Tach(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, int(rec.pulses_per_revolution), int(i0),
+                 np.ascontiguousarray(np.maximum(p[i0:i1] - t_ref, 0.0)))
+        yield t_ns, 1, '/tachometer', ser(m, Tach.__msgtype__)
 
 
 def recording_to_bag(rec: Recording, bag_dir, block_duration_s: float = 0.1,
@@ -108,7 +153,10 @@ def recording_to_bag(rec: Recording, bag_dir, block_duration_s: float = 0.1,
     custom['block_duration_s'] = repr(float(block_duration_s))
     w = BagWriter(bag_dir, custom_data=custom, metadata_records={'bearing_rig': custom})
     w.add_topic('/bearing_health', 'bearing_msgs/msg/BearingHealth', [HEALTH_QOS])
-    w.add_topic('/shaft_state', 'bearing_msgs/msg/ShaftState', [SHAFT_QOS])
+    if rec.tach_pulses_s is not None:
+        w.add_topic('/tachometer', 'bearing_msgs/msg/Tachometer', [SHAFT_QOS])
+    else:
+        w.add_topic('/shaft_state', 'bearing_msgs/msg/ShaftState', [SHAFT_QOS])
     for s in rec.streams:
         w.add_topic('/' + s.topic, 'bearing_msgs/msg/AccelerometerBlock', [ACCEL_QOS])
     try:

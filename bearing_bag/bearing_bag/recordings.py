@@ -14,7 +14,9 @@ Prognostics Algorithms", MFPT Society, 2013 (licence CC BY-NC-SA 4.0).
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -24,7 +26,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 import yaml
 
-from bearing_common.catalog import CatalogError, load_bearing
+from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, catalog_files, load_bearing
 from bearing_common.units import STANDARD_GRAVITY_M_S2, g_to_m_s2, rpm_to_rad_s  # noqa: F401 (re-exported)
 
 from .errors import BagError
@@ -73,6 +75,13 @@ class Recording:
     shaft_id: str = 'monitored'
     provenance: Dict[str, str] = field(default_factory=dict)
     ratio_to_motor: float = 0.0       # shaft speed / motor speed; 0 = unknown
+    #: once-per-rev (or N-per-rev) pulse times [s from the first sample] of a tachometer
+    #: channel, or None; the converter writes them to ``tachometer`` (no constant shaft_state)
+    tach_pulses_s: Optional[np.ndarray] = None
+    pulses_per_revolution: int = 1
+    #: measured shaft speed (t [s from the first sample], speed [rad/s]) of a speed channel,
+    #: or None; the converter writes ``shaft_state`` from it (angle = its integral)
+    speed_profile: Optional[Tuple[np.ndarray, np.ndarray]] = None
 
     def custom_data(self) -> Dict[str, str]:
         """String map for metadata.yaml ``custom_data`` and the MCAP ``bearing_rig`` record."""
@@ -81,7 +90,9 @@ class Recording:
              'defect_diameter_m': repr(float(self.defect_diameter_m)), 'load': self.load,
              'shaft_speed_rad_s': repr(float(self.shaft_speed_rad_s)),
              'shaft_speed_rpm': repr(round(self.shaft_speed_rad_s * 60 / (2 * math.pi), 6)),
-             'shaft_id': self.shaft_id}
+             'shaft_id': self.shaft_id,
+             'speed_source': ('tachometer' if self.tach_pulses_s is not None else
+                              'speed channel' if self.speed_profile is not None else 'constant')}
         for s in self.streams:
             d[f'sample_rate_hz.{s.sensor_id}'] = repr(float(s.sample_rate_hz))
             d[f'channels.{s.sensor_id}'] = ','.join(s.channel_names)
@@ -115,19 +126,28 @@ def _check_finite(path: Path, name: str, x: np.ndarray) -> None:
                        f'index {bad[0]}); clean or cut the recording before converting')
 
 
-def _check_bearing(path: Path, name: str) -> None:
+def converter_catalogs(extra_catalog=None) -> List[Path]:
+    """User catalog files the converters read: the packaged data-set catalog
+    (``bearing_common/datasets.yaml``: CWRU fan end, IMS) and then ``extra_catalog``
+    (a path or list; None: ``$BEARING_CATALOG``), later files winning."""
+    return [DATASETS_CATALOG_PATH] + catalog_files(extra_catalog)
+
+
+def _check_bearing(path: Path, name: str, extra_catalog=None) -> None:
     try:
-        load_bearing(name)
+        load_bearing(name, extra_catalog=converter_catalogs(extra_catalog))
     except CatalogError as exc:
         raise BagError(f'{path}: {exc}') from None
 
 
 def _loadmat(path: Path) -> dict:
     from scipy.io import loadmat
+    from scipy.io.matlab import MatReadError
     try:
         return loadmat(str(path), squeeze_me=True, struct_as_record=False)
-    except (OSError, ValueError, NotImplementedError, TypeError) as exc:
-        raise BagError(f'{path}: cannot read as a MATLAB .mat file ({exc})') from None
+    except (OSError, ValueError, NotImplementedError, TypeError, MatReadError) as exc:
+        raise BagError(f'{path}: cannot read as a MATLAB .mat file ({exc}); give a CWRU or MFPT .mat '
+                       'file (MATLAB v5-v7.2), or export the data as CSV with a metadata YAML') from None
 
 
 _CWRU_RE = re.compile(r'^(?P<fs>\d+)k_(?P<end>Drive_End|Fan_End)_(?P<fault>(?P<kind>OR|IR|B)'
@@ -136,14 +156,21 @@ _CWRU_NORMAL_RE = re.compile(r'^normal_(?P<hp>\d)_(?P<rec>\d+)\.mat$')
 _CWRU_KIND = {'OR': 'outer_race', 'IR': 'inner_race', 'B': 'ball'}
 
 
-def load_cwru(path) -> Recording:
+#: Bearing whose fault a CWRU record holds, by the end in its file name.
+CWRU_BEARINGS = {'Drive_End': 'SKF_6205_2RS', 'Fan_End': 'SKF_6203_2RS'}
+
+
+def load_cwru(path, extra_catalog=None) -> Recording:
     """A CWRU Bearing Data Center ``.mat`` file as a :class:`Recording`.
 
     File names ``<fs>k_<Drive|Fan>_End_<fault>_<HP>_<record>.mat`` (e.g.
     ``12k_Drive_End_OR007@6_0_130.mat``) or ``normal_<HP>_<record>.mat`` (48 kHz).
     Variables ``X<rec>_DE_time``, ``X<rec>_FE_time``, ``X<rec>_BA_time`` [g] become the
     channels ``drive_end``, ``fan_end``, ``base`` of stream ``uniaxial``; ``X<rec>RPM``
-    is the motor (= drive-end bearing shaft) speed. Bearing: SKF_6205_2RS (drive end).
+    is the motor speed (both bearings sit on the motor shaft). Bearing: the one with the
+    seeded fault, SKF_6205_2RS for drive-end records (and the normal ones), SKF_6203_2RS
+    (from ``bearing_common/datasets.yaml``) for fan-end records; the channel on it is in
+    ``provenance['fault_channel']`` (``drive_end`` / ``fan_end``).
     """
     path = Path(path)
     m = _CWRU_RE.match(path.name)
@@ -164,8 +191,13 @@ def load_cwru(path) -> Recording:
         _check_finite(path, name, x)
         chans.append(x)
         names.append(name)
-    if 'drive_end' not in names:
-        raise BagError(f'{path}: no variable X{rec:03d}_DE_time; not a CWRU drive-end record')
+    end = 'Drive_End' if normal else g['end']
+    want, key = ('drive_end', 'DE') if end == 'Drive_End' else ('fan_end', 'FE')
+    if want not in names:
+        raise BagError(f'{path}: no variable X{rec:03d}_{key}_time; not a CWRU '
+                       f'{end.replace("_", "-").lower()} record')
+    bearing = CWRU_BEARINGS[end]
+    _check_bearing(path, bearing, extra_catalog)
     n = min(len(c) for c in chans)
     rpm = d.get(f'X{rec:03d}RPM')
     if rpm is None:
@@ -184,10 +216,11 @@ def load_cwru(path) -> Recording:
             'url': 'https://engineering.case.edu/bearingdatacenter',
             'units_in_source': 'g', 'conversion': 'm/s^2 = g * 9.80665',
             'sensor_position': 'housing at 12 o\'clock (base: on the base plate)',
-            'note': 'fan_end channel sits on the fan-end bearing (SKF 6203), not the catalog '
-                    'bearing'}
+            'fault_channel': want, 'end': end,
+            'note': ('drive_end sits on the SKF 6205-2RS, fan_end on the SKF 6203-2RS; the fault '
+                     f'is in the {end.replace("_", "-").lower()} bearing')}
     stream = Stream('uniaxial', 'housing', names, ['+z'] * len(names), fs, data)
-    return Recording([stream], rpm_to_rad_s(rpm), 'SKF_6205_2RS', condition, size,
+    return Recording([stream], rpm_to_rad_s(rpm), bearing, condition, size,
                      f'{int(g["hp"])} hp', 'motor', prov, ratio_to_motor=1.0)
 
 
@@ -195,7 +228,7 @@ _MFPT_KIND = (('OuterRace', 'outer_race'), ('InnerRace', 'inner_race'), ('baseli
               ('Baseline', 'healthy'))
 
 
-def load_mfpt(path) -> Recording:
+def load_mfpt(path, extra_catalog=None) -> Recording:
     """An MFPT fault database ``.mat`` file (struct ``bearing``: gs [g], sr [Hz], rate [Hz],
     load [lbf]) as a :class:`Recording` with one channel ``radial``. Bearing: MFPT_NICE.
 
@@ -223,15 +256,121 @@ def load_mfpt(path) -> Recording:
                      f'{load_lbf:g} lbf', 'monitored', prov)
 
 
-def load_generic(data_path, meta_path) -> Recording:
+SPEED_UNITS = {'rpm': 2 * math.pi / 60.0, 'Hz': 2 * math.pi, 'rad/s': 1.0}
+_DELIMITERS = ',;\t '
+
+
+def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
+    """Numbers of a delimited text file: ``(array (rows, columns), header or None, delimiter)``.
+
+    The delimiter (``,``, ``;``, tab or spaces) is sniffed from the first lines
+    (:class:`csv.Sniffer`); the first line is a header only when one of its fields is not a
+    number, never because it failed to split. A line that is not numbers raises
+    :class:`BagError` quoting its line number in the file (1 = the first line).
+    """
+    try:
+        text = path.read_text(encoding='utf-8-sig')
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BagError(f'{path}: cannot read as text ({exc}); give a CSV/TSV of numbers or a WAV file') from None
+    lines = text.splitlines()
+    first_nonblank = next((k for k, ln in enumerate(lines) if ln.strip()), None)
+    if first_nonblank is None:
+        raise BagError(f'{path}: the file is empty; it needs one column of samples per channel')
+    sample = '\n'.join(lines[first_nonblank:first_nonblank + 20])
+    try:
+        delim = csv.Sniffer().sniff(sample, delimiters=_DELIMITERS).delimiter
+    except csv.Error:
+        delim = next((d for d in '\t;,' if d in sample), ' ')
+    split = (lambda ln: ln.split()) if delim == ' ' else (lambda ln: [v.strip() for v in ln.split(delim)])
+
+    def numeric(fields):
+        try:
+            [float(v) for v in fields]
+            return True
+        except ValueError:
+            return False
+
+    head = split(lines[first_nonblank])
+    header = None if numeric(head) else head
+    start = first_nonblank + (1 if header is not None else 0)
+    body = [(k, ln) for k, ln in enumerate(lines[start:], start + 1) if ln.strip()]
+    if not body:
+        raise BagError(f'{path}: no data lines: line {start} ({lines[start - 1].strip()[:60]!r}) reads as a header '
+                       'and nothing follows; the file needs one column of numbers per channel')
+    try:
+        arr = np.loadtxt(io.StringIO('\n'.join(ln for _, ln in body)),
+                         delimiter=None if delim == ' ' else delim, ndmin=2, dtype=np.float64)
+    except ValueError:
+        width = len(split(body[0][1]))
+        for k, ln in body:
+            f = split(ln)
+            if len(f) != width:
+                raise BagError(f'{path}: line {k} has {len(f)} columns, line {body[0][0]} has {width} '
+                               f'(delimiter {delim!r}); every line needs the same columns') from None
+            if not numeric(f):
+                raise BagError(f'{path}: line {k} is not numbers ({ln.strip()[:60]!r}, delimiter '
+                               f'{delim!r}); only the first line may be a header of channel names') from None
+        raise
+    if header is not None and len(header) != arr.shape[1]:
+        raise BagError(f'{path}: the header (line {first_nonblank + 1}) names {len(header)} columns, the '
+                       f'data have {arr.shape[1]} (delimiter {delim!r})')
+    return arr, header, delim
+
+
+def tach_pulse_times(x, fs: float, threshold: Optional[float] = None,
+                     hysteresis: float = 0.1) -> np.ndarray:
+    """Rising-edge times [s from the first sample] of a tachometer (key-phasor) signal.
+
+    A pulse is a crossing of ``threshold`` (default: midway between the signal's 1st and
+    99th percentile) upwards that reaches ``threshold + hysteresis x range`` after having
+    been below ``threshold - hysteresis x range`` (a Schmitt trigger, so noise on a flat
+    top or bottom gives no extra pulse). The time is interpolated linearly between the
+    two samples around the crossing.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    lo_p, hi_p = np.percentile(x, [1, 99])
+    span = hi_p - lo_p
+    if not span > 0:
+        return np.zeros(0)
+    thr = 0.5 * (lo_p + hi_p) if threshold is None else float(threshold)
+    hi, lo = thr + hysteresis * span, thr - hysteresis * span
+    # Schmitt trigger state, vectorised: the last decisive sample (above hi or below lo) wins
+    decisive = np.flatnonzero((x > hi) | (x < lo))
+    if decisive.size == 0:
+        return np.zeros(0)
+    state = (x[decisive] > hi).astype(np.int8)
+    edges = decisive[1:][np.diff(state) == 1]          # first sample above hi after a low
+    up = np.flatnonzero((x[:-1] <= thr) & (x[1:] > thr)) + 1   # samples just above thr
+    k = up[np.searchsorted(up, edges, side='right') - 1]
+    frac = (thr - x[k - 1]) / (x[k] - x[k - 1])
+    return (k - 1 + frac) / fs
+
+
+def _speed_from_pulses(pulses_s: np.ndarray, ppr: int, path: Path) -> float:
+    if pulses_s.size < 2:
+        raise BagError(f'{path}: the tachometer channel has {pulses_s.size} pulse(s); it needs at least 2 '
+                       '(check tach_column, tach_threshold)')
+    return 2 * math.pi / ppr * (pulses_s.size - 1) / (pulses_s[-1] - pulses_s[0])
+
+
+def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     """A CSV or WAV recording described by a small YAML file, as a :class:`Recording`.
 
-    YAML keys: ``bearing`` (catalog name), ``condition`` (healthy/outer_race/inner_race/
-    ball), ``shaft_speed_rpm`` or ``shaft_hz``, ``units`` (``g`` or ``m/s^2``, default g),
-    ``sample_rate_hz`` (CSV: required; WAV: checked against the file), ``scale`` (units
-    per count, WAV integer data; default 1), optional ``channel_names``, ``sensor_id``
-    (default ``uniaxial``), ``load``, ``defect_diameter_m``, ``provenance`` (text or map).
-    CSV: one column per channel, optional header row of channel names, ``,`` or ``;``.
+    YAML keys: ``bearing`` (catalog name; user catalogs see ``extra_catalog``),
+    ``condition`` (healthy/outer_race/inner_race/ball), the speed (one of
+    ``shaft_speed_rpm``, ``shaft_hz``, ``tach_column``, ``speed_column``), ``units`` (``g``
+    or ``m/s^2``, default g), ``sample_rate_hz`` (CSV: required; WAV: checked against the
+    file), ``scale`` (units per count, WAV integer data; default 1), optional
+    ``channel_names``, ``sensor_id`` (default ``uniaxial``), ``load``, ``defect_diameter_m``,
+    ``provenance`` (text or map).
+
+    Speed and tachometer columns (not accelerometer channels): ``tach_column`` names the
+    column of key-phasor pulses (``pulses_per_revolution``, default 1; ``tach_threshold``,
+    default midway), which the converter writes to ``tachometer``; ``speed_column`` names
+    a column of shaft speed in ``speed_units`` (rpm, Hz or rad/s; default rpm), written to
+    ``shaft_state``. A column is named by its channel name or its 0-based index.
+    CSV/TSV: one column per channel, optional header row of channel names, delimiter
+    ``,``, ``;``, tab or spaces (sniffed).
     """
     data_path, meta_path = Path(data_path), Path(meta_path)
     try:
@@ -240,6 +379,14 @@ def load_generic(data_path, meta_path) -> Recording:
         raise BagError(f'{meta_path}: cannot read the metadata YAML ({exc})') from None
     if not isinstance(meta, dict):
         raise BagError(f'{meta_path}: must be a YAML map of keys (bearing, condition, ...)')
+    known = {'bearing', 'condition', 'shaft_speed_rpm', 'shaft_hz', 'units', 'sample_rate_hz', 'scale',
+             'channel_names', 'channel_axes', 'sensor_id', 'frame_id', 'load', 'defect_diameter_m',
+             'provenance', 'shaft_id', 'ratio_to_motor', 'tach_column', 'pulses_per_revolution',
+             'tach_threshold', 'speed_column', 'speed_units', 'start_time'}
+    unknown = sorted(set(map(str, meta)) - known)
+    if unknown:
+        raise BagError(f'{meta_path}: unknown key(s) {", ".join(unknown)}; the keys are '
+                       f'{", ".join(sorted(known))} (docs/bags.md)')
 
     def need(key):
         if key not in meta:
@@ -247,18 +394,20 @@ def load_generic(data_path, meta_path) -> Recording:
         return meta[key]
 
     bearing = str(need('bearing'))
-    _check_bearing(meta_path, bearing)
+    _check_bearing(meta_path, bearing, extra_catalog)
     condition = str(need('condition'))
     if condition not in CONDITIONS:
         raise BagError(f'{meta_path}: condition {condition!r} is not one of '
                        f'{", ".join(CONDITIONS)}')
+    speed = None
     if 'shaft_speed_rpm' in meta:
         speed = rpm_to_rad_s(float(meta['shaft_speed_rpm']))
     elif 'shaft_hz' in meta:
         speed = 2 * math.pi * float(meta['shaft_hz'])
-    else:
-        raise BagError(f'{meta_path}: give the shaft speed as shaft_speed_rpm or shaft_hz')
-    if not (math.isfinite(speed) and speed > 0):
+    elif 'tach_column' not in meta and 'speed_column' not in meta:
+        raise BagError(f'{meta_path}: give the shaft speed as shaft_speed_rpm or shaft_hz, or name a '
+                       'tach_column or speed_column of the data file')
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise BagError(f'{meta_path}: shaft speed must be a finite number > 0')
     units = str(meta.get('units', 'g'))
     if units not in ('g', 'm/s^2'):
@@ -276,46 +425,84 @@ def load_generic(data_path, meta_path) -> Recording:
                 raise BagError(f'{meta_path}: sample_rate_hz {fs_meta} differs from the WAV '
                                f'file\'s {fs} Hz')
             fs = float(fs)
-        elif suffix in ('.csv', '.txt'):
+        elif suffix in ('.csv', '.txt', '.tsv', '.dat'):
             if fs_meta is None:
-                raise BagError(f'{meta_path}: missing key \'sample_rate_hz\' (required for CSV)')
+                raise BagError(f'{meta_path}: missing key \'sample_rate_hz\' (required for CSV: the '
+                               'sample rate of the data file [Hz])')
             fs = float(fs_meta)
-            text = data_path.read_text(encoding='utf-8')
-            delim = ';' if text.count(';') > text.count(',') else ','
-            first = text.splitlines()[0] if text else ''
-            skip = 0
-            try:
-                [float(v) for v in first.split(delim)]
-            except ValueError:
-                header = [v.strip() for v in first.split(delim)]
-                skip = 1
-            arr = np.loadtxt(data_path, delimiter=delim, skiprows=skip, ndmin=2)
+            arr, header, _ = read_delimited(data_path)
         else:
-            raise BagError(f'{data_path}: unsupported file type {suffix!r}; use .csv or .wav')
+            raise BagError(f'{data_path}: unsupported file type {suffix!r}; use .csv, .tsv, .txt or .wav')
     except (OSError, ValueError) as exc:
         raise BagError(f'{data_path}: cannot read ({exc})') from None
+    if not (math.isfinite(fs) and fs > 0):
+        raise BagError(f'{meta_path}: sample_rate_hz {fs!r} must be a finite number > 0')
     if arr.ndim == 1:
         arr = arr[:, None]
-    x = arr.T * scale
-    names = meta.get('channel_names') or header or [f'ch{i}' for i in range(x.shape[0])]
-    if len(names) != x.shape[0]:
-        raise BagError(f'{meta_path}: {len(names)} channel_names for {x.shape[0]} data columns')
-    for i, name in enumerate(names):
-        _check_finite(data_path, str(name), x[i])
+    raw = arr.T
+    names = [str(n) for n in (meta.get('channel_names') or header or [f'ch{i}' for i in range(raw.shape[0])])]
+    if len(names) != raw.shape[0]:
+        raise BagError(f'{meta_path}: {len(names)} channel_names for {raw.shape[0]} data columns')
+
+    def column(key):
+        v = meta[key]
+        if isinstance(v, int) and not isinstance(v, bool) and 0 <= v < len(names):
+            return v
+        if str(v) in names:
+            return names.index(str(v))
+        raise BagError(f'{meta_path}: {key} {v!r} is not a column of {data_path.name} (columns: '
+                       f'{", ".join(names)}; give a name or a 0-based index)')
+
+    special = {}
+    for key in ('tach_column', 'speed_column'):
+        if key in meta:
+            special[key] = column(key)
+    accel = [i for i in range(raw.shape[0]) if i not in special.values()]
+    if not accel:
+        raise BagError(f'{meta_path}: no accelerometer column left besides the tach/speed column(s)')
+    for i in range(raw.shape[0]):
+        _check_finite(data_path, names[i], raw[i])
+    x = raw[accel] * scale
     if units == 'g':
         x = g_to_m_s2(x)
+    tach = profile = None
+    ppr = int(meta.get('pulses_per_revolution', 1))
+    if ppr < 1:
+        raise BagError(f'{meta_path}: pulses_per_revolution {ppr} must be >= 1')
+    if 'tach_column' in special:
+        thr = meta.get('tach_threshold')
+        tach = tach_pulse_times(raw[special['tach_column']], fs, None if thr is None else float(thr))
+        if speed is None:
+            speed = _speed_from_pulses(tach, ppr, data_path)
+    if 'speed_column' in special:
+        su = str(meta.get('speed_units', 'rpm'))
+        if su not in SPEED_UNITS:
+            raise BagError(f'{meta_path}: speed_units {su!r} must be one of {", ".join(SPEED_UNITS)}')
+        w = raw[special['speed_column']] * SPEED_UNITS[su]
+        if np.any(w < 0):
+            raise BagError(f'{data_path}: speed column {names[special["speed_column"]]} has negative values; '
+                           'give the speed magnitude')
+        profile = (np.arange(w.size) / fs, w)
+        if speed is None:
+            speed = float(np.mean(w))
     prov = meta.get('provenance', '')
     prov = {str(k): str(v) for k, v in prov.items()} if isinstance(prov, dict) \
         else {'description': str(prov)}
     prov.update({'source_file': data_path.name, 'source_sha256': _sha256(data_path),
                  'units_in_source': units})
+    for key, i in special.items():
+        prov[key] = names[i]
+    accel_names = [names[i] for i in accel]
+    axes = meta.get('channel_axes')
+    if axes is not None and len(axes) == len(names) and len(names) != len(accel):
+        axes = [axes[i] for i in accel]
     stream = Stream(str(meta.get('sensor_id', 'uniaxial')), str(meta.get('frame_id', 'housing')),
-                    [str(n) for n in names], [str(a) for a in meta.get('channel_axes',
-                                                                      ['+z'] * len(names))],
+                    accel_names, [str(a) for a in (axes or ['+z'] * len(accel_names))],
                     fs, np.asarray(x, dtype=np.float64))
-    return Recording([stream], speed, bearing, condition, float(meta.get('defect_diameter_m', 0)),
+    return Recording([stream], float(speed), bearing, condition, float(meta.get('defect_diameter_m', 0)),
                      str(meta.get('load', '')), str(meta.get('shaft_id', 'monitored')), prov,
-                     ratio_to_motor=float(meta.get('ratio_to_motor', 0.0)))
+                     ratio_to_motor=float(meta.get('ratio_to_motor', 0.0)), tach_pulses_s=tach,
+                     pulses_per_revolution=ppr, speed_profile=profile)
 
 
 def detect_kind(path) -> str:
@@ -329,13 +516,18 @@ def detect_kind(path) -> str:
 
 def bag_name(path, kind: str = 'auto') -> str:
     """Default bag name of a recording, e.g. ``cwru_OR007_6_0`` for
-    ``12k_Drive_End_OR007@6_0_130.mat``, ``cwru_normal_0``, ``mfpt_OuterRaceFault_vload_1``."""
+    ``12k_Drive_End_OR007@6_0_130.mat``, ``cwru_48k_IR007_0`` (48 kHz drive end),
+    ``cwru_fe_IR007_0`` (fan end), ``cwru_normal_0``, ``mfpt_OuterRaceFault_vload_1``."""
     path = Path(path)
     kind = detect_kind(path) if kind == 'auto' else kind
     if kind == 'cwru':
         m = _CWRU_RE.match(path.name)
         if m:
-            return f"cwru_{m.group('fault').replace('@', '_')}_{m.group('hp')}"
+            # 12k drive end (the shipped bags) keeps the short name; the 48k and fan-end
+            # records of the same fault and load say which they are
+            prefix = {('12', 'Drive_End'): '', ('48', 'Drive_End'): '48k_', ('12', 'Fan_End'): 'fe_'}.get(
+                (m.group('fs'), m.group('end')), f"{m.group('fs')}k_{'fe_' if m.group('end') == 'Fan_End' else ''}")
+            return f"cwru_{prefix}{m.group('fault').replace('@', '_')}_{m.group('hp')}"
         m = _CWRU_NORMAL_RE.match(path.name)
         if m:
             return f"cwru_normal_{m.group('hp')}"
@@ -344,19 +536,20 @@ def bag_name(path, kind: str = 'auto') -> str:
     return path.stem
 
 
-def load_recording(path, meta_path=None, kind: str = 'auto') -> Recording:
-    """Load a recording; ``kind`` is ``cwru``, ``mfpt``, ``generic`` or ``auto``."""
+def load_recording(path, meta_path=None, kind: str = 'auto', extra_catalog=None) -> Recording:
+    """Load a recording; ``kind`` is ``cwru``, ``mfpt``, ``generic`` or ``auto``;
+    ``extra_catalog``: user catalog file(s) for the bearing (None: ``$BEARING_CATALOG``)."""
     path = Path(path)
     if not path.is_file():
         raise BagError(f'{path}: no such file')
     if kind == 'auto':
         kind = detect_kind(path)
     if kind == 'cwru':
-        return load_cwru(path)
+        return load_cwru(path, extra_catalog)
     if kind == 'mfpt':
-        return load_mfpt(path)
+        return load_mfpt(path, extra_catalog)
     if kind == 'generic':
         if meta_path is None:
             raise BagError(f'{path}: a CSV/WAV recording needs a metadata YAML (--meta FILE)')
-        return load_generic(path, meta_path)
+        return load_generic(path, meta_path, extra_catalog)
     raise BagError(f'unknown recording kind {kind!r}; use auto, cwru, mfpt or generic')

@@ -163,3 +163,130 @@ def test_conversion_is_reproducible_and_rclpy_reads_the_same_values(tmp_path):
             assert m.speed_rad_s == rec.shaft_speed_rad_s and m.ratio_to_motor == 1.0
         else:
             assert m.condition == 'outer_race' and list(m.sensor_ids) == ['uniaxial']
+
+
+# ---------------------------------------------------------------- issue 14: converters
+
+def _cwru_like(tmp_path, name, rec, fs=12000.0, n=24000, rpm=1797.0):
+    """A file with the CWRU layout (X<rec>_DE_time, _FE_time, _BA_time [g], X<rec>RPM)."""
+    from scipy.io import savemat
+    rng = np.random.default_rng(rec)
+    p = tmp_path / name
+    savemat(p, {f'X{rec:03d}_DE_time': rng.normal(0, 0.1, (n, 1)), f'X{rec:03d}_FE_time': rng.normal(0, 0.1, (n, 1)),
+                f'X{rec:03d}_BA_time': rng.normal(0, 0.1, (n, 1)), f'X{rec:03d}RPM': np.array([[rpm]])})
+    return p
+
+
+def test_cwru_fan_end_record_is_labelled_with_the_fan_end_bearing(tmp_path):
+    fe = load_recording(_cwru_like(tmp_path, '12k_Fan_End_IR007_0_278.mat', 278))
+    de = load_recording(_cwru_like(tmp_path, '12k_Drive_End_IR007_0_105.mat', 105))
+    assert fe.bearing == 'SKF_6203_2RS' and fe.provenance['fault_channel'] == 'fan_end'
+    assert de.bearing == 'SKF_6205_2RS' and de.provenance['fault_channel'] == 'drive_end'
+    bag = tmp_path / 'fe'
+    recording_to_bag(fe, bag)
+    msgs, meta = _read_bag(bag)
+    assert msgs['/bearing_health'][0][1].bearing == 'SKF_6203_2RS'
+    # the fan-end entry comes from the packaged data-set catalog: BPFI 4.9469 x shaft (CWRU)
+    from bearing_common.catalog import DATASETS_CATALOG_PATH, load_bearing
+    assert load_bearing(fe.bearing, extra_catalog=DATASETS_CATALOG_PATH).fault_orders()['BPFI'] == \
+        pytest.approx(4.9469, rel=1e-4)
+
+
+def test_cwru_default_bag_names_do_not_collide():
+    names = {bag_name(Path(n)) for n in ('12k_Drive_End_IR007_0_105.mat', '48k_Drive_End_IR007_0_109.mat',
+                                         '12k_Fan_End_IR007_0_278.mat', '12k_Drive_End_IR007_1_106.mat',
+                                         '12k_Drive_End_OR007@6_0_130.mat', '12k_Drive_End_OR007@3_0_144.mat')}
+    assert len(names) == 6
+    assert bag_name(Path('12k_Drive_End_OR007@6_0_130.mat')) == 'cwru_OR007_6_0'   # the shipped bags' names
+    assert bag_name(Path('48k_Drive_End_IR007_0_109.mat')) == 'cwru_48k_IR007_0'
+    assert bag_name(Path('12k_Fan_End_IR007_0_278.mat')) == 'cwru_fe_IR007_0'
+
+
+def _tsv(path, cols, header=None):
+    lines = ([('\t'.join(header))] if header else []) + ['\t'.join(f'{v:.9g}' for v in row) for row in cols.T]
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def test_tab_separated_file_keeps_its_first_data_line(tmp_path):
+    x = np.array([[0.25, -0.5, 0.125, 1.0], [1.0, 2.0, 3.0, 4.0]])
+    rec = load_generic(_tsv(tmp_path / 'rec.tsv', x), _meta(tmp_path))
+    s = rec.streams[0]
+    assert s.channel_names == ['ch0', 'ch1'] and s.num_samples == 4       # no line taken as a header
+    np.testing.assert_allclose(s.data_m_s2[0], x[0] * G)
+    rec = load_generic(_tsv(tmp_path / 'hdr.tsv', x, ['de', 'fe']), _meta(tmp_path))
+    assert rec.streams[0].channel_names == ['de', 'fe'] and rec.streams[0].num_samples == 4
+
+
+def test_bad_line_is_quoted_with_its_line_number(tmp_path):
+    p = tmp_path / 'rec.tsv'
+    p.write_text('de\tfe\n0.1\t0.2\n0.3\t0.4\n0.5\toops\n')
+    with pytest.raises(BagError, match=r"rec\.tsv: line 4 is not numbers \('0\.5\\toops'"):
+        load_generic(p, _meta(tmp_path))
+    p.write_text('0.1,0.2\n0.3\n')
+    with pytest.raises(BagError, match=r'line 2 has 1 columns, line 1 has 2'):
+        load_generic(p, _meta(tmp_path))
+
+
+def test_tach_column_goes_to_the_tachometer_not_the_accelerometer(tmp_path):
+    """A 1x/rev key-phasor on a 4 -> 6 Hz ramp: the pulses land at the ramp's integer turns."""
+    fs, T = 5000.0, 4.0
+    t = np.arange(int(fs * T)) / fs
+    f0, f1 = 4.0, 6.0
+    turns = f0 * t + 0.5 * (f1 - f0) / T * t * t                  # shaft angle / 2 pi
+    tach = np.where((turns % 1.0) < 0.1, 5.0, 0.0)                # 5 V pulse over 10 % of a turn
+    accel = 0.1 * np.sin(2 * np.pi * 300 * t)
+    csv = tmp_path / 'ramp.csv'
+    np.savetxt(csv, np.c_[accel, tach], delimiter=',', header='drive_end,key', comments='', fmt='%.9g')
+    meta = _meta(tmp_path, tach_column='key', sample_rate_hz=fs)
+    m = yaml.safe_load(meta.read_text())
+    del m['shaft_speed_rpm']
+    meta.write_text(yaml.safe_dump(m))
+    rec = load_generic(csv, meta)
+    assert rec.streams[0].channel_names == ['drive_end']
+    # pulse k at turns(t) = k: t = (-f0 + sqrt(f0^2 + 2 a k)) / a; within one sample
+    a = (f1 - f0) / T
+    k = np.arange(1, rec.tach_pulses_s.size + 1)
+    want = (-f0 + np.sqrt(f0 ** 2 + 2 * a * k)) / a
+    assert rec.tach_pulses_s.size == int(turns[-1])
+    np.testing.assert_allclose(rec.tach_pulses_s, want, atol=1 / fs)
+    bag = tmp_path / 'ramp'
+    recording_to_bag(rec, bag)
+    msgs, _ = _read_bag(bag)
+    assert '/shaft_state' not in msgs and '/tachometer' in msgs
+    got = np.concatenate([[m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 + o for o in m.pulse_offsets_s]
+                          for _, m in msgs['/tachometer']])
+    np.testing.assert_allclose(got, rec.tach_pulses_s, atol=1e-9)
+    firsts = [m.first_pulse_index for _, m in msgs['/tachometer']]
+    counts = [len(m.pulse_offsets_s) for _, m in msgs['/tachometer']]
+    assert firsts == list(np.concatenate([[0], np.cumsum(counts)[:-1]]))
+
+
+def test_speed_column_goes_to_shaft_state(tmp_path):
+    fs = 2000.0
+    t = np.arange(4000) / fs
+    rpm = 600 + 300 * t                                           # 600 -> 1200 rpm in 2 s
+    np.savetxt(tmp_path / 'r.csv', np.c_[np.sin(t), rpm], delimiter=';', fmt='%.9g')
+    m = _meta(tmp_path, speed_column=1, speed_units='rpm', sample_rate_hz=fs)
+    meta = m
+    rec = load_generic(tmp_path / 'r.csv', meta)
+    assert rec.streams[0].channel_names == ['ch0']
+    recording_to_bag(rec, tmp_path / 'b')
+    msgs, _ = _read_bag(tmp_path / 'b')
+    st = [m for _, m in msgs['/shaft_state']]
+    ts = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in st])
+    w = np.array([m.speed_rad_s for m in st])
+    ang = np.array([m.angle_rad for m in st])
+    np.testing.assert_allclose(w, (600 + 300 * ts) * 2 * np.pi / 60, rtol=1e-9)
+    # angle = integral of the speed: 2 pi / 60 (600 t + 150 t^2); trapezoid exact for a linear ramp
+    np.testing.assert_allclose(ang, 2 * np.pi / 60 * (600 * ts + 150 * ts ** 2), rtol=1e-9, atol=1e-9)
+    assert ts[1] - ts[0] == pytest.approx(0.005)
+
+
+def test_unknown_tach_column_and_key_are_named(tmp_path):
+    csv = tmp_path / 'rec.csv'
+    csv.write_text('a,b\n1,2\n3,4\n')
+    with pytest.raises(BagError, match=r"tach_column 'key' is not a column of rec.csv \(columns: a, b"):
+        load_generic(csv, _meta(tmp_path, tach_column='key'))
+    with pytest.raises(BagError, match=r'unknown key\(s\) sampl_rate'):
+        load_generic(csv, _meta(tmp_path, sampl_rate=3))
