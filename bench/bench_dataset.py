@@ -8,6 +8,9 @@
 - ``dataset_speedup_1_to_2_workers``: wall time with 1 worker (in-process) / with 2 worker
   processes, same files; ``dataset_files_per_s_1_worker``, ``dataset_files_per_s_2_workers``.
   On a 2-core machine 2 is the ceiling; process start-up and the slowest file bound it.
+- ``dataset_cpu_s_per_file``: CPU seconds (this process and its workers) per file, the
+  load-independent cost; ``dataset_load_avg_1min`` says how busy the machine was (the wall
+  time numbers above scale with it on a shared machine).
 
 Run alone: ``python tools/bench.py dataset``.
 """
@@ -33,12 +36,20 @@ def _files():
     return [f for f in files if f.suffix == '.mat']
 
 
-def _best(files, workers):
+def _cpu_s():
+    import resource
+    return sum(getattr(resource.getrusage(w), f) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+               for f in ('ru_utime', 'ru_stime'))
+
+
+def _best(files, workers, cpu=None):
     best = float('inf')
     for _ in range(REPEATS):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), _cpu_s()
         res = run_batch(files, workers=workers, progress=False)
         best = min(best, time.perf_counter() - t)
+        if cpu is not None:
+            cpu.append(_cpu_s() - c)
         bad = [r.error for r in res if r.error]
         if bad:
             raise RuntimeError('; '.join(bad))
@@ -54,7 +65,8 @@ def run() -> dict:
     files = _files()
     cores = os.cpu_count() or 1
     t_all = _best(files, cores)
-    t1 = _best(files, 1)
+    cpu = []
+    t1 = _best(files, 1, cpu)
     t2 = t_all if cores == 2 else _best(files, 2)
     return {
         'dataset_files': len(files),
@@ -64,6 +76,8 @@ def run() -> dict:
         'dataset_files_per_s_1_worker': round(len(files) / t1, 2),
         'dataset_files_per_s_2_workers': round(len(files) / t2, 2),
         'dataset_speedup_1_to_2_workers': round(t1 / t2, 2),
+        'dataset_cpu_s_per_file': round(min(cpu) / len(files), 2),
+        'dataset_load_avg_1min': round(os.getloadavg()[0], 1),
     }
 
 

@@ -4,6 +4,7 @@ Usage::
 
     rig-run bearing_bag bag_convert RECORDING [--meta META.yaml] [--kind auto|cwru|mfpt|generic]
                                      [-o BAG_DIR] [--block-duration 0.1] [--start-time 0]
+                                     [--catalog-file USER_CATALOG.yaml]
 
 The bag has the simulation's topics and types (/accel/<sensor>, /shaft_state,
 /bearing_health); labels and provenance are in metadata.yaml custom_data and in the MCAP
@@ -32,13 +33,16 @@ def main(args=None) -> int:
                         help='accelerometer block length [s] (0.001..10, default 0.1)')
     parser.add_argument('--start-time', type=float, default=0.0,
                         help='time of the first sample [s since the epoch] (default 0)')
+    parser.add_argument('--catalog-file', type=Path,
+                        help='user bearing catalog (YAML) adding/overriding entries (default: $BEARING_CATALOG)')
     ns = parser.parse_args(sys.argv[1:] if args is None else args)
     if not (math.isfinite(ns.block_duration) and 0.001 <= ns.block_duration <= 10.0):
         parser.error(f'--block-duration {ns.block_duration} s is out of range; use 0.001..10 s')
     if not (math.isfinite(ns.start_time) and ns.start_time >= 0):
         parser.error(f'--start-time {ns.start_time} must be a finite number >= 0 s')
     try:
-        rec = load_recording(ns.recording, ns.meta, ns.kind)
+        rec = load_recording(ns.recording, ns.meta, ns.kind,
+                             extra_catalog=[ns.catalog_file] if ns.catalog_file else None)
         out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
         w = recording_to_bag(rec, out, ns.block_duration, int(round(ns.start_time * 1e9)))
     except BagError as exc:
@@ -47,7 +51,9 @@ def main(args=None) -> int:
     dur = max(s.duration_s for s in rec.streams)
     print(f'bag_convert: wrote {out} ({w.message_count} messages, {dur:.2f} s, '
           f'{w.bytes_written / 1e6:.2f} MB; bearing {rec.bearing}, {rec.condition}, '
-          f'{rec.shaft_speed_rad_s * 60 / (2 * math.pi):.0f} rpm)')
+          f'{rec.shaft_speed_rad_s * 60 / (2 * math.pi):.0f} rpm'
+          + (', tachometer' if rec.tach_pulses_s is not None else
+             ', speed channel' if rec.speed_profile is not None else '') + ')')
     if 'licence' in rec.provenance:
         print(f'bag_convert: licence of the source data: {rec.provenance["licence"]}')
     return 0

@@ -290,3 +290,22 @@ def test_unknown_tach_column_and_key_are_named(tmp_path):
         load_generic(csv, _meta(tmp_path, tach_column='key'))
     with pytest.raises(BagError, match=r'unknown key\(s\) sampl_rate'):
         load_generic(csv, _meta(tmp_path, sampl_rate=3))
+
+
+def test_bag_convert_reads_a_user_catalog(tmp_path, capsys, monkeypatch):
+    from bearing_bag.bag_convert import main
+    monkeypatch.delenv('BEARING_CATALOG', raising=False)
+    cat = tmp_path / 'mine.yaml'
+    cat.write_text(yaml.safe_dump({'bearings': {'MY_6304': {
+        'element_type': 'ball', 'num_elements': 8, 'element_diameter_m': 9.5e-3,
+        'pitch_diameter_m': 36.0e-3, 'contact_angle_rad': 0.0, 'source': 'test'}}}))
+    csv = tmp_path / 'rec.csv'
+    np.savetxt(csv, np.random.default_rng(1).normal(size=(3000, 1)))
+    meta = _meta(tmp_path, bearing='MY_6304')
+    assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'a')]) == 1
+    assert "unknown bearing 'MY_6304'" in capsys.readouterr().err
+    assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'b'), '--catalog-file', str(cat)]) == 0
+    msgs, _ = _read_bag(tmp_path / 'b')
+    assert msgs['/bearing_health'][0][1].bearing == 'MY_6304'
+    monkeypatch.setenv('BEARING_CATALOG', str(cat))                   # the environment variable too
+    assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'c')]) == 0
