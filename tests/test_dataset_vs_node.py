@@ -29,8 +29,10 @@ def _settle(node, got, quiet_s=3.0, timeout=60.0):
             return
 
 
-@pytest.mark.parametrize('bag', sorted(BAGS))
-def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag):
+@pytest.mark.parametrize('bag, speed', [(b, 'given') for b in sorted(BAGS)] + [('cwru_IR007_0', 'estimate')])
+def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag, speed):
+    """speed 'given': the bag's shaft_state is played (order domain); 'estimate': only the
+    accelerometer topic is played, and both estimate the speed from the vibration."""
     from bearing_diag.batch import Settings, analyze_file
     from bearing_msgs.msg import FaultDetection
     path = ROOT / 'bags' / bag
@@ -41,20 +43,25 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
     sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', got, 1000)
     assert spin_until(rclpy_node, lambda: sub.get_publisher_count() >= 1, 30.0)
     # the documented replay recipe: the player waits for the node's subscriptions
+    topics = '[/accel/uniaxial,/shaft_state]' if speed == 'given' else '[/accel/uniaxial]'
     player = start_node('bearing_bag', 'player', str(path), '--ros-args', '-p', 'rate:=2.0',
-                        '-p', 'wait_for_subscribers:=1', '-p', 'topics:=[/accel/uniaxial,/shaft_state]')
+                        '-p', 'wait_for_subscribers:=1', '-p', f'topics:={topics}')
     assert spin_until(rclpy_node, lambda: not player.alive(), 120.0), player.output()
     assert player.proc.returncode == 0, player.output()
     _settle(rclpy_node, got)
     assert diag.alive(), diag.output()
     node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.fault_type,
                        m.channel_name, m.detected, m.consecutive_windows) for m in got.msgs())
-    batch = analyze_file(path, Settings(bearing='SKF_6205_2RS', channels=('drive_end',)))
+    batch = analyze_file(path, Settings(bearing='SKF_6205_2RS', channels=('drive_end',), speed=speed))
     assert not batch.error, batch.error
+    assert batch.speed_source == ('given: shaft_state' if speed == 'given' else 'estimated')
     ours = sorted(_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected, v.consecutive_windows)
                   for v in batch.verdicts)
-    # every window of the bag, first one included (the player waited for the node)
-    assert len(node) == len(ours) == 4 * batch.windows and batch.windows >= 26
+    # every window of the bag with a speed, the first one included (the player waited for
+    # the node); without a speed input the first windows wait for 3 agreeing estimates
+    if speed == 'given':
+        assert len(node) == len(ours) == 4 * batch.windows and batch.windows >= 26
+    assert len(ours) >= 4 * 20
     assert node == ours
     want = 'BPFO' if 'OR' in bag else 'BPFI'
     assert batch.alarms[want] >= 1 and sum(batch.alarms.values()) == batch.alarms[want]
