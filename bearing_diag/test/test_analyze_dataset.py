@@ -53,6 +53,7 @@ def test_all_good_inputs_exit_0_and_bad_arguments_exit_2(tmp_path):
     assert code == 2
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_table(tmp_path):
     """A real Dask cluster (scheduler + one worker process on loopback) started by the test."""
     distributed = pytest.importorskip('distributed')
