@@ -22,10 +22,11 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from .errors import RigConfigError
 from .gearbox import Gearbox, drivetrain_vibration, number_of_phases
 from .housing import HousingModes
 from .resample import DaqDecimator, numtaps_for
-from .sensors import Accelerometer, sensor_model
+from .sensors import SENSOR_MODELS, Accelerometer, sensor_model
 
 
 def axis_label(axis: Sequence[float]) -> str:
@@ -89,6 +90,55 @@ class RigConfig:
     sensor_noise: bool = True
     seed: int = 0
 
+    def check(self) -> None:
+        """Validate every field (and how they fit together).
+
+        Raises
+        ------
+        RigConfigError
+            Naming the field (``'<sensor_id>.rate_hz'`` etc. for a stream) and what is allowed.
+        """
+        fs = float(self.model_rate_hz)
+        if not fs > 0:
+            raise RigConfigError('model_rate_hz', f'{fs} Hz: must be > 0')
+        n = self.block_duration_s * fs
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise RigConfigError('block_duration_s', f'{self.block_duration_s} s x model rate {fs} Hz = {n} '
+                                 'samples; choose a block duration that is a whole number of samples')
+        for s in self.streams:
+            f = fs / s.rate_hz if s.rate_hz > 0 else math.inf
+            if abs(f - round(f)) > 1e-9 or round(f) < 1:
+                raise RigConfigError(f'{s.sensor_id}.rate_hz', f'{s.rate_hz} Hz must divide the model rate '
+                                     f'{fs} Hz (integer decimation); e.g. 25600 or 51200 Hz with a 51200 Hz model')
+            if int(round(n)) % int(round(f)):
+                raise RigConfigError('block_duration_s', f'a block of {int(round(n))} model samples does not '
+                                     f'split into whole samples at {s.rate_hz} Hz ({s.sensor_id})')
+            if not s.axes:
+                raise RigConfigError(f'{s.sensor_id}.axes', 'give at least one measuring axis')
+            if s.sensor_model not in SENSOR_MODELS:
+                raise RigConfigError(f'{s.sensor_id}.sensor_model', f'{s.sensor_model!r} is not one of '
+                                     f'{", ".join(sorted(SENSOR_MODELS))}')
+        if len(self.shaft_1x_m_s2) != 3 or min(self.shaft_1x_m_s2) < 0:
+            raise RigConfigError('shaft_1x_m_s2', f'{list(self.shaft_1x_m_s2)}: give 3 amplitudes >= 0 '
+                                 '(input, intermediate, output shaft)')
+        if len(self.mesh_m_s2) != 2 or min(self.mesh_m_s2) < 0:
+            raise RigConfigError('mesh_m_s2', f'{list(self.mesh_m_s2)}: give 2 amplitudes >= 0 (stage 1, 2)')
+        if not self.reference_speed_rad_s > 0:
+            raise RigConfigError('reference_speed_rad_s', f'{self.reference_speed_rad_s}: must be > 0')
+        modes = list(self.housing_modes_hz)
+        if not all(0 < f < 0.5 * fs for f in modes):
+            raise RigConfigError('housing_modes_hz', f'{modes}: each mode must lie between 0 and model_rate_hz/2 '
+                                 f'= {0.5 * fs} Hz')
+        for name in ('housing_damping', 'housing_participation'):
+            if len(getattr(self, name)) != len(modes):
+                raise RigConfigError(name, f'{list(getattr(self, name))}: give one value per housing mode '
+                                     f'({len(modes)} modes: {modes})')
+        if not all(0 < z < 1 for z in self.housing_damping):
+            raise RigConfigError('housing_damping', f'{list(self.housing_damping)}: each ratio in (0, 1)')
+        part = list(self.housing_participation)
+        if not (all(0 <= p <= 1 for p in part) and sum(part) <= 1):
+            raise RigConfigError('housing_participation', f'{part}: each in [0, 1], sum <= 1')
+
 
 class RigChain:
     """Streaming signal chain of :class:`RigConfig` (state carried from block to block).
@@ -104,23 +154,12 @@ class RigChain:
     """
 
     def __init__(self, cfg: RigConfig):
+        """Raises :class:`~bearing_sim.rig.errors.RigConfigError` naming the invalid field."""
+        cfg.check()
         self.cfg = cfg
         fs = float(cfg.model_rate_hz)
-        n = cfg.block_duration_s * fs
-        if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise ValueError(f'block_duration_s {cfg.block_duration_s} s x model rate {fs} Hz = {n} samples; '
-                             'choose a block duration that is a whole number of samples')
-        self.n_model = int(round(n))
-        self.factors = {}
-        for s in cfg.streams:
-            f = fs / s.rate_hz
-            if abs(f - round(f)) > 1e-9 or round(f) < 1:
-                raise ValueError(f'{s.sensor_id} rate {s.rate_hz} Hz must divide the model rate {fs} Hz '
-                                 '(integer decimation); e.g. 25600 or 51200 Hz with a 51200 Hz model')
-            if self.n_model % int(round(f)):
-                raise ValueError(f'{s.sensor_id}: a block of {self.n_model} model samples does not split into '
-                                 f'whole samples at {s.rate_hz} Hz; change block_duration_s')
-            self.factors[s.sensor_id] = int(round(f))
+        self.n_model = int(round(cfg.block_duration_s * fs))
+        self.factors = {s.sensor_id: int(round(fs / s.rate_hz)) for s in cfg.streams}
         numtaps = max(numtaps_for(f) for f in self.factors.values())
         self.decimators = {s.sensor_id: DaqDecimator(self.factors[s.sensor_id], numtaps, len(s.axes))
                            for s in cfg.streams}

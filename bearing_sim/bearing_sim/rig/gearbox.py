@@ -28,6 +28,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .errors import RigConfigError
+
 SHAFTS = ('input', 'intermediate', 'output')
 
 #: Direction cosines (x horizontal, y vertical, z axial) of the gear-mesh force of each
@@ -62,8 +64,45 @@ class Gearbox:
         for name in ('z1', 'z2', 'z3', 'z4'):
             z = getattr(self, name)
             if int(z) != z or z < 8:
-                raise ValueError(f'gear teeth {name} = {z}: a spur gear needs an integer >= 8 teeth '
-                                 '(below ~17 teeth it undercuts; 8 is the hard floor here)')
+                raise RigConfigError('gearbox', f'teeth {name} = {z}: a spur gear needs an integer >= 8 teeth '
+                                     '(below ~17 teeth it undercuts; 8 is the hard floor here)')
+
+    @classmethod
+    def from_teeth(cls, teeth: Sequence[int]) -> 'Gearbox':
+        """The gearbox of teeth counts ``[z1, z2, z3, z4]``.
+
+        Raises
+        ------
+        RigConfigError
+            Field ``gearbox``: not 4 counts, or a count that is not an integer >= 8.
+        """
+        teeth = list(teeth)
+        if len(teeth) != 4:
+            raise RigConfigError('gearbox', f'{teeth}: give 4 teeth counts [z1, z2, z3, z4]')
+        return cls(*teeth)
+
+    @property
+    def teeth(self) -> tuple:
+        """(z1, z2, z3, z4)."""
+        return (self.z1, self.z2, self.z3, self.z4)
+
+    def ratio_mismatch(self, ratio_to_motor: float, rtol: float = 1e-6):
+        """Why a received shaft/motor speed ratio disagrees with this gearbox, or None.
+
+        Parameters
+        ----------
+        ratio_to_motor : float
+            ``ShaftState.ratio_to_motor``: monitored shaft speed / motor speed (= z1 / z2);
+            0 means the publisher did not state it (accepted).
+        rtol : float
+            Relative tolerance (the publisher computes it in floating point).
+        """
+        expected = self.z1 / self.z2
+        if ratio_to_motor == 0.0 or abs(ratio_to_motor / expected - 1.0) <= rtol:
+            return None
+        return (f'shaft_state says shaft/motor = {ratio_to_motor:.6g} (motor/shaft '
+                f'{1.0 / ratio_to_motor if ratio_to_motor else float("inf"):.6g}), but the gearbox '
+                f'{list(self.teeth)} gives z1/z2 = {expected:.6g} (motor/shaft {self.first_stage_ratio:.6g})')
 
     @property
     def first_stage_ratio(self) -> float:

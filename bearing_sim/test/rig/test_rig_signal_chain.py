@@ -1,5 +1,6 @@
 """Gearbox lines, housing resonance, sensor models, DAQ decimation and the whole chain,
 each against its closed-form physics."""
+import dataclasses
 import math
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 from scipy import signal
 
 from bearing_sim.rig.chain import RigChain, RigConfig, axis_label, default_streams
+from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox, drivetrain_vibration, number_of_phases
 from bearing_sim.rig.housing import HousingModes, housing_transmissibility
 from bearing_sim.rig.resample import DaqDecimator, numtaps_for
@@ -166,10 +168,12 @@ def test_chain_is_continuous_across_blocks():
 
 def test_chain_rejects_rates_it_cannot_produce_and_nan_input():
     tri, uni = default_streams(triaxial_rate_hz=20000.0)
-    with pytest.raises(ValueError, match='triaxial rate 20000'):
+    with pytest.raises(RigConfigError, match='20000.0 Hz must divide the model rate') as e:
         RigChain(RigConfig(streams=(tri, uni)))
-    with pytest.raises(ValueError, match='whole number of samples'):
+    assert e.value.field == 'triaxial.rate_hz'
+    with pytest.raises(RigConfigError, match='whole number of samples') as e:
         RigChain(RigConfig(block_duration_s=0.10001))
+    assert e.value.field == 'block_duration_s'
     c = RigChain(RigConfig())
     bad = np.zeros((c.n_model, 2))
     bad[7, 1] = np.nan
@@ -196,3 +200,52 @@ def test_speed_track_coverage_and_hold():
     assert s.covers(0.0, 0.1) and float(s.speed_at(0.09)) == pytest.approx(14.0)
     s.prune_before(0.012)
     assert s.t[0] == pytest.approx(0.01) and s.covers(0.012, 0.1)
+
+
+@pytest.mark.parametrize('change, field', [
+    ({'model_rate_hz': 0.0}, 'model_rate_hz'),
+    ({'block_duration_s': 0.1 + 1 / 102400}, 'block_duration_s'),            # half a model sample
+    ({'model_rate_hz': 51200.0, 'block_duration_s': 1 / 51200}, 'block_duration_s'),  # 1 sample: no 25.6 kHz
+    ({'shaft_1x_m_s2': (0.2, 0.3)}, 'shaft_1x_m_s2'),
+    ({'shaft_1x_m_s2': (0.2, -0.3, 0.1)}, 'shaft_1x_m_s2'),
+    ({'mesh_m_s2': (2.0, 1.2, 1.0)}, 'mesh_m_s2'),
+    ({'reference_speed_rad_s': 0.0}, 'reference_speed_rad_s'),
+    ({'housing_modes_hz': (5600.0, 30000.0)}, 'housing_modes_hz'),          # above fs/2 = 25.6 kHz
+    ({'housing_damping': (0.03,)}, 'housing_damping'),
+    ({'housing_damping': (0.03, 1.5)}, 'housing_damping'),
+    ({'housing_participation': (0.25,)}, 'housing_participation'),
+    ({'housing_participation': (0.6, 0.6)}, 'housing_participation'),
+    ({'streams': (default_streams()[0], dataclasses.replace(default_streams()[1], axes=()))}, 'uniaxial.axes'),
+    ({'streams': (dataclasses.replace(default_streams()[0], sensor_model='X1'), default_streams()[1])},
+     'triaxial.sensor_model'),
+    ({'streams': default_streams(uniaxial_rate_hz=30000.0)}, 'uniaxial.rate_hz'),
+])
+def test_rig_config_errors_name_their_field(change, field):
+    """Each invalid field raises RigConfigError naming that field (so the node can name its parameter)."""
+    with pytest.raises(RigConfigError) as e:
+        RigChain(RigConfig(**change))
+    assert e.value.field == field and str(e.value).startswith(field + ': ')
+    assert isinstance(e.value, ValueError)
+
+
+@pytest.mark.parametrize('teeth', [[32, 80, 48], [32, 80, 48, 72, 10], [32, 7, 48, 72], [32, 80.5, 48, 72]])
+def test_gearbox_from_teeth_names_the_gearbox(teeth):
+    with pytest.raises(RigConfigError) as e:
+        Gearbox.from_teeth(teeth)
+    assert e.value.field == 'gearbox'
+
+
+@pytest.mark.parametrize('teeth, ratio_to_motor, mismatch', [
+    ([32, 80, 48, 72], 0.4, False),            # seed: 32/80
+    ([32, 80, 48, 72], 1 / 2.5, False),
+    ([32, 80, 48, 72], 0.0, False),            # not stated by the publisher
+    ([32, 80, 48, 72], 1 / 3.0, True),         # speed_profile on a 3:1 first stage
+    ([30, 90, 48, 72], 1 / 3.0, False),
+    ([30, 90, 48, 72], 0.4, True),
+    ([32, 80, 48, 72], 0.4 * (1 + 1e-4), True),   # 0.01 %: a real (if small) disagreement
+])
+def test_gearbox_checks_the_ratio_speed_profile_states(teeth, ratio_to_motor, mismatch):
+    text = Gearbox.from_teeth(teeth).ratio_mismatch(ratio_to_motor)
+    assert (text is not None) == mismatch
+    if mismatch:
+        assert str(teeth) in text
