@@ -27,7 +27,7 @@ pytestmark = pytest.mark.integration
 SHAFT_HZ = 10.0          # seed preset seed_600rpm: motor 1500 rpm / 2.5
 CAGE_SLIP = 0.01         # the simulation's default cage_slip
 BLOCK_S = 0.1
-PARAMS = ROOT / 'bearing_sim' / 'bearing_sim' / 'config' / 'rig.yaml'
+PARAMS = ROOT / 'bearing_sim' / 'config' / 'rig.yaml'
 
 
 def _subscribe(node, ns=''):

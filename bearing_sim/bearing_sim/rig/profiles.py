@@ -7,8 +7,9 @@ piecewise quadratic) and the times at which the angle crosses given values (tach
 pulses) are all closed-form: no numerical integration, no drift over hours.
 
 Constant, ramp, steps and file sequences (YAML or CSV) all reduce to knots. The
-presets of the seed's tests (Leturiondo et al. 2016, section 3) are YAML files in
-``bearing_sim/config/`` (see :func:`preset_names`).
+presets of the seed's tests (Leturiondo et al. 2016, section 3) are YAML files in the
+package's ``config/`` folder, installed to ``share/bearing_sim/config`` (see
+:func:`config_dir`, :func:`preset_names`).
 
 Units: s, rad, rad/s, rad/s^2 (REP-103); rpm only in files and parameters meant for
 people, converted by :func:`rpm_to_rad_s`.
@@ -27,10 +28,25 @@ import yaml
 
 from bearing_common.units import rpm_to_rad_s
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+from .gearbox import Gearbox
+
 #: Ratio of the first gear stage of the SpectraQuest gearbox: motor speed / intermediate
-#: (monitored) shaft speed (seed, section 3: motor 250 rpm -> shaft 100 rpm).
-SEED_FIRST_STAGE_RATIO = 2.5
+#: (monitored) shaft speed (seed, section 3: motor 250 rpm -> shaft 100 rpm), from the
+#: default gearbox's teeth (32/80): the one place it is defined.
+SEED_FIRST_STAGE_RATIO = Gearbox().first_stage_ratio
+
+
+def config_dir() -> Path:
+    """The folder of the package's config files (rig.yaml, the presets).
+
+    ``bearing_sim/config/`` of the source tree when this module runs from it (unit tests,
+    tools), else the installed ``share/bearing_sim/config`` found through the ament index.
+    """
+    pkg_root = Path(__file__).resolve().parents[2]
+    if (pkg_root / 'package.xml').is_file() and (pkg_root / 'config').is_dir():
+        return pkg_root / 'config'
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('bearing_sim')) / 'config'
 
 
 class ProfileError(ValueError):
@@ -260,7 +276,7 @@ def load_profile_file(path) -> SpeedProfile:
 def preset_names() -> list:
     """Names of the bundled profile presets (``config/<name>.yaml`` with a ``motor_rpm`` key)."""
     names = []
-    for p in sorted(CONFIG_DIR.glob('*.yaml')):
+    for p in sorted(config_dir().glob('*.yaml')):
         try:
             doc = yaml.safe_load(p.read_text(encoding='utf-8'))
         except yaml.YAMLError:
@@ -274,4 +290,4 @@ def load_preset(name: str) -> SpeedProfile:
     """The bundled motor profile ``name`` (see :func:`preset_names`)."""
     if name not in preset_names():
         raise ProfileError(f'unknown speed profile preset {name!r}; valid presets: {", ".join(preset_names())}')
-    return load_profile_file(CONFIG_DIR / f'{name}.yaml')
+    return load_profile_file(config_dir() / f'{name}.yaml')

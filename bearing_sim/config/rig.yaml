@@ -1,7 +1,16 @@
 # Parameters of the rig's two nodes with their defaults, except preset (node default: none) (load with
+#   rig-run bearing_sim speed_profile --ros-args --params-file <this file>
 #   rig-run bearing_sim simulation --ros-args --params-file <this file>
 # ; the /** wildcard makes it apply in any namespace). Units SI unless the name says rpm.
 # Every parameter is described by `ros2 param describe` (descriptions and ranges).
+# Installed to share/bearing_sim/config/rig.yaml.
+
+# The rig's gearbox, one value for both nodes (speed_profile maps motor -> shaft with z2/z1; the
+# simulation puts shaft and mesh lines on it and refuses a shaft_state whose ratio disagrees).
+/**:
+  ros__parameters:
+    gear_teeth: [32, 80, 48, 72]   # z1 input pinion, z2 intermediate gear, z3, z4; motor/shaft = 80/32
+
 /**/speed_profile:
   ros__parameters:
     profile: constant            # constant | ramp | steps | file
@@ -16,11 +25,11 @@
     step_duration_s: 10.0
     step_transition_s: 1.0
     profile_file: ""             # file: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)
-    first_stage_ratio: 2.5       # motor / monitored shaft speed (seed: 5/2)
     publish_rate_hz: 200.0       # shaft_state
     tachometer_rate_hz: 20.0
     pulses_per_revolution: 1
     shaft_id: intermediate
+    wait_for_subscribers: 1      # profile time 0 once shaft_state has this many subscribers (0 = at once)
 
 /**/simulation:
   ros__parameters:
@@ -42,7 +51,6 @@
     start_after_subscribers: 0
     shaft_state_timeout_s: 0.5
     seed: 0
-    gear_teeth: [32, 80, 48, 72]
     shaft_1x_m_s2: [0.2, 0.3, 0.15]
     shaft_harmonics: 3
     mesh_m_s2: [2.0, 1.2]
