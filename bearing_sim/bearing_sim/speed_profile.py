@@ -5,11 +5,16 @@ Publishes the state of the monitored (intermediate) shaft on ``shaft_state``
 grid of ``publish_rate_hz``, and once-per-revolution pulse times on ``tachometer``
 (bearing_msgs/Tachometer, each message carrying the pulses since the previous one), all
 stamped with the node's clock. The motor follows a profile (constant, ramp, steps, a
-YAML/CSV sequence or a seed preset, see :mod:`bearing_sim.rig.profiles`); the first gear
-stage (``first_stage_ratio``, 5/2 in the seed) maps it to the shaft.
+YAML/CSV sequence or a seed preset, see :mod:`bearing_sim.rig.profiles`); the first stage
+of the rig's gearbox (``gear_teeth``, the same parameter the simulation reads; z2/z1 = 5/2
+in the seed) maps it to the shaft.
+
+The profile (its time 0) starts once ``shaft_state`` has ``wait_for_subscribers``
+subscribers (default 1: the simulation, a recorder or a diagnostic node), so a ramp reaches
+its consumer from its first state on, whatever the start order.
 
 With ``use_sim_time:=true`` it follows ``/clock``: the profile starts at the first clock
-message, and on every clock message it publishes every grid state due up to that time,
+message (once the subscribers are there), and on every clock message it publishes every grid state due up to that time,
 plus one state at exactly the clock time when that falls between grid points, so a
 node that owns the clock (the simulation in fast mode) always gets a state covering
 the time it advanced to.
@@ -24,11 +29,13 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node
+from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node, stamp_to_ns
 from bearing_common.units import rad_s_to_rpm
 from bearing_msgs.msg import ShaftState, Tachometer
+from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE, declare_all
+from bearing_sim.rig.errors import RigConfigError
+from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.profiles import (
-    SEED_FIRST_STAGE_RATIO,
     ProfileError,
     SpeedProfile,
     constant_profile,
@@ -38,8 +45,6 @@ from bearing_sim.rig.profiles import (
     ramp_profile,
     steps_profile,
 )
-
-PROFILES = ('constant', 'ramp', 'steps', 'file')
 
 
 def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
@@ -62,41 +67,21 @@ class SpeedProfileNode(Node):
 
     def __init__(self):
         super().__init__('speed_profile')
-        kind = declare(self, 'profile', 'constant', 'motor profile: constant, ramp, steps or file',
-                       choices=PROFILES)
-        preset = declare(self, 'preset', '', 'name of a bundled profile (overrides profile): '
-                         + ', '.join(preset_names()))
+        p = declare_all(self, SPEED_PROFILE, declare)
+        kind, preset = p['profile'], p['preset']
         if preset and preset not in preset_names():
             raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
                                  f'{", ".join(preset_names())}')
-        rpm_max = 6000.0
-        p = {
-            'motor_speed_rpm': declare(self, 'motor_speed_rpm', 1500.0,
-                                       'constant profile: drive motor speed [rpm]', 0.0, rpm_max),
-            'ramp_start_rpm': declare(self, 'ramp_start_rpm', 600.0, 'ramp: start motor speed [rpm]',
-                                      0.0, rpm_max),
-            'ramp_end_rpm': declare(self, 'ramp_end_rpm', 1000.0, 'ramp: end motor speed [rpm]', 0.0, rpm_max),
-            'ramp_duration_s': declare(self, 'ramp_duration_s', 9.6, 'ramp: duration [s]', 1e-3, 1e6),
-            'ramp_delay_s': declare(self, 'ramp_delay_s', 0.0, 'ramp: hold at the start speed first [s]',
-                                    0.0, 1e6),
-            'steps_rpm': declare(self, 'steps_rpm', [250.0, 500.0, 1000.0, 1500.0],
-                                 'steps: motor speeds [rpm], each held step_duration_s'),
-            'step_duration_s': declare(self, 'step_duration_s', 10.0, 'steps: time per step [s]', 1e-3, 1e6),
-            'step_transition_s': declare(self, 'step_transition_s', 1.0,
-                                         'steps: linear speed change at the start of each step [s]', 1e-3, 1e5),
-            'profile_file': declare(self, 'profile_file', '',
-                                    'file profile: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)'),
-        }
-        if any((not math.isfinite(v)) or v < 0 or v > rpm_max for v in p['steps_rpm']):
+        if any((not math.isfinite(v)) or v < 0 or v > RPM_MAX for v in p['steps_rpm']):
             raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must be '
-                                 f'between 0 and {rpm_max} rpm')
-        self.first_stage_ratio = declare(self, 'first_stage_ratio', SEED_FIRST_STAGE_RATIO,
-                                         'motor speed / monitored shaft speed (seed: 5/2)', 0.1, 100.0)
-        self.rate_hz = declare(self, 'publish_rate_hz', 200.0, 'shaft_state rate [Hz]', 1.0, 5000.0)
-        self.tach_rate_hz = declare(self, 'tachometer_rate_hz', 20.0,
-                                    'tachometer message rate [Hz] (pulses are exact times)', 0.1, 5000.0)
-        self.ppr = declare(self, 'pulses_per_revolution', 1, 'tachometer pulses per shaft revolution', 1, 4096)
-        self.shaft_id = declare(self, 'shaft_id', 'intermediate', 'shaft_id written in the messages')
+                                 f'between 0 and {RPM_MAX} rpm')
+        try:
+            self.gearbox = Gearbox.from_teeth(p['gear_teeth'])
+        except RigConfigError as exc:
+            raise ParameterError(f'parameter gear_teeth: {exc.reason}') from None
+        self.first_stage_ratio = self.gearbox.first_stage_ratio
+        self.rate_hz, self.tach_rate_hz = p['publish_rate_hz'], p['tachometer_rate_hz']
+        self.ppr, self.shaft_id, self.min_subs = p['pulses_per_revolution'], p['shaft_id'], p['wait_for_subscribers']
         try:
             motor = build_profile(kind, preset, p)
         except ProfileError as exc:
@@ -117,7 +102,6 @@ class SpeedProfileNode(Node):
             self.create_subscription(Clock, '/clock', self._on_clock,
                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
         else:
-            self.origin_ns = self.get_clock().now().nanoseconds
             self.create_timer(1.0 / self.rate_hz, self._on_timer)
         w0 = float(self.shaft.speed(0.0))
         self.get_logger().info(
@@ -178,12 +162,30 @@ class SpeedProfileNode(Node):
             n += 1
         return n
 
+    def _consumers_ready(self) -> bool:
+        """wait_for_subscribers: True once shaft_state has that many subscribers."""
+        n = self.pub_state.get_subscription_count()
+        if n >= self.min_subs:
+            return True
+        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on shaft_state before starting the '
+                               f'profile (now {n}; wait_for_subscribers:=0 starts at once)',
+                               throttle_duration_sec=5.0)
+        return False
+
     def _on_timer(self) -> None:
-        self.publish_due(self.get_clock().now().nanoseconds, clock_aligned=False)
+        now_ns = self.get_clock().now().nanoseconds
+        if self.origin_ns is None:
+            if not self._consumers_ready():
+                return
+            self.origin_ns = now_ns
+            self.get_logger().info(f'profile time 0 at t = {now_ns * 1e-9:.6f} s')
+        self.publish_due(now_ns, clock_aligned=False)
 
     def _on_clock(self, msg: Clock) -> None:
-        now_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        now_ns = stamp_to_ns(msg.clock)
         if self.origin_ns is None:
+            if not self._consumers_ready():
+                return
             self.origin_ns = now_ns
             self.get_logger().info(f'first /clock at {now_ns * 1e-9:.3f} s: profile time 0')
         if self.last_state_ns is not None and now_ns < self.last_state_ns:

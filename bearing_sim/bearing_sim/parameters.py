@@ -1,0 +1,121 @@
+"""The parameters of the rig's nodes as data: name, default, description (with unit), range.
+
+No ROS imports; the nodes declare them with :func:`declare_all`. One table per node, so
+the defaults exist once (a test holds them against ``config/rig.yaml`` and docs/rig.md).
+``gear_teeth`` is one entry shared by both nodes: the rig's gearbox.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional, Tuple
+
+from bearing_common.catalog import bearing_names
+
+from .rig.gearbox import Gearbox
+from .rig.profiles import preset_names
+from .rig.sensors import SENSOR_MODELS
+
+__all__ = ['Param', 'GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'declare_all']
+
+CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
+PROFILES = ('constant', 'ramp', 'steps', 'file')
+RPM_MAX = 6000.0
+
+
+@dataclass(frozen=True)
+class Param:
+    """One node parameter (``lo``/``hi``: inclusive range of a number)."""
+
+    name: str
+    default: Any
+    description: str
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    read_only: bool = True
+    choices: Optional[Tuple[str, ...]] = None
+
+
+#: The rig's gearbox, read by both nodes (speed_profile: the first stage maps motor to shaft;
+#: simulation: shaft orders and gear meshes). config/rig.yaml gives it once for both.
+GEAR_TEETH = Param('gear_teeth', list(Gearbox().teeth), 'the rig gearbox: teeth z1 (input pinion), z2 '
+                   '(intermediate gear), z3 (intermediate pinion), z4 (output gear); motor/shaft = z2/z1. '
+                   'speed_profile and simulation must have the same (config/rig.yaml sets both)')
+
+SPEED_PROFILE = (
+    Param('profile', 'constant', 'motor profile: ' + ', '.join(PROFILES), choices=PROFILES),
+    Param('preset', '', 'name of a bundled profile (overrides profile): ' + ', '.join(preset_names())),
+    Param('motor_speed_rpm', 1500.0, 'constant profile: drive motor speed [rpm]', 0.0, RPM_MAX),
+    Param('ramp_start_rpm', 600.0, 'ramp: start motor speed [rpm]', 0.0, RPM_MAX),
+    Param('ramp_end_rpm', 1000.0, 'ramp: end motor speed [rpm]', 0.0, RPM_MAX),
+    Param('ramp_duration_s', 9.6, 'ramp: duration [s]', 1e-3, 1e6),
+    Param('ramp_delay_s', 0.0, 'ramp: hold at the start speed first [s]', 0.0, 1e6),
+    Param('steps_rpm', [250.0, 500.0, 1000.0, 1500.0], 'steps: motor speeds [rpm], each held step_duration_s'),
+    Param('step_duration_s', 10.0, 'steps: time per step [s]', 1e-3, 1e6),
+    Param('step_transition_s', 1.0, 'steps: linear speed change at the start of each step [s]', 1e-3, 1e5),
+    Param('profile_file', '', 'file profile: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)'),
+    GEAR_TEETH,
+    Param('publish_rate_hz', 200.0, 'shaft_state rate [Hz]', 1.0, 5000.0),
+    Param('tachometer_rate_hz', 20.0, 'tachometer message rate [Hz] (pulses are exact times)', 0.1, 5000.0),
+    Param('pulses_per_revolution', 1, 'tachometer pulses per shaft revolution', 1, 4096),
+    Param('shaft_id', 'intermediate', 'shaft_id written in the messages'),
+    Param('wait_for_subscribers', 1, 'start the profile (time 0) only once shaft_state has this many '
+          'subscribers, so its consumers get it from the start; 0 = start at once', 0, 1000),
+)
+
+SIMULATION = (
+    Param('bearing', 'ER16K', 'catalog name of the monitored bearing: ' + ', '.join(bearing_names())),
+    Param('condition', 'healthy', 'health state: ' + ', '.join(CONDITIONS), read_only=False, choices=CONDITIONS),
+    Param('defect_diameter_m', 2.0e-3, 'spall length along the rolling direction [m]', 1e-6, 0.05, False),
+    Param('defect_depth_m', 0.2e-3, 'spall depth [m]', 1e-6, 0.01, False),
+    Param('defect_width_m', 0.0, 'spall width across the raceway [m]; 0 = diameter', 0.0, 0.05, False),
+    Param('defect_angle_rad', -math.pi / 2, 'spall position, counter-clockwise from +x [rad]; -pi/2 = load '
+          'zone (races)', -2 * math.pi, 2 * math.pi, False),
+    Param('radial_load_n', 500.0, 'radial load on the shaft, acting in -y [N]', 0.0, 1e5),
+    Param('cage_slip', 0.01, 'reduced model: cage speed = (1 - cage_slip) x kinematic cage speed (real '
+          'bearings slip 1-2 %, so fault lines sit that much below the kinematic value)', 0.0, 0.2),
+    Param('model_mode', 'reduced', "bearing model: 'reduced' (keeps up in real time) or 'multibody' (full "
+          'Newton-Euler, slower than real time)', choices=('reduced', 'multibody')),
+    Param('model_rate_hz', 51200.0, 'internal rate of the model and signal chain [Hz]; every stream rate '
+          'must divide it', 1000.0, 400000.0),
+    Param('triaxial_rate_hz', 25600.0, 'triaxial stream sample rate [Hz]', 100.0, 400000.0),
+    Param('uniaxial_rate_hz', 51200.0, 'uniaxial stream sample rate [Hz]', 100.0, 400000.0),
+    Param('block_duration_s', 0.1, 'duration of one published block [s]', 0.001, 10.0),
+    Param('fast_clock', False, 'own /clock and run as fast as the model computes (refused when another '
+          'node publishes /clock)'),
+    Param('duration_s', 0.0, 'stop streaming after this much stream time [s]; 0 = never', 0.0, 1e9),
+    Param('start_after_subscribers', 0, 'start the stream (fast_clock: the /clock) only once every accel '
+          'topic has this many subscribers, so a batch run or test loses no block', 0, 1000),
+    Param('shaft_state_timeout_s', 0.5, 'shaft_state older than this is stale [s]', 0.01, 60.0),
+    Param('seed', 0, 'seed of every random generator (noise, phases, ball spacing)', 0, 2 ** 31 - 1),
+    GEAR_TEETH,
+    Param('shaft_1x_m_s2', [0.2, 0.3, 0.15], '1x line of the input, intermediate, output shafts at the '
+          'reference speed [m/s^2 peak]; harmonic h has 1/h of it'),
+    Param('shaft_harmonics', 3, 'harmonics per shaft', 0, 20),
+    Param('mesh_m_s2', [2.0, 1.2], 'first gear-mesh harmonic of stage 1, 2 at the reference speed [m/s^2 peak]'),
+    Param('mesh_harmonics', 3, 'harmonics per gear mesh', 0, 10),
+    Param('mesh_modulation', 0.2, 'amplitude modulation depth of each mesh by each of its shafts', 0.0, 0.5),
+    Param('reference_shaft_speed_rpm', 600.0, 'intermediate shaft speed at which the drivetrain amplitudes '
+          'are given [rpm]; they scale with (speed/reference)^2', 1.0, 1e5),
+    Param('housing_modes_hz', [5600.0, 9300.0], "structural modes of the gearbox casing [Hz] (the bearing "
+          "block's own support mode is in the model)"),
+    Param('housing_damping_ratios', [0.03, 0.02], 'damping ratio of each casing mode'),
+    Param('housing_participation', [0.25, 0.1], 'effective-mass share of each casing mode (sum <= 1)'),
+    Param('structural_noise_m_s2', 0.3, 'broadband structure-borne noise at the reference speed [m/s^2 rms]',
+          0.0, 100.0),
+    Param('sensor_noise', True, 'add the electrical noise of the accelerometers'),
+    Param('triaxial_sensor_model', 'PCB_356A17', 'triaxial accelerometer model', choices=tuple(SENSOR_MODELS)),
+    Param('uniaxial_sensor_model', 'IMI_608A11', 'uniaxial accelerometer model', choices=tuple(SENSOR_MODELS)),
+    Param('triaxial_sensitivity_error', 0.0, 'real/nominal sensitivity - 1 of the triaxial', -0.5, 0.5),
+    Param('uniaxial_sensitivity_error', 0.0, 'real/nominal sensitivity - 1 of the uniaxials', -0.5, 0.5),
+    Param('uniaxial_angles_rad', [math.pi / 2, 0.0], 'radial mounting angle of each uniaxial, '
+          'counter-clockwise from +x [rad] (pi/2 = vertical)'),
+)
+
+
+def declare_all(node, params, declare) -> dict:
+    """Declare every parameter of ``params`` on ``node`` with ``declare``
+    (:func:`bearing_common.node.declare`); returns ``{name: value}``."""
+    return {p.name: declare(node, p.name, p.default, p.description, p.lo, p.hi, read_only=p.read_only,
+                            choices=p.choices) for p in params}

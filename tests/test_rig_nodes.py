@@ -1,0 +1,102 @@
+"""The rig nodes refuse what would silently give a wrong rig, and start a ramp at its start.
+
+Each test starts the real executables as separate processes on an isolated domain:
+- a second /clock owner is refused (exit 2) by ``simulation fast_clock:=true``;
+- speed_profile and simulation with different ``gear_teeth`` (one shaft_state ratio, another
+  gearbox): the simulation refuses (exit 2) instead of streaming mesh lines of a gearbox the
+  speed does not come from;
+- an invalid rig parameter is named by the library field it feeds, mapped 1:1 to the
+  node's own parameter (not a list of candidates);
+- started in the documented order (speed_profile first, real time), a seed ramp stream starts
+  at the ramp's first state: 240 rpm, within one block (0.1 s = 1.7 rpm of ramp).
+"""
+import pytest
+
+from rigtest import Collector, spin_until
+
+pytestmark = pytest.mark.integration
+
+RAMP_START_RPM, RAMP_END_RPM, RAMP_S = 240.0, 400.0, 9.6      # seed_ramp, shaft side (motor / 2.5)
+BLOCK_S = 0.1
+
+
+def _t(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _exit_code(proc, timeout=90.0):
+    proc.proc.wait(timeout=timeout)
+    return proc.proc.returncode
+
+
+def test_second_clock_owner_is_refused(start_node, rclpy_node):
+    from rosgraph_msgs.msg import Clock
+    other = rclpy_node.create_publisher(Clock, '/clock', 10)
+    other.publish(Clock())
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true')
+    assert _exit_code(sim) == 2, sim.output()[-2000:]
+    out = sim.output()
+    assert 'another node publishes /clock' in out and rclpy_node.get_name() in out, out[-2000:]
+    assert 'parameter fast_clock' in out
+
+
+def test_gear_teeth_mismatch_between_the_nodes_is_refused(start_node, rclpy_node):
+    # speed_profile on a 3:1 first stage, the simulation on the default 80/32 = 2.5:1.
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm',
+               '-p', 'gear_teeth:=[30, 90, 48, 72]')
+    sim = start_node('bearing_sim', 'simulation', '--ros-args')
+    assert _exit_code(sim) == 2, sim.output()[-2000:]
+    out = sim.output()
+    assert 'parameter gear_teeth' in out and '[32, 80, 48, 72]' in out and 'speed_profile' in out, out[-2000:]
+
+
+def test_same_gear_teeth_from_the_shared_config_run(start_node, rclpy_node):
+    """Positive control of the refusal: both nodes on one gearbox other than the default stream."""
+    from bearing_msgs.msg import AccelerometerBlock
+    got = Collector()
+    rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', got, 50)
+    teeth = 'gear_teeth:=[30, 90, 48, 72]'
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', '-p', teeth)
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', teeth)
+    assert spin_until(rclpy_node, lambda: len(got) >= 3, timeout=90.0), sim.output()[-2000:]
+    assert sim.alive()
+
+
+@pytest.mark.parametrize('exe, value, name', [
+    ('simulation', 'triaxial_rate_hz:=20000.0', 'triaxial_rate_hz'),      # does not divide 51.2 kHz
+    ('simulation', 'block_duration_s:=0.10001', 'block_duration_s'),     # not whole samples
+    ('simulation', 'housing_damping_ratios:=[0.03, 1.5]', 'housing_damping_ratios'),
+    ('simulation', 'shaft_1x_m_s2:=[0.2, 0.3]', 'shaft_1x_m_s2'),
+    ('simulation', 'gear_teeth:=[32, 80, 48]', 'gear_teeth'),
+    ('speed_profile', 'gear_teeth:=[32, 80, 48]', 'gear_teeth'),
+])
+def test_invalid_rig_parameter_is_named_exactly(start_node, exe, value, name):
+    p = start_node('bearing_sim', exe, '--ros-args', '-p', value)
+    assert _exit_code(p, 60.0) == 2, p.output()[-2000:]
+    fatal = [ln for ln in p.output().splitlines() if 'FATAL' in ln]
+    assert fatal and f'parameter {name}: ' in fatal[0] and 'parameters ' not in fatal[0], p.output()[-2000:]
+
+
+def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
+    """speed_profile first (docs/rig.md), then the simulation: the profile waits for its consumer,
+    so the stream's first block is the ramp's start, not the speed ~2 s (the simulation's start-up)
+    into it. The profile's time 0 is the stamp of its first tachometer message (pulse 0)."""
+    from bearing_msgs.msg import AccelerometerBlock, Tachometer
+    tach, blocks = Collector(), Collector()
+    rclpy_node.create_subscription(Tachometer, 'tachometer', tach, 100)
+    rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', blocks, 50)
+    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_ramp')
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('tachometer') >= 1, timeout=30.0)
+    assert sp.wait_for_output('waiting for 1 subscriber(s) on shaft_state', timeout=30.0), sp.output()
+    spin_until(rclpy_node, lambda: len(tach) > 0, timeout=1.0)
+    assert len(tach) == 0, 'the profile started before anything subscribed to shaft_state'
+    sim = start_node('bearing_sim', 'simulation', '--ros-args')
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 3 and len(tach) > 0, timeout=90.0), sim.output()[-2000:]
+    first_tach = tach.msgs()[0]
+    assert first_tach.first_pulse_index == 0
+    origin = _t(first_tach.header.stamp)
+    start = _t(blocks.msgs()[0].header.stamp)
+    # The real-time start takes a state at most one block old (docs/rig.md, Timing).
+    assert 0.0 <= start - origin <= BLOCK_S, (start - origin, sim.output()[-2000:])
+    rpm_at_start = RAMP_START_RPM + (RAMP_END_RPM - RAMP_START_RPM) * (start - origin) / RAMP_S
+    assert rpm_at_start < RAMP_START_RPM + 1.7
