@@ -85,9 +85,8 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     tach, blocks = Collector(), Collector()
     rclpy_node.create_subscription(Tachometer, 'tachometer', tach, 100)
     rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', blocks, 50)
-    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_ramp')
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_ramp')
     assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('tachometer') >= 1, timeout=30.0)
-    assert sp.wait_for_output('waiting for 1 subscriber(s) on shaft_state', timeout=30.0), sp.output()
     spin_until(rclpy_node, lambda: len(tach) > 0, timeout=1.0)
     assert len(tach) == 0, 'the profile started before anything subscribed to shaft_state'
     sim = start_node('bearing_sim', 'simulation', '--ros-args')

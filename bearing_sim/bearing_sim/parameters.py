@@ -7,17 +7,21 @@ the defaults exist once (a test holds them against ``config/rig.yaml`` and docs/
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Optional, Tuple
 
 from bearing_common.catalog import bearing_names
+from bearing_common.units import rpm_to_rad_s
 
+from .rig.chain import RigConfig, default_streams
 from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
 from .rig.sensors import SENSOR_MODELS
 
-__all__ = ['Param', 'GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'declare_all']
+__all__ = ['Param', 'GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'declare_all', 'rig_config',
+           'parameter_of']
 
 CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
 PROFILES = ('constant', 'ramp', 'steps', 'file')
@@ -119,3 +123,36 @@ def declare_all(node, params, declare) -> dict:
     (:func:`bearing_common.node.declare`); returns ``{name: value}``."""
     return {p.name: declare(node, p.name, p.default, p.description, p.lo, p.hi, read_only=p.read_only,
                             choices=p.choices) for p in params}
+
+
+#: RigConfig fields -> simulation parameter, where the names differ (else '.' -> '_':
+#: 'triaxial.rate_hz' -> 'triaxial_rate_hz').
+PARAMETER_OF_FIELD = {'gearbox': 'gear_teeth', 'housing_damping': 'housing_damping_ratios',
+                      'reference_speed_rad_s': 'reference_shaft_speed_rpm', 'uniaxial.axes': 'uniaxial_angles_rad'}
+#: RigConfig fields that are simulation parameters as they are (tuples where marked).
+_RIG_FIELDS = {'model_rate_hz': False, 'block_duration_s': False, 'shaft_1x_m_s2': True, 'shaft_harmonics': False,
+               'mesh_m_s2': True, 'mesh_harmonics': False, 'mesh_modulation': False, 'housing_modes_hz': True,
+               'housing_damping': True, 'housing_participation': True, 'structural_noise_m_s2': False,
+               'sensor_noise': False, 'seed': False}
+
+
+def parameter_of(field: str) -> str:
+    """The simulation parameter a :class:`~bearing_sim.rig.errors.RigConfigError` field comes from."""
+    return PARAMETER_OF_FIELD.get(field, field.replace('.', '_'))
+
+
+def rig_config(p: dict) -> RigConfig:
+    """The rig configuration of the simulation's parameter values ``p`` (``{name: value}``).
+
+    Raises
+    ------
+    RigConfigError
+        From the gearbox (``gear_teeth``); the others are raised by ``RigConfig.check``.
+        :func:`parameter_of` names the parameter of its field.
+    """
+    tri, uni = default_streams(p['triaxial_rate_hz'], p['uniaxial_rate_hz'], p['uniaxial_angles_rad'])
+    streams = tuple(dataclasses.replace(s, sensor_model=p[f'{s.sensor_id}_sensor_model'],
+                                        sensitivity_error=p[f'{s.sensor_id}_sensitivity_error']) for s in (tri, uni))
+    fields = {f: tuple(p[parameter_of(f)]) if seq else p[parameter_of(f)] for f, seq in _RIG_FIELDS.items()}
+    return RigConfig(streams=streams, gearbox=Gearbox.from_teeth(p['gear_teeth']),
+                     reference_speed_rad_s=rpm_to_rad_s(p['reference_shaft_speed_rpm']), **fields)

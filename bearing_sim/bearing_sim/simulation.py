@@ -13,7 +13,6 @@ another node already publishes ``/clock``). docs/rig.md has the details.
 from __future__ import annotations
 
 import array
-import dataclasses
 import math
 import sys
 import time
@@ -28,32 +27,17 @@ from rosgraph_msgs.msg import Clock
 
 from bearing_common.catalog import CatalogError, load_bearing
 from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node, stamp_to_ns
-from bearing_common.units import rpm_to_rad_s
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
-from bearing_sim.model import BearingModel, Defect, ModelConfig, ModelDivergedError
-from bearing_sim.parameters import CONDITIONS, SIMULATION, declare_all
-from bearing_sim.rig.chain import RigChain, RigConfig, default_streams
+from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
+from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
+from bearing_sim.parameters import SIMULATION, declare_all, parameter_of, rig_config
+from bearing_sim.rig.chain import RigChain
 from bearing_sim.rig.errors import RigConfigError
-from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 from bearing_sim.rig.stream import COMPUTE, HOLD, BlockSchedule, model_inputs
 
-HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m', 'defect_angle_rad')
-#: RigConfigError field -> parameter of this node, where the names differ (else '.' -> '_').
-PARAMETER_OF_FIELD = {'gearbox': 'gear_teeth', 'housing_damping': 'housing_damping_ratios',
-                      'reference_speed_rad_s': 'reference_shaft_speed_rpm', 'uniaxial.axes': 'uniaxial_angles_rad'}
-#: RigConfig fields taken as they are from parameters (the gearbox, streams and reference speed are built).
-RIG_FIELDS = ('model_rate_hz', 'block_duration_s', 'shaft_1x_m_s2', 'shaft_harmonics', 'mesh_m_s2',
-              'mesh_harmonics', 'mesh_modulation', 'housing_modes_hz', 'housing_damping', 'housing_participation',
-              'structural_noise_m_s2', 'sensor_noise', 'seed')
-RIG_SEQUENCES = ('shaft_1x_m_s2', 'mesh_m_s2', 'housing_modes_hz', 'housing_damping', 'housing_participation')
 #: How long a fast_clock node lets discovery run before it decides that nobody else owns /clock [s].
 CLOCK_DISCOVERY_S = 1.0
-
-
-def parameter_of(field: str) -> str:
-    """The node parameter a :class:`RigConfigError` field comes from."""
-    return PARAMETER_OF_FIELD.get(field, field.replace('.', '_'))
 
 
 class SimulationNode(Node):
@@ -70,19 +54,15 @@ class SimulationNode(Node):
         except CatalogError as exc:
             raise ParameterError(f'parameter bearing: {exc}') from None
         self.health = {k: p[k] for k in HEALTH_PARAMS}
-        tri, uni = default_streams(p['triaxial_rate_hz'], p['uniaxial_rate_hz'], p['uniaxial_angles_rad'])
-        self.streams = tuple(dataclasses.replace(s, sensor_model=p[f'{s.sensor_id}_sensor_model'],
-                                                 sensitivity_error=p[f'{s.sensor_id}_sensitivity_error'])
-                             for s in (tri, uni))
-        rig = {f: tuple(p[parameter_of(f)]) if f in RIG_SEQUENCES else p[parameter_of(f)] for f in RIG_FIELDS}
         try:        # the library names the invalid field; it maps 1:1 to a parameter of this node
-            self.gearbox = Gearbox.from_teeth(p['gear_teeth'])
-            self.chain = RigChain(RigConfig(streams=self.streams, gearbox=self.gearbox,
-                                            reference_speed_rad_s=rpm_to_rad_s(p['reference_shaft_speed_rpm']),
-                                            **rig))
+            self.chain = RigChain(rig_config(p))
         except RigConfigError as exc:
             raise ParameterError(f'parameter {parameter_of(exc.field)}: {exc.reason}') from None
-        defect = self._defect(self.health)       # raises ParameterError naming the parameter
+        self.gearbox, self.streams = self.chain.cfg.gearbox, self.chain.cfg.streams
+        try:
+            defect = health_defect(self.health, self.bearing_data)
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
         model_cfg = dict(bearing=self.bearing, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
                          output_rate_hz=self.model_rate_hz, seed=p['seed'], cage_slip=p['cage_slip'])
         try:
@@ -155,31 +135,14 @@ class SimulationNode(Node):
             time.sleep(0.05)
 
     # -- health ------------------------------------------------------------------------------
-    def _defect(self, h: dict):
-        if h['condition'] == 'healthy':
-            return None
-        try:
-            dfx = Defect(kind=h['condition'], diameter_m=h['defect_diameter_m'], depth_m=h['defect_depth_m'],
-                         width_m=h['defect_width_m'] or None, angle_rad=h['defect_angle_rad'])
-            dfx.check_fits(self.bearing_data)
-        except ValueError as exc:
-            raise ParameterError(f'parameters condition/defect_*: {exc}'.replace('defect.', 'defect_')) from None
-        return dfx
-
     def _on_set_parameters(self, params):
-        new = dict(self.pending_health[0] if self.pending_health is not None else self.health)
-        for p in (p for p in params if p.name in HEALTH_PARAMS):
-            if p.name == 'condition' and p.value not in CONDITIONS:
-                return SetParametersResult(successful=False, reason=f'condition {p.value!r} is not one of '
-                                           f'{", ".join(CONDITIONS)}')
-            if isinstance(p.value, float) and not math.isfinite(p.value):
-                return SetParametersResult(successful=False, reason=f'{p.name} must be a finite number')
-            new[p.name] = p.value
-        if not any(p.name in HEALTH_PARAMS for p in params):
+        changes = [(p.name, p.value) for p in params if p.name in HEALTH_PARAMS]
+        if not changes:
             return SetParametersResult(successful=True)
         try:
-            defect = self._defect(new)
-        except ParameterError as exc:
+            new = updated_health(self.pending_health[0] if self.pending_health is not None else self.health, changes)
+            defect = health_defect(new, self.bearing_data)
+        except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         if not self.sched.started:        # not streaming yet: block 0 starts with it
             self.health = new
@@ -188,29 +151,17 @@ class SimulationNode(Node):
         request_s = self.sched.stream_time_s(self.clock_ns if self.fast else self.get_clock().now().nanoseconds)
         self.pending_health = (new, defect, request_s)
         self.get_logger().info(f'health switch requested at stream time {request_s:.6f} s: '
-                               f'{self._health_text(new)}; effective at the first block boundary after it')
+                               f'{health_text(new)}; effective at the first block boundary after it')
         return SetParametersResult(successful=True)
 
-    @staticmethod
-    def _health_text(h):
-        if h['condition'] == 'healthy':
-            return 'healthy'
-        return (f'{h["condition"]} spall {h["defect_diameter_m"] * 1e3:.3g} mm long, '
-                f'{h["defect_depth_m"] * 1e3:.3g} mm deep')
-
     def _publish_health(self, k: int) -> None:
-        h, healthy = self.health, self.health['condition'] == 'healthy'
         first, t_ns = self.sched.health_first_indices(k), self.sched.health_stamp_ns(k)
-        m = BearingHealth(bearing=self.bearing, condition=h['condition'], sensor_ids=list(first),
-                          first_sample_indices=[int(v) for v in first.values()])
+        m = BearingHealth(bearing=self.bearing, condition=self.health['condition'], sensor_ids=list(first),
+                          first_sample_indices=[int(v) for v in first.values()], **defect_fields(self.health))
         ns_to_stamp(t_ns, m.header.stamp)
         m.header.frame_id = 'housing'
-        if not healthy:
-            m.defect_diameter_m, m.defect_depth_m = float(h['defect_diameter_m']), float(h['defect_depth_m'])
-            m.defect_width_m = float(h['defect_width_m'] or h['defect_diameter_m'])
-            m.defect_angle_rad = float(h['defect_angle_rad'])
         self.pub_health.publish(m)
-        self.get_logger().info(f'bearing_health: {self._health_text(h)} from t = {t_ns * 1e-9:.6f} s, '
+        self.get_logger().info(f'bearing_health: {health_text(self.health)} from t = {t_ns * 1e-9:.6f} s, '
                                + ', '.join(f'{s} sample {v}' for s, v in first.items()))
 
     def _subscribers_ready(self) -> bool:

@@ -1,10 +1,13 @@
 """The rig nodes' parameter tables against the shipped config/rig.yaml and docs/rig.md."""
+import dataclasses
 import re
 
 import pytest
 import yaml
 
-from bearing_sim.parameters import GEAR_TEETH, SIMULATION, SPEED_PROFILE
+from bearing_sim.parameters import GEAR_TEETH, SIMULATION, SPEED_PROFILE, parameter_of, rig_config
+from bearing_sim.rig.chain import RigChain, RigConfig
+from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.profiles import SEED_FIRST_STAGE_RATIO, config_dir, preset_names
 
@@ -52,3 +55,34 @@ def test_gearbox_has_one_source():
 def test_config_dir_is_the_source_tree_when_run_from_it():
     assert config_dir() == ROOT / 'bearing_sim' / 'config'
     assert {'seed_100rpm', 'seed_600rpm', 'seed_ramp'} <= set(preset_names())
+
+
+DEFAULTS = {p.name: p.default for p in SIMULATION}
+
+
+def test_simulation_defaults_are_the_rig_library_defaults():
+    cfg, lib = rig_config(DEFAULTS), RigConfig()
+    for f in dataclasses.fields(RigConfig):
+        assert getattr(cfg, f.name) == pytest.approx(getattr(lib, f.name)) if f.name not in ('streams', 'gearbox') \
+            else getattr(cfg, f.name) == getattr(lib, f.name), f.name
+
+
+def test_every_rig_field_maps_to_a_simulation_parameter():
+    names = set(DEFAULTS)
+    fields = [f.name for f in dataclasses.fields(RigConfig) if f.name != 'streams']
+    fields += [f'{s.sensor_id}.{k}' for s in RigConfig().streams for k in ('rate_hz', 'sensor_model')]
+    fields += ['uniaxial.axes']
+    assert all(parameter_of(f) in names for f in fields), [f for f in fields if parameter_of(f) not in names]
+
+
+@pytest.mark.parametrize('name, value', [
+    ('triaxial_rate_hz', 20000.0), ('uniaxial_rate_hz', 30000.0), ('block_duration_s', 0.10001),
+    ('housing_damping_ratios', [0.03, 1.5]), ('housing_participation', [0.25]),
+    ('housing_modes_hz', [5600.0, 30000.0]), ('shaft_1x_m_s2', [0.2, 0.3]), ('mesh_m_s2', [2.0]),
+    ('gear_teeth', [32, 80, 48]), ('gear_teeth', [32, 6, 48, 72]), ('uniaxial_angles_rad', []),
+])
+def test_an_invalid_value_is_named_by_its_own_parameter(name, value):
+    p = dict(DEFAULTS, **{name: value})
+    with pytest.raises(RigConfigError) as e:
+        RigChain(rig_config(p))
+    assert parameter_of(e.value.field) == name, e.value
