@@ -1,0 +1,275 @@
+"""The diagnostic node's REP-107 report as plain data (no ROS).
+
+Levels follow REP-107 (``diagnostic_msgs/DiagnosticStatus``): OK 0, WARN 1, ERROR 2,
+STALE 3. On a sensor's status they mean
+
+* ERROR -- a bearing fault is detected (persistent evidence), and nothing else;
+* WARN -- fault evidence not yet persistent; a doubtful tacho-less speed (fault search
+  paused); bad or inconsistent input (gap, malformed block, stamp or axes off), shown
+  for ``hold_s`` after it happened;
+* STALE -- no data for ``stale_timeout_s``, or the live speed stopped covering the
+  windows (fault search paused);
+* OK -- no bearing fault, or still collecting the first window (also after the stream
+  restarted: the old stream's verdict is forgotten).
+
+A status is published every ``diagnostics_period_s`` but windows come at their own pace,
+so a sensor's status reports the **worst window since the last status** (ERROR over STALE
+over WARN over OK), not only the last one: a fault seen in one window shows as ERROR at
+least once.
+
+Names carry the node's fully qualified name (``/rig1/diagnostic: triaxial``) and
+``hardware_id`` names the rig (``rig1``, and ``rig1/triaxial`` for a sensor), so several
+rigs never collide on the global ``/diagnostics`` topic.
+
+:class:`StatusBoard` keeps what the report needs per sensor; :func:`sensor_status` and
+:func:`speed_status` are the pure level logic, :class:`Status` the plain result that the
+node turns into a ``DiagnosticStatus``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from .speed_arbiter import EstimateState
+
+__all__ = ['OK', 'WARN', 'ERROR', 'STALE', 'Status', 'WindowSummary', 'window_verdict',
+           'sensor_status', 'speed_status', 'data_status', 'StatusBoard', 'rig_id']
+
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+#: Severity of a window's verdict when choosing the worst since the last status.
+_SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
+
+
+@dataclass(frozen=True)
+class Status:
+    """One ``diagnostic_msgs/DiagnosticStatus`` as plain data."""
+
+    level: int
+    name: str
+    message: str
+    hardware_id: str
+    values: Tuple[Tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class WindowSummary:
+    """What one analysed window says, for the status of its sensor."""
+
+    stamp_s: float                        # time of the window's first sample [s]
+    detected: Tuple[str, ...]             # 'BPFO@x (35.40 Hz, 30.1 dB)' per detection
+    evidence: Tuple[str, ...]             # fault types with evidence in this window
+    band_hz: Tuple[float, float]
+    shaft_hz: float                       # speed used [Hz]; 0 = none (fault search paused)
+    fs: float
+    n: int
+    domain: str                           # 'frequency' or 'order'
+    speed_source: str                     # SpeedInfo.source (speed_arbiter.SOURCES)
+    estimate: Optional[EstimateState] = None   # the tacho-less state, source 'estimate*'
+
+
+def rig_id(namespace: str, hardware_id: str = '') -> str:
+    """The rig's hardware_id: the parameter when given, else the namespace without its
+    slashes (``/rig1`` -> ``rig1``), ``rig`` in the root namespace."""
+    return hardware_id or namespace.strip('/') or 'rig'
+
+
+def window_verdict(w: WindowSummary) -> Tuple[int, str]:
+    """Level and message of one window (see the module docstring)."""
+    if w.detected:
+        return ERROR, 'bearing fault: ' + ', '.join(w.detected)
+    if w.speed_source == 'stale':
+        return STALE, 'shaft speed stopped arriving; fault search paused'
+    if w.speed_source == 'estimate_unstable':
+        cands = f' (candidates: {w.estimate.candidates})' if w.estimate is not None and w.estimate.candidates else ''
+        return WARN, ('speed uncertain: the estimate from the vibration is not locked' + cands
+                      + '; fault search paused; set shaft_speed_rpm or publish shaft_state')
+    if w.shaft_hz <= 0:
+        return STALE, f'shaft speed 0 from {w.speed_source} (standstill); fault search paused'
+    if w.evidence:
+        return WARN, 'fault evidence, not yet persistent: ' + ', '.join(w.evidence)
+    return OK, 'no bearing fault'
+
+
+def _window_values(w: WindowSummary) -> List[Tuple[str, str]]:
+    vals = [('window_start_s', f'{w.stamp_s:.3f}'), ('sample_rate_hz', f'{w.fs:g}'),
+            ('window_samples', str(w.n)), ('shaft_speed_rpm', f'{60 * w.shaft_hz:.2f}'),
+            ('speed_source', w.speed_source), ('analysis_domain', w.domain),
+            ('band_hz', f'{w.band_hz[0]:.0f}-{w.band_hz[1]:.0f}')]
+    if w.speed_source.startswith('estimate') and w.estimate is not None:
+        vals += [('speed_estimate_rpm', f'{60 * w.estimate.shaft_hz:.1f}'),
+                 ('speed_estimate_margin', f'{w.estimate.margin:.2f}')]
+    return vals
+
+
+def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, stale_timeout_s: float,
+                  windows: Sequence[WindowSummary], last: Optional[WindowSummary],
+                  notes: Sequence[str] = (), restarted: str = '') -> Status:
+    """Status of one sensor.
+
+    Parameters
+    ----------
+    name, hardware_id, bearing : str
+    data_age_s : float
+        Time since its last block [s].
+    stale_timeout_s : float
+    windows : sequence of WindowSummary
+        Windows analysed since the last status (oldest first); the worst decides.
+    last : WindowSummary or None
+        The last window analysed (used when ``windows`` is empty); None: none yet.
+    notes : sequence of str
+        Recent input problems (gap, malformed block, ...): each raises OK to WARN.
+    restarted : str
+        Why the stream restarted, when it did and no window came since.
+    """
+    vals = [('bearing', bearing), ('data_age_s', f'{data_age_s:.2f}')]
+    shown = last
+    if windows:
+        verdicts = [window_verdict(w) for w in windows]
+        # worst first, then the latest of equals
+        i = max(range(len(windows)), key=lambda k: (_SEVERITY[verdicts[k][0]], k))
+        level, message = verdicts[i]
+        shown = windows[i]
+        if len(windows) > 1 and i != len(windows) - 1:
+            message += f' (worst of {len(windows)} windows since the last status)'
+        vals.append(('windows_since_last_status', str(len(windows))))
+    elif last is not None:
+        level, message = window_verdict(last)
+    else:
+        level, message = OK, 'collecting the first window' + (f' ({restarted})' if restarted else '')
+    if data_age_s > stale_timeout_s:
+        level, message = STALE, f'no data for {data_age_s:.1f} s'
+    for text in notes:
+        if level == OK:
+            level = WARN
+        message = f'{message}; {text}'
+    if shown is not None:
+        vals += _window_values(shown)
+    return Status(level, name, message, hardware_id, tuple(vals))
+
+
+def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s: float,
+                 stale_timeout_s: float, parameter_rpm: float,
+                 estimate: Optional[EstimateState]) -> Status:
+    """Status of the shaft speed: which source is used (precedence: speed_arbiter).
+
+    Parameters
+    ----------
+    topic : str or None
+        The speed topic received (``shaft_state``/``tachometer``), None when none came.
+    topic_age_s : float
+        Time since its last message [s].
+    parameter_rpm : float
+        ``shaft_speed_rpm`` (0 = not given).
+    estimate : EstimateState or None
+        The tacho-less estimate of a sensor, when one was made.
+    """
+    vals = [('parameter_shaft_speed_rpm', f'{parameter_rpm:g}')]
+    if topic is not None:
+        src = topic
+        over = f' (overrides the parameter shaft_speed_rpm = {parameter_rpm:g})' if parameter_rpm > 0 else ''
+        if topic_age_s > stale_timeout_s:
+            level, message = STALE, f'{topic} stopped {topic_age_s:.1f} s ago; fault search paused{over}'
+        else:
+            level, message = OK, f'from {topic}{over}'
+        vals.append(('speed_age_s', f'{topic_age_s:.2f}'))
+    elif parameter_rpm > 0:
+        src = 'parameter'
+        level, message = OK, f'parameter shaft_speed_rpm = {parameter_rpm:g}'
+    elif estimate is not None:
+        src = 'estimate'
+        level = OK if estimate.confident else WARN
+        message = f'estimated from the vibration: {60 * estimate.shaft_hz:.1f} rpm'
+        if not estimate.confident:
+            message += f' (speed uncertain; candidates {estimate.candidates}; give shaft_speed_rpm)'
+        vals += [('speed_estimate_rpm', f'{60 * estimate.shaft_hz:.1f}'),
+                 ('speed_estimate_margin', f'{estimate.margin:.2f}')]
+    else:
+        src = 'none'
+        level, message = OK, 'no speed yet'
+    return Status(level, name, message, hardware_id, (('source', src),) + tuple(vals))
+
+
+def data_status(name: str, hardware_id: str, topics: Sequence[str]) -> Status:
+    """Status before any accelerometer block arrived."""
+    return Status(STALE, name, 'no accelerometer data received yet', hardware_id,
+                  (('topics', ', '.join(topics)),))
+
+
+@dataclass
+class _Sensor:
+    last_rx: float
+    last: Optional[WindowSummary] = None
+    since: List[WindowSummary] = field(default_factory=list)
+    notes: List[Tuple[str, float]] = field(default_factory=list)    # (text, until)
+    restarted: str = ''
+
+
+class StatusBoard:
+    """What the report needs per sensor, and the report itself.
+
+    Parameters
+    ----------
+    node_name : str
+        Fully qualified node name (``/rig1/diagnostic``): the prefix of every status name.
+    hardware_id : str
+        The rig (:func:`rig_id`).
+    bearing : str
+    stale_timeout_s : float
+    topics : sequence of str
+        The accelerometer topics (for the status before any data).
+    """
+
+    def __init__(self, node_name: str, hardware_id: str, bearing: str, stale_timeout_s: float,
+                 topics: Sequence[str] = ()):
+        self.node_name, self.hardware_id, self.bearing = node_name, hardware_id, bearing
+        self.stale_timeout_s = float(stale_timeout_s)
+        self.topics = tuple(topics)
+        self.sensors: Dict[str, _Sensor] = {}
+
+    def name(self, what: str) -> str:
+        return f'{self.node_name}: {what}'
+
+    def block(self, sensor: str, now: float) -> None:
+        """A block of ``sensor`` arrived at ``now`` [s, steady clock]."""
+        s = self.sensors.get(sensor)
+        if s is None:
+            self.sensors[sensor] = _Sensor(now)
+        else:
+            s.last_rx = now
+
+    def restart(self, sensor: str, why: str) -> None:
+        """The sensor's stream restarted: forget its windows and notes."""
+        s = self.sensors.get(sensor)
+        if s is not None:
+            s.last, s.since, s.notes, s.restarted = None, [], [], why
+
+    def window(self, sensor: str, w: WindowSummary) -> None:
+        s = self.sensors[sensor]
+        s.last = w
+        s.since.append(w)
+        s.restarted = ''
+
+    def note(self, sensor: str, text: str, now: float, hold_s: float = 5.0) -> None:
+        """Show ``text`` on the sensor's status for ``hold_s`` [s] (the last 3 kept)."""
+        s = self.sensors.setdefault(sensor, _Sensor(now))
+        s.notes = [n for n in s.notes if n[0] != text] + [(text, now + hold_s)]
+        del s.notes[:-3]
+
+    def report(self, now: float, speed: Status) -> List[Status]:
+        """Every status at ``now`` (sensors by name, then ``speed``); starts the next
+        "since the last status" period."""
+        out = []
+        if not self.sensors:
+            out.append(data_status(self.name('data'), self.hardware_id, self.topics))
+        for sensor, s in sorted(self.sensors.items()):
+            notes = [t for t, until in s.notes if now <= until]
+            out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}', self.bearing,
+                                     now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes, s.restarted))
+            s.since = []
+        out.append(speed)
+        return out
+
+    def last_estimate(self) -> Optional[EstimateState]:
+        return next((s.last.estimate for _, s in sorted(self.sensors.items())
+                     if s.last is not None and s.last.estimate is not None), None)
