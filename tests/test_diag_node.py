@@ -75,7 +75,7 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
     t_stop = time.monotonic()
     # STALE within stale_timeout + a diagnostics period after the data stops
     def stale():
-        return any(level(s) == as_int(DiagnosticStatus.STALE) and s.name == 'bearing_diag: cwru'
+        return any(level(s) == as_int(DiagnosticStatus.STALE) and s.name == '/diagnostic: cwru'
                    for t_rx, a in list(diags.items) if t_rx > t_stop for s in a.status)
     assert spin_until(rclpy_node, stale, 10.0), \
         [(s.name, s.level, s.message) for a in diags.msgs()[-3:] for s in a.status]
@@ -101,7 +101,7 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in bpfo]
     assert stamps[j] >= gap_at / fs + 0.5 - 1e-6
     # /diagnostics: ERROR naming BPFO while the fault held, a gap reported, STALE at the end
-    statuses = [s for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: cwru']
+    statuses = [s for a in diags.msgs() for s in a.status if s.name == '/diagnostic: cwru']
     levels = [level(s) for s in statuses]
     assert as_int(DiagnosticStatus.ERROR) in levels
     assert any('BPFO' in s.message for s in statuses if level(s) == as_int(DiagnosticStatus.ERROR))
@@ -144,13 +144,13 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
         for a in diags.msgs()[::-1]:
             for s in a.status:
                 kv = {k.key: k.value for k in s.values}
-                if s.name == 'bearing_diag: est' and kv.get('speed_source') == 'estimate':
+                if s.name == '/diagnostic: est' and kv.get('speed_source') == 'estimate':
                     return float(kv['speed_estimate_rpm'])
         return None
     assert spin_until(rclpy_node, lambda: estimate() is not None, 10.0), node.output()
     # 0.2 %: the harmonic-sum estimate refined on 5 harmonics of a 1.37 s window (bin 0.73 Hz)
     assert estimate() == pytest.approx(60 * shaft, rel=0.002)
-    speed_status = [s for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: shaft speed']
+    speed_status = [s for a in diags.msgs() for s in a.status if s.name == '/diagnostic: shaft speed']
     assert any('estimated from the vibration' in s.message for s in speed_status)
 
 
@@ -192,7 +192,7 @@ def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_
         spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
 
     def messages():
-        return [s.message for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: bad']
+        return [s.message for a in diags.msgs() for s in a.status if s.name == '/diagnostic: bad']
     assert spin_until(rclpy_node, lambda: any('malformed' in m for m in messages())
                       and any('NaN' in m for m in messages()), 10.0), messages()
     assert node.alive()

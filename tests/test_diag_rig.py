@@ -55,13 +55,13 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     def stale():                 # data and speed both stopped with the stream
         for a in diags.msgs()[-2:]:
             st = {s.name: as_int(s.level) for s in a.status}
-            if (st.get('bearing_diag: triaxial') == as_int(DiagnosticStatus.STALE)
-                    and st.get('bearing_diag: shaft speed') == as_int(DiagnosticStatus.STALE)):
+            if (st.get('/diagnostic: triaxial') == as_int(DiagnosticStatus.STALE)
+                    and st.get('/diagnostic: shaft speed') == as_int(DiagnosticStatus.STALE)):
                 return True
         return False
     assert spin_until(rclpy_node, stale, 30.0), [(s.name, s.message) for a in diags.msgs()[-1:] for s in a.status]
     # while the fault held, the sensor status was ERROR and the speed came from shaft_state
     seen = [(as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
-            for a in diags.msgs() for s in a.status if s.name == 'bearing_diag: triaxial']
+            for a in diags.msgs() for s in a.status if s.name == '/diagnostic: triaxial']
     err = [v for lv, msg, v in seen if lv == as_int(DiagnosticStatus.ERROR)]
     assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order' for v in err)

@@ -1,0 +1,75 @@
+"""Two rigs on one graph (issue 13): each /diagnostics status follows its own rig.
+
+Rig 1 (namespace /rig1, healthy) and rig 2 (/rig2, 2 mm outer-race spall) each run
+speed_profile + simulation (fast /clock, remapped to /<rig>/clock so the two clocks do
+not mix) + diagnostic as separate processes. /diagnostics is global; the test subscribes
+to it once and checks that the statuses carry the node's fully qualified name and the
+rig in hardware_id, that rig 2's triaxial status reaches ERROR naming BPFO while rig 1's
+stays OK (no fault), and that no name or hardware_id is shared between the rigs.
+"""
+import pytest
+
+from rigtest import Collector, spin_until
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+def as_int(b):
+    return b[0] if isinstance(b, (bytes, bytearray)) else int(b)
+
+
+def start_rig(start_node, ns, condition):
+    remap = ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock']
+    diag = start_node('bearing_diag', 'diagnostic', '--ros-args', *remap, '-p', 'use_sim_time:=true',
+                      '-p', 'diagnostics_period_s:=0.5', '-p', 'publish_spectra:=false')
+    assert diag.wait_for_output('diagnosing bearing ER16K', 60.0), diag.output()
+    start_node('bearing_sim', 'speed_profile', '--ros-args', *remap, '-p', 'use_sim_time:=true',
+               '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', *remap, '-p', 'fast_clock:=true',
+                     '-p', f'condition:={condition}', '-p', 'duration_s:=8.0', '-p', 'start_after_subscribers:=1')
+    return diag, sim
+
+
+def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from bearing_msgs.msg import FaultDetection
+    diags, f1, f2 = Collector(), Collector(), Collector()
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 200)
+    rclpy_node.create_subscription(FaultDetection, '/rig1/fault_detection', f1, 500)
+    rclpy_node.create_subscription(FaultDetection, '/rig2/fault_detection', f2, 500)
+    d1, s1 = start_rig(start_node, 'rig1', 'healthy')
+    d2, s2 = start_rig(start_node, 'rig2', 'outer_race')
+    ok, err = as_int(DiagnosticStatus.OK), as_int(DiagnosticStatus.ERROR)
+
+    def seen(name):
+        return [(as_int(s.level), s.message, s.hardware_id, {kv.key: kv.value for kv in s.values})
+                for a in diags.msgs() for s in a.status if s.name == name]
+
+    def done():
+        healthy = [v for lv, msg, _, v in seen('/rig1/diagnostic: triaxial') if lv == ok and msg == 'no bearing fault']
+        return (any(lv == err and 'BPFO' in msg for lv, msg, _, _ in seen('/rig2/diagnostic: triaxial'))
+                and len(healthy) >= 3)
+    assert spin_until(rclpy_node, done, 240.0), (
+        {n: seen(n)[-2:] for n in ('/rig1/diagnostic: triaxial', '/rig2/diagnostic: triaxial')},
+        d1.output()[-1500:], s1.output()[-1500:], d2.output()[-1500:], s2.output()[-1500:])
+    # each status follows its own rig: rig 1 never ERROR, its windows at its own speed (shaft_state)
+    r1 = seen('/rig1/diagnostic: triaxial')
+    assert not any(lv == err for lv, _, _, _ in r1), [m for lv, m, _, _ in r1 if lv == err]
+    assert all(v['speed_source'] == 'shaft_state' for _, msg, _, v in r1 if msg == 'no bearing fault')
+    assert {hw for _, _, hw, _ in r1} == {'rig1/triaxial'}
+    assert {hw for _, _, hw, _ in seen('/rig2/diagnostic: triaxial')} == {'rig2/triaxial'}
+    assert any(m.fault_type == 'BPFO' and m.detected for m in f2.msgs())
+    assert not any(m.detected for m in f1.msgs())
+    # every status of a rig carries its node's name and its rig; none is shared
+    by_rig = {'rig1': set(), 'rig2': set()}
+    for a in diags.msgs():
+        for s in a.status:
+            rig = s.name.split('/')[1]
+            assert s.name.startswith(f'/{rig}/diagnostic: ') and s.hardware_id.split('/')[0] == rig, s.name
+            by_rig[rig].add((s.name, s.hardware_id))
+    assert by_rig['rig1'] and by_rig['rig2']
+    names = [{n for n, _ in v} for v in by_rig.values()]
+    hws = [{h for _, h in v} for v in by_rig.values()]
+    assert not names[0] & names[1] and not hws[0] & hws[1]
+    assert '/rig2/diagnostic: shaft speed' in names[1] and 'rig2' in hws[1]

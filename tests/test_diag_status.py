@@ -1,0 +1,133 @@
+"""The diagnostic node's /diagnostics under bad or restarted input, over DDS (issue 16.3, 16.4, 16.7).
+
+A talker in the test process publishes crafted AccelerometerBlocks to a diagnostic node
+started as a separate process. Statuses are matched by their sensor suffix (``...: bad``),
+so each test fails on the behaviour it is about, not on the status naming.
+"""
+import array
+
+import numpy as np
+import pytest
+from test_diag_node import as_int, cwru_de
+
+from rigtest import Collector, spin_until
+
+pytestmark = pytest.mark.integration
+FS = 12000.0
+BLK = 1200                       # 0.1 s blocks
+
+
+def block(i0, x, sensor, fs=FS, stamp_s=None, axes=('+y',)):
+    from bearing_msgs.msg import AccelerometerBlock
+    m = AccelerometerBlock(sensor_id=sensor, sample_rate_hz=fs, first_sample_index=i0, num_samples=x.size,
+                           channel_names=['drive_end'], channel_axes=list(axes))
+    t_ns = round((i0 / FS if stamp_s is None else stamp_s) * 1e9)
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(t_ns, 10**9)
+    m.data = array.array('f', x.astype(np.float32).tobytes())
+    return m
+
+
+def start_diag(start_node, topic, *extra):
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', 'shaft_speed_rpm:=1797.0', '-p', f'accel_topics:=[{topic}]',
+                      '-p', 'diagnostics_period_s:=0.2', '-p', 'publish_spectra:=false', *extra)
+    assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
+    return node
+
+
+def setup(rclpy_node, topic):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from bearing_msgs.msg import AccelerometerBlock, FaultDetection
+    diags, faults = Collector(), Collector()
+    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 200)
+    rclpy_node.create_subscription(FaultDetection, 'fault_detection', faults, 500)
+    pub = rclpy_node.create_publisher(AccelerometerBlock, topic, 500)
+    assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('/diagnostics') > 0, 20.0)
+    return diags, faults, pub
+
+
+def send(rclpy_node, pub, msgs):
+    for m in msgs:
+        pub.publish(m)
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
+
+
+def statuses(diags, sensor, after=-1.0):
+    """(receive time, level, message) of the sensor's statuses received after ``after``."""
+    return [(t, as_int(s.level), s.message) for t, a in list(diags.items) if t > after
+            for s in a.status if s.name.endswith(f': {sensor}')]
+
+
+def test_a_block_with_a_zero_or_negative_sample_rate_is_warn_never_error(rclpy_node, start_node):
+    """Healthy data with two blocks whose sample_rate_hz is 0 and -12000: WARN naming the field."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = start_diag(start_node, 'accel/rate')
+    diags, faults, pub = setup(rclpy_node, 'accel/rate')
+    x = np.random.default_rng(5).normal(0.0, 1.0, int(5 * FS))
+    msgs = [block(i, x[i:i + BLK], 'rate') for i in range(0, x.size, BLK)]
+    msgs[20].sample_rate_hz = 0.0
+    msgs[30].sample_rate_hz = -12000.0
+    send(rclpy_node, pub, msgs)
+    # windows go on after the bad blocks (they are skipped, the stream sees a gap)
+    assert spin_until(rclpy_node, lambda: any(m.header.stamp.sec >= 3 for m in faults.msgs()), 20.0), node.output()
+    spin_until(rclpy_node, lambda: False, 0.5)
+    seen = statuses(diags, 'rate')
+    assert any(lv == as_int(DiagnosticStatus.WARN) and 'sample_rate_hz' in msg for _, lv, msg in seen), seen
+    assert not any(lv == as_int(DiagnosticStatus.ERROR) for _, lv, msg in seen), \
+        [msg for _, lv, msg in seen if lv == as_int(DiagnosticStatus.ERROR)]
+    assert not any(m.detected for m in faults.msgs())
+    assert node.alive()
+
+
+def test_after_a_publisher_restart_the_status_starts_from_collecting(rclpy_node, start_node):
+    """An outer-race stream reaches ERROR, stops (STALE), and a new stream from index 0 starts
+    with healthy data: from then on no ERROR (the old verdict) is shown, first 'collecting'."""
+    import time
+
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = start_diag(start_node, 'accel/rst', '-p', 'stale_timeout_s:=1.0', '-p', 'hop_s:=0.25')
+    diags, faults, pub = setup(rclpy_node, 'accel/rst')
+    x, _ = cwru_de('12k_Drive_End_OR007@6_0_130')
+    send(rclpy_node, pub, [block(i, x[i:i + BLK], 'rst') for i in range(0, int(4 * FS), BLK)])
+    err = as_int(DiagnosticStatus.ERROR)
+    assert spin_until(rclpy_node, lambda: any(lv == err and 'BPFO' in msg for _, lv, msg in statuses(diags, 'rst')),
+                      20.0), (statuses(diags, 'rst')[-3:], node.output()[-2000:])
+    t_stop = time.monotonic()
+    stale = as_int(DiagnosticStatus.STALE)
+    assert spin_until(rclpy_node, lambda: any(lv == stale for _, lv, _ in statuses(diags, 'rst', t_stop)), 20.0)
+    t_stale = max(t for t, lv, _ in statuses(diags, 'rst', t_stop) if lv == stale)
+    # the publisher restarts: a new healthy stream, first_sample_index and stamps from 0 again
+    y = np.random.default_rng(6).normal(0.0, 1.0, int(3 * FS))
+    send(rclpy_node, pub, [block(i, y[i:i + BLK], 'rst') for i in range(0, y.size, BLK)])
+    assert spin_until(rclpy_node, lambda: any('no bearing fault' in msg for _, _, msg in
+                                              statuses(diags, 'rst', t_stale)), 20.0), statuses(diags, 'rst', t_stale)
+    after = [(lv, msg) for _, lv, msg in statuses(diags, 'rst', t_stale)]
+    assert not any(lv == err for lv, _ in after), after
+    first = next(msg for lv, msg in after if lv != stale)
+    assert first.startswith('collecting the first window'), after
+    assert 'stream restarted' in node.output()
+
+
+def test_inconsistent_axes_and_stamp_are_accepted_and_warned_once_naming_the_field(rclpy_node, start_node):
+    """channel_axes empty on every block, and one block's stamp 10 samples late: the blocks are
+    analysed (detections go on), /diagnostics WARNs naming each field, the log warns once each."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = start_diag(start_node, 'accel/odd')
+    diags, faults, pub = setup(rclpy_node, 'accel/odd')
+    x = np.random.default_rng(7).normal(0.0, 1.0, int(4 * FS))
+    msgs = [block(i, x[i:i + BLK], 'odd', axes=()) for i in range(0, x.size, BLK)]
+    msgs[15] = block(15 * BLK, x[15 * BLK:16 * BLK], 'odd', axes=(), stamp_s=(15 * BLK + 10) / FS)
+    send(rclpy_node, pub, msgs)
+    warn = as_int(DiagnosticStatus.WARN)
+
+    def warned(field):
+        return any(lv == warn and field in msg for _, lv, msg in statuses(diags, 'odd'))
+    assert spin_until(rclpy_node, lambda: warned('channel_axes') and warned('header.stamp'), 20.0), \
+        statuses(diags, 'odd')[-3:]
+    assert spin_until(rclpy_node, lambda: any(m.header.stamp.sec >= 2 for m in faults.msgs()), 20.0)
+    out = node.output()
+    assert out.count('channel_axes has 0 entries for 1 channel_names') == 1, out[-2000:]
+    assert out.count('samples off first_sample_index / sample_rate_hz') == 1, out[-2000:]
+    assert '+10.0 samples' in out
