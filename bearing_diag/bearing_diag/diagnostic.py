@@ -133,16 +133,16 @@ class DiagnosticNode(Node):
         v = self.checks.setdefault(sensor, BlockCheck()).check(
             int(msg.first_sample_index), fs, stamp, int(msg.num_samples), len(msg.channel_names),
             len(msg.channel_axes), len(msg.data))
+        if v.restart:
+            self.get_logger().info(f'{sensor}: stream restarted at first_sample_index {msg.first_sample_index}; '
+                                   'its analysis starts over')
+            self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
         for text in v.warnings:            # a skipped block may repeat: throttled; the others come once
             if v.accept:
                 self.get_logger().warn(f'{sensor}: {text}')
             else:
                 self.get_logger().warn(f'{sensor}: {text}', throttle_duration_sec=5.0)
             self.board.note(sensor, text, now)
-        if v.restart:
-            self.get_logger().info(f'{sensor}: stream restarted at first_sample_index {msg.first_sample_index}; '
-                                   'its analysis starts over')
-            self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
         if v.accept:
             self.pending.add(sensor, (msg, v.restart), stamp + int(msg.num_samples) / fs, now)
         self._flush(sensor)
@@ -152,7 +152,8 @@ class DiagnosticNode(Node):
             if restart:            # windows of the old stream may have been analysed since it arrived
                 self.streams.pop(sensor, None)
                 self.arbiter.reset(sensor)
-                self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
+                self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}',
+                                   notes=False)    # the notes since its arrival are the new stream's
             self._process_block(sensor, msg)
 
     def _flush_all(self) -> None:

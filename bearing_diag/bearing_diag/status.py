@@ -238,11 +238,13 @@ class StatusBoard:
         else:
             s.last_rx = now
 
-    def restart(self, sensor: str, why: str) -> None:
-        """The sensor's stream restarted: forget its windows and notes."""
+    def restart(self, sensor: str, why: str, notes: bool = True) -> None:
+        """The sensor's stream restarted: forget its windows (and its notes, with ``notes``)."""
         s = self.sensors.get(sensor)
         if s is not None:
-            s.last, s.since, s.notes, s.restarted = None, [], [], why
+            s.last, s.since, s.restarted = None, [], why
+            if notes:
+                s.notes = []
 
     def window(self, sensor: str, w: WindowSummary) -> None:
         s = self.sensors[sensor]

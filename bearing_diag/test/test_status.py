@@ -158,3 +158,14 @@ def test_board_restart_forgets_the_old_verdict():
     assert st.level == OK and st.message.startswith('collecting the first window'), st.message
     b.window('x', win(stamp=0.0))
     assert b.report(10.5, sp)[0].message == 'no bearing fault'
+
+
+def test_board_restart_can_keep_the_new_streams_notes():
+    b = StatusBoard('/diagnostic', 'rig', 'ER16K', 2.0)
+    sp = speed_status('/diagnostic: shaft speed', 'rig', None, 0.0, 2.0, 0.0, None)
+    b.block('x', 0.0)
+    b.window('x', FAULT)
+    b.note('x', 'channel_axes has 0 entries for 1 channel_names', 0.0)
+    b.restart('x', 'stream restarted at first_sample_index 0', notes=False)
+    st = b.report(0.5, sp)[0]
+    assert st.level == WARN and 'collecting the first window' in st.message and 'channel_axes' in st.message
