@@ -26,7 +26,7 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
+from typing import Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -35,12 +35,10 @@ from bearing_diag.dsp.analysis import (
     DEFAULT_KURTOGRAM_EVERY,
     DEFAULT_OVERLAP,
     AnalysisConfig,
-    SpeedInfo,
     StreamDiagnoser,
 )
 from bearing_diag.dsp.detection import DetectionConfig
-from bearing_diag.dsp.spectrum import amplitude_spectrum
-from bearing_diag.dsp.speed import AngleHistory, estimate_shaft_hz
+from bearing_diag.speed_arbiter import TOPICS, SpeedArbiter, node_estimator
 
 RECORDING_SUFFIXES = ('.mat', '.csv', '.tsv', '.txt', '.wav')
 #: Fault type -> the bearing condition it indicates (for the confusion matrix).
@@ -170,51 +168,14 @@ def find_inputs(paths: Iterable) -> Tuple[List[Path], List[Tuple[str, str]]]:
 
 # ---------------------------------------------------------------- the node's speed logic
 
-class NodeSpeed:
-    """The diagnostic node's choice of speed for a window, without the node.
-
-    ``shaft_state`` knots, else ``tachometer`` knots (order domain), else stale when such
-    a topic was seen but does not cover the window, else the constant ``shaft_speed_rpm``,
-    else the vibration estimate (median of the last 5 window estimates, used once 3 agree
-    within 1 %) -- as ``bearing_diag.diagnostic.DiagnosticNode._speed_for``.
-    """
-
-    def __init__(self, shaft_speed_rpm: float = 0.0, search_hz: Tuple[float, float] = (1.0, 40.0)):
-        self.encoder = AngleHistory()
-        self.tacho = AngleHistory()
-        self.seen = set()
-        self.shaft_speed_rpm = float(shaft_speed_rpm)
-        self.search_hz = search_hz
-        self.history: Dict[str, list] = {}
-
-    def shaft_state(self, t_s: float, angle_rad: float) -> None:
-        if self.encoder.add(t_s, angle_rad):
-            self.seen.add('shaft_state')
-
-    def tachometer(self, t_ref_s: float, offsets_s, first_pulse_index: int, ppr: int) -> None:
-        self.tacho.add_pulses(t_ref_s, offsets_s, first_pulse_index, ppr)
-        self.seen.add('tachometer')
-
-    def for_sensor(self, sensor: str) -> Callable:
-        def speed(t0, t1, x, fs) -> SpeedInfo:
-            for name, hist in (('shaft_state', self.encoder), ('tachometer', self.tacho)):
-                knots = hist.knots_for(t0, t1)
-                if knots is not None:
-                    return SpeedInfo(1.0, knots, name)
-            if self.seen:
-                return SpeedInfo(0.0, None, 'stale')
-            if self.shaft_speed_rpm > 0:
-                return SpeedInfo(self.shaft_speed_rpm / 60.0, None, 'parameter')
-            f, a = amplitude_spectrum(x.mean(axis=0) if x.shape[0] > 1 else x[0], fs, dtype=np.float32)
-            e = estimate_shaft_hz(f, a, *self.search_hz)
-            hist = self.history.setdefault(sensor, [])
-            hist.append(e.shaft_hz)
-            del hist[:-5]
-            hz = float(np.median(hist))
-            recent = hist[-3:]
-            stable = len(recent) >= 3 and max(recent) <= 1.01 * min(recent)
-            return SpeedInfo(hz if stable else 0.0, None, 'estimate')
-        return speed
+def node_speed(settings: Settings, fault_orders: Dict[str, float]) -> SpeedArbiter:
+    """The diagnostic node's speed arbiter (:mod:`bearing_diag.speed_arbiter`) for one file:
+    the same precedence and the same vibration estimator, without DDS. Messages count as
+    received at time 0 and never go stale (a file has no receive time)."""
+    return SpeedArbiter(settings.shaft_speed_rpm,
+                        lambda sensor: node_estimator(settings.speed_search_min_hz, settings.speed_search_max_hz,
+                                                      fault_orders),
+                        math.inf)
 
 
 # ---------------------------------------------------------------- events of an input
@@ -356,16 +317,16 @@ def _analyze(path: Path, settings: Settings, res: FileResult) -> None:
     bearing = load_bearing(bearing_name, extra_catalog=converter_catalogs(extra))
     channels = list(settings.channels) or ([fault_ch] if fault_ch else [])
     cfg = settings.analysis_config()
-    speed = NodeSpeed(settings.shaft_speed_rpm, (settings.speed_search_min_hz, settings.speed_search_max_hz))
+    speed = node_speed(settings, bearing.fault_orders())
     streams: Dict[str, StreamDiagnoser] = {}
     shaft_hz: List[float] = []
     windows = {}
     for ev in events:
         if ev[0] == 'speed':
-            speed.shaft_state(ev[1], ev[2])
+            speed.add_angle(ev[1], ev[2], 0.0)
             continue
         if ev[0] == 'tach':
-            speed.tachometer(*ev[1:])
+            speed.add_pulses(*ev[1:], 0.0)
             continue
         _, sensor, first, fs, names, data, stamp = ev
         if settings.sensors and sensor not in settings.sensors:
@@ -377,37 +338,51 @@ def _analyze(path: Path, settings: Settings, res: FileResult) -> None:
                                    f'{", ".join(names)}); give --channels with some of these')
             d = streams[sensor] = StreamDiagnoser(cfg, bearing.fault_orders(), settings.hop_s or None,
                                                   settings.kurtogram_every, channels or None, settings.overlap)
-        evs, out = d.push(first, fs, names, data, stamp, speed.for_sensor(sensor))
-        for e in evs:
-            res.notes.append(f'{sensor}: {e.message}')
-        for wr, dets in out:
-            windows[sensor] = windows.get(sensor, 0) + 1
-            if wr.shaft_hz > 0:
-                shaft_hz.append(wr.shaft_hz)
-            for det in dets:
-                res.verdicts.append(WindowVerdict(sensor, float(wr.t0_s), det.channel, det.fault_type,
-                                                  bool(det.detected), bool(det.evidence.evidence),
-                                                  int(det.consecutive_windows),
-                                                  float(det.evidence.measured_hz if det.evidence.harmonics_found
-                                                        else 0.0)))
+        evs, out = d.push(first, fs, names, data, stamp, speed.callback(sensor)[0])
+        _collect(res, sensor, evs, out, windows, shaft_hz)
+    for sensor, d in streams.items():        # end of the file: its tail, as the node at end of stream
+        evs, out = d.flush(speed.callback(sensor)[0])
+        _collect(res, sensor, evs, out, windows, shaft_hz)
+    _summarise(path, settings, res, streams, channels, windows, shaft_hz, has_speed, speed)
+
+
+def _collect(res: FileResult, sensor: str, evs, out, windows: dict, shaft_hz: list) -> None:
+    """Add one push/flush result of ``sensor`` to ``res``."""
+    for e in evs:
+        res.notes.append(f'{sensor}: {e.message}')
+    for wr, dets in out:
+        windows[sensor] = windows.get(sensor, 0) + 1
+        if wr.shaft_hz > 0:
+            shaft_hz.append(wr.shaft_hz)
+        for det in dets:
+            res.verdicts.append(WindowVerdict(sensor, float(wr.t0_s), det.channel, det.fault_type,
+                                              bool(det.detected), bool(det.evidence.evidence),
+                                              int(det.consecutive_windows),
+                                              float(det.evidence.measured_hz if det.evidence.harmonics_found
+                                                    else 0.0)))
+
+
+def _summarise(path, settings, res: FileResult, streams, channels, windows, shaft_hz, has_speed, speed) -> None:
+    """The per-file summary: alarms and evidence per fault type, speed used."""
     if not streams:
         raise DatasetError(f'{path}: no accelerometer data (no AccelerometerBlock messages'
                            + (f' of sensors {", ".join(settings.sensors)}' if settings.sensors else '') + ')')
     res.channels = ','.join(sorted({v.channel for v in res.verdicts} or set(channels)))
     res.windows = max(windows.values()) if windows else 0
     if res.windows == 0:
-        res.notes.append('record shorter than one analysis window: no verdict')
+        res.notes.append('record too short for any analysis window: no verdict')
     for k in FAULT_TYPES:
         # windows (sensor, start) in which any channel has the fault detected / in evidence
         res.alarms[k] = len({(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.detected})
         res.evidence[k] = len({(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.evidence})
     res.speed_rpm = 60.0 * float(np.mean(shaft_hz)) if shaft_hz else 0.0
+    seen = sorted(t for t in TOPICS if speed.received[t] is not None)
     if settings.speed == 'estimate' or (not has_speed and settings.shaft_speed_rpm <= 0):
         res.speed_source = 'estimated'
-    elif settings.shaft_speed_rpm > 0 and not speed.seen:
+    elif settings.shaft_speed_rpm > 0 and not seen:
         res.speed_source = 'given: parameter'
     else:
-        res.speed_source = 'given: ' + '+'.join(sorted(speed.seen)) if speed.seen else 'none'
+        res.speed_source = 'given: ' + '+'.join(seen) if seen else 'none'
 
 
 # ---------------------------------------------------------------- many inputs

@@ -19,7 +19,9 @@ __all__ = ['PARAMS', 'DiagConfig', 'configure']
 
 # name: (default, description, range (lo, hi) or None, extra)
 PARAMS = {
-    'bearing': ('ER16K', 'catalog name of the monitored bearing (bearing_common/bearings.yaml)', None),
+    'bearing': ('ER16K', 'catalog name of the monitored bearing (bearing_common/bearings.yaml, or catalog_file)', None),
+    'catalog_file': ('', 'user catalog YAML that adds or overrides bearing entries (a diagnostics-only entry needs '
+                     'the kinematic fields only); empty = $BEARING_CATALOG, if set', None),
     'shaft_speed_rpm': (0.0, 'constant shaft speed [rpm] used when no shaft_state/tachometer arrives (a speed '
                         'topic overrides it); 0 = not given (then the speed is estimated from the vibration)',
                         (0.0, 100000.0)),
@@ -72,9 +74,9 @@ class DiagConfig:
 def configure(p: dict) -> DiagConfig:
     """Validate the parameter values ``p`` (name -> value, every name of :data:`PARAMS`)."""
     try:
-        bearing = load_bearing(p['bearing'])
+        bearing = load_bearing(p['bearing'], extra_catalog=p['catalog_file'] or None)
     except CatalogError as exc:
-        raise ParameterError(f"parameter 'bearing': {exc}") from None
+        raise ParameterError(f"parameter 'bearing' / 'catalog_file': {exc}") from None
     from scipy.signal import get_window
     try:
         get_window(p['window'], 8)

@@ -27,7 +27,7 @@ from bearing_diag import messages as msgs
 from bearing_diag.block_check import BlockCheck
 from bearing_diag.config import PARAMS, configure
 from bearing_diag.dsp.analysis import StreamDiagnoser, WindowResult
-from bearing_diag.speed_arbiter import MedianEstimator, PendingBlocks, SpeedArbiter
+from bearing_diag.speed_arbiter import PendingBlocks, SpeedArbiter, VibrationEstimator, node_estimator
 from bearing_diag.status import StatusBoard, WindowSummary, rig_id, speed_status
 from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, ShaftState, Spectrum, Tachometer
 
@@ -79,6 +79,7 @@ class DiagnosticNode(Node):
         self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics, clock=self._steady)
 
         self.streams: Dict[str, StreamDiagnoser] = {}
+        self.ended: set = set()          # sensors whose stream stopped and whose tail was analysed
         self.checks: Dict[str, BlockCheck] = {}
         self.arbiter = SpeedArbiter(p['shaft_speed_rpm'], self._estimator, p['stale_timeout_s'])
         self.pending = PendingBlocks(self.arbiter, self.MAX_PENDING)
@@ -96,9 +97,9 @@ class DiagnosticNode(Node):
                                    reason='parameters are read at start-up; restart the node '
                                           '(or load them with --ros-args --params-file)')
 
-    def _estimator(self, sensor: str) -> MedianEstimator:
-        """The tacho-less speed source of one sensor stream (speed_arbiter.VibrationEstimator)."""
-        return MedianEstimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'])
+    def _estimator(self, sensor: str) -> VibrationEstimator:
+        """The tacho-less speed source of one sensor stream (speed_arbiter.node_estimator)."""
+        return node_estimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'], self.fault_orders)
 
     def _now(self) -> float:
         """Steady time [s] for ages and staleness (independent of /clock)."""
@@ -129,6 +130,7 @@ class DiagnosticNode(Node):
             return
         now = self._now()
         self.board.block(sensor, now)
+        self.ended.discard(sensor)
         fs, stamp = float(msg.sample_rate_hz), stamp_to_seconds(msg.header.stamp)
         v = self.checks.setdefault(sensor, BlockCheck()).check(
             int(msg.first_sample_index), fs, stamp, int(msg.num_samples), len(msg.channel_names),
@@ -180,6 +182,21 @@ class DiagnosticNode(Node):
             self.board.note(sensor, f'{exc}', self._now())
             self.get_logger().error(f'{sensor}: {exc}', throttle_duration_sec=5.0)
             return
+        self._publish_results(sensor, d, events, out, speeds)
+
+    def _flush_ended(self, now: float) -> None:
+        """A stream that stopped (no block for stale_timeout_s): analyse its tail once, so a
+        record shorter than the window, or its last part, still gets a verdict."""
+        for sensor, d in self.streams.items():
+            s = self.board.sensors.get(sensor)
+            if sensor in self.ended or s is None or now - s.last_rx <= self.p['stale_timeout_s']:
+                continue
+            self.ended.add(sensor)
+            speed, speeds = self.arbiter.callback(sensor)
+            events, out = d.flush(speed)
+            self._publish_results(sensor, d, events, out, speeds)
+
+    def _publish_results(self, sensor: str, d: StreamDiagnoser, events, out, speeds) -> None:
         for ev in events:
             self.get_logger().warn(f'{sensor}: {ev.message}')
             self.board.note(sensor, f'{ev.kind}: {ev.message}', self._now())
@@ -222,6 +239,7 @@ class DiagnosticNode(Node):
     def _publish_diagnostics(self) -> None:
         self._flush_all()                                     # blocks that waited too long
         now = self._now()
+        self._flush_ended(now)
         topic = self.arbiter.topic_seen()
         speed = speed_status(self.board.name('shaft speed'), self.board.hardware_id, topic,
                              now - self.arbiter.received[topic] if topic else 0.0, self.p['stale_timeout_s'],

@@ -40,11 +40,10 @@ from typing import Callable, Deque, Dict, List, Optional, Protocol, Tuple
 import numpy as np
 
 from .dsp.analysis import SpeedInfo
-from .dsp.spectrum import amplitude_spectrum
-from .dsp.speed import AngleHistory, estimate_shaft_hz
+from .dsp.speed import AngleHistory, TachoLessSpeed
 
-__all__ = ['SOURCES', 'TOPICS', 'EstimateState', 'VibrationEstimator', 'MedianEstimator',
-           'tracker_estimator', 'SpeedArbiter', 'PendingBlocks']
+__all__ = ['SOURCES', 'TOPICS', 'EstimateState', 'VibrationEstimator',
+           'tracker_estimator', 'node_estimator', 'SpeedArbiter', 'PendingBlocks']
 
 #: Speed topics, in order of precedence.
 TOPICS = ('shaft_state', 'tachometer')
@@ -90,40 +89,6 @@ class VibrationEstimator(Protocol):
         """Forget the past windows (stream restarted)."""
 
 
-class MedianEstimator:
-    """The node's estimator up to now: :func:`~bearing_diag.dsp.speed.estimate_shaft_hz`
-    per window, the median of the last ``history`` window estimates, locked while the last
-    ``agree`` windows agree within ``tolerance``.
-
-    One window locking on another series (a fault line, mains) does not move the median;
-    an unstable estimate pauses the fault search, because a wrong speed would put the
-    fault frequencies on other lines. Confident (status OK) when locked and the median
-    margin is at least ``min_margin``.
-    """
-
-    def __init__(self, f_min_hz: float, f_max_hz: float, history: int = 5, agree: int = 3,
-                 tolerance: float = 0.01, min_margin: float = 1.3):
-        self.f_min_hz, self.f_max_hz = float(f_min_hz), float(f_max_hz)
-        self.history, self.agree = int(history), int(agree)
-        self.tolerance, self.min_margin = float(tolerance), float(min_margin)
-        self._hist: List[Tuple[float, float]] = []
-
-    def reset(self) -> None:
-        self._hist.clear()
-
-    def update(self, x: np.ndarray, fs: float) -> EstimateState:
-        f, a = amplitude_spectrum(x.mean(axis=0) if x.shape[0] > 1 else x[0], fs, dtype=np.float32)
-        e = estimate_shaft_hz(f, a, self.f_min_hz, self.f_max_hz)
-        self._hist.append((e.shaft_hz, e.margin))
-        del self._hist[:-self.history]
-        hz = float(np.median([h for h, _ in self._hist]))
-        margin = float(np.median([m for _, m in self._hist]))
-        recent = [h for h, _ in self._hist[-self.agree:]]
-        locked = len(recent) >= self.agree and max(recent) <= (1.0 + self.tolerance) * min(recent)
-        return EstimateState(hz, locked, locked and margin >= self.min_margin, margin, len(self._hist),
-                             f'{60 * hz:.1f} rpm (margin {margin:.2f})')
-
-
 class _TrackerAdapter:
     def __init__(self, tracker):
         self.tracker = tracker
@@ -143,6 +108,14 @@ def tracker_estimator(tracker) -> VibrationEstimator:
     ``describe()`` (the tacho-less tracker ``bearing_diag.dsp.speed.TachoLessSpeed``).
     Locked means confident: a tracker that locks has already judged its margin."""
     return _TrackerAdapter(tracker)
+
+
+def node_estimator(f_min_hz: float, f_max_hz: float, fault_orders) -> VibrationEstimator:
+    """The vibration estimator the diagnostic node and ``analyze_dataset`` use: the tacho-less
+    tracker :class:`~bearing_diag.dsp.speed.TachoLessSpeed` (comb of the shaft harmonics,
+    envelope lines explained by the catalog's fault series, pooled over windows; locked or
+    uncertain), searching ``[f_min_hz, f_max_hz]`` for the shaft frequency [Hz]."""
+    return tracker_estimator(TachoLessSpeed(f_min_hz, f_max_hz, fault_orders))
 
 
 class SpeedArbiter:

@@ -6,9 +6,9 @@ import pytest
 
 from bearing_diag.speed_arbiter import (
     EstimateState,
-    MedianEstimator,
     PendingBlocks,
     SpeedArbiter,
+    node_estimator,
     tracker_estimator,
 )
 
@@ -144,28 +144,28 @@ def test_pending_blocks_wait_for_the_speed_then_go_in_order():
     assert q.sensors() == ['s']
 
 
-def test_median_estimator_locks_on_the_shaft_after_three_agreeing_windows():
+def test_node_estimator_locks_on_a_shaft_series():
+    # a shaft series (5 harmonics, 1/h) in noise: the node's tacho-less tracker locks on it
     fs, shaft, n = 12000.0, 23.7, 16384
     rng = np.random.default_rng(0)
-    est = MedianEstimator(1.0, 40.0)
+    est = node_estimator(1.0, 40.0, {'BPFO': 3.585, 'BPFI': 5.415, 'BSF': 2.357, 'FTF': 0.398})
     states = []
     for k in range(4):
         t = (np.arange(n) + k * n) / fs
         x = sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6)) + rng.normal(0, 0.2, n)
         states.append(est.update(x[None], fs))
-    assert [s.locked for s in states] == [False, False, True, True]
-    # 0.2 %: harmonic-sum estimate refined on 5 harmonics (bin 0.73 Hz)
-    assert states[-1].shaft_hz == pytest.approx(shaft, rel=0.002)
-    assert states[-1].confident and states[-1].windows == 4
+    assert all(s.locked and s.confident for s in states[1:])
+    # 0.5 %: the accuracy goal for the tacho-less speed (bin 0.73 Hz, refined on the harmonics)
+    assert states[-1].shaft_hz == pytest.approx(shaft, rel=0.005)
     est.reset()
-    assert not est.update(x[None], fs).locked
+    assert est.update(x[None], fs).windows == 1
 
 
-def test_median_estimator_is_not_locked_on_noise():
+def test_node_estimator_is_not_locked_on_noise():
     rng = np.random.default_rng(3)
-    est = MedianEstimator(1.0, 40.0)
+    est = node_estimator(1.0, 40.0, {'BPFO': 3.585, 'BPFI': 5.415, 'BSF': 2.357, 'FTF': 0.398})
     states = [est.update(rng.normal(size=(1, 16384)), 12000.0) for _ in range(6)]
-    assert not all(s.confident for s in states[2:])
+    assert not any(s.confident for s in states)
 
 
 def test_tracker_adapter():
