@@ -46,12 +46,12 @@ from srcpath import add_source_paths  # noqa: E402
 
 add_source_paths()
 
+from bearing_bag.recordings import load_cwru  # noqa: E402
 from bearing_common.catalog import load_bearing  # noqa: E402
 from bearing_diag.dsp.analysis import AnalysisConfig, SpeedInfo, StreamDiagnoser, analyze_window, constant_speed  # noqa: E402
 from bearing_diag.dsp.envelope import segment_dft  # noqa: E402
 from bearing_diag.dsp.spectrum import refine_peak  # noqa: E402
 
-G = 9.80665
 REAL = ROOT.parent / 'shared' / 'data' / 'real'
 
 
@@ -90,10 +90,10 @@ def rig_streams(rpm_t, rpm, duration_s, switch_s=None, always_damaged=False, see
 
 
 def cwru(name):
-    from scipy.io import loadmat
-    d = loadmat(REAL / 'cwru' / f'{name}.mat')
-    rec = name.split('_')[-1].zfill(3)
-    return d[f'X{rec}_DE_time'].ravel() * G, 12000.0, float(np.ravel(d[f'X{rec}RPM'])[0]) / 60
+    """(drive-end x [m/s^2], fs [Hz], shaft_hz [Hz]) by bearing_bag's CWRU loader (fs from the file name)."""
+    rec = load_cwru(REAL / 'cwru' / f'{name}.mat')
+    x, fs = rec.channel('drive_end')
+    return x, fs, rec.shaft_hz
 
 
 def knots_speed(kt, ka):

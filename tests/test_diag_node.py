@@ -1,26 +1,20 @@
 """The diagnostic node as a separate process over real DDS, fed a real CWRU outer-race record."""
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from realdata import cwru
 from rigtest import Collector, spin_until
 
 pytestmark = pytest.mark.integration
-REPO = Path(__file__).resolve().parents[1]
-REAL = REPO.parent / 'shared' / 'data' / 'real'
-G = 9.80665
 
 
 def cwru_de(name):
-    from scipy.io import loadmat
-    path = REAL / 'cwru' / f'{name}.mat'
-    if not path.exists():
-        pytest.fail(f'{path} missing: the tests need ../shared/data/real next to the repo')
-    d = loadmat(path)
-    rec = name.split('_')[-1].zfill(3)
-    return d[f'X{rec}_DE_time'].ravel() * G, float(np.ravel(d[f'X{rec}RPM'])[0])
+    """(drive-end x [m/s^2], motor speed [rpm]) of a CWRU record, by bearing_bag's loader."""
+    x, fs, shaft_hz = cwru(name)
+    assert fs == 12000.0, fs                # the blocks below are built for 12 kHz records
+    return x, shaft_hz * 60.0
 
 
 def block(i0, x, fs, sensor='cwru'):

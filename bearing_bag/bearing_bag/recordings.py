@@ -83,6 +83,25 @@ class Recording:
     #: or None; the converter writes ``shaft_state`` from it (angle = its integral)
     speed_profile: Optional[Tuple[np.ndarray, np.ndarray]] = None
 
+    @property
+    def shaft_hz(self) -> float:
+        """Shaft speed [Hz] (revolutions per second)."""
+        return self.shaft_speed_rad_s / (2 * math.pi)
+
+    def channel(self, name: str) -> Tuple[np.ndarray, float]:
+        """One channel: (samples [m/s^2], sample rate [Hz]), from whichever stream has it.
+
+        Raises
+        ------
+        BagError
+            When no stream has a channel ``name`` (the message lists the channels).
+        """
+        for s in self.streams:
+            if name in s.channel_names:
+                return s.data_m_s2[s.channel_names.index(name)], s.sample_rate_hz
+        have = [c for s in self.streams for c in s.channel_names]
+        raise BagError(f'no channel {name!r} in the recording; channels: {", ".join(have)}')
+
     def custom_data(self) -> Dict[str, str]:
         """String map for metadata.yaml ``custom_data`` and the MCAP ``bearing_rig`` record."""
         d = {'bearing': self.bearing, 'condition': self.condition,

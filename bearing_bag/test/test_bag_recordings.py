@@ -70,6 +70,13 @@ def test_cwru_outer_race_bag(tmp_path):
     assert cd['sample_rate_hz.uniaxial'] == '12000.0'
     from bearing_bag.reader import BagReader
     assert BagReader(bag).metadata_records['bearing_rig'] == cd
+    # The channel accessor the tests and benches use (one CWRU loader for all of them).
+    x, fs = rec.channel('fan_end')
+    assert fs == 12000.0
+    np.testing.assert_array_equal(x, raw['X130_FE_time'].ravel() * G)
+    assert rec.shaft_hz == pytest.approx(1796 / 60, rel=1e-12)
+    with pytest.raises(BagError, match="no channel 'nope'.*drive_end, fan_end, base"):
+        rec.channel('nope')
 
 
 def test_mfpt_outer_race_converted_at_test_time(tmp_path):

@@ -1,5 +1,8 @@
 """Detection on real recordings (../shared/data/real), through the node's own pipeline.
 
+A cross-package test (bearing_diag.dsp fed by bearing_bag's loaders), so it lives in tests/:
+bearing_diag does not depend on bearing_bag, not even for its tests.
+
 Each record is streamed block by block through StreamDiagnoser at its stated constant
 speed with the default thresholds (1 s window) but a 0.25 s hop, for more windows. Pass criteria:
 - a faulty record: the expected fault is *detected* (default persistence) in at least half of
@@ -11,11 +14,11 @@ speed with the default thresholds (1 s window) but a 0.25 s hop, for more window
 """
 import numpy as np
 import pytest
-from diag_realdata import cwru, mfpt
 
 from bearing_common.catalog import load_bearing
 from bearing_diag.dsp.analysis import diagnose_recording
 from bearing_diag.dsp.detection import DetectionConfig
+from realdata import cwru, mfpt
 
 SKF = load_bearing('SKF_6205_2RS').fault_orders()
 NICE = load_bearing('MFPT_NICE').fault_orders()
