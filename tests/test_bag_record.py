@@ -151,3 +151,47 @@ def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_pa
         idx = [r.deserialize(raw, c.msgtype).first_sample_index // 5120
                for c, _, raw in r.messages() if c.topic == '/accel/uniaxial']
     assert len(idx) >= 30 and idx == list(range(idx[0], idx[0] + len(idx)))
+
+
+def test_topics_that_appear_later_are_recorded_from_their_first_message(start_node, tmp_path):
+    """Issue 16.2: the recorder runs first; then 8 topics appear one after another (0.23 s
+    apart, so they fall at every phase of the recorder's graph poll), each publishing a
+    counter at 200 Hz from the moment it exists, with a transient_local history of 100
+    messages (0.5 s, as speed_profile's depth 100 at 200 Hz). The bag must hold every
+    counter from 0: the recorder must subscribe, transient_local, before the publisher's
+    history has moved past its first message, i.e. within 0.5 s of the topic's appearance
+    including DDS discovery (measured here: 0-300 ms on a loaded 2-core machine). The
+    former 0.5 s poll added up to 0.5 s to that, so the first messages of some topics had
+    left the history. The delays from appearance to subscription are printed."""
+    import re
+
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / 'late'
+    n_topics, count = 8, 400
+    rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}')
+    assert rec.wait_for_output('recording', 60.0), rec.output()
+    log = tmp_path / 'late_talker.log'
+    talker = subprocess.Popen([sys.executable, str(HERE / 'bag_late_talker.py'), str(n_topics),
+                               '0.23', '200', str(count), '100'],
+                              env=ros_env(), stdout=open(log, 'w'), stderr=subprocess.STDOUT)
+    assert talker.wait(timeout=90) == 0, log.read_text()
+    assert rec.stop() == 0, rec.output()
+    appeared = {m[0]: float(m[1]) for m in re.findall(r'appeared (\S+) at ([\d.]+)', log.read_text())}
+    subscribed = {m[1]: float(m[0]) for m in
+                  re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', rec.output())}
+    delays_ms = {t: round((subscribed[t] - appeared[t]) * 1e3) for t in appeared if t in subscribed}
+    print('appearance -> subscription [ms]:', delays_ms)
+    with AnyReader([bag]) as r:
+        got = {}
+        for c, _, raw in r.messages():
+            if c.topic.startswith('/late/'):
+                got.setdefault(c.topic, []).append(r.deserialize(raw, c.msgtype).data)
+    assert sorted(got) == [f'/late/t{i}' for i in range(n_topics)], (sorted(got), rec.output())
+    missing = {t: count - len(v) for t, v in got.items() if v != list(range(count))}
+    first = {t: v[0] for t, v in got.items()}
+    assert not missing, (f'messages missing per topic {missing}, first counter in the bag {first}, '
+                         f'appearance -> subscription [ms] {delays_ms}')
+    from bearing_bag.reader import BagReader
+    offered = {t: {p['durability'] for p in i.offered_qos_profiles}
+               for t, i in BagReader(bag).topics.items() if t.startswith('/late/')}
+    assert all(d == {'transient_local'} for d in offered.values()), offered

@@ -1,9 +1,11 @@
 """recorder: record topics (or all topics, also ones that appear later) into a rosbag2 MCAP bag.
 
 Raw subscriptions (serialized CDR, no deserialize/serialize), QoS adapted to the
-publishers (reliable when all offer reliable, transient_local when all do) with deep
-queues; the offered QoS profiles and the type hash go into the bag. Writing happens on
-a separate thread (zstd chunks), so the executor only queues bytes.
+publishers (reliable when all offer reliable, transient_local when all do: then the
+publishers' history, from their first message, is delivered to the bag) with deep
+queues; a topic that appears later is subscribed within ``discovery_interval_s``. The
+offered QoS profiles and the type hash go into the bag. Writing happens on a separate
+thread (zstd chunks), so the executor only queues bytes.
 
 Parameters (``--ros-args -p name:=value`` or ``--params-file``):
   topics               string[]  topics to record; empty = all (default)
@@ -13,7 +15,7 @@ Parameters (``--ros-args -p name:=value`` or ``--params-file``):
   max_bag_duration_s   double    split files longer than this [s]; 0 = no split
   chunk_size_kb        int       MCAP chunk size [KiB] (64..65536, default 1024)
   flush_interval_s     double    close a chunk at least this often [s] (bounds SIGKILL loss)
-  discovery_interval_s double    how often to look for new topics [s]
+  discovery_interval_s double    how often to look for new topics [s] (default 0.02)
   queue_depth          int       subscription queue depth [messages]
 
 Stop with Ctrl-C or SIGTERM: what the subscriptions already hold is still taken (until
@@ -43,12 +45,16 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from bearing_bag.errors import BagError
 from bearing_bag.qos import make_profile
 from bearing_bag.schema import msg_definition
-from bearing_bag.writer import BagWriter, default_bag_name
-from bearing_common.node import MessageTypeError, import_message_type, run_node
+from bearing_bag.writer import BagWriter, default_bag_name, output_problem
+from bearing_common.node import MessageTypeError, ParameterError, import_message_type, run_node
 
 STATUS_PERIOD_S = 10.0      # progress line in the log [s]
 DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
 DRAIN_MAX_S = 5.0           # ... or after this long [s]
+# rclpy offers no graph event (rcl's graph guard condition is not exposed), so the graph is
+# polled; the poll only lists topic names (microseconds) and stays well inside the history
+# of a transient_local publisher (depth 100 at 200 Hz = 0.5 s) even with discovery latency.
+DISCOVERY_INTERVAL_S = 0.02
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 PROFILE_PATH = Path(__file__).resolve().parent / 'fastdds_no_loss.xml'
 
@@ -143,9 +149,10 @@ class Recorder(Node):
             description='close the open chunk at least this often [s]; bounds what a hard '
                         'kill loses', floating_point_range=[FloatingPointRange(
                             from_value=0.05, to_value=600.0)]))
-        self.declare_parameter('discovery_interval_s', 0.5, d(
-            description='period of the search for new topics [s]',
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
+        self.declare_parameter('discovery_interval_s', DISCOVERY_INTERVAL_S, d(
+            description='period of the search for new topics [s]: a topic is subscribed at most '
+                        'this long after the graph shows it',
+            floating_point_range=[FloatingPointRange(from_value=0.005, to_value=60.0)]))
         self.declare_parameter('queue_depth', 1000, d(
             description='subscription queue depth [messages] (reliable, keep_last)',
             integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)]))
@@ -156,6 +163,9 @@ class Recorder(Node):
         self._exclude = {self.resolve_topic_name(t) for t in p('exclude_topics').value if t}
         out = p('output').value or str(default_bags_dir() / default_bag_name())
         self.output = Path(out)
+        problem = output_problem(self.output)
+        if problem:
+            raise ParameterError(f"parameter 'output': {problem}")
         self._queue_depth = p('queue_depth').value
         writer = BagWriter(self.output, chunk_size=p('chunk_size_kb').value * 1024,
                            max_file_bytes=int(p('max_bag_size_mb').value * 1e6),
