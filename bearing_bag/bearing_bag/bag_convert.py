@@ -9,6 +9,9 @@ Usage::
 The bag has the simulation's topics and types (/accel/<sensor>, /shaft_state,
 /bearing_health); labels and provenance are in metadata.yaml custom_data and in the MCAP
 metadata record ``bearing_rig``. See docs/bags.md.
+
+Exit codes: 0 written, 2 bad argument (no such recording, an output that exists, a value
+out of range), 1 a recording that cannot be converted (its content).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from pathlib import Path
 from bearing_bag import BagError
 from bearing_bag.convert import recording_to_bag
 from bearing_bag.recordings import bag_name, load_recording
+from bearing_bag.writer import output_problem
 
 
 def main(args=None) -> int:
@@ -40,10 +44,17 @@ def main(args=None) -> int:
         parser.error(f'--block-duration {ns.block_duration} s is out of range; use 0.001..10 s')
     if not (math.isfinite(ns.start_time) and ns.start_time >= 0):
         parser.error(f'--start-time {ns.start_time} must be a finite number >= 0 s')
+    if not ns.recording.is_file():
+        parser.error(f'{ns.recording}: no such file')
+    if ns.meta is not None and not ns.meta.is_file():
+        parser.error(f'--meta {ns.meta}: no such file')
+    out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
+    problem = output_problem(out)
+    if problem:
+        parser.error(problem if ns.output else f'{problem}; or give another with -o BAG_DIR')
     try:
         rec = load_recording(ns.recording, ns.meta, ns.kind,
                              extra_catalog=[ns.catalog_file] if ns.catalog_file else None)
-        out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
         w = recording_to_bag(rec, out, ns.block_duration, int(round(ns.start_time * 1e9)))
     except BagError as exc:
         print(f'bag_convert: error: {exc}', file=sys.stderr)

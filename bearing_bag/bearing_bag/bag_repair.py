@@ -7,6 +7,9 @@ Usage::
 Every complete chunk is kept; each incomplete file gets a summary and footer, and
 metadata.yaml is rewritten from the files. The originals stay as ``*.mcap.orig``
 unless --no-backup.
+
+Exit codes: 0 done (also when nothing needed repair), 2 bad argument (no such path, a
+folder without .mcap files), 1 a file that cannot be repaired (not MCAP, no header, disk).
 """
 
 from __future__ import annotations
@@ -25,6 +28,10 @@ def main(args=None) -> int:
     parser.add_argument('--no-backup', action='store_true',
                         help='do not keep the original files as *.mcap.orig')
     ns = parser.parse_args(sys.argv[1:] if args is None else args)
+    if not ns.bag.exists():
+        parser.error(f'{ns.bag}: no such bag folder or file')
+    if ns.bag.is_dir() and not any(ns.bag.glob('*.mcap')):
+        parser.error(f'{ns.bag}: no .mcap files in this folder; give a bag folder or an .mcap file')
     try:
         reports = repair_bag(ns.bag, keep_backup=not ns.no_backup)
     except BagError as exc:

@@ -8,7 +8,8 @@ Serialized messages are published as they are (no deserialization); each topic's
 is imported from its schema name (``pkg/msg/Type`` -> ``pkg.msg.Type``) and its QoS is
 the one recorded (``offered_qos_profiles``). A bag that cannot be played (truncated,
 corrupt, not MCAP, not profile ros2, unknown type) is refused before anything is
-published, with an error naming the file and the problem, exit code 1.
+published, with an error naming the file and the problem, exit code 1; a bag path that
+does not exist, a topic the bag does not have, or a bad parameter: exit code 2.
 
 Parameters
 ----------
@@ -29,6 +30,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from pathlib import Path
 from typing import Dict, List, Optional
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
@@ -38,7 +40,7 @@ from rosgraph_msgs.msg import Clock
 
 from bearing_bag.errors import BagError
 from bearing_bag.reader import BagReader
-from bearing_common.node import MessageTypeError, import_message_type, run_node
+from bearing_common.node import MessageTypeError, ParameterError, import_message_type, run_node
 
 
 def qos_from_profiles(profiles: List[dict]) -> QoSProfile:
@@ -84,16 +86,18 @@ class Player(Node):
         p = self.get_parameter
         path = p('bag').value
         if not path:
-            raise BagError("no bag given: pass it as the first argument or with "
-                           "--ros-args -p bag:=<folder or .mcap>")
+            raise ParameterError("no bag given: pass it as the first argument or with "
+                                 "--ros-args -p bag:=<folder or .mcap>")
+        if not Path(path).exists():
+            raise ParameterError(f"parameter 'bag': {path}: no such bag folder or file")
         self.reader = BagReader(path)
         wanted = [t for t in p('topics').value if t]
         self.topics = [self.resolve_topic_name(t) for t in wanted] if wanted else None
         if self.topics:
             unknown = sorted(set(self.topics) - set(self.reader.topics))
             if unknown:
-                raise BagError(f'{path}: no topic {", ".join(unknown)} in the bag; topics: '
-                               f'{", ".join(sorted(self.reader.topics))}')
+                raise ParameterError(f"parameter 'topics': no topic {', '.join(unknown)} in {path}; "
+                                     f"topics: {', '.join(sorted(self.reader.topics))}")
         self.rate = p('rate').value
         self.loop = p('loop').value
         self.start_offset_ns = int(p('start_offset_s').value * 1e9)
@@ -118,8 +122,12 @@ class Player(Node):
         self.error: Optional[str] = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name='bag-player', daemon=True)
+        self._path = path
+
+    def start(self) -> None:
+        """run_node's start hook (after every parameter was accepted): start playing."""
         self.get_logger().info(
-            f'playing {path}: {self.reader.message_count} messages, '
+            f'playing {self._path}: {self.reader.message_count} messages, '
             f'{self.reader.duration_ns * 1e-9:.2f} s, {len(self._pubs)} topics, rate {self.rate}')
         self._thread.start()
 
@@ -186,7 +194,8 @@ class Player(Node):
 
     def stop(self) -> None:
         self._stop.set()
-        self._thread.join(timeout=5.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
 
     @property
     def finished(self) -> threading.Event:
@@ -195,8 +204,9 @@ class Player(Node):
 
     def on_stop(self, executor) -> Optional[str]:
         """run_node's stop hook: stop the playback thread and report."""
+        started = self._thread.ident is not None
         self.stop()
-        if not self.error:
+        if started and not self.error:
             print(f'player: published {self.published} messages, max lateness '
                   f'{self.max_lateness_s * 1e3:.1f} ms, {self.late_messages} late (>10 ms)',
                   file=sys.stderr)
@@ -205,7 +215,7 @@ class Player(Node):
 
 def main(args=None) -> int:
     return run_node(lambda rest: Player(rest[0] if rest else None), args, name='player',
-                    positional=True, fatal_errors=(BagError,))
+                    positional=1, fatal_errors=(BagError,))
 
 
 if __name__ == '__main__':

@@ -167,18 +167,29 @@ class Recorder(Node):
         if problem:
             raise ParameterError(f"parameter 'output': {problem}")
         self._queue_depth = p('queue_depth').value
-        writer = BagWriter(self.output, chunk_size=p('chunk_size_kb').value * 1024,
-                           max_file_bytes=int(p('max_bag_size_mb').value * 1e6),
-                           max_file_duration_s=p('max_bag_duration_s').value)
-        self._thread = _WriterThread(writer, p('flush_interval_s').value, self.get_logger())
-        self._thread.start()
+        self._writer_args = dict(chunk_size=p('chunk_size_kb').value * 1024,
+                                 max_file_bytes=int(p('max_bag_size_mb').value * 1e6),
+                                 max_file_duration_s=p('max_bag_duration_s').value)
+        self._flush_interval_s = p('flush_interval_s').value
+        self._discovery_interval_s = p('discovery_interval_s').value
+        self._thread: Optional[_WriterThread] = None     # the bag exists once start() ran
         self._subs: Dict[str, object] = {}
         self._skipped: set = set()
         self.received = 0
         self._last_status = time.monotonic()
+
+    def start(self) -> None:
+        """run_node's start hook (after every parameter was accepted): create the bag, subscribe.
+
+        Not in the constructor, so that a refused parameter (also an unknown name, which
+        run_node finds only after construction) leaves no bag folder behind.
+        """
+        writer = BagWriter(self.output, **self._writer_args)
+        self._thread = _WriterThread(writer, self._flush_interval_s, self.get_logger())
+        self._thread.start()
         self._discover()
         # Steady clock: with use_sim_time the discovery must run before any /clock arrives.
-        self._timer = self.create_timer(p('discovery_interval_s').value, self._discover,
+        self._timer = self.create_timer(self._discovery_interval_s, self._discover,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
         what = ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'
         self.get_logger().info(f'recording {what} to {self.output}')
@@ -261,12 +272,16 @@ class Recorder(Node):
 
     def finish(self) -> Optional[str]:
         """Stop the writer thread, finalize the bag; returns the error, if any."""
+        if self._thread is None:
+            return None
         self._thread.stopping.set()
         self._thread.join()
         return self._thread.error
 
     def on_stop(self, executor) -> Optional[str]:
         """run_node's stop hook (also after a failure): drain, finalize the bag, report."""
+        if self._thread is None:
+            return None                       # refused before start(): no bag was created
         drained = self.drain(executor)
         self.get_logger().info(f'stopping: {drained} messages taken after the stop signal')
         error = self.finish()

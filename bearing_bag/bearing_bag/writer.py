@@ -82,6 +82,19 @@ class _Topic:
         self.channel_id = 0
 
 
+def output_problem(bag_dir) -> Optional[str]:
+    """Why ``bag_dir`` cannot be a new bag folder (it exists and is not an empty folder), or None.
+
+    Checked by :class:`BagWriter` and, before anything starts, by the executables that take
+    an output path (a bad path is a bad parameter there: exit 2).
+    """
+    bag_dir = Path(bag_dir)
+    if bag_dir.exists() and (not bag_dir.is_dir() or any(bag_dir.iterdir())):
+        return (f'{bag_dir}: exists and is not an empty folder; choose a new bag name '
+                '(bags are never overwritten)')
+    return None
+
+
 class BagWriter:
     """Write a rosbag2 MCAP bag.
 
@@ -116,9 +129,9 @@ class BagWriter:
         self.metadata_records = {k: dict(v) for k, v in (metadata_records or {}).items()}
         build_metadata([], [], self.custom_data)     # validates custom_data
         try:
-            if self.bag_dir.exists() and (not self.bag_dir.is_dir() or any(self.bag_dir.iterdir())):
-                raise BagError(f'{self.bag_dir}: exists and is not an empty folder; choose a new '
-                               'bag name (bags are never overwritten)')
+            problem = output_problem(self.bag_dir)
+            if problem:
+                raise BagError(problem)
             self.bag_dir.mkdir(parents=True, exist_ok=True)
             probe = self.bag_dir / '.write_test'
             probe.write_bytes(b'')

@@ -92,7 +92,7 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
         raise ParameterError(f'parameter {name!r} has the wrong type ({exc}); expected '
                              f'{type(default).__name__} like {default!r}: {description}') from None
     except ParameterUninitializedException:
-        raise ParameterError(f'parameter {name!r} has no value; give one like {default!r}') from None
+        raise ParameterError(_no_value_text(name, default)) from None
     if isinstance(value, float) and not math.isfinite(value):
         raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
     if isinstance(value, (list, tuple)) and any(isinstance(v, float) and not math.isfinite(v) for v in value):
@@ -108,12 +108,41 @@ def _override(node, name: str):
 
 
 def parameter_error_text(exc) -> str:
-    """A readable one-line text for one of rclpy's parameter exceptions."""
+    """A readable one-line text for one of rclpy's parameter exceptions.
+
+    Names the parameter and says what to give instead: an out-of-range value, a value of
+    the wrong type (``-p rate:=2`` for a double needs ``2.0``), and an empty list (``[]``
+    has no type in ROS 2 parameters, so rclpy leaves the parameter "not initialized").
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
     text = str(exc)
+    if isinstance(exc, ParameterUninitializedException):
+        m = re.search(r"parameter '([^']*)'", text)
+        return _no_value_text(m.group(1) if m else text.rsplit(': ', 1)[-1], None)
+    if isinstance(exc, InvalidParameterTypeException):
+        m = re.search(r"parameter '([^']*)' to '(.*)' of type '(\w+)', expecting type '(?:Type\.)?(\w+)'",
+                      text)
+        if m:
+            name, value, given, wanted = m.groups()
+            hint = ''
+            if wanted == 'DOUBLE' and given == 'INTEGER':
+                hint = f' (write {value}.0)'
+            elif wanted.endswith('_ARRAY') and not given.endswith('_ARRAY'):
+                hint = f' (a list: -p "{name}:=[{value}]")'
+            return (f"parameter '{name}' = {value!r} is of type {given.lower()}; it must be "
+                    f"{wanted.lower().replace('_', ' ')}{hint}")
     m = re.search(r'Reason: (.*): (\w+)$', text)
     if m:
         return f"parameter '{m.group(2)}': {m.group(1)}; give a value inside the range"
     return text
+
+
+def _no_value_text(name: str, default) -> str:
+    like = f'; leave it out for the default {default!r}' if default is not None else \
+        '; leave it out for its default'
+    return (f"parameter '{name}' has no value: an empty list ([]) has no type in ROS 2 parameters, "
+            f"so it cannot be given on the command line or in a params file. Give at least one "
+            f'entry, e.g. -p "{name}:=[a, b]"{like}')
 
 
 def unknown_parameters(node) -> list:
@@ -200,28 +229,32 @@ def _finished(node) -> bool:
 
 
 def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name: str,
-             positional: bool = False, fatal_errors: tuple = ()) -> int:
+             positional: int = 0, fatal_errors: tuple = ()) -> int:
     """Initialise rclpy, build one node, spin it until a stop, shut down; return the exit code.
 
     Parameters
     ----------
     make_node : callable
         The node class (or a factory). Called with no argument, or, with
-        ``positional=True``, with the list of non-ROS command-line arguments.
+        ``positional`` > 0, with the list of non-ROS command-line arguments.
     args : sequence of str, optional
         Command line (default ``sys.argv``).
     name : str
         Executable name for messages.
-    positional : bool
-        The executable takes positional arguments (e.g. the player's bag path); otherwise
-        any non-ROS argument is refused (a misspelt ``--ros-args`` would silently leave
-        every parameter at its default).
+    positional : int
+        How many positional arguments the executable takes (the player: 1, its bag path);
+        ``make_node`` is then called with the list of them. More, and any option that is
+        not a ROS argument, are refused with exit 2 (a misspelt ``--ros-args`` would
+        silently leave every parameter at its default).
     fatal_errors : tuple of exception types
         Domain errors whose message is enough (e.g. ``BagError``): reported as one line,
         exit 1, no traceback.
 
-    The node may offer three hooks:
+    The node may offer four hooks:
 
+    * ``start()``: called once every parameter was accepted (also the check for unknown
+      names, which needs the constructed node), before spinning: work with side effects
+      (create a bag, start a playback thread) belongs here, not in the constructor;
     * ``finished``: an Event (or a callable) that ends spinning when set (the player at
       the end of its bag);
     * ``on_stop(executor) -> str or None``: called once after spinning ends and before the
@@ -253,10 +286,9 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
     stop = _stop_event()
     logger = rclpy.logging.get_logger(name)
     rest = remove_ros_args(argv)[1:]
-    if rest and not positional:
-        hint = " (did you mean '--ros-args'?)" if any(r.startswith('--ros') for r in rest) else ''
-        logger.fatal(f'unexpected argument(s) {" ".join(rest)}{hint}; parameters go after --ros-args '
-                     f'as -p name:=value')
+    bad = _argument_error(rest, int(positional))
+    if bad:
+        logger.fatal(bad)
         rclpy.try_shutdown()
         return 2
     node = None
@@ -271,6 +303,9 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
                 + f'; {node.get_name()} declares: {", ".join(sorted(node._parameters))}')
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        start = getattr(node, 'start', None)
+        if start is not None:
+            start()
         while not stop.is_set() and not _finished(node) and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except ParameterError as exc:
@@ -295,6 +330,26 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def _argument_error(rest: Sequence[str], positional: int) -> Optional[str]:
+    """Why the non-ROS arguments ``rest`` are refused (None if they are fine).
+
+    Options (``-x``, ``--x``) are never taken: a misspelt ``--ros-args`` (``--ros-arg``,
+    ``-ros-args``) would otherwise leave every parameter after it at its default.
+    """
+    opts = [r for r in rest if r.startswith('-') and r != '-']
+    if opts:
+        near = difflib.get_close_matches(opts[0], ['--ros-args', '--params-file'], n=1, cutoff=0.6)
+        hint = f' (did you mean {near[0]!r}?)' if near else ''
+        return (f'unknown option {opts[0]}{hint}; ROS arguments go after --ros-args: '
+                '-p name:=value, --params-file FILE, -r from:=to')
+    if len(rest) > positional:
+        extra = ' '.join(rest[positional:])
+        takes = f'takes {positional} argument(s)' if positional else 'takes no argument'
+        return (f'unexpected argument(s) {extra}: this executable {takes}; parameters go after '
+                '--ros-args as -p name:=value')
+    return None
 
 
 def _on_stop(node, executor, logger, code: int) -> int:
