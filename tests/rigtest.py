@@ -4,4 +4,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tools'))
 
-from rigproc import ROOT, Collector, NodeProcess, isolated_domain_id, ros_env, spin_until  # noqa: E402,F401
+from rigproc import (  # noqa: E402,F401
+    ROOT,
+    Collector,
+    NodeProcess,
+    another_isolated_domain_id,
+    isolated_domain_id,
+    ros_env,
+    spin_until,
+)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rigtest import Collector, ros_env, spin_until
+from rigtest import Collector, another_isolated_domain_id, ros_env, spin_until
 
 pytestmark = pytest.mark.integration
 HERE = Path(__file__).resolve().parent
@@ -45,17 +45,27 @@ def test_accelerometer_block_crosses_processes(rclpy_node, tmp_path):
 
 
 def test_domain_is_isolated_from_other_domains(rclpy_node, tmp_path):
-    """A talker on another domain id must not be heard."""
+    """A talker on another domain id is not heard here, while a listener on that domain
+    hears it (the positive control: without it, a talker that never published would pass)."""
     from bearing_msgs.msg import AccelerometerBlock
     got = Collector()
     rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', got, 10)
-    other = (int(os.environ['ROS_DOMAIN_ID']) % 100) + 1
-    talker = subprocess.Popen([sys.executable, str(HERE / 'plumbing_talker.py')],
-                              env=ros_env({'ROS_DOMAIN_ID': other}),
+    other = another_isolated_domain_id()      # held by this run: no other run's nodes there
+    assert other != int(os.environ['ROS_DOMAIN_ID'])
+    env = ros_env({'ROS_DOMAIN_ID': other})
+    talker = subprocess.Popen([sys.executable, str(HERE / 'plumbing_talker.py')], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    listener = subprocess.Popen([sys.executable, str(HERE / 'plumbing_listener.py'), '40'], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        spin_until(rclpy_node, lambda: len(got) > 0, timeout=4.0)
+        # Spin here for as long as the other domain's listener needs to hear the talker,
+        # and 2 s more (the talker publishes at 20 Hz: 40 more blocks it could leak).
+        spin_until(rclpy_node, lambda: listener.poll() is not None, timeout=45.0)
+        spin_until(rclpy_node, lambda: len(got) > 0, timeout=2.0)
+        heard = listener.communicate(timeout=10)[0]
     finally:
+        listener.kill()
         talker.terminate()
         talker.wait(timeout=10)
+    assert listener.returncode == 0, f'the listener on domain {other} did not hear the talker: {heard}'
     assert len(got) == 0

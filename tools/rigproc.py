@@ -22,6 +22,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 _DOMAIN_LOCK = None      # (domain id, open lock file) of this process
+_EXTRA_LOCKS = []        # further domains held by this process (tests of isolation)
+
+
+def _lock_free_domain(start: int, skip=()):
+    import fcntl
+    import tempfile
+    for k in range(100):
+        domain = 1 + (start + k) % 100
+        if domain in skip:
+            continue
+        f = open(os.path.join(tempfile.gettempdir(), f'bearing_rig_domain_{domain}.lock'), 'w')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        return domain, f
+    raise RuntimeError('all ROS domain ids 1..100 are held by other runs on this machine')
 
 
 def isolated_domain_id() -> int:
@@ -32,22 +50,17 @@ def isolated_domain_id() -> int:
     from a pid-derived id, so concurrent test runs and demos never share a DDS domain.
     """
     global _DOMAIN_LOCK
-    if _DOMAIN_LOCK is not None:
-        return _DOMAIN_LOCK[0]
-    import fcntl
-    import tempfile
-    start = os.getpid() % 100
-    for k in range(100):
-        domain = 1 + (start + k) % 100
-        f = open(os.path.join(tempfile.gettempdir(), f'bearing_rig_domain_{domain}.lock'), 'w')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _DOMAIN_LOCK = (domain, f)
-        return domain
-    raise RuntimeError('all ROS domain ids 1..100 are held by other runs on this machine')
+    if _DOMAIN_LOCK is None:
+        _DOMAIN_LOCK = _lock_free_domain(os.getpid() % 100)
+    return _DOMAIN_LOCK[0]
+
+
+def another_isolated_domain_id() -> int:
+    """One more domain id, held like :func:`isolated_domain_id` (for isolation tests: a
+    second graph that no other run shares)."""
+    held = {isolated_domain_id()} | {d for d, _ in _EXTRA_LOCKS}
+    _EXTRA_LOCKS.append(_lock_free_domain(isolated_domain_id(), held))
+    return _EXTRA_LOCKS[-1][0]
 
 
 def ros_env(extra: Optional[dict] = None) -> dict:
