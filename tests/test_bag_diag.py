@@ -6,20 +6,19 @@ import time
 import numpy as np
 import pytest
 
-from rigtest import ROOT, Collector, spin_until
+from realdata import cwru
+from rigtest import Collector, spin_until
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-CWRU_OR = ROOT.parent / 'shared' / 'data' / 'real' / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
-G = 9.80665
 FS = 12000.0
 BLK = 1200                                    # 0.1 s blocks
 SECONDS = 6.0                                 # of the record, enough for ~20 windows
 
 
 def _cwru_de():
-    from scipy.io import loadmat
-    d = loadmat(str(CWRU_OR))
-    return d['X130_DE_time'].ravel() * G, float(np.ravel(d['X130RPM'])[0])
+    x, fs, shaft_hz = cwru('12k_Drive_End_OR007@6_0_130')
+    assert fs == FS, fs
+    return x, shaft_hz * 60.0
 
 
 def _block(i0, x):
@@ -146,11 +145,49 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
     assert not any(m.detected for m in got.msgs() if m.fault_type == 'BPFI')
 
 
+def _from_first_windows(bag, out, first_s):
+    """Copy of the accelerometer topics of ``bag`` into ``out``, each stream from the block
+    whose stamp is its first analysed window's start (``first_s``: sensor -> seconds).
+
+    Returns sensor -> stamp [s] of the first block the bag holds, so the caller can check
+    that the bag has everything the live node analysed.
+    """
+    from rclpy.serialization import deserialize_message
+
+    from bearing_bag.reader import BagReader
+    from bearing_bag.writer import BagWriter
+    from bearing_msgs.msg import AccelerometerBlock
+    r = BagReader(bag)
+    topics = [t for t in r.topics if t.startswith('/accel/')]
+    w = BagWriter(out)
+    for t in topics:
+        i = r.topics[t]
+        w.add_topic(t, i.type, i.offered_qos_profiles, i.type_description_hash or None, i.definition)
+    first_in_bag = {}
+    for m in r.messages(topics):
+        b = deserialize_message(bytes(m.data), AccelerometerBlock)
+        t0 = b.header.stamp.sec + b.header.stamp.nanosec * 1e-9
+        first_in_bag.setdefault(b.sensor_id, t0)
+        if b.sensor_id in first_s and t0 >= first_s[b.sensor_id] - 1e-6:
+            w.write(m.topic, bytes(m.data), m.log_time_ns)
+    w.close()
+    return first_in_bag
+
+
 def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_node, start_node,
                                                                        tmp_path):
     """The rig (speed_profile + simulation, outer-race spall, 600 rpm) is
     recorded while a diagnostic node analyses it live; the bag replayed into a fresh
-    diagnostic node gives the same detections, bit for bit."""
+    diagnostic node gives the same detections, bit for bit.
+
+    The analysis of a stream depends on where it starts (windows are laid from the first
+    block received, and the kurtogram band is carried from window to window), so the replay
+    must start each stream at the block the live node started with: the bag is cut there
+    (each stream from the stamp of its first live window). A live node that received the
+    rig's first blocks later than the recorder (DDS matching under load; issue 16.1) then
+    gives the same detections as the replay, by design. The bag must hold every block from
+    the live node's first one: a recorder that missed blocks the live node analysed fails.
+    """
     from bearing_msgs.msg import AccelerometerBlock, FaultDetection
     bag = tmp_path / 'rig'
     # Both diagnostic runs take the speed from the parameter (shaft_state remapped away),
@@ -179,16 +216,28 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     assert rec.stop() == 0, rec.output()
     diag.stop()
     rclpy_node.destroy_subscription(sub)
-    live_keys = [_key(m) for m in live.msgs()]
+    live_msgs = live.msgs()
+    live_keys = [_key(m) for m in live_msgs]
     assert sum(k[2] == 'BPFO' and k[4] for k in live_keys) >= 3, live_keys[:8]
+    first_live = {}
+    for m in live_msgs:
+        first_live.setdefault(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
+    assert sorted(first_live) == ['triaxial', 'uniaxial'], first_live
+    cut = tmp_path / 'rig_from_first_windows'
+    first_in_bag = _from_first_windows(bag, cut, first_live)
+    print('first live window / first block in the bag [s]:',
+          {s: (round(first_live[s], 3), round(first_in_bag[s], 3)) for s in first_live})
+    for sensor, t in first_live.items():
+        assert first_in_bag[sensor] <= t + 1e-6, \
+            f'{sensor}: the bag starts at {first_in_bag[sensor]:.3f} s, after the live node\'s first ' \
+            f'window at {t:.3f} s: the recorder missed blocks'
 
     diag2 = start_node('bearing_diag', 'diagnostic', *diag_args)
     assert diag2.wait_for_output('diagnosing bearing ER16K', 30.0), diag2.output()
     replay = Collector()
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         replay, 500))
-    player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=1.0',
-                        '-p', 'topics:=[accel/triaxial, accel/uniaxial]',
+    player = start_node('bearing_bag', 'player', str(cut), '--ros-args', '-p', 'rate:=1.0',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
