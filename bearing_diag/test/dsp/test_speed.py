@@ -1,11 +1,10 @@
-"""bearing_diag.dsp.speed: tacho-less shaft speed from a harmonic series."""
+"""bearing_diag.dsp.speed: tacho-less shaft speed from a harmonic series (synthetic signals;
+the real recordings: tests/test_diag_real_speed.py, a cross-package test)."""
 import numpy as np
 import pytest
-from diag_realdata import cwru, mfpt
 
 from bearing_common.catalog import load_bearing
-from bearing_diag.dsp.analysis import auto_overlap, window_samples
-from bearing_diag.dsp.spectrum import amplitude_spectrum, refine_peak
+from bearing_diag.dsp.spectrum import amplitude_spectrum
 from bearing_diag.dsp.speed import (
     TachoLessSpeed,
     estimate_shaft_hz,
@@ -63,60 +62,6 @@ def test_envelope_fault_series_is_explained_by_the_true_speed_not_by_a_fifth_of_
     assert explained_share(f, lines, strength, SKF, 0.73) == pytest.approx(1.0)
     assert explained_share(f / 5, lines, strength, SKF, 0.73) <= 0.5
     assert explained_share(3 * f / 5, lines, strength, SKF, 0.73) <= 0.5
-
-
-def _node_windows(x, fs):
-    n = window_samples(1.0, fs)
-    hop = int(round(n * (1.0 - auto_overlap(1, fs))))
-    return [x[None, i:i + n] for i in range(0, x.size - n + 1, hop)]
-
-
-def _record_shaft_hz(x, fs, nominal_hz, harmonics=(1, 2, 4, 5, 7, 8)):
-    """Reference speed from the whole record: 2^19-point zero-padded spectrum (0.09 Hz bins at
-    48.8 kHz), median of f_h / h over shaft harmonics (a method independent of the tracker)."""
-    f, a = amplitude_spectrum(x, fs, nfft=1 << 19)
-    return float(np.median([refine_peak(f, a, h * nominal_hz, 0.015 * h * nominal_hz)[0] / h
-                            for h in harmonics]))
-
-
-CWRU = ['12k_Drive_End_B007_0_118', '12k_Drive_End_IR007_0_105', '12k_Drive_End_OR007@6_0_130',
-        '12k_Drive_End_OR007@6_1_131', 'normal_0_97']
-
-
-@pytest.mark.parametrize('name', CWRU)
-def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
-    """The node's windows (1 s -> 16384 samples at 12 kHz, overlap 0.75; 65536 at 48 kHz).
-    Truth: the record's RPM variable. Tolerance 0.5 % (issue 14). On OR007 the
-    harmonic-sum estimate alone locks on f/5 or 3f/5 (the fault lattice a BPFO + b f with
-    BPFO ~ 18 f/5); the envelope's fault series decides for f. A window may be
-    'uncertain' (search paused), never locked on a wrong speed."""
-    x, fs, shaft = cwru(name)
-    tr = TachoLessSpeed(1.0, 40.0, SKF)
-    res = [tr.update(w, fs) for w in _node_windows(x, fs)]
-    assert res[0].locked, res[0].describe()
-    locked = [r for r in res if r.locked]
-    err = np.array([r.shaft_hz / shaft - 1 for r in locked])
-    assert np.all(np.abs(err) < 0.005), f'{err.min():+.3%} .. {err.max():+.3%}'
-    assert len(locked) >= 0.9 * len(res)
-
-
-@pytest.mark.parametrize('name', ['InnerRaceFault_vload_1', 'OuterRaceFault_vload_1'])
-def test_mfpt_speed_from_one_window_of_a_three_second_record(name):
-    """3 s at 48 828 Hz holds 2 node windows: the first locks on its own. MFPT's 25 Hz is
-    nominal: the record's shaft harmonics (whole record) put the shaft at 24.76 / 24.83 Hz,
-    0.7-1 % low (the README: lines ~1 % low). Tolerances: 0.6 % of that record
-    speed (the window's 0.75 Hz bins, and a second series near 3x and 6x on the
-    inner-race record), 1 % of the nominal."""
-    x, fs, nominal = mfpt(name)
-    ref = _record_shaft_hz(x, fs, nominal)
-    assert ref == pytest.approx(nominal, rel=0.012)
-    tr = TachoLessSpeed(1.0, 40.0, NICE)
-    res = [tr.update(w, fs) for w in _node_windows(x, fs)]
-    assert len(res) == 2 and res[0].locked and res[0].windows_used == 1
-    for r in res:
-        if r.locked:
-            assert r.shaft_hz == pytest.approx(ref, rel=0.006)
-            assert r.shaft_hz == pytest.approx(nominal, rel=0.01)
 
 
 def test_noise_is_uncertain_and_never_locks():
