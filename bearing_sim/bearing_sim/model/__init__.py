@@ -5,7 +5,7 @@ ring (housing) acceleration block after block; see docs/model.md.
 """
 
 from .bearing_model import BearingBlock, BearingModel
-from .config import DEFECT_KINDS, MODES, Defect, ModelConfig, ModelDivergedError
+from .config import DEFECT_KINDS, INTEGRATORS, MODES, Defect, ModelConfig, ModelDivergedError
 
 __all__ = ['BearingBlock', 'BearingModel', 'Defect', 'ModelConfig', 'ModelDivergedError',
-           'DEFECT_KINDS', 'MODES']
+           'DEFECT_KINDS', 'INTEGRATORS', 'MODES']

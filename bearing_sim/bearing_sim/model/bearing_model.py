@@ -28,6 +28,7 @@ U_MIN_M_S = 1e-3          # floor of the rolling speed in the slide-to-roll rati
 CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone centre)
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
 FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
+KNEE_INTERVAL_S = 19.5e-6  # fast integrator: light-load traction scale refresh interval
 MAX_PIECE_S = 1.0         # longer advance() calls are integrated in 1 s pieces (~32 B per step)
 
 
@@ -59,6 +60,9 @@ class BearingModel:
         fs = cfg.output_rate_hz
         self.factor = max(1, int(math.ceil(1.0 / (fs * cfg.step_limit_s) - 1e-9)))
         self.dt_s = 1.0 / (self.factor * fs)
+        # fast integrator: light-load traction scale refreshed every ~19.5 us, as the
+        # reference does with KNEE_EVERY steps of 2.44 us
+        self._knee_every = max(1, int(round(KNEE_INTERVAL_S / self.dt_s)))
         self._dec = StreamingDecimator(self.factor, fs)
         self.z = b.num_elements
         self.ball_radius_m = 0.5 * b.element_diameter_m
@@ -191,9 +195,14 @@ class BearingModel:
         rec_xi = np.empty((nrec, 2))
         if self.config.mode == 'multibody':
             rec_spin = np.empty((nrec, self.z))
-            status = kn.multibody_run(count, dt, omega, g0, R, rec_base, self._S, self._B,
-                                      self._V0, self._P, self._D, acc, rec_wc, rec_fmax,
-                                      rec_spin, rec_xi)
+            if self.config.integrator == 'fast':
+                status = kn.multibody_run_fast(count, dt, omega, g0, R, rec_base, self._S,
+                                               self._B, self._V0, self._P, self._D, acc, rec_wc,
+                                               rec_fmax, rec_spin, rec_xi, self._knee_every)
+            else:
+                status = kn.multibody_run(count, dt, omega, g0, R, rec_base, self._S, self._B,
+                                          self._V0, self._P, self._D, acc, rec_wc, rec_fmax,
+                                          rec_spin, rec_xi)
         else:
             status = kn.reduced_run(count, dt, omega, g0, R, rec_base, self._S, self._V0[:, 0],
                                     self._P, self._D, acc, rec_wc, rec_fmax, rec_xi)
@@ -202,7 +211,8 @@ class BearingModel:
         if status != 0 or not np.all(np.isfinite(acc)):
             raise ModelDivergedError(
                 f'bearing model diverged (non-finite or runaway state) between t = {g0 * dt:.6f} s '
-                f'and {(g0 + count) * dt:.6f} s (mode {self.config.mode}, step {dt:.3g} s); '
+                f'and {(g0 + count) * dt:.6f} s (mode {self.config.mode}, integrator '
+                f'{self.config.integrator}, step {dt:.3g} s); '
                 f'reduce max_step_s or the load/speed')
         self._g_sim = target
         self._dec.push(acc)

@@ -14,6 +14,7 @@ from bearing_common.catalog import Bearing, CatalogError, bearing_names, load_be
 
 DEFECT_KINDS = ('outer_race', 'inner_race', 'ball')
 MODES = ('multibody', 'reduced')
+INTEGRATORS = ('fast', 'reference')
 
 
 class ModelDivergedError(RuntimeError):
@@ -147,8 +148,14 @@ class ModelConfig:
         is drawn (``seed``) uniformly within +-half of it. Default 0.5 um: the lot diameter
         variation V_DwL of ball grade G10 (ISO 3290-1:2014, Table 1).
     max_step_s : float or None
-        Largest integration step [s]; None = 2.5e-6 s (multibody) / 1e-5 s (reduced).
-        The step is 1/(output_rate_hz * R) with the smallest integer R that satisfies it.
+        Largest integration step [s]; None = 6.6e-6 s (multibody, fast integrator),
+        2.5e-6 s (multibody, reference integrator), 1e-5 s (reduced). The step is
+        1/(output_rate_hz * R) with the smallest integer R that satisfies it.
+    integrator : {'fast', 'reference'}
+        Multibody time integration. 'fast' (default): the stiff part of the ball contact
+        normal implicit and the traction film by the trapezoidal rule, ~6.5 us steps;
+        'reference': the original semi-implicit Euler at ~2.44 us (kept bit-identical for
+        comparison). Same physics; see docs/model.md (Numerics). Ignored in reduced mode.
     """
 
     bearing: str = 'ER16K'
@@ -167,6 +174,7 @@ class ModelConfig:
     cage_slip: float = 0.01
     max_step_s: Optional[float] = None
     ball_diameter_variation_m: float = 0.5e-6
+    integrator: str = 'fast'
     bearing_data: Bearing = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -198,6 +206,9 @@ class ModelConfig:
         _finite('cage_slip', self.cage_slip, 0.0, 0.5)
         _finite('ball_diameter_variation_m', self.ball_diameter_variation_m, 0.0,
                 0.01 * b.element_diameter_m)
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f'integrator must be one of {", ".join(INTEGRATORS)} (multibody time '
+                             f'integration; see docs/model.md), got {self.integrator!r}')
         if self.max_step_s is not None:
             _finite('max_step_s', self.max_step_s, 1e-8, 1e-4)
         if self.defect is not None:
@@ -209,4 +220,6 @@ class ModelConfig:
     def step_limit_s(self) -> float:
         if self.max_step_s is not None:
             return float(self.max_step_s)
-        return 2.5e-6 if self.mode == "multibody" else 1.0e-5
+        if self.mode != 'multibody':
+            return 1.0e-5
+        return 6.6e-6 if self.integrator == 'fast' else 2.5e-6

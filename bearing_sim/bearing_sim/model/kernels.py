@@ -46,6 +46,9 @@ C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_LEN = range(8)
 # the light-load traction scale changes with the load and speed over the contact transit
 # time (>= 50 us); it is re-evaluated every 8 steps (~20 us) and on every contact onset
 KNEE_EVERY = 8
+# fast integrator: the normal contact stiffness of a ball beyond what the explicit step
+# resolves, omega dt > FAST_OMEGA_DT, is integrated implicitly (multibody_run_fast)
+FAST_OMEGA_DT = 1.5
 
 
 @njit(cache=True, inline='always')
@@ -106,6 +109,19 @@ def traction_relaxation_weight(dt_s, half_width_m, rolling_speed_m_s):
     """
     r = dt_s * rolling_speed_m_s / (2.0 * half_width_m)
     return r / (1.0 + r)
+
+
+@njit(cache=True, inline='always')
+def film_theta(dt_s, half_width_m, rolling_speed_m_s):
+    """Weight theta of the fast integrator's film step (theta-method) [-].
+
+    1/2 (trapezoidal rule: second order, no numerical damping; Hairer & Wanner, Solving ODE
+    II, Sec. IV.3) while the step is shorter than the film's relaxation time
+    ``tau = 2 b / u_r``; beyond, ``1 - tau / (2 dt)``, rising to 1 (backward Euler, L-stable)
+    so that a film much faster than the step is not left ringing.
+    """
+    r = dt_s * rolling_speed_m_s / (2.0 * half_width_m)
+    return 0.5 if r <= 1.0 else 1.0 - 0.5 / r
 
 
 @njit(cache=True, inline='always')
@@ -433,6 +449,321 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                 V0[j, C_MUI] = fti / fni
             if fno > 0.0:
                 V0[j, C_MUO] = fto / fno
+            fsi -= ci * dvn
+            fso += co * dvn
+            fxi -= (fni + fsi) * nx + fti * tx
+            fyi -= (fni + fsi) * ny + fti * ty
+            fxo += (fno + fso) * mx - fto * qx
+            fyo += (fno + fso) * my - fto * qy
+            B[j, B_VX] = bvx
+            B[j, B_VY] = bvy
+            B[j, B_W] = bw
+            B[j, B_X] = bx + dt * bvx
+            B[j, B_Y] = by + dt * bvy
+            B[j, B_PHI] += dt * bw
+            if fni > fmax:
+                fmax = fni
+            if fno > fmax:
+                fmax = fno
+            # next pocket angle
+            cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
+        # ---- cage - outer ring guidance: nonlinear spring between centres
+        gx = xc - xo
+        gy = yc - yo
+        dgc = math.sqrt(gx * gx + gy * gy)
+        if dgc > cg:
+            pen = dgc - cg
+            pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
+            fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
+            fxc -= fg * gx / dgc
+            fyc -= fg * gy / dgc
+            fxo += fg * gx / dgc
+            fyo += fg * gy / dgc
+        # ---- rings (explicit), then the cage
+        vxi, vyi, vxo, vyo = step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo,
+                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
+        vxc += dt * fxc / mc
+        vyc += dt * fyc / mc
+        wc += dt * tc / ic
+        S[S_VXC] = vxc
+        S[S_VYC] = vyc
+        S[S_XC] = xc + dt * vxc
+        S[S_YC] = yc + dt * vyc
+        S[S_WC] = wc
+        S[S_THC] = thc + dt * wc
+        if (g0 + k) % rec_every == 0:
+            r = (g0 + k) // rec_every - rec_base
+            rec_wc[r] = wc
+            rec_fmax[r] = fmax
+            for j in range(Z):
+                rec_spin[r, j] = B[j, B_W]
+            rec_xi[r, 0] = S[S_XI]
+            rec_xi[r, 1] = S[S_YI]
+            chk = S[S_XI] + S[S_YI] + S[S_XO] + S[S_YO] + wc + S[S_XC] + S[S_YC]
+            for j in range(Z):
+                chk += B[j, B_X] + B[j, B_Y] + B[j, B_W]
+            if not math.isfinite(chk) or abs(S[S_XI]) + abs(S[S_YI]) > 1e-3:
+                return 1
+            for j in range(Z):
+                if math.hypot(B[j, B_X] - S[S_XO], B[j, B_Y] - S[S_YO]) > ro:
+                    return 1
+    return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
+                       acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every):
+    """:func:`multibody_run` (same physics, same arguments plus ``knee_every``) with the
+    fast integrator: the reference's semi-implicit Euler, plus
+
+    (a) the part of a ball's normal contact stiffness (inner + outer Hertz tangent) beyond
+        ``m_b (FAST_OMEGA_DT / dt)^2`` is integrated implicitly (linearised backward Euler on
+        the ball's normal velocity relative to the rings), so a step that no longer resolves
+        the ball contact mode (30-60 kHz) stays stable, while the balls whose mode it resolves
+        keep the reference's explicit, non-dissipative treatment;
+    (b) the traction film lag and the ball's tangential/spin response by the theta-method
+        with theta = 1/2 (trapezoidal: second order, no numerical damping of the ~5-7 kHz
+        ball-on-film mode, which the reference's backward Euler damps by ~omega dt / 2);
+        theta rises towards 1 where the step exceeds the film's relaxation time.
+
+    See docs/model.md (Numerics) for what was measured and rejected.
+
+    It is a separate loop, not a flag of :func:`multibody_run`, so that the reference stays
+    bit-identical: a run-time flag in the shared loop changed the reference's floating-point
+    results (fast-math reassociation), which the chaotic healthy cage dynamics amplify.
+
+    Parameters
+    ----------
+    (as :func:`multibody_run`)
+    knee_every : int
+        The light-load traction scale is re-evaluated every ``knee_every`` steps.
+
+    Returns
+    -------
+    int
+        0 = ok, 1 = non-finite or runaway state (the caller raises ModelDivergedError).
+    """
+    Z = int(P[P_Z])
+    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
+    ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
+    mb, ib, mi, mo, mc, ic = P[P_MB], P[P_IB], P[P_MI], P[P_MO], P[P_MC], P[P_IC]
+    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
+    dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
+    cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
+    c1, s1 = P[P_C1], P[P_S1]
+    sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
+    bci, bco = P[P_BI], P[P_BO]
+    bmin = 1e-9
+    hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
+    fmin = 1e-12
+    bar_ratio = kc / P[P_KBAR] if P[P_KBAR] > 0.0 else 0.0
+    k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
+    ufac = (abs(omega[0] - S[S_WC]) * ri + umin) ** -0.33
+    dkind = int(D[D_KIND])
+    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
+                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    kcrit = mb * (FAST_OMEGA_DT / dt) ** 2     # fast: normal stiffness the explicit step resolves
+    th_i = 1.0      # theta of the inner / outer film step (fast: 1/2 .. 1; reference: 1)
+    th_o = 1.0
+    for k in range(n_steps):
+        wi = omega[k]
+        xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
+        xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
+        xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
+        # film entrainment speed (mean surface speed of the rolling contacts) this step
+        upd = (g0 + k) % knee_every == 0
+        ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
+        fxi = 0.0
+        fyi = -fr - mi * grav
+        fxo = -kh * xo - ch * vxo
+        fyo = -kh * yo - ch * vyo - mo * grav
+        fxc = 0.0
+        fyc = -mc * grav
+        tc = -ccage * wc
+        udx = 0.0
+        udy = 0.0
+        if dkind == 1:
+            udx, udy = math.cos(dang), math.sin(dang)
+        elif dkind == 2:
+            udx, udy = math.cos(dang + thi), math.sin(dang + thi)
+        elif dkind == 3:
+            udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
+        cj, sj = math.cos(thc), math.sin(thc)
+        fmax = 0.0
+        for j in range(Z):
+            bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
+            # ---- ball - inner race
+            dx = bx - xi
+            dy = by - yi
+            rho = math.sqrt(dx * dx + dy * dy)
+            irho = 1.0 / rho
+            nx = dx * irho
+            ny = dy * irho
+            tx = -ny
+            ty = nx
+            depth = 0.0
+            if dkind == 2 and nx * udx + ny * udy > coslim:
+                depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
+            elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
+                depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+            rvx = bvx - vxi
+            rvy = bvy - vyi
+            vt = rvx * tx + rvy * ty
+            di = ri + rb + B[j, B_DR] - rho - depth
+            ci = 0.0
+            kti = 0.0
+            fni = 0.0
+            fti = 0.0
+            gi = 0.0
+            if di > 0.0:
+                ddot = -(rvx * nx + rvy * ny)
+                if V0[j, 0] == 0.0:
+                    V0[j, 0] = max(abs(ddot), v0min)
+                sqi = math.sqrt(di)
+                fhz = ki * di * sqi
+                fni = fhz * (1.0 + dfac * ddot / V0[j, 0])
+                if fni < 0.0:
+                    fni = 0.0
+                else:
+                    ci = fhz * dfac / V0[j, 0]
+                    kti = 1.5 * fni / di        # tangent stiffness d f / d delta [N/m]
+                us = vt - bw * rb - wi * (rho - rb)
+                ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+                q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
+                if upd or V0[j, C_SI] == 0.0:
+                    V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
+                th_i = film_theta(dt, bci * q3 + bmin, ur)
+                lam = traction_relaxation_weight(th_i * dt, bci * q3 + bmin, ur)
+                fti, gi = film_traction(us, ur, fni, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
+                gi *= th_i
+            else:
+                V0[j, 0] = 0.0
+                V0[j, C_MUI] = 0.0
+                V0[j, C_SI] = 0.0
+            # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
+            fsi = 0.0
+            if di > -hon:
+                ddot = -(rvx * nx + rvy * ny)
+                if ddot > 0.0:
+                    csq = sq / max(-di, hmin)
+                    fsi = csq * ddot
+                    ci += csq
+            # ---- ball - outer race
+            ex = bx - xo
+            ey = by - yo
+            rho_o = math.sqrt(ex * ex + ey * ey)
+            irho = 1.0 / rho_o
+            mx = ex * irho
+            my = ey * irho
+            qx = -my
+            qy = mx
+            depth = 0.0
+            if dkind == 1 and mx * udx + my * udy > coslim:
+                depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
+            elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
+                depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+            wvx = bvx - vxo
+            wvy = bvy - vyo
+            wt = wvx * qx + wvy * qy
+            do = rho_o + rb + B[j, B_DR] - ro - cr - depth
+            co = 0.0
+            kto = 0.0
+            fno = 0.0
+            fto = 0.0
+            go = 0.0
+            if do > 0.0:
+                ddot = wvx * mx + wvy * my
+                if V0[j, 1] == 0.0:
+                    V0[j, 1] = max(abs(ddot), v0min)
+                sqo = math.sqrt(do)
+                fhz = ko * do * sqo
+                fno = fhz * (1.0 + dfac * ddot / V0[j, 1])
+                if fno < 0.0:
+                    fno = 0.0
+                else:
+                    co = fhz * dfac / V0[j, 1]
+                    kto = 1.5 * fno / do
+                us = wt + bw * rb
+                ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+                q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
+                if upd or V0[j, C_SO] == 0.0:
+                    V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
+                th_o = film_theta(dt, bco * q3 + bmin, ur)
+                lam = traction_relaxation_weight(th_o * dt, bco * q3 + bmin, ur)
+                fto, go = film_traction(us, ur, fno, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
+                go *= th_o
+            else:
+                V0[j, 1] = 0.0
+                V0[j, C_MUO] = 0.0
+                V0[j, C_SO] = 0.0
+            fso = 0.0
+            if do > -hon:
+                ddot = wvx * mx + wvy * my
+                if ddot > 0.0:
+                    csq = sq / max(-do, hmin)
+                    fso = csq * ddot
+                    co += csq
+            # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
+            # t_c), plus the squeeze film of the oil in the pocket on approach
+            pcx = xc + rm * cj
+            pcy = yc + rm * sj
+            e = (bx - pcx) * (-sj) + (by - pcy) * cj
+            relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+            sg = 1.0 if e > 0.0 else -1.0
+            ddot = sg * relv                   # approach speed to the face on e's side
+            fc = 0.0
+            if abs(e) > cp:
+                dcp = abs(e) - cp
+                if V0[j, 2] == 0.0:
+                    V0[j, 2] = max(abs(ddot), v0min)
+                fc = hertz_damped_force(series_hertz_deflection(dcp, bar_ratio), ddot, kc,
+                                        V0[j, 2], dfac)
+            else:
+                V0[j, 2] = 0.0
+            if ddot > 0.0 and abs(e) > cp - hon:
+                fc += sq * ddot / max(cp - abs(e), hmin)
+            # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
+            fcx = sg * fc * sj
+            fcy = -sg * fc * cj
+            fxc -= fcx
+            fyc -= fcy
+            tc += rm * sg * fc
+            # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
+            fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
+            fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
+                - mb * grav
+            tb = -rb * fti + rb * fto - cspin * bw
+            ft = fbx * tx + fby * ty
+            fn = fbx * nx + fby * ny
+            a11 = mb + dt * (gi + go)
+            a12 = dt * rb * (go - gi)
+            a22 = ib + dt * rb * rb * (gi + go)
+            b1 = dt * ft
+            b2 = dt * tb
+            idet = 1.0 / (a11 * a22 - a12 * a12)
+            dvt = (b1 * a22 - a12 * b2) * idet
+            dw = (a11 * b2 - a12 * b1) * idet
+            # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
+            # it grows with the force and would limit an explicit step
+            if kti + kto > kcrit:
+                # the stiffness the step does not resolve, implicit (linearised backward
+                # Euler on the ball's normal velocity relative to the rings' motion)
+                kimp = kti + kto - kcrit
+                vbn = bvx * nx + bvy * ny
+                vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
+                dvn = dt * (fn - dt * kimp * (vbn - vrn)) / (mb + dt * (ci + co) + dt * dt * kimp)
+            else:
+                dvn = dt * fn / (mb + dt * (ci + co))
+            bvx += dvn * nx + dvt * tx
+            bvy += dvn * ny + dvt * ty
+            bw += dw
+            fti -= gi * (dvt - rb * dw)
+            fto -= go * (dvt + rb * dw)
+            # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
+            if fni > 0.0:
+                V0[j, C_MUI] += (fti / fni - V0[j, C_MUI]) / th_i
+            if fno > 0.0:
+                V0[j, C_MUO] += (fto / fno - V0[j, C_MUO]) / th_o
             fsi -= ci * dvn
             fso += co * dvn
             fxi -= (fni + fsi) * nx + fti * tx
