@@ -1,10 +1,18 @@
-"""Benchmark of the bearing model (bearing_sim.model): real-time factor and memory.
+"""Benchmark of the bearing model (bearing_sim.model): real-time factor, memory, accuracy.
 
 Real-time factor = simulated seconds per wall-clock second, single process, the way the
 simulation node drives it (0.1 s blocks, carried state), ER16K, 500 N, 2 mm outer-race
 spall, 600 rpm (the fastest validation speed: the most ball passes per second). Each case
 runs in its own subprocess so that its peak RSS is its own; a short warm-up block loads the
-numba cache first (its time is reported as *_first_block_s).
+numba cache first (its time is reported as *_first_block_s). ``sim_multibody_rtf`` is the
+default (fast) integrator, ``sim_multibody_reference_rtf`` the reference one.
+
+``sim_fast_vs_reference``: the fast integrator against the reference on the cases of
+docs/model.md (healthy and 2 mm outer-race spall at 100 and 600 rpm, a 240 -> 400 rpm ramp,
+an inner-race spall at 400 rpm, a ball spall at 600 rpm), in the published band:
+housing-acceleration RMS [dB], SES lines at k x the defect's line [dB], cage slip [%
+absolute], largest contact force [%]; and, as the scale of what the reference itself
+resolves, the same figures of the reference at half its step (``ref_half_step``).
 """
 
 import json
@@ -20,10 +28,10 @@ import json, resource, sys, time
 sys.path[:0] = [{sim!r}, {common!r}]
 import numpy as np
 from bearing_sim.model import BearingModel, Defect, ModelConfig
-mode, fs, dur = {mode!r}, {fs!r}, {dur!r}
+mode, fs, dur, integ = {mode!r}, {fs!r}, {dur!r}, {integ!r}
 w = 600.0 * 2 * np.pi / 60
 t0 = time.perf_counter()
-m = BearingModel(ModelConfig(mode=mode, output_rate_hz=fs, defect=Defect()))
+m = BearingModel(ModelConfig(mode=mode, output_rate_hz=fs, defect=Defect(), integrator=integ))
 n = int(round(0.1 * fs))
 m.advance(n, [0.0, 1e6], [w, w])
 first = time.perf_counter() - t0
@@ -37,29 +45,144 @@ print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first,
 '''
 
 
-def _case(mode: str, fs: float, dur: float) -> dict:
+def _case(mode: str, fs: float, dur: float, integ: str = 'fast') -> dict:
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
-                        mode=mode, fs=fs, dur=dur)
+                        mode=mode, fs=fs, dur=dur, integ=integ)
     out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True, text=True,
                          env=dict(os.environ), timeout=600)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+# (name, defect kind or None, speed profile (t knots [s], rpm knots), settle [s], record [s])
+ACCURACY_CASES = (
+    ('healthy_100rpm', None, ([0.0, 1e6], [100.0, 100.0]), 0.2, 3.0),
+    ('outer_race_100rpm', 'outer_race', ([0.0, 1e6], [100.0, 100.0]), 0.2, 3.0),
+    ('healthy_600rpm', None, ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
+    ('outer_race_600rpm', 'outer_race', ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
+    ('outer_race_ramp_240_400rpm', 'outer_race', ([0.0, 0.2, 2.6], [240.0, 240.0, 400.0]), 0.2, 2.4),
+    ('inner_race_400rpm', 'inner_race', ([0.0, 1e6], [400.0, 400.0]), 0.2, 1.5),
+    ('ball_600rpm', 'ball', ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
+)
+FS_ACCURACY = 25600.0
+
+
+def _accuracy_figures(integrator, defect, knots, settle, dur, max_step_s=None):
+    import math
+    import numpy as np
+    from bearing_sim.model import Defect, ModelConfig
+    from bearing_sim.model.accuracy import run_figures
+    from bearing_sim.model.run import simulate
+    cfg = ModelConfig(output_rate_hz=FS_ACCURACY, defect=None if defect is None else Defect(kind=defect),
+                      integrator=integrator, max_step_s=max_step_s)
+    kt, rpm = knots
+    kw = [r * 2 * math.pi / 60 for r in rpm]
+    _, acc, st = simulate(cfg, kt, kw, settle + dur)
+    i0 = int(round(settle * FS_ACCURACY))
+    orders = cfg.bearing_data.fault_orders()
+    order = {None: orders['BPFO'], 'outer_race': orders['BPFO'], 'inner_race': orders['BPFI'],
+             'ball': 2 * orders['BSF']}[defect]
+    shaft_hz = float(np.mean(np.interp(np.arange(i0, len(acc)) / FS_ACCURACY, kt, rpm))) / 60.0
+    return run_figures(acc[i0:], {k: v[i0:] for k, v in st.items()}, cfg, order * shaft_hz)
+
+
+def fast_vs_reference() -> dict:
+    """Accuracy of the fast integrator against the reference (and of the reference at half its
+    step against itself), per case; see the module docstring."""
+    import sys
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag'):
+        if str(p) not in sys.path:
+            sys.path.insert(0, str(p))
+    from bearing_sim.model.accuracy import compare_figures
+    out = {}
+    for name, defect, knots, settle, dur in ACCURACY_CASES:
+        ref = _accuracy_figures('reference', defect, knots, settle, dur)
+        fast = _accuracy_figures('fast', defect, knots, settle, dur)
+        half = _accuracy_figures('reference', defect, knots, settle, dur, max_step_s=1.25e-6)
+        d = {k: round(v, 3) for k, v in compare_figures(fast, ref).items()}
+        d['ref_half_step'] = {k: round(v, 3) for k, v in compare_figures(half, ref).items()}
+        if 'ramp' in name:      # lines smeared by the speed change: the ramp's lines are orders
+            for k in ('ses_1x_db', 'ses_2x_db', 'ses_3x_db'):
+                d.pop(k)
+                d['ref_half_step'].pop(k)
+        out[name] = d
+    return out
+
+
 def run() -> dict:
     mb = _case('multibody', 25600.0, 6.0)
     mb51 = _case('multibody', 51200.0, 3.0)
+    mbref = _case('multibody', 25600.0, 3.0, 'reference')
     rd = _case('reduced', 25600.0, 20.0)
     rd51 = _case('reduced', 51200.0, 20.0)
     return {
         'sim_multibody_rtf': round(mb['rtf'], 2),
         'sim_multibody_rtf_51k2': round(mb51['rtf'], 2),
+        'sim_multibody_reference_rtf': round(mbref['rtf'], 2),
         'sim_reduced_rtf': round(rd['rtf'], 1),
         'sim_reduced_rtf_51k2': round(rd51['rtf'], 1),
         'sim_peak_rss_mb': round(mb['peak_rss_mb'], 1),
         'sim_reduced_peak_rss_mb': round(rd['peak_rss_mb'], 1),
         'sim_multibody_first_block_s': round(mb['first_block_s'], 2),
+        'sim_fast_vs_reference': fast_vs_reference(),
     }
 
 
+def plot_spectra(path) -> None:
+    """The figure of docs/model.md: spectra (Welch) of the vertical housing acceleration, fast
+    vs reference integrator, and the SES of the spalled bearing with its BPFO lines."""
+    import math
+    import sys
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag'):
+        if str(p) not in sys.path:
+            sys.path.insert(0, str(p))
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from scipy.signal import welch
+    from bearing_diag.dsp.envelope import envelope_spectrum
+    from bearing_sim.model import Defect, ModelConfig
+    from bearing_sim.model.accuracy import housing_band_hz
+    from bearing_sim.model.run import simulate
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+    for col, (rpm, defect, dur) in enumerate(((600.0, 'outer_race', 1.5), (100.0, None, 3.0))):
+        w = rpm * 2 * math.pi / 60
+        for integ, style in (('reference', 'k-'), ('fast', 'C1--')):
+            cfg = ModelConfig(output_rate_hz=FS_ACCURACY, integrator=integ,
+                              defect=None if defect is None else Defect(kind=defect))
+            _, acc, st = simulate(cfg, [0.0, 1e6], [w, w], 0.2 + dur)
+            y = acc[int(0.2 * FS_ACCURACY):, 1]
+            f, p = welch(y, FS_ACCURACY, nperseg=2048)
+            band = f <= 0.4 * FS_ACCURACY
+            ax[col].semilogy(f[band], p[band], style, lw=0.8, label=f'{integ} (step {1e6 * _step(cfg):.2f} us)')
+            if col == 0:
+                lo, hi = housing_band_hz(cfg)
+                fe, se = envelope_spectrum(y, FS_ACCURACY, lo, hi)
+                keep = fe <= 150.0
+                ax[2].plot(fe[keep], 10 * np.log10(se[keep]), style, lw=0.8, label=integ)
+                bpfo = cfg.bearing_data.fault_orders()['BPFO'] * rpm / 60.0
+        ax[col].set_title(f"{'2 mm outer-race spall' if defect else 'healthy'}, {rpm:.0f} rpm: "
+                          'vertical housing acceleration')
+        ax[col].set_xlabel('frequency [Hz] (published band 0 .. 0.4 fs)')
+        ax[col].set_ylabel('PSD [(m/s^2)^2/Hz]')
+        ax[col].legend(fontsize=8)
+    for k in (1, 2, 3):
+        ax[2].axvline(k * bpfo, color='C2', lw=0.6, ls=':')
+    ax[2].set_title('SES (housing band), spall at 600 rpm; dotted: k x BPFO')
+    ax[2].set_xlabel('frequency [Hz]')
+    ax[2].set_ylabel('SES [dB re (m/s^2)^2]')
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def _step(cfg) -> float:
+    from bearing_sim.model import BearingModel
+    return BearingModel(cfg).dt_s
+
+
 if __name__ == '__main__':
-    print(json.dumps(run(), indent=2))
+    if len(sys.argv) == 3 and sys.argv[1] == '--figure':
+        plot_spectra(sys.argv[2])
+    else:
+        print(json.dumps(run(), indent=2))

@@ -15,6 +15,8 @@ from bearing_sim.model import BearingModel, Defect, ModelConfig
     (dict(restitution=0.0), 'restitution'),
     (dict(seed=-3), 'seed'),
     (dict(max_step_s=float('inf')), 'max_step_s'),
+    (dict(integrator='rk4'), 'integrator'),
+    (dict(integrator=None), 'integrator'),
 ])
 def test_bad_config_names_the_parameter(kw, word):
     with pytest.raises(ValueError, match=word):

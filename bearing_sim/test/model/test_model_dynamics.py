@@ -31,13 +31,15 @@ def test_block_size_does_not_change_the_output(mode):
                                    rtol=1e-12, atol=1e-12)
 
 
-def test_step_refinement_converges():
-    """Semi-implicit Euler is first order: the inner-ring displacement after 50 ms
-    (a smooth state) approaches the finest solution as the step is halved, and the
-    default step is within 1 % of it (relative to the static deflection)."""
+@pytest.mark.parametrize('integrator', ['fast', 'reference'])
+def test_step_refinement_converges(integrator):
+    """Both integrators converge: the inner-ring displacement after 50 ms (a smooth state)
+    approaches the finest solution as the step is halved, and the reference's default step
+    is within 1 % of it (relative to the static deflection)."""
     res = {}
     for dt in (5e-6, 2.5e-6, 1.25e-6, 0.625e-6):
-        m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=dt, defect=Defect()))
+        m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=dt, defect=Defect(),
+                                     integrator=integrator))
         blk = m.advance(1280, [0.0, 1.0], [W600, W600])
         res[dt] = blk.states['inner_ring_xy_m'][:, 1]
     ref = res[0.625e-6]
@@ -90,9 +92,12 @@ def test_speed_ramp_follows_the_knots():
     assert w[0] == pytest.approx(10.0) and w[-1] == pytest.approx(10.0 + 10.0 * 2559 / 2560)
 
 
-def test_blow_up_is_raised_not_published():
-    """A step 40x the stable one makes the explicit contact dynamics explode."""
-    m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=1e-4, radial_load_n=5000.0))
+@pytest.mark.parametrize('integrator', ['fast', 'reference'])
+def test_blow_up_is_raised_not_published(integrator):
+    """A 100 us step (40x the reference's, 15x the fast one's) makes the explicit parts
+    (cage pockets, rings) explode: ModelDivergedError, never NaN in the output."""
+    m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=1e-4, radial_load_n=5000.0,
+                                 integrator=integrator))
     with pytest.raises(ModelDivergedError, match='diverged'):
         for _ in range(20):
             m.advance(2560, [0.0, 10.0], [W600, W600])

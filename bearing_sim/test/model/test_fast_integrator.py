@@ -1,0 +1,49 @@
+"""The fast multibody integrator against the reference on a short damaged case.
+
+Tolerances of the published comparison (docs/model.md): in the published band
+(<= 0.4 fs_out) the housing-acceleration RMS within 0.5 dB, the SES lines at k x BPFO
+(k = 1..3) within 1 dB, the cage slip within 0.02 % absolute, the largest contact force
+within 2 %. The reference integrator is converged for this case (halving its step changes
+these figures by < 0.05 dB / 0.1 %), so the difference is the fast integrator's error.
+"""
+
+import math
+
+import pytest
+
+from bearing_sim.model import BearingModel, Defect, ModelConfig
+from bearing_sim.model.accuracy import compare_figures, run_figures
+from bearing_sim.model.run import simulate
+
+FS = 25600.0
+W600 = 600 * 2 * math.pi / 60
+SETTLE_S = 0.1
+DUR_S = 0.5
+
+
+def _figures(integrator):
+    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator)
+    _, acc, st = simulate(cfg, [0.0, 1e6], [W600, W600], SETTLE_S + DUR_S)
+    i0 = int(SETTLE_S * FS)
+    bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * W600 / (2 * math.pi)
+    return run_figures(acc[i0:], {k: v[i0:] for k, v in st.items()}, cfg, bpfo_hz)
+
+
+@pytest.fixture(scope='module')
+def diff():
+    return compare_figures(_figures('fast'), _figures('reference'))
+
+
+def test_fast_integrator_takes_longer_steps():
+    fast = BearingModel(ModelConfig(output_rate_hz=FS))
+    ref = BearingModel(ModelConfig(output_rate_hz=FS, integrator='reference'))
+    assert fast.dt_s > 2.5 * ref.dt_s and ref.dt_s == pytest.approx(1 / (16 * FS))
+
+
+def test_fast_matches_reference_on_a_spall_at_600rpm(diff):
+    assert abs(diff['rms_x_db']) <= 0.5 and abs(diff['rms_y_db']) <= 0.5
+    for k in (1, 2, 3):
+        assert abs(diff[f'ses_{k}x_db']) <= 1.0, k
+    assert abs(diff['cage_slip_pct_abs']) <= 0.02
+    assert abs(diff['max_contact_force_pct']) <= 2.0
+
