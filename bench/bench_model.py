@@ -68,7 +68,9 @@ FS_ACCURACY = 25600.0
 
 def _accuracy_figures(integrator, defect, knots, settle, dur, max_step_s=None):
     import math
+
     import numpy as np
+
     from bearing_sim.model import Defect, ModelConfig
     from bearing_sim.model.accuracy import run_figures
     from bearing_sim.model.run import simulate
@@ -140,6 +142,7 @@ def plot_spectra(path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
     from scipy.signal import welch
+
     from bearing_diag.dsp.envelope import envelope_spectrum
     from bearing_sim.model import Defect, ModelConfig
     from bearing_sim.model.accuracy import housing_band_hz

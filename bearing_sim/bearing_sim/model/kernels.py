@@ -513,8 +513,9 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                        acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every):
-    """:func:`multibody_run` (same physics, same arguments plus ``knee_every``) with the
-    fast integrator: the reference's semi-implicit Euler, plus
+    """Integrate the multi-body bearing like :func:`multibody_run`, with the fast integrator.
+
+    Same physics and arguments (plus ``knee_every``); the reference's semi-implicit Euler, plus
 
     (a) the part of a ball's normal contact stiffness (inner + outer Hertz tangent) beyond
         ``m_b (FAST_OMEGA_DT / dt)^2`` is integrated implicitly (linearised backward Euler on
