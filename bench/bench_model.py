@@ -5,7 +5,7 @@ simulation node drives it (0.1 s blocks, carried state), ER16K, 500 N, 2 mm oute
 spall, 600 rpm (the fastest validation speed: the most ball passes per second). Each case
 runs in its own subprocess so that its peak RSS is its own; a short warm-up block loads the
 numba cache first (its time is reported as *_first_block_s). ``sim_multibody_rtf`` is the
-default (fast) integrator, ``sim_multibody_reference_rtf`` the reference one.
+fast integrator, ``sim_multibody_reference_rtf`` the reference one.
 
 ``sim_fast_vs_reference``: the fast integrator against the reference on the cases of
 docs/model.md (healthy and 2 mm outer-race spall at 100 and 600 rpm, a 240 -> 400 rpm ramp,

@@ -35,7 +35,7 @@ def diff():
 
 
 def test_fast_integrator_takes_longer_steps():
-    fast = BearingModel(ModelConfig(output_rate_hz=FS))
+    fast = BearingModel(ModelConfig(output_rate_hz=FS, integrator='fast'))
     ref = BearingModel(ModelConfig(output_rate_hz=FS, integrator='reference'))
     assert fast.dt_s > 2.5 * ref.dt_s and ref.dt_s == pytest.approx(1 / (16 * FS))
 
