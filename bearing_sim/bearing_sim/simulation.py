@@ -64,7 +64,8 @@ class SimulationNode(Node):
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         model_cfg = dict(bearing=self.bearing, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
-                         output_rate_hz=self.model_rate_hz, seed=p['seed'], cage_slip=p['cage_slip'])
+                         integrator=p['integrator'], output_rate_hz=self.model_rate_hz, seed=p['seed'],
+                         cage_slip=p['cage_slip'])
         try:
             self.model = BearingModel(ModelConfig(defect=defect, **model_cfg))
         except ValueError as exc:
