@@ -12,8 +12,9 @@ export VENV
 
 # Everything colcon builds from: a change to any of these rebuilds the workspace.
 PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_common $(ROOT)/bearing_bag $(ROOT)/bearing_sim $(ROOT)/bearing_diag \
+    $(ROOT)/bearing_foxglove \
     -type f \( -name '*.py' -o -name '*.msg' -o -name '*.xml' -o -name '*.txt' -o -name '*.cfg' \
-    -o -name '*.yaml' -o -name '*.csv' \) -not -path '*/test/*' -not -path '*/__pycache__/*' 2>/dev/null)
+    -o -name '*.yaml' -o -name '*.csv' -o -name '*.json' \) -not -path '*/test/*' -not -path '*/__pycache__/*' 2>/dev/null)
 
 # Run a command inside the suite's environment (venv + ROS 2 + install space).
 IN_ENV := . $(ROOT)/tools/env.sh &&
@@ -44,7 +45,7 @@ test: $(BUILD_STAMP) lint
 	@$(IN_ENV) cd $(ROOT) && python -m pytest
 
 test-unit: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test
+	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test bearing_foxglove/test
 
 test-integration: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest tests

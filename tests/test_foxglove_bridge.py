@@ -1,0 +1,250 @@
+"""Live view: a real WebSocket client on foxglove_bridge while the rig and the diagnostics run.
+
+speed_profile + simulation (/clock mode, outer-race spall at 600 rpm), the diagnostic node
+and foxglove_bridge run as separate processes. The client here is the independent
+``websockets`` library speaking the Foxglove protocol (subprotocol ``foxglove.sdk.v1``); the
+CDR it receives is decoded with rosbags' deserializer built from the schema text the bridge
+advertised (not from our own message classes). What is asserted, and where from:
+- channels: ``ros2msg`` schema whose first section is the type's own ``.msg`` file, ``cdr``;
+- accel/triaxial: 3 channels x, y, z at 25.6 kHz, num_samples = 25.6 kHz x 0.1 s = 2560 per
+  block, first_sample_index continuous from 0 (the stream waits for the bridge's
+  subscription, start_after_subscribers), len(data) = 3 x 2560 (message contract);
+- fault_detection: BPFO of the ER16K expected at 3.572 x 10 Hz (catalog), the found line
+  within -3 %..+0.5 % of it (the model's cage slips 1 %), as in test_diag_rig;
+- ROS subscriptions exist only for channels a client subscribed to: an advertised but
+  unsubscribed topic has no subscriber, and unsubscribing removes the bridge's subscriber.
+"""
+import json
+import re
+import struct
+import time
+
+import pytest
+import websockets.sync.client as websockets_sync
+
+from rigtest import ROOT
+
+pytestmark = pytest.mark.integration
+
+BLOCK_S = 0.1
+RATE_HZ = 25600.0
+BPFO_HZ = 3.572 * 10.0          # ER16K BPFO multiple x 10 Hz shaft (motor 1500 rpm / 2.5)
+
+
+def _start_rig(start_node, duration_s):
+    diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true')
+    bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
+                        '-p', 'use_sim_time:=true', '-p', 'address:=127.0.0.1', '-p', 'port:=0')
+    assert bridge.wait_for_output('listening on ws://', 30.0), bridge.output()
+    port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
+    assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+    # Two subscribers per accel topic before the stream starts: the diagnostic and the bridge
+    # (the bridge subscribes only once the client below asked).
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
+                     '-p', 'condition:=outer_race', '-p', f'duration_s:={duration_s}',
+                     '-p', 'start_after_subscribers:=2')
+    return bridge, sim, port
+
+
+class FoxgloveClient:
+    """Just enough of the Foxglove WebSocket protocol (JSON control, binary data frames)."""
+
+    def __init__(self, port, subprotocol='foxglove.sdk.v1'):
+        self._connection = websockets_sync.connect(f'ws://127.0.0.1:{port}',
+                                                   subprotocols=[subprotocol], max_size=None,
+                                                   open_timeout=20)
+        self.ws = self._connection.__enter__()
+        self.channels = {}                  # topic -> advertised channel dict
+        self.info = None
+        self._sub_topic = {}
+        self.messages = {}                  # topic -> [(log_time_ns, payload)]
+
+    def pump(self, until, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not until():
+            try:
+                frame = self.ws.recv(timeout=0.2)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                if msg['op'] == 'serverInfo':
+                    self.info = msg
+                elif msg['op'] == 'advertise':
+                    for ch in msg['channels']:
+                        self.channels[ch['topic']] = ch
+                elif msg['op'] == 'unadvertise':
+                    gone = set(msg['channelIds'])
+                    self.channels = {t: c for t, c in self.channels.items() if c['id'] not in gone}
+            elif frame[0] == 0x01:          # message data: op, u32 subscription id, u64 log time
+                sub_id, log_time = struct.unpack_from('<IQ', frame, 1)
+                topic = self._sub_topic[sub_id]
+                self.messages.setdefault(topic, []).append((log_time, bytes(frame[13:])))
+        return until()
+
+    def subscribe(self, *topics):
+        subs = []
+        for topic in topics:
+            sub_id = len(self._sub_topic) + 1
+            self._sub_topic[sub_id] = topic
+            subs.append({'id': sub_id, 'channelId': self.channels[topic]['id']})
+        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+
+    def unsubscribe(self, topic):
+        sub_id = next(k for k, t in self._sub_topic.items() if t == topic)
+        self.ws.send(json.dumps({'op': 'unsubscribe', 'subscriptionIds': [sub_id]}))
+
+    def close(self):
+        self._connection.__exit__(None, None, None)
+
+
+def _decoder(channel):
+    """A rosbags type store built only from the advertised schema text."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    assert channel['schemaEncoding'] == 'ros2msg' and channel['encoding'] == 'cdr'
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(channel['schema'], channel['schemaName']))
+    return lambda payload: store.deserialize_cdr(payload, channel['schemaName'])
+
+
+def _wait_subscribers(node, topic, n, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if node.count_subscribers(topic) == n:
+            return True
+        time.sleep(0.05)
+    return node.count_subscribers(topic) == n
+
+
+def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node, rclpy_node):
+    duration_s = 8.0
+    bridge, sim, port = _start_rig(start_node, duration_s)
+    client = FoxgloveClient(port)
+    try:
+        wanted = ('/accel/triaxial', '/accel/uniaxial', '/fault_detection')
+        assert client.pump(lambda: all(t in client.channels for t in wanted), 30.0), \
+            f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
+        assert 'time' in client.info['capabilities']             # use_sim_time: /clock is served
+        for topic, type_name in [('/accel/triaxial', 'AccelerometerBlock'),
+                                 ('/fault_detection', 'FaultDetection')]:
+            ch = client.channels[topic]
+            assert ch['schemaName'] == f'bearing_msgs/msg/{type_name}'
+            own = (ROOT / 'bearing_msgs' / 'msg' / f'{type_name}.msg').read_text()
+            assert ch['schema'].startswith(own.rstrip('\n') + '\n')
+        client.subscribe(*wanted)
+        n_blocks = int(round(duration_s / BLOCK_S))
+        bpfo = lambda: [m for m in fd if m.fault_type == 'BPFO' and m.detected]   # noqa: E731
+        fd = []
+        decode_fd = _decoder(client.channels['/fault_detection'])
+
+        def done():
+            fd[:] = [decode_fd(p) for _, p in client.messages.get('/fault_detection', [])]
+            return len(client.messages.get('/accel/triaxial', [])) >= n_blocks and len(bpfo()) >= 3
+        assert client.pump(done, 180.0), (
+            f'{len(client.messages.get("/accel/triaxial", []))}/{n_blocks} blocks, '
+            f'{len(bpfo())} BPFO detections\n--- bridge:\n{bridge.output()[-3000:]}\n'
+            f'--- sim:\n{sim.output()[-2000:]}')
+
+        decode = _decoder(client.channels['/accel/triaxial'])
+        blocks = [decode(p) for _, p in client.messages['/accel/triaxial']]
+        n = int(round(RATE_HZ * BLOCK_S))
+        for b in blocks:
+            assert b.sensor_id == 'triaxial' and list(b.channel_names) == ['x', 'y', 'z']
+            assert b.sample_rate_hz == RATE_HZ and b.num_samples == n and len(b.data) == 3 * n
+        idx = [b.first_sample_index for b in blocks]
+        assert idx[0] == 0 and all(q - p == n for p, q in zip(idx, idx[1:])), idx
+        log_times = [t for t, _ in client.messages['/accel/triaxial']]
+        assert all(q >= p for p, q in zip(log_times, log_times[1:]))   # sim time, forward only
+
+        assert {m.fault_type for m in fd} <= {'BPFO', 'BPFI', 'BSF', 'FTF'}
+        assert all(m.bearing == 'ER16K' and m.sensor_id in ('triaxial', 'uniaxial') for m in fd)
+        for m in bpfo():
+            assert m.expected_hz == pytest.approx(BPFO_HZ, rel=2e-3)
+            assert -3.0 < 100 * (m.measured_hz / BPFO_HZ - 1) < 0.5
+            assert m.band_low_hz < m.band_high_hz and m.snr_db > 0 and 0 < m.confidence <= 1
+        assert not any(m.detected for m in fd if m.fault_type == 'BPFI')
+    finally:
+        client.close()
+
+
+def test_ros_subscriptions_follow_the_client_subscriptions(start_node, rclpy_node):
+    bridge, sim, port = _start_rig(start_node, 30.0)
+    client = FoxgloveClient(port)
+    try:
+        wanted = ('/accel/triaxial', '/accel/uniaxial', '/order_spectrum')
+        assert client.pump(lambda: all(t in client.channels for t in wanted), 30.0), \
+            f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
+        # Advertised, nobody asked: only the diagnostic subscribes to the accel topics, and
+        # nobody at all to order_spectrum.
+        assert rclpy_node.count_subscribers('/accel/triaxial') == 1
+        assert rclpy_node.count_subscribers('/order_spectrum') == 0
+        client.subscribe('/accel/triaxial', '/accel/uniaxial')
+        assert _wait_subscribers(rclpy_node, '/accel/triaxial', 2), bridge.output()[-2000:]
+        assert _wait_subscribers(rclpy_node, '/accel/uniaxial', 2), bridge.output()[-2000:]
+        assert client.pump(lambda: len(client.messages.get('/accel/uniaxial', [])) >= 3, 60.0)
+        assert rclpy_node.count_subscribers('/order_spectrum') == 0
+        client.unsubscribe('/accel/uniaxial')
+        assert _wait_subscribers(rclpy_node, '/accel/uniaxial', 1), bridge.output()[-2000:]
+        assert rclpy_node.count_subscribers('/accel/triaxial') == 2
+        # A client that disconnects releases its subscriptions too.
+        client.close()
+        assert _wait_subscribers(rclpy_node, '/accel/triaxial', 1), bridge.output()[-2000:]
+    finally:
+        client.close()
+    assert bridge.stop() == 0, bridge.output()[-2000:]
+
+
+def _start_bridge(start_node, *args):
+    bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
+                        '-p', 'address:=127.0.0.1', '-p', 'port:=0', *args)
+    assert bridge.wait_for_output('listening on ws://', 30.0), bridge.output()
+    port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
+    return bridge, port
+
+
+def test_topics_appear_and_vanish_and_a_latched_state_reaches_a_late_client(start_node,
+                                                                           rclpy_node):
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+    bridge, port = _start_bridge(start_node, '-p', "topic_whitelist:=['/late/.*']")
+    client = FoxgloveClient(port)
+    try:
+        assert client.pump(lambda: client.info is not None, 20.0)
+        assert client.channels == {}                 # /rosout etc. are not whitelisted
+        # A topic that appears while the bridge runs, latched (transient_local), published
+        # before any client subscribed.
+        pub = rclpy_node.create_publisher(String, '/late/state', QoSProfile(
+            depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        pub.publish(String(data='outer_race'))
+        assert client.pump(lambda: '/late/state' in client.channels, 20.0), bridge.output()
+        ch = client.channels['/late/state']
+        assert ch['schemaName'] == 'std_msgs/msg/String'
+        assert ch['schema'].endswith('\nstring data\n') and 'MSG:' not in ch['schema']
+        client.subscribe('/late/state')
+        # Only a transient_local subscription (as offered) gets the sample sent before it.
+        assert client.pump(lambda: '/late/state' in client.messages, 20.0), bridge.output()
+        assert _decoder(ch)(client.messages['/late/state'][0][1]).data == 'outer_race'
+        assert 'transient_local' in bridge.output()
+        rclpy_node.destroy_publisher(pub)
+        assert client.pump(lambda: '/late/state' not in client.channels, 20.0), bridge.output()
+        assert 'removed /late/state' in bridge.output()
+    finally:
+        client.close()
+
+
+def test_legacy_subprotocol_is_refused_with_http_400(start_node):
+    bridge, port = _start_bridge(start_node)
+    from websockets.exceptions import InvalidStatus
+    with pytest.raises(InvalidStatus) as err:
+        FoxgloveClient(port, subprotocol='foxglove.websocket.v1')
+    assert err.value.response.status_code == 400
+
+
+def test_bad_whitelist_exits_2_naming_the_entry(start_node):
+    bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
+                        '-p', 'port:=0', '-p', "topic_whitelist:=['/rig[']")
+    bridge.proc.wait(timeout=30)
+    assert bridge.proc.returncode == 2
+    assert "topic_whitelist entry '/rig['" in bridge.output()
