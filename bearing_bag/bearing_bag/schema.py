@@ -1,9 +1,12 @@
 """ros2msg schema text (with dependencies) and type hashes from the ament index.
 
-The schema of an MCAP channel in the ``ros2`` profile is the ``.msg`` text of the type,
-followed, for each type it depends on (depth first, first use), by a line of 80 ``=``,
-a line ``MSG: pkg/Type`` and that type's ``.msg`` text -- what rosbag2's
-``LocalMessageDefinitionSource`` writes in Jazzy and what Foxglove and rosbags parse.
+The schema of an MCAP channel in the ``ros2`` profile is what rosbag2's
+``LocalMessageDefinitionSource::get_full_text`` writes in Jazzy, byte for byte: the
+``.msg`` file of the type verbatim, then for each type it depends on, visited depth first
+with the dependencies of each type in sorted order (a ``std::set``) and each type once,
+``"\n"``, a line of 80 ``=``, a line ``MSG: pkg/Type`` and that type's ``.msg`` file
+verbatim. As ``.msg`` files end with a newline, a blank line precedes every separator.
+Foxglove and rosbags parse this text.
 
 The type hash (``RIHS01_...``, REP-2011) is read from the type description file
 ``share/<pkg>/msg/<Type>.json`` that rosidl generates next to the ``.msg`` file.
@@ -63,8 +66,8 @@ def field_types(msg_text: str, package: str) -> List[str]:
     msg_text : str
         Contents of a ``.msg`` file.
     package : str
-        The package of the message: unqualified types refer to it (``Header`` alone
-        means ``std_msgs/Header``, as in rosidl).
+        The package of the message: unqualified types refer to it (as in rosidl and
+        rosbag2; ``Header`` alone is ``<package>/Header``, not ROS 1's ``std_msgs/Header``).
     """
     out: List[str] = []
     for line in msg_text.splitlines():
@@ -77,7 +80,7 @@ def field_types(msg_text: str, package: str) -> List[str]:
         if base in PRIMITIVES:
             continue
         if '/' not in base:
-            base = 'std_msgs/Header' if base == 'Header' else f'{package}/{base}'
+            base = f'{package}/{base}'
         else:
             p, _, t = base.partition('/')
             base = f'{p}/{t.split("/")[-1]}'
@@ -88,7 +91,7 @@ def field_types(msg_text: str, package: str) -> List[str]:
 
 @lru_cache(maxsize=None)
 def msg_definition(type_name: str) -> str:
-    """Full ``ros2msg`` schema text of ``type_name`` with its dependencies.
+    """Full ``ros2msg`` schema text of ``type_name`` with its dependencies, as rosbag2 writes it.
 
     Parameters
     ----------
@@ -98,28 +101,25 @@ def msg_definition(type_name: str) -> str:
     Returns
     -------
     str
-        The ``.msg`` text, then for each dependency (depth first, first use):
-        80 ``=``, ``MSG: pkg/Type``, its ``.msg`` text.
+        The ``.msg`` file verbatim, then for each dependency (depth first, the dependencies
+        of each type sorted, each type once): ``"\n"``, 80 ``=``, ``"\nMSG: pkg/Type\n"``
+        and its ``.msg`` file verbatim (rosbag2 Jazzy, ``local_message_definition_source.cpp``).
     """
     pkg, name = split_type_name(type_name)
-    root = interface_file(f'{pkg}/msg/{name}').read_text(encoding='utf-8')
-    order: List[str] = []
+    seen = set()
 
-    def visit(text: str, package: str) -> None:
-        for dep in field_types(text, package):
-            if dep in order or dep == f'{pkg}/{name}':
+    def full_text(dep_pkg: str, dep_name: str) -> str:
+        text = interface_file(f'{dep_pkg}/msg/{dep_name}').read_bytes().decode('utf-8')
+        out = [text]
+        for dep in sorted(set(field_types(text, dep_pkg))):
+            if dep in seen:
                 continue
-            order.append(dep)
-            dpkg, dname = dep.split('/')
-            visit(interface_file(f'{dpkg}/msg/{dname}').read_text(encoding='utf-8'), dpkg)
+            seen.add(dep)
+            out.append(f'\n{SEPARATOR}\nMSG: {dep}\n')
+            out.append(full_text(*dep.split('/')))
+        return ''.join(out)
 
-    visit(root, pkg)
-    parts = [root.rstrip('\n')]
-    for dep in order:
-        dpkg, dname = dep.split('/')
-        text = interface_file(f'{dpkg}/msg/{dname}').read_text(encoding='utf-8')
-        parts.append(f'{SEPARATOR}\nMSG: {dep}\n{text.rstrip(chr(10))}')
-    return '\n'.join(parts) + '\n'
+    return full_text(pkg, name)
 
 
 @lru_cache(maxsize=None)
