@@ -1,6 +1,7 @@
 """The recorder as a process records what a publisher process sends over DDS, byte for byte;
 after SIGKILL the repaired bag keeps every complete chunk."""
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from rigtest import ROOT, ros_env
 
@@ -74,6 +76,22 @@ def test_recorder_records_every_message_byte_exact(start_node, tmp_path):
                                       np.frombuffer(ref.data, np.float32))
 
 
+def _rosbag2_records(path):
+    """The ``rosbag2`` metadata records of an MCAP file, also of one cut short."""
+    from mcap.exceptions import McapError
+    from mcap.records import Metadata
+    from mcap.stream_reader import StreamReader
+    out = []
+    with open(path, 'rb') as f:
+        try:
+            for rec in StreamReader(f, skip_magic=False).records:
+                if isinstance(rec, Metadata) and rec.name == 'rosbag2':
+                    out.append(dict(rec.metadata))
+        except (McapError, EOFError, ValueError, struct.error):
+            pass                                   # the cut: a truncated last record
+    return out
+
+
 def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
     from rosbags.highlevel import AnyReader
 
@@ -94,6 +112,13 @@ def test_sigkill_then_repair_keeps_all_complete_chunks(start_node, tmp_path):
         talker.wait(timeout=10)
     with pytest.raises(BagError, match='truncated'):
         BagReader(bag)
+    # Before any repair, the killed file already carries rosbag2's metadata record (written
+    # at open, as rosbag2 does); read with the mcap stream reader up to the cut.
+    records = _rosbag2_records(next(bag.glob('*.mcap')))
+    assert records, 'no rosbag2 metadata record in the killed file'
+    info = yaml.safe_load(records[0]['serialized_metadata'])
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    assert info['relative_file_paths'] == ['killed_0.mcap'] and info['ros_distro'] == 'jazzy'
     res = _rig_run('bearing_bag', 'bag_repair', str(bag))
     assert res.returncode == 0, res.stderr
     assert 'repaired' in res.stdout

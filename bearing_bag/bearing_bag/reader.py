@@ -118,8 +118,11 @@ class BagReader:
                 if summary is None or summary.statistics is None:
                     raise BagError(f'{path}: MCAP file without summary statistics; '
                                    f'{_repair_hint(self.path)}')
-                for meta in reader.iter_metadata():
-                    self.metadata_records.setdefault(meta.name, dict(meta.metadata))
+                records: Dict[str, Dict[str, str]] = {}
+                for meta in reader.iter_metadata():     # a later record of a name wins: the
+                    records[meta.name] = dict(meta.metadata)   # rosbag2 one of the close
+                for name, data in records.items():
+                    self.metadata_records.setdefault(name, data)
         except McapError as exc:
             raise BagError(f'{path}: corrupt MCAP file ({exc}); {_repair_hint(self.path)}') \
                 from None

@@ -265,6 +265,9 @@ class BagWriter:
         self._mcap = Writer(self._stream, chunk_size=self.chunk_size,
                             compression=CompressionType.ZSTD)
         self._guard(self._mcap.start, PROFILE, LIBRARY)
+        # rosbag2 writes its metadata record at open too (SequentialWriter::open ->
+        # update_metadata), so a file cut short by a kill still says what it is.
+        self._guard(self._mcap.add_metadata, 'rosbag2', self._rosbag2_record())
         for name, data in self.metadata_records.items():
             self._guard(self._mcap.add_metadata, name, data)
         for topic in self._topics.values():
@@ -279,10 +282,13 @@ class BagWriter:
         topic.channel_id = self._guard(self._mcap.register_channel, info.name, 'cdr',
                                        schema_id, meta)
 
+    def _rosbag2_record(self) -> Dict[str, str]:
+        """The ``rosbag2`` metadata record: the bag's metadata as it stands now."""
+        return {'serialized_metadata':
+                dump_metadata(self.metadata()['rosbag2_bagfile_information'])}
+
     def _finish_file(self) -> None:
-        doc = self.metadata()
-        self._mcap.add_metadata('rosbag2', {'serialized_metadata':
-                                            dump_metadata(doc['rosbag2_bagfile_information'])})
+        self._mcap.add_metadata('rosbag2', self._rosbag2_record())
         self._mcap.finish()
         os.fsync(self._stream._fd)
         self._stream.close()
