@@ -4,11 +4,16 @@ Topics (as the rig publishes them, docs/architecture.md), absolute names as rosb
 
 * ``/accel/<sensor_id>``: bearing_msgs/AccelerometerBlock, blocks of ``block_duration_s``,
   planar float32 [m/s^2], ``header.stamp`` = time of the block's first sample,
-  ``first_sample_index`` counted from the stream start (reliable, depth 50).
+  ``first_sample_index`` counted from the stream start.
 * ``/shaft_state``: bearing_msgs/ShaftState at every block start: constant speed [rad/s],
-  zero acceleration, unwrapped angle = speed * t [rad] (reliable, depth 100).
-* ``/bearing_health``: one bearing_msgs/BearingHealth at the start with the label
-  (reliable, transient_local, depth 10).
+  zero acceleration, unwrapped angle = speed * t [rad].
+* ``/bearing_health``: one bearing_msgs/BearingHealth at the start with the label.
+
+Offered QoS per topic: what rosbag2 records from the rig's publisher of that topic
+(reliable; ``/bearing_health`` transient_local; history unknown, depth 0 and infinite
+durations, as the graph reports them). Time: the first sample is at ``start_time_ns``
+(default :data:`DEFAULT_START_TIME_NS`, 2000-01-01T00:00:00Z, as none of the sources
+carries a date); header stamps and log times are equal.
 
 A recording with a speed channel (``Recording.speed_profile``) gets ``/shaft_state`` from
 it every ``SPEED_STATE_PERIOD_S`` (measured speed, its gradient, angle = its integral)
@@ -34,7 +39,7 @@ from typing import Iterator, Tuple
 
 import numpy as np
 
-from .qos import make_profile
+from .qos import offered_profile
 from .recordings import Recording, block_bounds
 from .schema import SEPARATOR, msg_definition
 from .writer import BagWriter
@@ -42,9 +47,16 @@ from .writer import BagWriter
 MSG_TYPES = ('bearing_msgs/msg/AccelerometerBlock', 'bearing_msgs/msg/ShaftState',
              'bearing_msgs/msg/BearingHealth', 'bearing_msgs/msg/Tachometer')
 
-ACCEL_QOS = make_profile(depth=50)
-SHAFT_QOS = make_profile(depth=100)
-HEALTH_QOS = make_profile(depth=10, durability='transient_local')
+# The offered QoS a recording of the rig's publishers holds (docs/architecture.md: all
+# reliable, bearing_health latched), as rosbag2 records it from the graph.
+ACCEL_QOS = offered_profile()
+SHAFT_QOS = offered_profile()
+HEALTH_QOS = offered_profile(durability='transient_local')
+
+# Start of a converted recording whose source gives no date (CWRU, MFPT, CSV, WAV):
+# 2000-01-01T00:00:00Z [ns since the Unix epoch]. Not 0: ROS reads time 0 as "not set",
+# and Foxglove would show 1970-01-01.
+DEFAULT_START_TIME_NS = 946_684_800 * 1_000_000_000
 
 
 @lru_cache(maxsize=None)
@@ -69,7 +81,7 @@ def sample_time_ns(start_time_ns: int, index: int, sample_rate_hz: float) -> int
 
 
 def recording_messages(rec: Recording, block_duration_s: float = 0.1,
-                       start_time_ns: int = 0) -> Iterator[Tuple[int, int, str, bytes]]:
+                       start_time_ns: int = DEFAULT_START_TIME_NS) -> Iterator[Tuple[int, int, str, bytes]]:
     """The serialized messages of a recording in time order: ``(t_ns, order, topic, cdr)``."""
     ts = typestore()
     Block = ts.types['bearing_msgs/msg/AccelerometerBlock']
@@ -147,7 +159,7 @@ def _tach_messages(ts, ser, rec: Recording, block_duration_s: float, start_time_
 
 
 def recording_to_bag(rec: Recording, bag_dir, block_duration_s: float = 0.1,
-                     start_time_ns: int = 0) -> BagWriter:
+                     start_time_ns: int = DEFAULT_START_TIME_NS) -> BagWriter:
     """Write ``rec`` as a bag at ``bag_dir`` (see module doc); returns the closed writer."""
     custom = rec.custom_data()
     custom['block_duration_s'] = repr(float(block_duration_s))

@@ -51,6 +51,21 @@ def make_profile(*, history: str = 'keep_last', depth: int = 10, reliability: st
     return _normalize(prof)
 
 
+def offered_profile(*, reliability: str = 'reliable',
+                    durability: str = 'volatile') -> Dict[str, Any]:
+    """What rosbag2 records as the offered QoS of a publisher with these policies.
+
+    The graph (DDS discovery) does not carry history and depth, and reports unset
+    deadline, lifespan and liveliness lease as infinite, so a Jazzy recording of a
+    default-QoS publisher says ``history: unknown``, ``depth: 0`` and
+    ``{sec: 9223372036, nsec: 854775807}`` for the three durations (what rclpy's
+    ``get_publishers_info_by_topic`` returns; the recorder writes exactly that).
+    """
+    return make_profile(history='unknown', depth=0, reliability=reliability,
+                        durability=durability, deadline_ns=INFINITE_NS,
+                        lifespan_ns=INFINITE_NS, liveliness_lease_ns=INFINITE_NS)
+
+
 def _normalize(item: Dict[str, Any]) -> Dict[str, Any]:
     out = dict(item)
     for key, names in _KINDS.items():

@@ -1,5 +1,6 @@
 """Converters of real recordings: units, labels, blocks and stamps, checked against raw files."""
 import math
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,8 @@ SHARED_REAL = ROOT.parent / 'shared' / 'data' / 'real'      # CI: ../shared next
 CWRU_OR = SHARED_REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
 
 G = 9.80665   # standard gravity [m/s^2], BIPM
+EPOCH_2000_NS = int(datetime(2000, 1, 1, tzinfo=timezone.utc).timestamp()) * 10**9
+INF = {'sec': 9223372036, 'nsec': 854775807}    # RMW_DURATION_INFINITE = INT64_MAX ns
 
 
 def _read_bag(bag):
@@ -58,10 +61,13 @@ def test_cwru_outer_race_bag(tmp_path):
         assert b.sample_rate_hz == 12000.0 and list(b.channel_names) == ['drive_end', 'fan_end',
                                                                           'base']
         stamp_ns = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
-        assert stamp_ns == t == round(b.first_sample_index * 1e9 / 12000.0)
+        # A real epoch (the sources carry no date: the documented 2000-01-01T00:00:00Z),
+        # header stamp = log time.
+        assert stamp_ns == t == EPOCH_2000_NS + round(b.first_sample_index * 1e9 / 12000.0)
     for t, s in msgs['/shaft_state']:
         assert s.speed_rad_s == pytest.approx(188.0767, abs=1e-4)
-        assert s.angle_rad == pytest.approx(s.speed_rad_s * t * 1e-9, rel=1e-12)
+        assert s.angle_rad == pytest.approx(s.speed_rad_s * (t - EPOCH_2000_NS) * 1e-9,
+                                            rel=1e-12, abs=1e-9)
     (_, health), = msgs['/bearing_health']
     assert health.condition == 'outer_race' and health.bearing == 'SKF_6205_2RS'
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -70,6 +76,17 @@ def test_cwru_outer_race_bag(tmp_path):
     assert cd['sample_rate_hz.uniaxial'] == '12000.0'
     from bearing_bag.reader import BagReader
     assert BagReader(bag).metadata_records['bearing_rig'] == cd
+    # Offered QoS as a Jazzy recording of the rig's publishers holds them (what the graph
+    # reports: no history/depth, infinite durations): reliable; bearing_health latched.
+    qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
+           for t in meta['topics_with_message_count']}
+    for topic, durability in [('/accel/uniaxial', 'volatile'), ('/shaft_state', 'volatile'),
+                              ('/bearing_health', 'transient_local')]:
+        assert qos[topic] == [{'history': 'unknown', 'depth': 0, 'reliability': 'reliable',
+                               'durability': durability, 'deadline': INF, 'lifespan': INF,
+                               'liveliness': 'automatic', 'liveliness_lease_duration': INF,
+                               'avoid_ros_namespace_conventions': False}], topic
+    assert meta['starting_time']['nanoseconds_since_epoch'] == EPOCH_2000_NS
 
 
 def test_mfpt_outer_race_converted_at_test_time(tmp_path):
