@@ -35,7 +35,7 @@ def test_qos_follows_the_publishers():
     assert (q.depth, q.reliable, q.transient_local) == (55, False, False)
     # transient_local only if every publisher offers it.
     assert not subscription_qos([latched, rel], 1, 100).transient_local
-    # Depth 0 (keep_all publishers report 0) is raised to the lower clamp.
+    # Depth 0 (what the graph reports for every publisher) is raised to the lower clamp.
     assert subscription_qos([PublisherQos(0, True, False)], 3, 25).depth == 3
     with pytest.raises(ValueError):
         subscription_qos([], 1, 25)
