@@ -3,6 +3,7 @@ over DDS with their timing, /clock, topic selection and offset; broken files are
 import subprocess
 import sys
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -78,9 +79,11 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
                            'bag_convert', str(CWRU_OR), '-o', str(bag)], env=ros_env(),
                           capture_output=True, text=True, timeout=60)
     assert conv.returncode == 0, conv.stderr
-    blocks, shafts = Collector(), Collector()
+    from rosgraph_msgs.msg import Clock
+    blocks, shafts, clock = Collector(), Collector(), Collector()
     rclpy_node.create_subscription(AccelerometerBlock, '/accel/uniaxial', blocks, _qos())
     rclpy_node.create_subscription(ShaftState, '/shaft_state', shafts, _qos())
+    rclpy_node.create_subscription(Clock, '/clock', clock, 100)
     player = start_node('bearing_bag', 'player', '--ros-args', '-p', f'bag:={bag}',
                         '-p', 'rate:=5.0', '-p', 'topics:=[accel/uniaxial]',
                         '-p', 'start_offset_s:=7.0', '-p', 'wait_for_subscribers:=1',
@@ -95,6 +98,13 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
     assert len(shafts) == 0                             # not selected
     t = [ts for ts, _ in blocks.items]
     assert t[-1] - t[0] == pytest.approx((121200 - 84000) / 12000 / 5.0, abs=0.15)
+    # The bag starts at the recording's date (MAT-file header: Mon Jan 31 13:59:43 2000),
+    # so /clock runs from there + the 7 s offset, never from 0 ("time not set").
+    start_s = datetime(2000, 1, 31, 13, 59, 43, tzinfo=timezone.utc).timestamp()
+    c = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clock.msgs()]
+    assert c and start_s + 7.0 - 0.2 <= c[0] <= start_s + 7.0 + 0.2, c[:3]
+    assert got[0].header.stamp.sec + got[0].header.stamp.nanosec * 1e-9 == \
+        pytest.approx(start_s + 84000 / 12000, abs=1e-6)
 
 
 def _player_error(path):
@@ -152,15 +162,17 @@ def test_replay_into_recorder_in_clock_mode_is_byte_exact(start_node, tmp_path):
     assert player.proc.returncode == 0, player.output()
     time.sleep(0.5)
     assert rec.stop() == 0, rec.output()
-    want = [m.data for m in BagReader(src).messages(['/accel/uniaxial'])]
+    src_msgs = list(BagReader(src).messages(['/accel/uniaxial']))
     got = list(BagReader(out).messages(['/accel/uniaxial']))
-    assert [m.data for m in got] == want
-    # log time = sim time from /clock (100 Hz at rate 10: 0.1 s of bag time resolution), not the
-    # wall clock (~1.7e9 s): never before the message's own bag time (less one clock step), and
-    # later only by the receive lag, which a loaded machine stretches (x 10 at rate 10), so the
+    assert [m.data for m in got] == [m.data for m in src_msgs]
+    # log time = sim time from /clock (100 Hz at rate 10: 0.1 s of bag time resolution): the
+    # bag's own log times (from 2000-01-31, the recording's date), not the wall clock
+    # (~1.7e9 s): never before the message's own bag time (less one clock step), and later
+    # only by the receive lag, which a loaded machine stretches (x 10 at rate 10), so the
     # upper bound is the bag's end plus 2 s of sim time (200 ms of wall lag).
     t = np.array([m.log_time_ns for m in got]) * 1e-9
-    stamps = np.arange(len(got)) * 0.1
+    stamps = np.array([m.log_time_ns for m in src_msgs]) * 1e-9
+    assert stamps[0] > 9e8 and abs(stamps[0] - time.time()) > 1e8      # a real, past epoch
     assert np.all(t - stamps >= -0.1 - 1e-6), np.min(t - stamps)
     assert np.all(np.diff(t) >= 0) and t[-1] <= stamps[-1] + 2.0, (t[-1], stamps[-1])
 

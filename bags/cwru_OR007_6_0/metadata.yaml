@@ -4,7 +4,7 @@ rosbag2_bagfile_information:
   duration:
     nanoseconds: 10100000000
   starting_time:
-    nanoseconds_since_epoch: 0
+    nanoseconds_since_epoch: 949327183000000000
   message_count: 205
   topics_with_message_count:
   - topic_metadata:
@@ -12,20 +12,20 @@ rosbag2_bagfile_information:
       type: bearing_msgs/msg/BearingHealth
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 10
+      - history: unknown
+        depth: 0
         reliability: reliable
         durability: transient_local
         deadline:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         lifespan:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         liveliness: automatic
         liveliness_lease_duration:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_12a960a7c9301a49265321cd60f257ac87a1d059b2066e3e39cf7eac5b9ba23d
     message_count: 1
@@ -34,20 +34,20 @@ rosbag2_bagfile_information:
       type: bearing_msgs/msg/ShaftState
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 100
+      - history: unknown
+        depth: 0
         reliability: reliable
         durability: volatile
         deadline:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         lifespan:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         liveliness: automatic
         liveliness_lease_duration:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3e3c1e405eaeda371542296cf6f87e67d87482fe2bc30fe9012449f4f057784f
     message_count: 102
@@ -56,20 +56,20 @@ rosbag2_bagfile_information:
       type: bearing_msgs/msg/AccelerometerBlock
       serialization_format: cdr
       offered_qos_profiles:
-      - history: keep_last
-        depth: 50
+      - history: unknown
+        depth: 0
         reliability: reliable
         durability: volatile
         deadline:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         lifespan:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         liveliness: automatic
         liveliness_lease_duration:
-          sec: 0
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_8dfa9d3036b3dfb0f470e7e1dad11370fe5c11098d0a1ea140daa0b43be3c381
     message_count: 102
@@ -80,7 +80,7 @@ rosbag2_bagfile_information:
   files:
   - path: cwru_OR007_6_0_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 0
+      nanoseconds_since_epoch: 949327183000000000
     duration:
       nanoseconds: 10100000000
     message_count: 205
@@ -105,5 +105,8 @@ rosbag2_bagfile_information:
     provenance.sensor_position: 'housing at 12 o''clock (base: on the base plate)'
     provenance.note: fan_end channel sits on the fan-end bearing (SKF 6203), not the
       catalog bearing
+    provenance.start_time: '2000-01-31T13:59:43+00:00'
+    provenance.start_time_source: 'MAT-file header "Created on" (local time of the
+      writing PC, no zone given: read as UTC)'
     block_duration_s: '0.1'
   ros_distro: jazzy

@@ -21,6 +21,7 @@ from pathlib import Path
 from bearing_bag import BagError
 from bearing_bag.convert import DEFAULT_START_TIME_NS, recording_to_bag
 from bearing_bag.recordings import bag_name, load_recording
+from bearing_common.units import seconds_to_ns
 
 
 def main(args=None) -> int:
@@ -31,22 +32,24 @@ def main(args=None) -> int:
     parser.add_argument('-o', '--output', type=Path, help='bag folder to create')
     parser.add_argument('--block-duration', type=float, default=0.1,
                         help='accelerometer block length [s] (0.001..10, default 0.1)')
-    parser.add_argument('--start-time', type=float, default=DEFAULT_START_TIME_NS / 1e9,
-                        help='time of the first sample [s since the Unix epoch] (default '
-                             '946684800 = 2000-01-01T00:00:00Z: the sources carry no date)')
+    parser.add_argument('--start-time', type=float, default=None,
+                        help='time of the first sample [s since the Unix epoch]; default: the '
+                             "recording's date (MAT-file header, YAML start_time), else "
+                             f'{DEFAULT_START_TIME_NS // 10**9} = 2000-01-01T00:00:00Z')
     parser.add_argument('--catalog-file', type=Path,
                         help='user bearing catalog (YAML) adding/overriding entries (default: $BEARING_CATALOG)')
     ns = parser.parse_args(sys.argv[1:] if args is None else args)
     if not (math.isfinite(ns.block_duration) and 0.001 <= ns.block_duration <= 10.0):
         parser.error(f'--block-duration {ns.block_duration} s is out of range; use 0.001..10 s')
-    if not (math.isfinite(ns.start_time) and ns.start_time > 0):
+    if ns.start_time is not None and not (math.isfinite(ns.start_time) and ns.start_time > 0):
         parser.error(f'--start-time {ns.start_time} must be a finite number > 0 s (ROS reads '
                      'time 0 as "not set"); give seconds since the Unix epoch')
     try:
         rec = load_recording(ns.recording, ns.meta, ns.kind,
                              extra_catalog=[ns.catalog_file] if ns.catalog_file else None)
         out = ns.output or Path('bags') / bag_name(ns.recording, ns.kind)
-        w = recording_to_bag(rec, out, ns.block_duration, int(round(ns.start_time * 1e9)))
+        w = recording_to_bag(rec, out, ns.block_duration,
+                             None if ns.start_time is None else seconds_to_ns(ns.start_time))
     except BagError as exc:
         print(f'bag_convert: error: {exc}', file=sys.stderr)
         return 1

@@ -11,9 +11,10 @@ Topics (as the rig publishes them, docs/architecture.md), absolute names as rosb
 
 Offered QoS per topic: what rosbag2 records from the rig's publisher of that topic
 (reliable; ``/bearing_health`` transient_local; history unknown, depth 0 and infinite
-durations, as the graph reports them). Time: the first sample is at ``start_time_ns``
-(default :data:`DEFAULT_START_TIME_NS`, 2000-01-01T00:00:00Z, as none of the sources
-carries a date); header stamps and log times are equal.
+durations, as the graph reports them). Time: the first sample is at ``start_time_ns``:
+given, else the recording's date (CWRU/MFPT: the MAT-file header's "Created on"; CSV/WAV:
+the YAML ``start_time``), else :data:`DEFAULT_START_TIME_NS` (2000-01-01T00:00:00Z);
+header stamps and log times are equal.
 
 A recording with a speed channel (``Recording.speed_profile``) gets ``/shaft_state`` from
 it every ``SPEED_STATE_PERIOD_S`` (measured speed, its gradient, angle = its integral)
@@ -35,7 +36,7 @@ from __future__ import annotations
 
 import heapq
 from functools import lru_cache
-from typing import Iterator, Tuple
+from typing import Iterator, Optional, Tuple
 
 import numpy as np
 
@@ -53,7 +54,8 @@ ACCEL_QOS = offered_profile()
 SHAFT_QOS = offered_profile()
 HEALTH_QOS = offered_profile(durability='transient_local')
 
-# Start of a converted recording whose source gives no date (CWRU, MFPT, CSV, WAV):
+# Start of a converted recording whose source gives no date (e.g. CSV/WAV without
+# start_time):
 # 2000-01-01T00:00:00Z [ns since the Unix epoch]. Not 0: ROS reads time 0 as "not set",
 # and Foxglove would show 1970-01-01.
 DEFAULT_START_TIME_NS = 946_684_800 * 1_000_000_000
@@ -81,8 +83,12 @@ def sample_time_ns(start_time_ns: int, index: int, sample_rate_hz: float) -> int
 
 
 def recording_messages(rec: Recording, block_duration_s: float = 0.1,
-                       start_time_ns: int = DEFAULT_START_TIME_NS) -> Iterator[Tuple[int, int, str, bytes]]:
-    """The serialized messages of a recording in time order: ``(t_ns, order, topic, cdr)``."""
+                       start_time_ns: Optional[int] = None) -> Iterator[Tuple[int, int, str, bytes]]:
+    """The serialized messages of a recording in time order: ``(t_ns, order, topic, cdr)``.
+
+    ``start_time_ns``: see :func:`start_time_of`.
+    """
+    start_time_ns = start_time_of(rec, start_time_ns)
     ts = typestore()
     Block = ts.types['bearing_msgs/msg/AccelerometerBlock']
     Shaft = ts.types['bearing_msgs/msg/ShaftState']
@@ -158,9 +164,21 @@ def _tach_messages(ts, ser, rec: Recording, block_duration_s: float, start_time_
         yield t_ns, 1, '/tachometer', ser(m, Tach.__msgtype__)
 
 
+def start_time_of(rec: Recording, start_time_ns: Optional[int] = None) -> int:
+    """Time of the first sample [ns]: given, else the recording's own, else the default."""
+    if start_time_ns is not None:
+        return int(start_time_ns)
+    return DEFAULT_START_TIME_NS if rec.start_time_ns is None else int(rec.start_time_ns)
+
+
 def recording_to_bag(rec: Recording, bag_dir, block_duration_s: float = 0.1,
-                     start_time_ns: int = DEFAULT_START_TIME_NS) -> BagWriter:
-    """Write ``rec`` as a bag at ``bag_dir`` (see module doc); returns the closed writer."""
+                     start_time_ns: Optional[int] = None) -> BagWriter:
+    """Write ``rec`` as a bag at ``bag_dir`` (see module doc); returns the closed writer.
+
+    ``start_time_ns``: time of the first sample [ns since the epoch]; None = the
+    recording's date (:attr:`Recording.start_time_ns`) or :data:`DEFAULT_START_TIME_NS`.
+    """
+    start_time_ns = start_time_of(rec, start_time_ns)
     custom = rec.custom_data()
     custom['block_duration_s'] = repr(float(block_duration_s))
     w = BagWriter(bag_dir, custom_data=custom, metadata_records={'bearing_rig': custom})

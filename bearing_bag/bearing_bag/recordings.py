@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 
 from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, catalog_files, load_bearing
-from bearing_common.units import STANDARD_GRAVITY_M_S2, g_to_m_s2, rpm_to_rad_s  # noqa: F401 (re-exported)
+from bearing_common.units import STANDARD_GRAVITY_M_S2, g_to_m_s2, rpm_to_rad_s, seconds_to_ns  # noqa: F401
 
 from .errors import BagError
 
@@ -82,6 +82,8 @@ class Recording:
     #: measured shaft speed (t [s from the first sample], speed [rad/s]) of a speed channel,
     #: or None; the converter writes ``shaft_state`` from it (angle = its integral)
     speed_profile: Optional[Tuple[np.ndarray, np.ndarray]] = None
+    start_time_ns: Optional[int] = None   # time of the first sample [ns since the Unix
+                                          # epoch] if the source gives it
 
     def custom_data(self) -> Dict[str, str]:
         """String map for metadata.yaml ``custom_data`` and the MCAP ``bearing_rig`` record."""
@@ -98,6 +100,54 @@ class Recording:
             d[f'channels.{s.sensor_id}'] = ','.join(s.channel_names)
         d.update({f'provenance.{k}': str(v) for k, v in self.provenance.items()})
         return d
+
+
+_MAT_CREATED_RE = re.compile(rb'Created on: (\w{3} \w{3} [ \d]\d \d\d:\d\d:\d\d \d{4})')
+
+
+def mat_created_ns(path) -> Optional[int]:
+    """The ``Created on:`` time of a MATLAB 5 MAT-file's text header [ns since the epoch].
+
+    The 116-byte header says when the file was written, e.g. ``MATLAB 5.0 MAT-file,
+    Platform: PCWIN, Created on: Mon Jan 31 13:59:43 2000``, in the local time of the
+    writing PC with no zone: read as UTC. None when the header has no such field.
+    """
+    from datetime import datetime, timezone
+    with open(path, 'rb') as f:
+        m = _MAT_CREATED_RE.search(f.read(116))
+    if not m:
+        return None
+    t = datetime.strptime(m.group(1).decode('ascii'), '%a %b %d %H:%M:%S %Y')
+    return int(t.replace(tzinfo=timezone.utc).timestamp()) * 1_000_000_000
+
+
+def _iso_utc(t_ns: int) -> str:
+    from datetime import datetime, timezone
+    return datetime.fromtimestamp(t_ns // 1_000_000_000, timezone.utc).isoformat()
+
+
+def _start_time_from_meta(meta_path: Path, value) -> int:
+    """YAML ``start_time`` (ISO 8601, zone optional = UTC, or seconds since the epoch) -> ns."""
+    from datetime import datetime, timedelta, timezone
+    t = value
+    if isinstance(t, str):
+        try:
+            t = datetime.fromisoformat(t.strip())
+        except ValueError:
+            t = None
+    if isinstance(t, datetime):
+        if t.tzinfo is None:
+            t = t.replace(tzinfo=timezone.utc)
+        ns = (t - datetime(1970, 1, 1, tzinfo=timezone.utc)) // timedelta(microseconds=1) * 1000
+    elif isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t):
+        ns = seconds_to_ns(t)
+    else:
+        raise BagError(f'{meta_path}: start_time {value!r} is neither an ISO 8601 time '
+                       '(e.g. 2024-05-17T09:30:00Z) nor seconds since the Unix epoch')
+    if ns <= 0:
+        raise BagError(f'{meta_path}: start_time {value!r} must be after 1970-01-01 '
+                       '(ROS reads time 0 as "not set")')
+    return ns
 
 
 def block_bounds(num_samples: int, sample_rate_hz: float,
@@ -219,9 +269,20 @@ def load_cwru(path, extra_catalog=None) -> Recording:
             'fault_channel': want, 'end': end,
             'note': ('drive_end sits on the SKF 6205-2RS, fan_end on the SKF 6203-2RS; the fault '
                      f'is in the {end.replace("_", "-").lower()} bearing')}
+    start = _mat_start(path, prov)
     stream = Stream('uniaxial', 'housing', names, ['+z'] * len(names), fs, data)
     return Recording([stream], rpm_to_rad_s(rpm), bearing, condition, size,
-                     f'{int(g["hp"])} hp', 'motor', prov, ratio_to_motor=1.0)
+                     f'{int(g["hp"])} hp', 'motor', prov, ratio_to_motor=1.0,
+                     start_time_ns=start)
+
+
+def _mat_start(path: Path, prov: Dict[str, str]) -> Optional[int]:
+    start = mat_created_ns(path)
+    if start is not None:
+        prov['start_time'] = _iso_utc(start)
+        prov['start_time_source'] = ('MAT-file header "Created on" (local time of the '
+                                     'writing PC, no zone given: read as UTC)')
+    return start
 
 
 _MFPT_KIND = (('OuterRace', 'outer_race'), ('InnerRace', 'inner_race'), ('baseline', 'healthy'),
@@ -251,9 +312,10 @@ def load_mfpt(path, extra_catalog=None) -> Recording:
             'licence': 'CC BY-NC-SA 4.0 (do not redistribute)',
             'units_in_source': 'g', 'conversion': 'm/s^2 = g * 9.80665',
             'load_n': repr(load_lbf * LBF_N)}
+    start = _mat_start(path, prov)
     stream = Stream('uniaxial', 'housing', ['radial'], ['+z'], fs, g_to_m_s2(x[None, :]))
     return Recording([stream], 2 * math.pi * shaft_hz, 'MFPT_NICE', condition, 0.0,
-                     f'{load_lbf:g} lbf', 'monitored', prov)
+                     f'{load_lbf:g} lbf', 'monitored', prov, start_time_ns=start)
 
 
 SPEED_UNITS = {'rpm': 2 * math.pi / 60.0, 'Hz': 2 * math.pi, 'rad/s': 1.0}
@@ -362,7 +424,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     or ``m/s^2``, default g), ``sample_rate_hz`` (CSV: required; WAV: checked against the
     file), ``scale`` (units per count, WAV integer data; default 1), optional
     ``channel_names``, ``sensor_id`` (default ``uniaxial``), ``load``, ``defect_diameter_m``,
-    ``provenance`` (text or map).
+    ``provenance`` (text or map), ``start_time`` (time of the first sample: ISO 8601, UTC
+    if no zone, or seconds since the Unix epoch).
 
     Speed and tachometer columns (not accelerometer channels): ``tach_column`` names the
     column of key-phasor pulses (``pulses_per_revolution``, default 1; ``tach_threshold``,
@@ -496,13 +559,19 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     axes = meta.get('channel_axes')
     if axes is not None and len(axes) == len(names) and len(names) != len(accel):
         axes = [axes[i] for i in accel]
+    start = None
+    if meta.get('start_time') is not None:
+        start = _start_time_from_meta(meta_path, meta['start_time'])
+        prov['start_time'] = _iso_utc(start)
+        prov['start_time_source'] = f'{meta_path.name} start_time'
     stream = Stream(str(meta.get('sensor_id', 'uniaxial')), str(meta.get('frame_id', 'housing')),
                     accel_names, [str(a) for a in (axes or ['+z'] * len(accel_names))],
                     fs, np.asarray(x, dtype=np.float64))
     return Recording([stream], float(speed), bearing, condition, float(meta.get('defect_diameter_m', 0)),
                      str(meta.get('load', '')), str(meta.get('shaft_id', 'monitored')), prov,
                      ratio_to_motor=float(meta.get('ratio_to_motor', 0.0)), tach_pulses_s=tach,
-                     pulses_per_revolution=ppr, speed_profile=profile)
+                     pulses_per_revolution=ppr, speed_profile=profile,
+                     start_time_ns=start)
 
 
 def detect_kind(path) -> str:

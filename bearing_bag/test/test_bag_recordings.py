@@ -17,6 +17,10 @@ CWRU_OR = SHARED_REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
 
 G = 9.80665   # standard gravity [m/s^2], BIPM
 EPOCH_2000_NS = int(datetime(2000, 1, 1, tzinfo=timezone.utc).timestamp()) * 10**9
+# The 116-byte MAT-file headers (head -c 116 FILE) say "Created on: Mon Jan 31 13:59:43 2000"
+# (CWRU OR007@6_0_130) and "Thu Jan 17 13:15:05 2013" (MFPT OuterRaceFault_vload_1).
+CWRU_OR_START_NS = int(datetime(2000, 1, 31, 13, 59, 43, tzinfo=timezone.utc).timestamp()) * 10**9
+MFPT_OR_START_NS = int(datetime(2013, 1, 17, 13, 15, 5, tzinfo=timezone.utc).timestamp()) * 10**9
 INF = {'sec': 9223372036, 'nsec': 854775807}    # RMW_DURATION_INFINITE = INT64_MAX ns
 
 
@@ -61,12 +65,11 @@ def test_cwru_outer_race_bag(tmp_path):
         assert b.sample_rate_hz == 12000.0 and list(b.channel_names) == ['drive_end', 'fan_end',
                                                                           'base']
         stamp_ns = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
-        # A real epoch (the sources carry no date: the documented 2000-01-01T00:00:00Z),
-        # header stamp = log time.
-        assert stamp_ns == t == EPOCH_2000_NS + round(b.first_sample_index * 1e9 / 12000.0)
+        # The recording's date from its MAT-file header; header stamp = log time.
+        assert stamp_ns == t == CWRU_OR_START_NS + round(b.first_sample_index * 1e9 / 12000.0)
     for t, s in msgs['/shaft_state']:
         assert s.speed_rad_s == pytest.approx(188.0767, abs=1e-4)
-        assert s.angle_rad == pytest.approx(s.speed_rad_s * (t - EPOCH_2000_NS) * 1e-9,
+        assert s.angle_rad == pytest.approx(s.speed_rad_s * (t - CWRU_OR_START_NS) * 1e-9,
                                             rel=1e-12, abs=1e-9)
     (_, health), = msgs['/bearing_health']
     assert health.condition == 'outer_race' and health.bearing == 'SKF_6205_2RS'
@@ -86,7 +89,7 @@ def test_cwru_outer_race_bag(tmp_path):
                                'durability': durability, 'deadline': INF, 'lifespan': INF,
                                'liveliness': 'automatic', 'liveliness_lease_duration': INF,
                                'avoid_ros_namespace_conventions': False}], topic
-    assert meta['starting_time']['nanoseconds_since_epoch'] == EPOCH_2000_NS
+    assert meta['starting_time']['nanoseconds_since_epoch'] == CWRU_OR_START_NS
 
 
 def test_mfpt_outer_race_converted_at_test_time(tmp_path):
@@ -105,6 +108,8 @@ def test_mfpt_outer_race_converted_at_test_time(tmp_path):
     msgs, _ = _read_bag(tmp_path / 'mfpt')
     assert sum(m.num_samples for _, m in msgs['/accel/uniaxial']) == 146484
     assert msgs['/accel/uniaxial'][1][1].num_samples == 4883        # round(0.1 s * 48828 Hz)
+    t0, b0 = msgs['/accel/uniaxial'][0]
+    assert t0 == b0.header.stamp.sec * 10**9 + b0.header.stamp.nanosec == MFPT_OR_START_NS
 
 
 def _meta(tmp_path, **kw):
@@ -126,6 +131,28 @@ def test_generic_csv_in_g(tmp_path):
     assert s.channel_names == ['a', 'b'] and s.sample_rate_hz == 1000.0
     assert np.max(np.abs(s.data_m_s2[0])) == pytest.approx(0.5 * G, rel=1e-6)
     assert rec.shaft_speed_rad_s == pytest.approx(20 * math.pi)      # 600 rpm = 10 Hz
+
+
+def test_generic_start_time_from_the_yaml_else_the_documented_epoch(tmp_path):
+    csv = tmp_path / 'rec.csv'
+    np.savetxt(csv, np.zeros((300, 1)), fmt='%.1f')
+    for start, expected_ns in [(None, EPOCH_2000_NS),
+                               ('2024-05-17T09:30:00+02:00',
+                                int(datetime(2024, 5, 17, 7, 30, tzinfo=timezone.utc)
+                                    .timestamp()) * 10**9),
+                               (1700000000.25, 1700000000_250000000)]:
+        bag = tmp_path / f'b{len(list(tmp_path.iterdir()))}'
+        kw = {} if start is None else {'start_time': start}
+        recording_to_bag(load_generic(csv, _meta(tmp_path, **kw)), bag)
+        msgs, _ = _read_bag(bag)
+        t, b = msgs['/accel/uniaxial'][0]
+        assert t == b.header.stamp.sec * 10**9 + b.header.stamp.nanosec == expected_ns, start
+        (th, h), = msgs['/bearing_health']
+        assert th == expected_ns
+    with pytest.raises(BagError, match=r"start_time 'yesterday' is neither an ISO 8601"):
+        load_generic(csv, _meta(tmp_path, start_time='yesterday'))
+    with pytest.raises(BagError, match='must be after 1970-01-01'):
+        load_generic(csv, _meta(tmp_path, start_time=0))
 
 
 def test_generic_wav_int16_with_scale(tmp_path):

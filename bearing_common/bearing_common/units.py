@@ -36,8 +36,14 @@ def g_to_m_s2(x_g):
 
 
 def seconds_to_ns(t_s: float) -> int:
-    """Time [s] -> integer nanoseconds, rounded to the nearest ns."""
-    return int(round(float(t_s) * NS_PER_S))
+    """Time [s] -> integer nanoseconds, rounded to the nearest ns.
+
+    Exact for the decimal value the float prints as (``1700000000.25`` ->
+    ``1700000000250000000``): ``t_s * 1e9`` in float64 would be off by up to ~128 ns at
+    epoch-scale times (2^-52 relative).
+    """
+    from decimal import ROUND_HALF_EVEN, Decimal
+    return int((Decimal(repr(float(t_s))) * NS_PER_S).to_integral_value(ROUND_HALF_EVEN))
 
 
 def ns_to_seconds(t_ns: int) -> float:

@@ -31,4 +31,6 @@ def test_standard_gravity_is_the_cgpm_value():
 def test_nanoseconds():
     assert seconds_to_ns(1.5) == 1_500_000_000
     assert seconds_to_ns(0.1 + 0.2) == 300_000_000                  # rounded, not truncated
+    # epoch-scale times to the ns (float64 x 1e9 gives 1700000000249999872)
+    assert seconds_to_ns(1700000000.25) == 1_700_000_000_250_000_000
     assert ns_to_seconds(2_000_000_001) == pytest.approx(2.000000001, abs=1e-12)

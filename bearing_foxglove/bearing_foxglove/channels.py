@@ -5,7 +5,8 @@ who knows that bridge finds the same behaviour:
 
 - a topic is advertised when its full name matches one of the ``topic_whitelist``
   regular expressions (whole-name match, ``std::regex_match``);
-- the subscription QoS follows the publishers: depth = sum of their depths, clamped to
+- the subscription QoS follows the publishers: depth = sum of their depths (each at least
+  1: the graph reports depth 0 when the RMW does not share it, as Fast DDS does), clamped to
   ``[min_qos_depth, max_qos_depth]``; reliable only when every publisher offers reliable,
   transient_local only when every publisher offers transient_local (otherwise a reliable
   or transient_local subscription would not match the best-effort/volatile publishers);
@@ -83,7 +84,7 @@ def subscription_qos(publishers: Sequence[PublisherQos], min_depth: int,
     """
     if not publishers:
         raise ValueError('a topic without publishers has no QoS to match')
-    depth = sum(max(0, p.depth) for p in publishers)
+    depth = sum(max(1, p.depth) for p in publishers)
     depth = min(max(depth, min_depth), max_depth)
     return SubscriptionQos(depth=depth,
                            reliable=all(p.reliable for p in publishers),

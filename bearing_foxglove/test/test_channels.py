@@ -35,8 +35,11 @@ def test_qos_follows_the_publishers():
     assert (q.depth, q.reliable, q.transient_local) == (55, False, False)
     # transient_local only if every publisher offers it.
     assert not subscription_qos([latched, rel], 1, 100).transient_local
-    # Depth 0 (what the graph reports for every publisher) is raised to the lower clamp.
-    assert subscription_qos([PublisherQos(0, True, False)], 3, 25).depth == 3
+    # Depth 0 (what the graph reports with Fast DDS) counts as 1 per publisher, so two
+    # latched publishers of depth 1 both keep their sample; then the lower clamp applies.
+    unknown = PublisherQos(0, True, True)
+    assert subscription_qos([unknown, unknown], 1, 25).depth == 2
+    assert subscription_qos([unknown], 3, 25).depth == 3
     with pytest.raises(ValueError):
         subscription_qos([], 1, 25)
 
