@@ -9,10 +9,18 @@ Keys:
 - ``foxglove_bridge_cpu_pct_per_rig``: CPU of the bridge process (user + system, psutil) over
   ``BENCH_FOXGLOVE_S`` seconds (default 30) while it forwards one rig's topics to one client
   [% of one core].
+- ``foxglove_bridge_rig_rtf``: how fast the rig ran during the measurement (accel blocks/s
+  x 0.1 s; 1.0 = real time). On a loaded machine the simulation falls behind real time.
+- ``foxglove_bridge_cpu_pct_per_100_msgs_s``: (busy - idle) CPU per 100 forwarded messages
+  per second: the cost is per message (a Python callback each), so this scales the number
+  to another message rate; ``foxglove_bridge_msgs_s_per_topic`` gives the rates measured
+  (shaft_state is paced by speed_profile at 200 Hz whatever the simulation's speed).
 - ``foxglove_bridge_idle_cpu_pct``: the same with the rig running
   (a client connected but subscribed to nothing: graph polling only) over 10 s [% of one core].
 - ``foxglove_bridge_forwarded_mb_s`` / ``foxglove_bridge_forwarded_msgs_s``: what the client
   received during the measurement [MB/s, messages/s].
+- ``foxglove_bridge_accel_forwarded_fraction``: per accel stream, blocks received / blocks
+  published in that span (from ``first_sample_index``); 1.0 = nothing dropped.
 """
 import json
 import os
@@ -28,6 +36,7 @@ sys.path.insert(0, str(ROOT / 'tools'))
 
 from rigproc import NodeProcess, ros_env  # noqa: E402
 
+BLOCK_S = 0.1                # the rig's block length [s]: 10 blocks/s per stream in real time
 RIG_TOPICS = ('/accel/triaxial', '/accel/uniaxial', '/shaft_state', '/tachometer',
               '/bearing_health', '/spectrum', '/envelope_spectrum', '/order_spectrum',
               '/envelope_order_spectrum', '/order_track', '/fault_detection', '/diagnostics')
@@ -52,6 +61,10 @@ class _Client(threading.Thread):
         self.channels = {}
         self.msgs = 0
         self.bytes = 0
+        self.per_sub = {}                 # subscription id -> messages received
+        self.index_subs = set()           # subscriptions whose payloads are kept
+        self.payloads = {}
+        self.schemas = {}
         self.stop = threading.Event()
 
     def run(self):
@@ -67,9 +80,14 @@ class _Client(threading.Thread):
                 if msg['op'] == 'advertise':
                     for ch in msg['channels']:
                         self.channels[ch['topic']] = ch['id']
+                        self.schemas[ch['topic']] = (ch['schemaName'], ch['schema'])
             elif frame[0] == 0x01:
                 self.msgs += 1
                 self.bytes += len(frame) - 13
+                sub_id = int.from_bytes(frame[1:5], 'little')
+                self.per_sub[sub_id] = self.per_sub.get(sub_id, 0) + 1
+                if sub_id in self.index_subs:
+                    self.payloads.setdefault(sub_id, []).append(bytes(frame[13:]))
 
     def subscribe(self, topics):
         subs = [{'id': i + 1, 'channelId': self.channels[t]} for i, t in enumerate(topics)]
@@ -79,6 +97,25 @@ class _Client(threading.Thread):
         self.stop.set()
         self.join(timeout=5)
         self._conn.__exit__(None, None, None)
+
+
+def _forwarded(client):
+    """Per accel topic: blocks received / blocks the rig published in that span
+    (from first_sample_index, decoded with rosbags from the advertised schema)."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    out = {}
+    for i, topic in enumerate(RIG_TOPICS[:2]):
+        name, text = client.schemas[topic]
+        store = get_typestore(Stores.EMPTY)
+        store.register(get_types_from_msg(text, name))
+        blocks = [store.deserialize_cdr(p, name) for p in client.payloads.get(i + 1, [])]
+        if len(blocks) < 2:
+            out[topic] = 0.0
+            continue
+        n = blocks[0].num_samples
+        published = (blocks[-1].first_sample_index - blocks[0].first_sample_index) // n + 1
+        out[topic] = round(len(blocks) / published, 3)
+    return out
 
 
 def run() -> dict:
@@ -115,14 +152,25 @@ def run() -> dict:
         client.subscribe(RIG_TOPICS)
         time.sleep(3.0)                                   # subscriptions matched, queues settled
         m0, b0, t0 = client.msgs, client.bytes, time.monotonic()
+        s0 = dict(client.per_sub)
+        client.index_subs.update((1, 2))                 # the two accel topics
         busy = _cpu_pct(bridge.proc, seconds)
         dt = time.monotonic() - t0
+        client.index_subs.clear()
+        rate = {t: round((client.per_sub.get(i + 1, 0) - s0.get(i + 1, 0)) / dt, 2)
+                for i, t in enumerate(RIG_TOPICS)}
         if client.msgs == m0:
             raise RuntimeError(f'the client received nothing\n{bridge.output()[-2000:]}')
+        rtf = min(rate[t] for t in RIG_TOPICS[:2]) * BLOCK_S
         return {'foxglove_bridge_cpu_pct_per_rig': round(busy, 1),
+                'foxglove_bridge_rig_rtf': round(rtf, 2),
+                'foxglove_bridge_cpu_pct_per_100_msgs_s':
+                    round(100.0 * (busy - idle) / max(1e-9, (client.msgs - m0) / dt), 1),
+                'foxglove_bridge_msgs_s_per_topic': rate,
                 'foxglove_bridge_idle_cpu_pct': round(idle, 1),
                 'foxglove_bridge_forwarded_mb_s': round((client.bytes - b0) / dt / 1e6, 3),
-                'foxglove_bridge_forwarded_msgs_s': round((client.msgs - m0) / dt, 1)}
+                'foxglove_bridge_forwarded_msgs_s': round((client.msgs - m0) / dt, 1),
+                        'foxglove_bridge_accel_forwarded_fraction': _forwarded(client)}
     finally:
         if client is not None:
             client.close()

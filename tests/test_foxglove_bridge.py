@@ -240,6 +240,7 @@ def test_legacy_subprotocol_is_refused_with_http_400(start_node):
     with pytest.raises(InvalidStatus) as err:
         FoxgloveClient(port, subprotocol='foxglove.websocket.v1')
     assert err.value.response.status_code == 400
+    assert bridge.alive()                  # a refused client does not take the bridge down
 
 
 def test_bad_whitelist_exits_2_naming_the_entry(start_node):
