@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>bearing_common</exec_depend>
   <exec_depend>bearing_bag</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

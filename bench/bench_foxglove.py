@@ -102,7 +102,7 @@ class _Client(threading.Thread):
 def _forwarded(client):
     """Per accel topic: blocks received / blocks the rig published in that span
     (from first_sample_index, decoded with rosbags from the advertised schema)."""
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     out = {}
     for i, topic in enumerate(RIG_TOPICS[:2]):
         name, text = client.schemas[topic]

@@ -48,6 +48,19 @@ def _start_rig(start_node, duration_s):
     return bridge, sim, port
 
 
+def _wait_advertised(client, bridge, topics, timeout=120.0):
+    """Until the client has the channels and the bridge has logged them as advertised.
+
+    foxglove-sdk 0.30.3 sends the advertisement to connected clients from inside the
+    Channel constructor, a moment before its server accepts subscriptions to the channel
+    ("attempted to subscribe to unknown channel"); the bridge's log line comes after the
+    constructor, so a subscription sent after it is not refused (docs/foxglove.md).
+    """
+    ok = client.pump(lambda: all(t in client.channels for t in topics), timeout)
+    ok = ok and all(bridge.wait_for_output(f'advertised {t} [', 30.0) for t in topics)
+    assert ok, f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
+
+
 class FoxgloveClient:
     """Just enough of the Foxglove WebSocket protocol (JSON control, binary data frames)."""
 
@@ -102,7 +115,7 @@ class FoxgloveClient:
 
 def _decoder(channel):
     """A rosbags type store built only from the advertised schema text."""
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     assert channel['schemaEncoding'] == 'ros2msg' and channel['encoding'] == 'cdr'
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(channel['schema'], channel['schemaName']))
@@ -124,8 +137,7 @@ def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node,
     client = FoxgloveClient(port)
     try:
         wanted = ('/accel/triaxial', '/accel/uniaxial', '/fault_detection')
-        assert client.pump(lambda: all(t in client.channels for t in wanted), 30.0), \
-            f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
+        _wait_advertised(client, bridge, wanted)
         assert 'time' in client.info['capabilities']             # use_sim_time: /clock is served
         for topic, type_name in [('/accel/triaxial', 'AccelerometerBlock'),
                                  ('/fault_detection', 'FaultDetection')]:
@@ -174,8 +186,7 @@ def test_ros_subscriptions_follow_the_client_subscriptions(start_node, rclpy_nod
     client = FoxgloveClient(port)
     try:
         wanted = ('/accel/triaxial', '/accel/uniaxial', '/order_spectrum')
-        assert client.pump(lambda: all(t in client.channels for t in wanted), 30.0), \
-            f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
+        _wait_advertised(client, bridge, wanted)
         # Advertised, nobody asked: only the diagnostic subscribes to the accel topics, and
         # nobody at all to order_spectrum.
         assert rclpy_node.count_subscribers('/accel/triaxial') == 1
@@ -218,7 +229,7 @@ def test_topics_appear_and_vanish_and_a_latched_state_reaches_a_late_client(star
         pub = rclpy_node.create_publisher(String, '/late/state', QoSProfile(
             depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         pub.publish(String(data='outer_race'))
-        assert client.pump(lambda: '/late/state' in client.channels, 20.0), bridge.output()
+        _wait_advertised(client, bridge, ['/late/state'], 20.0)
         ch = client.channels['/late/state']
         assert ch['schemaName'] == 'std_msgs/msg/String'
         assert ch['schema'].endswith('\nstring data\n') and 'MSG:' not in ch['schema']

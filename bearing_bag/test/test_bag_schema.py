@@ -62,7 +62,7 @@ def test_schema_text_is_byte_for_byte_what_rosbag2_writes(type_name):
 def test_bag_schema_record_carries_the_rosbag2_text(tmp_path):
     from mcap.reader import make_reader
 
-    from bearing_diag.bag.writer import BagWriter
+    from bearing_bag.writer import BagWriter
     t = 'diagnostic_msgs/msg/DiagnosticArray'
     w = BagWriter(tmp_path / 'b')
     w.add_topic('/diagnostics', t, [])

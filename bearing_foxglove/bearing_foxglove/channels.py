@@ -16,13 +16,12 @@ who knows that bridge finds the same behaviour:
 
 from __future__ import annotations
 
-import importlib
 import re
 from dataclasses import dataclass
 from typing import Iterable, List, Pattern, Sequence
 
 __all__ = ['SCHEMA_ENCODING', 'MESSAGE_ENCODING', 'PublisherQos', 'SubscriptionQos',
-           'compile_whitelist', 'is_whitelisted', 'subscription_qos', 'message_class']
+           'compile_whitelist', 'is_whitelisted', 'subscription_qos']
 
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
@@ -89,22 +88,3 @@ def subscription_qos(publishers: Sequence[PublisherQos], min_depth: int,
     return SubscriptionQos(depth=depth,
                            reliable=all(p.reliable for p in publishers),
                            transient_local=all(p.transient_local for p in publishers))
-
-
-def message_class(type_name: str):
-    """The Python message class of ``pkg/msg/Type`` (rclpy needs it even for raw subscriptions).
-
-    Raises
-    ------
-    ImportError
-        When the interface package is not importable (not built or not sourced).
-    """
-    parts = type_name.split('/')
-    if len(parts) != 3:
-        raise ImportError(f'type {type_name!r} is not of the form pkg/msg/Type')
-    pkg, kind, name = parts
-    module = importlib.import_module(f'{pkg}.{kind}')
-    try:
-        return getattr(module, name)
-    except AttributeError:
-        raise ImportError(f'{pkg}.{kind} has no type {name}') from None

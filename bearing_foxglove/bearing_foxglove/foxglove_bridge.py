@@ -19,8 +19,8 @@ Parameters (``--ros-args -p name:=value``), as in ROS 2's foxglove_bridge:
   use_sim_time    bool      log times from /clock; the server then also sends the /clock
                             time to clients (capability ``time``)
 
-Exit codes: 0 after Ctrl-C/SIGTERM, 2 for a bad parameter, 1 when the server cannot start
-(e.g. the port is taken).
+Exit codes (``bearing_common.node.run_node``): 0 after Ctrl-C/SIGTERM, 2 for a bad
+parameter, 1 when the server cannot start (e.g. the port is taken).
 """
 
 from __future__ import annotations
@@ -31,27 +31,26 @@ from dataclasses import dataclass, field
 from typing import Dict, Optional, Set
 
 import foxglove
-import rclpy
 from foxglove.websocket import Capability
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from bearing_bag.errors import BagError
 from bearing_bag.schema import msg_definition
-from bearing_foxglove.channels import (MESSAGE_ENCODING, SCHEMA_ENCODING, PublisherQos,
-                                       compile_whitelist, is_whitelisted, message_class,
-                                       subscription_qos)
+from bearing_common.node import MessageTypeError, ParameterError, declare, import_message_type, run_node
+from bearing_foxglove.channels import (
+    MESSAGE_ENCODING,
+    SCHEMA_ENCODING,
+    PublisherQos,
+    compile_whitelist,
+    is_whitelisted,
+    subscription_qos,
+)
+from bearing_foxglove.errors import BridgeError
 
 GRAPH_POLL_S = 0.5          # period of the search for new and vanished topics [s]
 SERVER_NAME = 'bearing_foxglove'
-
-
-class ParameterError(ValueError):
-    """A parameter value the bridge cannot use; the message names it and the fix."""
 
 
 @dataclass
@@ -87,39 +86,29 @@ class FoxgloveBridge(Node):
 
     def __init__(self):
         super().__init__('foxglove_bridge')
-        d = ParameterDescriptor
-        self.declare_parameter('port', 8765, d(
-            description='WebSocket port; 0 = any free port (logged at start)', read_only=True,
-            integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)]))
-        self.declare_parameter('address', '0.0.0.0', d(
-            description='interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)',
-            read_only=True))
-        self.declare_parameter('topic_whitelist', ['.*'], d(
-            description='regular expressions; a topic is advertised when its full name '
-                        'matches one of them as a whole',
-            type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True))
-        self.declare_parameter('min_qos_depth', 1, d(
-            description='lower clamp of the subscription depth [messages]', read_only=True,
-            integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)]))
-        self.declare_parameter('max_qos_depth', 25, d(
-            description='upper clamp of the subscription depth (sum of the publishers\' '
-                        'depths) [messages]', read_only=True,
-            integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)]))
-        p = self.get_parameter
+        port = declare(self, 'port', 8765, 'WebSocket port; 0 = any free port (logged at start)',
+                       0, 65535)
+        address = declare(self, 'address', '0.0.0.0',
+                          'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)')
+        whitelist = declare(self, 'topic_whitelist', ['.*'],
+                            'regular expressions; a topic is served when its full name matches '
+                            'one of them as a whole')
+        self._min_depth = declare(self, 'min_qos_depth', 1,
+                                  'lower clamp of the subscription depth [messages]', 1, 100000)
+        self._max_depth = declare(self, 'max_qos_depth', 25,
+                                  "upper clamp of the subscription depth (sum of the publishers' "
+                                  'depths, each at least 1) [messages]', 1, 100000)
         try:
-            self._whitelist = compile_whitelist(p('topic_whitelist').value)
+            self._whitelist = compile_whitelist(whitelist)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         if not self._whitelist:
             raise ParameterError("topic_whitelist is empty: no topic would be advertised; "
                                  "give at least one pattern, e.g. ['.*']")
-        self._min_depth = p('min_qos_depth').value
-        self._max_depth = p('max_qos_depth').value
         if self._min_depth > self._max_depth:
             raise ParameterError(f'min_qos_depth ({self._min_depth}) > max_qos_depth '
                                  f'({self._max_depth}); make min_qos_depth <= max_qos_depth')
-        self._sim_time = bool(p('use_sim_time').value)
-        address, port = p('address').value, p('port').value
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
 
         self._topics: Dict[str, _Topic] = {}
         self._by_channel: Dict[int, str] = {}
@@ -134,7 +123,7 @@ class FoxgloveBridge(Node):
                 server_listener=_Listener(self._requests, self._wake),
                 supported_encodings=[MESSAGE_ENCODING], context=self._fox_context)
         except Exception as exc:       # the SDK raises a plain RuntimeError/OSError text
-            raise RuntimeError(f'cannot start the WebSocket server on {address}:{port}: {exc}; '
+            raise BridgeError(f'cannot start the WebSocket server on {address}:{port}: {exc}; '
                                'choose another port:= (or port:=0 for any free one) or '
                                'address:=') from None
         self.port = self._server.port
@@ -153,7 +142,7 @@ class FoxgloveBridge(Node):
     # -- graph -------------------------------------------------------------------------
     def _poll_graph(self) -> None:
         present = set()
-        for name, types in self.get_topic_names_and_types():
+        for name, _types in self.get_topic_names_and_types():
             if not is_whitelisted(name, self._whitelist) or name in self._skipped:
                 continue
             pubs = self.get_publishers_info_by_topic(name)
@@ -168,8 +157,8 @@ class FoxgloveBridge(Node):
     def _advertise(self, name: str, type_name: str) -> None:
         try:
             definition = msg_definition(type_name)
-            message_class(type_name)
-        except (BagError, ImportError) as exc:
+            import_message_type(type_name)
+        except (BagError, MessageTypeError) as exc:
             self.get_logger().warning(f'not advertising {name}: {exc}')
             self._skipped.add(name)
             return
@@ -231,7 +220,7 @@ class FoxgloveBridge(Node):
         def forward(data: bytes) -> None:
             log(data, log_time=clock.now().nanoseconds)
 
-        t.subscription = self.create_subscription(message_class(t.type_name), name, forward,
+        t.subscription = self.create_subscription(import_message_type(t.type_name), name, forward,
                                                   qos, raw=True)
         self.get_logger().info(
             f'subscribed to {name} [{t.type_name}] (depth {q.depth}, '
@@ -249,29 +238,7 @@ class FoxgloveBridge(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = FoxgloveBridge()
-        rclpy.spin(node)
-    except ParameterError as exc:
-        print(f'[foxglove_bridge] invalid parameter: {exc}', file=sys.stderr, flush=True)
-        code = 2
-    except ParameterException as exc:       # out of range or wrong type at declaration
-        print(f'[foxglove_bridge] invalid parameter: {exc}. Allowed values: see the '
-              'parameter descriptions (docs/foxglove.md)', file=sys.stderr, flush=True)
-        code = 2
-    except RuntimeError as exc:
-        print(f'[foxglove_bridge] error: {exc}', file=sys.stderr, flush=True)
-        code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(FoxgloveBridge, args, name='foxglove_bridge', fatal_errors=(BridgeError,))
 
 
 if __name__ == '__main__':

@@ -1,8 +1,6 @@
 """Whitelist and QoS rules of the bridge (the rules of ROS 2's foxglove_bridge)."""
 import pytest
-
-from bearing_foxglove.channels import (PublisherQos, compile_whitelist, is_whitelisted,
-                                       message_class, subscription_qos)
+from bearing_foxglove.channels import PublisherQos, compile_whitelist, is_whitelisted, subscription_qos
 
 
 def test_whitelist_matches_the_whole_name():
@@ -42,12 +40,3 @@ def test_qos_follows_the_publishers():
     assert subscription_qos([unknown], 3, 25).depth == 3
     with pytest.raises(ValueError):
         subscription_qos([], 1, 25)
-
-
-def test_message_class_errors_name_the_type():
-    from std_msgs.msg import Header
-    assert message_class('std_msgs/msg/Header') is Header
-    with pytest.raises(ImportError, match='std_msgs.msg has no type Nope'):
-        message_class('std_msgs/msg/Nope')
-    with pytest.raises(ImportError, match='not of the form'):
-        message_class('Header')
