@@ -90,7 +90,7 @@ rosbag2_bagfile_information:
     fault_label: OR007@6
     defect_diameter_m: '0.00017779999999999998'
     load: 0 hp
-    shaft_speed_rad_s: '188.07668019490896'
+    shaft_speed_rad_s: '188.07668019490893'
     shaft_speed_rpm: '1796.0'
     shaft_id: motor
     sample_rate_hz.uniaxial: '12000.0'
