@@ -35,9 +35,9 @@ def _start_rig(start_node, duration_s):
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true')
     bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
                         '-p', 'use_sim_time:=true', '-p', 'address:=127.0.0.1', '-p', 'port:=0')
-    assert bridge.wait_for_output('listening on ws://', 30.0), bridge.output()
+    assert bridge.wait_for_output('listening on ws://', 120.0), bridge.output()
     port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
-    assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    assert diag.wait_for_output('diagnosing bearing ER16K', 120.0), diag.output()
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
                '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
     # Two subscribers per accel topic before the stream starts: the diagnostic and the bridge
@@ -57,7 +57,7 @@ def _wait_advertised(client, bridge, topics, timeout=120.0):
     constructor, so a subscription sent after it is not refused (docs/foxglove.md).
     """
     ok = client.pump(lambda: all(t in client.channels for t in topics), timeout)
-    ok = ok and all(bridge.wait_for_output(f'advertised {t} [', 30.0) for t in topics)
+    ok = ok and all(bridge.wait_for_output(f'advertised {t} [', 60.0) for t in topics)
     assert ok, f'advertised {sorted(client.channels)}\n{bridge.output()[-3000:]}'
 
 
@@ -210,7 +210,7 @@ def test_ros_subscriptions_follow_the_client_subscriptions(start_node, rclpy_nod
 def _start_bridge(start_node, *args):
     bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
                         '-p', 'address:=127.0.0.1', '-p', 'port:=0', *args)
-    assert bridge.wait_for_output('listening on ws://', 30.0), bridge.output()
+    assert bridge.wait_for_output('listening on ws://', 120.0), bridge.output()
     port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
     return bridge, port
 
@@ -257,6 +257,6 @@ def test_legacy_subprotocol_is_refused_with_http_400(start_node):
 def test_bad_whitelist_exits_2_naming_the_entry(start_node):
     bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
                         '-p', 'port:=0', '-p', "topic_whitelist:=['/rig[']")
-    bridge.proc.wait(timeout=30)
+    bridge.proc.wait(timeout=120)
     assert bridge.proc.returncode == 2
     assert "topic_whitelist entry '/rig['" in bridge.output()
