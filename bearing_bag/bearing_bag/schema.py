@@ -1,4 +1,4 @@
-"""ros2msg schema text (with dependencies) and type hashes from the ament index.
+r"""ros2msg schema text (with dependencies) and type hashes from the ament index.
 
 The schema of an MCAP channel in the ``ros2`` profile is what rosbag2's
 ``LocalMessageDefinitionSource::get_full_text`` writes in Jazzy, byte for byte: the
@@ -91,7 +91,7 @@ def field_types(msg_text: str, package: str) -> List[str]:
 
 @lru_cache(maxsize=None)
 def msg_definition(type_name: str) -> str:
-    """Full ``ros2msg`` schema text of ``type_name`` with its dependencies, as rosbag2 writes it.
+    r"""Full ``ros2msg`` schema text of ``type_name`` with its dependencies, as rosbag2 writes it.
 
     Parameters
     ----------
