@@ -93,6 +93,7 @@ rosbag2_bagfile_information:
     shaft_speed_rad_s: '188.1813999500286'
     shaft_speed_rpm: '1797.0'
     shaft_id: motor
+    speed_source: constant
     sample_rate_hz.uniaxial: '12000.0'
     channels.uniaxial: drive_end,fan_end,base
     provenance.dataset: CWRU Bearing Data Center
@@ -103,8 +104,10 @@ rosbag2_bagfile_information:
     provenance.units_in_source: g
     provenance.conversion: m/s^2 = g * 9.80665
     provenance.sensor_position: 'housing at 12 o''clock (base: on the base plate)'
-    provenance.note: fan_end channel sits on the fan-end bearing (SKF 6203), not the
-      catalog bearing
+    provenance.fault_channel: drive_end
+    provenance.end: Drive_End
+    provenance.note: drive_end sits on the SKF 6205-2RS, fan_end on the SKF 6203-2RS;
+      the fault is in the drive-end bearing
     provenance.start_time: '2000-01-31T13:49:59+00:00'
     provenance.start_time_source: 'MAT-file header "Created on" (local time of the
       writing PC, no zone given: read as UTC)'

@@ -298,8 +298,10 @@ def test_tach_column_goes_to_the_tachometer_not_the_accelerometer(tmp_path):
     recording_to_bag(rec, bag)
     msgs, _ = _read_bag(bag)
     assert '/shaft_state' not in msgs and '/tachometer' in msgs
-    got = np.concatenate([[m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 + o for o in m.pulse_offsets_s]
-                          for _, m in msgs['/tachometer']])
+    # stamps relative to the bag's start (no date in the source: 2000-01-01T00:00:00Z), in ns
+    # first so that the epoch does not eat the float's resolution
+    got = np.concatenate([[(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 + o
+                           for o in m.pulse_offsets_s] for _, m in msgs['/tachometer']])
     np.testing.assert_allclose(got, rec.tach_pulses_s, atol=1e-9)
     firsts = [m.first_pulse_index for _, m in msgs['/tachometer']]
     counts = [len(m.pulse_offsets_s) for _, m in msgs['/tachometer']]
@@ -318,7 +320,7 @@ def test_speed_column_goes_to_shaft_state(tmp_path):
     recording_to_bag(rec, tmp_path / 'b')
     msgs, _ = _read_bag(tmp_path / 'b')
     st = [m for _, m in msgs['/shaft_state']]
-    ts = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in st])
+    ts = np.array([(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 for m in st])
     w = np.array([m.speed_rad_s for m in st])
     ang = np.array([m.angle_rad for m in st])
     np.testing.assert_allclose(w, (600 + 300 * ts) * 2 * np.pi / 60, rtol=1e-9)
