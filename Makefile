@@ -11,20 +11,21 @@ BUILD_STAMP := $(ROOT)/ros_ws/.build-stamp
 export VENV
 
 # Everything colcon builds from: a change to any of these rebuilds the workspace.
-PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_common $(ROOT)/bearing_bag $(ROOT)/bearing_sim $(ROOT)/bearing_diag \
+PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_common $(ROOT)/bearing_bag $(ROOT)/bearing_sim $(ROOT)/bearing_diag $(ROOT)/bearing_fleet \
     -type f \( -name '*.py' -o -name '*.msg' -o -name '*.xml' -o -name '*.txt' -o -name '*.cfg' \
     -o -name '*.yaml' -o -name '*.csv' \) -not -path '*/test/*' -not -path '*/__pycache__/*' 2>/dev/null)
 
 # Run a command inside the suite's environment (venv + ROS 2 + install space).
 IN_ENV := . $(ROOT)/tools/env.sh &&
 
-.PHONY: all bootstrap build lint test test-unit test-integration demo validate bench clean distclean help
+.PHONY: all bootstrap build lint test test-unit test-integration demo validate bench fleet clean distclean help
 
 help:
 	@echo "make demo       the main job: the seed's experiment on the node suite, with a report"
 	@echo "make test       the lint gate (ruff) and every test (unit and integration)"
 	@echo "make validate   model validation against the seed (reports/validation.*)"
 	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md)"
+	@echo "make fleet      a fleet of rigs from a fleet file: make fleet FLEET=bearing_fleet/config/two_rigs.yaml"
 	@echo "make build      bootstrap .venv and colcon build the workspace only"
 	@echo "make clean      remove the colcon build/install/log (keeps .venv)"
 
@@ -44,7 +45,7 @@ test: $(BUILD_STAMP) lint
 	@$(IN_ENV) cd $(ROOT) && python -m pytest
 
 test-unit: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test
+	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test bearing_fleet/test
 
 test-integration: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest tests
@@ -57,6 +58,11 @@ validate: $(BUILD_STAMP)
 
 bench: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
+
+# A fleet of rigs (docs/fleet.md); Ctrl-C stops every node cleanly. FLEET_ARGS e.g. --duration 60.
+FLEET ?= $(ROOT)/bearing_fleet/config/two_rigs.yaml
+fleet: $(BUILD_STAMP)
+	@$(IN_ENV) cd $(ROOT) && exec rig-run bearing_fleet fleet $(FLEET) $(FLEET_ARGS)
 
 clean:
 	rm -rf $(ROOT)/ros_ws/build $(ROOT)/ros_ws/install $(ROOT)/ros_ws/log $(ROOT)/ros_ws/build.log $(BUILD_STAMP)

@@ -82,7 +82,7 @@ step_build() {
     export AMENT_PREFIX_PATH="$VIRTUAL_ENV" CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
   fi
   command -v colcon >/dev/null || fail "colcon is not installed in $VENV" "rm -rf $VENV and rerun make"
-  say "colcon build of ros_ws/src (bearing_msgs, bearing_common, bearing_bag, bearing_sim, bearing_diag)"
+  say "colcon build of ros_ws/src (bearing_msgs, bearing_common, bearing_bag, bearing_sim, bearing_diag, bearing_fleet)"
   cd "$ROOT/ros_ws"
   if ! colcon build \
         --cmake-args -DBUILD_TESTING=OFF > "$ROOT/ros_ws/build.log" 2>&1; then

@@ -5,7 +5,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: ament_python packages of the workspace, leaf first.
-PACKAGES = ('bearing_common', 'bearing_bag', 'bearing_sim', 'bearing_diag')
+PACKAGES = ('bearing_common', 'bearing_bag', 'bearing_sim', 'bearing_diag', 'bearing_fleet')
 
 
 def add_source_paths() -> None:

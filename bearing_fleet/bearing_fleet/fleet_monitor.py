@@ -1,0 +1,125 @@
+"""fleet_monitor node: per-rig health of a fleet, like diagnostic_aggregator.
+
+Subscribes ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, REP-107) from every rig and
+publishes on ``/diagnostics_agg`` (the aggregator's conventional topic), every
+``publish_period_s``: one status per rig, named after the rig (``/rig1``, hardware_id
+``rig1``), with its worst level, a one-line message (which fault on which sensor, what is
+stale) and the values ``faults`` (``BPFO@triaxial, ...``), ``stale_items``,
+``last_status_age_s``; then each item of the rig with its effective level (STALE when it
+timed out), named ``<rig>/...`` as the aggregator names its children. Every
+``print_period_s`` it prints the table to its log. The grouping and aggregation rules are
+in :mod:`bearing_fleet.health`.
+
+Parameters: ``rigs`` (string[]: rigs listed even before their first status; default none),
+``stale_timeout_s`` (5.0), ``publish_period_s`` (1.0), ``print_period_s`` (5.0; 0 = off).
+Timing runs on the steady clock, so rigs on a /clock of their own are judged in wall time.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from bearing_fleet.health import (NO_RIG, StatusItem, StatusStore, format_table, normalize_rig,
+                                  summarize)
+
+
+def level_int(level) -> int:
+    """DiagnosticStatus.level as an int (rclpy gives a bytes of length 1)."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+
+
+def items_from_msg(msg: DiagnosticArray, received_s: float) -> list:
+    """StatusItems of a DiagnosticArray received at ``received_s`` (steady clock) [s]."""
+    return [StatusItem(name=s.name, level=level_int(s.level), message=s.message, hardware_id=s.hardware_id,
+                       received_s=received_s, values=tuple((kv.key, kv.value) for kv in s.values))
+            for s in msg.status]
+
+
+def summary_statuses(summaries) -> list:
+    """The /diagnostics_agg statuses of rig summaries (rig first, then its items)."""
+    out = []
+    for s in summaries:
+        st = DiagnosticStatus(level=bytes([s.level]), name=s.rig,
+                              hardware_id='' if s.rig == NO_RIG else s.rig.strip('/'), message=s.message)
+        st.values = [KeyValue(key='faults', value=', '.join(f'{f}@{sensor}' for sensor, f in s.faults)),
+                     KeyValue(key='stale_items', value=', '.join(s.stale)),
+                     KeyValue(key='last_status_age_s', value='inf' if s.age_s == float('inf') else f'{s.age_s:.2f}'),
+                     KeyValue(key='items', value=str(len(s.items)))]
+        out.append(st)
+        for it, lv in s.items:
+            name = it.name if it.name.startswith(s.rig + '/') else f'{s.rig}/{it.name}'
+            c = DiagnosticStatus(level=bytes([lv]), name=name, hardware_id=it.hardware_id, message=it.message)
+            c.values = [KeyValue(key=k, value=v) for k, v in it.values]
+            out.append(c)
+    return out
+
+
+class FleetMonitorNode(Node):
+    """Aggregates /diagnostics per rig onto /diagnostics_agg and prints a table."""
+
+    def __init__(self):
+        super().__init__('fleet_monitor')
+        rng = lambda lo, hi: [FloatingPointRange(from_value=lo, to_value=hi)]  # noqa: E731
+        self.declare_parameter('rigs', [''], ParameterDescriptor(
+            description='rig namespaces listed even before their first status', read_only=True,
+            type=ParameterType.PARAMETER_STRING_ARRAY))
+        self.declare_parameter('stale_timeout_s', 5.0, ParameterDescriptor(
+            description='an item with no status for this long is STALE [s]', floating_point_range=rng(0.1, 3600.0)))
+        self.declare_parameter('publish_period_s', 1.0, ParameterDescriptor(
+            description='period of /diagnostics_agg [s]', read_only=True, floating_point_range=rng(0.05, 60.0)))
+        self.declare_parameter('print_period_s', 5.0, ParameterDescriptor(
+            description='print the table this often [s]; 0 = never', read_only=True,
+            floating_point_range=rng(0.0, 3600.0)))
+        g = lambda n: self.get_parameter(n).value  # noqa: E731
+        self.rigs = [normalize_rig(r) for r in g('rigs') if r and r.strip('/')]
+        self.store = StatusStore()
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QoSProfile(depth=100))
+        self.pub = self.create_publisher(DiagnosticArray, '/diagnostics_agg', QoSProfile(depth=10))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(g('publish_period_s'), self._publish, clock=steady)
+        self.print_period_s = g('print_period_s')
+        self._last_print = time.monotonic()
+        self.get_logger().info(f'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
+                               f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self.store.update(items_from_msg(msg, time.monotonic()))
+
+    def _publish(self) -> None:
+        now = time.monotonic()
+        sums = summarize(self.store.items(), now, self.get_parameter('stale_timeout_s').value, self.rigs)
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = summary_statuses(sums)
+        self.pub.publish(arr)
+        if self.print_period_s > 0 and now - self._last_print >= self.print_period_s:
+            self._last_print = now
+            self.get_logger().info('fleet health\n' + format_table(sums))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = FleetMonitorNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

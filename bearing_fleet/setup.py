@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'bearing_fleet'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='bearing-rig maintainers',
+    maintainer_email='maintainers@bearing-rig.invalid',
+    description='Fleet of emulated rigs: fleet launcher and the fleet_monitor diagnostics aggregator.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'fleet = bearing_fleet.fleet:main',
+            'fleet_monitor = bearing_fleet.fleet_monitor:main',
+        ],
+    },
+)
