@@ -16,7 +16,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Callable, List, Optional
+from typing import Callable, List, Optional, Sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -78,12 +78,14 @@ def ros_env(extra: Optional[dict] = None) -> dict:
 class NodeProcess:
     """A node started as a separate process; its output is kept for assertions."""
 
-    def __init__(self, pkg: str, exe: str, args: List[str], env: dict, log_dir: Path):
+    def __init__(self, pkg: str, exe: str, args: List[str], env: dict, log_dir: Path,
+                 prefix: Sequence[str] = ()):
+        """``prefix``: a command that runs the node inside something, e.g. ``nsenter -t PID -n -m``."""
         self.name = f'{pkg}/{exe}'
         self.log_path = log_dir / f'{pkg}.{exe}.{int(time.time() * 1000)}.log'
         self._log = open(self.log_path, 'w+b')
         self.proc = subprocess.Popen(
-            [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), pkg, exe, *args],
+            [*prefix, sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), pkg, exe, *args],
             env=env, stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
 
     def output(self) -> str:
