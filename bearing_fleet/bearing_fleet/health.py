@@ -138,17 +138,23 @@ def rig_of(name: str, hardware_id: str = '', rigs: Sequence[str] = ()) -> str:
 
 
 def faults_of(item: StatusItem) -> List[str]:
-    """Fault names an item reports: its ``faults`` value (comma separated) if it has one, else
-    the list after ``bearing fault:`` in its message (up to the first ``;``)."""
+    """Fault names an item reports, each once: its ``faults`` value (comma separated) if it has
+    one, else the entries after ``bearing fault:`` in its message, as the diagnostic node writes
+    them (``BPFO@y (35.37 Hz, 20.9 dB), BPFI@z (...)``: the name before ``@``; the list ends at
+    the first ``;`` outside parentheses)."""
     vals = dict(item.values)
     text = vals.get('faults')
     if text is None:
-        msg = item.message
-        i = msg.find(FAULT_PREFIX)
+        i = item.message.find(FAULT_PREFIX)
         if i < 0:
             return []
-        text = msg[i + len(FAULT_PREFIX):].split(';', 1)[0]
-    return [f.strip() for f in text.split(',') if f.strip()]
+        text = re.sub(r'\([^)]*\)', '', item.message[i + len(FAULT_PREFIX):]).split(';', 1)[0]
+    out: List[str] = []
+    for entry in text.split(','):
+        name = entry.split('@', 1)[0].strip()
+        if name and name not in out:
+            out.append(name)
+    return out
 
 
 def sensor_of(item: StatusItem) -> str:
