@@ -11,6 +11,8 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>bearing_msgs</exec_depend>
+  <exec_depend>bearing_common</exec_depend>
+  <exec_depend>bearing_bag</exec_depend>
   <exec_depend>bearing_sim</exec_depend>
   <exec_depend>bearing_diag</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -154,7 +154,7 @@ def _judge(blocks, started_wall, soak_s):
     """(worst late fraction of any rig, total late, total lost, blocks judged)."""
     worst, late, lost, total = 0.0, 0, 0, 0
     t0 = started_wall * 1e9
-    for r, streams in blocks.items():
+    for streams in blocks.values():
         r_late = r_total = 0
         for sid, v in streams.items():
             n = v[0][3]
@@ -209,9 +209,9 @@ def _max_rigs(mode, start, soak_s, top):
 def _clock_rtf_total(n, stream_s):
     blocks, started, cpu = _fleet_run(n, 'reduced', True, 0.0, clock_stream_s=stream_s)
     total = 0.0
-    for r, streams in blocks.items():
+    for streams in blocks.values():
         rtf = []
-        for sid, v in streams.items():
+        for v in streams.values():
             span = (v[-1][0] - v[0][0]) * 1e-9
             rtf.append((len(v) - 1) * BLOCK_S / span)
         total += min(rtf)

@@ -198,7 +198,7 @@ def two_hosts(tmp_path):
 def _bag_blocks(bag: Path):
     from rclpy.serialization import deserialize_message
 
-    from bearing_diag.bag.reader import BagReader
+    from bearing_bag.reader import BagReader
     from bearing_msgs.msg import AccelerometerBlock
     out = {sid: [] for sid in RATES}
     for m in BagReader(bag).messages(['/accel/triaxial', '/accel/uniaxial']):
@@ -210,9 +210,10 @@ def _bag_blocks(bag: Path):
 def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None):
     bag = tmp_path / 'bag_host_b'
     diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5', env=env)
-    rec = b.node('bearing_diag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+    rec = b.node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                  '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]', env={**env, **(recorder_env or {})})
-    probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS), os.environ.get('FLEET_PROBE_TIMEOUT', '150')], env)
+    probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS),
+                            os.environ.get('FLEET_PROBE_TIMEOUT', '150')], env)
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
     speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)

@@ -276,7 +276,7 @@ def main(args=None):
     runner = FleetRunner(fleet, log_dir)
     if opts.check:
         try:
-            for spec, cmd in runner.commands(stamp):
+            for _spec, cmd in runner.commands(stamp):
                 print(' '.join(cmd))
         except FleetFileError as exc:
             print(f'[fleet] {exc}', file=sys.stderr, flush=True)

@@ -26,7 +26,7 @@ Format (every key but ``rigs`` and each rig's ``namespace`` is optional)::
 
 Each rig becomes one process per node, started as ``ros2 run`` does (ament index, then
 ``<prefix>/lib/<pkg>/<exe>``) with ``--ros-args -r __ns:=/<rig> --params-file <file>``;
-the parameters file is written by :meth:`Fleet.write_params` with fully qualified node names.
+the launcher writes that parameters file (:meth:`Fleet.params_document`: fully qualified node names).
 In ``fast_clock`` mode every node of the rig also gets ``-r /clock:=/<rig>/clock``, since
 only one node per domain may own ``/clock`` and each rig's simulation owns one.
 """
@@ -51,7 +51,7 @@ NODE_EXECUTABLES = {
     'speed_profile': ('bearing_sim', 'speed_profile'),
     'simulation': ('bearing_sim', 'simulation'),
     'diagnostic': ('bearing_diag', 'diagnostic'),
-    'recorder': ('bearing_diag', 'recorder'),
+    'recorder': ('bearing_bag', 'recorder'),
 }
 #: what a rig's recorder records by default (relative names: the rig's own topics).
 RECORDER_TOPICS = ('shaft_state', 'tachometer', 'accel/triaxial', 'accel/uniaxial', 'bearing_health',
@@ -343,7 +343,7 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
 
 def catalog_names() -> tuple:
     """(presets, bearings) known to the installed packages, for :func:`parse_fleet`."""
-    from bearing_diag.bearing import bearing_names
+    from bearing_common.catalog import bearing_names
     from bearing_sim.rig.profiles import preset_names
     return preset_names(), bearing_names()
 

@@ -20,16 +20,14 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from bearing_fleet.health import (NO_RIG, StatusItem, StatusStore, format_table, normalize_rig,
-                                  summarize)
+from bearing_common.node import declare, run_node
+from bearing_fleet.health import NO_RIG, StatusItem, StatusStore, format_table, normalize_rig, summarize
 
 
 def level_int(level) -> int:
@@ -68,25 +66,21 @@ class FleetMonitorNode(Node):
 
     def __init__(self):
         super().__init__('fleet_monitor')
-        rng = lambda lo, hi: [FloatingPointRange(from_value=lo, to_value=hi)]  # noqa: E731
+        # a string array whose default is empty: declared with its type ([''] = none)
         self.declare_parameter('rigs', [''], ParameterDescriptor(
             description='rig namespaces listed even before their first status', read_only=True,
             type=ParameterType.PARAMETER_STRING_ARRAY))
-        self.declare_parameter('stale_timeout_s', 5.0, ParameterDescriptor(
-            description='an item with no status for this long is STALE [s]', floating_point_range=rng(0.1, 3600.0)))
-        self.declare_parameter('publish_period_s', 1.0, ParameterDescriptor(
-            description='period of /diagnostics_agg [s]', read_only=True, floating_point_range=rng(0.05, 60.0)))
-        self.declare_parameter('print_period_s', 5.0, ParameterDescriptor(
-            description='print the table this often [s]; 0 = never', read_only=True,
-            floating_point_range=rng(0.0, 3600.0)))
-        g = lambda n: self.get_parameter(n).value  # noqa: E731
-        self.rigs = [normalize_rig(r) for r in g('rigs') if r and r.strip('/')]
+        self.stale_timeout_s = declare(self, 'stale_timeout_s', 5.0, 'an item with no status for this long is '
+                                       'STALE [s]', 0.1, 3600.0)
+        publish_period_s = declare(self, 'publish_period_s', 1.0, 'period of /diagnostics_agg [s]', 0.05, 60.0)
+        self.print_period_s = declare(self, 'print_period_s', 5.0, 'print the table this often [s]; 0 = never',
+                                      0.0, 3600.0)
+        self.rigs = [normalize_rig(r) for r in self.get_parameter('rigs').value if r and r.strip('/')]
         self.store = StatusStore()
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QoSProfile(depth=100))
         self.pub = self.create_publisher(DiagnosticArray, '/diagnostics_agg', QoSProfile(depth=10))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(g('publish_period_s'), self._publish, clock=steady)
-        self.print_period_s = g('print_period_s')
+        self.create_timer(publish_period_s, self._publish, clock=steady)
         self._last_print = time.monotonic()
         self.get_logger().info(f'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
                                f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
@@ -96,7 +90,7 @@ class FleetMonitorNode(Node):
 
     def _publish(self) -> None:
         now = time.monotonic()
-        sums = summarize(self.store.items(), now, self.get_parameter('stale_timeout_s').value, self.rigs)
+        sums = summarize(self.store.items(), now, self.stale_timeout_s, self.rigs)
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = summary_statuses(sums)
@@ -107,18 +101,7 @@ class FleetMonitorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FleetMonitorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(FleetMonitorNode, args, name='fleet_monitor')
 
 
 if __name__ == '__main__':

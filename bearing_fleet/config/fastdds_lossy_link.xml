@@ -2,7 +2,7 @@
 <!--
   Fast DDS profile for rigs whose data crosses a lossy network link (docs/fleet.md, "QoS over
   real networks"). Use it in EVERY process of the graph, instead of the rig's default
-  profile (bearing_diag/bag/fastdds_no_loss.xml, whose settings it keeps):
+  profile (bearing_bag/bearing_bag/fastdds_no_loss.xml, whose settings it keeps):
     export FASTRTPS_DEFAULT_PROFILES_FILE=<this file>
 
   Why: an accelerometer block is 31-41 kB. With the default UDP message size (64 kB) each

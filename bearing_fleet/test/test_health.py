@@ -1,8 +1,19 @@
 """Grouping and aggregation of REP-107 statuses per rig (bearing_fleet.health), as tables."""
 import pytest
 
-from bearing_fleet.health import (ERROR, NO_RIG, OK, STALE, WARN, StatusItem, faults_of, format_table, rig_of,
-                                  split_name, summarize)
+from bearing_fleet.health import (
+    ERROR,
+    NO_RIG,
+    OK,
+    STALE,
+    WARN,
+    StatusItem,
+    faults_of,
+    format_table,
+    rig_of,
+    split_name,
+    summarize,
+)
 
 
 @pytest.mark.parametrize('name, hardware_id, rigs, rig', [
