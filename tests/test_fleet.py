@@ -80,7 +80,8 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
         assert rows and '4/4 up' in rows[-1], rows[-3:]
         rows2 = [line for line in text().splitlines() if line.startswith('/rig2 ')]
         assert '1/2 up (simulation exited 2)' in rows2[-1], rows2[-3:]
-        assert len([p for p in _fleet_processes(logs) if p.pid != fleet.pid]) == 5           # rig1: 4 nodes, rig2: its speed_profile (rig-run execs)
+        # rig1: 4 nodes, rig2: its speed_profile (rig-run execs the node)
+        assert len([p for p in _fleet_processes(logs) if p.pid != fleet.pid]) == 5
     finally:
         if fleet.poll() is None:
             fleet.send_signal(signal.SIGTERM)
