@@ -16,6 +16,9 @@
   <exec_depend>bearing_sim</exec_depend>
   <exec_depend>bearing_diag</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- launch/fleet.launch.py only (a ROS 2 installation; not on PyPI) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
