@@ -14,7 +14,9 @@ count = duration / block duration), for:
 (b) the Fast DDS discovery server (``rig-discovery-server`` on host A, ``ROS_DISCOVERY_SERVER``
     in every node) with no multicast route at all, so only the server can join the hosts;
 (c) multicast discovery over a link with ``tc netem delay 20ms loss 5%`` both ways (reliable
-    QoS must repair every lost fragment). On a kernel without ``sch_netem`` (this machine's)
+    QoS must repair every lost fragment; every process uses bearing_fleet/config/
+    fastdds_lossy_link.xml, MTU-sized UDP messages: with the default 64 kB datagrams most
+    blocks never arrive, docs/fleet.md). On a kernel without ``sch_netem`` (this machine's)
     the link is two TAP devices joined by tests/link_emulator.py, which applies the same delay
     and per-frame loss in user space.
 
