@@ -1,4 +1,6 @@
-"""ros2 launch bearing_fleet fleet.launch.py fleet_file:=<fleet.yaml>
+"""The fleet as a ros2 launch file: the same processes as the ``fleet`` executable.
+
+    ros2 launch bearing_fleet fleet.launch.py fleet_file:=<fleet.yaml>
 
 The same processes as the ``fleet`` executable, from the same fleet file (validated by
 :func:`bearing_fleet.fleet_file.load_fleet`; docs/fleet.md): every node of every rig in its own
