@@ -48,6 +48,10 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
                         '-p', 'wait_for_subscribers:=1', '-p', f'topics:={topics}')
     assert spin_until(rclpy_node, lambda: not player.alive(), 120.0), player.output()
     assert player.proc.returncode == 0, player.output()
+    # the node analyses the stream's tail once the data stopped (stale_timeout_s), as the batch
+    # does at the file's end: wait for it (a record that ends on a window boundary has no tail,
+    # hence no assert here: the comparison below tells), then for the last messages
+    diag.wait_for_output('stream ended', 60.0)
     _settle(rclpy_node, got)
     assert diag.alive(), diag.output()
     node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.fault_type,
