@@ -84,6 +84,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
         # ~2x real time: fast enough for a short test, slow enough that a diagnostic node
         # on a loaded 2-core machine never drops blocks (its queue holds 50)
         spin_until(rclpy_node, lambda: False, 0.05)
+    diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
     _settle(rclpy_node, live)
     assert rec.stop() == 0, rec.output()
     diag.stop()
@@ -99,6 +100,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
+    diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
     _settle(rclpy_node, replay)
     replay_keys = [_key(m) for m in replay.msgs() if m.sensor_id == 'cwru']
     assert replay_keys == live_keys
@@ -212,6 +214,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=4.0',
                      '-p', 'start_after_subscribers:=3')      # diagnostic, recorder, this test
     assert spin_until(rclpy_node, lambda: len(blocks) >= 40, 90.0), sim.output()[-2000:]
+    diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
     _settle(rclpy_node, live)
     assert rec.stop() == 0, rec.output()
     diag.stop()
@@ -241,5 +244,6 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
+    diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
     _settle(rclpy_node, replay)
     assert [_key(m) for m in replay.msgs()] == live_keys
