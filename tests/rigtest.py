@@ -12,4 +12,5 @@ from rigproc import (  # noqa: E402,F401
     isolated_domain_id,
     ros_env,
     spin_until,
+    spin_until_quiet,
 )

@@ -1,13 +1,12 @@
 """Bags feed the diagnostic node: a recorded live stream, replayed, gives the same detections
 as the live stream did; a bag written by rosbags (a foreign producer) is analysed."""
 import array
-import time
 
 import numpy as np
 import pytest
 
 from realdata import cwru
-from rigtest import Collector, spin_until
+from rigtest import Collector, spin_until, spin_until_quiet
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 FS = 12000.0
@@ -51,16 +50,6 @@ def _key(m):
             m.amplitude, m.snr_db, m.band_low_hz, m.band_high_hz)
 
 
-def _settle(node, got, quiet_s=2.0, timeout=30.0):
-    """Spin until no new message arrived for ``quiet_s``."""
-    end = time.monotonic() + timeout
-    last, t_last = -1, time.monotonic()
-    while time.monotonic() < end:
-        spin_until(node, lambda: False, 0.1)
-        if len(got) != last:
-            last, t_last = len(got), time.monotonic()
-        elif time.monotonic() - t_last > quiet_s:
-            return
 
 
 def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path):
@@ -85,7 +74,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
         # on a loaded 2-core machine never drops blocks (its queue holds 50)
         spin_until(rclpy_node, lambda: False, 0.05)
     diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
-    _settle(rclpy_node, live)
+    spin_until_quiet(rclpy_node, live)
     assert rec.stop() == 0, rec.output()
     diag.stop()
     rclpy_node.destroy_subscription(sub)
@@ -101,7 +90,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
     diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
-    _settle(rclpy_node, replay)
+    spin_until_quiet(rclpy_node, replay)
     replay_keys = [_key(m) for m in replay.msgs() if m.sensor_id == 'cwru']
     assert replay_keys == live_keys
     assert diag2.alive()
@@ -137,7 +126,7 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
-    _settle(rclpy_node, got)
+    spin_until_quiet(rclpy_node, got)
     bpfo = [m for m in got.msgs() if m.fault_type == 'BPFO']
     # 6 s of data, 1 s windows every 0.25 s (the node's defaults): at most 21 windows.
     assert 10 <= len(bpfo) <= 21, len(bpfo)
@@ -215,7 +204,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
                      '-p', 'start_after_subscribers:=3')      # diagnostic, recorder, this test
     assert spin_until(rclpy_node, lambda: len(blocks) >= 40, 90.0), sim.output()[-2000:]
     diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
-    _settle(rclpy_node, live)
+    spin_until_quiet(rclpy_node, live)
     assert rec.stop() == 0, rec.output()
     diag.stop()
     rclpy_node.destroy_subscription(sub)
@@ -245,5 +234,5 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
     diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
-    _settle(rclpy_node, replay)
+    spin_until_quiet(rclpy_node, replay)
     assert [_key(m) for m in replay.msgs()] == live_keys

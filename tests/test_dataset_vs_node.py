@@ -1,12 +1,11 @@
 """analyze_dataset gives the diagnostic node's per-window verdicts: the two shipped CWRU bags
 replayed by the player through the diagnostic node over DDS, and the same bags through
 bearing_diag.batch (no DDS); and the .mat sources give the verdicts of their bags."""
-import time
 from pathlib import Path
 
 import pytest
 
-from rigtest import ROOT, Collector, spin_until
+from rigtest import ROOT, Collector, spin_until, spin_until_quiet
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 BAGS = {'cwru_OR007_6_0': '12k_Drive_End_OR007@6_0_130.mat', 'cwru_IR007_0': '12k_Drive_End_IR007_0_105.mat'}
@@ -18,15 +17,6 @@ def _key(sensor, t0_s, fault_type, channel, detected, consecutive):
     return (sensor, round(t0_s * 1e6), fault_type, channel, bool(detected), int(consecutive))
 
 
-def _settle(node, got, quiet_s=3.0, timeout=60.0):
-    end = time.monotonic() + timeout
-    last, t_last = -1, time.monotonic()
-    while time.monotonic() < end:
-        spin_until(node, lambda: False, 0.1)
-        if len(got) != last:
-            last, t_last = len(got), time.monotonic()
-        elif time.monotonic() - t_last > quiet_s:
-            return
 
 
 @pytest.mark.parametrize('bag, speed', [(b, 'given') for b in sorted(BAGS)] + [('cwru_IR007_0', 'estimate')])
@@ -52,7 +42,7 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
     # does at the file's end: wait for it (a record that ends on a window boundary has no tail,
     # hence no assert here: the comparison below tells), then for the last messages
     diag.wait_for_output('stream ended', 60.0)
-    _settle(rclpy_node, got)
+    spin_until_quiet(rclpy_node, got, quiet_s=3.0, timeout=60.0)
     assert diag.alive(), diag.output()
     node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.fault_type,
                        m.channel_name, m.detected, m.consecutive_windows) for m in got.msgs())

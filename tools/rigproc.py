@@ -129,6 +129,19 @@ def spin_until(node, predicate: Callable[[], bool], timeout: float) -> bool:
     return predicate()
 
 
+def spin_until_quiet(node, got, quiet_s: float = 2.0, timeout: float = 30.0) -> None:
+    """Spin an rclpy node until ``got`` (a sized collector) has not grown for ``quiet_s`` [s],
+    at most ``timeout`` [s]: the end of a burst of results."""
+    end = time.monotonic() + timeout
+    last, t_last = -1, time.monotonic()
+    while time.monotonic() < end:
+        spin_until(node, lambda: False, 0.1)
+        if len(got) != last:
+            last, t_last = len(got), time.monotonic()
+        elif time.monotonic() - t_last > quiet_s:
+            return
+
+
 class Collector:
     """Thread-safe list of received messages with their receive times."""
 
