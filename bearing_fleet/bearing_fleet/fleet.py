@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from bearing_fleet.errors import FleetFileError
-from bearing_fleet.fleet_file import Fleet, NodeSpec, load_fleet
+from bearing_fleet.fleet_file import Fleet, NodeSpec, load_fleet, resolve_fleet_file
 from bearing_fleet.health import StatusStore, format_table, summarize
 
 TAIL_LINES = 15
@@ -57,19 +57,6 @@ def find_executable(package: str, executable: str) -> str:
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         raise FleetFileError(f'no executable {executable!r} in package {package!r} ({path})')
     return path
-
-
-def resolve_fleet_file(name: str) -> Path:
-    """A path, or the name of a fleet file bundled in ``share/bearing_fleet/config``."""
-    p = Path(name)
-    if p.exists() or p.suffix in ('.yaml', '.yml') or os.sep in name:
-        return p
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        bundled = Path(get_package_share_directory('bearing_fleet')) / 'config' / f'{name}.yaml'
-    except Exception:       # noqa: BLE001 - not installed: fall through to the path as given
-        return p
-    return bundled if bundled.exists() else p
 
 
 def tail(path: Path, n: int = TAIL_LINES) -> str:

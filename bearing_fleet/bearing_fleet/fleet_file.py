@@ -34,6 +34,7 @@ only one node per domain may own ``/clock`` and each rig's simulation owns one.
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence
@@ -362,3 +363,16 @@ def load_fleet(path, names: Optional[Callable[[], tuple]] = catalog_names) -> Fl
         raise FleetFileError(f'{path}: not valid YAML: {exc}') from None
     presets, bearings = names() if names is not None else (None, None)
     return parse_fleet(doc, str(path), presets, bearings)
+
+
+def resolve_fleet_file(name: str) -> Path:
+    """A path, or the name of a fleet file bundled in ``share/bearing_fleet/config``."""
+    p = Path(name)
+    if p.exists() or p.suffix in ('.yaml', '.yml') or os.sep in name:
+        return p
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        bundled = Path(get_package_share_directory('bearing_fleet')) / 'config' / f'{name}.yaml'
+    except Exception:       # noqa: BLE001 - not installed: fall through to the path as given
+        return p
+    return bundled if bundled.exists() else p

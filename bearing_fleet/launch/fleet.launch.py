@@ -18,8 +18,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from bearing_fleet.fleet import resolve_fleet_file
-from bearing_fleet.fleet_file import load_fleet
+from bearing_fleet.fleet_file import load_fleet, resolve_fleet_file
 
 
 def _nodes(context, *args, **kwargs):
