@@ -143,8 +143,10 @@ def _rig_yaml():
 
 @pytest.mark.parametrize('node', ['speed_profile', 'simulation'])
 def test_shipped_rig_yaml_holds_the_declared_defaults(declared, node):
-    """rig.yaml says it lists every parameter with its default (except preset)."""
-    params = _rig_yaml()[f'/**/{node}']['ros__parameters']
+    """rig.yaml says it lists every parameter with its default (except preset); what both
+    rig nodes share (the gearbox) sits once in its ``/**`` section, which applies to every node."""
+    doc = _rig_yaml()
+    params = {**doc.get('/**', {}).get('ros__parameters', {}), **doc[f'/**/{node}']['ros__parameters']}
     have = declared[node]
     assert sorted(set(params) - set(have)) == [], f'rig.yaml sets parameters {node} does not declare'
     assert sorted(set(have) - set(params) - AUTOMATIC) == [], f'rig.yaml misses parameters of {node}'
