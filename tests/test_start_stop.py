@@ -12,15 +12,14 @@ from inside a running callback, and a timer publishing at that moment raised fro
 percent of the stops (issue 16.5).
 
 The seed of the random moments is printed, so a failure can be replayed
-(``BEARING_STRESS_SEED=<seed>``). The executables are found in the ament index by name,
-so the same test runs against an older install where they lived in other packages.
+(``BEARING_STRESS_SEED=<seed>``). ``BEARING_STRESS_PACKAGES`` maps executables to other
+packages, so the same test runs against an older install (e.g. ``recorder:bearing_diag,player:bearing_diag``).
 """
 import os
 import random
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
 
@@ -35,15 +34,16 @@ READY = {'speed_profile': 'profile:', 'simulation': 'first shaft_state', 'diagno
          'recorder': 'subscribed to', 'player': 'playing'}
 
 
+#: The package of each executable (the layout of issue 11).
+PACKAGE = {'speed_profile': 'bearing_sim', 'simulation': 'bearing_sim', 'diagnostic': 'bearing_diag',
+           'recorder': 'bearing_bag', 'player': 'bearing_bag'}
+
+
 def _package_of(exe: str) -> str:
-    """The package that installs ``exe`` (first prefix of AMENT_PREFIX_PATH that has it)."""
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        lib = Path(prefix) / 'lib'
-        if lib.is_dir():
-            for pkg in sorted(p.name for p in lib.iterdir()):
-                if (lib / pkg / exe).is_file():
-                    return pkg
-    raise AssertionError(f'{exe} is not installed; run make build')
+    """The package of ``exe``; ``BEARING_STRESS_PACKAGES=exe:pkg,...`` overrides it, to run the
+    test against an older install where executables lived in other packages."""
+    extra = dict(kv.split(':') for kv in os.environ.get('BEARING_STRESS_PACKAGES', '').split(',') if kv)
+    return extra.get(exe, PACKAGE[exe])
 
 
 def _systems(tmp_path, k):
