@@ -240,7 +240,7 @@ def test_topics_appear_and_vanish_and_a_latched_state_reaches_a_late_client(star
         assert 'transient_local' in bridge.output()
         rclpy_node.destroy_publisher(pub)
         assert client.pump(lambda: '/late/state' not in client.channels, 20.0), bridge.output()
-        assert 'removed /late/state' in bridge.output()
+        assert bridge.wait_for_output('removed /late/state', 20.0), bridge.output()   # logged after the unadvertise
     finally:
         client.close()
 
