@@ -24,7 +24,7 @@ def _t(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def _exit_code(proc, timeout=90.0):
+def _exit_code(proc, timeout=300.0):     # an upper bound: start-up is slow on a loaded machine
     proc.proc.wait(timeout=timeout)
     return proc.proc.returncode
 

@@ -33,7 +33,7 @@ from .errors import ParameterError
 
 __all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
-           'seconds_to_stamp', 'run_node']
+           'seconds_to_stamp', 'refuse_unknown_parameters', 'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -154,6 +154,17 @@ def unknown_parameters(node) -> list:
         near = difflib.get_close_matches(name, sorted(declared), n=1)
         out.append((name, near[0] if near else None))
     return out
+
+
+def refuse_unknown_parameters(node) -> None:
+    """Raise :class:`ParameterError` naming every override ``node`` did not declare, with the
+    nearest declared name. :func:`run_node` calls it after construction; a node with a slow
+    start (a model warm-up) calls it right after its declarations, so a typo is refused at once."""
+    unknown = unknown_parameters(node)
+    if unknown:
+        raise ParameterError('unknown parameter(s): ' + '; '.join(
+            f'{n!r}' + (f' (did you mean {near!r}?)' if near else '') for n, near in unknown)
+            + f'; {node.get_name()} declares: {", ".join(sorted(node._parameters))}')
 
 
 # ---------------------------------------------------------------------------- messages
@@ -296,11 +307,7 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
     code = 0
     try:
         node = make_node(rest) if positional else make_node()
-        unknown = unknown_parameters(node)
-        if unknown:
-            raise ParameterError('unknown parameter(s): ' + '; '.join(
-                f'{n!r}' + (f' (did you mean {near!r}?)' if near else '') for n, near in unknown)
-                + f'; {node.get_name()} declares: {", ".join(sorted(node._parameters))}')
+        refuse_unknown_parameters(node)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         start = getattr(node, 'start', None)

@@ -26,7 +26,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 
 from bearing_common.catalog import CatalogError, load_bearing
-from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node, stamp_to_ns
+from bearing_common.node import ParameterError, declare, ns_to_stamp, refuse_unknown_parameters, run_node, stamp_to_ns
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
@@ -47,6 +47,7 @@ class SimulationNode(Node):
         super().__init__('simulation')
         t_created = time.monotonic()
         p = declare_all(self, SIMULATION, declare)
+        refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
         self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
         try:
