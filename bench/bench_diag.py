@@ -171,7 +171,7 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
                         si += 1
                     node._on_block(m)
                 best = max(best, (dur - t_data0) / (time.perf_counter() - t_start))
-                assert node.last_state, 'the node analysed no window'
+                assert any(s.last is not None for s in node.board.sensors.values()), 'the node analysed no window'
             finally:
                 node.destroy_node()
         return best
