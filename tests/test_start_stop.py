@@ -56,8 +56,11 @@ def _systems(tmp_path, k):
             ('diagnostic', ['--ros-args', '-p', 'bearing:=ER16K']),
             ('recorder', ['--ros-args', '-p', f'output:={tmp_path / f"rig{k}"}',
                           '-p', 'topics:=[accel/triaxial, accel/uniaxial, shaft_state]']),
+            # the bag's topics are absolute (a namespace does not move them): its /shaft_state
+            # (direct drive, ratio 1) would reach the rig's simulation, which refuses a gearbox
+            # mismatch; the accelerometer topic alone is harmless (its own sensor_id)
             ('player', [str(CWRU_BAG), '--ros-args', '-p', 'loop:=true', '-p', 'clock:=false',
-                        '-r', '__ns:=/replay'])]),
+                        '-p', 'topics:=[/accel/uniaxial]', '-r', '__ns:=/replay'])]),
         ('/clock rig', [
             ('speed_profile', ['--ros-args', *rig, '-p', 'use_sim_time:=true']),
             ('simulation', ['--ros-args', '-p', 'condition:=outer_race', '-p', 'fast_clock:=true']),
