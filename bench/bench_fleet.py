@@ -24,7 +24,6 @@ Environment: BENCH_FLEET_SOAK_S (120), BENCH_FLEET_START (4), BENCH_FLEET_MAX (8
 BENCH_FLEET_MB_START (2), BENCH_FLEET_CLOCK_RIGS (2), BENCH_FLEET_CLOCK_S (30).
 """
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -32,6 +31,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_rig import _stop  # noqa: E402  (one way to stop bench processes)
+
 BLOCK_S = 0.1
 RATES = {'triaxial': 25600.0, 'uniaxial': 51200.0}
 LATE_LIMIT = 0.001
@@ -54,18 +56,6 @@ def _start(exe, ns, args, log):
     return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
                              '--ros-args', '-r', f'__ns:={ns}', *args], env=ENV, stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
-
-
-def _stop(procs):
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(timeout=5)
 
 
 def _cpu(procs):
