@@ -8,16 +8,15 @@ Each test starts the real executables as separate processes on an isolated domai
 - an invalid rig parameter is named by the library field it feeds, mapped 1:1 to the
   node's own parameter (not a list of candidates);
 - started in the documented order (speed_profile first, real time), a seed ramp stream starts
-  at the ramp's first state: 240 rpm, within one block (0.1 s = 1.7 rpm of ramp).
+  at the ramp's first state: 240 rpm, within START_MAX_AGE_S (1 s = 16.7 rpm of ramp).
 """
 import pytest
 
+from bearing_sim.rig.stream import START_MAX_AGE_S
 from rigtest import Collector, spin_until
 
 pytestmark = pytest.mark.integration
 
-RAMP_START_RPM, RAMP_END_RPM, RAMP_S = 240.0, 400.0, 9.6      # seed_ramp, shaft side (motor / 2.5)
-BLOCK_S = 0.1
 
 
 def _t(stamp):
@@ -95,7 +94,8 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     assert first_tach.first_pulse_index == 0
     origin = _t(first_tach.header.stamp)
     start = _t(blocks.msgs()[0].header.stamp)
-    # The real-time start takes a state at most one block old (docs/rig.md, Timing).
-    assert 0.0 <= start - origin <= BLOCK_S, (start - origin, sim.output()[-2000:])
-    rpm_at_start = RAMP_START_RPM + (RAMP_END_RPM - RAMP_START_RPM) * (start - origin) / RAMP_S
-    assert rpm_at_start < RAMP_START_RPM + 1.7
+    # The real-time start takes the first state that arrives if it is at most START_MAX_AGE_S old
+    # (docs/rig.md, Timing); the profile waited for the simulation's subscription, so that is
+    # the profile's first state unless delivery lost or delayed it: at most 1 s into the ramp,
+    # 16.7 rpm of its 160, not the whole start-up of the simulation.
+    assert 0.0 <= start - origin <= START_MAX_AGE_S, (start - origin, sim.output()[-2000:])

@@ -36,7 +36,8 @@ from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 from bearing_sim.rig.stream import COMPUTE, HOLD, BlockSchedule, model_inputs
 
-#: How long a fast_clock node lets discovery run before it decides that nobody else owns /clock [s].
+#: How long a fast_clock node lets discovery run before it creates its own /clock publisher [s].
+#: Discovery can take longer on a loaded machine: the check goes on until the first block is out.
 CLOCK_DISCOVERY_S = 1.0
 
 
@@ -123,10 +124,17 @@ class SimulationNode(Node):
         RigChain(self.chain.cfg).process(blk.accel_m_s2, np.full(self.chain.n_model, w))
         self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
-    def _refuse_second_clock_owner(self, deadline: float) -> None:
-        """fast_clock: refuse (exit 2) when another node already publishes /clock on this domain."""
+    def _refuse_second_clock_owner(self, deadline: float = 0.0) -> None:
+        """fast_clock: refuse (exit 2) when another node publishes /clock on this domain.
+
+        Checked once per 50 ms until ``deadline`` [monotonic s], and then on every keep-alive tick
+        until the first block is out: a publisher that discovery reports late is still refused.
+        """
+        me = (self.get_namespace().rstrip('/'), self.get_name())
         while True:
-            others = self.get_publishers_info_by_topic('/clock')
+            infos = self.get_publishers_info_by_topic('/clock')
+            mine = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) == me]
+            others = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) != me] + mine[1:]
             if others:
                 names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in others}))
                 raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
@@ -288,6 +296,8 @@ class SimulationNode(Node):
         stall the rig); warn when shaft states do not come."""
         if self.sched.done:
             return
+        if self.sched.k == 0:
+            self._refuse_second_clock_owner()
         if not self.clock_started:
             if self._subscribers_ready():
                 self.clock_started = True

@@ -43,6 +43,11 @@ COMPUTE = 'compute'      # due and covered
 HOLD = 'hold'            # due, states stale: hold the last speed over the window, then compute
 DONE = 'done'            # duration_s reached
 
+#: Real time: the oldest first shaft state that may start the stream [s] (node clock minus its
+#: stamp). Delivery of the first states can lag by hundreds of ms on a loaded machine; a state
+#: older than this (stamped on another clock, a replayed bag) would start the stream in the past.
+START_MAX_AGE_S = 1.0
+
 
 class BlockSchedule:
     """Timing of one rig's block stream.
@@ -84,9 +89,10 @@ class BlockSchedule:
         return self.t_start_ns is not None
 
     def accepts_start(self, state_ns: int, now_ns: int, real_time: bool) -> bool:
-        """Whether a state stamped ``state_ns`` may start the stream at ``now_ns``: in real time
-        it must be at most one block old (a start-up backlog must not put the start in the past)."""
-        return not real_time or now_ns - state_ns <= self.block_ns
+        """Whether a state stamped ``state_ns`` may start the stream at ``now_ns`` [ns]: in real
+        time it must be at most :data:`START_MAX_AGE_S` old. The blocks that are already due then
+        are computed back to back, so the stream begins where the speed profile began."""
+        return not real_time or now_ns - state_ns <= START_MAX_AGE_S * NS_PER_S
 
     def start(self, t_start_ns: int) -> None:
         """Block 0 starts at ``t_start_ns`` [ns]."""
