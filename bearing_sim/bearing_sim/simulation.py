@@ -179,8 +179,10 @@ class SimulationNode(Node):
         counts = {k: p.get_subscription_count() for k, p in self.pubs.items()}
         if min(counts.values()) >= self.min_subs:
             return True
+        seen = {k: sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                          for i in self.get_subscriptions_info_by_topic(p.topic_name)) for k, p in self.pubs.items()}
         self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
-                               f'starting the stream (now {counts})', throttle_duration_sec=5.0)
+                               f'starting the stream (now {counts}; discovered: {seen})', throttle_duration_sec=5.0)
         return False
 
     # -- speed input -----------------------------------------------------------------------
