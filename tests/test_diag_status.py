@@ -131,3 +131,45 @@ def test_inconsistent_axes_and_stamp_are_accepted_and_warned_once_naming_the_fie
     assert out.count('channel_axes has 0 entries for 1 channel_names') == 1, out[-2000:]
     assert out.count('samples off first_sample_index / sample_rate_hz') == 1, out[-2000:]
     assert '+10.0 samples' in out
+
+
+def test_a_short_detection_between_two_statuses_is_reported_as_error_once(rclpy_node, start_node):
+    """/diagnostics reports the worst window since the last status (issue 14): 1.6 s of
+    outer-race record, then 3 s of the healthy record (decimated 48 -> 12 kHz) on the same stream, all sent within one
+    5 s status period. The alarm windows lie between two statuses and the last window is
+    healthy, so a report of the last window only would never show ERROR. Expected: exactly one
+    ERROR status naming BPFO ("worst of N windows"), and the status after it OK."""
+    import time
+
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
+                      '-p', 'shaft_speed_rpm:=1797.0', '-p', 'accel_topics:=[accel/short]',
+                      '-p', 'diagnostics_period_s:=5.0', '-p', 'stale_timeout_s:=30.0',
+                      '-p', 'publish_spectra:=false')
+    assert node.wait_for_output('diagnosing bearing', 30.0), node.output()
+    diags, faults, pub = setup(rclpy_node, 'accel/short')
+    fault, _ = cwru_de('12k_Drive_End_OR007@6_0_130')
+    from scipy.signal import decimate
+
+    from realdata import cwru
+    x48, fs48, _ = cwru('normal_0_97')                  # the healthy record is at 48 kHz
+    healthy = decimate(x48, int(fs48 // FS), ftype='fir')
+    n_fault, n_healthy = int(1.6 * FS), int(3.0 * FS)
+    x = np.concatenate([fault[:n_fault], healthy[:n_healthy]])
+    # start right after a status, so the 1.8 s burst falls inside one 5 s period
+    seen = len(diags)
+    assert spin_until(rclpy_node, lambda: len(diags) > seen, 20.0)
+    t_send = time.monotonic()
+    send(rclpy_node, pub, [block(i, x[i:i + BLK], 'short') for i in range(0, x.size, BLK)])
+    ok, err = as_int(DiagnosticStatus.OK), as_int(DiagnosticStatus.ERROR)
+    # two more statuses after the burst: the one holding its windows, and the next
+    assert spin_until(rclpy_node, lambda: len(statuses(diags, 'short', t_send)) >= 2, 20.0), node.output()[-2000:]
+    detected = [m for m in faults.msgs() if m.fault_type == 'BPFO' and m.detected]
+    assert detected, 'the outer-race part raised no BPFO detection'
+    assert all(m.header.stamp.sec < 1.6 for m in detected), [m.header.stamp.sec for m in detected]
+    after = [(lv, msg) for _, lv, msg in statuses(diags, 'short', t_send)]
+    errors = [msg for lv, msg in after if lv == err]
+    assert len(errors) == 1 and 'BPFO' in errors[0], after
+    assert 'worst of' in errors[0], after          # the last window of that period was not the alarm
+    i = next(k for k, (lv, _) in enumerate(after) if lv == err)
+    assert after[i + 1][0] == ok, after

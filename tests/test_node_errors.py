@@ -14,6 +14,7 @@ from rigtest import ROOT, ros_env
 
 pytestmark = pytest.mark.integration
 BAG = str(ROOT / 'bags' / 'cwru_OR007_6_0')
+DATASETS_YAML = ROOT / 'bearing_common' / 'bearing_common' / 'datasets.yaml'    # diagnostics-only entries
 NODES = {   # executable -> (package, positional arguments, a declared parameter, a misspelling of it)
     'speed_profile': ('bearing_sim', [], 'preset', 'presett'),
     'simulation': ('bearing_sim', [], 'condition', 'conditon'),
@@ -75,6 +76,12 @@ def _cases(tmp):
          ['no such file']),
         ('bag_convert-output-exists', ['bearing_bag', 'bag_convert', str(junk), '-o', str(full)], 2,
          ['exists and is not an empty folder']),
+        ('simulation-diagnostics-only-entry', ['bearing_sim', 'simulation', '--ros-args', '-p', 'bearing:=SKF_6203_2RS',
+                                               '-p', f'catalog_file:={DATASETS_YAML}'], 2,
+         ["bearing 'SKF_6203_2RS'", 'diagnostics-only entry: the physics model also needs inner_groove_radius_m']),
+        ('simulation-no-such-catalog', ['bearing_sim', 'simulation', '--ros-args', '-p',
+                                        f'catalog_file:={tmp / "nope.yaml"}'], 2,
+         [f"parameter 'bearing' / 'catalog_file': catalog {tmp / 'nope.yaml'}: cannot read it"]),
         ('bag_convert-block-duration', ['bearing_bag', 'bag_convert', str(junk), '--block-duration', '0'], 2,
          ['--block-duration 0.0 s is out of range']),
     ]

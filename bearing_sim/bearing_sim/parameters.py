@@ -69,7 +69,10 @@ SPEED_PROFILE = (
 )
 
 SIMULATION = (
-    Param('bearing', 'ER16K', 'catalog name of the monitored bearing: ' + ', '.join(bearing_names())),
+    Param('bearing', 'ER16K', 'catalog name of the monitored bearing: ' + ', '.join(bearing_names())
+          + ', or an entry of catalog_file'),
+    Param('catalog_file', '', 'user catalog YAML that adds or overrides bearing entries (the model needs '
+          'the model fields as well as the kinematic ones; docs/diagnostics.md); empty = $BEARING_CATALOG'),
     Param('condition', 'healthy', 'health state: ' + ', '.join(CONDITIONS), read_only=False, choices=CONDITIONS),
     Param('defect_diameter_m', 2.0e-3, 'spall length along the rolling direction [m]', 1e-6, 0.05, False),
     Param('defect_depth_m', 0.2e-3, 'spall depth [m]', 1e-6, 0.01, False),

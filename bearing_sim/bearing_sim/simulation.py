@@ -52,9 +52,9 @@ class SimulationNode(Node):
         self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
         try:
-            self.bearing_data = load_bearing(self.bearing)
+            self.bearing_data = load_bearing(self.bearing, extra_catalog=p['catalog_file'] or None)
         except CatalogError as exc:
-            raise ParameterError(f'parameter bearing: {exc}') from None
+            raise ParameterError(f"parameter 'bearing' / 'catalog_file': {exc}") from None
         self.health = {k: p[k] for k in HEALTH_PARAMS}
         try:        # the library names the invalid field; it maps 1:1 to a parameter of this node
             self.chain = RigChain(rig_config(p))
@@ -65,7 +65,7 @@ class SimulationNode(Node):
             defect = health_defect(self.health, self.bearing_data)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
-        model_cfg = dict(bearing=self.bearing, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
+        model_cfg = dict(bearing=self.bearing_data, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
                          integrator=p['integrator'], output_rate_hz=self.model_rate_hz, seed=p['seed'],
                          cage_slip=p['cage_slip'])
         try:
@@ -89,6 +89,7 @@ class SimulationNode(Node):
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self.fast:
+            self._clock_owner_seen = None      # when discovery first reported another /clock publisher
             self._refuse_second_clock_owner(t_created + CLOCK_DISCOVERY_S)
             self.clock_ns = 0
             self.pub_clock = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
@@ -97,7 +98,7 @@ class SimulationNode(Node):
             self.create_timer(0.05, self._fast_keepalive, clock=RclClock(clock_type=ClockType.STEADY_TIME))
             self._fast_keepalive()
         else:
-            self.create_timer(min(0.01, self.block_s / 4), self._on_timer)
+            self.create_timer(self.block_s / 4, self._on_timer)   # states drive the blocks; this covers their absence
         self.get_logger().info(
             f'{self.bearing} {p["model_mode"]} model at {self.model_rate_hz:g} Hz, condition '
             f'{self.health["condition"]}; '
@@ -129,6 +130,8 @@ class SimulationNode(Node):
 
         Checked once per 50 ms until ``deadline`` [monotonic s], and then on every keep-alive tick
         until the first block is out: a publisher that discovery reports late is still refused.
+        Discovery can report the endpoint before its node's name: the refusal waits up to
+        ``CLOCK_DISCOVERY_S`` for the name, so the message can say which node it is.
         """
         me = (self.get_namespace().rstrip('/'), self.get_name())
         while True:
@@ -136,10 +139,17 @@ class SimulationNode(Node):
             mine = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) == me]
             others = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) != me] + mine[1:]
             if others:
-                names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in others}))
-                raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
-                                     f'({names}); only one node per ROS domain may own /clock. Stop it, run this '
-                                     'rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
+                now = time.monotonic()
+                if self._clock_owner_seen is None:
+                    self._clock_owner_seen = now
+                named = all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in others)
+                if named or now - self._clock_owner_seen >= CLOCK_DISCOVERY_S:
+                    names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if named else
+                                              'a node discovery has not named yet' for i in others}))
+                    raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
+                                         f'({names}); only one node per ROS domain may own /clock. Stop it, run '
+                                         'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
+                deadline = max(deadline, self._clock_owner_seen + CLOCK_DISCOVERY_S)
             if time.monotonic() >= deadline:
                 return
             time.sleep(0.05)

@@ -34,6 +34,7 @@
 /**/simulation:
   ros__parameters:
     bearing: ER16K
+    catalog_file: ''             # user catalog YAML (adds or overrides entries); empty = $BEARING_CATALOG
     condition: healthy           # healthy | outer_race | inner_race | ball   (run-time switchable)
     defect_diameter_m: 0.002     # run-time switchable
     defect_depth_m: 0.0002       # run-time switchable

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Union
 
 from bearing_common.catalog import Bearing, CatalogError, bearing_names, load_bearing
 
@@ -117,8 +117,10 @@ class ModelConfig:
 
     Parameters
     ----------
-    bearing : str
-        Catalog name (``bearing_common/bearings.yaml``): ER16K, SKF_6205_2RS, MFPT_NICE.
+    bearing : str or Bearing
+        Catalog name (``bearing_common/bearings.yaml`` and ``$BEARING_CATALOG``): ER16K,
+        SKF_6205_2RS, MFPT_NICE; or a :class:`~bearing_common.catalog.Bearing` the caller
+        already loaded (the simulation node resolves its ``bearing`` / ``catalog_file`` once).
     radial_load_n : float
         Radial load on the shaft [N], acting in -y (vertical, down), >= 0.
     defect : Defect or None
@@ -160,7 +162,7 @@ class ModelConfig:
         reduced mode.
     """
 
-    bearing: str = 'ER16K'
+    bearing: Union[str, Bearing] = 'ER16K'
     radial_load_n: float = 500.0
     defect: Optional[Defect] = None
     mode: str = 'multibody'
@@ -181,7 +183,7 @@ class ModelConfig:
 
     def __post_init__(self):
         try:
-            b = load_bearing(self.bearing)
+            b = self.bearing if isinstance(self.bearing, Bearing) else load_bearing(self.bearing)
         except CatalogError as exc:
             raise ValueError(f'bearing: {exc}') from None
         except TypeError:

@@ -88,3 +88,24 @@ def test_diagnostics_only_catalog_entry_is_refused_naming_the_missing_fields(tmp
     with pytest.raises(ValueError, match=r"bearing: bearing 'FAN' .*user.yaml.* diagnostics-only entry: "
                                          r'the physics model also needs inner_groove_radius_m'):
         ModelConfig(bearing='FAN')
+
+
+def test_a_bearing_loaded_from_a_user_catalog_is_the_one_the_model_runs(tmp_path):
+    """The simulation node resolves ``bearing`` / ``catalog_file`` once and hands the model the
+    loaded entry: a user entry with 11 smaller balls (else ER16K) runs at its own cage speed,
+    (1 - cage_slip) x its kinematic FTF (reduced model), not at ER16K's (0.5 % apart)."""
+    import numpy as np
+    import yaml
+    src = yaml.safe_load(open(load_bearing.__globals__['CATALOG_PATH']))
+    entry = dict(src['bearings']['ER16K'], num_elements=11, element_diameter_m=6.0e-3)
+    p = tmp_path / 'user.yaml'
+    p.write_text(yaml.safe_dump({'bearings': {'ER16K_11': entry}}))
+    user = load_bearing('ER16K_11', extra_catalog=p)
+    er16k = load_bearing('ER16K', extra_catalog=[])
+    ftf_user, ftf_er16k = user.fault_orders()['FTF'], er16k.fault_orders()['FTF']
+    assert abs(ftf_user / ftf_er16k - 1) > 0.005          # the two are told apart
+    cfg = ModelConfig(bearing=user, mode='reduced', cage_slip=0.01)
+    assert cfg.bearing_data is user
+    w = 2 * np.pi * 10.0
+    blk = BearingModel(cfg).advance(2560, [0.0, 1.0], [w, w])
+    assert np.mean(blk.states['cage_speed_rad_s']) == pytest.approx(0.99 * ftf_user * w, rel=1e-6)

@@ -137,8 +137,9 @@ def test_real_time_action(holding, now_after_end_ms, covered, state_age_s, actio
 
 
 def test_a_dead_speed_source_costs_one_late_burst_then_held_blocks_are_on_time():
-    """speed_profile dies after block 4's window: the scheduler, driven as the node's 10 ms
-    timer drives it, holds blocks 5.. ; only those due before the first detection are late."""
+    """speed_profile dies after block 4's window: the scheduler, driven as the node's timer
+    (a quarter block, 25 ms) drives it, holds blocks 5.. ; only those due before the first
+    detection are late, and each later block leaves on the tick after its end."""
     s = schedule(timeout_s=0.5)
     track = ShaftSpeedTrack()
     t_dead_s = s.window(4)[1]              # the last state covers block 4 exactly
@@ -146,8 +147,10 @@ def test_a_dead_speed_source_costs_one_late_burst_then_held_blocks_are_on_time()
         track.add(t, 62.8, 157.0)
     late = {}
     now_ns = s.t_start_ns
+    tick_ms = 0.1 / 4 * 1e3                 # the node's timer period (block_duration_s / 4)
+    on_next_tick = tick_ms * 1e-3 + 1e-4    # [s]
     while s.k < 30:
-        now_ns += 10 * MS                   # the timer period
+        now_ns += int(tick_ms * MS)
         state_age_s = max(s.stream_time_s(now_ns) - t_dead_s, 0.0)
         for _ in range(20):
             a, b = s.window(s.k)
@@ -159,13 +162,13 @@ def test_a_dead_speed_source_costs_one_late_burst_then_held_blocks_are_on_time()
                 s.held()
             late[s.k] = s.late_s(s.k, now_ns)
             s.advance()
-    assert all(late[k] < 0.0101 for k in range(5))            # live: on the next tick
+    assert all(late[k] < on_next_tick for k in range(5))          # live: on the next tick
     first_held = min(k for k in late if k >= 5)
-    burst = [k for k in late if late[k] > 0.0101]
+    burst = [k for k in late if late[k] > on_next_tick]
     # Stale = no state for 0.5 s and the block 0.5 s overdue: blocks 5..9 wait for that, then go
     # out in one burst; every later block leaves on the tick after its end.
     assert first_held == 5 and burst == [5, 6, 7, 8, 9]
-    assert all(late[k] < 0.0101 for k in range(10, 30))
+    assert all(late[k] < on_next_tick for k in range(10, 30))
 
 
 def test_state_after_a_hold_makes_the_speed_live_again():
