@@ -187,14 +187,14 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     for rx, m in got['uniaxial'].items:
         assert _t(m.header.stamp) + BLOCK_S <= rx + wall_minus_mono + 1e-3
     assert len(other['triaxial']) == 0 and len(other['uniaxial']) == 0
-    # shaft_state: a 200 Hz grid (5 ms apart, exact), 600 rpm = 62.83 rad/s, angle advancing
-    # by speed x 5 ms, motor 2.5 x faster.
+    # shaft_state: a 50 Hz grid (20 ms apart, exact; the default publish_rate_hz), 600 rpm =
+    # 62.83 rad/s, angle advancing by speed x 20 ms, motor 2.5 x faster.
     st = states.msgs()
     ts_ns = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in st], dtype=np.int64)
-    assert len(st) > 100 and np.all(np.abs(np.diff(ts_ns) - 5_000_000) <= 1)   # 1 ns rounding
+    assert len(st) > 25 and np.all(np.abs(np.diff(ts_ns) - 20_000_000) <= 1), (len(st), np.diff(ts_ns)[:20])
     assert all(m.shaft_id == 'intermediate' and m.speed_rad_s == pytest.approx(20 * math.pi) and
                m.motor_speed_rad_s == pytest.approx(50 * math.pi) for m in st)
-    np.testing.assert_allclose(np.diff([m.angle_rad for m in st]), 20 * math.pi * 0.005, rtol=1e-9)
+    np.testing.assert_allclose(np.diff([m.angle_rad for m in st]), 20 * math.pi * 0.020, rtol=1e-9)
     # tachometer: one pulse per revolution = every 0.1 s, running index continuous over messages.
     tm = tach.msgs()
     pulses = np.concatenate([(m.header.stamp.sec - tm[0].header.stamp.sec)   # relative: ns resolution

@@ -240,7 +240,7 @@ def _finished(node) -> bool:
 
 
 def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name: str,
-             positional: int = 0, fatal_errors: tuple = ()) -> int:
+             positional: int = 0, fatal_errors: tuple = (), executor: str = 'single') -> int:
     """Initialise rclpy, build one node, spin it until a stop, shut down; return the exit code.
 
     Parameters
@@ -260,6 +260,12 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
     fatal_errors : tuple of exception types
         Domain errors whose message is enough (e.g. ``BagError``): reported as one line,
         exit 1, no traceback.
+    executor : {'single', 'events'}
+        ``'single'``: rclpy's SingleThreadedExecutor, which rebuilds its wait set in Python
+        on every wake-up (~0.7 ms of a core per wake-up on this machine). ``'events'``:
+        ``rclpy.experimental.EventsExecutor`` (rclpy >= 7.1, an event queue in C++), about
+        half the CPU per wake-up: for nodes woken hundreds of times per second (the rig
+        nodes, docs/fleet.md). Both run callbacks one at a time in this thread.
 
     The node may offer four hooks:
 
@@ -282,7 +288,7 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
     import rclpy
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
@@ -302,13 +308,13 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
         logger.fatal(bad)
         rclpy.try_shutdown()
         return 2
+    kind, executor = executor, None
     node = None
-    executor = None
     code = 0
     try:
         node = make_node(rest) if positional else make_node()
         refuse_unknown_parameters(node)
-        executor = SingleThreadedExecutor()
+        executor = _make_executor(kind)
         executor.add_node(node)
         start = getattr(node, 'start', None)
         if start is not None:
@@ -337,6 +343,17 @@ def run_node(make_node: Callable, args: Optional[Sequence[str]] = None, *, name:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def _make_executor(kind: str):
+    """The executor ``kind`` of :func:`run_node` names."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind != 'single':
+        raise ValueError(f"run_node: executor must be 'single' or 'events', got {kind!r}")
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
 
 
 def _argument_error(rest: Sequence[str], positional: int) -> Optional[str]:

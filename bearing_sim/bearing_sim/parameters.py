@@ -60,7 +60,7 @@ SPEED_PROFILE = (
     Param('step_transition_s', 1.0, 'steps: linear speed change at the start of each step [s]', 1e-3, 1e5),
     Param('profile_file', '', 'file profile: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)'),
     GEAR_TEETH,
-    Param('publish_rate_hz', 200.0, 'shaft_state rate [Hz]', 1.0, 5000.0),
+    Param('publish_rate_hz', 50.0, 'shaft_state rate [Hz]', 1.0, 5000.0),
     Param('tachometer_rate_hz', 20.0, 'tachometer message rate [Hz] (pulses are exact times)', 0.1, 5000.0),
     Param('pulses_per_revolution', 1, 'tachometer pulses per shaft revolution', 1, 4096),
     Param('shaft_id', 'intermediate', 'shaft_id written in the messages'),

@@ -326,7 +326,7 @@ class SimulationNode(Node):
 
 
 def main(args=None):
-    return run_node(SimulationNode, args, name='simulation')
+    return run_node(SimulationNode, args, name='simulation', executor='single')
 
 
 if __name__ == '__main__':

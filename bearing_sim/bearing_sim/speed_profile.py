@@ -117,10 +117,8 @@ class SpeedProfileNode(Node):
         ns_to_stamp(stamp_ns, m.header.stamp)
         m.header.frame_id = self.shaft_id
         m.shaft_id = self.shaft_id
-        m.speed_rad_s = float(self.shaft.speed(tau))
-        m.acceleration_rad_s2 = float(self.shaft.acceleration(tau))
-        m.angle_rad = float(self.shaft.angle(tau))
-        m.motor_speed_rad_s = float(self.motor.speed(tau))
+        m.speed_rad_s, m.acceleration_rad_s2, m.angle_rad = self.shaft.state(tau)
+        m.motor_speed_rad_s = self.motor.state(tau)[0]
         m.ratio_to_motor = 1.0 / self.first_stage_ratio
         return m
 
@@ -196,7 +194,7 @@ class SpeedProfileNode(Node):
 
 
 def main(args=None):
-    return run_node(SpeedProfileNode, args, name='speed_profile')
+    return run_node(SpeedProfileNode, args, name='speed_profile', executor='events')
 
 
 if __name__ == '__main__':

@@ -25,7 +25,7 @@
     step_duration_s: 10.0
     step_transition_s: 1.0
     profile_file: ""             # file: YAML (motor_rpm: [[t_s, rpm], ...]) or CSV (time_s,motor_rpm)
-    publish_rate_hz: 200.0       # shaft_state
+    publish_rate_hz: 50.0        # shaft_state (12 states per shaft turn at 600 rpm; docs/fleet.md)
     tachometer_rate_hz: 20.0
     pulses_per_revolution: 1
     shaft_id: intermediate

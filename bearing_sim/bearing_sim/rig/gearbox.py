@@ -161,31 +161,41 @@ def drivetrain_vibration(theta_rad, speed_rad_s, gearbox: Gearbox, shaft_1x_m_s2
     """
     theta = np.asarray(theta_rad, dtype=float)
     scale = (np.asarray(speed_rad_s, dtype=float) / reference_speed_rad_s) ** 2
-    out = np.zeros((theta.size, 3))
     orders = gearbox.shaft_orders()
+    # Each line is Re / Im of c_h z^h with z = exp(i order theta) and c_h = a_h exp(i phase_h):
+    # one complex exponential per shaft and mesh, the harmonics by Horner's rule (no sin/cos per
+    # harmonic; the same sums to rounding).
     k = 0
+    base = {}
+    rot = np.zeros(theta.size, dtype=complex)    # the rotating (x + i y) shaft excitation
     for s, name in enumerate(SHAFTS):
-        for h in range(1, shaft_harmonics + 1):
-            a = shaft_1x_m_s2[s] / h * scale
-            ph = h * orders[name] * theta + phases_rad[k]
-            k += 1
-            c, sn = np.cos(ph), np.sin(ph)
-            # A rotating excitation (unbalance-like): x and y in quadrature.
-            out[:, 0] += a * c
-            out[:, 1] += a * sn
-            out[:, 2] += SHAFT_AXIAL_SHARE * a * sn
+        z = base[name] = np.exp(1j * orders[name] * theta)
+        coef = [shaft_1x_m_s2[s] / h * np.exp(1j * phases_rad[k + h - 1]) for h in range(1, shaft_harmonics + 1)]
+        k += shaft_harmonics
+        rot += _harmonic_sum(z, coef)
+    out = np.empty((theta.size, 3))
+    out[:, 0] = rot.real * scale
+    out[:, 1] = rot.imag * scale
+    out[:, 2] = SHAFT_AXIAL_SHARE * out[:, 1]
     shafts_of_mesh = (('input', 'intermediate'), ('intermediate', 'output'))
     for st, mesh_order in enumerate(gearbox.mesh_orders()):
         sa, sb = shafts_of_mesh[st]
-        am = 1.0 + mesh_modulation * (np.cos(orders[sa] * theta) + np.cos(orders[sb] * theta))
-        g = np.zeros(theta.size)
-        for h in range(1, mesh_harmonics + 1):
-            g += mesh_m_s2[st] / h * np.cos(h * mesh_order * theta + phases_rad[k])
-            k += 1
+        am = 1.0 + mesh_modulation * (base[sa].real + base[sb].real)
+        coef = [mesh_m_s2[st] / h * np.exp(1j * phases_rad[k + h - 1]) for h in range(1, mesh_harmonics + 1)]
+        k += mesh_harmonics
+        g = _harmonic_sum(np.exp(1j * mesh_order * theta), coef).real
         g *= am * scale
-        d = MESH_DIRECTIONS[st]
-        out += g[:, None] * np.asarray(d)[None, :]
+        out += g[:, None] * np.asarray(MESH_DIRECTIONS[st])[None, :]
     return out
+
+
+def _harmonic_sum(z: np.ndarray, coef: Sequence[complex]) -> np.ndarray:
+    """sum_h coef[h-1] z^h (h = 1..len(coef)) by Horner's rule; zeros if no coefficient."""
+    acc = np.zeros(z.shape, dtype=complex)
+    for c in reversed(coef):
+        acc += c
+        acc *= z
+    return acc
 
 
 def number_of_phases(shaft_harmonics: int, mesh_harmonics: int) -> int:

@@ -17,6 +17,7 @@ people, converted by :func:`rpm_to_rad_s`.
 
 from __future__ import annotations
 
+import bisect
 import csv
 import math
 from dataclasses import dataclass
@@ -102,6 +103,9 @@ class SpeedProfile:
         object.__setattr__(self, '_w', w)
         object.__setattr__(self, '_a', np.concatenate([acc, [0.0]]))
         object.__setattr__(self, '_ang', ang)
+        # the same as Python floats, for state() (a node evaluates one time 200 times a second)
+        object.__setattr__(self, '_knots', (tuple(t.tolist()), tuple(w.tolist()),
+                                            tuple(self._a.tolist()), tuple(ang.tolist())))
 
     # -- evaluation ---------------------------------------------------------------------
     def _segment(self, t):
@@ -128,6 +132,20 @@ class SpeedProfile:
         before = t < self._t[0]
         th = self._ang[i] + self._w[i] * tau + 0.5 * self._a[i] * tau ** 2
         return np.where(before, self._w[0] * t, th)
+
+    def state(self, t: float) -> Tuple[float, float, float]:
+        """(speed [rad/s], acceleration [rad/s^2], angle [rad]) at one profile time ``t`` >= 0 [s].
+
+        The scalar form of :meth:`speed`, :meth:`acceleration` and :meth:`angle` (one segment
+        lookup, no arrays): equal to them to the last bit.
+        """
+        ts, ws, acc, ang = self._knots
+        t = float(t)
+        if t < ts[0]:
+            return ws[0], 0.0, ws[0] * t
+        i = bisect.bisect_right(ts, t) - 1
+        tau = t - ts[i]
+        return ws[i] + acc[i] * tau, acc[i], ang[i] + ws[i] * tau + 0.5 * acc[i] * tau ** 2
 
     def time_at_angle(self, theta):
         """Earliest time(s) [s] at which the angle reaches ``theta`` [rad]; inf if never.

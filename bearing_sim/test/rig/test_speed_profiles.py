@@ -115,3 +115,18 @@ def test_bad_files_name_the_problem(tmp_path):
     with pytest.raises(ProfileError, match='>= 0'):
         load_profile_file(g)
 
+
+
+@pytest.mark.parametrize('profile', [
+    SpeedProfile((0.5, 2.0, 4.0, 6.0), (10.0, 30.0, 30.0, 5.0)),     # starts late, ramps up, holds, down
+    SpeedProfile((0.0,), (20.0,)),                                  # one knot: constant
+])
+def test_scalar_state_equals_the_array_evaluation(profile):
+    """speed_profile evaluates one time per message with ``state``; it must give what
+    ``speed``/``acceleration``/``angle`` give, at knots, between them, before the first and after
+    the last (exact equality: the same floating-point operations)."""
+    t = np.concatenate([np.linspace(0.0, 7.0, 701), np.array(profile.t_s)])
+    got = np.array([profile.state(x) for x in t])
+    assert np.array_equal(got[:, 0], profile.speed(t))
+    assert np.array_equal(got[:, 1], profile.acceleration(t))
+    assert np.array_equal(got[:, 2], profile.angle(t))
