@@ -8,14 +8,15 @@ Each test starts the real executables as separate processes on an isolated domai
 - an invalid rig parameter is named by the library field it feeds, mapped 1:1 to the
   node's own parameter (not a list of candidates);
 - started in the documented order (speed_profile first, real time), a seed ramp stream starts
-  at the ramp's first state: 240 rpm, within START_MAX_AGE_S (1 s = 16.7 rpm of ramp).
+  near the ramp's first state: within 1 s of it (16.7 rpm of the 160 rpm ramp), not the
+  simulation's start-up into it.
 """
 import pytest
 
-from bearing_sim.rig.stream import START_MAX_AGE_S
 from rigtest import Collector, spin_until
 
 pytestmark = pytest.mark.integration
+MATCH_LAG_S = 1.0      # bound on DDS's reader-side match delay on a loaded machine [s]
 
 
 
@@ -94,8 +95,9 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     assert first_tach.first_pulse_index == 0
     origin = _t(first_tach.header.stamp)
     start = _t(blocks.msgs()[0].header.stamp)
-    # The real-time start takes the first state that arrives if it is at most START_MAX_AGE_S old
-    # (docs/rig.md, Timing); the profile waited for the simulation's subscription, so that is
-    # the profile's first state unless delivery lost or delayed it: at most 1 s into the ramp,
-    # 16.7 rpm of its 160, not the whole start-up of the simulation.
-    assert 0.0 <= start - origin <= START_MAX_AGE_S, (start - origin, sim.output()[-2000:])
+    # The profile starts when it sees the simulation's subscription; the simulation's side of
+    # that match can complete later (DDS, hundreds of ms on a loaded machine) and the states
+    # before it are lost to the simulation, whose stream starts on the first state it receives
+    # (docs/rig.md, Timing). The bound is what the test is about: at most MATCH_LAG_S into the
+    # ramp (16.7 rpm of its 160), not the simulation's whole start-up (warm-up, seconds).
+    assert 0.0 <= start - origin <= MATCH_LAG_S, (start - origin, sim.output()[-2000:])

@@ -189,6 +189,9 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     assert len(other['triaxial']) == 0 and len(other['uniaxial']) == 0
     # shaft_state: a 50 Hz grid (20 ms apart, exact; the default publish_rate_hz), 600 rpm =
     # 62.83 rad/s, angle advancing by speed x 20 ms, motor 2.5 x faster.
+    # (the stream may have started within a second of the profile: wait for enough of both)
+    assert spin_until(rclpy_node, lambda: len(states) > 25 and
+                      sum(len(m.pulse_offsets_s) for m in tach.msgs()) > 10, timeout=10.0)
     st = states.msgs()
     ts_ns = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in st], dtype=np.int64)
     assert len(st) > 25 and np.all(np.abs(np.diff(ts_ns) - 20_000_000) <= 1), (len(st), np.diff(ts_ns)[:20])

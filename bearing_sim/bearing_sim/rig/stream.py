@@ -43,10 +43,6 @@ COMPUTE = 'compute'      # due and covered
 HOLD = 'hold'            # due, states stale: hold the last speed over the window, then compute
 DONE = 'done'            # duration_s reached
 
-#: Real time: the oldest first shaft state that may start the stream [s] (node clock minus its
-#: stamp). Delivery of the first states can lag by hundreds of ms on a loaded machine; a state
-#: older than this (stamped on another clock, a replayed bag) would start the stream in the past.
-START_MAX_AGE_S = 1.0
 
 
 class BlockSchedule:
@@ -89,10 +85,14 @@ class BlockSchedule:
         return self.t_start_ns is not None
 
     def accepts_start(self, state_ns: int, now_ns: int, real_time: bool) -> bool:
-        """Whether a state stamped ``state_ns`` may start the stream at ``now_ns`` [ns]: in real
-        time it must be at most :data:`START_MAX_AGE_S` old. The blocks that are already due then
-        are computed back to back, so the stream begins where the speed profile began."""
-        return not real_time or now_ns - state_ns <= START_MAX_AGE_S * NS_PER_S
+        """Whether a state stamped ``state_ns`` may start the stream at ``now_ns``: in real time
+        it must be at most one block old (a start-up backlog must not put the start in the past).
+
+        One block, not more: a start on an older state makes the first blocks due at once,
+        and they then leave within milliseconds of the publishers' creation, before a
+        subscriber's side of the match is complete (a volatile subscriber drops them: 1-23
+        first blocks lost in about half the runs of a test with a 1 s bound)."""
+        return not real_time or now_ns - state_ns <= self.block_ns
 
     def start(self, t_start_ns: int) -> None:
         """Block 0 starts at ``t_start_ns`` [ns]."""

@@ -105,8 +105,7 @@ def test_duration_gives_a_whole_number_of_blocks(duration_s, blocks):
 
 
 @pytest.mark.parametrize('age_ns, real_time, ok', [
-    (0, True, True), (400_000_000, True, True), (1_000_000_000, True, True), (1_000_000_001, True, False),
-    (5 * 10 ** 9, False, True),
+    (0, True, True), (100_000_000, True, True), (100_000_001, True, False), (5 * 10 ** 9, False, True),
 ])
 def test_start_on_a_current_state_only_in_real_time(age_ns, real_time, ok):
     s = BlockSchedule(0.1, LOOKAHEAD_S, RATES, {'triaxial': 2560, 'uniaxial': 5120})
