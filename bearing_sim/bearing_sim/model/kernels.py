@@ -141,6 +141,28 @@ def film_traction(slip_speed, roll_speed, normal_force, mu_old, scale, mu_max, l
 
 
 @njit(cache=True, inline='always')
+def film_traction_secant(slip_speed, roll_speed, normal_force, mu_old, scale, mu_max, lam):
+    """One step of a contact's EHL traction for the fast integrator: ``(f_T [N], g [N s/m])``.
+
+    The force is that of :func:`film_traction`; ``g`` is the *secant* slope of the steady
+    law through the origin, ``lam mu_max F_N tanh(x) / (x s u_r)`` with ``x = SR / s``,
+    instead of its tangent ``... (1 - tanh^2 x)``. The implicit ball step then takes the
+    steady traction as ``-mu_max (tanh(x_0) / x_0) x_new``: it always opposes the
+    end-of-step slip. With the tangent, a contact in gross slip (|SR| beyond the knee, where
+    the tangent vanishes) saw only its start-of-step slip -- an explicit, one-step-delayed
+    relay -- and at steps where the slip crosses the knee within one step (6.5 us, 100 rpm)
+    the trapezoidal film step sustained a numerical stick-slip limit cycle of the ball's spin
+    (docs/model.md, Fast integrator). For |x| << 1 both slopes agree to O(x^2).
+    """
+    isr = 1.0 / (scale * roll_speed)
+    x = slip_speed * isr
+    th = math.tanh(x)
+    mu = mu_old + lam * (-mu_max * th - mu_old)
+    sec = th / x if abs(x) > 1e-4 else 1.0 - x * x * (1.0 / 3.0)
+    return mu * normal_force, lam * mu_max * normal_force * isr * sec
+
+
+@njit(cache=True, inline='always')
 def hertz_damped_force(delta_m, delta_dot_m_s, k_n, delta_dot0_m_s, damping_factor):
     """Normal contact force of seed Eq. 1 (Hertz with Lankarani-Nikravesh dissipation) [N].
 
@@ -635,7 +657,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
                 th_i = film_theta(dt, bci * q3 + bmin, ur)
                 lam = traction_relaxation_weight(th_i * dt, bci * q3 + bmin, ur)
-                fti, gi = film_traction(us, ur, fni, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
+                fti, gi = film_traction_secant(us, ur, fni, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
                 gi *= th_i
             else:
                 V0[j, 0] = 0.0
@@ -691,7 +713,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
                 th_o = film_theta(dt, bco * q3 + bmin, ur)
                 lam = traction_relaxation_weight(th_o * dt, bco * q3 + bmin, ur)
-                fto, go = film_traction(us, ur, fno, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
+                fto, go = film_traction_secant(us, ur, fno, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
                 go *= th_o
             else:
                 V0[j, 1] = 0.0

@@ -5,6 +5,13 @@ Tolerances of the published comparison (docs/model.md): in the published band
 (k = 1..3) within 1 dB, the cage slip within 0.02 % absolute, the largest contact force
 within 2 %. The reference integrator is converged for this case (halving its step changes
 these figures by < 0.05 dB / 0.1 %), so the difference is the fast integrator's error.
+
+At 100 rpm with a spall the horizontal channel is weak (0.03 m/s^2 against 0.5 vertical)
+and the reference is not converged there (first order: +0.9 dB at half its step, +2.1 dB at
+0.305 us); the fast result must lie within what the reference spans over that refinement,
++-0.5 dB. Before the secant-slope film step (kernels.film_traction_secant) the fast
+integrator sustained a numerical stick-slip oscillation of a loaded ball's spin there
+(~7-8 kHz, +15 dB horizontal).
 """
 
 import math
@@ -17,15 +24,16 @@ from bearing_sim.model.run import simulate
 
 FS = 25600.0
 W600 = 600 * 2 * math.pi / 60
+W100 = 100 * 2 * math.pi / 60
 SETTLE_S = 0.1
 DUR_S = 0.5
 
 
-def _figures(integrator):
-    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator)
-    _, acc, st = simulate(cfg, [0.0, 1e6], [W600, W600], SETTLE_S + DUR_S)
+def _figures(integrator, w=W600, dur_s=DUR_S, max_step_s=None):
+    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator, max_step_s=max_step_s)
+    _, acc, st = simulate(cfg, [0.0, 1e6], [w, w], SETTLE_S + dur_s)
     i0 = int(SETTLE_S * FS)
-    bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * W600 / (2 * math.pi)
+    bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * w / (2 * math.pi)
     return run_figures(acc[i0:], {k: v[i0:] for k, v in st.items()}, cfg, bpfo_hz)
 
 
@@ -47,3 +55,18 @@ def test_fast_matches_reference_on_a_spall_at_600rpm(diff):
     assert abs(diff['cage_slip_pct_abs']) <= 0.02
     assert abs(diff['max_contact_force_pct']) <= 2.0
 
+
+
+def test_fast_has_no_spin_limit_cycle_on_a_spall_at_100rpm():
+    ref = _figures('reference', W100, 0.4)
+    fine = _figures('reference', W100, 0.4, max_step_s=0.31e-6)     # 8x finer: converged side
+    fast = _figures('fast', W100, 0.4)
+    lo, hi = sorted((ref['rms_x_m_s2'], fine['rms_x_m_s2']))
+    tol = 10 ** (0.5 / 20)
+    assert lo / tol <= fast['rms_x_m_s2'] <= hi * tol, (fast['rms_x_m_s2'], lo, hi)
+    d = compare_figures(fast, ref)
+    assert abs(d['rms_y_db']) <= 0.5
+    for k in (1, 2, 3):
+        assert abs(d[f'ses_{k}x_db']) <= 1.0, k
+    assert abs(d['cage_slip_pct_abs']) <= 0.02
+    assert abs(d['max_contact_force_pct']) <= 2.0

@@ -94,9 +94,11 @@ def test_speed_ramp_follows_the_knots():
 
 @pytest.mark.parametrize('integrator', ['fast', 'reference'])
 def test_blow_up_is_raised_not_published(integrator):
-    """A 100 us step (40x the reference's, 15x the fast one's) makes the explicit parts
-    (cage pockets, rings) explode: ModelDivergedError, never NaN in the output."""
-    m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=1e-4, radial_load_n=5000.0,
+    """The longest step (one per output sample, 39 us: 16x the reference's, 6x the fast one's)
+    at 20 kN makes the explicit parts (cage pockets, rings) explode: ModelDivergedError,
+    never NaN in the output. (At 5 kN the fast integrator survives that step since its
+    secant-slope film step.)"""
+    m = BearingModel(ModelConfig(output_rate_hz=FS, max_step_s=1e-4, radial_load_n=20000.0,
                                  integrator=integrator))
     with pytest.raises(ModelDivergedError, match='diverged'):
         for _ in range(20):
