@@ -121,3 +121,25 @@ def test_ball_diameters_follow_the_grade_and_the_seed():
     assert np.all(radii(0, 0.0) == 0.0)
     with pytest.raises(ValueError, match='ball_diameter_variation_m'):
         ModelConfig(ball_diameter_variation_m=-1e-6)
+
+
+def test_tanh_fast_is_tanh_to_double_precision():
+    # the fast integrator's traction law uses kernels.tanh_fast instead of libm's tanh
+    x = np.concatenate([np.linspace(-30.0, 30.0, 20001), np.logspace(-12, 1.5, 2001),
+                        -np.logspace(-12, 1.5, 2001), [0.0, 0.5, -0.5, 0.5 + 1e-12]])
+    got = np.array([kn.tanh_fast(v) for v in x])
+    ref = np.tanh(x)
+    assert np.all(np.abs(got - ref) <= 2e-15 * np.abs(ref) + 1e-300)
+
+
+@pytest.mark.parametrize('x', [-40.0, -3.0, -0.4, -1e-6, 0.0, 1e-6, 0.2, 2.0, 40.0])
+def test_film_traction_secant_slope_opposes_the_slip(x):
+    # same force as the reference's film step; slope mu_max N lam tanh(x) / (x s u) (secant
+    # through the origin), which tends to the tangent mu_max N lam / (s u) at x -> 0
+    scale, roll, n, mu_old, mu_max, lam = 0.02, 0.1, 200.0, 0.01, 0.06, 0.3
+    slip = x * scale * roll
+    f_ref, _ = kn.film_traction(slip, roll, n, mu_old, scale, mu_max, lam)
+    f, g = kn.film_traction_secant(slip, roll, n, mu_old, scale, mu_max, lam)
+    assert f == pytest.approx(f_ref, rel=1e-14, abs=1e-15)
+    sec = lam * mu_max * n * (math.tanh(x) / x if x != 0.0 else 1.0) / (scale * roll)
+    assert g == pytest.approx(sec, rel=1e-9) and g > 0.0
