@@ -29,6 +29,7 @@ CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone cent
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
 FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
 KNEE_INTERVAL_S = 19.5e-6  # fast integrator: light-load traction scale refresh interval
+DEFECT_STEP_S = 6.6e-6    # fast integrator: longest (sub)step while a ball is over the defect
 MAX_PIECE_S = 1.0         # longer advance() calls are integrated in 1 s pieces (~32 B per step)
 
 
@@ -63,6 +64,9 @@ class BearingModel:
         # fast integrator: light-load traction scale refreshed every ~19.5 us, as the
         # reference does with KNEE_EVERY steps of 2.44 us
         self._knee_every = max(1, int(round(KNEE_INTERVAL_S / self.dt_s)))
+        # fast integrator: a step with a ball over the defect is split into substeps of
+        # <= DEFECT_STEP_S (the impact at the spall edges; docs/model.md, Fast integrator)
+        self._defect_substeps = max(1, int(math.ceil(self.dt_s / DEFECT_STEP_S - 1e-9)))
         self._dec = StreamingDecimator(self.factor, fs)
         self.z = b.num_elements
         self.ball_radius_m = 0.5 * b.element_diameter_m
@@ -198,7 +202,8 @@ class BearingModel:
             if self.config.integrator == 'fast':
                 status = kn.multibody_run_fast(count, dt, omega, g0, R, rec_base, self._S,
                                                self._B, self._V0, self._P, self._D, acc, rec_wc,
-                                               rec_fmax, rec_spin, rec_xi, self._knee_every)
+                                               rec_fmax, rec_spin, rec_xi, self._knee_every,
+                                               self._defect_substeps)
             else:
                 status = kn.multibody_run(count, dt, omega, g0, R, rec_base, self._S, self._B,
                                           self._V0, self._P, self._D, acc, rec_wc, rec_fmax,

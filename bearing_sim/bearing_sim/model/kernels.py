@@ -112,16 +112,23 @@ def traction_relaxation_weight(dt_s, half_width_m, rolling_speed_m_s):
 
 
 @njit(cache=True, inline='always')
-def film_theta(dt_s, half_width_m, rolling_speed_m_s):
-    """Weight theta of the fast integrator's film step (theta-method) [-].
+def film_theta_weight(dt_s, half_width_m, rolling_speed_m_s):
+    """``(theta, 1 / theta, lam)`` of the fast integrator's film step (theta-method) [-].
 
-    1/2 (trapezoidal rule: second order, no numerical damping; Hairer & Wanner, Solving ODE
-    II, Sec. IV.3) while the step is shorter than the film's relaxation time
+    theta = 1/2 (trapezoidal rule: second order, no numerical damping; Hairer & Wanner,
+    Solving ODE II, Sec. IV.3) while the step is shorter than the film's relaxation time
     ``tau = 2 b / u_r``; beyond, ``1 - tau / (2 dt)``, rising to 1 (backward Euler, L-stable)
-    so that a film much faster than the step is not left ringing.
+    so that a film much faster than the step is not left ringing. ``lam`` is
+    :func:`traction_relaxation_weight` at ``theta dt``; all from the one ratio ``dt / tau``.
     """
     r = dt_s * rolling_speed_m_s / (2.0 * half_width_m)
-    return 0.5 if r <= 1.0 else 1.0 - 0.5 / r
+    if r <= 1.0:
+        th, ith = 0.5, 2.0
+    else:
+        th = 1.0 - 0.5 / r
+        ith = 1.0 / th
+    tr = th * r
+    return th, ith, tr / (1.0 + tr)
 
 
 @njit(cache=True, inline='always')
@@ -157,11 +164,12 @@ def tanh_fast(x):
 
 
 @njit(cache=True, inline='always')
-def film_traction_secant(slip_speed, roll_speed, normal_force, mu_old, scale, mu_max, lam):
-    """One step of a contact's EHL traction for the fast integrator: ``(f_T [N], g [N s/m])``.
+def film_traction_secant(slip_speed, roll_speed, mu_old, scale, mu_max, lam):
+    """One step of a contact's EHL traction for the fast integrator, per newton of normal
+    force: ``(mu [-], g [s/m])``, the traction ``f_T = mu F_N`` and its slope ``g F_N``.
 
-    The force is that of :func:`film_traction`; ``g`` is the *secant* slope of the steady
-    law through the origin, ``lam mu_max F_N tanh(x) / (x s u_r)`` with ``x = SR / s``,
+    ``mu`` is the coefficient of :func:`film_traction`; ``g`` is the *secant* slope of the
+    steady law through the origin, ``lam mu_max tanh(x) / (x s u_r)`` with ``x = SR / s``,
     instead of its tangent ``... (1 - tanh^2 x)``. The implicit ball step then takes the
     steady traction as ``-mu_max (tanh(x_0) / x_0) x_new``: it always opposes the
     end-of-step slip. With the tangent, a contact in gross slip (|SR| beyond the knee, where
@@ -176,7 +184,7 @@ def film_traction_secant(slip_speed, roll_speed, normal_force, mu_old, scale, mu
     th = tanh_fast(x)
     mu = mu_old + lam * (-mu_max * th - mu_old)
     sec = th / x if abs(x) > 1e-4 else 1.0 - x * x * (1.0 / 3.0)
-    return mu * normal_force, lam * mu_max * normal_force * isr * sec
+    return mu, lam * mu_max * isr * sec
 
 
 @njit(cache=True, inline='always')
@@ -551,7 +559,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
 
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
-                       acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every):
+                       acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every,
+                       defect_substeps):
     """Integrate the multi-body bearing like :func:`multibody_run`, with the fast integrator.
 
     Same physics and arguments (plus ``knee_every``); the reference's semi-implicit Euler, plus
@@ -577,6 +586,12 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     (as :func:`multibody_run`)
     knee_every : int
         The light-load traction scale is re-evaluated every ``knee_every`` steps.
+    defect_substeps : int
+        A step in which a ball is over the defect (race spall, or ball 0's spall facing a
+        race, within the window ``D_COSLIM``) is taken as this many substeps ``dt /
+        defect_substeps`` (multirate: the impact at the spall edges needs the shorter step,
+        the rest of the revolution does not); the decision uses the previous step's state.
+        The recorded acceleration is the mean over the substeps (still the exact step mean).
 
     Returns
     -------
@@ -602,250 +617,287 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
-    kcrit = mb * (FAST_OMEGA_DT / dt) ** 2     # fast: normal stiffness the explicit step resolves
+    near = False    # a ball over the defect in the last step: take it in substeps
     th_i = 1.0      # theta of the inner / outer film step (fast: 1/2 .. 1; reference: 1)
     th_o = 1.0
+    ith_i = 1.0
+    ith_o = 1.0
     for k in range(n_steps):
         wi = omega[k]
-        xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
-        xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
-        xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
-        # film entrainment speed (mean surface speed of the rolling contacts) this step
-        upd = (g0 + k) % knee_every == 0
-        ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
-        fxi = 0.0
-        fyi = -fr - mi * grav
-        fxo = -kh * xo - ch * vxo
-        fyo = -kh * yo - ch * vyo - mo * grav
-        fxc = 0.0
-        fyc = -mc * grav
-        tc = -ccage * wc
-        udx = 0.0
-        udy = 0.0
-        if dkind == 1:
-            udx, udy = math.cos(dang), math.sin(dang)
-        elif dkind == 2:
-            udx, udy = math.cos(dang + thi), math.sin(dang + thi)
-        elif dkind == 3:
-            udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
-        cj, sj = math.cos(thc), math.sin(thc)
+        nsub = defect_substeps if near else 1
+        h = dt / nsub
+        # fast: normal stiffness the explicit (sub)step resolves
+        kcrit = mb * (FAST_OMEGA_DT / h) ** 2
+        near_next = False
         fmax = 0.0
-        for j in range(Z):
-            bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
-            # ---- ball - inner race
-            dx = bx - xi
-            dy = by - yi
-            rho = math.sqrt(dx * dx + dy * dy)
-            irho = 1.0 / rho
-            nx = dx * irho
-            ny = dy * irho
-            tx = -ny
-            ty = nx
-            depth = 0.0
-            if dkind == 2 and nx * udx + ny * udy > coslim:
-                depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
-            elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
-                depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
-            rvx = bvx - vxi
-            rvy = bvy - vyi
-            vt = rvx * tx + rvy * ty
-            di = ri + rb + B[j, B_DR] - rho - depth
-            ci = 0.0
-            kti = 0.0
-            fni = 0.0
-            fti = 0.0
-            gi = 0.0
-            if di > 0.0:
-                ddot = -(rvx * nx + rvy * ny)
-                if V0[j, 0] == 0.0:
-                    V0[j, 0] = max(abs(ddot), v0min)
-                sqi = math.sqrt(di)
-                fhz = ki * di * sqi
-                fni = fhz * (1.0 + dfac * ddot / V0[j, 0])
-                if fni < 0.0:
-                    fni = 0.0
+        axs = 0.0
+        ays = 0.0
+        for sub in range(nsub):
+            xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
+            xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
+            xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
+            # film entrainment speed (mean surface speed of the rolling contacts) this step
+            upd = sub == 0 and (g0 + k) % knee_every == 0
+            ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
+            fxi = 0.0
+            fyi = -fr - mi * grav
+            fxo = -kh * xo - ch * vxo
+            fyo = -kh * yo - ch * vyo - mo * grav
+            fxc = 0.0
+            fyc = -mc * grav
+            tc = -ccage * wc
+            udx = 0.0
+            udy = 0.0
+            if dkind == 1:
+                udx, udy = math.cos(dang), math.sin(dang)
+            elif dkind == 2:
+                udx, udy = math.cos(dang + thi), math.sin(dang + thi)
+            elif dkind == 3:
+                udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
+            cj, sj = math.cos(thc), math.sin(thc)
+            for j in range(Z):
+                bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
+                # ---- ball - inner race
+                dx = bx - xi
+                dy = by - yi
+                rho = math.sqrt(dx * dx + dy * dy)
+                irho = 1.0 / rho
+                nx = dx * irho
+                ny = dy * irho
+                tx = -ny
+                ty = nx
+                depth = 0.0
+                if dkind == 2 and nx * udx + ny * udy > coslim:
+                    depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
+                    on = True
+                elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
+                    depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+                    on = True
                 else:
-                    ci = fhz * dfac / V0[j, 0]
-                    kti = 1.5 * fni / di        # tangent stiffness d f / d delta [N/m]
-                us = vt - bw * rb - wi * (rho - rb)
-                ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
-                q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, C_SI] == 0.0:
-                    V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
-                th_i = film_theta(dt, bci * q3 + bmin, ur)
-                lam = traction_relaxation_weight(th_i * dt, bci * q3 + bmin, ur)
-                fti, gi = film_traction_secant(us, ur, fni, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
-                gi *= th_i
-            else:
-                V0[j, 0] = 0.0
-                V0[j, C_MUI] = 0.0
-                V0[j, C_SI] = 0.0
-            # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
-            fsi = 0.0
-            if di > -hon:
-                ddot = -(rvx * nx + rvy * ny)
-                if ddot > 0.0:
-                    csq = sq / max(-di, hmin)
-                    fsi = csq * ddot
-                    ci += csq
-            # ---- ball - outer race
-            ex = bx - xo
-            ey = by - yo
-            rho_o = math.sqrt(ex * ex + ey * ey)
-            irho = 1.0 / rho_o
-            mx = ex * irho
-            my = ey * irho
-            qx = -my
-            qy = mx
-            depth = 0.0
-            if dkind == 1 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
-            elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
-            wvx = bvx - vxo
-            wvy = bvy - vyo
-            wt = wvx * qx + wvy * qy
-            do = rho_o + rb + B[j, B_DR] - ro - cr - depth
-            co = 0.0
-            kto = 0.0
-            fno = 0.0
-            fto = 0.0
-            go = 0.0
-            if do > 0.0:
-                ddot = wvx * mx + wvy * my
-                if V0[j, 1] == 0.0:
-                    V0[j, 1] = max(abs(ddot), v0min)
-                sqo = math.sqrt(do)
-                fhz = ko * do * sqo
-                fno = fhz * (1.0 + dfac * ddot / V0[j, 1])
-                if fno < 0.0:
-                    fno = 0.0
+                    on = False
+                rvx = bvx - vxi
+                rvy = bvy - vyi
+                vt = rvx * tx + rvy * ty
+                di = ri + rb + B[j, B_DR] - rho - depth
+                if on and di + depth > -ddepth:
+                    near_next = True
+                ci = 0.0
+                kti = 0.0
+                fni = 0.0
+                fti = 0.0
+                gi = 0.0
+                mui = 0.0
+                if di > 0.0:
+                    ddot = -(rvx * nx + rvy * ny)
+                    if V0[j, 0] == 0.0:
+                        V0[j, 0] = max(abs(ddot), v0min)
+                    sqi = math.sqrt(di)
+                    fhz = ki * di * sqi
+                    idd0 = dfac / V0[j, 0]
+                    fac = 1.0 + idd0 * ddot
+                    fni = fhz * fac
+                    if fni < 0.0:
+                        fni = 0.0
+                    else:
+                        ci = fhz * idd0
+                        kti = 1.5 * ki * sqi * fac        # tangent stiffness d f / d delta [N/m]
+                    us = vt - bw * rb - wi * (rho - rb)
+                    ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+                    q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
+                    if upd or V0[j, C_SI] == 0.0:
+                        V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
+                    th_i, ith_i, lam = film_theta_weight(h, bci * q3 + bmin, ur)
+                    mui, gi = film_traction_secant(us, ur, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
+                    gi *= th_i      # per newton, at the theta point
+                    fti = mui * fni
                 else:
-                    co = fhz * dfac / V0[j, 1]
-                    kto = 1.5 * fno / do
-                us = wt + bw * rb
-                ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
-                q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, C_SO] == 0.0:
-                    V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
-                th_o = film_theta(dt, bco * q3 + bmin, ur)
-                lam = traction_relaxation_weight(th_o * dt, bco * q3 + bmin, ur)
-                fto, go = film_traction_secant(us, ur, fno, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
-                go *= th_o
-            else:
-                V0[j, 1] = 0.0
-                V0[j, C_MUO] = 0.0
-                V0[j, C_SO] = 0.0
-            fso = 0.0
-            if do > -hon:
-                ddot = wvx * mx + wvy * my
-                if ddot > 0.0:
-                    csq = sq / max(-do, hmin)
-                    fso = csq * ddot
-                    co += csq
-            # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
-            # t_c), plus the squeeze film of the oil in the pocket on approach
-            pcx = xc + rm * cj
-            pcy = yc + rm * sj
-            e = (bx - pcx) * (-sj) + (by - pcy) * cj
-            relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
-            sg = 1.0 if e > 0.0 else -1.0
-            ddot = sg * relv                   # approach speed to the face on e's side
-            fc = 0.0
-            if abs(e) > cp:
-                dcp = abs(e) - cp
-                if V0[j, 2] == 0.0:
-                    V0[j, 2] = max(abs(ddot), v0min)
-                fc = hertz_damped_force(series_hertz_deflection(dcp, bar_ratio), ddot, kc,
-                                        V0[j, 2], dfac)
-            else:
-                V0[j, 2] = 0.0
-            if ddot > 0.0 and abs(e) > cp - hon:
-                fc += sq * ddot / max(cp - abs(e), hmin)
-            # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
-            fcx = sg * fc * sj
-            fcy = -sg * fc * cj
-            fxc -= fcx
-            fyc -= fcy
-            tc += rm * sg * fc
-            # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
-            fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
-            fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
-                - mb * grav
-            tb = -rb * fti + rb * fto - cspin * bw
-            ft = fbx * tx + fby * ty
-            fn = fbx * nx + fby * ny
-            a11 = mb + dt * (gi + go)
-            a12 = dt * rb * (go - gi)
-            a22 = ib + dt * rb * rb * (gi + go)
-            b1 = dt * ft
-            b2 = dt * tb
-            idet = 1.0 / (a11 * a22 - a12 * a12)
-            dvt = (b1 * a22 - a12 * b2) * idet
-            dw = (a11 * b2 - a12 * b1) * idet
-            # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
-            # it grows with the force and would limit an explicit step
-            if kti + kto > kcrit:
-                # the stiffness the step does not resolve, implicit (linearised backward
-                # Euler on the ball's normal velocity relative to the rings' motion)
-                kimp = kti + kto - kcrit
-                vbn = bvx * nx + bvy * ny
-                vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
-                dvn = dt * (fn - dt * kimp * (vbn - vrn)) / (mb + dt * (ci + co) + dt * dt * kimp)
-            else:
-                dvn = dt * fn / (mb + dt * (ci + co))
-            bvx += dvn * nx + dvt * tx
-            bvy += dvn * ny + dvt * ty
-            bw += dw
-            fti -= gi * (dvt - rb * dw)
-            fto -= go * (dvt + rb * dw)
-            # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
-            if fni > 0.0:
-                V0[j, C_MUI] += (fti / fni - V0[j, C_MUI]) / th_i
-            if fno > 0.0:
-                V0[j, C_MUO] += (fto / fno - V0[j, C_MUO]) / th_o
-            fsi -= ci * dvn
-            fso += co * dvn
-            fxi -= (fni + fsi) * nx + fti * tx
-            fyi -= (fni + fsi) * ny + fti * ty
-            fxo += (fno + fso) * mx - fto * qx
-            fyo += (fno + fso) * my - fto * qy
-            B[j, B_VX] = bvx
-            B[j, B_VY] = bvy
-            B[j, B_W] = bw
-            B[j, B_X] = bx + dt * bvx
-            B[j, B_Y] = by + dt * bvy
-            B[j, B_PHI] += dt * bw
-            if fni > fmax:
-                fmax = fni
-            if fno > fmax:
-                fmax = fno
-            # next pocket angle
-            cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
-        # ---- cage - outer ring guidance: nonlinear spring between centres
-        gx = xc - xo
-        gy = yc - yo
-        dgc = math.sqrt(gx * gx + gy * gy)
-        if dgc > cg:
-            pen = dgc - cg
-            pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
-            fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
-            fxc -= fg * gx / dgc
-            fyc -= fg * gy / dgc
-            fxo += fg * gx / dgc
-            fyo += fg * gy / dgc
-        # ---- rings (explicit), then the cage
-        vxi, vyi, vxo, vyo = step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo,
-                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
-        vxc += dt * fxc / mc
-        vyc += dt * fyc / mc
-        wc += dt * tc / ic
-        S[S_VXC] = vxc
-        S[S_VYC] = vyc
-        S[S_XC] = xc + dt * vxc
-        S[S_YC] = yc + dt * vyc
-        S[S_WC] = wc
-        S[S_THC] = thc + dt * wc
+                    V0[j, 0] = 0.0
+                    V0[j, C_MUI] = 0.0
+                    V0[j, C_SI] = 0.0
+                # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
+                fsi = 0.0
+                if di > -hon:
+                    ddot = -(rvx * nx + rvy * ny)
+                    if ddot > 0.0:
+                        csq = sq / max(-di, hmin)
+                        fsi = csq * ddot
+                        ci += csq
+                # ---- ball - outer race
+                ex = bx - xo
+                ey = by - yo
+                rho_o = math.sqrt(ex * ex + ey * ey)
+                irho = 1.0 / rho_o
+                mx = ex * irho
+                my = ey * irho
+                qx = -my
+                qy = mx
+                depth = 0.0
+                if dkind == 1 and mx * udx + my * udy > coslim:
+                    depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
+                    on = True
+                elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
+                    depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+                    on = True
+                else:
+                    on = False
+                wvx = bvx - vxo
+                wvy = bvy - vyo
+                wt = wvx * qx + wvy * qy
+                do = rho_o + rb + B[j, B_DR] - ro - cr - depth
+                if on and do + depth > -ddepth:
+                    near_next = True
+                co = 0.0
+                kto = 0.0
+                fno = 0.0
+                fto = 0.0
+                go = 0.0
+                muo = 0.0
+                if do > 0.0:
+                    ddot = wvx * mx + wvy * my
+                    if V0[j, 1] == 0.0:
+                        V0[j, 1] = max(abs(ddot), v0min)
+                    sqo = math.sqrt(do)
+                    fhz = ko * do * sqo
+                    idd0 = dfac / V0[j, 1]
+                    fac = 1.0 + idd0 * ddot
+                    fno = fhz * fac
+                    if fno < 0.0:
+                        fno = 0.0
+                    else:
+                        co = fhz * idd0
+                        kto = 1.5 * ko * sqo * fac
+                    us = wt + bw * rb
+                    ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+                    q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
+                    if upd or V0[j, C_SO] == 0.0:
+                        V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
+                    th_o, ith_o, lam = film_theta_weight(h, bco * q3 + bmin, ur)
+                    muo, go = film_traction_secant(us, ur, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
+                    go *= th_o      # per newton, at the theta point
+                    fto = muo * fno
+                else:
+                    V0[j, 1] = 0.0
+                    V0[j, C_MUO] = 0.0
+                    V0[j, C_SO] = 0.0
+                fso = 0.0
+                if do > -hon:
+                    ddot = wvx * mx + wvy * my
+                    if ddot > 0.0:
+                        csq = sq / max(-do, hmin)
+                        fso = csq * ddot
+                        co += csq
+                # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
+                # t_c), plus the squeeze film of the oil in the pocket on approach
+                pcx = xc + rm * cj
+                pcy = yc + rm * sj
+                e = (bx - pcx) * (-sj) + (by - pcy) * cj
+                relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+                sg = 1.0 if e > 0.0 else -1.0
+                ddot = sg * relv                   # approach speed to the face on e's side
+                fc = 0.0
+                if abs(e) > cp:
+                    dcp = abs(e) - cp
+                    if V0[j, 2] == 0.0:
+                        V0[j, 2] = max(abs(ddot), v0min)
+                    fc = hertz_damped_force(series_hertz_deflection(dcp, bar_ratio), ddot, kc,
+                                            V0[j, 2], dfac)
+                else:
+                    V0[j, 2] = 0.0
+                if ddot > 0.0 and abs(e) > cp - hon:
+                    fc += sq * ddot / max(cp - abs(e), hmin)
+                # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
+                fcx = sg * fc * sj
+                fcy = -sg * fc * cj
+                fxc -= fcx
+                fyc -= fcy
+                tc += rm * sg * fc
+                # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
+                fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
+                fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
+                    - mb * grav
+                tb = -rb * fti + rb * fto - cspin * bw
+                ft = fbx * tx + fby * ty
+                fn = fbx * nx + fby * ny
+                gni = gi * fni          # traction slopes d f_T / d u_s [N s/m]
+                gno = go * fno
+                a11 = mb + h * (gni + gno)
+                a12 = h * rb * (gno - gni)
+                a22 = ib + h * rb * rb * (gni + gno)
+                b1 = h * ft
+                b2 = h * tb
+                idet = 1.0 / (a11 * a22 - a12 * a12)
+                dvt = (b1 * a22 - a12 * b2) * idet
+                dw = (a11 * b2 - a12 * b1) * idet
+                # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
+                # it grows with the force and would limit an explicit step
+                if kti + kto > kcrit:
+                    # the stiffness the step does not resolve, implicit (linearised backward
+                    # Euler on the ball's normal velocity relative to the rings' motion)
+                    kimp = kti + kto - kcrit
+                    vbn = bvx * nx + bvy * ny
+                    vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
+                    dvn = h * (fn - h * kimp * (vbn - vrn)) / (mb + h * (ci + co) + h * h * kimp)
+                else:
+                    dvn = h * fn / (mb + h * (ci + co))
+                bvx += dvn * nx + dvt * tx
+                bvy += dvn * ny + dvt * ty
+                bw += dw
+                mui -= gi * (dvt - rb * dw)
+                muo -= go * (dvt + rb * dw)
+                fti = mui * fni
+                fto = muo * fno
+                # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
+                if fni > 0.0:
+                    V0[j, C_MUI] += (mui - V0[j, C_MUI]) * ith_i
+                if fno > 0.0:
+                    V0[j, C_MUO] += (muo - V0[j, C_MUO]) * ith_o
+                fsi -= ci * dvn
+                fso += co * dvn
+                fxi -= (fni + fsi) * nx + fti * tx
+                fyi -= (fni + fsi) * ny + fti * ty
+                fxo += (fno + fso) * mx - fto * qx
+                fyo += (fno + fso) * my - fto * qy
+                B[j, B_VX] = bvx
+                B[j, B_VY] = bvy
+                B[j, B_W] = bw
+                B[j, B_X] = bx + h * bvx
+                B[j, B_Y] = by + h * bvy
+                B[j, B_PHI] += h * bw
+                if fni > fmax:
+                    fmax = fni
+                if fno > fmax:
+                    fmax = fno
+                # next pocket angle
+                cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
+            # ---- cage - outer ring guidance: nonlinear spring between centres
+            gx = xc - xo
+            gy = yc - yo
+            dgc = math.sqrt(gx * gx + gy * gy)
+            if dgc > cg:
+                pen = dgc - cg
+                pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
+                fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
+                fxc -= fg * gx / dgc
+                fyc -= fg * gy / dgc
+                fxo += fg * gx / dgc
+                fyo += fg * gy / dgc
+            # ---- rings (explicit), then the cage
+            vxi, vyi, vxo, vyo = step_rings(S, acc, k, h, mi, mo, fxi, fyi, fxo, fyo,
+                                            xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
+            axs += acc[k, 0]
+            ays += acc[k, 1]
+            vxc += h * fxc / mc
+            vyc += h * fyc / mc
+            wc += h * tc / ic
+            S[S_VXC] = vxc
+            S[S_VYC] = vyc
+            S[S_XC] = xc + h * vxc
+            S[S_YC] = yc + h * vyc
+            S[S_WC] = wc
+            S[S_THC] = thc + h * wc
+        near = near_next
+        acc[k, 0] = axs / nsub
+        acc[k, 1] = ays / nsub
         if (g0 + k) % rec_every == 0:
             r = (g0 + k) // rec_every - rec_base
             rec_wc[r] = wc

@@ -134,12 +134,23 @@ def test_tanh_fast_is_tanh_to_double_precision():
 
 @pytest.mark.parametrize('x', [-40.0, -3.0, -0.4, -1e-6, 0.0, 1e-6, 0.2, 2.0, 40.0])
 def test_film_traction_secant_slope_opposes_the_slip(x):
-    # same force as the reference's film step; slope mu_max N lam tanh(x) / (x s u) (secant
-    # through the origin), which tends to the tangent mu_max N lam / (s u) at x -> 0
+    # same coefficient as the reference's film step; slope per newton mu_max lam tanh(x) /
+    # (x s u) (secant through the origin), which tends to the tangent mu_max lam / (s u) at x -> 0
     scale, roll, n, mu_old, mu_max, lam = 0.02, 0.1, 200.0, 0.01, 0.06, 0.3
     slip = x * scale * roll
     f_ref, _ = kn.film_traction(slip, roll, n, mu_old, scale, mu_max, lam)
-    f, g = kn.film_traction_secant(slip, roll, n, mu_old, scale, mu_max, lam)
-    assert f == pytest.approx(f_ref, rel=1e-14, abs=1e-15)
-    sec = lam * mu_max * n * (math.tanh(x) / x if x != 0.0 else 1.0) / (scale * roll)
+    mu, g = kn.film_traction_secant(slip, roll, mu_old, scale, mu_max, lam)
+    assert mu * n == pytest.approx(f_ref, rel=1e-14, abs=1e-15)
+    sec = lam * mu_max * (math.tanh(x) / x if x != 0.0 else 1.0) / (scale * roll)
     assert g == pytest.approx(sec, rel=1e-9) and g > 0.0
+
+
+@pytest.mark.parametrize('r', [0.01, 0.5, 1.0, 1.5, 10.0, 1e4])
+def test_film_theta_weight(r):
+    # theta 1/2 up to dt = tau, then 1 - tau / (2 dt); lam = backward-Euler weight at theta dt
+    b, u = 84e-6, 0.58
+    dt = r * 2 * b / u
+    th, ith, lam = kn.film_theta_weight(dt, b, u)
+    assert th == pytest.approx(0.5 if r <= 1.0 else 1.0 - 0.5 / r, rel=1e-12)
+    assert ith * th == pytest.approx(1.0, rel=1e-12)
+    assert lam == pytest.approx(kn.traction_relaxation_weight(th * dt, b, u), rel=1e-12)
