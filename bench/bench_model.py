@@ -5,14 +5,17 @@ simulation node drives it (0.1 s blocks, carried state), ER16K, 500 N, 2 mm oute
 spall, 600 rpm (the fastest validation speed: the most ball passes per second). Each case
 runs in its own subprocess so that its peak RSS is its own; a short warm-up block loads the
 numba cache first (its time is reported as *_first_block_s). ``sim_multibody_rtf`` is the
-fast integrator, ``sim_multibody_reference_rtf`` the reference one.
+fast integrator at its default step (6.51 us), ``sim_multibody_rtf_step9u8`` the fast
+integrator at ``max_step_s=9.8e-6`` (9.77 us; substeps over the defect), and
+``sim_multibody_reference_rtf`` the reference integrator.
 
 ``sim_fast_vs_reference``: the fast integrator against the reference on the cases of
 docs/model.md (healthy and 2 mm outer-race spall at 100 and 600 rpm, a 240 -> 400 rpm ramp,
 an inner-race spall at 400 rpm, a ball spall at 600 rpm), in the published band:
 housing-acceleration RMS [dB], SES lines at k x the defect's line [dB], cage slip [%
 absolute], largest contact force [%]; and, as the scale of what the reference itself
-resolves, the same figures of the reference at half its step (``ref_half_step``).
+resolves, the same figures of the reference at half its step (``ref_half_step``), and of
+the fast integrator at 9.77 us (``fast_step_9u8``).
 """
 
 import json
@@ -28,10 +31,11 @@ import json, resource, sys, time
 sys.path[:0] = [{sim!r}, {common!r}]
 import numpy as np
 from bearing_sim.model import BearingModel, Defect, ModelConfig
-mode, fs, dur, integ = {mode!r}, {fs!r}, {dur!r}, {integ!r}
+mode, fs, dur, integ, max_step = {mode!r}, {fs!r}, {dur!r}, {integ!r}, {max_step!r}
 w = 600.0 * 2 * np.pi / 60
 t0 = time.perf_counter()
-m = BearingModel(ModelConfig(mode=mode, output_rate_hz=fs, defect=Defect(), integrator=integ))
+m = BearingModel(ModelConfig(mode=mode, output_rate_hz=fs, defect=Defect(), integrator=integ,
+                             max_step_s=max_step))
 n = int(round(0.1 * fs))
 m.advance(n, [0.0, 1e6], [w, w])
 first = time.perf_counter() - t0
@@ -45,9 +49,9 @@ print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first,
 '''
 
 
-def _case(mode: str, fs: float, dur: float, integ: str = 'fast') -> dict:
+def _case(mode: str, fs: float, dur: float, integ: str = 'fast', max_step=None) -> dict:
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
-                        mode=mode, fs=fs, dur=dur, integ=integ)
+                        mode=mode, fs=fs, dur=dur, integ=integ, max_step=max_step)
     out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True, text=True,
                          env=dict(os.environ), timeout=600)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -64,6 +68,7 @@ ACCURACY_CASES = (
     ('ball_600rpm', 'ball', ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
 )
 FS_ACCURACY = 25600.0
+FAST_STEP_9U8 = 9.8e-6      # the fast integrator's longer step option (R = 4 at 25.6 kHz)
 
 
 def _accuracy_figures(integrator, defect, knots, settle, dur, max_step_s=None):
@@ -100,12 +105,15 @@ def fast_vs_reference() -> dict:
         ref = _accuracy_figures('reference', defect, knots, settle, dur)
         fast = _accuracy_figures('fast', defect, knots, settle, dur)
         half = _accuracy_figures('reference', defect, knots, settle, dur, max_step_s=1.25e-6)
+        fast9 = _accuracy_figures('fast', defect, knots, settle, dur, max_step_s=FAST_STEP_9U8)
         d = {k: round(v, 3) for k, v in compare_figures(fast, ref).items()}
         d['ref_half_step'] = {k: round(v, 3) for k, v in compare_figures(half, ref).items()}
+        d['fast_step_9u8'] = {k: round(v, 3) for k, v in compare_figures(fast9, ref).items()}
         if 'ramp' in name:      # lines smeared by the speed change: the ramp's lines are orders
             for k in ('ses_1x_db', 'ses_2x_db', 'ses_3x_db'):
                 d.pop(k)
                 d['ref_half_step'].pop(k)
+                d['fast_step_9u8'].pop(k)
         out[name] = d
     return out
 
@@ -114,12 +122,16 @@ def run() -> dict:
     mb = _case('multibody', 25600.0, 6.0)
     mb51 = _case('multibody', 51200.0, 3.0)
     mbref = _case('multibody', 25600.0, 3.0, 'reference')
+    mb9 = _case('multibody', 25600.0, 6.0, 'fast', FAST_STEP_9U8)
+    mb9_51 = _case('multibody', 51200.0, 3.0, 'fast', FAST_STEP_9U8)
     rd = _case('reduced', 25600.0, 20.0)
     rd51 = _case('reduced', 51200.0, 20.0)
     return {
         'sim_multibody_rtf': round(mb['rtf'], 2),
         'sim_multibody_rtf_51k2': round(mb51['rtf'], 2),
         'sim_multibody_reference_rtf': round(mbref['rtf'], 2),
+        'sim_multibody_rtf_step9u8': round(mb9['rtf'], 2),
+        'sim_multibody_rtf_51k2_step9u8': round(mb9_51['rtf'], 2),
         'sim_reduced_rtf': round(rd['rtf'], 1),
         'sim_reduced_rtf_51k2': round(rd51['rtf'], 1),
         'sim_peak_rss_mb': round(mb['peak_rss_mb'], 1),

@@ -38,8 +38,14 @@ def _figures(integrator, w=W600, dur_s=DUR_S, max_step_s=None):
 
 
 @pytest.fixture(scope='module')
-def diff():
-    return compare_figures(_figures('fast'), _figures('reference'))
+def reference_600rpm():
+    return _figures('reference')
+
+
+# the default step (6.51 us) and the longer option (9.77 us, substeps over the defect)
+@pytest.fixture(scope='module', params=[None, 9.8e-6], ids=['default_step', 'step_9u8'])
+def diff(request, reference_600rpm):
+    return compare_figures(_figures('fast', max_step_s=request.param), reference_600rpm)
 
 
 def test_fast_integrator_takes_longer_steps():
@@ -57,10 +63,16 @@ def test_fast_matches_reference_on_a_spall_at_600rpm(diff):
 
 
 
-def test_fast_has_no_spin_limit_cycle_on_a_spall_at_100rpm():
-    ref = _figures('reference', W100, 0.4)
-    fine = _figures('reference', W100, 0.4, max_step_s=0.31e-6)     # 8x finer: converged side
-    fast = _figures('fast', W100, 0.4)
+@pytest.fixture(scope='module')
+def reference_100rpm():
+    """The reference at its step and 8x finer (the converged side), spall at 100 rpm."""
+    return _figures('reference', W100, 0.4), _figures('reference', W100, 0.4, max_step_s=0.31e-6)
+
+
+@pytest.mark.parametrize('max_step_s', [None, 9.8e-6], ids=['default_step', 'step_9u8'])
+def test_fast_has_no_spin_limit_cycle_on_a_spall_at_100rpm(max_step_s, reference_100rpm):
+    ref, fine = reference_100rpm
+    fast = _figures('fast', W100, 0.4, max_step_s=max_step_s)
     lo, hi = sorted((ref['rms_x_m_s2'], fine['rms_x_m_s2']))
     tol = 10 ** (0.5 / 20)
     assert lo / tol <= fast['rms_x_m_s2'] <= hi * tol, (fast['rms_x_m_s2'], lo, hi)
