@@ -41,8 +41,10 @@ D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
 # (seed Eq. 1's delta_dot_0) and the traction coefficients carried by the inner / outer films
-# and their traction-law scales s (kernels.traction_knee, refreshed every KNEE_EVERY steps)
-C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_LEN = range(8)
+# and their traction-law scales s (kernels.traction_knee, refreshed every KNEE_EVERY steps);
+# fast integrator only: the Hertz share of the pocket contact's deflection [m] (warm start of
+# series_hertz_deflection_from; 0 = none)
+C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_XP, C_LEN = range(9)
 # the light-load traction scale changes with the load and speed over the contact transit
 # time (>= 50 us); it is re-evaluated every 8 steps (~20 us) and on every contact onset
 KNEE_EVERY = 8
@@ -217,6 +219,29 @@ def series_hertz_deflection(delta_m, ratio):
     for _ in range(4):
         sx = math.sqrt(x)
         x -= (x + ratio * x * sx - delta_m) / (1.0 + 1.5 * ratio * sx)
+    return x
+
+
+@njit(cache=True, inline='always')
+def series_hertz_deflection_from(delta_m, ratio, x_prev_m):
+    """:func:`series_hertz_deflection` warm-started from the previous step's root
+    ``x_prev_m`` (> 0; else the cold start): Newton until the update is below 1e-12 of the
+    deflection, at most 4 iterations. From either side of the root the iterates stay
+    positive (convex function: from below the first one lands above the root, then they
+    decrease to it); a pocket contact's deflection changes by a few % per step, so one or
+    two iterations suffice instead of the cold start's pow and four iterations.
+    """
+    if ratio <= 0.0:
+        return delta_m
+    if x_prev_m <= 0.0:
+        return series_hertz_deflection(delta_m, ratio)
+    x = min(x_prev_m, delta_m)
+    for _ in range(4):
+        sx = math.sqrt(x)
+        dx = (x + ratio * x * sx - delta_m) / (1.0 + 1.5 * ratio * sx)
+        x -= dx
+        if abs(dx) <= 1e-12 * delta_m:
+            break
     return x
 
 
@@ -799,10 +824,12 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     dcp = abs(e) - cp
                     if V0[j, 2] == 0.0:
                         V0[j, 2] = max(abs(ddot), v0min)
-                    fc = hertz_damped_force(series_hertz_deflection(dcp, bar_ratio), ddot, kc,
-                                            V0[j, 2], dfac)
+                    xp = series_hertz_deflection_from(dcp, bar_ratio, V0[j, C_XP])
+                    V0[j, C_XP] = xp
+                    fc = hertz_damped_force(xp, ddot, kc, V0[j, 2], dfac)
                 else:
                     V0[j, 2] = 0.0
+                    V0[j, C_XP] = 0.0
                 if ddot > 0.0 and abs(e) > cp - hon:
                     fc += sq * ddot / max(cp - abs(e), hmin)
                 # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))

@@ -8,7 +8,7 @@ from scipy.optimize import brentq
 from bearing_common.catalog import load_bearing
 from bearing_sim.model.cage import bearing_cage_pocket_stiffness, cage_bar_length, cage_pocket_stiffness
 from bearing_sim.model.hertz import ball_flat_stiffness
-from bearing_sim.model.kernels import series_hertz_deflection
+from bearing_sim.model.kernels import series_hertz_deflection, series_hertz_deflection_from
 
 E = 2.08e11
 
@@ -68,3 +68,14 @@ def test_bad_geometry_names_the_parameter(arg):
 def test_no_room_for_a_bar_is_an_error():
     with pytest.raises(ValueError, match='no cage bar'):
         cage_bar_length(38.5e-3, 13.5e-3, 9)
+
+
+@pytest.mark.parametrize('start', [0.0, 0.2, 0.9, 1.1, 3.0])
+def test_warm_started_series_root_is_the_root(start):
+    # the fast integrator starts the Hertz-bar Newton from the previous step's root; from
+    # below or above the root (start x the root; 0 = cold start) it lands on the root
+    ratio = 9.6e9 / 3.2e6       # ER16K: pocket Hertz constant / bar stiffness [m^-1/2]
+    for delta in (1e-9, 1e-7, 3e-6, 5e-5):
+        root = brentq(lambda x, d=delta: x + ratio * x ** 1.5 - d, 0.0, delta, xtol=1e-22, rtol=1e-15)
+        warm = series_hertz_deflection_from(delta, ratio, start * root)
+        assert warm == pytest.approx(root, rel=1e-9), delta
