@@ -35,8 +35,9 @@ _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 # angular half width used to skip far balls
 D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 # ring/cage state vector S
+# (S_NEAR, fast integrator only: 1 if the last step was taken in substeps over the defect)
 (S_XI, S_YI, S_VXI, S_VYI, S_THI, S_XO, S_YO, S_VXO, S_VYO, S_XC, S_YC, S_VXC, S_VYC,
- S_THC, S_WC, S_LEN) = range(16)
+ S_THC, S_WC, S_NEAR, S_LEN) = range(17)
 # ball state columns (B_DR: the ball's radius minus the nominal one [m], a constant)
 B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
@@ -278,6 +279,31 @@ def step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, 
     S[S_VYO] = vyo
     S[S_XO] = xo + dt * vxo
     S[S_YO] = yo + dt * vyo
+    return vxi, vyi, vxo, vyo
+
+
+@njit(cache=True, inline='always')
+def step_rings_kick_drift(S, kick, drift, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, vyi,
+                          xo, yo, vxo, vyo):
+    """:func:`step_rings` with separate velocity (``kick``) and position (``drift``) weights
+    [s], for the fast integrator's variable (sub)steps: the staggered velocity of symplectic
+    Euler is kicked by the mean ``(h_prev + h) / 2`` of the two steps around a change of
+    step, so that a change of step size does not shift it (variable-step leapfrog).
+    Returns the new (vxi, vyi, vxo, vyo) [m/s]; the outer ring's force / mass is the caller's.
+    """
+    vxi += kick * fxi / mi
+    vyi += kick * fyi / mi
+    S[S_VXI] = vxi
+    S[S_VYI] = vyi
+    S[S_XI] = xi + drift * vxi
+    S[S_YI] = yi + drift * vyi
+    S[S_THI] = thi + drift * wi
+    vxo += kick * fxo / mo
+    vyo += kick * fyo / mo
+    S[S_VXO] = vxo
+    S[S_VYO] = vyo
+    S[S_XO] = xo + drift * vxo
+    S[S_YO] = yo + drift * vyo
     return vxi, vyi, vxo, vyo
 
 
@@ -616,7 +642,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
         race, within the window ``D_COSLIM``) is taken as this many substeps ``dt /
         defect_substeps`` (multirate: the impact at the spall edges needs the shorter step,
         the rest of the revolution does not); the decision uses the previous step's state.
-        The recorded acceleration is the mean over the substeps (still the exact step mean).
+        The velocity kick at a change of step is the mean of the two steps (leapfrog), the
+        recorded acceleration the outer ring's velocity change over the step / ``dt``; the
+        flag is carried in ``S[S_NEAR]`` from call to call.
 
     Returns
     -------
@@ -642,7 +670,8 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
-    near = False    # a ball over the defect in the last step: take it in substeps
+    near = S[S_NEAR] != 0.0     # a ball over the defect in the last step: take it in substeps
+    h = dt / defect_substeps if near else dt     # the last (sub)step
     th_i = 1.0      # theta of the inner / outer film step (fast: 1/2 .. 1; reference: 1)
     th_o = 1.0
     ith_i = 1.0
@@ -650,6 +679,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     for k in range(n_steps):
         wi = omega[k]
         nsub = defect_substeps if near else 1
+        h_prev = h
         h = dt / nsub
         # fast: normal stiffness the explicit (sub)step resolves
         kcrit = mb * (FAST_OMEGA_DT / h) ** 2
@@ -658,6 +688,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
         axs = 0.0
         ays = 0.0
         for sub in range(nsub):
+            # velocity kick: the mean of this and the previous (sub)step (leapfrog with a
+            # change of step); positions drift by h
+            w = 0.5 * (h_prev + h) if sub == 0 else h
             xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
             xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
             xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
@@ -847,11 +880,11 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 fn = fbx * nx + fby * ny
                 gni = gi * fni          # traction slopes d f_T / d u_s [N s/m]
                 gno = go * fno
-                a11 = mb + h * (gni + gno)
-                a12 = h * rb * (gno - gni)
-                a22 = ib + h * rb * rb * (gni + gno)
-                b1 = h * ft
-                b2 = h * tb
+                a11 = mb + w * (gni + gno)
+                a12 = w * rb * (gno - gni)
+                a22 = ib + w * rb * rb * (gni + gno)
+                b1 = w * ft
+                b2 = w * tb
                 idet = 1.0 / (a11 * a22 - a12 * a12)
                 dvt = (b1 * a22 - a12 * b2) * idet
                 dw = (a11 * b2 - a12 * b1) * idet
@@ -863,9 +896,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     kimp = kti + kto - kcrit
                     vbn = bvx * nx + bvy * ny
                     vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
-                    dvn = h * (fn - h * kimp * (vbn - vrn)) / (mb + h * (ci + co) + h * h * kimp)
+                    dvn = w * (fn - h * kimp * (vbn - vrn)) / (mb + w * (ci + co) + w * h * kimp)
                 else:
-                    dvn = h * fn / (mb + h * (ci + co))
+                    dvn = w * fn / (mb + w * (ci + co))
                 bvx += dvn * nx + dvt * tx
                 bvy += dvn * ny + dvt * ty
                 bw += dw
@@ -909,13 +942,13 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 fxo += fg * gx / dgc
                 fyo += fg * gy / dgc
             # ---- rings (explicit), then the cage
-            vxi, vyi, vxo, vyo = step_rings(S, acc, k, h, mi, mo, fxi, fyi, fxo, fyo,
-                                            xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
-            axs += acc[k, 0]
-            ays += acc[k, 1]
-            vxc += h * fxc / mc
-            vyc += h * fyc / mc
-            wc += h * tc / ic
+            vxi, vyi, vxo, vyo = step_rings_kick_drift(S, w, h, mi, mo, fxi, fyi, fxo, fyo,
+                                                       xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
+            axs += w * fxo / mo
+            ays += w * fyo / mo
+            vxc += w * fxc / mc
+            vyc += w * fyc / mc
+            wc += w * tc / ic
             S[S_VXC] = vxc
             S[S_VYC] = vyc
             S[S_XC] = xc + h * vxc
@@ -923,8 +956,10 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             S[S_WC] = wc
             S[S_THC] = thc + h * wc
         near = near_next
-        acc[k, 0] = axs / nsub
-        acc[k, 1] = ays / nsub
+        S[S_NEAR] = 1.0 if near else 0.0
+        # the step's mean acceleration: the outer ring's velocity change / dt
+        acc[k, 0] = axs / dt
+        acc[k, 1] = ays / dt
         if (g0 + k) % rec_every == 0:
             r = (g0 + k) // rec_every - rec_base
             rec_wc[r] = wc
