@@ -29,7 +29,8 @@ CAGE_ANGLE0_RAD = -0.5 * math.pi   # ball 0 starts at the bottom (load-zone cent
 FILM_MIN_M = 0.5e-6       # squeeze-film gap floor (order of the EHL film thickness)
 FILM_RANGE_M = 100e-6     # squeeze film acts within this gap (h/R <= 0.025)
 KNEE_INTERVAL_S = 19.5e-6  # fast integrator: light-load traction scale refresh interval
-DEFECT_STEP_S = 6.6e-6    # fast integrator: longest (sub)step while a ball is over the defect
+DEFECT_STEP_S = 6.6e-6    # fast integrator: longest (sub)step while a ball is over the defect ...
+DEFECT_SUBSTEPS_ABOVE_S = 10e-6   # ... for steps longer than this (docs/model.md, Fast integrator)
 MAX_PIECE_S = 1.0         # longer advance() calls are integrated in 1 s pieces (~32 B per step)
 
 
@@ -64,9 +65,12 @@ class BearingModel:
         # fast integrator: light-load traction scale refreshed every ~19.5 us, as the
         # reference does with KNEE_EVERY steps of 2.44 us
         self._knee_every = max(1, int(round(KNEE_INTERVAL_S / self.dt_s)))
-        # fast integrator: a step with a ball over the defect is split into substeps of
-        # <= DEFECT_STEP_S (the impact at the spall edges; docs/model.md, Fast integrator)
-        self._defect_substeps = max(1, int(math.ceil(self.dt_s / DEFECT_STEP_S - 1e-9)))
+        # fast integrator: at steps above DEFECT_SUBSTEPS_ABOVE_S a step with a ball over the
+        # defect is split into substeps of <= DEFECT_STEP_S (the impact at the spall edges;
+        # docs/model.md, Fast integrator: not needed up to 9.77 us, and they spoil the
+        # low-frequency band of validate's Table 3)
+        self._defect_substeps = (max(1, int(math.ceil(self.dt_s / DEFECT_STEP_S - 1e-9)))
+                                 if self.dt_s > DEFECT_SUBSTEPS_ABOVE_S else 1)
         self._dec = StreamingDecimator(self.factor, fs)
         self.z = b.num_elements
         self.ball_radius_m = 0.5 * b.element_diameter_m

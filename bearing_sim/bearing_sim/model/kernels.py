@@ -892,11 +892,21 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 # it grows with the force and would limit an explicit step
                 if kti + kto > kcrit:
                     # the stiffness the step does not resolve, implicit (linearised backward
-                    # Euler on the ball's normal velocity relative to the rings' motion)
+                    # Euler on the ball's normal velocity relative to the rings' motion); the
+                    # rings get the reaction of that correction (split by the two contacts'
+                    # stiffnesses): without it momentum leaked at every change of kimp, a
+                    # low-frequency line at the ball-pass rate growing with the step
                     kimp = kti + kto - kcrit
                     vbn = bvx * nx + bvy * ny
                     vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
                     dvn = w * (fn - h * kimp * (vbn - vrn)) / (mb + w * (ci + co) + w * h * kimp)
+                    fcor = -h * kimp * (vbn + dvn - vrn)
+                    fci = fcor * kti / (kti + kto)
+                    fco = fcor - fci
+                    fxi -= fci * nx
+                    fyi -= fci * ny
+                    fxo -= fco * nx
+                    fyo -= fco * ny
                 else:
                     dvn = w * fn / (mb + w * (ci + co))
                 bvx += dvn * nx + dvt * tx

@@ -16,6 +16,7 @@ integrator sustained a numerical stick-slip oscillation of a loaded ball's spin 
 
 import math
 
+import numpy as np
 import pytest
 
 from bearing_sim.model import BearingModel, Defect, ModelConfig
@@ -82,3 +83,27 @@ def test_fast_has_no_spin_limit_cycle_on_a_spall_at_100rpm(max_step_s, reference
         assert abs(d[f'ses_{k}x_db']) <= 1.0, k
     assert abs(d['cage_slip_pct_abs']) <= 0.02
     assert abs(d['max_contact_force_pct']) <= 2.0
+
+
+def _low_band_bpfo_lines(integrator, max_step_s=None):
+    """Amplitudes [m/s^2] of the 1x/2x BPFO lines of the vertical acceleration below 100 Hz
+    (what validate's order tracking sees), 2 mm spall at 600 rpm."""
+    from scipy.signal import butter, sosfiltfilt
+    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator, max_step_s=max_step_s)
+    _, acc, _ = simulate(cfg, [0.0, 1e6], [W600, W600], SETTLE_S + DUR_S)
+    y = sosfiltfilt(butter(8, 100.0, fs=FS, output='sos'), acc[int(SETTLE_S * FS):, 1])
+    bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * W600 / (2 * math.pi)
+    win = np.hanning(len(y))
+    t = np.arange(len(y)) / FS
+    return np.array([2 * abs(np.sum(y * win * np.exp(-2j * math.pi * k * bpfo_hz * t))) / win.sum()
+                     for k in (1, 2)])
+
+
+@pytest.mark.parametrize('max_step_s', [None, 9.8e-6], ids=['default_step', 'step_9u8'])
+def test_fast_keeps_the_low_band_ball_pass_lines(max_step_s):
+    # the implicit normal correction acts on the ball; without its reaction on the rings
+    # momentum leaked whenever the implicit share changed (a ball entering or leaving the load
+    # zone): a spurious low-frequency line at the ball-pass rate, +11 dB at 1x at 6.51 us
+    ref = _low_band_bpfo_lines('reference')
+    fast = _low_band_bpfo_lines('fast', max_step_s)
+    assert np.all(np.abs(20 * np.log10(fast / ref)) <= 2.0), (fast, ref)
