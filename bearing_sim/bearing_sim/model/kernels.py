@@ -35,14 +35,17 @@ _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 # angular half width used to skip far balls
 D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 # ring/cage state vector S
+# (S_NEAR, fast integrator only: 1 if the last step was taken in substeps over the defect)
 (S_XI, S_YI, S_VXI, S_VYI, S_THI, S_XO, S_YO, S_VXO, S_VYO, S_XC, S_YC, S_VXC, S_VYC,
- S_THC, S_WC, S_LEN) = range(16)
+ S_THC, S_WC, S_NEAR, S_LEN) = range(17)
 # ball state columns (B_DR: the ball's radius minus the nominal one [m], a constant)
 B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
 # (seed Eq. 1's delta_dot_0) and the traction coefficients carried by the inner / outer films
-# and their traction-law scales s (kernels.traction_knee, refreshed every KNEE_EVERY steps)
-C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_LEN = range(8)
+# and their traction-law scales s (kernels.traction_knee, refreshed every KNEE_EVERY steps);
+# fast integrator only: the Hertz share of the pocket contact's deflection [m] (warm start of
+# series_hertz_deflection_from; 0 = none)
+C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_XP, C_LEN = range(9)
 # the light-load traction scale changes with the load and speed over the contact transit
 # time (>= 50 us); it is re-evaluated every 8 steps (~20 us) and on every contact onset
 KNEE_EVERY = 8
@@ -112,16 +115,23 @@ def traction_relaxation_weight(dt_s, half_width_m, rolling_speed_m_s):
 
 
 @njit(cache=True, inline='always')
-def film_theta(dt_s, half_width_m, rolling_speed_m_s):
-    """Weight theta of the fast integrator's film step (theta-method) [-].
+def film_theta_weight(dt_s, half_width_m, rolling_speed_m_s):
+    """``(theta, 1 / theta, lam)`` of the fast integrator's film step (theta-method) [-].
 
-    1/2 (trapezoidal rule: second order, no numerical damping; Hairer & Wanner, Solving ODE
-    II, Sec. IV.3) while the step is shorter than the film's relaxation time
+    theta = 1/2 (trapezoidal rule: second order, no numerical damping; Hairer & Wanner,
+    Solving ODE II, Sec. IV.3) while the step is shorter than the film's relaxation time
     ``tau = 2 b / u_r``; beyond, ``1 - tau / (2 dt)``, rising to 1 (backward Euler, L-stable)
-    so that a film much faster than the step is not left ringing.
+    so that a film much faster than the step is not left ringing. ``lam`` is
+    :func:`traction_relaxation_weight` at ``theta dt``; all from the one ratio ``dt / tau``.
     """
     r = dt_s * rolling_speed_m_s / (2.0 * half_width_m)
-    return 0.5 if r <= 1.0 else 1.0 - 0.5 / r
+    if r <= 1.0:
+        th, ith = 0.5, 2.0
+    else:
+        th = 1.0 - 0.5 / r
+        ith = 1.0 / th
+    tr = th * r
+    return th, ith, tr / (1.0 + tr)
 
 
 @njit(cache=True, inline='always')
@@ -138,6 +148,46 @@ def film_traction(slip_speed, roll_speed, normal_force, mu_old, scale, mu_max, l
     th = math.tanh(slip_speed * isr)
     mu = mu_old + lam * (-mu_max * th - mu_old)
     return mu * normal_force, lam * mu_max * normal_force * isr * (1.0 - th * th)
+
+
+@njit(cache=True, inline='always')
+def tanh_fast(x):
+    """tanh(x) to double precision (relative error < 1e-15), ~3x cheaper than ``math.tanh``
+    (libm) in the kernel: Lambert's continued fraction truncated after x^2/13 for |x| <= 0.5,
+    ``(1 - e) / (1 + e)`` with ``e = exp(-2|x|)`` beyond (no cancellation there).
+    """
+    a = abs(x)
+    if a <= 0.5:
+        x2 = x * x
+        return x * (135135.0 + x2 * (17325.0 + x2 * (378.0 + x2))) / (
+            135135.0 + x2 * (62370.0 + x2 * (3150.0 + 28.0 * x2)))
+    e = math.exp(-2.0 * a)
+    t = (1.0 - e) / (1.0 + e)
+    return t if x > 0.0 else -t
+
+
+@njit(cache=True, inline='always')
+def film_traction_secant(slip_speed, roll_speed, mu_old, scale, mu_max, lam):
+    """One step of a contact's EHL traction for the fast integrator, per newton of normal
+    force: ``(mu [-], g [s/m])``, the traction ``f_T = mu F_N`` and its slope ``g F_N``.
+
+    ``mu`` is the coefficient of :func:`film_traction`; ``g`` is the *secant* slope of the
+    steady law through the origin, ``lam mu_max tanh(x) / (x s u_r)`` with ``x = SR / s``,
+    instead of its tangent ``... (1 - tanh^2 x)``. The implicit ball step then takes the
+    steady traction as ``-mu_max (tanh(x_0) / x_0) x_new``: it always opposes the
+    end-of-step slip. With the tangent, a contact in gross slip (|SR| beyond the knee, where
+    the tangent vanishes) saw only its start-of-step slip -- an explicit, one-step-delayed
+    relay -- and at steps where the slip crosses the knee within one step (6.5 us, 100 rpm)
+    the trapezoidal film step sustained a numerical stick-slip limit cycle of the ball's spin
+    (docs/model.md, Fast integrator). For |x| << 1 both slopes agree to O(x^2). tanh by
+    :func:`tanh_fast` (same values to 1e-15).
+    """
+    isr = 1.0 / (scale * roll_speed)
+    x = slip_speed * isr
+    th = tanh_fast(x)
+    mu = mu_old + lam * (-mu_max * th - mu_old)
+    sec = th / x if abs(x) > 1e-4 else 1.0 - x * x * (1.0 / 3.0)
+    return mu, lam * mu_max * isr * sec
 
 
 @njit(cache=True, inline='always')
@@ -174,6 +224,29 @@ def series_hertz_deflection(delta_m, ratio):
 
 
 @njit(cache=True, inline='always')
+def series_hertz_deflection_from(delta_m, ratio, x_prev_m):
+    """:func:`series_hertz_deflection` warm-started from the previous step's root
+    ``x_prev_m`` (> 0; else the cold start): Newton until the update is below 1e-12 of the
+    deflection, at most 4 iterations. From either side of the root the iterates stay
+    positive (convex function: from below the first one lands above the root, then they
+    decrease to it); a pocket contact's deflection changes by a few % per step, so one or
+    two iterations suffice instead of the cold start's pow and four iterations.
+    """
+    if ratio <= 0.0:
+        return delta_m
+    if x_prev_m <= 0.0:
+        return series_hertz_deflection(delta_m, ratio)
+    x = min(x_prev_m, delta_m)
+    for _ in range(4):
+        sx = math.sqrt(x)
+        dx = (x + ratio * x * sx - delta_m) / (1.0 + 1.5 * ratio * sx)
+        x -= dx
+        if abs(dx) <= 1e-12 * delta_m:
+            break
+    return x
+
+
+@njit(cache=True, inline='always')
 def _arc(nx, ny, ux, uy, radius):
     """Arc length [m] on a circle of ``radius`` between unit directions n and u."""
     return radius * math.atan2(ux * ny - uy * nx, ux * nx + uy * ny)
@@ -206,6 +279,31 @@ def step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, 
     S[S_VYO] = vyo
     S[S_XO] = xo + dt * vxo
     S[S_YO] = yo + dt * vyo
+    return vxi, vyi, vxo, vyo
+
+
+@njit(cache=True, inline='always')
+def step_rings_kick_drift(S, kick, drift, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, vyi,
+                          xo, yo, vxo, vyo):
+    """:func:`step_rings` with separate velocity (``kick``) and position (``drift``) weights
+    [s], for the fast integrator's variable (sub)steps: the staggered velocity of symplectic
+    Euler is kicked by the mean ``(h_prev + h) / 2`` of the two steps around a change of
+    step, so that a change of step size does not shift it (variable-step leapfrog).
+    Returns the new (vxi, vyi, vxo, vyo) [m/s]; the outer ring's force / mass is the caller's.
+    """
+    vxi += kick * fxi / mi
+    vyi += kick * fyi / mi
+    S[S_VXI] = vxi
+    S[S_VYI] = vyi
+    S[S_XI] = xi + drift * vxi
+    S[S_YI] = yi + drift * vyi
+    S[S_THI] = thi + drift * wi
+    vxo += kick * fxo / mo
+    vyo += kick * fyo / mo
+    S[S_VXO] = vxo
+    S[S_VYO] = vyo
+    S[S_XO] = xo + drift * vxo
+    S[S_YO] = yo + drift * vyo
     return vxi, vyi, vxo, vyo
 
 
@@ -512,7 +610,8 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
 
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
-                       acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every):
+                       acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every,
+                       defect_substeps):
     """Integrate the multi-body bearing like :func:`multibody_run`, with the fast integrator.
 
     Same physics and arguments (plus ``knee_every``); the reference's semi-implicit Euler, plus
@@ -538,6 +637,14 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     (as :func:`multibody_run`)
     knee_every : int
         The light-load traction scale is re-evaluated every ``knee_every`` steps.
+    defect_substeps : int
+        A step in which a ball is over the defect (race spall, or ball 0's spall facing a
+        race, within the window ``D_COSLIM``) is taken as this many substeps ``dt /
+        defect_substeps`` (multirate: the impact at the spall edges needs the shorter step,
+        the rest of the revolution does not); the decision uses the previous step's state.
+        The velocity kick at a change of step is the mean of the two steps (leapfrog), the
+        recorded acceleration the outer ring's velocity change over the step / ``dt``; the
+        flag is carried in ``S[S_NEAR]`` from call to call.
 
     Returns
     -------
@@ -563,250 +670,306 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
-    kcrit = mb * (FAST_OMEGA_DT / dt) ** 2     # fast: normal stiffness the explicit step resolves
+    near = S[S_NEAR] != 0.0     # a ball over the defect in the last step: take it in substeps
+    h = dt / defect_substeps if near else dt     # the last (sub)step
     th_i = 1.0      # theta of the inner / outer film step (fast: 1/2 .. 1; reference: 1)
     th_o = 1.0
+    ith_i = 1.0
+    ith_o = 1.0
     for k in range(n_steps):
         wi = omega[k]
-        xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
-        xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
-        xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
-        # film entrainment speed (mean surface speed of the rolling contacts) this step
-        upd = (g0 + k) % knee_every == 0
-        ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
-        fxi = 0.0
-        fyi = -fr - mi * grav
-        fxo = -kh * xo - ch * vxo
-        fyo = -kh * yo - ch * vyo - mo * grav
-        fxc = 0.0
-        fyc = -mc * grav
-        tc = -ccage * wc
-        udx = 0.0
-        udy = 0.0
-        if dkind == 1:
-            udx, udy = math.cos(dang), math.sin(dang)
-        elif dkind == 2:
-            udx, udy = math.cos(dang + thi), math.sin(dang + thi)
-        elif dkind == 3:
-            udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
-        cj, sj = math.cos(thc), math.sin(thc)
+        nsub = defect_substeps if near else 1
+        h_prev = h
+        h = dt / nsub
+        # fast: normal stiffness the explicit (sub)step resolves
+        kcrit = mb * (FAST_OMEGA_DT / h) ** 2
+        near_next = False
         fmax = 0.0
-        for j in range(Z):
-            bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
-            # ---- ball - inner race
-            dx = bx - xi
-            dy = by - yi
-            rho = math.sqrt(dx * dx + dy * dy)
-            irho = 1.0 / rho
-            nx = dx * irho
-            ny = dy * irho
-            tx = -ny
-            ty = nx
-            depth = 0.0
-            if dkind == 2 and nx * udx + ny * udy > coslim:
-                depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
-            elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
-                depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
-            rvx = bvx - vxi
-            rvy = bvy - vyi
-            vt = rvx * tx + rvy * ty
-            di = ri + rb + B[j, B_DR] - rho - depth
-            ci = 0.0
-            kti = 0.0
-            fni = 0.0
-            fti = 0.0
-            gi = 0.0
-            if di > 0.0:
-                ddot = -(rvx * nx + rvy * ny)
-                if V0[j, 0] == 0.0:
-                    V0[j, 0] = max(abs(ddot), v0min)
-                sqi = math.sqrt(di)
-                fhz = ki * di * sqi
-                fni = fhz * (1.0 + dfac * ddot / V0[j, 0])
-                if fni < 0.0:
-                    fni = 0.0
+        axs = 0.0
+        ays = 0.0
+        for sub in range(nsub):
+            # velocity kick: the mean of this and the previous (sub)step (leapfrog with a
+            # change of step); positions drift by h
+            w = 0.5 * (h_prev + h) if sub == 0 else h
+            xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
+            xo, yo, vxo, vyo = S[S_XO], S[S_YO], S[S_VXO], S[S_VYO]
+            xc, yc, vxc, vyc, thc, wc = S[S_XC], S[S_YC], S[S_VXC], S[S_VYC], S[S_THC], S[S_WC]
+            # film entrainment speed (mean surface speed of the rolling contacts) this step
+            upd = sub == 0 and (g0 + k) % knee_every == 0
+            ufac = (abs(wi - wc) * ri + umin) ** -0.33 if upd else ufac
+            fxi = 0.0
+            fyi = -fr - mi * grav
+            fxo = -kh * xo - ch * vxo
+            fyo = -kh * yo - ch * vyo - mo * grav
+            fxc = 0.0
+            fyc = -mc * grav
+            tc = -ccage * wc
+            udx = 0.0
+            udy = 0.0
+            if dkind == 1:
+                udx, udy = math.cos(dang), math.sin(dang)
+            elif dkind == 2:
+                udx, udy = math.cos(dang + thi), math.sin(dang + thi)
+            elif dkind == 3:
+                udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
+            cj, sj = math.cos(thc), math.sin(thc)
+            for j in range(Z):
+                bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
+                # ---- ball - inner race
+                dx = bx - xi
+                dy = by - yi
+                rho = math.sqrt(dx * dx + dy * dy)
+                irho = 1.0 / rho
+                nx = dx * irho
+                ny = dy * irho
+                tx = -ny
+                ty = nx
+                depth = 0.0
+                if dkind == 2 and nx * udx + ny * udy > coslim:
+                    depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
+                    on = True
+                elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
+                    depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+                    on = True
                 else:
-                    ci = fhz * dfac / V0[j, 0]
-                    kti = 1.5 * fni / di        # tangent stiffness d f / d delta [N/m]
-                us = vt - bw * rb - wi * (rho - rb)
-                ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
-                q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, C_SI] == 0.0:
-                    V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
-                th_i = film_theta(dt, bci * q3 + bmin, ur)
-                lam = traction_relaxation_weight(th_i * dt, bci * q3 + bmin, ur)
-                fti, gi = film_traction(us, ur, fni, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
-                gi *= th_i
-            else:
-                V0[j, 0] = 0.0
-                V0[j, C_MUI] = 0.0
-                V0[j, C_SI] = 0.0
-            # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
-            fsi = 0.0
-            if di > -hon:
-                ddot = -(rvx * nx + rvy * ny)
-                if ddot > 0.0:
-                    csq = sq / max(-di, hmin)
-                    fsi = csq * ddot
-                    ci += csq
-            # ---- ball - outer race
-            ex = bx - xo
-            ey = by - yo
-            rho_o = math.sqrt(ex * ex + ey * ey)
-            irho = 1.0 / rho_o
-            mx = ex * irho
-            my = ey * irho
-            qx = -my
-            qy = mx
-            depth = 0.0
-            if dkind == 1 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
-            elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
-            wvx = bvx - vxo
-            wvy = bvy - vyo
-            wt = wvx * qx + wvy * qy
-            do = rho_o + rb + B[j, B_DR] - ro - cr - depth
-            co = 0.0
-            kto = 0.0
-            fno = 0.0
-            fto = 0.0
-            go = 0.0
-            if do > 0.0:
-                ddot = wvx * mx + wvy * my
-                if V0[j, 1] == 0.0:
-                    V0[j, 1] = max(abs(ddot), v0min)
-                sqo = math.sqrt(do)
-                fhz = ko * do * sqo
-                fno = fhz * (1.0 + dfac * ddot / V0[j, 1])
-                if fno < 0.0:
-                    fno = 0.0
+                    on = False
+                rvx = bvx - vxi
+                rvy = bvy - vyi
+                vt = rvx * tx + rvy * ty
+                di = ri + rb + B[j, B_DR] - rho - depth
+                if on and di + depth > -ddepth:
+                    near_next = True
+                ci = 0.0
+                kti = 0.0
+                fni = 0.0
+                fti = 0.0
+                gi = 0.0
+                mui = 0.0
+                if di > 0.0:
+                    ddot = -(rvx * nx + rvy * ny)
+                    if V0[j, 0] == 0.0:
+                        V0[j, 0] = max(abs(ddot), v0min)
+                    sqi = math.sqrt(di)
+                    fhz = ki * di * sqi
+                    idd0 = dfac / V0[j, 0]
+                    fac = 1.0 + idd0 * ddot
+                    fni = fhz * fac
+                    if fni < 0.0:
+                        fni = 0.0
+                    else:
+                        ci = fhz * idd0
+                        kti = 1.5 * ki * sqi * fac        # tangent stiffness d f / d delta [N/m]
+                    us = vt - bw * rb - wi * (rho - rb)
+                    ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+                    q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
+                    if upd or V0[j, C_SI] == 0.0:
+                        V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
+                    th_i, ith_i, lam = film_theta_weight(h, bci * q3 + bmin, ur)
+                    mui, gi = film_traction_secant(us, ur, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
+                    gi *= th_i      # per newton, at the theta point
+                    fti = mui * fni
                 else:
-                    co = fhz * dfac / V0[j, 1]
-                    kto = 1.5 * fno / do
-                us = wt + bw * rb
-                ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
-                q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
-                if upd or V0[j, C_SO] == 0.0:
-                    V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
-                th_o = film_theta(dt, bco * q3 + bmin, ur)
-                lam = traction_relaxation_weight(th_o * dt, bco * q3 + bmin, ur)
-                fto, go = film_traction(us, ur, fno, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
-                go *= th_o
-            else:
-                V0[j, 1] = 0.0
-                V0[j, C_MUO] = 0.0
-                V0[j, C_SO] = 0.0
-            fso = 0.0
-            if do > -hon:
-                ddot = wvx * mx + wvy * my
-                if ddot > 0.0:
-                    csq = sq / max(-do, hmin)
-                    fso = csq * ddot
-                    co += csq
-            # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
-            # t_c), plus the squeeze film of the oil in the pocket on approach
-            pcx = xc + rm * cj
-            pcy = yc + rm * sj
-            e = (bx - pcx) * (-sj) + (by - pcy) * cj
-            relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
-            sg = 1.0 if e > 0.0 else -1.0
-            ddot = sg * relv                   # approach speed to the face on e's side
-            fc = 0.0
-            if abs(e) > cp:
-                dcp = abs(e) - cp
-                if V0[j, 2] == 0.0:
-                    V0[j, 2] = max(abs(ddot), v0min)
-                fc = hertz_damped_force(series_hertz_deflection(dcp, bar_ratio), ddot, kc,
-                                        V0[j, 2], dfac)
-            else:
-                V0[j, 2] = 0.0
-            if ddot > 0.0 and abs(e) > cp - hon:
-                fc += sq * ddot / max(cp - abs(e), hmin)
-            # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
-            fcx = sg * fc * sj
-            fcy = -sg * fc * cj
-            fxc -= fcx
-            fyc -= fcy
-            tc += rm * sg * fc
-            # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
-            fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
-            fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
-                - mb * grav
-            tb = -rb * fti + rb * fto - cspin * bw
-            ft = fbx * tx + fby * ty
-            fn = fbx * nx + fby * ny
-            a11 = mb + dt * (gi + go)
-            a12 = dt * rb * (go - gi)
-            a22 = ib + dt * rb * rb * (gi + go)
-            b1 = dt * ft
-            b2 = dt * tb
-            idet = 1.0 / (a11 * a22 - a12 * a12)
-            dvt = (b1 * a22 - a12 * b2) * idet
-            dw = (a11 * b2 - a12 * b1) * idet
-            # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
-            # it grows with the force and would limit an explicit step
-            if kti + kto > kcrit:
-                # the stiffness the step does not resolve, implicit (linearised backward
-                # Euler on the ball's normal velocity relative to the rings' motion)
-                kimp = kti + kto - kcrit
-                vbn = bvx * nx + bvy * ny
-                vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
-                dvn = dt * (fn - dt * kimp * (vbn - vrn)) / (mb + dt * (ci + co) + dt * dt * kimp)
-            else:
-                dvn = dt * fn / (mb + dt * (ci + co))
-            bvx += dvn * nx + dvt * tx
-            bvy += dvn * ny + dvt * ty
-            bw += dw
-            fti -= gi * (dvt - rb * dw)
-            fto -= go * (dvt + rb * dw)
-            # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
-            if fni > 0.0:
-                V0[j, C_MUI] += (fti / fni - V0[j, C_MUI]) / th_i
-            if fno > 0.0:
-                V0[j, C_MUO] += (fto / fno - V0[j, C_MUO]) / th_o
-            fsi -= ci * dvn
-            fso += co * dvn
-            fxi -= (fni + fsi) * nx + fti * tx
-            fyi -= (fni + fsi) * ny + fti * ty
-            fxo += (fno + fso) * mx - fto * qx
-            fyo += (fno + fso) * my - fto * qy
-            B[j, B_VX] = bvx
-            B[j, B_VY] = bvy
-            B[j, B_W] = bw
-            B[j, B_X] = bx + dt * bvx
-            B[j, B_Y] = by + dt * bvy
-            B[j, B_PHI] += dt * bw
-            if fni > fmax:
-                fmax = fni
-            if fno > fmax:
-                fmax = fno
-            # next pocket angle
-            cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
-        # ---- cage - outer ring guidance: nonlinear spring between centres
-        gx = xc - xo
-        gy = yc - yo
-        dgc = math.sqrt(gx * gx + gy * gy)
-        if dgc > cg:
-            pen = dgc - cg
-            pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
-            fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
-            fxc -= fg * gx / dgc
-            fyc -= fg * gy / dgc
-            fxo += fg * gx / dgc
-            fyo += fg * gy / dgc
-        # ---- rings (explicit), then the cage
-        vxi, vyi, vxo, vyo = step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo,
-                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
-        vxc += dt * fxc / mc
-        vyc += dt * fyc / mc
-        wc += dt * tc / ic
-        S[S_VXC] = vxc
-        S[S_VYC] = vyc
-        S[S_XC] = xc + dt * vxc
-        S[S_YC] = yc + dt * vyc
-        S[S_WC] = wc
-        S[S_THC] = thc + dt * wc
+                    V0[j, 0] = 0.0
+                    V0[j, C_MUI] = 0.0
+                    V0[j, C_SI] = 0.0
+                # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
+                fsi = 0.0
+                if di > -hon:
+                    ddot = -(rvx * nx + rvy * ny)
+                    if ddot > 0.0:
+                        csq = sq / max(-di, hmin)
+                        fsi = csq * ddot
+                        ci += csq
+                # ---- ball - outer race
+                ex = bx - xo
+                ey = by - yo
+                rho_o = math.sqrt(ex * ex + ey * ey)
+                irho = 1.0 / rho_o
+                mx = ex * irho
+                my = ey * irho
+                qx = -my
+                qy = mx
+                depth = 0.0
+                if dkind == 1 and mx * udx + my * udy > coslim:
+                    depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
+                    on = True
+                elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
+                    depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+                    on = True
+                else:
+                    on = False
+                wvx = bvx - vxo
+                wvy = bvy - vyo
+                wt = wvx * qx + wvy * qy
+                do = rho_o + rb + B[j, B_DR] - ro - cr - depth
+                if on and do + depth > -ddepth:
+                    near_next = True
+                co = 0.0
+                kto = 0.0
+                fno = 0.0
+                fto = 0.0
+                go = 0.0
+                muo = 0.0
+                if do > 0.0:
+                    ddot = wvx * mx + wvy * my
+                    if V0[j, 1] == 0.0:
+                        V0[j, 1] = max(abs(ddot), v0min)
+                    sqo = math.sqrt(do)
+                    fhz = ko * do * sqo
+                    idd0 = dfac / V0[j, 1]
+                    fac = 1.0 + idd0 * ddot
+                    fno = fhz * fac
+                    if fno < 0.0:
+                        fno = 0.0
+                    else:
+                        co = fhz * idd0
+                        kto = 1.5 * ko * sqo * fac
+                    us = wt + bw * rb
+                    ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+                    q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
+                    if upd or V0[j, C_SO] == 0.0:
+                        V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
+                    th_o, ith_o, lam = film_theta_weight(h, bco * q3 + bmin, ur)
+                    muo, go = film_traction_secant(us, ur, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
+                    go *= th_o      # per newton, at the theta point
+                    fto = muo * fno
+                else:
+                    V0[j, 1] = 0.0
+                    V0[j, C_MUO] = 0.0
+                    V0[j, C_SO] = 0.0
+                fso = 0.0
+                if do > -hon:
+                    ddot = wvx * mx + wvy * my
+                    if ddot > 0.0:
+                        csq = sq / max(-do, hmin)
+                        fso = csq * ddot
+                        co += csq
+                # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
+                # t_c), plus the squeeze film of the oil in the pocket on approach
+                pcx = xc + rm * cj
+                pcy = yc + rm * sj
+                e = (bx - pcx) * (-sj) + (by - pcy) * cj
+                relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+                sg = 1.0 if e > 0.0 else -1.0
+                ddot = sg * relv                   # approach speed to the face on e's side
+                fc = 0.0
+                if abs(e) > cp:
+                    dcp = abs(e) - cp
+                    if V0[j, 2] == 0.0:
+                        V0[j, 2] = max(abs(ddot), v0min)
+                    xp = series_hertz_deflection_from(dcp, bar_ratio, V0[j, C_XP])
+                    V0[j, C_XP] = xp
+                    fc = hertz_damped_force(xp, ddot, kc, V0[j, 2], dfac)
+                else:
+                    V0[j, 2] = 0.0
+                    V0[j, C_XP] = 0.0
+                if ddot > 0.0 and abs(e) > cp - hon:
+                    fc += sq * ddot / max(cp - abs(e), hmin)
+                # on the ball -sg*fc*t_c, on the cage +sg*fc*t_c (t_c = (-sj, cj))
+                fcx = sg * fc * sj
+                fcy = -sg * fc * cj
+                fxc -= fcx
+                fyc -= fcy
+                tc += rm * sg * fc
+                # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
+                fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
+                fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
+                    - mb * grav
+                tb = -rb * fti + rb * fto - cspin * bw
+                ft = fbx * tx + fby * ty
+                fn = fbx * nx + fby * ny
+                gni = gi * fni          # traction slopes d f_T / d u_s [N s/m]
+                gno = go * fno
+                a11 = mb + w * (gni + gno)
+                a12 = w * rb * (gno - gni)
+                a22 = ib + w * rb * rb * (gni + gno)
+                b1 = w * ft
+                b2 = w * tb
+                idet = 1.0 / (a11 * a22 - a12 * a12)
+                dvt = (b1 * a22 - a12 * b2) * idet
+                dw = (a11 * b2 - a12 * b1) * idet
+                # contact damping (seed Eq. 1 and squeeze film) implicit along the normal:
+                # it grows with the force and would limit an explicit step
+                if kti + kto > kcrit:
+                    # the stiffness the step does not resolve, implicit (linearised backward
+                    # Euler on the ball's normal velocity relative to the rings' motion); the
+                    # rings get the reaction of that correction (split by the two contacts'
+                    # stiffnesses): without it momentum leaked at every change of kimp, a
+                    # low-frequency line at the ball-pass rate growing with the step
+                    kimp = kti + kto - kcrit
+                    vbn = bvx * nx + bvy * ny
+                    vrn = (kti * (vxi * nx + vyi * ny) + kto * (vxo * nx + vyo * ny)) / (kti + kto)
+                    dvn = w * (fn - h * kimp * (vbn - vrn)) / (mb + w * (ci + co) + w * h * kimp)
+                    fcor = -h * kimp * (vbn + dvn - vrn)
+                    fci = fcor * kti / (kti + kto)
+                    fco = fcor - fci
+                    fxi -= fci * nx
+                    fyi -= fci * ny
+                    fxo -= fco * nx
+                    fyo -= fco * ny
+                else:
+                    dvn = w * fn / (mb + w * (ci + co))
+                bvx += dvn * nx + dvt * tx
+                bvy += dvn * ny + dvt * ty
+                bw += dw
+                mui -= gi * (dvt - rb * dw)
+                muo -= go * (dvt + rb * dw)
+                fti = mui * fni
+                fto = muo * fno
+                # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
+                if fni > 0.0:
+                    V0[j, C_MUI] += (mui - V0[j, C_MUI]) * ith_i
+                if fno > 0.0:
+                    V0[j, C_MUO] += (muo - V0[j, C_MUO]) * ith_o
+                fsi -= ci * dvn
+                fso += co * dvn
+                fxi -= (fni + fsi) * nx + fti * tx
+                fyi -= (fni + fsi) * ny + fti * ty
+                fxo += (fno + fso) * mx - fto * qx
+                fyo += (fno + fso) * my - fto * qy
+                B[j, B_VX] = bvx
+                B[j, B_VY] = bvy
+                B[j, B_W] = bw
+                B[j, B_X] = bx + h * bvx
+                B[j, B_Y] = by + h * bvy
+                B[j, B_PHI] += h * bw
+                if fni > fmax:
+                    fmax = fni
+                if fno > fmax:
+                    fmax = fno
+                # next pocket angle
+                cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
+            # ---- cage - outer ring guidance: nonlinear spring between centres
+            gx = xc - xo
+            gy = yc - yo
+            dgc = math.sqrt(gx * gx + gy * gy)
+            if dgc > cg:
+                pen = dgc - cg
+                pdot = ((vxc - vxo) * gx + (vyc - vyo) * gy) / dgc
+                fg = hertz_damped_force(pen, pdot, kg, v0min, dfac)
+                fxc -= fg * gx / dgc
+                fyc -= fg * gy / dgc
+                fxo += fg * gx / dgc
+                fyo += fg * gy / dgc
+            # ---- rings (explicit), then the cage
+            vxi, vyi, vxo, vyo = step_rings_kick_drift(S, w, h, mi, mo, fxi, fyi, fxo, fyo,
+                                                       xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
+            axs += w * fxo / mo
+            ays += w * fyo / mo
+            vxc += w * fxc / mc
+            vyc += w * fyc / mc
+            wc += w * tc / ic
+            S[S_VXC] = vxc
+            S[S_VYC] = vyc
+            S[S_XC] = xc + h * vxc
+            S[S_YC] = yc + h * vyc
+            S[S_WC] = wc
+            S[S_THC] = thc + h * wc
+        near = near_next
+        S[S_NEAR] = 1.0 if near else 0.0
+        # the step's mean acceleration: the outer ring's velocity change / dt
+        acc[k, 0] = axs / dt
+        acc[k, 1] = ays / dt
         if (g0 + k) % rec_every == 0:
             r = (g0 + k) // rec_every - rec_base
             rec_wc[r] = wc
