@@ -13,6 +13,7 @@ another node already publishes ``/clock``). docs/rig.md has the details.
 from __future__ import annotations
 
 import array
+import gc
 import math
 import sys
 import time
@@ -123,6 +124,11 @@ class SimulationNode(Node):
         w = 2 * math.pi * 10.0
         blk = BearingModel(ModelConfig(defect=defect, **model_cfg)).advance(self.chain.n_model, [0.0], [w])
         RigChain(self.chain.cfg).process(blk.accel_m_s2, np.full(self.chain.n_model, w))
+        # Start-up objects (modules, compiled kernels) never die: move them out of the
+        # collector's reach, so a full collection in the stream does not walk them (a 100 ms
+        # stall at block ~9 made real-time blocks late).
+        gc.collect()
+        gc.freeze()
         self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
     def _refuse_second_clock_owner(self, deadline: float = 0.0) -> None:
