@@ -209,13 +209,13 @@ def _bag_blocks(bag: Path):
     return out
 
 
-def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None):
+def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, probe_env=None):
     bag = tmp_path / 'bag_host_b'
     diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5', env=env)
     rec = b.node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                  '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]', env={**env, **(recorder_env or {})})
     probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS),
-                            os.environ.get('FLEET_PROBE_TIMEOUT', '150')], env)
+                            os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env, **(probe_env or {})})
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
     speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)
@@ -273,8 +273,12 @@ def test_rig_and_consumers_on_two_hosts_with_the_discovery_server(two_hosts, tmp
     # A discovery-server CLIENT learns only the endpoints that match its own; the recorder finds
     # its topics by looking at the whole graph (as `ros2 topic list` does), so it must be a
     # SUPER_CLIENT (docs/fleet.md).
+    # The probe (test instrumentation, a plain rclpy subscriber) is a SUPER_CLIENT too: as a
+    # CLIENT, on a loaded machine, the simulation never saw its subscriptions through the
+    # server in 2 of ~10 runs (150 s), while it saw the diagnostic node's (CLIENT) and the
+    # recorder's; not explained (Fast DDS 2.14.5), docs/fleet.md.
     _run_case(a, b, tmp_path, _env(ROS_DISCOVERY_SERVER=f'{ADDR["A"]}:{DS_PORT}'),
-              recorder_env={'ROS_SUPER_CLIENT': 'TRUE'})
+              recorder_env={'ROS_SUPER_CLIENT': 'TRUE'}, probe_env={'ROS_SUPER_CLIENT': 'TRUE'})
 
 
 def test_rig_and_consumers_on_two_hosts_over_a_lossy_delayed_link(two_hosts, tmp_path):

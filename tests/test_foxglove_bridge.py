@@ -33,8 +33,12 @@ BPFO_HZ = 3.572 * 10.0          # ER16K BPFO multiple x 10 Hz shaft (motor 1500 
 
 def _start_rig(start_node, duration_s):
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true')
+    # The rig runs in /clock mode (as fast as it computes): with the default min_qos_depth 1
+    # (latest only, a live view's choice) a loaded machine drops a block now and then (79 of
+    # 80 seen); this test counts every block, so it asks for a queue.
     bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
-                        '-p', 'use_sim_time:=true', '-p', 'address:=127.0.0.1', '-p', 'port:=0')
+                        '-p', 'use_sim_time:=true', '-p', 'address:=127.0.0.1', '-p', 'port:=0',
+                        '-p', 'min_qos_depth:=20')
     assert bridge.wait_for_output('listening on ws://', 120.0), bridge.output()
     port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
     assert diag.wait_for_output('diagnosing bearing ER16K', 120.0), diag.output()
