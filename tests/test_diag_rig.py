@@ -34,7 +34,9 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=8.0',
                      '-p', 'start_after_subscribers:=1')
-    done = lambda: sum(m.detected for m in faults.msgs() if m.fault_type == 'BPFO') >= 6  # noqa: E731
+    def done():      # 6 detections, from both sensors (one stream's windows can be analysed first)
+        bpfo = [m for m in faults.msgs() if m.fault_type == 'BPFO' and m.detected]
+        return len(bpfo) >= 6 and {m.sensor_id for m in bpfo} == {'triaxial', 'uniaxial'}
     ok = spin_until(rclpy_node, done, 120.0)
     assert ok, (f'{len(faults)} detections\n--- diag:\n{diag.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
                 f'\n--- speed:\n{speed.output()[-1000:]}')
