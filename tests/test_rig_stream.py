@@ -36,10 +36,7 @@ def _subscribe(node, ns=''):
     from bearing_msgs.msg import AccelerometerBlock, BearingHealth
     got = {'triaxial': Collector(), 'uniaxial': Collector(), 'health': Collector()}
     for sid in ('triaxial', 'uniaxial'):
-        # transient_local, as a lossless consumer should: blocks sent before this side of the
-        # match completed (the simulation may see the match first) come from the history
-        node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid],
-                                 QoSProfile(depth=200, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid], QoSProfile(depth=200))
     node.create_subscription(BearingHealth, f'{ns}bearing_health', got['health'],
                              QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     return got

@@ -83,12 +83,8 @@ class SimulationNode(Node):
         self.last_state_wall = None
         self.any_state = False
         self.late_blocks = 0
-        # transient_local: a subscriber asking for it gets the blocks it missed while its side
-        # of the match completed (the publisher sees a match first; under load the first blocks
-        # went to a volatile subscriber that had not matched yet, and were lost to it)
-        accel_qos = QoSProfile(depth=50, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pubs = {s.sensor_id: self.create_publisher(AccelerometerBlock, f'accel/{s.sensor_id}', accel_qos)
-                     for s in self.streams}
+        self.pubs = {s.sensor_id: self.create_publisher(AccelerometerBlock, f'accel/{s.sensor_id}',
+                                                        QoSProfile(depth=50)) for s in self.streams}
         self.pub_health = self.create_publisher(
             BearingHealth, 'bearing_health', QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, QoSProfile(depth=100))
