@@ -12,6 +12,12 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 FS = 12000.0
 BLK = 1200                                    # 0.1 s blocks
 SECONDS = 6.0                                 # of the record, enough for ~20 windows
+CWRU_TOPIC = '/accel/cwru'
+# The player starts on seeing the diagnostic node's subscription (wait_for_subscribers), which
+# can be before that subscription has matched the player on its side; a volatile subscription
+# drops what it gets before. A source we do not start ourselves gets this margin (a CI run
+# under load saw 0.5 s between the two sides of a match).
+REPLAY_DELAY_S = 2.0
 
 
 def _cwru_de():
@@ -67,7 +73,9 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     _matched(rclpy_node, sub)
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() >= 2, 30.0), \
         diag.output() + rec.output()
-    spin_until(rclpy_node, lambda: False, 0.5)
+    # and their side of the match (a volatile subscription drops what comes before it)
+    assert diag.wait_for_output(f'{CWRU_TOPIC}: matched 1', 30.0), diag.output()
+    assert rec.wait_for_output(f'{CWRU_TOPIC}: matched 1', 30.0), rec.output()
     for i in range(0, n, BLK):
         pub.publish(_block(i, x[i:i + BLK]))
         # ~2x real time: fast enough for a short test, slow enough that a diagnostic node
@@ -86,7 +94,7 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         replay, 500))
     player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
-                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+                        '-p', 'wait_for_subscribers:=1', '-p', f'delay_s:={REPLAY_DELAY_S}')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
     diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
@@ -123,7 +131,7 @@ def test_rosbags_written_bag_is_analysed(rclpy_node, start_node, tmp_path):
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         got, 500))
     player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
-                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+                        '-p', 'wait_for_subscribers:=1', '-p', f'delay_s:={REPLAY_DELAY_S}')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
     spin_until_quiet(rclpy_node, got)
@@ -193,21 +201,27 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     assert rec.wait_for_output('recording', 60.0), rec.output()
     live, blocks = Collector(), Collector()
     sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', live, 500)
-    rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 100)
-    rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', Collector(), 100)
+    accel_subs = [rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 100),
+                  rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', Collector(), 100)]
     _matched(rclpy_node, sub)
     # Real time (not the /clock mode, which runs as fast as the model): the live
     # diagnostic node must not be overrun on a loaded machine, or live != replay.
-    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm')
     sim = start_node('bearing_sim', 'simulation', '--ros-args',
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=4.0',
                      '-p', 'start_after_subscribers:=3')      # diagnostic, recorder, this test
+    # No block before the first shaft state: the profile starts once the recorder has matched
+    # the simulation on its side, so the bag holds the stream from its first block.
+    for topic in ('/accel/triaxial', '/accel/uniaxial'):
+        assert rec.wait_for_output(f'{topic}: matched 1', 60.0), rec.output()
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 40, 90.0), sim.output()[-2000:]
     diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped
     spin_until_quiet(rclpy_node, live)
     assert rec.stop() == 0, rec.output()
     diag.stop()
     rclpy_node.destroy_subscription(sub)
+    for s in accel_subs:              # so that the player's wait_for_subscribers counts diag2
+        rclpy_node.destroy_subscription(s)
     live_msgs = live.msgs()
     live_keys = [_key(m) for m in live_msgs]
     assert sum(k[2] == 'BPFO' and k[4] for k in live_keys) >= 3, live_keys[:8]
@@ -230,7 +244,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     _matched(rclpy_node, rclpy_node.create_subscription(FaultDetection, 'fault_detection',
                                                         replay, 500))
     player = start_node('bearing_bag', 'player', str(cut), '--ros-args', '-p', 'rate:=1.0',
-                        '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
+                        '-p', 'wait_for_subscribers:=1', '-p', f'delay_s:={REPLAY_DELAY_S}')
     assert spin_until(rclpy_node, lambda: not player.alive(), 60.0), player.output()
     assert player.proc.returncode == 0, player.output()
     diag2.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped

@@ -218,6 +218,12 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
                             os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env, **(probe_env or {})})
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
+    # The bag must hold every block: the profile (no block before its first state) starts once
+    # the recorder has matched the simulation on its side, which can be after the simulation saw
+    # the recorder's subscription (a volatile subscription drops what comes before).
+    for topic in ('/accel/triaxial', '/accel/uniaxial'):
+        assert rec.wait_for_output(f'{topic}: matched 1', 150.0), \
+            f'--- recorder:\n{rec.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
     speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)
     logs = lambda: (f'--- sim (host A):\n{sim.output()[-2500:]}\n--- speed:\n{speed.output()[-800:]}\n'  # noqa: E731
                     f'--- diag (host B):\n{diag.output()[-1500:]}\n--- recorder:\n{rec.output()[-1500:]}\n'

@@ -42,14 +42,18 @@ def _start_rig(start_node, duration_s):
     assert bridge.wait_for_output('listening on ws://', 120.0), bridge.output()
     port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
     assert diag.wait_for_output('diagnosing bearing ER16K', 120.0), diag.output()
-    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
-               '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
     # Two subscribers per accel topic before the stream starts: the diagnostic and the bridge
     # (the bridge subscribes only once the client below asked).
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', 'condition:=outer_race', '-p', f'duration_s:={duration_s}',
                      '-p', 'start_after_subscribers:=2')
-    return bridge, sim, port
+
+    def start_speed_profile():
+        """No block is computed before the first shaft state: the test starts the profile
+        once the consumers it counts blocks from have matched the simulation on their side."""
+        start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+                   '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+    return bridge, sim, port, start_speed_profile
 
 
 def _wait_advertised(client, bridge, topics, timeout=120.0):
@@ -137,7 +141,7 @@ def _wait_subscribers(node, topic, n, timeout=20.0):
 
 def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node, rclpy_node):
     duration_s = 8.0
-    bridge, sim, port = _start_rig(start_node, duration_s)
+    bridge, sim, port, start_speed_profile = _start_rig(start_node, duration_s)
     client = FoxgloveClient(port)
     try:
         wanted = ('/accel/triaxial', '/accel/uniaxial', '/fault_detection')
@@ -150,6 +154,11 @@ def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node,
             own = (ROOT / 'bearing_msgs' / 'msg' / f'{type_name}.msg').read_text()
             assert ch['schema'].startswith(own.rstrip('\n') + '\n')
         client.subscribe(*wanted)
+        # The simulation starts when it sees the bridge's subscription, which may be before
+        # the subscription has matched it (a volatile one drops what comes before): the
+        # bridge logs its side of the match (bearing_common.node.match_logging).
+        assert bridge.wait_for_output('/accel/triaxial: matched 1 publisher(s)', 60.0), bridge.output()[-3000:]
+        start_speed_profile()
         n_blocks = int(round(duration_s / BLOCK_S))
         bpfo = lambda: [m for m in fd if m.fault_type == 'BPFO' and m.detected]   # noqa: E731
         fd = []
@@ -186,7 +195,8 @@ def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node,
 
 
 def test_ros_subscriptions_follow_the_client_subscriptions(start_node, rclpy_node):
-    bridge, sim, port = _start_rig(start_node, 30.0)
+    bridge, sim, port, start_speed_profile = _start_rig(start_node, 30.0)
+    start_speed_profile()
     client = FoxgloveClient(port)
     try:
         wanted = ('/accel/triaxial', '/accel/uniaxial', '/order_spectrum')

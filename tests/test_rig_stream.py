@@ -35,11 +35,23 @@ def _subscribe(node, ns=''):
 
     from bearing_msgs.msg import AccelerometerBlock, BearingHealth
     got = {'triaxial': Collector(), 'uniaxial': Collector(), 'health': Collector()}
-    for sid in ('triaxial', 'uniaxial'):
-        node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid], QoSProfile(depth=200))
+    subs = [node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid], QoSProfile(depth=200))
+            for sid in ('triaxial', 'uniaxial')]
     node.create_subscription(BearingHealth, f'{ns}bearing_health', got['health'],
                              QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    return got
+    return got, subs
+
+
+def _wait_matched(node, subs, sim):
+    """Until this side of every accel subscription has matched the simulation's publisher.
+
+    The simulation starts when it sees its subscribers (start_after_subscribers), which can
+    be hundreds of ms before a subscriber has matched it on its side (under load: 5 blocks
+    lost in a CI run); a volatile subscription drops what it gets before that. So the speed
+    profile, without which no block is computed, is started only after this.
+    """
+    assert spin_until(node, lambda: all(s.get_publisher_count() >= 1 for s in subs), timeout=60.0), \
+        sim.output()[-3000:]
 
 
 def _t(stamp):
@@ -76,14 +88,15 @@ def _envelope_spectrum(x, fs):
 
 def _run_fast(start_node, rclpy_node, condition, duration_s=6.0):
     from rosgraph_msgs.msg import Clock
-    got = _subscribe(rclpy_node)
+    got, subs = _subscribe(rclpy_node)
     got['clock'] = Collector()
     rclpy_node.create_subscription(Clock, '/clock', got['clock'], 100)
-    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
-               '-p', 'preset:=seed_600rpm')
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', f'condition:={condition}', '-p', f'duration_s:={duration_s}',
                      '-p', 'start_after_subscribers:=1')
+    _wait_matched(rclpy_node, subs, sim)
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'preset:=seed_600rpm')
     n_blocks = int(round(duration_s / BLOCK_S))
     ok = spin_until(rclpy_node, lambda: len(got['triaxial']) >= n_blocks and len(got['uniaxial']) >= n_blocks,
                     timeout=90.0)
@@ -138,15 +151,16 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     from rclpy.parameter_client import AsyncParameterClient
 
     from bearing_msgs.msg import ShaftState, Tachometer
-    got = _subscribe(rclpy_node, '/rig2/')
-    other = _subscribe(rclpy_node, '/')          # the un-namespaced topics must stay silent
+    got, subs = _subscribe(rclpy_node, '/rig2/')
+    other, _ = _subscribe(rclpy_node, '/')          # the un-namespaced topics must stay silent
     states, tach = Collector(), Collector()
     rclpy_node.create_subscription(ShaftState, '/rig2/shaft_state', states, 100)
     rclpy_node.create_subscription(Tachometer, '/rig2/tachometer', tach, 100)
     # The shipped parameter file (preset seed_600rpm) applies in any namespace (/** keys).
-    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS),
                      '-p', 'start_after_subscribers:=1')
+    _wait_matched(rclpy_node, subs, sim)
+    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
     assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5, timeout=60.0), sim.output()[-3000:]
     client = AsyncParameterClient(rclpy_node, '/rig2/simulation')
     assert client.wait_for_services(timeout_sec=10.0)

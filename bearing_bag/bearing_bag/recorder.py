@@ -46,7 +46,7 @@ from bearing_bag.errors import BagError
 from bearing_bag.qos import make_profile
 from bearing_bag.schema import msg_definition
 from bearing_bag.writer import BagWriter, default_bag_name, output_problem
-from bearing_common.node import MessageTypeError, ParameterError, import_message_type, run_node
+from bearing_common.node import MessageTypeError, ParameterError, import_message_type, match_logging, run_node
 
 STATUS_PERIOD_S = 10.0      # progress line in the log [s]
 DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
@@ -232,7 +232,8 @@ class Recorder(Node):
                                     definition))
             qos = self._subscription_qos(pubs)
             self._subs[name] = self.create_subscription(
-                msg_class, name, self._make_callback(name), qos, raw=True)
+                msg_class, name, self._make_callback(name), qos, raw=True,
+                event_callbacks=match_logging(self, name))
             self.get_logger().info(f'subscribed to {name} [{type_name}]')
 
     def _subscription_qos(self, pubs) -> QoSProfile:

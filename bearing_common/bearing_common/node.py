@@ -33,7 +33,7 @@ from .errors import ParameterError
 
 __all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
-           'seconds_to_stamp', 'refuse_unknown_parameters', 'run_node']
+           'seconds_to_stamp', 'refuse_unknown_parameters', 'match_logging', 'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -215,6 +215,30 @@ def seconds_to_stamp(t_s: float, stamp=None):
     sec = math.floor(t_s)
     nsec = int(round((t_s - sec) * 1e9))
     return ns_to_stamp(int(sec) * 1_000_000_000 + nsec, stamp)
+
+
+# ---------------------------------------------------------------------------- matching
+def match_logging(node, topic: str):
+    """Event callbacks for a subscription to ``topic`` that log each change of its matched
+    publishers (this side of the match), e.g. ``/rig1/accel/uniaxial: matched 1 publisher(s)``.
+
+    A DDS publisher sees a new subscription before the subscription has matched the
+    publisher; until it has, a volatile subscription drops what it is sent. A publisher
+    that starts its stream on "a subscriber is there" (the simulation's
+    ``start_after_subscribers``, the player's ``wait_for_subscribers``) can therefore lose
+    its first messages to a subscriber started just before it, under load for hundreds of
+    ms. This line is the subscriber's own word that it is ready: start the source after it
+    (docs/rig.md, "Starting a lossless consumer").
+
+    Pass the result as ``event_callbacks=`` to ``create_subscription``.
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    name = node.resolve_topic_name(topic)
+    logger = node.get_logger()
+
+    def on_matched(info) -> None:
+        logger.info(f'{name}: matched {info.current_count} publisher(s)')
+    return SubscriptionEventCallbacks(matched=on_matched)
 
 
 # ---------------------------------------------------------------------------- start / stop

@@ -22,7 +22,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from bearing_common.node import run_node, seconds_to_stamp, stamp_to_seconds
+from bearing_common.node import match_logging, run_node, seconds_to_stamp, stamp_to_seconds
 from bearing_diag import messages as msgs
 from bearing_diag.block_check import BlockCheck
 from bearing_diag.config import PARAMS, configure
@@ -68,7 +68,8 @@ class DiagnosticNode(Node):
         self.pub_fault = self.create_publisher(FaultDetection, 'fault_detection', qos(50))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', qos(10))
         for topic in p['accel_topics']:
-            self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(p['queue_depth']))
+            self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(p['queue_depth']),
+                                     event_callbacks=match_logging(self, topic))
         # speed messages come ~20x as often as blocks (200 Hz vs 10 Hz on the rig): keep as much time
         speed_depth = 20 * p['queue_depth']
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth))

@@ -38,7 +38,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from bearing_bag.errors import BagError
 from bearing_bag.schema import msg_definition
-from bearing_common.node import MessageTypeError, ParameterError, declare, import_message_type, run_node
+from bearing_common.node import MessageTypeError, ParameterError, declare, import_message_type, match_logging, run_node
 from bearing_foxglove.channels import (
     MESSAGE_ENCODING,
     SCHEMA_ENCODING,
@@ -221,7 +221,7 @@ class FoxgloveBridge(Node):
             log(data, log_time=clock.now().nanoseconds)
 
         t.subscription = self.create_subscription(import_message_type(t.type_name), name, forward,
-                                                  qos, raw=True)
+                                                  qos, raw=True, event_callbacks=match_logging(self, name))
         self.get_logger().info(
             f'subscribed to {name} [{t.type_name}] (depth {q.depth}, '
             f'{"reliable" if q.reliable else "best_effort"}, '
