@@ -33,7 +33,7 @@ from .errors import ParameterError
 
 __all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
-           'seconds_to_stamp', 'refuse_unknown_parameters', 'match_logging', 'run_node']
+           'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'match_logging', 'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -165,6 +165,22 @@ def refuse_unknown_parameters(node) -> None:
         raise ParameterError('unknown parameter(s): ' + '; '.join(
             f'{n!r}' + (f' (did you mean {near!r}?)' if near else '') for n, near in unknown)
             + f'; {node.get_name()} declares: {", ".join(sorted(node._parameters))}')
+
+
+def bearing_parameter(name: str, catalog_file: str = ''):
+    """The catalog entry a node's ``bearing`` parameter names, from the shipped catalog and the
+    user catalog its ``catalog_file`` parameter gives ('' = none).
+
+    Raises
+    ------
+    ParameterError
+        Naming both parameters and what the catalog has (unknown name, unreadable or bad file).
+    """
+    from .catalog import CatalogError, load_bearing
+    try:
+        return load_bearing(name, extra_catalog=catalog_file or None)
+    except CatalogError as exc:
+        raise ParameterError(f"parameter 'bearing' / 'catalog_file': {exc}") from None
 
 
 # ---------------------------------------------------------------------------- messages

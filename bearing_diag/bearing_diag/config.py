@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, Optional, Sequence, Set
 
-from bearing_common.catalog import CatalogError, load_bearing
 from bearing_common.errors import ParameterError
+from bearing_common.node import bearing_parameter
 from bearing_diag.dsp.analysis import BAND_MODES, DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, AnalysisConfig
 from bearing_diag.dsp.detection import DetectionConfig
 
@@ -73,10 +73,7 @@ class DiagConfig:
 
 def configure(p: dict) -> DiagConfig:
     """Validate the parameter values ``p`` (name -> value, every name of :data:`PARAMS`)."""
-    try:
-        bearing = load_bearing(p['bearing'], extra_catalog=p['catalog_file'] or None)
-    except CatalogError as exc:
-        raise ParameterError(f"parameter 'bearing' / 'catalog_file': {exc}") from None
+    bearing = bearing_parameter(p['bearing'], p['catalog_file'])
     from scipy.signal import get_window
     try:
         get_window(p['window'], 8)

@@ -26,8 +26,15 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 
-from bearing_common.catalog import CatalogError, load_bearing
-from bearing_common.node import ParameterError, declare, ns_to_stamp, refuse_unknown_parameters, run_node, stamp_to_ns
+from bearing_common.node import (
+    ParameterError,
+    bearing_parameter,
+    declare,
+    ns_to_stamp,
+    refuse_unknown_parameters,
+    run_node,
+    stamp_to_ns,
+)
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
@@ -52,10 +59,7 @@ class SimulationNode(Node):
         refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
         self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
-        try:
-            self.bearing_data = load_bearing(self.bearing, extra_catalog=p['catalog_file'] or None)
-        except CatalogError as exc:
-            raise ParameterError(f"parameter 'bearing' / 'catalog_file': {exc}") from None
+        self.bearing_data = bearing_parameter(self.bearing, p['catalog_file'])
         self.health = {k: p[k] for k in HEALTH_PARAMS}
         try:        # the library names the invalid field; it maps 1:1 to a parameter of this node
             self.chain = RigChain(rig_config(p))
