@@ -43,6 +43,8 @@ from bearing_fleet.health import StatusStore, format_table, summarize
 
 TAIL_LINES = 15
 POLL_S = 0.1
+#: A node held back by ``NodeSpec.start_after`` starts after this long anyway [s], saying so.
+START_AFTER_TIMEOUT_S = 120.0
 
 
 def find_executable(package: str, executable: str) -> str:
@@ -57,6 +59,13 @@ def find_executable(package: str, executable: str) -> str:
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         raise FleetFileError(f'no executable {executable!r} in package {package!r} ({path})')
     return path
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(errors='replace')
+    except OSError:
+        return ''
 
 
 def tail(path: Path, n: int = TAIL_LINES) -> str:
@@ -128,6 +137,7 @@ class FleetRunner:
         self.log_dir = log_dir
         self.out = out
         self.children: List[Child] = []
+        self.pending: List[tuple] = []      # (spec, cmd, log path, deadline): held by start_after
         self.stop_requested: Optional[str] = None
         self.signals = 0
         self.store = StatusStore()
@@ -164,14 +174,42 @@ class FleetRunner:
 
     def start(self, stamp: str) -> None:
         env = self.env()
+        deadline = time.monotonic() + START_AFTER_TIMEOUT_S
         for spec, cmd in self.commands(stamp):
             log = self.log_dir / f'{(spec.rig.strip("/").replace("/", "_") + ".") if spec.rig else ""}{spec.node}.log'
-            self.children.append(Child(spec, cmd, env, log))
+            if spec.start_after:
+                self.pending.append((spec, cmd, log, deadline))
+            else:
+                self.children.append(Child(spec, cmd, env, log))
         self.say(f'started {len(self.children)} processes for {len(self.fleet.rigs)} rig(s) '
-                 f'({", ".join(r.namespace for r in self.fleet.rigs)}); logs in {self.log_dir}')
+                 f'({", ".join(r.namespace for r in self.fleet.rigs)}); logs in {self.log_dir}'
+                 + (f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else ''))
+        self.release_pending()
+
+    def release_pending(self) -> None:
+        """Start each held node whose ``start_after`` texts are all in its rig's logs, or whose
+        gate cannot open any more (a gating node exited) or timed out (said in the output)."""
+        env = None
+        for item in list(self.pending):
+            spec, cmd, log, deadline = item
+            by_node = {c.spec.node: c for c in self.children if c.spec.rig == spec.rig}
+            missing = [(n, text) for n, text in spec.start_after
+                       if n in by_node and text not in _read(by_node[n].log_path)]
+            exited = [n for n, _ in missing if by_node[n].poll() is not None]
+            late = time.monotonic() >= deadline
+            if missing and not exited and not late:
+                continue
+            if missing:
+                why = f'{", ".join(sorted(set(exited)))} exited' if exited else \
+                    f'no "{missing[0][1]}" in the {missing[0][0]} log within {START_AFTER_TIMEOUT_S:g} s'
+                self.say(f'starting {spec.fqn} anyway: {why}')
+            env = env or self.env()
+            self.pending.remove(item)
+            self.children.append(Child(spec, cmd, env, log))
 
     # -- watch ------------------------------------------------------------------------------
     def check_children(self) -> None:
+        self.release_pending()
         for c in self.children:
             rc = c.poll()
             if rc is None or c.reported:
@@ -193,9 +231,11 @@ class FleetRunner:
         states: Dict[str, str] = {}
         for r in self.fleet.rigs:
             cs = [c for c in self.children if c.spec.rig == r.namespace]
+            held = [p[0].node for p in self.pending if p[0].rig == r.namespace]
             up = sum(c.poll() is None for c in cs)
             gone = [f'{c.spec.node} exited {c.proc.returncode}' for c in cs if c.poll() is not None]
-            states[r.namespace] = f'{up}/{len(cs)} up' + (f' ({", ".join(gone)})' if gone else '')
+            gone += [f'{n} waiting' for n in held]
+            states[r.namespace] = f'{up}/{len(cs) + len(held)} up' + (f' ({", ".join(gone)})' if gone else '')
         return states
 
     def table(self) -> str:
@@ -206,6 +246,7 @@ class FleetRunner:
     # -- stop -------------------------------------------------------------------------------
     def stop(self) -> None:
         self.say(f'stopping: {self.stop_requested}')
+        self.pending.clear()              # held nodes that never started
         producers = [c for c in self.children if c.spec.node != 'recorder']
         recorders = [c for c in self.children if c.spec.node == 'recorder']
         for group in (producers, recorders):

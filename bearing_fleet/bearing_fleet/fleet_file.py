@@ -37,7 +37,7 @@ import dataclasses
 import os
 import re
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
@@ -74,6 +74,8 @@ class NodeSpec:
     executable: str
     parameters: Dict[str, Any]
     remaps: Dict[str, str]
+    #: (node of the same rig, text): start this node only once each text is in that node's log
+    start_after: Tuple[Tuple[str, str], ...] = ()
 
     @property
     def fqn(self) -> str:
@@ -134,6 +136,12 @@ class Rig:
         records_accel = rec is not None and (not [t for t in topics if t] or all(
             any(t.strip('/').endswith(a) for t in topics) for a in ('accel/triaxial', 'accel/uniaxial')))
         sim['start_after_subscribers'] = int(self.diagnostic) + int(records_accel)
+        # ... and, since the simulation sees a subscription before the subscription has matched
+        # it (a volatile one drops what comes before; docs/rig.md), the speed profile (no block
+        # before its first state) starts once those consumers logged their own side of the match.
+        consumers = (['recorder'] if records_accel else []) + (
+            ['diagnostic'] if self.diagnostic and 'accel_topics' not in extra.get('diagnostic', {}) else [])
+        gate = tuple((c, f'{self.namespace}/accel/{s}: matched') for c in consumers for s in ('triaxial', 'uniaxial'))
         out = []
         if rec is not None:
             out.append(self._spec('recorder', rec, remaps))
@@ -141,12 +149,12 @@ class Rig:
             out.append(self._spec('diagnostic', {'bearing': self.bearing, **sim_time,
                                                  **extra.get('diagnostic', {})}, remaps))
         out.append(self._spec('simulation', {**sim, **extra.get('simulation', {})}, remaps))
-        out.append(self._spec('speed_profile', {**sp, **extra.get('speed_profile', {})}, remaps))
+        out.append(self._spec('speed_profile', {**sp, **extra.get('speed_profile', {})}, remaps, gate))
         return out
 
-    def _spec(self, node: str, params: Dict[str, Any], remaps: Dict[str, str]) -> NodeSpec:
+    def _spec(self, node: str, params: Dict[str, Any], remaps: Dict[str, str], start_after=()) -> NodeSpec:
         pkg, exe = NODE_EXECUTABLES[node]
-        return NodeSpec(self.namespace, node, pkg, exe, params, dict(remaps))
+        return NodeSpec(self.namespace, node, pkg, exe, params, dict(remaps), tuple(start_after))
 
     def bag_output(self, bag_dir: str, stamp: str) -> str:
         """The recorder's output folder unless the fleet file gives one."""

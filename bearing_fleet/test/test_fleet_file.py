@@ -73,6 +73,13 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
     assert rec['output'] == 'bags/plant_rig2_T' and 'accel/triaxial' in rec['topics']
     assert all(not t.startswith('/') for t in rec['topics'])      # the rig's own topics only
     assert by['/rig1/speed_profile'].parameters == {'preset': 'seed_600rpm'}
+    # ... and the speed profile (no block before its first state) until those consumers have
+    # matched the simulation on their side (their log line, bearing_common.node.match_logging)
+    assert by['/plant/rig2/speed_profile'].start_after == tuple(
+        (c, f'/plant/rig2/accel/{s}: matched') for c in ('recorder', 'diagnostic') for s in ('triaxial', 'uniaxial'))
+    assert by['/rig1/speed_profile'].start_after == (('diagnostic', '/rig1/accel/triaxial: matched'),
+                                                     ('diagnostic', '/rig1/accel/uniaxial: matched'))
+    assert all(not n.start_after for n in nodes if n.node != 'speed_profile')
 
 
 def test_fast_clock_rigs_get_a_clock_of_their_own():
@@ -83,6 +90,7 @@ def test_fast_clock_rigs_get_a_clock_of_their_own():
     assert by['/a/speed_profile'].parameters['use_sim_time'] is True
     assert '-r' in by['/a/speed_profile'].ros_args() and '/clock:=/a/clock' in by['/a/speed_profile'].ros_args()
     assert by['/a/simulation'].parameters['start_after_subscribers'] == 0     # nobody to wait for
+    assert by['/a/speed_profile'].start_after == ()
     assert by['/b/simulation'].remaps == {} and 'use_sim_time' not in by['/b/speed_profile'].parameters
 
 
