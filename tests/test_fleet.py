@@ -78,8 +78,13 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
         assert fleet.poll() is None, text()
         rows = [line for line in text().splitlines() if line.startswith('/rig1 ')]
         assert rows and '4/4 up' in rows[-1], rows[-3:]
-        rows2 = [line for line in text().splitlines() if line.startswith('/rig2 ')]
-        assert '1/2 up (simulation exited 2)' in rows2[-1], rows2[-3:]
+        # the next status table after the report shows rig2's simulation as exited (under load
+        # rig1 can finish before that table: wait for it, one status period)
+        exit_report = '/rig2/simulation (bearing_sim/simulation) exited on its own'
+        rows2 = lambda: [line for line in text().split(exit_report, 1)[1].splitlines()   # noqa: E731
+                         if line.startswith('/rig2 ')]
+        assert _wait_for(lambda: rows2(), 30), text()[-3000:]
+        assert '1/2 up (simulation exited 2)' in rows2()[0], rows2()[:3]
         # rig1: 4 nodes, rig2: its speed_profile (rig-run execs the node)
         assert len([p for p in _fleet_processes(logs) if p.pid != fleet.pid]) == 5
     finally:

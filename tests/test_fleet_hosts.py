@@ -212,10 +212,20 @@ def _bag_blocks(bag: Path):
 def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, probe_env=None):
     bag = tmp_path / 'bag_host_b'
     diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5', env=env)
+    # One participant at a time on each host (each started once the previous one logged that it
+    # runs): with the discovery server, participants that started at the same instant on one
+    # host missed each other's discovery in 5 of 8 runs here (Fast DDS 2.14.5; not explained,
+    # docs/fleet.md); started one after the other, all 10 of 10 runs passed.
+    assert diag.wait_for_output('diagnosing bearing', 60.0), diag.output()
     rec = b.node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                  '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]', env={**env, **(recorder_env or {})})
+    assert rec.wait_for_output('recording', 60.0), rec.output()
     probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS),
                             os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env, **(probe_env or {})})
+    deadline = time.monotonic() + 60
+    while 'PROBE listening' not in probe.output():
+        assert probe.proc.poll() is None and time.monotonic() < deadline, probe.output()
+        time.sleep(0.1)
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
     # The bag must hold every block: the profile (no block before its first state) starts once
@@ -279,10 +289,9 @@ def test_rig_and_consumers_on_two_hosts_with_the_discovery_server(two_hosts, tmp
     # A discovery-server CLIENT learns only the endpoints that match its own; the recorder finds
     # its topics by looking at the whole graph (as `ros2 topic list` does), so it must be a
     # SUPER_CLIENT (docs/fleet.md).
-    # The probe (test instrumentation, a plain rclpy subscriber) is a SUPER_CLIENT too: as a
-    # CLIENT, on a loaded machine, the simulation never saw its subscriptions through the
-    # server in 2 of ~10 runs (150 s), while it saw the diagnostic node's (CLIENT) and the
-    # recorder's; not explained (Fast DDS 2.14.5), docs/fleet.md.
+    # The probe (test instrumentation, a plain rclpy subscriber) is a SUPER_CLIENT too, from
+    # before the start-at-the-same-instant failure was found (as a CLIENT the simulation did not
+    # see it in 2 of ~10 runs, all of them with simultaneous starts; docs/fleet.md).
     _run_case(a, b, tmp_path, _env(ROS_DISCOVERY_SERVER=f'{ADDR["A"]}:{DS_PORT}'),
               recorder_env={'ROS_SUPER_CLIENT': 'TRUE'}, probe_env={'ROS_SUPER_CLIENT': 'TRUE'})
 
