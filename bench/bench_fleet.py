@@ -13,15 +13,22 @@ Keys:
   race) for which every rig has <= 0.1 % late blocks and none lost over ``BENCH_FLEET_SOAK_S``
   (default 120 s) counted from the moment every rig streams; searched from 4 up (or down).
   Goal >= 4. With the late fraction and per-process CPU of each tried count.
-- ``fleet_rigs_realtime_multibody``: the same with ``model_mode:=multibody``. Goal >= 2; it
-  depends on the multibody kernel's speed (``sim_multibody_rtf``).
+- ``fleet_rigs_realtime_multibody``: the same with ``model_mode:=multibody`` and
+  ``integrator:=BENCH_FLEET_MB_INTEGRATOR`` (default ``fast``, the integrator that passes
+  ``make validate`` at 2.6x less CPU; recorded in ``fleet_rigs_realtime_multibody_integrator``).
+  Goal >= 2; it depends on the multibody kernel's speed (``sim_multibody_rtf``).
 - ``fleet_clock_rtf_total``: ``BENCH_FLEET_CLOCK_RIGS`` (default 2) rigs in /clock mode, each on
   its own ``/<rig>/clock``, reduced model: the sum over rigs of stream seconds per wall second.
 - ``fleet_cpu_per_rig``: % of one core per process kind (simulation, speed_profile) in the
   largest passing reduced run, and the load average before it (the machine is shared).
 
 Environment: BENCH_FLEET_SOAK_S (120), BENCH_FLEET_START (4), BENCH_FLEET_MAX (8),
-BENCH_FLEET_MB_START (2), BENCH_FLEET_CLOCK_RIGS (2), BENCH_FLEET_CLOCK_S (30).
+BENCH_FLEET_MB_START (2), BENCH_FLEET_MB_INTEGRATOR (fast), BENCH_FLEET_CLOCK_RIGS (2),
+BENCH_FLEET_CLOCK_S (30).
+
+The speed profiles (no block before their first state) start once this process' subscriptions
+have matched every simulation on their side, so no rig's first block is lost to the race between
+the two sides of a DDS match (docs/rig.md).
 """
 import os
 import subprocess
@@ -37,6 +44,7 @@ from bench_rig import _stop  # noqa: E402  (one way to stop bench processes)
 BLOCK_S = 0.1
 RATES = {'triaxial': 25600.0, 'uniaxial': 51200.0}
 LATE_LIMIT = 0.001
+MB_INTEGRATOR = os.environ.get('BENCH_FLEET_MB_INTEGRATOR', 'fast')
 
 
 def _env():
@@ -82,25 +90,36 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     rclpy.init()
     node = rclpy.create_node('bench_fleet_listener')
     rigs = [f'/bench_fleet_{i}' for i in range(n)]
+    subs = []
     blocks = {r: {s: [] for s in RATES} for r in rigs}
     for r in rigs:
         for sid in RATES:
             def cb(m, info, lst=blocks[r][sid]):
                 lst.append((info['received_timestamp'], m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
                             m.first_sample_index, m.num_samples))
-            node.create_subscription(AccelerometerBlock, f'{r}/accel/{sid}', cb, QoSProfile(depth=200))
+            subs.append(node.create_subscription(AccelerometerBlock, f'{r}/accel/{sid}', cb, QoSProfile(depth=200)))
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_fleet_', suffix='.log', delete=False)
     procs = []
+    speed_cmds = []
     for r in rigs:
         sp = ['-p', 'preset:=seed_600rpm']
         sim = ['-p', 'condition:=outer_race', '-p', f'model_mode:={mode}', '-p', 'start_after_subscribers:=1']
+        if mode == 'multibody':
+            sim += ['-p', f'integrator:={MB_INTEGRATOR}']
         remap = []
         if fast:
             remap = ['-r', f'/clock:={r}/clock']
             sp += ['-p', 'use_sim_time:=true']
             sim += ['-p', 'fast_clock:=true', '-p', f'duration_s:={float(clock_stream_s)}']
         procs.append(('simulation', _start('simulation', r, remap + sim, log)))
-        procs.append(('speed_profile', _start('speed_profile', r, remap + sp, log)))
+        speed_cmds.append((r, remap + sp))
+    match_deadline = time.monotonic() + 300
+    while not all(s.get_publisher_count() >= 1 for s in subs):
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if time.monotonic() > match_deadline or any(p.poll() is not None for _, p in procs):
+            break
+    for r, args in speed_cmds:
+        procs.append(('speed_profile', _start('speed_profile', r, args, log)))
     started = None
     cpu0 = cpu1 = None
     t_end = None
@@ -224,6 +243,7 @@ def run() -> dict:
     try:
         best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '2')), soak, top)
         out['fleet_rigs_realtime_multibody'] = best
+        out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
         out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
                                                      for k, v in sorted(tried.items())}
     except RuntimeError as exc:

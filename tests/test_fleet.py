@@ -168,3 +168,60 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
     stale = lambda r: r.get('/rig1') is not None and r['/rig1'].level == b'\x03' and r['/rig2'].level == b'\x02'  # noqa: E731,E501
     assert spin_until(rclpy_node, seen(stale), 30.0), [(s.name, s.level) for a in agg.msgs()[-1:] for s in a.status]
     assert mon.wait_for_output('BPFO on triaxial, uniaxial', 10), mon.output()      # the printed table
+
+
+def _free_udp_port():
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
+    """With ROS_DISCOVERY_SERVER set, the launcher starts one process at a time and makes the
+    recorder a super client: a recorder that stayed a CLIENT would learn no topic through the
+    server (it finds its topics in the whole graph), and its bag would be empty."""
+    from rclpy.serialization import deserialize_message
+
+    from bearing_bag.reader import BagReader
+    from bearing_msgs.msg import AccelerometerBlock
+    port = _free_udp_port()
+    env = ros_env({'ROS_DISCOVERY_SERVER': f'127.0.0.1:{port}'})
+    server_out = open(tmp_path / 'server.out', 'w+')
+    server = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
+                               '-i', '0', '-l', '127.0.0.1', '-p', str(port)], env=ros_env(),
+                              stdout=server_out, stderr=subprocess.STDOUT, start_new_session=True)
+    logs, bags = tmp_path / 'logs', tmp_path / 'bags'
+    fleet_file = tmp_path / 'fleet.yaml'
+    fleet_file.write_text(yaml.safe_dump({
+        'status_period_s': 1.0, 'monitor': False, 'bag_dir': str(bags),
+        'rigs': [{'namespace': 'ds1', 'preset': 'seed_600rpm', 'condition': 'outer_race', 'fast_clock': True,
+                  'duration_s': DURATION_S, 'recorder': True, 'diagnostic': False}]}))
+    out = open(tmp_path / 'fleet.out', 'w+')
+    text = lambda: (tmp_path / 'fleet.out').read_text()                                  # noqa: E731
+    sim = lambda: (logs / 'ds1.simulation.log').read_text() if (logs / 'ds1.simulation.log').exists() else ''  # noqa: E731,E501
+    fleet = None
+    try:
+        assert _wait_for(lambda: 'Server is running' in (tmp_path / 'server.out').read_text(), 30), \
+            (tmp_path / 'server.out').read_text()
+        fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
+                                  str(fleet_file), '--log-dir', str(logs)],
+                                 env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        assert _wait_for(lambda: 'duration_s reached' in sim(), 180), sim()[-3000:] + text()[-3000:]
+        assert 'discovery server: one process at a time, recorders as super clients' in text(), text()
+        fleet.send_signal(signal.SIGTERM)
+        assert fleet.wait(timeout=60) == 0, text()
+    finally:
+        if fleet is not None and fleet.poll() is None:
+            fleet.kill()
+        server.terminate()
+        server.wait(timeout=10)
+    (bag,) = list(bags.glob('ds1_*'))
+    idx = {'triaxial': [], 'uniaxial': []}
+    for m in BagReader(bag).messages(['/ds1/accel/triaxial', '/ds1/accel/uniaxial']):
+        b = deserialize_message(m.data, AccelerometerBlock)
+        idx[b.sensor_id].append(b.first_sample_index)
+    n_blocks = int(round(DURATION_S / BLOCK_S))
+    for sid, rate in (('triaxial', 25600), ('uniaxial', 51200)):
+        n = int(rate * BLOCK_S)
+        assert sorted(idx[sid]) == [k * n for k in range(n_blocks)], (sid, len(idx[sid]))

@@ -45,6 +45,9 @@ TAIL_LINES = 15
 POLL_S = 0.1
 #: A node held back by ``NodeSpec.start_after`` starts after this long anyway [s], saying so.
 START_AFTER_TIMEOUT_S = 120.0
+#: With a discovery server, the next process starts once the previous one has logged a line,
+#: or after this long [s] (docs/fleet.md, discovery-server participants that start together).
+SERIAL_START_S = 10.0
 
 
 def find_executable(package: str, executable: str) -> str:
@@ -86,6 +89,7 @@ class Child:
         self._log = open(log_path, 'wb')
         self.proc = subprocess.Popen(cmd, env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
+        self.started = time.monotonic()
         self.signalled = False     # we asked it to stop
         self.killed = False        # we had to SIGKILL it
         self.reported = False
@@ -138,6 +142,9 @@ class FleetRunner:
         self.out = out
         self.children: List[Child] = []
         self.pending: List[tuple] = []      # (spec, cmd, log path, deadline): held by start_after
+        # With a discovery server, one process at a time: participants that started at the same
+        # instant on one host missed each other's discovery through the server (docs/fleet.md).
+        self.serial = bool(self.env().get('ROS_DISCOVERY_SERVER'))
         self.stop_requested: Optional[str] = None
         self.signals = 0
         self.store = StatusStore()
@@ -147,11 +154,16 @@ class FleetRunner:
         print(f'[fleet] {text}', file=self.out, flush=True)
 
     # -- start ------------------------------------------------------------------------------
-    def env(self) -> dict:
+    def env(self, spec: Optional[NodeSpec] = None) -> dict:
+        """The environment of a node process (of the launcher itself without ``spec``)."""
         env = dict(os.environ)
         if self.fleet.domain_id is not None:
             env['ROS_DOMAIN_ID'] = str(self.fleet.domain_id)
         env['PYTHONUNBUFFERED'] = '1'
+        if spec is not None and spec.node == 'recorder' and env.get('ROS_DISCOVERY_SERVER'):
+            # a discovery-server CLIENT learns only the endpoints matching its own: the recorder
+            # finds its topics in the whole graph, so it must be a super client (docs/fleet.md)
+            env['ROS_SUPER_CLIENT'] = 'TRUE'
         return env
 
     def commands(self, stamp: str) -> List[tuple]:
@@ -173,39 +185,48 @@ class FleetRunner:
         return out
 
     def start(self, stamp: str) -> None:
-        env = self.env()
         deadline = time.monotonic() + START_AFTER_TIMEOUT_S
         for spec, cmd in self.commands(stamp):
             log = self.log_dir / f'{(spec.rig.strip("/").replace("/", "_") + ".") if spec.rig else ""}{spec.node}.log'
-            if spec.start_after:
+            if spec.start_after or self.serial:
                 self.pending.append((spec, cmd, log, deadline))
             else:
-                self.children.append(Child(spec, cmd, env, log))
-        self.say(f'started {len(self.children)} processes for {len(self.fleet.rigs)} rig(s) '
+                self.children.append(Child(spec, cmd, self.env(spec), log))
+        n = len(self.children) + len(self.pending)
+        self.say(f'starting {n} processes for {len(self.fleet.rigs)} rig(s) '
                  f'({", ".join(r.namespace for r in self.fleet.rigs)}); logs in {self.log_dir}'
-                 + (f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else ''))
+                 + ('; discovery server: one process at a time, recorders as super clients' if self.serial
+                    else f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else ''))
         self.release_pending()
 
     def release_pending(self) -> None:
         """Start each held node whose ``start_after`` texts are all in its rig's logs, or whose
-        gate cannot open any more (a gating node exited) or timed out (said in the output)."""
-        env = None
+        gate cannot open any more (a gating node exited) or timed out (said in the output).
+        With a discovery server, in order and one at a time (the previous one logged a line)."""
         for item in list(self.pending):
             spec, cmd, log, deadline = item
+            if self.serial and self.children:
+                last = self.children[-1]
+                if (not _read(last.log_path) and last.poll() is None
+                        and time.monotonic() - last.started < SERIAL_START_S):
+                    return
             by_node = {c.spec.node: c for c in self.children if c.spec.rig == spec.rig}
             missing = [(n, text) for n, text in spec.start_after
                        if n in by_node and text not in _read(by_node[n].log_path)]
             exited = [n for n, _ in missing if by_node[n].poll() is not None]
             late = time.monotonic() >= deadline
             if missing and not exited and not late:
+                if self.serial:
+                    return                  # in order
                 continue
             if missing:
                 why = f'{", ".join(sorted(set(exited)))} exited' if exited else \
                     f'no "{missing[0][1]}" in the {missing[0][0]} log within {START_AFTER_TIMEOUT_S:g} s'
                 self.say(f'starting {spec.fqn} anyway: {why}')
-            env = env or self.env()
             self.pending.remove(item)
-            self.children.append(Child(spec, cmd, env, log))
+            self.children.append(Child(spec, cmd, self.env(spec), log))
+            if self.serial:
+                return                      # the next one once this one runs
 
     # -- watch ------------------------------------------------------------------------------
     def check_children(self) -> None:
