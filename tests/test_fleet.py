@@ -212,8 +212,17 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
         fleet.send_signal(signal.SIGTERM)
         assert fleet.wait(timeout=60) == 0, text()
     finally:
-        if fleet is not None and fleet.poll() is None:
-            fleet.kill()
+        if fleet is not None and fleet.poll() is None:      # a failed check: stop it as a user would
+            fleet.send_signal(signal.SIGTERM)
+            try:
+                fleet.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                fleet.kill()
+        for p in _fleet_processes(logs):                      # nothing of the fleet outlives the test
+            try:
+                p.kill()
+            except psutil.Error:
+                pass
         server.terminate()
         server.wait(timeout=10)
     (bag,) = list(bags.glob('ds1_*'))
