@@ -13,4 +13,5 @@ from rigproc import (  # noqa: E402,F401
     ros_env,
     spin_until,
     spin_until_quiet,
+    wait_matched,
 )

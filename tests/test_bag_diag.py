@@ -5,8 +5,9 @@ import array
 import numpy as np
 import pytest
 
+from bearing_common.node import matched_text
 from realdata import cwru
-from rigtest import Collector, spin_until, spin_until_quiet
+from rigtest import Collector, spin_until, spin_until_quiet, wait_matched
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 FS = 12000.0
@@ -46,7 +47,7 @@ def _diag(start_node, rpm):
 
 def _matched(node, sub, timeout=30.0):
     """Wait until the diagnostic node's fault_detection publisher reached our subscription."""
-    assert spin_until(node, lambda: sub.get_publisher_count() >= 1, timeout)
+    assert wait_matched(node, [sub], timeout)
 
 
 def _key(m):
@@ -74,8 +75,8 @@ def test_replayed_bag_gives_the_live_detections(rclpy_node, start_node, tmp_path
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() >= 2, 30.0), \
         diag.output() + rec.output()
     # and their side of the match (a volatile subscription drops what comes before it)
-    assert diag.wait_for_output(f'{CWRU_TOPIC}: matched 1', 30.0), diag.output()
-    assert rec.wait_for_output(f'{CWRU_TOPIC}: matched 1', 30.0), rec.output()
+    assert diag.wait_for_output(matched_text(CWRU_TOPIC, 1), 30.0), diag.output()
+    assert rec.wait_for_output(matched_text(CWRU_TOPIC, 1), 30.0), rec.output()
     for i in range(0, n, BLK):
         pub.publish(_block(i, x[i:i + BLK]))
         # ~2x real time: fast enough for a short test, slow enough that a diagnostic node
@@ -212,7 +213,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     # No block before the first shaft state: the profile starts once the recorder has matched
     # the simulation on its side, so the bag holds the stream from its first block.
     for topic in ('/accel/triaxial', '/accel/uniaxial'):
-        assert rec.wait_for_output(f'{topic}: matched 1', 60.0), rec.output()
+        assert rec.wait_for_output(matched_text(topic, 1), 60.0), rec.output()
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 40, 90.0), sim.output()[-2000:]
     diag.wait_for_output('stream ended', 30.0)    # its tail, analysed once the data stopped

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from rigtest import ROOT, Collector, spin_until, spin_until_quiet
+from rigtest import ROOT, Collector, spin_until, spin_until_quiet, wait_matched
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 BAGS = {'cwru_OR007_6_0': '12k_Drive_End_OR007@6_0_130.mat', 'cwru_IR007_0': '12k_Drive_End_IR007_0_105.mat'}
@@ -31,7 +31,7 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
     assert diag.wait_for_output('diagnosing bearing SKF_6205_2RS', 30.0), diag.output()
     got = Collector()
     sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', got, 1000)
-    assert spin_until(rclpy_node, lambda: sub.get_publisher_count() >= 1, 30.0)
+    assert wait_matched(rclpy_node, [sub], 30.0)
     # the documented replay recipe: the player waits for the node's subscriptions
     topics = '[/accel/uniaxial,/shaft_state]' if speed == 'given' else '[/accel/uniaxial]'
     player = start_node('bearing_bag', 'player', str(path), '--ros-args', '-p', 'rate:=2.0',

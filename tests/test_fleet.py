@@ -46,11 +46,25 @@ def _fleet_processes(log_dir):
     return out
 
 
-def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_path):
+def _assert_bag_holds_every_block(bags, rig):
+    """The rig's bag (one folder ``<rig>_*`` in ``bags``) holds blocks 0 .. DURATION_S of both
+    accel streams, each once: index k x num_samples for k = 0 .. n - 1 (message contract)."""
     from rclpy.serialization import deserialize_message
 
     from bearing_bag.reader import BagReader
     from bearing_msgs.msg import AccelerometerBlock
+    (bag,) = list(bags.glob(f'{rig}_*'))
+    idx = {'triaxial': [], 'uniaxial': []}
+    for m in BagReader(bag).messages([f'/{rig}/accel/triaxial', f'/{rig}/accel/uniaxial']):
+        b = deserialize_message(m.data, AccelerometerBlock)
+        idx[b.sensor_id].append(b.first_sample_index)
+    n_blocks = int(round(DURATION_S / BLOCK_S))
+    for sid, rate in (('triaxial', 25600), ('uniaxial', 51200)):
+        n = int(rate * BLOCK_S)
+        assert sorted(idx[sid]) == [k * n for k in range(n_blocks)], (sid, len(idx[sid]))
+
+
+def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_path):
     logs, bags = tmp_path / 'logs', tmp_path / 'bags'
     fleet_file = tmp_path / 'fleet.yaml'
     fleet_file.write_text(yaml.safe_dump({
@@ -96,15 +110,7 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
     assert 'failed: /rig2/simulation: exit code 2' in text()
     assert _fleet_processes(logs) == [], [p.info['cmdline'] for p in _fleet_processes(logs)]
     # the recorder (stopped after the producers) holds every block of rig1's streams
-    (bag,) = list(bags.glob('rig1_*'))
-    idx = {'triaxial': [], 'uniaxial': []}
-    for m in BagReader(bag).messages(['/rig1/accel/triaxial', '/rig1/accel/uniaxial']):
-        b = deserialize_message(m.data, AccelerometerBlock)
-        idx[b.sensor_id].append(b.first_sample_index)
-    n_blocks = int(round(DURATION_S / BLOCK_S))
-    for sid, rate in (('triaxial', 25600), ('uniaxial', 51200)):
-        n = int(rate * BLOCK_S)
-        assert sorted(idx[sid]) == [k * n for k in range(n_blocks)], (sid, len(idx[sid]))
+    _assert_bag_holds_every_block(bags, 'rig1')
 
 
 def test_invalid_fleet_file_exits_2_naming_the_rig_and_field(tmp_path):
@@ -181,10 +187,6 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
     """With ROS_DISCOVERY_SERVER set, the launcher starts one process at a time and makes the
     recorder a super client: a recorder that stayed a CLIENT would learn no topic through the
     server (it finds its topics in the whole graph), and its bag would be empty."""
-    from rclpy.serialization import deserialize_message
-
-    from bearing_bag.reader import BagReader
-    from bearing_msgs.msg import AccelerometerBlock
     port = _free_udp_port()
     env = ros_env({'ROS_DISCOVERY_SERVER': f'127.0.0.1:{port}'})
     server_out = open(tmp_path / 'server.out', 'w+')
@@ -225,12 +227,4 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
                 pass
         server.terminate()
         server.wait(timeout=10)
-    (bag,) = list(bags.glob('ds1_*'))
-    idx = {'triaxial': [], 'uniaxial': []}
-    for m in BagReader(bag).messages(['/ds1/accel/triaxial', '/ds1/accel/uniaxial']):
-        b = deserialize_message(m.data, AccelerometerBlock)
-        idx[b.sensor_id].append(b.first_sample_index)
-    n_blocks = int(round(DURATION_S / BLOCK_S))
-    for sid, rate in (('triaxial', 25600), ('uniaxial', 51200)):
-        n = int(rate * BLOCK_S)
-        assert sorted(idx[sid]) == [k * n for k in range(n_blocks)], (sid, len(idx[sid]))
+    _assert_bag_holds_every_block(bags, 'ds1')

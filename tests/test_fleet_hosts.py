@@ -34,6 +34,7 @@ from pathlib import Path
 
 import pytest
 
+from bearing_common.node import matched_text
 from rigtest import ROOT, NodeProcess, ros_env
 
 pytestmark = pytest.mark.integration
@@ -232,7 +233,7 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
     # the recorder has matched the simulation on its side, which can be after the simulation saw
     # the recorder's subscription (a volatile subscription drops what comes before).
     for topic in ('/accel/triaxial', '/accel/uniaxial'):
-        assert rec.wait_for_output(f'{topic}: matched 1', 150.0), \
+        assert rec.wait_for_output(matched_text(topic, 1), 150.0), \
             f'--- recorder:\n{rec.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
     speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)
     logs = lambda: (f'--- sim (host A):\n{sim.output()[-2500:]}\n--- speed:\n{speed.output()[-800:]}\n'  # noqa: E731

@@ -22,6 +22,7 @@ import time
 import pytest
 import websockets.sync.client as websockets_sync
 
+from bearing_common.node import matched_text
 from rigtest import ROOT
 
 pytestmark = pytest.mark.integration
@@ -157,7 +158,7 @@ def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node,
         # The simulation starts when it sees the bridge's subscription, which may be before
         # the subscription has matched it (a volatile one drops what comes before): the
         # bridge logs its side of the match (bearing_common.node.match_logging).
-        assert bridge.wait_for_output('/accel/triaxial: matched 1 publisher(s)', 60.0), bridge.output()[-3000:]
+        assert bridge.wait_for_output(matched_text('/accel/triaxial', 1), 60.0), bridge.output()[-3000:]
         start_speed_profile()
         n_blocks = int(round(duration_s / BLOCK_S))
         bpfo = lambda: [m for m in fd if m.fault_type == 'BPFO' and m.detected]   # noqa: E731

@@ -20,7 +20,7 @@ import pytest
 from scipy import signal
 
 from bearing_common.catalog import load_bearing
-from rigtest import ROOT, Collector, spin_until
+from rigtest import ROOT, Collector, spin_until, wait_matched
 
 pytestmark = pytest.mark.integration
 
@@ -50,8 +50,7 @@ def _wait_matched(node, subs, sim):
     lost in a CI run); a volatile subscription drops what it gets before that. So the speed
     profile, without which no block is computed, is started only after this.
     """
-    assert spin_until(node, lambda: all(s.get_publisher_count() >= 1 for s in subs), timeout=60.0), \
-        sim.output()[-3000:]
+    assert wait_matched(node, subs, 60.0), sim.output()[-3000:]
 
 
 def _t(stamp):

@@ -129,6 +129,13 @@ def spin_until(node, predicate: Callable[[], bool], timeout: float) -> bool:
     return predicate()
 
 
+def wait_matched(node, subs, timeout: float = 60.0) -> bool:
+    """Spin until this side of every subscription in ``subs`` has matched a publisher
+    (``Subscription.get_publisher_count()``): a volatile subscription drops what it is sent
+    before that, though the publisher may already count it (docs/rig.md)."""
+    return spin_until(node, lambda: all(s.get_publisher_count() >= 1 for s in subs), timeout)
+
+
 def spin_until_quiet(node, got, quiet_s: float = 2.0, timeout: float = 30.0) -> None:
     """Spin an rclpy node until ``got`` (a sized collector) has not grown for ``quiet_s`` [s],
     at most ``timeout`` [s]: the end of a burst of results."""

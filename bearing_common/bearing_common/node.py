@@ -33,7 +33,8 @@ from .errors import ParameterError
 
 __all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
-           'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'match_logging', 'run_node']
+           'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text', 'match_logging',
+           'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -234,6 +235,12 @@ def seconds_to_stamp(t_s: float, stamp=None):
 
 
 # ---------------------------------------------------------------------------- matching
+def matched_text(topic: str, count: Optional[int] = None) -> str:
+    """The line :func:`match_logging` logs for the fully qualified ``topic``; without ``count``
+    the part before the number, which is what a waiting launcher or test looks for."""
+    return f'{topic}: matched' + ('' if count is None else f' {count} publisher(s)')
+
+
 def match_logging(node, topic: str):
     """Event callbacks for a subscription to ``topic`` that log each change of its matched
     publishers (this side of the match), e.g. ``/rig1/accel/uniaxial: matched 1 publisher(s)``.
@@ -253,7 +260,7 @@ def match_logging(node, topic: str):
     logger = node.get_logger()
 
     def on_matched(info) -> None:
-        logger.info(f'{name}: matched {info.current_count} publisher(s)')
+        logger.info(matched_text(name, info.current_count))
     return SubscriptionEventCallbacks(matched=on_matched)
 
 

@@ -41,6 +41,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from bearing_common.node import matched_text
 from bearing_fleet.errors import FleetFileError
 
 CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
@@ -141,7 +142,8 @@ class Rig:
         # before its first state) starts once those consumers logged their own side of the match.
         consumers = (['recorder'] if records_accel else []) + (
             ['diagnostic'] if self.diagnostic and 'accel_topics' not in extra.get('diagnostic', {}) else [])
-        gate = tuple((c, f'{self.namespace}/accel/{s}: matched') for c in consumers for s in ('triaxial', 'uniaxial'))
+        gate = tuple((c, matched_text(f'{self.namespace}/accel/{s}'))
+                     for c in consumers for s in ('triaxial', 'uniaxial'))
         out = []
         if rec is not None:
             out.append(self._spec('recorder', rec, remaps))
