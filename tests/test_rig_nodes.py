@@ -94,7 +94,11 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     first_tach = tach.msgs()[0]
     assert first_tach.first_pulse_index == 0
     origin = _t(first_tach.header.stamp)
-    start = _t(blocks.msgs()[0].header.stamp)
+    # the stream's start from any block by the message contract (stamp = start + index / rate):
+    # this test's own subscription may match after the first blocks left (the simulation here
+    # does not wait for subscribers), and the first block it receives need not be block 0
+    b0 = blocks.msgs()[0]
+    start = _t(b0.header.stamp) - b0.first_sample_index / b0.sample_rate_hz
     # The profile starts when it sees the simulation's subscription; the simulation's side of
     # that match can complete later (DDS, hundreds of ms on a loaded machine) and the states
     # before it are lost to the simulation, whose stream starts on the first state it receives
