@@ -84,9 +84,10 @@ SIMULATION = (
           'bearings slip 1-2 %, so fault lines sit that much below the kinematic value)', 0.0, 0.2),
     Param('model_mode', 'reduced', "bearing model: 'reduced' (keeps up in real time) or 'multibody' (full "
           'Newton-Euler, slower than real time)', choices=('reduced', 'multibody')),
-    Param('integrator', 'reference', "multibody model's integrator: 'reference' (2.5 us explicit steps) or "
-          "'fast' (6.5 us steps, stiff ball contact linearly implicit; docs/model.md: not yet within the "
-          'accuracy goals on every case)', choices=('reference', 'fast')),
+    Param('integrator', 'fast', "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact "
+          "linearly implicit, within the accuracy goals on every damaged case) or 'reference' (the "
+          "original 2.44 us explicit steps, 2.6x the CPU); docs/model.md, Fast integrator",
+          choices=('fast', 'reference')),
     Param('model_rate_hz', 51200.0, 'internal rate of the model and signal chain [Hz]; every stream rate '
           'must divide it', 1000.0, 400000.0),
     Param('triaxial_rate_hz', 25600.0, 'triaxial stream sample rate [Hz]', 100.0, 400000.0),

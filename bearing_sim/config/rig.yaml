@@ -43,7 +43,7 @@
     radial_load_n: 500.0
     cage_slip: 0.01
     model_mode: reduced          # reduced (real time) | multibody
-    integrator: reference        # multibody: reference | fast (docs/model.md)
+    integrator: fast             # multibody: fast | reference (docs/model.md, Fast integrator)
     model_rate_hz: 51200.0
     triaxial_rate_hz: 25600.0
     uniaxial_rate_hz: 51200.0

@@ -154,12 +154,12 @@ class ModelConfig:
         2.5e-6 s (multibody, reference integrator), 1e-5 s (reduced). The step is
         1/(output_rate_hz * R) with the smallest integer R that satisfies it.
     integrator : {'fast', 'reference'}
-        Multibody time integration. 'reference' (default): the original semi-implicit Euler
-        at ~2.44 us (bit-identical to before); 'fast': the stiff part of the ball contact
-        normal implicit and the traction film by the trapezoidal rule, ~6.5 us steps (2.67x
-        fewer). Same physics; 'fast' is not the default because it fails the tolerances on
-        the horizontal channel of a spall at 100 rpm (docs/model.md, Numerics). Ignored in
-        reduced mode.
+        Multibody time integration. 'fast' (default): the stiff part of the ball contact
+        normal implicit and the traction film by the trapezoidal rule, ~6.5 us steps;
+        'reference': the original semi-implicit Euler at ~2.44 us (2.67x more steps,
+        bit-identical to before). Same physics; the fast one is within the accuracy goals
+        on every damaged case and ``make validate`` passes with it (docs/model.md,
+        Numerics, Fast integrator). Ignored in reduced mode.
     """
 
     bearing: Union[str, Bearing] = 'ER16K'
@@ -178,7 +178,7 @@ class ModelConfig:
     cage_slip: float = 0.01
     max_step_s: Optional[float] = None
     ball_diameter_variation_m: float = 0.5e-6
-    integrator: str = 'reference'
+    integrator: str = 'fast'
     bearing_data: Bearing = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
