@@ -35,9 +35,11 @@ _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 # angular half width used to skip far balls
 D_KIND, D_HALF, D_DEPTH, D_ANGLE, D_REFFI, D_REFFO, D_COSLIM, D_LEN = range(8)
 # ring/cage state vector S
-# (S_NEAR, fast integrator only: 1 if the last step was taken in substeps over the defect)
+# (fast integrator only: S_NEAR 1 if the last step was taken in substeps over the defect;
+# S_AXP / S_AYP the outer ring's velocity change [m/s] of the last step so far, without its
+# closing half kick, see multibody_run_fast)
 (S_XI, S_YI, S_VXI, S_VYI, S_THI, S_XO, S_YO, S_VXO, S_VYO, S_XC, S_YC, S_VXC, S_VYC,
- S_THC, S_WC, S_NEAR, S_LEN) = range(17)
+ S_THC, S_WC, S_NEAR, S_AXP, S_AYP, S_LEN) = range(19)
 # ball state columns (B_DR: the ball's radius minus the nominal one [m], a constant)
 B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # per-ball contact state columns: impact velocities of the inner / outer / pocket contacts
@@ -642,9 +644,14 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
         race, within the window ``D_COSLIM``) is taken as this many substeps ``dt /
         defect_substeps`` (multirate: the impact at the spall edges needs the shorter step,
         the rest of the revolution does not); the decision uses the previous step's state.
-        The velocity kick at a change of step is the mean of the two steps (leapfrog), the
-        recorded acceleration the outer ring's velocity change over the step / ``dt``; the
-        flag is carried in ``S[S_NEAR]`` from call to call.
+        The velocity kick at a change of step is the mean of the two steps (leapfrog, i.e.
+        velocity Verlet); the flag is carried in ``S[S_NEAR]`` from call to call. The
+        recorded acceleration is the outer ring's velocity change between the step's ends /
+        ``dt`` (half of the end forces' kicks), so that a change of step does not shift the
+        sample's time (leapfrog's half-step velocities moved by ``dt / 4`` inside a window
+        of substeps, a line at the window's rate in the low band): the sample of step k
+        needs step k + 1's first force, so ``acc[k]`` holds step k - 1 (the output lags one
+        step; ``S[S_AXP]``, ``S[S_AYP]`` carry the part from call to call).
 
     Returns
     -------
@@ -954,8 +961,18 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             # ---- rings (explicit), then the cage
             vxi, vyi, vxo, vyo = step_rings_kick_drift(S, w, h, mi, mo, fxi, fyi, fxo, fyo,
                                                        xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo)
-            axs += w * fxo / mo
-            ays += w * fyo / mo
+            # recorded acceleration: the outer ring's velocity change over the step at the
+            # step's ends (velocity Verlet: h/2 of the forces at both ends, h between);
+            # the end's half kick is the next step's first force, so the sample of step k
+            # is written at step k + 1 (the output lags one step)
+            if sub == 0:
+                acc[k, 0] = (S[S_AXP] + 0.5 * h_prev * fxo / mo) / dt
+                acc[k, 1] = (S[S_AYP] + 0.5 * h_prev * fyo / mo) / dt
+                axs = 0.5 * h * fxo / mo
+                ays = 0.5 * h * fyo / mo
+            else:
+                axs += h * fxo / mo
+                ays += h * fyo / mo
             vxc += w * fxc / mc
             vyc += w * fyc / mc
             wc += w * tc / ic
@@ -967,9 +984,8 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             S[S_THC] = thc + h * wc
         near = near_next
         S[S_NEAR] = 1.0 if near else 0.0
-        # the step's mean acceleration: the outer ring's velocity change / dt
-        acc[k, 0] = axs / dt
-        acc[k, 1] = ays / dt
+        S[S_AXP] = axs
+        S[S_AYP] = ays
         if (g0 + k) % rec_every == 0:
             r = (g0 + k) // rec_every - rec_base
             rec_wc[r] = wc
