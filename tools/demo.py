@@ -289,9 +289,13 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
     player = start('bearing_bag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
                    '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
     deadline = time.monotonic() + args.scenario_timeout_s
+    clock_before, clock_first = watch.sim_t, None   # the bag's clock starts at its recording date
     while player.alive():
         watch.spin(0.2)
-        progress.show(i, f'replay {src_bag.name}', watch.sim_t, 10.0)
+        if clock_first is None and watch.sim_t != clock_before:
+            clock_first = watch.sim_t
+        played = 0.0 if clock_first is None else watch.sim_t - clock_first
+        progress.show(i, f'replay {src_bag.name}', played, 10.0)
         if time.monotonic() > deadline:
             run.fail(f'replay of {src_bag} did not finish within {args.scenario_timeout_s} s')
     if player.proc.returncode != 0:
