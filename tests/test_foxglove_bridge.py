@@ -36,10 +36,12 @@ def _start_rig(start_node, duration_s):
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true')
     # The rig runs in /clock mode (as fast as it computes): with the default min_qos_depth 1
     # (latest only, a live view's choice) a loaded machine drops a block now and then (79 of
-    # 80 seen); this test counts every block, so it asks for a queue.
+    # 80 seen). This test counts every block, so it asks for a queue that holds the whole run
+    # (at most 100 blocks per topic): 20 was not enough in a fresh-clone CI run (75 of 80,
+    # the 80 blocks published in 1.2 s while the nodes compiled their numba caches).
     bridge = start_node('bearing_foxglove', 'foxglove_bridge', '--ros-args',
                         '-p', 'use_sim_time:=true', '-p', 'address:=127.0.0.1', '-p', 'port:=0',
-                        '-p', 'min_qos_depth:=20')
+                        '-p', 'min_qos_depth:=100', '-p', 'max_qos_depth:=100')
     assert bridge.wait_for_output('listening on ws://', 120.0), bridge.output()
     port = int(re.search(r'listening on ws://127\.0\.0\.1:(\d+)', bridge.output()).group(1))
     assert diag.wait_for_output('diagnosing bearing ER16K', 120.0), diag.output()
