@@ -112,7 +112,7 @@ def table2_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
         f2 = refine_peak(f, vals, 2 * f1, 2 * r.ses.axis_resolution)[0]
         for h, fm in ((1, f1), (2, f2)):
             th = h * theory
-            row = {'speed_rpm': sc.shaft_rpm, 'motor_rpm': sc.shaft_rpm * 2.5, 'harmonic': h,
+            row = {'speed_rpm': sc.shaft_rpm, 'motor_rpm': sc.shaft_rpm * Gearbox().first_stage_ratio, 'harmonic': h,
                    'theory_hz': round(th, 4), 'model_hz': round(float(fm), 4),
                    'error_pct': round(100 * (fm - th) / th, 3),
                    'resolution_hz': round(r.ses.axis_resolution, 4),
@@ -213,7 +213,8 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
     axes[-1].set_xlabel('frequency [Hz]')
     title = 'Squared envelope spectrum' if kind == 'envelope' else 'Acceleration spectrum'
     window = next((f', window {m.window_duration_s:.2f} s' for m in (r.ses for r in pair) if m is not None), '')
-    fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {2.5 * rpm:.0f} rpm), sensor {pair[0].sensor}/'
+    motor_rpm = gearbox.first_stage_ratio * rpm
+    fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {motor_rpm:.0f} rpm), sensor {pair[0].sensor}/'
                  f'{pair[0].channel}{window}')
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -42,6 +42,7 @@ from bearing_sim.model import BearingModel, Defect, ModelConfig  # noqa: E402
 from bearing_sim.model.load_sharing import ball_loads  # noqa: E402
 from bearing_sim.model.run import simulate  # noqa: E402
 from bearing_sim.rig.chain import RigConfig  # noqa: E402
+from bearing_sim.rig.gearbox import Gearbox  # noqa: E402
 from bearing_sim.rig.sensors import sensor_model  # noqa: E402
 
 FS = 25600.0              # the triaxial accelerometer's rate
@@ -164,7 +165,7 @@ def main() -> int:
         for h in (1, 2):
             th = h * bpoo * n_hz
             fp, _ = refine_peak(f, s, th, SEARCH_FRAC * th)
-            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * 2.5, 'harmonic': h,
+            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * Gearbox().first_stage_ratio, 'harmonic': h,
                                   'theory_hz': th, 'model_hz': fp,
                                   'error_pct': 100.0 * (fp - th) / th,
                                   'cage_slip_pct': 100.0 * slip})
