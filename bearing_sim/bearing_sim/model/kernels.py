@@ -650,8 +650,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
         ``dt`` (half of the end forces' kicks), so that a change of step does not shift the
         sample's time (leapfrog's half-step velocities moved by ``dt / 4`` inside a window
         of substeps, a line at the window's rate in the low band): the sample of step k
-        needs step k + 1's first force, so ``acc[k]`` holds step k - 1 (the output lags one
-        step; ``S[S_AXP]``, ``S[S_AYP]`` carry the part from call to call).
+        needs step k + 1's first force, so ``acc[k]`` holds step k - 1: the mean acceleration
+        over [t_k - dt, t_k], half a step before the reference's instantaneous sample at t_k
+        (not compensated; ``S[S_AXP]``, ``S[S_AYP]`` carry the part from call to call).
 
     Returns
     -------
@@ -964,7 +965,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             # recorded acceleration: the outer ring's velocity change over the step at the
             # step's ends (velocity Verlet: h/2 of the forces at both ends, h between);
             # the end's half kick is the next step's first force, so the sample of step k
-            # is written at step k + 1 (the output lags one step)
+            # is written at step k + 1 (centred half a step before t_k + 1)
             if sub == 0:
                 acc[k, 0] = (S[S_AXP] + 0.5 * h_prev * fxo / mo) / dt
                 acc[k, 1] = (S[S_AYP] + 0.5 * h_prev * fyo / mo) / dt
