@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .defect_geometry import spall_drop
@@ -48,6 +49,11 @@ B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # fast integrator only: the Hertz share of the pocket contact's deflection [m] (warm start of
 # series_hertz_deflection_from; 0 = none)
 C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_XP, C_LEN = range(9)
+# fast integrator: columns of its per-ball scratch of a (sub)step's race geometry: unit
+# normals from the inner / outer ring centre to the ball, the ball's distance from the inner
+# ring's centre [m], the Hertz deflections without a defect's drop [m] and their square roots
+(G_NX, G_NY, G_DI, G_SQI, G_DDI, G_USI, G_URI,
+ G_MX, G_MY, G_DO, G_SQO, G_DDO, G_USO, G_URO, G_CJ, G_SJ, G_E, G_RELV, G_LEN) = range(19)
 # the light-load traction scale changes with the load and speed over the contact transit
 # time (>= 50 us); it is re-evaluated every 8 steps (~20 us) and on every contact onset
 KNEE_EVERY = 8
@@ -190,6 +196,36 @@ def film_traction_secant(slip_speed, roll_speed, mu_old, scale, mu_max, lam):
     mu = mu_old + lam * (-mu_max * th - mu_old)
     sec = th / x if abs(x) > 1e-4 else 1.0 - x * x * (1.0 / 3.0)
     return mu, lam * mu_max * isr * sec
+
+
+@njit(cache=True, inline='always')
+def film_step_fast(dt_s, half_width_m, slip_speed, roll_speed, mu_old, scale, mu_max):
+    """One film step of the fast integrator: ``(theta, 1 / theta, mu, g)``, the values of
+    :func:`film_theta_weight` and :func:`film_traction_secant` (same arguments), in one
+    division where the step is shorter than the film's relaxation time (theta = 1/2) and
+    ``|x| = |SR / s| <= 1/2`` (almost every loaded contact): ``lam = a / (a + 4 b)`` with
+    ``a = dt u_r``, and ``tanh_fast``'s fraction ``x P(x^2) / Q(x^2)`` with numerator and
+    denominator times ``d^6`` (``d = s u_r``; polynomials ``p``, ``q`` in ``u_s^2``, ``d^2``),
+    so that ``lam`` and ``lam tanh(x) / (x d) = lam p / (d q)`` share the division
+    ``1 / ((a + 4 b) d q)``. The kernel's step is bound by its chain of dependent divisions
+    and square roots, not by their number. Elsewhere it calls the two functions.
+    """
+    a = dt_s * roll_speed
+    d = scale * roll_speed
+    u = slip_speed
+    if a <= 2.0 * half_width_m and abs(u) <= 0.5 * d:
+        u2 = u * u
+        d2 = d * d
+        p = d2 * (d2 * (135135.0 * d2 + 17325.0 * u2) + 378.0 * u2 * u2) + u2 * u2 * u2
+        q = d2 * (d2 * (135135.0 * d2 + 62370.0 * u2) + 3150.0 * u2 * u2) + 28.0 * u2 * u2 * u2
+        dq = d * q
+        inv = 1.0 / ((a + 4.0 * half_width_m) * dq)
+        lam_sec = a * p * inv          # lam tanh(x) / (x d) [s/m]
+        lam = a * dq * inv
+        return 0.5, 2.0, mu_old - lam * mu_old - mu_max * u * lam_sec, mu_max * lam_sec
+    th, ith, lam = film_theta_weight(dt_s, half_width_m, roll_speed)
+    mu, g = film_traction_secant(slip_speed, roll_speed, mu_old, scale, mu_max, lam)
+    return th, ith, mu, g
 
 
 @njit(cache=True, inline='always')
@@ -659,6 +695,22 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     int
         0 = ok, 1 = non-finite or runaway state (the caller raises ModelDivergedError).
     """
+    # the balls' states transposed (one row per state, one column per ball) for the kernel,
+    # so that the per-ball loops read and write them contiguously (vectorised geometry)
+    Bt = np.ascontiguousarray(B.T)
+    status = _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
+                                   acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every,
+                                   defect_substeps)
+    for j in range(B.shape[0]):
+        for c in range(B.shape[1]):
+            B[j, c] = Bt[c, j]
+    return status
+
+
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
+                          acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every, defect_substeps):
+    """The steps of :func:`multibody_run_fast`, on the transposed ball states ``Bt``."""
     Z = int(P[P_Z])
     rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
     ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
@@ -684,6 +736,13 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     th_o = 1.0
     ith_i = 1.0
     ith_o = 1.0
+    G = np.empty((G_LEN, Z))    # per-ball race geometry of the (sub)step (see below)
+    pocket_c = np.empty(Z)      # cos, sin of pocket j's angle from pocket 0's
+    pocket_s = np.empty(Z)
+    pocket_c[0], pocket_s[0] = 1.0, 0.0
+    for j in range(1, Z):
+        pocket_c[j] = pocket_c[j - 1] * c1 - pocket_s[j - 1] * s1
+        pocket_s[j] = pocket_s[j - 1] * c1 + pocket_c[j - 1] * s1
     for k in range(n_steps):
         wi = omega[k]
         nsub = defect_substeps if near else 1
@@ -719,17 +778,64 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             elif dkind == 2:
                 udx, udy = math.cos(dang + thi), math.sin(dang + thi)
             elif dkind == 3:
-                udx, udy = math.cos(dang + B[0, B_PHI]), math.sin(dang + B[0, B_PHI])
-            cj, sj = math.cos(thc), math.sin(thc)
+                udx, udy = math.cos(dang + Bt[B_PHI, 0]), math.sin(dang + Bt[B_PHI, 0])
+            # the balls' race geometry first, in a loop of its own: its square roots and
+            # divisions are independent from ball to ball and overlap there, instead of
+            # heading each ball's chain of dependent operations in the loop below
+            c0, s0 = math.cos(thc), math.sin(thc)
             for j in range(Z):
-                bx, by, bvx, bvy, bw = B[j, B_X], B[j, B_Y], B[j, B_VX], B[j, B_VY], B[j, B_W]
-                # ---- ball - inner race
+                bx, by, bvx, bvy, bw = Bt[B_X, j], Bt[B_Y, j], Bt[B_VX, j], Bt[B_VY, j], Bt[B_W, j]
                 dx = bx - xi
                 dy = by - yi
                 rho = math.sqrt(dx * dx + dy * dy)
                 irho = 1.0 / rho
                 nx = dx * irho
                 ny = dy * irho
+                di = ri + rb + Bt[B_DR, j] - rho
+                rvx = bvx - vxi
+                rvy = bvy - vyi
+                vt = rvy * nx - rvx * ny
+                G[G_NX, j] = nx
+                G[G_NY, j] = ny
+                G[G_DI, j] = di
+                G[G_SQI, j] = math.sqrt(max(di, 0.0))
+                G[G_DDI, j] = -(rvx * nx + rvy * ny)
+                G[G_USI, j] = vt - bw * rb - wi * (rho - rb)
+                G[G_URI, j] = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+            for j in range(Z):
+                bx, by, bvx, bvy, bw = Bt[B_X, j], Bt[B_Y, j], Bt[B_VX, j], Bt[B_VY, j], Bt[B_W, j]
+                ex = bx - xo
+                ey = by - yo
+                rho_o = math.sqrt(ex * ex + ey * ey)
+                irho = 1.0 / rho_o
+                mx = ex * irho
+                my = ey * irho
+                do = rho_o + rb + Bt[B_DR, j] - ro - cr
+                wvx = bvx - vxo
+                wvy = bvy - vyo
+                wt = wvy * mx - wvx * my
+                G[G_MX, j] = mx
+                G[G_MY, j] = my
+                G[G_DO, j] = do
+                G[G_SQO, j] = math.sqrt(max(do, 0.0))
+                G[G_DDO, j] = wvx * mx + wvy * my
+                G[G_USO, j] = wt + bw * rb
+                G[G_URO, j] = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+            for j in range(Z):
+                bx, by, bvx, bvy = Bt[B_X, j], Bt[B_Y, j], Bt[B_VX, j], Bt[B_VY, j]
+                # cage pocket j: the ball's offset e from the pocket centre along the pitch
+                # tangent t_c = (-sj, cj), and its speed along it relative to the pocket
+                cj = c0 * pocket_c[j] - s0 * pocket_s[j]
+                sj = s0 * pocket_c[j] + c0 * pocket_s[j]
+                G[G_CJ, j] = cj
+                G[G_SJ, j] = sj
+                G[G_E, j] = (bx - xc - rm * cj) * (-sj) + (by - yc - rm * sj) * cj
+                G[G_RELV, j] = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+            for j in range(Z):
+                bx, by, bvx, bvy, bw = Bt[B_X, j], Bt[B_Y, j], Bt[B_VX, j], Bt[B_VY, j], Bt[B_W, j]
+                # ---- ball - inner race
+                nx = G[G_NX, j]
+                ny = G[G_NY, j]
                 tx = -ny
                 ty = nx
                 depth = 0.0
@@ -741,10 +847,11 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     on = True
                 else:
                     on = False
-                rvx = bvx - vxi
-                rvy = bvy - vyi
-                vt = rvx * tx + rvy * ty
-                di = ri + rb + B[j, B_DR] - rho - depth
+                di = G[G_DI, j]
+                sqi = G[G_SQI, j]
+                if on:
+                    di -= depth
+                    sqi = math.sqrt(max(di, 0.0))
                 if on and di + depth > -ddepth:
                     near_next = True
                 ci = 0.0
@@ -754,10 +861,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 gi = 0.0
                 mui = 0.0
                 if di > 0.0:
-                    ddot = -(rvx * nx + rvy * ny)
+                    ddot = G[G_DDI, j]
                     if V0[j, 0] == 0.0:
                         V0[j, 0] = max(abs(ddot), v0min)
-                    sqi = math.sqrt(di)
                     fhz = ki * di * sqi
                     idd0 = dfac / V0[j, 0]
                     fac = 1.0 + idd0 * ddot
@@ -767,13 +873,15 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     else:
                         ci = fhz * idd0
                         kti = 1.5 * ki * sqi * fac        # tangent stiffness d f / d delta [N/m]
-                    us = vt - bw * rb - wi * (rho - rb)
-                    ur = 0.5 * (abs(bw * rb) + abs(wi * (rho - rb) - vt)) + umin
+                    us = G[G_USI, j]
+                    ur = G[G_URI, j]
                     q3 = k3i * sqi + fmin     # Q^(1/3) of the elastic (Hertz) force
-                    if upd or V0[j, C_SI] == 0.0:
+                    if V0[j, C_SI] == 0.0:     # onset: this step's scale
                         V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
-                    th_i, ith_i, lam = film_theta_weight(h, bci * q3 + bmin, ur)
-                    mui, gi = film_traction_secant(us, ur, V0[j, C_MUI], V0[j, C_SI], mumax, lam)
+                    th_i, ith_i, mui, gi = film_step_fast(h, bci * q3 + bmin, us, ur,
+                                                           V0[j, C_MUI], V0[j, C_SI], mumax)
+                    if upd:     # refreshed scale from the next step on (off this step's chain)
+                        V0[j, C_SI] = traction_knee(knee, mumax, q3, ufac, hci, pci, eta0, alpha)
                     gi *= th_i      # per newton, at the theta point
                     fti = mui * fni
                 else:
@@ -783,18 +891,14 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 # squeeze film of the lubricant (Reynolds, sphere on plane), approach only
                 fsi = 0.0
                 if di > -hon:
-                    ddot = -(rvx * nx + rvy * ny)
+                    ddot = G[G_DDI, j]
                     if ddot > 0.0:
                         csq = sq / max(-di, hmin)
                         fsi = csq * ddot
                         ci += csq
                 # ---- ball - outer race
-                ex = bx - xo
-                ey = by - yo
-                rho_o = math.sqrt(ex * ex + ey * ey)
-                irho = 1.0 / rho_o
-                mx = ex * irho
-                my = ey * irho
+                mx = G[G_MX, j]
+                my = G[G_MY, j]
                 qx = -my
                 qy = mx
                 depth = 0.0
@@ -806,10 +910,11 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     on = True
                 else:
                     on = False
-                wvx = bvx - vxo
-                wvy = bvy - vyo
-                wt = wvx * qx + wvy * qy
-                do = rho_o + rb + B[j, B_DR] - ro - cr - depth
+                do = G[G_DO, j]
+                sqo = G[G_SQO, j]
+                if on:
+                    do -= depth
+                    sqo = math.sqrt(max(do, 0.0))
                 if on and do + depth > -ddepth:
                     near_next = True
                 co = 0.0
@@ -819,10 +924,9 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 go = 0.0
                 muo = 0.0
                 if do > 0.0:
-                    ddot = wvx * mx + wvy * my
+                    ddot = G[G_DDO, j]
                     if V0[j, 1] == 0.0:
                         V0[j, 1] = max(abs(ddot), v0min)
-                    sqo = math.sqrt(do)
                     fhz = ko * do * sqo
                     idd0 = dfac / V0[j, 1]
                     fac = 1.0 + idd0 * ddot
@@ -832,13 +936,15 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     else:
                         co = fhz * idd0
                         kto = 1.5 * ko * sqo * fac
-                    us = wt + bw * rb
-                    ur = 0.5 * (abs(bw * rb) + abs(wt)) + umin
+                    us = G[G_USO, j]
+                    ur = G[G_URO, j]
                     q3 = k3o * sqo + fmin     # Q^(1/3) of the elastic (Hertz) force
-                    if upd or V0[j, C_SO] == 0.0:
+                    if V0[j, C_SO] == 0.0:     # onset: this step's scale
                         V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
-                    th_o, ith_o, lam = film_theta_weight(h, bco * q3 + bmin, ur)
-                    muo, go = film_traction_secant(us, ur, V0[j, C_MUO], V0[j, C_SO], mumax, lam)
+                    th_o, ith_o, muo, go = film_step_fast(h, bco * q3 + bmin, us, ur,
+                                                           V0[j, C_MUO], V0[j, C_SO], mumax)
+                    if upd:     # refreshed scale from the next step on (off this step's chain)
+                        V0[j, C_SO] = traction_knee(knee, mumax, q3, ufac, hco, pco, eta0, alpha)
                     go *= th_o      # per newton, at the theta point
                     fto = muo * fno
                 else:
@@ -847,17 +953,17 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                     V0[j, C_SO] = 0.0
                 fso = 0.0
                 if do > -hon:
-                    ddot = wvx * mx + wvy * my
+                    ddot = G[G_DDO, j]
                     if ddot > 0.0:
                         csq = sq / max(-do, hmin)
                         fso = csq * ddot
                         co += csq
                 # ---- ball - cage pocket j: Hertz on the pocket faces (normal = pitch tangent
                 # t_c), plus the squeeze film of the oil in the pocket on approach
-                pcx = xc + rm * cj
-                pcy = yc + rm * sj
-                e = (bx - pcx) * (-sj) + (by - pcy) * cj
-                relv = (bvx - vxc + wc * rm * sj) * (-sj) + (bvy - vyc - wc * rm * cj) * cj
+                cj = G[G_CJ, j]
+                sj = G[G_SJ, j]
+                e = G[G_E, j]
+                relv = G[G_RELV, j]
                 sg = 1.0 if e > 0.0 else -1.0
                 ddot = sg * relv                   # approach speed to the face on e's side
                 fc = 0.0
@@ -935,18 +1041,16 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
                 fyi -= (fni + fsi) * ny + fti * ty
                 fxo += (fno + fso) * mx - fto * qx
                 fyo += (fno + fso) * my - fto * qy
-                B[j, B_VX] = bvx
-                B[j, B_VY] = bvy
-                B[j, B_W] = bw
-                B[j, B_X] = bx + h * bvx
-                B[j, B_Y] = by + h * bvy
-                B[j, B_PHI] += h * bw
+                Bt[B_VX, j] = bvx
+                Bt[B_VY, j] = bvy
+                Bt[B_W, j] = bw
+                Bt[B_X, j] = bx + h * bvx
+                Bt[B_Y, j] = by + h * bvy
+                Bt[B_PHI, j] += h * bw
                 if fni > fmax:
                     fmax = fni
                 if fno > fmax:
                     fmax = fno
-                # next pocket angle
-                cj, sj = cj * c1 - sj * s1, sj * c1 + cj * s1
             # ---- cage - outer ring guidance: nonlinear spring between centres
             gx = xc - xo
             gy = yc - yo
@@ -992,16 +1096,16 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
             rec_wc[r] = wc
             rec_fmax[r] = fmax
             for j in range(Z):
-                rec_spin[r, j] = B[j, B_W]
+                rec_spin[r, j] = Bt[B_W, j]
             rec_xi[r, 0] = S[S_XI]
             rec_xi[r, 1] = S[S_YI]
             chk = S[S_XI] + S[S_YI] + S[S_XO] + S[S_YO] + wc + S[S_XC] + S[S_YC]
             for j in range(Z):
-                chk += B[j, B_X] + B[j, B_Y] + B[j, B_W]
+                chk += Bt[B_X, j] + Bt[B_Y, j] + Bt[B_W, j]
             if not math.isfinite(chk) or abs(S[S_XI]) + abs(S[S_YI]) > 1e-3:
                 return 1
             for j in range(Z):
-                if math.hypot(B[j, B_X] - S[S_XO], B[j, B_Y] - S[S_YO]) > ro:
+                if math.hypot(Bt[B_X, j] - S[S_XO], Bt[B_Y, j] - S[S_YO]) > ro:
                     return 1
     return 0
 

@@ -154,3 +154,19 @@ def test_film_theta_weight(r):
     assert th == pytest.approx(0.5 if r <= 1.0 else 1.0 - 0.5 / r, rel=1e-12)
     assert ith * th == pytest.approx(1.0, rel=1e-12)
     assert lam == pytest.approx(kn.traction_relaxation_weight(th * dt, b, u), rel=1e-12)
+
+
+@pytest.mark.parametrize('r', [0.01, 0.5, 1.0, 1.5])
+@pytest.mark.parametrize('x', [-3.0, -0.5, -0.2, -1e-6, 0.0, 1e-6, 0.3, 0.5, 2.0])
+def test_film_step_fast_is_theta_weight_then_secant(r, x):
+    # the fast kernel's fused film step (one division where theta = 1/2 and |x| <= 1/2) gives
+    # the values of film_theta_weight followed by film_traction_secant, to rounding
+    b, u, scale, mu_old, mu_max = 84e-6, 0.58, 0.02, 0.01, 0.06
+    dt = r * 2 * b / u
+    slip = x * scale * u
+    th, ith, lam = kn.film_theta_weight(dt, b, u)
+    mu_ref, g_ref = kn.film_traction_secant(slip, u, mu_old, scale, mu_max, lam)
+    got = kn.film_step_fast(dt, b, slip, u, mu_old, scale, mu_max)
+    assert got[0] == th and got[1] == ith
+    assert got[2] == pytest.approx(mu_ref, rel=1e-13, abs=1e-16)
+    assert got[3] == pytest.approx(g_ref, rel=1e-13)
