@@ -664,7 +664,15 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
         ball-on-film mode, which the reference's backward Euler damps by ~omega dt / 2);
         theta rises towards 1 where the step exceeds the film's relaxation time.
 
-    See docs/model.md (Numerics) for what was measured and rejected.
+    The step's cost is each ball's chain of dependent square roots and divisions, not their
+    number: so the balls' race geometry and relative speeds come first, in three short loops
+    of their own (on the transposed ball states; the compiler vectorises the pocket loop
+    across the balls, and the CPU overlaps the others' independent chains); the film step
+    takes one division (:func:`film_step_fast`); and the scheduled refresh of the light-load
+    traction scale is computed after the ball's film step and used from the next step on (an
+    onset still gets its own scale first).
+
+    See docs/model.md (Numerics, Performance) for what was measured and rejected.
 
     It is a separate loop, not a flag of :func:`multibody_run`, so that the reference stays
     bit-identical: a run-time flag in the shared loop changed the reference's floating-point
