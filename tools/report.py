@@ -94,7 +94,7 @@ class ScenarioResult:
         return sel[-1] if sel else None
 
 
-def table2_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
+def table2_rows(results: Dict[str, ScenarioResult], bearing, gearbox: Gearbox) -> List[dict]:
     rows = []
     for r in results.values():
         sc = r.sc
@@ -112,7 +112,7 @@ def table2_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
         f2 = refine_peak(f, vals, 2 * f1, 2 * r.ses.axis_resolution)[0]
         for h, fm in ((1, f1), (2, f2)):
             th = h * theory
-            row = {'speed_rpm': sc.shaft_rpm, 'motor_rpm': sc.shaft_rpm * Gearbox().first_stage_ratio, 'harmonic': h,
+            row = {'speed_rpm': sc.shaft_rpm, 'motor_rpm': sc.shaft_rpm * gearbox.first_stage_ratio, 'harmonic': h,
                    'theory_hz': round(th, 4), 'model_hz': round(float(fm), 4),
                    'error_pct': round(100 * (fm - th) / th, 3),
                    'resolution_hz': round(r.ses.axis_resolution, 4),
@@ -346,7 +346,7 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
     figs.mkdir(parents=True, exist_ok=True)
     results = {sc.name: ScenarioResult(sc, bag) for sc, bag in runs}
 
-    t2, t3, health = table2_rows(results, bearing), table3_rows(results, bearing), healthy_rows(results)
+    t2, t3, health = table2_rows(results, bearing, gearbox), table3_rows(results, bearing), healthy_rows(results)
     by_speed = defaultdict(list)
     for r in results.values():
         key = r.sc.shaft_rpm if r.sc.shaft_rpm is not None else 'ramp'

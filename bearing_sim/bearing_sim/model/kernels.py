@@ -49,9 +49,11 @@ B_X, B_Y, B_VX, B_VY, B_PHI, B_W, B_DR, B_LEN = range(8)
 # fast integrator only: the Hertz share of the pocket contact's deflection [m] (warm start of
 # series_hertz_deflection_from; 0 = none)
 C_V0I, C_V0O, C_V0P, C_MUI, C_MUO, C_SI, C_SO, C_XP, C_LEN = range(9)
-# fast integrator: columns of its per-ball scratch of a (sub)step's race geometry: unit
-# normals from the inner / outer ring centre to the ball, the ball's distance from the inner
-# ring's centre [m], the Hertz deflections without a defect's drop [m] and their square roots
+# fast integrator: rows of its per-ball scratch of a (sub)step (one column per ball), inner
+# race: unit normal from the ring centre to the ball, Hertz deflection without a defect's
+# drop [m] and its square root (0 when open), approach speed [m/s], slip and rolling speeds
+# [m/s]; the same for the outer race; cage pocket: its direction cos / sin, the ball's offset
+# along the pitch tangent [m] and its speed along it [m/s]
 (G_NX, G_NY, G_DI, G_SQI, G_DDI, G_USI, G_URI,
  G_MX, G_MY, G_DO, G_SQO, G_DDO, G_USO, G_URO, G_CJ, G_SJ, G_E, G_RELV, G_LEN) = range(19)
 # the light-load traction scale changes with the load and speed over the contact transit
