@@ -57,8 +57,10 @@ def main():
     try:
         for k in range(total):
             due = t0 + k / rate
-            while time.monotonic() < due:
-                time.sleep(min(0.01, due - time.monotonic() + 1e-4))
+            left = due - time.monotonic()
+            while left > 0.0:       # one clock read per check: a negative sleep raises
+                time.sleep(min(0.01, left + 1e-4))
+                left = due - time.monotonic()
             data = serialize_message(expected_block(k, n))
             pub.publish(data)
             if hash_file:
