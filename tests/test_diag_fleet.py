@@ -6,10 +6,17 @@ not mix) + diagnostic as separate processes. /diagnostics is global; the test su
 to it once and checks that the statuses carry the node's fully qualified name and the
 rig in hardware_id, that rig 2's triaxial status reaches ERROR naming BPFO while rig 1's
 stays OK (no fault), and that no name or hardware_id is shared between the rigs.
+
+A rig in /clock mode streams its 8 s in about a second of wall time, and its diagnostic node
+reports the last window's verdict until the data is stale_timeout_s old. So each rig's stream
+starts only once the test has matched that rig's diagnostic node on /diagnostics and
+fault_detection (a volatile subscription misses what is published before it matched: in a CI
+run rig 1's few OK statuses went by before that), and the diagnostic nodes run with
+stale_timeout_s 5 s, so that a healthy rig gives about ten OK statuses, not three or four.
 """
 import pytest
 
-from rigtest import Collector, spin_until
+from rigtest import Collector, spin_until, wait_matched
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -18,11 +25,15 @@ def as_int(b):
     return b[0] if isinstance(b, (bytes, bytearray)) else int(b)
 
 
-def start_rig(start_node, ns, condition):
+def start_rig(start_node, node, ns, condition, diag_sub, fault_sub, n_diag):
+    """The rig's nodes; its stream starts once the test has matched the ``n_diag``-th diagnostic node."""
     remap = ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock']
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', *remap, '-p', 'use_sim_time:=true',
-                      '-p', 'diagnostics_period_s:=0.5', '-p', 'publish_spectra:=false')
+                      '-p', 'diagnostics_period_s:=0.5', '-p', 'stale_timeout_s:=5.0', '-p', 'publish_spectra:=false')
     assert diag.wait_for_output('diagnosing bearing ER16K', 60.0), diag.output()
+    matched = wait_matched(node, [fault_sub]) and spin_until(
+        node, lambda: diag_sub.get_publisher_count() >= n_diag, 60.0)
+    assert matched, f'{ns}: the test did not match the diagnostic node\n{diag.output()[-1500:]}'
     start_node('bearing_sim', 'speed_profile', '--ros-args', *remap, '-p', 'use_sim_time:=true',
                '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
     sim = start_node('bearing_sim', 'simulation', '--ros-args', *remap, '-p', 'fast_clock:=true',
@@ -35,11 +46,11 @@ def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
 
     from bearing_msgs.msg import FaultDetection
     diags, f1, f2 = Collector(), Collector(), Collector()
-    rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 200)
-    rclpy_node.create_subscription(FaultDetection, '/rig1/fault_detection', f1, 500)
-    rclpy_node.create_subscription(FaultDetection, '/rig2/fault_detection', f2, 500)
-    d1, s1 = start_rig(start_node, 'rig1', 'healthy')
-    d2, s2 = start_rig(start_node, 'rig2', 'outer_race')
+    sub_diag = rclpy_node.create_subscription(DiagnosticArray, '/diagnostics', diags, 200)
+    sub_f1 = rclpy_node.create_subscription(FaultDetection, '/rig1/fault_detection', f1, 500)
+    sub_f2 = rclpy_node.create_subscription(FaultDetection, '/rig2/fault_detection', f2, 500)
+    d1, s1 = start_rig(start_node, rclpy_node, 'rig1', 'healthy', sub_diag, sub_f1, 1)
+    d2, s2 = start_rig(start_node, rclpy_node, 'rig2', 'outer_race', sub_diag, sub_f2, 2)
     ok, err = as_int(DiagnosticStatus.OK), as_int(DiagnosticStatus.ERROR)
 
     def seen(name):
@@ -53,10 +64,14 @@ def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
     assert spin_until(rclpy_node, done, 240.0), (
         {n: seen(n)[-2:] for n in ('/rig1/diagnostic: triaxial', '/rig2/diagnostic: triaxial')},
         d1.output()[-1500:], s1.output()[-1500:], d2.output()[-1500:], s2.output()[-1500:])
-    # each status follows its own rig: rig 1 never ERROR, its windows at its own speed (shaft_state)
+    # each status follows its own rig: rig 1 never ERROR, its windows at its own live speed: its
+    # shaft_state, or its tachometer for a last window that the shaft states stop short of (the
+    # documented precedence, bearing_diag.speed_arbiter), never a parameter or an estimate
     r1 = seen('/rig1/diagnostic: triaxial')
     assert not any(lv == err for lv, _, _, _ in r1), [m for lv, m, _, _ in r1 if lv == err]
-    assert all(v['speed_source'] == 'shaft_state' for _, msg, _, v in r1 if msg == 'no bearing fault')
+    r1_ok = [v for _, msg, _, v in r1 if msg == 'no bearing fault']
+    assert all(v['speed_source'] in ('shaft_state', 'tachometer') for v in r1_ok), \
+        [(v['data_age_s'], v.get('window_start_s'), v['speed_source']) for v in r1_ok]
     assert {hw for _, _, hw, _ in r1} == {'rig1/triaxial'}
     assert {hw for _, _, hw, _ in seen('/rig2/diagnostic: triaxial')} == {'rig2/triaxial'}
     assert any(m.fault_type == 'BPFO' and m.detected for m in f2.msgs())
