@@ -236,9 +236,16 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
         assert rec.wait_for_output(matched_text(topic, 1), 150.0), \
             f'--- recorder:\n{rec.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
     speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)
-    logs = lambda: (f'--- sim (host A):\n{sim.output()[-2500:]}\n--- speed:\n{speed.output()[-800:]}\n'  # noqa: E731
-                    f'--- diag (host B):\n{diag.output()[-1500:]}\n--- recorder:\n{rec.output()[-1500:]}\n'
-                    f'--- probe:\n{probe.output()[-3000:]}')
+    def logs():
+        # first what the processes are doing (a CI excerpt may keep only the start and the end)
+        procs = {'sim': sim.proc, 'speed': speed.proc, 'diag': diag.proc, 'recorder': rec.proc, 'probe': probe.proc}
+        state = ', '.join(f'{k} ' + ('running' if p.poll() is None else f'exited {p.returncode}')
+                          for k, p in procs.items())
+        waiting = [ln for ln in sim.output().splitlines() if 'waiting for' in ln][-1:]
+        return (f'{state}; sim: {waiting[0] if waiting else "streamed"}\n'
+                f'--- diag (host B):\n{diag.output()[-1500:]}\n--- recorder:\n{rec.output()[-1500:]}\n'
+                f'--- probe:\n{probe.output()[-1500:]}\n--- speed:\n{speed.output()[-800:]}\n'
+                f'--- sim (host A):\n{sim.output()[-2500:]}')
     try:
         rc = probe.proc.wait(timeout=170)      # the probe gives up after 150 s itself
     except subprocess.TimeoutExpired:
