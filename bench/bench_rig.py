@@ -4,10 +4,10 @@ Keys:
 - ``rig_stream_rtf``: sustained publish rate of both accelerometer streams at default rates in
   /clock mode (reduced model), as a multiple of real time (stream seconds received per wall
   second, between the first and the last block; the slower stream counts). Goal >= 2.
-- ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (why the default is
-  'reduced').
+- ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (the node's default since
+  2026-12-20, issue 12: goal >= 6).
 - ``rig_late_blocks``: over a real-time run of ``BENCH_RIG_SOAK_S`` seconds (default 600) at
-  default rates: blocks that arrived more than one block period after their last sample
+  default rates and with the node's default model: blocks that arrived more than one block period after their last sample
   (``late``), and blocks missing from the index sequence (``lost``), both streams. Goal 0 and 0.
 - ``rig_block_latency_ms``: median / 99th percentile / max of (arrival - end of block) [ms].
 

@@ -85,14 +85,14 @@ def _envelope_spectrum(x, fs):
     return np.fft.rfftfreq(e.size, 1.0 / fs), spec
 
 
-def _run_fast(start_node, rclpy_node, condition, duration_s=6.0):
+def _run_fast(start_node, rclpy_node, condition, duration_s=6.0, model_mode=None):
     from rosgraph_msgs.msg import Clock
     got, subs = _subscribe(rclpy_node)
     got['clock'] = Collector()
     rclpy_node.create_subscription(Clock, '/clock', got['clock'], 100)
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', f'condition:={condition}', '-p', f'duration_s:={duration_s}',
-                     '-p', 'start_after_subscribers:=1')
+                     '-p', 'start_after_subscribers:=1', *(['-p', f'model_mode:={model_mode}'] if model_mode else []))
     _wait_matched(rclpy_node, subs, sim)
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
                '-p', 'preset:=seed_600rpm')
@@ -105,9 +105,11 @@ def _run_fast(start_node, rclpy_node, condition, duration_s=6.0):
     return got, sim, n_blocks
 
 
-@pytest.mark.parametrize('condition', ['outer_race', 'healthy'])
-def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition):
-    got, sim, n_blocks = _run_fast(start_node, rclpy_node, condition)
+@pytest.mark.parametrize('condition, model_mode', [('outer_race', None), ('healthy', None), ('outer_race', 'reduced')])
+def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition, model_mode):
+    """The default model (multibody) and the reduced one, each through the whole rig chain."""
+    got, sim, n_blocks = _run_fast(start_node, rclpy_node, condition, model_mode=model_mode)
+    assert f'ER16K {model_mode or "multibody"} model at' in sim.output(), sim.output()[-2000:]
     tri, uni = got['triaxial'].msgs(), got['uniaxial'].msgs()
     # Deterministic sample count in /clock mode: exactly duration_s worth of blocks, no more.
     assert len(tri) == n_blocks and len(uni) == n_blocks
@@ -141,8 +143,11 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition):
     y0, y1, y2 = np.log(ses[i - 1:i + 2])
     f_line = fe[i] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (fe[1] - fe[0])
     assert 10 * np.log10(ses[i] / floor) >= 20.0
-    assert f_line == pytest.approx((1 - CAGE_SLIP) * bpfo, rel=0.01)
     assert f_line == pytest.approx(bpfo, rel=0.02)
+    if model_mode == 'reduced':     # the imposed slip puts the line 1 % below the kinematic BPFO
+        assert f_line == pytest.approx((1 - CAGE_SLIP) * bpfo, rel=0.005)
+    else:   # multibody: the slip comes out of the dynamics and is a few 0.1 % (README, cage slip sign)
+        assert f_line == pytest.approx(bpfo, rel=0.005)
 
 
 def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rclpy_node):

@@ -15,7 +15,7 @@ Format (every key but ``rigs`` and each rig's ``namespace`` is optional)::
         preset: seed_600rpm    # speed_profile preset, or
         # profile: constant    # speed_profile profile (its parameters under parameters:)
         condition: healthy     # healthy, outer_race, inner_race, ball
-        model_mode: reduced    # reduced or multibody
+        model_mode: multibody  # multibody (the simulation's default) or reduced
         bearing: ER16K         # catalog name (simulation and diagnostic)
         fast_clock: false      # true: the rig runs on its own /<rig>/clock, as fast as it computes
         duration_s: 0.0        # stream time after which the simulation stops streaming; 0 = never
@@ -276,7 +276,7 @@ def _rig(source: str, where: str, doc: dict, presets, bearings) -> Rig:
         namespace=check_namespace(doc.get('namespace'), source, where),
         preset=preset, profile=profile,
         condition=_typed(source, where, 'condition', g('condition', 'healthy'), str, choices=CONDITIONS),
-        model_mode=_typed(source, where, 'model_mode', g('model_mode', 'reduced'), str, choices=MODEL_MODES),
+        model_mode=_typed(source, where, 'model_mode', g('model_mode', 'multibody'), str, choices=MODEL_MODES),
         bearing=bearing,
         fast_clock=_typed(source, where, 'fast_clock', g('fast_clock', False), bool),
         duration_s=_typed(source, where, 'duration_s', g('duration_s', 0.0), float, 0.0, 1e9),

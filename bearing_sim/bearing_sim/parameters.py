@@ -82,9 +82,9 @@ SIMULATION = (
     Param('radial_load_n', 500.0, 'radial load on the shaft, acting in -y [N]', 0.0, 1e5),
     Param('cage_slip', 0.01, 'reduced model: cage speed = (1 - cage_slip) x kinematic cage speed (real '
           'bearings slip 1-2 %, so fault lines sit that much below the kinematic value)', 0.0, 0.2),
-    Param('model_mode', 'reduced', "bearing model: 'reduced' (massless balls, imposed cage slip; ~7x "
-          "faster) or 'multibody' (the seed's Newton-Euler model; 4-7x real time through the rig with "
-          "the fast integrator)", choices=('reduced', 'multibody')),
+    Param('model_mode', 'multibody', "bearing model: 'multibody' (the seed's Newton-Euler model, cage "
+          "slip from the dynamics; 4-7x real time through the rig with the fast integrator) or 'reduced' "
+          "(massless balls, imposed cage_slip; ~2.5x faster through the rig)", choices=('reduced', 'multibody')),
     Param('integrator', 'fast', "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact "
           "linearly implicit, within the accuracy goals on every damaged case) or 'reference' (the "
           "original 2.44 us explicit steps, 2.6x the CPU); docs/model.md, Fast integrator",

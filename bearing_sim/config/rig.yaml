@@ -42,7 +42,7 @@
     defect_angle_rad: -1.5707963267948966   # load zone; run-time switchable
     radial_load_n: 500.0
     cage_slip: 0.01
-    model_mode: reduced          # reduced (real time) | multibody
+    model_mode: multibody        # multibody (the seed's model) | reduced (imposed cage slip)
     integrator: fast             # multibody: fast | reference (docs/model.md, Fast integrator)
     model_rate_hz: 51200.0
     triaxial_rate_hz: 25600.0
