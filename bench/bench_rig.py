@@ -7,8 +7,9 @@ Keys:
 - ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (the node's default since
   2026-12-20, issue 12: goal >= 6).
 - ``rig_late_blocks``: over a real-time run of ``BENCH_RIG_SOAK_S`` seconds (default 600) at
-  default rates and with the node's default model: blocks that arrived more than one block period after their last sample
-  (``late``), and blocks missing from the index sequence (``lost``), both streams. Goal 0 and 0.
+  default rates and with the node's default model: blocks that arrived more than one block
+  period after their last sample (``late``), and blocks missing from the index sequence
+  (``lost``), both streams. Goal 0 and 0.
 - ``rig_block_latency_ms``: median / 99th percentile / max of (arrival - end of block) [ms].
 
 Environment: BENCH_RIG_FAST_S (stream seconds of the /clock run, default 60),
