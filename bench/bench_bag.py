@@ -6,6 +6,12 @@
   sends the default rig streams at 10x real time over DDS (3 ch x 25.6 kHz + 2 ch x
   51.2 kHz float32 in 0.1 s blocks = 7.2 MB/s, plus shaft_state at 100 msg/s) for
   ``LOSS_WALL_S`` s; also ``recorder_published_10x`` and ``recorder_e2e_mb_s``.
+- ``recorder_late_topic_ms``: how long after a topic appears the recorder has subscribed to it
+  [ms], median and max over 8 topics that appear 0.23 s apart while the recorder runs
+  (tests/bag_late_talker.py: 200 Hz counters, transient_local). A latched publisher's history
+  covers this gap only if it holds more than the max (depth 100 at 200 Hz = 500 ms); the
+  integration test gives its talker a history of the whole run, so it asserts every message
+  without a timing budget (issue 16.2). Also ``recorder_late_topic_ms_max``.
 - ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20 (20 = the player's
   maximum) at which the player publishes a full-rate rig bag with no message later than
   10 ms and every message received by a subscriber process (one retry per rate: the
@@ -168,6 +174,28 @@ def recorder_loss_10x() -> dict:
             'recorder_e2e_mb_s': r['mb_s'], 'recorder_cpu_pct_10x': r['cpu_pct']}
 
 
+def recorder_late_topic_ms(n_topics: int = 8) -> dict:
+    """Appearance -> subscription delay of topics that appear while the recorder runs [ms]."""
+    env = _env()
+    with tempfile.TemporaryDirectory() as d:
+        rec = subprocess.Popen(RIG_RUN + ['bearing_bag', 'recorder', '--ros-args', '-p', f'output:={Path(d) / "late"}'],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            talk = subprocess.run([sys.executable, str(ROOT / 'tests' / 'bag_late_talker.py'), str(n_topics),
+                                   '0.23', '200', '400', '100'], env=env, capture_output=True, text=True, timeout=120)
+        finally:
+            rec.send_signal(signal.SIGINT)
+            out, _ = rec.communicate(timeout=60)
+    appeared = {t: float(v) for t, v in re.findall(r'appeared (\S+) at ([\d.]+)', talk.stdout)}
+    subscribed = {t: float(v) for v, t in re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', out)}
+    if talk.returncode != 0 or sorted(subscribed) != sorted(appeared) or len(appeared) != n_topics:
+        raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): '
+                           f'{sorted(appeared)} appeared, {sorted(subscribed)} subscribed; {out[-1500:]}')
+    delays = np.array([subscribed[t] - appeared[t] for t in appeared]) * 1e3
+    return {'recorder_late_topic_ms': round(float(np.median(delays)), 1),
+            'recorder_late_topic_ms_max': round(float(delays.max()), 1)}
+
+
 def _rig_bag(path: Path, seconds: float = 5.0) -> int:
     from rclpy.serialization import serialize_message
 
@@ -249,6 +277,7 @@ def run() -> dict:
     out = {}
     out.update(writer_throughput())
     out.update(recorder_loss_10x())
+    out.update(recorder_late_topic_ms())
     out.update(player_max_rate())
     return out
 
