@@ -135,34 +135,45 @@ class SimulationNode(Node):
         gc.freeze()
         self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
-    def _refuse_second_clock_owner(self, deadline: float = 0.0) -> None:
+    def _refuse_second_clock_owner(self, deadline: float) -> None:
         """fast_clock: refuse (exit 2) when another node publishes /clock on this domain.
 
-        Checked once per 50 ms until ``deadline`` [monotonic s], and then on every keep-alive tick
-        until the first block is out: a publisher that discovery reports late is still refused.
-        Discovery can report the endpoint before its node's name: the refusal waits up to
-        ``CLOCK_DISCOVERY_S`` for the name, so the message can say which node it is.
+        Looks once per 50 ms until ``deadline`` [monotonic s] (at start-up, before the node
+        spins); after that the keep-alive tick looks once per tick until the first block is
+        out (:meth:`_check_clock_owner`), so a publisher that discovery reports late is still
+        refused.
         """
-        me = (self.get_namespace().rstrip('/'), self.get_name())
         while True:
-            infos = self.get_publishers_info_by_topic('/clock')
-            mine = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) == me]
-            others = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) != me] + mine[1:]
-            if others:
-                now = time.monotonic()
-                if self._clock_owner_seen is None:
-                    self._clock_owner_seen = now
-                named = all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in others)
-                if named or now - self._clock_owner_seen >= CLOCK_DISCOVERY_S:
-                    names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if named else
-                                              'a node discovery has not named yet' for i in others}))
-                    raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
-                                         f'({names}); only one node per ROS domain may own /clock. Stop it, run '
-                                         'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
-                deadline = max(deadline, self._clock_owner_seen + CLOCK_DISCOVERY_S)
-            if time.monotonic() >= deadline:
+            until = self._check_clock_owner()
+            if time.monotonic() >= max(deadline, until):
                 return
             time.sleep(0.05)
+
+    def _check_clock_owner(self) -> float:
+        """One look at the publishers of this node's /clock topic.
+
+        Raises ParameterError when another node publishes it. Discovery can report the
+        endpoint before its node's name: the refusal waits up to ``CLOCK_DISCOVERY_S`` for
+        the name, so the message can say which node it is. Returns the monotonic time [s]
+        until which an unnamed publisher is waited for (0 when there is none).
+        """
+        me = (self.get_namespace().rstrip('/'), self.get_name())
+        infos = self.get_publishers_info_by_topic('/clock')
+        mine = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) == me]
+        others = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) != me] + mine[1:]
+        if not others:
+            return 0.0
+        now = time.monotonic()
+        if self._clock_owner_seen is None:
+            self._clock_owner_seen = now
+        named = all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in others)
+        if named or now - self._clock_owner_seen >= CLOCK_DISCOVERY_S:
+            names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if named else
+                                      'a node discovery has not named yet' for i in others}))
+            raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
+                                 f'({names}); only one node per ROS domain may own /clock. Stop it, run '
+                                 'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
+        return self._clock_owner_seen + CLOCK_DISCOVERY_S
 
     # -- health ------------------------------------------------------------------------------
     def _on_set_parameters(self, params):
@@ -319,7 +330,7 @@ class SimulationNode(Node):
         if self.sched.done:
             return
         if self.sched.k == 0:
-            self._refuse_second_clock_owner()
+            self._check_clock_owner()       # once per tick: a callback must not sleep
         if not self.clock_started:
             if self._subscribers_ready():
                 self.clock_started = True
