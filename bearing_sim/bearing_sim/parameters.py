@@ -86,8 +86,9 @@ SIMULATION = (
           "slip from the dynamics; 4-7x real time through the rig with the fast integrator) or 'reduced' "
           "(massless balls, imposed cage_slip; ~2.5x faster through the rig)", choices=('reduced', 'multibody')),
     Param('integrator', 'fast', "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact "
-          "linearly implicit, within the accuracy goals on every damaged case) or 'reference' (the "
-          "original 2.44 us explicit steps, 2.6x the CPU); docs/model.md, Fast integrator",
+          "linearly implicit, within the accuracy goals on the damaged cases wherever the reference is "
+          "converged) or 'reference' (the original 2.44 us explicit steps, 2.6x the CPU); docs/model.md, "
+          "Fast integrator",
           choices=('fast', 'reference')),
     Param('model_rate_hz', 51200.0, 'internal rate of the model and signal chain [Hz]; every stream rate '
           'must divide it', 1000.0, 400000.0),
