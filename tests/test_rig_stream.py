@@ -242,6 +242,20 @@ def test_bad_parameters_exit_non_zero_naming_the_parameter(start_node, exe, args
     assert name in p.output(), p.output()
 
 
+def test_fast_clock_keeps_its_final_time_for_a_late_subscriber(start_node, rclpy_node):
+    """/clock is volatile and a /clock-mode rig can end within a second: a monitor that matches
+    it after the last block must still learn where the clock stopped (the simulation re-sends
+    the final time once per second; make demo's monitor waited for it in vain once under load)."""
+    from rosgraph_msgs.msg import Clock
+    got, sim, _n = _run_fast(start_node, rclpy_node, 'healthy', duration_s=1.0)
+    end = max(_t(m.header.stamp) for m in got['triaxial'].msgs()) + BLOCK_S
+    assert sim.wait_for_output('streaming stopped', 30.0), sim.output()[-2000:]
+    late = Collector()
+    rclpy_node.create_subscription(Clock, '/clock', late, 10)      # after the end of the stream
+    assert spin_until(rclpy_node, lambda: any(_t(c.clock) >= end - 1e-9 for c in late.msgs()), 15.0), \
+        ([_t(c.clock) for c in late.msgs()], end, sim.output()[-2000:])
+
+
 def test_fast_clock_runs_are_deterministic(start_node, rclpy_node):
     """Same parameters and seed -> the same samples, bit for bit: in /clock mode nothing depends on
     wall time (sample counts come from the clock, speed knots from the clock's grid)."""

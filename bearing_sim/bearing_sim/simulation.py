@@ -47,6 +47,8 @@ from bearing_sim.rig.stream import COMPUTE, HOLD, BlockSchedule, model_inputs
 #: How long a fast_clock node lets discovery run before it creates its own /clock publisher [s].
 #: Discovery can take longer on a loaded machine: the check goes on until the first block is out.
 CLOCK_DISCOVERY_S = 1.0
+#: fast_clock: after the stream's end, how often the final time is re-sent on /clock [s].
+FINAL_CLOCK_PERIOD_S = 1.0
 
 
 class SimulationNode(Node):
@@ -326,8 +328,14 @@ class SimulationNode(Node):
 
     def _fast_keepalive(self) -> None:
         """Re-send the clock when nothing moved for a while (a lost /clock message must not
-        stall the rig); warn when shaft states do not come."""
+        stall the rig); warn when shaft states do not come. After the last block the final
+        time is re-sent once per second: /clock is volatile, and a rig in /clock mode can end
+        before a subscriber (a monitor, a recorder) has matched it, which would otherwise
+        never learn where the clock stopped."""
         if self.sched.done:
+            if time.monotonic() - self.last_progress_wall >= FINAL_CLOCK_PERIOD_S:
+                self.last_progress_wall = time.monotonic()
+                self._publish_clock(self.clock_ns)
             return
         if self.sched.k == 0:
             self._check_clock_owner()       # once per tick: a callback must not sleep
