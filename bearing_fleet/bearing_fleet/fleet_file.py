@@ -101,7 +101,7 @@ class Rig:
     preset: str
     profile: str
     condition: str
-    model_mode: str
+    model_mode: str          # '' = the simulation's own default
     bearing: str
     fast_clock: bool
     duration_s: float
@@ -124,8 +124,9 @@ class Rig:
             sp['preset'] = self.preset
         if self.profile:
             sp['profile'] = self.profile
-        sim = {'condition': self.condition, 'model_mode': self.model_mode, 'bearing': self.bearing,
-               'fast_clock': self.fast_clock}
+        sim = {'condition': self.condition, 'bearing': self.bearing, 'fast_clock': self.fast_clock}
+        if self.model_mode:
+            sim['model_mode'] = self.model_mode
         if self.duration_s:
             sim['duration_s'] = float(self.duration_s)
         rec = None
@@ -276,7 +277,8 @@ def _rig(source: str, where: str, doc: dict, presets, bearings) -> Rig:
         namespace=check_namespace(doc.get('namespace'), source, where),
         preset=preset, profile=profile,
         condition=_typed(source, where, 'condition', g('condition', 'healthy'), str, choices=CONDITIONS),
-        model_mode=_typed(source, where, 'model_mode', g('model_mode', 'multibody'), str, choices=MODEL_MODES),
+        model_mode=_typed(source, where, 'model_mode', g('model_mode', ''), str,
+                          choices=MODEL_MODES if g('model_mode') is not None else None),
         bearing=bearing,
         fast_clock=_typed(source, where, 'fast_clock', g('fast_clock', False), bool),
         duration_s=_typed(source, where, 'duration_s', g('duration_s', 0.0), float, 0.0, 1e9),
