@@ -174,6 +174,15 @@ def recorder_loss_10x() -> dict:
             'recorder_e2e_mb_s': r['mb_s'], 'recorder_cpu_pct_10x': r['cpu_pct']}
 
 
+def _late_talker():
+    """tests/bag_late_talker.py as a module (the late-topic test's talker and its log reader)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('bag_late_talker', ROOT / 'tests' / 'bag_late_talker.py')
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def recorder_late_topic_ms(n_topics: int = 8) -> dict:
     """Appearance -> subscription delay of topics that appear while the recorder runs [ms]."""
     env = _env()
@@ -186,12 +195,11 @@ def recorder_late_topic_ms(n_topics: int = 8) -> dict:
         finally:
             rec.send_signal(signal.SIGINT)
             out, _ = rec.communicate(timeout=60)
-    appeared = {t: float(v) for t, v in re.findall(r'appeared (\S+) at ([\d.]+)', talk.stdout)}
-    subscribed = {t: float(v) for v, t in re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', out)}
-    if talk.returncode != 0 or sorted(subscribed) != sorted(appeared) or len(appeared) != n_topics:
-        raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): '
-                           f'{sorted(appeared)} appeared, {sorted(subscribed)} subscribed; {out[-1500:]}')
-    delays = np.array([subscribed[t] - appeared[t] for t in appeared]) * 1e3
+    delays_s = _late_talker().subscription_delays_s(talk.stdout, out)
+    if talk.returncode != 0 or len(delays_s) != n_topics:
+        raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): {len(delays_s)} of '
+                           f'{n_topics} topics subscribed; {out[-1500:]}')
+    delays = np.array(list(delays_s.values())) * 1e3
     return {'recorder_late_topic_ms': round(float(np.median(delays)), 1),
             'recorder_late_topic_ms_max': round(float(delays.max()), 1)}
 

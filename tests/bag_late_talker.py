@@ -5,10 +5,21 @@ transient_local history of DEPTH messages (as a publisher that keeps its history
 
 Usage: python bag_late_talker.py N GAP_S RATE_HZ COUNT DEPTH
 
-Prints one line per topic: ``appeared /late/t<i> at <epoch s>`` (the time base of the ROS log).
+Prints one line per topic: ``appeared /late/t<i> at <epoch s>`` (the time base of the ROS log);
+:func:`subscription_delays_s` reads them against the recorder's log.
 """
+import re
 import sys
 import time
+
+
+def subscription_delays_s(talker_output: str, recorder_output: str) -> dict:
+    """Topic -> seconds from its appearance (this talker's output) to the recorder's
+    'subscribed to' log line, for every late topic the recorder subscribed to."""
+    appeared = {t: float(v) for t, v in re.findall(r'appeared (\S+) at ([\d.]+)', talker_output)}
+    subscribed = {t: float(v) for v, t in
+                  re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', recorder_output)}
+    return {t: subscribed[t] - appeared[t] for t in appeared if t in subscribed}
 
 
 def main():

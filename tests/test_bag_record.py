@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from bag_late_talker import subscription_delays_s
 from rigtest import ROOT, ros_env
 
 pytestmark = pytest.mark.integration
@@ -191,8 +192,6 @@ def test_topics_that_appear_later_are_recorded_from_their_first_message(start_no
     runs of this file beside 2 CPU burners it was 656-856 ms (DDS discovery and the recorder
     both starved of CPU), and a 100-message (0.5 s) history then failed. The delays are
     printed."""
-    import re
-
     from rosbags.highlevel import AnyReader
     bag = tmp_path / 'late'
     n_topics, count = 8, 400
@@ -204,10 +203,7 @@ def test_topics_that_appear_later_are_recorded_from_their_first_message(start_no
                               env=ros_env(), stdout=open(log, 'w'), stderr=subprocess.STDOUT)
     assert talker.wait(timeout=90) == 0, log.read_text()
     assert rec.stop() == 0, rec.output()
-    appeared = {m[0]: float(m[1]) for m in re.findall(r'appeared (\S+) at ([\d.]+)', log.read_text())}
-    subscribed = {m[1]: float(m[0]) for m in
-                  re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', rec.output())}
-    delays_ms = {t: round((subscribed[t] - appeared[t]) * 1e3) for t in appeared if t in subscribed}
+    delays_ms = {t: round(d * 1e3) for t, d in subscription_delays_s(log.read_text(), rec.output()).items()}
     print('appearance -> subscription [ms]:', delays_ms)
     with AnyReader([bag]) as r:
         got = {}
