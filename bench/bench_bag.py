@@ -9,13 +9,16 @@
 - ``recorder_late_topic_ms``: how long after a topic appears the recorder has subscribed to it
   [ms], median and max over 8 topics that appear 0.23 s apart while the recorder runs
   (tests/bag_late_talker.py: 200 Hz counters, transient_local). A latched publisher's history
-  covers this gap only if it holds more than the max (depth 100 at 200 Hz = 500 ms); the
-  integration test gives its talker a history of the whole run, so it asserts every message
-  without a timing budget (issue 16.2). Also ``recorder_late_topic_ms_max``.
-- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20 (20 = the player's
-  maximum) at which the player publishes a full-rate rig bag with no message later than
-  10 ms and every message received by a subscriber process (one retry per rate: the
-  machine is shared); ``player_late_<r>x`` and ``player_max_lateness_ms_<r>x`` per rate.
+  covers this gap only if it holds more than the max (depth 100 at 200 Hz = 500 ms, the
+  budget tests/test_bag_record.py gives its talker). Also ``recorder_late_topic_ms_max``.
+- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20, 50, 100, 200 at which the player
+  plays a ``BENCH_PLAYER_BAG_S`` (default 30) s rig bag (both accelerometer streams at full
+  rate) so that a subscriber in this process receives every message, at a rate measured from
+  the subscriber's DDS receive times within 1 % of the requested one, with every arrival
+  within 10 ms of one schedule at that rate. Each rate is played once; the search stops at the
+  first rate missed, or at the first the player refuses (its ``rate`` parameter's maximum,
+  ``player_rate_cap``); ``player_max_rate_limit`` says which. ``player_rates``: per rate the
+  measured rate, the jitter [ms] and the messages received.
 
 Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script;
 ``python bench/bench_bag.py loss 600 1`` is the 10-minute run at real time (not part of
@@ -37,6 +40,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 RIG_RUN = [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run')]
 LOSS_WALL_S = 20.0
+PLAYER_BAG_S = float(os.environ.get('BENCH_PLAYER_BAG_S', '30'))
+RATE_TOL = 0.01          # measured rate within 1 % of the requested one
+JITTER_MS = 10.0         # arrivals within 10 ms of one schedule at the requested rate
+PLAYER_RATES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
 STREAMS = (('triaxial', 3, 25600.0, ['x', 'y', 'z']),
            ('uniaxial', 2, 51200.0, ['uniaxial_a', 'uniaxial_b']))
 
@@ -221,26 +228,57 @@ def _rig_bag(path: Path, seconds: float = 5.0) -> int:
     return n
 
 
-def _play_once(bag, rate, env, node, count, total):
-    """Play ``bag`` at ``rate`` in a player process; (late messages, max lateness ms, received)."""
+def _play_once(bag, rate, env, node, arrivals, total):
+    """Play ``bag`` at ``rate`` in a player process; the subscriber's arrivals, and the player's
+    exit code and output."""
     import rclpy
-    count[0] = 0
+    for v in arrivals.values():
+        v.clear()
     p = subprocess.Popen(RIG_RUN + ['bearing_bag', 'player', str(bag), '--ros-args',
                                     '-p', f'rate:={rate}', '-p', 'clock:=false',
                                     '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5'],
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     while p.poll() is None:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        rclpy.spin_once(node, timeout_sec=0.01)
     end = time.monotonic() + 2.0
-    while count[0] < total and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.05)
-    m = re.search(r'max lateness ([\d.]+) ms, (\d+) late', p.stdout.read())
-    if m is None:
-        return -1, None, count[0]
-    return int(m.group(2)), float(m.group(1)), count[0]
+    while sum(len(v) for v in arrivals.values()) < total and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+    return p.returncode, p.stdout.read()
+
+
+def judge_rate(arrivals: dict, rate: float, block_s: float = 0.1) -> dict:
+    """The rate measured at the subscriber and the jitter of the arrivals.
+
+    Parameters
+    ----------
+    arrivals : dict
+        topic -> arrival times [s] of its messages, in order; message i of a topic has the
+        bag time ``i * block_s``.
+    rate : float
+        The requested rate (bag seconds per wall second).
+
+    Returns
+    -------
+    dict
+        ``measured``: bag seconds per wall second between the first and the last arrival of
+        each topic (the slowest topic); ``jitter_ms``: the spread (max - min) of arrival -
+        bag time / rate over every message [ms], i.e. how far the arrivals stray from one
+        schedule at the requested rate.
+    """
+    measured, lag = [], []
+    for t in arrivals.values():
+        t = np.asarray(t, float)
+        if t.size < 2:
+            return {'measured': 0.0, 'jitter_ms': float('inf')}
+        bag_t = np.arange(t.size) * block_s
+        measured.append(bag_t[-1] / (t[-1] - t[0]))
+        lag.append(t - bag_t / rate)
+    lag = np.concatenate(lag)
+    return {'measured': float(min(measured)), 'jitter_ms': float(1e3 * (lag.max() - lag.min()))}
 
 
 def player_max_rate() -> dict:
+    """Rates 1, 2, 5, ... until the player misses one or refuses the rate; each once."""
     import rclpy
     from rclpy.qos import QoSProfile
 
@@ -249,27 +287,39 @@ def player_max_rate() -> dict:
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    best, detail = 0.0, {}
+    best, detail, cap, broke = 0.0, {}, None, None
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / 'rig'
-        total = _rig_bag(bag)
+        total = _rig_bag(bag, PLAYER_BAG_S)
         rclpy.init()
         node = rclpy.create_node('bench_bag_listener')
-        count = [0]
+        arrivals = {s[0]: [] for s in STREAMS}
         for s in STREAMS:
             node.create_subscription(AccelerometerBlock, f'/accel/{s[0]}',
-                                     lambda _m: count.__setitem__(0, count[0] + 1),
+                                     lambda _m, info, lst=arrivals[s[0]]: lst.append(info['received_timestamp'] * 1e-9),
                                      QoSProfile(depth=1000), raw=True)
         try:
-            for rate in (1.0, 2.0, 5.0, 10.0, 20.0):
-                for _attempt in range(2):        # a shared machine: one retry per rate
-                    late, lateness, received = _play_once(bag, rate, env, node, count, total)
-                    if late == 0 and received == total:
-                        break
-                detail[f'player_max_lateness_ms_{rate:g}x'] = lateness
-                detail[f'player_late_{rate:g}x'] = late
-                if late == 0 and received == total:
-                    best = rate
+            for rate in PLAYER_RATES:
+                rc, out = _play_once(bag, rate, env, node, arrivals, total)
+                if rc == 2:
+                    m = re.search(r'Max: ([\d.]+)', out)
+                    if m is None or float(m.group(1)) >= rate:
+                        raise RuntimeError(f'player refused rate {rate:g}: {out[-800:]}')
+                    cap = float(m.group(1))
+                    break
+                if rc != 0:
+                    raise RuntimeError(f'player exited {rc} at rate {rate:g}: {out[-800:]}')
+                received = sum(len(v) for v in arrivals.values())
+                j = judge_rate(arrivals, rate)
+                ok = (received == total and abs(j['measured'] / rate - 1) <= RATE_TOL
+                      and j['jitter_ms'] <= JITTER_MS)
+                detail[f'{rate:g}x'] = {'measured': round(j['measured'], 3), 'jitter_ms': round(j['jitter_ms'], 1),
+                                        'received': received, 'of': total, 'ok': ok}
+                print(f'[bench_bag] player at {rate:g}x: {detail[f"{rate:g}x"]}', flush=True)
+                if not ok:
+                    broke = rate
+                    break
+                best = rate
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
@@ -278,7 +328,10 @@ def player_max_rate() -> dict:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
-    return {'player_max_rate': best, **detail}
+    limit = (f'missed at {broke:g}x' if broke is not None else f'the rate parameter maximum ({cap:g}x)'
+             if cap is not None else f'every rate tried, up to {PLAYER_RATES[-1]:g}x')
+    return {'player_max_rate': best, 'player_max_rate_limit': limit,
+            'player_rate_cap': cap, 'player_rates': detail}
 
 
 def run() -> dict:

@@ -1,20 +1,28 @@
 """Benchmarks of the diagnostics (`make bench`; keys merged into reports/bench.json).
 
-- ``diag_rtf``: the diagnostic node's throughput on the default rig streams (triaxial 3 ch
-  at 25.6 kHz + uniaxial 2 ch at 51.2 kHz, 0.1 s blocks, outer-race spall at 600 rpm, shaft
-  angle from shaft_state knots at 100 Hz, i.e. order tracking on) as a multiple of real
-  time, single process: a DiagnosticNode in this process gets every AccelerometerBlock
-  message through its subscription callback and publishes everything it publishes in
-  operation (spectra, SES, order spectra, order tracks, detections). Also
-  ``diag_rtf_pipeline`` (the dsp pipeline alone, no messages) and
-  ``diag_rtf_constant_speed`` (pipeline with a constant speed parameter, no order tracking).
-  Best of 5 runs each: the machine is shared, the best run is the least disturbed one.
+- ``diag_rtf_node_dds``: the diagnostic node's throughput end to end, as a multiple of real
+  time: the node runs as its own process (``rig-run bearing_diag diagnostic``, defaults), and
+  this process replays ``BENCH_DIAG_DDS_S`` (default 60) s of the default rig streams
+  (triaxial 3 ch at 25.6 kHz + uniaxial 2 ch at 51.2 kHz, 0.1 s blocks, outer-race spall at
+  600 rpm, serialized ahead) and shaft_state knots at 100 Hz into it over DDS, keeping at most
+  3 s of data ahead of the node's latest result so that the node never waits and its queue
+  never overflows. Counted at this process' subscription to the node's ``spectrum``: data
+  seconds per wall second between the first result after 10 s of data and the last (DDS
+  receive times; the slower sensor). In it: DDS transport and deserialisation of ~1 MB/s of
+  blocks, the executor, the analysis and the publication of every result.
+  ``diag_node_dds_cpu_pct``: the node process' CPU over that run [% of one core] (near 100:
+  the node is the limit; well under: it waits).
+- ``diag_rtf_node_callbacks``: the same node in this process, its subscription callbacks called
+  directly with pre-built messages (no DDS, no executor), median of 5 runs.
+- ``diag_rtf_pipeline``: the dsp pipeline alone (StreamDiagnoser, no messages), median of 5;
+  ``diag_rtf_constant_speed``: the same with a constant speed (no order tracking).
 - ``diag_latency_s``: data time from a healthy -> damaged switch at 600 rpm to the end of
   the first window in which BPFO is *detected* (persistence met) on any channel, node
   defaults (1 s -> 1.28 s window, no overlap, persistence 2), rig data from the bearing
   model; the worst case over switch times spread over one window (``diag_latency_max_s``)
   and the mean are reported too.
-- ``diag_peak_rss_mb``: peak resident memory of this process after the runs above.
+- ``diag_peak_rss_mb``: peak resident memory of the node process in the DDS run (psutil,
+  sampled every result).
 - ``diag_peers``: same data, side by side: openconmo (fast kurtogram + SES;
   Smith-Randall DRS + kurtogram + SES benchmark method), pybearing (band-pass envelope),
   rota-order (computed order tracking on the 240 -> 400 rpm ramp). For each: time [s],
@@ -32,7 +40,6 @@ from __future__ import annotations
 
 import array
 import importlib
-import resource
 import subprocess
 import sys
 import time
@@ -106,10 +113,10 @@ def knots_speed(kt, ka):
 
 # ------------------------------------------------------------------ ours
 def pipeline_rtf(streams, speed, blocks=0.1, repeat=5):
-    """Best of ``repeat`` runs (the machine is shared: the best run is the least disturbed)."""
+    """Median of ``repeat`` runs."""
     fo = load_bearing('ER16K').fault_orders()
     dur = min(x.shape[1] / fs for fs, x, _ in streams.values())
-    best = 0.0
+    rtf = []
     for _ in range(repeat):
         diags = {k: StreamDiagnoser(AnalysisConfig(), fo) for k in streams}      # node defaults
         t = time.perf_counter()
@@ -118,14 +125,14 @@ def pipeline_rtf(streams, speed, blocks=0.1, repeat=5):
             for k, (fs, x, ch) in streams.items():
                 n = int(round(blocks * fs))
                 diags[k].push(i * n, fs, ch, x[:, i * n:(i + 1) * n], i * blocks, speed)
-        best = max(best, dur / (time.perf_counter() - t))
-    return best
+        rtf.append(dur / (time.perf_counter() - t))
+    return float(np.median(rtf))
 
 
 def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
     """DiagnosticNode in-process: every block as a message through its callback, real publishers.
 
-    Best of ``repeat`` runs, each with a fresh node; the first 2 s of each run (imports,
+    Median of ``repeat`` runs, each with a fresh node; the first 2 s of each run (imports,
     first kurtograms) are not timed."""
     import os
 
@@ -154,7 +161,7 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
             s = ShaftState(shaft_id='intermediate', angle_rad=float(a))
             s.header.stamp.sec, s.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
             states.append((t, s))
-        best = 0.0
+        rtf = []
         for _ in range(repeat):
             node = DiagnosticNode()
             try:
@@ -170,13 +177,149 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
                         node._on_shaft_state(states[si][1])
                         si += 1
                     node._on_block(m)
-                best = max(best, (dur - t_data0) / (time.perf_counter() - t_start))
-                assert any(s.last is not None for s in node.board.sensors.values()), 'the node analysed no window'
+                rtf.append((dur - t_data0) / (time.perf_counter() - t_start))
+                if not any(s.last is not None for s in node.board.sensors.values()):
+                    raise RuntimeError('the in-process node analysed no window')
             finally:
                 node.destroy_node()
-        return best
+        return float(np.median(rtf))
     finally:
         rclpy.try_shutdown()
+
+
+def _block_msgs(streams, t_from, blocks=0.1):
+    """Serialized AccelerometerBlock messages of ``streams``: [(data end [s], sensor, bytes)]."""
+    from rclpy.serialization import serialize_message
+
+    from bearing_msgs.msg import AccelerometerBlock
+    dur = min(x.shape[1] / fs for fs, x, _ in streams.values())
+    out = []
+    for i in range(int(round(dur / blocks))):
+        for k, (fs, x, ch) in streams.items():
+            n = int(round(blocks * fs))
+            m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n, num_samples=n,
+                                   channel_names=ch, channel_axes=['+x'] * len(ch))
+            t0 = t_from + i * blocks
+            m.header.stamp.sec, m.header.stamp.nanosec = int(t0), int(round((t0 % 1) * 1e9))
+            m.data = array.array('f', np.ascontiguousarray(x[:, i * n:(i + 1) * n]).tobytes())
+            out.append((t0 + blocks, k, serialize_message(m)))
+    return out
+
+
+def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
+    """The diagnostic node as its own process, fed over DDS (see the module docstring).
+
+    Returns (data seconds per wall second, peak RSS of the node process [MB], CPU of the node
+    process over the run [% of one core])."""
+    import os
+    import signal
+    import tempfile
+
+    import psutil
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+
+    from bearing_msgs.msg import ShaftState, Spectrum
+    sys.path.insert(0, str(ROOT / 'tools'))
+    from rigproc import isolated_domain_id
+    t_from = 1000.0                  # data time of the first sample [s] (any epoch)
+    blocks = _block_msgs(streams, t_from)
+    states = []
+    for t, a in zip(kt, ka):
+        s = ShaftState(shaft_id='intermediate', angle_rad=float(a))
+        ts = t_from + t
+        s.header.stamp.sec, s.header.stamp.nanosec = int(ts), int(round((ts % 1) * 1e9))
+        states.append((ts, serialize_message(s)))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(isolated_domain_id()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ.update({k: env[k] for k in saved})
+    ns = '/bench_diag_dds'
+    log = tempfile.NamedTemporaryFile('w+b', prefix='bench_diag_dds_', suffix='.log', delete=False)
+    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag', 'diagnostic',
+                             '--ros-args', '-r', f'__ns:={ns}', '-p', 'bearing:=ER16K'],
+                            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    rclpy.init()
+    node = rclpy.create_node('bench_diag_feeder')
+    results = {k: [] for k in streams}          # sensor -> [(receive time [s], data end [s])]
+    qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+    from bearing_msgs.msg import AccelerometerBlock
+
+    def on_spec(m, info):
+        results.setdefault(m.sensor_id, []).append(
+            (info['received_timestamp'] * 1e-9,
+             m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 + m.window_duration_s))
+    pubs = {k: node.create_publisher(AccelerometerBlock, f'{ns}/accel/{k}', qos) for k in streams}
+    pub_speed = node.create_publisher(ShaftState, f'{ns}/shaft_state', QoSProfile(depth=4000))
+    sub = node.create_subscription(Spectrum, f'{ns}/spectrum', on_spec, QoSProfile(depth=1000))
+    rss = 0.0
+    try:
+        deadline = time.monotonic() + 120
+        while not (all(p.get_subscription_count() >= 1 for p in [*pubs.values(), pub_speed])
+                   and sub.get_publisher_count() >= 1):
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f'the diagnostic node did not come up (exit {proc.poll()}); log {log.name}')
+        ps = psutil.Process(proc.pid)
+        bi = si = n_seen = 0
+        cpu = []
+        t_last_result = time.monotonic()
+        deadline = time.monotonic() + timeout_s
+        while True:
+            rclpy.spin_once(node, timeout_sec=0.0 if bi < len(blocks) else 0.05)
+            done = min((v[-1][1] for v in results.values() if v), default=t_from) \
+                if all(results.values()) else t_from
+            while bi < len(blocks) and blocks[bi][0] <= done + lead_s:
+                while si < len(states) and states[si][0] <= blocks[bi][0] + 0.1:
+                    pub_speed.publish(states[si][1])
+                    si += 1
+                pubs[blocks[bi][1]].publish(blocks[bi][2])
+                bi += 1
+            n_res = sum(len(v) for v in results.values())
+            if n_res != n_seen:
+                n_seen, t_last_result = n_res, time.monotonic()
+                try:
+                    rss = max(rss, ps.memory_info().rss / 2 ** 20)
+                    cpu.append((time.monotonic(), sum(ps.cpu_times()[:2])))
+                except psutil.Error:
+                    pass
+            if bi == len(blocks) and time.monotonic() - t_last_result > 3.0:
+                break                    # everything sent and no result for 3 s: the node is done
+            if proc.poll() is not None:
+                raise RuntimeError(f'the diagnostic node exited ({proc.returncode}); log {log.name}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the DDS run took more than {timeout_s:g} s; log {log.name}')
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    if os.environ.get('BENCH_DIAG_VERBOSE'):
+        for k, v in results.items():
+            print(k, [(round(a - v[0][0], 3), round(d - t_from, 2)) for a, d in v])
+    t_end = blocks[-1][0]
+    rtf = []
+    for k, v in results.items():
+        # from the first result after warm_s of data to the last regular one: the stream's tail
+        # window comes only once the node has seen the stream stop (stale_timeout_s of wall time)
+        v = sorted(v, key=lambda r: r[1])
+        v = [r for r in v if t_from + warm_s <= r[1] <= t_end - 1.0]
+        if len(v) < 2:
+            raise RuntimeError(f'{k}: {len(v)} results after {warm_s:g} s of data; log {log.name}')
+        rtf.append((v[-1][1] - v[0][1]) / (v[-1][0] - v[0][0]))
+    cpu = cpu[:-1]                   # not the wait for the tail window
+    busy = 100 * (cpu[-1][1] - cpu[0][1]) / max(cpu[-1][0] - cpu[0][0], 1e-9) if len(cpu) > 1 else float('nan')
+    return min(rtf), rss, busy
 
 
 def latency_one(switch_s, total_s):
@@ -370,26 +513,28 @@ def peers():
 
 
 def run() -> dict:
+    import os
     streams, kt, ka = rig_streams([0.0], [600.0], 10.0, always_damaged=True)
     rtf_node = node_rtf(streams, kt, ka)
     rtf_pipe = pipeline_rtf(streams, knots_speed(kt, ka))
     rtf_const = pipeline_rtf(streams, constant_speed(10.0))
+    long_s = float(os.environ.get('BENCH_DIAG_DDS_S', '60'))
+    streams, kt, ka = rig_streams([0.0], [600.0], long_s, always_damaged=True)
+    rtf_dds, rss, busy = node_dds_rtf(streams, kt, ka)
+    del streams
     lats, per_sensor = latency()
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    res = {
-        'diag_rtf': round(rtf_node, 1),
+    return {
+        'diag_rtf_node_dds': round(rtf_dds, 1),
+        'diag_node_dds_cpu_pct': round(busy, 1),
+        'diag_rtf_node_callbacks': round(rtf_node, 1),
         'diag_rtf_pipeline': round(rtf_pipe, 1),
         'diag_rtf_constant_speed': round(rtf_const, 1),
         'diag_latency_s': round(float(np.mean(lats)), 2),
         'diag_latency_max_s': round(float(np.max(lats)), 2),
         'diag_latency_detail_s': per_sensor,
         'diag_peak_rss_mb': round(rss, 1),
+        'diag_peers': peers(),
     }
-    try:
-        res['diag_peers'] = peers()
-    except Exception as exc:                 # peers are optional: report, keep our numbers
-        res['diag_peers'] = {'error': f'{type(exc).__name__}: {exc}'}
-    return res
 
 
 if __name__ == '__main__':

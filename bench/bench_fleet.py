@@ -11,7 +11,8 @@ see block 0 on).
 Keys:
 - ``fleet_rigs_realtime_reduced``: the most rigs (reduced model, real time, seed 600 rpm, outer
   race) for which every rig has <= 0.1 % late blocks and none lost over ``BENCH_FLEET_SOAK_S``
-  (default 120 s) counted from the moment every rig streams; searched from 4 up (or down).
+  (default 120 s) counted from the moment every rig streams; searched from
+  ``BENCH_FLEET_START`` (default 6) up until a count fails, or down until one passes.
   Goal >= 4. With the late fraction and per-process CPU of each tried count.
 - ``fleet_rigs_realtime_multibody``: the same with ``model_mode:=multibody`` and
   ``integrator:=BENCH_FLEET_MB_INTEGRATOR`` (default ``fast``, the integrator that passes
@@ -22,8 +23,9 @@ Keys:
 - ``fleet_cpu_per_rig``: % of one core per process kind (simulation, speed_profile) in the
   largest passing reduced run, and the load average before it (the machine is shared).
 
-Environment: BENCH_FLEET_SOAK_S (120), BENCH_FLEET_START (4), BENCH_FLEET_MAX (8),
-BENCH_FLEET_MB_START (2), BENCH_FLEET_MB_INTEGRATOR (fast), BENCH_FLEET_CLOCK_RIGS (2),
+Environment: BENCH_FLEET_SOAK_S (120), BENCH_FLEET_START (6), BENCH_FLEET_MAX (8),
+BENCH_FLEET_MB_START (4; the search starts near the usual answer, so that one run takes two
+soaks per model, not five), BENCH_FLEET_MB_INTEGRATOR (fast), BENCH_FLEET_CLOCK_RIGS (2),
 BENCH_FLEET_CLOCK_S (30).
 
 The speed profiles (no block before their first state) start once this process' subscriptions
@@ -233,21 +235,18 @@ def run() -> dict:
     soak = float(os.environ.get('BENCH_FLEET_SOAK_S', '120'))
     top = int(os.environ.get('BENCH_FLEET_MAX', '8'))
     out = {}
-    best, tried = _max_rigs('reduced', int(os.environ.get('BENCH_FLEET_START', '4')), soak, top)
+    best, tried = _max_rigs('reduced', int(os.environ.get('BENCH_FLEET_START', '6')), soak, top)
     out['fleet_rigs_realtime_reduced'] = best
     out['fleet_rigs_realtime_reduced_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
                                                for k, v in sorted(tried.items())}
     ok = [v for v in tried.values() if v['ok'] and v['rigs'] == best]
     if ok:
         out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'], 'load_before': ok[0]['load_before']}
-    try:
-        best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '2')), soak, top)
-        out['fleet_rigs_realtime_multibody'] = best
-        out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
-        out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
-                                                     for k, v in sorted(tried.items())}
-    except RuntimeError as exc:
-        out['fleet_rigs_realtime_multibody'] = f'failed: {str(exc).splitlines()[0]}'
+    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '4')), soak, top)
+    out['fleet_rigs_realtime_multibody'] = best
+    out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
+    out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
+                                                 for k, v in sorted(tried.items())}
     rtf, cpu = _clock_rtf_total(int(os.environ.get('BENCH_FLEET_CLOCK_RIGS', '2')),
                                 float(os.environ.get('BENCH_FLEET_CLOCK_S', '30')))
     out['fleet_clock_rtf_total'] = rtf

@@ -4,7 +4,12 @@ Real-time factor = simulated seconds per wall-clock second, single process, the 
 simulation node drives it (0.1 s blocks, carried state), ER16K, 500 N, 2 mm outer-race
 spall, 600 rpm (the fastest validation speed: the most ball passes per second). Each case
 runs in its own subprocess so that its peak RSS is its own; a short warm-up block loads the
-numba cache first (its time is reported as *_first_block_s). ``sim_multibody_rtf`` is the
+numba cache first (its time is reported as *_first_block_s). Peak memory: ``sim_peak_rss_mb``
+(multibody) and ``sim_reduced_peak_rss_mb`` are the peak resident memory of the case's process
+while the model runs (sampled from outside every 20 ms with psutil, and the process' own
+``ru_maxrss`` at the end: the larger); ``sim_import_rss_mb`` is the resident memory of such a
+process after its imports, before a model exists, and ``sim_*_model_rss_mb`` the difference
+(what building and running the model adds). ``sim_multibody_rtf`` is the
 fast integrator at its default step (6.51 us), ``sim_multibody_rtf_step9u8`` the fast
 integrator at ``max_step_s=9.8e-6`` (9.77 us; substeps over the defect), and
 ``sim_multibody_reference_rtf`` the reference integrator.
@@ -30,7 +35,9 @@ _CASE = r'''
 import json, resource, sys, time
 sys.path[:0] = [{sim!r}, {common!r}]
 import numpy as np
+import psutil
 from bearing_sim.model import BearingModel, Defect, ModelConfig
+import_rss = psutil.Process().memory_info().rss / 2 ** 20
 mode, fs, dur, integ, max_step = {mode!r}, {fs!r}, {dur!r}, {integ!r}, {max_step!r}
 w = 600.0 * 2 * np.pi / 60
 t0 = time.perf_counter()
@@ -44,17 +51,37 @@ nb = int(round(dur / 0.1))
 for _ in range(nb):
     m.advance(n, [0.0, 1e6], [w, w])
 wall = time.perf_counter() - t0
-print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first,
+print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first, 'import_rss_mb': import_rss,
                   'peak_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}}))
 '''
 
 
 def _case(mode: str, fs: float, dur: float, integ: str = 'fast', max_step=None) -> dict:
+    """One timed case in its own process; its resident memory sampled from here while it runs."""
+    import time
+
+    import psutil
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
                         mode=mode, fs=fs, dur=dur, integ=integ, max_step=max_step)
-    out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True, text=True,
-                         env=dict(os.environ), timeout=600)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    p = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=dict(os.environ))
+    peak, deadline = 0.0, time.monotonic() + 600
+    proc = psutil.Process(p.pid)
+    while p.poll() is None:
+        try:
+            peak = max(peak, proc.memory_info().rss / 2 ** 20)
+        except psutil.Error:
+            break
+        if time.monotonic() > deadline:
+            p.kill()
+            raise RuntimeError(f'{mode} case ({integ}, {fs:g} Hz) took more than 600 s')
+        time.sleep(0.02)
+    out, err = p.communicate()
+    if p.returncode != 0:
+        raise RuntimeError(f'{mode} case ({integ}, {fs:g} Hz) exited {p.returncode}: {err[-1500:]}')
+    res = json.loads(out.strip().splitlines()[-1])
+    res['peak_rss_mb'] = max(res['peak_rss_mb'], peak)
+    return res
 
 
 # (name, defect kind or None, speed profile (t knots [s], rpm knots), settle [s], record [s])
@@ -136,6 +163,9 @@ def run() -> dict:
         'sim_reduced_rtf_51k2': round(rd51['rtf'], 1),
         'sim_peak_rss_mb': round(mb['peak_rss_mb'], 1),
         'sim_reduced_peak_rss_mb': round(rd['peak_rss_mb'], 1),
+        'sim_import_rss_mb': round(min(mb['import_rss_mb'], rd['import_rss_mb']), 1),
+        'sim_multibody_model_rss_mb': round(mb['peak_rss_mb'] - mb['import_rss_mb'], 1),
+        'sim_reduced_model_rss_mb': round(rd['peak_rss_mb'] - rd['import_rss_mb'], 1),
         'sim_multibody_first_block_s': round(mb['first_block_s'], 2),
         'sim_fast_vs_reference': fast_vs_reference(),
     }

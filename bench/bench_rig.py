@@ -4,8 +4,8 @@ Keys:
 - ``rig_stream_rtf``: sustained publish rate of both accelerometer streams at default rates in
   /clock mode (reduced model), as a multiple of real time (stream seconds received per wall
   second, between the first and the last block; the slower stream counts). Goal >= 2.
-- ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (the node's default since
-  2026-12-20, issue 12: goal >= 6).
+- ``rig_stream_rtf_multibody``: the same with ``model_mode:=multibody`` (the node's default model),
+  over ``BENCH_RIG_MB_S`` (default 30) s of stream. Goal >= 6.
 - ``rig_late_blocks``: over a real-time run of ``BENCH_RIG_SOAK_S`` seconds (default 600) at
   default rates and with the node's default model: blocks that arrived more than one block
   period after their last sample (``late``), and blocks missing from the index sequence
@@ -13,7 +13,7 @@ Keys:
 - ``rig_block_latency_ms``: median / 99th percentile / max of (arrival - end of block) [ms].
 
 Environment: BENCH_RIG_FAST_S (stream seconds of the /clock run, default 60),
-BENCH_RIG_MB_S (multibody, default 2), BENCH_RIG_SOAK_S (real-time soak, default 600).
+BENCH_RIG_MB_S (multibody, default 30), BENCH_RIG_SOAK_S (real-time soak, default 600).
 """
 import os
 import signal
@@ -138,23 +138,20 @@ def _soak(soak_s):
             print(sid, 'late blocks at', [(int(i // n), round(float(x), 3)) for i, x in zip(idx, d) if x > BLOCK_S])
         total += len(v)
     lat = np.concatenate(lat) * 1e3
-    res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
     if log.startswith('EXITED EARLY'):
-        # Report what was measured, and say that the run was cut short (by whom is not knowable here:
-        # exit code 0 = the node got SIGINT/SIGTERM from outside).
-        res['interrupted'] = log.splitlines()[0]
-        res['soak_s'] = round(total / 2 * BLOCK_S, 1)
+        # a soak cut short (exit code 0 = the node got SIGINT/SIGTERM from outside) measured less
+        # than its name says: no figure
+        raise RuntimeError(f'the {soak_s:g} s soak was cut short after {total / 2 * BLOCK_S:.1f} s: '
+                           f'{log.splitlines()[0]}')
+    res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
     return (res,
             {'median': round(float(np.median(lat)), 2), 'p99': round(float(np.percentile(lat, 99)), 2),
              'max': round(float(lat.max()), 2)})
 
 
 def run() -> dict:
-    out = {'rig_stream_rtf': _fast_rtf('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60')))}
-    try:
-        out['rig_stream_rtf_multibody'] = _fast_rtf('multibody', float(os.environ.get('BENCH_RIG_MB_S', '2')))
-    except RuntimeError as exc:           # the multibody kernel is still being written: report, go on
-        out['rig_stream_rtf_multibody'] = f'failed: {str(exc).splitlines()[0]}'
+    out = {'rig_stream_rtf': _fast_rtf('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60'))),
+           'rig_stream_rtf_multibody': _fast_rtf('multibody', float(os.environ.get('BENCH_RIG_MB_S', '30')))}
     late, latency = _soak(float(os.environ.get('BENCH_RIG_SOAK_S', '600')))
     out['rig_late_blocks'] = late
     out['rig_block_latency_ms'] = latency

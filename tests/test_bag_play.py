@@ -20,7 +20,13 @@ def _qos():
     return QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def _rosbags_bag(path: Path, n: int = 40):
+def _measured_rate(wall_s, bag_s) -> float:
+    """Bag seconds per wall second: the inverse least-squares slope of the arrival times
+    against the messages' bag times (every message counts, so one late arrival barely moves it)."""
+    return 1.0 / np.polyfit(np.asarray(bag_s, float), np.asarray(wall_s, float), 1)[0]
+
+
+def _rosbags_bag(path: Path, n: int = 200):
     """A bag written by rosbags (an independent producer), CDR by rosbags' serializer."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -57,19 +63,23 @@ def test_foreign_rosbags_bag_replays_with_timing_and_clock(rclpy_node, start_nod
     rclpy_node.create_subscription(Clock, '/clock', clocks, 100)
     player = start_node('bearing_bag', 'player', str(bag), '--ros-args', '-p', 'rate:=2.0',
                         '-p', 'wait_for_subscribers:=1', '-p', 'delay_s:=0.5')
-    assert spin_until(rclpy_node, lambda: len(blocks) >= 40, timeout=30), player.output()
+    n = len(samples)
+    assert spin_until(rclpy_node, lambda: len(blocks) >= n, timeout=30), player.output()
     spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
     assert player.proc.returncode == 0, player.output()
     got = blocks.msgs()
-    assert [m.first_sample_index for m in got] == [k * 256 for k in range(40)]
+    assert [m.first_sample_index for m in got] == [k * 256 for k in range(n)]
     for m, ref in zip(got, samples):
         np.testing.assert_array_equal(np.frombuffer(m.data, np.float32), ref)
-    # Original timing: 39 intervals of 25 ms of bag time at rate 2 = 0.4875 s of wall time.
+    # Original timing at rate 2: 199 intervals of 25 ms of bag time in 2.49 s of wall time.
+    # The rate measured at this subscriber within 2 +- 0.1 (5 %): 2.5 or 1.6 (a 25 % pacing
+    # error) fail; the receive jitter of a loaded machine (tens of ms) moves a fit over 200
+    # arrivals in 2.5 s by about 1 %.
     t = [ts for ts, _ in blocks.items]
-    assert t[-1] - t[0] == pytest.approx(0.4875, abs=0.15)
+    assert _measured_rate(t, [k * 0.025 for k in range(n)]) == pytest.approx(2.0, abs=0.1)
     c = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clocks.msgs()]
     assert len(c) >= 10 and all(b >= a for a, b in zip(c, c[1:]))
-    assert 5.0 <= c[0] and c[-1] <= 5.0 + 39 * 0.025 + 0.02
+    assert 5.0 <= c[0] and c[-1] <= 5.0 + (n - 1) * 0.025 + 0.02
 
 
 def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_path):
@@ -86,25 +96,27 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
     rclpy_node.create_subscription(Clock, '/clock', clock, 100)
     player = start_node('bearing_bag', 'player', '--ros-args', '-p', f'bag:={bag}',
                         '-p', 'rate:=5.0', '-p', 'topics:=[accel/uniaxial]',
-                        '-p', 'start_offset_s:=7.0', '-p', 'wait_for_subscribers:=1',
+                        '-p', 'start_offset_s:=2.0', '-p', 'wait_for_subscribers:=1',
                         '-p', 'delay_s:=0.5')
-    # Blocks from 7.0 s to the end (10.17 s): indices 84000 .. 121200 step 1200 = 32 blocks.
-    assert spin_until(rclpy_node, lambda: len(blocks) >= 32, timeout=30), \
+    # Blocks from 2.0 s to the end (10.17 s): indices 24000 .. 121200 step 1200 = 82 blocks.
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 82, timeout=30), \
         (len(blocks), player.output())
     spin_until(rclpy_node, lambda: not player.alive(), timeout=10)
     assert player.proc.returncode == 0, player.output()
     got = blocks.msgs()
-    assert [m.first_sample_index for m in got] == list(range(84000, 121991, 1200))
+    assert [m.first_sample_index for m in got] == list(range(24000, 121991, 1200))
     assert len(shafts) == 0                             # not selected
+    # 8.1 s of bag in 1.62 s of wall time at rate 5: measured at this subscriber within
+    # 5 +- 0.4 (8 %), so 6.25 (a 25 % pacing error) fails.
     t = [ts for ts, _ in blocks.items]
-    assert t[-1] - t[0] == pytest.approx((121200 - 84000) / 12000 / 5.0, abs=0.15)
+    assert _measured_rate(t, [m.first_sample_index / 12000 for m in got]) == pytest.approx(5.0, abs=0.4)
     # The bag starts at the recording's date (MAT-file header: Mon Jan 31 13:59:43 2000),
-    # so /clock runs from there + the 7 s offset, never from 0 ("time not set").
+    # so /clock runs from there + the 2 s offset, never from 0 ("time not set").
     start_s = datetime(2000, 1, 31, 13, 59, 43, tzinfo=timezone.utc).timestamp()
     c = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clock.msgs()]
-    assert c and start_s + 7.0 - 0.2 <= c[0] <= start_s + 7.0 + 0.2, c[:3]
+    assert c and start_s + 2.0 - 0.2 <= c[0] <= start_s + 2.0 + 0.2, c[:3]
     assert got[0].header.stamp.sec + got[0].header.stamp.nanosec * 1e-9 == \
-        pytest.approx(start_s + 84000 / 12000, abs=1e-6)
+        pytest.approx(start_s + 24000 / 12000, abs=1e-6)
 
 
 def _player_error(path):

@@ -180,26 +180,24 @@ def test_file_size_limit_mid_recording_stops_cleanly_and_data_stays_valid(tmp_pa
 
 
 def test_topics_that_appear_later_are_recorded_from_their_first_message(start_node, tmp_path):
-    """Issue 16.2: the recorder runs first; then 8 topics appear one after another (0.23 s
-    apart, so they fall at every phase of the recorder's graph poll), each publishing 400
-    counters at 200 Hz from the moment it exists, transient_local with a history of all
-    400. The bag must hold every counter from 0 of every topic: the recorder finds each new
-    topic, subscribes transient_local (the publisher's durability) and so gets what was
-    published before its subscription matched.
-
-    How soon it subscribes is a benchmark, not asserted here (recorder_late_topic_ms in
-    bench/bench_bag.py, against a 0.5 s history): usually 13-29 ms, but in one of three
-    runs of this file beside 2 CPU burners it was 656-856 ms (DDS discovery and the recorder
-    both starved of CPU), and a 100-message (0.5 s) history then failed. The delays are
-    printed."""
+    """The recorder runs first; then 8 topics appear one after another (0.23 s apart, so
+    they fall at every phase of the recorder's graph poll), each publishing 400 counters at
+    200 Hz from the moment it exists, transient_local with a history of 100 messages (0.5 s,
+    the budget the recorder's discovery is designed for: bearing_bag/recorder.py). The bag
+    must hold every counter from 0 of every topic: the recorder finds each new topic within
+    the publisher's 0.5 s history, subscribes transient_local (the publisher's durability)
+    and so gets what was published before its subscription matched. A recorder that
+    subscribes later than 0.5 s after a topic appears loses that topic's first counters and
+    fails here (recorder_late_topic_ms in bench/bench_bag.py measures the delay). The delays
+    are printed."""
     from rosbags.highlevel import AnyReader
     bag = tmp_path / 'late'
-    n_topics, count = 8, 400
+    n_topics, count, depth = 8, 400, 100
     rec = start_node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}')
     assert rec.wait_for_output('recording', 60.0), rec.output()
     log = tmp_path / 'late_talker.log'
     talker = subprocess.Popen([sys.executable, str(HERE / 'bag_late_talker.py'), str(n_topics),
-                               '0.23', '200', str(count), str(count)],
+                               '0.23', '200', str(count), str(depth)],
                               env=ros_env(), stdout=open(log, 'w'), stderr=subprocess.STDOUT)
     assert talker.wait(timeout=90) == 0, log.read_text()
     assert rec.stop() == 0, rec.output()

@@ -1,5 +1,7 @@
 """tools/bench.py: repeated runs give min/median/max per key with the date; a partial run
-keeps the other keys (and their dates); --only merges only the named keys."""
+keeps the other keys with their dates, marked stale; --only merges only the named keys; a
+failing module or an unmeasured key fails the run; tools/measured_table.py writes the
+README's table from the reports."""
 import json
 import sys
 
@@ -32,6 +34,65 @@ def test_repeat_records_the_range_and_a_partial_run_keeps_the_rest(tmp_path):
     assert out['fake_note'] == 'run 2' and out['_runs']['fake_note']['n'] == 3
     assert 'fake_soak' not in out                                   # not in --only
     assert out['other_mb_s'] == 7.5                                 # kept from the first run ...
-    assert out['_runs']['other_mb_s'] == first['_runs']['other_mb_s']   # ... with its date
+    assert out['_runs']['other_mb_s'] == {**first['_runs']['other_mb_s'], 'stale': True}   # ... dated, stale
     md = (reports / 'bench.md').read_text()
     assert f"| `fake_rtf` | 2.0 | 1.0 - 3.0 | 3 | {out['_runs']['fake_rtf']['date_utc']} |" in md
+    assert f"| `other_mb_s` | 7.5 |  | 1 | {first['_runs']['other_mb_s']['date_utc']} **stale** |" in md
+
+
+def test_keys_not_refreshed_are_marked_stale_and_a_full_run_clears_them(tmp_path):
+    benches, reports = tmp_path / 'bench', tmp_path / 'reports'
+    benches.mkdir()
+    (benches / 'bench_a.py').write_text("def run():\n    return {'a_rtf': 1.5, 'a_gone': 1}\n")
+    (benches / 'bench_b.py').write_text("def run():\n    return {'b_mb_s': 7.5}\n")
+    assert bench.main([], benches, reports) == 0
+    out = json.loads((reports / 'bench.json').read_text())
+    assert out['_meta']['stale_keys'] == [] and not out['_meta']['partial']
+    assert {'cpu_model', 'cpu_count', 'value', 'date_utc'} <= set(out['_meta']['yardstick'])
+    assert bench.main(['a'], benches, reports) == 0                  # a partial run
+    out = json.loads((reports / 'bench.json').read_text())
+    assert out['_meta']['partial'] and out['_meta']['stale_keys'] == ['b_mb_s']
+    assert out['_runs']['b_mb_s']['stale'] and 'stale' not in out['_runs']['a_rtf']
+    assert '**stale**' in (reports / 'bench.md').read_text()
+    (benches / 'bench_a.py').write_text("def run():\n    return {'a_rtf': 2.5}\n")
+    assert bench.main([], benches, reports) == 0                     # full run: all fresh
+    out = json.loads((reports / 'bench.json').read_text())
+    assert out['_meta']['stale_keys'] == [] and 'a_gone' not in out     # no longer measured: dropped
+    assert out['a_rtf'] == 2.5 and out['b_mb_s'] == 7.5
+
+
+def test_a_failing_module_or_an_unmeasured_key_fails_the_run_and_leaves_its_keys_stale(tmp_path):
+    benches, reports = tmp_path / 'bench', tmp_path / 'reports'
+    benches.mkdir()
+    (benches / 'bench_a.py').write_text("def run():\n    return {'a_rtf': 1.5}\n")
+    (benches / 'bench_b.py').write_text("def run():\n    return {'b_rigs': 3}\n")
+    assert bench.main([], benches, reports) == 0
+    (benches / 'bench_a.py').write_text("def run():\n    raise RuntimeError('node exited')\n")
+    (benches / 'bench_b.py').write_text("def run():\n    return {'b_rigs': 'failed: node exited'}\n")
+    assert bench.main([], benches, reports) == 1
+    out = json.loads((reports / 'bench.json').read_text())
+    assert set(out['_meta']['errors']) == {'bench_a', 'bench_b'}
+    assert 'b_rigs' in out['_meta']['errors']['bench_b']              # names the key
+    assert out['_meta']['stale_keys'] == ['a_rtf', 'b_rigs']         # old values, marked
+    assert out['a_rtf'] == 1.5 and out['b_rigs'] == 3
+
+
+def test_measured_table_is_generated_between_the_markers_and_shows_stale_rows(tmp_path):
+    import measured_table
+    benches, reports = tmp_path / 'bench', tmp_path / 'reports'
+    benches.mkdir()
+    (benches / 'bench_model.py').write_text(
+        "def run():\n    return {'sim_multibody_rtf': 12.5, 'sim_multibody_reference_rtf': 3.4}\n")
+    (benches / 'bench_rig.py').write_text("def run():\n    return {'rig_stream_rtf': 15.0}\n")
+    assert bench.main([], benches, reports) == 0
+    assert bench.main(['model'], benches, reports) == 0
+    readme = tmp_path / 'README.md'
+    readme.write_text(f'# x\n\nbefore\n{measured_table.BEGIN}\nOLD TABLE\n{measured_table.END}\nafter\n')
+    assert measured_table.main(['--readme', str(readme), '--reports', str(reports), '--check']) == 1
+    assert measured_table.main(['--readme', str(readme), '--reports', str(reports)]) == 0
+    text = readme.read_text()
+    assert text.startswith('# x\n\nbefore\n') and text.endswith('after\n') and 'OLD TABLE' not in text
+    assert '12.5x real time' in text and '3.4x real time' in text      # the figure and the yardstick
+    row = next(line for line in text.splitlines() if line.startswith('| Rig stream'))
+    assert '*(stale,' in row                                          # not refreshed by the last run
+    assert measured_table.main(['--readme', str(readme), '--reports', str(reports), '--check']) == 0

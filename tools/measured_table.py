@@ -1,0 +1,167 @@
+#!/usr/bin/env python3
+"""The README's "Measured" table, generated from reports/*.json (run by `make bench`).
+
+Every figure of the table is read from reports/bench.json (``make bench``),
+reports/validation.json (``make validate``) or reports/demo.json (``make demo``), so it
+exists once; the README holds only this generated copy, between the markers
+``<!-- measured:begin -->`` and ``<!-- measured:end -->``. A benchmark key that the latest
+bench run did not refresh is shown with *stale* and its date; a key that is missing is
+shown as "not measured".
+
+Usage: python tools/measured_table.py [--check] [--readme PATH] [--reports DIR]
+(``--check``: exit 1 if the README's table differs from the generated one)
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BEGIN, END = '<!-- measured:begin -->', '<!-- measured:end -->'
+
+
+class Reports:
+    """The three report files, and which bench keys a row used."""
+
+    def __init__(self, reports: Path):
+        def load(name):
+            p = Path(reports) / name
+            return json.loads(p.read_text()) if p.exists() else {}
+        self.bench, self.validation, self.demo = load('bench.json'), load('validation.json'), load('demo.json')
+        self.runs = self.bench.get('_runs', {})
+
+    def value(self, key):
+        return self.bench.get(key)
+
+    def fig(self, key, unit='', fmt='{:g}'):
+        """One bench figure with its unit: the value, or the range min-max of one run's repeats."""
+        v = self.bench.get(key)
+        if v is None:
+            return 'not measured'
+        r = self.runs.get(key, {})
+        if r.get('n', 1) > 1 and 'min' in r and r['min'] != r['max']:
+            return f"{fmt.format(r['min'])}-{fmt.format(r['max'])}{unit}"
+        return (fmt.format(v) if isinstance(v, (int, float)) else str(v)) + unit
+
+    def stale(self, keys):
+        """'' or ' *(stale, DATE)*' when a bench key of the row was not refreshed by the latest run
+        (or was written before tools/bench.py recorded the module of each key: unknown freshness)."""
+        old = [self.runs[k].get('date_utc', '')[:10] for k in keys
+               if k in self.runs and (self.runs[k].get('stale') or 'module' not in self.runs[k])]
+        return f" *(stale, {min(old)})*" if old else ''
+
+
+def _pct(x):
+    return f'{x:+.2f} %'
+
+
+def rows(r: Reports) -> list:
+    """(what, measured, goal, detail link) per row."""
+    out = []
+    v = r.validation
+    if v:
+        t2 = max(abs(e['error_pct']) for e in v['table2'])
+        t3 = max(abs(e['error_pct']) for e in v['table3'])
+        out.append(('Seed Table 2: BPFO, 2xBPFO vs Eq. 11, 100-600 rpm (max error)', _pct(t2),
+                    '<= 0.5 % (seed 1.6 %)', '[validation](reports/validation.md)'))
+        out.append(('Seed Table 3: BPOO on the 240 -> 400 rpm ramp (max error)', _pct(t3),
+                    '<= 0.5 % (seed 3.25 %)', '[validation](reports/validation.md)'))
+        out.append(('Damaged SES lines over the healthy threshold (min margin)',
+                    f"{v['summary']['min_ses_margin_db']:.1f} dB", '> 0 dB',
+                    '[validation](reports/validation.md)'))
+    d = r.demo
+    if d and d.get('health'):
+        h = d['health']
+        miss = [x['scenario'] for x in h if (x['condition'] == 'healthy') == bool(x['table_bpfo_detected'])]
+        out.append(('`make demo`: BPFO verdicts of the node on the seed matrix',
+                    f"{len(h) - len(miss)} of {len(h)} right", 'all', '[demo](reports/demo.md)'))
+
+    def bench(what, keys, text, goal, link):
+        out.append((what, text + r.stale(keys), goal, link))
+
+    bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)', ['sim_multibody_rtf'],
+          r.fig('sim_multibody_rtf', 'x real time'), '>= 10x', '[model](docs/model.md#performance)')
+    bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'], r.fig('sim_reduced_rtf', 'x real time'),
+          '>= 50x', '[model](docs/model.md#performance)')
+    bench('Peak memory while a model runs (multibody / reduced)', ['sim_peak_rss_mb', 'sim_reduced_peak_rss_mb'],
+          f"{r.fig('sim_peak_rss_mb', ' MB')} / {r.fig('sim_reduced_peak_rss_mb', ' MB')}", '',
+          '[model](docs/model.md#performance)')
+    bench('Rig stream, /clock mode, multibody (reduced)', ['rig_stream_rtf_multibody', 'rig_stream_rtf'],
+          f"{r.fig('rig_stream_rtf_multibody', 'x')} ({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
+          '[rig](docs/rig.md#performance)')
+    late = r.value('rig_late_blocks')
+    bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
+          f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late else 'not measured',
+          '0 / 0', '[rig](docs/rig.md#performance)')
+    bench('Rigs one machine holds in real time, multibody (reduced)',
+          ['fleet_rigs_realtime_multibody', 'fleet_rigs_realtime_reduced'],
+          f"{r.fig('fleet_rigs_realtime_multibody')} ({r.fig('fleet_rigs_realtime_reduced')})", '>= 2 (>= 4)',
+          '[fleet](docs/fleet.md#how-many-rigs-one-machine-holds)')
+    bench('Diagnostic node over DDS, own process (pipeline alone), x real time',
+          ['diag_rtf_node_dds', 'diag_rtf_pipeline'],
+          f"{r.fig('diag_rtf_node_dds', 'x')} ({r.fig('diag_rtf_pipeline', 'x')})", '>= 50x',
+          '[diagnostics](docs/diagnostics.md#measured)')
+    bench('Healthy -> damaged to first BPFO detection (mean, worst)', ['diag_latency_s', 'diag_latency_max_s'],
+          f"{r.fig('diag_latency_s', ' s')}, {r.fig('diag_latency_max_s', ' s')}", '<= 3 s',
+          '[diagnostics](docs/diagnostics.md#measured)')
+    bench('Recorder: lost at 10x the rig rates; late topic subscribed after (max)',
+          ['recorder_loss_10x', 'recorder_late_topic_ms_max'],
+          f"{r.fig('recorder_loss_10x', ' lost')}; {r.fig('recorder_late_topic_ms_max', ' ms')}", '0; < 500 ms',
+          '[bags](docs/bags.md)')
+    cap = r.value('player_rate_cap')
+    top = r.value('player_max_rate')
+    capped = ' (the `rate` parameter\'s maximum)' if cap is not None and top == cap else ''
+    bench('Player: highest rate kept, measured at a subscriber', ['player_max_rate'],
+          r.fig('player_max_rate', 'x') + capped, '', '[bags](docs/bags.md)')
+    bench('Tacho-less speed error, CWRU (verdicts as with a speed input)',
+          ['tacholess_speed_error_cwru_pct', 'tacholess_verdicts_equal'],
+          f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})", '<= 0.5 %',
+          '[diagnostics](docs/diagnostics.md)')
+    bench('Foxglove bridge, one rig to one client', ['foxglove_bridge_cpu_pct_per_rig'],
+          r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core'), '', '[foxglove](docs/foxglove.md)')
+    return out
+
+
+def table(r: Reports) -> str:
+    m = r.bench.get('_meta', {})
+    mach = m.get('machine', {})
+    yard = m.get('yardstick', {}).get('value', r.bench.get('sim_multibody_reference_rtf', '?'))
+    head = (f"Machine: {mach.get('cpu_model', 'unknown CPU')}, {mach.get('cpu_count', '?')} cores; its yardstick, the "
+            f"reference integrator, ran {yard}x real time{r.stale(['sim_multibody_reference_rtf'])}. "
+            f"Bench run {m.get('date_utc', 'never')}"
+            f"{' (partial)' if m.get('partial') else ''}; all keys with dates: [reports/bench.md](reports/bench.md).")
+    lines = [head, '', '| what | measured | goal | detail |', '|---|---|---|---|']
+    lines += [f'| {a} | {b} | {c} | {d} |' for a, b, c, d in rows(r)]
+    return '\n'.join(lines)
+
+
+def render(readme_text: str, tbl: str) -> str:
+    if BEGIN not in readme_text or END not in readme_text:
+        raise SystemExit(f'README has no {BEGIN} ... {END} markers: add them where the table goes')
+    head, rest = readme_text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    return f'{head}{BEGIN}\n{tbl}\n{END}{tail}'
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='measured_table.py', description=__doc__.splitlines()[0])
+    ap.add_argument('--readme', type=Path, default=ROOT / 'README.md')
+    ap.add_argument('--reports', type=Path, default=ROOT / 'reports')
+    ap.add_argument('--check', action='store_true', help='exit 1 if the README is not up to date')
+    ns = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    text = ns.readme.read_text()
+    new = render(text, table(Reports(ns.reports)))
+    if ns.check:
+        if new != text:
+            print(f'{ns.readme}: the Measured table differs from reports/*.json; run tools/measured_table.py',
+                  file=sys.stderr)
+            return 1
+        return 0
+    if new != text:
+        ns.readme.write_text(new)
+    print(f'[measured_table] {ns.readme}: table from {ns.reports}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
