@@ -11,14 +11,16 @@
   (tests/bag_late_talker.py: 200 Hz counters, transient_local). A latched publisher's history
   covers this gap only if it holds more than the max (depth 100 at 200 Hz = 500 ms, the
   budget tests/test_bag_record.py gives its talker). Also ``recorder_late_topic_ms_max``.
-- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20, 50, 100, 200 at which the player
-  plays a ``BENCH_PLAYER_BAG_S`` (default 30) s rig bag (both accelerometer streams at full
-  rate) so that a subscriber in this process receives every message, at a rate measured from
-  the subscriber's DDS receive times within 1 % of the requested one, with every arrival
-  within 10 ms of one schedule at that rate. Each rate is played once; the search stops at the
-  first rate missed, or at the first the player refuses (its ``rate`` parameter's maximum,
-  ``player_rate_cap``); ``player_max_rate_limit`` says which. ``player_rates``: per rate the
-  measured rate, the jitter [ms] and the messages received.
+- ``player_max_rate``: the highest of the rates 1, 2, 5, 10, 20, 50, 100, 200 (and the
+  player's cap) at which the player plays a ``BENCH_PLAYER_BAG_S`` (default 30) s rig bag (both
+  accelerometer streams at full rate) so that a subscriber in this process receives every
+  message, at a rate measured from the subscriber's DDS receive times within 1 % of the
+  requested one. Each rate is played once, up to the first one missed or to the player's cap
+  (``player_rate_cap``: the maximum of its ``rate`` parameter, read from its refusal of a larger
+  one); ``player_max_rate_limit`` says which ended the search. ``player_rates``: per rate the
+  measured rate, the messages received, and the jitter [ms] (spread of arrival - bag time /
+  rate; reported, not judged: on a shared machine it is the subscriber's scheduling as much as
+  the player's).
 
 Run alone: ``python tools/bench.py bag``. The load publisher is this file run as a script;
 ``python bench/bench_bag.py loss 600 1`` is the 10-minute run at real time (not part of
@@ -42,7 +44,6 @@ RIG_RUN = [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run')]
 LOSS_WALL_S = 20.0
 PLAYER_BAG_S = float(os.environ.get('BENCH_PLAYER_BAG_S', '30'))
 RATE_TOL = 0.01          # measured rate within 1 % of the requested one
-JITTER_MS = 10.0         # arrivals within 10 ms of one schedule at the requested rate
 PLAYER_RATES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
 STREAMS = (('triaxial', 3, 25600.0, ['x', 'y', 'z']),
            ('uniaxial', 2, 51200.0, ['uniaxial_a', 'uniaxial_b']))
@@ -277,17 +278,29 @@ def judge_rate(arrivals: dict, rate: float, block_s: float = 0.1) -> dict:
     return {'measured': float(min(measured)), 'jitter_ms': float(1e3 * (lag.max() - lag.min()))}
 
 
+def player_rate_cap(env) -> float:
+    """The player's largest accepted ``rate``, from its own refusal of a larger one."""
+    out = subprocess.run(RIG_RUN + ['bearing_bag', 'player', str(ROOT / 'bags' / 'cwru_OR007_6_0'), '--ros-args',
+                                    '-p', 'rate:=1e9'], env=env, capture_output=True, text=True, timeout=60)
+    m = re.search(r'Max: ([\d.e+]+)', out.stdout + out.stderr)
+    if out.returncode != 2 or m is None:
+        raise RuntimeError(f'the player did not refuse rate 1e9 with its range (exit {out.returncode}): '
+                           f'{(out.stdout + out.stderr)[-800:]}')
+    return float(m.group(1))
+
+
 def player_max_rate() -> dict:
-    """Rates 1, 2, 5, ... until the player misses one or refuses the rate; each once."""
+    """Rates 1, 2, 5, ... up to the player's cap, until the player misses one; each once."""
     import rclpy
     from rclpy.qos import QoSProfile
 
     from bearing_msgs.msg import AccelerometerBlock
     env = _env()
+    cap = player_rate_cap(env)
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    best, detail, cap, broke = 0.0, {}, None, None
+    best, detail, broke = 0.0, {}, None
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / 'rig'
         total = _rig_bag(bag, PLAYER_BAG_S)
@@ -299,20 +312,13 @@ def player_max_rate() -> dict:
                                      lambda _m, info, lst=arrivals[s[0]]: lst.append(info['received_timestamp'] * 1e-9),
                                      QoSProfile(depth=1000), raw=True)
         try:
-            for rate in PLAYER_RATES:
+            for rate in [r for r in PLAYER_RATES if r < cap] + [cap]:
                 rc, out = _play_once(bag, rate, env, node, arrivals, total)
-                if rc == 2:
-                    m = re.search(r'Max: ([\d.]+)', out)
-                    if m is None or float(m.group(1)) >= rate:
-                        raise RuntimeError(f'player refused rate {rate:g}: {out[-800:]}')
-                    cap = float(m.group(1))
-                    break
                 if rc != 0:
                     raise RuntimeError(f'player exited {rc} at rate {rate:g}: {out[-800:]}')
                 received = sum(len(v) for v in arrivals.values())
                 j = judge_rate(arrivals, rate)
-                ok = (received == total and abs(j['measured'] / rate - 1) <= RATE_TOL
-                      and j['jitter_ms'] <= JITTER_MS)
+                ok = received == total and abs(j['measured'] / rate - 1) <= RATE_TOL
                 detail[f'{rate:g}x'] = {'measured': round(j['measured'], 3), 'jitter_ms': round(j['jitter_ms'], 1),
                                         'received': received, 'of': total, 'ok': ok}
                 print(f'[bench_bag] player at {rate:g}x: {detail[f"{rate:g}x"]}', flush=True)
@@ -328,10 +334,9 @@ def player_max_rate() -> dict:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
-    limit = (f'missed at {broke:g}x' if broke is not None else f'the rate parameter maximum ({cap:g}x)'
-             if cap is not None else f'every rate tried, up to {PLAYER_RATES[-1]:g}x')
-    return {'player_max_rate': best, 'player_max_rate_limit': limit,
-            'player_rate_cap': cap, 'player_rates': detail}
+    limit = f'missed at {broke:g}x' if broke is not None else f'the rate parameter maximum ({cap:g}x)'
+    return {'player_max_rate': best, 'player_max_rate_limit': limit, 'player_rate_cap': cap,
+            'player_rates': detail}
 
 
 def run() -> dict:

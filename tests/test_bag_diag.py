@@ -184,7 +184,7 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     block received, and the kurtogram band is carried from window to window), so the replay
     must start each stream at the block the live node started with: the bag is cut there
     (each stream from the stamp of its first live window). A live node that received the
-    rig's first blocks later than the recorder (DDS matching under load; issue 16.1) then
+    rig's first blocks later than the recorder (DDS matching under load) then
     gives the same detections as the replay, by design. The bag must hold every block from
     the live node's first one: a recorder that missed blocks the live node analysed fails.
     """

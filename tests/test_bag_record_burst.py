@@ -1,4 +1,4 @@
-"""Issue 6, no message loss: a node that publishes a spectrum larger than Fast DDS's default
+"""No message loss: a node that publishes a spectrum larger than Fast DDS's default
 512 KiB shared-memory segment followed by small spectra on sibling topics (the long-window
 diagnostic node of the demo) loses none of them in the bag, even when it exits 0.3 s after
 its last burst (the demo stops the producers before the recorder).
@@ -6,8 +6,7 @@ its last burst (the demo stops the producers before the recorder).
 Without the rig's Fast DDS profile (FASTRTPS_DEFAULT_PROFILES_FILE, docs/bags.md) this fails:
 the later samples of a burst do not fit the publisher's segment, their first send is
 dropped, and reliable delivery repairs them only on the writer's heartbeat (3 s by default),
-so 0-6 of the 8 samples of a small-spectrum topic reached the bag (2026-12-12: 8 of 8 runs
-lost; numbers in docs/bags.md).
+so 0-6 of the 8 samples of a small-spectrum topic reached the bag (numbers in docs/bags.md).
 """
 import re
 import signal

@@ -1,4 +1,4 @@
-"""Two rigs on one graph (issue 13): each /diagnostics status follows its own rig.
+"""Two rigs on one graph: each /diagnostics status follows its own rig.
 
 Rig 1 (namespace /rig1, healthy) and rig 2 (/rig2, 2 mm outer-race spall) each run
 speed_profile + simulation (fast /clock, remapped to /<rig>/clock so the two clocks do

@@ -35,7 +35,7 @@ CWRU = ['12k_Drive_End_B007_0_118', '12k_Drive_End_IR007_0_105', '12k_Drive_End_
 @pytest.mark.parametrize('name', CWRU)
 def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
     """The node's windows (1 s -> 16384 samples at 12 kHz, overlap 0.75; 65536 at 48 kHz).
-    Truth: the record's RPM variable. Tolerance 0.5 % (issue 14). On OR007 the
+    Truth: the record's RPM variable. Tolerance 0.5 % (the tacho-less goal, docs/diagnostics.md). On OR007 the
     harmonic-sum estimate alone locks on f/5 or 3f/5 (the fault lattice a BPFO + b f with
     BPFO ~ 18 f/5); the envelope's fault series decides for f. A window may be
     'uncertain' (search paused), never locked on a wrong speed."""

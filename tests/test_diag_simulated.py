@@ -4,7 +4,7 @@ The model's outer-race spall makes impacts at the ball pass frequency of its cag
 With ``cage_slip = 0`` that is the kinematic BPFO of the catalog (seed Eq. 11), the
 "theory" of the seed's Tables 2-3; with the default 1 % slip it is 1 % lower. Each record
 is 60 shaft turns (the seed's test length: 36/18/9/6 s) analysed as one window.
-Tolerance 0.5 % (the issue's); the resolution is 1/60 of the shaft order, i.e. 0.47 % of
+Tolerance 0.5 % (the Table 2 goal); the resolution is 1/60 of the shaft order, i.e. 0.47 % of
 BPFO per bin, so this also checks the sub-bin peak estimate.
 """
 import numpy as np

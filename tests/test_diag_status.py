@@ -1,4 +1,4 @@
-"""The diagnostic node's /diagnostics under bad or restarted input, over DDS (issue 16.3, 16.4, 16.7).
+"""The diagnostic node's /diagnostics under bad or restarted input, over DDS.
 
 A talker in the test process publishes crafted AccelerometerBlocks to a diagnostic node
 started as a separate process. Statuses are matched by their sensor suffix (``...: bad``),
@@ -134,7 +134,7 @@ def test_inconsistent_axes_and_stamp_are_accepted_and_warned_once_naming_the_fie
 
 
 def test_a_short_detection_between_two_statuses_is_reported_as_error_once(rclpy_node, start_node):
-    """/diagnostics reports the worst window since the last status (issue 14): 1.6 s of
+    """/diagnostics reports the worst window since the last status: 1.6 s of
     outer-race record, then 3 s of the healthy record (decimated 48 -> 12 kHz) on the same stream, all sent within one
     5 s status period. The alarm windows lie between two statuses and the last window is
     healthy, so a report of the last window only would never show ERROR. Expected: exactly one

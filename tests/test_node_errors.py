@@ -1,5 +1,5 @@
 """Bad parameters and arguments, from outside: every executable refuses them at start with
-one line naming the problem and the fix, exit code 2, no traceback (issue 16.6).
+one line naming the problem and the fix, exit code 2, no traceback.
 
 Each case is a real process started as a user would (``rig-run PKG EXE ARGS``); the cases
 run a few at a time, since each process spends its first seconds importing.

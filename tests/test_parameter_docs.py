@@ -1,5 +1,5 @@
 """Each node's declared parameters and defaults agree with its parameter table in the docs
-(docs/rig.md, docs/diagnostics.md, docs/bags.md) and with the shipped rig.yaml (issue 11).
+(docs/rig.md, docs/diagnostics.md, docs/bags.md) and with the shipped rig.yaml.
 
 The nodes are instantiated under rclpy in this process, so what is compared is what the
 node declares, not what its source looks like; the docs' markdown tables are parsed.

@@ -9,7 +9,7 @@ windows, writing the bag). Each stop must exit 0 with no
 traceback. Before run_node took over the signals, rclpy's handler shut the context down
 from inside a running callback, and a timer publishing at that moment raised from rcl
 (``RuntimeError: Unable to convert call argument '0'``, ``RCLError``): exit 1, a few
-percent of the stops (issue 16.5).
+percent of the stops.
 
 The seed of the random moments is printed, so a failure can be replayed
 (``BEARING_STRESS_SEED=<seed>``). ``BEARING_STRESS_PACKAGES`` maps executables to other
@@ -34,7 +34,7 @@ READY = {'speed_profile': 'profile:', 'simulation': 'first shaft_state', 'diagno
          'recorder': 'subscribed to', 'player': 'playing'}
 
 
-#: The package of each executable (the layout of issue 11).
+#: The package of each executable (docs/architecture.md).
 PACKAGE = {'speed_profile': 'bearing_sim', 'simulation': 'bearing_sim', 'diagnostic': 'bearing_diag',
            'recorder': 'bearing_bag', 'player': 'bearing_bag'}
 

@@ -216,7 +216,7 @@ def test_conversion_is_reproducible_and_rclpy_reads_the_same_values(tmp_path):
             assert m.condition == 'outer_race' and list(m.sensor_ids) == ['uniaxial']
 
 
-# ---------------------------------------------------------------- issue 14: converters
+# ---------------------------------------------------------------- converters
 
 def _cwru_like(tmp_path, name, rec, fs=12000.0, n=24000, rpm=1797.0):
     """A file with the CWRU layout (X<rec>_DE_time, _FE_time, _BA_time [g], X<rec>RPM)."""
