@@ -25,7 +25,7 @@ help:
 	@echo "make demo       the main job: the seed's experiment on the node suite, with a report"
 	@echo "make test       the lint gate (ruff) and every test (unit and integration)"
 	@echo "make validate   model validation against the seed (reports/validation.*)"
-	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md)"
+	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md, the README's Measured table)"
 	@echo "make fleet      a fleet of rigs from a fleet file: make fleet FLEET=bearing_fleet/config/two_rigs.yaml"
 	@echo "make build      bootstrap .venv and colcon build the workspace only"
 	@echo "make clean      remove the colcon build/install/log (keeps .venv)"

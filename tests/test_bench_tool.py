@@ -96,3 +96,8 @@ def test_measured_table_is_generated_between_the_markers_and_shows_stale_rows(tm
     row = next(line for line in text.splitlines() if line.startswith('| Rig stream'))
     assert '*(stale,' in row                                          # not refreshed by the last run
     assert measured_table.main(['--readme', str(readme), '--reports', str(reports), '--check']) == 0
+
+
+def test_the_readme_table_is_the_one_generated_from_the_committed_reports():
+    import measured_table
+    assert measured_table.main(['--check']) == 0, 'run python tools/measured_table.py'
