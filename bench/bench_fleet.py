@@ -24,7 +24,7 @@ Keys:
   largest passing reduced run, and the load average before it (the machine is shared).
 
 Environment: BENCH_FLEET_SOAK_S (120), BENCH_FLEET_START (6), BENCH_FLEET_MAX (8),
-BENCH_FLEET_MB_START (4; the search starts near the usual answer, so that one run takes two
+BENCH_FLEET_MB_START (5; the search starts near the usual answer, so that one run takes two
 soaks per model, not five), BENCH_FLEET_MB_INTEGRATOR (fast), BENCH_FLEET_CLOCK_RIGS (2),
 BENCH_FLEET_CLOCK_S (30).
 
@@ -242,7 +242,7 @@ def run() -> dict:
     ok = [v for v in tried.values() if v['ok'] and v['rigs'] == best]
     if ok:
         out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'], 'load_before': ok[0]['load_before']}
-    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '4')), soak, top)
+    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '5')), soak, top)
     out['fleet_rigs_realtime_multibody'] = best
     out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
     out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
