@@ -52,11 +52,12 @@ test-integration: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python -m pytest tests
 
 demo: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python tools/demo.py
+	@$(IN_ENV) cd $(ROOT) && python tools/demo.py && python tools/measured_table.py
 
 validate: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python tools/validate.py
+	@$(IN_ENV) cd $(ROOT) && python tools/validate.py && python tools/measured_table.py
 
+# tools/bench.py regenerates the README's Measured table itself, also after a failed run.
 bench: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
 
