@@ -67,9 +67,11 @@ class DiagnosticNode(Node):
         self.pub_track = self.create_publisher(OrderTrack, 'order_track', qos(10))
         self.pub_fault = self.create_publisher(FaultDetection, 'fault_detection', qos(50))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', qos(10))
-        for topic in p['accel_topics']:
-            self.create_subscription(AccelerometerBlock, topic, self._on_block, qos(p['queue_depth']),
-                                     event_callbacks=match_logging(self, topic))
+        # each topic under its resolved name (namespace and remapping applied): the data status names it
+        self.accel_topics = [self.resolve_topic_name(topic) for topic in p['accel_topics']]
+        for topic, resolved in zip(p['accel_topics'], self.accel_topics):
+            self.create_subscription(AccelerometerBlock, topic, lambda msg, t=resolved: self._on_block(msg, t),
+                                     qos(p['queue_depth']), event_callbacks=match_logging(self, topic))
         # speed messages come ~20x as often as blocks (200 Hz vs 10 Hz on the rig): keep as much time
         speed_depth = 20 * p['queue_depth']
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth))
@@ -85,7 +87,7 @@ class DiagnosticNode(Node):
         self.arbiter = SpeedArbiter(p['shaft_speed_rpm'], self._estimator, p['stale_timeout_s'])
         self.pending = PendingBlocks(self.arbiter, self.MAX_PENDING)
         self.board = StatusBoard(self.get_fully_qualified_name(), rig_id(self.get_namespace(), p['hardware_id']),
-                                 self.bearing.name, p['stale_timeout_s'], p['accel_topics'])
+                                 self.bearing.name, p['stale_timeout_s'], self.accel_topics)
         hop = (f'hop {self.hop_s:g} s' if self.hop_s else
                f'overlap {p["overlap"]:g}' if p['overlap'] >= 0 else 'overlap auto')
         self.get_logger().info(
@@ -125,11 +127,12 @@ class DiagnosticNode(Node):
         self._speed_arrived('tachometer', first)
 
     # ---------------------------------------------------------------- data
-    def _on_block(self, msg: AccelerometerBlock) -> None:
+    def _on_block(self, msg: AccelerometerBlock, topic: str) -> None:
+        now = self._now()
+        self.board.topic_block(topic, now)
         sensor = msg.sensor_id or 'unnamed'
         if self.sensor_filter and sensor not in self.sensor_filter:
             return
-        now = self._now()
         self.board.block(sensor, now)
         self.ended.discard(sensor)
         fs, stamp = float(msg.sample_rate_hz), stamp_to_seconds(msg.header.stamp)

@@ -18,8 +18,16 @@ over WARN over OK), not only the last one: a fault seen in one window shows as E
 least once.
 
 Names carry the node's fully qualified name (``/rig1/diagnostic: triaxial``) and
-``hardware_id`` names the rig (``rig1``, and ``rig1/triaxial`` for a sensor), so several
-rigs never collide on the global ``/diagnostics`` topic.
+``hardware_id`` names the rig (``rig1`` for the shaft speed, ``rig1/triaxial`` for a sensor,
+``rig1/accel`` for the accelerometer data as a whole), so several rigs never collide on
+the global ``/diagnostics`` topic.
+
+Names are never retired, as with ``diagnostic_updater``: every status published once is
+in every report for the node's lifetime, with its current state. ``data`` (the
+accelerometer topics as a whole) and ``shaft speed`` are there from the first report; a
+sensor's status from its first block on. An aggregator keeps the last copy of every name
+it saw and marks it stale when no new copy comes, so a status that stopped being
+published would read "stale" for ever.
 
 :class:`StatusBoard` keeps what the report needs per sensor; :func:`sensor_status` and
 :func:`speed_status` are the pure level logic, :class:`Status` the plain result that the
@@ -29,7 +37,7 @@ node turns into a ``DiagnosticStatus``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from .speed_arbiter import EstimateState
 
@@ -190,10 +198,47 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
     return Status(level, name, message, hardware_id, (('source', src),) + tuple(vals))
 
 
-def data_status(name: str, hardware_id: str, topics: Sequence[str]) -> Status:
-    """Status before any accelerometer block arrived."""
-    return Status(STALE, name, 'no accelerometer data received yet', hardware_id,
-                  (('topics', ', '.join(topics)),))
+def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Mapping[str, float],
+                now: float, stale_timeout_s: float) -> Status:
+    """Status of the accelerometer data as a whole (published in every report).
+
+    Parameters
+    ----------
+    name, hardware_id : str
+    topics : sequence of str
+        The accelerometer topics subscribed (resolved names).
+    last_rx : mapping of str to float
+        Receive time of each topic's last block [s, steady clock]; a topic that delivered
+        nothing yet has no entry.
+    now : float
+        Current time on the same clock [s].
+    stale_timeout_s : float
+
+    Returns
+    -------
+    Status
+        STALE before any block ("no accelerometer data received yet"), and when a topic
+        that delivered stopped for longer than ``stale_timeout_s`` (named, with how long
+        ago); else OK "receiving ...". A topic that never delivered is named in the
+        message but does not make the status STALE once another one delivers (a recording
+        replayed on one of the topics).
+    """
+    got = [t for t in topics if t in last_rx]
+    silent = [t for t in topics if t not in last_rx]
+    vals = [('topics', ', '.join(topics))]
+    vals += [(f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
+    if not got:
+        return Status(STALE, name, 'no accelerometer data received yet' + (f' on {", ".join(topics)}' if topics
+                                                                           else ''), hardware_id, tuple(vals))
+    stopped = [t for t in got if now - last_rx[t] > stale_timeout_s]
+    live = [t for t in got if t not in stopped]
+    if stopped:
+        message = ', '.join(f'{t} stopped {now - last_rx[t]:.1f} s ago' for t in stopped)
+        if live:
+            message += f'; receiving {", ".join(live)}'
+        return Status(STALE, name, message, hardware_id, tuple(vals))
+    message = f'receiving {", ".join(live)}' + (f' (nothing yet on {", ".join(silent)})' if silent else '')
+    return Status(OK, name, message, hardware_id, tuple(vals))
 
 
 @dataclass
@@ -217,7 +262,7 @@ class StatusBoard:
     bearing : str
     stale_timeout_s : float
     topics : sequence of str
-        The accelerometer topics (for the status before any data).
+        The accelerometer topics (for the ``data`` status).
     """
 
     def __init__(self, node_name: str, hardware_id: str, bearing: str, stale_timeout_s: float,
@@ -226,9 +271,15 @@ class StatusBoard:
         self.stale_timeout_s = float(stale_timeout_s)
         self.topics = tuple(topics)
         self.sensors: Dict[str, _Sensor] = {}
+        self.topic_rx: Dict[str, float] = {}
 
     def name(self, what: str) -> str:
         return f'{self.node_name}: {what}'
+
+    def topic_block(self, topic: str, now: float) -> None:
+        """A block arrived on ``topic`` at ``now`` [s, steady clock] (any sensor, also one
+        that the sensor filter drops: the topic delivers)."""
+        self.topic_rx[topic] = now
 
     def block(self, sensor: str, now: float) -> None:
         """A block of ``sensor`` arrived at ``now`` [s, steady clock]."""
@@ -259,11 +310,10 @@ class StatusBoard:
         del s.notes[:-3]
 
     def report(self, now: float, speed: Status) -> List[Status]:
-        """Every status at ``now`` (sensors by name, then ``speed``); starts the next
-        "since the last status" period."""
-        out = []
-        if not self.sensors:
-            out.append(data_status(self.name('data'), self.hardware_id, self.topics))
+        """Every status at ``now`` (``data``, the sensors by name, then ``speed``); starts the
+        next "since the last status" period."""
+        out = [data_status(self.name('data'), f'{self.hardware_id}/accel', self.topics, self.topic_rx, now,
+                           self.stale_timeout_s)]
         for sensor, s in sorted(self.sensors.items()):
             notes = [t for t, until in s.notes if now <= until]
             out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}', self.bearing,

@@ -9,6 +9,7 @@ from bearing_diag.status import (
     WARN,
     StatusBoard,
     WindowSummary,
+    data_status,
     rig_id,
     sensor_status,
     speed_status,
@@ -116,6 +117,51 @@ def test_rig_id(ns, given, rid):
     assert rig_id(ns, given) == rid
 
 
+TRI, UNI = '/rig1/accel/triaxial', '/rig1/accel/uniaxial'
+# (case, receive times per topic, level, words in the message); now = 10 s, stale_timeout_s = 2 s
+DATA = [
+    ('nothing yet', {}, STALE, f'no accelerometer data received yet on {TRI}, {UNI}'),
+    ('both topics deliver', {TRI: 9.9, UNI: 9.95}, OK, f'receiving {TRI}, {UNI}'),
+    ('one topic only (a replay of one sensor): OK, the silent one named', {UNI: 9.9}, OK,
+     f'receiving {UNI} (nothing yet on {TRI})'),
+    ('both stopped: each named with how long ago', {TRI: 3.9, UNI: 4.0}, STALE,
+     f'{TRI} stopped 6.1 s ago, {UNI} stopped 6.0 s ago'),
+    ('one stopped, the other live', {TRI: 3.9, UNI: 9.9}, STALE, f'{TRI} stopped 6.1 s ago; receiving {UNI}'),
+    ('just within the timeout', {TRI: 8.0, UNI: 8.0}, OK, f'receiving {TRI}, {UNI}'),
+]
+
+
+@pytest.mark.parametrize('case, rx, level, words', DATA, ids=[d[0] for d in DATA])
+def test_data_status(case, rx, level, words):
+    st = data_status('/rig1/diagnostic: data', 'rig1', [TRI, UNI], rx, 10.0, 2.0)
+    assert st.level == level and st.message == words, st.message
+    v = dict(st.values)
+    assert v['topics'] == f'{TRI}, {UNI}'
+    assert v[f'{TRI} age_s'] == (f'{10.0 - rx[TRI]:.2f}' if TRI in rx else 'none yet')
+
+
+def test_every_name_stays_in_the_report_for_the_nodes_lifetime():
+    """data and shaft speed from the first report on, a sensor from its first block on; none
+    leaves when its data stops or comes back (an aggregator would keep its last copy as stale)."""
+    b = StatusBoard('/rig1/diagnostic', 'rig1', 'ER16K', 2.0, [TRI, UNI])
+    sp = speed_status(b.name('shaft speed'), b.hardware_id, None, 0.0, 2.0, 0.0, None)
+    names = lambda t: [s.name for s in b.report(t, sp)]                   # noqa: E731
+    assert names(0.0) == ['/rig1/diagnostic: data', '/rig1/diagnostic: shaft speed']
+    b.topic_block(TRI, 1.0)
+    b.block('triaxial', 1.0)
+    full = ['/rig1/diagnostic: data', '/rig1/diagnostic: triaxial', '/rig1/diagnostic: shaft speed']
+    levels = {}
+    for t in (1.5, 2.0, 10.0):                        # receiving, then stopped for 9 s
+        rep = b.report(t, sp)
+        assert [s.name for s in rep] == full
+        levels[t] = [s.level for s in rep]
+    assert levels[1.5] == [OK, OK, OK] and levels[10.0] == [STALE, STALE, OK]
+    b.topic_block(TRI, 11.0)                          # the stream comes back
+    b.block('triaxial', 11.0)
+    rep = b.report(11.5, sp)
+    assert [s.name for s in rep] == full and [s.level for s in rep] == [OK, OK, OK]
+
+
 def test_two_rigs_never_share_a_status_name_or_hardware_id():
     out = []
     for ns in ('/rig1', '/rig2'):
@@ -127,7 +173,7 @@ def test_two_rigs_never_share_a_status_name_or_hardware_id():
         out += b.report(0.5, sp)
     names = [s.name for s in out]
     hw = [s.hardware_id for s in out]
-    assert len(set(names)) == len(names) == 6 and len(set(hw)) == 6
+    assert len(set(names)) == len(names) == 8 and len(set(hw)) == 8
     assert '/rig2/diagnostic: triaxial' in names and 'rig2/triaxial' in hw
 
 
@@ -135,15 +181,15 @@ def test_board_reports_the_worst_since_the_last_status_once_then_the_last():
     b = StatusBoard('/diagnostic', 'rig', 'ER16K', 2.0)
     sp = speed_status('/diagnostic: shaft speed', 'rig', None, 0.0, 2.0, 0.0, None)
     assert [s.name for s in b.report(0.0, sp)] == ['/diagnostic: data', '/diagnostic: shaft speed']
-    assert b.report(0.0, sp)[0].level == STALE
+    assert b.report(0.0, sp)[0].level == STALE          # data: nothing received yet
     b.block('x', 0.0)
     for w in (win(), FAULT, win(stamp=2.0)):
         b.window('x', w)
-    assert b.report(0.5, sp)[0].level == ERROR          # the one fault window shows
-    assert b.report(1.0, sp)[0].level == OK             # then the last window's verdict
+    assert b.report(0.5, sp)[1].level == ERROR          # the one fault window shows
+    assert b.report(1.0, sp)[1].level == OK             # then the last window's verdict
     b.note('x', 'gap: 10 samples missing', 1.0, hold_s=5.0)
-    assert b.report(1.5, sp)[0].level == WARN
-    assert b.report(6.5, sp)[0].level == STALE          # the note expired; no data for 6.5 s
+    assert b.report(1.5, sp)[1].level == WARN
+    assert b.report(6.5, sp)[1].level == STALE          # the note expired; no data for 6.5 s
 
 
 def test_board_restart_forgets_the_old_verdict():
@@ -154,10 +200,10 @@ def test_board_restart_forgets_the_old_verdict():
     b.note('x', 'gap: x', 0.0)
     b.restart('x', 'stream restarted at first_sample_index 0')
     b.block('x', 10.0)
-    st = b.report(10.0, sp)[0]
+    st = b.report(10.0, sp)[1]
     assert st.level == OK and st.message.startswith('collecting the first window'), st.message
     b.window('x', win(stamp=0.0))
-    assert b.report(10.5, sp)[0].message == 'no bearing fault'
+    assert b.report(10.5, sp)[1].message == 'no bearing fault'
 
 
 def test_board_restart_can_keep_the_new_streams_notes():
@@ -167,5 +213,5 @@ def test_board_restart_can_keep_the_new_streams_notes():
     b.window('x', FAULT)
     b.note('x', 'channel_axes has 0 entries for 1 channel_names', 0.0)
     b.restart('x', 'stream restarted at first_sample_index 0', notes=False)
-    st = b.report(0.5, sp)[0]
+    st = b.report(0.5, sp)[1]
     assert st.level == WARN and 'collecting the first window' in st.message and 'channel_axes' in st.message
