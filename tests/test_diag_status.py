@@ -173,3 +173,56 @@ def test_a_short_detection_between_two_statuses_is_reported_as_error_once(rclpy_
     assert 'worst of' in errors[0], after          # the last window of that period was not the alarm
     i = next(k for k, (lv, _) in enumerate(after) if lv == err)
     assert after[i + 1][0] == ok, after
+
+
+def test_every_status_name_stays_and_data_says_which_topic_delivers(rclpy_node, start_node):
+    """The diagnostic node alone: its data status is in every /diagnostics array for the node's
+    lifetime (STALE before the first block, OK "receiving" while blocks come, STALE naming the
+    topic when they stop), and so is the sensor's once its first block came. A healthy stream
+    reads OK on every item within 1 s of its first block (a 0.2 s status period, the rest for a
+    loaded machine); a new outer-race stream after the stop reads ERROR naming BPFO on the
+    sensor and OK on everything else."""
+    import time
+
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = start_diag(start_node, 'accel/life', '-p', 'stale_timeout_s:=1.0')
+    diags, faults, pub = setup(rclpy_node, 'accel/life')
+    ok, err, stale = (as_int(x) for x in (DiagnosticStatus.OK, DiagnosticStatus.ERROR, DiagnosticStatus.STALE))
+    assert spin_until(rclpy_node, lambda: statuses(diags, 'data'), 10.0)
+    assert statuses(diags, 'data')[0][1:] == (stale, 'no accelerometer data received yet on /accel/life')
+
+    def arrays(after, before=float('inf')):
+        return [(t, {s.name: (as_int(s.level), s.message) for s in a.status}) for t, a in list(diags.items)
+                if after < t < before]
+    # a healthy stream: OK on every item from its first block on
+    t0 = time.monotonic()
+    x = np.random.default_rng(8).normal(0.0, 1.0, int(5 * FS))
+    send(rclpy_node, pub, [block(i, x[i:i + BLK], 'life') for i in range(0, x.size, BLK)])
+    t_stop = time.monotonic()
+    healthy = arrays(t0 + 1.0, t_stop)
+    names = {'/diagnostic: data', '/diagnostic: life', '/diagnostic: shaft speed'}
+    assert healthy and all(set(st) == names for _, st in healthy), [sorted(st) for _, st in healthy[:3]]
+    assert all(lv == ok for _, st in healthy for lv, _ in st.values()), \
+        [st for _, st in healthy if any(lv != ok for lv, _ in st.values())][:3]
+    assert healthy[-1][1]['/diagnostic: data'] == (ok, 'receiving /accel/life')
+    # the stream stops: data and the sensor STALE, the data status naming the topic; no name leaves
+    assert spin_until(rclpy_node, lambda: any(lv == stale for _, lv, _ in statuses(diags, 'data', t_stop + 1.0)),
+                      10.0), statuses(diags, 'data', t_stop)[-3:]
+    t_stale = time.monotonic()
+    down = arrays(t_stale - 0.1)
+    _, st = down[-1]
+    assert st['/diagnostic: data'][0] == stale and st['/diagnostic: data'][1].startswith('/accel/life stopped'), st
+    assert st['/diagnostic: life'][0] == stale and st['/diagnostic: shaft speed'][0] == ok, st
+    # a new stream from index 0 on the same topic, now from an outer-race record
+    y, _ = cwru_de('12k_Drive_End_OR007@6_0_130')
+    t_new = time.monotonic()
+    send(rclpy_node, pub, [block(i, y[i:i + BLK], 'life') for i in range(0, int(4 * FS), BLK)])
+    assert spin_until(rclpy_node, lambda: any(lv == err for _, lv, _ in statuses(diags, 'life', t_new)), 20.0), \
+        (statuses(diags, 'life', t_new)[-3:], node.output()[-2000:])
+    spin_until(rclpy_node, lambda: False, 0.5)
+    t_end = time.monotonic()
+    alarm = [st for _, st in arrays(t_new, t_end) if st['/diagnostic: life'][0] == err]
+    assert alarm and all('BPFO' in st['/diagnostic: life'][1] for st in alarm), alarm[:2]
+    assert all(st['/diagnostic: data'] == (ok, 'receiving /accel/life') and st['/diagnostic: shaft speed'][0] == ok
+               for st in alarm), alarm[:2]
+    assert all(set(st) == names for _, st in arrays(t0 + 1.0)), 'a status name left the report'
