@@ -3,12 +3,11 @@
 Subscribes ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, REP-107) from every rig and
 publishes on ``/diagnostics_agg`` (the aggregator's conventional topic), every
 ``publish_period_s``: one status per rig, named after the rig (``/rig1``, hardware_id
-``rig1``), with its worst level, a one-line message (which fault on which sensor, what is
-stale) and the values ``faults`` (``BPFO@triaxial, ...``), ``stale_items``,
-``last_status_age_s``; then each item of the rig with its effective level (STALE when it
-timed out), named ``<rig>/...`` as the aggregator names its children. Every
-``print_period_s`` it prints the table to its log. The grouping and aggregation rules are
-in :mod:`bearing_fleet.health`.
+``rig1``), with its level, a one-line message (which fault on which sensor, what is stale)
+and the values ``faults`` (``BPFO@triaxial, ...``), ``stale_items``, ``last_status_age_s``;
+then each item of the rig with its effective level (STALE when it timed out), named
+``<rig>/...`` as the aggregator names its children. Every ``print_period_s`` it prints the
+table to its log. The grouping and the level rule are in :mod:`bearing_fleet.health`.
 
 Parameters: ``rigs`` (string[]: rigs listed even before their first status; default none),
 ``stale_timeout_s`` (5.0), ``publish_period_s`` (1.0), ``print_period_s`` (5.0; 0 = off).

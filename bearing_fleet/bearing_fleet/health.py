@@ -7,11 +7,12 @@ status whose name carries no namespace (``bearing_diag: triaxial``, an old node,
 node outside any namespace) is assigned by its ``hardware_id`` instead, when that names
 a rig.
 
-The rig's level follows ``diagnostic_aggregator``'s convention: the worst level of its
-items (OK < WARN < ERROR); STALE only when every item is stale, otherwise a stale item
-makes the rig ERROR (something stopped reporting). An item is stale when it says so
-(level STALE) or when no status of it arrived for ``stale_timeout_s`` (receive time, so
-rigs on a /clock of their own are judged on the wall clock).
+The rig's level is that of ``diagnostic_aggregator``'s ``GenericAnalyzer``: an item is stale
+when it says so (level STALE) or when no status of it arrived for ``stale_timeout_s``
+(receive time, so rigs on a /clock of their own are judged on the wall clock); the rig is
+STALE when every item is stale, otherwise the worst of its items (OK < WARN < ERROR) with a
+stale item counting as ERROR (something stopped reporting). Items are never dropped: a
+publisher keeps publishing every name it has published (docs/fleet.md).
 """
 
 from __future__ import annotations
