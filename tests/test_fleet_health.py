@@ -31,10 +31,12 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 NAMES = {'data', 'triaxial', 'uniaxial', 'shaft speed'}       # the diagnostic node's, with both sensors
 RUN_S = 60.0
-#: First block of a rig -> the rig OK on /diagnostics_agg [s]: one /diagnostics period of the
-#: diagnostic node (1 s) for its data status to say "receiving", one /diagnostics_agg period of
-#: fleet_monitor (1 s), and 3 s for two rigs' processes sharing 2 loaded cores.
-FIRST_OK_S = 5.0
+#: First block of a rig -> the rig OK for good on /diagnostics_agg [s]: its first analysed window
+#: (1.28 s of data), one /diagnostics period of the diagnostic node (1 s), one /diagnostics_agg
+#: period of fleet_monitor (1 s), one more window's status (1 s) for a first window without a
+#: speed (docs/fleet.md, "Known: the first window may have no speed"), and 3 s for the rigs'
+#: processes sharing 2 loaded cores.
+FIRST_OK_S = 8.0
 #: Stream stopped -> the rig ERROR naming it [s]: the diagnostic node's stale_timeout_s (2 s),
 #: its /diagnostics period (1 s), the aggregator's period (1 s), and 3 s as above.
 STOPPED_S = 7.0
@@ -76,6 +78,17 @@ def node_statuses(diags, node, after=-1.0, before=float('inf')):
     return out
 
 
+def ok_from(summaries):
+    """Receive time from which every summary is OK (None when the last one is not)."""
+    t_ok = None
+    for t, lv, _, _ in summaries:
+        if lv != OK:
+            t_ok = None
+        elif t_ok is None:
+            t_ok = t
+    return t_ok
+
+
 def with_every_name(statuses, names):
     """The node's arrays from the first one holding every item in ``names`` on, and that
     first one's receive time (None: never)."""
@@ -84,27 +97,30 @@ def with_every_name(statuses, names):
 
 
 def tables(text):
-    """The launcher's status tables: a list of {rig: (level, message)}."""
+    """The launcher's status tables: a list of (t [s] since the launcher started, {rig: (level, message)})."""
     out = []
     for chunk in text.split('[fleet] t = ')[1:]:
         rows = {}
-        for line in chunk.splitlines()[1:]:
+        lines = chunk.splitlines()
+        for line in lines[1:]:
             m = TABLE_ROW.match(line)
             if m:
                 rows[m.group(1)] = (m.group(2), m.group(5))
         if rows:
-            out.append(rows)
+            out.append((float(lines[0].split()[0]), rows))
     return out
 
 
 def start_fleet(tmp_path, fleet_file):
-    """The launcher as a user starts it, in ``tmp_path`` (recorders write to tmp_path/bags)."""
+    """The launcher as a user starts it, in ``tmp_path`` (recorders write to tmp_path/bags):
+    (process, its output so far, the time just before it started [s, monotonic])."""
     out = open(tmp_path / 'fleet.out', 'w+')
+    t_start = time.monotonic()                    # the launcher's "t = 0" is a little later
     proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
                              str(fleet_file), '--log-dir', str(tmp_path / 'logs')],
                             env=ros_env(), cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT,
                             start_new_session=True)
-    return proc, lambda: (tmp_path / 'fleet.out').read_text()
+    return proc, lambda: (tmp_path / 'fleet.out').read_text(), t_start
 
 
 def stop_fleet(proc, logs):
@@ -139,7 +155,7 @@ def subscribe(node, rigs):
 
 def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_node, tmp_path):
     agg, diags, blocks = subscribe(rclpy_node, ['/rig1', '/rig2'])
-    fleet, text = start_fleet(tmp_path, ROOT / 'bearing_fleet' / 'config' / 'two_rigs.yaml')
+    fleet, text, t_start = start_fleet(tmp_path, ROOT / 'bearing_fleet' / 'config' / 'two_rigs.yaml')
     try:
         assert spin_until(rclpy_node, lambda: blocks['/rig1'].first() and blocks['/rig2'].first(), 180.0), \
             text()[-3000:]
@@ -153,9 +169,10 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
 
     # rig1: OK within FIRST_OK_S of its first block, then OK on every /diagnostics_agg to the end
     r1 = rig_summaries(agg, '/rig1', before=t_end)
-    t_ok = next((t for t, lv, _, _ in r1 if lv == OK), None)
-    assert t_ok is not None, r1[-5:]
-    assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, [(t - t_first, lv, m) for t, lv, m, _ in r1][-10:])
+    t_ok = ok_from(r1)
+    early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if t > t_first and (t_ok is None or t < t_ok)]
+    assert t_ok is not None, [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:]
+    assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, early)
     after = [(round(t - t_first, 1), lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
     assert len(after) >= RUN_S - FIRST_OK_S - 5, len(after)            # one per second
     assert all(lv == OK and msg == 'OK' for _, lv, msg in after), [a for a in after if a[1] != OK]
@@ -181,16 +198,20 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     d2 = node_statuses(diags, '/rig2/diagnostic', after=t_err + 10.0, before=t_end)
     assert d2 and all(st['data'][0] == OK and st['shaft speed'][0] == OK for _, st in d2), d2[-1:]
 
-    # the launcher's own table says the same: rig1 OK from its first OK row on, rig2 BPFO
+    # the launcher's own table says the same: rig1 OK in every table printed after t_ok (a table's
+    # t, counted from the launcher's start, put on this clock from before the launcher started:
+    # so these tables were printed after t_ok), rig2 BPFO in every table 10 s after its first ERROR
     tabs = tables(text())
-    i = next((k for k, tab in enumerate(tabs) if tab.get('/rig1', ('',))[0] == 'OK'), None)
-    assert i is not None, text()[-3000:]
-    assert all(tab['/rig1'] == ('OK', 'OK') for tab in tabs[i:]), [tab['/rig1'] for tab in tabs[i:]]
-    assert len(tabs[i:]) >= 8, len(tabs[i:])                       # a table every 5 s for ~55 s
-    assert tabs[-1]['/rig2'] == ('ERROR', 'BPFO on triaxial, uniaxial'), tabs[-1]
+    late = [rows for t, rows in tabs if t_start + t > t_ok + 1.0]
+    assert len(late) >= 8, (len(late), text()[-2000:])                 # a table every 5 s for ~55 s
+    assert all(rows['/rig1'] == ('OK', 'OK') for rows in late), [rows['/rig1'] for rows in late]
+    late2 = [rows for t, rows in tabs if t_start + t > t_err + 10.0]
+    assert late2 and all(rows['/rig2'] == ('ERROR', 'BPFO on triaxial, uniaxial') for rows in late2), \
+        [rows['/rig2'] for rows in late2]
     assert list((tmp_path / 'bags').glob('rig2_*')), 'the shipped file records rig2'
-    print(f'rig1 first block -> OK {t_ok - t_first:.2f} s; rig2 first block -> ERROR BPFO '
-          f'{t_err - blocks["/rig2"].first():.2f} s; {len(after)} OK / {len(steady)} BPFO summaries')
+    print(f'rig1 first block -> OK for good {t_ok - t_first:.2f} s (after its first block: {early}); rig2 first '
+          f'block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; {len(after)} OK / {len(steady)} BPFO '
+          'summaries')
 
 
 def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_ok(rclpy_node, tmp_path):
@@ -200,7 +221,7 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
         'rigs': [{'namespace': 'rig1', 'preset': 'seed_600rpm', 'condition': 'healthy', 'model_mode': 'reduced'}]}))
     agg, diags, blocks = subscribe(rclpy_node, ['/rig1'])
     logs = tmp_path / 'logs'
-    fleet, text = start_fleet(tmp_path, fleet_file)
+    fleet, text, _ = start_fleet(tmp_path, fleet_file)
     sim2 = None
     try:
         assert spin_until(rclpy_node, lambda: blocks['/rig1'].first(), 180.0), text()[-3000:]
