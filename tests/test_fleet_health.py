@@ -31,12 +31,10 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 NAMES = {'data', 'triaxial', 'uniaxial', 'shaft speed'}       # the diagnostic node's, with both sensors
 RUN_S = 60.0
-#: First block of a rig -> the rig OK for good on /diagnostics_agg [s]: its first analysed window
-#: (1.28 s of data), one /diagnostics period of the diagnostic node (1 s), one /diagnostics_agg
-#: period of fleet_monitor (1 s), one more window's status (1 s) for a first window without a
-#: speed (docs/fleet.md, "Known: the first window may have no speed"), and 3 s for the rigs'
-#: processes sharing 2 loaded cores.
-FIRST_OK_S = 8.0
+#: First block of a rig -> the rig OK for good on /diagnostics_agg [s]: one /diagnostics period of
+#: the diagnostic node (1 s) for its data status to say "receiving", one /diagnostics_agg period
+#: of fleet_monitor (1 s), and 3 s for the rigs' processes sharing 2 loaded cores.
+FIRST_OK_S = 5.0
 #: Stream stopped -> the rig ERROR naming it [s]: the diagnostic node's stale_timeout_s (2 s),
 #: its /diagnostics period (1 s), the aggregator's period (1 s), and 3 s as above.
 STOPPED_S = 7.0

@@ -145,6 +145,13 @@ class Rig:
             ['diagnostic'] if self.diagnostic and 'accel_topics' not in extra.get('diagnostic', {}) else [])
         gate = tuple((c, matched_text(f'{self.namespace}/accel/{s}'))
                      for c in consumers for s in ('triaxial', 'uniaxial'))
+        # The profile's first state waits for every consumer of shaft_state (the simulation, the
+        # diagnostic node, a recorder of it): the simulation starts its stream at the first state
+        # it receives, and a diagnostic node that discovered speed_profile later than the
+        # simulation would have no speed for its first windows (docs/fleet.md).
+        records_speed = rec is not None and (not [t for t in topics if t] or any(
+            t.strip('/').endswith('shaft_state') for t in topics))
+        sp['wait_for_subscribers'] = 1 + int(self.diagnostic) + int(records_speed)
         out = []
         if rec is not None:
             out.append(self._spec('recorder', rec, remaps))

@@ -72,7 +72,9 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
     rec = by['/plant/rig2/recorder'].parameters
     assert rec['output'] == 'bags/plant_rig2_T' and 'accel/triaxial' in rec['topics']
     assert all(not t.startswith('/') for t in rec['topics'])      # the rig's own topics only
-    assert by['/rig1/speed_profile'].parameters == {'preset': 'seed_600rpm'}
+    # its first state waits for every shaft_state consumer: simulation, diagnostic (, recorder)
+    assert by['/rig1/speed_profile'].parameters == {'preset': 'seed_600rpm', 'wait_for_subscribers': 2}
+    assert by['/plant/rig2/speed_profile'].parameters['wait_for_subscribers'] == 3
     # ... and the speed profile (no block before its first state) until those consumers have
     # matched the simulation on their side (their log line, bearing_common.node.match_logging)
     assert by['/plant/rig2/speed_profile'].start_after == tuple(
@@ -91,6 +93,7 @@ def test_fast_clock_rigs_get_a_clock_of_their_own():
     assert '-r' in by['/a/speed_profile'].ros_args() and '/clock:=/a/clock' in by['/a/speed_profile'].ros_args()
     assert by['/a/simulation'].parameters['start_after_subscribers'] == 0     # nobody to wait for
     assert by['/a/speed_profile'].start_after == ()
+    assert by['/a/speed_profile'].parameters['wait_for_subscribers'] == 1              # the simulation
     assert by['/b/simulation'].remaps == {} and 'use_sim_time' not in by['/b/speed_profile'].parameters
 
 
