@@ -10,9 +10,9 @@
   and back to OK once the new stream's first block came. The diagnostic node publishes
   the same status names throughout.
 
-The reduced model: the physics of the bearing does not matter here, and the spall's BPFO
-lines stand 50 dB over the envelope floor in it too (docs/diagnostics.md), so the faulty
-rig is a real detection, not a marginal one.
+The reduced model (what the shipped file runs): the physics of the bearing does not matter
+here, and the faulty rig is still a real detection -- the test asserts BPFO on both sensors
+in every summary of its steady state, and nothing on the healthy rig.
 """
 import re
 import signal
