@@ -1,23 +1,34 @@
-"""foxglove_bridge: the ROS graph as a Foxglove WebSocket server (live view in Foxglove).
+"""foxglove_bridge: the ROS graph as a Foxglove WebSocket server (live view in Foxglove,
+Lichtblick and PlotJuggler).
 
-Serves the Foxglove WebSocket protocol with the foxglove-sdk server (subprotocol
-``foxglove.sdk.v1``, spoken by current Foxglove apps; docs/foxglove.md says which clients
-connect). Every topic of the graph that has a publisher and matches ``topic_whitelist`` is
-advertised as a channel with schema encoding ``ros2msg`` (the full definition text with
-its dependencies, the same text the bags carry) and message encoding ``cdr``. A ROS
-subscription exists only while at least one client is subscribed to the channel; it is a
-raw subscription and the serialized CDR goes to the client as is (no deserialize /
-serialize). The graph is polled every 0.5 s: new topics are advertised, topics without
-publishers are removed.
+One WebSocket port serves both subprotocols of the Foxglove WebSocket protocol, chosen per
+connection in the handshake: ``foxglove.sdk.v1`` (current Foxglove apps) and
+``foxglove.websocket.v1`` (the ws-protocol spec: Lichtblick, PlotJuggler, older Foxglove
+Studio); the frames used are the same for both (``protocol``, ``server``). Every topic of
+the graph that has a publisher and matches ``topic_whitelist`` is advertised as a channel
+with schema encoding ``ros2msg`` (the full definition text with its dependencies, the same
+text the bags carry) and message encoding ``cdr``. A ROS subscription exists only while at
+least one client is subscribed to the channel; it is a raw subscription and the serialized
+CDR goes to the clients as is (no deserialize / serialize). The graph is polled every
+0.5 s: new topics are advertised, topics without publishers are removed.
+
+No message is lost between DDS and a client that keeps up: the subscription queue
+(``min_qos_depth``, 2.5 s of accel blocks by default) absorbs executor stalls, and every
+client has its own send queue. A client that does not keep up has its messages dropped
+once its queue holds ``send_buffer_limit`` bytes, for that client only; the drops are
+counted, logged, and reported on ``/diagnostics`` (status ``<node>: clients``).
 
 Parameters (``--ros-args -p name:=value``), as in ROS 2's foxglove_bridge:
-  port            int       WebSocket port (default 8765; 0 = any free port, logged)
-  address         string    interface to bind (default 0.0.0.0 = all)
-  topic_whitelist string[]  regular expressions, whole-name match (default ['.*'])
-  min_qos_depth   int       lower clamp of the subscription depth (default 1)
-  max_qos_depth   int       upper clamp of the subscription depth (default 25)
-  use_sim_time    bool      log times from /clock; the server then also sends the /clock
-                            time to clients (capability ``time``)
+  port              int       WebSocket port (default 8765; 0 = any free port, logged)
+  address           string    interface to bind (default 0.0.0.0 = all)
+  topic_whitelist   string[]  regular expressions, whole-name match (default ['.*'])
+  min_qos_depth     int       lower clamp of the subscription depth (default 25)
+  max_qos_depth     int       upper clamp of the subscription depth (default 100)
+  send_buffer_limit int       bytes queued per client before its messages are dropped
+                              (default 10000000)
+  diagnostics_period_s float  period of the bridge's /diagnostics status [s] (default 1.0)
+  use_sim_time      bool      log times from /clock; the server then also sends the /clock
+                              time to clients (capability ``time``)
 
 Exit codes (``bearing_common.node.run_node``): 0 after Ctrl-C/SIGTERM, 2 for a bad
 parameter, 1 when the server cannot start (e.g. the port is taken).
@@ -30,8 +41,6 @@ import sys
 from dataclasses import dataclass, field
 from typing import Dict, Optional, Set
 
-import foxglove
-from foxglove.websocket import Capability
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -48,6 +57,9 @@ from bearing_foxglove.channels import (
     subscription_qos,
 )
 from bearing_foxglove.errors import BridgeError
+from bearing_foxglove.protocol import SUBPROTOCOLS
+from bearing_foxglove.report import clients_status
+from bearing_foxglove.server import FoxgloveServer
 
 GRAPH_POLL_S = 0.5          # period of the search for new and vanished topics [s]
 SERVER_NAME = 'bearing_foxglove'
@@ -56,13 +68,13 @@ SERVER_NAME = 'bearing_foxglove'
 @dataclass
 class _Topic:
     type_name: str
-    channel: foxglove.Channel
+    channel_id: int
     clients: Set[int] = field(default_factory=set)
     subscription: Optional[object] = None
 
 
 class _Listener:
-    """foxglove-sdk server callbacks (called on the server's thread): queue, then wake ROS.
+    """Server callbacks (called on the server's thread): queue, then wake ROS.
 
     rclpy entities are created and destroyed only on the executor's thread, so the
     callbacks only hand the request over and trigger a guard condition.
@@ -72,17 +84,17 @@ class _Listener:
         self._requests = requests
         self._wake = wake
 
-    def on_subscribe(self, client, channel) -> None:
-        self._requests.put(('subscribe', client.id, channel.id))
+    def on_subscribe(self, client_id: int, channel_id: int) -> None:
+        self._requests.put(('subscribe', client_id, channel_id))
         self._wake.trigger()
 
-    def on_unsubscribe(self, client, channel) -> None:
-        self._requests.put(('unsubscribe', client.id, channel.id))
+    def on_unsubscribe(self, client_id: int, channel_id: int) -> None:
+        self._requests.put(('unsubscribe', client_id, channel_id))
         self._wake.trigger()
 
 
 class FoxgloveBridge(Node):
-    """Serves the ROS graph to Foxglove clients (see module doc)."""
+    """Serves the ROS graph to Foxglove-protocol clients (see module doc)."""
 
     def __init__(self):
         super().__init__('foxglove_bridge')
@@ -93,11 +105,18 @@ class FoxgloveBridge(Node):
         whitelist = declare(self, 'topic_whitelist', ['.*'],
                             'regular expressions; a topic is served when its full name matches '
                             'one of them as a whole')
-        self._min_depth = declare(self, 'min_qos_depth', 1,
-                                  'lower clamp of the subscription depth [messages]', 1, 100000)
-        self._max_depth = declare(self, 'max_qos_depth', 25,
+        self._min_depth = declare(self, 'min_qos_depth', 25,
+                                  'lower clamp of the subscription depth [messages]; the queue '
+                                  'that absorbs executor stalls (25 = 2.5 s of accel blocks)',
+                                  1, 100000)
+        self._max_depth = declare(self, 'max_qos_depth', 100,
                                   "upper clamp of the subscription depth (sum of the publishers' "
                                   'depths, each at least 1) [messages]', 1, 100000)
+        send_limit = declare(self, 'send_buffer_limit', 10_000_000,
+                             'bytes queued for one client before its messages are dropped '
+                             '(for that client only) [bytes]', 1, 2 ** 31 - 1)
+        diag_period = declare(self, 'diagnostics_period_s', 1.0,
+                              'period of the bridge status on /diagnostics [s]', 0.05, 60.0)
         try:
             self._whitelist = compile_whitelist(whitelist)
         except ValueError as exc:
@@ -109,35 +128,41 @@ class FoxgloveBridge(Node):
             raise ParameterError(f'min_qos_depth ({self._min_depth}) > max_qos_depth '
                                  f'({self._max_depth}); make min_qos_depth <= max_qos_depth')
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._send_limit = send_limit
 
         self._topics: Dict[str, _Topic] = {}
         self._by_channel: Dict[int, str] = {}
         self._skipped: Set[str] = set()
         self._requests: 'queue.SimpleQueue' = queue.SimpleQueue()
         self._wake = self.create_guard_condition(self._handle_requests)
-        self._fox_context = foxglove.Context()
+        self._server = FoxgloveServer(
+            SERVER_NAME, address, port, capabilities=['time'] if self._sim_time else [],
+            supported_encodings=[MESSAGE_ENCODING], send_buffer_limit=send_limit,
+            listener=_Listener(self._requests, self._wake), logger=self.get_logger())
         try:
-            self._server = foxglove.start_server(
-                name=SERVER_NAME, host=address, port=port,
-                capabilities=[Capability.Time] if self._sim_time else [],
-                server_listener=_Listener(self._requests, self._wake),
-                supported_encodings=[MESSAGE_ENCODING], context=self._fox_context)
-        except Exception as exc:       # the SDK raises a plain RuntimeError/OSError text
+            self._server.start()
+        except OSError as exc:
             raise BridgeError(f'cannot start the WebSocket server on {address}:{port}: {exc}; '
-                               'choose another port:= (or port:=0 for any free one) or '
-                               'address:=') from None
+                              'choose another port:= (or port:=0 for any free one) or '
+                              'address:=') from None
         self.port = self._server.port
         self.get_logger().info(f'Foxglove WebSocket server listening on ws://{address}:'
-                               f'{self.port} (subprotocol foxglove.sdk.v1)')
+                               f'{self.port} (subprotocols {", ".join(SUBPROTOCOLS)})')
+        self._hardware_id = f'ws://{address}:{self.port}'
+        self._reported_drops: Dict[int, int] = {}
+        self._dropped_gone = 0
         if self._sim_time:
             from rosgraph_msgs.msg import Clock as ClockMsg
             self._clock_sub = self.create_subscription(
                 ClockMsg, '/clock', self._on_clock,
                 QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        from diagnostic_msgs.msg import DiagnosticArray
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', QoSProfile(depth=10))
         self._poll_graph()
         # Steady clock: with use_sim_time the graph must be polled before any /clock arrives.
-        self._timer = self.create_timer(GRAPH_POLL_S, self._poll_graph,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(GRAPH_POLL_S, self._poll_graph, clock=steady)
+        self._diag_timer = self.create_timer(diag_period, self._publish_diagnostics, clock=steady)
 
     # -- graph -------------------------------------------------------------------------
     def _poll_graph(self) -> None:
@@ -162,20 +187,18 @@ class FoxgloveBridge(Node):
             self.get_logger().warning(f'not advertising {name}: {exc}')
             self._skipped.add(name)
             return
-        schema = foxglove.Schema(name=type_name, encoding=SCHEMA_ENCODING,
-                                 data=definition.encode('utf-8'))
-        channel = foxglove.Channel(name, schema=schema, message_encoding=MESSAGE_ENCODING,
-                                   context=self._fox_context)
-        self._topics[name] = _Topic(type_name, channel)
-        self._by_channel[channel.id()] = name
-        self.get_logger().info(f'advertised {name} [{type_name}] as channel {channel.id()}')
+        channel = self._server.add_channel(name, MESSAGE_ENCODING, type_name, definition,
+                                           SCHEMA_ENCODING)
+        self._topics[name] = _Topic(type_name, channel.id)
+        self._by_channel[channel.id] = name
+        self.get_logger().info(f'advertised {name} [{type_name}] as channel {channel.id}')
 
     def _remove(self, name: str) -> None:
         t = self._topics.pop(name)
-        self._by_channel.pop(t.channel.id(), None)
+        self._by_channel.pop(t.channel_id, None)
         if t.subscription is not None:
             self.destroy_subscription(t.subscription)
-        t.channel.close()
+        self._server.remove_channel(t.channel_id)
         self.get_logger().info(f'removed {name}: no publisher left')
 
     # -- client subscriptions ----------------------------------------------------------
@@ -214,11 +237,11 @@ class FoxgloveBridge(Node):
             reliability=ReliabilityPolicy.RELIABLE if q.reliable else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if q.transient_local
             else DurabilityPolicy.VOLATILE)
-        log = t.channel.log
+        publish, channel_id = self._server.publish, t.channel_id
         clock = self.get_clock()
 
         def forward(data: bytes) -> None:
-            log(data, log_time=clock.now().nanoseconds)
+            publish(channel_id, clock.now().nanoseconds, data)
 
         t.subscription = self.create_subscription(import_message_type(t.type_name), name, forward,
                                                   qos, raw=True, event_callbacks=match_logging(self, name))
@@ -229,6 +252,19 @@ class FoxgloveBridge(Node):
 
     def _on_clock(self, msg) -> None:
         self._server.broadcast_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+    def _publish_diagnostics(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        clients = self._server.clients()
+        st = clients_status(self.get_fully_qualified_name(), self._hardware_id, clients,
+                            self._reported_drops, self._server.dropped_total, self._send_limit)
+        self._reported_drops = {c.id: c.dropped for c in clients}
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status.append(DiagnosticStatus(level=bytes([st.level]), name=st.name,
+                                           message=st.message, hardware_id=st.hardware_id,
+                                           values=[KeyValue(key=k, value=v) for k, v in st.values]))
+        self._pub_diag.publish(arr)
 
     def destroy_node(self) -> None:
         server = getattr(self, '_server', None)
