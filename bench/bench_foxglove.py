@@ -1,11 +1,17 @@
-"""Live-view benchmark (`make bench`): what foxglove_bridge costs per rig.
+"""Live-view benchmark (`make bench`): what foxglove_bridge costs per rig, and whether it
+loses a block on a loaded machine.
 
 One real-time rig (speed_profile + simulation, default rates: 25.6 kHz x 3 + 51.2 kHz x 2
 channels) and the diagnostic node run as separate processes; foxglove_bridge serves them to
-one WebSocket client (``websockets``, subprotocol ``foxglove.sdk.v1``) subscribed to every
-topic of the rig and the diagnostics.
+WebSocket clients (``websockets``, each offering one subprotocol) subscribed to every topic
+of the rig and the diagnostics. Two phases:
 
-Keys:
+1. quiet: one client (``foxglove.sdk.v1``), the cost keys below;
+2. loaded: as many CPU burners as cores (busy loops, separate processes) beside the rig,
+   and two clients at once, one per subprotocol (``foxglove.sdk.v1``, ``foxglove.websocket.v1``),
+   each counting the accel blocks it gets.
+
+Keys (phase 1):
 - ``foxglove_bridge_cpu_pct_per_rig``: CPU of the bridge process (user + system, psutil) over
   ``BENCH_FOXGLOVE_S`` seconds (default 30) while it forwards one rig's topics to one client
   [% of one core].
@@ -19,8 +25,15 @@ Keys:
   (a client connected but subscribed to nothing: graph polling only) over 10 s [% of one core].
 - ``foxglove_bridge_forwarded_mb_s`` / ``foxglove_bridge_forwarded_msgs_s``: what the client
   received during the measurement [MB/s, messages/s].
-- ``foxglove_bridge_accel_forwarded_fraction``: per accel stream, blocks received / blocks
-  published in that span (from ``first_sample_index``); 1.0 = nothing dropped.
+
+Keys (phase 2, ``BENCH_FOXGLOVE_S`` seconds under load):
+- ``foxglove_bridge_accel_forwarded_fraction``: the smallest, over both clients and both
+  accel streams, of blocks received / blocks published in that span (from
+  ``first_sample_index``); 1.0 = no block lost for either subprotocol;
+  ``foxglove_bridge_accel_forwarded_fraction_by_client`` gives each one.
+- ``foxglove_bridge_loaded_rig_rtf``: the rig's speed meanwhile (as above).
+- ``foxglove_bridge_loaded_dropped``: messages the bridge dropped for the two clients at
+  ``send_buffer_limit`` (from its log line when a client disconnects; 0 = both kept up).
 """
 import json
 import os
@@ -51,11 +64,27 @@ def _cpu_pct(proc, seconds):
     return 100.0 * ((c1.user - c0.user) + (c1.system - c0.system)) / (t1 - t0)
 
 
+SUBPROTOCOLS = ('foxglove.sdk.v1', 'foxglove.websocket.v1')
+
+
+def _burners(n):
+    """n busy-loop processes (CPU load beside the rig); stop them with _stop_burners."""
+    import subprocess
+    return [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
+
+
+def _stop_burners(procs):
+    for p in procs:
+        p.kill()
+    for p in procs:
+        p.wait(timeout=10)
+
+
 class _Client(threading.Thread):
-    def __init__(self, port):
+    def __init__(self, port, subprotocol='foxglove.sdk.v1'):
         super().__init__(daemon=True)
         from websockets.sync.client import connect
-        self._conn = connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+        self._conn = connect(f'ws://127.0.0.1:{port}', subprotocols=[subprotocol],
                              max_size=None, open_timeout=20)
         self.ws = self._conn.__enter__()
         self.channels = {}
@@ -118,6 +147,83 @@ def _forwarded(client):
     return out
 
 
+def _wait_channels(client, bridge):
+    end = time.monotonic() + 60.0
+    while time.monotonic() < end and not all(t in client.channels for t in RIG_TOPICS):
+        time.sleep(0.2)
+    missing = [t for t in RIG_TOPICS if t not in client.channels]
+    if missing:
+        raise RuntimeError(f'not advertised within 60 s: {missing}\n{bridge.output()[-2000:]}')
+
+
+def _rtf(client, s0, dt):
+    return min(client.per_sub.get(i + 1, 0) - s0.get(i + 1, 0) for i in range(2)) / dt * BLOCK_S
+
+
+def _quiet_phase(bridge, port, seconds):
+    client = _Client(port)
+    client.start()
+    try:
+        _wait_channels(client, bridge)
+        time.sleep(3.0)                                   # rig and diagnostics in steady state
+        idle = _cpu_pct(bridge.proc, 10.0)
+        client.subscribe(RIG_TOPICS)
+        time.sleep(3.0)                                   # subscriptions matched, queues settled
+        m0, b0, t0 = client.msgs, client.bytes, time.monotonic()
+        s0 = dict(client.per_sub)
+        busy = _cpu_pct(bridge.proc, seconds)
+        dt = time.monotonic() - t0
+        rate = {t: round((client.per_sub.get(i + 1, 0) - s0.get(i + 1, 0)) / dt, 2)
+                for i, t in enumerate(RIG_TOPICS)}
+        if client.msgs == m0:
+            raise RuntimeError(f'the client received nothing\n{bridge.output()[-2000:]}')
+        return {'foxglove_bridge_cpu_pct_per_rig': round(busy, 1),
+                'foxglove_bridge_rig_rtf': round(_rtf(client, s0, dt), 2),
+                'foxglove_bridge_cpu_pct_per_100_msgs_s':
+                    round(100.0 * (busy - idle) / max(1e-9, (client.msgs - m0) / dt), 1),
+                'foxglove_bridge_msgs_s_per_topic': rate,
+                'foxglove_bridge_idle_cpu_pct': round(idle, 1),
+                'foxglove_bridge_forwarded_mb_s': round((client.bytes - b0) / dt / 1e6, 3),
+                'foxglove_bridge_forwarded_msgs_s': round((client.msgs - m0) / dt, 1)}
+    finally:
+        client.close()
+
+
+def _loaded_phase(bridge, port, seconds):
+    clients = [_Client(port, sub) for sub in SUBPROTOCOLS]
+    burners = []
+    try:
+        for c in clients:
+            c.start()
+            _wait_channels(c, bridge)
+            c.subscribe(RIG_TOPICS)
+        burners = _burners(os.cpu_count() or 2)
+        time.sleep(3.0)                                   # subscriptions matched, load on
+        s0, t0 = dict(clients[0].per_sub), time.monotonic()
+        for c in clients:
+            c.index_subs.update((1, 2))                   # the two accel topics
+        time.sleep(seconds)
+        for c in clients:
+            c.index_subs.clear()
+        dt = time.monotonic() - t0
+        rtf = _rtf(clients[0], s0, dt)
+    finally:
+        _stop_burners(burners)
+        for c in clients:
+            c.close()
+    by_client = {sub: _forwarded(c) for sub, c in zip(SUBPROTOCOLS, clients)}
+    end = time.monotonic() + 20.0
+    pattern = r'\((foxglove\.[a-z.0-9]+)\) disconnected: \d+ messages sent, (\d+) dropped'
+    while time.monotonic() < end and len(re.findall(pattern, bridge.output())) < 3:
+        time.sleep(0.2)                                   # quiet client + the two loaded ones
+    dropped = sum(int(n) for _, n in re.findall(pattern, bridge.output())[1:])
+    return {'foxglove_bridge_accel_forwarded_fraction':
+                min(v for fr in by_client.values() for v in fr.values()),
+            'foxglove_bridge_accel_forwarded_fraction_by_client': by_client,
+            'foxglove_bridge_loaded_rig_rtf': round(rtf, 2),
+            'foxglove_bridge_loaded_dropped': dropped}
+
+
 def run() -> dict:
     seconds = float(os.environ.get('BENCH_FOXGLOVE_S', '30'))
     log_dir = Path(tempfile.mkdtemp(prefix='bench_foxglove_'))
@@ -129,7 +235,6 @@ def run() -> dict:
         procs.append(p)
         return p
 
-    client = None
     try:
         bridge = start('bearing_foxglove', 'foxglove_bridge', '-p', 'address:=127.0.0.1',
                        '-p', 'port:=0')
@@ -139,41 +244,10 @@ def run() -> dict:
         start('bearing_diag', 'diagnostic')
         start('bearing_sim', 'speed_profile', '-p', 'preset:=seed_600rpm')
         start('bearing_sim', 'simulation', '-p', 'condition:=outer_race')
-        client = _Client(port)
-        client.start()
-        end = time.monotonic() + 60.0
-        while time.monotonic() < end and not all(t in client.channels for t in RIG_TOPICS):
-            time.sleep(0.2)
-        missing = [t for t in RIG_TOPICS if t not in client.channels]
-        if missing:
-            raise RuntimeError(f'not advertised within 60 s: {missing}\n{bridge.output()[-2000:]}')
-        time.sleep(3.0)                                   # rig and diagnostics in steady state
-        idle = _cpu_pct(bridge.proc, 10.0)
-        client.subscribe(RIG_TOPICS)
-        time.sleep(3.0)                                   # subscriptions matched, queues settled
-        m0, b0, t0 = client.msgs, client.bytes, time.monotonic()
-        s0 = dict(client.per_sub)
-        client.index_subs.update((1, 2))                 # the two accel topics
-        busy = _cpu_pct(bridge.proc, seconds)
-        dt = time.monotonic() - t0
-        client.index_subs.clear()
-        rate = {t: round((client.per_sub.get(i + 1, 0) - s0.get(i + 1, 0)) / dt, 2)
-                for i, t in enumerate(RIG_TOPICS)}
-        if client.msgs == m0:
-            raise RuntimeError(f'the client received nothing\n{bridge.output()[-2000:]}')
-        rtf = min(rate[t] for t in RIG_TOPICS[:2]) * BLOCK_S
-        return {'foxglove_bridge_cpu_pct_per_rig': round(busy, 1),
-                'foxglove_bridge_rig_rtf': round(rtf, 2),
-                'foxglove_bridge_cpu_pct_per_100_msgs_s':
-                    round(100.0 * (busy - idle) / max(1e-9, (client.msgs - m0) / dt), 1),
-                'foxglove_bridge_msgs_s_per_topic': rate,
-                'foxglove_bridge_idle_cpu_pct': round(idle, 1),
-                'foxglove_bridge_forwarded_mb_s': round((client.bytes - b0) / dt / 1e6, 3),
-                'foxglove_bridge_forwarded_msgs_s': round((client.msgs - m0) / dt, 1),
-                        'foxglove_bridge_accel_forwarded_fraction': _forwarded(client)}
+        out = _quiet_phase(bridge, port, seconds)
+        out.update(_loaded_phase(bridge, port, seconds))
+        return out
     finally:
-        if client is not None:
-            client.close()
         for p in reversed(procs):
             p.stop()
 
