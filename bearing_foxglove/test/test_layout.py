@@ -1,6 +1,9 @@
-"""The shipped Foxglove layout refers only to what the suite publishes.
+"""The shipped layout refers only to what the suite publishes, with panels that both
+Foxglove and Lichtblick have.
 
-Independent sources: the topic table of docs/architecture.md and the .msg files.
+Independent sources: the topic table of docs/architecture.md, the .msg files, and the
+panel catalogue of Lichtblick (``packages/suite-base/src/panels/index.ts``, which keeps the
+panel types of Foxglove Studio, so current Foxglove reads the same layout).
 """
 import json
 import re
@@ -31,9 +34,28 @@ def _fields(type_name):
             if ln.strip() and not ln.startswith('#') and '=' not in ln.split('#')[0]}
 
 
+# Panel types of Lichtblick's catalogue that the layout may use (built-in in Foxglove too).
+LICHTBLICK_PANELS = {'Plot', 'StateTransitions', 'RawMessages', 'DiagnosticSummary',
+                     'DiagnosticStatusPanel', 'Table', 'Indicator', 'Gauge', 'RosOut'}
+# What Lichtblick's layout browser writes for a new layout (LayoutData): the keys an
+# imported file carries.
+LAYOUT_DATA_KEYS = {'configById', 'globalVariables', 'userNodes', 'playbackConfig', 'layout'}
+
+
 def test_every_panel_is_placed_and_configured():
     doc = json.loads(LAYOUT.read_text())
     assert sorted(_leaves(doc['layout'])) == sorted(doc['configById'])
+
+
+def test_lichtblick_reads_the_layout():
+    doc = json.loads(LAYOUT.read_text())
+    assert set(doc) == LAYOUT_DATA_KEYS
+    assert {pid.split('!')[0] for pid in doc['configById']} <= LICHTBLICK_PANELS
+    # Diagnostics detail opens on the diagnostic node's triaxial status: name and hardware
+    # id as the node writes them (node name + sensor; rig id + sensor, bearing_diag.status).
+    detail = doc['configById']['DiagnosticStatusPanel!diag']
+    assert (detail['selectedName'], detail['selectedHardwareId']) == ('/diagnostic: triaxial',
+                                                                      'rig/triaxial')
 
 
 def test_scripts_read_suite_topics_and_panels_read_existing_fields():
