@@ -8,8 +8,10 @@ of the rig and the diagnostics. Two phases:
 
 1. quiet: one client (``foxglove.sdk.v1``), the cost keys below;
 2. loaded: as many CPU burners as cores (busy loops, separate processes) beside the rig,
-   and two clients at once, one per subprotocol (``foxglove.sdk.v1``, ``foxglove.websocket.v1``),
-   each counting the accel blocks it gets.
+   the bridge process stopped (SIGSTOP/SIGCONT) for 0.5 s every 5 s, and two clients at
+   once, one per subprotocol (``foxglove.sdk.v1``, ``foxglove.websocket.v1``), each counting
+   the accel blocks it gets. A stall of 0.5 s is 5 blocks per stream arriving at once when
+   the bridge runs again: with a subscription depth of 1 most of them are lost.
 
 Keys (phase 1):
 - ``foxglove_bridge_cpu_pct_per_rig``: CPU of the bridge process (user + system, psutil) over
@@ -31,7 +33,9 @@ Keys (phase 2, ``BENCH_FOXGLOVE_S`` seconds under load):
   accel streams, of blocks received / blocks published in that span (from
   ``first_sample_index``); 1.0 = no block lost for either subprotocol;
   ``foxglove_bridge_accel_forwarded_fraction_by_client`` gives each one.
-- ``foxglove_bridge_loaded_rig_rtf``: the rig's speed meanwhile (as above).
+- ``foxglove_bridge_loaded_rig_rtf``: the rig's speed meanwhile (blocks published, from
+  ``first_sample_index``, x 0.1 s / s);
+  ``foxglove_bridge_loaded_stalls`` the number of stalls.
 - ``foxglove_bridge_loaded_dropped``: messages the bridge dropped for the two clients at
   ``send_buffer_limit`` (from its log line when a client disconnects; 0 = both kept up).
 """
@@ -65,12 +69,35 @@ def _cpu_pct(proc, seconds):
 
 
 SUBPROTOCOLS = ('foxglove.sdk.v1', 'foxglove.websocket.v1')
+STALL_S = 0.5                # the bridge process stopped for this long [s] ...
+STALL_PERIOD_S = 5.0         # ... once per this period [s] in the loaded phase
 
 
 def _burners(n):
     """n busy-loop processes (CPU load beside the rig); stop them with _stop_burners."""
     import subprocess
     return [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
+
+
+class _Stalls(threading.Thread):
+    """Stops a process (SIGSTOP) for ``stall_s`` every ``period_s`` until stopped: what a
+    loaded machine does to a process that gets no CPU for a while."""
+
+    def __init__(self, pid, stall_s=STALL_S, period_s=STALL_PERIOD_S):
+        super().__init__(daemon=True)
+        self.pid, self.stall_s, self.period_s = pid, stall_s, period_s
+        self.stop = threading.Event()
+        self.count = 0
+
+    def run(self):
+        import signal
+        while not self.stop.wait(self.period_s - self.stall_s):
+            os.kill(self.pid, signal.SIGSTOP)
+            try:
+                self.stop.wait(self.stall_s)
+            finally:
+                os.kill(self.pid, signal.SIGCONT)
+            self.count += 1
 
 
 def _stop_burners(procs):
@@ -128,9 +155,10 @@ class _Client(threading.Thread):
         self._conn.__exit__(None, None, None)
 
 
-def _forwarded(client):
+def _forwarded(client, published_out=None):
     """Per accel topic: blocks received / blocks the rig published in that span
-    (from first_sample_index, decoded with rosbags from the advertised schema)."""
+    (from first_sample_index, decoded with rosbags from the advertised schema); the
+    numbers published go to ``published_out`` (topic -> blocks) when given."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     out = {}
     for i, topic in enumerate(RIG_TOPICS[:2]):
@@ -143,6 +171,8 @@ def _forwarded(client):
             continue
         n = blocks[0].num_samples
         published = (blocks[-1].first_sample_index - blocks[0].first_sample_index) // n + 1
+        if published_out is not None:
+            published_out[topic] = published
         out[topic] = round(len(blocks) / published, 3)
     return out
 
@@ -199,19 +229,25 @@ def _loaded_phase(bridge, port, seconds):
             c.subscribe(RIG_TOPICS)
         burners = _burners(os.cpu_count() or 2)
         time.sleep(3.0)                                   # subscriptions matched, load on
-        s0, t0 = dict(clients[0].per_sub), time.monotonic()
+        t0 = time.monotonic()
         for c in clients:
             c.index_subs.update((1, 2))                   # the two accel topics
+        stalls = _Stalls(bridge.proc.pid)
+        stalls.start()
         time.sleep(seconds)
+        stalls.stop.set()
+        stalls.join()
+        time.sleep(2.0)                                   # the last stall's backlog delivered
         for c in clients:
             c.index_subs.clear()
         dt = time.monotonic() - t0
-        rtf = _rtf(clients[0], s0, dt)
     finally:
         _stop_burners(burners)
         for c in clients:
             c.close()
-    by_client = {sub: _forwarded(c) for sub, c in zip(SUBPROTOCOLS, clients)}
+    published = {}
+    by_client = {sub: _forwarded(c, published) for sub, c in zip(SUBPROTOCOLS, clients)}
+    rtf = min(published.values(), default=0) / dt * BLOCK_S     # what the rig published
     end = time.monotonic() + 20.0
     pattern = r'\((foxglove\.[a-z.0-9]+)\) disconnected: \d+ messages sent, (\d+) dropped'
     while time.monotonic() < end and len(re.findall(pattern, bridge.output())) < 3:
@@ -221,6 +257,7 @@ def _loaded_phase(bridge, port, seconds):
                 min(v for fr in by_client.values() for v in fr.values()),
             'foxglove_bridge_accel_forwarded_fraction_by_client': by_client,
             'foxglove_bridge_loaded_rig_rtf': round(rtf, 2),
+            'foxglove_bridge_loaded_stalls': stalls.count,
             'foxglove_bridge_loaded_dropped': dropped}
 
 

@@ -186,7 +186,8 @@ def test_client_receives_rig_blocks_and_detections_as_advertised_cdr(start_node,
         # The simulation starts when it sees the bridge's subscription, which may be before
         # the subscription has matched it (a volatile one drops what comes before): the
         # bridge logs its side of the match (bearing_common.node.match_logging).
-        assert bridge.wait_for_output(matched_text('/accel/triaxial', 1), 60.0), bridge.output()[-3000:]
+        for t in wanted[:2]:
+            assert bridge.wait_for_output(matched_text(t, 1), 60.0), bridge.output()[-3000:]
         start_speed_profile()
         n_blocks = int(round(duration_s / BLOCK_S))
         bpfo = lambda: [m for m in fd if m.fault_type == 'BPFO' and m.detected]   # noqa: E731
@@ -333,7 +334,10 @@ def test_a_client_that_reads_nothing_loses_its_own_messages_only_and_it_is_repor
         start_node, rclpy_node):
     from diagnostic_msgs.msg import DiagnosticArray
     duration_s = 20.0
-    limit = 300_000                    # ~10 triaxial blocks of 30 kB
+    # ~2 s of both streams at real time (30 + 41 kB per 0.1 s): room for the reading client
+    # to fall behind for a moment on a loaded machine, and a small part of the ~20 MB run
+    # for the one that reads nothing.
+    limit = 2_000_000
     bridge, sim, port, start_speed_profile = _start_rig(
         start_node, duration_s, '-p', f'send_buffer_limit:={limit}',
         '-p', 'diagnostics_period_s:=0.5')
@@ -351,7 +355,8 @@ def test_a_client_that_reads_nothing_loses_its_own_messages_only_and_it_is_repor
         slow.channels = dict(fast.channels)        # the same advertisement (not read here)
         fast.subscribe(*wanted)
         slow.subscribe(*wanted)
-        assert bridge.wait_for_output(matched_text('/accel/triaxial', 1), 60.0), bridge.output()[-3000:]
+        for t in wanted:
+            assert bridge.wait_for_output(matched_text(t, 1), 60.0), bridge.output()[-3000:]
         n_blocks = int(round(duration_s / BLOCK_S))
         reader = _Reader(fast, lambda: all(len(fast.messages.get(t, [])) >= n_blocks
                                            for t in wanted))
