@@ -117,8 +117,10 @@ def rows(r: Reports) -> list:
           ['tacholess_speed_error_cwru_pct', 'tacholess_verdicts_equal'],
           f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})", '<= 0.5 %',
           '[diagnostics](docs/diagnostics.md)')
-    bench('Foxglove bridge, one rig to one client', ['foxglove_bridge_cpu_pct_per_rig'],
-          r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core'), '', '[foxglove](docs/foxglove.md)')
+    bench('Foxglove bridge: accel blocks forwarded under load, both subprotocols; CPU per rig',
+          ['foxglove_bridge_accel_forwarded_fraction', 'foxglove_bridge_cpu_pct_per_rig'],
+          f"{r.fig('foxglove_bridge_accel_forwarded_fraction')}; "
+          f"{r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core')}", '1.0', '[foxglove](docs/foxglove.md)')
     return out
 
 
