@@ -1,5 +1,6 @@
 """Each node's declared parameters and defaults agree with its parameter table in the docs
-(docs/rig.md, docs/diagnostics.md, docs/bags.md) and with the shipped rig.yaml (issue 11).
+(docs/rig.md, docs/diagnostics.md, docs/bags.md, docs/fleet.md, docs/foxglove.md) and with the
+shipped rig.yaml.
 
 The nodes are instantiated under rclpy in this process, so what is compared is what the
 node declares, not what its source looks like; the docs' markdown tables are parsed.
@@ -87,23 +88,34 @@ def _same(a, b) -> bool:
     return a == b
 
 
+#: Overrides the fixture gives, by node: the bridge serves on a free port of this host only, so
+#: it never collides with a bridge that runs on the machine (its port default is not compared).
+OVERRIDES = {'foxglove_bridge': {'port': 0, 'address': '127.0.0.1'}}
+
+
 @pytest.fixture(scope='module')
 def declared(tmp_path_factory):
-    """node name -> {parameter: default} as each node declares them (no overrides)."""
+    """node name -> {parameter: default} as each node declares them (no overrides but OVERRIDES)."""
     import os
 
     import rclpy
+    from bearing_foxglove.foxglove_bridge import FoxgloveBridge
 
     from bearing_bag.player import Player
     from bearing_bag.recorder import Recorder
     from bearing_diag.diagnostic import DiagnosticNode
+    from bearing_fleet.fleet_monitor import FleetMonitorNode
     from bearing_sim.simulation import SimulationNode
     from bearing_sim.speed_profile import SpeedProfileNode
-    os.environ['BEARING_RIG_ROOT'] = str(tmp_path_factory.mktemp('root'))    # the recorder's default bag
-    rclpy.init(args=['x'])
+    tmp = tmp_path_factory.mktemp('root')
+    os.environ['BEARING_RIG_ROOT'] = str(tmp)    # the recorder's default bag
+    params = tmp / 'overrides.yaml'               # node-scoped: applies to that node only
+    params.write_text(yaml.safe_dump({n: {'ros__parameters': p} for n, p in OVERRIDES.items()}))
+    rclpy.init(args=['x', '--ros-args', '--params-file', str(params)])
     out = {}
     try:
-        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder, lambda: Player(str(BAG))):
+        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder, lambda: Player(str(BAG)),
+                     FleetMonitorNode, FoxgloveBridge):
             node = make()
             out[node.get_name()] = {n: p.value for n, p in node._parameters.items()}
             for hook in ('finish', 'stop'):          # the recorder's writer, the player's thread
@@ -118,8 +130,10 @@ def declared(tmp_path_factory):
 
 DOC_TABLES = [('speed_profile', 'rig.md', 'speed_profile'), ('simulation', 'rig.md', 'simulation'),
               ('diagnostic', 'diagnostics.md', 'Parameters'), ('recorder', 'bags.md', 'Recorder'),
-              ('player', 'bags.md', 'Player')]
-NOT_A_VALUE = {('player', 'bag')}          # documented default: "first argument"
+              ('player', 'bags.md', 'Player'), ('fleet_monitor', 'fleet.md', 'The aggregator'),
+              ('foxglove_bridge', 'foxglove.md', 'Live view')]
+#: Documented defaults not compared: the player's bag ("first argument") and what OVERRIDES sets.
+NOT_A_VALUE = {('player', 'bag')} | {(n, p) for n, ps in OVERRIDES.items() for p in ps}
 
 
 @pytest.mark.parametrize('node,md,heading', DOC_TABLES)

@@ -11,18 +11,7 @@ corrupt, not MCAP, not profile ros2, unknown type) is refused before anything is
 published, with an error naming the file and the problem, exit code 1; a bag path that
 does not exist, a topic the bag does not have, or a bad parameter: exit code 2.
 
-Parameters
-----------
-  bag             string    bag folder or .mcap file (or the first positional argument)
-  rate            double    playback speed factor (0.1..20, default 1)
-  loop            bool      start over at the end (default false)
-  topics          string[]  topics to play; empty = all
-  start_offset_s  double    skip this much of the bag's start [s]
-  clock           bool      publish /clock (rosgraph_msgs/Clock) with the bag time
-  clock_hz        double    /clock rate [Hz of wall time] (1..1000, default 100)
-  delay_s         double    wait before the first message [s], e.g. for discovery
-  wait_for_subscribers int  before playing, wait until every played topic has at least
-                            this many matched subscriptions (default 0 = do not wait)
+Parameters: the :data:`PARAMS` table below (docs/bags.md, "Player", lists them).
 """
 
 from __future__ import annotations
@@ -33,14 +22,20 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from bearing_bag.errors import BagError
 from bearing_bag.reader import BagReader
-from bearing_common.node import MessageTypeError, ParameterError, import_message_type, run_node
+from bearing_common.node import (
+    MessageTypeError,
+    Param,
+    ParameterError,
+    declare_all,
+    import_message_type,
+    run_node,
+)
 
 
 def qos_from_profiles(profiles: List[dict]) -> QoSProfile:
@@ -57,53 +52,47 @@ def qos_from_profiles(profiles: List[dict]) -> QoSProfile:
             d == 'transient_local' for d in dur) else DurabilityPolicy.VOLATILE)
 
 
+#: The player's parameters (docs/bags.md, "Player"; ``bag`` defaults to the first argument).
+PARAMS = (
+    Param('bag', '', 'bag folder or .mcap file (or the first positional argument)'),
+    Param('rate', 1.0, 'playback speed factor', 0.1, 20.0),
+    Param('loop', False, 'start over at the end'),
+    Param('topics', [''], 'topics to play; empty = all'),
+    Param('start_offset_s', 0.0, "skip this much of the bag's start [s]", 0.0, 1e9),
+    Param('clock', True, 'publish /clock with the bag time'),
+    Param('clock_hz', 100.0, '/clock publication rate [Hz of wall time]', 1.0, 1000.0),
+    Param('delay_s', 0.0, 'wait before the first message [s]', 0.0, 3600.0),
+    Param('wait_for_subscribers', 0, 'wait until every played topic has this many matched subscriptions',
+          0, 1000),
+)
+
+
 class Player(Node):
     """Publishes a bag (see module doc)."""
 
     def __init__(self, bag: Optional[str] = None):
         super().__init__('player')
-        d = ParameterDescriptor
-        self.declare_parameter('bag', bag or '', d(description='bag folder or .mcap file'))
-        self.declare_parameter('rate', 1.0, d(
-            description='playback speed factor',
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=20.0)]))
-        self.declare_parameter('loop', False, d(description='start over at the end'))
-        self.declare_parameter('topics', [''], d(
-            description='topics to play; empty = all', type=ParameterType.PARAMETER_STRING_ARRAY))
-        self.declare_parameter('start_offset_s', 0.0, d(
-            description="skip this much of the bag's start [s]",
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)]))
-        self.declare_parameter('clock', True, d(description='publish /clock with the bag time'))
-        self.declare_parameter('clock_hz', 100.0, d(
-            description='/clock publication rate [Hz of wall time]',
-            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0)]))
-        self.declare_parameter('delay_s', 0.0, d(
-            description='wait before the first message [s]',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)]))
-        self.declare_parameter('wait_for_subscribers', 0, d(
-            description='wait until every played topic has this many matched subscriptions',
-            integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
-        p = self.get_parameter
-        path = p('bag').value
+        p = declare_all(self, PARAMS, defaults={'bag': bag} if bag else None)
+        path = p['bag']
         if not path:
             raise ParameterError("no bag given: pass it as the first argument or with "
                                  "--ros-args -p bag:=<folder or .mcap>")
         if not Path(path).exists():
             raise ParameterError(f"parameter 'bag': {path}: no such bag folder or file")
         self.reader = BagReader(path)
-        wanted = [t for t in p('topics').value if t]
+        wanted = [t for t in p['topics'] if t]
         self.topics = [self.resolve_topic_name(t) for t in wanted] if wanted else None
         if self.topics:
             unknown = sorted(set(self.topics) - set(self.reader.topics))
             if unknown:
                 raise ParameterError(f"parameter 'topics': no topic {', '.join(unknown)} in {path}; "
                                      f"topics: {', '.join(sorted(self.reader.topics))}")
-        self.rate = p('rate').value
-        self.loop = p('loop').value
-        self.start_offset_ns = int(p('start_offset_s').value * 1e9)
-        self.clock_period_s = 1.0 / p('clock_hz').value
-        self.delay_s = p('delay_s').value
-        self.wait_for_subscribers = p('wait_for_subscribers').value
+        self.rate = p['rate']
+        self.loop = p['loop']
+        self.start_offset_ns = int(p['start_offset_s'] * 1e9)
+        self.clock_period_s = 1.0 / p['clock_hz']
+        self.delay_s = p['delay_s']
+        self.wait_for_subscribers = p['wait_for_subscribers']
         self._pubs: Dict[str, object] = {}
         for name in (self.topics or sorted(self.reader.topics)):
             info = self.reader.topics[name]
@@ -114,7 +103,7 @@ class Player(Node):
                                '-p topics:=[...]') from None
             self._pubs[name] = self.create_publisher(cls, name,
                                                      qos_from_profiles(info.offered_qos_profiles))
-        self._clock_pub = self.create_publisher(Clock, '/clock', 10) if p('clock').value else None
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10) if p['clock'] else None
         self.published = 0
         self.max_lateness_s = 0.0
         self.late_messages = 0          # published more than 10 ms after their due time

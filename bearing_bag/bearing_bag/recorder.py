@@ -7,16 +7,8 @@ queues; a topic that appears later is subscribed within ``discovery_interval_s``
 offered QoS profiles and the type hash go into the bag. Writing happens on a separate
 thread (zstd chunks), so the executor only queues bytes.
 
-Parameters (``--ros-args -p name:=value`` or ``--params-file``):
-  topics               string[]  topics to record; empty = all (default)
-  exclude_topics       string[]  never recorded (default /rosout, /parameter_events)
-  output               string    bag folder; '' = bags/rosbag2_<date>-<time>
-  max_bag_size_mb      double    split files above this size [MB]; 0 = no split
-  max_bag_duration_s   double    split files longer than this [s]; 0 = no split
-  chunk_size_kb        int       MCAP chunk size [KiB] (64..65536, default 1024)
-  flush_interval_s     double    close a chunk at least this often [s] (bounds SIGKILL loss)
-  discovery_interval_s double    how often to look for new topics [s] (default 0.02)
-  queue_depth          int       subscription queue depth [messages]
+Parameters (``--ros-args -p name:=value`` or ``--params-file``): the :data:`PARAMS` table
+below (docs/bags.md, "Recorder", lists them).
 
 Stop with Ctrl-C or SIGTERM: what the subscriptions already hold is still taken (until
 nothing came for 0.3 s, at most 5 s; a second signal cuts this short), then the bag is
@@ -37,7 +29,6 @@ from pathlib import Path
 from typing import Dict, Optional
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,7 +37,15 @@ from bearing_bag.errors import BagError
 from bearing_bag.qos import make_profile
 from bearing_bag.schema import msg_definition
 from bearing_bag.writer import BagWriter, default_bag_name, output_problem
-from bearing_common.node import MessageTypeError, ParameterError, import_message_type, match_logging, run_node
+from bearing_common.node import (
+    MessageTypeError,
+    Param,
+    ParameterError,
+    declare_all,
+    import_message_type,
+    match_logging,
+    run_node,
+)
 
 STATUS_PERIOD_S = 10.0      # progress line in the log [s]
 DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
@@ -57,6 +56,22 @@ DRAIN_MAX_S = 5.0           # ... or after this long [s]
 DISCOVERY_INTERVAL_S = 0.02
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 PROFILE_PATH = Path(__file__).resolve().parent / 'fastdds_no_loss.xml'
+
+
+#: The recorder's parameters (docs/bags.md, "Recorder").
+PARAMS = (
+    Param('topics', [''], 'topics to record; empty list = all topics, including ones that appear later'),
+    Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never recorded'),
+    Param('output', '', "bag folder to create; '' = bags/rosbag2_<date>-<time>"),
+    Param('max_bag_size_mb', 0.0, 'split to a new .mcap file above this size [MB]; 0 = no split', 0.0, 1e6),
+    Param('max_bag_duration_s', 0.0, 'split to a new .mcap file after this span [s]; 0 = no split', 0.0, 1e6),
+    Param('chunk_size_kb', 1024, 'MCAP chunk size [KiB] before zstd compression', 64, 65536),
+    Param('flush_interval_s', 1.0, 'close the open chunk at least this often [s]; bounds what a hard kill loses',
+          0.05, 600.0),
+    Param('discovery_interval_s', DISCOVERY_INTERVAL_S, 'period of the search for new topics [s]: a topic is '
+          'subscribed at most this long after the graph shows it', 0.005, 60.0),
+    Param('queue_depth', 1000, 'subscription queue depth [messages] (reliable, keep_last)', 1, 100000),
+)
 
 
 def qos_to_dict(q) -> dict:
@@ -128,50 +143,21 @@ class Recorder(Node):
 
     def __init__(self):
         super().__init__('recorder')
-        d = ParameterDescriptor
-        self.declare_parameter('topics', [''], d(
-            description='topics to record; empty list = all topics, including ones that '
-                        'appear later', type=ParameterType.PARAMETER_STRING_ARRAY))
-        self.declare_parameter('exclude_topics', ['/rosout', '/parameter_events'], d(
-            description='topics never recorded', type=ParameterType.PARAMETER_STRING_ARRAY))
-        self.declare_parameter('output', '', d(
-            description="bag folder to create; '' = bags/rosbag2_<date>-<time>"))
-        self.declare_parameter('max_bag_size_mb', 0.0, d(
-            description='split to a new .mcap file above this size [MB]; 0 = no split',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)]))
-        self.declare_parameter('max_bag_duration_s', 0.0, d(
-            description='split to a new .mcap file after this span [s]; 0 = no split',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)]))
-        self.declare_parameter('chunk_size_kb', 1024, d(
-            description='MCAP chunk size [KiB] before zstd compression',
-            integer_range=[IntegerRange(from_value=64, to_value=65536, step=1)]))
-        self.declare_parameter('flush_interval_s', 1.0, d(
-            description='close the open chunk at least this often [s]; bounds what a hard '
-                        'kill loses', floating_point_range=[FloatingPointRange(
-                            from_value=0.05, to_value=600.0)]))
-        self.declare_parameter('discovery_interval_s', DISCOVERY_INTERVAL_S, d(
-            description='period of the search for new topics [s]: a topic is subscribed at most '
-                        'this long after the graph shows it',
-            floating_point_range=[FloatingPointRange(from_value=0.005, to_value=60.0)]))
-        self.declare_parameter('queue_depth', 1000, d(
-            description='subscription queue depth [messages] (reliable, keep_last)',
-            integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)]))
-
-        p = self.get_parameter
-        wanted = [t for t in p('topics').value if t]
+        p = declare_all(self, PARAMS)
+        wanted = [t for t in p['topics'] if t]
         self._wanted = {self.resolve_topic_name(t) for t in wanted} if wanted else None
-        self._exclude = {self.resolve_topic_name(t) for t in p('exclude_topics').value if t}
-        out = p('output').value or str(default_bags_dir() / default_bag_name())
+        self._exclude = {self.resolve_topic_name(t) for t in p['exclude_topics'] if t}
+        out = p['output'] or str(default_bags_dir() / default_bag_name())
         self.output = Path(out)
         problem = output_problem(self.output)
         if problem:
             raise ParameterError(f"parameter 'output': {problem}")
-        self._queue_depth = p('queue_depth').value
-        self._writer_args = dict(chunk_size=p('chunk_size_kb').value * 1024,
-                                 max_file_bytes=int(p('max_bag_size_mb').value * 1e6),
-                                 max_file_duration_s=p('max_bag_duration_s').value)
-        self._flush_interval_s = p('flush_interval_s').value
-        self._discovery_interval_s = p('discovery_interval_s').value
+        self._queue_depth = p['queue_depth']
+        self._writer_args = dict(chunk_size=p['chunk_size_kb'] * 1024,
+                                 max_file_bytes=int(p['max_bag_size_mb'] * 1e6),
+                                 max_file_duration_s=p['max_bag_duration_s'])
+        self._flush_interval_s = p['flush_interval_s']
+        self._discovery_interval_s = p['discovery_interval_s']
         self._thread: Optional[_WriterThread] = None     # the bag exists once start() ran
         self._subs: Dict[str, object] = {}
         self._skipped: set = set()

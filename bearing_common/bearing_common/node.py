@@ -1,6 +1,10 @@
 """Node helpers every executable of the suite uses: parameters, start/stop, exit codes.
 
-One way to declare a parameter (:func:`declare`), one error type for a bad one
+One way to declare a parameter: each node lists its parameters as a table of :class:`Param`
+(name, default, description with unit, range, read-only flag, choices) and declares them
+with :func:`declare_all` (:func:`declare` for one), so ``ros2 param describe``, the
+validation and the docs tables (held against the declared defaults by
+``tests/test_parameter_docs.py``) come from one place. One error type for a bad one
 (:class:`~bearing_common.errors.ParameterError`), one text for rclpy's own parameter
 exceptions (:func:`parameter_error_text`), one start/spin/stop path (:func:`run_node`)
 with the exit codes the README promises:
@@ -27,11 +31,13 @@ import signal
 import sys
 import threading
 import traceback
-from typing import Callable, Optional, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .errors import ParameterError
 
-__all__ = ['ParameterError', 'MessageTypeError', 'declare', 'parameter_error_text',
+__all__ = ['ParameterError', 'MessageTypeError', 'Param', 'declare', 'declare_all', 'defaults',
+           'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
            'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text', 'match_logging',
            'run_node']
@@ -42,6 +48,66 @@ class MessageTypeError(ValueError):
 
 
 # ---------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class Param:
+    """One node parameter, as :func:`declare` takes it.
+
+    Attributes
+    ----------
+    name : str
+    default
+        Default value; its type is the parameter's type (``['']`` for a string list that
+        is empty by default: ``[]`` has no type in ROS 2 parameters).
+    description : str
+        What the parameter is, with its unit (``ros2 param describe`` shows it).
+    lo, hi : number, optional
+        Inclusive range of a number.
+    read_only : bool
+        False only for parameters the node takes at run time.
+    choices : tuple of str, optional
+        The allowed values of a string parameter.
+    """
+
+    name: str
+    default: Any
+    description: str
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    read_only: bool = True
+    choices: Optional[Tuple[str, ...]] = None
+
+
+def declare_all(node, params: Iterable[Param], defaults: Optional[Mapping[str, Any]] = None) -> dict:
+    """Declare every parameter of the table ``params`` on ``node`` (:func:`declare`).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    params : iterable of Param
+    defaults : mapping, optional
+        Defaults known only at run time (the player's ``bag``, from its first argument),
+        by name; they replace the table's.
+
+    Returns
+    -------
+    dict
+        ``{name: value}`` in the order of the table.
+
+    Raises
+    ------
+    ParameterError
+        For the first refused value, naming it (see :func:`declare`).
+    """
+    given = dict(defaults or {})
+    return {p.name: declare(node, p.name, given.get(p.name, p.default), p.description, p.lo, p.hi,
+                            read_only=p.read_only, choices=p.choices) for p in params}
+
+
+def defaults(params: Iterable[Param]) -> dict:
+    """``{name: default}`` of a parameter table (what a node runs with when given nothing)."""
+    return {p.name: p.default for p in params}
+
+
 def declare(node, name: str, default, description: str, lo=None, hi=None, read_only=True,
             choices=None):
     """Declare a parameter with a description and (for numbers) a range; return its value.
@@ -85,13 +151,19 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
     if choices:
         d.additional_constraints = 'one of: ' + ', '.join(choices)
     try:
-        value = node.declare_parameter(name, default, d).value
+        param = node.declare_parameter(name, default, d)
+        if param.type_ == param.Type.NOT_SET:     # an empty list override ([]) has no type
+            raise ParameterUninitializedException(name)
+        value = param.value
     except InvalidParameterValueException:
         given = _override(node, name)
         raise ParameterError(f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
     except InvalidParameterTypeException as exc:
-        raise ParameterError(f'parameter {name!r} has the wrong type ({exc}); expected '
-                             f'{type(default).__name__} like {default!r}: {description}') from None
+        text = parameter_error_text(exc)          # "... is of type integer; it must be double (write 2.0)"
+        if text == str(exc):
+            text = (f'parameter {name!r} has the wrong type ({exc}); expected '
+                    f'{type(default).__name__} like {default!r}')
+        raise ParameterError(f'{text}: {description}') from None
     except ParameterUninitializedException:
         raise ParameterError(_no_value_text(name, default)) from None
     if isinstance(value, float) and not math.isfinite(value):

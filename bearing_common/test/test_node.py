@@ -53,3 +53,83 @@ def test_argument_error_refuses_options_and_extra_arguments():
     assert "did you mean '--ros-args'?" in _argument_error(['bag', '-ros-args'], 1)
     assert 'unexpected argument(s) b c' in _argument_error(['a', 'b', 'c'], 1)
     assert 'takes no argument' in _argument_error(['a'], 0)
+
+
+def _table():
+    from bearing_common.node import Param
+    return (Param('rate_hz', 10.0, 'publish rate [Hz]', 1.0, 100.0),
+            Param('depth', 5, 'queue depth [messages]', 1, 50),
+            Param('mode', 'a', 'mode: a or b', read_only=False, choices=('a', 'b')),
+            Param('topics', [''], 'topics; empty = all'))
+
+
+def _node(args, name='param_table_test'):
+    import rclpy
+    from rclpy.node import Node
+    ctx = rclpy.Context()
+    rclpy.init(args=['x', '--ros-args', *args], context=ctx)
+    return ctx, Node(name, context=ctx)
+
+
+def test_declare_all_gives_what_ros2_param_describe_shows():
+    """The table is what a client sees: description, range, read-only flag, constraints."""
+    from bearing_common.node import declare_all, defaults
+    ctx, node = _node([])
+    try:
+        values = declare_all(node, _table())
+        assert values == defaults(_table()) == {'rate_hz': 10.0, 'depth': 5, 'mode': 'a', 'topics': ['']}
+        rate, depth, mode = node.describe_parameters(['rate_hz', 'depth', 'mode'])
+        assert rate.description == 'publish rate [Hz]' and rate.read_only
+        assert (rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value) == (1.0, 100.0)
+        assert (depth.integer_range[0].from_value, depth.integer_range[0].to_value) == (1, 50)
+        assert not mode.read_only and mode.additional_constraints == 'one of: a, b'
+    finally:
+        node.destroy_node()
+        rclpy_shutdown(ctx)
+
+
+@pytest.mark.parametrize('args,text', [
+    (['-p', 'rate_hz:=500.0'], "parameter 'rate_hz' = 500.0 is not valid (allowed: 1.0 .. 100.0)"),
+    (['-p', 'rate_hz:=5'], "parameter 'rate_hz' = '5' is of type integer; it must be double (write 5.0)"),
+    (['-p', 'mode:=c'], "parameter 'mode' = 'c' is not one of a, b"),
+    (['-p', 'defaults:=1'], None),
+])
+def test_declare_all_refuses_a_bad_value_naming_it(args, text):
+    from bearing_common.node import ParameterError, declare_all
+    ctx, node = _node(args)
+    try:
+        if text is None:                     # an unknown name is not declare_all's business
+            declare_all(node, _table())
+            return
+        with pytest.raises(ParameterError) as info:
+            declare_all(node, _table())
+        assert str(info.value).startswith(text)
+    finally:
+        node.destroy_node()
+        rclpy_shutdown(ctx)
+
+
+def test_declare_all_takes_a_run_time_default():
+    from bearing_common.node import declare_all
+    ctx, node = _node([])
+    try:
+        assert declare_all(node, _table(), defaults={'mode': 'b'})['mode'] == 'b'
+    finally:
+        node.destroy_node()
+        rclpy_shutdown(ctx)
+
+
+def rclpy_shutdown(ctx):
+    import rclpy
+    rclpy.try_shutdown(context=ctx)
+
+
+def test_declare_all_refuses_an_empty_list_naming_the_fix():
+    from bearing_common.node import ParameterError, declare_all
+    ctx, node = _node(['-p', 'topics:=[]'])
+    try:
+        with pytest.raises(ParameterError, match="parameter 'topics' has no value: an empty list"):
+            declare_all(node, _table())
+    finally:
+        node.destroy_node()
+        rclpy_shutdown(ctx)

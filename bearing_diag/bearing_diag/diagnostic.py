@@ -17,12 +17,11 @@ from typing import Dict
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from bearing_common.node import match_logging, run_node, seconds_to_stamp, stamp_to_seconds
+from bearing_common.node import declare_all, match_logging, run_node, seconds_to_stamp, stamp_to_seconds
 from bearing_diag import messages as msgs
 from bearing_diag.block_check import BlockCheck
 from bearing_diag.config import PARAMS, configure
@@ -32,17 +31,6 @@ from bearing_diag.status import StatusBoard, WindowSummary, rig_id, speed_status
 from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, ShaftState, Spectrum, Tachometer
 
 
-def _descriptor(name, default, desc, rng) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=name, description=desc, read_only=False)
-    if rng is not None and isinstance(default, float):
-        d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
-    elif rng is not None and isinstance(default, int) and not isinstance(default, bool):
-        d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
-    if isinstance(default, list):
-        d.type = ParameterType.PARAMETER_STRING_ARRAY
-    return d
-
-
 class DiagnosticNode(Node):
     """Bearing diagnostics on accelerometer streams (one StreamDiagnoser per sensor)."""
 
@@ -50,13 +38,10 @@ class DiagnosticNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('diagnostic', **kwargs)
-        for name, (default, desc, rng) in PARAMS.items():
-            self.declare_parameter(name, default, _descriptor(name, default, desc, rng))
-        self.p = p = {name: self.get_parameter(name).value for name in PARAMS}
+        self.p = p = declare_all(self, PARAMS)
         c = configure(p)                                   # raises ParameterError
         self.bearing, self.cfg, self.hop_s, self.fault_orders = c.bearing, c.analysis, c.hop_s, c.fault_orders
         self.sensor_filter, self.channel_filter = c.sensors, c.channels
-        self.add_on_set_parameters_callback(self._on_set_parameters)
 
         qos = lambda depth: QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,  # noqa: E731
                                        history=HistoryPolicy.KEEP_LAST)
@@ -92,12 +77,7 @@ class DiagnosticNode(Node):
             f'diagnosing bearing {self.bearing.name} on {", ".join(p["accel_topics"])}; '
             f'window {p["window_s"]:g} s, {hop}, band {p["band_mode"]}, speed: {self.arbiter.configured()}')
 
-    # ---------------------------------------------------------------- parameters
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        return SetParametersResult(successful=False,
-                                   reason='parameters are read at start-up; restart the node '
-                                          '(or load them with --ros-args --params-file)')
-
+    # ---------------------------------------------------------------- speed source
     def _estimator(self, sensor: str) -> VibrationEstimator:
         """The tacho-less speed source of one sensor stream (speed_arbiter.node_estimator)."""
         return node_estimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'], self.fault_orders)

@@ -148,17 +148,18 @@ def test_estimated_speed_is_reported_as_such():
 
 def test_settings_defaults_are_the_diagnostic_nodes():
     """The batch runs with the node's defaults (the node's PARAMS table)."""
-    pytest.importorskip('rclpy')
-    from bearing_diag.diagnostic import PARAMS
+    from bearing_common.node import defaults
+    from bearing_diag.config import PARAMS
     from bearing_diag.dsp.detection import DetectionConfig
+    D = defaults(PARAMS)
     s, det = Settings(), DetectionConfig()
-    assert PARAMS['window_s'][0] == s.window_s and PARAMS['overlap'][0] == s.overlap
-    assert PARAMS['kurtogram_every'][0] == s.kurtogram_every and PARAMS['hop_s'][0] == s.hop_s
-    assert (PARAMS['speed_search_min_hz'][0], PARAMS['speed_search_max_hz'][0]) == \
+    assert D['window_s'] == s.window_s and D['overlap'] == s.overlap
+    assert D['kurtogram_every'] == s.kurtogram_every and D['hop_s'] == s.hop_s
+    assert (D['speed_search_min_hz'], D['speed_search_max_hz']) == \
         (s.speed_search_min_hz, s.speed_search_max_hz)
     cfg = s.analysis_config()
     for k in ('snr_db', 'harmonics', 'min_harmonics', 'slip_tolerance', 'persistence'):
-        assert PARAMS[k][0] == getattr(det, k) == getattr(cfg.detection, k), k
+        assert D[k] == getattr(det, k) == getattr(cfg.detection, k), k
     for k in ('window', 'band_mode', 'order_max'):
-        assert PARAMS[k][0] == getattr(cfg, k), k
-    assert math.isclose(PARAMS['band_low_hz'][0], cfg.band_low_hz)
+        assert D[k] == getattr(cfg, k), k
+    assert math.isclose(D['band_low_hz'], cfg.band_low_hz)

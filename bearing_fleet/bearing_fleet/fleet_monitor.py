@@ -21,12 +21,11 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from bearing_common.node import declare, run_node
+from bearing_common.node import Param, declare_all, run_node
 from bearing_fleet.health import NO_RIG, StatusItem, StatusStore, format_table, normalize_rig, summarize
 
 
@@ -61,26 +60,29 @@ def summary_statuses(summaries) -> list:
     return out
 
 
+#: The aggregator's parameters (docs/fleet.md, "The aggregator").
+PARAMS = (
+    Param('rigs', [''], 'rig namespaces listed even before their first status'),
+    Param('stale_timeout_s', 5.0, 'an item with no status for this long is STALE [s]', 0.1, 3600.0),
+    Param('publish_period_s', 1.0, 'period of /diagnostics_agg [s]', 0.05, 60.0),
+    Param('print_period_s', 5.0, 'print the table this often [s]; 0 = never', 0.0, 3600.0),
+)
+
+
 class FleetMonitorNode(Node):
     """Aggregates /diagnostics per rig onto /diagnostics_agg and prints a table."""
 
     def __init__(self):
         super().__init__('fleet_monitor')
-        # a string array whose default is empty: declared with its type ([''] = none)
-        self.declare_parameter('rigs', [''], ParameterDescriptor(
-            description='rig namespaces listed even before their first status', read_only=True,
-            type=ParameterType.PARAMETER_STRING_ARRAY))
-        self.stale_timeout_s = declare(self, 'stale_timeout_s', 5.0, 'an item with no status for this long is '
-                                       'STALE [s]', 0.1, 3600.0)
-        publish_period_s = declare(self, 'publish_period_s', 1.0, 'period of /diagnostics_agg [s]', 0.05, 60.0)
-        self.print_period_s = declare(self, 'print_period_s', 5.0, 'print the table this often [s]; 0 = never',
-                                      0.0, 3600.0)
-        self.rigs = [normalize_rig(r) for r in self.get_parameter('rigs').value if r and r.strip('/')]
+        p = declare_all(self, PARAMS)
+        self.stale_timeout_s = p['stale_timeout_s']
+        self.print_period_s = p['print_period_s']
+        self.rigs = [normalize_rig(r) for r in p['rigs'] if r and r.strip('/')]
         self.store = StatusStore()
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QoSProfile(depth=100))
         self.pub = self.create_publisher(DiagnosticArray, '/diagnostics_agg', QoSProfile(depth=10))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(publish_period_s, self._publish, clock=steady)
+        self.create_timer(p['publish_period_s'], self._publish, clock=steady)
         self._last_print = time.monotonic()
         self.get_logger().info(f'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
                                f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')

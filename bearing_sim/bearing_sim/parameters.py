@@ -1,6 +1,7 @@
 """The parameters of the rig's nodes as data: name, default, description (with unit), range.
 
-No ROS imports; the nodes declare them with :func:`declare_all`. One table per node, so
+No ROS imports; the tables are of :class:`bearing_common.node.Param` and the nodes declare
+them with :func:`bearing_common.node.declare_all`. One table per node, so
 the defaults exist once (a test holds them against ``config/rig.yaml`` and docs/rig.md).
 ``gear_teeth`` is one entry shared by both nodes: the rig's gearbox.
 """
@@ -9,10 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-from typing import Any, Optional, Tuple
 
 from bearing_common.catalog import bearing_names
+from bearing_common.node import Param
 from bearing_common.units import rpm_to_rad_s
 
 from .rig.chain import RigConfig, default_streams
@@ -20,25 +20,11 @@ from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
 from .rig.sensors import SENSOR_MODELS
 
-__all__ = ['Param', 'GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'declare_all', 'rig_config',
-           'parameter_of']
+__all__ = ['GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'rig_config', 'parameter_of']
 
 CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 RPM_MAX = 6000.0
-
-
-@dataclass(frozen=True)
-class Param:
-    """One node parameter (``lo``/``hi``: inclusive range of a number)."""
-
-    name: str
-    default: Any
-    description: str
-    lo: Optional[float] = None
-    hi: Optional[float] = None
-    read_only: bool = True
-    choices: Optional[Tuple[str, ...]] = None
 
 
 #: The rig's gearbox, read by both nodes (speed_profile: the first stage maps motor to shaft;
@@ -125,13 +111,6 @@ SIMULATION = (
     Param('uniaxial_angles_rad', [math.pi / 2, 0.0], 'radial mounting angle of each uniaxial, '
           'counter-clockwise from +x [rad] (pi/2 = vertical)'),
 )
-
-
-def declare_all(node, params, declare) -> dict:
-    """Declare every parameter of ``params`` on ``node`` with ``declare``
-    (:func:`bearing_common.node.declare`); returns ``{name: value}``."""
-    return {p.name: declare(node, p.name, p.default, p.description, p.lo, p.hi, read_only=p.read_only,
-                            choices=p.choices) for p in params}
 
 
 #: RigConfig fields -> simulation parameter, where the names differ (else '.' -> '_':

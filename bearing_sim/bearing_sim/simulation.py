@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 from bearing_common.node import (
     ParameterError,
     bearing_parameter,
-    declare,
+    declare_all,
     ns_to_stamp,
     refuse_unknown_parameters,
     run_node,
@@ -38,7 +38,7 @@ from bearing_common.node import (
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
-from bearing_sim.parameters import SIMULATION, declare_all, parameter_of, rig_config
+from bearing_sim.parameters import SIMULATION, parameter_of, rig_config
 from bearing_sim.rig.chain import RigChain
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
@@ -57,7 +57,7 @@ class SimulationNode(Node):
     def __init__(self):
         super().__init__('simulation')
         t_created = time.monotonic()
-        p = declare_all(self, SIMULATION, declare)
+        p = declare_all(self, SIMULATION)
         refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
         self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']

@@ -29,10 +29,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from bearing_common.node import ParameterError, declare, ns_to_stamp, run_node, stamp_to_ns
+from bearing_common.node import ParameterError, declare_all, ns_to_stamp, run_node, stamp_to_ns
 from bearing_common.units import rad_s_to_rpm
 from bearing_msgs.msg import ShaftState, Tachometer
-from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE, declare_all
+from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.profiles import (
@@ -67,7 +67,7 @@ class SpeedProfileNode(Node):
 
     def __init__(self):
         super().__init__('speed_profile')
-        p = declare_all(self, SPEED_PROFILE, declare)
+        p = declare_all(self, SPEED_PROFILE)
         kind, preset = p['profile'], p['preset']
         if preset and preset not in preset_names():
             raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
