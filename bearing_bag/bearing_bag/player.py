@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from bearing_bag.errors import BagError
@@ -34,22 +33,17 @@ from bearing_common.node import (
     ParameterError,
     declare_all,
     import_message_type,
+    match_offered_qos,
     run_node,
 )
 
 
-def qos_from_profiles(profiles: List[dict]) -> QoSProfile:
-    """The publisher QoS for recorded offered profiles: reliable unless one was best effort,
-    transient_local when all were, keep_last with at least depth 100."""
-    rel = [p['reliability'] for p in profiles]
-    dur = [p['durability'] for p in profiles]
+def qos_from_profiles(profiles: List[dict]):
+    """The publisher QoS for recorded offered profiles (:func:`bearing_common.node.match_offered_qos`:
+    reliable unless one was best effort, transient_local when all were), keep_last with at
+    least depth 100."""
     depth = max([p['depth'] for p in profiles if p['history'] == 'keep_last'] + [100])
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.BEST_EFFORT if 'best_effort' in rel
-        else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if dur and all(
-            d == 'transient_local' for d in dur) else DurabilityPolicy.VOLATILE)
+    return match_offered_qos(profiles, depth)
 
 
 #: The player's parameters (docs/bags.md, "Player"; ``bag`` defaults to the first argument).

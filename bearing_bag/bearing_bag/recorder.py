@@ -31,7 +31,6 @@ from typing import Dict, Optional
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from bearing_bag.errors import BagError
 from bearing_bag.qos import make_profile
@@ -44,6 +43,7 @@ from bearing_common.node import (
     declare_all,
     import_message_type,
     match_logging,
+    match_offered_qos,
     run_node,
 )
 
@@ -216,19 +216,11 @@ class Recorder(Node):
             self._thread.queue.put(('topic', name, type_name, profiles,
                                     type_hash if type_hash.startswith('RIHS') else None,
                                     definition))
-            qos = self._subscription_qos(pubs)
+            qos = match_offered_qos([i.qos_profile for i in pubs], self._queue_depth)
             self._subs[name] = self.create_subscription(
                 msg_class, name, self._make_callback(name), qos, raw=True,
                 event_callbacks=match_logging(self, name))
             self.get_logger().info(f'subscribed to {name} [{type_name}]')
-
-    def _subscription_qos(self, pubs) -> QoSProfile:
-        reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in pubs)
-        latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs)
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=self._queue_depth,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
     def _make_callback(self, name: str):
         put = self._thread.queue.put

@@ -40,7 +40,7 @@ __all__ = ['ParameterError', 'MessageTypeError', 'Param', 'declare', 'declare_al
            'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
            'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text', 'match_logging',
-           'run_node']
+           'matched_policies', 'match_offered_qos', 'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -334,6 +334,57 @@ def match_logging(node, topic: str):
     def on_matched(info) -> None:
         logger.info(matched_text(name, info.current_count))
     return SubscriptionEventCallbacks(matched=on_matched)
+
+
+# ---------------------------------------------------------------------------- QoS
+def _policy_name(policy) -> str:
+    """'reliable', 'best_effort', 'transient_local', ... of an rclpy policy enum or a rosbag2 name."""
+    return (policy if isinstance(policy, str) else policy.name).lower()
+
+
+def _policy_of(offer, key: str):
+    return offer[key] if isinstance(offer, dict) else getattr(offer, key)
+
+
+def matched_policies(offers: Iterable) -> Tuple[str, str]:
+    """The reliability and durability that match every offered QoS of a topic.
+
+    Parameters
+    ----------
+    offers : iterable of rclpy.qos.QoSProfile or dict
+        The publishers' offered profiles: from the graph
+        (``get_publishers_info_by_topic(...)[i].qos_profile``) or as a bag records them
+        (rosbag2 ``offered_qos_profiles`` dicts, policy names in lower case).
+
+    Returns
+    -------
+    (reliability, durability) : (str, str)
+        ``'best_effort'`` when any offer is best effort, else ``'reliable'`` (a live
+        publisher reports one of the two; a recorded ``system_default`` or ``unknown`` counts
+        as reliable); ``'transient_local'`` when every offer is (then a late subscriber gets
+        the publishers' history, e.g. a latched ``bearing_health``), else ``'volatile'``
+        (also for no offer at all).
+    """
+    offers = list(offers)
+    rel = [_policy_name(_policy_of(o, 'reliability')) for o in offers]
+    dur = [_policy_name(_policy_of(o, 'durability')) for o in offers]
+    return ('best_effort' if 'best_effort' in rel else 'reliable',
+            'transient_local' if dur and all(d == 'transient_local' for d in dur) else 'volatile')
+
+
+def match_offered_qos(offers: Iterable, depth: int):
+    """The keep-last QoS profile of ``depth`` that matches the offered QoS ``offers``.
+
+    Used for a subscription to a topic's publishers (the recorder) and for a publisher that
+    stands in for the recorded ones (the player): see :func:`matched_policies`.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    reliability, durability = matched_policies(offers)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
+                      reliability=ReliabilityPolicy.RELIABLE if reliability == 'reliable'
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local'
+                      else DurabilityPolicy.VOLATILE)
 
 
 # ---------------------------------------------------------------------------- start / stop

@@ -124,6 +124,34 @@ def rclpy_shutdown(ctx):
     rclpy.try_shutdown(context=ctx)
 
 
+@pytest.mark.parametrize('offers,expected', [
+    ([], ('reliable', 'volatile')),
+    ([('reliable', 'volatile')], ('reliable', 'volatile')),
+    ([('reliable', 'transient_local')], ('reliable', 'transient_local')),
+    ([('reliable', 'transient_local'), ('best_effort', 'transient_local')], ('best_effort', 'transient_local')),
+    ([('reliable', 'transient_local'), ('reliable', 'volatile')], ('reliable', 'volatile')),
+    ([('system_default', 'system_default')], ('reliable', 'volatile')),
+])
+def test_matched_policies_match_every_offer(offers, expected):
+    """A reliable request does not match a best-effort offer, a transient_local request does
+    not match a volatile one: the match takes the weaker policy any publisher offers."""
+    from bearing_common.node import matched_policies
+    assert matched_policies({'reliability': r, 'durability': d} for r, d in offers) == expected
+
+
+def test_match_offered_qos_reads_graph_profiles():
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from bearing_common.node import match_offered_qos
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    q = match_offered_qos([latched, latched], 250)
+    assert (q.depth, q.reliability, q.durability) == (250, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
+    lossy = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    q = match_offered_qos([latched, lossy], 5)
+    assert (q.reliability, q.durability) == (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
+
+
 def test_declare_all_refuses_an_empty_list_naming_the_fix():
     from bearing_common.node import ParameterError, declare_all
     ctx, node = _node(['-p', 'topics:=[]'])
