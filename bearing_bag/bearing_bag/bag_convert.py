@@ -25,7 +25,7 @@ from bearing_bag import BagError
 from bearing_bag.convert import DEFAULT_START_TIME_NS, recording_to_bag
 from bearing_bag.recordings import bag_name, load_recording
 from bearing_bag.writer import output_problem
-from bearing_common.units import seconds_to_ns
+from bearing_common.units import rad_s_to_rpm, seconds_to_ns
 
 
 def main(args=None) -> int:
@@ -67,7 +67,7 @@ def main(args=None) -> int:
     dur = max(s.duration_s for s in rec.streams)
     print(f'bag_convert: wrote {out} ({w.message_count} messages, {dur:.2f} s, '
           f'{w.bytes_written / 1e6:.2f} MB; bearing {rec.bearing}, {rec.condition}, '
-          f'{rec.shaft_speed_rad_s * 60 / (2 * math.pi):.0f} rpm'
+          f'{rad_s_to_rpm(rec.shaft_speed_rad_s):.0f} rpm'
           + (', tachometer' if rec.tach_pulses_s is not None else
              ', speed channel' if rec.speed_profile is not None else '') + ')')
     if 'licence' in rec.provenance:

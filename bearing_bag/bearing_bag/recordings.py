@@ -26,16 +26,19 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 import yaml
 
-from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, catalog_files, load_bearing
-from bearing_common.units import STANDARD_GRAVITY_M_S2, g_to_m_s2, rpm_to_rad_s, seconds_to_ns  # noqa: F401
+from bearing_common.catalog import CONDITIONS, DATASETS_CATALOG_PATH, CatalogError, catalog_files, load_bearing
+from bearing_common.units import (  # noqa: F401
+    INCH_M,
+    LBF_N,
+    RAD_S_PER_RPM,
+    STANDARD_GRAVITY_M_S2,
+    g_to_m_s2,
+    rad_s_to_rpm,
+    rpm_to_rad_s,
+    seconds_to_ns,
+)
 
 from .errors import BagError
-
-INCH_M = 0.0254
-LBF_N = 4.4482216152605
-HP_W = 745.69987158227
-
-CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')   # = BearingHealth.CONDITION_*
 
 
 @dataclass
@@ -110,7 +113,7 @@ class Recording:
              'fault_label': self.provenance.get('fault_label', self.condition),
              'defect_diameter_m': repr(float(self.defect_diameter_m)), 'load': self.load,
              'shaft_speed_rad_s': repr(float(self.shaft_speed_rad_s)),
-             'shaft_speed_rpm': repr(round(self.shaft_speed_rad_s * 60 / (2 * math.pi), 6)),
+             'shaft_speed_rpm': repr(round(rad_s_to_rpm(self.shaft_speed_rad_s), 6)),
              'shaft_id': self.shaft_id,
              'speed_source': ('tachometer' if self.tach_pulses_s is not None else
                               'speed channel' if self.speed_profile is not None else 'constant')}
@@ -337,7 +340,7 @@ def load_mfpt(path, extra_catalog=None) -> Recording:
                      f'{load_lbf:g} lbf', 'monitored', prov, start_time_ns=start)
 
 
-SPEED_UNITS = {'rpm': 2 * math.pi / 60.0, 'Hz': 2 * math.pi, 'rad/s': 1.0}
+SPEED_UNITS = {'rpm': RAD_S_PER_RPM, 'Hz': 2 * math.pi, 'rad/s': 1.0}
 _DELIMITERS = ',;\t '
 
 

@@ -2,14 +2,15 @@
 
 Modules
 -------
-catalog   the bearing catalog and the kinematic fault frequencies (no ROS)
-units     SI units and constants: standard gravity, rpm <-> rad/s, ns <-> s (no ROS)
+catalog   the bearing catalog, the kinematic fault frequencies, the health conditions (no ROS)
+units     SI units and constants: standard gravity, rpm <-> rad/s, ns <-> s, inch, lbf, hp (no ROS)
 errors    CatalogError, ParameterError
-node      node helpers: declare, parameter errors, message types, stamps, run_node (rclpy)
+node      node helpers: Param tables, declare_all, QoS matching, parameter errors, message types,
+          stamps, run_node (rclpy)
 """
 
-from .catalog import FAULT_TYPES, Bearing, bearing_names, bpfo_hz, load_bearing
+from .catalog import CONDITIONS, FAULT_TYPES, Bearing, bearing_names, bpfo_hz, load_bearing
 from .errors import CatalogError, ParameterError
 
-__all__ = ['FAULT_TYPES', 'Bearing', 'CatalogError', 'ParameterError', 'bearing_names', 'bpfo_hz',
+__all__ = ['CONDITIONS', 'FAULT_TYPES', 'Bearing', 'CatalogError', 'ParameterError', 'bearing_names', 'bpfo_hz',
            'load_bearing']

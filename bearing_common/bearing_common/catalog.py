@@ -39,6 +39,12 @@ DATASETS_CATALOG_PATH = Path(__file__).with_name('datasets.yaml')
 
 FAULT_TYPES = ('BPFO', 'BPFI', 'BSF', 'FTF')
 
+#: The health conditions of a bearing, the values of ``BearingHealth.CONDITION_*``
+#: (bearing_msgs/msg/BearingHealth.msg; a test holds them equal): the simulation's
+#: ``condition``, a fleet file's rig condition, a recording's label. Here rather than read from
+#: the message so that the fleet launcher and the recording loaders need no ROS at import.
+CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
+
 #: Environment variable naming user catalog file(s) (``os.pathsep``-separated), read by
 #: :func:`load_bearing` and :func:`bearing_names` when no ``extra_catalog`` is given.
 CATALOG_ENV = 'BEARING_CATALOG'

@@ -1,7 +1,8 @@
 """SI units and constants used across the suite (no ROS imports).
 
 Topics carry SI units (m/s^2, rad/s, Hz); people give speeds in rpm and datasheets give
-acceleration in g. Every conversion lives here, once.
+acceleration in g; data sets give fault sizes in inch, loads in lbf and hp. Every
+conversion lives here, once.
 """
 
 from __future__ import annotations
@@ -11,16 +12,24 @@ import math
 import numpy as np
 from scipy.constants import g as STANDARD_GRAVITY_M_S2  # 9.80665 m/s^2 (CGPM 1901, exact)
 
-__all__ = ['STANDARD_GRAVITY_M_S2', 'NS_PER_S', 'rpm_to_rad_s', 'rad_s_to_rpm', 'g_to_m_s2',
-           'seconds_to_ns', 'ns_to_seconds']
+__all__ = ['STANDARD_GRAVITY_M_S2', 'NS_PER_S', 'RAD_S_PER_RPM', 'INCH_M', 'LBF_N', 'HP_W', 'rpm_to_rad_s',
+           'rad_s_to_rpm', 'g_to_m_s2', 'seconds_to_ns', 'ns_to_seconds']
 
 #: Nanoseconds per second (ROS time stamps are integer nanoseconds).
 NS_PER_S = 1_000_000_000
+#: rad/s per rpm (one revolution per minute).
+RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+#: One inch [m] (exact, international inch of 1959): CWRU fault sizes are in mils.
+INCH_M = 0.0254
+#: One pound-force [N] (exact: 0.45359237 kg x g_n): MFPT loads.
+LBF_N = 4.4482216152605
+#: One mechanical horsepower [W] (550 ft lbf/s): CWRU motor loads.
+HP_W = 745.69987158227
 
 
 def rpm_to_rad_s(rpm):
     """Revolutions per minute -> rad/s (scalar or array, returned as float / float64 array)."""
-    w = np.asarray(rpm, dtype=np.float64) * (2.0 * math.pi / 60.0)
+    w = np.asarray(rpm, dtype=np.float64) * RAD_S_PER_RPM
     return float(w) if w.ndim == 0 else w
 
 

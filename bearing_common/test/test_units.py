@@ -34,3 +34,21 @@ def test_nanoseconds():
     # epoch-scale times to the ns (float64 x 1e9 gives 1700000000249999872)
     assert seconds_to_ns(1700000000.25) == 1_700_000_000_250_000_000
     assert ns_to_seconds(2_000_000_001) == pytest.approx(2.000000001, abs=1e-12)
+
+
+def test_imperial_units_against_their_definitions():
+    from bearing_common.units import HP_W, INCH_M, LBF_N, RAD_S_PER_RPM
+    assert INCH_M == 0.0254                                       # exact since 1959
+    assert LBF_N == pytest.approx(0.45359237 * STANDARD_GRAVITY_M_S2, rel=1e-15)
+    assert HP_W == pytest.approx(550 * 0.3048 * LBF_N, rel=1e-13)   # 550 ft lbf / s
+    assert RAD_S_PER_RPM == 2 * math.pi / 60
+
+
+def test_conditions_are_the_bearing_health_message_constants():
+    from bearing_common.catalog import CONDITIONS
+    from bearing_msgs.msg import BearingHealth
+    assert CONDITIONS == tuple(getattr(BearingHealth, n) for n in
+                               ('CONDITION_HEALTHY', 'CONDITION_OUTER_RACE', 'CONDITION_INNER_RACE',
+                                'CONDITION_BALL'))
+    assert sorted(CONDITIONS) == sorted(getattr(BearingHealth, n) for n in dir(BearingHealth)
+                                        if n.startswith('CONDITION_'))

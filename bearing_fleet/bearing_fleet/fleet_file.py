@@ -41,10 +41,10 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from bearing_common.catalog import CONDITIONS
 from bearing_common.node import matched_text
 from bearing_fleet.errors import FleetFileError
 
-CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
 MODEL_MODES = ('reduced', 'multibody')
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 ON_FAILURE = ('keep_running', 'stop_fleet')

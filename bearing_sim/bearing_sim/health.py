@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 from typing import Iterable, Optional, Tuple
 
-from .model import Defect
-from .parameters import CONDITIONS
+from bearing_common.catalog import CONDITIONS
 
-__all__ = ['CONDITIONS', 'HEALTH_PARAMS', 'health_defect', 'updated_health', 'health_text', 'defect_fields']
+from .model import Defect
+
+__all__ = ['HEALTH_PARAMS', 'health_defect', 'updated_health', 'health_text', 'defect_fields']
 
 HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m', 'defect_angle_rad')
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from bearing_common.catalog import bearing_names
+from bearing_common.catalog import CONDITIONS, bearing_names
 from bearing_common.node import Param
 from bearing_common.units import rpm_to_rad_s
 
@@ -20,9 +20,8 @@ from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
 from .rig.sensors import SENSOR_MODELS
 
-__all__ = ['GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'CONDITIONS', 'rig_config', 'parameter_of']
+__all__ = ['GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'rig_config', 'parameter_of']
 
-CONDITIONS = ('healthy', 'outer_race', 'inner_race', 'ball')
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 RPM_MAX = 6000.0
 
