@@ -77,8 +77,8 @@ def _accuracy_figures(integrator, defect, knots, settle, dur, max_step_s=None):
     import numpy as np
 
     from bearing_sim.model import Defect, ModelConfig
-    from bearing_sim.model.accuracy import run_figures
     from bearing_sim.model.run import simulate
+    from model_accuracy import run_figures
     cfg = ModelConfig(output_rate_hz=FS_ACCURACY, defect=None if defect is None else Defect(kind=defect),
                       integrator=integrator, max_step_s=max_step_s)
     kt, rpm = knots
@@ -96,10 +96,10 @@ def fast_vs_reference() -> dict:
     """Accuracy of the fast integrator against the reference (and of the reference at half its
     step against itself), per case; see the module docstring."""
     import sys
-    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag'):
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag', ROOT / 'tools'):
         if str(p) not in sys.path:
             sys.path.insert(0, str(p))
-    from bearing_sim.model.accuracy import compare_figures
+    from model_accuracy import compare_figures
     out = {}
     for name, defect, knots, settle, dur in ACCURACY_CASES:
         ref = _accuracy_figures('reference', defect, knots, settle, dur)
@@ -146,7 +146,7 @@ def plot_spectra(path) -> None:
     vs reference integrator, and the SES of the spalled bearing with its BPFO lines."""
     import math
     import sys
-    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag'):
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag', ROOT / 'tools'):
         if str(p) not in sys.path:
             sys.path.insert(0, str(p))
     import matplotlib
@@ -157,8 +157,8 @@ def plot_spectra(path) -> None:
 
     from bearing_diag.dsp.envelope import envelope_spectrum
     from bearing_sim.model import Defect, ModelConfig
-    from bearing_sim.model.accuracy import housing_band_hz
     from bearing_sim.model.run import simulate
+    from model_accuracy import housing_band_hz
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     for col, (rpm, defect, dur) in enumerate(((600.0, 'outer_race', 1.5), (100.0, None, 3.0))):
         w = rpm * 2 * math.pi / 60

@@ -30,6 +30,10 @@ from typing import Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from bearing_bag.convert import SPEED_STATE_PERIOD_S, typestore
+from bearing_bag.errors import BagError
+from bearing_bag.reader import BagReader
+from bearing_bag.recordings import block_bounds, converter_catalogs, detect_kind, load_recording
 from bearing_common.catalog import FAULT_TYPES, CatalogError, load_bearing
 from bearing_diag.dsp.analysis import (
     DEFAULT_KURTOGRAM_EVERY,
@@ -183,7 +187,6 @@ def node_speed(settings: Settings, fault_orders: Dict[str, float]) -> SpeedArbit
 def _recording_events(rec, settings: Settings) -> Iterator[tuple]:
     """The messages the converter would write for ``rec`` (bearing_bag.convert), in log
     order, as ('speed'|'tach'|'block', ...) tuples, stamps in s from the first sample."""
-    from bearing_bag.recordings import block_bounds
     ref = rec.streams[0]
     bd = settings.block_duration_s
     items = []
@@ -196,7 +199,6 @@ def _recording_events(rec, settings: Settings) -> Iterator[tuple]:
             items.append((t0, 1, ('tach', t0, np.maximum(p[i0:i1] - t0, 0.0), int(i0),
                                   int(rec.pulses_per_revolution))))
     elif given and rec.speed_profile is not None:
-        from bearing_bag.convert import SPEED_STATE_PERIOD_S
         t, w = rec.speed_profile
         ang = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
         step = max(1, int(round(SPEED_STATE_PERIOD_S / (t[1] - t[0])))) if t.size > 1 else 1
@@ -219,7 +221,6 @@ def _recording_events(rec, settings: Settings) -> Iterator[tuple]:
 
 
 def _bag_events(reader, settings: Settings) -> Iterator[tuple]:
-    from bearing_bag.convert import typestore
     ts = typestore()
     given = settings.speed == 'given'
     for m in reader.messages():
@@ -259,11 +260,8 @@ def _fault_channel(custom: Dict[str, str]) -> Optional[str]:
 
 def _open(path: Path, settings: Settings):
     """(kind, bearing, label, fault channel, events, speed-given text) of an input."""
-    from bearing_bag.errors import BagError
-    from bearing_bag.recordings import converter_catalogs, detect_kind, load_recording
     try:
         if _is_bag(path):
-            from bearing_bag.reader import BagReader
             r = BagReader(path)
             cd = r.custom_data or dict(r.metadata_records.get('bearing_rig', {}))
             bearing = settings.bearing or cd.get('bearing', '')
@@ -310,7 +308,6 @@ def analyze_file(path, settings: Settings = Settings()) -> FileResult:
 
 
 def _analyze(path: Path, settings: Settings, res: FileResult) -> None:
-    from bearing_bag.recordings import converter_catalogs
     kind, bearing_name, label, fault_ch, events, has_speed = _open(path, settings)
     res.kind, res.bearing, res.label = kind, bearing_name, label
     extra = [settings.catalog_file] if settings.catalog_file else None

@@ -4,7 +4,11 @@ What is compared is what the rig publishes: the housing acceleration in the publ
 (0 .. 0.4 fs_out, the anti-alias pass band), the squared-envelope-spectrum (SES) lines at
 k x BPFO of the housing-resonance band (what the diagnostics detect), the cage slip and
 the largest ball-race contact force. Used by ``bench/bench_model.py``
-(``sim_fast_vs_reference``) and the model tests.
+(``sim_fast_vs_reference``) and ``tests/test_fast_integrator.py``.
+
+Not a module of ``bearing_sim``: the SES lines are measured with the diagnostics' own
+``bearing_diag.dsp`` (the model does not depend on the diagnostics), so this helper lives
+beside the benchmark and the tests that use both (``tools/`` is on their path).
 """
 
 from __future__ import annotations
@@ -14,8 +18,12 @@ from typing import Dict
 
 import numpy as np
 
-from .antialias import PASS_EDGE
-from .config import ModelConfig
+from bearing_diag.dsp.envelope import envelope_spectrum
+from bearing_diag.dsp.spectrum import refine_peak
+from bearing_sim.model.antialias import PASS_EDGE
+from bearing_sim.model.config import ModelConfig
+
+__all__ = ['band_rms', 'housing_band_hz', 'ses_line_levels_db', 'run_figures', 'compare_figures']
 
 
 def band_rms(accel_m_s2: np.ndarray, fs_hz: float) -> np.ndarray:
@@ -37,8 +45,6 @@ def housing_band_hz(cfg: ModelConfig):
 
 def ses_line_levels_db(y_m_s2: np.ndarray, cfg: ModelConfig, line_hz: float, harmonics=(1, 2, 3)):
     """SES levels [dB re (m/s^2)^2] of the lines at k x ``line_hz`` (peak within +-3 %)."""
-    from bearing_diag.dsp.envelope import envelope_spectrum
-    from bearing_diag.dsp.spectrum import refine_peak
     lo, hi = housing_band_hz(cfg)
     fe, se = envelope_spectrum(np.asarray(y_m_s2, dtype=float), cfg.output_rate_hz, lo, hi)
     return [20.0 * math.log10(max(refine_peak(fe, se, k * line_hz, 0.03 * k * line_hz)[1], 1e-300))

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from bearing_sim.model import BearingModel, Defect, ModelConfig
-from bearing_sim.model.accuracy import compare_figures, run_figures
 from bearing_sim.model.run import simulate
+from model_accuracy import compare_figures, run_figures
 
 FS = 25600.0
 W600 = 600 * 2 * math.pi / 60
