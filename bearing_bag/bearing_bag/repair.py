@@ -29,6 +29,8 @@ from .qos import parse_qos_profiles
 from .reader import MCAP_MAGIC, check_mcap_file
 from .writer import LIBRARY, _DirectFile
 
+__all__ = ['FileRepair', 'repair_file', 'repair_bag']
+
 
 @dataclass
 class FileRepair:
@@ -251,5 +253,3 @@ def repair_bag(path, keep_backup: bool = True) -> List[FileRepair]:
     write_metadata(path, doc)
     return reports
 
-
-__all__ = ['FileRepair', 'repair_file', 'repair_bag']

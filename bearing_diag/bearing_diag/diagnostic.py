@@ -89,7 +89,7 @@ class DiagnosticNode(Node):
     # ---------------------------------------------------------------- speed
     def _speed_arrived(self, topic: str, first: bool) -> None:
         if first and self.arbiter.overridden():
-            self.get_logger().warn(f'{topic} arrived: the speed now comes from {topic}, which overrides '
+            self.get_logger().warning(f'{topic} arrived: the speed now comes from {topic}, which overrides '
                                    f"the parameter shaft_speed_rpm = {self.p['shaft_speed_rpm']:g}")
         self._flush_all()
 
@@ -122,9 +122,9 @@ class DiagnosticNode(Node):
             self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
         for text in v.warnings:            # a skipped block may repeat: throttled; the others come once
             if v.accept:
-                self.get_logger().warn(f'{sensor}: {text}')
+                self.get_logger().warning(f'{sensor}: {text}')
             else:
-                self.get_logger().warn(f'{sensor}: {text}', throttle_duration_sec=5.0)
+                self.get_logger().warning(f'{sensor}: {text}', throttle_duration_sec=5.0)
             self.board.note(sensor, text, now)
         if v.accept:
             self.pending.add(sensor, (msg, v.restart), stamp + int(msg.num_samples) / fs, now)
@@ -179,7 +179,7 @@ class DiagnosticNode(Node):
 
     def _publish_results(self, sensor: str, d: StreamDiagnoser, events, out, speeds) -> None:
         for ev in events:
-            self.get_logger().warn(f'{sensor}: {ev.message}')
+            self.get_logger().warning(f'{sensor}: {ev.message}')
             self.board.note(sensor, f'{ev.kind}: {ev.message}', self._now())
         for (res, dets), sp in zip(out, speeds):
             self._publish_window(sensor, d, res, dets, sp)

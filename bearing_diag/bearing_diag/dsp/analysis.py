@@ -37,6 +37,11 @@ from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
 from .spectrum import amplitude_from_dft, next_pow2, refine_peak
 from .speed import TachoLessResult, TachoLessSpeed
 
+__all__ = ['BAND_MODES', 'DEFAULT_OVERLAP', 'DEFAULT_KURTOGRAM_EVERY', 'AUTO_OVERLAP_BUDGET_SPS',
+           'auto_overlap', 'AnalysisConfig', 'window_samples', 'MIN_WINDOW', 'WindowPlan', 'plan_windows',
+           'WindowResult', 'analyze_window', 'StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection',
+           'SpeedInfo', 'StreamDiagnoser', 'constant_speed', 'tacholess_speed', 'diagnose_recording']
+
 BAND_MODES = ('auto', 'kurtogram', 'whitened', 'fixed')
 #: Node defaults (justified in docs/diagnostics.md): automatic overlap (none for the rig's
 #: streams, so that their 5 channels at 179 kS/s run at >= 50x real time), and the

@@ -23,6 +23,11 @@ from numba import njit
 
 from .defect_geometry import spall_drop
 
+__all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_weight', 'film_theta_weight',
+           'film_traction', 'tanh_fast', 'film_traction_secant', 'film_step_fast', 'hertz_damped_force',
+           'series_hertz_deflection', 'series_hertz_deflection_from', 'step_rings', 'step_rings_kick_drift',
+           'multibody_run', 'multibody_run_fast', 'reduced_run']
+
 # fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid
 _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
 
