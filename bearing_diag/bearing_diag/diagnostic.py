@@ -40,8 +40,12 @@ class DiagnosticNode(Node):
         super().__init__('diagnostic', **kwargs)
         self.p = p = declare_all(self, PARAMS)
         c = configure(p)                                   # raises ParameterError
-        self.bearing, self.cfg, self.hop_s, self.fault_orders = c.bearing, c.analysis, c.hop_s, c.fault_orders
-        self.sensor_filter, self.channel_filter = c.sensors, c.channels
+        self.bearing = c.bearing
+        self.cfg = c.analysis
+        self.hop_s = c.hop_s
+        self.fault_orders = c.fault_orders
+        self.sensor_filter = c.sensors
+        self.channel_filter = c.channels
 
         qos = lambda depth: QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,  # noqa: E731
                                        history=HistoryPolicy.KEEP_LAST)
