@@ -1,6 +1,7 @@
 """analyze_dataset gives the diagnostic node's per-window verdicts: the two shipped CWRU bags
 replayed by the player through the diagnostic node over DDS, and the same bags through
-bearing_diag.batch (no DDS); and the .mat sources give the verdicts of their bags."""
+bearing_diag.batch (no DDS); and the .mat sources give the verdicts of their bags, bearing by
+bearing."""
 from pathlib import Path
 
 import pytest
@@ -70,9 +71,15 @@ def test_recording_files_give_the_verdicts_of_their_bags():
         b = analyze_file(CWRU / src)
         assert not a.error and not b.error, (a.error, b.error)
         t0 = BagReader(ROOT / 'bags' / bag).start_ns * 1e-9
-        ka = [_key(v.sensor, v.t0_s - t0, v.fault_type, v.channel, v.detected, v.consecutive_windows)
-              for v in a.verdicts]
-        kb = [_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected, v.consecutive_windows)
-              for v in b.verdicts]
-        assert ka == kb and a.channels == b.channels == 'drive_end'
+        # per bearing: the drive-end SKF 6205 on drive_end (the labelled one, the input's own
+        # fields) and the fan-end SKF 6203 on fan_end, from the bag's custom_data as from the .mat
+        assert [(r.bearing, r.channels) for r in a.bearings] == [(r.bearing, r.channels) for r in b.bearings] \
+            == [('SKF_6205_2RS', 'drive_end'), ('SKF_6203_2RS', 'fan_end')]
+        for ra, rb in zip([a] + a.bearings, [b] + b.bearings):
+            ka = [_key(v.sensor, v.t0_s - t0, v.fault_type, v.channel, v.detected, v.consecutive_windows)
+                  for v in ra.verdicts]
+            kb = [_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected, v.consecutive_windows)
+                  for v in rb.verdicts]
+            assert ka == kb and ka
+        assert a.channels == b.channels == 'drive_end'
         assert Path(a.file).name == bag

@@ -87,6 +87,11 @@ class Recording:
     speed_profile: Optional[Tuple[np.ndarray, np.ndarray]] = None
     start_time_ns: Optional[int] = None   # time of the first sample [ns since the Unix
                                           # epoch] if the source gives it
+    #: channel -> catalog name of the bearing that channel's sensor sits on, where the data
+    #: set says so (CWRU: drive_end and fan_end); a channel not in it (or an empty map) is on
+    #: ``bearing``. Analysis per bearing uses it (bearing_diag.batch), as one diagnostic node
+    #: per bearing would on a live rig.
+    channel_bearings: Dict[str, str] = field(default_factory=dict)
 
     @property
     def shaft_hz(self) -> float:
@@ -120,8 +125,33 @@ class Recording:
         for s in self.streams:
             d[f'sample_rate_hz.{s.sensor_id}'] = repr(float(s.sample_rate_hz))
             d[f'channels.{s.sensor_id}'] = ','.join(s.channel_names)
+        if self.channel_bearings:
+            d['channel_bearings'] = format_channel_bearings(self.channel_bearings)
         d.update({f'provenance.{k}': str(v) for k, v in self.provenance.items()})
         return d
+
+
+def format_channel_bearings(m: Dict[str, str]) -> str:
+    """``{'drive_end': 'SKF_6205_2RS', ...}`` -> ``'drive_end=SKF_6205_2RS,...'`` (custom_data text)."""
+    return ','.join(f'{c}={b}' for c, b in m.items())
+
+
+def channel_bearings(custom: Dict[str, str]) -> Dict[str, str]:
+    """The channel -> bearing map of a bag's ``custom_data`` (empty: every channel on its ``bearing``).
+
+    From its ``channel_bearings`` entry; a CWRU bag written before that entry existed gets the
+    CWRU rig's map (:data:`CWRU_CHANNEL_BEARINGS`) for the channels it has.
+    """
+    text = custom.get('channel_bearings', '')
+    if text:
+        pairs = [p.split('=', 1) for p in text.split(',') if p]
+        if any(len(p) != 2 or not p[0] or not p[1] for p in pairs):
+            raise BagError(f'custom_data channel_bearings {text!r} is not channel=bearing,...')
+        return dict(pairs)
+    if custom.get('provenance.dataset', '').startswith('CWRU'):
+        have = {c for k, v in custom.items() if k.startswith('channels.') for c in v.split(',')}
+        return {c: b for c, b in CWRU_CHANNEL_BEARINGS.items() if c in have}
+    return {}
 
 
 _MAT_CREATED_RE = re.compile(rb'Created on: (\w{3} \w{3} [ \d]\d \d\d:\d\d:\d\d \d{4})')
@@ -230,6 +260,9 @@ _CWRU_KIND = {'OR': 'outer_race', 'IR': 'inner_race', 'B': 'ball'}
 
 #: Bearing whose fault a CWRU record holds, by the end in its file name.
 CWRU_BEARINGS = {'Drive_End': 'SKF_6205_2RS', 'Fan_End': 'SKF_6203_2RS'}
+#: The CWRU test stand's accelerometers: drive_end on the drive-end bearing's housing, fan_end
+#: on the fan-end bearing's (base sits on the base plate, on no bearing).
+CWRU_CHANNEL_BEARINGS = {'drive_end': CWRU_BEARINGS['Drive_End'], 'fan_end': CWRU_BEARINGS['Fan_End']}
 
 
 def load_cwru(path, extra_catalog=None) -> Recording:
@@ -295,7 +328,8 @@ def load_cwru(path, extra_catalog=None) -> Recording:
     stream = Stream('uniaxial', 'housing', names, ['+z'] * len(names), fs, data)
     return Recording([stream], rpm_to_rad_s(rpm), bearing, condition, size,
                      f'{int(g["hp"])} hp', 'motor', prov, ratio_to_motor=1.0,
-                     start_time_ns=start)
+                     start_time_ns=start,
+                     channel_bearings={c: b for c, b in CWRU_CHANNEL_BEARINGS.items() if c in names})
 
 
 def _mat_start(path: Path, prov: Dict[str, str]) -> Optional[int]:

@@ -362,3 +362,19 @@ def test_bag_convert_reads_a_user_catalog(tmp_path, capsys, monkeypatch):
     assert msgs['/bearing_health'][0][1].bearing == 'MY_6304'
     monkeypatch.setenv('BEARING_CATALOG', str(cat))                   # the environment variable too
     assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'c')]) == 0
+
+
+def test_cwru_channels_say_which_bearing_they_sit_on():
+    """drive_end on the drive-end SKF 6205, fan_end on the fan-end SKF 6203, base on none; the map
+    goes into custom_data, and a CWRU bag written without it gets the stand's map back."""
+    from bearing_bag.recordings import channel_bearings, load_cwru
+    rec = load_cwru(CWRU_OR)
+    assert rec.channel_bearings == {'drive_end': 'SKF_6205_2RS', 'fan_end': 'SKF_6203_2RS'}
+    cd = rec.custom_data()
+    assert cd['channel_bearings'] == 'drive_end=SKF_6205_2RS,fan_end=SKF_6203_2RS'
+    assert channel_bearings(cd) == rec.channel_bearings
+    del cd['channel_bearings']
+    assert channel_bearings(cd) == rec.channel_bearings
+    assert channel_bearings({'bearing': 'MFPT_NICE'}) == {}
+    with pytest.raises(BagError, match='is not channel=bearing'):
+        channel_bearings({'channel_bearings': 'drive_end'})

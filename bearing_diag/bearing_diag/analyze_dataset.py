@@ -10,8 +10,9 @@ Usage::
 ``.mat`` files, CSV/TSV/WAV recordings with a metadata YAML beside them (``<stem>.yaml``, keys
 as for bag_convert), or folders holding any of these. Every input runs the node's pipeline
 (:mod:`bearing_diag.batch`, the dsp library, no DDS) with the node's defaults; the table has
-one row per input: file, bearing, speed used (given / estimated), verdict and windows with an
-alarm per fault type. With ``--labels`` (CSV ``file,truth``) a confusion matrix follows.
+one row per input and bearing (each channel analysed with the bearing it sits on, e.g. CWRU's
+drive-end and fan-end bearings): file, bearing, speed used (given / estimated), verdict and
+windows with an alarm per fault type. With ``--labels`` (CSV ``file,truth``) a confusion matrix follows.
 Local cores by default (one process each); ``--scheduler tcp://host:8786`` runs on a Dask
 cluster. Exit code 0 when every input was analysed, 1 when some failed (listed at the end),
 2 for bad arguments. See docs/diagnostics.md "Whole datasets".
@@ -102,12 +103,11 @@ def main(args=None) -> int:
         return 2
     if ns.output:
         write_table(results, ns.output, truth)
-        print(f'analyze_dataset: wrote {ns.output} ({len(results)} rows)')
+        print(f'analyze_dataset: wrote {ns.output} ({len(table_rows(results, truth))} rows)')
     else:
         write_table(results, sys.stdout, truth)
     ok = [r for r in results if not r.error]
-    rows = table_rows(ok, truth)
-    alarms = {k: sum(1 for r in rows if r[f'{k}_verdict'] == 'FAULT') for k in FAULT_TYPES}
+    alarms = {k: sum(1 for r in ok if any(b.alarms.get(k) for b in r.bearings)) for k in FAULT_TYPES}
     print(f'analyze_dataset: {len(ok)} of {len(results)} inputs analysed; files with an alarm: '
           + ', '.join(f'{k} {v}' for k, v in alarms.items()))
     if truth is not None:

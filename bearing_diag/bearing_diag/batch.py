@@ -10,7 +10,10 @@ same data (``tests/test_dataset_vs_node.py``).
 
 * :func:`find_inputs` expands folders into recordings and bags;
 * :func:`analyze_file` analyses one input and returns a :class:`FileResult` (never raises:
-  a bad input gives a result with ``error`` naming the file and the fix);
+  a bad input gives a result with ``error`` naming the file and the fix): one
+  :class:`BearingResult` per bearing with a sensor on it, each channel analysed with the
+  bearing it sits on (the recording's channel -> bearing map, :func:`bearing_channels`), as
+  one diagnostic node per bearing would on a live rig;
 * :func:`run_batch` runs many inputs on a local process pool or a Dask cluster;
 * :func:`write_table`, :func:`read_labels`, :func:`confusion_matrix` make the outputs.
 
@@ -24,7 +27,7 @@ import math
 import os
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
@@ -33,7 +36,7 @@ import numpy as np
 from bearing_bag.convert import SPEED_STATE_PERIOD_S, typestore
 from bearing_bag.errors import BagError
 from bearing_bag.reader import BagReader
-from bearing_bag.recordings import block_bounds, converter_catalogs, detect_kind, load_recording
+from bearing_bag.recordings import block_bounds, channel_bearings, converter_catalogs, detect_kind, load_recording
 from bearing_common.catalog import FAULT_TYPES, CatalogError, load_bearing
 from bearing_diag.dsp.analysis import (
     DEFAULT_KURTOGRAM_EVERY,
@@ -58,8 +61,10 @@ class DatasetError(ValueError):
 class Settings:
     """What the diagnostic node's parameters would say (defaults = the node's defaults).
 
-    ``bearing``/``channels``/``shaft_speed_rpm`` empty/0 mean: from the recording (its
-    label, its fault channel, its speed channel or topic).
+    ``bearing``/``channels``/``shaft_speed_rpm`` empty/0 mean: from the recording (the
+    bearing each channel sits on, its speed channel or topic). ``bearing`` alone: the channels
+    the recording puts on that bearing (all when it does not say); ``channels`` alone: each
+    with the bearing it sits on; both: those channels with that bearing (as one node).
     """
 
     bearing: str = ''
@@ -96,13 +101,10 @@ class WindowVerdict:
 
 
 @dataclass
-class FileResult:
-    """The row of the table for one input (``error`` set when it could not be analysed)."""
+class BearingResult:
+    """What one diagnostic node configured for one bearing (its channels) finds in an input."""
 
-    file: str
-    kind: str = ''                            # 'bag' or the loader ('cwru', 'mfpt', 'generic')
     bearing: str = ''
-    label: str = ''                           # the recording's own condition label
     channels: str = ''
     speed_rpm: float = 0.0                    # mean speed used [rpm] (0: none)
     speed_source: str = ''                    # given: shaft_state / tachometer / parameter; estimated
@@ -110,8 +112,6 @@ class FileResult:
     alarms: Dict[str, int] = field(default_factory=dict)     # fault -> windows with a detection
     evidence: Dict[str, int] = field(default_factory=dict)   # fault -> windows with evidence
     verdicts: List[WindowVerdict] = field(default_factory=list)
-    notes: List[str] = field(default_factory=list)
-    error: str = ''
 
     @property
     def detected(self) -> List[str]:
@@ -123,6 +123,21 @@ class FileResult:
         if not self.detected:
             return 'healthy'
         return FAULT_CONDITION[max(self.detected, key=lambda k: (self.alarms[k], -FAULT_TYPES.index(k)))]
+
+
+@dataclass
+class FileResult(BearingResult):
+    """One input (``error`` set when it could not be analysed): one :class:`BearingResult`
+    per bearing with a sensor on it (``bearings``); its own fields are those of the bearing
+    the recording's ``label`` is about (``labelled``: the recording's bearing), which the
+    labels and the confusion matrix compare with."""
+
+    file: str = ''
+    kind: str = ''                            # 'bag' or the loader ('cwru', 'mfpt', 'generic')
+    label: str = ''                           # the recording's own condition label
+    bearings: List[BearingResult] = field(default_factory=list)
+    notes: List[str] = field(default_factory=list)
+    error: str = ''
 
 
 # ---------------------------------------------------------------- inputs
@@ -248,18 +263,8 @@ def _stamp(st) -> float:
 
 # ---------------------------------------------------------------- one input
 
-def _fault_channel(custom: Dict[str, str]) -> Optional[str]:
-    ch = custom.get('provenance.fault_channel')
-    if ch:
-        return ch
-    src = custom.get('provenance.source_file', '')
-    if custom.get('provenance.dataset', '').startswith('CWRU'):
-        return 'fan_end' if '_Fan_End_' in src else 'drive_end'
-    return None
-
-
 def _open(path: Path, settings: Settings):
-    """(kind, bearing, label, fault channel, events, speed-given text) of an input."""
+    """(kind, bearing, label, channel -> bearing map, events, speed given) of an input."""
     try:
         if _is_bag(path):
             r = BagReader(path)
@@ -268,7 +273,7 @@ def _open(path: Path, settings: Settings):
             if not bearing:
                 raise DatasetError(f'{path}: the bag does not say which bearing it holds (no custom_data '
                                    'bearing); give --bearing NAME')
-            return ('bag', bearing, cd.get('condition', ''), _fault_channel(cd), _bag_events(r, settings),
+            return ('bag', bearing, cd.get('condition', ''), channel_bearings(cd), _bag_events(r, settings),
                     bool(set(r.topics) & {'/shaft_state', '/tachometer', 'shaft_state', 'tachometer'}))
         if path.suffix.lower() not in RECORDING_SUFFIXES:
             raise DatasetError(f'{path}: not a recording or a bag (suffix {path.suffix!r}); give .mat '
@@ -284,7 +289,7 @@ def _open(path: Path, settings: Settings):
         rec = load_recording(path, meta, kind, extra_catalog=extra)
         cats = converter_catalogs(extra)
         load_bearing(settings.bearing or rec.bearing, extra_catalog=cats)
-        return (kind, settings.bearing or rec.bearing, rec.condition, rec.provenance.get('fault_channel'),
+        return (kind, settings.bearing or rec.bearing, rec.condition, dict(rec.channel_bearings),
                 _recording_events(rec, settings), True)
     except BagError as exc:
         raise DatasetError(str(exc)) from None
@@ -293,7 +298,7 @@ def _open(path: Path, settings: Settings):
 def analyze_file(path, settings: Settings = Settings()) -> FileResult:
     """Run the node's pipeline over one input; never raises (errors go to ``FileResult.error``)."""
     path = Path(path)
-    res = FileResult(str(path))
+    res = FileResult(file=str(path))
     try:
         _analyze(path, settings, res)
     except (DatasetError, CatalogError) as exc:
@@ -307,67 +312,107 @@ def analyze_file(path, settings: Settings = Settings()) -> FileResult:
     return res
 
 
-def _analyze(path: Path, settings: Settings, res: FileResult) -> None:
-    kind, bearing_name, label, fault_ch, events, has_speed = _open(path, settings)
-    res.kind, res.bearing, res.label = kind, bearing_name, label
-    extra = [settings.catalog_file] if settings.catalog_file else None
-    bearing = load_bearing(bearing_name, extra_catalog=converter_catalogs(extra))
-    channels = list(settings.channels) or ([fault_ch] if fault_ch else [])
-    cfg = settings.analysis_config()
-    speed = node_speed(settings, bearing.fault_orders())
-    streams: Dict[str, StreamDiagnoser] = {}
-    shaft_hz: List[float] = []
-    windows = {}
-    for ev in events:
+def bearing_channels(settings: Settings, bearing: str, chmap: Dict[str, str]) -> Dict[str, List[str]]:
+    """Which bearings to analyse, each with its channels (an empty list: all channels), as
+    one diagnostic node per bearing: see :class:`Settings` (``bearing``: the recording's
+    bearing or the one given; ``chmap``: the recording's channel -> bearing map)."""
+    if settings.channels:
+        out: Dict[str, List[str]] = {}
+        for c in settings.channels:
+            out.setdefault(settings.bearing or chmap.get(c, bearing), []).append(c)
+        return out
+    if settings.bearing or not chmap:
+        return {bearing: [c for c, b in chmap.items() if b == bearing]}
+    out = {}
+    for c, b in chmap.items():
+        out.setdefault(b, []).append(c)
+    return out
+
+
+class _BearingRun:
+    """One bearing's diagnosers (one per sensor) and speed arbiter: one node's worth."""
+
+    def __init__(self, path: Path, settings: Settings, name: str, channels: List[str], catalogs):
+        self.path, self.settings, self.channels = path, settings, channels
+        self.bearing = load_bearing(name, extra_catalog=catalogs)
+        self.res = BearingResult(bearing=name)
+        self.speed = node_speed(settings, self.bearing.fault_orders())
+        self.streams: Dict[str, StreamDiagnoser] = {}
+        self.windows: Dict[str, int] = {}
+        self.shaft_hz: List[float] = []
+        self.notes: List[str] = []
+
+    def event(self, ev) -> None:
         if ev[0] == 'speed':
-            speed.add_angle(ev[1], ev[2], 0.0)
-            continue
+            self.speed.add_angle(ev[1], ev[2], 0.0)
+            return
         if ev[0] == 'tach':
-            speed.add_pulses(*ev[1:], 0.0)
-            continue
+            self.speed.add_pulses(*ev[1:], 0.0)
+            return
         _, sensor, first, fs, names, data, stamp = ev
-        if settings.sensors and sensor not in settings.sensors:
-            continue
-        d = streams.get(sensor)
+        s = self.settings
+        d = self.streams.get(sensor)
         if d is None:
-            if channels and not set(channels) & set(names):
-                raise DatasetError(f'{path}: none of the channels {channels} is in stream {sensor!r} (it has '
-                                   f'{", ".join(names)}); give --channels with some of these')
-            d = streams[sensor] = StreamDiagnoser(cfg, bearing.fault_orders(), settings.hop_s or None,
-                                                  settings.kurtogram_every, channels or None, settings.overlap)
-        evs, out = d.push(first, fs, names, data, stamp, speed.callback(sensor)[0])
-        _collect(res, sensor, evs, out, windows, shaft_hz)
-    for sensor, d in streams.items():        # end of the file: its tail, as the node at end of stream
-        evs, out = d.flush(speed.callback(sensor)[0])
-        _collect(res, sensor, evs, out, windows, shaft_hz)
-    _summarise(path, settings, res, streams, channels, windows, shaft_hz, has_speed, speed)
+            if self.channels and not set(self.channels) & set(names):
+                raise DatasetError(f'{self.path}: none of the channels {self.channels} is in stream {sensor!r} '
+                                   f'(it has {", ".join(names)}); give --channels with some of these')
+            d = self.streams[sensor] = StreamDiagnoser(s.analysis_config(), self.bearing.fault_orders(),
+                                                       s.hop_s or None, s.kurtogram_every, self.channels or None,
+                                                       s.overlap)
+        self._collect(sensor, *d.push(first, fs, names, data, stamp, self.speed.callback(sensor)[0]))
+
+    def finish(self, has_speed: bool) -> BearingResult:
+        for sensor, d in self.streams.items():   # end of the file: its tail, as the node at end of stream
+            self._collect(sensor, *d.flush(self.speed.callback(sensor)[0]))
+        _summarise(self.path, self.settings, self.res, self.streams, self.channels, self.windows, self.shaft_hz,
+                   has_speed, self.speed)
+        return self.res
+
+    def _collect(self, sensor: str, evs, out) -> None:
+        """Add one push/flush result of ``sensor``."""
+        for e in evs:
+            self.notes.append(f'{sensor}: {e.message}')
+        for wr, dets in out:
+            self.windows[sensor] = self.windows.get(sensor, 0) + 1
+            if wr.shaft_hz > 0:
+                self.shaft_hz.append(wr.shaft_hz)
+            for det in dets:
+                self.res.verdicts.append(WindowVerdict(
+                    sensor, float(wr.t0_s), det.channel, det.fault_type, bool(det.detected),
+                    bool(det.evidence.evidence), int(det.consecutive_windows),
+                    float(det.evidence.measured_hz if det.evidence.harmonics_found else 0.0)))
 
 
-def _collect(res: FileResult, sensor: str, evs, out, windows: dict, shaft_hz: list) -> None:
-    """Add one push/flush result of ``sensor`` to ``res``."""
-    for e in evs:
-        res.notes.append(f'{sensor}: {e.message}')
-    for wr, dets in out:
-        windows[sensor] = windows.get(sensor, 0) + 1
-        if wr.shaft_hz > 0:
-            shaft_hz.append(wr.shaft_hz)
-        for det in dets:
-            res.verdicts.append(WindowVerdict(sensor, float(wr.t0_s), det.channel, det.fault_type,
-                                              bool(det.detected), bool(det.evidence.evidence),
-                                              int(det.consecutive_windows),
-                                              float(det.evidence.measured_hz if det.evidence.harmonics_found
-                                                    else 0.0)))
+def _analyze(path: Path, settings: Settings, res: FileResult) -> None:
+    kind, bearing_name, label, chmap, events, has_speed = _open(path, settings)
+    res.kind, res.label = kind, label
+    extra = [settings.catalog_file] if settings.catalog_file else None
+    cats = converter_catalogs(extra)
+    runs = [_BearingRun(path, settings, b, chs, cats)
+            for b, chs in bearing_channels(settings, bearing_name, chmap).items()]
+    for ev in events:
+        if ev[0] == 'block' and settings.sensors and ev[1] not in settings.sensors:
+            continue
+        for run in runs:
+            run.event(ev)
+    res.bearings = [run.finish(has_speed) for run in runs]
+    for run in runs:
+        res.notes += [n if len(runs) == 1 else f'{run.res.bearing}: {n}' for n in run.notes]
+    if any(r.windows == 0 for r in res.bearings):
+        res.notes.append('record too short for any analysis window: no verdict')
+    own = next((r for r in res.bearings if r.bearing == bearing_name), res.bearings[0])
+    for f in fields(BearingResult):
+        setattr(res, f.name, getattr(own, f.name))
 
 
-def _summarise(path, settings, res: FileResult, streams, channels, windows, shaft_hz, has_speed, speed) -> None:
-    """The per-file summary: alarms and evidence per fault type, speed used."""
+def _summarise(path, settings, res: BearingResult, streams, channels, windows, shaft_hz, has_speed,
+               speed) -> None:
+    """The per-bearing summary: alarms and evidence per fault type, speed used."""
     if not streams:
         raise DatasetError(f'{path}: no accelerometer data (no AccelerometerBlock messages'
                            + (f' of sensors {", ".join(settings.sensors)}' if settings.sensors else '') + ')')
     res.channels = ','.join(sorted({v.channel for v in res.verdicts} or set(channels)))
     res.windows = max(windows.values()) if windows else 0
-    if res.windows == 0:
-        res.notes.append('record too short for any analysis window: no verdict')
     for k in FAULT_TYPES:
         # windows (sensor, start) in which any channel has the fault detected / in evidence
         res.alarms[k] = len({(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.detected})
@@ -438,21 +483,26 @@ TABLE_COLUMNS = (['file', 'bearing', 'label', 'channels', 'speed_rpm', 'speed_so
 
 
 def table_rows(results: Sequence[FileResult], truth: Optional[Dict[str, str]] = None) -> List[Dict[str, str]]:
+    """One row per input and bearing (:data:`TABLE_COLUMNS`); the recording's label and its
+    truth go on the row of the bearing they are about; a failed input has one row."""
     rows = []
     for r in results:
-        row = {'file': r.file, 'bearing': r.bearing, 'label': r.label, 'channels': r.channels,
-               'speed_rpm': f'{r.speed_rpm:.1f}' if r.speed_rpm else '', 'speed_source': r.speed_source,
-               'windows': str(r.windows) if not r.error else '', 'predicted': '' if r.error else r.predicted,
-               'truth': (truth or {}).get(_label_key(r.file), ''), 'error': r.error}
-        for k in FAULT_TYPES:
-            row[f'{k}_verdict'] = '' if r.error else ('FAULT' if r.alarms.get(k) else 'ok')
-            row[f'{k}_alarm_windows'] = '' if r.error else str(r.alarms.get(k, 0))
-        rows.append(row)
+        for b in (r.bearings if not r.error else [r]):
+            own = b.bearing == r.bearing
+            row = {'file': r.file, 'bearing': b.bearing, 'label': r.label if own else '', 'channels': b.channels,
+                   'speed_rpm': f'{b.speed_rpm:.1f}' if b.speed_rpm else '', 'speed_source': b.speed_source,
+                   'windows': str(b.windows) if not r.error else '', 'predicted': '' if r.error else b.predicted,
+                   'truth': (truth or {}).get(_label_key(r.file), '') if own else '', 'error': r.error}
+            for k in FAULT_TYPES:
+                row[f'{k}_verdict'] = '' if r.error else ('FAULT' if b.alarms.get(k) else 'ok')
+                row[f'{k}_alarm_windows'] = '' if r.error else str(b.alarms.get(k, 0))
+            rows.append(row)
     return rows
 
 
 def write_table(results: Sequence[FileResult], out, truth: Optional[Dict[str, str]] = None) -> None:
-    """The table as CSV (one row per input, :data:`TABLE_COLUMNS`); ``out`` a path or a text file."""
+    """The table as CSV (one row per input and bearing, :data:`TABLE_COLUMNS`); ``out`` a path or a
+    text file."""
     rows = table_rows(results, truth)
     own = isinstance(out, (str, os.PathLike))
     fh = open(out, 'w', newline='', encoding='utf-8') if own else out
@@ -522,4 +572,6 @@ def result_dict(r: FileResult) -> dict:
     """JSON-able form of a result (for tests and tools)."""
     d = asdict(r)
     d['predicted'] = r.predicted
+    for b, bd in zip(r.bearings, d['bearings']):
+        bd['predicted'] = b.predicted
     return d

@@ -36,7 +36,11 @@ def test_table_confusion_matrix_and_failures_at_the_end(tmp_path):
     code, out, err = _run(OR, bad, IR, '--labels', labels, '-o', tmp_path / 't.csv', '--workers', '2')
     assert code == 1                                         # one input failed
     rows = _table(tmp_path / 't.csv')
-    assert [Path(r['file']).name for r in rows] == [OR.name, bad.name, IR.name]
+    # one row per input and bearing (CWRU: drive-end and fan-end bearing), one for a failed input
+    assert [(Path(r['file']).name, r['bearing']) for r in rows] == [
+        (OR.name, 'SKF_6205_2RS'), (OR.name, 'SKF_6203_2RS'), (bad.name, ''),
+        (IR.name, 'SKF_6205_2RS'), (IR.name, 'SKF_6203_2RS')]
+    rows = [r for r in rows if r['bearing'] != 'SKF_6203_2RS']
     assert rows[0]['predicted'] == 'outer_race' and rows[2]['predicted'] == 'inner_race'
     assert rows[1]['error'].startswith(f'{bad}: cannot read as a MATLAB .mat file')
     assert '2 labelled files, 2 correct (100 %)' in out

@@ -49,6 +49,41 @@ def test_cwru_outer_and_inner_race_get_their_fault_and_no_other():
     assert o.windows >= 26
 
 
+B007 = CWRU / '12k_Drive_End_B007_0_118.mat'
+
+
+def test_each_channel_is_analysed_with_the_bearing_it_sits_on():
+    """CWRU: drive_end sits on the SKF 6205 (the seeded fault), fan_end on the SKF 6203; base on
+    no bearing. The input's own fields are the labelled (drive-end) bearing's."""
+    o = analyze_file(OR)
+    assert [(b.bearing, b.channels) for b in o.bearings] == [('SKF_6205_2RS', 'drive_end'),
+                                                            ('SKF_6203_2RS', 'fan_end')]
+    de, fe = o.bearings
+    assert (o.bearing, o.channels, o.alarms, o.verdicts) == (de.bearing, de.channels, de.alarms, de.verdicts)
+    assert de.predicted == 'outer_race'
+    # the fan-end bearing carries no seeded fault, and its fault orders (BPFO 3.053, BPFI 4.947,
+    # BSF 1.994) are far from the drive-end BPFO (3.585 orders) and its harmonics
+    assert fe.predicted == 'healthy' and fe.windows == de.windows and fe.speed_rpm == de.speed_rpm
+    # given one bearing and its channel, one node's worth, as before
+    only = analyze_file(OR, Settings(bearing='SKF_6205_2RS', channels=('drive_end',)))
+    assert [b.bearing for b in only.bearings] == ['SKF_6205_2RS'] and _verdicts(only) == _verdicts(o)
+
+
+@pytest.mark.parametrize('path', [NORMAL, IR, B007], ids=lambda p: p.name)
+def test_fan_end_alarms_sit_on_shaft_harmonics(path):
+    """The SKF 6203's BPFI (4.947 orders), BSF (1.994) and BPFO (3.053) lie within the
+    detector's slip search (3 % below the kinematic line) of the 5th, 2nd and 3rd shaft
+    harmonics, so a fan-end channel with shaft harmonics shows them as those faults: every
+    fan-end alarm of these records (no fan-end fault seeded) is at an integer shaft order
+    within 0.5 %, i.e. a shaft line, which the fan-end bearing's kinematics cannot tell apart."""
+    r = analyze_file(path)
+    fe = next(b for b in r.bearings if b.bearing == 'SKF_6203_2RS')
+    assert fe.channels == 'fan_end' and fe.windows > 0
+    shaft_hz = fe.speed_rpm / 60.0
+    orders = [v.measured_hz / shaft_hz for v in fe.verdicts if v.detected]
+    assert all(abs(o - round(o)) < 0.005 * round(o) for o in orders), orders
+
+
 def test_healthy_record_raises_no_alarm():
     r = analyze_file(NORMAL)
     assert not r.error and r.predicted == 'healthy' and not any(r.alarms.values())
@@ -110,7 +145,11 @@ def test_labels_give_a_confusion_matrix(tmp_path):
     out = tmp_path / 't.csv'
     write_table(results, out, truth)
     rows = list(csv.DictReader(out.open()))
-    assert [r['truth'] for r in rows] == ['outer_race', 'inner_race', 'healthy']
+    # one row per input and bearing: the label and its truth on the labelled (drive-end) bearing's
+    assert [(r['bearing'], r['channels']) for r in rows] == [('SKF_6205_2RS', 'drive_end'),
+                                                             ('SKF_6203_2RS', 'fan_end')] * 3
+    assert [r['truth'] for r in rows] == ['outer_race', '', 'inner_race', '', 'healthy', '']
+    rows = rows[::2]
     assert rows[0]['BPFO_verdict'] == 'FAULT' and rows[0]['BPFI_verdict'] == 'ok'
     assert int(rows[0]['BPFO_alarm_windows']) == results[0].alarms['BPFO']
     labels.write_text('name,label\nx,outer_race\n')
