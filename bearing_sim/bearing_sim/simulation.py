@@ -38,17 +38,12 @@ from bearing_common.node import (
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
+from bearing_sim.pacing import CLOCK_DISCOVERY_S, ClockOwnerCheck, FastClock, real_time_step
 from bearing_sim.parameters import SIMULATION, parameter_of, rig_config
 from bearing_sim.rig.chain import RigChain
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
-from bearing_sim.rig.stream import COMPUTE, HOLD, BlockSchedule, model_inputs
-
-#: How long a fast_clock node lets discovery run before it creates its own /clock publisher [s].
-#: Discovery can take longer on a loaded machine: the check goes on until the first block is out.
-CLOCK_DISCOVERY_S = 1.0
-#: fast_clock: after the stream's end, how often the final time is re-sent on /clock [s].
-FINAL_CLOCK_PERIOD_S = 1.0
+from bearing_sim.rig.stream import BlockSchedule, model_inputs
 
 
 class SimulationNode(Node):
@@ -96,12 +91,10 @@ class SimulationNode(Node):
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self.fast:
-            self._clock_owner_seen = None      # when discovery first reported another /clock publisher
-            self._refuse_second_clock_owner(t_created + CLOCK_DISCOVERY_S)
-            self.clock_ns = 0
+            self.owner_check = ClockOwnerCheck((self.get_namespace(), self.get_name()))
+            self.owner_check.watch(self._clock_publishers, t_created + CLOCK_DISCOVERY_S)   # exit 2 if taken
             self.pub_clock = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
-            self.last_progress_wall = time.monotonic()
-            self.clock_started = False
+            self.fast_clock = FastClock(time.monotonic())
             self.create_timer(0.05, self._fast_keepalive, clock=RclClock(clock_type=ClockType.STEADY_TIME))
             self._fast_keepalive()
         else:
@@ -137,45 +130,9 @@ class SimulationNode(Node):
         gc.freeze()
         self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
-    def _refuse_second_clock_owner(self, deadline: float) -> None:
-        """fast_clock: refuse (exit 2) when another node publishes /clock on this domain.
-
-        Looks once per 50 ms until ``deadline`` [monotonic s] (at start-up, before the node
-        spins); after that the keep-alive tick looks once per tick until the first block is
-        out (:meth:`_check_clock_owner`), so a publisher that discovery reports late is still
-        refused.
-        """
-        while True:
-            until = self._check_clock_owner()
-            if time.monotonic() >= max(deadline, until):
-                return
-            time.sleep(0.05)
-
-    def _check_clock_owner(self) -> float:
-        """One look at the publishers of this node's /clock topic.
-
-        Raises ParameterError when another node publishes it. Discovery can report the
-        endpoint before its node's name: the refusal waits up to ``CLOCK_DISCOVERY_S`` for
-        the name, so the message can say which node it is. Returns the monotonic time [s]
-        until which an unnamed publisher is waited for (0 when there is none).
-        """
-        me = (self.get_namespace().rstrip('/'), self.get_name())
-        infos = self.get_publishers_info_by_topic('/clock')
-        mine = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) == me]
-        others = [i for i in infos if (i.node_namespace.rstrip('/'), i.node_name) != me] + mine[1:]
-        if not others:
-            return 0.0
-        now = time.monotonic()
-        if self._clock_owner_seen is None:
-            self._clock_owner_seen = now
-        named = all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in others)
-        if named or now - self._clock_owner_seen >= CLOCK_DISCOVERY_S:
-            names = ', '.join(sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if named else
-                                      'a node discovery has not named yet' for i in others}))
-            raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
-                                 f'({names}); only one node per ROS domain may own /clock. Stop it, run '
-                                 'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
-        return self._clock_owner_seen + CLOCK_DISCOVERY_S
+    def _clock_publishers(self):
+        """(namespace, node name) of every publisher of /clock (bearing_sim.pacing.ClockOwnerCheck)."""
+        return [(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic('/clock')]
 
     # -- health ------------------------------------------------------------------------------
     def _on_set_parameters(self, params):
@@ -191,7 +148,8 @@ class SimulationNode(Node):
             self.health = new
             self.model.set_defect(defect)
             return SetParametersResult(successful=True)
-        request_s = self.sched.stream_time_s(self.clock_ns if self.fast else self.get_clock().now().nanoseconds)
+        now_ns = self.fast_clock.clock_ns if self.fast else self.get_clock().now().nanoseconds
+        request_s = self.sched.stream_time_s(now_ns)
         self.pending_health = (new, defect, request_s)
         self.get_logger().info(f'health switch requested at stream time {request_s:.6f} s: '
                                f'{health_text(new)}; effective at the first block boundary after it')
@@ -234,9 +192,10 @@ class SimulationNode(Node):
             self.sched.start(t_ns)
             self.get_logger().info(f'first shaft_state at t = {t_ns * 1e-9:.6f} s '
                                    f'({msg.speed_rad_s:.3f} rad/s): stream starts here')
-            if self.fast and abs(t_ns - self.clock_ns) > 10 ** 9:
+            if self.fast and abs(t_ns - self.fast_clock.clock_ns) > 10 ** 9:
                 self.get_logger().warning(
-                    f'shaft_state is stamped {t_ns * 1e-9:.3f} s but /clock is {self.clock_ns * 1e-9:.3f} s: '
+                    f'shaft_state is stamped {t_ns * 1e-9:.3f} s but /clock is '
+                    f'{self.fast_clock.clock_ns * 1e-9:.3f} s: '
                     'run speed_profile with use_sim_time:=true, or the rig will only run in real time')
             self._publish_health(0)
         if not self.track.add(self.sched.stream_time_s(t_ns), msg.speed_rad_s, msg.motor_speed_rad_s):
@@ -246,7 +205,7 @@ class SimulationNode(Node):
             return
         self.last_state_wall = time.monotonic()
         self.sched.state_received()
-        if self.fast and self.clock_started:
+        if self.fast and self.fast_clock.started:
             self._fast_advance()
         elif not self.fast:
             self._on_timer()        # the state that completes a due block's coverage: compute it now
@@ -285,18 +244,12 @@ class SimulationNode(Node):
             return
         now_ns = self.get_clock().now().nanoseconds
         for _ in range(20):     # bounded, so subscriptions get served between bursts
-            k, (_, b) = self.sched.k, self.sched.window(self.sched.k)
+            k = self.sched.k
             age = math.inf if self.last_state_wall is None else time.monotonic() - self.last_state_wall
-            action = self.sched.real_time_action(now_ns, self.track.covers(*self.sched.window(k)), age)
-            if action == HOLD:
-                if not self.sched.holding:
-                    self.get_logger().warning(
-                        f'shaft_state stale: last state at stream time {self.track.last_time_s:.3f} s, block '
-                        f'needs {b:.3f} s; holding {float(self.track.speed[-1]):.3f} rad/s until states come '
-                        'again. Check that speed_profile is running', throttle_duration_sec=5.0)
-                self.track.hold_until(b)
-                self.sched.held()
-            elif action != COMPUTE:
+            compute, warning = real_time_step(self.sched, self.track, now_ns, age)
+            if warning:
+                self.get_logger().warning(warning, throttle_duration_sec=5.0)
+            if not compute:
                 return
             t_wall = time.monotonic()
             self._compute_block()
@@ -308,50 +261,35 @@ class SimulationNode(Node):
                     f'{(time.monotonic() - t_wall) * 1e3:.0f} ms; the rest was waiting for the CPU or for '
                     f'shaft_state); {self.late_blocks} late so far', throttle_duration_sec=5.0)
 
-    # -- fast /clock mode ------------------------------------------------------------------------
-    def _publish_clock(self, t_ns: int) -> None:
-        self.clock_ns = int(t_ns)
-        self.pub_clock.publish(Clock(clock=ns_to_stamp(self.clock_ns)))
+    # -- fast /clock mode (bearing_sim.pacing) ----------------------------------------------
+    def _publish_clock(self) -> None:
+        self.pub_clock.publish(Clock(clock=ns_to_stamp(self.fast_clock.clock_ns)))
 
     def _fast_advance(self) -> None:
         progressed = False
         while not self.sched.done:
             if not self.track.covers(*self.sched.window(self.sched.k)):
-                target = self.sched.clock_target_ns(self.sched.k)
-                if target > self.clock_ns:
-                    self._publish_clock(target)
+                if self.fast_clock.move_to(self.sched.clock_target_ns(self.sched.k)):
+                    self._publish_clock()
                 break
             self._compute_block()
             progressed = True
         if progressed:
-            self.last_progress_wall = time.monotonic()
+            self.fast_clock.progressed(time.monotonic())
 
     def _fast_keepalive(self) -> None:
-        """Re-send the clock when nothing moved for a while (a lost /clock message must not
-        stall the rig); warn when shaft states do not come. After the last block the final
-        time is re-sent once per second: /clock is volatile, and a rig in /clock mode can end
-        before a subscriber (a monitor, a recorder) has matched it, which would otherwise
-        never learn where the clock stopped."""
-        if self.sched.done:
-            if time.monotonic() - self.last_progress_wall >= FINAL_CLOCK_PERIOD_S:
-                self.last_progress_wall = time.monotonic()
-                self._publish_clock(self.clock_ns)
-            return
-        if self.sched.k == 0:
-            self._check_clock_owner()       # once per tick: a callback must not sleep
-        if not self.clock_started:
-            if self._subscribers_ready():
-                self.clock_started = True
-                self.last_progress_wall = time.monotonic()
-                self._publish_clock(0)
-            return
-        idle_s = time.monotonic() - self.last_progress_wall
-        if idle_s > 0.05:
-            self._publish_clock(self.clock_ns)
-        if idle_s > max(self.sched.timeout_s, 1.0):
+        """The keep-alive tick (:meth:`FastClock.tick`); until the first block is out, also a
+        look for another /clock owner (once per tick: a callback must not sleep)."""
+        if not self.sched.done and self.sched.k == 0:
+            self.owner_check.look(self._clock_publishers(), time.monotonic())
+        t_ns, warn = self.fast_clock.tick(time.monotonic(), self.sched.done, self._subscribers_ready,
+                                          self.sched.timeout_s)
+        if t_ns is not None:
+            self._publish_clock()
+        if warn:
             self.get_logger().warning(
-                f'waiting for shaft_state at /clock {self.clock_ns * 1e-9:.3f} s: run speed_profile with '
-                'use_sim_time:=true in the same namespace', throttle_duration_sec=5.0)
+                f'waiting for shaft_state at /clock {self.fast_clock.clock_ns * 1e-9:.3f} s: run speed_profile '
+                'with use_sim_time:=true in the same namespace', throttle_duration_sec=5.0)
 
 
 def main(args=None):
