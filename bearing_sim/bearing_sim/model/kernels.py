@@ -352,6 +352,36 @@ def step_rings_kick_drift(S, kick, drift, mi, mo, fxi, fyi, fxo, fyo, xi, yi, th
     return vxi, vyi, vxo, vyo
 
 
+@njit(cache=True, inline='always')
+def _multibody_parameters(P, D, omega0, wc0):
+    """The parameters both multibody loops read from ``P`` and ``D`` (P_*, D_* indices), as one
+    tuple; ``omega0``, ``wc0``: the shaft and cage speed at the start [rad/s] (the first film
+    entrainment factor)."""
+    Z = int(P[P_Z])
+    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
+    ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
+    mb, ib, mi, mo, mc, ic = P[P_MB], P[P_IB], P[P_MI], P[P_MO], P[P_MC], P[P_IC]
+    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
+    dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
+    cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
+    c1, s1 = P[P_C1], P[P_S1]
+    sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
+    bci, bco = P[P_BI], P[P_BO]
+    bmin = 1e-9
+    hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
+    fmin = 1e-12
+    bar_ratio = kc / P[P_KBAR] if P[P_KBAR] > 0.0 else 0.0
+    k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
+    ufac = (abs(omega0 - wc0) * ri + umin) ** -0.33
+    dkind = int(D[D_KIND])
+    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
+                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    return (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac,
+            v0min, mumax, knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci,
+            bco, bmin, hci, hco, pci, pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind,
+            dhalf, ddepth, dang, reffi, reffo, coslim)
+
+
 @njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                   acc, rec_wc, rec_fmax, rec_spin, rec_xi):
@@ -391,25 +421,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     int
         0 = ok, 1 = non-finite or runaway state (the caller raises ModelDivergedError).
     """
-    Z = int(P[P_Z])
-    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
-    ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
-    mb, ib, mi, mo, mc, ic = P[P_MB], P[P_IB], P[P_MI], P[P_MO], P[P_MC], P[P_IC]
-    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
-    dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
-    cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
-    c1, s1 = P[P_C1], P[P_S1]
-    sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
-    bci, bco = P[P_BI], P[P_BO]
-    bmin = 1e-9
-    hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
-    fmin = 1e-12
-    bar_ratio = kc / P[P_KBAR] if P[P_KBAR] > 0.0 else 0.0
-    k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
-    ufac = (abs(omega[0] - S[S_WC]) * ri + umin) ** -0.33
-    dkind = int(D[D_KIND])
-    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
-                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min, mumax,
+     knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin, hci, hco, pci,
+     pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang, reffi, reffo, coslim) = \
+        _multibody_parameters(P, D, omega[0], S[S_WC])
     for k in range(n_steps):
         wi = omega[k]
         xi, yi, vxi, vyi, thi = S[S_XI], S[S_YI], S[S_VXI], S[S_VYI], S[S_THI]
@@ -726,25 +741,10 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
 def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
                           acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every, defect_substeps):
     """The steps of :func:`multibody_run_fast`, on the transposed ball states ``Bt``."""
-    Z = int(P[P_Z])
-    rb, ri, ro, cr = P[P_RB], P[P_RI], P[P_RO], P[P_CR]
-    ki, ko, kc, kg = P[P_KI], P[P_KO], P[P_KC], P[P_KG]
-    mb, ib, mi, mo, mc, ic = P[P_MB], P[P_IB], P[P_MI], P[P_MO], P[P_MC], P[P_IC]
-    fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
-    dfac, v0min, mumax, knee, umin = P[P_DFAC], P[P_V0MIN], P[P_MUMAX], P[P_KNEE], P[P_UMIN]
-    cdrag, cspin, rm, cp, cg, ccage = P[P_CDRAG], P[P_CSPIN], P[P_RM], P[P_CP], P[P_CG], P[P_CCAGE]
-    c1, s1 = P[P_C1], P[P_S1]
-    sq, hmin, hon = P[P_SQ], P[P_HMIN], P[P_HON]
-    bci, bco = P[P_BI], P[P_BO]
-    bmin = 1e-9
-    hci, hco, pci, pco, eta0, alpha = P[P_HCI], P[P_HCO], P[P_PCI], P[P_PCO], P[P_ETA], P[P_ALPHA]
-    fmin = 1e-12
-    bar_ratio = kc / P[P_KBAR] if P[P_KBAR] > 0.0 else 0.0
-    k3i, k3o = ki ** (1.0 / 3.0), ko ** (1.0 / 3.0)
-    ufac = (abs(omega[0] - S[S_WC]) * ri + umin) ** -0.33
-    dkind = int(D[D_KIND])
-    dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
-                                                 D[D_REFFI], D[D_REFFO], D[D_COSLIM])
+    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min, mumax,
+     knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin, hci, hco, pci,
+     pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang, reffi, reffo, coslim) = \
+        _multibody_parameters(P, D, omega[0], S[S_WC])
     near = S[S_NEAR] != 0.0     # a ball over the defect in the last step: take it in substeps
     h = dt / defect_substeps if near else dt     # the last (sub)step
     th_i = 1.0      # theta of the inner / outer film step (fast: 1/2 .. 1; reference: 1)
