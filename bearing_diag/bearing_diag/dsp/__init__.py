@@ -8,4 +8,8 @@ kurtogram     spectral kurtosis / fast kurtogram band selection
 order         computed order tracking (angular resampling), order spectrum
 detection     fault-line search with slip tolerance, harmonics, noise floor, persistence
 speed         tacho-less shaft speed estimation from the vibration
+plan          analysis configuration, automatic overlap, window planning
+window        one analysis window of a multi-channel stream (analyze_window)
+stream        the per-sensor pipeline: buffering, persistence, StreamDiagnoser
+analysis      the pipeline over a whole recording, speed callbacks; re-exports the pipeline's API
 """
