@@ -17,12 +17,11 @@ from typing import Dict
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from bearing_common.node import match_logging, run_node, seconds_to_stamp, stamp_to_seconds
+from bearing_common.node import declare_all, match_logging, run_node, seconds_to_stamp, stamp_to_seconds
 from bearing_diag import messages as msgs
 from bearing_diag.block_check import BlockCheck
 from bearing_diag.config import PARAMS, configure
@@ -32,17 +31,6 @@ from bearing_diag.status import StatusBoard, WindowSummary, rig_id, speed_status
 from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, ShaftState, Spectrum, Tachometer
 
 
-def _descriptor(name, default, desc, rng) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=name, description=desc, read_only=False)
-    if rng is not None and isinstance(default, float):
-        d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
-    elif rng is not None and isinstance(default, int) and not isinstance(default, bool):
-        d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
-    if isinstance(default, list):
-        d.type = ParameterType.PARAMETER_STRING_ARRAY
-    return d
-
-
 class DiagnosticNode(Node):
     """Bearing diagnostics on accelerometer streams (one StreamDiagnoser per sensor)."""
 
@@ -50,13 +38,14 @@ class DiagnosticNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('diagnostic', **kwargs)
-        for name, (default, desc, rng) in PARAMS.items():
-            self.declare_parameter(name, default, _descriptor(name, default, desc, rng))
-        self.p = p = {name: self.get_parameter(name).value for name in PARAMS}
+        self.p = p = declare_all(self, PARAMS)
         c = configure(p)                                   # raises ParameterError
-        self.bearing, self.cfg, self.hop_s, self.fault_orders = c.bearing, c.analysis, c.hop_s, c.fault_orders
-        self.sensor_filter, self.channel_filter = c.sensors, c.channels
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.bearing = c.bearing
+        self.cfg = c.analysis
+        self.hop_s = c.hop_s
+        self.fault_orders = c.fault_orders
+        self.sensor_filter = c.sensors
+        self.channel_filter = c.channels
 
         qos = lambda depth: QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,  # noqa: E731
                                        history=HistoryPolicy.KEEP_LAST)
@@ -94,12 +83,7 @@ class DiagnosticNode(Node):
             f'diagnosing bearing {self.bearing.name} on {", ".join(p["accel_topics"])}; '
             f'window {p["window_s"]:g} s, {hop}, band {p["band_mode"]}, speed: {self.arbiter.configured()}')
 
-    # ---------------------------------------------------------------- parameters
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        return SetParametersResult(successful=False,
-                                   reason='parameters are read at start-up; restart the node '
-                                          '(or load them with --ros-args --params-file)')
-
+    # ---------------------------------------------------------------- speed source
     def _estimator(self, sensor: str) -> VibrationEstimator:
         """The tacho-less speed source of one sensor stream (speed_arbiter.node_estimator)."""
         return node_estimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'], self.fault_orders)
@@ -111,7 +95,7 @@ class DiagnosticNode(Node):
     # ---------------------------------------------------------------- speed
     def _speed_arrived(self, topic: str, first: bool) -> None:
         if first and self.arbiter.overridden():
-            self.get_logger().warn(f'{topic} arrived: the speed now comes from {topic}, which overrides '
+            self.get_logger().warning(f'{topic} arrived: the speed now comes from {topic}, which overrides '
                                    f"the parameter shaft_speed_rpm = {self.p['shaft_speed_rpm']:g}")
         self._flush_all()
 
@@ -145,9 +129,9 @@ class DiagnosticNode(Node):
             self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
         for text in v.warnings:            # a skipped block may repeat: throttled; the others come once
             if v.accept:
-                self.get_logger().warn(f'{sensor}: {text}')
+                self.get_logger().warning(f'{sensor}: {text}')
             else:
-                self.get_logger().warn(f'{sensor}: {text}', throttle_duration_sec=5.0)
+                self.get_logger().warning(f'{sensor}: {text}', throttle_duration_sec=5.0)
             self.board.note(sensor, text, now)
         if v.accept:
             self.pending.add(sensor, (msg, v.restart), stamp + int(msg.num_samples) / fs, now)
@@ -202,7 +186,7 @@ class DiagnosticNode(Node):
 
     def _publish_results(self, sensor: str, d: StreamDiagnoser, events, out, speeds) -> None:
         for ev in events:
-            self.get_logger().warn(f'{sensor}: {ev.message}')
+            self.get_logger().warning(f'{sensor}: {ev.message}')
             self.board.note(sensor, f'{ev.kind}: {ev.message}', self._now())
         for (res, dets), sp in zip(out, speeds):
             self._publish_window(sensor, d, res, dets, sp)
