@@ -131,7 +131,7 @@ def declared(tmp_path_factory):
 DOC_TABLES = [('speed_profile', 'rig.md', 'speed_profile'), ('simulation', 'rig.md', 'simulation'),
               ('diagnostic', 'diagnostics.md', 'Parameters'), ('recorder', 'bags.md', 'Recorder'),
               ('player', 'bags.md', 'Player'), ('fleet_monitor', 'fleet.md', 'The aggregator'),
-              ('foxglove_bridge', 'foxglove.md', 'Live view')]
+              ('foxglove_bridge', 'foxglove.md', 'Parameters')]
 #: Documented defaults not compared: the player's bag ("first argument") and what OVERRIDES sets.
 NOT_A_VALUE = {('player', 'bag')} | {(n, p) for n, ps in OVERRIDES.items() for p in ps}
 
