@@ -5,11 +5,12 @@ who knows that bridge finds the same behaviour:
 
 - a topic is advertised when its full name matches one of the ``topic_whitelist``
   regular expressions (whole-name match, ``std::regex_match``);
-- the subscription QoS follows the publishers: depth = sum of their depths (each at least
+- the subscription depth follows the publishers: the sum of their depths (each at least
   1: the graph reports depth 0 when the RMW does not share it, as Fast DDS does), clamped to
-  ``[min_qos_depth, max_qos_depth]``; reliable only when every publisher offers reliable,
-  transient_local only when every publisher offers transient_local (otherwise a reliable
-  or transient_local subscription would not match the best-effort/volatile publishers);
+  ``[min_qos_depth, max_qos_depth]`` (:func:`subscription_depth`); reliability and
+  durability match the offered QoS as every node of the suite matches it
+  (``bearing_common.node.match_offered_qos``: reliable only when every publisher offers
+  reliable, transient_local only when every publisher offers transient_local);
 - a channel carries schema encoding ``ros2msg`` with schema name ``pkg/msg/Type`` and
   message encoding ``cdr``.
 """
@@ -17,32 +18,13 @@ who knows that bridge finds the same behaviour:
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from typing import Iterable, List, Pattern, Sequence
 
-__all__ = ['SCHEMA_ENCODING', 'MESSAGE_ENCODING', 'PublisherQos', 'SubscriptionQos',
-           'compile_whitelist', 'is_whitelisted', 'subscription_qos']
+__all__ = ['SCHEMA_ENCODING', 'MESSAGE_ENCODING', 'compile_whitelist', 'is_whitelisted',
+           'subscription_depth']
 
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
-
-
-@dataclass(frozen=True)
-class PublisherQos:
-    """The part of a publisher's offered QoS that decides the subscription."""
-
-    depth: int
-    reliable: bool
-    transient_local: bool
-
-
-@dataclass(frozen=True)
-class SubscriptionQos:
-    """Keep-last subscription QoS chosen for a topic."""
-
-    depth: int
-    reliable: bool
-    transient_local: bool
 
 
 def compile_whitelist(patterns: Iterable[str]) -> List[Pattern[str]]:
@@ -70,21 +52,23 @@ def is_whitelisted(topic: str, whitelist: Sequence[Pattern[str]]) -> bool:
     return any(p.fullmatch(topic) for p in whitelist)
 
 
-def subscription_qos(publishers: Sequence[PublisherQos], min_depth: int,
-                     max_depth: int) -> SubscriptionQos:
-    """The subscription QoS foxglove_bridge chooses for these publishers.
+def subscription_depth(depths: Iterable[int], min_depth: int, max_depth: int) -> int:
+    """The subscription depth foxglove_bridge chooses for a topic's publishers.
 
     Parameters
     ----------
-    publishers : sequence of PublisherQos
-        Offered QoS of every publisher of the topic (at least one).
+    depths : iterable of int
+        History depth each publisher offers [messages]; 0 (unknown, as Fast DDS reports it)
+        counts as 1. At least one publisher.
     min_depth, max_depth : int
-        Clamp of the summed publisher depths [messages].
+        Clamp of the summed depths [messages].
+
+    Raises
+    ------
+    ValueError
+        When there is no publisher.
     """
-    if not publishers:
+    depths = list(depths)
+    if not depths:
         raise ValueError('a topic without publishers has no QoS to match')
-    depth = sum(max(1, p.depth) for p in publishers)
-    depth = min(max(depth, min_depth), max_depth)
-    return SubscriptionQos(depth=depth,
-                           reliable=all(p.reliable for p in publishers),
-                           transient_local=all(p.transient_local for p in publishers))
+    return min(max(sum(max(1, int(d)) for d in depths), min_depth), max_depth)

@@ -43,18 +43,26 @@ from typing import Dict, Optional, Set
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from bearing_bag.errors import BagError
 from bearing_bag.schema import msg_definition
-from bearing_common.node import MessageTypeError, ParameterError, declare, import_message_type, match_logging, run_node
+from bearing_common.node import (
+    MessageTypeError,
+    Param,
+    ParameterError,
+    declare_all,
+    import_message_type,
+    match_logging,
+    match_offered_qos,
+    run_node,
+)
 from bearing_foxglove.channels import (
     MESSAGE_ENCODING,
     SCHEMA_ENCODING,
-    PublisherQos,
     compile_whitelist,
     is_whitelisted,
-    subscription_qos,
+    subscription_depth,
 )
 from bearing_foxglove.errors import BridgeError
 from bearing_foxglove.protocol import SUBPROTOCOLS
@@ -63,6 +71,20 @@ from bearing_foxglove.server import FoxgloveServer
 
 GRAPH_POLL_S = 0.5          # period of the search for new and vanished topics [s]
 SERVER_NAME = 'bearing_foxglove'
+
+PARAMS = (
+    Param('port', 8765, 'WebSocket port; 0 = any free port (logged at start)', 0, 65535),
+    Param('address', '0.0.0.0', 'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)'),
+    Param('topic_whitelist', ['.*'], 'regular expressions; a topic is served when its full name matches '
+          'one of them as a whole'),
+    Param('min_qos_depth', 25, 'lower clamp of the subscription depth [messages]; the queue that absorbs '
+          'executor stalls (25 = 2.5 s of accel blocks)', 1, 100000),
+    Param('max_qos_depth', 100, "upper clamp of the subscription depth (sum of the publishers' depths, "
+          'each at least 1) [messages]', 1, 100000),
+    Param('send_buffer_limit', 10_000_000, 'bytes queued for one client before its messages are dropped '
+          '(for that client only) [bytes]', 1, 2 ** 31 - 1),
+    Param('diagnostics_period_s', 1.0, 'period of the bridge status on /diagnostics [s]', 0.05, 60.0),
+)
 
 
 @dataclass
@@ -98,25 +120,12 @@ class FoxgloveBridge(Node):
 
     def __init__(self):
         super().__init__('foxglove_bridge')
-        port = declare(self, 'port', 8765, 'WebSocket port; 0 = any free port (logged at start)',
-                       0, 65535)
-        address = declare(self, 'address', '0.0.0.0',
-                          'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)')
-        whitelist = declare(self, 'topic_whitelist', ['.*'],
-                            'regular expressions; a topic is served when its full name matches '
-                            'one of them as a whole')
-        self._min_depth = declare(self, 'min_qos_depth', 25,
-                                  'lower clamp of the subscription depth [messages]; the queue '
-                                  'that absorbs executor stalls (25 = 2.5 s of accel blocks)',
-                                  1, 100000)
-        self._max_depth = declare(self, 'max_qos_depth', 100,
-                                  "upper clamp of the subscription depth (sum of the publishers' "
-                                  'depths, each at least 1) [messages]', 1, 100000)
-        send_limit = declare(self, 'send_buffer_limit', 10_000_000,
-                             'bytes queued for one client before its messages are dropped '
-                             '(for that client only) [bytes]', 1, 2 ** 31 - 1)
-        diag_period = declare(self, 'diagnostics_period_s', 1.0,
-                              'period of the bridge status on /diagnostics [s]', 0.05, 60.0)
+        p = declare_all(self, PARAMS)
+        port, address, whitelist = p['port'], p['address'], p['topic_whitelist']
+        self._min_depth = p['min_qos_depth']
+        self._max_depth = p['max_qos_depth']
+        send_limit = p['send_buffer_limit']
+        diag_period = p['diagnostics_period_s']
         try:
             self._whitelist = compile_whitelist(whitelist)
         except ValueError as exc:
@@ -225,18 +234,12 @@ class FoxgloveBridge(Node):
 
     def _subscribe(self, name: str, t: _Topic) -> None:
         pubs = [i for i in self.get_publishers_info_by_topic(name) if i.topic_type == t.type_name]
-        offered = [PublisherQos(depth=i.qos_profile.depth,
-                                reliable=i.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
-                                transient_local=i.qos_profile.durability ==
-                                DurabilityPolicy.TRANSIENT_LOCAL) for i in pubs]
-        if not offered:
-            offered = [PublisherQos(depth=self._min_depth, reliable=False, transient_local=False)]
-        q = subscription_qos(offered, self._min_depth, self._max_depth)
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=q.depth,
-            reliability=ReliabilityPolicy.RELIABLE if q.reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if q.transient_local
-            else DurabilityPolicy.VOLATILE)
+        offered = [i.qos_profile for i in pubs]
+        depth = subscription_depth([q.depth for q in offered] or [self._min_depth],
+                                   self._min_depth, self._max_depth)
+        if not offered:         # the publisher left: best effort matches whatever comes next
+            offered = [{'reliability': 'best_effort', 'durability': 'volatile'}]
+        qos = match_offered_qos(offered, depth)
         publish, channel_id = self._server.publish, t.channel_id
         clock = self.get_clock()
 
@@ -246,9 +249,8 @@ class FoxgloveBridge(Node):
         t.subscription = self.create_subscription(import_message_type(t.type_name), name, forward,
                                                   qos, raw=True, event_callbacks=match_logging(self, name))
         self.get_logger().info(
-            f'subscribed to {name} [{t.type_name}] (depth {q.depth}, '
-            f'{"reliable" if q.reliable else "best_effort"}, '
-            f'{"transient_local" if q.transient_local else "volatile"})')
+            f'subscribed to {name} [{t.type_name}] (depth {qos.depth}, '
+            f'{qos.reliability.name.lower()}, {qos.durability.name.lower()})')
 
     def _on_clock(self, msg) -> None:
         self._server.broadcast_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)

@@ -1,6 +1,8 @@
 """Whitelist and QoS rules of the bridge (the rules of ROS 2's foxglove_bridge)."""
 import pytest
-from bearing_foxglove.channels import PublisherQos, compile_whitelist, is_whitelisted, subscription_qos
+from bearing_foxglove.channels import compile_whitelist, is_whitelisted, subscription_depth
+
+from bearing_common.node import matched_policies
 
 
 def test_whitelist_matches_the_whole_name():
@@ -19,24 +21,23 @@ def test_bad_regex_names_the_entry():
 
 
 def test_qos_follows_the_publishers():
-    rel = PublisherQos(depth=50, reliable=True, transient_local=False)
-    latched = PublisherQos(depth=10, reliable=True, transient_local=True)
-    best = PublisherQos(depth=5, reliable=False, transient_local=False)
+    rel = {'depth': 50, 'reliability': 'reliable', 'durability': 'volatile'}
+    latched = {'depth': 10, 'reliability': 'reliable', 'durability': 'transient_local'}
+    best = {'depth': 5, 'reliability': 'best_effort', 'durability': 'volatile'}
+
+    def qos(pubs, lo, hi):
+        return (subscription_depth([p['depth'] for p in pubs], lo, hi),) + matched_policies(pubs)
     # One reliable publisher of depth 50, clamped to max 25.
-    q = subscription_qos([rel], 1, 25)
-    assert (q.depth, q.reliable, q.transient_local) == (25, True, False)
+    assert qos([rel], 1, 25) == (25, 'reliable', 'volatile')
     # Latched publisher: transient_local, so a late client still gets the last state.
-    q = subscription_qos([latched], 1, 25)
-    assert (q.depth, q.reliable, q.transient_local) == (10, True, True)
+    assert qos([latched], 1, 25) == (10, 'reliable', 'transient_local')
     # Mixed: a reliable subscription would not match the best-effort publisher.
-    q = subscription_qos([rel, best], 1, 100)
-    assert (q.depth, q.reliable, q.transient_local) == (55, False, False)
+    assert qos([rel, best], 1, 100) == (55, 'best_effort', 'volatile')
     # transient_local only if every publisher offers it.
-    assert not subscription_qos([latched, rel], 1, 100).transient_local
+    assert qos([latched, rel], 1, 100)[2] == 'volatile'
     # Depth 0 (what the graph reports with Fast DDS) counts as 1 per publisher, so two
     # latched publishers of depth 1 both keep their sample; then the lower clamp applies.
-    unknown = PublisherQos(0, True, True)
-    assert subscription_qos([unknown, unknown], 1, 25).depth == 2
-    assert subscription_qos([unknown], 3, 25).depth == 3
+    assert subscription_depth([0, 0], 1, 25) == 2
+    assert subscription_depth([0], 3, 25) == 3
     with pytest.raises(ValueError):
-        subscription_qos([], 1, 25)
+        subscription_depth([], 1, 25)
