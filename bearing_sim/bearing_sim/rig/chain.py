@@ -22,8 +22,9 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from . import kernels
 from .errors import RigConfigError
-from .gearbox import Gearbox, drivetrain_vibration, number_of_phases
+from .gearbox import SHAFT_AXIAL_SHARE, Gearbox, drivetrain_table, number_of_phases
 from .housing import HousingModes
 from .resample import DaqDecimator, numtaps_for
 from .sensors import SENSOR_MODELS, Accelerometer, sensor_model
@@ -174,21 +175,23 @@ class RigChain:
         self._rng = np.random.default_rng(seeds[0])
         self._phases = np.random.default_rng(seeds[1]).uniform(
             0, 2 * np.pi, number_of_phases(cfg.shaft_harmonics, cfg.mesh_harmonics))
+        self._lines = drivetrain_table(cfg.gearbox, cfg.shaft_1x_m_s2, cfg.shaft_harmonics, cfg.mesh_m_s2,
+                                       cfg.mesh_harmonics, self._phases)
         self.theta_rad = 0.0          # intermediate shaft angle at the last processed sample
         self.dt = 1.0 / fs
 
     def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> np.ndarray:
         """Acceleration at the housing mounting [m/s^2], ``(n, 3)``: bearing + drivetrain + noise."""
         c = self.cfg
-        w = np.asarray(shaft_speed_rad_s, dtype=float)
-        theta = self.theta_rad + self.dt * np.cumsum(w)
-        self.theta_rad = float(theta[-1])
-        x = drivetrain_vibration(theta, w, c.gearbox, c.shaft_1x_m_s2, c.shaft_harmonics, c.mesh_m_s2,
-                                 c.mesh_harmonics, c.mesh_modulation, c.reference_speed_rad_s, self._phases)
-        x[:, :2] += bearing_xy
-        if c.structural_noise_m_s2 > 0:
-            scale = (w / c.reference_speed_rad_s) ** 2
-            x += self._rng.normal(0.0, c.structural_noise_m_s2, x.shape) * scale[:, None]
+        w = np.ascontiguousarray(shaft_speed_rad_s, dtype=float)
+        b = np.ascontiguousarray(bearing_xy, dtype=float)
+        if w.shape != (b.shape[0],):
+            raise ValueError(f'shaft speed has shape {w.shape}; expected ({b.shape[0]},), one per bearing sample')
+        noise = (self._rng.normal(0.0, c.structural_noise_m_s2, (w.size, 3)) if c.structural_noise_m_s2 > 0
+                 else np.zeros((0, 0)))
+        x = np.empty((w.size, 3))
+        self.theta_rad = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b, noise,
+                                               *self._lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
         return x
 
     def process(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
@@ -202,6 +205,8 @@ class RigChain:
         housed = self.housing.process(self.housing_input(b, shaft_speed_rad_s))
         out = {}
         for s in self.cfg.streams:
-            y = self.decimators[s.sensor_id].process(self.sensors[s.sensor_id].process(housed))
-            out[s.sensor_id] = np.ascontiguousarray(y.T, dtype=np.float32)
+            dec = self.decimators[s.sensor_id]
+            buf = dec.input_buffer(self.n_model)
+            self.sensors[s.sensor_id].measure(housed, buf)
+            out[s.sensor_id] = dec.process_channels(buf).astype(np.float32)
         return out

@@ -29,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import RigConfigError
+from .kernels import drivetrain_lines
 
 SHAFTS = ('input', 'intermediate', 'output')
 
@@ -161,41 +162,49 @@ def drivetrain_vibration(theta_rad, speed_rad_s, gearbox: Gearbox, shaft_1x_m_s2
     """
     theta = np.asarray(theta_rad, dtype=float)
     scale = (np.asarray(speed_rad_s, dtype=float) / reference_speed_rad_s) ** 2
-    orders = gearbox.shaft_orders()
-    # Each line is Re / Im of c_h z^h with z = exp(i order theta) and c_h = a_h exp(i phase_h):
-    # one complex exponential per shaft and mesh, the harmonics by Horner's rule (no sin/cos per
-    # harmonic; the same sums to rounding).
-    k = 0
-    base = {}
-    rot = np.zeros(theta.size, dtype=complex)    # the rotating (x + i y) shaft excitation
-    for s, name in enumerate(SHAFTS):
-        z = base[name] = np.exp(1j * orders[name] * theta)
-        coef = [shaft_1x_m_s2[s] / h * np.exp(1j * phases_rad[k + h - 1]) for h in range(1, shaft_harmonics + 1)]
-        k += shaft_harmonics
-        rot += _harmonic_sum(z, coef)
+    table = drivetrain_table(gearbox, shaft_1x_m_s2, shaft_harmonics, mesh_m_s2, mesh_harmonics, phases_rad)
     out = np.empty((theta.size, 3))
-    out[:, 0] = rot.real * scale
-    out[:, 1] = rot.imag * scale
-    out[:, 2] = SHAFT_AXIAL_SHARE * out[:, 1]
-    shafts_of_mesh = (('input', 'intermediate'), ('intermediate', 'output'))
-    for st, mesh_order in enumerate(gearbox.mesh_orders()):
-        sa, sb = shafts_of_mesh[st]
-        am = 1.0 + mesh_modulation * (base[sa].real + base[sb].real)
-        coef = [mesh_m_s2[st] / h * np.exp(1j * phases_rad[k + h - 1]) for h in range(1, mesh_harmonics + 1)]
-        k += mesh_harmonics
-        g = _harmonic_sum(np.exp(1j * mesh_order * theta), coef).real
-        g *= am * scale
-        out += g[:, None] * np.asarray(MESH_DIRECTIONS[st])[None, :]
+    if theta.size:
+        theta0 = float(theta[0])
+        drivetrain_lines(theta0, theta - theta0, scale, *table, mesh_modulation, SHAFT_AXIAL_SHARE, out)
     return out
 
 
-def _harmonic_sum(z: np.ndarray, coef: Sequence[complex]) -> np.ndarray:
-    """sum_h coef[h-1] z^h (h = 1..len(coef)) by Horner's rule; zeros if no coefficient."""
-    acc = np.zeros(z.shape, dtype=complex)
-    for c in reversed(coef):
-        acc += c
-        acc *= z
-    return acc
+def drivetrain_table(gearbox: Gearbox, shaft_1x_m_s2: Sequence[float], shaft_harmonics: int,
+                     mesh_m_s2: Sequence[float], mesh_harmonics: int, phases_rad: np.ndarray) -> tuple:
+    """The lines of :func:`drivetrain_vibration` as arrays for :func:`.kernels.drivetrain_lines`.
+
+    Each line is Re / Im of ``c_h z^h`` with ``z = exp(i order theta)`` and ``c_h = a_h exp(i phase_h)``:
+    one complex exponential per shaft and mesh, the harmonics by Horner's rule (no sine per
+    harmonic).
+
+    Returns
+    -------
+    orders : (5,) ndarray
+        Speed of the input, intermediate and output shaft, then of mesh 1 and 2, as multiples
+        of the intermediate shaft speed.
+    coef : (5, max(shaft_harmonics, mesh_harmonics)) complex ndarray
+        ``c_h`` [m/s^2] of harmonic ``h`` in column ``h - 1`` (zero beyond a line's harmonics).
+    mesh_shafts : (2, 2) int ndarray
+        The shafts (rows of ``orders``) of each mesh, whose speeds modulate it.
+    mesh_dirs : (2, 3) ndarray
+        :data:`MESH_DIRECTIONS`.
+    """
+    orders = gearbox.shaft_orders()
+    coef = np.zeros((len(SHAFTS) + 2, max(shaft_harmonics, mesh_harmonics, 0)), dtype=complex)
+    k = 0
+    for s in range(len(SHAFTS)):
+        for h in range(1, shaft_harmonics + 1):
+            coef[s, h - 1] = shaft_1x_m_s2[s] / h * np.exp(1j * phases_rad[k + h - 1])
+        k += shaft_harmonics
+    for st in range(2):
+        for h in range(1, mesh_harmonics + 1):
+            coef[len(SHAFTS) + st, h - 1] = mesh_m_s2[st] / h * np.exp(1j * phases_rad[k + h - 1])
+        k += mesh_harmonics
+    line_orders = np.array([orders[name] for name in SHAFTS] + list(gearbox.mesh_orders()))
+    mesh_shafts = np.array([[SHAFTS.index(a), SHAFTS.index(b)] for a, b in
+                            (('input', 'intermediate'), ('intermediate', 'output'))])
+    return line_orders, coef, mesh_shafts, np.array(MESH_DIRECTIONS)
 
 
 def number_of_phases(shaft_harmonics: int, mesh_harmonics: int) -> int:

@@ -27,6 +27,8 @@ from typing import Sequence
 import numpy as np
 from scipy import signal
 
+from .kernels import housing_modes
+
 
 def second_order_highpass_sos(f_hz: float, zeta: float, fs_hz: float) -> np.ndarray:
     """Digital ``s^2 / (s^2 + 2 zeta w s + w^2)`` (bilinear, pre-warped at ``f_hz``) as SOS.
@@ -81,16 +83,16 @@ class HousingModes:
         if any(not (0 <= p <= 1) for p in participation) or sum(participation) > 1 + 1e-9:
             raise ValueError(f'housing participation factors {list(participation)} must each be in [0, 1] '
                              'and sum to <= 1 (they are shares of the effective mass)')
-        self.participation = [float(p) for p in participation]
-        self.sos = [second_order_highpass_sos(f, z, fs_hz) for f, z in zip(modes_hz, damping)]
-        self.zi = [np.zeros((s.shape[0], 2, n_dirs)) for s in self.sos]
+        self.participation = np.array([float(p) for p in participation])
+        self.sos = np.array([second_order_highpass_sos(f, z, fs_hz) for f, z in zip(modes_hz, damping)])
+        self.sos = self.sos.reshape(len(self.participation), -1, 6)
+        self.zi = np.zeros((len(self.participation), n_dirs, self.sos.shape[1], 2))
 
     def process(self, x: np.ndarray) -> np.ndarray:
         """Filter one block ``x`` of shape ``(n, n_dirs)`` [m/s^2]; returns the same shape."""
-        y = np.array(x, dtype=float, copy=True)
-        for i, (sos, p) in enumerate(zip(self.sos, self.participation)):
-            if p == 0.0:
-                continue
-            r, self.zi[i] = signal.sosfilt(sos, x, axis=0, zi=self.zi[i])
-            y -= p * r
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.ndim != 2 or x.shape[1] != self.zi.shape[1]:
+            raise ValueError(f'housing block has shape {x.shape}; expected (n, {self.zi.shape[1]})')
+        y = np.empty_like(x)
+        housing_modes(x, self.sos, self.zi, self.participation, y)
         return y

@@ -12,7 +12,7 @@ share one delay.
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
+from scipy import fft, signal
 
 
 def daq_fir(factor: int, numtaps: int, passband: float = 0.45) -> np.ndarray:
@@ -48,10 +48,11 @@ def numtaps_for(factor: int, passband: float = 0.45, stop_db: float = 80.0) -> i
 
 
 class DaqDecimator:
-    """Streaming FIR + decimation of ``(n, n_ch)`` blocks; ``n`` must be a multiple of ``factor``.
+    """Streaming FIR + decimation of blocks whose length is a multiple of ``factor``.
 
     Output sample ``j`` is the filtered input sample ``j * factor`` (global indices), so
-    consecutive blocks join without gap or overlap.
+    consecutive blocks join without gap or overlap. The convolution is done by FFT, with the
+    filter's spectrum computed once per block length (the same to rounding as a direct sum).
     """
 
     def __init__(self, factor: int, numtaps: int, n_channels: int, passband: float = 0.45):
@@ -60,14 +61,48 @@ class DaqDecimator:
         self.factor = int(factor)
         self.h = daq_fir(self.factor, numtaps, passband)
         self.delay_samples = (numtaps - 1) // 2      # at the input rate
-        self._hist = np.zeros((numtaps - 1, n_channels))
+        self.n_channels = int(n_channels)
+        self._buf = np.zeros((self.n_channels, numtaps - 1))   # history, then the block
+        self._spectra = {}                                     # FFT length -> filter spectrum
+        self._input = None                                     # the last view input_buffer gave
+
+    def input_buffer(self, n: int) -> np.ndarray:
+        """The ``(n_channels, n)`` array the next block of ``n`` samples may be written into
+        (channel-major), to be passed to :meth:`process_channels`."""
+        self._input = self._block(n)[:, self.h.size - 1:]
+        return self._input
+
+    def _block(self, n: int) -> np.ndarray:
+        m = self.h.size - 1
+        if self._buf.shape[1] != m + n:
+            buf = np.zeros((self.n_channels, m + n))
+            buf[:, :m] = self._buf[:, :m]
+            self._buf = buf
+        return self._buf
+
+    def process_channels(self, x: np.ndarray) -> np.ndarray:
+        """Filter and decimate one block ``x`` (n_channels, n) -> (n_channels, n // factor)."""
+        n = x.shape[1]
+        if n % self.factor:
+            raise ValueError(f'block of {n} samples is not a multiple of the decimation factor {self.factor}')
+        full = self._block(n)
+        m = self.h.size - 1
+        if x is not self._input:
+            full[:, m:] = x
+        self._input = None
+        nfft = fft.next_fast_len(full.shape[1], real=True)
+        spectrum = self._spectra.get(nfft)
+        if spectrum is None:
+            spectrum = self._spectra[nfft] = fft.rfft(self.h, nfft)
+        # circular convolution of length >= the buffer: its samples m.. are the linear 'valid' ones
+        y = fft.irfft(fft.rfft(full, nfft, axis=1) * spectrum, nfft, axis=1)[:, m:full.shape[1]:self.factor]
+        full[:, :m] = full[:, n:]
+        return y
 
     def process(self, x: np.ndarray) -> np.ndarray:
+        """Filter and decimate one block ``x`` (n, n_channels) -> (n // factor, n_channels)."""
         x = np.asarray(x, dtype=float)
         if x.shape[0] % self.factor:
             raise ValueError(f'block of {x.shape[0]} samples is not a multiple of the decimation '
                              f'factor {self.factor}')
-        full = np.concatenate([self._hist, x], axis=0)
-        self._hist = full[-(self.h.size - 1):]
-        y = signal.oaconvolve(full, self.h[:, None], mode='valid', axes=0)
-        return y[::self.factor]
+        return self.process_channels(x.T).T

@@ -27,6 +27,8 @@ from scipy import signal
 
 from bearing_common.units import STANDARD_GRAVITY_M_S2 as G0  # to read datasheets given in g
 
+from .kernels import accelerometer
+
 
 @dataclass(frozen=True)
 class SensorModel:
@@ -133,18 +135,27 @@ class Accelerometer:
         perp = np.where(norm > 1e-9, perp / np.maximum(norm, 1e-12), 0.0)
         self.projection = self.axes + model.cross_axis * perp      # (n_ch, 3)
         self.sos = sensor_sos(model, fs_hz)
-        self.zi = np.zeros((self.sos.shape[0], 2, ax.shape[0]))
+        self.zi = np.zeros((ax.shape[0], self.sos.shape[0], 2))
         self.gain = 1.0 + float(sensitivity_error)
         self.noise_rms = white_noise_rms(model, fs_hz) if noise else 0.0
         self.rng = np.random.default_rng(seed)
 
+    @property
+    def n_channels(self) -> int:
+        return self.projection.shape[0]
+
+    def measure(self, accel_xyz: np.ndarray, out: np.ndarray, offset: int = 0) -> None:
+        """Measure one block of housing acceleration ``(n, 3)`` [m/s^2] into ``out[:, offset:offset + n]``
+        (``out``: ``(n_ch, >= offset + n)`` float64, channel-major) [m/s^2]."""
+        a = np.ascontiguousarray(accel_xyz, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise ValueError(f'housing acceleration has shape {a.shape}; expected (n, 3)')
+        noise = (self.rng.normal(0.0, self.noise_rms, (a.shape[0], self.n_channels)) if self.noise_rms > 0
+                 else np.zeros((0, 0)))
+        accelerometer(a, self.projection, self.sos, self.zi, self.gain, noise, self.model.range_m_s2, out, offset)
+
     def process(self, accel_xyz: np.ndarray) -> np.ndarray:
         """Measure one block of housing acceleration ``(n, 3)`` [m/s^2]; returns ``(n, n_ch)`` [m/s^2]."""
-        a = np.asarray(accel_xyz, dtype=float) @ self.projection.T
-        y, self.zi = signal.sosfilt(self.sos, a, axis=0, zi=self.zi)
-        y *= self.gain
-        if self.noise_rms > 0:
-            y += self.rng.normal(0.0, self.noise_rms, y.shape)
-        r = self.model.range_m_s2
-        np.clip(y, -r, r, out=y)
-        return y
+        out = np.empty((self.n_channels, np.shape(accel_xyz)[0]))
+        self.measure(accel_xyz, out)
+        return out.T
