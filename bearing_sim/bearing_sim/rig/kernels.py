@@ -101,8 +101,9 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
         Written: acceleration [m/s^2] along x, y, z.
     """
     zr, zi = _phasors(theta0, phi, orders)
+    rr, ri, g = _line_sums(zr, zi, coef)
     for i in range(phi.size):
-        out[i, 0], out[i, 1], out[i, 2] = _lines(i, zr, zi, scale[i], coef, mesh_shafts, mesh_dirs,
+        out[i, 0], out[i, 1], out[i, 2] = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs,
                                                  mesh_modulation, axial_share)
 
 
@@ -147,9 +148,10 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
         q = speed[i] / reference_speed
         scale[i] = q * q
     zr, zi = _phasors(theta0, phi, orders)
+    rr, ri, g = _line_sums(zr, zi, coef)
     noisy = noise.shape[0] > 0
     for i in range(n):
-        x, y, z = _lines(i, zr, zi, scale[i], coef, mesh_shafts, mesh_dirs, mesh_modulation, axial_share)
+        x, y, z = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs, mesh_modulation, axial_share)
         x += bearing[i, 0]
         y += bearing[i, 1]
         if noisy:
@@ -179,40 +181,48 @@ def _phasors(theta0, phi, orders):
 
 
 @njit(cache=True, inline='always', error_model='numpy')
-def _lines(i, zr, zi, sc, coef, mesh_shafts, mesh_dirs, mesh_modulation, axial_share):
-    """x, y, z of the drivetrain lines at sample ``i`` (scaling ``sc``)."""
-    n_h = coef.shape[1]
-    n_s = coef.shape[0] - 2
-    rr = 0.0
-    ri = 0.0
-    for k in range(n_s):                 # rotating x + i y excitation of each shaft
-        a, b = _horner(coef, k, n_h, zr[k, i], zi[k, i])
-        rr += a
-        ri += b
-    x = rr * sc
-    y = ri * sc
-    z = axial_share * y
-    for m in range(2):
-        k = n_s + m
-        g, _ = _horner(coef, k, n_h, zr[k, i], zi[k, i])
-        am = 1.0 + mesh_modulation * (zr[mesh_shafts[m, 0], i] + zr[mesh_shafts[m, 1], i])
-        g *= am * sc
-        x += g * mesh_dirs[m, 0]
-        y += g * mesh_dirs[m, 1]
-        z += g * mesh_dirs[m, 2]
-    return x, y, z
+def _line_sums(zr, zi, coef):
+    """Each line's ``sum_h c_h z^h`` by Horner's rule, sample loops innermost (SIMD): the shafts'
+    sum (real, imaginary: the rotating x + i y excitation) and each mesh's real part (2, n)."""
+    n_lines, n_h = coef.shape
+    n = zr.shape[1]
+    rr = np.zeros(n)
+    ri = np.zeros(n)
+    g = np.empty((2, n))
+    hr = np.empty(n)
+    hi = np.empty(n)
+    for k in range(n_lines):
+        hr[:] = 0.0
+        hi[:] = 0.0
+        for j in range(n_h - 1, -1, -1):
+            cr, ci = coef[k, j].real, coef[k, j].imag
+            for i in range(n):
+                a = hr[i] + cr
+                b = hi[i] + ci
+                hr[i] = a * zr[k, i] - b * zi[k, i]
+                hi[i] = a * zi[k, i] + b * zr[k, i]
+        if k < n_lines - 2:
+            for i in range(n):
+                rr[i] += hr[i]
+                ri[i] += hi[i]
+        else:
+            g[k - n_lines + 2] = hr
+    return rr, ri, g
 
 
 @njit(cache=True, inline='always', error_model='numpy')
-def _horner(coef, k, n_h, zr, zi):
-    """sum_h coef[k, h-1] z^h by Horner's rule, as (real, imaginary)."""
-    ar = 0.0
-    ai = 0.0
-    for j in range(n_h - 1, -1, -1):
-        ar += coef[k, j].real
-        ai += coef[k, j].imag
-        ar, ai = ar * zr - ai * zi, ar * zi + ai * zr
-    return ar, ai
+def _lines(i, zr, rr, ri, g, sc, mesh_shafts, mesh_dirs, mesh_modulation, axial_share):
+    """x, y, z of the drivetrain lines at sample ``i`` (scaling ``sc``)."""
+    x = rr[i] * sc
+    y = ri[i] * sc
+    z = axial_share * y
+    for m in range(2):
+        am = 1.0 + mesh_modulation * (zr[mesh_shafts[m, 0], i] + zr[mesh_shafts[m, 1], i])
+        gm = g[m, i] * (am * sc)
+        x += gm * mesh_dirs[m, 0]
+        y += gm * mesh_dirs[m, 1]
+        z += gm * mesh_dirs[m, 2]
+    return x, y, z
 
 
 @njit(cache=True, inline='always', error_model='numpy')
