@@ -150,6 +150,10 @@ class Accelerometer:
         a = np.ascontiguousarray(accel_xyz, dtype=float)
         if a.ndim != 2 or a.shape[1] != 3:
             raise ValueError(f'housing acceleration has shape {a.shape}; expected (n, 3)')
+        if not (out.dtype == np.float64 and out.ndim == 2 and out.shape[0] == self.n_channels
+                and out.shape[1] >= offset + a.shape[0] >= a.shape[0]):
+            raise ValueError(f'output buffer {out.dtype} {out.shape} cannot take {self.n_channels} channels x '
+                             f'{a.shape[0]} samples from column {offset}')
         noise = (self.rng.normal(0.0, self.noise_rms, (a.shape[0], self.n_channels)) if self.noise_rms > 0
                  else np.zeros((0, 0)))
         accelerometer(a, self.projection, self.sos, self.zi, self.gain, noise, self.model.range_m_s2, out, offset)
