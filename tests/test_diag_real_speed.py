@@ -47,6 +47,10 @@ def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
     err = np.array([r.shaft_hz / shaft - 1 for r in locked])
     assert np.all(np.abs(err) < 0.005), f'{err.min():+.3%} .. {err.max():+.3%}'
     assert len(locked) >= 0.9 * len(res)
+    # how sure it says it is: at most 0.5 %, and the error within 2 x that (measured: 1.5 x at worst)
+    unc = np.array([r.uncertainty for r in locked])
+    assert np.all((unc > 0) & (unc <= 0.005)), unc
+    assert np.all(np.abs(err) <= 2.0 * unc), err / unc
 
 
 @pytest.mark.parametrize('name', ['InnerRaceFault_vload_1', 'OuterRaceFault_vload_1'])
@@ -66,3 +70,8 @@ def test_mfpt_speed_from_one_window_of_a_three_second_record(name):
         if r.locked:
             assert r.shaft_hz == pytest.approx(ref, rel=0.006)
             assert r.shaft_hz == pytest.approx(nominal, rel=0.01)
+            # the stated uncertainty: <= 0.5 %, the error against the record's lines within
+            # 2.5 x it (measured 2.1 x on the inner-race record with its second series; the
+            # record speed itself is known to ~0.1 %)
+            assert 0 < r.uncertainty <= 0.005
+            assert abs(r.shaft_hz / ref - 1) <= 2.5 * r.uncertainty

@@ -71,6 +71,7 @@ def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: 
     m.snr_db = float(fund.snr_db) if fund and math.isfinite(fund.snr_db) else 0.0
     m.confidence = float(ev.confidence)
     m.band_low_hz, m.band_high_hz = float(det.band[0]), float(det.band[1])
+    m.reason = ev.reason
     return m
 
 

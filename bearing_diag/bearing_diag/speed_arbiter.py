@@ -77,6 +77,7 @@ class EstimateState:
     margin: float
     windows: int
     candidates: str = ''
+    uncertainty: float = float('nan')   # relative uncertainty of shaft_hz [-]
 
 
 class VibrationEstimator(Protocol):
@@ -99,7 +100,7 @@ class _TrackerAdapter:
     def update(self, x, fs) -> EstimateState:
         r = self.tracker.update(x, fs)
         return EstimateState(float(r.shaft_hz), bool(r.locked), bool(r.locked), float(r.margin),
-                             int(r.windows_used), r.describe())
+                             int(r.windows_used), r.describe(), float(getattr(r, 'uncertainty', float('nan'))))
 
 
 def tracker_estimator(tracker) -> VibrationEstimator:
@@ -202,7 +203,8 @@ class SpeedArbiter:
             est = self.estimators[sensor] = self.make_estimator(sensor)
         e = est.update(x, fs)
         self.estimates[sensor] = e
-        return SpeedInfo(e.shaft_hz if e.locked else 0.0, None, 'estimate' if e.locked else 'estimate_unstable')
+        return SpeedInfo(e.shaft_hz if e.locked else 0.0, None, 'estimate' if e.locked else 'estimate_unstable',
+                         uncertainty=e.uncertainty)
 
     def callback(self, sensor: str) -> Tuple[Callable, List[SpeedInfo]]:
         """A ``speed_for_window`` callback for :meth:`StreamDiagnoser.push` and the list the

@@ -38,3 +38,9 @@ float32 confidence           # 0..1
 # Envelope demodulation band used [Hz].
 float64 band_low_hz
 float64 band_high_hz
+
+# Why the evidence holds or was withdrawn, in words: what it stands on (series or ball
+# pattern, deviation from the kinematic frequency and the declarable range), or which
+# rule took it away (a line outside the speed's uncertainty, a line another fault
+# explains better). Empty when nothing was found.
+string reason

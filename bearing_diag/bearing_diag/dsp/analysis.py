@@ -201,7 +201,8 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
                    fault_orders: Optional[Dict[str, float]] = None,
                    shaft_hz: float = 0.0,
                    angle_knots: Optional[Tuple[np.ndarray, np.ndarray]] = None,
-                   band: Optional[Tuple[float, float, float]] = None) -> WindowResult:
+                   band: Optional[Tuple[float, float, float]] = None,
+                   speed_uncertainty: Optional[float] = None) -> WindowResult:
     """Analyse one window of a multi-channel stream.
 
     Parameters
@@ -226,6 +227,9 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
     band : (low_hz, high_hz, kurtosis), optional
         Band to reuse (the kurtogram is not recomputed every hop). None: computed here
         according to ``cfg.band_mode``.
+    speed_uncertainty : float, optional
+        Relative uncertainty of an estimated ``shaft_hz`` [-]; None for a measured or given
+        speed (see :func:`~bearing_diag.dsp.detection.declarable_range`).
 
     Returns
     -------
@@ -287,7 +291,7 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
                 ax, spec = (ses_f, ses) if i == 0 else windowed_ses(e_w, w2, fs_e)
                 per_band_specs.append((ax, spec, f_fault, shaft_hz, 1.0))
         for c in range(x.shape[0]):
-            evs = [detect_faults(ax, spec[c], targets, cfg.detection, sh, u)
+            evs = [detect_faults(ax, spec[c], targets, cfg.detection, sh, u, speed_uncertainty)
                    for ax, spec, targets, sh, u in per_band_specs]
             merged, which = _merge(evs)
             res.evidence.append(merged)
@@ -528,6 +532,8 @@ class SpeedInfo:
     angle_knots: Optional[Tuple[np.ndarray, np.ndarray]] = None   # (t_s, angle_rad) covering it
     source: str = 'parameter'                                 # 'shaft_state', 'tachometer', 'parameter', 'estimate'
     estimate: Optional[TachoLessResult] = None                # tacho-less state (source 'estimate')
+    uncertainty: Optional[float] = None                       # relative uncertainty of shaft_hz [-];
+    #                                                           None: a measured or given speed
 
 
 class StreamDiagnoser:
@@ -693,7 +699,7 @@ class StreamDiagnoser:
         if band is None:
             self._stats = stats
         res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
-                             sp.shaft_hz, sp.angle_knots, band)
+                             sp.shaft_hz, sp.angle_knots, band, sp.uncertainty)
         res.speed = sp
         self._band = (res.band[0], res.band[1], res.band_kurtosis)
         self._count += 1
@@ -744,7 +750,7 @@ def tacholess_speed(tracker: TachoLessSpeed):
     """
     def _f(t0, t1, x, fs):
         r = tracker.update(x, fs)
-        return SpeedInfo(r.shaft_hz if r.locked else 0.0, None, 'estimate', r)
+        return SpeedInfo(r.shaft_hz if r.locked else 0.0, None, 'estimate', r, r.uncertainty)
     return _f
 
 

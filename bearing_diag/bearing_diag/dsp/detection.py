@@ -40,7 +40,14 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
    (:func:`search_ball_pattern`); BSF evidence holds on that pattern even without the
    BSF line itself, FTF is then its modulation (not reported), and a BPFI or BPFO
    fundamental on a line of the ball family without its own signature is the ball's
-   (:func:`resolve_ball`): on SKF 6205 ``2 BSF + 2 FTF`` slipped 1.5 % falls on BPFI.
+   (:func:`resolve_ball`): on SKF 6205 ``2 BSF + 2 FTF`` slipped 1.5 % falls on BPFI;
+10. (declaration) evidence holds only when its line lies within :func:`declarable_range`
+    of the kinematic frequency: the slip range widened by the catalog's order tolerance
+    and by the speed's own uncertainty (an estimated speed brings its uncertainty, a
+    measured one is taken at the search range; :func:`reject_off_speed`). Every evidence
+    carries a ``reason`` in words: what it stands on, or which rule withdrew it (a line
+    off the speed's range, a line another fault explains; published as
+    ``FaultDetection.reason``).
 
 References
 ----------
@@ -79,6 +86,8 @@ class DetectionConfig:
     persistence: int = 2               # consecutive windows with evidence for a detection
     min_line_bins: float = 4.0         # a line nearer DC than this many bins is not searched: the
     #                                    envelope's mean and its window leakage fill the first bins
+    order_tolerance: float = 0.0075    # catalog fault orders vs the bearing's own, either way [-]
+    #                                    (dimensions, load-dependent contact angle; CWRU: +0.4 %)
 
     def validate(self) -> None:
         def bad(name, why):
@@ -95,6 +104,8 @@ class DetectionConfig:
             raise bad('snr_db', 'must be a finite number >= 0 dB')
         if self.persistence < 1:
             raise bad('persistence', 'must be >= 1')
+        if not (0.0 <= self.order_tolerance < self.slip_tolerance / 3.0):
+            raise bad('order_tolerance', f'must be in [0, slip_tolerance / 3 = {self.slip_tolerance / 3.0:g})')
 
 
 @dataclass
@@ -134,6 +145,7 @@ class FaultEvidence:
     sidebands: List[HarmonicLine] = field(default_factory=list)   # BSF: 2 x BSF +/- j FTF (ball pattern)
     pattern: bool = False              # BSF: the ball pattern (2 x BSF with an FTF sideband) holds
     explained_by: str = ''             # BPFI: 'BSF' when its lines were found to be the ball's (step 9)
+    reason: str = ''                   # why the evidence holds or was withdrawn (FaultDetection.reason)
 
     @property
     def harmonics_found(self) -> int:
@@ -162,6 +174,15 @@ class FaultEvidence:
         h = np.array([ln.harmonic for ln in found], float)
         o = np.array([ln.measured_order for ln in found], float)
         return float((h * o).sum() / (h * h).sum())
+
+    @property
+    def fundamental_hz(self) -> float:
+        """The fundamental as measured [Hz]: from the series, or half the ball pattern's 2 x BSF."""
+        if self.lines and self.harmonics_found:
+            return self.measured_hz
+        if self.pattern and len(self.lines) > 1:
+            return self.lines[1].measured_hz / 2.0
+        return 0.0
 
     @property
     def score(self) -> float:
@@ -385,6 +406,9 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
                 ln.found = False
             ev.evidence = False
             ev.explained_by = 'BSF'
+            note(ev, f'explained by the ball pattern: the {race} line at {fi * unit_hz:.2f} Hz lies on '
+                     f'k BSF + j FTF, and ' + ('no BPFI +/- f_shaft sideband stands (the inner race turns)'
+                                              if race == 'BPFI' else 'its series is weaker than the pattern'))
             continue
         for x in ball.sidebands:
             if x.found and abs(x.measured_hz / unit_hz - fi) <= max(2.0 * df, 0.005 * fi):
@@ -402,6 +426,7 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
         fr = ev.measured_hz / unit_hz
         fam = np.array([k * fr + j * shaft for k in (1, 2, 3) for j in (-2, -1, 0, 1, 2)])
         if np.any(np.abs(fam - m2) <= max(2.0 * df, 0.005 * m2)):
+            note(ball, f'the 2xBSF line at {m2 * unit_hz:.2f} Hz lies on the {race} family k {race} + j f_shaft')
             ball.pattern = False
             ball.evidence = _holds(ball, cfg.min_harmonics)
             return
@@ -438,8 +463,10 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
             if abs(ln_a.measured_hz - ln_b.measured_hz) <= tol:
                 da = abs(ln_a.measured_hz - ln_a.expected_hz) / ln_a.expected_hz
                 db = abs(ln_b.measured_hz - ln_b.expected_hz) / ln_b.expected_hz
-                loser = ln_a if da > db else ln_b
+                (loser, lev), (win, wev) = ((ln_a, ev_a), (ln_b, ev_b)) if da > db else ((ln_b, ev_b), (ln_a, ev_a))
                 loser.found = False
+                note(lev, f'{_name(loser, lev)} at {loser.measured_hz:.2f} Hz is {_name(win, wev)}, '
+                          f'whose kinematic line is closer ({min(da, db):.2%} vs {max(da, db):.2%})')
     for ev in evidences:
         ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
     inner = [ev for ev in evidences if ev.fault_type == 'BPFI' and ev.evidence]
@@ -447,26 +474,107 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
         sidebands = np.array([ln.measured_hz + k * shaft_hz for ln in inner[0].lines if ln.found
                               for k in (-3, -2, -1, 1, 2, 3)])
         for ev in evidences:
-            if ev.fault_type not in ('BSF', 'FTF'):
+            # BSF and FTF lines on BPFI's sidebands are the inner race's modulation; a BPFO
+            # line there is too, when the inner-race series is the stronger hypothesis
+            if ev.fault_type not in ('BSF', 'FTF') and not (ev.fault_type == 'BPFO'
+                                                             and inner[0].score > ev.score):
                 continue
-            for ln in ev.lines:
+            for ln in ev.lines + ev.sidebands:
                 tol = max(2.0 * df, 0.005 * ln.expected_hz)
                 if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
                     ln.found = False
-            for ln in ev.sidebands:
-                tol = max(2.0 * df, 0.005 * ln.expected_hz)
-                if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
-                    ln.found = False
+                    note(ev, f'{_name(ln, ev)} at {ln.measured_hz:.2f} Hz is a shaft sideband of BPFI '
+                             f'(h BPFI +/- k f_shaft, k <= 3)')
             ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
-    if any(ev.evidence for ev in evidences if ev.fault_type in RACE_FAULTS):
+    race = [ev.fault_type for ev in evidences if ev.fault_type in RACE_FAULTS and ev.evidence]
+    if race:
         for ev in evidences:
             if ev.fault_type == 'FTF':
+                if ev.evidence:
+                    note(ev, f'cage modulation of the {race[0]} fault, not a cage fault')
                 ev.evidence = False
+
+
+def _name(ln: HarmonicLine, ev: FaultEvidence) -> str:
+    """'2xBPFI', 'BSF', '2xBSF-1FTF': a line of a fault series, for a reason text."""
+    base = ev.fault_type if ln.harmonic == 1 else f'{ln.harmonic}x{ev.fault_type}'
+    return base if not ln.sideband else f'{base}{ln.sideband:+d}FTF'
+
+
+def note(ev: FaultEvidence, text: str) -> None:
+    """Add ``text`` to the evidence's reason (once)."""
+    if text not in ev.reason:
+        ev.reason = f'{ev.reason}; {text}' if ev.reason else text
+
+
+def declarable_range(cfg: DetectionConfig = DetectionConfig(),
+                     speed_uncertainty=None) -> Tuple[float, float]:
+    """Relative deviation ``(lo, hi)`` [-] of a fault line from its kinematic frequency that can be declared.
+
+    A fault line lies at ``f_T (1 - s)``: the slip ``s`` is in ``[0, s_max]`` with
+    ``s_max = 2/3 slip_tolerance`` (2 % by default; real bearings 1-2 %), the bearing's own
+    order differs from the catalog's by up to ``order_tolerance`` either way (dimensions,
+    contact angle under load), and ``f_T`` is off by the speed's relative uncertainty
+    ``u``. A line is declared when
+
+        -(s_max + order_tolerance + u) <= f / f_T - 1 <= order_tolerance + u.
+
+    A measured or given speed (``speed_uncertainty`` None or nan) is taken at
+    ``u = slip_tolerance / 3 - order_tolerance``: the range is the search range
+    ``[-slip_tolerance, +slip_tolerance / 3]``. An estimated speed brings its own ``u``
+    (:class:`~bearing_diag.dsp.speed.TachoLessResult`), 0.16-0.4 % on the shared records:
+    a line near the low edge of the search range (about 3 % below), where a wrong speed
+    hypothesis can put some other line, is then not declared.
+    """
+    s_max = 2.0 / 3.0 * cfg.slip_tolerance
+    if speed_uncertainty is None or not math.isfinite(speed_uncertainty):
+        u = cfg.slip_tolerance / 3.0 - cfg.order_tolerance
+    else:
+        u = max(0.0, float(speed_uncertainty))
+    return -(s_max + cfg.order_tolerance + u), cfg.order_tolerance + u
+
+
+def reject_off_speed(evidences: Dict[str, FaultEvidence], cfg: DetectionConfig = DetectionConfig(),
+                     speed_uncertainty=None) -> None:
+    """Withdraw, in place, evidence whose fundamental lies outside :func:`declarable_range`.
+
+    The reason names the line, its deviation and the range with its three parts.
+    """
+    lo, hi = declarable_range(cfg, speed_uncertainty)
+    for ev in evidences.values():
+        fm = ev.fundamental_hz
+        if not ev.evidence or not (fm > 0 and ev.expected_hz > 0):
+            continue
+        d = fm / ev.expected_hz - 1.0
+        if lo - 1e-9 <= d <= hi + 1e-9:
+            continue
+        for ln in ev.lines + ev.sidebands:
+            ln.found = False
+        ev.evidence = ev.pattern = False
+        u = hi - cfg.order_tolerance
+        note(ev, f'line at {fm:.2f} Hz is {d:+.2%} from {ev.expected_hz:.2f} Hz, outside {lo:+.2%}..{hi:+.2%} '
+                 f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance:.1%}, catalog +/-{cfg.order_tolerance:.2%}, '
+                 f'speed +/-{u:.2%})')
+
+
+def _held_reason(ev: FaultEvidence, lo: float, hi: float) -> str:
+    """What the evidence stands on, e.g. 'BPFI series 3/3 lines, 14.2 dB, -0.31 % (declarable -3.00%..+1.00%)'."""
+    fm = ev.fundamental_hz
+    d = fm / ev.expected_hz - 1.0 if fm > 0 and ev.expected_hz > 0 else float('nan')
+    if ev.pattern and not (ev.lines and ev.lines[0].found and ev.harmonics_found > 1):
+        sb = [x for x in ev.sidebands if x.found]
+        what = (f'ball pattern 2xBSF {ev.lines[1].measured_hz:.2f} Hz, {ev.lines[1].snr_db:.1f} dB, with '
+                + ', '.join(f'{x.sideband:+d} FTF' for x in sb))
+    else:
+        snr = ev.lines[0].snr_db if ev.lines else float('nan')
+        what = f'{ev.fault_type} series {ev.harmonics_found}/{len(ev.lines)} lines, {snr:.1f} dB'
+    return f'{what}, {d:+.2%} (declarable {lo:+.2%}..{hi:+.2%})'
 
 
 def detect_faults(freqs, ses, fault_hz: Dict[str, float],
                   cfg: DetectionConfig = DetectionConfig(),
-                  shaft_hz: float = 0.0, unit_hz: float = 1.0) -> Dict[str, FaultEvidence]:
+                  shaft_hz: float = 0.0, unit_hz: float = 1.0,
+                  speed_uncertainty=None) -> Dict[str, FaultEvidence]:
     """Search every fault type of ``fault_hz`` in one SES and arbitrate shared lines.
 
     Parameters
@@ -483,6 +591,9 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
     unit_hz : float
         Hz per unit of the axis (the window's mean shaft frequency on an order axis):
         the evidence is reported in Hz and in orders.
+    speed_uncertainty : float, optional
+        Relative uncertainty of an estimated speed [-]; None for a measured or given
+        speed. A fault whose line lies outside :func:`declarable_range` is withdrawn.
 
     Returns
     -------
@@ -496,10 +607,18 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
             out[name] = search_ball_pattern(f, ses, fhz, fault_hz['FTF'], cfg, shaft_hz, unit_hz)
         else:
             out[name] = search_fault_lines(f, ses, name, fhz, cfg, shaft_hz, unit_hz)
+    reject_off_speed(out, cfg, speed_uncertainty)
     arbitrate(list(out.values()), f[1] - f[0], cfg.min_harmonics, shaft_hz, unit_hz)
     resolve_ball(out, f, ses, shaft_hz, cfg, unit_hz)
     if 'FTF' in out and out.get('BSF') is not None and out['BSF'].pattern:
+        if out['FTF'].evidence:
+            note(out['FTF'], 'cage modulation of the ball pattern, not a cage fault')
         out['FTF'].evidence = False           # the ball pattern's own cage modulation (step 9)
+    lo, hi = declarable_range(cfg, speed_uncertainty)
+    for ev in out.values():
+        if ev.evidence:
+            held = _held_reason(ev, lo, hi)
+            ev.reason = f'{held}; {ev.reason}' if ev.reason else held
     return out
 
 

@@ -208,6 +208,7 @@ class SpeedCandidate:
     explained: float       # share of the envelope lines this hypothesis explains, 0..1 [-]
     score: float           # comb + explained [-]
     lines: int = 0         # shaft harmonics standing LINE_LEVEL over the floor (of ``harmonics``)
+    resolution: float = float('nan')   # relative 1-sigma of the refinement, :func:`refinement_uncertainty` [-]
 
 
 @dataclass
@@ -219,6 +220,7 @@ class TachoLessResult:
     candidates: list                   # [SpeedCandidate], best first (pooled scores)
     windows_used: int                  # windows pooled into this result
     margin: float                      # best score / best score of a distinct candidate [-]
+    uncertainty: float = float('nan')  # relative uncertainty of ``shaft_hz`` [-] (:meth:`TachoLessSpeed._pool`)
 
     @property
     def locked(self) -> bool:
@@ -227,6 +229,21 @@ class TachoLessResult:
     def describe(self, n: int = 3) -> str:
         """'1796.0 rpm (1.93), 359.2 rpm (1.71)': the candidates for a status message."""
         return ', '.join(f'{60 * c.shaft_hz:.1f} rpm ({c.score:.2f})' for c in self.candidates[:n])
+
+
+def refinement_uncertainty(df: float, shaft_hz: float, lines: int) -> float:
+    """Relative uncertainty [-] of a shaft frequency refined on ``lines`` harmonics.
+
+    Each harmonic's peak is taken as known to half a bin ``df`` [Hz] (a conservative bound
+    for the sub-bin interpolation); the least-squares fundamental through 0 of harmonics
+    ``h = 1..lines`` then has the error ``0.5 df / sqrt(sum h^2)``, relative to
+    ``shaft_hz`` [Hz]. A candidate that was not refined (``lines`` 0) is known to half a
+    bin of its fundamental.
+    """
+    if not (shaft_hz > 0 and df > 0):
+        return float('nan')
+    h = np.arange(1, max(1, int(lines)) + 1, dtype=float)
+    return float(0.5 * df / math.sqrt(float((h * h).sum())) / shaft_hz)
 
 
 def log_whitened(amplitude, df: float, f_min_hz: float) -> np.ndarray:
@@ -447,7 +464,8 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
             # a weak comb only competes for the lock margin: no refinement (half the cost)
             if not any(abs(grid[i] / c.shaft_hz - 1) <= 0.01 for c in out):
                 out.append(SpeedCandidate(float(grid[i]), float(comb[i] / best_comb), 0.0,
-                                          float(comb[i] / best_comb), 0))
+                                          float(comb[i] / best_comb), 0,
+                                          refinement_uncertainty(df, float(grid[i]), 0)))
             continue
         f0, used = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
         if abs(f0 / grid[i] - 1) > 0.01 or any(abs(f0 / c.shaft_hz - 1) <= 0.01 for c in out):
@@ -456,7 +474,7 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
         # the envelope arbitrates between competitive combs only (sub-multiples of the
         # speed whose comb picks up the fault lattice); a weak comb gets no bonus
         e = explained_share(f0, lf, ls, fault_orders, dfe) if c >= COMPETITIVE_COMB else 0.0
-        out.append(SpeedCandidate(f0, c, e, c + e, used))
+        out.append(SpeedCandidate(f0, c, e, c + e, used, refinement_uncertainty(df, f0, used)))
     out.sort(key=lambda c: c.score, reverse=True)
     return out
 
@@ -523,7 +541,7 @@ class TachoLessSpeed:
 
     def _pool(self) -> TachoLessResult:
         # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz],
-        #           lines in the newest member, most lines in a member]
+        #           lines in the newest member, most lines in a member, resolution of the newest]
         clusters: list = []
         for w in self._windows:      # oldest first: a newer window's refined value replaces an older one
             seen = set()
@@ -540,17 +558,19 @@ class TachoLessSpeed:
                         cl[4].append(c.shaft_hz)
                         cl[5] = c.lines
                         cl[6] = max(cl[6], c.lines)
+                        cl[7] = c.resolution
                         break
                 else:
                     seen.add(len(clusters))
-                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines, c.lines])
+                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines, c.lines,
+                                     c.resolution])
         nw = len(self._windows)
         if not clusters:
             return TachoLessResult(0.0, 'uncertain', [], nw, 0.0)
         clusters.sort(key=lambda cl: cl[1], reverse=True)
         # the median over the windows of a hypothesis: one window's refinement off by a
         # fraction of a bin does not move the speed used
-        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw, cl[5])
+        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw, cl[5], cl[7])
                   for cl in clusters]
         best = pooled[0]
         others = [c.score for c in pooled[1:]]
@@ -564,4 +584,8 @@ class TachoLessSpeed:
             contradicted = latest[0].lines >= self.min_lines and latest[0].score > mine[0].score * self.min_margin
         clear = clusters[0][6] >= self.min_lines          # seen with clear harmonics in some window
         state = 'locked' if (margin >= self.min_margin and clear and not contradicted) else 'uncertain'
-        return TachoLessResult(best.shaft_hz, state, pooled, nw, float(margin))
+        # how sure: the refinement's own error, or the spread of the pooled window values
+        # about the median reported, whichever is larger
+        spread = float(np.max(np.abs(np.asarray(clusters[0][4]) / best.shaft_hz - 1.0)))
+        unc = max(spread, best.resolution) if math.isfinite(best.resolution) else spread
+        return TachoLessResult(best.shaft_hz, state, pooled, nw, float(margin), float(unc))

@@ -207,3 +207,46 @@ def test_closed_form_ball_impacts_give_bsf_and_never_bpfi():
     det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
     assert det['BSF'] >= 0.8 * len(out)
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det
+
+
+# ---------------------------------------------------------------- declaration rule
+def test_declarable_range_is_the_search_range_for_a_given_speed():
+    """Slip 0..2 %, catalog +/-0.75 %, speed: given -> 0.25 % (the range is the search
+    range -3..+1 %), estimated -> its own uncertainty."""
+    from bearing_diag.dsp.detection import declarable_range
+    lo, hi = declarable_range(DetectionConfig())
+    assert (lo, hi) == pytest.approx((-0.03, 0.01))
+    lo, hi = declarable_range(DetectionConfig(), 0.002)
+    assert (lo, hi) == pytest.approx((-0.0295, 0.0095))
+
+
+def test_a_line_outside_the_estimated_speeds_uncertainty_is_not_declared():
+    """A BPFO series 2.99 % below the kinematic frequency: inside the search range, so
+    declared at a given speed (slip 2 %, catalog 0.75 % and the given speed's 0.25 % allow
+    it), but not at an estimated speed known to 0.2 %: the deviation exceeds 2 % slip +
+    0.75 % + 0.2 %; the reason names the line and the range."""
+    s = floor(5)
+    for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
+        add_line(s, h * FH['BPFO'] * (1 - 0.0299), a)
+    given = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert given['BPFO'].evidence
+    assert 'declarable -3.00%..+1.00%' in given['BPFO'].reason
+    est = detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)
+    assert not est['BPFO'].evidence
+    assert 'outside -2.95%..+0.95%' in est['BPFO'].reason and 'speed +/-0.20%' in est['BPFO'].reason
+    # the same series at 1.2 % slip is declared with the estimated speed too
+    s = floor(5)
+    for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
+        add_line(s, h * FH['BPFO'] * (1 - 0.012), a)
+    assert detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)['BPFO'].evidence
+
+
+def test_an_inner_race_series_is_declared_bpfi_with_what_it_stands_on():
+    """An inner-race series (0.5 % slip): BPFI with its reason (the series, its deviation and
+    the declarable range), never BPFO."""
+    s = floor(6)
+    for h, a in ((1, 0.05), (2, 0.04), (3, 0.02)):
+        add_line(s, h * FH['BPFI'] * 0.995, a)
+    ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert ev['BPFI'].evidence and 'BPFI series 3/3 lines' in ev['BPFI'].reason
+    assert not ev['BPFO'].evidence
