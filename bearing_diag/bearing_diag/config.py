@@ -44,7 +44,7 @@ PARAMS = {
     'harmonics': (3, 'harmonics of each fault frequency searched', (1, 10)),
     'min_harmonics': (2, 'harmonics found (fundamental included) for evidence', (1, 10)),
     'slip_tolerance': (0.03, 'relative search below the kinematic frequency (slip) [-]', (0.001, 0.19)),
-    'persistence': (2, 'consecutive windows with evidence before a fault is reported', (1, 100)),
+    'persistence': (2, 'evidence before a fault is reported, in windows\' worth (accumulated over windows)', (1, 100)),
     'order_max': (40.0, 'highest order of the order spectrum [orders]', (1.0, 500.0)),
     'speed_search_min_hz': (1.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]', (0.1, 1000.0)),
     'speed_search_max_hz': (40.0, 'tacho-less speed estimate: highest shaft frequency [Hz] (keep mains '

@@ -30,7 +30,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import scipy.fft as sfft
 
-from .detection import RACE_FAULTS, DetectionConfig, FaultEvidence, Persistence, detect_faults
+from .detection import RACE_FAULTS, Confirmation, DetectionConfig, FaultEvidence, detect_faults, evidence_weight
 from .envelope import decimated_window, prewhiten, segment_dft, windowed_ses, windowed_squared_envelope
 from .kurtogram import fast_kurtogram
 from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
@@ -500,13 +500,15 @@ class StreamBuffer:
 
 
 class FaultTracker:
-    """Persistence of fault evidence per (channel, fault type)."""
+    """Confirmation of fault evidence per (channel, fault type), by accumulated evidence
+    (:class:`~bearing_diag.dsp.detection.Confirmation`)."""
 
-    def __init__(self, persistence: int):
-        self._p = Persistence(persistence)
+    def __init__(self, persistence: int, snr_db: float = DetectionConfig().snr_db):
+        self._p = Confirmation(persistence)
+        self.snr_db = float(snr_db)
 
     def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
-        return {k: self._p.update((channel, k), ev.evidence) for k, ev in evidence.items()}
+        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k, ev in evidence.items()}
 
     def reset(self) -> None:
         self._p.reset()
@@ -584,7 +586,7 @@ class StreamDiagnoser:
         self.kurtogram_every = int(kurtogram_every)
         self.want_channels = tuple(channels) if channels else None
         self.buffer: Optional[StreamBuffer] = None
-        self.tracker = FaultTracker(cfg.detection.persistence)
+        self.tracker = FaultTracker(cfg.detection.persistence, cfg.detection.snr_db)
         self._band = None
         self._count = 0
         self._stats = None          # (rms, kurtosis) per channel at the last kurtogram

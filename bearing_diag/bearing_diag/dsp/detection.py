@@ -19,8 +19,9 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
    outside the search range), its SNR >= ``snr_db``, and the fundamental was found;
 4. evidence holds in a window when the fundamental and at least ``min_harmonics``
    harmonics in total are found;
-5. :class:`Persistence` turns evidence into a detection after ``persistence``
-   consecutive windows;
+5. :class:`Confirmation` turns evidence into a detection once the evidence accumulated
+   over windows (each window weighted by the strength of its lines) reaches
+   ``persistence`` windows' worth (:class:`Persistence` counts consecutive windows);
 6. :func:`arbitrate` resolves lines claimed by two fault types (3 x BPFO and 2 x BPFI
    are within 0.7 % of each other for most ball bearings): a fault keeps a line only
    if it is the fault whose harmonic lies closer to the line, and each fault's
@@ -620,6 +621,71 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
             held = _held_reason(ev, lo, hi)
             ev.reason = f'{held}; {ev.reason}' if ev.reason else held
     return out
+
+
+def evidence_weight(ev: FaultEvidence, snr_db: float) -> float:
+    """How much one window's evidence counts towards a confirmation, 1..2 [windows].
+
+    ``1 + clip((mean SNR of the found lines - snr_db) / snr_db, 0, 1)``: evidence at the
+    threshold counts as one window, lines standing twice the threshold (in dB) over their
+    floor count as two. Under the null hypothesis (Gaussian-noise SES) the fundamental
+    exceeds ``snr_db`` = 8 dB in none of 300 windows, so a window at 16 dB is stronger
+    evidence than two at 8 dB. 0 when the evidence does not hold.
+    """
+    if not ev.evidence:
+        return 0.0
+    snr = [ln.snr_db for ln in ev.lines + ev.sidebands if ln.found and math.isfinite(ln.snr_db)]
+    if not snr or not snr_db > 0:
+        return 1.0
+    return 1.0 + float(min(1.0, max(0.0, (float(np.mean(snr)) - snr_db) / snr_db)))
+
+
+class Confirmation:
+    """Confirmation of fault evidence by accumulated evidence, not by a count of windows.
+
+    Per key, the accumulated evidence ``A`` grows by each evidence window's weight
+    (:func:`evidence_weight`, 1..2) and falls by 1 for a window without evidence (never
+    below 0): a window that misses a line does not wipe out what came before. A fault is
+    detected in a window that has evidence when ``A >= n`` and at least ``min(n, 2)``
+    windows with evidence made it up (one window alone never confirms, unless ``n`` is 1).
+    With lines at the threshold this is ``n`` consecutive windows, as a count would be;
+    strong lines confirm sooner, and across one window without evidence: a 3-window record
+    (MFPT, 3 s) with evidence in its first and last windows at >= 12 dB is confirmed in its
+    last. A record that ends is judged on what it held, its tail window included
+    (:meth:`~bearing_diag.dsp.analysis.StreamDiagnoser.flush`).
+
+    ``update`` returns ``(detected, consecutive_windows)`` as :class:`Persistence` does
+    (the consecutive count is what ``FaultDetection.consecutive_windows`` reports).
+    """
+
+    def __init__(self, n: int):
+        if n < 1:
+            raise ValueError(f'persistence must be >= 1 window, got {n}')
+        self.n = n
+        self._state: Dict[object, list] = {}      # key -> [accumulated, evidence windows, consecutive]
+
+    def update(self, key, weight: float) -> tuple:
+        """Feed one window's evidence weight (0 = no evidence); returns ``(detected, consecutive_windows)``."""
+        a, m, c = self._state.get(key, (0.0, 0, 0))
+        if weight > 0:
+            a, m, c = a + float(weight), m + 1, c + 1
+        else:
+            a, c = max(0.0, a - 1.0), 0
+            if a == 0.0:
+                m = 0
+        self._state[key] = [a, m, c]
+        return bool(weight > 0 and a >= self.n - 1e-9 and m >= min(self.n, 2)), c
+
+    def accumulated(self, key) -> float:
+        """The accumulated evidence of ``key`` [windows]."""
+        return float(self._state.get(key, (0.0,))[0])
+
+    def reset(self, key=None) -> None:
+        """Forget the history of ``key`` (all keys when None), e.g. after a data gap."""
+        if key is None:
+            self._state.clear()
+        else:
+            self._state.pop(key, None)
 
 
 class Persistence:

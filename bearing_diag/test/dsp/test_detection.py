@@ -250,3 +250,52 @@ def test_an_inner_race_series_is_declared_bpfi_with_what_it_stands_on():
     ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
     assert ev['BPFI'].evidence and 'BPFI series 3/3 lines' in ev['BPFI'].reason
     assert not ev['BPFO'].evidence
+
+
+# ---------------------------------------------------------------- confirmation by evidence
+def _ev(snr_db):
+    from bearing_diag.dsp.detection import FaultEvidence, HarmonicLine
+    ev = FaultEvidence('BPFO', 100.0)
+    ev.lines = [HarmonicLine(h, 100.0 * h, 100.0 * h, 1.0, 0.1, snr_db, found=snr_db >= 8.0) for h in (1, 2)]
+    ev.evidence = snr_db >= 8.0
+    return ev
+
+
+def test_evidence_weight_grows_with_the_lines_snr_from_one_to_two_windows():
+    from bearing_diag.dsp.detection import evidence_weight
+    assert evidence_weight(_ev(5.0), 8.0) == 0.0          # no evidence
+    assert evidence_weight(_ev(8.0), 8.0) == pytest.approx(1.0)
+    assert evidence_weight(_ev(12.0), 8.0) == pytest.approx(1.5)
+    assert evidence_weight(_ev(30.0), 8.0) == pytest.approx(2.0)
+
+
+def test_confirmation_at_the_threshold_is_the_consecutive_count():
+    """Lines at the threshold (weight 1): the first confirmation needs n consecutive windows,
+    as Persistence counts, and the reported count is the consecutive one; alternating
+    evidence never confirms. Once confirmed, one window without evidence does not start the
+    count over (the accumulated evidence carries it), two do."""
+    from bearing_diag.dsp.detection import Confirmation
+    for n in (1, 2, 3):
+        c, p = Confirmation(n), Persistence(n)
+        seq = [1, 0, 1, 0] + [1] * n
+        assert [c.update('k', float(e)) for e in seq] == [p.update('k', bool(e)) for e in seq]
+    c = Confirmation(2)
+    assert [c.update('k', float(e))[0] for e in (1, 1, 0, 1, 0, 0, 1, 1)] == \
+        [False, True, False, True, False, False, False, True]
+
+
+def test_a_three_window_record_with_strong_lines_is_confirmed_across_a_miss():
+    """A 3-window record (MFPT: 3 s) with evidence at 12 dB in windows 1 and 3 (weight 1.5):
+    accumulated 1.5, 0.5, 2.0 -> confirmed in its last window; one strong window alone never
+    confirms (persistence 2); at the threshold the same pattern is not confirmed."""
+    from bearing_diag.dsp.detection import Confirmation
+    c = Confirmation(2)
+    assert [c.update('k', w)[0] for w in (1.5, 0.0, 1.5)] == [False, False, True]
+    c = Confirmation(2)
+    assert not c.update('k', 2.0)[0]
+    c = Confirmation(2)
+    assert [c.update('k', w)[0] for w in (1.0, 0.0, 1.0)] == [False, False, False]
+    c = Confirmation(3)           # persistence 3: two strong windows are three windows' worth
+    assert [c.update('k', w)[0] for w in (1.5, 1.5)] == [False, True]
+    c.reset()
+    assert c.accumulated('k') == 0.0
