@@ -23,3 +23,24 @@ def test_simulated_ball_defect_is_bsf_not_bpfi():
     det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
     assert det['BSF'] >= len(out) - 1
     assert det['BPFI'] == 0 and det['BPFO'] == 0, det
+
+
+def test_multibody_ball_defect_is_bsf_not_bpfi():
+    """bearing_sim multibody model (ball dynamics, cage, contact), SKF 6205, ball spall, 1797
+    rpm, 25.6 kHz, 2.2 s (first 0.2 s dropped), speed given, the node's defaults with a 0.25 s
+    hop: 3 windows. Its balls spin 3.7-4 % slower than kinematic while the cage is 1.8 % slow,
+    so 2 x BSF lies outside the race faults' 3 % slip range; the ball pattern is searched
+    down to twice that (detection.BALL_SPIN_SLIP). Before: BPFI in 2 of 3 windows (2 BSF +
+    2 FTF), FTF in 2, BSF in none. The persistence needs 2 windows, so BSF can be detected in
+    at most 2 of the 3."""
+    orders = load_bearing('SKF_6205_2RS').fault_orders()
+    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='multibody', output_rate_hz=25600.0,
+                      defect=Defect(kind='ball'))
+    w = 1797 * 2 * math.pi / 60
+    _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
+    x = acc[int(0.2 * 25600):].T
+    out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    assert len(out) == 3
+    assert det['BSF'] == 2, det
+    assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det

@@ -71,6 +71,11 @@ from .spectrum import refine_peak
 
 #: Fault types whose evidence makes cage (FTF) lines secondary (module doc, step 7).
 RACE_FAULTS = ('BPFO', 'BPFI')
+#: The ball's spin slips more than the cage: its spin is set by traction at two contacts
+#: (spin-roll and gyroscopic slip), the cage's by the balls' mean orbit. The ball pattern's
+#: 2 x BSF is searched, and declared, down to this many times the race faults' slip
+#: (multibody model, SKF 6205 at 1797 rpm: 2 x BSF 3.7 % low while FTF is 1.8 % low).
+BALL_SPIN_SLIP = 2.0
 
 
 @dataclass(frozen=True)
@@ -337,10 +342,12 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig
     half_floor = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * 2 * bsf / df))
     two = ev.lines[1]
     if not two.found:
+        # [2 BSF (1 - BALL_SPIN_SLIP tol), 2 BSF (1 + tol / 3)]: the ball spin slips more
         fe = 2.0 * bsf
+        lo, hi = 1.0 - BALL_SPIN_SLIP * cfg.slip_tolerance, 1.0 + cfg.slip_tolerance / 3.0
         fm, am, floor, snr, ok = measure_line(
-            f, s, fe * (1.0 - cfg.slip_tolerance / 3.0),
-            max(2.0 / 3.0 * cfg.slip_tolerance * fe, cfg.min_search_bins * df), fe, half_floor, cfg)
+            f, s, fe * 0.5 * (lo + hi),
+            max(0.5 * (hi - lo) * fe, cfg.min_search_bins * df), fe, half_floor, cfg)
         if math.isfinite(fm):
             two = HarmonicLine(2, fe * unit_hz, fm * unit_hz, am, floor, snr, ok, fe * to_order, fm * to_order)
             ev.lines[1] = two
@@ -509,7 +516,7 @@ def note(ev: FaultEvidence, text: str) -> None:
 
 
 def declarable_range(cfg: DetectionConfig = DetectionConfig(),
-                     speed_uncertainty=None) -> Tuple[float, float]:
+                     speed_uncertainty=None, slip_factor: float = 1.0) -> Tuple[float, float]:
     """Relative deviation ``(lo, hi)`` [-] of a fault line from its kinematic frequency that can be declared.
 
     A fault line lies at ``f_T (1 - s)``: the slip ``s`` is in ``[0, s_max]`` with
@@ -525,9 +532,10 @@ def declarable_range(cfg: DetectionConfig = DetectionConfig(),
     ``[-slip_tolerance, +slip_tolerance / 3]``. An estimated speed brings its own ``u``
     (:class:`~bearing_diag.dsp.speed.TachoLessResult`), 0.16-0.4 % on the shared records:
     a line near the low edge of the search range (about 3 % below), where a wrong speed
-    hypothesis can put some other line, is then not declared.
+    hypothesis can put some other line, is then not declared. ``slip_factor`` scales
+    ``s_max`` (:data:`BALL_SPIN_SLIP` for the ball pattern's 2 x BSF).
     """
-    s_max = 2.0 / 3.0 * cfg.slip_tolerance
+    s_max = 2.0 / 3.0 * cfg.slip_tolerance * slip_factor
     if speed_uncertainty is None or not math.isfinite(speed_uncertainty):
         u = cfg.slip_tolerance / 3.0 - cfg.order_tolerance
     else:
@@ -541,11 +549,12 @@ def reject_off_speed(evidences: Dict[str, FaultEvidence], cfg: DetectionConfig =
 
     The reason names the line, its deviation and the range with its three parts.
     """
-    lo, hi = declarable_range(cfg, speed_uncertainty)
     for ev in evidences.values():
         fm = ev.fundamental_hz
         if not ev.evidence or not (fm > 0 and ev.expected_hz > 0):
             continue
+        factor = BALL_SPIN_SLIP if ev.pattern else 1.0
+        lo, hi = declarable_range(cfg, speed_uncertainty, factor)
         d = fm / ev.expected_hz - 1.0
         if lo - 1e-9 <= d <= hi + 1e-9:
             continue
@@ -554,7 +563,7 @@ def reject_off_speed(evidences: Dict[str, FaultEvidence], cfg: DetectionConfig =
         ev.evidence = ev.pattern = False
         u = hi - cfg.order_tolerance
         note(ev, f'line at {fm:.2f} Hz is {d:+.2%} from {ev.expected_hz:.2f} Hz, outside {lo:+.2%}..{hi:+.2%} '
-                 f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance:.1%}, catalog +/-{cfg.order_tolerance:.2%}, '
+                 f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance * factor:.1%}, catalog +/-{cfg.order_tolerance:.2%}, '
                  f'speed +/-{u:.2%})')
 
 
@@ -615,9 +624,9 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
         if out['FTF'].evidence:
             note(out['FTF'], 'cage modulation of the ball pattern, not a cage fault')
         out['FTF'].evidence = False           # the ball pattern's own cage modulation (step 9)
-    lo, hi = declarable_range(cfg, speed_uncertainty)
     for ev in out.values():
         if ev.evidence:
+            lo, hi = declarable_range(cfg, speed_uncertainty, BALL_SPIN_SLIP if ev.pattern else 1.0)
             held = _held_reason(ev, lo, hi)
             ev.reason = f'{held}; {ev.reason}' if ev.reason else held
     return out
