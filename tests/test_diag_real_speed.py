@@ -75,3 +75,25 @@ def test_mfpt_speed_from_one_window_of_a_three_second_record(name):
             # record speed itself is known to ~0.1 %)
             assert 0 < r.uncertainty <= 0.005
             assert abs(r.shaft_hz / ref - 1) <= 2.5 * r.uncertainty
+
+
+def test_inner_race_modulation_keeps_the_speed_against_another_machines_shaft_lines():
+    """CWRU IR007_0 plus the harmonics 1..6 of another shaft at 0.731 x the bearing's, each
+    1.5 x the amplitude of the bearing shaft's own harmonic (a motor or gear shaft beside
+    the bearing). The raw comb then prefers the other shaft, which explains no modulation;
+    the BPFI line's shaft-rate sidebands (+/- f, the inner race turns with the shaft) decide
+    for the bearing's shaft. Through the node's pipeline without a speed input: BPFI
+    detected, never BPFO, and every window that proceeds on the inner race's modulation
+    ('comb+BPFI') within 0.5 % of the RPM. Measured: BPFI in 13 of 27 windows (comb alone: 1)."""
+    from bearing_diag.dsp.analysis import diagnose_recording
+    x, fs, shaft = cwru('12k_Drive_End_IR007_0_105')
+    f, a = amplitude_spectrum(x, fs)
+    amps = [refine_peak(f, a, h * shaft, 0.02 * h * shaft)[1] for h in range(1, 7)]
+    t = np.arange(x.size) / fs
+    y = x + sum(1.5 * amps[h - 1] * np.cos(2 * np.pi * h * 0.731 * shaft * t + h) for h in range(1, 7))
+    out = diagnose_recording(y, fs, SKF, None, hop_s=None, flush=True)
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in SKF}
+    assert det['BPFI'] >= 8 and det['BPFO'] == 0, det
+    mod = [r.speed.estimate for r, _ in out if r.speed.estimate.source == 'comb+BPFI']
+    assert len(mod) >= 8
+    assert all(abs(e.shaft_hz / shaft - 1) < 0.005 for e in mod), [e.shaft_hz for e in mod]

@@ -78,6 +78,7 @@ class EstimateState:
     windows: int
     candidates: str = ''
     uncertainty: float = float('nan')   # relative uncertainty of shaft_hz [-]
+    source: str = ''                    # what decided it: 'comb', 'comb+BPFI', 'comb+BSF' (TachoLessSpeed)
 
 
 class VibrationEstimator(Protocol):
@@ -100,7 +101,8 @@ class _TrackerAdapter:
     def update(self, x, fs) -> EstimateState:
         r = self.tracker.update(x, fs)
         return EstimateState(float(r.shaft_hz), bool(r.locked), bool(r.locked), float(r.margin),
-                             int(r.windows_used), r.describe(), float(getattr(r, 'uncertainty', float('nan'))))
+                             int(r.windows_used), r.describe(), float(getattr(r, 'uncertainty', float('nan'))),
+                             str(getattr(r, 'source', '')))
 
 
 def tracker_estimator(tracker) -> VibrationEstimator:

@@ -36,6 +36,7 @@ node turns into a ``DiagnosticStatus``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -192,6 +193,10 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
             message += f' (speed uncertain; candidates {estimate.candidates}; give shaft_speed_rpm)'
         vals += [('speed_estimate_rpm', f'{60 * estimate.shaft_hz:.1f}'),
                  ('speed_estimate_margin', f'{estimate.margin:.2f}')]
+        if math.isfinite(estimate.uncertainty):
+            vals.append(('speed_estimate_uncertainty_pct', f'{100 * estimate.uncertainty:.2f}'))
+        if estimate.source:
+            vals.append(('speed_estimate_source', estimate.source))
     else:
         src = 'none'
         level, message = OK, 'no speed yet'

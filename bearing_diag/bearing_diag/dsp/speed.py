@@ -199,6 +199,65 @@ LINE_LEVEL = 3.0
 COMPETITIVE_COMB = 0.7
 
 
+#: Slip range of the modulated line searched by :func:`modulation_support` [-]: a race
+#: fault's fundamental (-1..+3 % below, as the detection), and the ball's 2 x BSF (its spin
+#: slips up to twice as much, detection.BALL_SPIN_SLIP).
+MOD_SLIP = {'BPFI': (0.03, 0.01), 'BSF': (0.06, 0.01)}
+
+
+def modulation_support(shaft_hz: float, df_env: float, s_env, fault_orders) -> Tuple[str, int]:
+    """How well a shaft-frequency hypothesis explains a fault's own modulation in the envelope.
+
+    An inner-race spall turns with the shaft, so its envelope line at ``k BPFI`` (k = 1, 2)
+    carries sidebands at ``+/- j f_shaft`` (j = 1, 2): their spacing is the shaft frequency,
+    whatever the slip. A ball spall passes the load zone once per cage turn, so its
+    ``2 BSF`` line carries sidebands at ``+/- j FTF`` (Randall & Antoni 2011, Sec. 2.1). For
+    ``shaft_hz`` [Hz] the modulated line is the largest bin of ``s_env`` (log-whitened SES,
+    bins of ``df_env`` Hz) in its slip range (``MOD_SLIP``) standing ``LINE_LEVEL`` over its
+    floor, and a sideband counts when ``s_env`` reaches ``LINE_LEVEL`` within +/- 1 bin of
+    ``centre + j spacing``.
+
+    Returns
+    -------
+    (source, sidebands) : (str, int)
+        The fault whose modulation is best explained ('BPFI' or 'BSF'; '' when none) and
+        its number of sidebands found (0..4).
+    """
+    s = np.asarray(s_env)
+    lvl = math.log(LINE_LEVEL)
+    fo = dict(fault_orders or {})
+
+    def peak(lo_hz, hi_hz):
+        k0, k1 = max(4, int(math.floor(lo_hz / df_env))), min(s.size - 1, int(math.ceil(hi_hz / df_env)))
+        if k1 <= k0:
+            return None
+        k = k0 + int(np.argmax(s[k0:k1 + 1]))
+        return k if s[k] > lvl else None
+
+    def near(hz):
+        k = int(round(hz / df_env))
+        return 4 <= k < s.size - 1 and s[k - 1:k + 2].max() > lvl
+
+    best = ('', 0)
+    models = []
+    if fo.get('BPFI', 0) > 0:
+        models += [('BPFI', k * fo['BPFI'], 1.0) for k in (1, 2)]
+    if fo.get('BSF', 0) > 0 and fo.get('FTF', 0) > 0:
+        models.append(('BSF', 2.0 * fo['BSF'], fo['FTF']))
+    for src, order, spacing in models:
+        below, above = MOD_SLIP[src]
+        k = peak(order * shaft_hz * (1 - below), order * shaft_hz * (1 + above))
+        if k is None:
+            continue
+        c, d = k * df_env, spacing * shaft_hz
+        if not (near(c - d) and near(c + d)):
+            continue                     # amplitude modulation: the first pair, both sides
+        n_sb = 2 + sum(near(c + j * d) for j in (-2, 2))
+        if n_sb > best[1]:
+            best = (src, int(n_sb))
+    return best
+
+
 @dataclass
 class SpeedCandidate:
     """One shaft-frequency hypothesis of one window (or pooled over windows)."""
@@ -221,6 +280,8 @@ class TachoLessResult:
     windows_used: int                  # windows pooled into this result
     margin: float                      # best score / best score of a distinct candidate [-]
     uncertainty: float = float('nan')  # relative uncertainty of ``shaft_hz`` [-] (:meth:`TachoLessSpeed._pool`)
+    source: str = 'comb'               # 'comb' (shaft harmonics), or 'comb+BPFI' / 'comb+BSF': a comb
+    #                                    candidate the fault's modulation decided for (TachoLessSpeed.update)
 
     @property
     def locked(self) -> bool:
@@ -379,7 +440,7 @@ def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple
 
 
 def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_orders=None,
-                     harmonics: int = 6, max_candidates: int = 6, window: str = 'hann'):
+                     harmonics: int = 6, max_candidates: int = 6, window: str = 'hann', envelope_out=None):
     """Shaft-frequency hypotheses of one window, scored on the raw and the envelope spectrum.
 
     Parameters
@@ -397,6 +458,9 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
         Shaft harmonics of the comb.
     max_candidates : int
         Hypotheses returned.
+    envelope_out : list, optional
+        When given, ``(df_env, s_env)`` of the window's log-whitened pre-whitened SES is
+        appended to it (for :func:`modulation_support`; not computed when no comb stands).
 
     Returns
     -------
@@ -457,6 +521,8 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     f_hi = 3.2 * omax * f_max_hz
     ke = min(ses.shape[-1], int(f_hi / dfe) + max(9, int(0.5 * f_min_hz / dfe)) + 2)
     se = log_whitened(ses[..., :ke], dfe, f_min_hz).mean(axis=0)
+    if envelope_out is not None:
+        envelope_out.append((dfe, se))
     lf, ls = envelope_lines(se, dfe, f_hi)
     out = []
     for i in picked:
@@ -527,17 +593,75 @@ class TachoLessSpeed:
         self.harmonics = int(harmonics)
         self.min_lines = int(min_lines)
         self._windows: list = []
+        self._mod: list = []         # per pooled window: (shaft_hz, source) the modulation decided for, or None
+
+    #: Sidebands (of +/- 1, 2) a candidate's fault modulation needs to decide a window.
+    MIN_SIDEBANDS = 2
 
     def reset(self) -> None:
         """Forget the pooled windows (after a gap or a speed change)."""
         self._windows.clear()
+        self._mod.clear()
+
 
     def update(self, x, fs: float) -> TachoLessResult:
-        """Score one window ``x`` (C, n) sampled at ``fs`` [Hz] and return the pooled state."""
-        cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders, self.harmonics)
+        """Score one window ``x`` (C, n) sampled at ``fs`` [Hz] and return the pooled state.
+
+        The fault's own modulation then has its say (:func:`modulation_support`): the
+        window's refined hypotheses (and the pooled best) are tested for the shaft-rate
+        sidebands of BPFI and the cage sidebands of 2 x BSF. When exactly one distinct speed
+        explains the most sidebands (the +/- 1 pair at least), the window proceeds with it,
+        'locked', ``source`` 'comb+BPFI' or 'comb+BSF', with the uncertainty of its comb
+        refinement: it decides a window the comb left uncertain, and overrides a comb lock
+        on a speed that explains no modulation (another machine's shaft lines). Without
+        such a sideband pattern the comb's state stands.
+        """
+        env: list = []
+        cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders, self.harmonics,
+                                 envelope_out=env)
         self._windows.append(cands)
         del self._windows[:-self.history]
-        return self._pool()
+        r = self._pool()
+        won = self._modulation_winner(cands, r, env)
+        self._mod.append(None if won is None else (won[0].shaft_hz, won[1]))
+        del self._mod[:-self.history]
+        if won is None:
+            # a speed the modulation decided for in a pooled window, still a hypothesis here
+            for past in reversed(self._mod[:-1]):
+                if past is None:
+                    continue
+                here = [c for c in cands if c.lines >= 1 and abs(c.shaft_hz / past[0] - 1) <= self.cluster_tol]
+                if here:
+                    won = (here[0], past[1])
+                break
+        if won is None:
+            return r
+        c, src = won
+        if r.locked and abs(r.shaft_hz / c.shaft_hz - 1) <= self.cluster_tol:
+            r.source = f'comb+{src}'        # the modulation agrees with the comb's lock
+            return r
+        unc = c.resolution if math.isfinite(c.resolution) else float('nan')
+        return TachoLessResult(c.shaft_hz, 'locked', r.candidates, r.windows_used, r.margin, float(unc),
+                               f'comb+{src}')
+
+    def _modulation_winner(self, cands, r, env):
+        """(candidate, source) of the one distinct speed whose fault modulation explains the
+        most sidebands (>= MIN_SIDEBANDS) in this window, or None."""
+        if not env or not self.fault_orders:
+            return None
+        hyp = [c for c in cands if c.lines >= 1]
+        if r.candidates and all(abs(r.candidates[0].shaft_hz / c.shaft_hz - 1) > self.cluster_tol for c in hyp):
+            hyp.append(r.candidates[0])
+        if not hyp:
+            return None
+        dfe, se = env[0]
+        sup = [(c, *modulation_support(c.shaft_hz, dfe, se, self.fault_orders)) for c in hyp]
+        top = max(n for _, _, n in sup)
+        winners = [(c, src) for c, src, n in sup if n == top]
+        if top < self.MIN_SIDEBANDS or any(abs(w[0].shaft_hz / winners[0][0].shaft_hz - 1) > self.cluster_tol
+                                           for w in winners[1:]):
+            return None
+        return winners[0]
 
     def _pool(self) -> TachoLessResult:
         # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz],

@@ -136,3 +136,37 @@ def test_speed_step_is_uncertain_at_once_and_relocks_on_the_new_speed():
     assert not any(r.locked and abs(r.shaft_hz / 20.0 - 1) < 0.01 for r in after)
     assert after[0].state == 'uncertain'
     assert after[-1].locked and after[-1].shaft_hz == pytest.approx(25.0, rel=1e-3)
+
+
+# ---------------------------------------------------------------- the fault's own modulation
+def _log_ses(lines_hz, df=0.25, fmax=800.0, level=3.0):
+    """A log-whitened SES (0 = floor) with lines ``level`` (log) over the floor."""
+    s = np.zeros(int(fmax / df))
+    for f in lines_hz:
+        s[int(round(f / df))] = level
+    return df, s
+
+
+def test_inner_race_sidebands_are_explained_by_the_shaft_speed_only():
+    """BPFI 1 % slipped with sidebands at +/- 1, 2 f: the true f explains all four; f/2
+    (whose centre k = 2 is the true BPFI) lacks its first pair (+/- f/2); 2 f's centre range
+    holds nothing; a 1.5 % wrong speed misses the pair (1.5 % of 30 Hz is 1.8 bins off)."""
+    from bearing_diag.dsp.speed import modulation_support
+    o = load_bearing('SKF_6205_2RS').fault_orders()
+    f = 29.95
+    c = o['BPFI'] * f * 0.99
+    df, s = _log_ses([c - 2 * f, c - f, c, c + f, c + 2 * f])
+    assert modulation_support(f, df, s, o) == ('BPFI', 4)
+    for wrong in (f / 2, 2 * f, 1.015 * f):
+        assert modulation_support(wrong, df, s, o)[1] == 0, wrong
+    assert modulation_support(f, df, np.zeros_like(s), o) == ('', 0)
+
+
+def test_ball_cage_sidebands_name_the_ball_source():
+    """2 BSF 3.9 % slipped (the ball spins slower) with its cage sidebands +/- FTF: source BSF."""
+    from bearing_diag.dsp.speed import modulation_support
+    o = load_bearing('SKF_6205_2RS').fault_orders()
+    f = 29.95
+    c, ftf = 2 * o['BSF'] * f * 0.961, o['FTF'] * f
+    df, s = _log_ses([c - ftf, c, c + ftf])
+    assert modulation_support(f, df, s, o) == ('BSF', 2)
