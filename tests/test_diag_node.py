@@ -85,6 +85,8 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
         assert -3.0 < m.error_pct < 1.0                  # slip-aware window
         assert m.shaft_speed_rad_s == pytest.approx(2 * np.pi * rpm / 60, rel=1e-9)
         assert m.channel_name == 'drive_end' and m.bearing == 'SKF_6205_2RS'
+        # the reason says what the detection stands on (given speed: the search range)
+        assert m.reason.startswith('BPFO series') and 'declarable -3.00%..+1.00%' in m.reason, m.reason
     # the gap reset persistence: the count restarts at 1 after it, then climbs again
     counts = [m.consecutive_windows for m in bpfo]
     peak = counts.index(max(counts[:len(counts) // 2 + 5]))

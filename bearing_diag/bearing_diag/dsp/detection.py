@@ -624,6 +624,13 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
         if out['FTF'].evidence:
             note(out['FTF'], 'cage modulation of the ball pattern, not a cage fault')
         out['FTF'].evidence = False           # the ball pattern's own cage modulation (step 9)
+    ftf = out.get('FTF')
+    if ftf is not None:
+        # a race fault the ball pattern withdrew afterwards does not explain the cage line
+        parts = [p for p in ftf.reason.split('; ') if not any(
+            p == f'cage modulation of the {r} fault, not a cage fault' and not out[r].evidence
+            for r in RACE_FAULTS if r in out)]
+        ftf.reason = '; '.join(parts)
     for ev in out.values():
         if ev.evidence:
             lo, hi = declarable_range(cfg, speed_uncertainty, BALL_SPIN_SLIP if ev.pattern else 1.0)
