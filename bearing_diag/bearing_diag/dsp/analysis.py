@@ -63,7 +63,7 @@ def tacholess_speed(tracker: TachoLessSpeed):
     """
     def _f(t0, t1, x, fs):
         r = tracker.update(x, fs)
-        return SpeedInfo(r.shaft_hz if r.locked else 0.0, None, 'estimate', r)
+        return SpeedInfo(r.shaft_hz if r.locked else 0.0, None, 'estimate', r, r.uncertainty)
     return _f
 
 

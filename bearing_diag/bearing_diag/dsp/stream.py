@@ -18,7 +18,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .detection import FaultEvidence, Persistence
+from .detection import Confirmation, DetectionConfig, FaultEvidence, evidence_weight
 from .plan import DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, MIN_WINDOW, AnalysisConfig, auto_overlap, window_samples
 from .window import WindowResult, analyze_window
 
@@ -164,13 +164,15 @@ class StreamBuffer:
 
 
 class FaultTracker:
-    """Persistence of fault evidence per (channel, fault type)."""
+    """Confirmation of fault evidence per (channel, fault type), by accumulated evidence
+    (:class:`~bearing_diag.dsp.detection.Confirmation`)."""
 
-    def __init__(self, persistence: int):
-        self._p = Persistence(persistence)
+    def __init__(self, persistence: int, snr_db: float = DetectionConfig().snr_db):
+        self._p = Confirmation(persistence)
+        self.snr_db = float(snr_db)
 
     def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
-        return {k: self._p.update((channel, k), ev.evidence) for k, ev in evidence.items()}
+        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k, ev in evidence.items()}
 
     def reset(self) -> None:
         self._p.reset()
@@ -236,7 +238,7 @@ class StreamDiagnoser:
         self.kurtogram_every = int(kurtogram_every)
         self.want_channels = tuple(channels) if channels else None
         self.buffer: Optional[StreamBuffer] = None
-        self.tracker = FaultTracker(cfg.detection.persistence)
+        self.tracker = FaultTracker(cfg.detection.persistence, cfg.detection.snr_db)
         self._band = None
         self._count = 0
         self._stats = None          # (rms, kurtosis) per channel at the last kurtogram
@@ -351,7 +353,7 @@ class StreamDiagnoser:
         if band is None:
             self._stats = stats
         res = analyze_window(x, fs, t0, self.cfg, self.fault_orders if sp.shaft_hz > 0 else None,
-                             sp.shaft_hz, sp.angle_knots, band)
+                             sp.shaft_hz, sp.angle_knots, band, sp.uncertainty)
         res.speed = sp
         self._band = (res.band[0], res.band[1], res.band_kurtosis)
         self._count += 1

@@ -207,3 +207,113 @@ def test_closed_form_ball_impacts_give_bsf_and_never_bpfi():
     det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
     assert det['BSF'] >= 0.8 * len(out)
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det
+
+
+# ---------------------------------------------------------------- declaration rule
+def test_declarable_range_is_the_search_range_for_a_given_speed():
+    """Slip 0..2 %, catalog +/-0.75 %, speed: given -> 0.25 % (the range is the search
+    range -3..+1 %), estimated -> its own uncertainty."""
+    from bearing_diag.dsp.detection import declarable_range
+    lo, hi = declarable_range(DetectionConfig())
+    assert (lo, hi) == pytest.approx((-0.03, 0.01))
+    lo, hi = declarable_range(DetectionConfig(), 0.002)
+    assert (lo, hi) == pytest.approx((-0.0295, 0.0095))
+
+
+def test_a_line_outside_the_estimated_speeds_uncertainty_is_not_declared():
+    """A BPFO series 2.99 % below the kinematic frequency: inside the search range, so
+    declared at a given speed (slip 2 %, catalog 0.75 % and the given speed's 0.25 % allow
+    it), but not at an estimated speed known to 0.2 %: the deviation exceeds 2 % slip +
+    0.75 % + 0.2 %; the reason names the line and the range."""
+    s = floor(5)
+    for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
+        add_line(s, h * FH['BPFO'] * (1 - 0.0299), a)
+    given = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert given['BPFO'].evidence
+    assert 'declarable -3.00%..+1.00%' in given['BPFO'].reason
+    est = detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)
+    assert not est['BPFO'].evidence
+    assert 'outside -2.95%..+0.95%' in est['BPFO'].reason and 'speed +/-0.20%' in est['BPFO'].reason
+    # the same series at 1.2 % slip is declared with the estimated speed too
+    s = floor(5)
+    for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
+        add_line(s, h * FH['BPFO'] * (1 - 0.012), a)
+    assert detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)['BPFO'].evidence
+
+
+def test_an_inner_race_series_is_declared_bpfi_with_what_it_stands_on():
+    """An inner-race series (0.5 % slip): BPFI with its reason (the series, its deviation and
+    the declarable range), never BPFO."""
+    s = floor(6)
+    for h, a in ((1, 0.05), (2, 0.04), (3, 0.02)):
+        add_line(s, h * FH['BPFI'] * 0.995, a)
+    ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+    assert ev['BPFI'].evidence and 'BPFI series 3/3 lines' in ev['BPFI'].reason
+    assert not ev['BPFO'].evidence
+
+
+# ---------------------------------------------------------------- confirmation by evidence
+def _ev(snr_db):
+    from bearing_diag.dsp.detection import FaultEvidence, HarmonicLine
+    ev = FaultEvidence('BPFO', 100.0)
+    ev.lines = [HarmonicLine(h, 100.0 * h, 100.0 * h, 1.0, 0.1, snr_db, found=snr_db >= 8.0) for h in (1, 2)]
+    ev.evidence = snr_db >= 8.0
+    return ev
+
+
+def test_evidence_weight_grows_with_the_lines_snr_from_one_to_two_windows():
+    from bearing_diag.dsp.detection import evidence_weight
+    assert evidence_weight(_ev(5.0), 8.0) == 0.0          # no evidence
+    assert evidence_weight(_ev(8.0), 8.0) == pytest.approx(1.0)
+    assert evidence_weight(_ev(12.0), 8.0) == pytest.approx(1.5)
+    assert evidence_weight(_ev(30.0), 8.0) == pytest.approx(2.0)
+
+
+def test_confirmation_at_the_threshold_is_the_consecutive_count():
+    """Lines at the threshold (weight 1): the first confirmation needs n consecutive windows,
+    as Persistence counts, and the reported count is the consecutive one; alternating
+    evidence never confirms. Once confirmed, one window without evidence does not start the
+    count over (the accumulated evidence carries it), two do."""
+    from bearing_diag.dsp.detection import Confirmation
+    for n in (1, 2, 3):
+        c, p = Confirmation(n), Persistence(n)
+        seq = [1, 0, 1, 0] + [1] * n
+        assert [c.update('k', float(e)) for e in seq] == [p.update('k', bool(e)) for e in seq]
+    c = Confirmation(2)
+    assert [c.update('k', float(e))[0] for e in (1, 1, 0, 1, 0, 0, 1, 1)] == \
+        [False, True, False, True, False, False, False, True]
+
+
+def test_a_three_window_record_with_strong_lines_is_confirmed_across_a_miss():
+    """A 3-window record (MFPT: 3 s) with evidence at 12 dB in windows 1 and 3 (weight 1.5):
+    accumulated 1.5, 0.5, 2.0 -> confirmed in its last window; one strong window alone never
+    confirms (persistence 2); at the threshold the same pattern is not confirmed."""
+    from bearing_diag.dsp.detection import Confirmation
+    c = Confirmation(2)
+    assert [c.update('k', w)[0] for w in (1.5, 0.0, 1.5)] == [False, False, True]
+    c = Confirmation(2)
+    assert not c.update('k', 2.0)[0]
+    c = Confirmation(2)
+    assert [c.update('k', w)[0] for w in (1.0, 0.0, 1.0)] == [False, False, False]
+    c = Confirmation(3)           # persistence 3: two strong windows are three windows' worth
+    assert [c.update('k', w)[0] for w in (1.5, 1.5)] == [False, True]
+    c.reset()
+    assert c.accumulated('k') == 0.0
+
+
+def test_a_ball_spinning_slower_than_the_cage_is_still_bsf():
+    """The ball's spin slips more than the cage (multibody model: 2 BSF 3.7 % low, FTF 1.8 %
+    low). 2 BSF 3.9 % low lies outside the race faults' 3 % but inside the ball's 6 %;
+    its cage sidebands make the pattern, declared within -5 %, and 2 BSF + 2 FTF (1.6 %
+    below BPFI) is the ball's. At 7 % ball slip the line is outside the ball's range too."""
+    o = SKF.fault_orders()
+    for slip, want in ((0.039, True), (0.07, False)):
+        bsf, ftf = o['BSF'] * SHAFT * (1 - slip), o['FTF'] * SHAFT * 0.982
+        s = floor(8)
+        for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02), (2 * bsf + 2 * ftf, 0.02)]:
+            add_line(s, fl, a)
+        ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
+        assert ev['BSF'].evidence == want and ev['BSF'].pattern == want, ev['BSF'].reason
+        assert not ev['BPFI'].evidence and not ev['BPFO'].evidence
+        if want:
+            assert 'ball pattern 2xBSF' in ev['BSF'].reason and 'declarable -5.00%..+1.00%' in ev['BSF'].reason
