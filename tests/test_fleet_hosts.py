@@ -123,6 +123,25 @@ def _kernel_has_netem() -> bool:
         _sh('ip', 'netns', 'del', ns, check=False)
 
 
+def _wait_running(netns: str, dev: str, timeout_s: float = 30.0) -> None:
+    """Wait until the kernel reports ``dev`` running (operstate up, or unknown for a TAP device).
+
+    A veth end is reported NO-CARRIER, operstate down, for up to a few seconds after both ends
+    were set up. Fast DDS reads the interfaces once, when a participant is created, and skips
+    those not running: a participant created in that window announces only 127.0.0.1 (and
+    host id 127.1 in its GUID prefix), so the discovery server on the other host sends its
+    discovery data into its own loopback and the participant never matches anything, without an
+    error (docs/fleet.md, "Participants created before the link runs")."""
+    deadline = time.monotonic() + timeout_s
+    state = ''
+    while time.monotonic() < deadline:
+        state = _sh('ip', 'netns', 'exec', netns, 'cat', f'/sys/class/net/{dev}/operstate', check=False).stdout.strip()
+        if state in ('up', 'unknown'):
+            return
+        time.sleep(0.02)
+    pytest.fail(f'{dev} in {netns} not running {timeout_s:g} s after it was set up (operstate {state!r})')
+
+
 @pytest.fixture
 def two_hosts(tmp_path):
     """(host A, host B, link): ``link(multicast, delay_s=0, loss=0)`` joins the hosts; the
@@ -172,6 +191,8 @@ def two_hosts(tmp_path):
                 if netem:
                     _sh(*x, 'tc', 'qdisc', 'add', 'dev', dev[h], 'root', 'netem', 'delay', f'{delay_s * 1e3:g}ms',
                         'loss', f'{loss * 100:g}%')
+            for h in 'AB':
+                _wait_running(ns[h], dev[h])
             return 'tc netem' if netem else ('user-space TAP link' if delay_s or loss else 'veth')
 
         hosts[1].rx_bytes = lambda: int(_sh('ip', 'netns', 'exec', ns['B'], 'cat',
@@ -212,21 +233,14 @@ def _bag_blocks(bag: Path):
 
 def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, probe_env=None):
     bag = tmp_path / 'bag_host_b'
+    # Every process of both hosts at once (the link runs already, see two_hosts): the simulation
+    # streams once it has seen the three subscribers; the speed profile, below, once the recorder
+    # has matched the simulation on its own side.
     diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5', env=env)
-    # One participant at a time on each host (each started once the previous one logged that it
-    # runs): with the discovery server, participants that started at the same instant on one
-    # host missed each other's discovery in 5 of 8 runs here (Fast DDS 2.14.5; not explained,
-    # docs/fleet.md); started one after the other, all 10 of 10 runs passed.
-    assert diag.wait_for_output('diagnosing bearing', 60.0), diag.output()
     rec = b.node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                  '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]', env={**env, **(recorder_env or {})})
-    assert rec.wait_for_output('recording', 60.0), rec.output()
     probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS),
                             os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env, **(probe_env or {})})
-    deadline = time.monotonic() + 60
-    while 'PROBE listening' not in probe.output():
-        assert probe.proc.poll() is None and time.monotonic() < deadline, probe.output()
-        time.sleep(0.1)
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
     # The bag must hold every block: the profile (no block before its first state) starts once
@@ -296,12 +310,9 @@ def test_rig_and_consumers_on_two_hosts_with_the_discovery_server(two_hosts, tmp
         time.sleep(0.1)
     # A discovery-server CLIENT learns only the endpoints that match its own; the recorder finds
     # its topics by looking at the whole graph (as `ros2 topic list` does), so it must be a
-    # SUPER_CLIENT (docs/fleet.md).
-    # The probe (test instrumentation, a plain rclpy subscriber) is a SUPER_CLIENT too, from
-    # before the start-at-the-same-instant failure was found (as a CLIENT the simulation did not
-    # see it in 2 of ~10 runs, all of them with simultaneous starts; docs/fleet.md).
+    # SUPER_CLIENT (docs/fleet.md). The diagnostic node and the probe are plain CLIENTs.
     _run_case(a, b, tmp_path, _env(ROS_DISCOVERY_SERVER=f'{ADDR["A"]}:{DS_PORT}'),
-              recorder_env={'ROS_SUPER_CLIENT': 'TRUE'}, probe_env={'ROS_SUPER_CLIENT': 'TRUE'})
+              recorder_env={'ROS_SUPER_CLIENT': 'TRUE'})
 
 
 def test_rig_and_consumers_on_two_hosts_over_a_lossy_delayed_link(two_hosts, tmp_path):
