@@ -184,9 +184,10 @@ def _free_udp_port():
 
 
 def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
-    """With ROS_DISCOVERY_SERVER set, the launcher starts one process at a time and makes the
-    recorder a super client: a recorder that stayed a CLIENT would learn no topic through the
-    server (it finds its topics in the whole graph), and its bag would be empty."""
+    """With ROS_DISCOVERY_SERVER set, the launcher starts its processes together (as without a
+    server) and the recorder as a super client: a recorder that stayed a CLIENT would learn no
+    topic through the server (it finds its topics in the whole graph), and its bag would be
+    empty."""
     port = _free_udp_port()
     env = ros_env({'ROS_DISCOVERY_SERVER': f'127.0.0.1:{port}'})
     server_out = open(tmp_path / 'server.out', 'w+')
@@ -210,7 +211,7 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
                                   str(fleet_file), '--log-dir', str(logs)],
                                  env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
         assert _wait_for(lambda: 'duration_s reached' in sim(), 180), sim()[-3000:] + text()[-3000:]
-        assert 'discovery server: one process at a time, recorders as super clients' in text(), text()
+        assert 'discovery server: recorders as super clients' in text(), text()
         fleet.send_signal(signal.SIGTERM)
         assert fleet.wait(timeout=60) == 0, text()
     finally:

@@ -6,9 +6,10 @@ namespaces this test makes), each with its own /dev/shm (one mount namespace per
 that all of the host's processes enter, so Fast DDS cannot take shared memory across
 hosts and must use UDP over the link). Host A runs speed_profile + simulation (real time,
 outer-race spall at 600 rpm); host B runs the diagnostic node, the recorder and a probe
-subscriber. Each case asserts that BPFO detections arrive on host B and that the bag
-written on host B holds every block of both streams (first_sample_index continuous,
-count = duration / block duration), for:
+subscriber; the simulation and host B's three start at once, as soon as both ends of the link
+run (a participant created before announces only 127.0.0.1, docs/fleet.md). Each case
+asserts that BPFO detections arrive on host B and that the bag written on host B holds every
+block of both streams (first_sample_index continuous, count = duration / block duration), for:
 
 (a) multicast discovery (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, route 224.0.0.0/4 on the veth);
 (b) the Fast DDS discovery server (``rig-discovery-server`` on host A, ``ROS_DISCOVERY_SERVER``

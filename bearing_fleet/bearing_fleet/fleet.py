@@ -17,6 +17,9 @@ Usage::
   ``on_failure: stop_fleet`` stops the whole fleet at the first failure.
 - Every ``status_period_s`` the launcher prints one line per rig: its nodes (up / exited) and its
   health from ``/diagnostics`` (aggregated as ``fleet_monitor`` does, :mod:`bearing_fleet.health`).
+- With ``ROS_DISCOVERY_SERVER`` set, recorders run as super clients; when a server is on another
+  host, nothing starts before a network interface other than loopback runs (a participant
+  created before announces only 127.0.0.1 and the server never reaches it; docs/fleet.md).
 - Stopping (Ctrl-C, SIGTERM, ``--duration`` elapsed or all nodes gone): SIGINT to every rig node,
   then to the recorders once the producers are down (so the bags get everything that was
   sent), SIGKILL to whatever still runs after ``stop_timeout_s``. A second Ctrl-C kills at once.
@@ -45,9 +48,61 @@ TAIL_LINES = 15
 POLL_S = 0.1
 #: A node held back by ``NodeSpec.start_after`` starts after this long anyway [s], saying so.
 START_AFTER_TIMEOUT_S = 120.0
-#: With a discovery server, the next process starts once the previous one has logged a line,
-#: or after this long [s] (docs/fleet.md, discovery-server participants that start together).
-SERIAL_START_S = 10.0
+#: With a discovery server on another host, how long the launcher waits for a running network
+#: interface before it gives up [s] (docs/fleet.md, "Participants created before the link runs").
+NETWORK_WAIT_S = 60.0
+
+
+def discovery_server_addresses(value: str) -> List[str]:
+    """The IP addresses (or host names) in a ``ROS_DISCOVERY_SERVER`` value.
+
+    ``'10.0.0.5:11811;;10.0.0.6'`` -> ``['10.0.0.5', '10.0.0.6']`` (``;`` separates the
+    servers, an empty entry keeps a server id free, the port is optional; IPv6 as ``[::1]:11811``).
+    """
+    out = []
+    for entry in value.split(';'):
+        entry = entry.strip()
+        if entry:
+            if entry.startswith('['):                               # [IPv6]:PORT
+                out.append(entry[1:entry.find(']')])
+            else:
+                out.append(entry.rsplit(':', 1)[0] if entry.count(':') == 1 else entry)
+    return out
+
+
+def is_loopback(address: str) -> bool:
+    """True for 127.0.0.0/8, ::1 and ``localhost``."""
+    return address.startswith('127.') or address in ('::1', 'localhost')
+
+
+def has_ipv4_address(interface: str) -> bool:
+    """True when ``interface`` has an IPv4 address (``SIOCGIFADDR``)."""
+    import fcntl
+    import socket
+    import struct
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        try:
+            fcntl.ioctl(sock.fileno(), 0x8915, struct.pack('256s', interface.encode()[:15]))
+        except OSError:
+            return False
+    return True
+
+
+def running_interfaces(sys_class_net: str = '/sys/class/net', has_ipv4=has_ipv4_address) -> List[str]:
+    """Network interfaces other than loopback that the kernel reports running (operstate up,
+    or unknown as for TAP devices) and that have an IPv4 address: the ones a Fast DDS
+    participant created now would announce. It reads the interfaces once, at creation, and
+    announces only 127.0.0.1 when there is none, which no remote discovery server can reach."""
+    out = []
+    for name in sorted(os.listdir(sys_class_net)) if os.path.isdir(sys_class_net) else []:
+        try:
+            state = Path(sys_class_net, name, 'operstate').read_text().strip()
+            flags = int(Path(sys_class_net, name, 'flags').read_text(), 16)
+        except (OSError, ValueError):
+            continue
+        if not flags & 0x8 and state in ('up', 'unknown') and has_ipv4(name):     # 0x8: IFF_LOOPBACK
+            out.append(name)
+    return out
 
 
 def find_executable(package: str, executable: str) -> str:
@@ -142,9 +197,9 @@ class FleetRunner:
         self.out = out
         self.children: List[Child] = []
         self.pending: List[tuple] = []      # (spec, cmd, log path, deadline): held by start_after
-        # With a discovery server, one process at a time: participants that started at the same
-        # instant on one host missed each other's discovery through the server (docs/fleet.md).
-        self.serial = bool(self.env().get('ROS_DISCOVERY_SERVER'))
+        servers = discovery_server_addresses(self.env().get('ROS_DISCOVERY_SERVER', ''))
+        self.discovery_server = bool(servers)
+        self.remote_servers = [a for a in servers if not is_loopback(a)]
         self.stop_requested: Optional[str] = None
         self.signals = 0
         self.store = StatusStore()
@@ -184,40 +239,49 @@ class FleetRunner:
             out.append((s, [exe, *s.ros_args(str(files[s.rig or 'fleet']))]))
         return out
 
+    def wait_for_network(self, timeout_s: float = NETWORK_WAIT_S) -> bool:
+        """With a discovery server on another host: wait until a network interface runs (a node
+        started before would announce only 127.0.0.1 and never be reached, without an error).
+        False when none came within ``timeout_s`` or a stop was requested meanwhile."""
+        if not self.remote_servers or running_interfaces():
+            return True
+        self.say(f'no network interface is running yet; nodes started now would announce only 127.0.0.1 and '
+                 f'the discovery server at {", ".join(self.remote_servers)} could never reach them: waiting up '
+                 f'to {timeout_s:g} s')
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and self.stop_requested is None:
+            time.sleep(0.2)
+            if running_interfaces():
+                self.say(f'network up ({", ".join(running_interfaces())}); starting')
+                return True
+        return False
+
     def start(self, stamp: str) -> None:
         deadline = time.monotonic() + START_AFTER_TIMEOUT_S
         for spec, cmd in self.commands(stamp):
             log = self.log_dir / f'{(spec.rig.strip("/").replace("/", "_") + ".") if spec.rig else ""}{spec.node}.log'
-            if spec.start_after or self.serial:
+            if spec.start_after:
                 self.pending.append((spec, cmd, log, deadline))
             else:
                 self.children.append(Child(spec, cmd, self.env(spec), log))
         n = len(self.children) + len(self.pending)
         self.say(f'starting {n} processes for {len(self.fleet.rigs)} rig(s) '
                  f'({", ".join(r.namespace for r in self.fleet.rigs)}); logs in {self.log_dir}'
-                 + ('; discovery server: one process at a time, recorders as super clients' if self.serial
-                    else f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else ''))
+                 + (f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else '')
+                 + ('; discovery server: recorders as super clients' if self.discovery_server else ''))
         self.release_pending()
 
     def release_pending(self) -> None:
         """Start each held node whose ``start_after`` texts are all in its rig's logs, or whose
-        gate cannot open any more (a gating node exited) or timed out (said in the output).
-        With a discovery server, in order and one at a time (the previous one logged a line)."""
+        gate cannot open any more (a gating node exited) or timed out (said in the output)."""
         for item in list(self.pending):
             spec, cmd, log, deadline = item
-            if self.serial and self.children:
-                last = self.children[-1]
-                if (not _read(last.log_path) and last.poll() is None
-                        and time.monotonic() - last.started < SERIAL_START_S):
-                    return
             by_node = {c.spec.node: c for c in self.children if c.spec.rig == spec.rig}
             missing = [(n, text) for n, text in spec.start_after
                        if n in by_node and text not in _read(by_node[n].log_path)]
             exited = [n for n, _ in missing if by_node[n].poll() is not None]
             late = time.monotonic() >= deadline
             if missing and not exited and not late:
-                if self.serial:
-                    return                  # in order
                 continue
             if missing:
                 why = f'{", ".join(sorted(set(exited)))} exited' if exited else \
@@ -225,8 +289,6 @@ class FleetRunner:
                 self.say(f'starting {spec.fqn} anyway: {why}')
             self.pending.remove(item)
             self.children.append(Child(spec, cmd, self.env(spec), log))
-            if self.serial:
-                return                      # the next one once this one runs
 
     # -- watch ------------------------------------------------------------------------------
     def check_children(self) -> None:
@@ -341,6 +403,14 @@ def main(args=None):
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
+    if not runner.wait_for_network():
+        if runner.stop_requested is not None:
+            return 0
+        print(f'[fleet] no network interface is running after {NETWORK_WAIT_S:g} s: the discovery server at '
+              f'{", ".join(runner.remote_servers)} could never reach nodes started now (they would announce '
+              'only 127.0.0.1); bring the network up first (systemd: After=network-online.target), or run the '
+              'server on this host (ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr, flush=True)
+        return 1
     try:
         runner.start(stamp)
     except FleetFileError as exc:
