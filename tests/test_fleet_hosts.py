@@ -132,7 +132,8 @@ def _wait_running(netns: str, dev: str, timeout_s: float = 30.0) -> None:
     those not running: a participant created in that window announces only 127.0.0.1 (and
     host id 127.1 in its GUID prefix), so the discovery server on the other host sends its
     discovery data into its own loopback and the participant never matches anything, without an
-    error (docs/fleet.md, "Participants created before the link runs")."""
+    error (docs/fleet.md, "Known: a participant created before its host's network runs is never
+    reached")."""
     deadline = time.monotonic() + timeout_s
     state = ''
     while time.monotonic() < deadline:

@@ -49,7 +49,8 @@ POLL_S = 0.1
 #: A node held back by ``NodeSpec.start_after`` starts after this long anyway [s], saying so.
 START_AFTER_TIMEOUT_S = 120.0
 #: With a discovery server on another host, how long the launcher waits for a running network
-#: interface before it gives up [s] (docs/fleet.md, "Participants created before the link runs").
+#: interface before it gives up [s] (docs/fleet.md, "Known: a participant created before its
+#: host's network runs is never reached").
 NETWORK_WAIT_S = 60.0
 
 
@@ -144,7 +145,6 @@ class Child:
         self._log = open(log_path, 'wb')
         self.proc = subprocess.Popen(cmd, env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
-        self.started = time.monotonic()
         self.signalled = False     # we asked it to stop
         self.killed = False        # we had to SIGKILL it
         self.reported = False
