@@ -282,7 +282,8 @@ def player_rate_cap(env) -> float:
     """The player's largest accepted ``rate``, from its own refusal of a larger one."""
     out = subprocess.run(RIG_RUN + ['bearing_bag', 'player', str(ROOT / 'bags' / 'cwru_OR007_6_0'), '--ros-args',
                                     '-p', 'rate:=1e9'], env=env, capture_output=True, text=True, timeout=60)
-    m = re.search(r'Max: ([\d.e+]+)', out.stdout + out.stderr)
+    # the refusal names the range: 'allowed: LO .. HI' (bearing_common.node.declare)
+    m = re.search(r'allowed: [\d.e+-]+ \.\. ([\d.e+]+)', out.stdout + out.stderr)
     if out.returncode != 2 or m is None:
         raise RuntimeError(f'the player did not refuse rate 1e9 with its range (exit {out.returncode}): '
                            f'{(out.stdout + out.stderr)[-800:]}')

@@ -176,7 +176,7 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
                     while si < len(states) and states[si][0] <= t_blk + 0.05:
                         node._on_shaft_state(states[si][1])
                         si += 1
-                    node._on_block(m)
+                    node._on_block(m, f'/accel/{m.sensor_id}')
                 rtf.append((dur - t_data0) / (time.perf_counter() - t_start))
                 if not any(s.last is not None for s in node.board.sensors.values()):
                     raise RuntimeError('the in-process node analysed no window')
