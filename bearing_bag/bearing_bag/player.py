@@ -49,7 +49,7 @@ def qos_from_profiles(profiles: List[dict]):
 #: The player's parameters (docs/bags.md, "Player"; ``bag`` defaults to the first argument).
 PARAMS = (
     Param('bag', '', 'bag folder or .mcap file (or the first positional argument)'),
-    Param('rate', 1.0, 'playback speed factor', 0.1, 20.0),
+    Param('rate', 1.0, 'playback speed factor (rosbag2 --rate); the bench measures where it breaks', 0.1, 1000.0),
     Param('loop', False, 'start over at the end'),
     Param('topics', [''], 'topics to play; empty = all'),
     Param('start_offset_s', 0.0, "skip this much of the bag's start [s]", 0.0, 1e9),
