@@ -7,7 +7,8 @@ runs in its own subprocess so that its peak RSS is its own; a short warm-up bloc
 numba cache first (its time is reported as *_first_block_s). Peak memory: ``sim_peak_rss_mb``
 (multibody) and ``sim_reduced_peak_rss_mb`` are the peak resident memory of the case's process
 while the model runs (sampled from outside every 20 ms with psutil, and the process' own
-``ru_maxrss`` at the end: the larger); ``sim_import_rss_mb`` is the resident memory of such a
+resident memory after its last block: the larger; not ``ru_maxrss``, which Linux carries over
+from the forked parent's image across exec); ``sim_import_rss_mb`` is the resident memory of such a
 process after its imports, before a model exists, and ``sim_*_model_rss_mb`` the difference
 (what building and running the model adds). ``sim_multibody_rtf`` is the
 fast integrator at its default step (6.51 us), ``sim_multibody_rtf_step9u8`` the fast
@@ -32,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _CASE = r'''
-import json, resource, sys, time
+import json, sys, time
 sys.path[:0] = [{sim!r}, {common!r}]
 import numpy as np
 import psutil
@@ -51,8 +52,10 @@ nb = int(round(dur / 0.1))
 for _ in range(nb):
     m.advance(n, [0.0, 1e6], [w, w])
 wall = time.perf_counter() - t0
+# the resident memory now, the model and its buffers alive (ru_maxrss is no measure here: Linux
+# keeps the high-water mark of the process image before exec, i.e. of the benchmark's parent)
 print(json.dumps({{'rtf': nb * 0.1 / wall, 'first_block_s': first, 'import_rss_mb': import_rss,
-                  'peak_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}}))
+                  'peak_rss_mb': psutil.Process().memory_info().rss / 2 ** 20}}))
 '''
 
 
