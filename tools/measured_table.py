@@ -43,6 +43,14 @@ class Reports:
             return f"{fmt.format(r['min'])}-{fmt.format(r['max'])}{unit}"
         return (fmt.format(v) if isinstance(v, (int, float)) else str(v)) + unit
 
+    def per_yardstick(self, key) -> str:
+        """' (N x the reference integrator)': a speed as a ratio to the run's own yardstick, the
+        figure that carries from one machine to the next."""
+        v, y = self.bench.get(key), self.bench.get('sim_multibody_reference_rtf')
+        if not isinstance(v, (int, float)) or not isinstance(y, (int, float)) or y <= 0:
+            return ''
+        return f' ({v / y:.2f}x the reference)'
+
     def stale(self, keys):
         """'' or ' *(stale, DATE)*' when a bench key of the row was not refreshed by the latest run
         (or was written before tools/bench.py recorded the module of each key: unknown freshness)."""
@@ -80,14 +88,17 @@ def rows(r: Reports) -> list:
         out.append((what, text + r.stale(keys), goal, link))
 
     bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)', ['sim_multibody_rtf'],
-          r.fig('sim_multibody_rtf', 'x real time'), '>= 10x', '[model](docs/model.md#performance)')
-    bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'], r.fig('sim_reduced_rtf', 'x real time'),
+          r.fig('sim_multibody_rtf', 'x real time') + r.per_yardstick('sim_multibody_rtf'), '>= 10x',
+          '[model](docs/model.md#performance)')
+    bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'],
+          r.fig('sim_reduced_rtf', 'x real time') + r.per_yardstick('sim_reduced_rtf'),
           '>= 50x', '[model](docs/model.md#performance)')
     bench('Peak memory while a model runs (multibody / reduced)', ['sim_peak_rss_mb', 'sim_reduced_peak_rss_mb'],
           f"{r.fig('sim_peak_rss_mb', ' MB')} / {r.fig('sim_reduced_peak_rss_mb', ' MB')}", '',
           '[model](docs/model.md#performance)')
     bench('Rig stream, /clock mode, multibody (reduced)', ['rig_stream_rtf_multibody', 'rig_stream_rtf'],
-          f"{r.fig('rig_stream_rtf_multibody', 'x')} ({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
+          f"{r.fig('rig_stream_rtf_multibody', 'x')}{r.per_yardstick('rig_stream_rtf_multibody')} "
+          f"({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
           '[rig](docs/rig.md#performance)')
     late = r.value('rig_late_blocks')
     bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
@@ -111,8 +122,10 @@ def rows(r: Reports) -> list:
     cap = r.value('player_rate_cap')
     top = r.value('player_max_rate')
     capped = ' (the `rate` parameter\'s maximum)' if cap is not None and top == cap else ''
+    limit = r.value('player_max_rate_limit')
+    missed = f' ({limit})' if isinstance(limit, str) and limit.startswith('missed') else ''
     bench('Player: highest rate kept, measured at a subscriber', ['player_max_rate'],
-          r.fig('player_max_rate', 'x') + capped, '', '[bags](docs/bags.md)')
+          r.fig('player_max_rate', 'x') + capped + missed, '', '[bags](docs/bags.md)')
     bench('Tacho-less speed error, CWRU (verdicts as with a speed input)',
           ['tacholess_speed_error_cwru_pct', 'tacholess_verdicts_equal'],
           f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})", '<= 0.5 %',
