@@ -22,8 +22,7 @@ timing"; docs/rig.md, "Timing"):
   until a state arrives again, for every block as soon as it is due (so a dead speed
   source costs one late burst, not a late stream).
 - Fast /clock mode: the clock is set 1 ns beyond the end of the next model window, so
-  float rounding of a state's stream time cannot leave the window uncovered; it may be set
-  for block ``k + 1`` before block ``k`` is computed (:meth:`BlockSchedule.prefetch_clock_ns`).
+  float rounding of a state's stream time cannot leave the window uncovered.
 """
 
 from __future__ import annotations
@@ -188,19 +187,6 @@ class BlockSchedule:
         """Fast mode: the /clock [ns] that makes speed_profile cover block ``k``'s model window
         (1 ns beyond its end)."""
         return self.t_start_ns + int(math.ceil(self.window(k)[1] * NS_PER_S)) + 1
-
-    def prefetch_clock_ns(self, next_covered: bool) -> Optional[int]:
-        """Fast mode: the /clock [ns] to publish *before* computing block ``k``, so that
-        speed_profile's states for block ``k + 1`` arrive while ``k`` computes (its round trip
-        hidden behind the compute); None when block ``k + 1`` is covered already or there is none.
-
-        The clock still steps through the same targets as without it (:meth:`clock_target_ns`
-        of ``k + 1``), so the states and the samples are the same, only earlier.
-        """
-        k1 = self.k + 1
-        if next_covered or (self.max_blocks is not None and k1 >= self.max_blocks):
-            return None
-        return self.clock_target_ns(k1)
 
 
 def model_inputs(track, window: Tuple[float, float], lookahead_s: float, n_model: int,

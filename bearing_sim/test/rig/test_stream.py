@@ -192,18 +192,6 @@ def test_fast_clock_target_covers_the_window_despite_float_rounding(block_s, t0_
         assert (target - t0_ns) - b * 1e9 <= 2.0
 
 
-@pytest.mark.parametrize('duration_s', [0.0, 0.5])
-def test_fast_clock_prefetch_asks_for_the_next_block_once_and_never_beyond_the_last(duration_s):
-    s = schedule(duration_s=duration_s)
-    for k in range(8):
-        ahead = s.prefetch_clock_ns(next_covered=False)
-        if duration_s and k + 1 >= 5:               # 0.5 s = blocks 0..4: nothing after the last
-            assert ahead is None
-        else:
-            assert ahead == s.clock_target_ns(k + 1)
-        assert s.prefetch_clock_ns(next_covered=True) is None
-        s.advance()
-
 
 def test_model_inputs_of_a_ramp():
     """Knots on a linear ramp: the model gets the window's ends as knots (model time = stream time
