@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + package_name + '/rigs', sorted(glob('config/rigs/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -23,6 +24,7 @@ setup(
         'console_scripts': [
             'speed_profile = bearing_sim.speed_profile:main',
             'simulation = bearing_sim.simulation:main',
+            'simulate_record = bearing_sim.simulate_record:main',
         ],
     },
 )

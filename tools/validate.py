@@ -85,7 +85,7 @@ def background_noise(n, speed_rad_s, seed):
     s = sensor_model('PCB_356A17')
     lo, hi = s.noise_band_hz
     sigma_sensor = s.noise_rms_m_s2 / math.sqrt(hi - lo) * math.sqrt(FS / 2.0)
-    sigma_struct = rig.structural_noise_m_s2 * (speed_rad_s / rig.reference_speed_rad_s) ** 2
+    sigma_struct = rig.paths[0].structural_noise_m_s2 * (speed_rad_s / rig.reference_speed_rad_s) ** 2
     sigma = math.hypot(sigma_sensor, sigma_struct)
     return np.random.default_rng(seed).normal(0.0, sigma, n), sigma
 

@@ -15,7 +15,7 @@ from bearing_common.catalog import CONDITIONS, bearing_names
 from bearing_common.node import Param
 from bearing_common.units import rpm_to_rad_s
 
-from .rig.chain import RigConfig, default_streams
+from .rig.chain import RigConfig, StructuralPath, default_streams
 from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
 from .rig.sensors import SENSOR_MODELS
@@ -113,18 +113,22 @@ SIMULATION = (
 
 
 #: RigConfig fields -> simulation parameter, where the names differ (else '.' -> '_':
-#: 'triaxial.rate_hz' -> 'triaxial_rate_hz').
-PARAMETER_OF_FIELD = {'gearbox': 'gear_teeth', 'housing_damping': 'housing_damping_ratios',
-                      'reference_speed_rad_s': 'reference_shaft_speed_rpm', 'uniaxial.axes': 'uniaxial_angles_rad'}
+#: 'triaxial.rate_hz' -> 'triaxial_rate_hz'). The housing_* parameters are the first structural path's.
+PARAMETER_OF_FIELD = {'gearbox': 'gear_teeth', 'reference_speed_rad_s': 'reference_shaft_speed_rpm',
+                      'uniaxial.axes': 'uniaxial_angles_rad'}
+_PATH_PARAMETERS = {'modes_hz': 'housing_modes_hz', 'damping': 'housing_damping_ratios',
+                    'participation': 'housing_participation', 'structural_noise_m_s2': 'structural_noise_m_s2'}
 #: RigConfig fields that are simulation parameters as they are (tuples where marked).
 _RIG_FIELDS = {'model_rate_hz': False, 'block_duration_s': False, 'shaft_1x_m_s2': True, 'shaft_harmonics': False,
-               'mesh_m_s2': True, 'mesh_harmonics': False, 'mesh_modulation': False, 'housing_modes_hz': True,
-               'housing_damping': True, 'housing_participation': True, 'structural_noise_m_s2': False,
-               'sensor_noise': False, 'seed': False}
+               'mesh_m_s2': True, 'mesh_harmonics': False, 'mesh_modulation': False, 'sensor_noise': False,
+               'seed': False}
 
 
 def parameter_of(field: str) -> str:
     """The simulation parameter a :class:`~bearing_sim.rig.errors.RigConfigError` field comes from."""
+    head, _, rest = field.partition('.')
+    if head == 'paths' and rest:
+        return _PATH_PARAMETERS.get(rest.partition('.')[2], field)
     return PARAMETER_OF_FIELD.get(field, field.replace('.', '_'))
 
 
@@ -141,5 +145,7 @@ def rig_config(p: dict) -> RigConfig:
     streams = tuple(dataclasses.replace(s, sensor_model=p[f'{s.sensor_id}_sensor_model'],
                                         sensitivity_error=p[f'{s.sensor_id}_sensitivity_error']) for s in (tri, uni))
     fields = {f: tuple(p[parameter_of(f)]) if seq else p[parameter_of(f)] for f, seq in _RIG_FIELDS.items()}
-    return RigConfig(streams=streams, gearbox=Gearbox.from_teeth(p['gear_teeth']),
+    path = StructuralPath('housing', tuple(p['housing_modes_hz']), tuple(p['housing_damping_ratios']),
+                          tuple(p['housing_participation']), structural_noise_m_s2=p['structural_noise_m_s2'])
+    return RigConfig(streams=streams, gearbox=Gearbox.from_teeth(p['gear_teeth']), paths=(path,),
                      reference_speed_rad_s=rpm_to_rad_s(p['reference_shaft_speed_rpm']), **fields)

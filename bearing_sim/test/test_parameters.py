@@ -62,14 +62,16 @@ DEFAULTS = {p.name: p.default for p in SIMULATION}
 
 def test_simulation_defaults_are_the_rig_library_defaults():
     cfg, lib = rig_config(DEFAULTS), RigConfig()
+    exact = ('streams', 'gearbox', 'paths')
     for f in dataclasses.fields(RigConfig):
-        assert getattr(cfg, f.name) == pytest.approx(getattr(lib, f.name)) if f.name not in ('streams', 'gearbox') \
+        assert getattr(cfg, f.name) == pytest.approx(getattr(lib, f.name)) if f.name not in exact \
             else getattr(cfg, f.name) == getattr(lib, f.name), f.name
 
 
 def test_every_rig_field_maps_to_a_simulation_parameter():
     names = set(DEFAULTS)
-    fields = [f.name for f in dataclasses.fields(RigConfig) if f.name != 'streams']
+    fields = [f.name for f in dataclasses.fields(RigConfig) if f.name not in ('streams', 'paths')]
+    fields += [f'paths.housing.{k}' for k in ('modes_hz', 'damping', 'participation', 'structural_noise_m_s2')]
     fields += [f'{s.sensor_id}.{k}' for s in RigConfig().streams for k in ('rate_hz', 'sensor_model')]
     fields += ['uniaxial.axes']
     assert all(parameter_of(f) in names for f in fields), [f for f in fields if parameter_of(f) not in names]

@@ -2,10 +2,10 @@
 
 Per block, at the rig's internal rate (the bearing model's output rate, 51.2 kHz by default)::
 
-    bearing outer ring (x, y)  ----+
-    shaft harmonics, gear meshes --+--> housing modes (x, y, z) --> accelerometer --> DAQ filter
-    broadband structural noise ----+    (transmissibility)         (per sensor)       + decimation
-                                                                                      -> stream rate
+    bearing outer ring (x, y)  ----+  per structural path (sensor position):
+    shaft harmonics, gear meshes --+--> gains, housing modes (x, y, z) --> accelerometer --> DAQ filter
+    broadband structural noise ----+    (transmissibility)                (per stream)       + decimation
+                                                                                             -> stream rate
 
 The bearing acceleration comes from :mod:`bearing_sim.model` (passed in by the caller, so
 this module has no dependency on how it is computed). The DAQ filter delays every stream
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, List, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from .errors import RigConfigError
 from .gearbox import SHAFT_AXIAL_SHARE, Gearbox, drivetrain_table, number_of_phases
 from .housing import HousingModes
 from .resample import DaqDecimator, numtaps_for
-from .sensors import SENSOR_MODELS, Accelerometer, sensor_model
+from .sensors import SENSOR_MODELS, Accelerometer, SensorModel, sensor_model
 
 
 def axis_label(axis: Sequence[float]) -> str:
@@ -42,19 +42,31 @@ def axis_label(axis: Sequence[float]) -> str:
 
 @dataclass(frozen=True)
 class StreamSpec:
-    """One accelerometer stream: which sensor, its axes and its sample rate."""
+    """One accelerometer stream: which sensor, its axes and its sample rate.
+
+    All channels of a stream share one sensor model and one rate (one DAQ group); each
+    channel may sit at its own position (``positions``: a :class:`StructuralPath` name per
+    channel; empty = every channel on the rig's first path).
+    """
 
     sensor_id: str
     rate_hz: float
-    sensor_model: str
+    sensor_model: Union[str, SensorModel]
     channel_names: Tuple[str, ...]
     axes: Tuple[Tuple[float, float, float], ...]   # unit measuring axes in the housing frame
     frame_id: str
     sensitivity_error: float = 0.0
+    positions: Tuple[str, ...] = ()
+    axis_labels: Tuple[str, ...] = ()              # published channel_axes; empty = from axes
 
     @property
     def channel_axes(self) -> List[str]:
-        return [axis_label(a) for a in self.axes]
+        return list(self.axis_labels) if self.axis_labels else [axis_label(a) for a in self.axes]
+
+    @property
+    def model(self) -> SensorModel:
+        """The sensor model (a :data:`~bearing_sim.rig.sensors.SENSOR_MODELS` entry or inline)."""
+        return self.sensor_model if isinstance(self.sensor_model, SensorModel) else sensor_model(self.sensor_model)
 
 
 def default_streams(triaxial_rate_hz: float = 25600.0, uniaxial_rate_hz: float = 51200.0,
@@ -70,6 +82,60 @@ def default_streams(triaxial_rate_hz: float = 25600.0, uniaxial_rate_hz: float =
                        uni_axes, 'housing'))
 
 
+@dataclass(frozen=True)
+class StructuralPath:
+    """What an accelerometer at one position sees of the rig (SI units).
+
+    The housing input at the position is ``bearing_gain`` x the bearing's outer-ring
+    acceleration + ``drivetrain_gain`` x the drivetrain lines + structure-borne noise,
+    filtered by the position's modes (:class:`~bearing_sim.rig.housing.HousingModes`).
+
+    Parameters
+    ----------
+    name : str
+        Position name (the streams' ``positions`` refer to it).
+    modes_hz, damping, participation : tuple of float
+        Structural modes between the bearing and the sensor: natural frequency [Hz], damping
+        ratio, effective-mass share (each in [0, 1], sum <= 1).
+    bearing_gain : float
+        Share of the monitored bearing's outer-ring acceleration reaching the position.
+    drivetrain_gain : float
+        Share of the drivetrain lines reaching the position.
+    structural_noise_m_s2 : float
+        Broadband structure-borne noise at the reference speed [m/s^2 rms], scaled with
+        ``(w / w_ref)**2``.
+    """
+
+    name: str = 'housing'
+    modes_hz: Tuple[float, ...] = (5600.0, 9300.0)
+    damping: Tuple[float, ...] = (0.03, 0.02)
+    participation: Tuple[float, ...] = (0.25, 0.1)
+    bearing_gain: float = 1.0
+    drivetrain_gain: float = 1.0
+    structural_noise_m_s2: float = 0.3
+
+    def check(self, fs: float) -> None:
+        """Raises :class:`RigConfigError` with field ``paths.<name>.<field>``."""
+        f = f'paths.{self.name}.'
+        modes = list(self.modes_hz)
+        if not all(0 < m < 0.5 * fs for m in modes):
+            raise RigConfigError(f + 'modes_hz', f'{modes}: each mode must lie between 0 and model_rate_hz/2 '
+                                 f'= {0.5 * fs} Hz')
+        for name in ('damping', 'participation'):
+            if len(getattr(self, name)) != len(modes):
+                raise RigConfigError(f + name, f'{list(getattr(self, name))}: give one value per mode '
+                                     f'({len(modes)} modes: {modes})')
+        if not all(0 < z < 1 for z in self.damping):
+            raise RigConfigError(f + 'damping', f'{list(self.damping)}: each ratio in (0, 1)')
+        part = list(self.participation)
+        if not (all(0 <= p <= 1 for p in part) and sum(part) <= 1):
+            raise RigConfigError(f + 'participation', f'{part}: each in [0, 1], sum <= 1')
+        for name in ('bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise RigConfigError(f + name, f'{v}: must be a finite number >= 0')
+
+
 @dataclass
 class RigConfig:
     """Everything the housing sees besides the bearing, and the sensors (SI units)."""
@@ -78,16 +144,13 @@ class RigConfig:
     block_duration_s: float = 0.1
     streams: Tuple[StreamSpec, ...] = field(default_factory=default_streams)
     gearbox: Gearbox = field(default_factory=Gearbox)
-    shaft_1x_m_s2: Tuple[float, float, float] = (0.2, 0.3, 0.15)
+    shaft_1x_m_s2: Tuple[float, ...] = (0.2, 0.3, 0.15)
     shaft_harmonics: int = 3
-    mesh_m_s2: Tuple[float, float] = (2.0, 1.2)
+    mesh_m_s2: Tuple[float, ...] = (2.0, 1.2)
     mesh_harmonics: int = 3
     mesh_modulation: float = 0.2
     reference_speed_rad_s: float = 600.0 * 2 * math.pi / 60.0
-    housing_modes_hz: Tuple[float, ...] = (5600.0, 9300.0)
-    housing_damping: Tuple[float, ...] = (0.03, 0.02)
-    housing_participation: Tuple[float, ...] = (0.25, 0.1)
-    structural_noise_m_s2: float = 0.3
+    paths: Tuple[StructuralPath, ...] = (StructuralPath(),)
     sensor_noise: bool = True
     seed: int = 0
 
@@ -97,7 +160,8 @@ class RigConfig:
         Raises
         ------
         RigConfigError
-            Naming the field (``'<sensor_id>.rate_hz'`` etc. for a stream) and what is allowed.
+            Naming the field (``'<sensor_id>.rate_hz'`` for a stream, ``'paths.<name>.modes_hz'``
+            for a structural path) and what is allowed.
         """
         fs = float(self.model_rate_hz)
         if not fs > 0:
@@ -106,6 +170,16 @@ class RigConfig:
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
             raise RigConfigError('block_duration_s', f'{self.block_duration_s} s x model rate {fs} Hz = {n} '
                                  'samples; choose a block duration that is a whole number of samples')
+        if not self.paths:
+            raise RigConfigError('paths', 'give at least one structural path (sensor position)')
+        names = [pa.name for pa in self.paths]
+        if len(set(names)) != len(names):
+            raise RigConfigError('paths', f'{names}: position names must be unique')
+        for pa in self.paths:
+            pa.check(fs)
+        ids = [s.sensor_id for s in self.streams]
+        if len(set(ids)) != len(ids):
+            raise RigConfigError('streams', f'{ids}: stream (sensor) ids must be unique (one topic each)')
         for s in self.streams:
             f = fs / s.rate_hz if s.rate_hz > 0 else math.inf
             if abs(f - round(f)) > 1e-9 or round(f) < 1:
@@ -116,29 +190,33 @@ class RigConfig:
                                      f'split into whole samples at {s.rate_hz} Hz ({s.sensor_id})')
             if not s.axes:
                 raise RigConfigError(f'{s.sensor_id}.axes', 'give at least one measuring axis')
-            if s.sensor_model not in SENSOR_MODELS:
+            if not isinstance(s.sensor_model, SensorModel) and s.sensor_model not in SENSOR_MODELS:
                 raise RigConfigError(f'{s.sensor_id}.sensor_model', f'{s.sensor_model!r} is not one of '
                                      f'{", ".join(sorted(SENSOR_MODELS))}')
-        if len(self.shaft_1x_m_s2) != 3 or min(self.shaft_1x_m_s2) < 0:
-            raise RigConfigError('shaft_1x_m_s2', f'{list(self.shaft_1x_m_s2)}: give 3 amplitudes >= 0 '
-                                 '(input, intermediate, output shaft)')
-        if len(self.mesh_m_s2) != 2 or min(self.mesh_m_s2) < 0:
-            raise RigConfigError('mesh_m_s2', f'{list(self.mesh_m_s2)}: give 2 amplitudes >= 0 (stage 1, 2)')
+            if len(s.channel_names) != len(s.axes) or len(set(s.channel_names)) != len(s.axes):
+                raise RigConfigError(f'{s.sensor_id}.channel_names', f'{list(s.channel_names)}: give one '
+                                     f'unique name per measuring axis ({len(s.axes)} axes)')
+            for name, seq in (('positions', s.positions), ('axis_labels', s.axis_labels)):
+                if seq and len(seq) != len(s.axes):
+                    raise RigConfigError(f'{s.sensor_id}.{name}', f'{list(seq)}: give one per channel '
+                                         f'({len(s.axes)} channels) or none')
+            bad = [p for p in s.positions if p not in names]
+            if bad:
+                raise RigConfigError(f'{s.sensor_id}.positions', f'{bad} not among the structural paths {names}')
+        n_shafts, n_stages = len(self.gearbox.stages) + 1, len(self.gearbox.stages)
+        if len(self.shaft_1x_m_s2) != n_shafts or min(self.shaft_1x_m_s2) < 0:
+            raise RigConfigError('shaft_1x_m_s2', f'{list(self.shaft_1x_m_s2)}: give {n_shafts} amplitudes >= 0 '
+                                 f'(one per shaft: {", ".join(self.gearbox.shaft_names)})')
+        if len(self.mesh_m_s2) != n_stages or (n_stages and min(self.mesh_m_s2) < 0):
+            raise RigConfigError('mesh_m_s2', f'{list(self.mesh_m_s2)}: give {n_stages} amplitudes >= 0 '
+                                 '(one per gear stage)')
         if not self.reference_speed_rad_s > 0:
             raise RigConfigError('reference_speed_rad_s', f'{self.reference_speed_rad_s}: must be > 0')
-        modes = list(self.housing_modes_hz)
-        if not all(0 < f < 0.5 * fs for f in modes):
-            raise RigConfigError('housing_modes_hz', f'{modes}: each mode must lie between 0 and model_rate_hz/2 '
-                                 f'= {0.5 * fs} Hz')
-        for name in ('housing_damping', 'housing_participation'):
-            if len(getattr(self, name)) != len(modes):
-                raise RigConfigError(name, f'{list(getattr(self, name))}: give one value per housing mode '
-                                     f'({len(modes)} modes: {modes})')
-        if not all(0 < z < 1 for z in self.housing_damping):
-            raise RigConfigError('housing_damping', f'{list(self.housing_damping)}: each ratio in (0, 1)')
-        part = list(self.housing_participation)
-        if not (all(0 <= p <= 1 for p in part) and sum(part) <= 1):
-            raise RigConfigError('housing_participation', f'{part}: each in [0, 1], sum <= 1')
+
+    def channel_paths(self, s: StreamSpec) -> List[int]:
+        """Index into :attr:`paths` of each channel of stream ``s``."""
+        names = [pa.name for pa in self.paths]
+        return [names.index(p) for p in s.positions] if s.positions else [0] * len(s.axes)
 
 
 class RigChain:
@@ -167,31 +245,49 @@ class RigChain:
         self.delay_samples = next(iter(self.decimators.values())).delay_samples
         self.lookahead_s = self.delay_samples / fs
         self.n_stream = {k: self.n_model // f for k, f in self.factors.items()}
-        self.housing = HousingModes(cfg.housing_modes_hz, cfg.housing_damping, cfg.housing_participation, fs, 3)
+        self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3) for pa in cfg.paths]
         seeds = np.random.SeedSequence(cfg.seed).spawn(2 + len(cfg.streams))
-        self.sensors = {s.sensor_id: Accelerometer(sensor_model(s.sensor_model), s.axes, fs,
-                                                   s.sensitivity_error, cfg.sensor_noise, seeds[2 + i])
+        self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error, cfg.sensor_noise,
+                                                   seeds[2 + i])
                         for i, s in enumerate(cfg.streams)}
+        # Channels of each stream grouped into runs at one position: (path index, first, end).
+        self._runs = {}
+        for s in cfg.streams:
+            idx, runs = cfg.channel_paths(s), []
+            for c, p in enumerate(idx):
+                if runs and runs[-1][0] == p:
+                    runs[-1][2] = c + 1
+                else:
+                    runs.append([p, c, c + 1])
+            self._runs[s.sensor_id] = [tuple(r) for r in runs]
         self._rng = np.random.default_rng(seeds[0])
         self._phases = np.random.default_rng(seeds[1]).uniform(
-            0, 2 * np.pi, number_of_phases(cfg.shaft_harmonics, cfg.mesh_harmonics))
+            0, 2 * np.pi, number_of_phases(cfg.shaft_harmonics, cfg.mesh_harmonics, cfg.gearbox))
         self._lines = drivetrain_table(cfg.gearbox, cfg.shaft_1x_m_s2, cfg.shaft_harmonics, cfg.mesh_m_s2,
                                        cfg.mesh_harmonics, self._phases)
-        self.theta_rad = 0.0          # intermediate shaft angle at the last processed sample
+        self.theta_rad = 0.0          # monitored shaft angle at the last processed sample
         self.dt = 1.0 / fs
 
-    def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> np.ndarray:
-        """Acceleration at the housing mounting [m/s^2], ``(n, 3)``: bearing + drivetrain + noise."""
-        c = self.cfg
+    def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray, path: int = 0) -> np.ndarray:
+        """Acceleration at the mounting of structural path ``path`` [m/s^2], ``(n, 3)``: bearing +
+        drivetrain + noise. Advances the shaft angle: call it once per block for each path, in order."""
+        c, pa = self.cfg, self.cfg.paths[path]
         w = np.ascontiguousarray(shaft_speed_rad_s, dtype=float)
         b = np.ascontiguousarray(bearing_xy, dtype=float)
         if w.shape != (b.shape[0],):
             raise ValueError(f'shaft speed has shape {w.shape}; expected ({b.shape[0]},), one per bearing sample')
-        noise = (self._rng.normal(0.0, c.structural_noise_m_s2, (w.size, 3)) if c.structural_noise_m_s2 > 0
+        if pa.bearing_gain != 1.0:
+            b = b * pa.bearing_gain
+        lines = self._lines
+        if pa.drivetrain_gain != 1.0:
+            lines = (lines[0], lines[1] * pa.drivetrain_gain) + tuple(lines[2:])
+        noise = (self._rng.normal(0.0, pa.structural_noise_m_s2, (w.size, 3)) if pa.structural_noise_m_s2 > 0
                  else np.zeros((0, 0)))
         x = np.empty((w.size, 3))
-        self.theta_rad = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b, noise,
-                                               *self._lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
+        theta = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b, noise,
+                                      *lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
+        if path == len(c.paths) - 1:
+            self.theta_rad = theta
         return x
 
     def process(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
@@ -202,11 +298,15 @@ class RigChain:
             raise ValueError(f'bearing block has shape {b.shape}; expected ({self.n_model}, 2)')
         if not np.all(np.isfinite(b)):
             raise ValueError('bearing block contains NaN or inf; the model diverged')
-        housed = self.housing.process(self.housing_input(b, shaft_speed_rad_s))
+        housed = [h.process(self.housing_input(b, shaft_speed_rad_s, i)) for i, h in enumerate(self.housings)]
         out = {}
         for s in self.cfg.streams:
             dec = self.decimators[s.sensor_id]
             buf = dec.input_buffer(self.n_model)
-            self.sensors[s.sensor_id].measure(housed, buf)
+            sensor, runs = self.sensors[s.sensor_id], self._runs[s.sensor_id]
+            if len(runs) == 1:
+                sensor.measure(housed[runs[0][0]], buf)
+            else:
+                sensor.measure_channels([(housed[p], a, e) for p, a, e in runs], buf)
             out[s.sensor_id] = dec.process_channels(buf).astype(np.float32)
         return out

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ['RigConfigError']
+__all__ = ['RigConfigError', 'RigFileError']
 
 
 class RigConfigError(ValueError):
@@ -20,5 +20,26 @@ class RigConfigError(ValueError):
 
     def __init__(self, field: str, reason: str):
         super().__init__(f'{field}: {reason}')
+        self.field = field
+        self.reason = reason
+
+
+class RigFileError(ValueError):
+    """A rig file (YAML, docs/rig_file.md) is missing, unreadable or has an invalid field.
+
+    Attributes
+    ----------
+    source : str
+        The file (or the rig name asked for).
+    field : str
+        Dotted path of the field in the file (``'paths[0].modes[1].damping_ratio'``), or ''
+        for the file as a whole.
+    reason : str
+        What is wrong and how to fix it.
+    """
+
+    def __init__(self, source: str, field: str, reason: str):
+        super().__init__(f'rig file {source}: ' + (f'{field}: ' if field else '') + reason)
+        self.source = source
         self.field = field
         self.reason = reason

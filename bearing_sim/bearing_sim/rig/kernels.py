@@ -84,14 +84,15 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
         Shaft angle at each sample minus ``theta0`` [rad].
     scale : (n,) ndarray
         Inertial scaling ``(w / w_ref)**2`` at each sample.
-    orders : (n_s + 2,) ndarray
-        Speed of each shaft, then of each mesh, as a multiple of the intermediate shaft's.
-    coef : (n_s + 2, n_h) complex ndarray
+    orders : (n_s + n_m,) ndarray
+        Speed of each shaft, then of each of the ``n_m`` meshes, as a multiple of the monitored
+        shaft's.
+    coef : (n_s + n_m, n_h) complex ndarray
         ``c_h`` of each line (amplitude [m/s^2] and phase), harmonic ``h = 1..n_h`` in column
         ``h - 1`` (zeros beyond a line's number of harmonics).
-    mesh_shafts : (2, 2) int ndarray
+    mesh_shafts : (n_m, 2) int ndarray
         The two shafts (indices into the first ``n_s`` lines) that modulate each mesh.
-    mesh_dirs : (2, 3) ndarray
+    mesh_dirs : (n_m, 3) ndarray
         Direction cosines of each mesh's force.
     mesh_modulation : float
         Depth of the modulation of each mesh by each of its shafts.
@@ -101,7 +102,7 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
         Written: acceleration [m/s^2] along x, y, z.
     """
     zr, zi = _phasors(theta0, phi, orders)
-    rr, ri, g = _line_sums(zr, zi, coef)
+    rr, ri, g = _line_sums(zr, zi, coef, mesh_shafts.shape[0])
     for i in range(phi.size):
         out[i, 0], out[i, 1], out[i, 2] = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs,
                                                  mesh_modulation, axial_share)
@@ -148,7 +149,7 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
         q = speed[i] / reference_speed
         scale[i] = q * q
     zr, zi = _phasors(theta0, phi, orders)
-    rr, ri, g = _line_sums(zr, zi, coef)
+    rr, ri, g = _line_sums(zr, zi, coef, mesh_shafts.shape[0])
     noisy = noise.shape[0] > 0
     for i in range(n):
         x, y, z = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs, mesh_modulation, axial_share)
@@ -181,14 +182,15 @@ def _phasors(theta0, phi, orders):
 
 
 @njit(cache=True, inline='always', error_model='numpy')
-def _line_sums(zr, zi, coef):
+def _line_sums(zr, zi, coef, n_mesh):
     """Each line's ``sum_h c_h z^h`` by Horner's rule, sample loops innermost (SIMD): the shafts'
-    sum (real, imaginary: the rotating x + i y excitation) and each mesh's real part (2, n)."""
+    sum (real, imaginary: the rotating x + i y excitation) and each of the last ``n_mesh`` lines'
+    (the meshes') real part (n_mesh, n)."""
     n_lines, n_h = coef.shape
     n = zr.shape[1]
     rr = np.zeros(n)
     ri = np.zeros(n)
-    g = np.empty((2, n))
+    g = np.empty((n_mesh, n))
     hr = np.empty(n)
     hi = np.empty(n)
     for k in range(n_lines):
@@ -201,12 +203,12 @@ def _line_sums(zr, zi, coef):
                 b = hi[i] + ci
                 hr[i] = a * zr[k, i] - b * zi[k, i]
                 hi[i] = a * zi[k, i] + b * zr[k, i]
-        if k < n_lines - 2:
+        if k < n_lines - n_mesh:
             for i in range(n):
                 rr[i] += hr[i]
                 ri[i] += hi[i]
         else:
-            g[k - n_lines + 2] = hr
+            g[k - n_lines + n_mesh] = hr
     return rr, ri, g
 
 
@@ -216,7 +218,7 @@ def _lines(i, zr, rr, ri, g, sc, mesh_shafts, mesh_dirs, mesh_modulation, axial_
     x = rr[i] * sc
     y = ri[i] * sc
     z = axial_share * y
-    for m in range(2):
+    for m in range(mesh_shafts.shape[0]):
         am = 1.0 + mesh_modulation * (zr[mesh_shafts[m, 0], i] + zr[mesh_shafts[m, 1], i])
         gm = g[m, i] * (am * sc)
         x += gm * mesh_dirs[m, 0]

@@ -158,6 +158,20 @@ class Accelerometer:
                  else np.zeros((0, 0)))
         accelerometer(a, self.projection, self.sos, self.zi, self.gain, noise, self.model.range_m_s2, out, offset)
 
+    def measure_channels(self, groups, out: np.ndarray) -> None:
+        """Measure one block whose channels sit at different positions into ``out`` (``(n_ch, n)``
+        float64) [m/s^2]: ``groups`` is ``[(accel_xyz (n, 3), first channel, end channel), ...]``
+        covering every channel once. The noise of all channels is drawn together, as in :meth:`measure`."""
+        n = out.shape[1]
+        noise = (self.rng.normal(0.0, self.noise_rms, (n, self.n_channels)) if self.noise_rms > 0
+                 else np.zeros((0, 0)))
+        for accel, a, e in groups:
+            x = np.ascontiguousarray(accel, dtype=float)
+            if x.shape != (n, 3):
+                raise ValueError(f'housing acceleration has shape {x.shape}; expected ({n}, 3)')
+            accelerometer(x, self.projection[a:e], self.sos, self.zi[a:e], self.gain,
+                          noise[:, a:e] if noise.size else noise, self.model.range_m_s2, out[a:e], 0)
+
     def process(self, accel_xyz: np.ndarray) -> np.ndarray:
         """Measure one block of housing acceleration ``(n, 3)`` [m/s^2]; returns ``(n, n_ch)`` [m/s^2]."""
         out = np.empty((self.n_channels, np.shape(accel_xyz)[0]))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bearing_sim.rig.chain import RigChain, RigConfig, axis_label, default_streams
+from bearing_sim.rig.chain import RigChain, RigConfig, StructuralPath, axis_label, default_streams
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox, drivetrain_vibration, number_of_phases
 from bearing_sim.rig.housing import HousingModes, housing_transmissibility
@@ -26,12 +26,23 @@ def _line_amplitude(x, fs, f):
 
 
 def test_gearbox_ratios_and_mesh_orders():
-    g = Gearbox(32, 80, 48, 72)
-    assert g.first_stage_ratio == 2.5        # seed: motor 1500 rpm -> shaft 600 rpm
+    g = Gearbox.from_teeth([32, 80, 48, 72])
+    assert g == Gearbox() and g.first_stage_ratio == g.motor_ratio == 2.5   # seed: motor 1500 -> shaft 600 rpm
     assert g.shaft_orders()['output'] == pytest.approx(48 / 72)
     assert g.mesh_orders() == (80.0, 48.0)   # mesh 1 = z1 f_in = z2 f_int
     with pytest.raises(ValueError, match='z3'):
-        Gearbox(32, 80, 4, 72)
+        Gearbox.from_teeth([32, 80, 4, 72])
+
+
+def test_direct_drive_and_other_monitored_shafts():
+    d = Gearbox.from_teeth([])                       # the CWRU stand: the motor shaft carries the bearings
+    assert d.shaft_names == ('motor',) and d.motor_ratio == 1.0 and d.mesh_orders() == ()
+    o = Gearbox(((20, 60),), monitored_shaft=1)      # one 3:1 stage, bearing on the output shaft
+    assert o.motor_ratio == 3.0 and o.mesh_orders() == (60.0,)   # mesh = z_driven f_output
+    i = Gearbox(((20, 60),), monitored_shaft=0)      # the same, bearing on the input shaft
+    assert i.shaft_orders() == {'input': 1.0, 'output': pytest.approx(1 / 3)} and i.mesh_orders() == (20.0,)
+    with pytest.raises(RigConfigError, match='monitored shaft 2'):
+        Gearbox(((20, 60),), monitored_shaft=2)
 
 
 def test_drivetrain_lines_sit_at_shaft_orders_and_mesh_with_sidebands():
@@ -202,6 +213,10 @@ def test_speed_track_coverage_and_hold():
     assert s.t[0] == pytest.approx(0.01) and s.covers(0.012, 0.1)
 
 
+def _path(**change):
+    return dataclasses.replace(StructuralPath(), **change)
+
+
 @pytest.mark.parametrize('change, field', [
     ({'model_rate_hz': 0.0}, 'model_rate_hz'),
     ({'block_duration_s': 0.1 + 1 / 102400}, 'block_duration_s'),            # half a model sample
@@ -210,11 +225,16 @@ def test_speed_track_coverage_and_hold():
     ({'shaft_1x_m_s2': (0.2, -0.3, 0.1)}, 'shaft_1x_m_s2'),
     ({'mesh_m_s2': (2.0, 1.2, 1.0)}, 'mesh_m_s2'),
     ({'reference_speed_rad_s': 0.0}, 'reference_speed_rad_s'),
-    ({'housing_modes_hz': (5600.0, 30000.0)}, 'housing_modes_hz'),          # above fs/2 = 25.6 kHz
-    ({'housing_damping': (0.03,)}, 'housing_damping'),
-    ({'housing_damping': (0.03, 1.5)}, 'housing_damping'),
-    ({'housing_participation': (0.25,)}, 'housing_participation'),
-    ({'housing_participation': (0.6, 0.6)}, 'housing_participation'),
+    ({'paths': (_path(modes_hz=(5600.0, 30000.0)),)}, 'paths.housing.modes_hz'),   # above fs/2 = 25.6 kHz
+    ({'paths': (_path(damping=(0.03,)),)}, 'paths.housing.damping'),
+    ({'paths': (_path(damping=(0.03, 1.5)),)}, 'paths.housing.damping'),
+    ({'paths': (_path(participation=(0.25,)),)}, 'paths.housing.participation'),
+    ({'paths': (_path(participation=(0.6, 0.6)),)}, 'paths.housing.participation'),
+    ({'paths': (_path(bearing_gain=-1.0),)}, 'paths.housing.bearing_gain'),
+    ({'paths': (_path(), _path())}, 'paths'),
+    ({'paths': ()}, 'paths'),
+    ({'streams': (dataclasses.replace(default_streams()[0], positions=('housing', 'base', 'housing')),)},
+     'triaxial.positions'),
     ({'streams': (default_streams()[0], dataclasses.replace(default_streams()[1], axes=()))}, 'uniaxial.axes'),
     ({'streams': (dataclasses.replace(default_streams()[0], sensor_model='X1'), default_streams()[1])},
      'triaxial.sensor_model'),

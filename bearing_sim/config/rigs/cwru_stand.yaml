@@ -1,0 +1,91 @@
+# The Case Western Reserve University bearing test stand (CWRU Bearing Data Center,
+# https://engineering.case.edu/bearingdatacenter, "Apparatus & Procedures"; Smith & Randall,
+# MSSP 64-65, 2015, section 2): a 2 hp induction motor, a torque transducer/encoder and a
+# dynamometer; the motor shaft carries the test bearings, no gearbox. Schema and the source of
+# every number: docs/rig_file.md ("cwru_stand").
+#
+# ESTIMATES, to be replaced by the rig_calibrate fit from normal_0_97.mat: every number under
+# `paths` (modes, gains, noise), the bearing mount and the radial load. The first estimates put
+# the drive-end path's resonance near 3 kHz, where the real OR007@6 0 hp record has 77 % of its
+# power in 2.5-3.5 kHz and 21 % in 3.5-4.5 kHz (under 1 % below 500 Hz: no gear mesh).
+rig_file_version: 1
+name: cwru_stand
+description: "CWRU bearing test stand: 2 hp motor, direct drive, SKF 6205-2RS drive end (monitored), SKF 6203-2RS fan end, accelerometers at 12 o'clock on both end housings and on the base"
+model_rate_hz: 48000.0          # [Hz] 4 x the 12 kHz DAQ rate; the 48 kHz drive-end option is rate 1:1
+block_duration_s: 0.1           # [s]
+
+drivetrain:
+  stages: []                    # direct drive: the motor shaft carries both bearings
+  shafts: [motor]
+  monitored_shaft: motor
+  reference_shaft_speed_rpm: 1797.0   # [rpm] 0 hp speed; amplitudes and noise below hold there
+  shaft_1x_m_s2: [0.02]               # [m/s^2 peak] residual unbalance (estimate: the real records
+                                      # hold under 1 % of their power below 500 Hz)
+  shaft_harmonics: 2
+
+bearings:
+  - name: drive_end
+    catalog: SKF_6205_2RS       # CWRU: "6205-2RS JEM SKF, deep groove ball bearing" (drive end)
+    shaft: motor
+    monitored: true
+    mount:                      # the motor's drive-end bell as the model's bearing block (estimate):
+      shaft_mass_kg: 2.0        # share of the 2 hp rotor (~4 kg) on this bearing
+      housing_mass_kg: 0.5
+      housing_stiffness_n_m: 1.8e+8   # with 0.5 kg: support mode sqrt(k/m)/2pi = 3.0 kHz
+      housing_damping_ratio: 0.05
+  - name: fan_end
+    catalog: SKF_6203_2RS       # CWRU: "6203-2RS JEM SKF" (fan end); not simulated (healthy, listed
+    shaft: motor                # for the diagnostics of the fan_end channel)
+    monitored: false
+
+load:
+  default: 0 hp
+  load_zone_clock: 6            # CWRU: outer-race faults at 6 o'clock are "centred in the load zone"
+  settings:                     # CWRU: motor load 0-3 hp; speeds as the records state them
+    - {name: 0 hp, motor_speed_rpm: 1797.0, radial_load_n: 400.0}
+    - {name: 1 hp, motor_speed_rpm: 1772.0, radial_load_n: 400.0}
+    - {name: 2 hp, motor_speed_rpm: 1750.0, radial_load_n: 400.0}
+    - {name: 3 hp, motor_speed_rpm: 1730.0, radial_load_n: 400.0}
+  notes: >-
+    The radial load is not published. 400 N (estimate) is the load with which the suite's
+    model put the OR007@6 0 hp squared-envelope lines within 1 dB of the real record's; the
+    motor torque (up to 12 N m at 3 hp, 1730 rpm) reaches the bearing through the coupling
+    only by its misalignment, which is not known, so the load is held the same at every setting.
+
+defect:                         # CWRU EDM faults: 0.007, 0.014, 0.021 in diameter, 0.011 in deep
+  diameter_m: 1.778e-4          # 0.007 in
+  depth_m: 2.794e-4             # 0.011 in
+  width_m: 0.0                  # a round pit: width = diameter
+
+paths:                          # ESTIMATES (see the header): replaced by the rig_calibrate fit
+  - name: drive_end
+    bearing: drive_end
+    modes:
+      - {frequency_hz: 3000.0, damping_ratio: 0.06, participation: 0.4}
+      - {frequency_hz: 4000.0, damping_ratio: 0.05, participation: 0.1}
+    bearing_gain: 0.5
+    drivetrain_gain: 1.0
+    structural_noise_m_s2: 0.4
+  - name: fan_end
+    bearing: fan_end
+    modes:
+      - {frequency_hz: 2600.0, damping_ratio: 0.06, participation: 0.3}
+    bearing_gain: 0.1           # the drive-end bearing seen through the motor frame
+    drivetrain_gain: 1.0
+    structural_noise_m_s2: 0.3
+  - name: base
+    modes:
+      - {frequency_hz: 1500.0, damping_ratio: 0.08, participation: 0.2}
+    bearing_gain: 0.05
+    drivetrain_gain: 0.5
+    structural_noise_m_s2: 0.2
+
+streams:                        # bag_convert's layout of a CWRU .mat file: one stream, three channels
+  - sensor_id: uniaxial
+    sensor_model: IMI_608A11    # the stand's accelerometer model is not published; an industrial
+    rate_hz: 12000.0            # ICP uniaxial (100 mV/g) stands in. 12 kHz; 48 kHz: --rate-hz 48000
+    frame_id: housing
+    channels:                   # at 12 o'clock, measuring vertically; labelled '+z' as bag_convert does
+      - {name: drive_end, position: drive_end, axis: [0.0, 1.0, 0.0], axis_label: '+z'}
+      - {name: fan_end, position: fan_end, axis: [0.0, 1.0, 0.0], axis_label: '+z'}
+      - {name: base, position: base, axis: [0.0, 1.0, 0.0], axis_label: '+z'}
