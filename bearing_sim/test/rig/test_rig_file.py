@@ -1,0 +1,127 @@
+"""Rig files: the shipped seed rig is today's explicit configuration bit for bit, the CWRU stand
+loads with its per-position paths, and every invalid field is named by its dotted path."""
+import copy
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from bearing_sim.model import BearingModel, Defect, ModelConfig
+from bearing_sim.rig.chain import RigChain, RigConfig
+from bearing_sim.rig.errors import RigFileError
+from bearing_sim.rig.rig_file import clock_to_angle_rad, load_rig, parse_rig, rig_names, rigs_dir
+
+
+def _run(cfg: RigConfig, model_kw: dict, blocks: int = 3):
+    """Model + chain block by block at a speed ramp: the simulation node's library path."""
+    chain = RigChain(cfg)
+    model = BearingModel(ModelConfig(output_rate_hz=cfg.model_rate_hz, **model_kw))
+    out = []
+    for k in range(blocks):
+        t0 = k * cfg.block_duration_s
+        kt = np.array([t0, t0 + cfg.block_duration_s])
+        kw = 60.0 + 5.0 * kt
+        w = 60.0 + 5.0 * (t0 + np.arange(chain.n_model) / cfg.model_rate_hz)
+        out.append(chain.process(model.advance(chain.n_model, kt, kw).accel_m_s2, w))
+    return out
+
+
+def test_shipped_rigs_are_listed():
+    assert {'seed_gearbox', 'cwru_stand'} <= set(rig_names())
+    assert (rigs_dir() / 'seed_gearbox.yaml').is_file()
+
+
+def test_seed_rig_file_gives_bit_identical_streams():
+    """The seed rig file's chain and model produce exactly (==, not approx) the arrays of the
+    explicit configuration the simulation used before rig files (RigConfig() and the node's
+    parameter defaults: ER16K, 500 N, ModelConfig's mount), for the same seed."""
+    rig = load_rig('seed_gearbox')
+    assert rig.config == RigConfig()
+    defect = Defect(kind='outer_race', diameter_m=2e-3, depth_m=2e-4, angle_rad=-math.pi / 2)
+    a = _run(RigConfig(seed=4), dict(bearing='ER16K', radial_load_n=500.0, defect=defect, seed=4,
+                                     mode='reduced'))
+    cfg = RigConfig(**{**rig.config.__dict__, 'seed': 4})
+    b = _run(cfg, dict(bearing=rig.monitored.catalog, radial_load_n=rig.load().radial_load_n, defect=defect,
+                       seed=4, mode='reduced', **rig.mount()))
+    for x, y in zip(a, b):
+        assert x.keys() == y.keys()
+        for sid in x:
+            assert x[sid].dtype == np.float32 and np.array_equal(x[sid], y[sid]), sid
+    assert rig.load().motor_speed_rpm == 1500.0 and rig.shaft_speed_rpm() == 600.0
+
+
+def test_cwru_stand_positions_see_different_paths():
+    rig = load_rig('cwru_stand')
+    cfg = rig.config
+    assert cfg.gearbox.stages == () and cfg.gearbox.motor_ratio == 1.0
+    assert [p.name for p in cfg.paths] == ['drive_end', 'fan_end', 'base']
+    assert rig.channel_bearings() == {'drive_end': 'SKF_6205_2RS', 'fan_end': 'SKF_6203_2RS'}
+    assert [rig.shaft_speed_rpm(f'{hp} hp') for hp in range(4)] == [1797.0, 1772.0, 1750.0, 1730.0]
+    (s,) = cfg.streams
+    assert s.channel_axes == ['+z'] * 3 and s.rate_hz == 12000.0
+    chain = RigChain(RigConfig(**{**cfg.__dict__, 'sensor_noise': False, 'paths': tuple(
+        type(p)(**{**p.__dict__, 'structural_noise_m_s2': 0.0}) for p in cfg.paths)}))
+    t = np.arange(chain.n_model) / cfg.model_rate_hz
+    bearing = np.stack([np.zeros_like(t), 10.0 * np.sin(2 * np.pi * 3000.0 * t)], axis=1)   # 3 kHz vertical
+    x = chain.process(bearing, np.full(chain.n_model, 188.0))['uniaxial'][:, 600:]
+    rms = x.std(axis=1)
+    assert rms[0] > 3 * rms[1] > 0 and rms[1] > rms[2] > 0     # the bearing is under drive_end
+
+
+def test_clock_positions():
+    assert clock_to_angle_rad(6) == pytest.approx(-math.pi / 2)       # load zone centre
+    assert clock_to_angle_rad(3) == pytest.approx(0.0)
+    assert math.sin(clock_to_angle_rad(12)) == pytest.approx(1.0)       # top
+
+
+def _seed_doc():
+    return yaml.safe_load((rigs_dir() / 'seed_gearbox.yaml').read_text())
+
+
+def _edit(path, value):
+    doc = copy.deepcopy(_seed_doc())
+    node, keys = doc, path.replace(']', '').replace('[', '.').split('.')
+    for k in keys[:-1]:
+        node = node[int(k)] if k.isdigit() else node[k]
+    if value is KeyError:
+        del node[keys[-1]]
+    else:
+        node[int(keys[-1]) if keys[-1].isdigit() else keys[-1]] = value
+    return doc
+
+
+@pytest.mark.parametrize('path, value, field, words', [
+    ('paths[0].modes[0].dampin', 0.03, 'paths[0].modes[0].dampin', ['unknown field', "did you mean 'damping_ratio'"]),
+    ('drivetrain.stagez', [], 'drivetrain.stagez', ['unknown field']),
+    ('paths[0].modes[1].frequency_hz', 30000.0, 'paths[0].modes[1].frequency_hz', ['out of range', 'Hz']),
+    ('paths[0].modes[0].damping_ratio', 1.5, 'paths[0].modes[0].damping_ratio', ['out of range']),
+    ('load.settings[0].radial_load_n', -5.0, 'load.settings[0].radial_load_n', ['out of range', 'N']),
+    ('load.settings[0].motor_speed_rpm', '1500 rpm', 'load.settings[0].motor_speed_rpm', ['not a finite number']),
+    ('streams[1].sensor_model', 'IMI_999', 'streams[1].sensor_model', ['not one of', 'IMI_608A11']),
+    ('streams[1].rate_hz', 30000.0, 'streams[1].rate_hz', ['must divide the model rate']),
+    ('streams[0].channels[0].position', 'lid', 'streams[0].channels[0].position', ["'housing'"]),
+    ('bearings[0].catalog', 'NOPE', 'bearings[0].catalog', ['not in the bearing catalog']),
+    ('bearings[0].monitored', False, 'bearings', ['exactly one']),
+    ('drivetrain.shaft_1x_m_s2', [0.2, 0.3], 'drivetrain.shaft_1x_m_s2', ['give 3 amplitudes']),
+    ('drivetrain.stages', [[32, 80], [48, 5]], 'drivetrain.stages[1][1]', ['out of range']),
+    ('drivetrain.monitored_shaft', 'lay', 'drivetrain.monitored_shaft', ['not one of the shafts']),
+    ('load.default', 'heavy', 'load.default', ['nominal']),
+    ('name', KeyError, 'name', ['missing']),
+    ('rig_file_version', 2, 'rig_file_version', ['version 1']),
+])
+def test_invalid_fields_are_named_by_their_dotted_path(path, value, field, words):
+    with pytest.raises(RigFileError) as e:
+        parse_rig(_edit(path, value), 'test.yaml')
+    assert e.value.field == field, str(e.value)
+    assert all(w in str(e.value) for w in words), str(e.value)
+    assert str(e.value).startswith(f'rig file test.yaml: {field}: ')
+
+
+def test_unknown_rig_name_lists_the_shipped_rigs(tmp_path):
+    with pytest.raises(RigFileError, match='unknown rig name; shipped rigs: .*cwru_stand.*seed_gearbox'):
+        load_rig('cwru')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('name: [unclosed\n')
+    with pytest.raises(RigFileError, match='cannot read it as YAML'):
+        load_rig(str(bad))
