@@ -105,3 +105,45 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     # (docs/rig.md, Timing). The bound is what the test is about: at most MATCH_LAG_S into the
     # ramp (16.7 rpm of its 160), not the simulation's whole start-up (warm-up, seconds).
     assert 0.0 <= start - origin <= MATCH_LAG_S, (start - origin, sim.output()[-2000:])
+
+
+def test_cwru_stand_rig_file_runs_both_nodes(start_node, rclpy_node):
+    """rig:=cwru_stand on both nodes: speed_profile runs the 2 hp setting's 1750 rpm on the direct
+    drive (shaft = motor), the simulation streams the stand's one uniaxial stream (drive_end,
+    fan_end, base at 12 kHz, labelled as bag_convert labels the real records), and a parameter
+    given explicitly (seed) still applies."""
+    import math
+
+    from bearing_msgs.msg import AccelerometerBlock, ShaftState
+    blocks, states = Collector(), Collector()
+    rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 50)
+    rclpy_node.create_subscription(ShaftState, 'shaft_state', states, 100)
+    rig = ['-p', 'rig:=cwru_stand', '-p', 'load:=2 hp']
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', *rig, '-p', 'fast_clock:=true', '-p', 'seed:=3',
+                     '-p', 'duration_s:=0.5', '-p', 'start_after_subscribers:=1', '-p', 'model_mode:=reduced')
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('accel/uniaxial') >= 1, timeout=60.0), \
+        sim.output()[-2000:]
+    start_node('bearing_sim', 'speed_profile', '--ros-args', *rig, '-p', 'use_sim_time:=true')
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 5, timeout=90.0), sim.output()[-3000:]
+    b = blocks.msgs()[0]
+    assert list(b.channel_names) == ['drive_end', 'fan_end', 'base'] and list(b.channel_axes) == ['+z'] * 3
+    assert b.sample_rate_hz == 12000.0 and b.num_samples == 1200 and b.header.frame_id == 'housing'
+    s = states.msgs()[0]
+    assert s.speed_rad_s == pytest.approx(1750 * 2 * math.pi / 60, rel=1e-9)
+    assert s.ratio_to_motor == 1.0 and s.shaft_id == 'motor'
+    out = sim.output()
+    assert 'rig cwru_stand' in out and "load '2 hp'" in out and 'overridden by parameters:' in out, out[-2000:]
+    assert 'seed' in out.split('overridden by parameters:')[1].split(';')[0]
+
+
+@pytest.mark.parametrize('exe, args, words', [
+    ('simulation', ['rig:=cwru'], ['parameter rig', 'unknown rig name', 'cwru_stand', 'seed_gearbox']),
+    ('speed_profile', ['rig:=cwru'], ['parameter rig', 'unknown rig name', 'cwru_stand']),
+    ('simulation', ['rig:=cwru_stand', 'load:=5 hp'], ['parameter load', "'3 hp'"]),
+    ('simulation', ['rig:=cwru_stand', 'triaxial_rate_hz:=25600.0'], ['parameter triaxial_rate_hz', 'no stream']),
+])
+def test_rig_file_errors_exit_2_naming_the_parameter(start_node, exe, args, words):
+    p = start_node('bearing_sim', exe, '--ros-args', *[x for a in args for x in ('-p', a)])
+    assert _exit_code(p, 60.0) == 2, p.output()[-2000:]
+    fatal = [ln for ln in p.output().splitlines() if 'FATAL' in ln]
+    assert fatal and all(w in fatal[0] for w in words), p.output()[-2000:]

@@ -10,17 +10,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Iterable, Optional
 
 from bearing_common.catalog import CONDITIONS, bearing_names
 from bearing_common.node import Param
-from bearing_common.units import rpm_to_rad_s
+from bearing_common.units import rad_s_to_rpm, rpm_to_rad_s
 
 from .rig.chain import RigConfig, StructuralPath, default_streams
+from .rig.errors import RigConfigError
 from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
+from .rig.rig_file import DEFAULT_RIG, RigFile, rig_names
 from .rig.sensors import SENSOR_MODELS
 
-__all__ = ['GEAR_TEETH', 'SIMULATION', 'SPEED_PROFILE', 'rig_config', 'parameter_of']
+__all__ = ['GEAR_TEETH', 'RIG', 'LOAD', 'SIMULATION', 'SPEED_PROFILE', 'rig_config', 'rig_defaults',
+           'speed_profile_defaults', 'parameter_of']
 
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 RPM_MAX = 6000.0
@@ -32,7 +36,16 @@ GEAR_TEETH = Param('gear_teeth', list(Gearbox().teeth), 'the rig gearbox: teeth 
                    '(intermediate gear), z3 (intermediate pinion), z4 (output gear); motor/shaft = z2/z1. '
                    'speed_profile and simulation must have the same (config/rig.yaml sets both)')
 
+#: The rig file both nodes start from (a shipped rig's name or a path; docs/rig_file.md) and its
+#: load setting. Parameters given on the command line or in a params file override its fields.
+RIG = Param('rig', DEFAULT_RIG, 'rig file: a shipped rig (' + ', '.join(rig_names()) + ') or the path to a rig '
+            'file (docs/rig_file.md); parameters given explicitly override its fields')
+LOAD = Param('load', '', "load setting of the rig file (its motor speed and radial load; e.g. '2 hp' on "
+             "cwru_stand); empty = the rig's default")
+
 SPEED_PROFILE = (
+    RIG,
+    LOAD,
     Param('profile', 'constant', 'motor profile: ' + ', '.join(PROFILES), choices=PROFILES),
     Param('preset', '', 'name of a bundled profile (overrides profile): ' + ', '.join(preset_names())),
     Param('motor_speed_rpm', 1500.0, 'constant profile: drive motor speed [rpm]', 0.0, RPM_MAX),
@@ -54,6 +67,8 @@ SPEED_PROFILE = (
 )
 
 SIMULATION = (
+    RIG,
+    LOAD,
     Param('bearing', 'ER16K', 'catalog name of the monitored bearing: ' + ', '.join(bearing_names())
           + ', or an entry of catalog_file'),
     Param('catalog_file', '', 'user catalog YAML that adds or overrides bearing entries (the model needs '
@@ -132,20 +147,112 @@ def parameter_of(field: str) -> str:
     return PARAMETER_OF_FIELD.get(field, field.replace('.', '_'))
 
 
-def rig_config(p: dict) -> RigConfig:
+def rig_config(p: dict, rig: Optional[RigFile] = None, given: Iterable[str] = ()) -> RigConfig:
     """The rig configuration of the simulation's parameter values ``p`` (``{name: value}``).
+
+    ``rig`` None: every parameter counts (the seed's layout: a triaxial and a uniaxial stream,
+    one structural path). Else the rig file's configuration, with only the parameters named in
+    ``given`` (those set on the command line or in a params file) applied over its fields;
+    ``seed`` and ``sensor_noise`` are run settings and always apply.
 
     Raises
     ------
     RigConfigError
-        From the gearbox (``gear_teeth``); the others are raised by ``RigConfig.check``.
+        From the gearbox (``gear_teeth``); a stream parameter for a stream the rig does not
+        have (``'<sensor_id>.rate_hz'``); the others are raised by ``RigConfig.check``.
         :func:`parameter_of` names the parameter of its field.
     """
-    tri, uni = default_streams(p['triaxial_rate_hz'], p['uniaxial_rate_hz'], p['uniaxial_angles_rad'])
-    streams = tuple(dataclasses.replace(s, sensor_model=p[f'{s.sensor_id}_sensor_model'],
-                                        sensitivity_error=p[f'{s.sensor_id}_sensitivity_error']) for s in (tri, uni))
-    fields = {f: tuple(p[parameter_of(f)]) if seq else p[parameter_of(f)] for f, seq in _RIG_FIELDS.items()}
-    path = StructuralPath('housing', tuple(p['housing_modes_hz']), tuple(p['housing_damping_ratios']),
-                          tuple(p['housing_participation']), structural_noise_m_s2=p['structural_noise_m_s2'])
-    return RigConfig(streams=streams, gearbox=Gearbox.from_teeth(p['gear_teeth']), paths=(path,),
-                     reference_speed_rad_s=rpm_to_rad_s(p['reference_shaft_speed_rpm']), **fields)
+    if rig is None:
+        tri, uni = default_streams(p['triaxial_rate_hz'], p['uniaxial_rate_hz'], p['uniaxial_angles_rad'])
+        streams = tuple(dataclasses.replace(s, sensor_model=p[f'{s.sensor_id}_sensor_model'],
+                                            sensitivity_error=p[f'{s.sensor_id}_sensitivity_error'])
+                        for s in (tri, uni))
+        fields = {f: tuple(p[parameter_of(f)]) if seq else p[parameter_of(f)] for f, seq in _RIG_FIELDS.items()}
+        path = StructuralPath('housing', tuple(p['housing_modes_hz']), tuple(p['housing_damping_ratios']),
+                              tuple(p['housing_participation']), structural_noise_m_s2=p['structural_noise_m_s2'])
+        return RigConfig(streams=streams, gearbox=Gearbox.from_teeth(p['gear_teeth']), paths=(path,),
+                         reference_speed_rad_s=rpm_to_rad_s(p['reference_shaft_speed_rpm']), **fields)
+    given = set(given)
+    cfg = dataclasses.replace(rig.config, seed=p['seed'], sensor_noise=p['sensor_noise'])
+    change = {f: (tuple(p[parameter_of(f)]) if seq else p[parameter_of(f)]) for f, seq in _RIG_FIELDS.items()
+              if parameter_of(f) in given}
+    if 'gear_teeth' in given:
+        change['gearbox'] = Gearbox.from_teeth(p['gear_teeth'])
+    if 'reference_shaft_speed_rpm' in given:
+        change['reference_speed_rad_s'] = rpm_to_rad_s(p['reference_shaft_speed_rpm'])
+    path = {f: (tuple(p[n]) if f != 'structural_noise_m_s2' else p[n]) for f, n in _PATH_PARAMETERS.items()
+            if n in given}
+    if path:
+        change['paths'] = (dataclasses.replace(cfg.paths[0], **path),) + tuple(cfg.paths[1:])
+    streams = {s.sensor_id: s for s in cfg.streams}
+    for name in sorted(given):
+        sid, _, what = name.partition('_')
+        if what not in ('rate_hz', 'sensor_model', 'sensitivity_error', 'angles_rad') or sid not in ('triaxial',
+                                                                                                      'uniaxial'):
+            continue
+        if sid not in streams:
+            raise RigConfigError(f'{sid}.{what}' if what != 'angles_rad' else f'{sid}.axes',
+                                 f'rig {rig.name} has no stream {sid!r}; its streams: {", ".join(streams)}')
+        s = streams[sid]
+        if what == 'angles_rad':
+            axes = default_streams(uniaxial_angles_rad=p[name])[1].axes
+            if len(axes) != len(s.axes):
+                raise RigConfigError(f'{sid}.axes', f'{list(p[name])}: give one angle per channel of the rig\'s '
+                                     f'{sid} stream ({", ".join(s.channel_names)})')
+            streams[sid] = dataclasses.replace(s, axes=axes)
+        else:
+            streams[sid] = dataclasses.replace(s, **{what: p[name]})
+    change['streams'] = tuple(streams.values())
+    return dataclasses.replace(cfg, **change)
+
+
+def _stream_defaults(rig: RigFile) -> dict:
+    out = {}
+    for s in rig.config.streams:
+        if s.sensor_id not in ('triaxial', 'uniaxial'):
+            continue
+        out[f'{s.sensor_id}_rate_hz'] = float(s.rate_hz)
+        out[f'{s.sensor_id}_sensitivity_error'] = float(s.sensitivity_error)
+        if isinstance(s.sensor_model, str):
+            out[f'{s.sensor_id}_sensor_model'] = s.sensor_model
+        if s.sensor_id == 'uniaxial' and all(abs(a[2]) < 1e-12 for a in s.axes):
+            out['uniaxial_angles_rad'] = [math.atan2(a[1], a[0]) for a in s.axes]
+    return out
+
+
+def rig_defaults(rig: RigFile, load: str = '') -> dict:
+    """The simulation's parameter defaults the rig file gives (``declare_all`` defaults): its
+    values where a parameter can hold them (an empty list cannot: ``gear_teeth`` and ``mesh_m_s2``
+    of a direct drive keep the table's, unused unless given).
+
+    Raises
+    ------
+    ValueError
+        ``load`` is not one of the rig's settings (the message lists them).
+    """
+    cfg, setting, path = rig.config, rig.load(load), rig.config.paths[0]
+    d = {'bearing': rig.monitored.catalog, 'radial_load_n': setting.radial_load_n,
+         'model_rate_hz': cfg.model_rate_hz, 'block_duration_s': cfg.block_duration_s,
+         'defect_diameter_m': rig.defect['diameter_m'], 'defect_depth_m': rig.defect['depth_m'],
+         'defect_width_m': rig.defect['width_m'], 'shaft_1x_m_s2': list(cfg.shaft_1x_m_s2),
+         'shaft_harmonics': cfg.shaft_harmonics, 'mesh_harmonics': cfg.mesh_harmonics,
+         'mesh_modulation': cfg.mesh_modulation, 'reference_shaft_speed_rpm': rad_s_to_rpm(cfg.reference_speed_rad_s),
+         'structural_noise_m_s2': path.structural_noise_m_s2}
+    if cfg.gearbox.teeth:
+        d['gear_teeth'] = list(cfg.gearbox.teeth)
+        d['mesh_m_s2'] = list(cfg.mesh_m_s2)
+    if path.modes_hz:
+        d.update(housing_modes_hz=list(path.modes_hz), housing_damping_ratios=list(path.damping),
+                 housing_participation=list(path.participation))
+    d.update(_stream_defaults(rig))
+    return d
+
+
+def speed_profile_defaults(rig: RigFile, load: str = '') -> dict:
+    """speed_profile's parameter defaults the rig file gives: the load setting's motor speed, the
+    monitored shaft's name, the gearbox (see :func:`rig_defaults`)."""
+    g = rig.config.gearbox
+    d = {'motor_speed_rpm': rig.load(load).motor_speed_rpm, 'shaft_id': g.shaft_names[g.monitored_shaft]}
+    if g.teeth:
+        d['gear_teeth'] = list(g.teeth)
+    return d

@@ -39,9 +39,10 @@ from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
 from bearing_sim.pacing import CLOCK_DISCOVERY_S, ClockOwnerCheck, FastClock, real_time_step
-from bearing_sim.parameters import SIMULATION, parameter_of, rig_config
+from bearing_sim.parameters import SIMULATION, parameter_of, rig_config, rig_defaults
 from bearing_sim.rig.chain import RigChain
-from bearing_sim.rig.errors import RigConfigError
+from bearing_sim.rig.errors import RigConfigError, RigFileError
+from bearing_sim.rig.rig_file import load_rig
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 from bearing_sim.rig.stream import BlockSchedule, model_inputs
 
@@ -52,14 +53,24 @@ class SimulationNode(Node):
     def __init__(self):
         super().__init__('simulation')
         t_created = time.monotonic()
-        p = declare_all(self, SIMULATION)
+        first = [q for q in SIMULATION if q.name in ('rig', 'load', 'catalog_file')]
+        p = declare_all(self, first)
+        try:        # the rig file gives the defaults; parameters given explicitly override them
+            self.rig = load_rig(p['rig'], extra_catalog=p['catalog_file'] or None)
+            defaults = rig_defaults(self.rig, p['load'])
+        except RigFileError as exc:
+            raise ParameterError(f'parameter rig: {exc}') from None
+        except ValueError as exc:
+            raise ParameterError(f'parameter load: {exc}') from None
+        p.update(declare_all(self, [q for q in SIMULATION if q not in first], defaults))
         refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
+        given = sorted(set(self._parameter_overrides) & set(p) - {'rig', 'load'})
         self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
         self.bearing_data = bearing_parameter(self.bearing, p['catalog_file'])
         self.health = {k: p[k] for k in HEALTH_PARAMS}
         try:        # the library names the invalid field; it maps 1:1 to a parameter of this node
-            self.chain = RigChain(rig_config(p))
+            self.chain = RigChain(rig_config(p, self.rig, given))
         except RigConfigError as exc:
             raise ParameterError(f'parameter {parameter_of(exc.field)}: {exc.reason}') from None
         self.gearbox, self.streams = self.chain.cfg.gearbox, self.chain.cfg.streams
@@ -69,7 +80,7 @@ class SimulationNode(Node):
             raise ParameterError(str(exc)) from None
         model_cfg = dict(bearing=self.bearing_data, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
                          integrator=p['integrator'], output_rate_hz=self.model_rate_hz, seed=p['seed'],
-                         cage_slip=p['cage_slip'])
+                         cage_slip=p['cage_slip'], **self.rig.mount())
         try:
             self.model = BearingModel(ModelConfig(defect=defect, **model_cfg))
         except ValueError as exc:
@@ -100,7 +111,9 @@ class SimulationNode(Node):
         else:
             self.create_timer(self.block_s / 4, self._on_timer)   # states drive the blocks; this covers their absence
         self.get_logger().info(
-            f'{self.bearing} {p["model_mode"]} model at {self.model_rate_hz:g} Hz, condition '
+            f'rig {self.rig.name} ({self.rig.source}), load {self.rig.load(p["load"]).name!r}; '
+            + (f'overridden by parameters: {", ".join(given)}; ' if given else '')
+            + f'{self.bearing} {p["model_mode"]} model at {self.model_rate_hz:g} Hz, condition '
             f'{self.health["condition"]}; '
             'streams: ' + ', '.join(f'accel/{s.sensor_id} {len(s.channel_names)} ch at {s.rate_hz:g} Hz '
                                     f'({s.sensor_model})' for s in self.streams)
@@ -183,7 +196,7 @@ class SimulationNode(Node):
         mismatch = self.gearbox.ratio_mismatch(msg.ratio_to_motor)
         if mismatch:
             raise ParameterError(f'parameter gear_teeth: {mismatch}; give speed_profile and simulation the '
-                                 'same gear_teeth (config/rig.yaml sets both)')
+                                 'same rig and gear_teeth (config/rig.yaml sets both)')
         if not self.sched.started:
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0) or not self._subscribers_ready():
                 return

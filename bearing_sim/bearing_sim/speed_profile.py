@@ -5,9 +5,10 @@ Publishes the state of the monitored (intermediate) shaft on ``shaft_state``
 grid of ``publish_rate_hz``, and once-per-revolution pulse times on ``tachometer``
 (bearing_msgs/Tachometer, each message carrying the pulses since the previous one), all
 stamped with the node's clock. The motor follows a profile (constant, ramp, steps, a
-YAML/CSV sequence or a seed preset, see :mod:`bearing_sim.rig.profiles`); the first stage
-of the rig's gearbox (``gear_teeth``, the same parameter the simulation reads; z2/z1 = 5/2
-in the seed) maps it to the shaft.
+YAML/CSV sequence or a seed preset, see :mod:`bearing_sim.rig.profiles`); the rig's
+drivetrain (the ``rig`` file, or ``gear_teeth``, the same parameters the simulation reads;
+z2/z1 = 5/2 in the seed, 1 on a direct drive) maps it to the monitored shaft. The rig's load
+setting (``load``) gives the constant profile's default motor speed.
 
 The profile (its time 0) starts once ``shaft_state`` has ``wait_for_subscribers``
 subscribers (default 1: the simulation, a recorder or a diagnostic node), so a ramp reaches
@@ -32,8 +33,8 @@ from rosgraph_msgs.msg import Clock
 from bearing_common.node import ParameterError, declare_all, ns_to_stamp, run_node, stamp_to_ns
 from bearing_common.units import rad_s_to_rpm
 from bearing_msgs.msg import ShaftState, Tachometer
-from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE
-from bearing_sim.rig.errors import RigConfigError
+from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE, speed_profile_defaults
+from bearing_sim.rig.errors import RigConfigError, RigFileError
 from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.profiles import (
     ProfileError,
@@ -45,6 +46,7 @@ from bearing_sim.rig.profiles import (
     ramp_profile,
     steps_profile,
 )
+from bearing_sim.rig.rig_file import load_rig
 
 
 def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
@@ -67,7 +69,17 @@ class SpeedProfileNode(Node):
 
     def __init__(self):
         super().__init__('speed_profile')
-        p = declare_all(self, SPEED_PROFILE)
+        first = [q for q in SPEED_PROFILE if q.name in ('rig', 'load')]
+        p = declare_all(self, first)
+        try:        # the rig file gives the defaults; parameters given explicitly override them
+            rig = load_rig(p['rig'], check_catalog=False)
+            defaults = speed_profile_defaults(rig, p['load'])
+        except RigFileError as exc:
+            raise ParameterError(f'parameter rig: {exc}') from None
+        except ValueError as exc:
+            raise ParameterError(f'parameter load: {exc}') from None
+        p.update(declare_all(self, [q for q in SPEED_PROFILE if q not in first], defaults))
+        given = set(self._parameter_overrides)
         kind, preset = p['profile'], p['preset']
         if preset and preset not in preset_names():
             raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
@@ -76,10 +88,10 @@ class SpeedProfileNode(Node):
             raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must be '
                                  f'between 0 and {RPM_MAX} rpm')
         try:
-            self.gearbox = Gearbox.from_teeth(p['gear_teeth'])
+            self.gearbox = Gearbox.from_teeth(p['gear_teeth']) if 'gear_teeth' in given else rig.config.gearbox
         except RigConfigError as exc:
             raise ParameterError(f'parameter gear_teeth: {exc.reason}') from None
-        self.first_stage_ratio = self.gearbox.first_stage_ratio
+        self.motor_ratio = self.gearbox.motor_ratio
         self.rate_hz, self.tach_rate_hz = p['publish_rate_hz'], p['tachometer_rate_hz']
         self.ppr, self.shaft_id, self.min_subs = p['pulses_per_revolution'], p['shaft_id'], p['wait_for_subscribers']
         try:
@@ -87,7 +99,7 @@ class SpeedProfileNode(Node):
         except ProfileError as exc:
             raise ParameterError(f'speed profile: {exc}') from None
         self.motor = motor
-        self.shaft = motor.scaled(1.0 / self.first_stage_ratio)
+        self.shaft = motor.scaled(1.0 / self.motor_ratio)
         self.pub_state = self.create_publisher(ShaftState, 'shaft_state', QoSProfile(depth=100))
         self.pub_tach = self.create_publisher(Tachometer, 'tachometer', QoSProfile(depth=100))
         self.origin_ns = None       # node-clock time of profile time 0
@@ -106,7 +118,7 @@ class SpeedProfileNode(Node):
         w0 = float(self.shaft.speed(0.0))
         self.get_logger().info(
             f'profile: {motor.description}; shaft speed at start {rad_s_to_rpm(w0):.1f} rpm '
-            f'({w0:.3f} rad/s), motor/shaft ratio {self.first_stage_ratio:g}; shaft_state at '
+            f'({w0:.3f} rad/s), motor/shaft ratio {self.motor_ratio:g} (rig {rig.name}); shaft_state at '
             f'{self.rate_hz:g} Hz, tachometer {self.ppr} pulse(s)/rev at {self.tach_rate_hz:g} Hz'
             + ('; following /clock' if self.sim_time else ''))
 
@@ -119,7 +131,7 @@ class SpeedProfileNode(Node):
         m.shaft_id = self.shaft_id
         m.speed_rad_s, m.acceleration_rad_s2, m.angle_rad = self.shaft.state(tau)
         m.motor_speed_rad_s = self.motor.state(tau)[0]
-        m.ratio_to_motor = 1.0 / self.first_stage_ratio
+        m.ratio_to_motor = 1.0 / self.motor_ratio
         return m
 
     def _tach(self, to_ns: int) -> None:

@@ -1,4 +1,5 @@
-# Parameters of the rig's two nodes with their defaults, except preset (node default: none) (load with
+# Parameters of the rig's two nodes with their defaults (the seed_gearbox rig's), except preset (node
+# default: none) (load with
 #   rig-run bearing_sim speed_profile --ros-args --params-file <this file>
 #   rig-run bearing_sim simulation --ros-args --params-file <this file>
 # ; the /** wildcard makes it apply in any namespace). Units SI unless the name says rpm.
@@ -9,6 +10,10 @@
 # simulation puts shaft and mesh lines on it and refuses a shaft_state whose ratio disagrees).
 /**:
   ros__parameters:
+    rig: seed_gearbox              # the rig file (share/bearing_sim/rigs/, docs/rig_file.md); the values
+                                   # below are the seed rig's, and every one given here overrides the rig
+                                   # file: with another rig, give only the parameters you change
+    load: ''                       # the rig's load setting; '' = its default
     gear_teeth: [32, 80, 48, 72]   # z1 input pinion, z2 intermediate gear, z3, z4; motor/shaft = 80/32
 
 /**/speed_profile:

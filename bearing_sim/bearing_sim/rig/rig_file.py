@@ -225,9 +225,10 @@ def resolve_rig(name_or_path: str) -> Path:
     return f
 
 
-def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None) -> RigFile:
+def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None, check_catalog: bool = True) -> RigFile:
     """Load and validate a rig file (a shipped rig's name or a path); ``extra_catalog``: user
-    catalog file(s) the bearings' catalog names may come from (as the nodes' ``catalog_file``).
+    catalog file(s) the bearings' catalog names may come from (as the nodes' ``catalog_file``);
+    ``check_catalog`` False: the names are not looked up (a node that needs no bearing data).
 
     Raises
     ------
@@ -239,10 +240,10 @@ def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None) -> RigFile:
         doc = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise RigFileError(str(path), '', f'cannot read it as YAML ({exc})') from None
-    return parse_rig(doc, str(path), extra_catalog)
+    return parse_rig(doc, str(path), extra_catalog, check_catalog)
 
 
-def parse_rig(doc, source: str = '<rig>', extra_catalog=None) -> RigFile:
+def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: bool = True) -> RigFile:
     """A rig file's YAML tree (as loaded) -> :class:`RigFile` (RigFileError on any invalid field)."""
     r = _Reader(source)
     top = r.mapping(doc, '', required=('rig_file_version', 'name', 'drivetrain', 'bearings', 'load', 'paths',
@@ -255,7 +256,7 @@ def parse_rig(doc, source: str = '<rig>', extra_catalog=None) -> RigFile:
     block = r.number(top.get('block_duration_s', 0.1), 'block_duration_s', 0.001, 10.0, 's')
 
     gearbox, dt = _drivetrain(r, top['drivetrain'])
-    bearings = _bearings(r, top['bearings'], gearbox, extra_catalog)
+    bearings = _bearings(r, top['bearings'], gearbox, extra_catalog, check_catalog)
     loads, default_load, load_zone_clock = _loads(r, top['load'])
     paths, path_bearings = _paths(r, top['paths'], fs, {b.name for b in bearings})
     streams = _streams(r, top['streams'], [p.name for p in paths])
@@ -327,7 +328,7 @@ def _drivetrain(r: _Reader, d) -> Tuple[Gearbox, dict]:
     return gearbox, dt
 
 
-def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog) -> Tuple[RigBearing, ...]:
+def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog, check_catalog: bool = True) -> Tuple[RigBearing, ...]:
     from bearing_common.catalog import DATASETS_CATALOG_PATH, bearing_names, catalog_files
     model_names = bearing_names(extra_catalog=extra_catalog)
     all_names = bearing_names(extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
@@ -337,7 +338,7 @@ def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog) -> Tuple[RigBearin
         b = r.mapping(b, w, required=('name', 'catalog', 'shaft'), optional=('monitored', 'mount', 'notes'))
         cat = r.text(b['catalog'], f'{w}.catalog')
         mon = r.boolean(b.get('monitored', False), f'{w}.monitored')
-        if cat not in (model_names if mon else all_names):
+        if check_catalog and cat not in (model_names if mon else all_names):
             r.fail(f'{w}.catalog', f'{cat!r} is not in the bearing catalog' + (
                 ' with the fields the model needs' if mon else '') + f'; known: '
                 f'{", ".join(model_names if mon else all_names)} (a user catalog: the catalog_file parameter)')
