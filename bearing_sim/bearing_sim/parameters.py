@@ -10,21 +10,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Iterable, Optional
+from typing import Iterable, Optional, Tuple
 
 from bearing_common.catalog import CONDITIONS, bearing_names
 from bearing_common.node import Param
 from bearing_common.units import rad_s_to_rpm, rpm_to_rad_s
 
 from .rig.chain import RigConfig, StructuralPath, default_streams
-from .rig.errors import RigConfigError
+from .rig.errors import RigConfigError, RigFileError
 from .rig.gearbox import Gearbox
 from .rig.profiles import preset_names
-from .rig.rig_file import DEFAULT_RIG, RigFile, rig_names
+from .rig.rig_file import DEFAULT_RIG, RigFile, load_rig, rig_names
 from .rig.sensors import SENSOR_MODELS
 
 __all__ = ['GEAR_TEETH', 'RIG', 'LOAD', 'SIMULATION', 'SPEED_PROFILE', 'rig_config', 'rig_defaults',
-           'speed_profile_defaults', 'parameter_of']
+           'speed_profile_defaults', 'rig_parameters', 'parameter_of']
 
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 RPM_MAX = 6000.0
@@ -256,3 +256,22 @@ def speed_profile_defaults(rig: RigFile, load: str = '') -> dict:
     if g.teeth:
         d['gear_teeth'] = list(g.teeth)
     return d
+
+
+def rig_parameters(rig: str, load: str, defaults_of, **load_kw) -> Tuple[RigFile, dict]:
+    """The rig file a node's ``rig`` parameter names and the defaults ``defaults_of(rig_file, load)``
+    gives its other parameters (:func:`rig_defaults`, :func:`speed_profile_defaults`).
+
+    Raises
+    ------
+    ValueError
+        ``'parameter rig: ...'`` (the rig file's error) or ``'parameter load: ...'``.
+    """
+    try:
+        rig_file = load_rig(rig, **load_kw)
+    except RigFileError as exc:
+        raise ValueError(f'parameter rig: {exc}') from None
+    try:
+        return rig_file, defaults_of(rig_file, load)
+    except ValueError as exc:
+        raise ValueError(f'parameter load: {exc}') from None

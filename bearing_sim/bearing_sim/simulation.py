@@ -39,10 +39,9 @@ from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
 from bearing_sim.pacing import CLOCK_DISCOVERY_S, ClockOwnerCheck, FastClock, real_time_step
-from bearing_sim.parameters import SIMULATION, parameter_of, rig_config, rig_defaults
+from bearing_sim.parameters import SIMULATION, parameter_of, rig_config, rig_defaults, rig_parameters
 from bearing_sim.rig.chain import RigChain
-from bearing_sim.rig.errors import RigConfigError, RigFileError
-from bearing_sim.rig.rig_file import load_rig
+from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 from bearing_sim.rig.stream import BlockSchedule, model_inputs
 
@@ -56,12 +55,10 @@ class SimulationNode(Node):
         first = [q for q in SIMULATION if q.name in ('rig', 'load', 'catalog_file')]
         p = declare_all(self, first)
         try:        # the rig file gives the defaults; parameters given explicitly override them
-            self.rig = load_rig(p['rig'], extra_catalog=p['catalog_file'] or None)
-            defaults = rig_defaults(self.rig, p['load'])
-        except RigFileError as exc:
-            raise ParameterError(f'parameter rig: {exc}') from None
+            self.rig, defaults = rig_parameters(p['rig'], p['load'], rig_defaults,
+                                                extra_catalog=p['catalog_file'] or None)
         except ValueError as exc:
-            raise ParameterError(f'parameter load: {exc}') from None
+            raise ParameterError(str(exc)) from None
         p.update(declare_all(self, [q for q in SIMULATION if q not in first], defaults))
         refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
         given = sorted(set(self._parameter_overrides) & set(p) - {'rig', 'load'})

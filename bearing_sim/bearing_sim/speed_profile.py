@@ -33,8 +33,8 @@ from rosgraph_msgs.msg import Clock
 from bearing_common.node import ParameterError, declare_all, ns_to_stamp, run_node, stamp_to_ns
 from bearing_common.units import rad_s_to_rpm
 from bearing_msgs.msg import ShaftState, Tachometer
-from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE, speed_profile_defaults
-from bearing_sim.rig.errors import RigConfigError, RigFileError
+from bearing_sim.parameters import RPM_MAX, SPEED_PROFILE, rig_parameters, speed_profile_defaults
+from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox
 from bearing_sim.rig.profiles import (
     ProfileError,
@@ -46,7 +46,6 @@ from bearing_sim.rig.profiles import (
     ramp_profile,
     steps_profile,
 )
-from bearing_sim.rig.rig_file import load_rig
 
 
 def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
@@ -72,12 +71,9 @@ class SpeedProfileNode(Node):
         first = [q for q in SPEED_PROFILE if q.name in ('rig', 'load')]
         p = declare_all(self, first)
         try:        # the rig file gives the defaults; parameters given explicitly override them
-            rig = load_rig(p['rig'], check_catalog=False)
-            defaults = speed_profile_defaults(rig, p['load'])
-        except RigFileError as exc:
-            raise ParameterError(f'parameter rig: {exc}') from None
+            rig, defaults = rig_parameters(p['rig'], p['load'], speed_profile_defaults, check_catalog=False)
         except ValueError as exc:
-            raise ParameterError(f'parameter load: {exc}') from None
+            raise ParameterError(str(exc)) from None
         p.update(declare_all(self, [q for q in SPEED_PROFILE if q not in first], defaults))
         given = set(self._parameter_overrides)
         kind, preset = p['profile'], p['preset']

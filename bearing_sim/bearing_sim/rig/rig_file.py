@@ -329,9 +329,12 @@ def _drivetrain(r: _Reader, d) -> Tuple[Gearbox, dict]:
 
 
 def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog, check_catalog: bool = True) -> Tuple[RigBearing, ...]:
-    from bearing_common.catalog import DATASETS_CATALOG_PATH, bearing_names, catalog_files
-    model_names = bearing_names(extra_catalog=extra_catalog)
-    all_names = bearing_names(extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
+    from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, bearing_names, catalog_files
+    try:
+        model_names = bearing_names(extra_catalog=extra_catalog)
+        all_names = bearing_names(extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
+    except CatalogError:        # an unreadable user catalog: its reader names it when the bearing is loaded
+        check_catalog = False
     out = []
     for i, b in enumerate(r.seq(v, 'bearings', 1)):
         w = f'bearings[{i}]'
