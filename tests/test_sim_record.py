@@ -106,6 +106,17 @@ def test_load_setting_sets_the_speed_and_rates_are_options(tmp_path):
     assert _custom(tmp_path / 'b')['fault_label'] == 'IR007' and _custom(tmp_path / 'b')['load'] == '2 hp'
 
 
+def test_fan_end_fault_is_in_the_fan_end_bearing(tmp_path):
+    """--bearing fan_end: the model simulates the SKF 6203-2RS (its BPFI, 4.947 x shaft, differs from
+    the drive end's 5.415); the label says so as bag_convert's does for a fan-end record."""
+    r = _run('--rig', 'cwru_stand', '--bearing', 'fan_end', '--condition', 'inner_race', '--defect-size-in', '0.007',
+             '--duration', '1', '-o', str(tmp_path / 'fe'))
+    assert r.returncode == 0, r.stderr[-3000:]
+    c = _custom(tmp_path / 'fe')
+    assert c['bearing'] == 'SKF_6203_2RS' and c['provenance.fault_channel'] == 'fan_end'
+    assert c['channel_bearings'] == 'drive_end=SKF_6205_2RS,fan_end=SKF_6203_2RS'
+
+
 @pytest.mark.parametrize('args, words', [
     (['--rig', 'no_such_rig'], ['unknown rig name', 'cwru_stand', 'seed_gearbox']),
     (['--rig', 'cwru_stand', '--condition', 'inner_race', '--defect-clock', '6'], ['--defect-clock', 'outer_race']),
@@ -113,6 +124,7 @@ def test_load_setting_sets_the_speed_and_rates_are_options(tmp_path):
     (['--rig', 'cwru_stand', '--condition', 'ball', '--defect-size-in', '0.6'], ['larger than the ball', 'smaller']),
     (['--rig', 'cwru_stand', '--rate-hz', '10000'], ['10000', 'must divide the model rate']),
     (['--rig', 'cwru_stand', '--duration', '-1'], ['--duration']),
+    (['--rig', 'cwru_stand', '--bearing', 'middle'], ["no bearing 'middle'", 'drive_end, fan_end']),
 ])
 def test_bad_options_exit_2_naming_the_problem(tmp_path, args, words):
     r = _run(*args, '-o', str(tmp_path / 'out'), timeout=120)

@@ -67,6 +67,28 @@ bearings:
     lubricant: iso_vg68_mineral
     notes: "Kinematic multiples: BPFO 3.5848, BPFI 5.4152, FTF 0.39828, BSF 2.357 x shaft frequency."
 
+  SKF_6203_2RS:
+    source: "CWRU Bearing Data Center, fan-end bearing 6203-2RS JEM SKF (bearing specifications page): ball diameter 0.2656 in, pitch diameter 1.122 in, 8 balls; SKF catalogue 6203-2RSH: 17 x 40 x 12 mm"
+    element_type: ball
+    num_elements: 8
+    element_diameter_m: 6.74624e-3   # 0.2656 in
+    pitch_diameter_m: 28.4988e-3     # 1.122 in
+    contact_angle_rad: 0.0
+    inner_groove_radius_m: 3.51e-3   # f = 0.52; estimate
+    outer_groove_radius_m: 3.51e-3
+    radial_clearance_m: 0.0
+    bore_m: 17.0e-3
+    outer_diameter_m: 40.0e-3
+    width_m: 12.0e-3
+    inner_ring_mass_kg: 0.022        # estimate (about 0.065 kg in all, 8 balls 0.010 kg)
+    outer_ring_mass_kg: 0.027        # estimate
+    cage_mass_kg: 0.003              # estimate
+    cage_sheet_thickness_m: 0.5e-3   # estimate (pressed-steel ribbon cage)
+    cage_bar_width_m: 2.5e-3         # estimate
+    material: bearing_steel
+    lubricant: iso_vg68_mineral
+    notes: "The model's entry of the CWRU fan-end bearing (bearing_common/datasets.yaml holds the same kinematic fields, diagnostics-only, for the converters). Groove radii, masses and cage are estimates scaled from the SKF_6205_2RS entry by the ring cross-sections. Kinematic multiples: BPFO 3.0530, BPFI 4.9469, FTF 0.3817, BSF 1.9939 x shaft frequency."
+
   MFPT_NICE:
     source: "MFPT Condition Based Maintenance Fault Database (NICE bearing); shared/data/real/README.md"
     element_type: ball

@@ -38,6 +38,9 @@ class RecordSettings:
     ----------
     condition : str
         healthy, inner_race, outer_race or ball.
+    bearing : str
+        The rig bearing (by its name in the rig file) the model simulates and the defect is in;
+        '' = the rig's monitored one (CWRU: ``fan_end`` for a fan-end record).
     defect_diameter_m, defect_depth_m, defect_width_m : float or None
         Defect size [m]; width 0 = the diameter. None = the rig's ``defect``.
     defect_clock : float or None
@@ -62,6 +65,7 @@ class RecordSettings:
     """
 
     condition: str = 'healthy'
+    bearing: str = ''
     defect_diameter_m: Optional[float] = None
     defect_depth_m: Optional[float] = None
     defect_width_m: Optional[float] = None
@@ -100,6 +104,8 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
     """
     from bearing_bag.recordings import Recording, Stream
 
+    if s.bearing:
+        rig = rig.simulating(s.bearing)
     setting = rig.load(s.load)
     motor_rpm = setting.motor_speed_rpm if s.motor_speed_rpm is None else float(s.motor_speed_rpm)
     radial = setting.radial_load_n if s.radial_load_n is None else float(s.radial_load_n)
@@ -163,7 +169,7 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
             'defect_angle_rad': repr(float(health['defect_angle_rad'])) if defect else '',
             'seed': str(int(s.seed)), 'model_mode': s.model_mode, 'integrator': s.integrator,
             'model_rate_hz': repr(float(cfg.model_rate_hz)), 'settle_s': repr(n_settle * cfg.block_duration_s),
-            'fault_channel': on_monitored[0] if on_monitored else '',
+            'fault_channel': on_monitored[0] if on_monitored else '', 'fault_bearing': rig.monitored.name,
             'units_in_source': 'm/s^2'}
     return Recording(streams, w_shaft, rig.monitored.catalog, s.condition,
                      float(health['defect_diameter_m']) if defect else 0.0, setting.name,

@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
                    'not empty, unless --force)')
     p.add_argument('--force', action='store_true', help='replace an existing output folder')
     p.add_argument('--condition', default='healthy', choices=CONDITIONS, help='bearing condition (default healthy)')
+    p.add_argument('--bearing', default='', metavar='NAME', help="the rig file's bearing the model simulates, with "
+                   "the defect (default the monitored one; cwru_stand: drive_end, or fan_end for a fan-end record)")
     size = p.add_mutually_exclusive_group()
     size.add_argument('--defect-size-in', type=float, metavar='IN', help='defect diameter [in] (CWRU: 0.007, '
                       '0.014, 0.021); default the rig file\'s')
@@ -109,7 +111,7 @@ def settings_from_args(p: argparse.ArgumentParser, a: argparse.Namespace):
         if not eq or not sid or not (math.isfinite(rates.get(sid, math.nan)) and rates[sid] > 0):
             p.error(f'--stream-rate {item!r}: give SENSOR_ID=HZ with a rate > 0, e.g. uniaxial=48000')
     return RecordSettings(
-        condition=a.condition,
+        condition=a.condition, bearing=a.bearing,
         defect_diameter_m=(a.defect_size_in * INCH_M if a.defect_size_in is not None else a.defect_diameter_m),
         defect_depth_m=(a.defect_depth_in * INCH_M if a.defect_depth_in is not None else a.defect_depth_m),
         defect_width_m=a.defect_width_m, defect_clock=a.defect_clock,

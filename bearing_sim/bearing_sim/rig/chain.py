@@ -98,7 +98,7 @@ class StructuralPath:
         Structural modes between the bearing and the sensor: natural frequency [Hz], damping
         ratio, effective-mass share (each in [0, 1], sum <= 1).
     bearing_gain : float
-        Share of the monitored bearing's outer-ring acceleration reaching the position.
+        Share of the simulated bearing's outer-ring acceleration reaching the position.
     drivetrain_gain : float
         Share of the drivetrain lines reaching the position.
     structural_noise_m_s2 : float

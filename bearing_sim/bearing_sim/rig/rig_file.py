@@ -102,6 +102,9 @@ class RigFile:
         Default defect size of the rig: ``diameter_m``, ``depth_m``, ``width_m`` (0 = diameter).
     path_bearings : dict
         Position -> name of the bearing whose housing it is on (positions on no bearing absent).
+    path_gains : dict
+        Position -> {bearing name: share of that bearing's outer-ring acceleration reaching it};
+        ``config`` holds the monitored bearing's (a bearing not listed: 0).
     """
 
     name: str
@@ -114,10 +117,32 @@ class RigFile:
     load_zone_clock: float
     defect: Dict[str, float]
     path_bearings: Dict[str, str]
+    path_gains: Dict[str, Dict[str, float]]
 
     @property
     def monitored(self) -> RigBearing:
         return next(b for b in self.bearings if b.monitored)
+
+    def simulating(self, bearing: str) -> 'RigFile':
+        """The rig with ``bearing`` (a name of :attr:`bearings`) as the one the model simulates
+        (CWRU: the fan-end bearing for a fan-end fault): the paths carry that bearing's gains.
+
+        Raises
+        ------
+        ValueError
+            An unknown bearing (the message lists them) or one off the monitored shaft.
+        """
+        names = [b.name for b in self.bearings]
+        if bearing not in names:
+            raise ValueError(f'rig {self.name} has no bearing {bearing!r}; its bearings: {", ".join(names)}')
+        g = self.config.gearbox
+        b = self.bearings[names.index(bearing)]
+        if b.shaft != g.shaft_names[g.monitored_shaft]:
+            raise ValueError(f'bearing {bearing!r} sits on shaft {b.shaft!r}; only a bearing on the monitored shaft '
+                             f'({g.shaft_names[g.monitored_shaft]!r}) can be simulated')
+        paths = tuple(replace(p, bearing_gain=self.path_gains[p.name].get(bearing, 0.0)) for p in self.config.paths)
+        return replace(self, config=replace(self.config, paths=paths),
+                       bearings=tuple(replace(x, monitored=x.name == bearing) for x in self.bearings))
 
     def load(self, name: str = '') -> LoadSetting:
         """The load setting ``name`` ('' = the default); ValueError listing the settings."""
@@ -258,7 +283,9 @@ def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: boo
     gearbox, dt = _drivetrain(r, top['drivetrain'])
     bearings = _bearings(r, top['bearings'], gearbox, extra_catalog, check_catalog)
     loads, default_load, load_zone_clock = _loads(r, top['load'])
-    paths, path_bearings = _paths(r, top['paths'], fs, {b.name for b in bearings})
+    paths, path_bearings, gains = _paths(r, top['paths'], fs, {b.name for b in bearings})
+    paths = tuple(replace(p, bearing_gain=gains[p.name].get(next(b.name for b in bearings if b.monitored), 0.0))
+                  for p in paths)
     streams = _streams(r, top['streams'], [p.name for p in paths])
     defect = _defect(r, top.get('defect', {}))
 
@@ -268,7 +295,7 @@ def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: boo
     except RigConfigError as exc:
         r.fail(_file_field(exc.field, cfg), exc.reason)
     return RigFile(name, str(top.get('description', '')), source, cfg, bearings, loads, default_load,
-                   load_zone_clock, defect, path_bearings)
+                   load_zone_clock, defect, path_bearings, gains)
 
 
 def _file_field(field: str, cfg: RigConfig) -> str:
@@ -385,12 +412,12 @@ def _loads(r: _Reader, v) -> Tuple[Tuple[LoadSetting, ...], str, float]:
     return tuple(out), default, clock
 
 
-def _paths(r: _Reader, v, fs: float, bearing_names) -> Tuple[Tuple[StructuralPath, ...], Dict[str, str]]:
-    out, on = [], {}
+def _paths(r: _Reader, v, fs: float, bearing_names) -> Tuple[Tuple[StructuralPath, ...], Dict[str, str], dict]:
+    out, on, gains = [], {}, {}
     for i, p in enumerate(r.seq(v, 'paths', 1)):
         w = f'paths[{i}]'
         p = r.mapping(p, w, required=('name', 'modes'), optional=(
-            'bearing', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2', 'notes'))
+            'bearing', 'bearing_gains', 'drivetrain_gain', 'structural_noise_m_s2', 'notes'))
         hz, zeta, part = [], [], []
         for j, m in enumerate(r.seq(p['modes'], f'{w}.modes')):
             wm = f'{w}.modes[{j}]'
@@ -406,12 +433,13 @@ def _paths(r: _Reader, v, fs: float, bearing_names) -> Tuple[Tuple[StructuralPat
             if p['bearing'] not in bearing_names:
                 r.fail(f'{w}.bearing', f'{p["bearing"]!r} is not one of the bearings {sorted(bearing_names)}')
             on[name] = p['bearing']
+        bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains', optional=tuple(sorted(bearing_names)))
+        gains[name] = {b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
         out.append(StructuralPath(
-            name, tuple(hz), tuple(zeta), tuple(part),
-            r.number(p.get('bearing_gain', 1.0), f'{w}.bearing_gain', 0.0, 1e3),
+            name, tuple(hz), tuple(zeta), tuple(part), 0.0,
             r.number(p.get('drivetrain_gain', 1.0), f'{w}.drivetrain_gain', 0.0, 1e3),
             r.number(p.get('structural_noise_m_s2', 0.0), f'{w}.structural_noise_m_s2', 0.0, 100.0, 'm/s^2')))
-    return tuple(out), on
+    return tuple(out), on, gains
 
 
 _SENSOR_FIELDS = ('name', 'sensitivity_v_per_m_s2', 'range_m_s2', 'resonance_hz', 'resonance_damping',

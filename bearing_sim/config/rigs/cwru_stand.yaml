@@ -34,9 +34,14 @@ bearings:
       housing_stiffness_n_m: 1.8e+8   # with 0.5 kg: support mode sqrt(k/m)/2pi = 3.0 kHz
       housing_damping_ratio: 0.05
   - name: fan_end
-    catalog: SKF_6203_2RS       # CWRU: "6203-2RS JEM SKF" (fan end); not simulated (healthy, listed
-    shaft: motor                # for the diagnostics of the fan_end channel)
+    catalog: SKF_6203_2RS       # CWRU: "6203-2RS JEM SKF" (fan end); simulated instead of the drive end
+    shaft: motor                # for a fan-end fault (simulate_record --bearing fan_end)
     monitored: false
+    mount:                      # the fan-end bell (estimate, as the drive end's)
+      shaft_mass_kg: 2.0
+      housing_mass_kg: 0.5
+      housing_stiffness_n_m: 1.8e+8
+      housing_damping_ratio: 0.05
 
 load:
   default: 0 hp
@@ -63,20 +68,20 @@ paths:                          # ESTIMATES (see the header): replaced by the ri
     modes:
       - {frequency_hz: 3000.0, damping_ratio: 0.06, participation: 0.4}
       - {frequency_hz: 4000.0, damping_ratio: 0.05, participation: 0.1}
-    bearing_gain: 0.5
+    bearing_gains: {drive_end: 0.5, fan_end: 0.1}   # share of each bearing's outer-ring acceleration
     drivetrain_gain: 1.0
     structural_noise_m_s2: 0.4
   - name: fan_end
     bearing: fan_end
     modes:
       - {frequency_hz: 2600.0, damping_ratio: 0.06, participation: 0.3}
-    bearing_gain: 0.1           # the drive-end bearing seen through the motor frame
+    bearing_gains: {drive_end: 0.1, fan_end: 0.5}   # the other end's bearing through the motor frame
     drivetrain_gain: 1.0
     structural_noise_m_s2: 0.3
   - name: base
     modes:
       - {frequency_hz: 1500.0, damping_ratio: 0.08, participation: 0.2}
-    bearing_gain: 0.05
+    bearing_gains: {drive_end: 0.05, fan_end: 0.05}
     drivetrain_gain: 0.5
     structural_noise_m_s2: 0.2
 

@@ -49,7 +49,7 @@ paths:
     modes:                           # gearbox casing modes (the bearing block's own mode is in the model)
       - {frequency_hz: 5600.0, damping_ratio: 0.03, participation: 0.25}
       - {frequency_hz: 9300.0, damping_ratio: 0.02, participation: 0.1}
-    bearing_gain: 1.0
+    bearing_gains: {intermediate: 1.0}   # share of each bearing's outer-ring acceleration
     drivetrain_gain: 1.0
     structural_noise_m_s2: 0.3       # [m/s^2 rms] at the reference speed
 

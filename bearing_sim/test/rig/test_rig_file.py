@@ -67,6 +67,11 @@ def test_cwru_stand_positions_see_different_paths():
     x = chain.process(bearing, np.full(chain.n_model, 188.0))['uniaxial'][:, 600:]
     rms = x.std(axis=1)
     assert rms[0] > 3 * rms[1] > 0 and rms[1] > rms[2] > 0     # the bearing is under drive_end
+    fe = rig.simulating('fan_end')                               # a fan-end fault: the other bearing
+    assert fe.monitored.catalog == 'SKF_6203_2RS' and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05]
+    assert [p.bearing_gain for p in cfg.paths] == [0.5, 0.1, 0.05]
+    with pytest.raises(ValueError, match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
+        rig.simulating('motor_end')
 
 
 def test_clock_positions():
@@ -103,6 +108,7 @@ def _edit(path, value):
     ('streams[0].channels[0].position', 'lid', 'streams[0].channels[0].position', ["'housing'"]),
     ('bearings[0].catalog', 'NOPE', 'bearings[0].catalog', ['not in the bearing catalog']),
     ('bearings[0].monitored', False, 'bearings', ['exactly one']),
+    ('paths[0].bearing_gains', {'intermediat': 1.0}, 'paths[0].bearing_gains.intermediat', ["'intermediate'"]),
     ('drivetrain.shaft_1x_m_s2', [0.2, 0.3], 'drivetrain.shaft_1x_m_s2', ['give 3 amplitudes']),
     ('drivetrain.stages', [[32, 80], [48, 5]], 'drivetrain.stages[1][1]', ['out of range']),
     ('drivetrain.monitored_shaft', 'lay', 'drivetrain.monitored_shaft', ['not one of the shafts']),
