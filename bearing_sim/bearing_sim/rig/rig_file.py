@@ -283,9 +283,9 @@ def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: boo
     gearbox, dt = _drivetrain(r, top['drivetrain'])
     bearings = _bearings(r, top['bearings'], gearbox, extra_catalog, check_catalog)
     loads, default_load, load_zone_clock = _loads(r, top['load'])
-    paths, path_bearings, gains = _paths(r, top['paths'], fs, {b.name for b in bearings})
-    paths = tuple(replace(p, bearing_gain=gains[p.name].get(next(b.name for b in bearings if b.monitored), 0.0))
-                  for p in paths)
+    monitored = next(b.name for b in bearings if b.monitored)
+    paths, path_bearings, gains = _paths(r, top['paths'], fs, {b.name for b in bearings}, monitored)
+    paths = tuple(replace(p, bearing_gain=gains[p.name].get(monitored, 0.0)) for p in paths)
     streams = _streams(r, top['streams'], [p.name for p in paths])
     defect = _defect(r, top.get('defect', {}))
 
@@ -412,12 +412,13 @@ def _loads(r: _Reader, v) -> Tuple[Tuple[LoadSetting, ...], str, float]:
     return tuple(out), default, clock
 
 
-def _paths(r: _Reader, v, fs: float, bearing_names) -> Tuple[Tuple[StructuralPath, ...], Dict[str, str], dict]:
+def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str) -> Tuple[Tuple[StructuralPath, ...],
+                                                                             Dict[str, str], dict]:
     out, on, gains = [], {}, {}
     for i, p in enumerate(r.seq(v, 'paths', 1)):
         w = f'paths[{i}]'
         p = r.mapping(p, w, required=('name', 'modes'), optional=(
-            'bearing', 'bearing_gains', 'drivetrain_gain', 'structural_noise_m_s2', 'notes'))
+            'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2', 'notes'))
         hz, zeta, part = [], [], []
         for j, m in enumerate(r.seq(p['modes'], f'{w}.modes')):
             wm = f'{w}.modes[{j}]'
@@ -433,8 +434,14 @@ def _paths(r: _Reader, v, fs: float, bearing_names) -> Tuple[Tuple[StructuralPat
             if p['bearing'] not in bearing_names:
                 r.fail(f'{w}.bearing', f'{p["bearing"]!r} is not one of the bearings {sorted(bearing_names)}')
             on[name] = p['bearing']
-        bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains', optional=tuple(sorted(bearing_names)))
-        gains[name] = {b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
+        if 'bearing_gain' in p and 'bearing_gains' in p:
+            r.fail(f'{w}.bearing_gain', 'give bearing_gains (per bearing) or bearing_gain (the monitored '
+                   'bearing\'s), not both')
+        if 'bearing_gain' in p:
+            gains[name] = {monitored: r.number(p['bearing_gain'], f'{w}.bearing_gain', 0.0, 1e3)}
+        else:
+            bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains', optional=tuple(sorted(bearing_names)))
+            gains[name] = {b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
         out.append(StructuralPath(
             name, tuple(hz), tuple(zeta), tuple(part), 0.0,
             r.number(p.get('drivetrain_gain', 1.0), f'{w}.drivetrain_gain', 0.0, 1e3),

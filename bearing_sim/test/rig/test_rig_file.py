@@ -74,6 +74,15 @@ def test_cwru_stand_positions_see_different_paths():
         rig.simulating('motor_end')
 
 
+def test_bearing_gain_is_the_monitored_bearings_share():
+    doc = _edit('paths[0].bearing_gains', KeyError)
+    doc['paths'][0]['bearing_gain'] = 0.7
+    assert parse_rig(doc).config.paths[0].bearing_gain == 0.7
+    doc['paths'][0]['bearing_gains'] = {'intermediate': 0.7}
+    with pytest.raises(RigFileError, match='not both'):
+        parse_rig(doc)
+
+
 def test_clock_positions():
     assert clock_to_angle_rad(6) == pytest.approx(-math.pi / 2)       # load zone centre
     assert clock_to_angle_rad(3) == pytest.approx(0.0)
