@@ -12,4 +12,5 @@ plan          analysis configuration, automatic overlap, window planning
 window        one analysis window of a multi-channel stream (analyze_window)
 stream        the per-sensor pipeline: buffering, persistence, StreamDiagnoser
 analysis      the pipeline over a whole recording, speed callbacks; re-exports the pipeline's API
+record_stats  statistics of a whole record (RMS, kurtosis, crest factor, SES lines, band powers)
 """
