@@ -1,0 +1,280 @@
+"""Fit a rig's structural path and noise to a healthy recording of that rig (no ROS).
+
+What a housing accelerometer sees is modelled (:mod:`bearing_sim.rig.housing`) as the
+sources at the housing -- the bearing's outer ring and the drivetrain, plus broadband
+structure-borne noise -- filtered by the housing transmissibility, plus the sensor's
+electrical noise. As power spectral densities [(m/s^2)^2/Hz]:
+
+    S(f) = |T(f)|^2 (g^2 S_src(f) + N_s) + N_e,
+    T(s) = 1 - sum_i p_i s^2 / (s^2 + 2 zeta_i w_i s + w_i^2),
+
+with ``S_src`` the PSD of the simulated source at the housing with a flat path (the
+rig's bearing and drivetrain, no noise), ``g`` a path gain, ``N_s`` the structure-borne
+and ``N_e`` the electrical noise (both white), and the modes ``(f_i, zeta_i, p_i)``:
+natural frequency [Hz], damping ratio, participation (effective-mass share).
+
+:func:`fit_path` finds these from the PSD of a healthy real record:
+
+1. both spectra are smoothed by a running median of their logarithm over
+   ``smooth_hz`` (:func:`log_median`, 150 Hz by default): lines narrower than about half of it (shaft
+   harmonics, electrical interference, e.g. the CWRU healthy record's 4.14 kHz line with
+   its +/- 120 Hz sidebands) are not structure and would pull a mode onto them. They are
+   reported separately (:func:`narrow_lines`);
+2. start (modal peak picking): the largest peaks of the smoothed real PSD by prominence,
+   damping from each peak's half-power bandwidth ``zeta = df_3dB / (2 f)``, participation
+   from its height over the base level (``|T| ~ p / (2 zeta)`` at the peak), ``N_s`` from
+   the level below the first mode, ``N_e`` from the level at the top of the band;
+3. refinement: :func:`scipy.optimize.least_squares` on the difference of the natural
+   logarithms of model and smoothed real PSD over the band (log: the spectrum spans
+   several decades and a dB error matters the same in each), soft-L1 loss (what the
+   median did not remove is an outlier, not a reason to move a mode), frequencies within
+   +/- 15 % of their start, damping 0.002-0.3, participations summing to at most 1
+   (a penalty residual), gain held near 1 by a weak prior (a healthy record seldom
+   shows the bearing above the noise, so the gain is otherwise free).
+
+Peak picking alone biases damping where modes overlap (the half-power points of one
+mode sit on the skirt of the next); least squares alone from a poor start settles in a
+local minimum (several modes on one peak). Together: the start is near, the fit exact.
+
+References
+----------
+D. J. Ewins, *Modal Testing: Theory, Practice and Application*, 2nd ed., Research
+Studies Press 2000, Sec. 4.3 (peak picking, half-power bandwidth).
+R. B. Randall, *Vibration-based Condition Monitoring*, Wiley 2011, Sec. 3.6 (base
+excitation transmissibility).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy import ndimage, optimize, signal
+
+__all__ = ['PathFit', 'transmissibility', 'model_psd', 'log_median', 'narrow_lines', 'pick_modes', 'fit_path',
+           'white_rms', 'white_psd']
+
+
+@dataclass
+class PathFit:
+    """A fitted structural path and noise (SI units)."""
+
+    modes_hz: List[float]
+    damping: List[float]
+    participation: List[float]
+    gain: float
+    structural_noise_psd: float          # N_s [(m/s^2)^2/Hz], white, at the housing
+    electrical_noise_psd: float          # N_e [(m/s^2)^2/Hz], white, at the sensor
+    band_hz: Tuple[float, float] = (0.0, 0.0)
+    rms_error_db: float = float('nan')   # rms of 10 log10(model / smoothed real) over the band [dB]
+    lines: List[Tuple[float, float]] = field(default_factory=list)   # narrow lines (f [Hz], rms [m/s^2])
+    start: Optional['PathFit'] = None    # the peak-picking start
+
+    def as_dict(self) -> dict:
+        d = {'modes_hz': [float(v) for v in self.modes_hz], 'damping': [float(v) for v in self.damping],
+             'participation': [float(v) for v in self.participation], 'gain': float(self.gain),
+             'structural_noise_psd_m2_s4_hz': float(self.structural_noise_psd),
+             'electrical_noise_psd_m2_s4_hz': float(self.electrical_noise_psd),
+             'band_hz': [float(v) for v in self.band_hz], 'rms_error_db': float(self.rms_error_db),
+             'lines': [[float(a), float(b)] for a, b in self.lines]}
+        return d
+
+
+def white_rms(psd: float, fs_hz: float) -> float:
+    """Rms [m/s^2] of white noise of one-sided PSD ``psd`` [(m/s^2)^2/Hz] sampled at ``fs_hz`` [Hz]."""
+    return math.sqrt(psd * 0.5 * fs_hz)
+
+
+def white_psd(rms_m_s2: float, fs_hz: float) -> float:
+    """One-sided PSD [(m/s^2)^2/Hz] of white noise of rms ``rms_m_s2`` [m/s^2] at ``fs_hz`` [Hz]."""
+    return rms_m_s2 ** 2 / (0.5 * fs_hz)
+
+
+def transmissibility(f_hz, modes_hz: Sequence[float], damping: Sequence[float],
+                     participation: Sequence[float]) -> np.ndarray:
+    """``|T(j 2 pi f)|^2`` of the housing (the formula of the module doc) [-].
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies [Hz].
+    modes_hz, damping, participation : sequences of float
+        Natural frequencies [Hz], damping ratios [-], participations [-].
+    """
+    s = 2j * math.pi * np.asarray(f_hz, dtype=float)
+    t = np.ones_like(s)
+    for f, z, p in zip(modes_hz, damping, participation):
+        w = 2 * math.pi * f
+        t = t - p * s * s / (s * s + 2 * z * w * s + w * w)
+    return np.abs(t) ** 2
+
+
+def model_psd(f_hz, source_psd, fit: PathFit) -> np.ndarray:
+    """The PSD of the module doc for a path ``fit`` and a source PSD [(m/s^2)^2/Hz]."""
+    t2 = transmissibility(f_hz, fit.modes_hz, fit.damping, fit.participation)
+    return t2 * (fit.gain ** 2 * np.asarray(source_psd, dtype=float) + fit.structural_noise_psd) \
+        + fit.electrical_noise_psd
+
+
+def _bins(f_hz, width_hz: float) -> int:
+    df = float(f_hz[1] - f_hz[0])
+    return max(3, int(round(width_hz / df)) | 1)          # odd
+
+
+def log_median(f_hz, psd, smooth_hz: float = 150.0) -> np.ndarray:
+    """Running median of ``ln(psd)`` over ``smooth_hz`` [Hz], returned as a PSD (same unit).
+
+    Lines narrower than about ``smooth_hz / 2`` disappear; broad resonances stay.
+    """
+    p = np.maximum(np.asarray(psd, dtype=float), 1e-300)
+    return np.exp(ndimage.median_filter(np.log(p), size=_bins(f_hz, smooth_hz), mode='nearest'))
+
+
+def narrow_lines(f_hz, psd, smooth_hz: float = 150.0, over_db: float = 10.0,
+                 band_hz: Optional[Tuple[float, float]] = None) -> List[Tuple[float, float]]:
+    """Lines standing ``over_db`` [dB] over the running log median: (frequency [Hz], rms [m/s^2]).
+
+    The rms of a line is the power of its contiguous bins above the median, less the
+    median under them (``sum (P - P_med) df``), so a line's rms adds to the smooth part's.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    p = np.asarray(psd, dtype=float)
+    med = log_median(f, p, smooth_hz)
+    df = float(f[1] - f[0])
+    above = p > med * 10 ** (over_db / 10)
+    if band_hz is not None:
+        above &= (f >= band_hz[0]) & (f < band_hz[1])
+    lab, n = ndimage.label(above)
+    out = []
+    for i in range(1, n + 1):
+        k = np.flatnonzero(lab == i)
+        lo, hi = max(0, k[0] - 1), min(f.size, k[-1] + 2)   # the line's skirts
+        power = float(np.sum(p[lo:hi] - med[lo:hi]) * df)
+        if power > 0:
+            out.append((float(f[k[np.argmax(p[k])]]), math.sqrt(power)))
+    return out
+
+
+def pick_modes(f_hz, psd_smooth, max_modes: int = 4, min_prominence_db: float = 6.0,
+               band_hz: Optional[Tuple[float, float]] = None) -> Tuple[List[float], List[float], List[float]]:
+    """Modal peak picking on a smoothed PSD: (frequencies [Hz], damping ratios, peak over base [-]).
+
+    The ``max_modes`` most prominent peaks (``min_prominence_db`` at least) in ``band_hz``;
+    damping from the half-power (-3 dB) width of each peak, ``zeta = df / (2 f)``; the
+    height is the peak's PSD over the lower of its two bases (the prominence's reference),
+    as a power ratio.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    lp = 10 * np.log10(np.maximum(np.asarray(psd_smooth, dtype=float), 1e-300))
+    sel = np.ones(f.size, bool) if band_hz is None else (f >= band_hz[0]) & (f < band_hz[1])
+    idx = np.flatnonzero(sel)
+    pk, props = signal.find_peaks(lp[idx], prominence=min_prominence_db)
+    if pk.size == 0:
+        return [], [], []
+    order = np.argsort(props['prominences'])[::-1][:max_modes]
+    pk, prom = pk[order], props['prominences'][order]
+    widths = np.array([signal.peak_widths(lp[idx], [q], rel_height=3.0 / max(pr, 3.0))[0][0]
+                       for q, pr in zip(pk, prom)])
+    df = float(f[1] - f[0])
+    fr = f[idx][pk]
+    zeta = np.clip(widths * df / (2 * fr), 0.002, 0.3)
+    srt = np.argsort(fr)
+    return list(fr[srt]), list(zeta[srt]), list((10 ** (prom / 10))[srt])
+
+
+def _unpack(x, k: int):
+    return np.exp(x[:k]), np.exp(x[k:2 * k]), x[2 * k:3 * k], math.exp(x[3 * k]), math.exp(x[3 * k + 1]), \
+        math.exp(x[3 * k + 2])
+
+
+def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes: int = 4,
+             smooth_hz: float = 150.0, min_prominence_db: float = 6.0, gain_prior: float = 0.1) -> PathFit:
+    """Fit modes, gain and noise so that :func:`model_psd` matches a healthy real PSD.
+
+    Parameters
+    ----------
+    f_hz : array_like, shape (m,)
+        Equally spaced frequencies [Hz] of both PSDs (Welch, one-sided).
+    real_psd : array_like, shape (m,)
+        PSD of the healthy real record [(m/s^2)^2/Hz].
+    source_psd : array_like, shape (m,)
+        PSD of the simulated healthy source at the housing, flat path, no noise
+        [(m/s^2)^2/Hz] (zeros: a pure noise fit).
+    band_hz : (float, float)
+        Band of the fit [Hz]; keep it below the DAQ's anti-alias roll-off.
+    max_modes : int
+        Most modes fitted.
+    smooth_hz : float
+        Running-median width [Hz] (:func:`log_median`).
+    min_prominence_db : float
+        Smallest peak prominence [dB] that starts a mode.
+    gain_prior : float
+        Weight of the prior ``ln g = 0`` against one spectral bin's log error [-].
+
+    Returns
+    -------
+    PathFit
+        With ``rms_error_db``, ``lines`` (narrow lines of the real PSD in the band) and
+        ``start`` (the peak-picking start).
+
+    Raises
+    ------
+    ValueError
+        When the inputs do not fit together or the band holds no data.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    real = np.asarray(real_psd, dtype=float)
+    src = np.asarray(source_psd, dtype=float)
+    if not (f.ndim == 1 and real.shape == f.shape == src.shape and f.size > 8):
+        raise ValueError(f'frequencies, real and source PSDs must be 1-D of one length > 8 '
+                         f'(got {f.shape}, {real.shape}, {src.shape})')
+    if not (np.all(np.isfinite(real)) and np.all(real >= 0) and np.all(np.isfinite(src)) and np.all(src >= 0)):
+        raise ValueError('PSDs must be finite and >= 0')
+    lo, hi = band_hz
+    sel = (f >= lo) & (f < hi)
+    if sel.sum() < 16:
+        raise ValueError(f'fit band [{lo:g}, {hi:g}] Hz holds {int(sel.sum())} bins of the spectrum '
+                         f'(0..{f[-1]:g} Hz); give a band inside it with at least 16 bins')
+    real_s = log_median(f, real, smooth_hz)
+    src_s = log_median(f, src, smooth_hz) if np.any(src > 0) else src
+    fb, rb, sb = f[sel], real_s[sel], src_s[sel]
+
+    # start: peak picking
+    fr, zeta, height = pick_modes(f, real_s, max_modes, min_prominence_db, (lo, hi))
+    part = [min(0.9, 2 * z * math.sqrt(h)) for z, h in zip(zeta, height)]
+    if sum(part) > 0.95:
+        part = [p * 0.95 / sum(part) for p in part]
+    first = fr[0] if fr else hi
+    below = fb < 0.7 * first
+    n_s = float(np.median(rb[below])) if below.sum() >= 4 else float(np.min(rb))
+    n_e = float(np.median(rb[-max(4, rb.size // 20):])) * 0.3
+    start = PathFit(fr, zeta, part, 1.0, n_s, n_e, (lo, hi))
+    k = len(fr)
+
+    x0 = np.concatenate([np.log(fr), np.log(zeta), part, [0.0, math.log(n_s), math.log(max(n_e, 1e-30))]])
+    lb = np.concatenate([np.log(np.array(fr) * 0.85), np.full(k, math.log(0.002)), np.full(k, 1e-4),
+                         [math.log(0.1), x0[3 * k + 1] - 12, x0[3 * k + 2] - 20]])
+    ub = np.concatenate([np.log(np.array(fr) * 1.15), np.full(k, math.log(0.3)), np.ones(k),
+                         [math.log(10.0), x0[3 * k + 1] + 12, x0[3 * k + 1] + 6]])
+    x0 = np.clip(x0, lb + 1e-9, ub - 1e-9)
+    lr = np.log(rb)
+
+    def residual(x):
+        m, z, p, g, ns, ne = _unpack(x, k)
+        fit = PathFit(list(m), list(z), list(p), g, ns, ne)
+        r = np.log(model_psd(fb, sb, fit)) - lr
+        return np.concatenate([r, [gain_prior * math.log(g) * math.sqrt(r.size),
+                                   100.0 * max(0.0, float(np.sum(p)) - 1.0) * math.sqrt(r.size)]])
+
+    sol = optimize.least_squares(residual, x0, bounds=(lb, ub), loss='soft_l1', f_scale=0.5, x_scale='jac')
+    m, z, p, g, ns, ne = _unpack(sol.x, k)
+    if p.sum() > 1.0:
+        p = p / p.sum()
+    fit = PathFit(list(map(float, m)), list(map(float, z)), list(map(float, p)), float(g), float(ns), float(ne),
+                  (lo, hi), start=start)
+    err = 10 * np.log10(model_psd(fb, sb, fit) / rb)
+    fit.rms_error_db = float(np.sqrt(np.mean(err ** 2)))
+    fit.lines = narrow_lines(f, real, smooth_hz, band_hz=(lo, hi))
+    return fit

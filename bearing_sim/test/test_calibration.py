@@ -1,0 +1,115 @@
+"""The path fit recovers known modes, gain and noise from a synthetic record.
+
+The record is made the way the rig makes one: a source at the housing (band-limited noise of known
+PSD), white structure-borne noise, both through the rig's own housing filter
+(:class:`bearing_sim.rig.housing.HousingModes`), plus white electrical noise; its Welch PSD (10 Hz bins,
+20 s: ~400 averages, so each bin scatters by ~0.2 dB) is what the fit sees, with the source's PSD
+computed from its filter. Tolerances: the fit's resolution and the model's known bias, stated per test.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from bearing_sim.calibration import (
+    PathFit,
+    fit_path,
+    log_median,
+    model_psd,
+    narrow_lines,
+    pick_modes,
+    transmissibility,
+    white_psd,
+    white_rms,
+)
+from bearing_sim.rig.housing import HousingModes, housing_transmissibility
+
+FS = 48000.0
+MODES = ([1800.0, 3000.0, 5200.0], [0.03, 0.03, 0.04], [0.2, 0.4, 0.15])
+GAIN, NS_RMS, NE_RMS = 0.5, 0.4, 0.02        # gain [-], structural and electrical noise rms at FS [m/s^2]
+
+
+def _record(seconds=20.0, seed=7, line=None):
+    rng = np.random.default_rng(seed)
+    n = int(seconds * FS)
+    sos = signal.butter(4, [2000.0, 8000.0], btype='bandpass', fs=FS, output='sos')
+    src = signal.sosfilt(sos, rng.normal(0.0, 3.0, n))
+    h = HousingModes(*MODES, FS, n_dirs=1)
+    y = h.process((GAIN * src + rng.normal(0.0, NS_RMS, n))[:, None])[:, 0] + rng.normal(0.0, NE_RMS, n)
+    if line is not None:
+        y = y + line[1] * math.sqrt(2) * np.sin(2 * np.pi * line[0] * np.arange(n) / FS)
+    f, p = signal.welch(y, FS, nperseg=4800)
+    _, hs = signal.sosfreqz(sos, worN=f, fs=FS)
+    src_psd = 9.0 * np.abs(hs) ** 2 / (0.5 * FS)
+    return f, p, src_psd
+
+
+def test_transmissibility_is_the_rig_housing_filter():
+    f = np.linspace(10.0, 20000.0, 500)
+    assert transmissibility(f, *MODES) == pytest.approx(np.abs(housing_transmissibility(f, *MODES)) ** 2, rel=1e-12)
+
+
+def test_white_noise_rms_and_psd_are_inverse():
+    assert white_rms(white_psd(0.3, FS), FS) == pytest.approx(0.3, rel=1e-12)
+    assert white_psd(1.0, 2.0) == pytest.approx(1.0)        # rms^2 spread over fs / 2 = 1 Hz
+
+
+def test_fit_recovers_known_modes_gain_and_noise():
+    f, p, src = _record()
+    fit = fit_path(f, p, src, (200.0, 12000.0), max_modes=3)
+    # frequencies within 1 % (the smoothing leaves the peak where it is; 10 Hz bins), damping and
+    # participation within 15 % (their product sets the peak height, their ratio its width: both seen
+    # through a 150 Hz running median, which widens a 108-416 Hz half-power band a little)
+    assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
+    assert fit.damping == pytest.approx(MODES[1], rel=0.15)
+    assert fit.participation == pytest.approx(MODES[2], rel=0.15)
+    assert fit.gain == pytest.approx(GAIN, rel=0.15)
+    assert white_rms(fit.structural_noise_psd, FS) == pytest.approx(NS_RMS, rel=0.15)
+    # the model then matches the smoothed record to within its bins' scatter and the median's bias
+    assert fit.rms_error_db < 0.5
+    assert fit.start is not None and len(fit.start.modes_hz) == 3
+
+
+def test_narrow_line_is_reported_not_fitted_as_a_mode():
+    # An electrical line of 0.2 m/s^2 rms at 4140 Hz: the modes do not move onto it, and it is
+    # reported with its rms within 10 % (its power spreads over the Hann window's 3 bins, all counted).
+    f, p, src = _record(line=(4140.0, 0.2))
+    fit = fit_path(f, p, src, (200.0, 12000.0), max_modes=3)
+    assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
+    (fl, rl), = [ln for ln in fit.lines if abs(ln[0] - 4140.0) < 20.0]
+    assert rl == pytest.approx(0.2, rel=0.1)
+
+
+def test_pick_modes_reads_frequency_and_half_power_damping():
+    # One mode of damping 0.02 at 3 kHz over white noise: |T|^2 has its half-power points at
+    # f (1 +/- zeta) for light damping: peak picking gives zeta within 10 %.
+    f = np.arange(0.0, 24000.0, 5.0)
+    psd = transmissibility(f, [3000.0], [0.02], [0.3])
+    fr, z, h = pick_modes(f, psd, max_modes=2)
+    assert fr == pytest.approx([3000.0], abs=5.0)
+    assert z == pytest.approx([0.02], rel=0.1)
+    assert h[0] == pytest.approx((0.3 / 0.04) ** 2, rel=0.2)
+
+
+def test_model_psd_adds_the_noises():
+    f = np.array([100.0, 1000.0])
+    fit = PathFit([], [], [], 2.0, 1e-4, 1e-6)
+    assert model_psd(f, np.array([1e-3, 0.0]), fit) == pytest.approx([4e-3 + 1e-4 + 1e-6, 1e-4 + 1e-6])
+
+
+def test_log_median_and_lines_leave_a_smooth_spectrum_alone():
+    f = np.arange(0.0, 10000.0, 10.0)
+    psd = 1e-5 * (1 + (f / 3000.0) ** 2) ** -1
+    assert log_median(f, psd) == pytest.approx(psd, rel=0.02)
+    assert narrow_lines(f, psd) == []
+
+
+def test_bad_inputs_are_refused_with_the_reason():
+    f = np.arange(0.0, 1000.0, 10.0)
+    with pytest.raises(ValueError, match='one length'):
+        fit_path(f, np.ones(f.size), np.ones(3), (0.0, 500.0))
+    with pytest.raises(ValueError, match='band'):
+        fit_path(f, np.ones(f.size), np.ones(f.size), (2000.0, 3000.0))
+    with pytest.raises(ValueError, match='finite'):
+        fit_path(f, np.full(f.size, np.nan), np.ones(f.size), (0.0, 500.0))
