@@ -29,8 +29,9 @@ natural frequency [Hz], damping ratio, participation (effective-mass share).
    several decades and a dB error matters the same in each), soft-L1 loss (what the
    median did not remove is an outlier, not a reason to move a mode), frequencies within
    +/- 15 % of their start, damping 0.002-0.3, participations summing to at most 1
-   (a penalty residual), gain held near 1 by a weak prior (a healthy record seldom
-   shows the bearing above the noise, so the gain is otherwise free).
+   (a penalty residual), gain held near 1 by a prior (a healthy record seldom shows
+   the bearing above the noise, so the gain is otherwise poorly determined); the
+   electrical noise may be held at the sensor's datasheet value.
 
 Peak picking alone biases damping where modes overlap (the half-power points of one
 mode sit on the skirt of the next); least squares alone from a poor start settles in a
@@ -190,7 +191,8 @@ def _unpack(x, k: int):
 
 
 def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes: int = 4,
-             smooth_hz: float = 150.0, min_prominence_db: float = 6.0, gain_prior: float = 0.1) -> PathFit:
+             smooth_hz: float = 150.0, min_prominence_db: float = 6.0, gain_prior: float = 1.0,
+             electrical_noise_psd: Optional[float] = None) -> PathFit:
     """Fit modes, gain and noise so that :func:`model_psd` matches a healthy real PSD.
 
     Parameters
@@ -211,7 +213,14 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     min_prominence_db : float
         Smallest peak prominence [dB] that starts a mode.
     gain_prior : float
-        Weight of the prior ``ln g = 0`` against one spectral bin's log error [-].
+        Weight of the prior ``ln g = 0`` [-]: a gain off by a factor e costs as much as an
+        rms log error of ``gain_prior`` nepers over the band. 1 by default: in a healthy
+        record the bearing is mostly below the noise, so the data fix the gain only where
+        the bearing's own lines or resonance stand out; elsewhere the model's outer-ring
+        acceleration is taken as the housing's (gain 1).
+    electrical_noise_psd : float, optional
+        Hold ``N_e`` at this value [(m/s^2)^2/Hz] (the sensor's datasheet noise) instead of
+        fitting it; a healthy record seldom shows the sensor's own floor.
 
     Returns
     -------
@@ -258,7 +267,15 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
                          [math.log(0.1), x0[3 * k + 1] - 12, x0[3 * k + 2] - 20]])
     ub = np.concatenate([np.log(np.array(fr) * 1.15), np.full(k, math.log(0.3)), np.ones(k),
                          [math.log(10.0), x0[3 * k + 1] + 12, x0[3 * k + 1] + 6]])
-    x0 = np.clip(x0, lb + 1e-9, ub - 1e-9)
+    fixed_ne = electrical_noise_psd is not None
+    if fixed_ne:                               # held: a degenerate box around the value
+        if not (math.isfinite(electrical_noise_psd) and electrical_noise_psd >= 0):
+            raise ValueError(f'electrical_noise_psd {electrical_noise_psd!r}: must be a finite number >= 0')
+        x0[3 * k + 2] = math.log(max(electrical_noise_psd, 1e-300))
+        lb[3 * k + 2], ub[3 * k + 2] = x0[3 * k + 2] - 1e-9, x0[3 * k + 2] + 1e-9
+    else:
+        x0 = np.clip(x0, lb + 1e-9, ub - 1e-9)
+    x0[:3 * k + 2] = np.clip(x0[:3 * k + 2], lb[:3 * k + 2] + 1e-9, ub[:3 * k + 2] - 1e-9)
     lr = np.log(rb)
 
     def residual(x):
@@ -270,6 +287,8 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
 
     sol = optimize.least_squares(residual, x0, bounds=(lb, ub), loss='soft_l1', f_scale=0.5, x_scale='jac')
     m, z, p, g, ns, ne = _unpack(sol.x, k)
+    if fixed_ne:
+        ne = float(electrical_noise_psd)
     if p.sum() > 1.0:
         p = p / p.sum()
     fit = PathFit(list(map(float, m)), list(map(float, z)), list(map(float, p)), float(g), float(ns), float(ne),

@@ -71,6 +71,15 @@ def test_fit_recovers_known_modes_gain_and_noise():
     assert fit.start is not None and len(fit.start.modes_hz) == 3
 
 
+def test_held_electrical_noise_stays_and_the_rest_is_still_found():
+    f, p, src = _record()
+    ne = white_psd(NE_RMS, FS)
+    fit = fit_path(f, p, src, (200.0, 12000.0), max_modes=3, electrical_noise_psd=ne)
+    assert fit.electrical_noise_psd == ne
+    assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
+    assert fit.gain == pytest.approx(GAIN, rel=0.15)
+
+
 def test_narrow_line_is_reported_not_fitted_as_a_mode():
     # An electrical line of 0.2 m/s^2 rms at 4140 Hz: the modes do not move onto it, and it is
     # reported with its rms within 10 % (its power spreads over the Hann window's 3 bins, all counted).
