@@ -25,6 +25,7 @@ setup(
             'speed_profile = bearing_sim.speed_profile:main',
             'simulation = bearing_sim.simulation:main',
             'simulate_record = bearing_sim.simulate_record:main',
+            'rig_calibrate = bearing_sim.rig_calibrate:main',
         ],
     },
 )

@@ -1,0 +1,240 @@
+"""rig_calibrate: fit a rig file's structural path and noise to a healthy recording of the rig.
+
+    rig-run bearing_sim rig_calibrate --rig cwru_stand --healthy normal_0_97.mat -o fitted.yaml --figure fit.png
+
+How a user brings their own rig: the physics of a fault comes from the bearing model, the
+transfer path from their data. Steps:
+
+1. read the healthy record's channel (a file ``bag_convert`` reads, or a bag folder it
+   wrote); its speed comes with it;
+2. simulate the rig's healthy bearing at that speed with a flat path for the channel's
+   position (no modes, no structure-borne or electrical noise; drivetrain lines kept):
+   the source at the housing, :func:`bearing_sim.record.simulate_recording`;
+3. fit modes, bearing gain and structure-borne noise (:func:`bearing_sim.calibration.fit_path`;
+   the electrical noise is held at the sensor's datasheet value) so that the simulated
+   PSD matches the real one in the band the rig's stream sees;
+4. write the rig file with that position's path replaced (``-o``), simulate the healthy
+   record again with it, and plot real against simulated (``--figure``).
+
+Bad options and inputs exit 2 with the reason; the fit's numbers go to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+__all__ = ['main', 'build_parser']
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog='rig_calibrate', description='Fit the structural path and noise of one sensor position of a rig '
+        'file to a healthy recording of the rig; write the fitted rig file and a figure of real vs simulated '
+        'spectra (docs/match.md).')
+    p.add_argument('--rig', required=True, help='shipped rig name or path to a rig file')
+    p.add_argument('--healthy', required=True, metavar='PATH',
+                   help='healthy recording of the rig: a file bag_convert reads (.mat, .csv/.wav + .yaml) or a '
+                   'bag folder')
+    p.add_argument('-o', '--output', required=True, metavar='YAML', help='fitted rig file to write')
+    p.add_argument('--figure', metavar='PNG', help='figure of real vs simulated spectra to write')
+    p.add_argument('--channel', default='', help='channel of the recording (and of the rig) to fit; default the '
+                   'channel on the monitored bearing')
+    p.add_argument('--load', default='', metavar='NAME', help="rig load setting of the recording (e.g. '0 hp'); "
+                   'default the rig\'s default')
+    p.add_argument('--band', type=float, nargs=2, metavar=('LO', 'HI'),
+                   help='fit band [Hz]; default 100 Hz to 0.45 x the rig stream\'s rate (what its DAQ passes)')
+    p.add_argument('--max-modes', type=int, default=4, help='most modes fitted (default 4)')
+    p.add_argument('--duration', type=float, default=5.0, metavar='S',
+                   help='simulated source duration [s] (default 5)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the simulation (default 0)')
+    return p
+
+
+def _read_healthy(p, path: Path, channel: str, want_channel):
+    """(x [m/s^2], fs [Hz], shaft rpm or None, channel) of the healthy input; p.error on a bad one."""
+    from bearing_bag.errors import BagError
+    try:
+        if path.is_dir():
+            from bearing_bag.streams import read_channel
+            ch = channel or want_channel(None)
+            x, fs, cd = read_channel(path, ch)
+            cond = cd.get('condition', '')
+            rpm = float(cd['shaft_speed_rpm']) if cd.get('shaft_speed_rpm') else None
+        else:
+            from bearing_bag.recordings import load_recording
+            rec = load_recording(path)
+            names = [c for s in rec.streams for c in s.channel_names]
+            ch = channel or want_channel(names)
+            x, fs = rec.channel(ch)
+            cond, rpm = rec.condition, rec.shaft_hz * 60.0
+    except (BagError, OSError, ValueError) as exc:
+        p.error(f'--healthy {path}: {exc}')
+    if cond and cond != 'healthy':
+        p.error(f'--healthy {path}: the recording is labelled {cond!r}; calibration needs a healthy one (the '
+                'fault physics comes from the model)')
+    return x, fs, rpm, ch
+
+
+def _channel_position(rig, channel: str):
+    """(stream, path index) of a rig channel, or None."""
+    cfg = rig.config
+    for s in cfg.streams:
+        if channel in s.channel_names:
+            return s, cfg.channel_paths(s)[list(s.channel_names).index(channel)]
+    return None
+
+
+def _welch(x, fs):
+    from scipy.signal import welch
+    return welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))     # 10 Hz bins
+
+
+def _simulate(rig, settings, paths):
+    from .record import simulate_recording
+    rig2 = dataclasses.replace(rig, config=dataclasses.replace(rig.config, paths=tuple(paths)))
+    return simulate_recording(rig2, settings)
+
+
+def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str) -> dict:
+    """The rig file's YAML tree with ``paths[index]`` set from a :class:`~bearing_sim.calibration.PathFit`."""
+    from .calibration import white_rms
+    out = dict(doc)
+    paths = [dict(p) for p in doc['paths']]
+    p = paths[index]
+    p['modes'] = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4), 'participation': round(q, 4)}
+                  for f, z, q in zip(fit.modes_hz, fit.damping, fit.participation)]
+    p['bearing_gain'] = round(fit.gain, 4)
+    p['structural_noise_m_s2'] = round(white_rms(fit.structural_noise_psd, model_rate_hz), 4)
+    p['notes'] = (f'fitted by rig_calibrate to {source} in {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz '
+                  f'(rms log-PSD error {fit.rms_error_db:.2f} dB)')
+    paths[index] = p
+    out['paths'] = paths
+    return out
+
+
+def figure(path: Path, f, real, sim, source, fit, title: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from .calibration import log_median
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    ax.semilogy(f, real, lw=0.5, color='0.6', label='real (healthy)')
+    ax.semilogy(f, log_median(f, real), lw=1.2, color='k', label='real, running median')
+    ax.semilogy(f, log_median(f, sim), lw=1.2, color='tab:red', label='simulated with the fitted path, running median')
+    ax.semilogy(f, log_median(f, source), lw=0.8, color='tab:blue', ls='--', label='source (flat path)')
+    for m in fit.modes_hz:
+        ax.axvline(m, color='tab:red', ls=':', lw=0.7)
+    ax.axvspan(*fit.band_hz, color='tab:green', alpha=0.05, label='fit band')
+    ax.set_xlim(0, min(f[-1], 1.2 * fit.band_hz[1]))
+    inside = (f >= fit.band_hz[0]) & (f < fit.band_hz[1])
+    ax.set_ylim(0.1 * float(log_median(f, real)[inside].min()), 3.0 * float(real[inside].max()))
+    ax.set_xlabel('frequency [Hz]')
+    ax.set_ylabel('PSD [(m/s$^2$)$^2$/Hz]')
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(args=None) -> int:
+    p = build_parser()
+    a = p.parse_args(sys.argv[1:] if args is None else args)
+    import yaml
+
+    from .calibration import fit_path, white_psd
+    from .record import RecordSettings
+    from .rig.chain import StructuralPath
+    from .rig.errors import RigConfigError, RigFileError
+    from .rig.rig_file import load_rig
+    from .rig.sensors import white_noise_rms
+    if a.max_modes < 1:
+        p.error(f'--max-modes {a.max_modes}: give at least 1')
+    if not (math.isfinite(a.duration) and a.duration >= 1.0):
+        p.error(f'--duration {a.duration:g}: give at least 1 s (the PSD averages 10 Hz bins over it)')
+    try:
+        rig = load_rig(a.rig)
+    except RigFileError as exc:
+        p.error(str(exc))
+    healthy = Path(a.healthy)
+    if not healthy.exists():
+        p.error(f'--healthy {healthy}: no such file or bag folder')
+
+    def want_channel(names):
+        on = [c for c, b in rig.channel_bearings().items() if b == rig.monitored.catalog]
+        cands = [c for c in on if names is None or c in names]
+        if not cands:
+            p.error(f'the recording has no channel of rig {rig.name} on its monitored bearing ({", ".join(on)}); '
+                    'give --channel NAME')
+        return cands[0]
+
+    x, fs, rpm, channel = _read_healthy(p, healthy, a.channel, want_channel)
+    pos = _channel_position(rig, channel)
+    if pos is None:
+        p.error(f'--channel {channel}: rig {rig.name} has no such channel; its channels: '
+                + ', '.join(c for s in rig.config.streams for c in s.channel_names))
+    stream, index = pos
+    try:
+        setting = rig.load(a.load)
+    except ValueError as exc:
+        p.error(str(exc))
+    motor_rpm = rpm * rig.config.gearbox.motor_ratio if rpm else setting.motor_speed_rpm
+    band = tuple(a.band) if a.band else (100.0, 0.45 * min(stream.rate_hz, fs))
+    if not (0 <= band[0] < band[1] <= 0.5 * fs):
+        p.error(f'--band {band[0]:g} {band[1]:g}: give 0 <= LO < HI <= fs/2 = {0.5 * fs:g} Hz of the recording')
+    old = rig.config.paths[index]
+    flat = StructuralPath(old.name, (1000.0,), (0.05,), (0.0,), 1.0, old.drivetrain_gain, 0.0)   # T = 1
+    paths = list(rig.config.paths)
+    paths[index] = flat
+    s = RecordSettings(condition='healthy', load=setting.name, duration_s=a.duration, seed=a.seed,
+                       rates_hz={stream.sensor_id: fs}, motor_speed_rpm=motor_rpm, sensor_noise=False)
+    try:
+        src_rec = _simulate(rig, s, paths)
+    except (RigConfigError, ValueError) as exc:
+        p.error(f'cannot simulate rig {rig.name} at the recording\'s rate {fs:g} Hz: {exc}')
+    xs, _ = src_rec.channel(channel)
+    f, real = _welch(x, fs)
+    _, source = _welch(xs, fs)
+    if real.size != source.size:
+        p.error('internal: real and simulated spectra differ in length')
+    ne = white_psd(white_noise_rms(stream.model, fs), fs)
+    try:
+        fit = fit_path(f, real, source, band, max_modes=a.max_modes, electrical_noise_psd=ne)
+    except ValueError as exc:
+        p.error(f'fit: {exc}')
+    doc = yaml.safe_load(Path(rig.source).read_text())
+    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name)
+    out = Path(a.output)
+    header = (f'# {rig.name}: paths[{index}] ({old.name}) fitted by rig_calibrate to {healthy.name} '
+              f'({channel}, {fs:g} Hz, {motor_rpm:.0f} rpm motor); the rest as in {Path(rig.source).name}.\n')
+    out.write_text(header + yaml.safe_dump(doc, sort_keys=False, width=110))
+    print(f'fitted paths[{index}] ({old.name}) of rig {rig.name} to {healthy} ({channel}, {fs:g} Hz) in '
+          f'{band[0]:g}-{band[1]:g} Hz: rms log-PSD error {fit.rms_error_db:.2f} dB')
+    for m, z, q in zip(fit.modes_hz, fit.damping, fit.participation):
+        print(f'  mode {m:8.1f} Hz  damping {z:.4f}  participation {q:.4f}')
+    ns = doc['paths'][index]['structural_noise_m_s2']
+    print(f'  bearing gain {fit.gain:.4f}; structure-borne noise {ns:g} m/s^2 rms at {rig.config.model_rate_hz:g} Hz; '
+          f'electrical noise held at the {stream.model.name} datasheet value')
+    if fit.lines:
+        print('  narrow lines of the real record (not structure, not fitted): '
+              + ', '.join(f'{lf:.0f} Hz {lr:.3g} m/s^2' for lf, lr in fit.lines))
+    print(f'wrote {out}')
+    if a.figure:
+        fitted = load_rig(str(out))
+        s_fit = dataclasses.replace(s, sensor_noise=True)
+        xf, _ = _simulate(fitted, s_fit, fitted.config.paths).channel(channel)
+        _, sim = _welch(xf, fs)
+        figure(Path(a.figure), f, real, sim, source, fit,
+               f'{rig.name} {channel}: {healthy.name} (real) vs simulated with the fitted path')
+        print(f'wrote {a.figure}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""rig_calibrate from outside: the CWRU stand's drive-end path fitted to the real healthy record.
+
+A real process (``rig-run bearing_sim rig_calibrate``) on ``normal_0_97.mat`` (48 kHz, 1796 rpm):
+it writes a rig file that loads, whose drive-end path the simulation then uses, and a figure.
+The fit's quality is its rms log-PSD error over 100 Hz-5.4 kHz (the band the 12 kHz DAQ passes),
+against the running median of the real PSD: under 3 dB (the median of the real record's own
+10 Hz bins scatters by ~2-3 dB around a smooth curve, so a perfect path model would not do much
+better). Bad input: exit 2 and one line naming the problem.
+"""
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from realdata import REAL
+from rigtest import ROOT, ros_env
+
+pytestmark = pytest.mark.integration
+HEALTHY = REAL / 'cwru' / 'normal_0_97.mat'
+FAULTY = REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
+
+
+def _run(*args, timeout=300):
+    return subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', 'rig_calibrate',
+                           *map(str, args)], env=ros_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
+    out, fig = tmp_path / 'fitted.yaml', tmp_path / 'fit.png'
+    r = _run('--rig', 'cwru_stand', '--healthy', HEALTHY, '-o', out, '--figure', fig)
+    assert r.returncode == 0, r.stderr
+    assert 'rms log-PSD error' in r.stdout
+    err_db = float(r.stdout.split('rms log-PSD error')[1].split('dB')[0])
+    assert err_db < 3.0
+    doc = yaml.safe_load(out.read_text())
+    path = next(p for p in doc['paths'] if p['name'] == 'drive_end')
+    assert 1 <= len(path['modes']) <= 4
+    assert sum(m['participation'] for m in path['modes']) <= 1.0
+    assert 'fitted by rig_calibrate' in path['notes']
+    assert fig.stat().st_size > 10_000
+    sys.path.insert(0, str(ROOT / 'bearing_sim'))
+    from bearing_sim.rig.rig_file import load_rig
+    rig = load_rig(str(out))                     # the fitted file is a valid rig file
+    assert rig.name == 'cwru_stand'
+
+
+@pytest.mark.parametrize('change, text', [
+    ({'--healthy': FAULTY}, "labelled 'outer_race'"),
+    ({'--healthy': '/nonexistent.mat'}, 'no such file'),
+    ({'--rig': 'no_such_rig'}, 'no_such_rig'),
+    ({'--channel': 'vertical'}, 'vertical'),
+    ({'--band': ('5000', '100')}, '--band'),
+])
+def test_bad_input_exits_2_naming_it(tmp_path, change, text):
+    opts = {'--rig': 'cwru_stand', '--healthy': HEALTHY, '-o': tmp_path / 'x.yaml', **change}
+    argv = [x for k, v in opts.items() for x in ([k, *v] if isinstance(v, tuple) else [k, v])]
+    r = _run(*argv, timeout=120)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert text in r.stderr
+    assert 'Traceback' not in r.stderr
+    assert not (tmp_path / 'x.yaml').exists()
