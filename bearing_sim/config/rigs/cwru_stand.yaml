@@ -57,15 +57,16 @@ defect:                         # CWRU EDM faults: 0.007, 0.014, 0.021 in diamet
   depth_m: 2.794e-4             # 0.011 in
   width_m: 0.0                  # a round pit: width = diameter
 
-paths:                          # ESTIMATES (see the header): replaced by the rig_calibrate fit
-  - name: drive_end
-    bearing: drive_end
+paths:
+  - name: drive_end             # FITTED by rig_calibrate to normal_0_97.mat (drive_end, 48 kHz, 1796 rpm)
+    bearing: drive_end          # in 100-5400 Hz, rms log-PSD error 2.6 dB (docs/match.md, "Calibration")
     modes:
-      - {frequency_hz: 3000.0, damping_ratio: 0.06, participation: 0.4}
-      - {frequency_hz: 4000.0, damping_ratio: 0.05, participation: 0.1}
-    bearing_gain: 0.5
+      - {frequency_hz: 648.2, damping_ratio: 0.3, participation: 0.7735}     # shapes the motor's broadband noise
+      - {frequency_hz: 2910.1, damping_ratio: 0.1195, participation: 0.1532} # the housing resonance near 3 kHz
+      - {frequency_hz: 4159.3, damping_ratio: 0.0328, participation: 0.0733}
+    bearing_gain: 1.0031
     drivetrain_gain: 1.0
-    structural_noise_m_s2: 0.4
+    structural_noise_m_s2: 0.9468
   - name: fan_end
     bearing: fan_end
     modes:
