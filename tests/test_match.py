@@ -1,0 +1,60 @@
+"""Real CWRU records against their simulated twins, held to the match tolerances (docs/match.md).
+
+Two of the records (the outer-race fault at 0 hp and the healthy record), each against the twin that
+``make match`` simulates (``cwru_stand`` rig, same condition, size, clock, load, speed and rate, seed 0),
+compared by ``tools/match.py``: diagnostic verdict identical, fault line within 0.5 %, RMS within
++/-3 dB, kurtosis and crest factor within +/-30 %, SES lines at 1x-3x within +/-6 dB, band powers
+within +/-6 dB where the real band holds >= 5 % (the tolerances are ``match.TOLERANCES``).
+
+Every check must pass except those in ``KNOWN_MISSES``, which must still miss (strict: a check that
+starts to pass fails here until it is taken off the list); docs/match.md says why each misses.
+"""
+import match
+import pytest
+
+from realdata import REAL
+
+pytestmark = pytest.mark.integration
+
+#: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
+KNOWN_MISSES = {
+    '12k_Drive_End_OR007@6_0_130': {
+        'RMS': 'the fitted path attenuates the model\'s 3.5-4.5 kHz support resonance (-6 dB)',
+        'kurtosis': 'the model\'s impacts ring down faster than the stand\'s (kurtosis 18 vs 7.6)',
+        'band 2.5-3.5 kHz': 'the model puts the impacts\' energy at its support resonance, 3.5-4.5 kHz'},
+    'normal_0_97': {
+        'RMS': 'the real record\'s 4.14 kHz electrical lines (56 % of its power) are not in the rig model',
+        'band 3.5-4.5 kHz': 'the same lines'},
+}
+
+
+@pytest.fixture(scope='module')
+def results(tmp_path_factory):
+    work = tmp_path_factory.mktemp('match')
+    return {name: match.match_record(REAL / 'cwru' / f'{name}.mat', work) for name in KNOWN_MISSES}
+
+
+@pytest.mark.parametrize('record', sorted(KNOWN_MISSES))
+def test_twin_within_tolerance_except_the_known_misses(results, record):
+    checks = {c['check']: c for c in results[record]['checks']}
+    known = KNOWN_MISSES[record]
+    assert set(known) <= set(checks), f'known misses {sorted(set(known) - set(checks))} are not checks of {record}'
+    missed = {k: c for k, c in checks.items() if not c['pass'] and k not in known}
+    assert not missed, f'{record}: twin outside tolerance in ' + '; '.join(
+        f"{k}: real {c['real']}, simulated {c['simulated']}, error {c['error']}, tolerance {c['tolerance']}"
+        for k, c in missed.items())
+    now_pass = [k for k in known if checks[k]['pass']]
+    assert not now_pass, f'{record}: {now_pass} now within tolerance; take them off KNOWN_MISSES and docs/match.md'
+
+
+def test_healthy_twin_raises_no_alarm(results):
+    r = results['normal_0_97']
+    assert r['simulated_diag']['predicted'] == 'healthy'
+    assert all(v == 'healthy' for v in r['simulated_diag']['alarms_any_bearing'].values())
+
+
+def test_fault_twin_declares_the_fault_on_its_line(results):
+    r = results['12k_Drive_End_OR007@6_0_130']
+    assert r['simulated_diag']['predicted'] == 'outer_race'
+    f_real, f_sim = r['real_diag']['fault_line_hz'], r['simulated_diag']['fault_line_hz']
+    assert f_sim == pytest.approx(f_real, rel=match.TOLERANCES['fault_line_rel'])
