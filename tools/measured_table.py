@@ -2,7 +2,8 @@
 """The README's "Measured" table, generated from reports/*.json (run by `make bench`).
 
 Every figure of the table is read from reports/bench.json (``make bench``),
-reports/validation.json (``make validate``) or reports/demo.json (``make demo``), so it
+reports/validation.json (``make validate``), reports/demo.json (``make demo``) or
+reports/match.json (``make match``), so it
 exists once; the README holds only this generated copy, between the markers
 ``<!-- measured:begin -->`` and ``<!-- measured:end -->``. A benchmark key that the latest
 bench run did not refresh is shown with *stale* and its date; a key that is missing is
@@ -21,13 +22,14 @@ BEGIN, END = '<!-- measured:begin -->', '<!-- measured:end -->'
 
 
 class Reports:
-    """The three report files, and which bench keys a row used."""
+    """The report files, and which bench keys a row used."""
 
     def __init__(self, reports: Path):
         def load(name):
             p = Path(reports) / name
             return json.loads(p.read_text()) if p.exists() else {}
         self.bench, self.validation, self.demo = load('bench.json'), load('validation.json'), load('demo.json')
+        self.match = load('match.json')
         self.runs = self.bench.get('_runs', {})
 
     def value(self, key):
@@ -83,6 +85,13 @@ def rows(r: Reports) -> list:
         miss = [x['scenario'] for x in h if (x['condition'] == 'healthy') == bool(x['table_bpfo_detected'])]
         out.append(('`make demo`: BPFO verdicts of the node on the seed matrix',
                     f"{len(h) - len(miss)} of {len(h)} right", 'all', '[demo](reports/demo.md)'))
+
+    m = r.match
+    if m and m.get('results'):
+        checks = [c for x in m['results'] for c in x['checks']]
+        out.append(('`make match`: real CWRU records whose simulated twin is within every tolerance',
+                    f"{m['records_within_tolerance']} of {m['records']} ({sum(c['pass'] for c in checks)} of "
+                    f"{len(checks)} checks)", 'all', '[match](reports/match.md)'))
 
     def bench(what, keys, text, goal, link):
         out.append((what, text + r.stale(keys), goal, link))
