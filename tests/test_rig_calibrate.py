@@ -45,6 +45,28 @@ def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
     assert rig.name == 'cwru_stand'
 
 
+def test_a_bag_that_bag_convert_wrote_gives_the_same_fit(tmp_path):
+    # The bag holds the .mat file's samples as float32 and its speed rounded to 1e-6 rpm: the fit is
+    # the file's (same simulated source, seed 0) to 0.5 % in mode frequency, gain and noise and
+    # 0.005 in damping and participation (what float32 rounding moves a least-squares optimum by).
+    from bearing_bag.convert import recording_to_bag
+    from bearing_bag.recordings import load_recording
+    recording_to_bag(load_recording(HEALTHY), tmp_path / 'healthy_bag')
+    paths = []
+    for src, name in ((tmp_path / 'healthy_bag', 'bag.yaml'), (HEALTHY, 'mat.yaml')):
+        r = _run('--rig', 'cwru_stand', '--healthy', src, '-o', tmp_path / name, '--duration', '2')
+        assert r.returncode == 0, r.stderr
+        paths.append(yaml.safe_load((tmp_path / name).read_text())['paths'][0])
+    bag, mat = paths
+    assert len(bag['modes']) == len(mat['modes'])
+    for mb, mm in zip(bag['modes'], mat['modes']):
+        assert mb['frequency_hz'] == pytest.approx(mm['frequency_hz'], rel=0.005)
+        assert mb['damping_ratio'] == pytest.approx(mm['damping_ratio'], abs=0.005)
+        assert mb['participation'] == pytest.approx(mm['participation'], abs=0.005)
+    for k in ('bearing_gain', 'structural_noise_m_s2'):
+        assert bag[k] == pytest.approx(mat[k], rel=0.005)
+
+
 @pytest.mark.parametrize('change, text', [
     ({'--healthy': FAULTY}, "labelled 'outer_race'"),
     ({'--healthy': '/nonexistent.mat'}, 'no such file'),
