@@ -140,21 +140,67 @@ def compare(spec: dict, real: dict, sim: dict, real_diag: dict, sim_diag: dict) 
     return out
 
 
+def twin_settings(spec: dict, rig, seed: int = 0, duration_s: Optional[float] = None):
+    """The :class:`bearing_sim.record.RecordSettings` of the twin of ``spec`` on the loaded ``rig``."""
+    from bearing_common.units import INCH_M
+    from bearing_sim.record import RecordSettings
+    return RecordSettings(condition=spec['condition'],
+                          defect_diameter_m=spec['defect_size_in'] * INCH_M if spec['defect_size_in'] else None,
+                          defect_clock=spec['defect_clock'], load=f"{spec['load_hp']} hp",
+                          duration_s=duration_s or spec['duration_s'], seed=seed,
+                          rates_hz={st.sensor_id: spec['rate_hz'] for st in rig.config.streams},
+                          motor_speed_rpm=spec['rpm'] * rig.config.gearbox.motor_ratio)
+
+
 def simulate_twin(spec: dict, out: Path, rig: str = RIG, seed: int = 0, duration_s: Optional[float] = None) -> Path:
     """Simulate the twin of ``spec`` (same condition, size, position, load, speed, rate) into the bag ``out``."""
     from bearing_bag.convert import recording_to_bag
-    from bearing_common.units import INCH_M
-    from bearing_sim.record import RecordSettings, simulate_recording
+    from bearing_sim.record import simulate_recording
     from bearing_sim.rig.rig_file import load_rig
     r = load_rig(rig)
-    s = RecordSettings(condition=spec['condition'],
-                       defect_diameter_m=spec['defect_size_in'] * INCH_M if spec['defect_size_in'] else None,
-                       defect_clock=spec['defect_clock'], load=f"{spec['load_hp']} hp",
-                       duration_s=duration_s or spec['duration_s'], seed=seed,
-                       rates_hz={st.sensor_id: spec['rate_hz'] for st in r.config.streams},
-                       motor_speed_rpm=spec['rpm'] * r.config.gearbox.motor_ratio)
-    recording_to_bag(simulate_recording(r, s, rig_name=rig), out)
+    recording_to_bag(simulate_recording(r, twin_settings(spec, r, seed, duration_s), rig_name=rig), out)
     return out
+
+
+def flat_path_statistics(spec: dict, fault_hz: float, rig: str = RIG, seed: int = 0,
+                         duration_s: Optional[float] = None) -> dict:
+    """Record statistics of the twin with a flat drive-end path (no modes, gain 1, no noise): what the
+    bearing model and its mount give at the housing before the fitted path shapes them."""
+    import dataclasses
+
+    from bearing_sim.record import simulate_recording
+    from bearing_sim.rig.chain import StructuralPath
+    from bearing_sim.rig.rig_file import load_rig
+    r = load_rig(rig)
+    k = next(i for s in r.config.streams for c, i in zip(s.channel_names, r.config.channel_paths(s)) if c == CHANNEL)
+    paths = list(r.config.paths)
+    paths[k] = StructuralPath(paths[k].name, (1000.0,), (0.05,), (0.0,), 1.0, paths[k].drivetrain_gain, 0.0)
+    r = dataclasses.replace(r, config=dataclasses.replace(r.config, paths=tuple(paths)))
+    s = dataclasses.replace(twin_settings(spec, r, seed, duration_s), sensor_noise=False)
+    x, fs = simulate_recording(r, s).channel(CHANNEL)
+    return record_statistics(x, fs, fault_hz)
+
+
+def median_psd(x, fs: float, band_hz=(500.0, 5400.0)) -> float:
+    """Median of a record's Welch PSD (10 Hz bins) in a band [(m/s^2)^2/Hz]: its broadband floor."""
+    from scipy.signal import welch
+    f, p = welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))
+    return float(np.median(p[(f >= band_hz[0]) & (f < min(band_hz[1], 0.45 * fs))]))
+
+
+def resonances(x, fs: float, max_modes: int = 4, band_hz=(500.0, 5400.0)) -> List[dict]:
+    """Modal peak picking on a record's smoothed PSD (:func:`bearing_sim.calibration.pick_modes`):
+    frequency [Hz], damping (half-power), height over its base [dB], participation relative to the
+    largest (``p ~ 2 zeta sqrt(height)``)."""
+    from scipy.signal import welch
+
+    from bearing_sim.calibration import log_median, pick_modes
+    f, p = welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))
+    fr, z, h = pick_modes(f, log_median(f, p), max_modes, band_hz=(band_hz[0], min(band_hz[1], 0.45 * fs)))
+    part = [2 * zz * math.sqrt(hh) for zz, hh in zip(z, h)]
+    top = max(part) if part else 1.0
+    return [{'frequency_hz': float(a), 'damping': float(b), 'height_db': float(10 * math.log10(c)),
+             'relative_participation': float(q / top)} for a, b, c, q in zip(fr, z, h, part)]
 
 
 def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0, duration_s: Optional[float] = None,
@@ -174,10 +220,13 @@ def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0, duration
     sim = record_statistics(x_sim, fs_sim, f_hz)
     real_diag, sim_diag = diagnose(path, fault), diagnose(bag, fault)
     checks = compare(spec, real, sim, real_diag, sim_diag)
+    flat = flat_path_statistics(spec, f_hz, rig, seed, duration_s)
     if figure is not None:
         fig_pair(x_real, fs_real, x_sim, fs_sim, f_hz, fault or 'BPFO', spec, figure)
     return {'record': spec['record'], 'spec': spec, 'fault_type': fault, 'fault_hz': f_hz,
-            'real': real, 'simulated': sim, 'real_diag': real_diag, 'simulated_diag': sim_diag,
+            'real': real, 'simulated': sim, 'simulated_flat_path': flat,
+            'real_resonances': resonances(x_real, fs_real), 'real_floor_psd': median_psd(x_real, fs_real),
+            'real_diag': real_diag, 'simulated_diag': sim_diag,
             'checks': checks, 'within_tolerance': all(c['pass'] for c in checks),
             'simulation_wall_s': round(sim_s, 1), 'figure': figure.name if figure else None}
 
@@ -265,6 +314,26 @@ def write_report(results: List[dict], reports: Path, meta: dict) -> None:
         miss = [f"{c['check']} ({_err(c) or c['simulated']})" for c in r['checks'] if not c['pass']]
         md.append(f"| {r['record']} | {sum(c['pass'] for c in r['checks'])} of {len(r['checks'])} | "
                   f"{', '.join(miss) or '-'} |")
+    md += ['', '## Before the path: the twin with a flat drive-end path', '',
+           'The same twin with the drive-end path flat (no modes, bearing gain 1, no structure-borne or '
+           'electrical noise): what the bearing model and its mount give at the housing.', '',
+           '| record | RMS real / twin / flat [g] | kurtosis real / twin / flat | share 2.5-3.5 kHz real / twin / flat '
+           '| share 3.5-4.5 kHz real / twin / flat |', '|---|---|---|---|---|']
+    for r in results:
+        a, b, c = r['real'], r['simulated'], r['simulated_flat_path']
+        md.append(f"| {r['record']} | {a['rms_g']:.3f} / {b['rms_g']:.3f} / {c['rms_g']:.3f} | "
+                  f"{a['kurtosis']:.1f} / {b['kurtosis']:.1f} / {c['kurtosis']:.1f} | "
+                  + ' | '.join(f"{100 * a['band_share'][i]:.0f} / {100 * b['band_share'][i]:.0f} / "
+                               f"{100 * c['band_share'][i]:.0f} %" for i in (3, 4)) + ' |')
+    md += ['', '## Resonances of the real records (peak picking, drive end, 0.5-5.4 kHz)', '',
+           'Half-power damping on the 150 Hz running median of the PSD (`bearing_sim.calibration.pick_modes`); '
+           'participation relative to the record\'s largest. Not used by the fit (that takes the healthy '
+           'record only: docs/match.md).', '', '| record | resonances: frequency, damping, height, relative '
+           'participation | median PSD 0.5-5.4 kHz |', '|---|---|---|']
+    for r in results:
+        res = '; '.join(f"{m['frequency_hz']:.0f} Hz, {m['damping']:.3f}, {m['height_db']:.0f} dB, "
+                        f"{m['relative_participation']:.2f}" for m in r['real_resonances'])
+        md.append(f"| {r['record']} | {res} | {r['real_floor_psd']:.2g} (m/s^2)^2/Hz |")
     for r in results:
         s = r['spec']
         md += ['', f"## {r['record']}", '',
