@@ -61,12 +61,12 @@ paths:
   - name: drive_end             # FITTED by rig_calibrate to normal_0_97.mat (drive_end, 48 kHz, 1796 rpm)
     bearing: drive_end          # in 100-5400 Hz, rms log-PSD error 2.6 dB (docs/match.md, "Calibration")
     modes:
-      - {frequency_hz: 648.2, damping_ratio: 0.3, participation: 0.7735}     # shapes the motor's broadband noise
-      - {frequency_hz: 2910.1, damping_ratio: 0.1195, participation: 0.1532} # the housing resonance near 3 kHz
-      - {frequency_hz: 4159.3, damping_ratio: 0.0328, participation: 0.0733}
-    bearing_gain: 1.0031
+      - {frequency_hz: 647.7, damping_ratio: 0.3, participation: 0.7747}     # shapes the motor's broadband noise
+      - {frequency_hz: 2907.1, damping_ratio: 0.1182, participation: 0.1518} # the housing resonance near 3 kHz
+      - {frequency_hz: 4159.0, damping_ratio: 0.0328, participation: 0.0735}
+    bearing_gain: 1.0021
     drivetrain_gain: 1.0
-    structural_noise_m_s2: 0.9468
+    structural_noise_m_s2: 0.9489
   - name: fan_end
     bearing: fan_end
     modes:
