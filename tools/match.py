@@ -168,13 +168,13 @@ def flat_path_statistics(spec: dict, fault_hz: float, rig: str = RIG, seed: int 
     bearing model and its mount give at the housing before the fitted path shapes them."""
     import dataclasses
 
+    from bearing_sim.calibration import flat_path
     from bearing_sim.record import simulate_recording
-    from bearing_sim.rig.chain import StructuralPath
     from bearing_sim.rig.rig_file import load_rig
     r = load_rig(rig)
     k = next(i for s in r.config.streams for c, i in zip(s.channel_names, r.config.channel_paths(s)) if c == CHANNEL)
     paths = list(r.config.paths)
-    paths[k] = StructuralPath(paths[k].name, (1000.0,), (0.05,), (0.0,), 1.0, paths[k].drivetrain_gain, 0.0)
+    paths[k] = flat_path(paths[k])
     r = dataclasses.replace(r, config=dataclasses.replace(r.config, paths=tuple(paths)))
     s = dataclasses.replace(twin_settings(spec, r, seed, duration_s), sensor_noise=False)
     x, fs = simulate_recording(r, s).channel(CHANNEL)
@@ -183,8 +183,8 @@ def flat_path_statistics(spec: dict, fault_hz: float, rig: str = RIG, seed: int 
 
 def median_psd(x, fs: float, band_hz=(500.0, 5400.0)) -> float:
     """Median of a record's Welch PSD (10 Hz bins) in a band [(m/s^2)^2/Hz]: its broadband floor."""
-    from scipy.signal import welch
-    f, p = welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))
+    from bearing_sim.calibration import record_psd
+    f, p = record_psd(x, fs)
     return float(np.median(p[(f >= band_hz[0]) & (f < min(band_hz[1], 0.45 * fs))]))
 
 
@@ -192,10 +192,8 @@ def resonances(x, fs: float, max_modes: int = 4, band_hz=(500.0, 5400.0)) -> Lis
     """Modal peak picking on a record's smoothed PSD (:func:`bearing_sim.calibration.pick_modes`):
     frequency [Hz], damping (half-power), height over its base [dB], participation relative to the
     largest (``p ~ 2 zeta sqrt(height)``)."""
-    from scipy.signal import welch
-
-    from bearing_sim.calibration import log_median, pick_modes
-    f, p = welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))
+    from bearing_sim.calibration import log_median, pick_modes, record_psd
+    f, p = record_psd(x, fs)
     fr, z, h = pick_modes(f, log_median(f, p), max_modes, band_hz=(band_hz[0], min(band_hz[1], 0.45 * fs)))
     part = [2 * zz * math.sqrt(hh) for zz, hh in zip(z, h)]
     top = max(part) if part else 1.0
@@ -238,10 +236,11 @@ def fig_pair(x_real, fs_real, x_sim, fs_sim, fault_hz, fault, spec, path: Path) 
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    from scipy.signal import welch
+
+    from bearing_sim.calibration import record_psd
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharey='row')
     for col, (x, fs, who) in enumerate(((x_real, fs_real, 'real'), (x_sim, fs_sim, 'simulated'))):
-        f, p = welch(x - x.mean(), fs, nperseg=int(fs / 10))
+        f, p = record_psd(x, fs)
         a = ax[0, col]
         a.semilogy(f / 1000, p, lw=0.6, color='k')
         a.set_xlim(0, min(fs / 2, 6000) / 1000)

@@ -55,7 +55,11 @@ import numpy as np
 from scipy import ndimage, optimize, signal
 
 __all__ = ['PathFit', 'transmissibility', 'model_psd', 'log_median', 'narrow_lines', 'pick_modes', 'fit_path',
-           'white_rms', 'white_psd']
+           'white_rms', 'white_psd', 'record_psd', 'flat_path', 'PSD_BIN_HZ']
+
+#: Resolution of :func:`record_psd` [Hz]: fine enough for modes with half-power bands >= ~50 Hz,
+#: coarse enough to average a few-second record over tens of segments.
+PSD_BIN_HZ = 10.0
 
 
 @dataclass
@@ -81,6 +85,34 @@ class PathFit:
              'band_hz': [float(v) for v in self.band_hz], 'rms_error_db': float(self.rms_error_db),
              'lines': [[float(a), float(b)] for a, b in self.lines]}
         return d
+
+
+def record_psd(x, fs_hz: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Welch PSD of a mean-free record with :data:`PSD_BIN_HZ` bins (Hann, half overlap).
+
+    Returns
+    -------
+    f_hz : ndarray
+        Frequencies [Hz].
+    psd : ndarray
+        One-sided PSD [(m/s^2)^2/Hz].
+    """
+    x = np.asarray(x, dtype=float)
+    return signal.welch(x - x.mean(), fs_hz, nperseg=int(round(fs_hz / PSD_BIN_HZ)))
+
+
+def flat_path(path):
+    """The same sensor position with a flat path: ``T = 1`` (one mode of participation 0), bearing
+    gain 1, no structure-borne noise; the drivetrain lines as ``path`` has them. What the
+    housing sees of the rig's sources before a path shapes them (the ``S_src`` of the module doc).
+
+    Parameters
+    ----------
+    path : bearing_sim.rig.chain.StructuralPath
+    """
+    import dataclasses
+    return dataclasses.replace(path, modes_hz=(1000.0,), damping=(0.05,), participation=(0.0,),
+                               bearing_gain=1.0, structural_noise_m_s2=0.0)
 
 
 def white_rms(psd: float, fs_hz: float) -> float:

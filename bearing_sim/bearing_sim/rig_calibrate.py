@@ -88,11 +88,6 @@ def _channel_position(rig, channel: str):
     return None
 
 
-def _welch(x, fs):
-    from scipy.signal import welch
-    return welch(x - x.mean(), fs, nperseg=int(round(fs / 10.0)))     # 10 Hz bins
-
-
 def _simulate(rig, settings, paths):
     from .record import simulate_recording
     rig2 = dataclasses.replace(rig, config=dataclasses.replace(rig.config, paths=tuple(paths)))
@@ -148,9 +143,8 @@ def main(args=None) -> int:
     a = p.parse_args(sys.argv[1:] if args is None else args)
     import yaml
 
-    from .calibration import fit_path, white_psd
+    from .calibration import fit_path, flat_path, record_psd, white_psd
     from .record import RecordSettings
-    from .rig.chain import StructuralPath
     from .rig.errors import RigConfigError, RigFileError
     from .rig.rig_file import load_rig
     from .rig.sensors import white_noise_rms
@@ -189,9 +183,8 @@ def main(args=None) -> int:
     if not (0 <= band[0] < band[1] <= 0.5 * fs):
         p.error(f'--band {band[0]:g} {band[1]:g}: give 0 <= LO < HI <= fs/2 = {0.5 * fs:g} Hz of the recording')
     old = rig.config.paths[index]
-    flat = StructuralPath(old.name, (1000.0,), (0.05,), (0.0,), 1.0, old.drivetrain_gain, 0.0)   # T = 1
     paths = list(rig.config.paths)
-    paths[index] = flat
+    paths[index] = flat_path(old)
     s = RecordSettings(condition='healthy', load=setting.name, duration_s=a.duration, seed=a.seed,
                        rates_hz={stream.sensor_id: fs}, motor_speed_rpm=motor_rpm, sensor_noise=False)
     try:
@@ -199,8 +192,8 @@ def main(args=None) -> int:
     except (RigConfigError, ValueError) as exc:
         p.error(f'cannot simulate rig {rig.name} at the recording\'s rate {fs:g} Hz: {exc}')
     xs, _ = src_rec.channel(channel)
-    f, real = _welch(x, fs)
-    _, source = _welch(xs, fs)
+    f, real = record_psd(x, fs)
+    _, source = record_psd(xs, fs)
     if real.size != source.size:
         p.error('internal: real and simulated spectra differ in length')
     ne = white_psd(white_noise_rms(stream.model, fs), fs)
@@ -229,7 +222,7 @@ def main(args=None) -> int:
         fitted = load_rig(str(out))
         s_fit = dataclasses.replace(s, sensor_noise=True)
         xf, _ = _simulate(fitted, s_fit, fitted.config.paths).channel(channel)
-        _, sim = _welch(xf, fs)
+        _, sim = record_psd(xf, fs)
         figure(Path(a.figure), f, real, sim, source, fit,
                f'{rig.name} {channel}: {healthy.name} (real) vs simulated with the fitted path')
         print(f'wrote {a.figure}')

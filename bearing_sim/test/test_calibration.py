@@ -15,10 +15,12 @@ from scipy import signal
 from bearing_sim.calibration import (
     PathFit,
     fit_path,
+    flat_path,
     log_median,
     model_psd,
     narrow_lines,
     pick_modes,
+    record_psd,
     transmissibility,
     white_psd,
     white_rms,
@@ -99,6 +101,25 @@ def test_pick_modes_reads_frequency_and_half_power_damping():
     assert fr == pytest.approx([3000.0], abs=5.0)
     assert z == pytest.approx([0.02], rel=0.1)
     assert h[0] == pytest.approx((0.3 / 0.04) ** 2, rel=0.2)
+
+
+def test_flat_path_passes_the_sources_unchanged():
+    from bearing_sim.rig.chain import StructuralPath
+    p = StructuralPath('drive_end', (3000.0, 4000.0), (0.05, 0.03), (0.4, 0.1), 0.5, 0.7, 0.4)
+    flat = flat_path(p)
+    f = np.linspace(10.0, 20000.0, 300)
+    assert transmissibility(f, flat.modes_hz, flat.damping, flat.participation) == pytest.approx(1.0, abs=1e-12)
+    kept = (flat.name, flat.bearing_gain, flat.drivetrain_gain, flat.structural_noise_m_s2)
+    assert kept == ('drive_end', 1.0, 0.7, 0.0)
+    flat.check(48000.0)                                  # a valid path of the rig
+
+
+def test_record_psd_integrates_to_the_mean_square():
+    # Parseval through Welch: the PSD's integral is the record's mean square (white noise, 1 %).
+    x = np.random.default_rng(5).normal(0.0, 2.0, 480000)
+    f, p = record_psd(x, FS)
+    assert f[1] - f[0] == pytest.approx(10.0)
+    assert np.sum(p) * (f[1] - f[0]) == pytest.approx(4.0, rel=0.01)
 
 
 def test_model_psd_adds_the_noises():
