@@ -14,7 +14,7 @@ import pytest
 
 from realdata import REAL
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 #: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
 KNOWN_MISSES = {

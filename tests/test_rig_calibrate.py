@@ -16,7 +16,7 @@ import yaml
 from realdata import REAL
 from rigtest import ROOT, ros_env
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 HEALTHY = REAL / 'cwru' / 'normal_0_97.mat'
 FAULTY = REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
 
