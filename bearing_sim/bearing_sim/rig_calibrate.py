@@ -94,15 +94,22 @@ def _simulate(rig, settings, paths):
     return simulate_recording(rig2, settings)
 
 
-def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str) -> dict:
-    """The rig file's YAML tree with ``paths[index]`` set from a :class:`~bearing_sim.calibration.PathFit`."""
+def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str, bearing: str) -> dict:
+    """The rig file's YAML tree with ``paths[index]`` set from a :class:`~bearing_sim.calibration.PathFit`.
+
+    ``bearing`` is the rig bearing the fit simulated (its name in the file): its gain is set, in
+    ``bearing_gains`` when the path lists gains per bearing (the others kept), else in ``bearing_gain``.
+    """
     from .calibration import white_rms
     out = dict(doc)
     paths = [dict(p) for p in doc['paths']]
     p = paths[index]
     p['modes'] = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4), 'participation': round(q, 4)}
                   for f, z, q in zip(fit.modes_hz, fit.damping, fit.participation)]
-    p['bearing_gain'] = round(fit.gain, 4)
+    if 'bearing_gains' in p:
+        p['bearing_gains'] = {**dict(p['bearing_gains'] or {}), bearing: round(fit.gain, 4)}
+    else:
+        p['bearing_gain'] = round(fit.gain, 4)
     p['structural_noise_m_s2'] = round(white_rms(fit.structural_noise_psd, model_rate_hz), 4)
     p['notes'] = (f'fitted by rig_calibrate to {source} in {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz '
                   f'(rms log-PSD error {fit.rms_error_db:.2f} dB)')
@@ -202,7 +209,7 @@ def main(args=None) -> int:
     except ValueError as exc:
         p.error(f'fit: {exc}')
     doc = yaml.safe_load(Path(rig.source).read_text())
-    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name)
+    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name, rig.monitored.name)
     out = Path(a.output)
     header = (f'# {rig.name}: paths[{index}] ({old.name}) fitted by rig_calibrate to {healthy.name} '
               f'({channel}, {fs:g} Hz, {motor_rpm:.0f} rpm motor); the rest as in {Path(rig.source).name}.\n')

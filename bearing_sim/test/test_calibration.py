@@ -143,3 +143,16 @@ def test_bad_inputs_are_refused_with_the_reason():
         fit_path(f, np.ones(f.size), np.ones(f.size), (2000.0, 3000.0))
     with pytest.raises(ValueError, match='finite'):
         fit_path(f, np.full(f.size, np.nan), np.ones(f.size), (0.0, 500.0))
+
+
+def test_fitted_document_sets_the_simulated_bearings_gain_in_either_schema():
+    from bearing_sim.rig_calibrate import fitted_document
+    fit = PathFit([3000.0], [0.04], [0.3], 0.8, white_psd(0.5, FS), 0.0, (100.0, 5400.0), 1.2)
+    per_bearing = {'paths': [{'name': 'de', 'modes': [], 'bearing_gains': {'de': 0.5, 'fe': 0.1}}]}
+    out = fitted_document(per_bearing, 0, fit, FS, 'rec.mat', 'de')['paths'][0]
+    assert out['bearing_gains'] == {'de': 0.8, 'fe': 0.1} and 'bearing_gain' not in out
+    assert out['structural_noise_m_s2'] == pytest.approx(0.5, abs=1e-4)
+    assert out['modes'] == [{'frequency_hz': 3000.0, 'damping_ratio': 0.04, 'participation': 0.3}]
+    single = {'paths': [{'name': 'de', 'modes': [], 'bearing_gain': 0.5}]}
+    assert fitted_document(single, 0, fit, FS, 'rec.mat', 'de')['paths'][0]['bearing_gain'] == 0.8
+    assert per_bearing['paths'][0]['bearing_gains'] == {'de': 0.5, 'fe': 0.1}      # the input is not changed
