@@ -63,8 +63,8 @@ def test_a_bag_that_bag_convert_wrote_gives_the_same_fit(tmp_path):
         assert mb['frequency_hz'] == pytest.approx(mm['frequency_hz'], rel=0.005)
         assert mb['damping_ratio'] == pytest.approx(mm['damping_ratio'], abs=0.005)
         assert mb['participation'] == pytest.approx(mm['participation'], abs=0.005)
-    for k in ('bearing_gain', 'structural_noise_m_s2'):
-        assert bag[k] == pytest.approx(mat[k], rel=0.005)
+    assert bag['bearing_gains']['drive_end'] == pytest.approx(mat['bearing_gains']['drive_end'], rel=0.005)
+    assert bag['structural_noise_m_s2'] == pytest.approx(mat['structural_noise_m_s2'], rel=0.005)
 
 
 @pytest.mark.parametrize('change, text', [
