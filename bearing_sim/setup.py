@@ -13,6 +13,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/rigs', sorted(glob('config/rigs/*.yaml'))),
+        ('share/' + package_name + '/datasets', sorted(glob('config/datasets/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -25,6 +26,7 @@ setup(
             'speed_profile = bearing_sim.speed_profile:main',
             'simulation = bearing_sim.simulation:main',
             'simulate_record = bearing_sim.simulate_record:main',
+            'simulate_dataset = bearing_sim.simulate_dataset:main',
         ],
     },
 )

@@ -1,0 +1,19 @@
+# The CWRU stand's fault matrix (docs/datasets.md): the conditions, sizes, clock positions and
+# loads of the CWRU Bearing Data Center's 12 kHz drive-end records, simulated. `make sim2real`
+# trains its classifier on this set only. The reduced model: its fault signatures agree with
+# the multibody model's (docs/model.md, "reduced mode") at ~20x the speed, and its cage runs
+# at 1 % slip as real bearings do.
+dataset_version: 1
+name: cwru_stand
+description: "CWRU stand, drive end: healthy, inner race, outer race @3/6/12, ball; 0.007/0.014/0.021 in; 0-3 hp; 3 seeds; 4 s at 12 kHz (192 cases)"
+rig: cwru_stand
+conditions: [healthy, inner_race, outer_race, ball]
+defect_sizes_in: [0.007, 0.014, 0.021]   # CWRU EDM fault diameters; depth: the rig file's 0.011 in
+defect_clocks: [3, 6, 12]                # outer race only (6 = centre of the load zone)
+loads: [0 hp, 1 hp, 2 hp, 3 hp]
+seeds: 3                                 # records per case, each with its own seed
+seed_base: 0
+duration_s: 4.0                          # four 1 s windows per record
+settle_s: 0.5
+model_mode: reduced
+rate_hz: 12000.0

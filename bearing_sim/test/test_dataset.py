@@ -1,0 +1,184 @@
+"""simulate_dataset: matrix validation, case expansion, determinism, resume, local and Dask engines.
+
+The bags are real simulations (reduced model, 0.2 s records) written by the real bag writer; the
+determinism test compares the sha256 of every file of two independent runs.
+"""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from bearing_sim.dataset import (
+    MANIFEST_COLUMNS,
+    MatrixError,
+    bag_sha256,
+    case_seed,
+    expand,
+    load_matrix,
+    parse_matrix,
+    read_manifest,
+    run_dataset,
+)
+
+PKG = Path(__file__).resolve().parents[1]
+SMALL = {'dataset_version': 1, 'rig': 'cwru_stand', 'conditions': ['healthy', 'outer_race'],
+         'defect_sizes_in': [0.014], 'defect_clocks': [6], 'loads': ['0 hp'], 'seeds': 1,
+         'duration_s': 0.2, 'settle_s': 0.1, 'model_mode': 'reduced'}
+
+
+def _matrix_file(tmp_path, **changes):
+    doc = dict(SMALL, **changes)
+    p = tmp_path / 'matrix.yaml'
+    p.write_text(yaml.safe_dump(doc))
+    return p
+
+
+def _cli(*args):
+    r = subprocess.run([sys.executable, '-m', 'bearing_sim.simulate_dataset', *map(str, args)],
+                       capture_output=True, text=True, timeout=600)
+    return r.returncode, r.stdout, r.stderr
+
+
+def _digests(d: Path):
+    return {p.relative_to(d).as_posix(): bag_sha256(p) if p.is_dir() else p.read_bytes()
+            for p in sorted(d.iterdir()) if not p.name.startswith('.')}
+
+
+# ---------------------------------------------------------------- the matrix
+
+def test_shipped_cwru_matrix_has_the_cwru_cases():
+    cases = expand(load_matrix('cwru_stand'))
+    # healthy 1 + inner 3 sizes + outer 3 sizes x 3 clocks + ball 3 sizes = 16 faults, x 4 loads x 3 seeds
+    assert len(cases) == 16 * 4 * 3
+    assert len({c.case_id for c in cases}) == len(cases)
+    assert len({c.seed for c in cases}) == len(cases)
+    assert all(c.defect_clock is None for c in cases if c.condition != 'outer_race')
+    assert {c.defect_clock for c in cases if c.condition == 'outer_race'} == {3.0, 6.0, 12.0}
+    assert all(c.defect_diameter_m == 0.0 for c in cases if c.condition == 'healthy')
+    assert {round(c.defect_diameter_m / 2.54e-5, 6) for c in cases if c.condition == 'ball'} == {7.0, 14.0, 21.0}
+
+
+def test_shipped_seed_matrix_expands():
+    cases = expand(load_matrix('seed_gearbox'))
+    assert len(cases) == (1 + 3 * 2) * 4 * 2
+    assert {c.motor_speed_rpm for c in cases} == {250.0, 500.0, 1000.0, 1500.0}
+
+
+def test_case_seed_depends_on_the_case_not_its_position():
+    a = expand(parse_matrix(dict(SMALL)))
+    b = expand(parse_matrix(dict(SMALL, conditions=['outer_race', 'healthy'])))
+    assert {c.case_id: c.seed for c in a} == {c.case_id: c.seed for c in b}
+    assert case_seed(0, 'x') != case_seed(1, 'x')
+
+
+@pytest.mark.parametrize('changes, words', [
+    ({'rigg': 'x'}, ['unknown field(s) rigg']),
+    ({'rig': 'no_such_rig'}, ["rig 'no_such_rig'"]),
+    ({'conditions': ['healthy', 'cage']}, ["conditions: 'cage'"]),
+    ({'loads': ['5 hp']}, ["loads: '5 hp'", "'0 hp'"]),
+    ({'defect_sizes_in': [0.5]}, ['defect_sizes_in', 'not smaller than the ball of SKF_6205_2RS']),
+    ({'conditions': ['healthy', 'ball']}, ['defect_clocks is for the outer race only']),
+    ({'defect_clocks': [13]}, ['defect_clocks: 13']),
+    ({'seeds': 0}, ['seeds: 0']),
+    ({'model_mode': 'fast'}, ["model_mode: 'fast'"]),
+    ({'duration_s': -1}, ['duration_s: -1']),
+])
+def test_bad_matrix_is_refused_naming_the_field(tmp_path, changes, words):
+    doc = dict(SMALL, **changes)
+    with pytest.raises(MatrixError) as exc:
+        expand(parse_matrix(doc, 'm.yaml'))
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_cli_bad_matrix_exits_2_before_anything_runs(tmp_path):
+    out = tmp_path / 'out'
+    code, _, err = _cli(_matrix_file(tmp_path, defect_sizes_in=[0.4]), '-o', out)
+    assert code == 2 and 'not smaller than the ball' in err
+    assert not out.exists()
+    code, _, err = _cli(tmp_path / 'missing.yaml', '-o', out)
+    assert code == 2 and 'no such matrix file' in err
+
+
+def test_cli_help_names_every_option():
+    code, out, _ = _cli('--help')
+    assert code == 0
+    for opt in ('-o', '--workers', '--scheduler', '--dry-run', '--list', '--no-progress', 'resume'):
+        assert opt in out
+
+
+# ---------------------------------------------------------------- running it
+
+def test_two_runs_give_byte_identical_bags_and_a_full_manifest(tmp_path):
+    m = _matrix_file(tmp_path)
+    code, _, err = _cli(m, '-o', tmp_path / 'a', '--workers', '2')
+    assert code == 0, err
+    assert 'cases' in err and 'simulated s/s' in err and 'left' in err
+    code, _, err = _cli(m, '-o', tmp_path / 'b', '--workers', '1', '--no-progress')
+    assert code == 0, err
+    da, db = _digests(tmp_path / 'a'), _digests(tmp_path / 'b')
+    assert set(da) == {'manifest.csv', 'normal_0hp_s0', 'OR014@6_0hp_s0'}
+    assert da == db
+    rows = read_manifest(tmp_path / 'a' / 'manifest.csv')
+    assert list(rows[0]) == list(MANIFEST_COLUMNS)
+    by = {r['case_id']: r for r in rows}
+    assert by['OR014@6_0hp_s0']['fault_label'] == 'OR014@6'
+    assert by['OR014@6_0hp_s0']['defect_clock'] == '6'
+    assert float(by['OR014@6_0hp_s0']['defect_diameter_m']) == pytest.approx(0.014 * 0.0254)
+    assert by['normal_0hp_s0']['condition'] == 'healthy'
+    assert float(by['normal_0hp_s0']['motor_speed_rpm']) == 1797.0
+    for r in rows:
+        assert r['sha256'] == bag_sha256(tmp_path / 'a' / r['file'])
+    # the bag holds the labels and 0.2 s of 0.1 s blocks of the three channels
+    from bearing_bag.reader import BagReader
+    bag = BagReader(tmp_path / 'a' / 'OR014@6_0hp_s0')
+    assert bag.custom_data['condition'] == 'outer_race'
+    assert bag.custom_data['fault_label'] == 'OR014@6'
+    assert bag.custom_data['channels.uniaxial'] == 'drive_end,fan_end,base'
+    assert bag.topics['/accel/uniaxial'].message_count == 2
+
+def test_resume_skips_complete_cases_and_redoes_a_half_written_one(tmp_path):
+    m = load_matrix(_matrix_file(tmp_path))
+    cases = expand(m)
+    out = tmp_path / 'out'
+    res = run_dataset(cases, out, workers=1)
+    assert not any(r.error for r in res)
+    good = bag_sha256(out / 'OR014@6_0hp_s0')
+    # interrupted: one bag half-written (its completion record missing, a file cut short)
+    (out / '.cases' / 'OR014@6_0hp_s0.json').unlink()
+    mcap = next((out / 'OR014@6_0hp_s0').glob('*.mcap'))
+    mcap.write_bytes(mcap.read_bytes()[:1000])
+    (out / 'manifest.csv').unlink()
+    res = run_dataset(cases, out, workers=1)
+    by = {r.case_id: r for r in res}
+    assert by['normal_0hp_s0'].skipped and not by['OR014@6_0hp_s0'].skipped
+    assert bag_sha256(out / 'OR014@6_0hp_s0') == good
+    with open(out / 'manifest.csv', newline='') as fh:
+        assert len(list(csv.DictReader(fh))) == 2
+    # a changed matrix on the same folder is refused, naming the folder
+    changed = expand(parse_matrix(dict(SMALL, duration_s=0.3)))
+    with pytest.raises(MatrixError, match='other settings'):
+        run_dataset(changed, out, workers=1)
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_the_local_bags(tmp_path):
+    """A real Dask cluster (scheduler + one worker process on loopback) started by the test."""
+    distributed = pytest.importorskip('distributed')
+    m = _matrix_file(tmp_path)
+    code, _, err = _cli(m, '-o', tmp_path / 'local', '--workers', '1', '--no-progress')
+    assert code == 0, err
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host='127.0.0.1',
+                                  dashboard_address=None) as cluster:
+        code, _, err = _cli(m, '-o', tmp_path / 'dask', '--scheduler', cluster.scheduler_address, '--no-progress')
+    assert code == 0, err
+    assert _digests(tmp_path / 'dask') == _digests(tmp_path / 'local')
+
+
+def test_unreachable_scheduler_exits_2_naming_it(tmp_path):
+    code, _, err = _cli(_matrix_file(tmp_path), '-o', tmp_path / 'o', '--scheduler', 'tcp://127.0.0.1:9',
+                        '--scheduler-timeout', '2')
+    assert code == 2 and "cannot reach the Dask scheduler 'tcp://127.0.0.1:9'" in err
