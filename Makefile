@@ -19,12 +19,13 @@ PKG_SOURCES := $(shell find $(ROOT)/bearing_msgs $(ROOT)/bearing_common $(ROOT)/
 # Run a command inside the suite's environment (venv + ROS 2 + install space).
 IN_ENV := . $(ROOT)/tools/env.sh &&
 
-.PHONY: all bootstrap build lint test test-unit test-integration demo validate bench fleet clean distclean help
+.PHONY: all bootstrap build lint test test-unit test-integration demo validate bench sim2real fleet clean distclean help
 
 help:
 	@echo "make demo       the main job: the seed's experiment on the node suite, with a report"
 	@echo "make test       the lint gate (ruff) and every test (unit and integration)"
 	@echo "make validate   model validation against the seed (reports/validation.*)"
+	@echo "make sim2real   classifier trained on simulated CWRU-stand records, tested on the real ones (reports/sim2real.*)"
 	@echo "make bench      benchmarks (reports/bench.json, reports/bench.md, the README's Measured table)"
 	@echo "make fleet      a fleet of rigs from a fleet file: make fleet FLEET=bearing_fleet/config/two_rigs.yaml"
 	@echo "make build      bootstrap .venv and colcon build the workspace only"
@@ -60,6 +61,11 @@ validate: $(BUILD_STAMP)
 # tools/bench.py regenerates the README's Measured table itself, also after a failed run.
 bench: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
+
+# Trained on simulation only, tested on the real CWRU records (docs/datasets.md); the simulated
+# set goes to build/sim2real and is resumed on the next run.
+sim2real: $(BUILD_STAMP)
+	@$(IN_ENV) cd $(ROOT) && python tools/sim2real.py
 
 # A fleet of rigs (docs/fleet.md); Ctrl-C stops every node cleanly. FLEET_ARGS e.g. --duration 60.
 FLEET ?= $(ROOT)/bearing_fleet/config/two_rigs.yaml
