@@ -97,7 +97,7 @@ def features_of(x, fs, shaft_hz):
 
 
 def simulate(out: Path, workers):
-    from bearing_sim.dataset import expand, load_matrix, run_dataset
+    from bearing_sim.dataset import MatrixError, expand, load_matrix, run_dataset
     m = load_matrix('cwru_stand')
     cases = expand(m)
     t = time.perf_counter()
@@ -105,7 +105,12 @@ def simulate(out: Path, workers):
     def show(p):
         if p.done == p.total or p.done % 16 == 0:
             print(f'sim2real: simulate_dataset {p.line()}', file=sys.stderr, flush=True)
-    res = run_dataset(cases, out, workers=workers, progress=show)
+    try:
+        res = run_dataset(cases, out, workers=workers, progress=show)
+    except MatrixError as exc:         # the matrix or the rig file changed since: a stale cache
+        print(f'sim2real: {exc}; simulating the set again', file=sys.stderr)
+        shutil.rmtree(out)
+        res = run_dataset(cases, out, workers=workers, progress=show)
     bad = [r.error for r in res if r.error]
     if bad:
         raise SystemExit('sim2real: simulation failed: ' + '; '.join(bad[:3]))

@@ -68,8 +68,8 @@ _TOP_FIELDS = {
     'catalog_file': 'user bearing catalog YAML',
     'notes': 'free text',
 }
-MANIFEST_COLUMNS = ('case_id', 'file', 'sha256', 'rig', 'fault_label', 'condition', 'defect_diameter_m',
-                    'defect_size_in', 'defect_depth_m', 'defect_clock', 'load', 'motor_speed_rpm',
+MANIFEST_COLUMNS = ('case_id', 'file', 'sha256', 'rig', 'rig_sha256', 'fault_label', 'condition',
+                    'defect_diameter_m', 'defect_size_in', 'defect_depth_m', 'defect_clock', 'load', 'motor_speed_rpm',
                     'shaft_speed_rpm', 'radial_load_n', 'seed_index', 'seed', 'duration_s', 'settle_s',
                     'model_mode', 'integrator', 'rate_hz', 'sensor_noise', 'block_duration_s')
 
@@ -102,6 +102,7 @@ class Matrix:
     block_duration_s: float
     catalog_file: str
     description: str = ''
+    rig_sha256: str = ''
 
 
 @dataclass(frozen=True)
@@ -126,6 +127,7 @@ class Case:
     sensor_noise: bool
     block_duration_s: float
     catalog_file: str = ''
+    rig_sha256: str = ''              # of the rig file: a changed rig is a changed case
 
     @property
     def simulated_s(self) -> float:
@@ -304,7 +306,8 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
                   loads=tuple(loads), motor_speeds_rpm=speeds, duration_s=duration, settle_s=settle,
                   seeds=seeds, seed_base=seed_base, model_mode=mode, integrator=integ, rate_hz=rate,
                   sensor_noise=noise, block_duration_s=block, catalog_file=catalog_file,
-                  description=str(doc.get('description') or ''))
+                  description=str(doc.get('description') or ''),
+                  rig_sha256=hashlib.sha256(Path(rig.source).read_bytes()).hexdigest())
 
 
 # ---------------------------------------------------------------- cases
@@ -349,7 +352,7 @@ def expand(m: Matrix) -> List[Case]:
                               seed=case_seed(m.seed_base, cid), duration_s=m.duration_s, settle_s=m.settle_s,
                               model_mode=m.model_mode, integrator=m.integrator, rate_hz=m.rate_hz,
                               sensor_noise=m.sensor_noise, block_duration_s=m.block_duration_s,
-                              catalog_file=m.catalog_file))
+                              catalog_file=m.catalog_file, rig_sha256=m.rig_sha256))
     ids = [c.case_id for c in cases]
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
@@ -389,8 +392,9 @@ def completed_row(c: Case, out_dir) -> Optional[Dict[str, str]]:
         return None
     done = json.loads(side.read_text(encoding='utf-8'))
     if done.get('settings') != json.loads(json.dumps(_settings_key(c))):
-        raise MatrixError(f'{out_dir / c.case_id} was simulated with other settings than the matrix gives now; '
-                          'write to a new -o DIR, or delete that folder to have it redone')
+        raise MatrixError(f'{out_dir / c.case_id} was simulated with other settings (or another version of '
+                          'the rig file) than the matrix gives now; write to a new -o DIR, or delete that '
+                          'folder to have it redone')
     return done['row']
 
 
@@ -431,6 +435,7 @@ def run_case(c: Case, out_dir) -> CaseResult:
         os.replace(part, final)
         p = rec.provenance
         row = {'case_id': c.case_id, 'file': c.case_id, 'sha256': bag_sha256(final), 'rig': p['rig'],
+               'rig_sha256': c.rig_sha256,
                'fault_label': p['fault_label'], 'condition': c.condition,
                'defect_diameter_m': p['defect_diameter_m'],
                'defect_size_in': f'{c.defect_diameter_m / INCH_M:.3f}' if c.condition != 'healthy' else '0',

@@ -4,6 +4,7 @@ The bags are real simulations (reduced model, 0.2 s records) written by the real
 determinism test compares the sha256 of every file of two independent runs.
 """
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -37,8 +38,12 @@ def _matrix_file(tmp_path, **changes):
 
 
 def _cli(*args):
+    """simulate_dataset in its own process, importing the packages from the source tree."""
+    from srcpath import PACKAGES, ROOT
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([str(ROOT / p) for p in PACKAGES] + [env.get('PYTHONPATH', '')])
     r = subprocess.run([sys.executable, '-m', 'bearing_sim.simulate_dataset', *map(str, args)],
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=600, env=env)
     return r.returncode, r.stdout, r.stderr
 
 
@@ -182,3 +187,19 @@ def test_unreachable_scheduler_exits_2_naming_it(tmp_path):
     code, _, err = _cli(_matrix_file(tmp_path), '-o', tmp_path / 'o', '--scheduler', 'tcp://127.0.0.1:9',
                         '--scheduler-timeout', '2')
     assert code == 2 and "cannot reach the Dask scheduler 'tcp://127.0.0.1:9'" in err
+
+
+def test_a_changed_rig_file_is_a_changed_case(tmp_path):
+    from bearing_sim.rig.rig_file import rigs_dir
+    rig = tmp_path / 'stand.yaml'
+    rig.write_text((rigs_dir() / 'cwru_stand.yaml').read_text())
+    doc = dict(SMALL, rig=str(rig), conditions=['healthy'])
+    doc.pop('defect_sizes_in')
+    doc.pop('defect_clocks')
+    out = tmp_path / 'out'
+    assert not any(r.error for r in run_dataset(expand(parse_matrix(doc)), out, workers=1))
+    assert read_manifest(out / 'manifest.csv')[0]['rig_sha256'] == __import__('hashlib').sha256(
+        rig.read_bytes()).hexdigest()
+    rig.write_text(rig.read_text().replace('structural_noise_m_s2: 0.4', 'structural_noise_m_s2: 0.5'))
+    with pytest.raises(MatrixError, match='another version of the rig file'):
+        run_dataset(expand(parse_matrix(doc)), out, workers=1)
