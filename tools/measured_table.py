@@ -2,7 +2,8 @@
 """The README's "Measured" table, generated from reports/*.json (run by `make bench`).
 
 Every figure of the table is read from reports/bench.json (``make bench``),
-reports/validation.json (``make validate``) or reports/demo.json (``make demo``), so it
+reports/validation.json (``make validate``), reports/demo.json (``make demo``) or
+reports/sim2real.json (``make sim2real``, also written by ``make bench``), so it
 exists once; the README holds only this generated copy, between the markers
 ``<!-- measured:begin -->`` and ``<!-- measured:end -->``. A benchmark key that the latest
 bench run did not refresh is shown with *stale* and its date; a key that is missing is
@@ -28,6 +29,7 @@ class Reports:
             p = Path(reports) / name
             return json.loads(p.read_text()) if p.exists() else {}
         self.bench, self.validation, self.demo = load('bench.json'), load('validation.json'), load('demo.json')
+        self.sim2real = load('sim2real.json')
         self.runs = self.bench.get('_runs', {})
 
     def value(self, key):
@@ -134,6 +136,17 @@ def rows(r: Reports) -> list:
           ['foxglove_bridge_accel_forwarded_fraction', 'foxglove_bridge_cpu_pct_per_rig'],
           f"{r.fig('foxglove_bridge_accel_forwarded_fraction')}; "
           f"{r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core')}", '1.0', '[foxglove](docs/foxglove.md)')
+    bench('simulate_dataset, simulated s per wall s per core: reduced (multibody); 1 -> 2 workers',
+          ['dataset_sim_s_per_s_reduced', 'dataset_sim_s_per_s_multibody', 'dataset_sim_speedup_1_to_2_workers'],
+          f"{r.fig('dataset_sim_s_per_s_reduced')} ({r.fig('dataset_sim_s_per_s_multibody')}); "
+          f"{r.fig('dataset_sim_speedup_1_to_2_workers', 'x')}", '', '[datasets](docs/datasets.md#speed)')
+    s = r.sim2real
+    if s:
+        out.append(('Sim-to-real: real CWRU 1 s windows right, classifier trained on simulation only '
+                    '(trained on real windows)',
+                    f"{s['sim2real_accuracy']:.3f} of {s['sim2real_real_windows']} "
+                    f"({s['sim2real_real_trained_accuracy']:.3f})", '>= 0.9',
+                    '[sim2real](reports/sim2real.md)'))
     return out
 
 

@@ -157,14 +157,16 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     rows = [r.row for r in res]
     # simulated windows
     t = time.perf_counter()
-    Xs, ys, seed_idx = [], [], []
+    Xs, ys, seed_idx, like_real = [], [], [], []
     for r in rows:
         x, fs, shaft, cond = bag_channel(data / r['file'])
         f = features_of(x, fs, shaft)
         Xs.append(f)
         ys += [cond] * len(f)
         seed_idx += [int(r['seed_index'])] * len(f)
-    Xs, ys, seed_idx = np.vstack(Xs), np.array(ys), np.array(seed_idx)
+        like_real += [r['fault_label'] in ('normal', 'IR007', 'OR007@6', 'B007') and r['load'] in ('0 hp', '1 hp')] \
+            * len(f)
+    Xs, ys, seed_idx, like_real = np.vstack(Xs), np.array(ys), np.array(seed_idx), np.array(like_real)
     # real windows
     real = []
     for p in sorted(REAL.glob('*.mat')):
@@ -213,6 +215,7 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
             'training_manifest': 'model_training_manifest.csv',
             'versions': {'sklearn': sklearn.__version__, 'numpy': np.__version__, 'python': sys.version.split()[0]}}
     (out / 'model.json').write_text(json.dumps(meta, indent=1) + '\n')
+    gap = domain_gap(Xs[like_real], ys[like_real], Xr, yr)
     result = {
         'sim2real_accuracy': round(acc, 4),
         'sim2real_confusion': {'classes': list(CLASSES), 'counts': cm.tolist()},
@@ -223,6 +226,7 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         'sim2real_real_trained_accuracy': round(ref_acc, 4),
         'sim2real_real_trained_confusion': {'classes': list(CLASSES), 'counts': ref_cm.tolist()},
         'sim2real_per_record': per_record,
+        'sim2real_domain_gap': gap,
         'sim2real_wall_s': {'simulate': round(t_sim, 1), 'features': round(t_feat, 1), 'fit': round(t_fit, 1),
                             'total': round(time.perf_counter() - t_all, 1)},
         'sim2real_matrix': str(Path(m.source).relative_to(ROOT)) if Path(m.source).is_relative_to(ROOT)
@@ -233,6 +237,29 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     (reports / 'sim2real.json').write_text(json.dumps(result, indent=1) + '\n')
     (reports / 'sim2real.md').write_text(report_md(result, m) + '\n')
     return result
+
+
+def domain_gap(Xs, ys, Xr, yr) -> dict:
+    """Per class, simulated (the real records' cases: 0.007 in, OR @6, 0-1 hp) vs real: median
+    kurtosis and median SES modulation depth at the class's fault order (healthy: the largest of
+    the three), the two features that separate the classes most plainly."""
+    from bearing_common.catalog import load_bearing
+    from bearing_diag.dsp.features import ORDER_EDGES, TIME_FEATURES
+    fo = load_bearing('SKF_6205_2RS').fault_orders()
+    order = {'outer_race': [fo['BPFO']], 'inner_race': [fo['BPFI']], 'ball': [2 * fo['BSF']]}
+    order['healthy'] = order['outer_race'] + order['inner_race'] + order['ball']
+    cells = {c: [int(np.searchsorted(ORDER_EDGES, o, side='right') - 1) + len(TIME_FEATURES) for o in v]
+             for c, v in order.items()}
+    out = {}
+    for c in CLASSES:
+        row = {}
+        for name, X, y in (('sim', Xs, ys), ('real', Xr, yr)):
+            k = X[y == c]
+            row[f'{name}_kurtosis'] = round(float(np.median(k[:, 0])), 2) if len(k) else None
+            row[f'{name}_fault_order_depth'] = round(float(np.median(10 ** k[:, cells[c]].max(axis=1))), 3) \
+                if len(k) else None
+        out[c] = row
+    return out
 
 
 def report_md(r: dict, m) -> str:
@@ -256,6 +283,14 @@ def report_md(r: dict, m) -> str:
           *_cm_md(ref, 'Confusion, trained on real windows'), '',
           f'In-domain check, trained on simulated seeds 0-1 and tested on seed 2: '
           f'{r["sim2real_in_domain_accuracy"]:.3f}.', '',
+          'Domain gap: medians over the windows of the simulated cases that match the real records '
+          '(0.007 in, outer race @6, 0-1 hp) and over the real windows. Kurtosis of the window (3 = Gaussian) '
+          'and the pre-whitened SES modulation depth in the cell of the fault order (BPFO, BPFI, 2xBSF; '
+          'healthy: the largest of the three) [-]:', '',
+          '| class | kurtosis sim | kurtosis real | fault-order depth sim | fault-order depth real |',
+          '|---|---|---|---|---|',
+          *[f'| {c} | {g["sim_kurtosis"]} | {g["real_kurtosis"]} | {g["sim_fault_order_depth"]} | '
+            f'{g["real_fault_order_depth"]} |' for c, g in r['sim2real_domain_gap'].items()], '',
           'Wall time [s]: ' + ', '.join(f'{k} {v}' for k, v in r['sim2real_wall_s'].items()) + '.']
     return '\n'.join(L)
 
