@@ -203,3 +203,18 @@ def test_a_changed_rig_file_is_a_changed_case(tmp_path):
     rig.write_text(rig.read_text().replace('structural_noise_m_s2: 0.4', 'structural_noise_m_s2: 0.5'))
     with pytest.raises(MatrixError, match='another version of the rig file'):
         run_dataset(expand(parse_matrix(doc)), out, workers=1)
+
+
+def test_shipped_seed_gearbox_matrix_runs(tmp_path):
+    """Two cases of the shipped seed-gearbox matrix, shortened: the speed axis reaches the bag."""
+    doc = yaml.safe_load((PKG / 'config' / 'datasets' / 'seed_gearbox.yaml').read_text())
+    doc.update(conditions=['outer_race'], defect_sizes_m=[0.001], motor_speeds_rpm=[500, 1500], seeds=1,
+               duration_s=0.2, settle_s=0.1)
+    res = run_dataset(expand(parse_matrix(doc, 'seed_gearbox.yaml')), tmp_path, workers=1)
+    assert not any(r.error for r in res), [r.error for r in res]
+    rows = {r['case_id']: r for r in read_manifest(tmp_path / 'manifest.csv')}
+    # 1 mm = 0.039 in: CWRU-style label OR039@6
+    assert set(rows) == {'OR039@6_nominal_500rpm_s0', 'OR039@6_nominal_1500rpm_s0'}
+    # the monitored shaft turns at the motor speed / 2.5 (the first stage, 32:80)
+    for r in rows.values():
+        assert float(r['shaft_speed_rpm']) == pytest.approx(float(r['motor_speed_rpm']) * 32 / 80, rel=1e-9)
