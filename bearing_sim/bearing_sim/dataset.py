@@ -558,16 +558,30 @@ def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None, s
         with Client(scheduler, timeout=f'{scheduler_timeout_s}s') as client:
             futs = client.map(run_case, [cases[i] for i in todo], out_dir=str(out_dir.resolve()), pure=False)
             index = {f.key: i for f, i in zip(futs, todo)}
-            for f in dask_completed(futs):
-                finished(index[f.key], f.result())
+            try:
+                for f in dask_completed(futs):
+                    finished(index[f.key], f.result())
+            except BaseException:             # interrupted: no case goes on writing after we return
+                client.cancel(futs)
+                raise
     elif n_local <= 1:
         for i in todo:
             finished(i, run_case(cases[i], out_dir))
     elif todo:
-        with ProcessPoolExecutor(max_workers=n_local) as ex:
+        ex = ProcessPoolExecutor(max_workers=n_local)
+        try:
             futs = {ex.submit(run_case, cases[i], out_dir): i for i in todo}
             for f in as_completed(futs):
                 finished(futs[f], f.result())
+        except BaseException:                 # interrupted (Ctrl-C, SIGTERM): stop the workers now;
+            procs = list((getattr(ex, '_processes', None) or {}).values())
+            ex.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:                # their half-written bags stay in .partial
+                proc.terminate()
+            for proc in procs:
+                proc.join(5.0)
+            raise
+        ex.shutdown()
     shutil.rmtree(out_dir / '.partial', ignore_errors=True)
     write_manifest([r.row for r in results if r and not r.error], out_dir / 'manifest.csv')
     return results  # type: ignore[return-value]

@@ -7,7 +7,8 @@ into cases (conditions x defect sizes x clock positions x loads or speeds x seed
 one bag folder ``DIR/<case id>`` in the layout ``simulate_record`` writes, and one row of
 ``DIR/manifest.csv`` (case id, every label and setting, seed, bag folder, its sha256).
 Cases already complete in DIR are skipped (resume); an interrupted one is redone.
-Exit 0 when every case is complete, 1 when some failed (listed), 2 for a bad matrix or option.
+Exit 0 when every case is complete, 1 when some failed (listed), 2 for a bad matrix or option,
+130 when interrupted (Ctrl-C or SIGTERM: the workers are stopped; run again to resume).
 """
 
 from __future__ import annotations
@@ -79,9 +80,19 @@ def main(args=None) -> int:
         last[0] = now
         print(f'simulate_dataset: {prog.line()}', file=sys.stderr, flush=True)
 
+    import signal
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, on_term)
     try:
         results = run_dataset(cases, out, a.workers, a.scheduler, progress=show,
                               scheduler_timeout_s=a.scheduler_timeout)
+    except KeyboardInterrupt:
+        done = sum(1 for c in cases if (out / '.cases' / f'{c.case_id}.json').is_file())
+        print(f'simulate_dataset: interrupted; {done} of {len(cases)} cases complete in {out}. Run the same '
+              'command again to resume.', file=sys.stderr)
+        return 130
     except MatrixError as exc:
         p.error(str(exc))
     except OSError as exc:             # Dask: scheduler not reachable (a TimeoutError is an OSError)

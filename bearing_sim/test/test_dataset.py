@@ -218,3 +218,33 @@ def test_shipped_seed_gearbox_matrix_runs(tmp_path):
     # the monitored shaft turns at the motor speed / 2.5 (the first stage, 32:80)
     for r in rows.values():
         assert float(r['shaft_speed_rpm']) == pytest.approx(float(r['motor_speed_rpm']) * 32 / 80, rel=1e-9)
+
+
+def test_sigterm_stops_the_run_and_a_second_run_finishes_it_with_the_same_bags(tmp_path):
+    """A real interruption: SIGTERM to simulate_dataset while its two workers write bags."""
+    import signal
+    import time
+    m = _matrix_file(tmp_path, conditions=['healthy', 'inner_race', 'outer_race', 'ball'], loads=['0 hp', '1 hp'],
+                     duration_s=0.5)
+    from srcpath import PACKAGES, ROOT
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / p) for p in PACKAGES]
+                                                      + [os.environ.get('PYTHONPATH', '')]))
+    out = tmp_path / 'out'
+    proc = subprocess.Popen([sys.executable, '-m', 'bearing_sim.simulate_dataset', str(m), '-o', str(out),
+                             '--workers', '2'], stderr=subprocess.PIPE, text=True, env=env)
+    t_end = time.monotonic() + 300
+    while time.monotonic() < t_end and not any((out / '.cases').glob('*.json')):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted' in err and 'Run the same command again to resume' in err
+    done = len(list((out / '.cases').glob('*.json')))
+    assert 1 <= done < 8, err
+    code, stdout, err = _cli(m, '-o', out, '--workers', '2')
+    assert code == 0, err
+    assert f'8 of 8 cases in {out} ({done} were already there)' in stdout
+    code, _, err = _cli(m, '-o', tmp_path / 'clean', '--workers', '1', '--no-progress')
+    assert code == 0, err
+    assert _digests(out) == _digests(tmp_path / 'clean')
+    assert not (out / '.partial').exists()
