@@ -224,8 +224,9 @@ def test_sigterm_stops_the_run_and_a_second_run_finishes_it_with_the_same_bags(t
     """A real interruption: SIGTERM to simulate_dataset while its two workers write bags."""
     import signal
     import time
-    m = _matrix_file(tmp_path, conditions=['healthy', 'inner_race', 'outer_race', 'ball'], loads=['0 hp', '1 hp'],
-                     duration_s=0.5)
+    # 16 cases of 1.1 simulated s: > 1 s of work left when the first case is complete, even at 15 s/s
+    m = _matrix_file(tmp_path, conditions=['healthy', 'inner_race', 'outer_race', 'ball'],
+                     loads=['0 hp', '1 hp', '2 hp', '3 hp'], duration_s=1.0)
     from srcpath import PACKAGES, ROOT
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / p) for p in PACKAGES]
                                                       + [os.environ.get('PYTHONPATH', '')]))
@@ -240,10 +241,10 @@ def test_sigterm_stops_the_run_and_a_second_run_finishes_it_with_the_same_bags(t
     assert proc.returncode == 130, err
     assert 'interrupted' in err and 'Run the same command again to resume' in err
     done = len(list((out / '.cases').glob('*.json')))
-    assert 1 <= done < 8, err
+    assert 1 <= done < 16, err
     code, stdout, err = _cli(m, '-o', out, '--workers', '2')
     assert code == 0, err
-    assert f'8 of 8 cases in {out} ({done} were already there)' in stdout
+    assert f'16 of 16 cases in {out} ({done} were already there)' in stdout
     code, _, err = _cli(m, '-o', tmp_path / 'clean', '--workers', '1', '--no-progress')
     assert code == 0, err
     assert _digests(out) == _digests(tmp_path / 'clean')
