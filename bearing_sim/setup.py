@@ -13,6 +13,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/rigs', sorted(glob('config/rigs/*.yaml'))),
+        ('share/' + package_name + '/datasets', sorted(glob('config/datasets/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -26,6 +27,7 @@ setup(
             'simulation = bearing_sim.simulation:main',
             'simulate_record = bearing_sim.simulate_record:main',
             'rig_calibrate = bearing_sim.rig_calibrate:main',
+            'simulate_dataset = bearing_sim.simulate_dataset:main',
         ],
     },
 )
