@@ -5,6 +5,7 @@ determinism test compares the sha256 of every file of two independent runs.
 """
 import csv
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -200,7 +201,11 @@ def test_a_changed_rig_file_is_a_changed_case(tmp_path):
     assert not any(r.error for r in run_dataset(expand(parse_matrix(doc)), out, workers=1))
     assert read_manifest(out / 'manifest.csv')[0]['rig_sha256'] == __import__('hashlib').sha256(
         rig.read_bytes()).hexdigest()
-    rig.write_text(rig.read_text().replace('structural_noise_m_s2: 0.4', 'structural_noise_m_s2: 0.5'))
+    text = rig.read_text()
+    changed = re.sub(r'structural_noise_m_s2: ([0-9.]+)', lambda m: f'structural_noise_m_s2: {float(m[1]) + 0.1}',
+                     text, count=1)
+    assert changed != text
+    rig.write_text(changed)
     with pytest.raises(MatrixError, match='another version of the rig file'):
         run_dataset(expand(parse_matrix(doc)), out, workers=1)
 
