@@ -15,7 +15,9 @@ STALE 3. On a sensor's status they mean
 A status is published every ``diagnostics_period_s`` but windows come at their own pace,
 so a sensor's status reports the **worst window since the last status** (ERROR over STALE
 over WARN over OK), not only the last one: a fault seen in one window shows as ERROR at
-least once.
+least once. That holds also when the data went stale before the window was analysed (the
+stream's tail, analysed once the data stopped, or windows that waited for the speed): its
+status is ERROR, naming how long the data has been missing, and the next one is STALE.
 
 Names carry the node's fully qualified name (``/rig1/diagnostic: triaxial``) and
 ``hardware_id`` names the rig (``rig1`` for the shaft speed, ``rig1/triaxial`` for a sensor,
@@ -147,7 +149,11 @@ def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, 
     else:
         level, message = OK, 'collecting the first window' + (f' ({restarted})' if restarted else '')
     if data_age_s > stale_timeout_s:
-        level, message = STALE, f'no data for {data_age_s:.1f} s'
+        stale = f'no data for {data_age_s:.1f} s'
+        if windows and level == ERROR:      # a fault found since the last status still shows once
+            message = f'{message}; {stale}'
+        else:
+            level, message = STALE, stale
     for text in notes:
         if level == OK:
             level = WARN

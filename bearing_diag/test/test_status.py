@@ -64,6 +64,10 @@ SENSOR = [
     ('fault in the last window', dict(windows=[win(), FAULT], last=FAULT), ERROR, 'bearing fault'),
     ('no new window: the last one holds', dict(last=FAULT), ERROR, 'bearing fault'),
     ('data stopped: STALE over the last verdict', dict(last=FAULT, age=2.5), STALE, 'no data for 2.5 s'),
+    ('data stopped: STALE over a healthy window since the last status', dict(windows=[win()], last=win(), age=2.5),
+     STALE, 'no data for 2.5 s'),
+    ('a fault found after the data stopped still shows once, with the data age',
+     dict(windows=[FAULT], last=FAULT, age=2.5), ERROR, 'bearing fault: BPFO@x (35.40 Hz, 30.1 dB); no data for 2.5 s'),
     ('a note raises OK to WARN', dict(last=win(), notes=['gap: 600 samples missing']), WARN, 'gap'),
     ('a note leaves ERROR', dict(last=FAULT, notes=['gap: x']), ERROR, 'gap'),
     ('a note leaves STALE', dict(last=FAULT, age=3.0, notes=['gap: x']), STALE, 'gap'),
@@ -190,6 +194,21 @@ def test_board_reports_the_worst_since_the_last_status_once_then_the_last():
     b.note('x', 'gap: 10 samples missing', 1.0, hold_s=5.0)
     assert b.report(1.5, sp)[1].level == WARN
     assert b.report(6.5, sp)[1].level == STALE          # the note expired; no data for 6.5 s
+
+
+def test_board_shows_a_fault_found_in_the_tail_as_error_once_then_stale():
+    """The stream's tail is analysed once its data stopped (the node's stale flush): the fault
+    it finds is ERROR in the next status, and only the status after that is STALE."""
+    b = StatusBoard('/diagnostic', 'rig', 'ER16K', 2.0)
+    sp = speed_status('/diagnostic: shaft speed', 'rig', None, 0.0, 2.0, 0.0, None)
+    b.block('x', 0.0)
+    b.window('x', win())
+    assert b.report(0.5, sp)[1].level == OK
+    b.window('x', FAULT)                                # the tail, analysed 2.2 s after the last block
+    st = b.report(2.2, sp)[1]
+    assert st.level == ERROR and 'no data for 2.2 s' in st.message, st.message
+    st = b.report(2.7, sp)[1]
+    assert st.level == STALE and st.message == 'no data for 2.7 s', st.message
 
 
 def test_board_restart_forgets_the_old_verdict():
