@@ -9,11 +9,19 @@ Each test starts the real executables as separate processes on an isolated domai
   node's own parameter (not a list of candidates);
 - started in the documented order (speed_profile first, real time), a seed ramp stream starts
   near the ramp's first state: within 1 s of it (16.7 rpm of the 160 rpm ramp), not the
-  simulation's start-up into it.
+  simulation's start-up into it;
+- speed_profile on /clock (this test owns the clock): a subscriber that matched after the
+  first state was sent gets that state when the clock is re-sent at profile time 0 (the
+  simulation in /clock mode waits for it and would never move the clock otherwise); once the
+  clock has moved, a repeated clock sends nothing again.
 """
+import math
+import time
+
 import pytest
 
-from rigtest import Collector, spin_until
+from bearing_common.node import ns_to_stamp, stamp_to_ns
+from rigtest import Collector, spin_until, wait_matched
 
 pytestmark = pytest.mark.integration
 MATCH_LAG_S = 1.0      # bound on DDS's reader-side match delay on a loaded machine [s]
@@ -105,3 +113,38 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     # (docs/rig.md, Timing). The bound is what the test is about: at most MATCH_LAG_S into the
     # ramp (16.7 rpm of its 160), not the simulation's whole start-up (warm-up, seconds).
     assert 0.0 <= start - origin <= MATCH_LAG_S, (start - origin, sim.output()[-2000:])
+
+
+def test_speed_profile_resends_the_first_state_while_the_clock_stands_at_its_start(start_node, rclpy_node):
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+
+    from bearing_msgs.msg import ShaftState
+    early, late = Collector(), Collector()
+    subs = [rclpy_node.create_subscription(ShaftState, 'shaft_state', early, QoSProfile(depth=100))]
+    clock = rclpy_node.create_publisher(Clock, '/clock', 10)
+    speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
+                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+    assert wait_matched(rclpy_node, subs), speed.output()[-2000:]
+
+    def clock_until(t_ns, pred, timeout=60.0):     # /clock at t_ns, re-sent as the simulation does
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not pred():
+            clock.publish(Clock(clock=ns_to_stamp(t_ns)))
+            spin_until(rclpy_node, pred, 0.05)
+        return pred()
+    # profile time 0 at the first clock speed_profile takes (once it counts a subscriber)
+    assert clock_until(0, lambda: len(early) > 0), speed.output()[-2000:]
+    # a subscriber whose side of the match completes after that state was sent never got it
+    subs.append(rclpy_node.create_subscription(ShaftState, 'shaft_state', late, QoSProfile(depth=100)))
+    assert wait_matched(rclpy_node, subs[1:]), speed.output()[-2000:]
+    assert clock_until(0, lambda: len(late) > 0), (len(early), speed.output()[-2000:])
+    assert all(stamp_to_ns(m.header.stamp) == 0 for m in early.msgs() + late.msgs())
+    m = late.msgs()[0]
+    assert m.speed_rad_s == pytest.approx(2 * math.pi * 1500.0 / 60.0 / 2.5)    # motor 1500 rpm, 80/32
+    # the clock moves: states up to it; repeated clocks at a time past 0 send nothing again
+    for _ in range(3):
+        clock.publish(Clock(clock=ns_to_stamp(30_000_000)))
+    assert clock_until(60_000_000, lambda: any(stamp_to_ns(m.header.stamp) == 60_000_000 for m in late.msgs()))
+    stamps = [t for t in (stamp_to_ns(m.header.stamp) for m in late.msgs()) if t > 0]
+    assert stamps == sorted(set(stamps)) and stamps[-1] == 60_000_000, stamps

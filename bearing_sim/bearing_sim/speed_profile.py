@@ -17,7 +17,9 @@ With ``use_sim_time:=true`` it follows ``/clock``: the profile starts at the fir
 message (once the subscribers are there), and on every clock message it publishes every grid state due up to that time,
 plus one state at exactly the clock time when that falls between grid points, so a
 node that owns the clock (the simulation in fast mode) always gets a state covering
-the time it advanced to.
+the time it advanced to. Until the clock first moves past profile time 0, a repeated clock
+at time 0 sends the state at time 0 again (the owner is waiting for it: a subscriber
+that matched late dropped it, and the clock would never move otherwise).
 """
 
 from __future__ import annotations
@@ -93,6 +95,7 @@ class SpeedProfileNode(Node):
         self.origin_ns = None       # node-clock time of profile time 0
         self.k_next = 0             # next grid state to publish
         self.last_state_ns = None   # stamp of the last state published (grid or clock-aligned)
+        self.clock_moved = False    # /clock passed profile time 0 (the clock owner got a state)
         self.tach_from_ns = None    # start of the interval the next tachometer message covers
         self.tach_period_ns = int(round(1e9 / self.tach_rate_hz))
         self.period_ns = 1e9 / self.rate_hz
@@ -190,6 +193,15 @@ class SpeedProfileNode(Node):
             self.get_logger().warning('/clock went backwards; ignoring it until it passes '
                                       f'{self.last_state_ns * 1e-9:.3f} s', throttle_duration_sec=5.0)
             return
+        if now_ns == self.origin_ns and not self.clock_moved and self.last_state_ns == now_ns:
+            # The clock owner re-sent profile time 0: it is still waiting for the first state.
+            # A subscriber that this publisher counted before its own side of the match was
+            # complete dropped it (volatile), and nothing else is ever sent while the clock
+            # stands still: send it again. Once the clock has moved, the owner got a state, so
+            # its side of the match is complete and every later state reaches it.
+            self.pub_state.publish(self._state(now_ns))
+            return
+        self.clock_moved = self.clock_moved or now_ns > self.origin_ns
         self.publish_due(now_ns, clock_aligned=True)
 
 
