@@ -21,7 +21,7 @@ bearings is 1-2 % (Randall & Antoni 2011, Sec. 2.1). The search here:
    harmonics in total are found;
 5. :class:`Confirmation` turns evidence into a detection once the evidence accumulated
    over windows (each window weighted by the strength of its lines) reaches
-   ``persistence`` windows' worth (:class:`Persistence` counts consecutive windows);
+   ``persistence`` windows' worth (at the threshold: ``persistence`` consecutive windows);
 6. :func:`arbitrate` resolves lines claimed by two fault types (3 x BPFO and 2 x BPFI
    are within 0.7 % of each other for most ball bearings): a fault keeps a line only
    if it is the fault whose harmonic lies closer to the line, and each fault's
@@ -670,8 +670,8 @@ class Confirmation:
     last. A record that ends is judged on what it held, its tail window included
     (:meth:`~bearing_diag.dsp.analysis.StreamDiagnoser.flush`).
 
-    ``update`` returns ``(detected, consecutive_windows)`` as :class:`Persistence` does
-    (the consecutive count is what ``FaultDetection.consecutive_windows`` reports).
+    ``update`` returns ``(detected, consecutive_windows)`` (the consecutive count of windows
+    with evidence is what ``FaultDetection.consecutive_windows`` reports).
     """
 
     def __init__(self, n: int):
@@ -702,26 +702,3 @@ class Confirmation:
             self._state.clear()
         else:
             self._state.pop(key, None)
-
-
-class Persistence:
-    """Counts consecutive windows with evidence per key; detection after ``n`` windows."""
-
-    def __init__(self, n: int):
-        if n < 1:
-            raise ValueError(f'persistence must be >= 1 window, got {n}')
-        self.n = n
-        self._count: Dict[object, int] = {}
-
-    def update(self, key, evidence: bool) -> tuple:
-        """Feed one window; returns ``(detected, consecutive_windows)``."""
-        c = self._count.get(key, 0) + 1 if evidence else 0
-        self._count[key] = c
-        return c >= self.n, c
-
-    def reset(self, key=None) -> None:
-        """Forget the history of ``key`` (all keys when None), e.g. after a data gap."""
-        if key is None:
-            self._count.clear()
-        else:
-            self._count.pop(key, None)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from bearing_common.catalog import load_bearing
-from bearing_diag.dsp.detection import DetectionConfig, Persistence, detect_faults, search_fault_lines
+from bearing_diag.dsp.detection import DetectionConfig, detect_faults, search_fault_lines
 
 DF = 0.25                                   # SES resolution [Hz] (4 s window)
 F = np.arange(0, 1000, DF)
@@ -110,14 +110,6 @@ def test_gaussian_noise_gives_no_evidence_in_300_windows():
         f, s = envelope_spectrum(x, fs, 2 * fs / n, fs / 2.56)
         hits += any(e.evidence for e in detect_faults(f, s, FH, DetectionConfig(), SHAFT).values())
     assert hits == 0
-
-
-def test_persistence_counts_consecutive_windows_and_resets():
-    p = Persistence(3)
-    seq = [p.update('BPFO', e) for e in (True, True, False, True, True, True, True)]
-    assert seq == [(False, 1), (False, 2), (False, 0), (False, 1), (False, 2), (True, 3), (True, 4)]
-    p.reset()
-    assert p.update('BPFO', True) == (False, 1)
 
 
 def test_invalid_thresholds_name_the_parameter():
@@ -271,14 +263,21 @@ def test_evidence_weight_grows_with_the_lines_snr_from_one_to_two_windows():
 
 def test_confirmation_at_the_threshold_is_the_consecutive_count():
     """Lines at the threshold (weight 1): the first confirmation needs n consecutive windows,
-    as Persistence counts, and the reported count is the consecutive one; alternating
-    evidence never confirms. Once confirmed, one window without evidence does not start the
-    count over (the accumulated evidence carries it), two do."""
+    as a count of consecutive windows would say, and the reported count is the consecutive
+    one; alternating evidence never confirms. Once confirmed, one window without evidence
+    does not start the count over (the accumulated evidence carries it), two do."""
     from bearing_diag.dsp.detection import Confirmation
+
+    def consecutive(seq, n):            # (detected, count) of a count of consecutive windows
+        out, k = [], 0
+        for e in seq:
+            k = k + 1 if e else 0
+            out.append((k >= n, k))
+        return out
     for n in (1, 2, 3):
-        c, p = Confirmation(n), Persistence(n)
+        c = Confirmation(n)
         seq = [1, 0, 1, 0] + [1] * n
-        assert [c.update('k', float(e)) for e in seq] == [p.update('k', bool(e)) for e in seq]
+        assert [c.update('k', float(e)) for e in seq] == consecutive(seq, n)
     c = Confirmation(2)
     assert [c.update('k', float(e))[0] for e in (1, 1, 0, 1, 0, 0, 1, 1)] == \
         [False, True, False, True, False, False, False, True]
