@@ -66,4 +66,14 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     seen = [(as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
             for a in diags.msgs() for s in a.status if s.name == '/diagnostic: triaxial']
     err = [v for lv, msg, v in seen if lv == as_int(DiagnosticStatus.ERROR)]
-    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order' for v in err)
+    # on failure: every triaxial status and BPFO detection in the order received, to find why
+    t0 = diags.items[0][0]
+    keys = ('data_age_s', 'window_start_s', 'speed_source')
+    timeline = sorted([(t - t0, 'status', as_int(s.level), s.message,
+                        [kv.value for kv in s.values if kv.key in keys])
+                       for t, a in diags.items for s in a.status if s.name == '/diagnostic: triaxial']
+                      + [(t - t0, 'detection', m.sensor_id, m.channel_name, m.detected, m.header.stamp.sec
+                          + m.header.stamp.nanosec * 1e-9) for t, m in faults.items if m.fault_type == 'BPFO'],
+                      key=lambda r: r[0])
+    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order'
+                       for v in err), '\n'.join(f'{r[0]:7.2f} {r[1:]}' for r in timeline)
