@@ -200,6 +200,8 @@ class SpeedProfileNode(Node):
             # stands still: send it again. Once the clock has moved, the owner got a state, so
             # its side of the match is complete and every later state reaches it.
             self.pub_state.publish(self._state(now_ns))
+            self.get_logger().info('/clock re-sent at profile time 0 and not moved yet: sending the state at '
+                                   'time 0 again', throttle_duration_sec=5.0)
             return
         self.clock_moved = self.clock_moved or now_ns > self.origin_ns
         self.publish_due(now_ns, clock_aligned=True)
