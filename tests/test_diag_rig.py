@@ -29,8 +29,14 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true',
                       '-p', 'stale_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.5')
     assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    # The profile's first state waits for both of its consumers on speed_profile's side
+    # (wait_for_subscribers) and the /clock that triggers it comes only once the diagnostic
+    # node's side of the shaft_state match is complete: a volatile subscription drops what
+    # comes before, and a diagnostic node that missed the states analysed its windows on the
+    # vibration estimate (frequency domain), not on shaft_state (docs/rig.md).
     speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
-                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0', '-p', 'wait_for_subscribers:=2')
+    assert diag.wait_for_output('/shaft_state: matched 1', 60.0), diag.output()
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=8.0',
                      '-p', 'start_after_subscribers:=1')

@@ -63,8 +63,11 @@ class DiagnosticNode(Node):
                                      qos(p['queue_depth']), event_callbacks=match_logging(self, topic))
         # speed messages come ~20x as often as blocks (200 Hz vs 10 Hz on the rig): keep as much time
         speed_depth = 20 * p['queue_depth']
-        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth))
-        self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(speed_depth))
+        # their matches are logged too: a speed source started after them loses no knot (docs/rig.md)
+        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth),
+                                 event_callbacks=match_logging(self, 'shaft_state'))
+        self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(speed_depth),
+                                 event_callbacks=match_logging(self, 'tachometer'))
         # /diagnostics and staleness run on the steady (wall) clock: with use_sim_time a stopped
         # /clock must not freeze the STALE report (stamps still follow the node clock).
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
