@@ -29,8 +29,14 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true',
                       '-p', 'stale_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.5')
     assert diag.wait_for_output('diagnosing bearing ER16K', 30.0), diag.output()
+    # The profile's first state waits for both of its consumers on speed_profile's side
+    # (wait_for_subscribers) and the /clock that triggers it comes only once the diagnostic
+    # node's side of the shaft_state match is complete: a volatile subscription drops what
+    # comes before, and a diagnostic node that missed the states analysed its windows on the
+    # vibration estimate (frequency domain), not on shaft_state (docs/rig.md).
     speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
-                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0', '-p', 'wait_for_subscribers:=2')
+    assert diag.wait_for_output('/shaft_state: matched 1', 60.0), diag.output()
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=8.0',
                      '-p', 'start_after_subscribers:=1')
@@ -66,4 +72,14 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     seen = [(as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
             for a in diags.msgs() for s in a.status if s.name == '/diagnostic: triaxial']
     err = [v for lv, msg, v in seen if lv == as_int(DiagnosticStatus.ERROR)]
-    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order' for v in err)
+    # on failure: every triaxial status and BPFO detection in the order received, to find why
+    t0 = diags.items[0][0]
+    keys = ('data_age_s', 'window_start_s', 'speed_source')
+    timeline = sorted([(t - t0, 'status', as_int(s.level), s.message,
+                        [kv.value for kv in s.values if kv.key in keys])
+                       for t, a in diags.items for s in a.status if s.name == '/diagnostic: triaxial']
+                      + [(t - t0, 'detection', m.sensor_id, m.channel_name, m.detected, m.header.stamp.sec
+                          + m.header.stamp.nanosec * 1e-9) for t, m in faults.items if m.fault_type == 'BPFO'],
+                      key=lambda r: r[0])
+    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order'
+                       for v in err), '\n'.join(f'{r[0]:7.2f} {r[1:]}' for r in timeline)
