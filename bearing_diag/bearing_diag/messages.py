@@ -1,7 +1,8 @@
 """The diagnostic node's output messages, built from the dsp results (message types only, no rclpy).
 
 One function per message: :func:`spectrum`, :func:`order_track`, :func:`fault_detection`,
-and :func:`diagnostic_array` from the plain :class:`~bearing_diag.status.Status` list.
+and :func:`diagnostic_array` from the plain :class:`~bearing_diag.status.Status` list
+(:func:`bearing_common.status.diagnostic_array`, shared with the simulation).
 Frequencies in Hz, speeds in rad/s, stamps = the window's first sample.
 """
 
@@ -9,14 +10,12 @@ from __future__ import annotations
 
 import array
 import math
-from typing import Sequence
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
+from bearing_common.status import diagnostic_array
 from bearing_diag.dsp.analysis import Detection, WindowResult
-from bearing_diag.status import Status
 from bearing_msgs.msg import FaultDetection, OrderTrack, Spectrum
 
 __all__ = ['f32', 'spectrum', 'order_track', 'fault_detection', 'diagnostic_array']
@@ -73,14 +72,3 @@ def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: 
     m.band_low_hz, m.band_high_hz = float(det.band[0]), float(det.band[1])
     m.reason = ev.reason
     return m
-
-
-def diagnostic_array(statuses: Sequence[Status], stamp) -> DiagnosticArray:
-    """REP-107 array of plain statuses (levels as the bytes rclpy uses)."""
-    arr = DiagnosticArray()
-    arr.header.stamp = stamp
-    for s in statuses:
-        st = DiagnosticStatus(level=bytes([s.level]), name=s.name, message=s.message, hardware_id=s.hardware_id)
-        st.values = [KeyValue(key=k, value=v) for k, v in s.values]
-        arr.status.append(st)
-    return arr

@@ -40,25 +40,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
+from bearing_common.status import ERROR, OK, STALE, WARN, Status, rig_id
+
 from .speed_arbiter import EstimateState
 
 __all__ = ['OK', 'WARN', 'ERROR', 'STALE', 'Status', 'WindowSummary', 'window_verdict',
            'sensor_status', 'speed_status', 'data_status', 'StatusBoard', 'rig_id']
 
-OK, WARN, ERROR, STALE = 0, 1, 2, 3
 #: Severity of a window's verdict when choosing the worst since the last status.
 _SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
-
-
-@dataclass(frozen=True)
-class Status:
-    """One ``diagnostic_msgs/DiagnosticStatus`` as plain data."""
-
-    level: int
-    name: str
-    message: str
-    hardware_id: str
-    values: Tuple[Tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -75,12 +65,6 @@ class WindowSummary:
     domain: str                           # 'frequency' or 'order'
     speed_source: str                     # SpeedInfo.source (speed_arbiter.SOURCES)
     estimate: Optional[EstimateState] = None   # the tacho-less state, source 'estimate*'
-
-
-def rig_id(namespace: str, hardware_id: str = '') -> str:
-    """The rig's hardware_id: the parameter when given, else the namespace without its
-    slashes (``/rig1`` -> ``rig1``), ``rig`` in the root namespace."""
-    return hardware_id or namespace.strip('/') or 'rig'
 
 
 def window_verdict(w: WindowSummary) -> Tuple[int, str]:
