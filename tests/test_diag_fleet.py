@@ -76,15 +76,23 @@ def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
     assert {hw for _, _, hw, _ in seen('/rig2/diagnostic: triaxial')} == {'rig2/triaxial'}
     assert any(m.fault_type == 'BPFO' and m.detected for m in f2.msgs())
     assert not any(m.detected for m in f1.msgs())
-    # every status of a rig carries its node's name and its rig; none is shared
+    # every status of a rig carries its node's name (the diagnostic node's, or the simulation's
+    # stream timing, once a second: the fast streams can end before it first came) and its rig;
+    # none is shared
+    timing = ('/rig1/simulation: stream timing', '/rig2/simulation: stream timing')
+    assert spin_until(rclpy_node, lambda: all(seen(n) for n in timing), 30.0), (s1.output()[-1500:],
+                                                                              s2.output()[-1500:])
     by_rig = {'rig1': set(), 'rig2': set()}
     for a in diags.msgs():
         for s in a.status:
             rig = s.name.split('/')[1]
-            assert s.name.startswith(f'/{rig}/diagnostic: ') and s.hardware_id.split('/')[0] == rig, s.name
+            assert (s.name.startswith((f'/{rig}/diagnostic: ', f'/{rig}/simulation: '))
+                    and s.hardware_id.split('/')[0] == rig), s.name
             by_rig[rig].add((s.name, s.hardware_id))
     assert by_rig['rig1'] and by_rig['rig2']
     names = [{n for n, _ in v} for v in by_rig.values()]
     hws = [{h for _, h in v} for v in by_rig.values()]
     assert not names[0] & names[1] and not hws[0] & hws[1]
     assert '/rig2/diagnostic: shaft speed' in names[1] and 'rig2' in hws[1]
+    assert ('/rig1/simulation: stream timing', 'rig1/daq') in by_rig['rig1']
+    assert ('/rig2/simulation: stream timing', 'rig2/daq') in by_rig['rig2']

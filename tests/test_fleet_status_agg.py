@@ -244,9 +244,11 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
         t_err, msg, vals = stopped()[0]
         assert t_err - t_kill <= STOPPED_S, (t_err - t_kill, msg)
         assert msg.startswith('data stale (/rig1/accel/triaxial stopped'), msg
-        # not STALE: the shaft speed still arrives, so one item is live (the aggregator's rule)
-        assert set(vals['stale_items'].split(', ')) == {
-            '/rig1/diagnostic: data', '/rig1/diagnostic: triaxial', '/rig1/diagnostic: uniaxial'}, vals
+        # not STALE: the shaft speed still arrives, so one item is live (the aggregator's rule); the
+        # killed simulation's own stream timing stopped too, stale once the monitor's
+        # stale_timeout_s (5 s) passed since its last copy
+        stale = set(vals['stale_items'].split(', ')) - {'/rig1/simulation: stream timing'}
+        assert stale == {'/rig1/diagnostic: data', '/rig1/diagnostic: triaxial', '/rig1/diagnostic: uniaxial'}, vals
         assert 'killed by signal 9 (SIGKILL)' in text()
         spin_until(rclpy_node, lambda: False, 3.0)             # the rig stays down a while
 

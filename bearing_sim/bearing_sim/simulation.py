@@ -7,7 +7,9 @@ signal chain (:mod:`bearing_sim.rig.chain`) block by block and publishes ``accel
 indices, look-ahead, health offsets, stale hold, /clock target) is
 :class:`bearing_sim.rig.stream.BlockSchedule`; this file only wires it to ROS.
 ``fast_clock:=true`` owns ``/clock`` and runs as fast as the model computes (refused when
-another node already publishes ``/clock``). docs/rig.md has the details.
+another node already publishes ``/clock``). Whether the stream keeps up is
+:class:`bearing_sim.timing.StreamTiming`'s, published as ``<node>: stream timing`` on
+``/diagnostics``. docs/rig.md has the details.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import sys
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -35,6 +38,7 @@ from bearing_common.node import (
     run_node,
     stamp_to_ns,
 )
+from bearing_common.status import diagnostic_array, rig_id
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
@@ -44,6 +48,7 @@ from bearing_sim.rig.chain import RigChain
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 from bearing_sim.rig.stream import BlockSchedule, model_inputs
+from bearing_sim.timing import ITEM, StreamTiming
 
 
 class SimulationNode(Node):
@@ -90,6 +95,11 @@ class SimulationNode(Node):
             BearingHealth, 'bearing_health', QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        # does the stream keep up: /diagnostics once a second on the steady clock (bearing_sim.timing)
+        self.timing = StreamTiming(self.block_s, real_time=not self.fast)
+        self.timing_ids = (f'{self.get_fully_qualified_name()}: {ITEM}', f'{rig_id(self.get_namespace())}/daq')
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', QoSProfile(depth=10))
+        self.create_timer(1.0, self._publish_timing, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.fast:
             self.owner_check = ClockOwnerCheck((self.get_namespace(), self.get_name()))
             self.owner_check.watch(self._clock_publishers, t_created + CLOCK_DISCOVERY_S)   # exit 2 if taken
@@ -251,15 +261,29 @@ class SimulationNode(Node):
                 self.get_logger().warning(warning, throttle_duration_sec=5.0)
             if not compute:
                 return
-            t_wall = time.monotonic()
+            t_wall, t_cpu = time.monotonic(), time.thread_time()
             self._compute_block()
             late_s = self.sched.late_s(k, self.get_clock().now().nanoseconds)
+            self._timed(t_wall, t_cpu, late_s)
             if late_s > self.block_s:       # a real-time miss, with where the time went
                 self.late_blocks += 1
                 self.get_logger().warning(
                     f'block {k} published {late_s * 1e3:.0f} ms after its end (computing it took '
                     f'{(time.monotonic() - t_wall) * 1e3:.0f} ms; the rest was waiting for the CPU or for '
                     f'shaft_state); {self.late_blocks} late so far', throttle_duration_sec=5.0)
+
+    def _timed(self, t_wall: float, t_cpu: float, late_s: float) -> None:
+        """A block computed since ``t_wall`` / ``t_cpu`` (steady / thread CPU clock [s]), ``late_s``
+        [s] after its end: into the stream timing; its warning, if any, logged and on /diagnostics now."""
+        now = time.monotonic()
+        warning = self.timing.block(now - t_wall, time.thread_time() - t_cpu, late_s, now)
+        if warning:
+            self.get_logger().warning(warning)
+            self._publish_timing()
+
+    def _publish_timing(self) -> None:
+        st = self.timing.status(*self.timing_ids, time.monotonic(), started=self.sched.started)
+        self.pub_diag.publish(diagnostic_array([st], self.get_clock().now().to_msg()))
 
     # -- fast /clock mode (bearing_sim.pacing) ----------------------------------------------
     def _publish_clock(self) -> None:
@@ -272,7 +296,9 @@ class SimulationNode(Node):
                 if self.fast_clock.move_to(self.sched.clock_target_ns(self.sched.k)):
                     self._publish_clock()
                 break
+            t_wall, t_cpu = time.monotonic(), time.thread_time()
             self._compute_block()
+            self._timed(t_wall, t_cpu, 0.0)
             progressed = True
         if progressed:
             self.fast_clock.progressed(time.monotonic())
