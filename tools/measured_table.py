@@ -104,6 +104,14 @@ def rows(r: Reports) -> list:
     bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
           f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late else 'not measured',
           '0 / 0', '[rig](docs/rig.md#performance)')
+    slow = r.value('rig_late_blocks_slow')
+    bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two multibody rigs, '
+          'worst late fraction',
+          ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody', 'rig_slow_standin_reference_rtf'],
+          (f"{slow['late']} / {slow['lost']} of {slow['blocks']} in {slow['soak_s']:g} s; "
+           f"{r.fig('fleet_late_fraction_slow_multibody')} (reference integrator there: "
+           f"{r.fig('rig_slow_standin_reference_rtf', 'x')})") if slow else 'not measured',
+          '0 / 0; <= 0.001', '[rig](docs/rig.md#performance)')
     bench('Rigs one machine holds in real time, multibody (reduced)',
           ['fleet_rigs_realtime_multibody', 'fleet_rigs_realtime_reduced'],
           f"{r.fig('fleet_rigs_realtime_multibody')} ({r.fig('fleet_rigs_realtime_reduced')})", '>= 2 (>= 4)',
