@@ -81,17 +81,13 @@ def _cpu(procs):
     return out
 
 
-def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
-    """Run n rigs; return per-rig per-stream [(recv_ns, stamp_ns, index, n)], the wall time every
-    rig started streaming, CPU seconds per process over the measured window, and the log."""
-    import rclpy
+def _block_subscriptions(node, rigs):
+    """Subscribe ``node`` to both accel topics of every rig (namespace, with or without its slash):
+    ({rig: {stream: [(DDS receive time [ns], stamp [ns], first_sample_index, num_samples)]}},
+    the subscriptions)."""
     from rclpy.qos import QoSProfile
 
     from bearing_msgs.msg import AccelerometerBlock
-    os.environ.update({k: ENV[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-    rclpy.init()
-    node = rclpy.create_node('bench_fleet_listener')
-    rigs = [f'/bench_fleet_{i}' for i in range(n)]
     subs = []
     blocks = {r: {s: [] for s in RATES} for r in rigs}
     for r in rigs:
@@ -99,7 +95,20 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
             def cb(m, info, lst=blocks[r][sid]):
                 lst.append((info['received_timestamp'], m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
                             m.first_sample_index, m.num_samples))
-            subs.append(node.create_subscription(AccelerometerBlock, f'{r}/accel/{sid}', cb, QoSProfile(depth=200)))
+            subs.append(node.create_subscription(AccelerometerBlock, f'/{r.strip("/")}/accel/{sid}', cb,
+                                                 QoSProfile(depth=200)))
+    return blocks, subs
+
+
+def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
+    """Run n rigs; return per-rig per-stream [(recv_ns, stamp_ns, index, n)], the wall time every
+    rig started streaming, CPU seconds per process over the measured window, and the log."""
+    import rclpy
+    os.environ.update({k: ENV[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    rclpy.init()
+    node = rclpy.create_node('bench_fleet_listener')
+    rigs = [f'/bench_fleet_{i}' for i in range(n)]
+    blocks, subs = _block_subscriptions(node, rigs)
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_fleet_', suffix='.log', delete=False)
     procs = []
     speed_cmds = []

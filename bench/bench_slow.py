@@ -43,7 +43,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_fleet import LATE_LIMIT, RATES, _judge  # noqa: E402
+from bench_fleet import LATE_LIMIT, RATES, _block_subscriptions, _env, _judge  # noqa: E402
 from bench_foxglove import _burners, _stop_burners  # noqa: E402
 from bench_model import _CASE  # noqa: E402
 
@@ -51,16 +51,6 @@ CORE = int(os.environ.get('BENCH_SLOW_CORE', '0'))
 MAX_BURNERS = int(os.environ.get('BENCH_SLOW_MAX_BURNERS', '3'))
 #: The stand-in's reference integrator runs at most this fast [x real time].
 SLOW_RTF = 1.5
-
-
-def _env():
-    env = dict(os.environ)
-    sys.path.insert(0, str(ROOT / 'tools'))
-    from rigproc import isolated_domain_id
-    env['ROS_DOMAIN_ID'] = str(isolated_domain_id())
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
 
 
 def _pinned_burners(n):
@@ -126,7 +116,6 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile
 
-    from bearing_msgs.msg import AccelerometerBlock
     env = _env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     tmp = Path(tempfile.mkdtemp(prefix='bench_slow_'))
@@ -135,15 +124,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
                                           'rigs': [_rig(r, diagnostic, recorder) for r in rigs]}))
     rclpy.init()
     node = rclpy.create_node('bench_slow_listener')
-    blocks = {r: {s: [] for s in RATES} for r in rigs}
+    blocks, _ = _block_subscriptions(node, rigs)
     timing = {}
-    subs = []
-    for r in rigs:
-        for sid in RATES:
-            def cb(m, info, lst=blocks[r][sid]):
-                lst.append((info['received_timestamp'], m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                            m.first_sample_index, m.num_samples))
-            subs.append(node.create_subscription(AccelerometerBlock, f'/{r}/accel/{sid}', cb, QoSProfile(depth=200)))
 
     def on_diag(a):
         for s in a.status:
