@@ -61,7 +61,8 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     assert 'BPFO' in t.order_names and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3)
 
     def stale():                 # data and speed both stopped with the stream
-        for a in diags.msgs()[-2:]:
+        mine = [a for a in diags.msgs() if any(s.name == '/diagnostic: triaxial' for s in a.status)]
+        for a in mine[-2:]:        # the diagnostic node's arrays (the simulation publishes its own)
             st = {s.name: as_int(s.level) for s in a.status}
             if (st.get('/diagnostic: triaxial') == as_int(DiagnosticStatus.STALE)
                     and st.get('/diagnostic: shaft speed') == as_int(DiagnosticStatus.STALE)):
