@@ -36,7 +36,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
+import yaml
+
+from bearing_bag.convert import recording_to_bag
+from bearing_common.catalog import load_bearing
 from bearing_common.units import INCH_M
+
+from .record import RecordSettings, fault_label, simulate_recording
+from .rig.errors import RigFileError
+from .rig.rig_file import load_rig
 
 __all__ = ['MatrixError', 'Matrix', 'Case', 'CaseResult', 'load_matrix', 'parse_matrix', 'expand',
            'case_seed', 'bag_sha256', 'run_case', 'run_dataset', 'write_manifest', 'read_manifest',
@@ -164,7 +172,6 @@ def dataset_names() -> List[str]:
 
 def load_matrix(name_or_path) -> Matrix:
     """Read and validate a matrix file (a path, or a shipped matrix's name)."""
-    import yaml
     p = Path(name_or_path)
     if not p.is_file() and not p.suffix:
         shipped = datasets_dir() / f'{p.name}.yaml'
@@ -206,8 +213,6 @@ def _number(src, key, doc, default, lo=0.0, lo_open=True):
 
 def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     """Validate a parsed matrix document against its rig (:func:`load_matrix` without the file)."""
-    from .rig.errors import RigFileError
-    from .rig.rig_file import load_rig
     src = source
     if not isinstance(doc, dict):
         raise MatrixError(f'{src}: a matrix file is a mapping of fields ({", ".join(_TOP_FIELDS)})')
@@ -251,7 +256,6 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     else:
         sizes, size_key = (float(rig.defect['diameter_m']),), 'the rig file\'s defect.diameter_m'
     if faulty:
-        from bearing_common.catalog import load_bearing
         b = load_bearing(rig.monitored.catalog, extra_catalog=catalog_file or None)
         too_big = [s for s in sizes if s >= b.element_diameter_m]
         if too_big:
@@ -313,7 +317,6 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
 # ---------------------------------------------------------------- cases
 
 def _label(condition: str, size_m: float, clock: Optional[float]) -> str:
-    from .record import fault_label
     return fault_label(condition, size_m, clock)
 
 
@@ -411,10 +414,6 @@ def run_case(c: Case, out_dir) -> CaseResult:
         row = completed_row(c, out_dir)
         if row is not None:
             return CaseResult(c.case_id, row, time.perf_counter() - t0, skipped=True)
-        from bearing_bag.convert import recording_to_bag
-
-        from .record import RecordSettings, simulate_recording
-        from .rig.rig_file import load_rig
         rig = load_rig(c.rig, extra_catalog=c.catalog_file or None)
         s = RecordSettings(condition=c.condition,
                            defect_diameter_m=c.defect_diameter_m if c.condition != 'healthy' else None,

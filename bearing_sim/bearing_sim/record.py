@@ -17,6 +17,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from bearing_bag.recordings import Recording, Stream
 from bearing_common.catalog import load_bearing
 from bearing_common.units import INCH_M, rpm_to_rad_s
 
@@ -102,8 +103,6 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
         A setting that does not fit the rig (unknown load or stream, a defect that does not fit
         the bearing, a rate the model rate cannot be decimated to), naming it.
     """
-    from bearing_bag.recordings import Recording, Stream
-
     if s.bearing:
         rig = rig.simulating(s.bearing)
     setting = rig.load(s.load)

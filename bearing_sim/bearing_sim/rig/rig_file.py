@@ -20,6 +20,7 @@ from typing import Dict, List, Tuple
 
 import yaml
 
+from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, bearing_names, catalog_files
 from bearing_common.units import rpm_to_rad_s
 
 from .chain import RigConfig, StreamSpec, StructuralPath
@@ -356,7 +357,6 @@ def _drivetrain(r: _Reader, d) -> Tuple[Gearbox, dict]:
 
 
 def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog, check_catalog: bool = True) -> Tuple[RigBearing, ...]:
-    from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, bearing_names, catalog_files
     try:
         model_names = bearing_names(extra_catalog=extra_catalog)
         all_names = bearing_names(extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
