@@ -38,6 +38,12 @@ build: $(BUILD_STAMP)
 $(STAMPS)/venv: $(ROOT)/requirements.txt $(ROOT)/requirements-common.txt $(ROOT)/tools/bootstrap.sh $(ROOT)/tools/fix_rosidl_paths.py
 	@$(ROOT)/tools/bootstrap.sh venv
 
+# Benchmark-only extras (requirements-bench.txt: the diagnostics' peers, scikit-learn), constrained
+# by the suite's pins so they never move numpy/scipy under the tests; make bench and make sim2real.
+$(STAMPS)/bench-extras: $(STAMPS)/venv $(ROOT)/requirements-bench.txt
+	@$(VENV)/bin/python -m pip install -q -r $(ROOT)/requirements-bench.txt -c $(ROOT)/requirements-common.txt
+	@touch $@
+
 $(BUILD_STAMP): $(STAMPS)/venv $(PKG_SOURCES)
 	@$(ROOT)/tools/bootstrap.sh build
 
@@ -60,7 +66,7 @@ validate: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/validate.py && python tools/measured_table.py
 
 # tools/bench.py regenerates the README's Measured table itself, also after a failed run.
-bench: $(BUILD_STAMP)
+bench: $(BUILD_STAMP) $(STAMPS)/bench-extras
 	@$(IN_ENV) cd $(ROOT) && python tools/bench.py
 
 # Each real CWRU record of ../shared/data/real/cwru against its simulated twin (docs/match.md).
@@ -68,7 +74,7 @@ match: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/match.py $(MATCH_ARGS) && python tools/measured_table.py
 # Trained on simulation only, tested on the real CWRU records (docs/datasets.md); the simulated
 # set goes to build/sim2real and is resumed on the next run.
-sim2real: $(BUILD_STAMP)
+sim2real: $(BUILD_STAMP) $(STAMPS)/bench-extras
 	@$(IN_ENV) cd $(ROOT) && python tools/sim2real.py
 
 # A fleet of rigs (docs/fleet.md); Ctrl-C stops every node cleanly. FLEET_ARGS e.g. --duration 60.

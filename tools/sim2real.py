@@ -147,7 +147,7 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         import joblib
         import sklearn
     except ImportError as exc:
-        raise SystemExit(f'sim2real: {exc}; install the benchmark extras: '
+        raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the benchmark extras) or '
                          'pip install -r requirements-bench.txt') from None
 
     from bearing_diag.dsp.features import ANALYSIS_RATE_HZ, ORDER_EDGES, feature_names
