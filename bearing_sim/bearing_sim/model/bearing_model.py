@@ -123,7 +123,13 @@ class BearingModel:
         D[kn.D_ANGLE] = defect.angle
         D[kn.D_REFFI] = effective_radius(rb, ri, outer=False)
         D[kn.D_REFFO] = effective_radius(rb, ro, outer=True)
-        D[kn.D_COSLIM] = math.cos(min(math.pi, 1.5 * half / r_surface))
+        # window of the balls checked against the spall: its half length with a margin, and
+        # at least the contact half-width a ball carrying the whole radial load would have
+        # (a contact reaches a pit before its centre does: defect_geometry.contact_drop)
+        c_b = max(ball_race_half_width_coefficients(self.bearing))
+        b_guard = c_b * (self.config.radial_load_n + 10.0) ** (1.0 / 3.0)
+        reach = max(1.5 * half, half + 1.5 * b_guard)
+        D[kn.D_COSLIM] = math.cos(min(math.pi, reach / r_surface))
         self.defect = defect
 
     def advance(self, n_samples: int, speed_t_s, speed_rad_s) -> BearingBlock:

@@ -5,13 +5,27 @@ References
 N. Sawalhi, R. B. Randall, "Simulating gear and bearing interactions in the presence of
 faults, Part I", MSSP 22 (2008) 1924-1951 (defect as a depth function of angle, limited by
 the ball's curvature).
+A. M. Ahmadi, D. Petersen, C. Howard, "A nonlinear dynamic vibration model of defective
+bearings - the importance of modelling the finite size of rolling elements", MSSP 52-53
+(2015) 309-326 (a pit comparable with the contact is not felt as a point would feel it).
+K. L. Johnson, *Contact Mechanics*, Cambridge University Press, 1985, ch. 4 (Hertz pressure
+of an elliptical contact, ``p = p0 sqrt(1 - x^2/b^2 - y^2/a^2)``).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+
+# Gauss-Legendre nodes on [-1, 1] with the weights of the Hertz line load along the rolling
+# direction, 3/4 (1 - u^2) (the elliptical pressure integrated across the contact): the
+# weights sum to 1, so a drop constant over the contact is returned unchanged
+_N_CONTACT = 32
+_U, _W = np.polynomial.legendre.leggauss(_N_CONTACT)
+_W = _W * 0.75 * (1.0 - _U * _U)
+_W = _W / _W.sum()
 
 
 @njit(cache=True)
@@ -46,6 +60,42 @@ def spall_drop(s_m, half_length_m, depth_m, r_eff_m):
         return depth_m
     drop = r_eff_m - math.sqrt(r_eff_m * r_eff_m - d * d)
     return drop if drop < depth_m else depth_m
+
+
+@njit(cache=True)
+def contact_drop(s_m, half_length_m, depth_m, r_eff_m, b_m):
+    """Drop [m] felt by a Hertz contact of half-width ``b_m`` centred at ``s_m``.
+
+    The point drop :func:`spall_drop` averaged over the contact's line load along the
+    rolling direction, ``w(x) = 3/(4b) (1 - x^2/b^2)`` for ``|x| < b``. A contact wider
+    than the pit bridges it: the averaged drop is about ``h^3 / (4 r_eff b)`` (``h`` the
+    pit's half length) instead of ``h^2 / (2 r_eff)``, and the switch from the entry to the
+    exit edge is spread over the contact's width instead of being a kink. For a spall many
+    contact widths long the result is the point drop except within ``b`` of its edges and
+    its centre.
+
+    Parameters
+    ----------
+    s_m, half_length_m, depth_m, r_eff_m : float
+        As :func:`spall_drop` [m].
+    b_m : float
+        Semi-axis of the contact ellipse along the rolling direction [m]
+        (:func:`bearing_sim.model.hertz.contact_half_width_coefficient`); ``<= 0`` gives the
+        point drop.
+
+    Returns
+    -------
+    float
+        Drop >= 0 [m]; 0 when the contact does not reach the spall.
+    """
+    if b_m <= 0.0:
+        return spall_drop(s_m, half_length_m, depth_m, r_eff_m)
+    if abs(s_m) >= half_length_m + b_m:
+        return 0.0
+    acc = 0.0
+    for i in range(_N_CONTACT):
+        acc += _W[i] * spall_drop(s_m + b_m * _U[i], half_length_m, depth_m, r_eff_m)
+    return acc
 
 
 def effective_radius(ball_radius_m: float, raceway_radius_m: float, outer: bool) -> float:

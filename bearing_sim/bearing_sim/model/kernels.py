@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .defect_geometry import spall_drop
+from .defect_geometry import contact_drop
 
 __all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_weight', 'film_theta_weight',
            'film_traction', 'tanh_fast', 'film_traction_secant', 'film_step_fast', 'hertz_damped_force',
@@ -462,10 +462,13 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             tx = -ny
             ty = nx
             depth = 0.0
-            if dkind == 2 and nx * udx + ny * udy > coslim:
-                depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
-            elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
-                depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+            if dkind >= 2:
+                # contact half-width along the rolling direction from the undamaged approach
+                bw_c = bci * k3i * math.sqrt(max(ri + rb + B[j, B_DR] - rho, 0.0))
+                if dkind == 2 and nx * udx + ny * udy > coslim:
+                    depth = contact_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi, bw_c)
+                elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
+                    depth = contact_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi, bw_c)
             rvx = bvx - vxi
             rvy = bvy - vyi
             vt = rvx * tx + rvy * ty
@@ -514,10 +517,12 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
             qx = -my
             qy = mx
             depth = 0.0
-            if dkind == 1 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
-            elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
-                depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+            if dkind == 1 or dkind == 3:
+                bw_c = bco * k3o * math.sqrt(max(rho_o + rb + B[j, B_DR] - ro - cr, 0.0))
+                if dkind == 1 and mx * udx + my * udy > coslim:
+                    depth = contact_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo, bw_c)
+                elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
+                    depth = contact_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo, bw_c)
             wvx = bvx - vxo
             wvy = bvy - vyo
             wt = wvx * qx + wvy * qy
@@ -855,10 +860,12 @@ def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0
                 ty = nx
                 depth = 0.0
                 if dkind == 2 and nx * udx + ny * udy > coslim:
-                    depth = spall_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi)
+                    depth = contact_drop(_arc(nx, ny, udx, udy, ri), dhalf, ddepth, reffi,
+                                         bci * k3i * G[G_SQI, j])
                     on = True
                 elif dkind == 3 and j == 0 and -(nx * udx + ny * udy) > coslim:
-                    depth = spall_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi)
+                    depth = contact_drop(_arc(-nx, -ny, udx, udy, rb), dhalf, ddepth, reffi,
+                                         bci * k3i * G[G_SQI, j])
                     on = True
                 else:
                     on = False
@@ -918,10 +925,12 @@ def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0
                 qy = mx
                 depth = 0.0
                 if dkind == 1 and mx * udx + my * udy > coslim:
-                    depth = spall_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo)
+                    depth = contact_drop(_arc(mx, my, udx, udy, ro), dhalf, ddepth, reffo,
+                                         bco * k3o * G[G_SQO, j])
                     on = True
                 elif dkind == 3 and j == 0 and mx * udx + my * udy > coslim:
-                    depth = spall_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo)
+                    depth = contact_drop(_arc(mx, my, udx, udy, rb), dhalf, ddepth, reffo,
+                                         bco * k3o * G[G_SQO, j])
                     on = True
                 else:
                     on = False
@@ -1146,6 +1155,7 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
     fr, grav, kh, ch = P[P_FR], P[P_G], P[P_KH], P[P_CH]
     dfac, v0min, rm = P[P_DFAC], P[P_V0MIN], P[P_RM]
     c1, s1, ftf, slip = P[P_C1], P[P_S1], P[P_FTF], P[P_SLIP]
+    bci, bco, k3tot = P[P_BI], P[P_BO], ktot ** (1.0 / 3.0)
     dkind = int(D[D_KIND])
     dhalf, ddepth, dang, reffi, reffo, coslim = (D[D_HALF], D[D_DEPTH], D[D_ANGLE],
                                                  D[D_REFFI], D[D_REFFO], D[D_COSLIM])
@@ -1175,15 +1185,20 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
         fmax = 0.0
         for j in range(Z):
             depth = 0.0
-            if dkind == 1 and cj * udx + sj * udy > coslim:
-                depth = spall_drop(_arc(cj, sj, udx, udy, ro), dhalf, ddepth, reffo)
-            elif dkind == 2 and cj * udx + sj * udy > coslim:
-                depth = spall_drop(_arc(cj, sj, udx, udy, ri), dhalf, ddepth, reffi)
-            elif dkind == 3 and j == 0:
-                if cj * udx + sj * udy > coslim:
-                    depth = spall_drop(_arc(cj, sj, udx, udy, rb), dhalf, ddepth, reffo)
-                elif -(cj * udx + sj * udy) > coslim:
-                    depth = spall_drop(_arc(-cj, -sj, udx, udy, rb), dhalf, ddepth, reffi)
+            if dkind != 0:
+                # the ball's load from the undamaged approach of the series pair, Q^(1/3)
+                q3 = k3tot * math.sqrt(max(rx * cj + ry * sj - cr, 0.0))
+                if dkind == 1 and cj * udx + sj * udy > coslim:
+                    depth = contact_drop(_arc(cj, sj, udx, udy, ro), dhalf, ddepth, reffo, bco * q3)
+                elif dkind == 2 and cj * udx + sj * udy > coslim:
+                    depth = contact_drop(_arc(cj, sj, udx, udy, ri), dhalf, ddepth, reffi, bci * q3)
+                elif dkind == 3 and j == 0:
+                    if cj * udx + sj * udy > coslim:
+                        depth = contact_drop(_arc(cj, sj, udx, udy, rb), dhalf, ddepth, reffo,
+                                             bco * q3)
+                    elif -(cj * udx + sj * udy) > coslim:
+                        depth = contact_drop(_arc(-cj, -sj, udx, udy, rb), dhalf, ddepth, reffi,
+                                             bci * q3)
             d = rx * cj + ry * sj - cr - depth
             if d > 0.0:
                 ddot = rvx * cj + rvy * sj
