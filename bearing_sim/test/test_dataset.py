@@ -200,7 +200,7 @@ def test_a_changed_rig_file_is_a_changed_case(tmp_path):
     assert not any(r.error for r in run_dataset(expand(parse_matrix(doc)), out, workers=1))
     assert read_manifest(out / 'manifest.csv')[0]['rig_sha256'] == __import__('hashlib').sha256(
         rig.read_bytes()).hexdigest()
-    rig.write_text(rig.read_text().replace('structural_noise_m_s2: 0.4', 'structural_noise_m_s2: 0.5'))
+    rig.write_text(rig.read_text().replace('structural_noise_m_s2: 0.3', 'structural_noise_m_s2: 0.35'))
     with pytest.raises(MatrixError, match='another version of the rig file'):
         run_dataset(expand(parse_matrix(doc)), out, workers=1)
 
