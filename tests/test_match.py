@@ -19,9 +19,11 @@ pytestmark = pytest.mark.slow
 #: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
 KNOWN_MISSES = {
     '12k_Drive_End_OR007@6_0_130': {
-        'RMS': 'the fitted path attenuates the model\'s 3.5-4.5 kHz support resonance (-6 dB)',
-        'kurtosis': 'the model\'s impacts ring down faster than the stand\'s (kurtosis 18 vs 7.6)',
-        'band 2.5-3.5 kHz': 'the model puts the impacts\' energy at its support resonance, 3.5-4.5 kHz'},
+        'RMS': 'the path fitted to the healthy record attenuates the block mode at 3.4 kHz, where the '
+               'model\'s healthy bearing is louder than the stand\'s (-7 dB)',
+        'kurtosis': 'the model\'s impacts are identical and stand on a quiet floor (kurtosis 14 vs 7.6)',
+        'band 2.5-3.5 kHz': 'the same attenuation at the block mode',
+        'band 3.5-4.5 kHz': 'the same attenuation, on the mode\'s upper flank'},
     'normal_0_97': {
         'RMS': 'the real record\'s 4.14 kHz electrical lines (56 % of its power) are not in the rig model',
         'band 3.5-4.5 kHz': 'the same lines'},

@@ -28,16 +28,18 @@ bearings:
     catalog: SKF_6205_2RS       # CWRU: "6205-2RS JEM SKF, deep groove ball bearing" (drive end)
     shaft: motor
     monitored: true
-    mount:                      # the motor's drive-end bell as the model's bearing block (estimate):
-      shaft_mass_kg: 2.0        # share of the 2 hp rotor (~4 kg) on this bearing
-      housing_mass_kg: 0.5
-      housing_stiffness_n_m: 1.8e+8   # with 0.5 kg: support mode sqrt(k/m)/2pi = 3.0 kHz
+    mount:                      # the motor's drive-end bell as the model's bearing block:
+      shaft_mass_kg: 2.0        # share of the 2 hp rotor (~4 kg) on this bearing (estimate)
+      housing_mass_kg: 0.5      # (estimate)
+      housing_stiffness_n_m: 1.43e+8  # from the stand's resonance: the fault records ring at
+                                      # 3390-3450 Hz; shaft 2 kg - bearing (80 MN/m at 400 N) -
+                                      # housing 0.5 kg - this spring puts the block mode at 3.42 kHz
       housing_damping_ratio: 0.05
   - name: fan_end
     catalog: SKF_6203_2RS       # CWRU: "6203-2RS JEM SKF" (fan end); simulated instead of the drive end
     shaft: motor                # for a fan-end fault (simulate_record --bearing fan_end)
     monitored: false
-    mount:                      # the fan-end bell (estimate, as the drive end's)
+    mount:                      # the fan-end bell (estimate: the drive end's first one)
       shaft_mass_kg: 2.0
       housing_mass_kg: 0.5
       housing_stiffness_n_m: 1.8e+8
@@ -66,10 +68,10 @@ paths:
   - name: drive_end             # FITTED by rig_calibrate to normal_0_97.mat (drive_end, 48 kHz, 1796 rpm)
     bearing: drive_end          # in 100-5400 Hz, rms log-PSD error 2.6 dB (docs/match.md, "Calibration")
     modes:
-      - {frequency_hz: 647.7, damping_ratio: 0.3, participation: 0.7747}     # shapes the motor's broadband noise
-      - {frequency_hz: 2907.1, damping_ratio: 0.1182, participation: 0.1518} # the housing resonance near 3 kHz
-      - {frequency_hz: 4159.0, damping_ratio: 0.0328, participation: 0.0735}
-    bearing_gains: {drive_end: 1.0021, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
+      - {frequency_hz: 646.4, damping_ratio: 0.3, participation: 0.7683}     # shapes the motor's broadband noise
+      - {frequency_hz: 2894.7, damping_ratio: 0.1449, participation: 0.1525} # the housing resonance near 3 kHz
+      - {frequency_hz: 4149.0, damping_ratio: 0.0377, participation: 0.0792}
+    bearing_gains: {drive_end: 1.0027, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
     drivetrain_gain: 1.0
     structural_noise_m_s2: 0.9489
   - name: fan_end

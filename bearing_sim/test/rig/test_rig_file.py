@@ -69,7 +69,7 @@ def test_cwru_stand_positions_see_different_paths():
     assert rms[0] > 3 * rms[1] > 0 and rms[1] > rms[2] > 0     # the bearing is under drive_end
     fe = rig.simulating('fan_end')                               # a fan-end fault: the other bearing
     assert fe.monitored.catalog == 'SKF_6203_2RS' and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05]
-    assert [p.bearing_gain for p in cfg.paths] == [1.0021, 0.1, 0.05]     # drive end: rig_calibrate's fit
+    assert [p.bearing_gain for p in cfg.paths] == [1.0027, 0.1, 0.05]     # drive end: rig_calibrate's fit
     with pytest.raises(ValueError, match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
         rig.simulating('motor_end')
 
