@@ -24,9 +24,7 @@ KNOWN_MISSES = {
         'kurtosis': 'the model\'s impacts are identical and stand on a quiet floor (kurtosis 14 vs 7.6)',
         'band 2.5-3.5 kHz': 'the same attenuation at the block mode',
         'band 3.5-4.5 kHz': 'the same attenuation, on the mode\'s upper flank'},
-    'normal_0_97': {
-        'RMS': 'the real record\'s 4.14 kHz electrical lines (56 % of its power) are not in the rig model',
-        'band 3.5-4.5 kHz': 'the same lines'},
+    'normal_0_97': {},      # every check within tolerance
 }
 
 

@@ -38,6 +38,11 @@ def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
     assert 1 <= len(path['modes']) <= 4
     assert sum(m['participation'] for m in path['modes']) <= 1.0
     assert 'fitted by rig_calibrate' in path['notes']
+    # the record's electrical group at 4.14 kHz (twice the mains apart) becomes the path's tonal
+    # lines, in 48 kHz streams (the record's rate) only
+    lines = {round(ln['frequency_hz'] / 10) * 10: ln for ln in path['lines']}
+    assert {4020, 4140, 4260, 4380} <= set(lines)
+    assert lines[4140]['stream_rate_hz'] == 48000.0 and 0.3 < lines[4140]['amplitude_m_s2'] < 0.6
     assert fig.stat().st_size > 10_000
     sys.path.insert(0, str(ROOT / 'bearing_sim'))
     from bearing_sim.rig.rig_file import load_rig

@@ -94,11 +94,14 @@ def _simulate(rig, settings, paths):
     return simulate_recording(rig2, settings)
 
 
-def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str, bearing: str) -> dict:
+def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str, bearing: str,
+                    record_rate_hz: float = 0.0) -> dict:
     """The rig file's YAML tree with ``paths[index]`` set from a :class:`~bearing_sim.calibration.PathFit`.
 
     ``bearing`` is the rig bearing the fit simulated (its name in the file): its gain is set, in
     ``bearing_gains`` when the path lists gains per bearing (the others kept), else in ``bearing_gain``.
+    The fit's narrow lines become the path's ``lines``, in streams at ``record_rate_hz`` [Hz] only
+    (0: any stream).
     """
     from .calibration import white_rms
     out = dict(doc)
@@ -111,6 +114,11 @@ def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: st
     else:
         p['bearing_gain'] = round(fit.gain, 4)
     p['structural_noise_m_s2'] = round(white_rms(fit.structural_noise_psd, model_rate_hz), 4)
+    # the record's narrow lines (not structure, not in the fit) as the path's tonal lines, in
+    # the record's acquisition only: whether another acquisition of the rig has them is not in
+    # this record
+    p['lines'] = [{'frequency_hz': round(lf, 1), 'amplitude_m_s2': round(lr, 4),
+                   'stream_rate_hz': float(record_rate_hz)} for lf, lr in fit.lines]
     p['notes'] = (f'fitted by rig_calibrate to {source} in {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz '
                   f'(rms log-PSD error {fit.rms_error_db:.2f} dB)')
     paths[index] = p
@@ -209,7 +217,7 @@ def main(args=None) -> int:
     except ValueError as exc:
         p.error(f'fit: {exc}')
     doc = yaml.safe_load(Path(rig.source).read_text())
-    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name, rig.monitored.name)
+    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name, rig.monitored.name, fs)
     out = Path(a.output)
     header = (f'# {rig.name}: paths[{index}] ({old.name}) fitted by rig_calibrate to {healthy.name} '
               f'({channel}, {fs:g} Hz, {motor_rpm:.0f} rpm motor); the rest as in {Path(rig.source).name}.\n')

@@ -104,6 +104,11 @@ class StructuralPath:
     structural_noise_m_s2 : float
         Broadband structure-borne noise at the reference speed [m/s^2 rms], scaled with
         ``(w / w_ref)**2``.
+    lines : tuple of (float, float, float)
+        Tonal lines that every channel at the position picks up after its sensor (electrical:
+        mains, drive; they follow neither the shaft speed nor the modes): frequency [Hz],
+        amplitude [m/s^2 rms], and the stream rate [Hz] they appear in (0: any stream; a line
+        of one acquisition system only names that system's rate).
     """
 
     name: str = 'housing'
@@ -113,6 +118,7 @@ class StructuralPath:
     bearing_gain: float = 1.0
     drivetrain_gain: float = 1.0
     structural_noise_m_s2: float = 0.3
+    lines: Tuple[Tuple[float, float, float], ...] = ()
 
     def check(self, fs: float) -> None:
         """Raises :class:`RigConfigError` with field ``paths.<name>.<field>``."""
@@ -134,6 +140,17 @@ class StructuralPath:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise RigConfigError(f + name, f'{v}: must be a finite number >= 0')
+        for i, line in enumerate(self.lines):
+            if len(line) != 3:
+                raise RigConfigError(f'{f}lines[{i}]', f'{line}: give (frequency_hz, amplitude_m_s2, stream_rate_hz)')
+            hz, amp, rate = (float(x) for x in line)
+            if not (math.isfinite(hz) and 0 < hz < 0.5 * fs):
+                raise RigConfigError(f'{f}lines[{i}].frequency_hz', f'{hz}: must lie between 0 and '
+                                     f'model_rate_hz/2 = {0.5 * fs} Hz')
+            if not (math.isfinite(amp) and amp >= 0):
+                raise RigConfigError(f'{f}lines[{i}].amplitude_m_s2', f'{amp}: must be a finite rms >= 0 m/s^2')
+            if not (math.isfinite(rate) and rate >= 0):
+                raise RigConfigError(f'{f}lines[{i}].stream_rate_hz', f'{rate}: a stream rate in Hz, or 0 for any')
 
 
 @dataclass
@@ -246,7 +263,7 @@ class RigChain:
         self.lookahead_s = self.delay_samples / fs
         self.n_stream = {k: self.n_model // f for k, f in self.factors.items()}
         self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3) for pa in cfg.paths]
-        seeds = np.random.SeedSequence(cfg.seed).spawn(2 + len(cfg.streams))
+        seeds = np.random.SeedSequence(cfg.seed).spawn(3 + len(cfg.streams))
         self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error, cfg.sensor_noise,
                                                    seeds[2 + i])
                         for i, s in enumerate(cfg.streams)}
@@ -267,6 +284,18 @@ class RigChain:
                                        cfg.mesh_harmonics, self._phases)
         self.theta_rad = 0.0          # monitored shaft angle at the last processed sample
         self.dt = 1.0 / fs
+        # tonal lines of each stream: (first channel, end channel, frequency [Hz], peak [m/s^2],
+        # phase [rad]), phases from their own seed (a rig without lines draws nothing)
+        rng_lines = np.random.default_rng(seeds[2 + len(cfg.streams)])
+        self._tones = {}
+        for s in cfg.streams:
+            tones = []
+            for p, a, e in self._runs[s.sensor_id]:
+                for hz, amp, rate in cfg.paths[p].lines:
+                    if amp > 0 and (rate == 0 or abs(rate - s.rate_hz) < 1e-6 * s.rate_hz):
+                        tones.append((a, e, hz, math.sqrt(2.0) * amp, rng_lines.uniform(0, 2 * np.pi)))
+            self._tones[s.sensor_id] = tones
+        self._n_done = 0              # internal samples processed (time of the tonal lines)
 
     def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray, path: int = 0) -> np.ndarray:
         """Acceleration at the mounting of structural path ``path`` [m/s^2], ``(n, 3)``: bearing +
@@ -308,5 +337,10 @@ class RigChain:
                 sensor.measure(housed[runs[0][0]], buf)
             else:
                 sensor.measure_channels([(housed[p], a, e) for p, a, e in runs], buf)
+            if self._tones[s.sensor_id]:
+                t = (self._n_done + np.arange(self.n_model)) * self.dt
+                for a, e, hz, peak, phase in self._tones[s.sensor_id]:
+                    buf[a:e] += peak * np.sin(2.0 * np.pi * hz * t + phase)
             out[s.sensor_id] = dec.process_channels(buf).astype(np.float32)
+        self._n_done += self.n_model
         return out

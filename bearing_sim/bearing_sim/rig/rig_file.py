@@ -418,7 +418,8 @@ def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str) -> Tuple[Tup
     for i, p in enumerate(r.seq(v, 'paths', 1)):
         w = f'paths[{i}]'
         p = r.mapping(p, w, required=('name', 'modes'), optional=(
-            'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2', 'notes'))
+            'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2', 'lines',
+            'notes'))
         hz, zeta, part = [], [], []
         for j, m in enumerate(r.seq(p['modes'], f'{w}.modes')):
             wm = f'{w}.modes[{j}]'
@@ -442,10 +443,18 @@ def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str) -> Tuple[Tup
         else:
             bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains', optional=tuple(sorted(bearing_names)))
             gains[name] = {b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
+        lines = []
+        for j, ln in enumerate(r.seq(p.get('lines', []), f'{w}.lines')):
+            wl = f'{w}.lines[{j}]'
+            ln = r.mapping(ln, wl, required=('frequency_hz', 'amplitude_m_s2'), optional=('stream_rate_hz', 'notes'))
+            lines.append((r.number(ln['frequency_hz'], f'{wl}.frequency_hz', 0.0, 0.5 * fs, 'Hz', lo_open=True),
+                          r.number(ln['amplitude_m_s2'], f'{wl}.amplitude_m_s2', 0.0, 100.0, 'm/s^2'),
+                          r.number(ln.get('stream_rate_hz', 0.0), f'{wl}.stream_rate_hz', 0.0, 1e7, 'Hz')))
         out.append(StructuralPath(
             name, tuple(hz), tuple(zeta), tuple(part), 0.0,
             r.number(p.get('drivetrain_gain', 1.0), f'{w}.drivetrain_gain', 0.0, 1e3),
-            r.number(p.get('structural_noise_m_s2', 0.0), f'{w}.structural_noise_m_s2', 0.0, 100.0, 'm/s^2')))
+            r.number(p.get('structural_noise_m_s2', 0.0), f'{w}.structural_noise_m_s2', 0.0, 100.0, 'm/s^2'),
+            tuple(lines)))
     return tuple(out), on, gains
 
 

@@ -74,6 +74,19 @@ paths:
     bearing_gains: {drive_end: 1.0027, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
     drivetrain_gain: 1.0
     structural_noise_m_s2: 0.9489
+    lines:                      # rig_calibrate's narrow lines of normal_0_97.mat [m/s^2 rms]. The four
+      # below 1.5 kHz stand 11-40 dB over the floor in every shared record (12 and 48 kHz), at
+      # 0.015-0.16 m/s^2: in any stream. The 4.14 kHz group (120 Hz apart: twice the 60 Hz mains)
+      # is 0.42 m/s^2 in the 48 kHz record and 0.00-0.13 m/s^2 in the 12 kHz fault records: the
+      # 48 kHz acquisition's (docs/rig_file.md, cwru_stand)
+      - {frequency_hz: 160.0, amplitude_m_s2: 0.0778}
+      - {frequency_hz: 360.0, amplitude_m_s2: 0.113}
+      - {frequency_hz: 970.0, amplitude_m_s2: 0.0703}
+      - {frequency_hz: 1440.0, amplitude_m_s2: 0.109}
+      - {frequency_hz: 4020.0, amplitude_m_s2: 0.0828, stream_rate_hz: 48000.0}
+      - {frequency_hz: 4140.0, amplitude_m_s2: 0.416, stream_rate_hz: 48000.0}
+      - {frequency_hz: 4260.0, amplitude_m_s2: 0.293, stream_rate_hz: 48000.0}
+      - {frequency_hz: 4380.0, amplitude_m_s2: 0.139, stream_rate_hz: 48000.0}
   - name: fan_end
     bearing: fan_end
     modes:

@@ -124,6 +124,12 @@ def _edit(path, value):
     ('load.default', 'heavy', 'load.default', ['nominal']),
     ('name', KeyError, 'name', ['missing']),
     ('rig_file_version', 2, 'rig_file_version', ['version 1']),
+    ('paths[0].lines', [{'frequency_hz': 30000.0, 'amplitude_m_s2': 0.1}], 'paths[0].lines[0].frequency_hz',
+     ['out of range', 'Hz']),
+    ('paths[0].lines', [{'frequency_hz': 100.0, 'amplitude_m_s2': -0.1}], 'paths[0].lines[0].amplitude_m_s2',
+     ['out of range', 'm/s^2']),
+    ('paths[0].lines', [{'frequency_hz': 100.0, 'amplitude': 0.1}], 'paths[0].lines[0].amplitude',
+     ['unknown field', "did you mean 'amplitude_m_s2'"]),
 ])
 def test_invalid_fields_are_named_by_their_dotted_path(path, value, field, words):
     with pytest.raises(RigFileError) as e:
@@ -140,3 +146,32 @@ def test_unknown_rig_name_lists_the_shipped_rigs(tmp_path):
     bad.write_text('name: [unclosed\n')
     with pytest.raises(RigFileError, match='cannot read it as YAML'):
         load_rig(str(bad))
+
+
+def _line_rms(x, fs, hz):
+    """rms [m/s^2] of the sinusoid at ``hz`` in ``x`` (least squares on sin and cos)."""
+    t = np.arange(x.size) / fs
+    a = np.stack([np.sin(2 * np.pi * hz * t), np.cos(2 * np.pi * hz * t), np.ones_like(t)], axis=1)
+    c = np.linalg.lstsq(a, x, rcond=None)[0]
+    return math.hypot(c[0], c[1]) / math.sqrt(2)
+
+
+@pytest.mark.parametrize('rate', [12000.0, 48000.0])
+def test_tonal_lines_reach_their_streams_only(rate):
+    # cwru_stand's drive-end path: a 160 Hz line in any stream, the 4.14 kHz group in 48 kHz
+    # streams only; no bearing, no noise: what the channel shows is the lines, at their rms
+    # (the DAQ filter passes both within 1 %: passband flat to 0.45 x the stream rate)
+    cfg = load_rig('cwru_stand').config
+    cfg = RigConfig(**{**cfg.__dict__, 'sensor_noise': False, 'streams': tuple(
+        type(s)(**{**s.__dict__, 'rate_hz': rate}) for s in cfg.streams), 'paths': tuple(
+        type(p)(**{**p.__dict__, 'structural_noise_m_s2': 0.0}) for p in cfg.paths)})
+    chain = RigChain(cfg)
+    zero = np.zeros((chain.n_model, 2))
+    out = np.concatenate([chain.process(zero, np.full(chain.n_model, 188.0))['uniaxial'] for _ in range(4)], axis=1)
+    x, fan = (out[c, out.shape[1] // 4:].astype(float) for c in (0, 1))
+    assert _line_rms(x, rate, 160.0) == pytest.approx(0.0778, rel=0.01)
+    if rate == 48000.0:
+        assert _line_rms(x, rate, 4140.0) == pytest.approx(0.416, rel=0.01)
+    else:
+        assert _line_rms(x, rate, 4140.0) < 1e-4
+    assert _line_rms(fan, rate, 160.0) < 1e-4          # the fan-end position has none
