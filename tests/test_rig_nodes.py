@@ -125,13 +125,16 @@ def test_cwru_stand_rig_file_runs_both_nodes(start_node, rclpy_node):
     from bearing_msgs.msg import AccelerometerBlock, ShaftState
     blocks, states = Collector(), Collector()
     rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 50)
-    rclpy_node.create_subscription(ShaftState, 'shaft_state', states, 100)
+    state_sub = rclpy_node.create_subscription(ShaftState, 'shaft_state', states, 100)
     rig = ['-p', 'rig:=cwru_stand', '-p', 'load:=2 hp']
+    # the profile first, for two consumers (the simulation and this test), and this side of the
+    # test's subscription matched before the simulation's /clock can move: a fast 0.5 s run is
+    # over in well under a second, so a late match would miss every state
+    speed = start_node('bearing_sim', 'speed_profile', '--ros-args', *rig, '-p', 'use_sim_time:=true',
+                       '-p', 'wait_for_subscribers:=2')
+    assert wait_matched(rclpy_node, [state_sub]), speed.output()[-2000:]
     sim = start_node('bearing_sim', 'simulation', '--ros-args', *rig, '-p', 'fast_clock:=true', '-p', 'seed:=3',
                      '-p', 'duration_s:=0.5', '-p', 'start_after_subscribers:=1', '-p', 'model_mode:=reduced')
-    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('accel/uniaxial') >= 1, timeout=60.0), \
-        sim.output()[-2000:]
-    start_node('bearing_sim', 'speed_profile', '--ros-args', *rig, '-p', 'use_sim_time:=true')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 5, timeout=90.0), sim.output()[-3000:]
     b = blocks.msgs()[0]
     assert list(b.channel_names) == ['drive_end', 'fan_end', 'base'] and list(b.channel_axes) == ['+z'] * 3
