@@ -184,8 +184,15 @@ def test_a_stalled_client_loses_its_own_messages_only():
             assert s.dropped_by_topic == {'/big': s.dropped} and srv.dropped_total == s.dropped
             assert s.queued_bytes <= limit
             warnings = [t for level, t in log.lines if level == 'warning']
-            assert len(warnings) == 1 and 'foxglove.sdk.v1' in warnings[0]
+            # one warning when an episode of drops starts and one when it ends, never one per
+            # message: how often the stalled socket drains between messages (kernel buffers)
+            # depends on the machine's load, so a loaded run may see several episodes
+            assert warnings and all('foxglove.sdk.v1' in w for w in warnings)
+            starts = [w for w in warnings if 'does not keep up' in w]
+            ends = [w for w in warnings if 'caught up after' in w]
             assert 'does not keep up' in warnings[0] and str(limit) in warnings[0]
+            assert all(('does not keep up' in w) == (i % 2 == 0) for i, w in enumerate(warnings)), warnings
+            assert len(starts) + len(ends) == len(warnings)
     finally:
         srv.stop()
 
