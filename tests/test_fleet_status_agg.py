@@ -3,7 +3,9 @@
 - The shipped ``two_rigs.yaml`` (rig1 healthy, rig2 2 mm outer-race spall, reduced model,
   real time, rig2 recorded) through the ``fleet`` launcher for 60 s of streaming: rig1
   reaches OK within ``FIRST_OK_S`` of its first block and stays OK to the end; rig2 is
-  ERROR naming BPFO and nothing else in steady state; on the launcher's table the same.
+  ERROR naming BPFO and nothing else in steady state; on the launcher's table the same. The
+  one thing a summary may add is the simulation's stream-timing WARN, and only when this side
+  saw that rig's blocks come late in the status's window (a machine too loaded for real time).
 - One healthy rig whose simulation is killed (SIGKILL) and started again by the test (the
   launcher reports a dead node but does not restart it): the rig goes ERROR naming the
   stopped accelerometer topics (the shaft speed still arrives, so not every item is stale),
@@ -56,6 +58,36 @@ class FirstBlocks:
 
     def first(self, after=-1.0):
         return next((t for t, _ in self.items if t > after), None)
+
+
+def late_receipts(fb, block_s=0.1, slack_s=0.05):
+    """Receive times of the blocks that came more than a block period behind the stream's pace.
+
+    The pace is the earliest any block arrived relative to its place in the stream
+    (``t_receive - k block_s``, k counted from the first block's first_sample_index): what an
+    on-time block takes from its end to here. A block the simulation counts late (published
+    more than a period after its end) arrives at least ``block_s`` minus its compute time behind
+    that pace; ``slack_s`` covers the compute time."""
+    if len(fb.items) < 2:
+        return []
+    (_, i0), (_, i1) = fb.items[0], fb.items[1]
+    n = i1 - i0
+    ks = [(t, (i - i0) / n) for t, i in fb.items]
+    pace = min(t - k * block_s for t, k in ks)
+    return [t for t, k in ks if t - (pace + k * block_s) > block_s - slack_s]
+
+
+def discount_earned_timing(t, level, msg, late, window_s=60.0):
+    """(level, message) of a rig's summary without its stream-timing part when that part is
+    earned: this side saw one of the rig's blocks come late within the status's window. On a
+    machine too loaded to keep real time a healthy rig rightly says so (docs/rig.md, "Keeping
+    up"); everything else in the summary still counts. ``level`` is an int or a table's text."""
+    parts = msg.split('; ')
+    rest = [x for x in parts if not x.startswith('stream timing')]
+    if len(rest) == len(parts) or not any(t - window_s - 2.0 < x < t for x in late):
+        return level, msg
+    warn_only = level in (WARN, 'WARN')
+    return ((OK if isinstance(level, int) else 'OK') if warn_only and not rest else level), '; '.join(rest) or 'OK'
 
 
 def rig_summaries(agg, rig, after=-1.0, before=float('inf')):
@@ -171,9 +203,12 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if t > t_first and (t_ok is None or t < t_ok)]
     assert t_ok is not None, [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:]
     assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, early)
-    after = [(round(t - t_first, 1), lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
+    after = [(t, lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
     assert len(after) >= RUN_S - FIRST_OK_S - 5, len(after)            # one per second
-    assert all(lv == OK and msg == 'OK' for _, lv, msg in after), [a for a in after if a[1] != OK]
+    late1 = late_receipts(blocks['/rig1'])
+    assert all(discount_earned_timing(t, lv, msg, late1) == (OK, 'OK') for t, lv, msg in after), \
+        ([(round(t - t_first, 1), lv, msg) for t, lv, msg in after if lv != OK],
+         [round(x - t_first, 1) for x in late1])
     # ... and so is each of its items on /diagnostics, whose names stay the same throughout
     d1, t_all = with_every_name(node_statuses(diags, '/rig1/diagnostic', before=t_end), NAMES)
     assert t_all is not None and t_all - t_first <= FIRST_OK_S, node_statuses(diags, '/rig1/diagnostic')[:8]
@@ -188,7 +223,9 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     r2 = rig_summaries(agg, '/rig2', before=t_end)
     t_err = next((t for t, lv, msg, _ in r2 if lv == ERROR and 'BPFO' in msg), None)
     assert t_err is not None and t_err < t_end - 30.0, [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r2][-10:]
-    steady = [(round(t - t_first, 1), lv, msg, v) for t, lv, msg, v in r2 if t >= t_err + 10.0]
+    late2 = late_receipts(blocks['/rig2'])
+    steady = [(round(t - t_first, 1), *discount_earned_timing(t, lv, msg, late2), v)
+              for t, lv, msg, v in r2 if t >= t_err + 10.0]
     bad = [s for s in steady if not (s[1] == ERROR and s[2] == 'BPFO on triaxial, uniaxial'
                                      and s[3]['faults'] == 'BPFO@triaxial, BPFO@uniaxial'
                                      and s[3]['stale_items'] == '')]
@@ -200,12 +237,14 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     # t, counted from the launcher's start, put on this clock from before the launcher started:
     # so these tables were printed after t_ok), rig2 BPFO in every table 10 s after its first ERROR
     tabs = tables(text())
-    late = [rows for t, rows in tabs if t_start + t > t_ok + 1.0]
+    late = [(t, rows) for t, rows in tabs if t_start + t > t_ok + 1.0]
     assert len(late) >= 8, (len(late), text()[-2000:])                 # a table every 5 s for ~55 s
-    assert all(rows['/rig1'] == ('OK', 'OK') for rows in late), [rows['/rig1'] for rows in late]
-    late2 = [rows for t, rows in tabs if t_start + t > t_err + 10.0]
-    assert late2 and all(rows['/rig2'] == ('ERROR', 'BPFO on triaxial, uniaxial') for rows in late2), \
-        [rows['/rig2'] for rows in late2]
+    assert all(discount_earned_timing(t_start + t, *rows['/rig1'], late1) == ('OK', 'OK') for t, rows in late), \
+        [rows['/rig1'] for _, rows in late]
+    tabs2 = [(t, rows) for t, rows in tabs if t_start + t > t_err + 10.0]
+    assert tabs2 and all(discount_earned_timing(t_start + t, *rows['/rig2'], late2)
+                         == ('ERROR', 'BPFO on triaxial, uniaxial') for t, rows in tabs2), \
+        [rows['/rig2'] for _, rows in tabs2]
     assert list((tmp_path / 'bags').glob('rig2_*')), 'the shipped file records rig2'
     print(f'rig1 first block -> OK for good {t_ok - t_first:.2f} s (after its first block: {early}); rig2 first '
           f'block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; {len(after)} OK / {len(steady)} BPFO '
