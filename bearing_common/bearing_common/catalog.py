@@ -98,7 +98,8 @@ class Bearing:
     outer_ring_mass_kg: Optional[float] = None
     cage_mass_kg: Optional[float] = None
     cage_sheet_thickness_m: Optional[float] = None    # pressed-steel cage: sheet thickness
-    cage_bar_width_m: Optional[float] = None          # ... and width of the bars between the pockets
+    cage_bar_width_m: Optional[float] = None          # ... and width of the
+                                                      # bars between the pockets
     material: Optional[Material] = None
     lubricant: Optional[Lubricant] = None
     notes: str = ''
@@ -117,7 +118,8 @@ class Bearing:
         """
         missing = self.missing_model_fields
         if missing:
-            raise CatalogError(f'bearing {self.name!r} (catalog {self.catalog}) is a diagnostics-only '
+            raise CatalogError(f'bearing {self.name!r} (catalog {self.catalog}) is a '
+                               'diagnostics-only '
                                f'entry: {user} also needs {", ".join(missing)}; add them to the entry '
                                '(see bearing_common/bearing_common/bearings.yaml for a full one)')
 
@@ -252,7 +254,8 @@ def catalog_files(extra_catalog: Union[None, PathLike, Sequence[PathLike]] = Non
     return [Path(p).expanduser() for p in extra]
 
 
-def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict, dict]:
+def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict,
+                                                              dict]:
     """(name -> (entry, file), materials, lubricants) of the base catalog and the user files,
     later files overriding earlier ones entry by entry."""
     entries: Dict[str, Tuple[dict, str]] = {}
@@ -268,7 +271,8 @@ def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[di
 
 
 def bearing_names(path: Optional[Path] = None, extra_catalog=None) -> list:
-    """Names of the bearings in the catalog (and the user catalog files, see :func:`load_bearing`)."""
+    """Names of the bearings in the catalog (and the user catalog files, see
+    :func:`load_bearing`)."""
     return sorted(_merged(path, extra_catalog)[0])
 
 
@@ -295,7 +299,8 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
     """
     entries, materials, lubricants = _merged(path, extra_catalog)
     if name not in entries:
-        files = ', '.join(str(f) for f in [Path(path or CATALOG_PATH)] + catalog_files(extra_catalog))
+        files = ', '.join(
+            str(f) for f in [Path(path or CATALOG_PATH)] + catalog_files(extra_catalog))
         raise CatalogError(f'unknown bearing {name!r}; valid names: {", ".join(sorted(entries))} '
                            f'(catalog {files}; add an entry to a user catalog file, see docs/diagnostics.md)')
     raw, where = entries[name]
@@ -310,10 +315,12 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
         if lubricant is not None:
             lubricant = Lubricant(**{k: float(v) for k, v in lubricants[lubricant].items()})
     except KeyError as exc:
-        raise CatalogError(f'bearing {name!r} ({where_s}): material or lubricant {exc} is not in the '
+        raise CatalogError(f'bearing {name!r} ({where_s}): material or lubricant {exc} is not in '
+                           'the '
                            'catalog') from None
     except (TypeError, ValueError) as exc:
-        raise CatalogError(f'bearing {name!r} ({where_s}): bad material or lubricant ({exc})') from None
+        raise CatalogError(
+            f'bearing {name!r} ({where_s}): bad material or lubricant ({exc})') from None
     known = {f.name for f in fields(Bearing)} - {'name', 'catalog'}
     required = [f for f in KINEMATIC_FIELDS]
     missing, unknown = [f for f in required if f not in e], sorted(set(e) - known)

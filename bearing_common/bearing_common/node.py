@@ -39,7 +39,8 @@ from .errors import ParameterError
 __all__ = ['ParameterError', 'MessageTypeError', 'Param', 'declare', 'declare_all', 'defaults',
            'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
-           'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text', 'match_logging',
+           'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text',
+           'match_logging',
            'matched_policies', 'match_offered_qos', 'run_node']
 
 
@@ -77,7 +78,8 @@ class Param:
     choices: Optional[Tuple[str, ...]] = None
 
 
-def declare_all(node, params: Iterable[Param], defaults: Optional[Mapping[str, Any]] = None) -> dict:
+def declare_all(node, params: Iterable[Param],
+                defaults: Optional[Mapping[str, Any]] = None) -> dict:
     """Declare every parameter of the table ``params`` on ``node`` (:func:`declare`).
 
     Parameters
@@ -146,7 +148,8 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
         elif isinstance(default, int):
             d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
         else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
         rng = f' (allowed: {lo} .. {hi})'
     if choices:
         d.additional_constraints = 'one of: ' + ', '.join(choices)
@@ -157,9 +160,11 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
         value = param.value
     except InvalidParameterValueException:
         given = _override(node, name)
-        raise ParameterError(f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
+        raise ParameterError(
+            f'parameter {name!r} = {given!r} is not valid{rng}: {description}') from None
     except InvalidParameterTypeException as exc:
-        text = parameter_error_text(exc)          # "... is of type integer; it must be double (write 2.0)"
+        text = parameter_error_text(exc)          # "... is of type integer; it
+                                                  # must be double (write 2.0)"
         if text == str(exc):
             text = (f'parameter {name!r} has the wrong type ({exc}); expected '
                     f'{type(default).__name__} like {default!r}')
@@ -168,8 +173,10 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
         raise ParameterError(_no_value_text(name, default)) from None
     if isinstance(value, float) and not math.isfinite(value):
         raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
-    if isinstance(value, (list, tuple)) and any(isinstance(v, float) and not math.isfinite(v) for v in value):
-        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite number')
+    if isinstance(value, (list, tuple)) and any(
+            isinstance(v, float) and not math.isfinite(v) for v in value):
+        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite '
+                             'number')
     if choices and value not in choices:
         raise ParameterError(f'parameter {name!r} = {value!r} is not one of {", ".join(choices)}')
     return value
@@ -193,7 +200,8 @@ def parameter_error_text(exc) -> str:
         m = re.search(r"parameter '([^']*)'", text)
         return _no_value_text(m.group(1) if m else text.rsplit(': ', 1)[-1], None)
     if isinstance(exc, InvalidParameterTypeException):
-        m = re.search(r"parameter '([^']*)' to '(.*)' of type '(\w+)', expecting type '(?:Type\.)?(\w+)'",
+        m = re.search(r"parameter '([^']*)' to '(.*)' of type '(\w+)', expecting type "
+                      r"'(?:Type\.)?(\w+)'",
                       text)
         if m:
             name, value, given, wanted = m.groups()
@@ -213,7 +221,8 @@ def parameter_error_text(exc) -> str:
 def _no_value_text(name: str, default) -> str:
     like = f'; leave it out for the default {default!r}' if default is not None else \
         '; leave it out for its default'
-    return (f"parameter '{name}' has no value: an empty list ([]) has no type in ROS 2 parameters, "
+    return (f"parameter '{name}' has no value: an empty list ([]) has no type in ROS 2 "
+            "parameters, "
             f"so it cannot be given on the command line or in a params file. Give at least one "
             f'entry, e.g. -p "{name}:=[a, b]"{like}')
 
@@ -338,7 +347,8 @@ def match_logging(node, topic: str):
 
 # ---------------------------------------------------------------------------- QoS
 def _policy_name(policy) -> str:
-    """'reliable', 'best_effort', 'transient_local', ... of an rclpy policy enum or a rosbag2 name."""
+    """'reliable', 'best_effort', 'transient_local', ... of an rclpy policy enum or a rosbag2
+    name."""
     return (policy if isinstance(policy, str) else policy.name).lower()
 
 

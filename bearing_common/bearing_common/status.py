@@ -43,7 +43,8 @@ def diagnostic_array(statuses: Sequence[Status], stamp):
     arr = DiagnosticArray()
     arr.header.stamp = stamp
     for s in statuses:
-        st = DiagnosticStatus(level=bytes([s.level]), name=s.name, message=s.message, hardware_id=s.hardware_id)
+        st = DiagnosticStatus(level=bytes([s.level]), name=s.name, message=s.message,
+                              hardware_id=s.hardware_id)
         st.values = [KeyValue(key=k, value=v) for k, v in s.values]
         arr.status.append(st)
     return arr

@@ -27,7 +27,8 @@ def test_mfpt_lines_at_25_hz_match_the_data_set_documentation():
 
 
 def test_seed_theory_bpfo_at_the_test_speeds():
-    # shared/docs/domain.md: theory BPFO 100 rpm 5.954, 200 rpm 11.91, 400 rpm 23.82, 600 rpm 35.72 Hz
+    # shared/docs/domain.md: theory BPFO 100 rpm 5.954,
+    # 200 rpm 11.91, 400 rpm 23.82, 600 rpm 35.72 Hz
     b = load_bearing('ER16K')
     for rpm, hz in [(100, 5.954), (200, 11.91), (240, 14.29), (400, 23.82), (600, 35.72)]:
         assert bpfo_hz(b, rpm / 60.0) == pytest.approx(hz, abs=0.006)
@@ -153,7 +154,8 @@ def test_environment_variable_names_the_user_catalog(tmp_path, monkeypatch):
     p2 = _write(tmp_path / 'b.yaml', {'FAN': dict(KINEMATIC, num_elements=10)})
     monkeypatch.setenv('BEARING_CATALOG', f'{p1}{os.pathsep}{p2}')
     assert load_bearing('FAN').num_elements == 10                       # later file wins
-    assert load_bearing('FAN', extra_catalog=p1).num_elements == 8      # explicit file beats the env
+    # explicit file beats the env
+    assert load_bearing('FAN', extra_catalog=p1).num_elements == 8
     with pytest.raises(CatalogError, match='unknown bearing'):
         load_bearing('FAN', extra_catalog='')                            # '' = no user file
 
@@ -164,7 +166,8 @@ def test_environment_variable_names_the_user_catalog(tmp_path, monkeypatch):
     ({'contact_angle_rad': 15.0}, r'mine.yaml.*contact_angle_rad is 15.0.*not degrees'),
     ({'element_type': 'needle'}, r"mine.yaml.*element_type is 'needle'"),
     ({'pitch_diameter_m': 'wide'}, r"mine.yaml.*pitch_diameter_m is 'wide'; give a number"),
-    ({'contact_angle_rad': None}, r'missing contact_angle_rad .catalog .*mine.yaml; every entry needs'),
+    ({'contact_angle_rad': None},
+     r'missing contact_angle_rad .catalog .*mine.yaml; every entry needs'),
     ({'ball_count': 9}, r'unknown field.s. ball_count .catalog .*mine.yaml'),
 ])
 def test_bad_user_entry_names_file_and_field(tmp_path, change, match):
@@ -180,7 +183,8 @@ def test_bad_user_entry_names_file_and_field(tmp_path, change, match):
 
 
 def test_unreadable_user_catalog_is_named(tmp_path):
-    with pytest.raises(CatalogError, match=r'nope.yaml: cannot read it.*catalog_file or \$BEARING_CATALOG'):
+    with pytest.raises(CatalogError,
+                       match=r'nope.yaml: cannot read it.*catalog_file or \$BEARING_CATALOG'):
         load_bearing('ER16K', extra_catalog=tmp_path / 'nope.yaml')
     bad = tmp_path / 'list.yaml'
     bad.write_text('- ER16K\n')

@@ -41,7 +41,8 @@ def test_parameter_error_text_for_a_wrong_type_names_the_fix():
     exc = InvalidParameterTypeException(Parameter('rate', value=2), Parameter.Type.DOUBLE)
     assert parameter_error_text(exc) == \
         "parameter 'rate' = '2' is of type integer; it must be double (write 2.0)"
-    exc = InvalidParameterTypeException(Parameter('topics', value='a'), Parameter.Type.STRING_ARRAY)
+    exc = InvalidParameterTypeException(Parameter('topics', value='a'),
+                                        Parameter.Type.STRING_ARRAY)
     assert parameter_error_text(exc).endswith('must be string array (a list: -p "topics:=[a]")')
 
 
@@ -77,7 +78,8 @@ def test_declare_all_gives_what_ros2_param_describe_shows():
     ctx, node = _node([])
     try:
         values = declare_all(node, _table())
-        assert values == defaults(_table()) == {'rate_hz': 10.0, 'depth': 5, 'mode': 'a', 'topics': ['']}
+        assert values == defaults(_table()) == {'rate_hz': 10.0, 'depth': 5, 'mode': 'a',
+                                                'topics': ['']}
         rate, depth, mode = node.describe_parameters(['rate_hz', 'depth', 'mode'])
         assert rate.description == 'publish rate [Hz]' and rate.read_only
         assert (rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value) == (1.0, 100.0)
@@ -90,7 +92,8 @@ def test_declare_all_gives_what_ros2_param_describe_shows():
 
 @pytest.mark.parametrize('args,text', [
     (['-p', 'rate_hz:=500.0'], "parameter 'rate_hz' = 500.0 is not valid (allowed: 1.0 .. 100.0)"),
-    (['-p', 'rate_hz:=5'], "parameter 'rate_hz' = '5' is of type integer; it must be double (write 5.0)"),
+    (['-p', 'rate_hz:=5'],
+     "parameter 'rate_hz' = '5' is of type integer; it must be double (write 5.0)"),
     (['-p', 'mode:=c'], "parameter 'mode' = 'c' is not one of a, b"),
     (['-p', 'defaults:=1'], None),
 ])
@@ -128,7 +131,8 @@ def rclpy_shutdown(ctx):
     ([], ('reliable', 'volatile')),
     ([('reliable', 'volatile')], ('reliable', 'volatile')),
     ([('reliable', 'transient_local')], ('reliable', 'transient_local')),
-    ([('reliable', 'transient_local'), ('best_effort', 'transient_local')], ('best_effort', 'transient_local')),
+    ([('reliable', 'transient_local'), ('best_effort', 'transient_local')],
+     ('best_effort', 'transient_local')),
     ([('reliable', 'transient_local'), ('reliable', 'volatile')], ('reliable', 'volatile')),
     ([('system_default', 'system_default')], ('reliable', 'volatile')),
 ])
@@ -146,10 +150,12 @@ def test_match_offered_qos_reads_graph_profiles():
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     q = match_offered_qos([latched, latched], 250)
-    assert (q.depth, q.reliability, q.durability) == (250, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
+    assert (q.depth, q.reliability, q.durability) == (250, ReliabilityPolicy.RELIABLE,
+                                                      DurabilityPolicy.TRANSIENT_LOCAL)
     lossy = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
     q = match_offered_qos([latched, lossy], 5)
-    assert (q.reliability, q.durability) == (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
+    assert (q.reliability, q.durability) == (ReliabilityPolicy.BEST_EFFORT,
+                                             DurabilityPolicy.VOLATILE)
 
 
 def test_declare_all_refuses_an_empty_list_naming_the_fix():
