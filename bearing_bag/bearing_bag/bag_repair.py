@@ -31,7 +31,8 @@ def main(args=None) -> int:
     if not ns.bag.exists():
         parser.error(f'{ns.bag}: no such bag folder or file')
     if ns.bag.is_dir() and not any(ns.bag.glob('*.mcap')):
-        parser.error(f'{ns.bag}: no .mcap files in this folder; give a bag folder or an .mcap file')
+        parser.error(
+            f'{ns.bag}: no .mcap files in this folder; give a bag folder or an .mcap file')
     try:
         reports = repair_bag(ns.bag, keep_backup=not ns.no_backup)
     except BagError as exc:

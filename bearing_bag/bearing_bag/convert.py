@@ -83,7 +83,8 @@ def sample_time_ns(start_time_ns: int, index: int, sample_rate_hz: float) -> int
 
 
 def recording_messages(rec: Recording, block_duration_s: float = 0.1,
-                       start_time_ns: Optional[int] = None) -> Iterator[Tuple[int, int, str, bytes]]:
+                       start_time_ns: Optional[int] = None) -> Iterator[
+                           Tuple[int, int, str, bytes]]:
     """The serialized messages of a recording in time order: ``(t_ns, order, topic, cdr)``.
 
     ``start_time_ns``: see :func:`start_time_of`.
@@ -159,7 +160,8 @@ def _tach_messages(ts, ser, rec: Recording, block_duration_s: float, start_time_
         i0, i1 = np.searchsorted(p, [t0, t1], side='left')
         t_ns = sample_time_ns(start_time_ns, first, ref.sample_rate_hz)
         t_ref = (t_ns - start_time_ns) * 1e-9
-        m = Tach(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, int(rec.pulses_per_revolution), int(i0),
+        m = Tach(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, int(rec.pulses_per_revolution),
+                 int(i0),
                  np.ascontiguousarray(np.maximum(p[i0:i1] - t_ref, 0.0)))
         yield t_ns, 1, '/tachometer', ser(m, Tach.__msgtype__)
 

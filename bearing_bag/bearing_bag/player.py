@@ -39,8 +39,9 @@ from bearing_common.node import (
 
 
 def qos_from_profiles(profiles: List[dict]):
-    """The publisher QoS for recorded offered profiles (:func:`bearing_common.node.match_offered_qos`:
-    reliable unless one was best effort, transient_local when all were), keep_last with at
+    """The publisher QoS for recorded offered profiles
+    (:func:`bearing_common.node.match_offered_qos`: reliable unless one was best effort,
+    transient_local when all were), keep_last with at
     least depth 100."""
     depth = max([p['depth'] for p in profiles if p['history'] == 'keep_last'] + [100])
     return match_offered_qos(profiles, depth)
@@ -49,14 +50,17 @@ def qos_from_profiles(profiles: List[dict]):
 #: The player's parameters (docs/bags.md, "Player"; ``bag`` defaults to the first argument).
 PARAMS = (
     Param('bag', '', 'bag folder or .mcap file (or the first positional argument)'),
-    Param('rate', 1.0, 'playback speed factor (rosbag2 --rate); the bench measures where it breaks', 0.1, 1000.0),
+    Param('rate', 1.0,
+          'playback speed factor (rosbag2 --rate); the bench measures where it breaks', 0.1,
+          1000.0),
     Param('loop', False, 'start over at the end'),
     Param('topics', [''], 'topics to play; empty = all'),
     Param('start_offset_s', 0.0, "skip this much of the bag's start [s]", 0.0, 1e9),
     Param('clock', True, 'publish /clock with the bag time'),
     Param('clock_hz', 100.0, '/clock publication rate [Hz of wall time]', 1.0, 1000.0),
     Param('delay_s', 0.0, 'wait before the first message [s]', 0.0, 3600.0),
-    Param('wait_for_subscribers', 0, 'wait until every played topic has this many matched subscriptions',
+    Param('wait_for_subscribers', 0,
+          'wait until every played topic has this many matched subscriptions',
           0, 1000),
 )
 
@@ -79,7 +83,8 @@ class Player(Node):
         if self.topics:
             unknown = sorted(set(self.topics) - set(self.reader.topics))
             if unknown:
-                raise ParameterError(f"parameter 'topics': no topic {', '.join(unknown)} in {path}; "
+                raise ParameterError(f"parameter 'topics': no topic {', '.join(unknown)} in "
+                                     f"{path}; "
                                      f"topics: {', '.join(sorted(self.reader.topics))}")
         self.rate = p['rate']
         self.loop = p['loop']

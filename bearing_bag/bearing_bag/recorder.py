@@ -48,7 +48,8 @@ from bearing_common.node import (
 )
 
 STATUS_PERIOD_S = 10.0      # progress line in the log [s]
-DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking once nothing came for this long [s]
+DRAIN_IDLE_S = 0.3          # after the stop signal: stop taking
+                            # once nothing came for this long [s]
 DRAIN_MAX_S = 5.0           # ... or after this long [s]
 # rclpy offers no graph event (rcl's graph guard condition is not exposed), so the graph is
 # polled; the poll only lists topic names (microseconds) and stays well inside the history
@@ -60,17 +61,23 @@ PROFILE_PATH = Path(__file__).resolve().parent / 'fastdds_no_loss.xml'
 
 #: The recorder's parameters (docs/bags.md, "Recorder").
 PARAMS = (
-    Param('topics', [''], 'topics to record; empty list = all topics, including ones that appear later'),
+    Param('topics', [''],
+          'topics to record; empty list = all topics, including ones that appear later'),
     Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never recorded'),
     Param('output', '', "bag folder to create; '' = bags/rosbag2_<date>-<time>"),
-    Param('max_bag_size_mb', 0.0, 'split to a new .mcap file above this size [MB]; 0 = no split', 0.0, 1e6),
-    Param('max_bag_duration_s', 0.0, 'split to a new .mcap file after this span [s]; 0 = no split', 0.0, 1e6),
+    Param('max_bag_size_mb', 0.0, 'split to a new .mcap file above this size [MB]; 0 = no split',
+          0.0, 1e6),
+    Param('max_bag_duration_s', 0.0, 'split to a new .mcap file after this span [s]; 0 = no split',
+          0.0, 1e6),
     Param('chunk_size_kb', 1024, 'MCAP chunk size [KiB] before zstd compression', 64, 65536),
-    Param('flush_interval_s', 1.0, 'close the open chunk at least this often [s]; bounds what a hard kill loses',
+    Param('flush_interval_s', 1.0,
+          'close the open chunk at least this often [s]; bounds what a hard kill loses',
           0.05, 600.0),
-    Param('discovery_interval_s', DISCOVERY_INTERVAL_S, 'period of the search for new topics [s]: a topic is '
+    Param('discovery_interval_s', DISCOVERY_INTERVAL_S,
+          'period of the search for new topics [s]: a topic is '
           'subscribed at most this long after the graph shows it', 0.005, 60.0),
-    Param('queue_depth', 1000, 'subscription queue depth [messages] (reliable, keep_last)', 1, 100000),
+    Param('queue_depth', 1000, 'subscription queue depth [messages] (reliable, keep_last)', 1,
+          100000),
 )
 
 

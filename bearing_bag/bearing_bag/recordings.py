@@ -132,12 +132,14 @@ class Recording:
 
 
 def format_channel_bearings(m: Dict[str, str]) -> str:
-    """``{'drive_end': 'SKF_6205_2RS', ...}`` -> ``'drive_end=SKF_6205_2RS,...'`` (custom_data text)."""
+    """``{'drive_end': 'SKF_6205_2RS', ...}`` -> ``'drive_end=SKF_6205_2RS,...'`` (custom_data
+    text)."""
     return ','.join(f'{c}={b}' for c, b in m.items())
 
 
 def channel_bearings(custom: Dict[str, str]) -> Dict[str, str]:
-    """The channel -> bearing map of a bag's ``custom_data`` (empty: every channel on its ``bearing``).
+    """The channel -> bearing map of a bag's ``custom_data`` (empty: every channel on its
+    ``bearing``).
 
     From its ``channel_bearings`` entry; a CWRU bag written before that entry existed gets the
     CWRU rig's map (:data:`CWRU_CHANNEL_BEARINGS`) for the channels it has.
@@ -248,7 +250,8 @@ def _loadmat(path: Path) -> dict:
     try:
         return loadmat(str(path), squeeze_me=True, struct_as_record=False)
     except (OSError, ValueError, NotImplementedError, TypeError, MatReadError) as exc:
-        raise BagError(f'{path}: cannot read as a MATLAB .mat file ({exc}); give a CWRU or MFPT .mat '
+        raise BagError(f'{path}: cannot read as a MATLAB .mat file ({exc}); give a CWRU or MFPT '
+                       '.mat '
                        'file (MATLAB v5-v7.2), or export the data as CSV with a metadata YAML') from None
 
 
@@ -262,7 +265,8 @@ _CWRU_KIND = {'OR': 'outer_race', 'IR': 'inner_race', 'B': 'ball'}
 CWRU_BEARINGS = {'Drive_End': 'SKF_6205_2RS', 'Fan_End': 'SKF_6203_2RS'}
 #: The CWRU test stand's accelerometers: drive_end on the drive-end bearing's housing, fan_end
 #: on the fan-end bearing's (base sits on the base plate, on no bearing).
-CWRU_CHANNEL_BEARINGS = {'drive_end': CWRU_BEARINGS['Drive_End'], 'fan_end': CWRU_BEARINGS['Fan_End']}
+CWRU_CHANNEL_BEARINGS = {'drive_end': CWRU_BEARINGS['Drive_End'],
+                         'fan_end': CWRU_BEARINGS['Fan_End']}
 
 
 def load_cwru(path, extra_catalog=None) -> Recording:
@@ -329,7 +333,8 @@ def load_cwru(path, extra_catalog=None) -> Recording:
     return Recording([stream], rpm_to_rad_s(rpm), bearing, condition, size,
                      f'{int(g["hp"])} hp', 'motor', prov, ratio_to_motor=1.0,
                      start_time_ns=start,
-                     channel_bearings={c: b for c, b in CWRU_CHANNEL_BEARINGS.items() if c in names})
+                     channel_bearings={c: b for c,
+                                       b in CWRU_CHANNEL_BEARINGS.items() if c in names})
 
 
 def _mat_start(path: Path, prov: Dict[str, str]) -> Optional[int]:
@@ -389,7 +394,8 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
     try:
         text = path.read_text(encoding='utf-8-sig')
     except (OSError, UnicodeDecodeError) as exc:
-        raise BagError(f'{path}: cannot read as text ({exc}); give a CSV/TSV of numbers or a WAV file') from None
+        raise BagError(f'{path}: cannot read as text ({exc}); give a CSV/TSV of numbers or a WAV '
+                       'file') from None
     lines = text.splitlines()
     first_nonblank = next((k for k, ln in enumerate(lines) if ln.strip()), None)
     if first_nonblank is None:
@@ -399,7 +405,8 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
         delim = csv.Sniffer().sniff(sample, delimiters=_DELIMITERS).delimiter
     except csv.Error:
         delim = next((d for d in '\t;,' if d in sample), ' ')
-    split = (lambda ln: ln.split()) if delim == ' ' else (lambda ln: [v.strip() for v in ln.split(delim)])
+    split = (lambda ln: ln.split()) if delim == ' ' else (
+        lambda ln: [v.strip() for v in ln.split(delim)])
 
     def numeric(fields):
         try:
@@ -413,7 +420,8 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
     start = first_nonblank + (1 if header is not None else 0)
     body = [(k, ln) for k, ln in enumerate(lines[start:], start + 1) if ln.strip()]
     if not body:
-        raise BagError(f'{path}: no data lines: line {start} ({lines[start - 1].strip()[:60]!r}) reads as a header '
+        raise BagError(f'{path}: no data lines: line {start} ({lines[start - 1].strip()[:60]!r}) '
+                       'reads as a header '
                        'and nothing follows; the file needs one column of numbers per channel')
     try:
         arr = np.loadtxt(io.StringIO('\n'.join(ln for _, ln in body)),
@@ -423,14 +431,16 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
         for k, ln in body:
             f = split(ln)
             if len(f) != width:
-                raise BagError(f'{path}: line {k} has {len(f)} columns, line {body[0][0]} has {width} '
+                raise BagError(f'{path}: line {k} has {len(f)} columns, line {body[0][0]} has '
+                               f'{width} '
                                f'(delimiter {delim!r}); every line needs the same columns') from None
             if not numeric(f):
                 raise BagError(f'{path}: line {k} is not numbers ({ln.strip()[:60]!r}, delimiter '
                                f'{delim!r}); only the first line may be a header of channel names') from None
         raise
     if header is not None and len(header) != arr.shape[1]:
-        raise BagError(f'{path}: the header (line {first_nonblank + 1}) names {len(header)} columns, the '
+        raise BagError(f'{path}: the header (line {first_nonblank + 1}) names {len(header)} '
+                       'columns, the '
                        f'data have {arr.shape[1]} (delimiter {delim!r})')
     return arr, header, delim
 
@@ -466,7 +476,8 @@ def tach_pulse_times(x, fs: float, threshold: Optional[float] = None,
 
 def _speed_from_pulses(pulses_s: np.ndarray, ppr: int, path: Path) -> float:
     if pulses_s.size < 2:
-        raise BagError(f'{path}: the tachometer channel has {pulses_s.size} pulse(s); it needs at least 2 '
+        raise BagError(f'{path}: the tachometer channel has {pulses_s.size} pulse(s); it needs at '
+                       'least 2 '
                        '(check tach_column, tach_threshold)')
     return 2 * math.pi / ppr * (pulses_s.size - 1) / (pulses_s[-1] - pulses_s[0])
 
@@ -498,7 +509,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
         raise BagError(f'{meta_path}: cannot read the metadata YAML ({exc})') from None
     if not isinstance(meta, dict):
         raise BagError(f'{meta_path}: must be a YAML map of keys (bearing, condition, ...)')
-    known = {'bearing', 'condition', 'shaft_speed_rpm', 'shaft_hz', 'units', 'sample_rate_hz', 'scale',
+    known = {'bearing', 'condition', 'shaft_speed_rpm', 'shaft_hz', 'units', 'sample_rate_hz',
+             'scale',
              'channel_names', 'channel_axes', 'sensor_id', 'frame_id', 'load', 'defect_diameter_m',
              'provenance', 'shaft_id', 'ratio_to_motor', 'tach_column', 'pulses_per_revolution',
              'tach_threshold', 'speed_column', 'speed_units', 'start_time'}
@@ -524,7 +536,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     elif 'shaft_hz' in meta:
         speed = 2 * math.pi * float(meta['shaft_hz'])
     elif 'tach_column' not in meta and 'speed_column' not in meta:
-        raise BagError(f'{meta_path}: give the shaft speed as shaft_speed_rpm or shaft_hz, or name a '
+        raise BagError(f'{meta_path}: give the shaft speed as shaft_speed_rpm or shaft_hz, or '
+                       'name a '
                        'tach_column or speed_column of the data file')
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise BagError(f'{meta_path}: shaft speed must be a finite number > 0')
@@ -546,12 +559,14 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
             fs = float(fs)
         elif suffix in ('.csv', '.txt', '.tsv', '.dat'):
             if fs_meta is None:
-                raise BagError(f'{meta_path}: missing key \'sample_rate_hz\' (required for CSV: the '
+                raise BagError(f'{meta_path}: missing key \'sample_rate_hz\' (required for CSV: '
+                               'the '
                                'sample rate of the data file [Hz])')
             fs = float(fs_meta)
             arr, header, _ = read_delimited(data_path)
         else:
-            raise BagError(f'{data_path}: unsupported file type {suffix!r}; use .csv, .tsv, .txt or .wav')
+            raise BagError(f'{data_path}: unsupported file type {suffix!r}; use .csv, .tsv, .txt '
+                           'or .wav')
     except (OSError, ValueError) as exc:
         raise BagError(f'{data_path}: cannot read ({exc})') from None
     if not (math.isfinite(fs) and fs > 0):
@@ -559,7 +574,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     if arr.ndim == 1:
         arr = arr[:, None]
     raw = arr.T
-    names = [str(n) for n in (meta.get('channel_names') or header or [f'ch{i}' for i in range(raw.shape[0])])]
+    names = [str(n) for n in (
+        meta.get('channel_names') or header or [f'ch{i}' for i in range(raw.shape[0])])]
     if len(names) != raw.shape[0]:
         raise BagError(f'{meta_path}: {len(names)} channel_names for {raw.shape[0]} data columns')
 
@@ -578,7 +594,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
             special[key] = column(key)
     accel = [i for i in range(raw.shape[0]) if i not in special.values()]
     if not accel:
-        raise BagError(f'{meta_path}: no accelerometer column left besides the tach/speed column(s)')
+        raise BagError(f'{meta_path}: no accelerometer column left besides the tach/speed '
+                       'column(s)')
     for i in range(raw.shape[0]):
         _check_finite(data_path, names[i], raw[i])
     x = raw[accel] * scale
@@ -590,16 +607,19 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
         raise BagError(f'{meta_path}: pulses_per_revolution {ppr} must be >= 1')
     if 'tach_column' in special:
         thr = meta.get('tach_threshold')
-        tach = tach_pulse_times(raw[special['tach_column']], fs, None if thr is None else float(thr))
+        tach = tach_pulse_times(raw[special['tach_column']], fs,
+                                None if thr is None else float(thr))
         if speed is None:
             speed = _speed_from_pulses(tach, ppr, data_path)
     if 'speed_column' in special:
         su = str(meta.get('speed_units', 'rpm'))
         if su not in SPEED_UNITS:
-            raise BagError(f'{meta_path}: speed_units {su!r} must be one of {", ".join(SPEED_UNITS)}')
+            raise BagError(
+                f'{meta_path}: speed_units {su!r} must be one of {", ".join(SPEED_UNITS)}')
         w = raw[special['speed_column']] * SPEED_UNITS[su]
         if np.any(w < 0):
-            raise BagError(f'{data_path}: speed column {names[special["speed_column"]]} has negative values; '
+            raise BagError(f'{data_path}: speed column {names[special["speed_column"]]} has '
+                           'negative values; '
                            'give the speed magnitude')
         profile = (np.arange(w.size) / fs, w)
         if speed is None:
@@ -623,7 +643,8 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
     stream = Stream(str(meta.get('sensor_id', 'uniaxial')), str(meta.get('frame_id', 'housing')),
                     accel_names, [str(a) for a in (axes or ['+z'] * len(accel_names))],
                     fs, np.asarray(x, dtype=np.float64))
-    return Recording([stream], float(speed), bearing, condition, float(meta.get('defect_diameter_m', 0)),
+    return Recording([stream], float(speed), bearing, condition,
+                     float(meta.get('defect_diameter_m', 0)),
                      str(meta.get('load', '')), str(meta.get('shaft_id', 'monitored')), prov,
                      ratio_to_motor=float(meta.get('ratio_to_motor', 0.0)), tach_pulses_s=tach,
                      pulses_per_revolution=ppr, speed_profile=profile,
@@ -650,8 +671,10 @@ def bag_name(path, kind: str = 'auto') -> str:
         if m:
             # 12k drive end (the shipped bags) keeps the short name; the 48k and fan-end
             # records of the same fault and load say which they are
-            prefix = {('12', 'Drive_End'): '', ('48', 'Drive_End'): '48k_', ('12', 'Fan_End'): 'fe_'}.get(
-                (m.group('fs'), m.group('end')), f"{m.group('fs')}k_{'fe_' if m.group('end') == 'Fan_End' else ''}")
+            prefix = {('12', 'Drive_End'): '', ('48', 'Drive_End'): '48k_',
+                      ('12', 'Fan_End'): 'fe_'}.get(
+                (m.group('fs'), m.group('end')),
+                f"{m.group('fs')}k_{'fe_' if m.group('end') == 'Fan_End' else ''}")
             return f"cwru_{prefix}{m.group('fault').replace('@', '_')}_{m.group('hp')}"
         m = _CWRU_NORMAL_RE.match(path.name)
         if m:

@@ -176,7 +176,8 @@ def test_generic_wav_int16_with_scale(tmp_path):
 def test_generic_bad_inputs_name_the_problem(tmp_path):
     csv = tmp_path / 'rec.csv'
     csv.write_text('1.0\n2.0\nnan\n4.0\n')
-    with pytest.raises(BagError, match=r'rec\.csv: channel ch0 has 1 non-finite samples .*index 2'):
+    with pytest.raises(BagError,
+                       match=r'rec\.csv: channel ch0 has 1 non-finite samples .*index 2'):
         load_generic(csv, _meta(tmp_path))
     csv.write_text('1.0\n2.0\n')
     with pytest.raises(BagError, match=r"unknown bearing 'NOPE'.*valid names: ER16K"):
@@ -224,7 +225,8 @@ def _cwru_like(tmp_path, name, rec, fs=12000.0, n=24000, rpm=1797.0):
     rng = np.random.default_rng(rec)
     p = tmp_path / name
     savemat(p, {f'X{rec:03d}_DE_time': rng.normal(0, 0.1, (n, 1)), f'X{rec:03d}_FE_time': rng.normal(0, 0.1, (n, 1)),
-                f'X{rec:03d}_BA_time': rng.normal(0, 0.1, (n, 1)), f'X{rec:03d}RPM': np.array([[rpm]])})
+                f'X{rec:03d}_BA_time': rng.normal(0, 0.1, (n, 1)),
+                f'X{rec:03d}RPM': np.array([[rpm]])})
     return p
 
 
@@ -239,22 +241,27 @@ def test_cwru_fan_end_record_is_labelled_with_the_fan_end_bearing(tmp_path):
     assert msgs['/bearing_health'][0][1].bearing == 'SKF_6203_2RS'
     # the fan-end entry comes from the packaged data-set catalog: BPFI 4.9469 x shaft (CWRU)
     from bearing_common.catalog import DATASETS_CATALOG_PATH, load_bearing
-    assert load_bearing(fe.bearing, extra_catalog=DATASETS_CATALOG_PATH).fault_orders()['BPFI'] == \
+    assert load_bearing(fe.bearing, extra_catalog=DATASETS_CATALOG_PATH).fault_orders()[
+        'BPFI'] == \
         pytest.approx(4.9469, rel=1e-4)
 
 
 def test_cwru_default_bag_names_do_not_collide():
     names = {bag_name(Path(n)) for n in ('12k_Drive_End_IR007_0_105.mat', '48k_Drive_End_IR007_0_109.mat',
-                                         '12k_Fan_End_IR007_0_278.mat', '12k_Drive_End_IR007_1_106.mat',
-                                         '12k_Drive_End_OR007@6_0_130.mat', '12k_Drive_End_OR007@3_0_144.mat')}
+                                         '12k_Fan_End_IR007_0_278.mat',
+                                         '12k_Drive_End_IR007_1_106.mat',
+                                         '12k_Drive_End_OR007@6_0_130.mat',
+                                         '12k_Drive_End_OR007@3_0_144.mat')}
     assert len(names) == 6
-    assert bag_name(Path('12k_Drive_End_OR007@6_0_130.mat')) == 'cwru_OR007_6_0'   # the shipped bags' names
+    # the shipped bags' names
+    assert bag_name(Path('12k_Drive_End_OR007@6_0_130.mat')) == 'cwru_OR007_6_0'
     assert bag_name(Path('48k_Drive_End_IR007_0_109.mat')) == 'cwru_48k_IR007_0'
     assert bag_name(Path('12k_Fan_End_IR007_0_278.mat')) == 'cwru_fe_IR007_0'
 
 
 def _tsv(path, cols, header=None):
-    lines = ([('\t'.join(header))] if header else []) + ['\t'.join(f'{v:.9g}' for v in row) for row in cols.T]
+    lines = ([('\t'.join(header))] if header else []) + [
+        '\t'.join(f'{v:.9g}' for v in row) for row in cols.T]
     path.write_text('\n'.join(lines) + '\n')
     return path
 
@@ -263,7 +270,8 @@ def test_tab_separated_file_keeps_its_first_data_line(tmp_path):
     x = np.array([[0.25, -0.5, 0.125, 1.0], [1.0, 2.0, 3.0, 4.0]])
     rec = load_generic(_tsv(tmp_path / 'rec.tsv', x), _meta(tmp_path))
     s = rec.streams[0]
-    assert s.channel_names == ['ch0', 'ch1'] and s.num_samples == 4       # no line taken as a header
+    # no line taken as a header
+    assert s.channel_names == ['ch0', 'ch1'] and s.num_samples == 4
     np.testing.assert_allclose(s.data_m_s2[0], x[0] * G)
     rec = load_generic(_tsv(tmp_path / 'hdr.tsv', x, ['de', 'fe']), _meta(tmp_path))
     assert rec.streams[0].channel_names == ['de', 'fe'] and rec.streams[0].num_samples == 4
@@ -288,7 +296,8 @@ def test_tach_column_goes_to_the_tachometer_not_the_accelerometer(tmp_path):
     tach = np.where((turns % 1.0) < 0.1, 5.0, 0.0)                # 5 V pulse over 10 % of a turn
     accel = 0.1 * np.sin(2 * np.pi * 300 * t)
     csv = tmp_path / 'ramp.csv'
-    np.savetxt(csv, np.c_[accel, tach], delimiter=',', header='drive_end,key', comments='', fmt='%.9g')
+    np.savetxt(csv, np.c_[accel, tach], delimiter=',', header='drive_end,key', comments='',
+               fmt='%.9g')
     meta = _meta(tmp_path, tach_column='key', sample_rate_hz=fs)
     m = yaml.safe_load(meta.read_text())
     del m['shaft_speed_rpm']
@@ -307,7 +316,8 @@ def test_tach_column_goes_to_the_tachometer_not_the_accelerometer(tmp_path):
     assert '/shaft_state' not in msgs and '/tachometer' in msgs
     # stamps relative to the bag's start (no date in the source: 2000-01-01T00:00:00Z), in ns
     # first so that the epoch does not eat the float's resolution
-    got = np.concatenate([[(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 + o
+    got = np.concatenate([[(
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 + o
                            for o in m.pulse_offsets_s] for _, m in msgs['/tachometer']])
     np.testing.assert_allclose(got, rec.tach_pulses_s, atol=1e-9)
     firsts = [m.first_pulse_index for _, m in msgs['/tachometer']]
@@ -327,19 +337,22 @@ def test_speed_column_goes_to_shaft_state(tmp_path):
     recording_to_bag(rec, tmp_path / 'b')
     msgs, _ = _read_bag(tmp_path / 'b')
     st = [m for _, m in msgs['/shaft_state']]
-    ts = np.array([(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 for m in st])
+    ts = np.array(
+        [(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - EPOCH_2000_NS) * 1e-9 for m in st])
     w = np.array([m.speed_rad_s for m in st])
     ang = np.array([m.angle_rad for m in st])
     np.testing.assert_allclose(w, (600 + 300 * ts) * 2 * np.pi / 60, rtol=1e-9)
     # angle = integral of the speed: 2 pi / 60 (600 t + 150 t^2); trapezoid exact for a linear ramp
-    np.testing.assert_allclose(ang, 2 * np.pi / 60 * (600 * ts + 150 * ts ** 2), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(ang, 2 * np.pi / 60 * (600 * ts + 150 * ts ** 2), rtol=1e-9,
+                               atol=1e-9)
     assert ts[1] - ts[0] == pytest.approx(0.005)
 
 
 def test_unknown_tach_column_and_key_are_named(tmp_path):
     csv = tmp_path / 'rec.csv'
     csv.write_text('a,b\n1,2\n3,4\n')
-    with pytest.raises(BagError, match=r"tach_column 'key' is not a column of rec.csv \(columns: a, b"):
+    with pytest.raises(BagError,
+                       match=r"tach_column 'key' is not a column of rec.csv \(columns: a, b"):
         load_generic(csv, _meta(tmp_path, tach_column='key'))
     with pytest.raises(BagError, match=r'unknown key\(s\) sampl_rate'):
         load_generic(csv, _meta(tmp_path, sampl_rate=3))
@@ -357,10 +370,12 @@ def test_bag_convert_reads_a_user_catalog(tmp_path, capsys, monkeypatch):
     meta = _meta(tmp_path, bearing='MY_6304')
     assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'a')]) == 1
     assert "unknown bearing 'MY_6304'" in capsys.readouterr().err
-    assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'b'), '--catalog-file', str(cat)]) == 0
+    assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'b'), '--catalog-file',
+                 str(cat)]) == 0
     msgs, _ = _read_bag(tmp_path / 'b')
     assert msgs['/bearing_health'][0][1].bearing == 'MY_6304'
-    monkeypatch.setenv('BEARING_CATALOG', str(cat))                   # the environment variable too
+    # the environment variable too
+    monkeypatch.setenv('BEARING_CATALOG', str(cat))
     assert main([str(csv), '--meta', str(meta), '-o', str(tmp_path / 'c')]) == 0
 
 

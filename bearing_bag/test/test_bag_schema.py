@@ -1,4 +1,5 @@
-"""ros2msg schema text and type hashes, checked against rosbag2's rule and rosbags' implementation."""
+"""ros2msg schema text and type hashes, checked against rosbag2's rule and rosbags'
+implementation."""
 import os
 from pathlib import Path
 
@@ -75,7 +76,8 @@ def test_bag_schema_record_carries_the_rosbag2_text(tmp_path):
     assert [(s.name, s.encoding, s.data) for s in schemas] == [(t, 'ros2msg', expected.encode())]
 
 
-@pytest.mark.parametrize('type_name', ['sensor_msgs/msg/Imu', 'diagnostic_msgs/msg/DiagnosticArray',
+@pytest.mark.parametrize('type_name',
+                         ['sensor_msgs/msg/Imu', 'diagnostic_msgs/msg/DiagnosticArray',
                                        'rosgraph_msgs/msg/Clock'])
 def test_schema_parses_to_the_fields_rosbags_knows(type_name, jazzy_store):
     from rosbags.typesys import get_types_from_msg
