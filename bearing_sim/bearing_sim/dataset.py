@@ -77,8 +77,10 @@ _TOP_FIELDS = {
     'notes': 'free text',
 }
 MANIFEST_COLUMNS = ('case_id', 'file', 'sha256', 'rig', 'rig_sha256', 'fault_label', 'condition',
-                    'defect_diameter_m', 'defect_size_in', 'defect_depth_m', 'defect_clock', 'load', 'motor_speed_rpm',
-                    'shaft_speed_rpm', 'radial_load_n', 'seed_index', 'seed', 'duration_s', 'settle_s',
+                    'defect_diameter_m', 'defect_size_in', 'defect_depth_m', 'defect_clock',
+                    'load', 'motor_speed_rpm',
+                    'shaft_speed_rpm', 'radial_load_n', 'seed_index', 'seed', 'duration_s',
+                    'settle_s',
                     'model_mode', 'integrator', 'rate_hz', 'sensor_noise', 'block_duration_s')
 
 
@@ -157,7 +159,8 @@ class CaseResult:
 # ---------------------------------------------------------------- matrix files
 
 def datasets_dir() -> Path:
-    """The shipped matrices: ``config/datasets`` of the source tree, else ``share/bearing_sim/datasets``."""
+    """The shipped matrices: ``config/datasets`` of the source tree, else
+    ``share/bearing_sim/datasets``."""
     pkg_root = Path(__file__).resolve().parents[1]
     if (pkg_root / 'package.xml').is_file() and (pkg_root / 'config' / 'datasets').is_dir():
         return pkg_root / 'config' / 'datasets'
@@ -178,7 +181,8 @@ def load_matrix(name_or_path) -> Matrix:
         if shipped.is_file():
             p = shipped
     if not p.is_file():
-        raise MatrixError(f'{name_or_path}: no such matrix file (shipped: {", ".join(dataset_names())})')
+        raise MatrixError(
+            f'{name_or_path}: no such matrix file (shipped: {", ".join(dataset_names())})')
     try:
         doc = yaml.safe_load(p.read_text(encoding='utf-8'))
     except yaml.YAMLError as exc:
@@ -193,11 +197,13 @@ def _num_list(src, key, doc, positive=True) -> Tuple[float, ...]:
     for x in v:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or \
                 (positive and x <= 0):
-            raise MatrixError(f'{src}: {key}: {x!r} is not a number{" > 0" if positive else ""}; give a list '
+            raise MatrixError(f'{src}: {key}: {x!r} is not a number{" > 0" if positive else ""}; '
+                              'give a list '
                               'of numbers, e.g. [0.007, 0.014]')
         out.append(float(x))
     if not out:
-        raise MatrixError(f'{src}: {key} is an empty list; give at least one value or leave the field out')
+        raise MatrixError(f'{src}: {key} is an empty list; give at least one value or leave the '
+                          'field out')
     return tuple(out)
 
 
@@ -207,7 +213,8 @@ def _number(src, key, doc, default, lo=0.0, lo_open=True):
         return None
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or \
             (v <= lo if lo_open else v < lo):
-        raise MatrixError(f'{src}: {key}: {v!r} must be a number {">" if lo_open else ">="} {lo:g}')
+        raise MatrixError(
+            f'{src}: {key}: {v!r} must be a number {">" if lo_open else ">="} {lo:g}')
     return float(v)
 
 
@@ -215,13 +222,15 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     """Validate a parsed matrix document against its rig (:func:`load_matrix` without the file)."""
     src = source
     if not isinstance(doc, dict):
-        raise MatrixError(f'{src}: a matrix file is a mapping of fields ({", ".join(_TOP_FIELDS)})')
+        raise MatrixError(
+            f'{src}: a matrix file is a mapping of fields ({", ".join(_TOP_FIELDS)})')
     unknown = sorted(set(doc) - set(_TOP_FIELDS))
     if unknown:
         raise MatrixError(f'{src}: unknown field(s) {", ".join(unknown)}; the fields are: '
                           + '; '.join(f'{k} ({v})' for k, v in _TOP_FIELDS.items()))
     if doc.get('dataset_version', MATRIX_VERSION) != MATRIX_VERSION:
-        raise MatrixError(f'{src}: dataset_version {doc.get("dataset_version")!r}: this simulate_dataset '
+        raise MatrixError(f'{src}: dataset_version {doc.get("dataset_version")!r}: this '
+                          'simulate_dataset '
                           f'reads version {MATRIX_VERSION}')
     for req in ('rig', 'conditions'):
         if req not in doc:
@@ -240,7 +249,8 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     conds = doc['conditions'] if isinstance(doc['conditions'], list) else [doc['conditions']]
     bad = [c for c in conds if c not in CONDITIONS]
     if bad or not conds:
-        raise MatrixError(f'{src}: conditions: {", ".join(map(repr, bad)) or "empty"}: give a list of '
+        raise MatrixError(f'{src}: conditions: {", ".join(map(repr, bad)) or "empty"}: give a '
+                          'list of '
                           + ', '.join(CONDITIONS))
     if len(set(conds)) != len(conds):
         raise MatrixError(f'{src}: conditions: {conds} lists a condition twice')
@@ -259,39 +269,46 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
         b = load_bearing(rig.monitored.catalog, extra_catalog=catalog_file or None)
         too_big = [s for s in sizes if s >= b.element_diameter_m]
         if too_big:
-            raise MatrixError(f'{src}: {size_key}: {too_big[0] / INCH_M:.4g} in ({too_big[0]:.4g} m) is not smaller '
+            raise MatrixError(f'{src}: {size_key}: {too_big[0] / INCH_M:.4g} in ({too_big[0]:.4g} '
+                              'm) is not smaller '
                               f'than the ball of {b.name} ({b.element_diameter_m / INCH_M:.4g} in, '
                               f'{b.element_diameter_m:.4g} m); give sizes below the ball diameter')
     elif size_key != 'the rig file\'s defect.diameter_m' or 'defect_clocks' in doc:
-        raise MatrixError(f'{src}: defect sizes or clocks are given but conditions is only healthy; add '
+        raise MatrixError(f'{src}: defect sizes or clocks are given but conditions is only '
+                          'healthy; add '
                           'inner_race, outer_race or ball, or drop the defect fields')
     clocks: Tuple[Optional[float], ...] = (None,)
     if 'defect_clocks' in doc:
         if 'outer_race' not in conds:
-            raise MatrixError(f'{src}: defect_clocks is for the outer race only (the inner race and the balls '
+            raise MatrixError(f'{src}: defect_clocks is for the outer race only (the inner race '
+                              'and the balls '
                               'turn, so their defect has no fixed position); add outer_race to conditions or '
                               'drop defect_clocks')
         clocks = _num_list(src, 'defect_clocks', doc, positive=False)
         off = [c for c in clocks if not 0 <= c <= 12]
         if off:
-            raise MatrixError(f'{src}: defect_clocks: {off[0]:g} is not a clock position 0..12 (12 = top)')
+            raise MatrixError(f'{src}: defect_clocks: {off[0]:g} is not a clock position 0..12 '
+                              '(12 = top)')
     loads = doc.get('loads', [rig.default_load])
     loads = [str(x) for x in (loads if isinstance(loads, list) else [loads])]
     names = [s.name for s in rig.loads]
     bad = [x for x in loads if x not in names]
     if bad or not loads:
-        raise MatrixError(f'{src}: loads: {", ".join(map(repr, bad)) or "empty"}: rig {rig.name} has the load '
+        raise MatrixError(f'{src}: loads: {", ".join(map(repr, bad)) or "empty"}: rig {rig.name} '
+                          'has the load '
                           f'settings {", ".join(map(repr, names))}')
     speeds = _num_list(src, 'motor_speeds_rpm', doc) if 'motor_speeds_rpm' in doc else (None,)
     seeds = doc.get('seeds', 1)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise MatrixError(f'{src}: seeds: {seeds!r}: give the number of records per case (an integer >= 1)')
+        raise MatrixError(f'{src}: seeds: {seeds!r}: give the number of records per case (an '
+                          'integer >= 1)')
     seed_base = doc.get('seed_base', 0)
     if isinstance(seed_base, bool) or not isinstance(seed_base, int):
         raise MatrixError(f'{src}: seed_base: {seed_base!r}: give an integer')
     mode = doc.get('model_mode', 'multibody')
     if mode not in ('multibody', 'reduced'):
-        raise MatrixError(f'{src}: model_mode: {mode!r}: give multibody or reduced (docs/model.md)')
+        raise MatrixError(
+            f'{src}: model_mode: {mode!r}: give multibody or reduced (docs/model.md)')
     integ = doc.get('integrator', 'fast')
     if integ not in ('fast', 'reference'):
         raise MatrixError(f'{src}: integrator: {integ!r}: give fast or reference')
@@ -306,9 +323,12 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     rate = _number(src, 'rate_hz', doc, None)
     depth = _number(src, 'defect_depth_m', doc, None)
     return Matrix(name=str(doc.get('name') or Path(source).stem), source=source, rig=rig_ref,
-                  conditions=tuple(conds), defect_sizes_m=sizes, defect_depth_m=depth, defect_clocks=clocks,
-                  loads=tuple(loads), motor_speeds_rpm=speeds, duration_s=duration, settle_s=settle,
-                  seeds=seeds, seed_base=seed_base, model_mode=mode, integrator=integ, rate_hz=rate,
+                  conditions=tuple(conds), defect_sizes_m=sizes, defect_depth_m=depth,
+                  defect_clocks=clocks,
+                  loads=tuple(loads), motor_speeds_rpm=speeds, duration_s=duration,
+                  settle_s=settle,
+                  seeds=seeds, seed_base=seed_base, model_mode=mode, integrator=integ,
+                  rate_hz=rate,
                   sensor_noise=noise, block_duration_s=block, catalog_file=catalog_file,
                   description=str(doc.get('description') or ''),
                   rig_sha256=hashlib.sha256(Path(rig.source).read_bytes()).hexdigest())
@@ -345,21 +365,25 @@ def expand(m: Matrix) -> List[Case]:
     for cond in m.conditions:
         sizes = (0.0,) if cond == 'healthy' else m.defect_sizes_m
         clocks = m.defect_clocks if cond == 'outer_race' else (None,)
-        for size, clock, load, rpm, k in itertools.product(sizes, clocks, m.loads, m.motor_speeds_rpm,
+        for size, clock, load, rpm, k in itertools.product(sizes, clocks, m.loads,
+                                                           m.motor_speeds_rpm,
                                                           range(m.seeds)):
             label = _label(cond, size, clock)
-            cid = '_'.join(x for x in (_safe(label), _safe(load), f'{rpm:g}rpm' if rpm else '', f's{k}') if x)
+            cid = '_'.join(
+                x for x in (_safe(label), _safe(load), f'{rpm:g}rpm' if rpm else '', f's{k}') if x)
             cases.append(Case(case_id=cid, rig=m.rig, condition=cond, defect_diameter_m=size,
                               defect_depth_m=m.defect_depth_m if cond != 'healthy' else None,
                               defect_clock=clock, load=load, motor_speed_rpm=rpm, seed_index=k,
-                              seed=case_seed(m.seed_base, cid), duration_s=m.duration_s, settle_s=m.settle_s,
+                              seed=case_seed(m.seed_base, cid), duration_s=m.duration_s,
+                              settle_s=m.settle_s,
                               model_mode=m.model_mode, integrator=m.integrator, rate_hz=m.rate_hz,
                               sensor_noise=m.sensor_noise, block_duration_s=m.block_duration_s,
                               catalog_file=m.catalog_file, rig_sha256=m.rig_sha256))
     ids = [c.case_id for c in cases]
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
-        raise MatrixError(f'{m.source}: cases {dup[:3]} occur twice (a size or speed listed twice?); list '
+        raise MatrixError(f'{m.source}: cases {dup[:3]} occur twice (a size or speed listed '
+                          'twice?); list '
                           'each value once')
     return cases
 
@@ -367,7 +391,8 @@ def expand(m: Matrix) -> List[Case]:
 # ---------------------------------------------------------------- one case
 
 def bag_sha256(bag_dir) -> str:
-    """sha256 of a bag folder: of every file's relative path, a NUL and its bytes, in sorted order."""
+    """sha256 of a bag folder: of every file's relative path, a NUL and its bytes, in sorted
+    order."""
     h = hashlib.sha256()
     root = Path(bag_dir)
     for p in sorted(q for q in root.rglob('*') if q.is_file()):
@@ -395,7 +420,8 @@ def completed_row(c: Case, out_dir) -> Optional[Dict[str, str]]:
         return None
     done = json.loads(side.read_text(encoding='utf-8'))
     if done.get('settings') != json.loads(json.dumps(_settings_key(c))):
-        raise MatrixError(f'{out_dir / c.case_id} was simulated with other settings (or another version of '
+        raise MatrixError(f'{out_dir / c.case_id} was simulated with other settings (or another '
+                          'version of '
                           'the rig file) than the matrix gives now; write to a new -o DIR, or delete that '
                           'folder to have it redone')
     return done['row']
@@ -417,8 +443,10 @@ def run_case(c: Case, out_dir) -> CaseResult:
         rig = load_rig(c.rig, extra_catalog=c.catalog_file or None)
         s = RecordSettings(condition=c.condition,
                            defect_diameter_m=c.defect_diameter_m if c.condition != 'healthy' else None,
-                           defect_depth_m=c.defect_depth_m, defect_clock=c.defect_clock, load=c.load,
-                           duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed, model_mode=c.model_mode,
+                           defect_depth_m=c.defect_depth_m, defect_clock=c.defect_clock,
+                           load=c.load,
+                           duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed,
+                           model_mode=c.model_mode,
                            integrator=c.integrator, motor_speed_rpm=c.motor_speed_rpm,
                            rates_hz=({st.sensor_id: c.rate_hz for st in rig.config.streams} if c.rate_hz else {}),
                            sensor_noise=c.sensor_noise, catalog_file=c.catalog_file)
@@ -433,25 +461,34 @@ def run_case(c: Case, out_dir) -> CaseResult:
             shutil.rmtree(final)
         os.replace(part, final)
         p = rec.provenance
-        row = {'case_id': c.case_id, 'file': c.case_id, 'sha256': bag_sha256(final), 'rig': p['rig'],
+        row = {'case_id': c.case_id, 'file': c.case_id, 'sha256': bag_sha256(final),
+               'rig': p['rig'],
                'rig_sha256': c.rig_sha256,
                'fault_label': p['fault_label'], 'condition': c.condition,
                'defect_diameter_m': p['defect_diameter_m'],
                'defect_size_in': f'{c.defect_diameter_m / INCH_M:.3f}' if c.condition != 'healthy' else '0',
-               'defect_depth_m': p['defect_depth_m'], 'defect_clock': p['defect_clock'], 'load': p['load'],
-               'motor_speed_rpm': p['motor_speed_rpm'], 'shaft_speed_rpm': repr(rec.shaft_hz * 60.0),
-               'radial_load_n': p['radial_load_n'], 'seed_index': str(c.seed_index), 'seed': str(c.seed),
-               'duration_s': repr(c.duration_s), 'settle_s': p['settle_s'], 'model_mode': c.model_mode,
-               'integrator': c.integrator, 'rate_hz': ';'.join(f'{st.sample_rate_hz:g}' for st in rec.streams),
-               'sensor_noise': str(c.sensor_noise).lower(), 'block_duration_s': repr(c.block_duration_s)}
+               'defect_depth_m': p['defect_depth_m'], 'defect_clock': p['defect_clock'],
+               'load': p['load'],
+               'motor_speed_rpm': p['motor_speed_rpm'],
+               'shaft_speed_rpm': repr(rec.shaft_hz * 60.0),
+               'radial_load_n': p['radial_load_n'], 'seed_index': str(c.seed_index),
+               'seed': str(c.seed),
+               'duration_s': repr(c.duration_s), 'settle_s': p['settle_s'],
+               'model_mode': c.model_mode,
+               'integrator': c.integrator,
+               'rate_hz': ';'.join(f'{st.sample_rate_hz:g}' for st in rec.streams),
+               'sensor_noise': str(c.sensor_noise).lower(),
+               'block_duration_s': repr(c.block_duration_s)}
         side = _sidecar(out_dir, c.case_id)
         side.parent.mkdir(parents=True, exist_ok=True)
         tmp = side.with_suffix('.tmp')
-        tmp.write_text(json.dumps({'settings': _settings_key(c), 'row': row}, indent=1), encoding='utf-8')
+        tmp.write_text(json.dumps({'settings': _settings_key(c), 'row': row}, indent=1),
+                       encoding='utf-8')
         os.replace(tmp, side)
         return CaseResult(c.case_id, row, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 -- a failed case is reported, the others go on
-        return CaseResult(c.case_id, {}, time.perf_counter() - t0, error=f'{c.case_id}: {type(exc).__name__}: {exc}')
+        return CaseResult(c.case_id, {}, time.perf_counter() - t0,
+                          error=f'{c.case_id}: {type(exc).__name__}: {exc}')
 
 
 # ---------------------------------------------------------------- many cases
@@ -497,15 +534,19 @@ class Progress:
 
     def line(self) -> str:
         eta = self.eta_s
-        left = '?' if not math.isfinite(eta) else (f'{eta / 60:.1f} min' if eta >= 90 else f'{eta:.0f} s')
-        return (f'{self.done}/{self.total} cases ({self.skipped} already there, {self.failed} failed), '
+        left = '?' if not math.isfinite(eta) else (
+            f'{eta / 60:.1f} min' if eta >= 90 else f'{eta:.0f} s')
+        return (f'{self.done}/{self.total} cases ({self.skipped} already there, {self.failed} '
+                'failed), '
                 f'{self.sim_rate:.2f} simulated s/s, {left} left')
 
 
-def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None, scheduler: Optional[str] = None,
+def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None,
+                scheduler: Optional[str] = None,
                 progress: Optional[Callable[[Progress], None]] = None,
                 scheduler_timeout_s: float = 20.0) -> List[CaseResult]:
-    """Run ``cases`` into ``out_dir`` (cases already complete are skipped) and write ``manifest.csv``.
+    """Run ``cases`` into ``out_dir`` (cases already complete are skipped) and write
+    ``manifest.csv``.
 
     Parameters
     ----------
@@ -555,12 +596,14 @@ def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None, s
         from distributed import Client
         from distributed import as_completed as dask_completed
         with Client(scheduler, timeout=f'{scheduler_timeout_s}s') as client:
-            futs = client.map(run_case, [cases[i] for i in todo], out_dir=str(out_dir.resolve()), pure=False)
+            futs = client.map(run_case, [cases[i] for i in todo], out_dir=str(out_dir.resolve()),
+                              pure=False)
             index = {f.key: i for f, i in zip(futs, todo)}
             try:
                 for f in dask_completed(futs):
                     finished(index[f.key], f.result())
-            except BaseException:             # interrupted: no case goes on writing after we return
+            except BaseException:             # interrupted: no case goes
+                                              # on writing after we return
                 client.cancel(futs)
                 raise
     elif n_local <= 1:
@@ -572,7 +615,8 @@ def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None, s
             futs = {ex.submit(run_case, cases[i], out_dir): i for i in todo}
             for f in as_completed(futs):
                 finished(futs[f], f.result())
-        except BaseException:                 # interrupted (Ctrl-C, SIGTERM): stop the workers now;
+        except BaseException:                 # interrupted (Ctrl-C, SIGTERM):
+                                              # stop the workers now;
             procs = list((getattr(ex, '_processes', None) or {}).values())
             ex.shutdown(wait=False, cancel_futures=True)
             for proc in procs:                # their half-written bags stay in .partial

@@ -17,7 +17,8 @@ from .model import Defect
 
 __all__ = ['HEALTH_PARAMS', 'health_defect', 'updated_health', 'health_text', 'defect_fields']
 
-HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m', 'defect_angle_rad')
+HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m',
+                 'defect_angle_rad')
 
 
 def health_defect(h: dict, bearing) -> Optional[Defect]:
@@ -31,11 +32,13 @@ def health_defect(h: dict, bearing) -> Optional[Defect]:
     if h['condition'] == 'healthy':
         return None
     try:
-        dfx = Defect(kind=h['condition'], diameter_m=h['defect_diameter_m'], depth_m=h['defect_depth_m'],
+        dfx = Defect(kind=h['condition'], diameter_m=h['defect_diameter_m'],
+                     depth_m=h['defect_depth_m'],
                      width_m=h['defect_width_m'] or None, angle_rad=h['defect_angle_rad'])
         dfx.check_fits(bearing)
     except ValueError as exc:
-        raise ValueError(f'parameters condition/defect_*: {exc}'.replace('defect.', 'defect_')) from None
+        raise ValueError(
+            f'parameters condition/defect_*: {exc}'.replace('defect.', 'defect_')) from None
     return dfx
 
 
@@ -71,7 +74,9 @@ def defect_fields(h: dict) -> dict:
     """The defect fields of bearing_msgs/BearingHealth for ``h`` (all 0 when healthy; width 0 =
     the diameter)."""
     if h['condition'] == 'healthy':
-        return {'defect_diameter_m': 0.0, 'defect_depth_m': 0.0, 'defect_width_m': 0.0, 'defect_angle_rad': 0.0}
-    return {'defect_diameter_m': float(h['defect_diameter_m']), 'defect_depth_m': float(h['defect_depth_m']),
+        return {'defect_diameter_m': 0.0, 'defect_depth_m': 0.0, 'defect_width_m': 0.0,
+                'defect_angle_rad': 0.0}
+    return {'defect_diameter_m': float(h['defect_diameter_m']),
+            'defect_depth_m': float(h['defect_depth_m']),
             'defect_width_m': float(h['defect_width_m'] or h['defect_diameter_m']),
             'defect_angle_rad': float(h['defect_angle_rad'])}

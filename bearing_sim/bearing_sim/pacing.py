@@ -112,13 +112,15 @@ class ClockOwnerCheck:
         if named or now - self.seen >= self.discovery_s:
             names = ', '.join(sorted({f'{ns}/{name}' if named else 'a node discovery has not named yet'
                                       for ns, name in others}))
-            raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
+            raise ParameterError('parameter fast_clock: another node publishes /clock on this '
+                                 'domain '
                                  f'({names}); only one node per ROS domain may own /clock. Stop it, run '
                                  'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
         return self.seen + self.discovery_s
 
     def watch(self, publishers: Callable[[], Iterable[Tuple[str, str]]], deadline: float,
-              now: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
+              now: Callable[[], float] = time.monotonic,
+              sleep: Callable[[float], None] = time.sleep,
               period_s: float = 0.05) -> None:
         """At start-up (before the node spins): :meth:`look` once per ``period_s`` until
         ``deadline`` [s] (and, while an unnamed publisher is waited for, until its naming
@@ -194,4 +196,5 @@ class FastClock:
             self.clock_ns = 0
             return 0, False
         idle_s = now - self.last_progress
-        return (self.clock_ns if idle_s > RESEND_IDLE_S else None), idle_s > max(state_timeout_s, 1.0)
+        return (self.clock_ns if idle_s > RESEND_IDLE_S else None), idle_s > max(state_timeout_s,
+                                                                                 1.0)

@@ -27,13 +27,18 @@ def build_parser() -> argparse.ArgumentParser:
         'at a time: the model is CPU-bound Python/numpy, so threads would share one core). With --scheduler '
         'the cases run on a Dask cluster (dask scheduler / dask worker ADDRESS); DIR must then be the same '
         'path on every worker. Run again with the same -o DIR to resume: complete cases are skipped.')
-    p.add_argument('matrix', nargs='?', help='matrix file (YAML) or shipped matrix name (--list lists them)')
-    p.add_argument('-o', '--output', metavar='DIR', help='output folder (created; may hold a previous run '
+    p.add_argument('matrix', nargs='?',
+                   help='matrix file (YAML) or shipped matrix name (--list lists them)')
+    p.add_argument('-o', '--output', metavar='DIR',
+                   help='output folder (created; may hold a previous run '
                    'of the same matrix, which is resumed)')
     p.add_argument('--list', action='store_true', help='print the shipped matrices and exit')
-    p.add_argument('--dry-run', action='store_true', help='validate the matrix, print its cases and exit')
-    p.add_argument('--workers', type=int, metavar='N', help='local worker processes (default: every core)')
-    p.add_argument('--scheduler', metavar='ADDRESS', help='Dask distributed scheduler (e.g. tcp://10.0.0.5:8786); '
+    p.add_argument('--dry-run', action='store_true',
+                   help='validate the matrix, print its cases and exit')
+    p.add_argument('--workers', type=int, metavar='N',
+                   help='local worker processes (default: every core)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='Dask distributed scheduler (e.g. tcp://10.0.0.5:8786); '
                    'default: local processes')
     p.add_argument('--scheduler-timeout', type=float, default=20.0, metavar='S',
                    help='seconds to try to reach the scheduler (default 20)')
@@ -90,16 +95,20 @@ def main(args=None) -> int:
                               scheduler_timeout_s=a.scheduler_timeout)
     except KeyboardInterrupt:
         done = sum(1 for c in cases if (out / '.cases' / f'{c.case_id}.json').is_file())
-        print(f'simulate_dataset: interrupted; {done} of {len(cases)} cases complete in {out}. Run the same '
+        print(f'simulate_dataset: interrupted; {done} of {len(cases)} cases complete in {out}. '
+              'Run the same '
               'command again to resume.', file=sys.stderr)
         return 130
     except MatrixError as exc:
         p.error(str(exc))
-    except OSError as exc:             # Dask: scheduler not reachable (a TimeoutError is an OSError)
+    except OSError as exc:             # Dask: scheduler not reachable
+                                       # (a TimeoutError is an OSError)
         if not a.scheduler:
             raise
-        print(f'simulate_dataset: error: cannot reach the Dask scheduler {a.scheduler!r} ({exc}); start one '
-              "with 'dask scheduler' and workers with 'dask worker ADDRESS', or drop --scheduler", file=sys.stderr)
+        print(f'simulate_dataset: error: cannot reach the Dask scheduler {a.scheduler!r} ({exc}); '
+              'start one '
+              "with 'dask scheduler' and workers with 'dask worker ADDRESS', or drop --scheduler",
+              file=sys.stderr)
         return 2
     bad = [r for r in results if r.error]
     ok = len(results) - len(bad)

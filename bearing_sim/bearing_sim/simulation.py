@@ -80,8 +80,10 @@ class SimulationNode(Node):
             defect = health_defect(self.health, self.bearing_data)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
-        model_cfg = dict(bearing=self.bearing_data, radial_load_n=p['radial_load_n'], mode=p['model_mode'],
-                         integrator=p['integrator'], output_rate_hz=self.model_rate_hz, seed=p['seed'],
+        model_cfg = dict(bearing=self.bearing_data, radial_load_n=p['radial_load_n'],
+                         mode=p['model_mode'],
+                         integrator=p['integrator'], output_rate_hz=self.model_rate_hz,
+                         seed=p['seed'],
                          cage_slip=p['cage_slip'], **self.rig.mount())
         try:
             self.model = BearingModel(ModelConfig(defect=defect, **model_cfg))
@@ -89,7 +91,8 @@ class SimulationNode(Node):
             raise ParameterError(f'bearing model parameters: {exc}') from None
         self._warm_up(model_cfg, defect)
 
-        self.sched = BlockSchedule(self.block_s, self.chain.lookahead_s, {s.sensor_id: s.rate_hz for s in self.streams},
+        self.sched = BlockSchedule(self.block_s, self.chain.lookahead_s,
+                                   {s.sensor_id: s.rate_hz for s in self.streams},
                                    self.chain.n_stream, duration_s=p['duration_s'],
                                    timeout_s=p['shaft_state_timeout_s'])
         self.track = ShaftSpeedTrack()   # knots in stream time (s since the stream start)
@@ -100,29 +103,39 @@ class SimulationNode(Node):
         self.pubs = {s.sensor_id: self.create_publisher(AccelerometerBlock, f'accel/{s.sensor_id}',
                                                         QoSProfile(depth=50)) for s in self.streams}
         self.pub_health = self.create_publisher(
-            BearingHealth, 'bearing_health', QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, QoSProfile(depth=100))
+            BearingHealth, 'bearing_health',
+            QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state,
+                                 QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        # does the stream keep up: /diagnostics once a second on the steady clock (bearing_sim.timing)
+        # does the stream keep up: /diagnostics once a
+        # second on the steady clock (bearing_sim.timing)
         self.timing = StreamTiming(self.block_s, real_time=not self.fast)
-        self.timing_ids = (f'{self.get_fully_qualified_name()}: {ITEM}', f'{rig_id(self.get_namespace())}/daq')
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', QoSProfile(depth=10))
-        self.create_timer(1.0, self._publish_timing, clock=RclClock(clock_type=ClockType.STEADY_TIME))
+        self.timing_ids = (f'{self.get_fully_qualified_name()}: {ITEM}',
+                           f'{rig_id(self.get_namespace())}/daq')
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                              QoSProfile(depth=10))
+        self.create_timer(1.0, self._publish_timing,
+                          clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.fast:
             self.owner_check = ClockOwnerCheck((self.get_namespace(), self.get_name()))
-            self.owner_check.watch(self._clock_publishers, t_created + CLOCK_DISCOVERY_S)   # exit 2 if taken
+            # exit 2 if taken
+            self.owner_check.watch(self._clock_publishers, t_created + CLOCK_DISCOVERY_S)
             self.pub_clock = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
             self.fast_clock = FastClock(time.monotonic())
-            self.create_timer(0.05, self._fast_keepalive, clock=RclClock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(0.05, self._fast_keepalive,
+                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
             self._fast_keepalive()
         else:
-            self.create_timer(self.block_s / 4, self._on_timer)   # states drive the blocks; this covers their absence
+            # states drive the blocks; this covers their absence
+            self.create_timer(self.block_s / 4, self._on_timer)
         self.get_logger().info(
             f'rig {self.rig.name} ({self.rig.source}), load {self.rig.load(p["load"]).name!r}; '
             + (f'overridden by parameters: {", ".join(given)}; ' if given else '')
             + f'{self.bearing} {p["model_mode"]} model at {self.model_rate_hz:g} Hz, condition '
             f'{self.health["condition"]}; '
-            'streams: ' + ', '.join(f'accel/{s.sensor_id} {len(s.channel_names)} ch at {s.rate_hz:g} Hz '
+            'streams: ' + ', '.join(f'accel/{s.sensor_id} {len(s.channel_names)} ch at '
+                                    f'{s.rate_hz:g} Hz '
                                     f'({s.sensor_model})' for s in self.streams)
             + f'; blocks of {self.block_s:g} s; gear teeth {list(self.gearbox.teeth)}; '
             + ('fast /clock mode' if self.fast else 'real-time pacing')
@@ -131,7 +144,8 @@ class SimulationNode(Node):
     def failure_text(self, exc) -> str:
         """run_node's message for a failure in a callback."""
         if isinstance(exc, ModelDivergedError):
-            return (f'bearing model diverged at block {self.sched.k}: {exc}; nothing of that block was '
+            return (f'bearing model diverged at block {self.sched.k}: {exc}; nothing of that '
+                    'block was '
                     'published. Lower defect_depth_m or radial_load_n, or use model_mode reduced')
         import traceback
         return f'{type(exc).__name__}: {exc}\n{traceback.format_exc()}'
@@ -141,7 +155,8 @@ class SimulationNode(Node):
         costs are paid before the stream starts, not by its first blocks."""
         t = time.monotonic()
         w = 2 * math.pi * 10.0
-        blk = BearingModel(ModelConfig(defect=defect, **model_cfg)).advance(self.chain.n_model, [0.0], [w])
+        blk = BearingModel(ModelConfig(defect=defect, **model_cfg)).advance(self.chain.n_model,
+                                                                            [0.0], [w])
         RigChain(self.chain.cfg).process(blk.accel_m_s2, np.full(self.chain.n_model, w))
         # Start-up objects (modules, compiled kernels) never die: move them out of the
         # collector's reach, so a full collection in the stream does not walk them (a 100 ms
@@ -151,8 +166,10 @@ class SimulationNode(Node):
         self.get_logger().info(f'warm-up block computed in {time.monotonic() - t:.2f} s')
 
     def _clock_publishers(self):
-        """(namespace, node name) of every publisher of /clock (bearing_sim.pacing.ClockOwnerCheck)."""
-        return [(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic('/clock')]
+        """(namespace, node name) of every publisher of /clock
+        (bearing_sim.pacing.ClockOwnerCheck)."""
+        return [
+            (i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic('/clock')]
 
     # -- health ------------------------------------------------------------------------------
     def _on_set_parameters(self, params):
@@ -160,7 +177,9 @@ class SimulationNode(Node):
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            new = updated_health(self.pending_health[0] if self.pending_health is not None else self.health, changes)
+            new = updated_health(
+                self.pending_health[0] if self.pending_health is not None else self.health,
+                changes)
             defect = health_defect(new, self.bearing_data)
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
@@ -177,8 +196,10 @@ class SimulationNode(Node):
 
     def _publish_health(self, k: int) -> None:
         first, t_ns = self.sched.health_first_indices(k), self.sched.health_stamp_ns(k)
-        m = BearingHealth(bearing=self.bearing, condition=self.health['condition'], sensor_ids=list(first),
-                          first_sample_indices=[int(v) for v in first.values()], **defect_fields(self.health))
+        m = BearingHealth(bearing=self.bearing, condition=self.health['condition'],
+                          sensor_ids=list(first),
+                          first_sample_indices=[int(v) for v in first.values()],
+                          **defect_fields(self.health))
         ns_to_stamp(t_ns, m.header.stamp)
         m.header.frame_id = 'housing'
         self.pub_health.publish(m)
@@ -192,8 +213,10 @@ class SimulationNode(Node):
             return True
         seen = {k: sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
                           for i in self.get_subscriptions_info_by_topic(p.topic_name)) for k, p in self.pubs.items()}
-        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic before '
-                               f'starting the stream (now {counts}; discovered: {seen})', throttle_duration_sec=5.0)
+        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic '
+                               'before '
+                               f'starting the stream (now {counts}; discovered: {seen})',
+                               throttle_duration_sec=5.0)
         return False
 
     # -- speed input -----------------------------------------------------------------------
@@ -202,13 +225,16 @@ class SimulationNode(Node):
         self.any_state = True
         mismatch = self.gearbox.ratio_mismatch(msg.ratio_to_motor)
         if mismatch:
-            raise ParameterError(f'parameter gear_teeth: {mismatch}; give speed_profile and simulation the '
+            raise ParameterError(f'parameter gear_teeth: {mismatch}; give speed_profile and '
+                                 'simulation the '
                                  'same rig and gear_teeth (config/rig.yaml sets both)')
         if not self.sched.started:
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0) or not self._subscribers_ready():
                 return
-            if not self.sched.accepts_start(t_ns, self.get_clock().now().nanoseconds, real_time=not self.fast):
-                return      # a backlog from start-up: start the stream on a current state, not a stale one
+            if not self.sched.accepts_start(t_ns, self.get_clock().now().nanoseconds,
+                                            real_time=not self.fast):
+                return      # a backlog from start-up: start the stream
+                            # on a current state, not a stale one
             self.sched.start(t_ns)
             self.get_logger().info(f'first shaft_state at t = {t_ns * 1e-9:.6f} s '
                                    f'({msg.speed_rad_s:.3f} rad/s): stream starts here')
@@ -218,9 +244,11 @@ class SimulationNode(Node):
                     f'{self.fast_clock.clock_ns * 1e-9:.3f} s: '
                     'run speed_profile with use_sim_time:=true, or the rig will only run in real time')
             self._publish_health(0)
-        if not self.track.add(self.sched.stream_time_s(t_ns), msg.speed_rad_s, msg.motor_speed_rad_s):
+        if not self.track.add(self.sched.stream_time_s(t_ns), msg.speed_rad_s,
+                              msg.motor_speed_rad_s):
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0):
-                self.get_logger().warning(f'ignoring shaft_state with speed {msg.speed_rad_s!r} rad/s '
+                self.get_logger().warning(f'ignoring shaft_state with speed {msg.speed_rad_s!r} '
+                                          'rad/s '
                                           '(must be finite and >= 0)', throttle_duration_sec=5.0)
             return
         self.last_state_wall = time.monotonic()
@@ -228,7 +256,8 @@ class SimulationNode(Node):
         if self.fast and self.fast_clock.started:
             self._fast_advance()
         elif not self.fast:
-            self._on_timer()        # the state that completes a due block's coverage: compute it now
+            self._on_timer()        # the state that completes a due
+                                    # block's coverage: compute it now
 
     # -- block production ---------------------------------------------------------------------
     def _compute_block(self) -> None:
@@ -239,13 +268,16 @@ class SimulationNode(Node):
             self.pending_health = None
             self.model.set_defect(defect)
             self._publish_health(k)
-        kt, kw, w = model_inputs(self.track, window, sched.lookahead_s, self.chain.n_model, self.model_rate_hz)
+        kt, kw, w = model_inputs(self.track, window, sched.lookahead_s, self.chain.n_model,
+                                 self.model_rate_hz)
         out = self.chain.process(self.model.advance(self.chain.n_model, kt, kw).accel_m_s2, w)
         for s in self.streams:
             m = AccelerometerBlock(sensor_id=s.sensor_id, sample_rate_hz=float(s.rate_hz),
                                    first_sample_index=sched.first_sample_index(k, s.sensor_id),
-                                   num_samples=self.chain.n_stream[s.sensor_id], channel_names=list(s.channel_names),
-                                   channel_axes=s.channel_axes, data=array.array('f', out[s.sensor_id].tobytes()))
+                                   num_samples=self.chain.n_stream[s.sensor_id],
+                                   channel_names=list(s.channel_names),
+                                   channel_axes=s.channel_axes,
+                                   data=array.array('f', out[s.sensor_id].tobytes()))
             ns_to_stamp(sched.stamp_ns(k), m.header.stamp)
             m.header.frame_id = s.frame_id
             self.pubs[s.sensor_id].publish(m)
@@ -259,7 +291,8 @@ class SimulationNode(Node):
         """Real-time pacing: publish every block whose end the clock has passed."""
         if not self.sched.started:
             if not self.any_state:
-                self.get_logger().warning('no shaft_state received yet: is speed_profile running (same '
+                self.get_logger().warning('no shaft_state received yet: is speed_profile running '
+                                          '(same '
                                           'namespace)?', throttle_duration_sec=5.0)
             return
         now_ns = self.get_clock().now().nanoseconds
@@ -283,8 +316,10 @@ class SimulationNode(Node):
                     f'shaft_state); {self.late_blocks} late so far', throttle_duration_sec=5.0)
 
     def _timed(self, t_wall: float, t_cpu: float, late_s: float) -> None:
-        """A block computed since ``t_wall`` / ``t_cpu`` (steady / thread CPU clock [s]), ``late_s``
-        [s] after its end: into the stream timing; its warning, if any, logged and on /diagnostics now."""
+        """A block computed since ``t_wall`` / ``t_cpu`` (steady / thread CPU clock [s]),
+        ``late_s``
+        [s] after its end: into the stream timing; its warning, if any, logged and on /diagnostics
+        now."""
         now = time.monotonic()
         warning = self.timing.block(now - t_wall, time.thread_time() - t_cpu, late_s, now)
         if warning:
@@ -318,7 +353,8 @@ class SimulationNode(Node):
         look for another /clock owner (once per tick: a callback must not sleep)."""
         if not self.sched.done and self.sched.k == 0:
             self.owner_check.look(self._clock_publishers(), time.monotonic())
-        t_ns, warn = self.fast_clock.tick(time.monotonic(), self.sched.done, self._subscribers_ready,
+        t_ns, warn = self.fast_clock.tick(time.monotonic(), self.sched.done,
+                                          self._subscribers_ready,
                                           self.sched.timeout_s)
         if t_ns is not None:
             self._publish_clock()

@@ -15,9 +15,9 @@ subscribers (default 1: the simulation, a recorder or a diagnostic node), so a r
 its consumer from its first state on, whatever the start order.
 
 With ``use_sim_time:=true`` it follows ``/clock``: the profile starts at the first clock
-message (once the subscribers are there), and on every clock message it publishes every grid state due up to that time,
-plus one state at exactly the clock time when that falls between grid points, so a
-node that owns the clock (the simulation in fast mode) always gets a state covering
+message (once the subscribers are there), and on every clock message it publishes every grid state
+due up to that time, plus one state at exactly the clock time when that falls between grid points,
+so a node that owns the clock (the simulation in fast mode) always gets a state covering
 the time it advanced to. Until the clock first moves past profile time 0, a repeated clock
 at time 0 sends the state at time 0 again (the owner is waiting for it: a subscriber
 that matched late dropped it, and the clock would never move otherwise).
@@ -57,7 +57,8 @@ def build_profile(kind: str, preset: str, p: dict) -> SpeedProfile:
     if kind == 'constant':
         return constant_profile(p['motor_speed_rpm'])
     if kind == 'ramp':
-        return ramp_profile(p['ramp_start_rpm'], p['ramp_end_rpm'], p['ramp_duration_s'], p['ramp_delay_s'])
+        return ramp_profile(p['ramp_start_rpm'], p['ramp_end_rpm'], p['ramp_duration_s'],
+                            p['ramp_delay_s'])
     if kind == 'steps':
         return steps_profile(p['steps_rpm'], p['step_duration_s'], p['step_transition_s'])
     if not p['profile_file']:
@@ -73,7 +74,8 @@ class SpeedProfileNode(Node):
         first = [q for q in SPEED_PROFILE if q.name in ('rig', 'load')]
         p = declare_all(self, first)
         try:        # the rig file gives the defaults; parameters given explicitly override them
-            rig, defaults = rig_parameters(p['rig'], p['load'], speed_profile_defaults, check_catalog=False)
+            rig, defaults = rig_parameters(p['rig'], p['load'], speed_profile_defaults,
+                                           check_catalog=False)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         p.update(declare_all(self, [q for q in SPEED_PROFILE if q not in first], defaults))
@@ -83,7 +85,8 @@ class SpeedProfileNode(Node):
             raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
                                  f'{", ".join(preset_names())}')
         if any((not math.isfinite(v)) or v < 0 or v > RPM_MAX for v in p['steps_rpm']):
-            raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must be '
+            raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must '
+                                 'be '
                                  f'between 0 and {RPM_MAX} rpm')
         try:
             self.gearbox = Gearbox.from_teeth(p['gear_teeth']) if 'gear_teeth' in given else rig.config.gearbox
@@ -111,7 +114,8 @@ class SpeedProfileNode(Node):
         if self.sim_time:
             # Own subscription: each clock message drives publishing (and a clock of 0 counts).
             self.create_subscription(Clock, '/clock', self._on_clock,
-                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+                                     QoSProfile(depth=10,
+                                                reliability=ReliabilityPolicy.BEST_EFFORT))
         else:
             self.create_timer(1.0 / self.rate_hz, self._on_timer)
         w0 = float(self.shaft.speed(0.0))
@@ -134,7 +138,8 @@ class SpeedProfileNode(Node):
         return m
 
     def _tach(self, to_ns: int) -> None:
-        """Publish the pulses in (tach_from, to] (pulse 0 at the origin goes in the first message)."""
+        """Publish the pulses in (tach_from, to] (pulse 0 at the origin goes in the first
+        message)."""
         a = (self.tach_from_ns - self.origin_ns) * 1e-9 if self.tach_from_ns is not None else -1.0
         b = (to_ns - self.origin_ns) * 1e-9
         first, times = self.shaft.pulse_times(a, b, self.ppr)
@@ -176,7 +181,8 @@ class SpeedProfileNode(Node):
         n = self.pub_state.get_subscription_count()
         if n >= self.min_subs:
             return True
-        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on shaft_state before starting the '
+        self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on shaft_state before '
+                               'starting the '
                                f'profile (now {n}; wait_for_subscribers:=0 starts at once)',
                                throttle_duration_sec=5.0)
         return False
@@ -199,7 +205,8 @@ class SpeedProfileNode(Node):
             self.get_logger().info(f'first /clock at {now_ns * 1e-9:.3f} s: profile time 0')
         if self.last_state_ns is not None and now_ns < self.last_state_ns:
             self.get_logger().warning('/clock went backwards; ignoring it until it passes '
-                                      f'{self.last_state_ns * 1e-9:.3f} s', throttle_duration_sec=5.0)
+                                      f'{self.last_state_ns * 1e-9:.3f} s',
+                                      throttle_duration_sec=5.0)
             return
         if now_ns == self.origin_ns and not self.clock_moved and self.last_state_ns == now_ns:
             # The clock owner re-sent profile time 0: it is still waiting for the first state.
@@ -208,7 +215,8 @@ class SpeedProfileNode(Node):
             # stands still: send it again. Once the clock has moved, the owner got a state, so
             # its side of the match is complete and every later state reaches it.
             self.pub_state.publish(self._state(now_ns))
-            self.get_logger().info('/clock re-sent at profile time 0 and not moved yet: sending the state at '
+            self.get_logger().info('/clock re-sent at profile time 0 and not moved yet: sending '
+                                   'the state at '
                                    'time 0 again', throttle_duration_sec=5.0)
             return
         self.clock_moved = self.clock_moved or now_ns > self.origin_ns

@@ -36,7 +36,8 @@ import numpy as np
 
 from bearing_common.status import OK, WARN, Status
 
-__all__ = ['WARN_RATIO', 'CHECK_BLOCKS', 'CHECK_S', 'RECENT_BLOCKS', 'LATE_WINDOW_S', 'LATE_WARN_SHARE',
+__all__ = ['WARN_RATIO', 'CHECK_BLOCKS', 'CHECK_S', 'RECENT_BLOCKS', 'LATE_WINDOW_S',
+           'LATE_WARN_SHARE',
            'ITEM', 'REMEDIES', 'StreamTiming']
 
 #: A block whose computation takes more than this share of its period leaves no margin.
@@ -55,7 +56,8 @@ LATE_WARN_SHARE = 0.01
 #: The status' item name (after ``<node>: ``).
 ITEM = 'stream timing'
 #: What to do when the stream cannot keep up.
-REMEDIES = ('model_mode:=reduced (several times cheaper), fast_clock:=true with use_sim_time:=true '
+REMEDIES = ('model_mode:=reduced (several times cheaper), fast_clock:=true with '
+            'use_sim_time:=true '
             'consumers (no deadline), or fewer rigs per machine')
 
 
@@ -75,12 +77,14 @@ class StreamTiming:
         self.real_time = bool(real_time)
         self.wall = deque(maxlen=RECENT_BLOCKS)     # [s] per block
         self.cpu = deque(maxlen=RECENT_BLOCKS)
-        self.late_times = deque()                   # (now, late_s) of the late blocks in the window
+        self.late_times = deque()                   # (now, late_s) of the late
+                                                    # blocks in the window
         self.blocks = 0
         self.late = 0
         self.t_first: Optional[float] = None        # when the first block's computation started
         self.checked = False
-        self.over = False                           # the ratio was over WARN_RATIO at the last block
+        self.over = False                           # the ratio was over
+                                                    # WARN_RATIO at the last block
 
     def ratio(self) -> float:
         """Median wall time of the latest blocks / block period (nan before the first block)."""
@@ -126,7 +130,8 @@ class StreamTiming:
             self.late_times.popleft()
 
     def _times_text(self) -> str:
-        return (f'median of the last {len(self.wall)} blocks: {np.median(self.wall) * 1e3:.1f} ms wall, '
+        return (f'median of the last {len(self.wall)} blocks: {np.median(self.wall) * 1e3:.1f} ms '
+                'wall, '
                 f'{np.median(self.cpu) * 1e3:.1f} ms CPU')
 
     def status(self, name: str, hardware_id: str, now: float, started: bool = True) -> Status:
@@ -140,11 +145,14 @@ class StreamTiming:
             Whether the stream started (before: OK, "not streaming yet").
         """
         self._expire(now)
-        vals = [('mode', 'real time' if self.real_time else 'fast /clock'), ('block_period_s', f'{self.block_s:g}'),
-                ('warn_ratio', f'{WARN_RATIO:g}'), ('blocks', str(self.blocks)), ('late_blocks', str(self.late)),
+        vals = [('mode', 'real time' if self.real_time else 'fast /clock'),
+                ('block_period_s', f'{self.block_s:g}'),
+                ('warn_ratio', f'{WARN_RATIO:g}'), ('blocks', str(self.blocks)),
+                ('late_blocks', str(self.late)),
                 (f'late_blocks_last_{LATE_WINDOW_S:g}s', str(len(self.late_times)))]
         if self.wall:
-            vals += [('compute_ratio', f'{self.ratio():.3f}'), ('compute_cpu_ratio', f'{self.cpu_ratio():.3f}'),
+            vals += [('compute_ratio', f'{self.ratio():.3f}'),
+                     ('compute_cpu_ratio', f'{self.cpu_ratio():.3f}'),
                      ('compute_wall_ms_median', f'{np.median(self.wall) * 1e3:.2f}'),
                      ('compute_wall_ms_max', f'{max(self.wall) * 1e3:.2f}'),
                      ('compute_cpu_ms_median', f'{np.median(self.cpu) * 1e3:.2f}')]
@@ -156,7 +164,8 @@ class StreamTiming:
             message = 'not streaming yet'
         elif not self.real_time:
             r = self.ratio()
-            message = (f'fast /clock mode (no deadline): a block takes {r * 100:.0f} % of its period, '
+            message = (f'fast /clock mode (no deadline): a block takes {r * 100:.0f} % of its '
+                       'period, '
                        f'{1 / r:.1f}x real time' if r > 0 else 'fast /clock mode (no deadline)')
         elif not self.checked:
             message = f'measuring the compute per block ({self.blocks} of {CHECK_BLOCKS} blocks)'
@@ -166,7 +175,8 @@ class StreamTiming:
                        f'(> {WARN_RATIO * 100:.0f} %; {self._times_text()}); {REMEDIES}')
         elif len(self.late_times) > round(LATE_WARN_SHARE * LATE_WINDOW_S / self.block_s, 6):
             level = WARN
-            message = (f'{len(self.late_times)} blocks late in the last {LATE_WINDOW_S:g} s (worst '
+            message = (f'{len(self.late_times)} blocks late in the last {LATE_WINDOW_S:g} s '
+                       '(worst '
                        f'{max(x for _, x in self.late_times) * 1e3:.0f} ms after its end) while a block takes '
                        f'{self.ratio() * 100:.0f} % of its period: the process waited for the CPU (other '
                        f'processes) or for shaft_state; {REMEDIES}')
