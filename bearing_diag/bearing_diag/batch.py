@@ -79,8 +79,10 @@ class Settings:
     kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY
     speed_search_min_hz: float = 1.0
     speed_search_max_hz: float = 40.0
-    block_duration_s: float = 0.1            # blocks of a recording file (as bag_convert writes them)
-    meta: str = ''                           # metadata YAML of a single CSV/WAV (else <stem>.yaml beside it)
+    block_duration_s: float = 0.1            # blocks of a recording file
+                                             # (as bag_convert writes them)
+    meta: str = ''                           # metadata YAML of a single CSV/WAV
+                                             # (else <stem>.yaml beside it)
 
     def analysis_config(self) -> AnalysisConfig:
         return AnalysisConfig(window_s=self.window_s, detection=DetectionConfig())
@@ -107,7 +109,8 @@ class BearingResult:
     bearing: str = ''
     channels: str = ''
     speed_rpm: float = 0.0                    # mean speed used [rpm] (0: none)
-    speed_source: str = ''                    # given: shaft_state / tachometer / parameter; estimated
+    speed_source: str = ''                    # given: shaft_state / tachometer
+                                              # / parameter; estimated
     windows: int = 0                          # analysed windows (of the reference channel set)
     alarms: Dict[str, int] = field(default_factory=dict)     # fault -> windows with a detection
     evidence: Dict[str, int] = field(default_factory=dict)   # fault -> windows with evidence
@@ -122,7 +125,8 @@ class BearingResult:
         """Condition the verdict indicates: the fault with the most alarm windows, else healthy."""
         if not self.detected:
             return 'healthy'
-        return FAULT_CONDITION[max(self.detected, key=lambda k: (self.alarms[k], -FAULT_TYPES.index(k)))]
+        return FAULT_CONDITION[
+            max(self.detected, key=lambda k: (self.alarms[k], -FAULT_TYPES.index(k)))]
 
 
 @dataclass
@@ -192,7 +196,8 @@ def node_speed(settings: Settings, fault_orders: Dict[str, float]) -> SpeedArbit
     the same precedence and the same vibration estimator, without DDS. Messages count as
     received at time 0 and never go stale (a file has no receive time)."""
     return SpeedArbiter(settings.shaft_speed_rpm,
-                        lambda sensor: node_estimator(settings.speed_search_min_hz, settings.speed_search_max_hz,
+                        lambda sensor: node_estimator(settings.speed_search_min_hz,
+                                                      settings.speed_search_max_hz,
                                                       fault_orders),
                         math.inf)
 
@@ -210,7 +215,8 @@ def _recording_events(rec, settings: Settings) -> Iterator[tuple]:
         p = np.asarray(rec.tach_pulses_s, dtype=np.float64)
         for first, n in block_bounds(ref.num_samples, ref.sample_rate_hz, bd):
             t0 = round(first * 1e9 / ref.sample_rate_hz) * 1e-9
-            i0, i1 = np.searchsorted(p, [first / ref.sample_rate_hz, (first + n) / ref.sample_rate_hz])
+            i0, i1 = np.searchsorted(
+                p, [first / ref.sample_rate_hz, (first + n) / ref.sample_rate_hz])
             items.append((t0, 1, ('tach', t0, np.maximum(p[i0:i1] - t0, 0.0), int(i0),
                                   int(rec.pulses_per_revolution))))
     elif given and rec.speed_profile is not None:
@@ -223,7 +229,8 @@ def _recording_events(rec, settings: Settings) -> Iterator[tuple]:
     elif given:
         for first, _ in block_bounds(ref.num_samples, ref.sample_rate_hz, bd):
             t_ns = round(first * 1e9 / ref.sample_rate_hz)
-            items.append((t_ns * 1e-9, 1, ('speed', t_ns * 1e-9, rec.shaft_speed_rad_s * t_ns * 1e-9)))
+            items.append(
+                (t_ns * 1e-9, 1, ('speed', t_ns * 1e-9, rec.shaft_speed_rad_s * t_ns * 1e-9)))
     for s in rec.streams:
         data32 = np.ascontiguousarray(s.data_m_s2, dtype=np.float32)
         for first, n in block_bounds(s.num_samples, s.sample_rate_hz, bd):
@@ -246,14 +253,16 @@ def _bag_events(reader, settings: Settings) -> Iterator[tuple]:
             data = np.asarray(b.data, dtype=np.float32)
             if nch == 0 or ns == 0 or data.size != nch * ns:
                 continue                                   # the node skips a malformed block too
-            yield ('block', b.sensor_id or 'unnamed', int(b.first_sample_index), float(b.sample_rate_hz),
+            yield ('block', b.sensor_id or 'unnamed', int(b.first_sample_index),
+                   float(b.sample_rate_hz),
                    list(b.channel_names), data.reshape(nch, ns), _stamp(b.header.stamp))
         elif given and kind == 'bearing_msgs/ShaftState':
             s = ts.deserialize_cdr(m.data, 'bearing_msgs/msg/ShaftState')
             yield ('speed', _stamp(s.header.stamp), float(s.angle_rad))
         elif given and kind == 'bearing_msgs/Tachometer':
             t = ts.deserialize_cdr(m.data, 'bearing_msgs/msg/Tachometer')
-            yield ('tach', _stamp(t.header.stamp), np.asarray(t.pulse_offsets_s), int(t.first_pulse_index),
+            yield ('tach', _stamp(t.header.stamp), np.asarray(t.pulse_offsets_s),
+                   int(t.first_pulse_index),
                    int(t.pulses_per_revolution))
 
 
@@ -271,19 +280,24 @@ def _open(path: Path, settings: Settings):
             cd = r.custom_data or dict(r.metadata_records.get('bearing_rig', {}))
             bearing = settings.bearing or cd.get('bearing', '')
             if not bearing:
-                raise DatasetError(f'{path}: the bag does not say which bearing it holds (no custom_data '
+                raise DatasetError(f'{path}: the bag does not say which bearing it holds (no '
+                                   'custom_data '
                                    'bearing); give --bearing NAME')
-            return ('bag', bearing, cd.get('condition', ''), channel_bearings(cd), _bag_events(r, settings),
-                    bool(set(r.topics) & {'/shaft_state', '/tachometer', 'shaft_state', 'tachometer'}))
+            return ('bag', bearing, cd.get('condition', ''), channel_bearings(cd),
+                    _bag_events(r, settings),
+                    bool(set(r.topics) & {'/shaft_state', '/tachometer', 'shaft_state',
+                                          'tachometer'}))
         if path.suffix.lower() not in RECORDING_SUFFIXES:
-            raise DatasetError(f'{path}: not a recording or a bag (suffix {path.suffix!r}); give .mat '
+            raise DatasetError(f'{path}: not a recording or a bag (suffix {path.suffix!r}); give '
+                               '.mat '
                                '(CWRU/MFPT), .csv/.tsv/.txt/.wav with a metadata .yaml, or a bag folder')
         kind = detect_kind(path)
         meta = None
         if kind == 'generic':
             meta = Path(settings.meta) if settings.meta else path.with_suffix('.yaml')
             if not meta.is_file():
-                raise DatasetError(f'{path}: no metadata YAML ({meta.name} beside it); write one with '
+                raise DatasetError(f'{path}: no metadata YAML ({meta.name} beside it); write one '
+                                   'with '
                                    'bearing, condition, sample_rate_hz and the speed (docs/bags.md)')
         extra = [settings.catalog_file] if settings.catalog_file else None
         rec = load_recording(path, meta, kind, extra_catalog=extra)
@@ -307,12 +321,14 @@ def analyze_file(path, settings: Settings = Settings()) -> FileResult:
         res.error = f'{path}: {exc}'
     except Exception as exc:                                # noqa: BLE001 -- the batch goes on
         tb = traceback.extract_tb(exc.__traceback__)[-1]
-        res.error = (f'{path}: unexpected {type(exc).__name__}: {exc} (at {Path(tb.filename).name}:{tb.lineno}); '
+        res.error = (f'{path}: unexpected {type(exc).__name__}: {exc} (at '
+                     f'{Path(tb.filename).name}:{tb.lineno}); '
                      'please report it with this file')
     return res
 
 
-def bearing_channels(settings: Settings, bearing: str, chmap: Dict[str, str]) -> Dict[str, List[str]]:
+def bearing_channels(settings: Settings, bearing: str, chmap: Dict[str, str]) -> Dict[str,
+                                                                                      List[str]]:
     """Which bearings to analyse, each with its channels (an empty list: all channels), as
     one diagnostic node per bearing: see :class:`Settings` (``bearing``: the recording's
     bearing or the one given; ``chmap``: the recording's channel -> bearing map)."""
@@ -354,17 +370,23 @@ class _BearingRun:
         d = self.streams.get(sensor)
         if d is None:
             if self.channels and not set(self.channels) & set(names):
-                raise DatasetError(f'{self.path}: none of the channels {self.channels} is in stream {sensor!r} '
+                raise DatasetError(f'{self.path}: none of the channels {self.channels} is in '
+                                   f'stream {sensor!r} '
                                    f'(it has {", ".join(names)}); give --channels with some of these')
-            d = self.streams[sensor] = StreamDiagnoser(s.analysis_config(), self.bearing.fault_orders(),
-                                                       s.hop_s or None, s.kurtogram_every, self.channels or None,
+            d = self.streams[sensor] = StreamDiagnoser(s.analysis_config(),
+                                                       self.bearing.fault_orders(),
+                                                       s.hop_s or None, s.kurtogram_every,
+                                                       self.channels or None,
                                                        s.overlap)
-        self._collect(sensor, *d.push(first, fs, names, data, stamp, self.speed.callback(sensor)[0]))
+        self._collect(sensor,
+                      *d.push(first, fs, names, data, stamp, self.speed.callback(sensor)[0]))
 
     def finish(self, has_speed: bool) -> BearingResult:
-        for sensor, d in self.streams.items():   # end of the file: its tail, as the node at end of stream
+        for sensor, d in self.streams.items():   # end of the file: its tail,
+                                                 # as the node at end of stream
             self._collect(sensor, *d.flush(self.speed.callback(sensor)[0]))
-        _summarise(self.path, self.settings, self.res, self.streams, self.channels, self.windows, self.shaft_hz,
+        _summarise(self.path, self.settings, self.res, self.streams, self.channels, self.windows,
+                   self.shaft_hz,
                    has_speed, self.speed)
         return self.res
 
@@ -415,8 +437,10 @@ def _summarise(path, settings, res: BearingResult, streams, channels, windows, s
     res.windows = max(windows.values()) if windows else 0
     for k in FAULT_TYPES:
         # windows (sensor, start) in which any channel has the fault detected / in evidence
-        res.alarms[k] = len({(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.detected})
-        res.evidence[k] = len({(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.evidence})
+        res.alarms[k] = len(
+            {(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.detected})
+        res.evidence[k] = len(
+            {(v.sensor, v.t0_s) for v in res.verdicts if v.fault_type == k and v.evidence})
     res.speed_rpm = 60.0 * float(np.mean(shaft_hz)) if shaft_hz else 0.0
     seen = sorted(t for t in TOPICS if speed.received[t] is not None)
     if settings.speed == 'estimate' or (not has_speed and settings.shaft_speed_rpm <= 0):
@@ -465,7 +489,8 @@ def run_batch(paths: Sequence, settings: Settings = Settings(), workers: Optiona
                 results[i] = analyze_file(p, settings)
                 bar.update()
         else:
-            with ProcessPoolExecutor(max_workers=min(workers or os.cpu_count() or 1, len(paths))) as ex:
+            with ProcessPoolExecutor(
+                    max_workers=min(workers or os.cpu_count() or 1, len(paths))) as ex:
                 futs = {ex.submit(analyze_file, p, settings): i for i, p in enumerate(paths)}
                 for f in as_completed(futs):
                     results[futs[f]] = f.result()
@@ -478,7 +503,8 @@ def run_batch(paths: Sequence, settings: Settings = Settings(), workers: Optiona
 # ---------------------------------------------------------------- outputs
 
 TABLE_COLUMNS = (['file', 'bearing', 'label', 'channels', 'speed_rpm', 'speed_source', 'windows']
-                 + [f'{k}_verdict' for k in FAULT_TYPES] + [f'{k}_alarm_windows' for k in FAULT_TYPES]
+                 + [f'{k}_verdict' for k in FAULT_TYPES] + [
+                     f'{k}_alarm_windows' for k in FAULT_TYPES]
                  + ['predicted', 'truth', 'error'])
 
 
@@ -489,10 +515,14 @@ def table_rows(results: Sequence[FileResult], truth: Optional[Dict[str, str]] = 
     for r in results:
         for b in (r.bearings if not r.error else [r]):
             own = b.bearing == r.bearing
-            row = {'file': r.file, 'bearing': b.bearing, 'label': r.label if own else '', 'channels': b.channels,
-                   'speed_rpm': f'{b.speed_rpm:.1f}' if b.speed_rpm else '', 'speed_source': b.speed_source,
-                   'windows': str(b.windows) if not r.error else '', 'predicted': '' if r.error else b.predicted,
-                   'truth': (truth or {}).get(_label_key(r.file), '') if own else '', 'error': r.error}
+            row = {'file': r.file, 'bearing': b.bearing, 'label': r.label if own else '',
+                   'channels': b.channels,
+                   'speed_rpm': f'{b.speed_rpm:.1f}' if b.speed_rpm else '',
+                   'speed_source': b.speed_source,
+                   'windows': str(b.windows) if not r.error else '',
+                   'predicted': '' if r.error else b.predicted,
+                   'truth': (truth or {}).get(_label_key(r.file), '') if own else '',
+                   'error': r.error}
             for k in FAULT_TYPES:
                 row[f'{k}_verdict'] = '' if r.error else ('FAULT' if b.alarms.get(k) else 'ok')
                 row[f'{k}_alarm_windows'] = '' if r.error else str(b.alarms.get(k, 0))
@@ -500,7 +530,8 @@ def table_rows(results: Sequence[FileResult], truth: Optional[Dict[str, str]] = 
     return rows
 
 
-def write_table(results: Sequence[FileResult], out, truth: Optional[Dict[str, str]] = None) -> None:
+def write_table(results: Sequence[FileResult], out,
+                truth: Optional[Dict[str, str]] = None) -> None:
     """The table as CSV (one row per input and bearing, :data:`TABLE_COLUMNS`); ``out`` a path or a
     text file."""
     rows = table_rows(results, truth)
@@ -542,8 +573,11 @@ def read_labels(path) -> Dict[str, str]:
     return out
 
 
-def confusion_matrix(results: Sequence[FileResult], truth: Dict[str, str]) -> Tuple[List[str], np.ndarray, List[str]]:
-    """(classes, counts[truth, predicted], unlabelled files) over the analysed inputs with a label."""
+def confusion_matrix(results: Sequence[FileResult], truth: Dict[str, str]) -> Tuple[List[str],
+                                                                                    np.ndarray,
+                                                                                    List[str]]:
+    """(classes, counts[truth, predicted], unlabelled files) over the analysed inputs with a
+    label."""
     counts = np.zeros((len(CLASSES), len(CLASSES)), dtype=int)
     unlabelled = []
     for r in results:

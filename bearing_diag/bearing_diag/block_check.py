@@ -49,7 +49,8 @@ class BlockCheck:
         self.restart_jump_s = float(restart_jump_s)
         self._expected: Optional[int] = None      # first_sample_index the next block should have
         self._last_stamp: Optional[float] = None
-        self._anchor: Optional[tuple] = None      # (index, stamp [s], fs) the stamps are checked against
+        self._anchor: Optional[tuple] = None      # (index, stamp [s], fs) the
+                                                  # stamps are checked against
         self._warned: set = set()                 # fields already warned about in this stream
 
     def check(self, first_index: int, fs: float, stamp_s: float, num_samples: int,
@@ -70,12 +71,14 @@ class BlockCheck:
         v = BlockVerdict()
         if not (math.isfinite(fs) and fs > 0):
             v.accept = False
-            v.warnings.append(f'malformed block: sample_rate_hz = {fs!r}, not a finite positive number; '
+            v.warnings.append(f'malformed block: sample_rate_hz = {fs!r}, not a finite positive '
+                              'number; '
                               'block skipped')
             return v
         if channel_names == 0 or num_samples == 0 or data_size != channel_names * num_samples:
             v.accept = False
-            v.warnings.append(f'malformed block: {data_size} samples for {channel_names} channels x '
+            v.warnings.append(f'malformed block: {data_size} samples for {channel_names} channels '
+                              'x '
                               f'{num_samples}; block skipped')
             return v
         if (self._expected is not None and first_index < self._expected
@@ -85,7 +88,8 @@ class BlockCheck:
             self._warned.clear()
         if channel_axes != channel_names and 'channel_axes' not in self._warned:
             self._warned.add('channel_axes')
-            v.warnings.append(f'channel_axes has {channel_axes} entries for {channel_names} channel_names '
+            v.warnings.append(f'channel_axes has {channel_axes} entries for {channel_names} '
+                              'channel_names '
                               '(one axis per channel expected); block analysed')
         if self._anchor is None or self._anchor[2] != fs:
             self._anchor = (first_index, stamp_s, fs)

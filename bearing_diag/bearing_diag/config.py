@@ -19,43 +19,62 @@ __all__ = ['PARAMS', 'DiagConfig', 'configure']
 
 #: The node's parameters (docs/diagnostics.md, "Parameters", lists them; read at start-up).
 PARAMS = (
-    Param('bearing', 'ER16K', 'catalog name of the monitored bearing (bearing_common/bearings.yaml, or catalog_file)'),
-    Param('catalog_file', '', 'user catalog YAML that adds or overrides bearing entries (a diagnostics-only '
+    Param('bearing', 'ER16K',
+          'catalog name of the monitored bearing (bearing_common/bearings.yaml, or catalog_file)'),
+    Param('catalog_file', '',
+          'user catalog YAML that adds or overrides bearing entries (a diagnostics-only '
           'entry needs the kinematic fields only); empty = $BEARING_CATALOG, if set'),
-    Param('shaft_speed_rpm', 0.0, 'constant shaft speed [rpm] used when no shaft_state/tachometer arrives (a speed '
-          'topic overrides it); 0 = not given (then the speed is estimated from the vibration)', 0.0, 100000.0),
-    Param('accel_topics', ['accel/triaxial', 'accel/uniaxial'], 'AccelerometerBlock topics to analyse'),
+    Param('shaft_speed_rpm', 0.0,
+          'constant shaft speed [rpm] used when no shaft_state/tachometer arrives (a speed '
+          'topic overrides it); 0 = not given (then the speed is estimated from the vibration)',
+          0.0, 100000.0),
+    Param('accel_topics', ['accel/triaxial', 'accel/uniaxial'],
+          'AccelerometerBlock topics to analyse'),
     Param('sensors', [''], 'sensor_id values to analyse; empty = all'),
     Param('channels', [''], 'channel names to analyse (e.g. drive_end); empty = all'),
-    Param('window_s', 1.0, 'analysis window [s]; rounded up to a power-of-two number of samples', 0.05, 120.0),
-    Param('overlap', DEFAULT_OVERLAP, 'overlap of consecutive windows (0..0.95) as a fraction of the actual '
+    Param('window_s', 1.0, 'analysis window [s]; rounded up to a power-of-two number of samples',
+          0.05, 120.0),
+    Param('overlap', DEFAULT_OVERLAP,
+          'overlap of consecutive windows (0..0.95) as a fraction of the actual '
           '(power-of-two) window, hop = window * (1 - overlap); -1 = automatic: '
           'clip(1 - channels x fs / 48 kS/s, 0, 0.75) per stream', -1.0, 0.95),
     Param('hop_s', 0.0, 'time between analyses [s]; 0 = from the window and overlap', 0.0, 600.0),
     Param('window', 'hann', 'window of the amplitude spectrum (scipy.signal.get_window name)'),
-    Param('band_mode', 'auto', 'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, '
+    Param('band_mode', 'auto',
+          'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, '
           'whitened, fixed'),
-    Param('band_low_hz', 0.0, 'fixed demodulation band, low edge [Hz] (band_mode fixed)', 0.0, 1e6),
-    Param('band_high_hz', 0.0, 'fixed demodulation band, high edge [Hz] (band_mode fixed)', 0.0, 1e6),
-    Param('kurtogram_every', DEFAULT_KURTOGRAM_EVERY, 'recompute the kurtogram band every N windows (and at once '
+    Param('band_low_hz', 0.0, 'fixed demodulation band, low edge [Hz] (band_mode fixed)', 0.0,
+          1e6),
+    Param('band_high_hz', 0.0, 'fixed demodulation band, high edge [Hz] (band_mode fixed)', 0.0,
+          1e6),
+    Param('kurtogram_every', DEFAULT_KURTOGRAM_EVERY,
+          'recompute the kurtogram band every N windows (and at once '
           'when rms or kurtosis change)', 1, 1000),
     Param('snr_db', 8.0, 'fault line over local median floor of the SES [dB]', 0.0, 60.0),
     Param('harmonics', 3, 'harmonics of each fault frequency searched', 1, 10),
     Param('min_harmonics', 2, 'harmonics found (fundamental included) for evidence', 1, 10),
-    Param('slip_tolerance', 0.03, 'relative search below the kinematic frequency (slip) [-]', 0.001, 0.19),
-    Param('persistence', 2, 'evidence before a fault is reported, in windows\' worth (accumulated over '
+    Param('slip_tolerance', 0.03, 'relative search below the kinematic frequency (slip) [-]',
+          0.001, 0.19),
+    Param('persistence', 2,
+          'evidence before a fault is reported, in windows\' worth (accumulated over '
           'windows)', 1, 100),
     Param('order_max', 40.0, 'highest order of the order spectrum [orders]', 1.0, 500.0),
-    Param('speed_search_min_hz', 1.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]', 0.1, 1000.0),
-    Param('speed_search_max_hz', 40.0, 'tacho-less speed estimate: highest shaft frequency [Hz] (keep mains '
+    Param('speed_search_min_hz', 1.0, 'tacho-less speed estimate: lowest shaft frequency [Hz]',
+          0.1, 1000.0),
+    Param('speed_search_max_hz', 40.0,
+          'tacho-less speed estimate: highest shaft frequency [Hz] (keep mains '
           'and 2-pole motor lines at 50/60 Hz out when the shaft is slower)', 0.2, 2000.0),
-    Param('stale_timeout_s', 2.0, 'data or speed older than this is STALE on /diagnostics [s]', 0.1, 600.0),
+    Param('stale_timeout_s', 2.0, 'data or speed older than this is STALE on /diagnostics [s]',
+          0.1, 600.0),
     Param('diagnostics_period_s', 1.0, 'period of /diagnostics [s]', 0.05, 60.0),
-    Param('queue_depth', 200, 'subscription depth of each accel topic [blocks]; deep enough that a long analysis '
+    Param('queue_depth', 200,
+          'subscription depth of each accel topic [blocks]; deep enough that a long analysis '
           'window never makes the node drop blocks of a faster-than-real-time stream', 1, 100000),
-    Param('hardware_id', '', 'hardware_id of the /diagnostics statuses (the rig); empty = the node namespace '
+    Param('hardware_id', '',
+          'hardware_id of the /diagnostics statuses (the rig); empty = the node namespace '
           '(rig1 under /rig1, rig in the root namespace)'),
-    Param('publish_spectra', True, 'publish spectrum/envelope_spectrum/order_spectrum (off: detections only)'),
+    Param('publish_spectra', True,
+          'publish spectrum/envelope_spectrum/order_spectrum (off: detections only)'),
 )
 
 
@@ -81,7 +100,8 @@ def configure(p: dict) -> DiagConfig:
         raise ParameterError(f"parameter 'window': {p['window']!r} is not a scipy.signal window; "
                              "use e.g. hann, hamming, flattop, boxcar") from None
     if p['band_mode'] not in BAND_MODES:
-        raise ParameterError(f"parameter 'band_mode': {p['band_mode']!r}; use one of {', '.join(BAND_MODES)}")
+        raise ParameterError(
+            f"parameter 'band_mode': {p['band_mode']!r}; use one of {', '.join(BAND_MODES)}")
     if p['band_mode'] == 'fixed' and not (p['band_low_hz'] < p['band_high_hz']):
         raise ParameterError("parameters 'band_low_hz'/'band_high_hz': band_mode fixed needs "
                              f"band_low_hz < band_high_hz (got {p['band_low_hz']}, {p['band_high_hz']})")

@@ -34,7 +34,8 @@ from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, Sha
 class DiagnosticNode(Node):
     """Bearing diagnostics on accelerometer streams (one StreamDiagnoser per sensor)."""
 
-    MAX_PENDING = 200        # blocks waiting for the speed per sensor (speed_arbiter.PendingBlocks)
+    MAX_PENDING = 200        # blocks waiting for the speed per
+                             # sensor (speed_arbiter.PendingBlocks)
 
     def __init__(self, **kwargs):
         super().__init__('diagnostic', **kwargs)
@@ -56,14 +57,19 @@ class DiagnosticNode(Node):
         self.pub_track = self.create_publisher(OrderTrack, 'order_track', qos(10))
         self.pub_fault = self.create_publisher(FaultDetection, 'fault_detection', qos(50))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', qos(10))
-        # each topic under its resolved name (namespace and remapping applied): the data status names it
+        # each topic under its resolved name (namespace
+        # and remapping applied): the data status names it
         self.accel_topics = [self.resolve_topic_name(topic) for topic in p['accel_topics']]
         for topic, resolved in zip(p['accel_topics'], self.accel_topics):
-            self.create_subscription(AccelerometerBlock, topic, lambda msg, t=resolved: self._on_block(msg, t),
-                                     qos(p['queue_depth']), event_callbacks=match_logging(self, topic))
-        # speed messages come ~20x as often as blocks (200 Hz vs 10 Hz on the rig): keep as much time
+            self.create_subscription(AccelerometerBlock, topic, lambda msg,
+                                     t=resolved: self._on_block(msg, t),
+                                     qos(p['queue_depth']),
+                                     event_callbacks=match_logging(self, topic))
+        # speed messages come ~20x as often as blocks
+        # (200 Hz vs 10 Hz on the rig): keep as much time
         speed_depth = 20 * p['queue_depth']
-        # their matches are logged too: a speed source started after them loses no knot (docs/rig.md)
+        # their matches are logged too: a speed source
+        # started after them loses no knot (docs/rig.md)
         self.create_subscription(ShaftState, 'shaft_state', self._on_shaft_state, qos(speed_depth),
                                  event_callbacks=match_logging(self, 'shaft_state'))
         self.create_subscription(Tachometer, 'tachometer', self._on_tachometer, qos(speed_depth),
@@ -78,7 +84,8 @@ class DiagnosticNode(Node):
         self.checks: Dict[str, BlockCheck] = {}
         self.arbiter = SpeedArbiter(p['shaft_speed_rpm'], self._estimator, p['stale_timeout_s'])
         self.pending = PendingBlocks(self.arbiter, self.MAX_PENDING)
-        self.board = StatusBoard(self.get_fully_qualified_name(), rig_id(self.get_namespace(), p['hardware_id']),
+        self.board = StatusBoard(self.get_fully_qualified_name(),
+                                 rig_id(self.get_namespace(), p['hardware_id']),
                                  self.bearing.name, p['stale_timeout_s'], self.accel_topics)
         hop = (f'hop {self.hop_s:g} s' if self.hop_s else
                f'overlap {p["overlap"]:g}' if p['overlap'] >= 0 else 'overlap auto')
@@ -89,7 +96,8 @@ class DiagnosticNode(Node):
     # ---------------------------------------------------------------- speed source
     def _estimator(self, sensor: str) -> VibrationEstimator:
         """The tacho-less speed source of one sensor stream (speed_arbiter.node_estimator)."""
-        return node_estimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'], self.fault_orders)
+        return node_estimator(self.p['speed_search_min_hz'], self.p['speed_search_max_hz'],
+                              self.fault_orders)
 
     def _now(self) -> float:
         """Steady time [s] for ages and staleness (independent of /clock)."""
@@ -98,7 +106,8 @@ class DiagnosticNode(Node):
     # ---------------------------------------------------------------- speed
     def _speed_arrived(self, topic: str, first: bool) -> None:
         if first and self.arbiter.overridden():
-            self.get_logger().warning(f'{topic} arrived: the speed now comes from {topic}, which overrides '
+            self.get_logger().warning(f'{topic} arrived: the speed now comes from {topic}, which '
+                                      'overrides '
                                    f"the parameter shaft_speed_rpm = {self.p['shaft_speed_rpm']:g}")
         self._flush_all()
 
@@ -109,7 +118,8 @@ class DiagnosticNode(Node):
 
     def _on_tachometer(self, msg: Tachometer) -> None:
         first = self.arbiter.topic_seen() is None
-        self.arbiter.add_pulses(stamp_to_seconds(msg.header.stamp), msg.pulse_offsets_s, msg.first_pulse_index,
+        self.arbiter.add_pulses(stamp_to_seconds(msg.header.stamp), msg.pulse_offsets_s,
+                                msg.first_pulse_index,
                                 msg.pulses_per_revolution, self._now())
         self._speed_arrived('tachometer', first)
 
@@ -127,10 +137,13 @@ class DiagnosticNode(Node):
             int(msg.first_sample_index), fs, stamp, int(msg.num_samples), len(msg.channel_names),
             len(msg.channel_axes), len(msg.data))
         if v.restart:
-            self.get_logger().info(f'{sensor}: stream restarted at first_sample_index {msg.first_sample_index}; '
+            self.get_logger().info(f'{sensor}: stream restarted at first_sample_index '
+                                   f'{msg.first_sample_index}; '
                                    'its analysis starts over')
-            self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}')
-        for text in v.warnings:            # a skipped block may repeat: throttled; the others come once
+            self.board.restart(sensor,
+                               f'stream restarted at first_sample_index {msg.first_sample_index}')
+        for text in v.warnings:            # a skipped block may repeat:
+                                           # throttled; the others come once
             if v.accept:
                 self.get_logger().warning(f'{sensor}: {text}')
             else:
@@ -142,11 +155,15 @@ class DiagnosticNode(Node):
 
     def _flush(self, sensor: str) -> None:
         for msg, restart in self.pending.pop_ready(sensor, self._now()):
-            if restart:            # windows of the old stream may have been analysed since it arrived
+            if restart:            # windows of the old stream may have
+                                   # been analysed since it arrived
                 self.streams.pop(sensor, None)
                 self.arbiter.reset(sensor)
-                self.board.restart(sensor, f'stream restarted at first_sample_index {msg.first_sample_index}',
-                                   notes=False)    # the notes since its arrival are the new stream's
+                self.board.restart(sensor,
+                                   'stream restarted at first_sample_index '
+                                   f'{msg.first_sample_index}',
+                                   notes=False)    # the notes since its arrival
+                                                   # are the new stream's
             self._process_block(sensor, msg)
 
     def _flush_all(self) -> None:
@@ -159,7 +176,8 @@ class DiagnosticNode(Node):
         d = self.streams.get(sensor)
         if d is None:
             try:
-                d = StreamDiagnoser(self.cfg, self.fault_orders, self.hop_s, self.p['kurtogram_every'],
+                d = StreamDiagnoser(self.cfg, self.fault_orders, self.hop_s,
+                                    self.p['kurtogram_every'],
                                     self.channel_filter, self.p['overlap'])
             except ValueError as exc:
                 self.get_logger().error(str(exc))
@@ -167,7 +185,8 @@ class DiagnosticNode(Node):
             self.streams[sensor] = d
         speed, speeds = self.arbiter.callback(sensor)
         try:
-            events, out = d.push(int(msg.first_sample_index), float(msg.sample_rate_hz), list(msg.channel_names),
+            events, out = d.push(int(msg.first_sample_index), float(msg.sample_rate_hz),
+                                 list(msg.channel_names),
                                  data.reshape(nch, ns), stamp_to_seconds(msg.header.stamp), speed)
         except ValueError as exc:          # bad input, not a bearing fault: WARN
             self.board.note(sensor, f'{exc}', self._now())
@@ -194,7 +213,8 @@ class DiagnosticNode(Node):
         for (res, dets), sp in zip(out, speeds):
             self._publish_window(sensor, d, res, dets, sp)
 
-    def _publish_window(self, sensor: str, d: StreamDiagnoser, res: WindowResult, dets, sp) -> None:
+    def _publish_window(self, sensor: str, d: StreamDiagnoser, res: WindowResult, dets,
+                        sp) -> None:
         stamp = seconds_to_stamp(res.t0_s)
         overlap = max(0.0, d.effective_overlap or 0.0)
         for c, ch in enumerate(d.buffer.channels):
@@ -210,7 +230,8 @@ class DiagnosticNode(Node):
                                                        res.orders, res.order_amplitude[c], **kw))
                 if res.env_orders is not None:
                     self.pub_env_ord.publish(msgs.spectrum(*args, Spectrum.KIND_ENVELOPE, Spectrum.AXIS_ORDER,
-                                                           res.env_orders, res.env_order_amplitude[c], band=True,
+                                                           res.env_orders,
+                                                           res.env_order_amplitude[c], band=True,
                                                            **kw))
         if res.order_tracks:
             for c, ch in enumerate(d.buffer.channels):
@@ -220,9 +241,11 @@ class DiagnosticNode(Node):
             m = msgs.fault_detection(det, stamp, self.bearing.name, sensor, res.shaft_hz)
             self.pub_fault.publish(m)
             if det.detected:
-                detected.append(f'{det.fault_type}@{det.channel} ({m.measured_hz:.2f} Hz, {m.snr_db:.1f} dB)')
+                detected.append(f'{det.fault_type}@{det.channel} ({m.measured_hz:.2f} Hz, '
+                                f'{m.snr_db:.1f} dB)')
         self.board.window(sensor, WindowSummary(
-            res.t0_s, tuple(detected), tuple(sorted({det.fault_type for det in dets if det.evidence.evidence})),
+            res.t0_s, tuple(detected),
+            tuple(sorted({det.fault_type for det in dets if det.evidence.evidence})),
             res.band, res.shaft_hz, res.fs, res.n, res.domain, sp.source,
             self.arbiter.estimates.get(sensor) if sp.source.startswith('estimate') else None))
 
@@ -233,7 +256,8 @@ class DiagnosticNode(Node):
         self._flush_ended(now)
         topic = self.arbiter.topic_seen()
         speed = speed_status(self.board.name('shaft speed'), self.board.hardware_id, topic,
-                             now - self.arbiter.received[topic] if topic else 0.0, self.p['stale_timeout_s'],
+                             now - self.arbiter.received[topic] if topic else 0.0,
+                             self.p['stale_timeout_s'],
                              self.p['shaft_speed_rpm'], self.board.last_estimate())
         arr = msgs.diagnostic_array(self.board.report(now, speed), self.get_clock().now().to_msg())
         self.pub_diag.publish(arr)

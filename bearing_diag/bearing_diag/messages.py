@@ -1,4 +1,5 @@
-"""The diagnostic node's output messages, built from the dsp results (message types only, no rclpy).
+"""The diagnostic node's output messages, built from the dsp results (message types only, no
+rclpy).
 
 One function per message: :func:`spectrum`, :func:`order_track`, :func:`fault_detection`,
 and :func:`diagnostic_array` from the plain :class:`~bearing_diag.status.Status` list
@@ -29,7 +30,8 @@ def f32(a) -> array.array:
 def spectrum(stamp, sensor: str, channel: str, kind: int, axis: int, ax, values, res: WindowResult,
              window: str, overlap: float, band: bool = False) -> Spectrum:
     """One channel's spectrum of a window; ``band``: set the demodulation band (envelope)."""
-    m = Spectrum(header=Header(stamp=stamp), kind=kind, axis=axis, sensor_id=sensor, channel_name=channel)
+    m = Spectrum(header=Header(stamp=stamp), kind=kind, axis=axis, sensor_id=sensor,
+                 channel_name=channel)
     m.axis_start = float(ax[0])
     m.axis_resolution = float(ax[1] - ax[0])
     m.values = f32(values)
@@ -54,12 +56,15 @@ def order_track(stamp, sensor: str, channel: str, c: int, res: WindowResult) -> 
 
 
 def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: float) -> FaultDetection:
-    """FaultDetection of one Detection (evidence in Hz; error_pct against the kinematic frequency)."""
+    """FaultDetection of one Detection (evidence in Hz; error_pct against the kinematic
+    frequency)."""
     ev = det.evidence
-    m = FaultDetection(header=Header(stamp=stamp), fault_type=det.fault_type, bearing=bearing, sensor_id=sensor,
+    m = FaultDetection(header=Header(stamp=stamp), fault_type=det.fault_type, bearing=bearing,
+                       sensor_id=sensor,
                        channel_name=det.channel, detected=bool(det.detected),
                        consecutive_windows=int(det.consecutive_windows),
-                       shaft_speed_rad_s=2.0 * math.pi * shaft_hz, expected_hz=float(ev.expected_hz))
+                       shaft_speed_rad_s=2.0 * math.pi * shaft_hz,
+                       expected_hz=float(ev.expected_hz))
     mhz = ev.measured_hz if ev.harmonics_found else 0.0
     m.measured_hz = float(mhz)
     m.error_pct = float(100.0 * (mhz - ev.expected_hz) / ev.expected_hz) if mhz and ev.expected_hz else 0.0

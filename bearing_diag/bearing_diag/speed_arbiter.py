@@ -78,7 +78,8 @@ class EstimateState:
     windows: int
     candidates: str = ''
     uncertainty: float = float('nan')   # relative uncertainty of shaft_hz [-]
-    source: str = ''                    # what decided it: 'comb', 'comb+BPFI', 'comb+BSF' (TachoLessSpeed)
+    source: str = ''                    # what decided it: 'comb', 'comb+BPFI',
+                                        # 'comb+BSF' (TachoLessSpeed)
 
 
 class VibrationEstimator(Protocol):
@@ -101,7 +102,8 @@ class _TrackerAdapter:
     def update(self, x, fs) -> EstimateState:
         r = self.tracker.update(x, fs)
         return EstimateState(float(r.shaft_hz), bool(r.locked), bool(r.locked), float(r.margin),
-                             int(r.windows_used), r.describe(), float(getattr(r, 'uncertainty', float('nan'))),
+                             int(r.windows_used), r.describe(),
+                             float(getattr(r, 'uncertainty', float('nan'))),
                              str(getattr(r, 'source', '')))
 
 
@@ -143,8 +145,10 @@ class SpeedArbiter:
         self.shaft_speed_rpm = float(shaft_speed_rpm)
         self.make_estimator = make_estimator
         self.stale_timeout_s = float(stale_timeout_s)
-        self.history = {'shaft_state': encoder or AngleHistory(), 'tachometer': tacho or AngleHistory()}
-        self.received: Dict[str, Optional[float]] = {t: None for t in TOPICS}   # receive time of the last message
+        self.history = {'shaft_state': encoder or AngleHistory(),
+                        'tachometer': tacho or AngleHistory()}
+        # receive time of the last message
+        self.received: Dict[str, Optional[float]] = {t: None for t in TOPICS}
         self.estimators: Dict[str, VibrationEstimator] = {}
         self.estimates: Dict[str, EstimateState] = {}      # sensor -> state after its last window
 
@@ -157,7 +161,8 @@ class SpeedArbiter:
             return True
         return False
 
-    def add_pulses(self, t_ref_s: float, offsets_s, first_pulse_index: int, ppr: int, now: float) -> None:
+    def add_pulses(self, t_ref_s: float, offsets_s, first_pulse_index: int, ppr: int,
+                   now: float) -> None:
         """A ``tachometer`` message: pulse k at ``t_ref_s + offsets_s[k]``."""
         self.history['tachometer'].add_pulses(t_ref_s, offsets_s, first_pulse_index, ppr)
         self.received['tachometer'] = now
@@ -191,13 +196,15 @@ class SpeedArbiter:
 
     # ------------------------------------------------------------------ per window
     def speed(self, sensor: str, t0_s: float, t1_s: float, x: np.ndarray, fs: float) -> SpeedInfo:
-        """The speed of the window ``[t0_s, t1_s]`` (data time) of ``sensor``, samples ``x`` (C, n)."""
+        """The speed of the window ``[t0_s, t1_s]`` (data time) of ``sensor``, samples ``x`` (C,
+        n)."""
         for name in TOPICS:
             knots = self.history[name].knots_for(t0_s, t1_s)
             if knots is not None:
                 return SpeedInfo(1.0, knots, name)      # the mean speed follows from the angle
         if self.topic_seen() is not None:
-            return SpeedInfo(0.0, None, 'stale')        # a topic exists but does not cover the window
+            return SpeedInfo(0.0, None, 'stale')        # a topic exists but does
+                                                        # not cover the window
         if self.shaft_speed_rpm > 0:
             return SpeedInfo(self.shaft_speed_rpm / 60.0, None, 'parameter')
         est = self.estimators.get(sensor)
@@ -205,7 +212,8 @@ class SpeedArbiter:
             est = self.estimators[sensor] = self.make_estimator(sensor)
         e = est.update(x, fs)
         self.estimates[sensor] = e
-        return SpeedInfo(e.shaft_hz if e.locked else 0.0, None, 'estimate' if e.locked else 'estimate_unstable',
+        return SpeedInfo(e.shaft_hz if e.locked else 0.0, None,
+                         'estimate' if e.locked else 'estimate_unstable',
                          uncertainty=e.uncertainty)
 
     def callback(self, sensor: str) -> Tuple[Callable, List[SpeedInfo]]:

@@ -97,7 +97,8 @@ def _window_values(w: WindowSummary) -> List[Tuple[str, str]]:
     return vals
 
 
-def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, stale_timeout_s: float,
+def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float,
+                  stale_timeout_s: float,
                   windows: Sequence[WindowSummary], last: Optional[WindowSummary],
                   notes: Sequence[str] = (), restarted: str = '') -> Status:
     """Status of one sensor.
@@ -131,7 +132,8 @@ def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, 
     elif last is not None:
         level, message = window_verdict(last)
     else:
-        level, message = OK, 'collecting the first window' + (f' ({restarted})' if restarted else '')
+        level, message = OK, 'collecting the first window' + (
+            f' ({restarted})' if restarted else '')
     if data_age_s > stale_timeout_s:
         stale = f'no data for {data_age_s:.1f} s'
         if windows and level == ERROR:      # a fault found since the last status still shows once
@@ -221,9 +223,11 @@ def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Map
     got = [t for t in topics if t in last_rx]
     silent = [t for t in topics if t not in last_rx]
     vals = [('topics', ', '.join(topics))]
-    vals += [(f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
+    vals += [
+        (f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
     if not got:
-        return Status(STALE, name, 'no accelerometer data received yet' + (f' on {", ".join(topics)}' if topics
+        return Status(STALE, name,
+                      'no accelerometer data received yet' + (f' on {", ".join(topics)}' if topics
                                                                            else ''), hardware_id, tuple(vals))
     stopped = [t for t in got if now - last_rx[t] > stale_timeout_s]
     live = [t for t in got if t not in stopped]
@@ -232,7 +236,8 @@ def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Map
         if live:
             message += f'; receiving {", ".join(live)}'
         return Status(STALE, name, message, hardware_id, tuple(vals))
-    message = f'receiving {", ".join(live)}' + (f' (nothing yet on {", ".join(silent)})' if silent else '')
+    message = f'receiving {", ".join(live)}' + (
+        f' (nothing yet on {", ".join(silent)})' if silent else '')
     return Status(OK, name, message, hardware_id, tuple(vals))
 
 
@@ -312,7 +317,8 @@ class StatusBoard:
         for sensor, s in sorted(self.sensors.items()):
             notes = [t for t, until in s.notes if now <= until]
             out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}', self.bearing,
-                                     now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes, s.restarted))
+                                     now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes,
+                                     s.restarted))
             s.since = []
         out.append(speed)
         return out

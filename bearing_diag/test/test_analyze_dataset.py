@@ -33,7 +33,8 @@ def test_table_confusion_matrix_and_failures_at_the_end(tmp_path):
     bad.write_bytes(b'\x00' * 64)
     labels = tmp_path / 'labels.csv'
     labels.write_text(f'file,truth\n{OR.name},outer_race\n{IR.name},inner_race\n')
-    code, out, err = _run(OR, bad, IR, '--labels', labels, '-o', tmp_path / 't.csv', '--workers', '2')
+    code, out, err = _run(OR, bad, IR, '--labels', labels, '-o', tmp_path / 't.csv', '--workers',
+                          '2')
     assert code == 1                                         # one input failed
     rows = _table(tmp_path / 't.csv')
     # one row per input and bearing (CWRU: drive-end and fan-end bearing), one for a failed input
@@ -44,7 +45,8 @@ def test_table_confusion_matrix_and_failures_at_the_end(tmp_path):
     assert rows[0]['predicted'] == 'outer_race' and rows[2]['predicted'] == 'inner_race'
     assert rows[1]['error'].startswith(f'{bad}: cannot read as a MATLAB .mat file')
     assert '2 labelled files, 2 correct (100 %)' in out
-    assert err.rstrip().splitlines()[-2:] == ['analyze_dataset: 1 input(s) failed:', f'  {rows[1]["error"]}']
+    assert err.rstrip().splitlines()[-2:] == ['analyze_dataset: 1 input(s) failed:',
+                                              f'  {rows[1]["error"]}']
 
 
 def test_all_good_inputs_exit_0_and_bad_arguments_exit_2(tmp_path):
@@ -61,9 +63,11 @@ def test_all_good_inputs_exit_0_and_bad_arguments_exit_2(tmp_path):
 def test_dask_cluster_gives_the_local_table(tmp_path):
     """A real Dask cluster (scheduler + one worker process on loopback) started by the test."""
     distributed = pytest.importorskip('distributed')
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host='127.0.0.1',
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1',
                                   dashboard_address=None) as cluster:
-        code, _, err = _run(OR, IR, '--scheduler', cluster.scheduler_address, '-o', tmp_path / 'dask.csv')
+        code, _, err = _run(OR, IR, '--scheduler', cluster.scheduler_address, '-o',
+                            tmp_path / 'dask.csv')
     assert code == 0, err
     code, _, _ = _run(OR, IR, '--workers', '1', '-o', tmp_path / 'local.csv')
     assert code == 0

@@ -33,7 +33,8 @@ G = 9.80665
 
 
 def _verdicts(r: FileResult):
-    return [(v.sensor, round(v.t0_s, 9), v.channel, v.fault_type, v.detected, v.consecutive_windows)
+    return [(v.sensor, round(v.t0_s, 9), v.channel, v.fault_type, v.detected,
+             v.consecutive_windows)
             for v in r.verdicts]
 
 
@@ -59,7 +60,8 @@ def test_each_channel_is_analysed_with_the_bearing_it_sits_on():
     assert [(b.bearing, b.channels) for b in o.bearings] == [('SKF_6205_2RS', 'drive_end'),
                                                             ('SKF_6203_2RS', 'fan_end')]
     de, fe = o.bearings
-    assert (o.bearing, o.channels, o.alarms, o.verdicts) == (de.bearing, de.channels, de.alarms, de.verdicts)
+    assert (o.bearing, o.channels, o.alarms, o.verdicts) == (de.bearing, de.channels, de.alarms,
+                                                             de.verdicts)
     assert de.predicted == 'outer_race'
     # the fan-end bearing carries no seeded fault, and its fault orders (BPFO 3.053, BPFI 4.947,
     # BSF 1.994) are far from the drive-end BPFO (3.585 orders) and its harmonics
@@ -99,7 +101,8 @@ def test_parallel_results_equal_the_serial_ones_in_input_order():
 
 
 def _meta(path, **kw):
-    d = {'bearing': 'SKF_6205_2RS', 'condition': 'outer_race', 'sample_rate_hz': 12000.0, 'units': 'm/s^2'}
+    d = {'bearing': 'SKF_6205_2RS', 'condition': 'outer_race', 'sample_rate_hz': 12000.0,
+         'units': 'm/s^2'}
     d.update(kw)
     d = {k: v for k, v in d.items() if v is not None}
     path.with_suffix('.yaml').write_text(yaml.safe_dump(d))
@@ -118,9 +121,11 @@ def test_bad_inputs_fail_alone_with_the_file_and_the_fix(tmp_path):
     assert "notes.txt: no data lines: line 1 ('hello') reads as a header" in res['notes.txt'].error
     assert 'one column of numbers per channel' in res['notes.txt'].error
     assert "nofs.yaml: missing key 'sample_rate_hz'" in res['nofs.csv'].error
-    assert 'lonely.csv: no metadata YAML (lonely.yaml beside it); write one' in res['lonely.csv'].error
+    assert 'lonely.csv: no metadata YAML (lonely.yaml beside it); write one' in res[
+        'lonely.csv'].error
     assert 'junk.mat: cannot read as a MATLAB .mat file' in res['junk.mat'].error
-    assert not res[OR.name].error and res[OR.name].predicted == 'outer_race'     # the batch went on
+    # the batch went on
+    assert not res[OR.name].error and res[OR.name].predicted == 'outer_race'
     bad = analyze_file(OR, Settings(channels=('accel_x',)))
     assert "none of the channels ['accel_x'] is in stream 'uniaxial' (it has drive_end, fan_end, base); " \
            'give --channels' in bad.error
@@ -135,12 +140,14 @@ def test_folders_expand_to_recordings_and_bags(tmp_path):
 
 def test_labels_give_a_confusion_matrix(tmp_path):
     labels = tmp_path / 'labels.csv'
-    labels.write_text('file,truth\n' + f'{OR.name},outer_race\n{IR.name},inner_race\n{NORMAL.name},healthy\n')
+    labels.write_text(
+        'file,truth\n' + f'{OR.name},outer_race\n{IR.name},inner_race\n{NORMAL.name},healthy\n')
     truth = read_labels(labels)
     results = run_batch([OR, IR, NORMAL], workers=2, progress=False)
     classes, m, unlabelled = confusion_matrix(results, truth)
     ix = classes.index
-    assert m[ix('outer_race'), ix('outer_race')] == 1 and m[ix('inner_race'), ix('inner_race')] == 1
+    assert m[ix('outer_race'), ix('outer_race')] == 1 and m[ix('inner_race'),
+                                                            ix('inner_race')] == 1
     assert m[ix('healthy'), ix('healthy')] == 1 and m.sum() == 3 and not unlabelled
     out = tmp_path / 't.csv'
     write_table(results, out, truth)
@@ -175,7 +182,8 @@ def test_tachometer_channel_drives_the_order_domain_analysis(tmp_path):
     r = analyze_file(tmp_path / 'or_tach.csv')
     assert not r.error, r.error
     assert r.speed_source == 'given: tachometer'
-    assert r.speed_rpm == pytest.approx(rpm, rel=2e-3)       # pulses on a 12 kHz grid: 1 sample in 0.033 s
+    assert r.speed_rpm == pytest.approx(rpm, rel=2e-3)       # pulses on a 12 kHz grid:
+                                                             # 1 sample in 0.033 s
     assert r.predicted == 'outer_race' and r.alarms['BPFI'] == 0
     assert r.channels == 'drive_end'
 

@@ -8,7 +8,8 @@ FS = 1000.0
 
 def blk(i, stamp=None, fs=FS, n=100, names=2, axes=2, size=None):
     """Arguments of BlockCheck.check for a block at index ``i`` (stamp i / FS unless given)."""
-    return (i, fs, i / FS if stamp is None else stamp, n, names, axes, names * n if size is None else size)
+    return (i, fs, i / FS if stamp is None else stamp, n, names, axes,
+            names * n if size is None else size)
 
 
 # (case, the block, accepted, words of its one warning or None)
@@ -17,9 +18,11 @@ MALFORMED = [
     ('sample_rate_hz 0', blk(0, fs=0.0), False, 'sample_rate_hz = 0.0'),
     ('sample_rate_hz negative', blk(0, fs=-12000.0), False, 'sample_rate_hz = -12000.0'),
     ('sample_rate_hz nan', blk(0, fs=float('nan')), False, 'sample_rate_hz = nan'),
-    ('data shorter than channels x num_samples', blk(0, size=150), False, '150 samples for 2 channels x 100'),
+    ('data shorter than channels x num_samples', blk(0, size=150), False,
+     '150 samples for 2 channels x 100'),
     ('no channels', blk(0, names=0, axes=0), False, 'for 0 channels'),
-    ('channel_axes short: analysed, named', blk(0, axes=1), True, 'channel_axes has 1 entries for 2 channel_names'),
+    ('channel_axes short: analysed, named', blk(0, axes=1), True,
+     'channel_axes has 1 entries for 2 channel_names'),
     ('channel_axes empty', blk(0, axes=0), True, 'channel_axes has 0 entries'),
 ]
 
@@ -69,7 +72,8 @@ def test_a_gap_with_consistent_stamps_is_not_a_stamp_problem():
 
 
 def test_rate_change_takes_a_new_reference():
-    vs = run([blk(0), blk(100, fs=2000.0, stamp=5.0), blk(300, fs=2000.0, stamp=5.0 + 200 / 2000.0)])
+    vs = run(
+        [blk(0), blk(100, fs=2000.0, stamp=5.0), blk(300, fs=2000.0, stamp=5.0 + 200 / 2000.0)])
     assert all(v.warnings == [] for v in vs)
 
 
@@ -91,6 +95,7 @@ def test_restart(case, after, flags):
 
 
 def test_after_a_restart_the_stamps_are_checked_against_the_new_stream_and_warned_anew():
-    vs = run([blk(0), blk(100, stamp=0.5), blk(0, stamp=50.0), blk(100, stamp=50.1), blk(200, stamp=52.0)])
+    vs = run([blk(0), blk(100, stamp=0.5), blk(0, stamp=50.0), blk(100, stamp=50.1),
+              blk(200, stamp=52.0)])
     assert [len(v.warnings) for v in vs] == [0, 1, 0, 0, 1]
     assert vs[2].restart

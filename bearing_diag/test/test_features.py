@@ -26,7 +26,8 @@ def test_gaussian_noise_statistics():
     # estimator spread at n = 12000: kurtosis sqrt(24/n) = 0.045, skewness sqrt(6/n) = 0.022
     assert k == pytest.approx(3.0, abs=0.2)
     assert s == pytest.approx(0.0, abs=0.1)
-    assert shape == pytest.approx(math.sqrt(math.pi / 2), abs=0.01)     # rms / mean|x| of a Gaussian
+    # rms / mean|x| of a Gaussian
+    assert shape == pytest.approx(math.sqrt(math.pi / 2), abs=0.01)
     assert crest > 3.0 and impulse == pytest.approx(crest * shape, rel=1e-12)
 
 

@@ -28,7 +28,8 @@ class FakeEstimator:
 
 
 def arbiter(rpm=0.0, locked=True, shaft_state=None, tachometer=None, now=100.0):
-    """An arbiter with knots of a 10 Hz shaft over ``shaft_state``/``tachometer`` = (t0, t1) [s]."""
+    """An arbiter with knots of a 10 Hz shaft over ``shaft_state``/``tachometer`` = (t0, t1)
+    [s]."""
     a = SpeedArbiter(rpm, lambda sensor: FakeEstimator(locked), stale_timeout_s=2.0)
     if shaft_state is not None:
         for t in np.arange(shaft_state[0], shaft_state[1] + 1e-9, 0.005):
@@ -46,11 +47,15 @@ CASES = [
     ('nothing given: the estimate', dict(), 'estimate', 25.0, False),
     ('estimate not locked: no speed', dict(locked=False), 'estimate_unstable', 0.0, False),
     ('parameter', dict(rpm=1800.0), 'parameter', 30.0, False),
-    ('shaft_state covers: it wins over the parameter', dict(rpm=1800.0, shaft_state=(0, 3)), 'shaft_state', None, True),
+    ('shaft_state covers: it wins over the parameter', dict(rpm=1800.0, shaft_state=(0, 3)),
+     'shaft_state', None, True),
     ('tachometer covers', dict(tachometer=(0, 3)), 'tachometer', None, True),
-    ('both cover: shaft_state first', dict(shaft_state=(0, 3), tachometer=(0, 3)), 'shaft_state', None, True),
-    ('shaft_state covers not, tachometer does', dict(shaft_state=(5, 8), tachometer=(0, 3)), 'tachometer', None, True),
-    ('a topic came but covers not: stale, no fallback to the parameter', dict(rpm=1800.0, shaft_state=(5, 8)),
+    ('both cover: shaft_state first', dict(shaft_state=(0, 3), tachometer=(0, 3)), 'shaft_state',
+     None, True),
+    ('shaft_state covers not, tachometer does', dict(shaft_state=(5, 8), tachometer=(0, 3)),
+     'tachometer', None, True),
+    ('a topic came but covers not: stale, no fallback to the parameter',
+     dict(rpm=1800.0, shaft_state=(5, 8)),
      'stale', 0.0, False),
 ]
 

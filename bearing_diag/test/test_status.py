@@ -18,8 +18,10 @@ from bearing_diag.status import (
 
 
 def win(detected=(), evidence=(), source='shaft_state', shaft_hz=10.0, stamp=0.0, estimate=None):
-    return WindowSummary(stamp, tuple(detected), tuple(evidence), (1000.0, 4000.0), shaft_hz, 25600.0, 32768,
-                         'order' if source in ('shaft_state', 'tachometer') else 'frequency', source, estimate)
+    return WindowSummary(stamp, tuple(detected), tuple(evidence), (1000.0, 4000.0), shaft_hz,
+                         25600.0, 32768,
+                         'order' if source in ('shaft_state', 'tachometer') else 'frequency',
+                         source, estimate)
 
 
 UNLOCKED = EstimateState(5.97, False, False, 1.1, 3, '358.2 rpm (1.9), 1790.0 rpm (1.7)')
@@ -29,8 +31,10 @@ VERDICTS = [
     ('healthy', win(), OK, 'no bearing fault'),
     ('detected', win(detected=['BPFO@x (35.40 Hz, 30.1 dB)']), ERROR, 'bearing fault: BPFO@x'),
     ('evidence only', win(evidence=['BPFO']), WARN, 'not yet persistent: BPFO'),
-    ('speed topic stopped covering', win(source='stale', shaft_hz=0.0), STALE, 'fault search paused'),
-    ('estimate not locked, with candidates', win(source='estimate_unstable', shaft_hz=0.0, estimate=UNLOCKED),
+    ('speed topic stopped covering', win(source='stale', shaft_hz=0.0), STALE,
+     'fault search paused'),
+    ('estimate not locked, with candidates',
+     win(source='estimate_unstable', shaft_hz=0.0, estimate=UNLOCKED),
      WARN, 'speed uncertain'),
     ('shaft at standstill', win(shaft_hz=0.0), STALE, 'standstill'),
     ('parameter speed, healthy', win(source='parameter', shaft_hz=29.9), OK, 'no bearing fault'),
@@ -49,7 +53,8 @@ def test_uncertain_estimate_names_the_candidates():
 
 
 def status(windows=(), last=None, age=0.1, notes=(), restarted=''):
-    return sensor_status('/rig1/diagnostic: triaxial', 'rig1/triaxial', 'ER16K', age, 2.0, list(windows), last,
+    return sensor_status('/rig1/diagnostic: triaxial', 'rig1/triaxial', 'ER16K', age, 2.0,
+                         list(windows), last,
                          notes, restarted)
 
 
@@ -57,18 +62,24 @@ FAULT = win(detected=['BPFO@x (35.40 Hz, 30.1 dB)'], stamp=1.0)
 # (case, kwargs of status(), level, words in the message)
 SENSOR = [
     ('no window yet', dict(), OK, 'collecting the first window'),
-    ('after a restart: collecting, naming why', dict(restarted='stream restarted at first_sample_index 0'), OK,
+    ('after a restart: collecting, naming why',
+     dict(restarted='stream restarted at first_sample_index 0'), OK,
      'collecting the first window (stream restarted'),
     ('one fault window among healthy ones since the last status: ERROR',
-     dict(windows=[win(), FAULT, win(stamp=2.0)], last=win(stamp=2.0)), ERROR, 'worst of 3 windows'),
+     dict(windows=[win(), FAULT, win(stamp=2.0)], last=win(stamp=2.0)), ERROR,
+     'worst of 3 windows'),
     ('fault in the last window', dict(windows=[win(), FAULT], last=FAULT), ERROR, 'bearing fault'),
     ('no new window: the last one holds', dict(last=FAULT), ERROR, 'bearing fault'),
-    ('data stopped: STALE over the last verdict', dict(last=FAULT, age=2.5), STALE, 'no data for 2.5 s'),
-    ('data stopped: STALE over a healthy window since the last status', dict(windows=[win()], last=win(), age=2.5),
+    ('data stopped: STALE over the last verdict', dict(last=FAULT, age=2.5), STALE,
+     'no data for 2.5 s'),
+    ('data stopped: STALE over a healthy window since the last status',
+     dict(windows=[win()], last=win(), age=2.5),
      STALE, 'no data for 2.5 s'),
     ('a fault found after the data stopped still shows once, with the data age',
-     dict(windows=[FAULT], last=FAULT, age=2.5), ERROR, 'bearing fault: BPFO@x (35.40 Hz, 30.1 dB); no data for 2.5 s'),
-    ('a note raises OK to WARN', dict(last=win(), notes=['gap: 600 samples missing']), WARN, 'gap'),
+     dict(windows=[FAULT], last=FAULT, age=2.5), ERROR,
+     'bearing fault: BPFO@x (35.40 Hz, 30.1 dB); no data for 2.5 s'),
+    ('a note raises OK to WARN', dict(last=win(), notes=['gap: 600 samples missing']), WARN,
+     'gap'),
     ('a note leaves ERROR', dict(last=FAULT, notes=['gap: x']), ERROR, 'gap'),
     ('a note leaves STALE', dict(last=FAULT, age=3.0, notes=['gap: x']), STALE, 'gap'),
     ('a malformed block on a healthy bearing is WARN, never ERROR',
@@ -87,7 +98,8 @@ def test_sensor_status_values_describe_the_window_shown():
     st = status(windows=[win(stamp=0.0), FAULT, win(stamp=2.0)], last=win(stamp=2.0))
     v = dict(st.values)
     assert v['window_start_s'] == '1.000' and v['windows_since_last_status'] == '3'
-    assert v['speed_source'] == 'shaft_state' and v['analysis_domain'] == 'order' and v['bearing'] == 'ER16K'
+    assert v['speed_source'] == 'shaft_state' and v['analysis_domain'] == 'order' and v[
+        'bearing'] == 'ER16K'
     est = dict(status(last=win(source='estimate', shaft_hz=29.9,
                                    estimate=EstimateState(29.9, True, True, 2.0, 5))).values)
     assert est['speed_estimate_rpm'] == '1794.0' and est['speed_source'] == 'estimate'
@@ -97,25 +109,30 @@ CONFIDENT = EstimateState(23.7, True, True, 2.5, 5, '1422.0 rpm')
 # (case, topic, age, parameter rpm, estimate, level, source, words)
 SPEED = [
     ('shaft_state live', 'shaft_state', 0.1, 0.0, None, OK, 'shaft_state', 'from shaft_state'),
-    ('shaft_state live overrides the parameter, and says so', 'shaft_state', 0.1, 1797.0, None, OK, 'shaft_state',
+    ('shaft_state live overrides the parameter, and says so', 'shaft_state', 0.1, 1797.0, None, OK,
+     'shaft_state',
      'overrides the parameter shaft_speed_rpm = 1797'),
-    ('shaft_state stopped', 'shaft_state', 2.5, 0.0, None, STALE, 'shaft_state', 'stopped 2.5 s ago'),
+    ('shaft_state stopped', 'shaft_state', 2.5, 0.0, None, STALE, 'shaft_state',
+     'stopped 2.5 s ago'),
     ('tachometer', 'tachometer', 0.1, 0.0, None, OK, 'tachometer', 'from tachometer'),
     ('parameter', None, 0.0, 1797.0, None, OK, 'parameter', 'parameter shaft_speed_rpm = 1797'),
-    ('confident estimate', None, 0.0, 0.0, CONFIDENT, OK, 'estimate', 'estimated from the vibration: 1422.0 rpm'),
+    ('confident estimate', None, 0.0, 0.0, CONFIDENT, OK, 'estimate',
+     'estimated from the vibration: 1422.0 rpm'),
     ('doubtful estimate never OK', None, 0.0, 0.0, UNLOCKED, WARN, 'estimate', 'speed uncertain'),
     ('nothing yet', None, 0.0, 0.0, None, OK, 'none', 'no speed yet'),
 ]
 
 
-@pytest.mark.parametrize('case, topic, age, rpm, est, level, source, words', SPEED, ids=[s[0] for s in SPEED])
+@pytest.mark.parametrize('case, topic, age, rpm, est, level, source, words', SPEED,
+                         ids=[s[0] for s in SPEED])
 def test_speed_status(case, topic, age, rpm, est, level, source, words):
     st = speed_status('/rig1/diagnostic: shaft speed', 'rig1', topic, age, 2.0, rpm, est)
     assert st.level == level and words in st.message, st.message
     assert dict(st.values)['source'] == source
 
 
-@pytest.mark.parametrize('ns, given, rid', [('/rig1', '', 'rig1'), ('/plant/rig2', '', 'plant/rig2'),
+@pytest.mark.parametrize('ns, given, rid',
+                         [('/rig1', '', 'rig1'), ('/plant/rig2', '', 'plant/rig2'),
                                             ('/', '', 'rig'), ('/rig1', 'gearbox_7', 'gearbox_7')])
 def test_rig_id(ns, given, rid):
     assert rig_id(ns, given) == rid
@@ -130,7 +147,8 @@ DATA = [
      f'receiving {UNI} (nothing yet on {TRI})'),
     ('both stopped: each named with how long ago', {TRI: 3.9, UNI: 4.0}, STALE,
      f'{TRI} stopped 6.1 s ago, {UNI} stopped 6.0 s ago'),
-    ('one stopped, the other live', {TRI: 3.9, UNI: 9.9}, STALE, f'{TRI} stopped 6.1 s ago; receiving {UNI}'),
+    ('one stopped, the other live', {TRI: 3.9, UNI: 9.9}, STALE,
+     f'{TRI} stopped 6.1 s ago; receiving {UNI}'),
     ('just within the timeout', {TRI: 8.0, UNI: 8.0}, OK, f'receiving {TRI}, {UNI}'),
 ]
 
@@ -153,7 +171,8 @@ def test_every_name_stays_in_the_report_for_the_nodes_lifetime():
     assert names(0.0) == ['/rig1/diagnostic: data', '/rig1/diagnostic: shaft speed']
     b.topic_block(TRI, 1.0)
     b.block('triaxial', 1.0)
-    full = ['/rig1/diagnostic: data', '/rig1/diagnostic: triaxial', '/rig1/diagnostic: shaft speed']
+    full = ['/rig1/diagnostic: data', '/rig1/diagnostic: triaxial',
+            '/rig1/diagnostic: shaft speed']
     levels = {}
     for t in (1.5, 2.0, 10.0):                        # receiving, then stopped for 9 s
         rep = b.report(t, sp)
@@ -204,7 +223,8 @@ def test_board_shows_a_fault_found_in_the_tail_as_error_once_then_stale():
     b.block('x', 0.0)
     b.window('x', win())
     assert b.report(0.5, sp)[1].level == OK
-    b.window('x', FAULT)                                # the tail, analysed 2.2 s after the last block
+    b.window('x', FAULT)                                # the tail, analysed 2.2
+                                                        # s after the last block
     st = b.report(2.2, sp)[1]
     assert st.level == ERROR and 'no data for 2.2 s' in st.message, st.message
     st = b.report(2.7, sp)[1]

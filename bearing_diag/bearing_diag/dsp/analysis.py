@@ -1,4 +1,5 @@
-"""The diagnostic pipeline of the node without ROS, over a whole recording, and its speed callbacks.
+"""The diagnostic pipeline of the node without ROS, over a whole recording, and its speed
+callbacks.
 
 The pipeline's parts live in their own modules, re-exported here (this module's ``__all__``
 is the pipeline's public API):
@@ -41,9 +42,12 @@ from .stream import Detection, FaultTracker, StreamBuffer, StreamDiagnoser, Stre
 from .window import SpeedInfo, WindowResult, analyze_window
 
 __all__ = ['BAND_MODES', 'DEFAULT_OVERLAP', 'DEFAULT_KURTOGRAM_EVERY', 'AUTO_OVERLAP_BUDGET_SPS',
-           'auto_overlap', 'AnalysisConfig', 'window_samples', 'MIN_WINDOW', 'WindowPlan', 'plan_windows',
-           'WindowResult', 'analyze_window', 'StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection',
-           'SpeedInfo', 'StreamDiagnoser', 'constant_speed', 'tacholess_speed', 'diagnose_recording']
+           'auto_overlap', 'AnalysisConfig', 'window_samples', 'MIN_WINDOW', 'WindowPlan',
+           'plan_windows',
+           'WindowResult', 'analyze_window', 'StreamEvent', 'StreamBuffer', 'FaultTracker',
+           'Detection',
+           'SpeedInfo', 'StreamDiagnoser', 'constant_speed', 'tacholess_speed',
+           'diagnose_recording']
 
 
 def constant_speed(shaft_hz: float):
@@ -75,7 +79,8 @@ def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: O
                        block: int = 4096, channels: Sequence[str] = ('ch0',),
                        kurtogram_every: int = 4, flush: bool = False,
                        speed_range_hz: Tuple[float, float] = (1.0, 40.0),
-                       overlap: float = DEFAULT_OVERLAP) -> List[Tuple[WindowResult, List[Detection]]]:
+                       overlap: float = DEFAULT_OVERLAP) -> List[
+                           Tuple[WindowResult, List[Detection]]]:
     """Run the node's pipeline over a whole recording at constant speed (offline use, tests).
 
     Parameters
@@ -105,7 +110,8 @@ def diagnose_recording(x, fs: float, fault_orders: Dict[str, float], shaft_hz: O
     d = StreamDiagnoser(cfg, fault_orders, hop_s, kurtogram_every, overlap=overlap)
     out = []
     speed = (constant_speed(shaft_hz) if shaft_hz is not None
-             else tacholess_speed(TachoLessSpeed(speed_range_hz[0], speed_range_hz[1], fault_orders)))
+             else tacholess_speed(
+                 TachoLessSpeed(speed_range_hz[0], speed_range_hz[1], fault_orders)))
     for i0 in range(0, x.shape[1], block):
         _, o = d.push(i0, fs, channels, x[:, i0:i0 + block], i0 / fs, speed)
         out.extend(o)

@@ -111,7 +111,8 @@ class DetectionConfig:
         if self.persistence < 1:
             raise bad('persistence', 'must be >= 1')
         if not (0.0 <= self.order_tolerance < self.slip_tolerance / 3.0):
-            raise bad('order_tolerance', f'must be in [0, slip_tolerance / 3 = {self.slip_tolerance / 3.0:g})')
+            raise bad('order_tolerance',
+                      f'must be in [0, slip_tolerance / 3 = {self.slip_tolerance / 3.0:g})')
 
 
 @dataclass
@@ -132,7 +133,8 @@ class HarmonicLine:
     found: bool = False
     expected_order: float = float('nan')   # [orders]
     measured_order: float = float('nan')   # [orders]
-    sideband: int = 0                      # j of a sideband h f + j spacing (0: the harmonic itself)
+    sideband: int = 0                      # j of a sideband h f + j spacing
+                                           # (0: the harmonic itself)
 
 
 @dataclass
@@ -148,10 +150,13 @@ class FaultEvidence:
     lines: List[HarmonicLine] = field(default_factory=list)
     evidence: bool = False
     expected_order: float = float('nan')
-    sidebands: List[HarmonicLine] = field(default_factory=list)   # BSF: 2 x BSF +/- j FTF (ball pattern)
+    # BSF: 2 x BSF +/- j FTF (ball pattern)
+    sidebands: List[HarmonicLine] = field(default_factory=list)
     pattern: bool = False              # BSF: the ball pattern (2 x BSF with an FTF sideband) holds
-    explained_by: str = ''             # BPFI: 'BSF' when its lines were found to be the ball's (step 9)
-    reason: str = ''                   # why the evidence holds or was withdrawn (FaultDetection.reason)
+    explained_by: str = ''             # BPFI: 'BSF' when its lines were
+                                       # found to be the ball's (step 9)
+    reason: str = ''                   # why the evidence holds or was
+                                       # withdrawn (FaultDetection.reason)
 
     @property
     def harmonics_found(self) -> int:
@@ -173,7 +178,8 @@ class FaultEvidence:
 
     @property
     def measured_order(self) -> float:
-        """Fundamental in orders from the found harmonics (nan when the speed is unknown, 0 when none)."""
+        """Fundamental in orders from the found harmonics (nan when the speed is unknown, 0 when
+        none)."""
         found = [ln for ln in self.lines if ln.found]
         if not found:
             return 0.0
@@ -183,7 +189,8 @@ class FaultEvidence:
 
     @property
     def fundamental_hz(self) -> float:
-        """The fundamental as measured [Hz]: from the series, or half the ball pattern's 2 x BSF."""
+        """The fundamental as measured [Hz]: from the series, or half the ball pattern's 2 x
+        BSF."""
         if self.lines and self.harmonics_found:
             return self.measured_hz
         if self.pattern and len(self.lines) > 1:
@@ -207,7 +214,8 @@ class FaultEvidence:
 def local_floor(spec: np.ndarray, k: int, halfwidth_bins: int, exclude_bins: int) -> float:
     """Median of ``spec`` in ``[k - halfwidth, k + halfwidth]`` without ``k +/- exclude``."""
     lo, hi = max(0, k - halfwidth_bins), min(spec.size, k + halfwidth_bins + 1)
-    seg = np.concatenate([spec[lo:max(lo, k - exclude_bins)], spec[min(hi, k + exclude_bins + 1):hi]])
+    seg = np.concatenate(
+        [spec[lo:max(lo, k - exclude_bins)], spec[min(hi, k + exclude_bins + 1):hi]])
     if seg.size == 0:
         return float('nan')
     h = seg.size // 2                      # np.partition: the median without np.median's overhead
@@ -273,7 +281,8 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
     s = np.asarray(ses, dtype=np.float64)
     df = f[1] - f[0]
     to_order = 1.0 / shaft if shaft > 0 else float('nan')
-    ev = FaultEvidence(fault_type, float(fault_hz) * unit_hz, expected_order=float(fault_hz) * to_order)
+    ev = FaultEvidence(fault_type, float(fault_hz) * unit_hz,
+                       expected_order=float(fault_hz) * to_order)
 
     def line(h, fe, fm, am, floor, snr):
         return HarmonicLine(h, fe * unit_hz, fm * unit_hz, am, floor, snr,
@@ -310,7 +319,8 @@ def search_fault_lines(freqs, ses, fault_type: str, fault_hz: float,
     return ev
 
 
-def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig = DetectionConfig(),
+def search_ball_pattern(freqs, ses, bsf: float, ftf: float,
+                        cfg: DetectionConfig = DetectionConfig(),
                         shaft: float = 0.0, unit_hz: float = 1.0) -> FaultEvidence:
     """BSF evidence: the BSF series, or the ball pattern, 2 x BSF with FTF sidebands.
 
@@ -335,7 +345,8 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig
     f = np.asarray(freqs, dtype=np.float64)
     s = np.asarray(ses, dtype=np.float64)
     ev = search_fault_lines(f, s, 'BSF', bsf, cfg, shaft, unit_hz)
-    if not (bsf > 0 and ftf > 0 and math.isfinite(bsf) and math.isfinite(ftf)) or len(ev.lines) < 2:
+    if not (bsf > 0 and ftf > 0 and math.isfinite(bsf) and math.isfinite(ftf)) or len(
+            ev.lines) < 2:
         return ev
     df = f[1] - f[0]
     to_order = 1.0 / shaft if shaft > 0 else float('nan')
@@ -349,7 +360,8 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig
             f, s, fe * 0.5 * (lo + hi),
             max(0.5 * (hi - lo) * fe, cfg.min_search_bins * df), fe, half_floor, cfg)
         if math.isfinite(fm):
-            two = HarmonicLine(2, fe * unit_hz, fm * unit_hz, am, floor, snr, ok, fe * to_order, fm * to_order)
+            two = HarmonicLine(2, fe * unit_hz, fm * unit_hz, am, floor, snr, ok, fe * to_order,
+                               fm * to_order)
             ev.lines[1] = two
     if not two.found:
         return ev
@@ -358,7 +370,8 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig
     for j in (-2, -1, 1, 2):
         c = m2 + j * ftf_eff
         fm, am, floor, snr, ok = measure_line(f, s, c, max(cfg.min_search_bins * df, 0.003 * c), c,
-                                              max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * ftf / df)), cfg)
+                                              max(cfg.floor_min_bins,
+                                                  int(cfg.floor_halfwidth_rel * ftf / df)), cfg)
         if math.isfinite(fm):
             ev.sidebands.append(HarmonicLine(2, c * unit_hz, fm * unit_hz, am, floor, snr, ok,
                                              c * to_order, fm * to_order, sideband=j))
@@ -369,7 +382,8 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float, cfg: DetectionConfig
 
 def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
                  cfg: DetectionConfig = DetectionConfig(), unit_hz: float = 1.0) -> None:
-    """Withdraw race-fault evidence made of the ball pattern's lines, in place (module doc, step 9).
+    """Withdraw race-fault evidence made of the ball pattern's lines, in place (module doc, step
+    9).
 
     For the usual ball bearings ``2 BSF + 2 FTF`` lies within 2 % above BPFI (SKF 6205:
     5.51 vs 5.415 orders) and ``BSF + 3 FTF`` 2 % below BPFO (3.55 vs 3.585), inside their
@@ -406,7 +420,8 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
             if shaft > 0:
                 hf = max(cfg.floor_min_bins, int(cfg.floor_halfwidth_rel * shaft / df))
                 for c in (fi - shaft, fi + shaft):
-                    own |= measure_line(f, s, c, max(cfg.min_search_bins * df, 0.003 * c), c, hf, cfg)[4]
+                    own |= measure_line(f, s, c, max(cfg.min_search_bins * df, 0.003 * c), c, hf,
+                                        cfg)[4]
         else:
             own = ev.score > ball_score
         if not own:
@@ -414,8 +429,11 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
                 ln.found = False
             ev.evidence = False
             ev.explained_by = 'BSF'
-            note(ev, f'explained by the ball pattern: the {race} line at {fi * unit_hz:.2f} Hz lies on '
-                     f'k BSF + j FTF, and ' + ('no BPFI +/- f_shaft sideband stands (the inner race turns)'
+            note(ev,
+                 f'explained by the ball pattern: the {race} line at {fi * unit_hz:.2f} Hz lies '
+                 'on '
+                     f'k BSF + j FTF, and ' + ('no BPFI +/- f_shaft sideband stands (the inner '
+                                               'race turns)'
                                               if race == 'BPFI' else 'its series is weaker than the pattern'))
             continue
         for x in ball.sidebands:
@@ -434,7 +452,9 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
         fr = ev.measured_hz / unit_hz
         fam = np.array([k * fr + j * shaft for k in (1, 2, 3) for j in (-2, -1, 0, 1, 2)])
         if np.any(np.abs(fam - m2) <= max(2.0 * df, 0.005 * m2)):
-            note(ball, f'the 2xBSF line at {m2 * unit_hz:.2f} Hz lies on the {race} family k {race} + j f_shaft')
+            note(ball,
+                 f'the 2xBSF line at {m2 * unit_hz:.2f} Hz lies on the {race} family k {race} + j '
+                 'f_shaft')
             ball.pattern = False
             ball.evidence = _holds(ball, cfg.min_harmonics)
             return
@@ -446,7 +466,8 @@ def _holds(ev: FaultEvidence, min_harmonics: int) -> bool:
     if ev.sidebands:
         ev.pattern = bool(ev.pattern and len(ev.lines) > 1 and ev.lines[1].found
                           and any(sb.found for sb in ev.sidebands))
-    return bool((ev.lines and ev.lines[0].found and ev.harmonics_found >= min_harmonics) or ev.pattern)
+    return bool(
+        (ev.lines and ev.lines[0].found and ev.harmonics_found >= min_harmonics) or ev.pattern)
 
 
 def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int = 1,
@@ -471,9 +492,11 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
             if abs(ln_a.measured_hz - ln_b.measured_hz) <= tol:
                 da = abs(ln_a.measured_hz - ln_a.expected_hz) / ln_a.expected_hz
                 db = abs(ln_b.measured_hz - ln_b.expected_hz) / ln_b.expected_hz
-                (loser, lev), (win, wev) = ((ln_a, ev_a), (ln_b, ev_b)) if da > db else ((ln_b, ev_b), (ln_a, ev_a))
+                (loser, lev), (win, wev) = ((ln_a, ev_a), (ln_b, ev_b)) if da > db else (
+                    (ln_b, ev_b), (ln_a, ev_a))
                 loser.found = False
-                note(lev, f'{_name(loser, lev)} at {loser.measured_hz:.2f} Hz is {_name(win, wev)}, '
+                note(lev,
+                     f'{_name(loser, lev)} at {loser.measured_hz:.2f} Hz is {_name(win, wev)}, '
                           f'whose kinematic line is closer ({min(da, db):.2%} vs {max(da, db):.2%})')
     for ev in evidences:
         ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
@@ -491,7 +514,8 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
                 tol = max(2.0 * df, 0.005 * ln.expected_hz)
                 if ln.found and np.any(np.abs(sidebands - ln.measured_hz) <= tol):
                     ln.found = False
-                    note(ev, f'{_name(ln, ev)} at {ln.measured_hz:.2f} Hz is a shaft sideband of BPFI '
+                    note(ev,
+                         f'{_name(ln, ev)} at {ln.measured_hz:.2f} Hz is a shaft sideband of BPFI '
                              f'(h BPFI +/- k f_shaft, k <= 3)')
             ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
     race = [ev.fault_type for ev in evidences if ev.fault_type in RACE_FAULTS and ev.evidence]
@@ -517,7 +541,8 @@ def note(ev: FaultEvidence, text: str) -> None:
 
 def declarable_range(cfg: DetectionConfig = DetectionConfig(),
                      speed_uncertainty=None, slip_factor: float = 1.0) -> Tuple[float, float]:
-    """Relative deviation ``(lo, hi)`` [-] of a fault line from its kinematic frequency that can be declared.
+    """Relative deviation ``(lo, hi)`` [-] of a fault line from its kinematic frequency that can be
+    declared.
 
     A fault line lies at ``f_T (1 - s)``: the slip ``s`` is in ``[0, s_max]`` with
     ``s_max = 2/3 slip_tolerance`` (2 % by default; real bearings 1-2 %), the bearing's own
@@ -562,18 +587,22 @@ def reject_off_speed(evidences: Dict[str, FaultEvidence], cfg: DetectionConfig =
             ln.found = False
         ev.evidence = ev.pattern = False
         u = hi - cfg.order_tolerance
-        note(ev, f'line at {fm:.2f} Hz is {d:+.2%} from {ev.expected_hz:.2f} Hz, outside {lo:+.2%}..{hi:+.2%} '
+        note(ev,
+             f'line at {fm:.2f} Hz is {d:+.2%} from {ev.expected_hz:.2f} Hz, outside '
+             f'{lo:+.2%}..{hi:+.2%} '
                  f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance * factor:.1%}, catalog +/-{cfg.order_tolerance:.2%}, '
                  f'speed +/-{u:.2%})')
 
 
 def _held_reason(ev: FaultEvidence, lo: float, hi: float) -> str:
-    """What the evidence stands on, e.g. 'BPFI series 3/3 lines, 14.2 dB, -0.31 % (declarable -3.00%..+1.00%)'."""
+    """What the evidence stands on, e.g. 'BPFI series 3/3 lines, 14.2 dB, -0.31 % (declarable
+    -3.00%..+1.00%)'."""
     fm = ev.fundamental_hz
     d = fm / ev.expected_hz - 1.0 if fm > 0 and ev.expected_hz > 0 else float('nan')
     if ev.pattern and not (ev.lines and ev.lines[0].found and ev.harmonics_found > 1):
         sb = [x for x in ev.sidebands if x.found]
-        what = (f'ball pattern 2xBSF {ev.lines[1].measured_hz:.2f} Hz, {ev.lines[1].snr_db:.1f} dB, with '
+        what = (f'ball pattern 2xBSF {ev.lines[1].measured_hz:.2f} Hz, {ev.lines[1].snr_db:.1f} '
+                'dB, with '
                 + ', '.join(f'{x.sideband:+d} FTF' for x in sb))
     else:
         snr = ev.lines[0].snr_db if ev.lines else float('nan')
@@ -633,7 +662,8 @@ def detect_faults(freqs, ses, fault_hz: Dict[str, float],
         ftf.reason = '; '.join(parts)
     for ev in out.values():
         if ev.evidence:
-            lo, hi = declarable_range(cfg, speed_uncertainty, BALL_SPIN_SLIP if ev.pattern else 1.0)
+            lo, hi = declarable_range(cfg, speed_uncertainty,
+                                      BALL_SPIN_SLIP if ev.pattern else 1.0)
             held = _held_reason(ev, lo, hi)
             ev.reason = f'{held}; {ev.reason}' if ev.reason else held
     return out
@@ -678,10 +708,12 @@ class Confirmation:
         if n < 1:
             raise ValueError(f'persistence must be >= 1 window, got {n}')
         self.n = n
-        self._state: Dict[object, list] = {}      # key -> [accumulated, evidence windows, consecutive]
+        self._state: Dict[object, list] = {}      # key -> [accumulated, evidence
+                                                  # windows, consecutive]
 
     def update(self, key, weight: float) -> tuple:
-        """Feed one window's evidence weight (0 = no evidence); returns ``(detected, consecutive_windows)``."""
+        """Feed one window's evidence weight (0 = no evidence); returns ``(detected,
+        consecutive_windows)``."""
         a, m, c = self._state.get(key, (0.0, 0, 0))
         if weight > 0:
             a, m, c = a + float(weight), m + 1, c + 1

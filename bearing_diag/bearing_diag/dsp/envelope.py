@@ -6,7 +6,8 @@ shifted to base band and inverse transformed at a reduced length. The result is 
 complex envelope of the band, decimated to the smallest power-of-two rate that holds its
 squared magnitude without aliasing. Squaring the magnitude is invariant to the frequency
 shift, so ``|z|^2`` is exactly the squared envelope of the band-passed signal. This is
-the same operation as the filter bank of the fast kurtogram (:mod:`bearing_diag.dsp.kurtogram`), so both share it.
+the same operation as the filter bank of the fast kurtogram (:mod:`bearing_diag.dsp.kurtogram`), so
+both share it.
 
 References
 ----------
@@ -106,7 +107,8 @@ def prewhiten(X) -> np.ndarray:
 
 
 def band_bins(n: int, fs: float, low_hz: float, high_hz: float) -> Tuple[int, int]:
-    """Half-open DFT bin range ``[k_lo, k_hi)`` of the band ``[low_hz, high_hz)`` for length ``n``."""
+    """Half-open DFT bin range ``[k_lo, k_hi)`` of the band ``[low_hz, high_hz)`` for length
+    ``n``."""
     if not (0.0 <= low_hz < high_hz):
         raise ValueError(f'band must satisfy 0 <= low < high, got [{low_hz}, {high_hz}] Hz')
     k_lo = max(1, int(round(low_hz * n / fs)))                 # never DC

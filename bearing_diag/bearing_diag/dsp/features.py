@@ -69,7 +69,8 @@ def time_statistics(x) -> np.ndarray:
     z = x / rms
     peak = float(np.max(np.abs(z)))
     mabs = float(np.mean(np.abs(z)))
-    return np.array([float(np.mean(z ** 4)), float(np.mean(z ** 3)), peak, peak / mabs, 1.0 / mabs])
+    return np.array(
+        [float(np.mean(z ** 4)), float(np.mean(z ** 3)), peak, peak / mabs, 1.0 / mabs])
 
 
 def ses_order_profile(x, fs: float, shaft_hz: float) -> np.ndarray:
@@ -113,7 +114,8 @@ def _to_analysis_rate(x: np.ndarray, fs: float) -> np.ndarray:
     from scipy.signal import resample_poly
     r = Fraction(ANALYSIS_RATE_HZ / fs).limit_denominator(1000)
     if abs(float(r) * fs - ANALYSIS_RATE_HZ) > 1e-3:
-        raise ValueError(f'sample rate {fs:g} Hz has no small rational ratio to {ANALYSIS_RATE_HZ:g} Hz')
+        raise ValueError(f'sample rate {fs:g} Hz has no small rational ratio to '
+                         f'{ANALYSIS_RATE_HZ:g} Hz')
     return resample_poly(x, r.numerator, r.denominator, axis=-1)
 
 
@@ -132,7 +134,8 @@ def window_features(x, fs: float, shaft_hz: float) -> np.ndarray:
     return np.concatenate([time_statistics(x), ses_order_profile(x, fs, shaft_hz)])
 
 
-def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0) -> Tuple[np.ndarray, np.ndarray]:
+def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0) -> Tuple[np.ndarray,
+                                                                                  np.ndarray]:
     """Features of the non-overlapping windows of a record, resampled to :data:`ANALYSIS_RATE_HZ`.
 
     Parameters

@@ -104,18 +104,21 @@ def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: floa
     """
     n_samples, fs = int(n_samples), float(fs)
     if not (fs > 0 and math.isfinite(fs)) or n_samples < 1:
-        raise ValueError(f'a record needs samples and a positive sample rate (got {n_samples} samples at {fs!r} Hz)')
+        raise ValueError(f'a record needs samples and a positive sample rate (got {n_samples} '
+                         f'samples at {fs!r} Hz)')
     if not (0.0 <= overlap <= max_overlap < 1.0) or min_windows < 1:
         raise ValueError(f'need 0 <= overlap <= max_overlap < 1 and min_windows >= 1 '
                          f'(got {overlap}, {max_overlap}, {min_windows})')
     if n_samples < MIN_WINDOW:
-        raise ValueError(f'record of {n_samples} samples ({n_samples / fs:.3g} s) is shorter than the shortest '
+        raise ValueError(f'record of {n_samples} samples ({n_samples / fs:.3g} s) is shorter than '
+                         'the shortest '
                          f'analysis window ({MIN_WINDOW} samples); it cannot be analysed')
     want = window_samples(window_s, fs)
     n = want
     while True:
         if n <= n_samples:
-            # windows(hop) = 1 + (N - n) // hop >= min_windows  <=>  hop <= (N - n) / (min_windows - 1)
+            # windows(hop) = 1 + (N - n) // hop >= min_windows
+            # <=>  hop <= (N - n) / (min_windows - 1)
             hop_max = (n_samples - n) // (min_windows - 1) if min_windows > 1 else n
             hop = min(int(round(n * (1.0 - overlap))), hop_max)
             if hop >= max(1, int(math.ceil(n * (1.0 - max_overlap) - 1e-9))) or n // 2 < MIN_WINDOW:
@@ -129,7 +132,8 @@ def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: floa
     windows = 1 + (n_samples - n) // hop
     notes = []
     if n < want:
-        notes.append(f'window shortened from {want} to {n} samples ({n / fs:.3g} s, {fs / n:.3g} Hz bins): '
+        notes.append(f'window shortened from {want} to {n} samples ({n / fs:.3g} s, {fs / n:.3g} '
+                     'Hz bins): '
                      f'the record ({n_samples / fs:.3g} s) holds too few {want}-sample windows')
     if windows < min_windows:
         notes.append(f'only {windows} window(s), fewer than the {min_windows} wanted')

@@ -72,7 +72,8 @@ def amplitude_from_dft(X, n: int, window: str = 'hann', nfft: Optional[int] = No
 
 
 def amplitude_spectrum(x, fs: float, window: str = 'hann',
-                       nfft: Optional[int] = None, dtype=np.float64) -> Tuple[np.ndarray, np.ndarray]:
+                       nfft: Optional[int] = None,
+                       dtype=np.float64) -> Tuple[np.ndarray, np.ndarray]:
     """Single-sided amplitude spectrum, amplitude-correct for a tone.
 
     A tone ``A cos(2 pi f t + phi)`` whose frequency falls on a bin gives a peak of
@@ -133,8 +134,8 @@ def refine_peak(freqs, spectrum, f_guess: float, search_hz: float) -> Tuple[floa
     of the magnitudes at that bin and its two neighbours (Gaussian interpolation,
     Jacobsen & Kootsookos 2007). For a Hann-windowed tone the frequency error is below
     2 % of a bin and the amplitude error below 4 % without zero-padding; with
-    ``nfft = 2 n`` in :func:`amplitude_spectrum` both drop below 0.2 %. The amplitude returned is the
-    interpolated peak height (scallop loss corrected for a tone).
+    ``nfft = 2 n`` in :func:`amplitude_spectrum` both drop below 0.2 %. The amplitude returned is
+    the interpolated peak height (scallop loss corrected for a tone).
 
     Parameters
     ----------

@@ -84,13 +84,15 @@ def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
     if not (0 < f_min_hz < f_max_hz) or harmonics * f_max_hz > f[-1]:
         f_max_hz = min(f_max_hz, f[-1] / harmonics)
         if not (0 < f_min_hz < f_max_hz):
-            raise ValueError(f'speed search range [{f_min_hz}, {f_max_hz}] Hz is empty or beyond the '
+            raise ValueError(f'speed search range [{f_min_hz}, {f_max_hz}] Hz is empty or beyond '
+                             'the '
                              f'spectrum (max {f[-1]:g} Hz / {harmonics} harmonics)')
     # the fundamental must lie >= 8 bins from DC: below, the whitening median is biased by
     # the spectrum's rise towards DC and sub-harmonics win
     f_min_hz = max(f_min_hz, 8.0 * df)
     if f_min_hz >= f_max_hz:
-        raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this resolution '
+        raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this '
+                         'resolution '
                          f'({df:g} Hz bins); lengthen the window or raise speed_search_max_hz')
     width = max(9, int(round(0.5 * f_min_hz / df)) * 2 + 1)
     s = maximum_filter1d(np.log(np.maximum(whiten_median(a, width), 1.0)), size=3, mode='nearest')
@@ -99,7 +101,8 @@ def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
     for h in range(1, harmonics + 1):
         score += s[np.minimum(np.round(cand * h).astype(np.intp), s.size - 1)]
     fund = s[cand]
-    score = np.where(fund > math.log(3.0), score, 0.0)   # the fundamental itself must stand out (>= 3 x floor)
+    score = np.where(fund > math.log(3.0), score, 0.0)   # the fundamental itself must
+                                                         # stand out (>= 3 x floor)
     i = int(np.argmax(score))
     best = score[i]
     far = np.abs(cand - cand[i]) > 0.05 * cand[i]
@@ -166,7 +169,8 @@ class AngleHistory:
         return True
 
     def add_pulses(self, t_ref_s: float, offsets_s, first_pulse_index: int, ppr: int) -> None:
-        """Tachometer pulses: pulse k at ``t_ref + offsets[k]`` has angle 2 pi (first + k) / ppr."""
+        """Tachometer pulses: pulse k at ``t_ref + offsets[k]`` has angle 2 pi (first + k) /
+        ppr."""
         for k, off in enumerate(offsets_s):
             self.add(t_ref_s + float(off), 2.0 * math.pi * (first_pulse_index + k) / max(1, ppr))
 
@@ -228,7 +232,8 @@ def modulation_support(shaft_hz: float, df_env: float, s_env, fault_orders) -> T
     fo = dict(fault_orders or {})
 
     def peak(lo_hz, hi_hz):
-        k0, k1 = max(4, int(math.floor(lo_hz / df_env))), min(s.size - 1, int(math.ceil(hi_hz / df_env)))
+        k0, k1 = max(4, int(math.floor(lo_hz / df_env))), min(s.size - 1,
+                                                              int(math.ceil(hi_hz / df_env)))
         if k1 <= k0:
             return None
         k = k0 + int(np.argmax(s[k0:k1 + 1]))
@@ -267,21 +272,26 @@ class SpeedCandidate:
     explained: float       # share of the envelope lines this hypothesis explains, 0..1 [-]
     score: float           # comb + explained [-]
     lines: int = 0         # shaft harmonics standing LINE_LEVEL over the floor (of ``harmonics``)
-    resolution: float = float('nan')   # relative 1-sigma of the refinement, :func:`refinement_uncertainty` [-]
+    resolution: float = float('nan')   # relative 1-sigma of the refinement,
+                                       # :func:`refinement_uncertainty` [-]
 
 
 @dataclass
 class TachoLessResult:
     """What :class:`TachoLessSpeed` knows after one window."""
 
-    shaft_hz: float                    # best estimate [Hz] (also when uncertain: do not use it then)
+    shaft_hz: float                    # best estimate [Hz] (also when
+                                       # uncertain: do not use it then)
     state: str                         # 'locked' or 'uncertain'
     candidates: list                   # [SpeedCandidate], best first (pooled scores)
     windows_used: int                  # windows pooled into this result
     margin: float                      # best score / best score of a distinct candidate [-]
-    uncertainty: float = float('nan')  # relative uncertainty of ``shaft_hz`` [-] (:meth:`TachoLessSpeed._pool`)
-    source: str = 'comb'               # 'comb' (shaft harmonics), or 'comb+BPFI' / 'comb+BSF': a comb
-    #                                    candidate the fault's modulation decided for (TachoLessSpeed.update)
+    uncertainty: float = float('nan')  # relative uncertainty of ``shaft_hz``
+                                       # [-] (:meth:`TachoLessSpeed._pool`)
+    source: str = 'comb'               # 'comb' (shaft harmonics), or
+                                       # 'comb+BPFI' / 'comb+BSF': a comb
+    #                                    candidate the fault's modulation
+    #                                    decided for (TachoLessSpeed.update)
 
     @property
     def locked(self) -> bool:
@@ -347,7 +357,8 @@ def harmonic_comb(s, df: float, grid_hz, harmonics: int, inter_weight: float = 0
 
 
 def envelope_lines(s_env, df_env: float, f_hi_hz: float, min_bins: float = 4.0, top: int = 8):
-    """The ``top`` strongest local maxima of a log-whitened SES over ``log LINE_LEVEL``, below ``f_hi_hz``.
+    """The ``top`` strongest local maxima of a log-whitened SES over ``log LINE_LEVEL``, below
+    ``f_hi_hz``.
 
     Returns (frequencies [Hz], strengths [log]) of the lines.
     """
@@ -358,7 +369,8 @@ def envelope_lines(s_env, df_env: float, f_hi_hz: float, min_bins: float = 4.0, 
         return np.zeros(0), np.zeros(0)
     seg = s[k0:kmax]
     # raw (unfiltered) maxima: a plateau of the max filter marks the line's bin
-    pk = np.where((seg[1:-1] >= seg[:-2]) & (seg[1:-1] > seg[2:]) & (seg[1:-1] > math.log(LINE_LEVEL)))[0] + 1
+    pk = np.where((seg[1:-1] >= seg[:-2]) & (seg[1:-1] > seg[2:]) & (
+        seg[1:-1] > math.log(LINE_LEVEL)))[0] + 1
     if pk.size > top:
         pk = pk[np.argsort(seg[pk])[::-1][:top]]
     return (pk + k0) * df_env, seg[pk]
@@ -391,7 +403,8 @@ def explained_share(shaft_hz: float, line_hz, line_strength, fault_orders, df_en
     j = np.arange(-sidebands, sidebands + 1, dtype=np.float64)
     k = np.arange(1, fault_harmonics + 1, dtype=np.float64)
     # fault series with their physical modulation: the outer race is fixed in the load zone
-    # (no sidebands), the inner race turns with the shaft (+/- j f), the ball with the cage (+/- j FTF)
+    # (no sidebands), the inner race turns with the shaft
+    # (+/- j f), the ball with the cage (+/- j FTF)
     series = []
     if 'BPFO' in fo:
         series.append((fo['BPFO'], 0.0))
@@ -405,7 +418,8 @@ def explained_share(shaft_hz: float, line_hz, line_strength, fault_orders, df_en
         lo.append((base * (1 - slip[1]) + side).ravel())
         hi.append((base * (1 - slip[0]) + side).ravel())
     lo, hi = np.concatenate(lo), np.concatenate(hi)
-    hit = np.any((lf[:, None] >= lo[None] - tol[:, None]) & (lf[:, None] <= hi[None] + tol[:, None]), axis=1)
+    hit = np.any((lf[:, None] >= lo[None] - tol[:, None]) & (
+        lf[:, None] <= hi[None] + tol[:, None]), axis=1)
     total = ls.sum()
     return float(ls[hit].sum() / total) if total > 0 else 0.0
 
@@ -440,7 +454,8 @@ def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple
 
 
 def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_orders=None,
-                     harmonics: int = 6, max_candidates: int = 6, window: str = 'hann', envelope_out=None):
+                     harmonics: int = 6, max_candidates: int = 6, window: str = 'hann',
+                     envelope_out=None):
     """Shaft-frequency hypotheses of one window, scored on the raw and the envelope spectrum.
 
     Parameters
@@ -489,20 +504,24 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     f_max_hz = min(f_max_hz, freqs[-1] / harmonics)
     f_min_hz = max(f_min_hz, 8.0 * df)
     if not (0 < f_min_hz < f_max_hz):
-        raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this resolution '
+        raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this '
+                         'resolution '
                          f'({df:g} Hz bins, {harmonics} harmonics below {freqs[-1]:g} Hz); lengthen the '
                          f'window or change speed_search_min_hz/speed_search_max_hz')
     # only the comb's band is needed: (harmonics + 1) x f_max plus a floor block
-    kc = min(amp.shape[-1], int((harmonics + 1) * f_max_hz / df) + max(9, int(0.5 * f_min_hz / df)) + 2)
+    kc = min(amp.shape[-1],
+             int((harmonics + 1) * f_max_hz / df) + max(9, int(0.5 * f_min_hz / df)) + 2)
     amp, freqs = amp[..., :kc], freqs[:kc]
     s = log_whitened(amp, df, f_min_hz).mean(axis=0)
     a_mean = amp.mean(axis=0)
-    grid = f_min_hz * np.exp(np.arange(int(math.log(f_max_hz / f_min_hz) / GRID_STEP) + 1) * GRID_STEP)
+    grid = f_min_hz * np.exp(
+        np.arange(int(math.log(f_max_hz / f_min_hz) / GRID_STEP) + 1) * GRID_STEP)
     comb = harmonic_comb(s, df, grid, harmonics)
     fund_ok = s[np.minimum(np.rint(grid / df).astype(np.intp), s.size - 1)] > math.log(LINE_LEVEL)
     comb = np.where(fund_ok, comb, -np.inf)
     # local maxima of the comb, strongest first, at least 2 % apart
-    loc = np.where((comb[1:-1] >= comb[:-2]) & (comb[1:-1] > comb[2:]) & np.isfinite(comb[1:-1]))[0] + 1
+    loc = np.where(
+        (comb[1:-1] >= comb[:-2]) & (comb[1:-1] > comb[2:]) & np.isfinite(comb[1:-1]))[0] + 1
     loc = loc[np.argsort(comb[loc])[::-1]]
     picked: list = []
     for i in loc:
@@ -517,7 +536,8 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     e_w, w2, fs_e = windowed_squared_envelope(prewhiten(X), n, fs, 2.0 * fs / n, fs / 2.56, window)
     fe, ses = windowed_ses(e_w, w2, fs_e)
     dfe = fe[1] - fe[0]
-    omax = max([3.0] + [v for v in (fault_orders or {}).values()] + [2 * (fault_orders or {}).get('BSF', 0.0)])
+    omax = max([3.0] + [v for v in (fault_orders or {}).values()] + [
+        2 * (fault_orders or {}).get('BSF', 0.0)])
     f_hi = 3.2 * omax * f_max_hz
     ke = min(ses.shape[-1], int(f_hi / dfe) + max(9, int(0.5 * f_min_hz / dfe)) + 2)
     se = log_whitened(ses[..., :ke], dfe, f_min_hz).mean(axis=0)
@@ -535,7 +555,8 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
             continue
         f0, used = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics)
         if abs(f0 / grid[i] - 1) > 0.01 or any(abs(f0 / c.shaft_hz - 1) <= 0.01 for c in out):
-            continue                 # the flank of another comb maximum, or refined onto the same series
+            continue                 # the flank of another comb maximum,
+                                     # or refined onto the same series
         c = max(0.0, float(harmonic_comb(s, df, [f0], harmonics)[0] / best_comb))
         # the envelope arbitrates between competitive combs only (sub-multiples of the
         # speed whose comb picks up the fault lattice); a weak comb gets no bonus
@@ -583,7 +604,8 @@ class TachoLessSpeed:
                  min_margin: float = 1.25, cluster_tol: float = 0.01, harmonics: int = 6,
                  min_lines: int = 3):
         if not (0 < f_min_hz < f_max_hz and math.isfinite(f_max_hz)):
-            raise ValueError(f'speed search range needs 0 < f_min_hz < f_max_hz (got {f_min_hz}, {f_max_hz})')
+            raise ValueError(f'speed search range needs 0 < f_min_hz < f_max_hz (got {f_min_hz}, '
+                             f'{f_max_hz})')
         if history < 1 or not min_margin > 1.0 or not 0 < cluster_tol < 0.1:
             raise ValueError(f'history >= 1, min_margin > 1 and 0 < cluster_tol < 0.1 required '
                              f'(got {history}, {min_margin}, {cluster_tol})')
@@ -593,7 +615,8 @@ class TachoLessSpeed:
         self.harmonics = int(harmonics)
         self.min_lines = int(min_lines)
         self._windows: list = []
-        self._mod: list = []         # per pooled window: (shaft_hz, source) the modulation decided for, or None
+        self._mod: list = []         # per pooled window: (shaft_hz, source)
+                                     # the modulation decided for, or None
 
     #: Sidebands (of +/- 1, 2) a candidate's fault modulation needs to decide a window.
     MIN_SIDEBANDS = 2
@@ -617,7 +640,8 @@ class TachoLessSpeed:
         such a sideband pattern the comb's state stands.
         """
         env: list = []
-        cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders, self.harmonics,
+        cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders,
+                                 self.harmonics,
                                  envelope_out=env)
         self._windows.append(cands)
         del self._windows[:-self.history]
@@ -641,7 +665,8 @@ class TachoLessSpeed:
             r.source = f'comb+{src}'        # the modulation agrees with the comb's lock
             return r
         unc = c.resolution if math.isfinite(c.resolution) else float('nan')
-        return TachoLessResult(c.shaft_hz, 'locked', r.candidates, r.windows_used, r.margin, float(unc),
+        return TachoLessResult(c.shaft_hz, 'locked', r.candidates, r.windows_used, r.margin,
+                               float(unc),
                                f'comb+{src}')
 
     def _modulation_winner(self, cands, r, env):
@@ -650,7 +675,8 @@ class TachoLessSpeed:
         if not env or not self.fault_orders:
             return None
         hyp = [c for c in cands if c.lines >= 1]
-        if r.candidates and all(abs(r.candidates[0].shaft_hz / c.shaft_hz - 1) > self.cluster_tol for c in hyp):
+        if r.candidates and all(
+                abs(r.candidates[0].shaft_hz / c.shaft_hz - 1) > self.cluster_tol for c in hyp):
             hyp.append(r.candidates[0])
         if not hyp:
             return None
@@ -667,7 +693,8 @@ class TachoLessSpeed:
         # cluster: [hz of the newest member, total score, comb sum, explained sum, [member hz],
         #           lines in the newest member, most lines in a member, resolution of the newest]
         clusters: list = []
-        for w in self._windows:      # oldest first: a newer window's refined value replaces an older one
+        for w in self._windows:      # oldest first: a newer window's
+                                     # refined value replaces an older one
             seen = set()
             for c in w:              # best first within a window
                 for ic, cl in enumerate(clusters):
@@ -694,7 +721,8 @@ class TachoLessSpeed:
         clusters.sort(key=lambda cl: cl[1], reverse=True)
         # the median over the windows of a hypothesis: one window's refinement off by a
         # fraction of a bin does not move the speed used
-        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw, cl[5], cl[7])
+        pooled = [SpeedCandidate(float(np.median(cl[4])), cl[2] / nw, cl[3] / nw, cl[1] / nw,
+                                 cl[5], cl[7])
                   for cl in clusters]
         best = pooled[0]
         others = [c.score for c in pooled[1:]]
@@ -706,7 +734,8 @@ class TachoLessSpeed:
         contradicted = bool(latest) and not mine and latest[0].lines >= self.min_lines
         if mine and latest and latest[0] is not mine[0]:
             contradicted = latest[0].lines >= self.min_lines and latest[0].score > mine[0].score * self.min_margin
-        clear = clusters[0][6] >= self.min_lines          # seen with clear harmonics in some window
+        clear = clusters[0][6] >= self.min_lines          # seen with clear
+                                                          # harmonics in some window
         state = 'locked' if (margin >= self.min_margin and clear and not contradicted) else 'uncertain'
         # how sure: the refinement's own error, or the spread of the pooled window values
         # about the median reported, whichever is larger

@@ -28,7 +28,8 @@ __all__ = ['StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection', 'StreamDi
 @dataclass
 class StreamEvent:
     kind: str          # 'gap', 'overlap' (repeat/reorder), 'format' (rate or channels changed),
-    #                    'nonfinite', 'tail' (flush analysed the end), 'short' (record shorter than the window)
+    #                    'nonfinite', 'tail' (flush analysed the end),
+    #                    'short' (record shorter than the window)
     expected_index: int
     got_index: int
     message: str
@@ -56,7 +57,8 @@ class StreamBuffer:
         self._start_index = 0       # stream index of _buf[:, 0]
         self._expected = None       # next first_sample_index
         self._next_window = None    # stream index of the next window's start
-        self._last_end = None       # stream index after the last window handed out (None: none yet)
+        self._last_end = None       # stream index after the last window
+                                    # handed out (None: none yet)
         self._t_ref = (0, 0.0)      # (stream index, time [s]) of the latest block
 
     def reset(self) -> None:
@@ -98,7 +100,8 @@ class StreamBuffer:
             self._expected = None
         if self._buf is None:
             self.fs, self.channels = fs, channels
-            self._buf = np.empty((len(channels), 2 * self.n + max(self.hop, data.shape[1])), np.float32)
+            self._buf = np.empty((len(channels), 2 * self.n + max(self.hop, data.shape[1])),
+                                 np.float32)
             self._len = 0
         if self._expected is not None and first_index != self._expected:
             kind = 'gap' if first_index > self._expected else 'overlap'
@@ -120,7 +123,8 @@ class StreamBuffer:
             self._len = keep
             if self._len + ns > self._buf.shape[1]:
                 self._buf = np.concatenate([self._buf[:, :self._len],
-                                            np.empty((self._buf.shape[0], ns + self.n), np.float32)], axis=1)
+                                            np.empty((self._buf.shape[0], ns + self.n),
+                                                     np.float32)], axis=1)
         self._buf[:, self._len:self._len + ns] = data
         self._len += ns
         self._expected = first_index + ns
@@ -149,7 +153,8 @@ class StreamBuffer:
             return None
         end = self._start_index + self._len
         if self._last_end is not None and self._last_end >= end:
-            return None                                         # the last window ended at the last sample
+            return None                                         # the last window ended
+                                                                # at the last sample
         if self._len >= self.n:
             m, short = self.n, False
         else:
@@ -171,8 +176,10 @@ class FaultTracker:
         self._p = Confirmation(persistence)
         self.snr_db = float(snr_db)
 
-    def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
-        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k, ev in evidence.items()}
+    def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str,
+                                                                               Tuple[bool, int]]:
+        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k,
+                ev in evidence.items()}
 
     def reset(self) -> None:
         self._p.reset()
@@ -191,7 +198,8 @@ class Detection:
 
 
 class StreamDiagnoser:
-    """The per-stream pipeline of the diagnostic node: buffer -> windows -> analysis -> persistence.
+    """The per-stream pipeline of the diagnostic node: buffer -> windows -> analysis ->
+    persistence.
 
     Parameters
     ----------
@@ -220,8 +228,10 @@ class StreamDiagnoser:
         steady state (healthy, or fault already detected).
     """
 
-    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: Optional[float] = None,
-                 kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY, channels: Optional[Sequence[str]] = None,
+    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float],
+                 hop_s: Optional[float] = None,
+                 kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY,
+                 channels: Optional[Sequence[str]] = None,
                  overlap: float = DEFAULT_OVERLAP, confirm_early: bool = True):
         cfg.validate()
         if hop_s is not None and not (hop_s > 0 and math.isfinite(hop_s)):
@@ -262,7 +272,8 @@ class StreamDiagnoser:
         return idx
 
     def push(self, first_index: int, fs: float, channels: Sequence[str], data, stamp_s: float,
-             speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+             speed_for_window) -> Tuple[List[StreamEvent],
+                                        List[Tuple[WindowResult, List[Detection]]]]:
         """Feed one block (see :meth:`StreamBuffer.push`); returns (events, analysed windows).
 
         ``speed_for_window(t0_s, t1_s, x, fs) -> SpeedInfo`` supplies the shaft speed (and
@@ -277,7 +288,8 @@ class StreamDiagnoser:
                                    'analysis restarted'))
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
-            ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)), fs)
+            ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)),
+                                                                     fs)
             hop = max(1, int(round(self.hop_s * fs)) if self.hop_s is not None
                       else int(round(n * (1.0 - ov))))
             self.effective_overlap = 1.0 - hop / n
@@ -300,7 +312,8 @@ class StreamDiagnoser:
             self._analyse(x, start, t0, names, speed_for_window, events, out)
         return events, out
 
-    def flush(self, speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+    def flush(self, speed_for_window) -> Tuple[List[StreamEvent],
+                                               List[Tuple[WindowResult, List[Detection]]]]:
         """Analyse the tail of a stream that ended (end of a recording, last block of a bag).
 
         The window ending at the last sample is analysed when the scheduled windows left
@@ -342,7 +355,8 @@ class StreamDiagnoser:
     def _analyse(self, x, start, t0, names, speed_for_window, events, out) -> None:
         fs = self.fs
         if not np.all(np.isfinite(x)):
-            events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
+            events.append(
+                StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
             self.tracker.reset()
             return
         n = x.shape[-1]
@@ -364,7 +378,8 @@ class StreamDiagnoser:
                 dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
         out.append((res, dets))
         held = {dd.fault_type for dd in dets if dd.detected}
-        if self.confirm_early and any(dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
+        if self.confirm_early and any(
+                dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
             # new evidence: confirm it with a window half a window later instead of a full hop
             self.buffer.schedule(start + n // 2)
 
@@ -384,4 +399,5 @@ def _changed(old, new) -> bool:
     if r0.shape != r1.shape:
         return True
     ratio = np.where(r0 > 0, r1 / np.maximum(r0, 1e-300), np.inf)
-    return bool(np.any((ratio > 1.5) | (ratio < 1 / 1.5) | (np.abs(k1 - k0) > 1.0 + 0.5 * np.abs(k0))))
+    return bool(
+        np.any((ratio > 1.5) | (ratio < 1 / 1.5) | (np.abs(k1 - k0) > 1.0 + 0.5 * np.abs(k0))))

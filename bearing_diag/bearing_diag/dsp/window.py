@@ -32,11 +32,15 @@ __all__ = ['SpeedInfo', 'WindowResult', 'analyze_window']
 class SpeedInfo:
     """Shaft speed for one window: what the node knows about the reference shaft."""
 
-    shaft_hz: float                                           # mean over the window [Hz]; 0 unknown
+    shaft_hz: float                                           # mean over the window
+                                                              # [Hz]; 0 unknown
     angle_knots: Optional[Tuple[np.ndarray, np.ndarray]] = None   # (t_s, angle_rad) covering it
-    source: str = 'parameter'                                 # 'shaft_state', 'tachometer', 'parameter', 'estimate'
-    estimate: Optional[TachoLessResult] = None                # tacho-less state (source 'estimate')
-    uncertainty: Optional[float] = None                       # relative uncertainty of shaft_hz [-];
+    source: str = 'parameter'                                 # 'shaft_state', 'tachometer',
+                                                              # 'parameter', 'estimate'
+    estimate: Optional[TachoLessResult] = None                # tacho-less state
+                                                              # (source 'estimate')
+    uncertainty: Optional[float] = None                       # relative uncertainty
+                                                              # of shaft_hz [-];
     #                                                           None: a measured or given speed
 
 
@@ -65,7 +69,8 @@ class WindowResult:
     speed: Optional[SpeedInfo] = None   # what speed_for_window said for this window
 
 
-def _merge(evs: Sequence[Dict[str, FaultEvidence]]) -> Tuple[Dict[str, FaultEvidence], Dict[str, int]]:
+def _merge(evs: Sequence[Dict[str, FaultEvidence]]) -> Tuple[Dict[str, FaultEvidence],
+                                                             Dict[str, int]]:
     """Per fault type, the evidence of the band that supports it best."""
     out, which = {}, {}
     for name in evs[0]:
@@ -191,7 +196,8 @@ def analyze_window(x, fs: float, t0_s: float, cfg: AnalysisConfig,
         for name, o in fault_orders.items():
             for h in (1, 2):
                 key = name if h == 1 else f'{h}x{name}'
-                res.order_tracks[key] = (h * o, _track(res.env_orders, res.env_order_amplitude, h * o))
+                res.order_tracks[key] = (h * o,
+                                         _track(res.env_orders, res.env_order_amplitude, h * o))
     return res
 
 

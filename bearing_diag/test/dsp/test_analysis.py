@@ -28,10 +28,12 @@ def test_windows_follow_the_hop_and_carry_the_time_of_their_first_sample():
     fs, t_start = 1000.0, 12.5
     starts, t0s = [], []
     for i in range(0, 10000, 700):
-        ev, wins = sb.push(i, fs, ['a', 'b'], np.vstack([np.arange(i, i + 700)] * 2), t_start + i / fs)
+        ev, wins = sb.push(i, fs, ['a', 'b'], np.vstack([np.arange(i, i + 700)] * 2),
+                           t_start + i / fs)
         assert not ev
         for x, idx, t0 in wins:
-            np.testing.assert_array_equal(x[0], np.arange(idx, idx + 4096))   # exact samples, in order
+            # exact samples, in order
+            np.testing.assert_array_equal(x[0], np.arange(idx, idx + 4096))
             starts.append(idx)
             t0s.append(t0)
     assert starts == list(range(0, 10500 - 4096 + 1, 1024))          # 0, 1024, ..., 6144
@@ -96,7 +98,8 @@ def test_outer_race_order_on_a_speed_ramp_is_found_within_half_a_percent():
                             band_high_hz=4000.0), ER16K, shaft_hz=res.shaft_hz)
     assert not res_hz.evidence[0]['BPFO'].evidence
     assert res_hz.evidence[0]['BPFO'].expected_order == pytest.approx(ER16K['BPFO'], rel=1e-12)
-    assert res_hz.evidence[0]['BPFO'].expected_hz == pytest.approx(ER16K['BPFO'] * res.shaft_hz, rel=1e-12)
+    assert res_hz.evidence[0]['BPFO'].expected_hz == pytest.approx(ER16K['BPFO'] * res.shaft_hz,
+                                                                   rel=1e-12)
     # order track of BPFO present and far above the 1x track of this pure-impact signal
     assert res.order_tracks['BPFO'][0] == pytest.approx(ER16K['BPFO'])
 
@@ -168,7 +171,8 @@ def test_new_evidence_is_confirmed_half_a_window_later():
         n = None
         seq = []
         for i in range(0, t.size - 2560 + 1, 2560):
-            for res, dets in d.push(i, fs, ['x'], x[:, i:i + 2560], i / fs, constant_speed(shaft))[1]:
+            for res, dets in d.push(i, fs, ['x'], x[:, i:i + 2560], i / fs,
+                                    constant_speed(shaft))[1]:
                 n = res.n
                 bp = [dd for dd in dets if dd.fault_type == 'BPFO'][0]
                 seq.append((int(round(res.t0_s * fs)), bp.consecutive_windows, bp.detected))
@@ -226,7 +230,8 @@ def test_envelope_order_spectrum_has_no_interpolation_images():
     o, s = res.env_orders, res.env_order_amplitude[0]
     do = o[1] - o[0]
     true = s[np.abs(o - o_line) <= 3 * do].max()
-    assert true == pytest.approx(0.3, rel=0.05)       # the line, amplitude-correct (hann^2 scalloping < 5 %)
+    assert true == pytest.approx(0.3, rel=0.05)       # the line, amplitude-correct
+                                                      # (hann^2 scalloping < 5 %)
     elsewhere = (np.abs(o - o_line) > 4 * do) & (o > 4 * do)
     assert s[elsewhere].max() < 2e-3 * true
 
@@ -270,7 +275,8 @@ def test_order_spectrum_has_no_interpolation_images():
     o_tone = round(40.0 * revs) / revs
     x = np.cos(2 * np.pi * o_tone * shaft_hz * t) + 0.1 * np.cos(2 * np.pi * 1.25 * shaft_hz * t)
     kt = np.array([-0.1, n / fs + 0.1])
-    res = analyze_window(x[None], fs, 0.0, AnalysisConfig(), None, 0.0, (kt, 2 * np.pi * shaft_hz * kt))
+    res = analyze_window(x[None], fs, 0.0, AnalysisConfig(), None, 0.0,
+                         (kt, 2 * np.pi * shaft_hz * kt))
     o, a = res.orders, res.order_amplitude[0]
     do = o[1] - o[0]
     assert a[np.argmin(np.abs(o - o_tone))] == pytest.approx(1.0, rel=0.02)
@@ -294,7 +300,8 @@ def test_flush_analyses_the_last_window_ending_at_the_last_sample():
     for i in range(0, x.size, 2560):
         _, out = d.push(i, fs, ['x'], x[None, i:i + 2560], i / fs, constant_speed(10.0))
         starts += [r.t0_s for r, _ in out]
-    assert starts == pytest.approx([0.0, 0.5])            # 0.5 s + 1.28 s <= 2.0 s < 1.0 s + 1.28 s
+    assert starts == pytest.approx([0.0, 0.5])            # 0.5 s + 1.28 s <= 2.0
+                                                          # s < 1.0 s + 1.28 s
     ev, out = d.flush(constant_speed(10.0))
     assert [e.kind for e in ev] == ['tail'] and len(out) == 1
     res = out[0][0]
@@ -344,7 +351,8 @@ def test_plan_windows_gives_short_records_enough_windows():
     # IMS: 1.024 s at 20 kHz -> 8 192 samples, 3 windows, and the plan says why
     p = plan_windows(20480, 20000.0, 1.0, min_windows=3)
     assert p.n == 8192 and p.windows >= 3 and 'shortened from 32768 to 8192' in p.note
-    assert p.window_s == pytest.approx(8192 / 20000.0) and window_samples(p.window_s, 20000.0) == 8192
+    assert p.window_s == pytest.approx(8192 / 20000.0) and window_samples(p.window_s,
+                                                                          20000.0) == 8192
     # a long record keeps the requested window and overlap
     p = plan_windows(120000, 12000.0, 1.0, overlap=0.0, min_windows=3)
     assert (p.n, p.hop, p.overlap) == (16384, 16384, 0.0)

@@ -51,7 +51,8 @@ def test_a_fault_frequency_within_the_first_bins_is_not_searched():
     f = np.arange(0, 500, df)
     s = np.random.default_rng(3).rayleigh(1e-3, f.size) + 1.0 / (1.0 + f ** 2)   # DC skirt
     er16k = load_bearing('ER16K').fault_frequencies_hz(100 / 60)
-    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'], DetectionConfig(harmonics=3, min_harmonics=2))
+    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'],
+                            DetectionConfig(harmonics=3, min_harmonics=2))
     assert not ev.evidence and ev.harmonics_found == 0
     # with a 16 s window (1/16 Hz bins) the same cage line is 10.6 bins out and is found
     df = 1.0 / 16
@@ -60,7 +61,8 @@ def test_a_fault_frequency_within_the_first_bins_is_not_searched():
     s = np.random.default_rng(4).rayleigh(1e-3, f.size) + 1.0 / (1.0 + (f / df) ** 3)
     for h in (1, 2):
         s[int(round(h * er16k['FTF'] / df))] += 0.05
-    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'], DetectionConfig(harmonics=3, min_harmonics=2))
+    ev = search_fault_lines(f, s, 'FTF', er16k['FTF'],
+                            DetectionConfig(harmonics=3, min_harmonics=2))
     assert ev.evidence and ev.measured_hz == pytest.approx(er16k['FTF'], abs=df)
 
 
@@ -128,7 +130,8 @@ def test_ball_pattern_in_an_ses_is_bsf_not_bpfi():
     o = SKF.fault_orders()
     bsf, ftf = o['BSF'] * SHAFT * 0.985, o['FTF'] * SHAFT * 0.985
     s = floor(3)
-    for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02), (2 * bsf - 2 * ftf, 0.015),
+    for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02),
+                  (2 * bsf - 2 * ftf, 0.015),
                   (2 * bsf + 2 * ftf, 0.015), (4 * bsf, 0.02), (4 * bsf + 4 * ftf, 0.01)]:
         add_line(s, fl, a)
     cfg = DetectionConfig(min_harmonics=2)
@@ -182,7 +185,8 @@ def _ball_impacts(fs, T, shaft, slip=0.015, seed=0, noise=1.0):
     tk = np.arange(int(T * 2 * bsf)) / (2 * bsf)
     tk = tk + rng.normal(0, 0.01 / (2 * bsf), tk.size)
     tk = tk[(tk > 0) & (tk < T)]
-    amp = np.maximum(0.0, np.cos(2 * np.pi * ftf * tk)) ** 1.5 * (1.0 + 0.5 * (np.arange(tk.size) % 2))
+    amp = np.maximum(0.0, np.cos(2 * np.pi * ftf * tk)) ** 1.5 * (
+        1.0 + 0.5 * (np.arange(tk.size) % 2))
     x = np.zeros(n)
     np.add.at(x, (tk * fs).astype(int), amp)
     y = lfilter(*iirpeak(3500.0, 8.0, fs=fs), x)
@@ -196,7 +200,8 @@ def test_closed_form_ball_impacts_give_bsf_and_never_bpfi():
     from bearing_diag.dsp.analysis import diagnose_recording
     x = _ball_impacts(12000.0, 10.0, SHAFT)
     out = diagnose_recording(x, 12000.0, SKF.fault_orders(), SHAFT)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
+    det = {
+        k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in FH}
     assert det['BSF'] >= 0.8 * len(out)
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det
 
@@ -225,12 +230,14 @@ def test_a_line_outside_the_estimated_speeds_uncertainty_is_not_declared():
     assert 'declarable -3.00%..+1.00%' in given['BPFO'].reason
     est = detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)
     assert not est['BPFO'].evidence
-    assert 'outside -2.95%..+0.95%' in est['BPFO'].reason and 'speed +/-0.20%' in est['BPFO'].reason
+    assert 'outside -2.95%..+0.95%' in est['BPFO'].reason and 'speed +/-0.20%' in est[
+        'BPFO'].reason
     # the same series at 1.2 % slip is declared with the estimated speed too
     s = floor(5)
     for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
         add_line(s, h * FH['BPFO'] * (1 - 0.012), a)
-    assert detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)['BPFO'].evidence
+    assert detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)[
+        'BPFO'].evidence
 
 
 def test_an_inner_race_series_is_declared_bpfi_with_what_it_stands_on():
@@ -309,7 +316,8 @@ def test_a_ball_spinning_slower_than_the_cage_is_still_bsf():
     for slip, want in ((0.039, True), (0.07, False)):
         bsf, ftf = o['BSF'] * SHAFT * (1 - slip), o['FTF'] * SHAFT * 0.982
         s = floor(8)
-        for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02), (2 * bsf + 2 * ftf, 0.02)]:
+        for fl, a in [(2 * bsf, 0.05), (2 * bsf - ftf, 0.02), (2 * bsf + ftf, 0.02),
+                      (2 * bsf + 2 * ftf, 0.02)]:
             add_line(s, fl, a)
         ev = detect_faults(F, s, FH, DetectionConfig(), SHAFT)
         assert ev['BSF'].evidence == want and ev['BSF'].pattern == want, ev['BSF'].reason

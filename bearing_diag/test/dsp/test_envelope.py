@@ -8,7 +8,8 @@ from bearing_diag.dsp.spectrum import refine_peak
 
 def test_am_signal_gives_its_envelope_lines():
     # x = A (1 + mu cos(2 pi fm t)) cos(2 pi fc t): squared envelope
-    # A^2 (1 + mu^2/2 + 2 mu cos(wm t) + mu^2/2 cos(2 wm t)) -> SES lines 2 mu A^2 at fm, mu^2 A^2 / 2 at 2 fm.
+    # A^2 (1 + mu^2/2 + 2 mu cos(wm t) + mu^2/2 cos(2 wm t))
+    # -> SES lines 2 mu A^2 at fm, mu^2 A^2 / 2 at 2 fm.
     fs, n = 8192.0, 8192
     t = np.arange(n) / fs
     A, mu, fm, fc = 3.0, 0.4, 37.0, 2000.0

@@ -7,7 +7,8 @@ from bearing_diag.dsp.kurtogram import fast_kurtogram, kurtogram_levels, spectra
 
 
 def transients(fs, n, fr, rate, q=10.0, amp=1.0, seed=0):
-    """Impacts at ``rate`` [Hz] (1 % random spacing, as slip gives) ringing a resonance at ``fr`` (quality q)."""
+    """Impacts at ``rate`` [Hz] (1 % random spacing, as slip gives) ringing a resonance at ``fr``
+    (quality q)."""
     from scipy.signal import iirpeak, lfilter
     rng = np.random.default_rng(seed)
     x = np.zeros(n)
@@ -24,7 +25,8 @@ def test_kurtogram_picks_the_band_of_injected_transients():
     rng = np.random.default_rng(3)
     fr = 7000.0
     x = transients(fs, n, fr, 40.0) + rng.normal(0, 0.5, n)
-    x += 3.0 * np.sin(2 * np.pi * 1200.0 * np.arange(n) / fs)   # a strong stationary tone elsewhere
+    x += 3.0 * np.sin(2 * np.pi * 1200.0 * np.arange(n) / fs)   # a strong stationary
+                                                                # tone elsewhere
     kg = fast_kurtogram(x, fs)
     assert kg.best.low_hz <= fr <= kg.best.high_hz
     assert kg.best.high_hz - kg.best.low_hz <= fs / 4       # not the whole band

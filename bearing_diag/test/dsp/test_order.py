@@ -65,7 +65,8 @@ def test_lowpass_decimate_interpolates_band_limited_when_oversampling_asks_for_m
     x = np.cos(2 * np.pi * 10 * np.arange(n) / fs + 0.3)
     y, fs2 = lowpass_decimate(x, fs, 40.0, oversample=32.0)
     assert y.size == 2048 and fs2 == pytest.approx(2048.0)
-    np.testing.assert_allclose(y, np.cos(2 * np.pi * 10 * np.arange(y.size) / fs2 + 0.3), atol=1e-9)
+    np.testing.assert_allclose(y, np.cos(2 * np.pi * 10 * np.arange(y.size) / fs2 + 0.3),
+                               atol=1e-9)
     with pytest.raises(ValueError, match='oversample'):
         lowpass_decimate(x, fs, 40.0, oversample=1.5)
 

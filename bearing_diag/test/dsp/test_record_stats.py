@@ -27,7 +27,8 @@ def test_sine_has_its_textbook_rms_crest_and_kurtosis():
 
 
 def test_gaussian_noise_kurtosis_is_three_within_its_sampling_error():
-    # The standard error of the sample kurtosis of n Gaussian samples is sqrt(24 / n): 5 of them here.
+    # The standard error of the sample kurtosis of n
+    # Gaussian samples is sqrt(24 / n): 5 of them here.
     n = 200000
     x = np.random.default_rng(1).normal(0.0, 3.0, n)
     assert kurtosis(x) == pytest.approx(3.0, abs=5 * math.sqrt(24 / n))
@@ -35,7 +36,8 @@ def test_gaussian_noise_kurtosis_is_three_within_its_sampling_error():
 
 
 def test_impulse_train_kurtosis_is_its_inverse_duty_cycle():
-    # Unit impulses every m samples (mean removed): kurtosis -> m for large m (to first order in 1/m).
+    # Unit impulses every m samples (mean removed):
+    # kurtosis -> m for large m (to first order in 1/m).
     m, n = 100, 100000
     x = np.zeros(n)
     x[::m] = 1.0
@@ -69,24 +71,31 @@ def test_band_edges_must_increase():
 
 
 def test_ses_lines_of_an_am_carrier_stand_over_the_noise_floor_by_theory():
-    # x = A (1 + mu cos(2 pi fm t)) cos(2 pi fc t) + white noise: SES line 2 mu A^2 at fm, mu^2 A^2 / 2 at 2 fm,
-    # nothing at 3 fm. The floor: carrier x noise and noise x noise terms of the squared envelope, i.e. the
-    # median SES of an unmodulated carrier of the same power plus the same noise; the lines over it are
-    # the ratio to within the floor's spread (medians of a few hundred exponential bins: +/- 1.5 dB).
+    # x = A (1 + mu cos(2 pi fm t)) cos(2 pi fc t) + white
+    # noise: SES line 2 mu A^2 at fm, mu^2 A^2 / 2 at 2 fm,
+    # nothing at 3 fm. The floor: carrier x noise and noise
+    # x noise terms of the squared envelope, i.e. the
+    # median SES of an unmodulated carrier of the same
+    # power plus the same noise; the lines over it are
+    # the ratio to within the floor's spread (medians
+    # of a few hundred exponential bins: +/- 1.5 dB).
     fs, n = 12000.0, 120000
     rng = np.random.default_rng(3)
     t = np.arange(n) / fs
     A, mu, fm, fc = 1.0, 0.5, 107.0, 3000.0
     noise = rng.normal(0.0, 0.3, n)
     x = A * (1 + mu * np.cos(2 * np.pi * fm * t)) * np.cos(2 * np.pi * fc * t) + noise
-    lines = ses_lines_db(x, fs, fm * 1.005)             # a line 0.5 % below the kinematic one (slip)
+    lines = ses_lines_db(x, fs, fm * 1.005)             # a line 0.5 % below the
+                                                        # kinematic one (slip)
     assert [f for f, _ in lines[:2]] == pytest.approx([fm, 2 * fm], abs=0.02)
     carrier = A * math.sqrt(1 + mu ** 2 / 2) * np.cos(2 * np.pi * fc * t)
     f, s_ref = envelope_spectrum(carrier + noise, fs, 500.0, 6000.0)
     floor = np.median(s_ref[(f > 80) & (f < 350)])
-    want = [10 * math.log10(2 * mu * A ** 2 / floor), 10 * math.log10(mu ** 2 * A ** 2 / 2 / floor)]
+    want = [10 * math.log10(2 * mu * A ** 2 / floor),
+            10 * math.log10(mu ** 2 * A ** 2 / 2 / floor)]
     assert [db for _, db in lines[:2]] == pytest.approx(want, abs=1.5)
-    assert lines[2][1] < 8.0                            # no line at 3 fm: noise (largest of ~10 bins)
+    assert lines[2][1] < 8.0                            # no line at 3 fm: noise
+                                                        # (largest of ~10 bins)
 
 
 def test_record_statistics_reports_g_and_every_key():
