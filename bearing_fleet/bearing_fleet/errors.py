@@ -2,4 +2,5 @@
 
 
 class FleetFileError(ValueError):
-    """The fleet file is invalid; the message names the file, the rig and the field, and the fix."""
+    """The fleet file is invalid; the message names the file, the rig and the field, and the
+    fix."""

@@ -101,18 +101,21 @@ def running_interfaces(sys_class_net: str = '/sys/class/net', has_ipv4=has_ipv4_
             flags = int(Path(sys_class_net, name, 'flags').read_text(), 16)
         except (OSError, ValueError):
             continue
-        if not flags & 0x8 and state in ('up', 'unknown') and has_ipv4(name):     # 0x8: IFF_LOOPBACK
+        # 0x8: IFF_LOOPBACK
+        if not flags & 0x8 and state in ('up', 'unknown') and has_ipv4(name):
             out.append(name)
     return out
 
 
 def find_executable(package: str, executable: str) -> str:
-    """``<prefix>/lib/<package>/<executable>`` of the package's ament index prefix (as ``ros2 run``)."""
+    """``<prefix>/lib/<package>/<executable>`` of the package's ament index prefix (as ``ros2
+    run``)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
     try:
         prefix = get_package_prefix(package)
     except PackageNotFoundError:
-        raise FleetFileError(f'package {package!r} is not in the ament index (AMENT_PREFIX_PATH); build the '
+        raise FleetFileError(f'package {package!r} is not in the ament index (AMENT_PREFIX_PATH); '
+                             'build the '
                              'workspace (make build) and source it (. tools/env.sh)') from None
     path = os.path.join(prefix, 'lib', package, executable)
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
@@ -245,7 +248,8 @@ class FleetRunner:
         False when none came within ``timeout_s`` or a stop was requested meanwhile."""
         if not self.remote_servers or running_interfaces():
             return True
-        self.say(f'no network interface is running yet; nodes started now would announce only 127.0.0.1 and '
+        self.say('no network interface is running yet; nodes started now would announce only '
+                 '127.0.0.1 and '
                  f'the discovery server at {", ".join(self.remote_servers)} could never reach them: waiting up '
                  f'to {timeout_s:g} s')
         deadline = time.monotonic() + timeout_s
@@ -303,8 +307,10 @@ class FleetRunner:
             how = f'exit code {rc}' if rc >= 0 else f'killed by signal {-rc} ({signal.Signals(-rc).name})'
             if rc != 0:
                 self.failures.append(f'{c.label}: {how}')
-            self.say(f'{c.label} ({c.spec.package}/{c.spec.executable}) exited on its own: {how}; last lines of '
-                     f'{c.log_path}:\n' + ''.join(f'    {line}\n' for line in tail(c.log_path).splitlines()))
+            self.say(f'{c.label} ({c.spec.package}/{c.spec.executable}) exited on its own: {how}; '
+                     'last lines of '
+                     f'{c.log_path}:\n' + ''.join(
+                         f'    {line}\n' for line in tail(c.log_path).splitlines()))
             if rc != 0 and self.fleet.on_failure == 'stop_fleet' and self.stop_requested is None:
                 self.stop_requested = f'{c.label} failed and on_failure is stop_fleet'
         if self.stop_requested is None and all(c.poll() is not None for c in self.children):
@@ -316,13 +322,16 @@ class FleetRunner:
             cs = [c for c in self.children if c.spec.rig == r.namespace]
             held = [p[0].node for p in self.pending if p[0].rig == r.namespace]
             up = sum(c.poll() is None for c in cs)
-            gone = [f'{c.spec.node} exited {c.proc.returncode}' for c in cs if c.poll() is not None]
+            gone = [
+                f'{c.spec.node} exited {c.proc.returncode}' for c in cs if c.poll() is not None]
             gone += [f'{n} waiting' for n in held]
-            states[r.namespace] = f'{up}/{len(cs) + len(held)} up' + (f' ({", ".join(gone)})' if gone else '')
+            states[r.namespace] = f'{up}/{len(cs) + len(held)} up' + (
+                f' ({", ".join(gone)})' if gone else '')
         return states
 
     def table(self) -> str:
-        sums = summarize(self.store.items(), time.monotonic(), max(5.0, 2 * self.fleet.status_period_s),
+        sums = summarize(self.store.items(), time.monotonic(),
+                         max(5.0, 2 * self.fleet.status_period_s),
                          [r.namespace for r in self.fleet.rigs])
         return format_table(sums, extra=self.node_states(), width=160)
 
@@ -357,17 +366,21 @@ def _parse_args(argv):
     ap = argparse.ArgumentParser(prog='fleet', description='Start, watch and stop a fleet of rigs '
                                  '(every node of every rig in its own process).')
     ap.add_argument('fleet_file', help='fleet YAML file, or the name of a bundled one (two_rigs)')
-    ap.add_argument('--duration', type=float, default=0.0, help='stop after this many seconds [s]; 0 = run '
+    ap.add_argument('--duration', type=float, default=0.0,
+                    help='stop after this many seconds [s]; 0 = run '
                     'until Ctrl-C / SIGTERM')
-    ap.add_argument('--log-dir', default='', help='folder for the nodes\' logs and parameters files '
+    ap.add_argument('--log-dir', default='',
+                    help='folder for the nodes\' logs and parameters files '
                     '(default: $ROS_LOG_DIR or ~/.ros/log, in fleet_<date>-<time>)')
-    ap.add_argument('--check', action='store_true', help='validate the fleet file, print every command and exit')
+    ap.add_argument('--check', action='store_true',
+                    help='validate the fleet file, print every command and exit')
     return ap.parse_args(argv)
 
 
 def main(args=None):
     argv = sys.argv[1:] if args is None else list(args)
-    # ros2 run style: ignore a trailing --ros-args block (the fleet has no ROS parameters of its own)
+    # ros2 run style: ignore a trailing --ros-args block
+    # (the fleet has no ROS parameters of its own)
     if '--ros-args' in argv:
         argv = argv[:argv.index('--ros-args')]
     opts = _parse_args(argv)
@@ -380,7 +393,8 @@ def main(args=None):
     if opts.log_dir:
         log_dir = Path(opts.log_dir)
     else:
-        base = os.environ.get('ROS_LOG_DIR') or os.path.join(os.environ.get('ROS_HOME', os.path.expanduser('~/.ros')),
+        base = os.environ.get('ROS_LOG_DIR') or os.path.join(os.environ.get(
+            'ROS_HOME', os.path.expanduser('~/.ros')),
                                                              'log')
         log_dir = Path(base) / f'fleet_{stamp}'
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -406,10 +420,12 @@ def main(args=None):
     if not runner.wait_for_network():
         if runner.stop_requested is not None:
             return 0
-        print(f'[fleet] no network interface is running after {NETWORK_WAIT_S:g} s: the discovery server at '
+        print(f'[fleet] no network interface is running after {NETWORK_WAIT_S:g} s: the discovery '
+              'server at '
               f'{", ".join(runner.remote_servers)} could never reach nodes started now (they would announce '
               'only 127.0.0.1); bring the network up first (systemd: After=network-online.target), or run the '
-              'server on this host (ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr, flush=True)
+              'server on this host (ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr,
+              flush=True)
         return 1
     try:
         runner.start(stamp)
@@ -428,7 +444,8 @@ def main(args=None):
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('fleet')
     node.create_subscription(DiagnosticArray, '/diagnostics',
-                             lambda m: runner.store.update(items_from_msg(m, time.monotonic())), QoSProfile(depth=100))
+                             lambda m: runner.store.update(items_from_msg(m, time.monotonic())),
+                             QoSProfile(depth=100))
     t0 = time.monotonic()
     next_table = t0 + fleet.status_period_s
     try:

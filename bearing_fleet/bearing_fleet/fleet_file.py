@@ -21,13 +21,14 @@ Format (every key but ``rigs`` and each rig's ``namespace`` is optional)::
         duration_s: 0.0        # stream time after which the simulation stops streaming; 0 = never
         diagnostic: true       # start the diagnostic node
         recorder: false        # true, or a mapping of recorder parameters (output, topics, ...)
-        parameters:            # extra parameters per node: speed_profile, simulation, diagnostic, recorder
+        parameters:            # extra parameters per node: speed_profile, simulation, diagnostic,
+        recorder
           simulation: {seed: 3}
 
 Each rig becomes one process per node, started as ``ros2 run`` does (ament index, then
 ``<prefix>/lib/<pkg>/<exe>``) with ``--ros-args -r __ns:=/<rig> --params-file <file>``;
-the launcher writes that parameters file (:meth:`Fleet.params_document`: fully qualified node names).
-In ``fast_clock`` mode every node of the rig also gets ``-r /clock:=/<rig>/clock``, since
+the launcher writes that parameters file (:meth:`Fleet.params_document`: fully qualified node
+names). In ``fast_clock`` mode every node of the rig also gets ``-r /clock:=/<rig>/clock``, since
 only one node per domain may own ``/clock`` and each rig's simulation owns one.
 """
 
@@ -56,11 +57,14 @@ NODE_EXECUTABLES = {
     'recorder': ('bearing_bag', 'recorder'),
 }
 #: what a rig's recorder records by default (relative names: the rig's own topics).
-RECORDER_TOPICS = ('shaft_state', 'tachometer', 'accel/triaxial', 'accel/uniaxial', 'bearing_health',
+RECORDER_TOPICS = ('shaft_state', 'tachometer', 'accel/triaxial', 'accel/uniaxial',
+                   'bearing_health',
                    'fault_detection')
-FLEET_KEYS = ('domain_id', 'on_failure', 'status_period_s', 'stop_timeout_s', 'monitor', 'bag_dir', 'defaults',
+FLEET_KEYS = ('domain_id', 'on_failure', 'status_period_s', 'stop_timeout_s', 'monitor', 'bag_dir',
+              'defaults',
               'rigs')
-RIG_KEYS = ('namespace', 'preset', 'profile', 'condition', 'model_mode', 'bearing', 'fast_clock', 'duration_s',
+RIG_KEYS = ('namespace', 'preset', 'profile', 'condition', 'model_mode', 'bearing', 'fast_clock',
+            'duration_s',
             'diagnostic', 'recorder', 'parameters')
 _SEGMENT = re.compile(r'[A-Za-z][A-Za-z0-9_]*')
 
@@ -131,18 +135,21 @@ class Rig:
             sim['duration_s'] = float(self.duration_s)
         rec = None
         if self.recorder is not None:
-            rec = {'topics': list(RECORDER_TOPICS), **sim_time, **self.recorder, **extra.get('recorder', {})}
+            rec = {'topics': list(RECORDER_TOPICS), **sim_time, **self.recorder,
+                   **extra.get('recorder', {})}
         # The stream starts once the rig's own consumers of both accel topics are there, so the
         # diagnostic node and the bag get every block from block 0 on.
         topics = rec.get('topics') if rec is not None else None
         records_accel = rec is not None and (not [t for t in topics if t] or all(
-            any(t.strip('/').endswith(a) for t in topics) for a in ('accel/triaxial', 'accel/uniaxial')))
+            any(t.strip('/').endswith(a) for t in topics) for a in ('accel/triaxial',
+                                                                    'accel/uniaxial')))
         sim['start_after_subscribers'] = int(self.diagnostic) + int(records_accel)
         # ... and, since the simulation sees a subscription before the subscription has matched
         # it (a volatile one drops what comes before; docs/rig.md), the speed profile (no block
         # before its first state) starts once those consumers logged their own side of the match.
         consumers = (['recorder'] if records_accel else []) + (
-            ['diagnostic'] if self.diagnostic and 'accel_topics' not in extra.get('diagnostic', {}) else [])
+            ['diagnostic'] if self.diagnostic and 'accel_topics' not in extra.get('diagnostic',
+                                                                                  {}) else [])
         gate = tuple((c, matched_text(f'{self.namespace}/accel/{s}'))
                      for c in consumers for s in ('triaxial', 'uniaxial'))
         # The profile's first state waits for every consumer of shaft_state (the simulation, the
@@ -159,10 +166,12 @@ class Rig:
             out.append(self._spec('diagnostic', {'bearing': self.bearing, **sim_time,
                                                  **extra.get('diagnostic', {})}, remaps))
         out.append(self._spec('simulation', {**sim, **extra.get('simulation', {})}, remaps))
-        out.append(self._spec('speed_profile', {**sp, **extra.get('speed_profile', {})}, remaps, gate))
+        out.append(
+            self._spec('speed_profile', {**sp, **extra.get('speed_profile', {})}, remaps, gate))
         return out
 
-    def _spec(self, node: str, params: Dict[str, Any], remaps: Dict[str, str], start_after=()) -> NodeSpec:
+    def _spec(self, node: str, params: Dict[str, Any], remaps: Dict[str, str],
+              start_after=()) -> NodeSpec:
         pkg, exe = NODE_EXECUTABLES[node]
         return NodeSpec(self.namespace, node, pkg, exe, params, dict(remaps), tuple(start_after))
 
@@ -190,7 +199,8 @@ class Fleet:
         out = []
         if self.monitor:
             out.append(NodeSpec('', 'fleet_monitor', 'bearing_fleet', 'fleet_monitor',
-                                {'rigs': [r.namespace for r in self.rigs], 'print_period_s': 0.0}, {}))
+                                {'rigs': [r.namespace for r in self.rigs], 'print_period_s': 0.0},
+                                {}))
         for r in self.rigs:
             for n in r.nodes():
                 if n.node == 'recorder' and not n.parameters.get('output'):
@@ -217,7 +227,8 @@ def check_namespace(value: Any, source: str, where: str) -> str:
     segs = value.strip().strip('/').split('/')
     for s in segs:
         if not _SEGMENT.fullmatch(s) or '__' in s:
-            raise _err(source, where, f'namespace = {value!r}: segment {s!r} is not a valid ROS name (letters, '
+            raise _err(source, where,
+                       f'namespace = {value!r}: segment {s!r} is not a valid ROS name (letters, '
                                       "digits and '_', starting with a letter, no '__')")
     return '/' + '/'.join(segs)
 
@@ -247,7 +258,8 @@ def _typed(source, where, key, value, kind, lo=None, hi=None, choices=None):
 def _unknown(source, where, doc: dict, allowed: Sequence[str]) -> None:
     bad = [k for k in doc if k not in allowed]
     if bad:
-        raise _err(source, where, f'unknown key{"s" if len(bad) > 1 else ""} {", ".join(map(repr, bad))}; '
+        raise _err(source, where,
+                   f'unknown key{"s" if len(bad) > 1 else ""} {", ".join(map(repr, bad))}; '
                                   f'allowed: {", ".join(allowed)}')
 
 
@@ -256,34 +268,42 @@ def _rig(source: str, where: str, doc: dict, presets, bearings) -> Rig:
     g = doc.get
     preset = _typed(source, where, 'preset', g('preset', ''), str)
     if presets is not None and preset and preset not in presets:
-        raise _err(source, where, f'preset = {preset!r} is unknown; valid presets: {", ".join(presets)}')
-    profile = _typed(source, where, 'profile', g('profile', ''), str, choices=PROFILES if g('profile') else None)
+        raise _err(source, where,
+                   f'preset = {preset!r} is unknown; valid presets: {", ".join(presets)}')
+    profile = _typed(source, where, 'profile', g('profile', ''), str,
+                     choices=PROFILES if g('profile') else None)
     if preset and profile:
-        raise _err(source, where, 'give preset or profile, not both (a preset is a complete profile)')
+        raise _err(source, where,
+                   'give preset or profile, not both (a preset is a complete profile)')
     bearing = _typed(source, where, 'bearing', g('bearing', 'ER16K'), str)
     if bearings is not None and bearing not in bearings:
-        raise _err(source, where, f'bearing = {bearing!r} is not in the catalog; valid: {", ".join(bearings)}')
+        raise _err(source, where,
+                   f'bearing = {bearing!r} is not in the catalog; valid: {", ".join(bearings)}')
     rec = g('recorder', False)
     if isinstance(rec, bool):
         rec = {} if rec else None
     elif isinstance(rec, dict):
         rec = dict(rec)
     else:
-        raise _err(source, where, f'recorder = {rec!r}: give true, false or a mapping of recorder parameters')
+        raise _err(source, where,
+                   f'recorder = {rec!r}: give true, false or a mapping of recorder parameters')
     params = g('parameters', {}) or {}
     if not isinstance(params, dict):
         raise _err(source, where, 'parameters: give a mapping of node name -> {parameter: value}')
     _unknown(source, f'{where}: parameters', params, tuple(NODE_EXECUTABLES))
     for node, p in params.items():
         if not isinstance(p, dict):
-            raise _err(source, f'{where}: parameters: {node}', f'give a mapping parameter: value, not {p!r}')
+            raise _err(source, f'{where}: parameters: {node}',
+                       f'give a mapping parameter: value, not {p!r}')
         for k in p:
             if not isinstance(k, str) or not re.fullmatch(r'[A-Za-z][A-Za-z0-9_.]*', k):
-                raise _err(source, f'{where}: parameters: {node}', f'{k!r} is not a parameter name')
+                raise _err(source, f'{where}: parameters: {node}',
+                           f'{k!r} is not a parameter name')
     return Rig(
         namespace=check_namespace(doc.get('namespace'), source, where),
         preset=preset, profile=profile,
-        condition=_typed(source, where, 'condition', g('condition', 'healthy'), str, choices=CONDITIONS),
+        condition=_typed(source, where, 'condition', g('condition', 'healthy'), str,
+                         choices=CONDITIONS),
         model_mode=_typed(source, where, 'model_mode', g('model_mode', ''), str,
                           choices=MODEL_MODES if g('model_mode') is not None else None),
         bearing=bearing,
@@ -313,7 +333,8 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
         Naming the file, the rig (``rigs[1] (rig2)``) and the field, and what is allowed.
     """
     if not isinstance(doc, dict):
-        raise FleetFileError(f'{source}: the fleet file must be a mapping with a rigs: list (see docs/fleet.md)')
+        raise FleetFileError(f'{source}: the fleet file must be a mapping with a rigs: list (see '
+                             'docs/fleet.md)')
     _unknown(source, 'top level', doc, FLEET_KEYS)
     rigs = doc.get('rigs')
     if not isinstance(rigs, list) or not rigs:
@@ -334,15 +355,19 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
             label += f' ({r["namespace"]})'
         merged = {**defaults, **r}
         if isinstance(defaults.get('parameters'), dict) and isinstance(r.get('parameters'), dict):
-            merged['parameters'] = {n: {**defaults['parameters'].get(n, {}), **r['parameters'].get(n, {})}
+            merged['parameters'] = {n: {**defaults['parameters'].get(n, {}),
+                                        **r['parameters'].get(n, {})}
                                     for n in {*defaults['parameters'], *r['parameters']}}
         rig = _rig(source, label, merged, presets, bearings)
         for other_ns, other in seen.items():
             if rig.namespace == other_ns:
-                raise _err(source, label, f'namespace {rig.namespace} is also the namespace of {other}: '
+                raise _err(source, label,
+                           f'namespace {rig.namespace} is also the namespace of {other}: '
                                           'every rig needs its own')
-            if rig.namespace.startswith(other_ns + '/') or other_ns.startswith(rig.namespace + '/'):
-                raise _err(source, label, f'namespace {rig.namespace} nests with {other} ({other_ns}): their '
+            if rig.namespace.startswith(other_ns + '/') or other_ns.startswith(
+                    rig.namespace + '/'):
+                raise _err(source, label,
+                           f'namespace {rig.namespace} nests with {other} ({other_ns}): their '
                                           'topics would mix; give rigs sibling namespaces')
         seen[rig.namespace] = label
         out.append(rig)
@@ -350,12 +375,15 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
     dom = g('domain_id')
     return Fleet(
         source=source, rigs=out,
-        domain_id=None if dom is None else _typed(source, 'domain_id', 'domain_id', dom, int, 0, 232),
+        domain_id=None if dom is None else _typed(source, 'domain_id', 'domain_id', dom, int, 0,
+                                                  232),
         on_failure=_typed(source, 'on_failure', 'on_failure', g('on_failure', 'keep_running'), str,
                           choices=ON_FAILURE),
-        status_period_s=_typed(source, 'status_period_s', 'status_period_s', g('status_period_s', 5.0), float,
+        status_period_s=_typed(source, 'status_period_s', 'status_period_s',
+                               g('status_period_s', 5.0), float,
                                0.0, 86400.0),
-        stop_timeout_s=_typed(source, 'stop_timeout_s', 'stop_timeout_s', g('stop_timeout_s', 10.0), float,
+        stop_timeout_s=_typed(source, 'stop_timeout_s', 'stop_timeout_s',
+                              g('stop_timeout_s', 10.0), float,
                               0.1, 600.0),
         monitor=_typed(source, 'monitor', 'monitor', g('monitor', True), bool),
         bag_dir=_typed(source, 'bag_dir', 'bag_dir', g('bag_dir', 'bags'), str))

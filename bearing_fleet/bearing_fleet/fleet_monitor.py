@@ -45,15 +45,19 @@ def summary_statuses(summaries) -> list:
     out = []
     for s in summaries:
         st = DiagnosticStatus(level=bytes([s.level]), name=s.rig,
-                              hardware_id='' if s.rig == NO_RIG else s.rig.strip('/'), message=s.message)
-        st.values = [KeyValue(key='faults', value=', '.join(f'{f}@{sensor}' for sensor, f in s.faults)),
+                              hardware_id='' if s.rig == NO_RIG else s.rig.strip('/'),
+                              message=s.message)
+        st.values = [KeyValue(key='faults',
+                              value=', '.join(f'{f}@{sensor}' for sensor, f in s.faults)),
                      KeyValue(key='stale_items', value=', '.join(s.stale)),
-                     KeyValue(key='last_status_age_s', value='inf' if s.age_s == float('inf') else f'{s.age_s:.2f}'),
+                     KeyValue(key='last_status_age_s',
+                              value='inf' if s.age_s == float('inf') else f'{s.age_s:.2f}'),
                      KeyValue(key='items', value=str(len(s.items)))]
         out.append(st)
         for it, lv in s.items:
             name = it.name if it.name.startswith(s.rig + '/') else f'{s.rig}/{it.name}'
-            c = DiagnosticStatus(level=bytes([lv]), name=name, hardware_id=it.hardware_id, message=it.message)
+            c = DiagnosticStatus(level=bytes([lv]), name=name, hardware_id=it.hardware_id,
+                                 message=it.message)
             c.values = [KeyValue(key=k, value=v) for k, v in it.values]
             out.append(c)
     return out
@@ -62,7 +66,8 @@ def summary_statuses(summaries) -> list:
 #: The aggregator's parameters (docs/fleet.md, "The aggregator").
 PARAMS = (
     Param('rigs', [''], 'rig namespaces listed even before their first status'),
-    Param('stale_timeout_s', 5.0, 'an item with no status for this long is STALE [s]', 0.1, 3600.0),
+    Param('stale_timeout_s', 5.0, 'an item with no status for this long is STALE [s]', 0.1,
+          3600.0),
     Param('publish_period_s', 1.0, 'period of /diagnostics_agg [s]', 0.05, 60.0),
     Param('print_period_s', 5.0, 'print the table this often [s]; 0 = never', 0.0, 3600.0),
 )
@@ -78,12 +83,14 @@ class FleetMonitorNode(Node):
         self.print_period_s = p['print_period_s']
         self.rigs = [normalize_rig(r) for r in p['rigs'] if r and r.strip('/')]
         self.store = StatusStore()
-        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QoSProfile(depth=100))
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                 QoSProfile(depth=100))
         self.pub = self.create_publisher(DiagnosticArray, '/diagnostics_agg', QoSProfile(depth=10))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['publish_period_s'], self._publish, clock=steady)
         self._last_print = time.monotonic()
-        self.get_logger().info(f'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
+        self.get_logger().info('aggregating /diagnostics per rig onto /diagnostics_agg; known '
+                               'rigs: '
                                f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:

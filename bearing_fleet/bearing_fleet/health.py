@@ -191,7 +191,8 @@ def summarize(items: Iterable[StatusItem], now_s: float, stale_timeout_s: float,
     out = []
     for rig in order:
         its = sorted(groups[rig], key=lambda i: i.name)
-        eff = [(i, STALE if now_s - i.received_s > stale_timeout_s else min(max(int(i.level), OK), STALE))
+        eff = [(i, STALE if now_s - i.received_s > stale_timeout_s else min(max(int(i.level), OK),
+                                                                            STALE))
                for i in its]
         out.append(_aggregate(rig, eff, now_s))
     return out

@@ -17,27 +17,35 @@ def parse(doc):
     ([], ['f.yaml', 'mapping', 'rigs']),
     ({'rigs': []}, ['rigs', 'non-empty']),
     ({'rig': [{'namespace': 'a'}]}, ['top level', "'rig'", 'allowed']),
-    ({'rigs': [{'namespace': 'rig1'}, {'namespace': '/rig1'}]}, ['rigs[1] (/rig1)', 'also the namespace of',
+    ({'rigs': [{'namespace': 'rig1'}, {'namespace': '/rig1'}]},
+     ['rigs[1] (/rig1)', 'also the namespace of',
                                                                   'rigs[0] (rig1)']),
     ({'rigs': [{'namespace': 'plant'}, {'namespace': 'plant/rig1'}]}, ['rigs[1]', 'nests with']),
     ({'rigs': [{'namespace': '1rig'}]}, ['rigs[0] (1rig)', "segment '1rig'", 'valid ROS name']),
     ({'rigs': [{'namespace': 'rig-1'}]}, ['rigs[0]', "'rig-1'"]),
     ({'rigs': [{'namespace': 'a__b'}]}, ["'__'"]),
     ({'rigs': [{'preset': 'seed_600rpm'}]}, ['rigs[0]', 'namespace = None']),
-    ({'rigs': [{'namespace': 'r', 'conditon': 'ball'}]}, ['rigs[0] (r)', "unknown key 'conditon'", 'condition']),
-    ({'rigs': [{'namespace': 'r', 'condition': 'cracked'}]}, ['rigs[0] (r)', 'condition', 'outer_race']),
+    ({'rigs': [{'namespace': 'r', 'conditon': 'ball'}]},
+     ['rigs[0] (r)', "unknown key 'conditon'", 'condition']),
+    ({'rigs': [{'namespace': 'r', 'condition': 'cracked'}]},
+     ['rigs[0] (r)', 'condition', 'outer_race']),
     ({'rigs': [{'namespace': 'r', 'model_mode': 'full'}]}, ['model_mode', 'multibody']),
-    ({'rigs': [{'namespace': 'r', 'preset': 'seed_601rpm'}]}, ['preset', 'seed_601rpm', 'seed_600rpm']),
-    ({'rigs': [{'namespace': 'r', 'preset': 'seed_600rpm', 'profile': 'ramp'}]}, ['preset or profile']),
+    ({'rigs': [{'namespace': 'r', 'preset': 'seed_601rpm'}]},
+     ['preset', 'seed_601rpm', 'seed_600rpm']),
+    ({'rigs': [{'namespace': 'r', 'preset': 'seed_600rpm', 'profile': 'ramp'}]},
+     ['preset or profile']),
     ({'rigs': [{'namespace': 'r', 'bearing': 'ER16'}]}, ['bearing', 'catalog', 'ER16K']),
     ({'rigs': [{'namespace': 'r', 'fast_clock': 'yes'}]}, ['fast_clock', 'true or false']),
     ({'rigs': [{'namespace': 'r', 'duration_s': -1}]}, ['duration_s', 'allowed']),
     ({'rigs': [{'namespace': 'r', 'recorder': 'on'}]}, ['recorder', 'mapping']),
-    ({'rigs': [{'namespace': 'r', 'parameters': {'simulator': {}}}]}, ['parameters', "'simulator'", 'simulation']),
-    ({'rigs': [{'namespace': 'r', 'parameters': {'simulation': 3}}]}, ['parameters: simulation', 'mapping']),
+    ({'rigs': [{'namespace': 'r', 'parameters': {'simulator': {}}}]},
+     ['parameters', "'simulator'", 'simulation']),
+    ({'rigs': [{'namespace': 'r', 'parameters': {'simulation': 3}}]},
+     ['parameters: simulation', 'mapping']),
     ({'defaults': {'namespace': 'x'}, 'rigs': [{'namespace': 'r'}]}, ['defaults', 'namespace']),
     ({'defaults': {'colour': 1}, 'rigs': [{'namespace': 'r'}]}, ['defaults', "'colour'"]),
-    ({'on_failure': 'panic', 'rigs': [{'namespace': 'r'}]}, ['on_failure', 'keep_running', 'stop_fleet']),
+    ({'on_failure': 'panic', 'rigs': [{'namespace': 'r'}]},
+     ['on_failure', 'keep_running', 'stop_fleet']),
     ({'domain_id': 300, 'rigs': [{'namespace': 'r'}]}, ['domain_id', '0 .. 232']),
 ])
 def test_invalid_fleet_files_name_the_rig_and_the_field(doc, words):
@@ -62,7 +70,8 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
     by = {n.fqn: n for n in nodes}
     assert by['/fleet_monitor'].parameters['rigs'] == ['/rig1', '/plant/rig2']
     sim2 = by['/plant/rig2/simulation']
-    assert sim2.ros_args('p.yaml') == ['--ros-args', '-r', '__ns:=/plant/rig2', '--params-file', 'p.yaml']
+    assert sim2.ros_args('p.yaml') == ['--ros-args', '-r', '__ns:=/plant/rig2', '--params-file',
+                                       'p.yaml']
     # defaults merge per node; the rig's own value wins
     assert sim2.parameters['seed'] == 1 and sim2.parameters['radial_load_n'] == 800.0
     assert sim2.parameters['condition'] == 'outer_race' and by['/rig1/simulation'].parameters['condition'] == 'healthy'
@@ -73,34 +82,42 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
     assert rec['output'] == 'bags/plant_rig2_T' and 'accel/triaxial' in rec['topics']
     assert all(not t.startswith('/') for t in rec['topics'])      # the rig's own topics only
     # its first state waits for every shaft_state consumer: simulation, diagnostic (, recorder)
-    assert by['/rig1/speed_profile'].parameters == {'preset': 'seed_600rpm', 'wait_for_subscribers': 2}
+    assert by['/rig1/speed_profile'].parameters == {'preset': 'seed_600rpm',
+                                                    'wait_for_subscribers': 2}
     assert by['/plant/rig2/speed_profile'].parameters['wait_for_subscribers'] == 3
     # ... and the speed profile (no block before its first state) until those consumers have
     # matched the simulation on their side (their log line, bearing_common.node.match_logging)
     assert by['/plant/rig2/speed_profile'].start_after == tuple(
         (c, f'/plant/rig2/accel/{s}: matched') for c in ('recorder', 'diagnostic') for s in ('triaxial', 'uniaxial'))
-    assert by['/rig1/speed_profile'].start_after == (('diagnostic', '/rig1/accel/triaxial: matched'),
-                                                     ('diagnostic', '/rig1/accel/uniaxial: matched'))
+    assert by['/rig1/speed_profile'].start_after == (('diagnostic',
+                                                      '/rig1/accel/triaxial: matched'),
+                                                     ('diagnostic',
+                                                      '/rig1/accel/uniaxial: matched'))
     assert all(not n.start_after for n in nodes if n.node != 'speed_profile')
 
 
 def test_fast_clock_rigs_get_a_clock_of_their_own():
-    f = parse({'rigs': [{'namespace': 'a', 'fast_clock': True, 'diagnostic': False}, {'namespace': 'b'}]})
+    f = parse({
+        'rigs': [{'namespace': 'a', 'fast_clock': True, 'diagnostic': False}, {'namespace': 'b'}]})
     by = {n.fqn: n for n in f.nodes()}
     assert by['/a/simulation'].remaps == {'/clock': '/a/clock'}
     assert by['/a/simulation'].parameters['fast_clock'] is True
     assert by['/a/speed_profile'].parameters['use_sim_time'] is True
-    assert '-r' in by['/a/speed_profile'].ros_args() and '/clock:=/a/clock' in by['/a/speed_profile'].ros_args()
+    assert '-r' in by['/a/speed_profile'].ros_args() and '/clock:=/a/clock' in by[
+        '/a/speed_profile'].ros_args()
     assert by['/a/simulation'].parameters['start_after_subscribers'] == 0     # nobody to wait for
     assert by['/a/speed_profile'].start_after == ()
-    assert by['/a/speed_profile'].parameters['wait_for_subscribers'] == 1              # the simulation
-    assert by['/b/simulation'].remaps == {} and 'use_sim_time' not in by['/b/speed_profile'].parameters
+    # the simulation
+    assert by['/a/speed_profile'].parameters['wait_for_subscribers'] == 1
+    assert by['/b/simulation'].remaps == {} and 'use_sim_time' not in by[
+        '/b/speed_profile'].parameters
 
 
 def test_the_sample_fleet_file_is_valid(tmp_path):
     from pathlib import Path
     f = load_fleet(Path(__file__).resolve().parents[1] / 'config' / 'two_rigs.yaml')
-    assert [(r.namespace, r.condition) for r in f.rigs] == [('/rig1', 'healthy'), ('/rig2', 'outer_race')]
+    assert [(r.namespace, r.condition) for r in f.rigs] == [('/rig1', 'healthy'),
+                                                            ('/rig2', 'outer_race')]
     bad = tmp_path / 'bad.yaml'
     bad.write_text('rigs: [namespace: rig1\n')
     with pytest.raises(FleetFileError, match='bad.yaml: not valid YAML'):

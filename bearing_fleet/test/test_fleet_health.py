@@ -23,8 +23,10 @@ from bearing_fleet.health import (
     ('/plant/rig7/diagnostic: uniaxial', '', (), '/plant/rig7'),
     # known rigs: the longest that contains the node's namespace
     ('/plant/rig1/sub/diagnostic: x', '', ('/plant', '/plant/rig1'), '/plant/rig1'),
-    ('/rig10/diagnostic: x', '', ('/rig1',), '/rig10'),          # a prefix of the string is not a parent
-    ('/other/diagnostic: x', '', ('/rig1',), '/other'),          # unknown namespace: a rig of its own
+    # a prefix of the string is not a parent
+    ('/rig10/diagnostic: x', '', ('/rig1',), '/rig10'),
+    # unknown namespace: a rig of its own
+    ('/other/diagnostic: x', '', ('/rig1',), '/other'),
     # no namespace in the name: hardware_id names the rig
     ('bearing_diag: triaxial', 'rig2', (), '/rig2'),
     ('bearing_diag: triaxial', '/rig2', ('rig1', 'rig2'), '/rig2'),
@@ -50,7 +52,8 @@ def test_split_name(name, parts):
 @pytest.mark.parametrize('message, values, faults', [
     ('bearing fault: BPFO', (), ['BPFO']),
     # as the diagnostic node writes it: name@channel (frequency, SNR), per channel
-    ('bearing fault: BPFO@y (35.37 Hz, 20.9 dB), BPFO@z (35.37 Hz, 22.0 dB), BSF@x (12.1 Hz, 9.0 dB)', (),
+    ('bearing fault: BPFO@y (35.37 Hz, 20.9 dB), BPFO@z (35.37 Hz, 22.0 dB), BSF@x (12.1 Hz, 9.0 '
+     'dB)', (),
      ['BPFO', 'BSF']),
     ('bearing fault: BPFI@uniaxial_a (88.01 Hz, 30.2 dB); block gap: 2 missing', (), ['BPFI']),
     ('bearing fault: BPFO, BSF; gap of 2 blocks', (), ['BPFO', 'BSF']),
@@ -59,7 +62,8 @@ def test_split_name(name, parts):
     ('anything', (('faults', 'BPFI, FTF'),), ['BPFI', 'FTF']),     # an explicit value wins
 ])
 def test_faults_of(message, values, faults):
-    assert faults_of(StatusItem('/r/diagnostic: triaxial', ERROR, message, values=values)) == faults
+    assert faults_of(
+        StatusItem('/r/diagnostic: triaxial', ERROR, message, values=values)) == faults
 
 
 def _item(name, level, message='', hw='', t=100.0):
@@ -111,8 +115,10 @@ def test_timed_out_items_are_stale_on_the_receive_clock():
 
 def test_table_lists_every_rig_with_its_message():
     items = [_item('/rig2/diagnostic: triaxial', ERROR, 'bearing fault: BPFO')]
-    text = format_table(summarize(items, 100.0, 5.0, ['/rig1', '/rig2']), extra={'/rig1': '4/4 up'})
+    text = format_table(summarize(items, 100.0, 5.0, ['/rig1', '/rig2']),
+                        extra={'/rig1': '4/4 up'})
     lines = text.splitlines()
     assert lines[0].split() == ['rig', 'level', 'age_s', 'nodes', 'state']
     assert lines[1].split()[:2] == ['/rig1', 'STALE'] and '4/4 up' in lines[1]
-    assert lines[2].split()[:3] == ['/rig2', 'ERROR', '0.0'] and lines[2].endswith('BPFO on triaxial')
+    assert lines[2].split()[:3] == ['/rig2', 'ERROR', '0.0'] and lines[2].endswith('BPFO on '
+                                                                                   'triaxial')

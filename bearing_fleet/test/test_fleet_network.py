@@ -6,7 +6,8 @@ def test_discovery_server_addresses():
     cases = [
         ('10.0.0.5:11811', ['10.0.0.5']),
         ('10.0.0.5', ['10.0.0.5']),
-        ('10.0.0.5:11811;;10.0.0.6:11888', ['10.0.0.5', '10.0.0.6']),    # empty entry: server id 1 free
+        # empty entry: server id 1 free
+        ('10.0.0.5:11811;;10.0.0.6:11888', ['10.0.0.5', '10.0.0.6']),
         (' ;127.0.0.1:11811; ', ['127.0.0.1']),
         ('[fd00::5]:11811', ['fd00::5']),
         ('', []),
@@ -28,7 +29,8 @@ def _iface(root, name, operstate, flags):
 
 
 def test_running_interfaces_skips_loopback_down_and_addressless(tmp_path):
-    _iface(tmp_path, 'lo', 'unknown', '0x9')          # loopback: never announced to a remote server
+    _iface(tmp_path, 'lo', 'unknown', '0x9')          # loopback: never announced
+                                                      # to a remote server
     _iface(tmp_path, 'eth0', 'up', '0x1003')
     _iface(tmp_path, 'veth1', 'down', '0x1003')       # set up, but NO-CARRIER yet
     _iface(tmp_path, 'tap0', 'unknown', '0x1003')     # TAP with its reader attached
