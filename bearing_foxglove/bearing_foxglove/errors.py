@@ -6,4 +6,5 @@ class BridgeError(RuntimeError):
 
 
 class ProtocolError(ValueError):
-    """A client's frame is not valid Foxglove WebSocket protocol; the message says what is wrong."""
+    """A client's frame is not valid Foxglove WebSocket protocol; the message says what is
+    wrong."""

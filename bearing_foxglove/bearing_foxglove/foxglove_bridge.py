@@ -74,16 +74,22 @@ SERVER_NAME = 'bearing_foxglove'
 
 PARAMS = (
     Param('port', 8765, 'WebSocket port; 0 = any free port (logged at start)', 0, 65535),
-    Param('address', '0.0.0.0', 'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)'),
-    Param('topic_whitelist', ['.*'], 'regular expressions; a topic is served when its full name matches '
+    Param('address', '0.0.0.0',
+          'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)'),
+    Param('topic_whitelist', ['.*'],
+          'regular expressions; a topic is served when its full name matches '
           'one of them as a whole'),
-    Param('min_qos_depth', 25, 'lower clamp of the subscription depth [messages]; the queue that absorbs '
+    Param('min_qos_depth', 25,
+          'lower clamp of the subscription depth [messages]; the queue that absorbs '
           'executor stalls (25 = 2.5 s of accel blocks)', 1, 100000),
-    Param('max_qos_depth', 100, "upper clamp of the subscription depth (sum of the publishers' depths, "
+    Param('max_qos_depth', 100,
+          "upper clamp of the subscription depth (sum of the publishers' depths, "
           'each at least 1) [messages]', 1, 100000),
-    Param('send_buffer_limit', 10_000_000, 'bytes queued for one client before its messages are dropped '
+    Param('send_buffer_limit', 10_000_000,
+          'bytes queued for one client before its messages are dropped '
           '(for that client only) [bytes]', 1, 2 ** 31 - 1),
-    Param('diagnostics_period_s', 1.0, 'period of the bridge status on /diagnostics [s]', 0.05, 60.0),
+    Param('diagnostics_period_s', 1.0, 'period of the bridge status on /diagnostics [s]', 0.05,
+          60.0),
 )
 
 
@@ -166,7 +172,8 @@ class FoxgloveBridge(Node):
                 ClockMsg, '/clock', self._on_clock,
                 QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         from diagnostic_msgs.msg import DiagnosticArray
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', QoSProfile(depth=10))
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                               QoSProfile(depth=10))
         self._poll_graph()
         # Steady clock: with use_sim_time the graph must be polled before any /clock arrives.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -247,7 +254,8 @@ class FoxgloveBridge(Node):
             publish(channel_id, clock.now().nanoseconds, data)
 
         t.subscription = self.create_subscription(import_message_type(t.type_name), name, forward,
-                                                  qos, raw=True, event_callbacks=match_logging(self, name))
+                                                  qos, raw=True,
+                                                  event_callbacks=match_logging(self, name))
         self.get_logger().info(
             f'subscribed to {name} [{t.type_name}] (depth {qos.depth}, '
             f'{qos.reliability.name.lower()}, {qos.durability.name.lower()})')
@@ -265,7 +273,8 @@ class FoxgloveBridge(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status.append(DiagnosticStatus(level=bytes([st.level]), name=st.name,
                                            message=st.message, hardware_id=st.hardware_id,
-                                           values=[KeyValue(key=k, value=v) for k, v in st.values]))
+                                           values=[KeyValue(key=k, value=v) for k,
+                                                   v in st.values]))
         self._pub_diag.publish(arr)
 
     def destroy_node(self) -> None:

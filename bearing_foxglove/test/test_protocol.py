@@ -34,7 +34,8 @@ def _session(port, subprotocol, channel_id, publish):
     with _connect(port, [subprotocol]) as ws:
         info = json.loads(ws.recv(timeout=10))
         adv = json.loads(ws.recv(timeout=10))
-        ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 7, 'channelId': channel_id}]}))
+        ws.send(
+            json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 7, 'channelId': channel_id}]}))
         time.sleep(0.3)                  # the subscription is handled on the server's thread
         publish()
         frames = sorted([ws.recv(timeout=10), ws.recv(timeout=10)])   # time, then data
@@ -52,7 +53,8 @@ def test_frames_are_those_of_foxglove_sdk_on_both_subprotocols():
                                 context=ctx)
     try:
         ch = foxglove.Channel('/a', schema=foxglove.Schema(name='std_msgs/msg/String',
-                                                           encoding='ros2msg', data=SCHEMA.encode()),
+                                                           encoding='ros2msg',
+                                                           data=SCHEMA.encode()),
                               message_encoding='cdr', context=ctx)
 
         def ref_publish():
@@ -79,7 +81,8 @@ def test_frames_are_those_of_foxglove_sdk_on_both_subprotocols():
                 assert got[1][k] == expected[1][k]
             assert got[2] == expected[2]                    # advertise, field for field
             assert got[3] == expected[3]                    # data and time frames, byte for byte
-            assert got[4] == expected[4]                    # {"level": 2, "Unknown channel ID: 999"}
+            assert got[4] == expected[4]                    # {"level": 2, "Unknown
+                                                            # channel ID: 999"}
     finally:
         ours.stop()
 
@@ -107,22 +110,26 @@ def test_port_taken_is_an_oserror():
 
 def test_client_messages_are_checked():
     assert protocol.parse_client_message(
-        '{"op": "subscribe", "subscriptions": [{"id": 0, "channelId": 3}]}') == ('subscribe', [(0, 3)])
+        '{"op": "subscribe", "subscriptions": [{"id": 0, "channelId": 3}]}') == ('subscribe',
+                                                                                 [(0, 3)])
     assert protocol.parse_client_message('{"op": "unsubscribe", "subscriptionIds": [0, 1]}') == \
         ('unsubscribe', [0, 1])
     with pytest.raises(ProtocolError, match='JSON object'):
         protocol.parse_client_message('not json')
     with pytest.raises(ProtocolError, match='string "op"'):
         protocol.parse_client_message('[1]')
-    with pytest.raises(ProtocolError, match="channelId must be an unsigned 32-bit integer, got -1"):
-        protocol.parse_client_message('{"op": "subscribe", "subscriptions": [{"id": 0, "channelId": -1}]}')
+    with pytest.raises(ProtocolError,
+                       match="channelId must be an unsigned 32-bit integer, got -1"):
+        protocol.parse_client_message('{"op": "subscribe", "subscriptions": [{"id": 0, '
+                                      '"channelId": -1}]}')
     with pytest.raises(ProtocolError, match='subscriptionIds'):
         protocol.parse_client_message('{"op": "unsubscribe"}')
 
 
 def test_message_data_layout():
     frame = protocol.message_data(5, 2 ** 40 + 3, b'xyz')
-    assert frame == b'\x01' + (5).to_bytes(4, 'little') + (2 ** 40 + 3).to_bytes(8, 'little') + b'xyz'
+    assert frame == b'\x01' + (5).to_bytes(4, 'little') + (2 ** 40 + 3).to_bytes(8,
+                                                                                 'little') + b'xyz'
     assert len(frame) == protocol.MESSAGE_DATA_HEADER + 3
     assert protocol.time_frame(456) == b'\x02' + (456).to_bytes(8, 'little')
 
