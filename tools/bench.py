@@ -89,7 +89,8 @@ def _table(results: dict) -> list:
              f"Run {meta['date_utc']} ({'partial' if meta.get('partial') else 'full'}). Each key is from the "
              'latest run of its module (date per key); *stale* = not refreshed by the latest run. Numbers from '
              'repeated runs (`tools/bench.py --repeat N`) are the median and the range min - max over the n runs.',
-             '', '| key | value (median) | range over runs | runs | date (UTC) |', '|---|---|---|---|---|']
+             '', '| key | value (median) | range over runs | runs | date (UTC) |',
+             '|---|---|---|---|---|']
     runs = results.get('_runs', {})
     for k in sorted(k for k in results if not k.startswith('_')):
         v, r = results[k], runs.get(k, {})
@@ -107,7 +108,8 @@ def _table(results: dict) -> list:
 def _yardstick(results: dict, machine: dict) -> dict:
     r = results.get('_runs', {}).get(YARDSTICK_KEY, {})
     return {'cpu_model': machine['cpu_model'], 'cpu_count': machine['cpu_count'],
-            'key': YARDSTICK_KEY, 'value': results.get(YARDSTICK_KEY), 'date_utc': r.get('date_utc'),
+            'key': YARDSTICK_KEY, 'value': results.get(YARDSTICK_KEY),
+            'date_utc': r.get('date_utc'),
             'stale': bool(r.get('stale', YARDSTICK_KEY not in results))}
 
 

@@ -68,7 +68,8 @@ def seed_scenarios(quick: bool) -> List[Scenario]:
     out = []
     for rpm, turns in ((100, 60), (200, 60), (400, 60), (600, 60)):
         for c in ('healthy', 'outer_race'):
-            out.append(Scenario(f'{rpm}rpm_{c}', f'seed_{rpm}rpm', turns * 60.0 / rpm, c, shaft_rpm=float(rpm)))
+            out.append(Scenario(f'{rpm}rpm_{c}', f'seed_{rpm}rpm', turns * 60.0 / rpm, c,
+                                shaft_rpm=float(rpm)))
     for c in ('healthy', 'outer_race'):
         out.append(Scenario(f'ramp_{c}', 'seed_ramp', 9.6, c, ramp_rpm=(240.0, 400.0)))
     return out
@@ -127,7 +128,8 @@ class ClockWatch:
         self.sim_t = msg.clock.sec + msg.clock.nanosec * 1e-9
 
     def _det(self, msg) -> None:
-        self.last_table_t = max(self.last_table_t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self.last_table_t = max(self.last_table_t,
+                                msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
     def _count(self, name: str) -> None:
         self.table_counts[name] = self.table_counts.get(name, 0) + 1
@@ -145,7 +147,8 @@ class ClockWatch:
                 return
             self.spin(0.1)
         left = {t: (self.node.count_publishers(t), self.node.count_subscribers(t)) for t in topics}
-        print(f'[demo] WARNING: endpoints of the previous run still in the graph after {timeout_s} s '
+        print('[demo] WARNING: endpoints of the previous run still in the graph after '
+              f'{timeout_s} s '
               f'(publishers, subscribers): {left}', file=sys.stderr)
 
     def spin(self, seconds: float) -> None:
@@ -210,7 +213,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     start('bearing_diag', 'diagnostic', '-r', f'__ns:={TABLE_NS}', *diag_common,
           # it listens to both accel topics (so that the rig can wait for all three consumers
           # of each) and analyses the uniaxial stream only
-          '-p', "accel_topics:=['/accel/uniaxial', '/accel/triaxial']", '-p', "sensors:=['uniaxial']",
+          '-p', "accel_topics:=['/accel/uniaxial', '/accel/triaxial']", '-p',
+          "sensors:=['uniaxial']",
           '-r', 'shaft_state:=/shaft_state',
           '-r', 'tachometer:=/tachometer', '-p', f'window_s:={sc.table_window_s}',
           '-p', f'hop_s:={table_hop}', '-p', 'persistence:=1')
@@ -226,7 +230,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
         if time.monotonic() > deadline:
             run.fail(f'the consumers of {sc.name} did not come up: ' + ', '.join(
                 f'{t} {watch.node.count_subscribers(t)}/{n}' for t, n in need.items()))
-    start('bearing_sim', 'simulation', '-p', 'fast_clock:=true', '-p', f'duration_s:={sc.duration_s}',
+    start('bearing_sim', 'simulation', '-p', 'fast_clock:=true', '-p',
+          f'duration_s:={sc.duration_s}',
           '-p', f'condition:={sc.condition}', '-p', f'model_mode:={args.model_mode}',
           '-p', 'start_after_subscribers:=3')
     watch.reset()
@@ -236,7 +241,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
         progress.show(i, sc.name, watch.sim_t, sc.duration_s)
         run.check_alive(sc.name)
         if time.monotonic() > deadline:
-            run.fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time {watch.sim_t:.1f} s)')
+            run.fail(f'{sc.name} did not finish within {args.scenario_timeout_s} s (sim time '
+                     f'{watch.sim_t:.1f} s)')
     # The long-window node analyses the windows starting at k * hop that fit in the test;
     # wait for the last one (bounded: a missing window is reported, the run goes on).
     last_window_t0 = math.floor((sc.duration_s - sc.table_window_s) / table_hop + 1e-9) * table_hop
@@ -245,7 +251,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
         watch.spin(0.2)
         run.check_alive(sc.name)
         if time.monotonic() > drain_end:
-            print(f'[demo] WARNING: {sc.name}: the long-window node did not publish its last window '
+            print(f'[demo] WARNING: {sc.name}: the long-window node did not publish its last '
+                  'window '
                   f'(t0 = {last_window_t0:.2f} s; last seen {watch.last_table_t:.2f} s) within '
                   f'{args.drain_timeout_s} s after the rig finished', file=sys.stderr)
             break
@@ -263,7 +270,8 @@ def check_bag(bag: Path, published: Dict[str, int]) -> None:
     counts = {k: v.message_count for k, v in BagReader(bag).topics.items()}
     for topic, n in sorted(published.items()):
         if counts.get(topic, 0) < n:
-            print(f'[demo] WARNING: {bag.name}: the bag has {counts.get(topic, 0)} messages of {topic}, '
+            print(f'[demo] WARNING: {bag.name}: the bag has {counts.get(topic, 0)} messages of '
+                  f'{topic}, '
                   f'the demo received {n}', file=sys.stderr)
 
 
@@ -286,8 +294,10 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
         run.check_alive('the replay start')
         if time.monotonic() > deadline:
             run.fail('the diagnostic node of the replay did not subscribe within 60 s')
-    player = start('bearing_bag', 'player', '-p', f'bag:={src_bag}', '-p', f'rate:={args.replay_rate}',
-                   '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p', 'wait_for_subscribers:=2')
+    player = start('bearing_bag', 'player', '-p', f'bag:={src_bag}', '-p',
+                   f'rate:={args.replay_rate}',
+                   '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p',
+                   'wait_for_subscribers:=2')
     deadline = time.monotonic() + args.scenario_timeout_s
     clock_before, clock_first = watch.sim_t, None   # the bag's clock starts at its recording date
     while player.alive():
@@ -317,7 +327,8 @@ def main(argv=None) -> int:
     ap.add_argument('--bags', default=str(ROOT / 'bags'), help='folder for the recorded bags')
     ap.add_argument('--real-bag', default=str(ROOT / 'bags' / 'cwru_OR007_6_0'),
                     help='real outer-race recording to replay through the diagnostic node')
-    ap.add_argument('--replay-rate', type=float, default=5.0, help='player rate for the real-data replay')
+    ap.add_argument('--replay-rate', type=float, default=5.0,
+                    help='player rate for the real-data replay')
     ap.add_argument('--scenario-timeout-s', type=float, default=300.0,
                     help='longest wall time one scenario may take to simulate [s]')
     ap.add_argument('--drain-timeout-s', type=float, default=30.0,
@@ -337,7 +348,8 @@ def main(argv=None) -> int:
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     real_bag = Path(args.real_bag)
     if not (real_bag / 'metadata.yaml').exists():
-        print(f'[demo] FAILED: real recording {real_bag} not found (it ships in bags/)', file=sys.stderr)
+        print(f'[demo] FAILED: real recording {real_bag} not found (it ships in bags/)',
+              file=sys.stderr)
         return 1
 
     scenarios = seed_scenarios(args.quick)
@@ -346,7 +358,8 @@ def main(argv=None) -> int:
         if unknown:
             ap.error(f'unknown scenario(s) {", ".join(unknown)}; valid: {", ".join(s.name for s in scenarios)}')
         scenarios = [s for s in scenarios if s.name in args.only]
-    print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s simulated, '
+    print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s '
+          'simulated, '
           f'model {args.model_mode}) + replay of {real_bag.name}; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; '
           f'bags -> {bag_root}', flush=True)
     progress = Progress(scenarios)
@@ -355,13 +368,15 @@ def main(argv=None) -> int:
     try:
         for i, sc in enumerate(scenarios, 1):
             runs.append((sc, run_scenario(i, sc, args, bag_root, log_dir, env, watch, progress)))
-        replay = run_replay(len(scenarios) + 1, real_bag, args, bag_root, log_dir, env, watch, progress)
+        replay = run_replay(len(scenarios) + 1, real_bag, args, bag_root, log_dir, env, watch,
+                            progress)
     finally:
         watch.close()
 
     import report
     print('[demo] analysing the bags and writing the report ...', flush=True)
-    summary = report.build(runs, replay, real_bag, out, model_mode=args.model_mode, quick=args.quick)
+    summary = report.build(runs, replay, real_bag, out, model_mode=args.model_mode,
+                           quick=args.quick)
     (out / 'demo.json').write_text(json.dumps(summary, indent=2) + '\n')
     el = time.monotonic() - progress.t0
     print(f'[demo] done in {int(el // 60)}:{int(el % 60):02d}')

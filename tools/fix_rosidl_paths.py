@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy
 
 PY_INCLUDE = re.compile(r'/opt/python/cp3\d+-cp3\d+/include/python3\.\d+')
-NP_INCLUDE = re.compile(r'/opt/python/cp3\d+-cp3\d+/lib/python3\.\d+/site-packages/numpy/_core/include')
+NP_INCLUDE = re.compile(
+    r'/opt/python/cp3\d+-cp3\d+/lib/python3\.\d+/site-packages/numpy/_core/include')
 
 
 def main(argv=None) -> int:

@@ -57,7 +57,8 @@ class Reports:
 
     def stale(self, keys):
         """'' or ' *(stale, DATE)*' when a bench key of the row was not refreshed by the latest run
-        (or was written before tools/bench.py recorded the module of each key: unknown freshness)."""
+        (or was written before tools/bench.py recorded the module of each key: unknown
+        freshness)."""
         old = [self.runs[k].get('date_utc', '')[:10] for k in keys
                if k in self.runs and (self.runs[k].get('stale') or 'module' not in self.runs[k])]
         return f" *(stale, {min(old)})*" if old else ''
@@ -84,7 +85,8 @@ def rows(r: Reports) -> list:
     d = r.demo
     if d and d.get('health'):
         h = d['health']
-        miss = [x['scenario'] for x in h if (x['condition'] == 'healthy') == bool(x['table_bpfo_detected'])]
+        miss = [x['scenario'] for x in h if (x['condition'] == 'healthy') == bool(
+            x['table_bpfo_detected'])]
         out.append(('`make demo`: BPFO verdicts of the node on the seed matrix',
                     f"{len(h) - len(miss)} of {len(h)} right", 'all', '[demo](reports/demo.md)'))
 
@@ -98,16 +100,20 @@ def rows(r: Reports) -> list:
     def bench(what, keys, text, goal, link):
         out.append((what, text + r.stale(keys), goal, link))
 
-    bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)', ['sim_multibody_rtf'],
-          r.fig('sim_multibody_rtf', 'x real time') + r.per_yardstick('sim_multibody_rtf'), '>= 10x',
+    bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)',
+          ['sim_multibody_rtf'],
+          r.fig('sim_multibody_rtf', 'x real time') + r.per_yardstick('sim_multibody_rtf'),
+          '>= 10x',
           '[model](docs/model.md#performance)')
     bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'],
           r.fig('sim_reduced_rtf', 'x real time') + r.per_yardstick('sim_reduced_rtf'),
           '>= 50x', '[model](docs/model.md#performance)')
-    bench('Peak memory while a model runs (multibody / reduced)', ['sim_peak_rss_mb', 'sim_reduced_peak_rss_mb'],
+    bench('Peak memory while a model runs (multibody / reduced)',
+          ['sim_peak_rss_mb', 'sim_reduced_peak_rss_mb'],
           f"{r.fig('sim_peak_rss_mb', ' MB')} / {r.fig('sim_reduced_peak_rss_mb', ' MB')}", '',
           '[model](docs/model.md#performance)')
-    bench('Rig stream, /clock mode, multibody (reduced)', ['rig_stream_rtf_multibody', 'rig_stream_rtf'],
+    bench('Rig stream, /clock mode, multibody (reduced)',
+          ['rig_stream_rtf_multibody', 'rig_stream_rtf'],
           f"{r.fig('rig_stream_rtf_multibody', 'x')}{r.per_yardstick('rig_stream_rtf_multibody')} "
           f"({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
           '[rig](docs/rig.md#performance)')
@@ -116,27 +122,32 @@ def rows(r: Reports) -> list:
           f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late else 'not measured',
           '0 / 0', '[rig](docs/rig.md#performance)')
     slow = r.value('rig_late_blocks_slow')
-    bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two multibody rigs, '
+    bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two '
+          'multibody rigs, '
           'worst late fraction',
-          ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody', 'rig_slow_standin_reference_rtf'],
+          ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody',
+           'rig_slow_standin_reference_rtf'],
           (f"{slow['late']} / {slow['lost']} of {slow['blocks']} in {slow['soak_s']:g} s; "
            f"{r.fig('fleet_late_fraction_slow_multibody')} (reference integrator there: "
            f"{r.fig('rig_slow_standin_reference_rtf', 'x')})") if slow else 'not measured',
           '0 / 0; <= 0.001', '[rig](docs/rig.md#performance)')
     bench('Rigs one machine holds in real time, multibody (reduced)',
           ['fleet_rigs_realtime_multibody', 'fleet_rigs_realtime_reduced'],
-          f"{r.fig('fleet_rigs_realtime_multibody')} ({r.fig('fleet_rigs_realtime_reduced')})", '>= 2 (>= 4)',
+          f"{r.fig('fleet_rigs_realtime_multibody')} ({r.fig('fleet_rigs_realtime_reduced')})",
+          '>= 2 (>= 4)',
           '[fleet](docs/fleet.md#how-many-rigs-one-machine-holds)')
     bench('Diagnostic node over DDS, own process (pipeline alone), x real time',
           ['diag_rtf_node_dds', 'diag_rtf_pipeline'],
           f"{r.fig('diag_rtf_node_dds', 'x')} ({r.fig('diag_rtf_pipeline', 'x')})", '>= 50x',
           '[diagnostics](docs/diagnostics.md#measured)')
-    bench('Healthy -> damaged to first BPFO detection (mean, worst)', ['diag_latency_s', 'diag_latency_max_s'],
+    bench('Healthy -> damaged to first BPFO detection (mean, worst)',
+          ['diag_latency_s', 'diag_latency_max_s'],
           f"{r.fig('diag_latency_s', ' s')}, {r.fig('diag_latency_max_s', ' s')}", '<= 3 s',
           '[diagnostics](docs/diagnostics.md#measured)')
     bench('Recorder: lost at 10x the rig rates; late topic subscribed after (max)',
           ['recorder_loss_10x', 'recorder_late_topic_ms_max'],
-          f"{r.fig('recorder_loss_10x', ' lost')}; {r.fig('recorder_late_topic_ms_max', ' ms')}", '0; < 500 ms',
+          f"{r.fig('recorder_loss_10x', ' lost')}; {r.fig('recorder_late_topic_ms_max', ' ms')}",
+          '0; < 500 ms',
           '[bags](docs/bags.md)')
     cap = r.value('player_rate_cap')
     top = r.value('player_max_rate')
@@ -147,16 +158,20 @@ def rows(r: Reports) -> list:
           r.fig('player_max_rate', 'x') + capped + missed, '', '[bags](docs/bags.md)')
     bench('Tacho-less speed error, CWRU (verdicts as with a speed input)',
           ['tacholess_speed_error_cwru_pct', 'tacholess_verdicts_equal'],
-          f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})", '<= 0.5 %',
+          f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})",
+          '<= 0.5 %',
           '[diagnostics](docs/diagnostics.md)')
     bench('Foxglove bridge: accel blocks forwarded under load, both subprotocols; CPU per rig',
           ['foxglove_bridge_accel_forwarded_fraction', 'foxglove_bridge_cpu_pct_per_rig'],
           f"{r.fig('foxglove_bridge_accel_forwarded_fraction')}; "
-          f"{r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core')}", '1.0', '[foxglove](docs/foxglove.md)')
+          f"{r.fig('foxglove_bridge_cpu_pct_per_rig', ' % of a core')}", '1.0',
+          '[foxglove](docs/foxglove.md)')
     bench('simulate_dataset, simulated s per wall s per core: reduced (multibody); 1 -> 2 workers',
-          ['dataset_sim_s_per_s_reduced', 'dataset_sim_s_per_s_multibody', 'dataset_sim_speedup_1_to_2_workers'],
+          ['dataset_sim_s_per_s_reduced', 'dataset_sim_s_per_s_multibody',
+           'dataset_sim_speedup_1_to_2_workers'],
           f"{r.fig('dataset_sim_s_per_s_reduced')} ({r.fig('dataset_sim_s_per_s_multibody')}); "
-          f"{r.fig('dataset_sim_speedup_1_to_2_workers', 'x')}", '', '[datasets](docs/datasets.md#speed)')
+          f"{r.fig('dataset_sim_speedup_1_to_2_workers', 'x')}", '',
+          '[datasets](docs/datasets.md#speed)')
     s = r.sim2real
     if s:
         out.append(('Sim-to-real: real CWRU 1 s windows right, classifier trained on simulation only '
@@ -171,7 +186,8 @@ def table(r: Reports) -> str:
     m = r.bench.get('_meta', {})
     mach = m.get('machine', {})
     yard = m.get('yardstick', {}).get('value', r.bench.get('sim_multibody_reference_rtf', '?'))
-    head = (f"Machine: {mach.get('cpu_model', 'unknown CPU')}, {mach.get('cpu_count', '?')} cores; its yardstick, the "
+    head = (f"Machine: {mach.get('cpu_model', 'unknown CPU')}, {mach.get('cpu_count', '?')} "
+            "cores; its yardstick, the "
             f"reference integrator, ran {yard}x real time{r.stale(['sim_multibody_reference_rtf'])}. "
             f"Bench run {m.get('date_utc', 'never')}"
             f"{' (partial)' if m.get('partial') else ''}; all keys with dates: [reports/bench.md](reports/bench.md).")
@@ -198,7 +214,8 @@ def main(argv=None) -> int:
     new = render(text, table(Reports(ns.reports)))
     if ns.check:
         if new != text:
-            print(f'{ns.readme}: the Measured table differs from reports/*.json; run tools/measured_table.py',
+            print(f'{ns.readme}: the Measured table differs from reports/*.json; run '
+                  'tools/measured_table.py',
                   file=sys.stderr)
             return 1
         return 0

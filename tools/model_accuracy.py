@@ -70,7 +70,8 @@ def compare_figures(test: Dict[str, object], ref: Dict[str, object]) -> Dict[str
     for k, (a, b) in enumerate(zip(test['ses_db'], ref['ses_db']), start=1):
         out[f'ses_{k}x_db'] = a - b
     out['cage_slip_pct_abs'] = test['cage_slip_pct'] - ref['cage_slip_pct']
-    out['max_contact_force_pct'] = 100.0 * (test['max_contact_force_n'] / ref['max_contact_force_n'] - 1.0)
+    out['max_contact_force_pct'] = 100.0 * (
+        test['max_contact_force_n'] / ref['max_contact_force_n'] - 1.0)
     out['mean_max_contact_force_pct'] = 100.0 * (test['mean_max_contact_force_n']
                                                  / ref['mean_max_contact_force_n'] - 1.0)
     return out

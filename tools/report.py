@@ -112,7 +112,8 @@ def table2_rows(results: Dict[str, ScenarioResult], bearing, gearbox: Gearbox) -
         f2 = refine_peak(f, vals, 2 * f1, 2 * r.ses.axis_resolution)[0]
         for h, fm in ((1, f1), (2, f2)):
             th = h * theory
-            row = {'speed_rpm': sc.shaft_rpm, 'motor_rpm': sc.shaft_rpm * gearbox.first_stage_ratio, 'harmonic': h,
+            row = {'speed_rpm': sc.shaft_rpm,
+                   'motor_rpm': sc.shaft_rpm * gearbox.first_stage_ratio, 'harmonic': h,
                    'theory_hz': round(th, 4), 'model_hz': round(float(fm), 4),
                    'error_pct': round(100 * (fm - th) / th, 3),
                    'resolution_hz': round(r.ses.axis_resolution, 4),
@@ -135,7 +136,8 @@ def healthy_rows(results: Dict[str, ScenarioResult]) -> List[dict]:
         det = r.last_table_detection('BPFO')
         alarms = alarm_intervals(r.rolling, 'BPFO')
         windows = len({_t(d.header.stamp) for d in r.rolling if d.fault_type == 'BPFO'})
-        alarmed = len({_t(d.header.stamp) for d in r.rolling if d.fault_type == 'BPFO' and d.detected})
+        alarmed = len(
+            {_t(d.header.stamp) for d in r.rolling if d.fault_type == 'BPFO' and d.detected})
         rows.append({'scenario': name, 'condition': r.sc.condition,
                      'table_bpfo_detected': bool(det.detected) if det else False,
                      'table_bpfo_snr_db': round(float(det.snr_db), 1) if det else None,
@@ -200,9 +202,11 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
         ax.plot(f[sel], v[sel], lw=0.7, color='k')
         _mark(ax, [k * bpfo for k in range(1, 7) if k * bpfo < fmax], 'tab:red', 'BPFO harmonics')
         so = gearbox.shaft_orders()
-        for shaft, color in (('input', 'tab:green'), ('intermediate', 'tab:blue'), ('output', 'tab:purple')):
+        for shaft, color in (('input', 'tab:green'), ('intermediate', 'tab:blue'),
+                             ('output', 'tab:purple')):
             fs = so[shaft] * shaft_hz
-            _mark(ax, [k * fs for k in range(1, 4) if k * fs < fmax], color, f'{shaft} shaft 1-3x', ':')
+            _mark(ax, [k * fs for k in range(1, 4) if k * fs < fmax], color, f'{shaft} shaft 1-3x',
+                  ':')
         mesh = [m * shaft_hz for m in gearbox.mesh_orders() if m * shaft_hz < fmax]
         _mark(ax, mesh, 'tab:brown', 'gear mesh', '-.')
         unit = '(m/s$^2$)$^2$' if kind == 'envelope' else 'm/s$^2$'
@@ -212,9 +216,12 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
     axes[0].legend(fontsize=7, loc='upper right')
     axes[-1].set_xlabel('frequency [Hz]')
     title = 'Squared envelope spectrum' if kind == 'envelope' else 'Acceleration spectrum'
-    window = next((f', window {m.window_duration_s:.2f} s' for m in (r.ses for r in pair) if m is not None), '')
+    window = next(
+        (f', window {m.window_duration_s:.2f} s' for m in (r.ses for r in pair) if m is not None),
+        '')
     motor_rpm = gearbox.first_stage_ratio * rpm
-    fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {motor_rpm:.0f} rpm), sensor {pair[0].sensor}/'
+    fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {motor_rpm:.0f} rpm), sensor '
+                 f'{pair[0].sensor}/'
                  f'{pair[0].channel}{window}')
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -228,7 +235,8 @@ def fig_ramp(pair, bearing, path_orders: Path, path_map: Path) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(11, 5.5), sharex=True)
     for row, r in zip(axes, pair):
         for ax, msg, unit, what in ((row[0], r.order, 'm/s$^2$', 'order spectrum'),
-                                    (row[1], r.env_order, '(m/s$^2$)$^2$', 'envelope order spectrum')):
+                                    (row[1], r.env_order, '(m/s$^2$)$^2$',
+                                     'envelope order spectrum')):
             if msg is None:
                 continue
             o = _axis(msg)
@@ -355,7 +363,8 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
     for key, pair in by_speed.items():
         pair = sorted(pair, key=lambda r: r.sc.condition != 'healthy')
         if key == 'ramp':
-            fig_ramp(pair, bearing, figs / 'ramp_order_spectrum.png', figs / 'ramp_rpm_order_map.png')
+            fig_ramp(pair, bearing, figs / 'ramp_order_spectrum.png',
+                     figs / 'ramp_rpm_order_map.png')
             figures += ['ramp_order_spectrum.png', 'ramp_rpm_order_map.png']
         else:
             for kind in ('spectrum', 'envelope'):
@@ -383,7 +392,8 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
                           'measured_hz': round(best.measured_hz, 2) if best and best.measured_hz else None,
                           'best_snr_db': round(float(best.snr_db), 1) if best else None})
 
-    summary = {'model_mode': model_mode, 'quick': quick, 'table2': t2, 'table3': t3, 'health': health,
+    summary = {'model_mode': model_mode, 'quick': quick, 'table2': t2, 'table3': t3,
+               'health': health,
                'real_data': {'bag': str(real_bag), 'shaft_hz': shaft_hz, 'faults': real_rows},
                'figures': figures, 'bags': {n: str(r.bag) for n, r in results.items()}}
     _write_md(out / 'demo.md', summary, results)
@@ -402,26 +412,35 @@ def _write_md(path: Path, s: dict, results) -> None:
          '## Table 2: BPFO and 2xBPFO at constant speed', '',
          _md_table(s['table2'], [('speed_rpm', 'shaft rpm'), ('motor_rpm', 'motor rpm'), ('harmonic', 'harmonic'),
                                  ('model_hz', 'model [Hz]'), ('theory_hz', 'theory [Hz]'),
-                                 ('error_pct', 'model vs theory'), ('seed_experiment_hz', 'seed experiment [Hz]'),
+                                 ('error_pct', 'model vs theory'),
+                                 ('seed_experiment_hz', 'seed experiment [Hz]'),
                                  ('vs_seed_experiment_pct', 'model vs seed experiment'),
-                                 ('seed_model_hz', "seed's model [Hz]"), ('resolution_hz', 'bin [Hz]'),
+                                 ('seed_model_hz', "seed's model [Hz]"),
+                                 ('resolution_hz', 'bin [Hz]'),
                                  ('snr_db', 'SNR [dB]')]), '']
     if s['table2']:
         worst = max(abs(r['error_pct']) for r in s['table2'])
-        L += [f'Largest difference to theory: {worst:.2f} % (the seed\'s model: up to 1.59 %).', '']
+        L += [f'Largest difference to theory: {worst:.2f} % (the seed\'s model: up to 1.59 %).',
+              '']
     L += ['## Table 3: orders of the 240 -> 400 rpm ramp', '',
           _md_table(s['table3'], [('harmonic', 'harmonic'), ('model_order', 'model [orders]'),
-                                  ('theory_order', 'theory [orders]'), ('error_pct', 'model vs theory'),
-                                  ('seed_theory_order', "seed's theory"), ('resolution_orders', 'bin [orders]')]),
-          '', 'The seed\'s model agreed with its experiment within 2 % and with theory within 3.25 %.', '',
+                                  ('theory_order', 'theory [orders]'),
+                                  ('error_pct', 'model vs theory'),
+                                  ('seed_theory_order', "seed's theory"),
+                                  ('resolution_orders', 'bin [orders]')]),
+          '',
+          'The seed\'s model agreed with its experiment within 2 % and with theory within 3.25 %.',
+          '',
           '## Healthy vs damaged: does the diagnostic node tell them apart?', '',
           'Rolling detection: the node with its defaults (1 s windows, 3 consecutive windows of evidence). '
           'Long window: the table instance.', '',
           _md_table(s['health'], [('scenario', 'scenario'), ('condition', 'condition'),
                                   ('table_bpfo_detected', 'BPFO (long window)'),
-                                  ('table_bpfo_snr_db', 'SNR [dB]'), ('rolling_windows', 'windows'),
+                                  ('table_bpfo_snr_db', 'SNR [dB]'),
+                                  ('rolling_windows', 'windows'),
                                   ('rolling_windows_bpfo_alarm', 'windows with BPFO alarm'),
-                                  ('first_bpfo_alarm_s', 'first alarm [s]'), ('other_alarms', 'other alarms')]),
+                                  ('first_bpfo_alarm_s', 'first alarm [s]'),
+                                  ('other_alarms', 'other alarms')]),
           '', '![timeline](figures/detection_timeline.png)', '', '## Spectra (seed Figs. 2-6)', '']
     for f in s['figures']:
         if f.startswith(('spectrum_', 'envelope_', 'ramp_')):
@@ -430,8 +449,10 @@ def _write_md(path: Path, s: dict, results) -> None:
           f'Bag `{s["real_data"]["bag"]}` played by `player` with /clock; shaft {60 * s["real_data"]["shaft_hz"]:.0f} '
           'rpm from the bag\'s `shaft_state`; bearing SKF_6205_2RS.', '',
           _md_table(s['real_data']['faults'], [('fault', 'fault'), ('windows', 'windows'),
-                                               ('alarm_windows', 'alarm windows'), ('expected_hz', 'expected [Hz]'),
-                                               ('measured_hz', 'measured [Hz]'), ('best_snr_db', 'best SNR [dB]')]),
+                                               ('alarm_windows', 'alarm windows'),
+                                               ('expected_hz', 'expected [Hz]'),
+                                               ('measured_hz', 'measured [Hz]'),
+                                               ('best_snr_db', 'best SNR [dB]')]),
           '', '![real](figures/real_cwru_or007.png)', '', '## Bags', '']
     for n, b in s['bags'].items():
         L.append(f'- `{n}`: `{b}`')

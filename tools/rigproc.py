@@ -80,7 +80,8 @@ class NodeProcess:
 
     def __init__(self, pkg: str, exe: str, args: List[str], env: dict, log_dir: Path,
                  prefix: Sequence[str] = ()):
-        """``prefix``: a command that runs the node inside something, e.g. ``nsenter -t PID -n -m``."""
+        """``prefix``: a command that runs the node inside something, e.g. ``nsenter -t PID -n
+        -m``."""
         self.name = f'{pkg}/{exe}'
         self.log_path = log_dir / f'{pkg}.{exe}.{int(time.time() * 1000)}.log'
         self._log = open(self.log_path, 'w+b')

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""`make sim2real`: a classifier trained only on simulated CWRU-stand records, tested on the real ones.
+"""`make sim2real`: a classifier trained only on simulated CWRU-stand records, tested on the real
+ones.
 
 1. The shipped matrix ``bearing_sim/config/datasets/cwru_stand.yaml`` is simulated with
    ``simulate_dataset``'s library into ``build/sim2real/cwru_stand`` (resumed: a second run
@@ -50,7 +51,8 @@ CLASSES = ('healthy', 'inner_race', 'outer_race', 'ball')
 CHANNEL = 'drive_end'
 WINDOW_S = 1.0
 #: The classifier, fixed before any real window was classified.
-FOREST = dict(n_estimators=300, min_samples_leaf=2, class_weight='balanced', random_state=0, n_jobs=1)
+FOREST = dict(n_estimators=300, min_samples_leaf=2, class_weight='balanced', random_state=0,
+              n_jobs=1)
 
 
 def forest():
@@ -79,7 +81,8 @@ def bag_channel(bag, channel: str = CHANNEL):
     if not parts:
         raise ValueError(f'{bag}: no {channel} channel in its accelerometer blocks')
     parts.sort(key=lambda p: p[0])
-    return (np.concatenate([p[1] for p in parts]), fs, float(cd['shaft_speed_rad_s']) / (2 * np.pi),
+    return (np.concatenate([p[1] for p in parts]), fs,
+            float(cd['shaft_speed_rad_s']) / (2 * np.pi),
             cd.get('condition', ''))
 
 
@@ -127,7 +130,8 @@ def confusion(truth, pred):
 
 def _cm_md(cm, title):
     lines = [f'{title} (rows: truth, columns: predicted, counts of 1 s windows)', '',
-             '| truth \\ predicted | ' + ' | '.join(CLASSES) + ' |', '|---' * (len(CLASSES) + 1) + '|']
+             '| truth \\ predicted | ' + ' | '.join(CLASSES) + ' |',
+             '|---' * (len(CLASSES) + 1) + '|']
     for c, row in zip(CLASSES, cm):
         if row.sum():
             lines.append(f'| {c} | ' + ' | '.join(str(v) for v in row) + ' |')
@@ -142,12 +146,14 @@ def sha256_file(p):
     return h.hexdigest()
 
 
-def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports', workers=None) -> dict:
+def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports',
+        workers=None) -> dict:
     try:
         import joblib
         import sklearn
     except ImportError as exc:
-        raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the benchmark extras) or '
+        raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the benchmark '
+                         'extras) or '
                          'pip install -r requirements-bench.txt') from None
 
     from bearing_diag.dsp.features import ANALYSIS_RATE_HZ, ORDER_EDGES, feature_names
@@ -184,7 +190,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     pred = clf.predict(Xr)
     acc = float(np.mean(pred == yr))
     cm = confusion(yr, pred)
-    per_record = {n: {'truth': c, 'windows': int(len(f)), 'correct': int(np.sum(pred[rec_of == n] == c)),
+    per_record = {n: {'truth': c, 'windows': int(len(f)), 'correct': int(
+        np.sum(pred[rec_of == n] == c)),
                       'predicted': {k: int(np.sum(pred[rec_of == n] == k)) for k in CLASSES}}
                   for n, c, f in real}
     # 2. in-domain: simulated seeds 0-1 -> seed 2
@@ -207,13 +214,17 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     joblib.dump(clf, model)
     shutil.copyfile(data / 'manifest.csv', out / 'model_training_manifest.csv')
     meta = {'format': 'joblib (scikit-learn persistence; loading runs pickle: load only files you trust)',
-            'model_sha256': sha256_file(model), 'classifier': 'sklearn.ensemble.RandomForestClassifier',
+            'model_sha256': sha256_file(model),
+            'classifier': 'sklearn.ensemble.RandomForestClassifier',
             'params': FOREST, 'classes': list(clf.classes_), 'feature_names': feature_names(),
-            'features': {'module': 'bearing_diag.dsp.features', 'window_s': WINDOW_S, 'channel': CHANNEL,
-                         'analysis_rate_hz': ANALYSIS_RATE_HZ, 'order_edges': ORDER_EDGES.tolist()},
+            'features': {'module': 'bearing_diag.dsp.features', 'window_s': WINDOW_S,
+                         'channel': CHANNEL,
+                         'analysis_rate_hz': ANALYSIS_RATE_HZ,
+                         'order_edges': ORDER_EDGES.tolist()},
             'training_matrix': m.source, 'training_windows': int(len(ys)),
             'training_manifest': 'model_training_manifest.csv',
-            'versions': {'sklearn': sklearn.__version__, 'numpy': np.__version__, 'python': sys.version.split()[0]}}
+            'versions': {'sklearn': sklearn.__version__, 'numpy': np.__version__,
+                         'python': sys.version.split()[0]}}
     (out / 'model.json').write_text(json.dumps(meta, indent=1) + '\n')
     gap = domain_gap(Xs[like_real], ys[like_real], Xr, yr)
     result = {
@@ -227,7 +238,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         'sim2real_real_trained_confusion': {'classes': list(CLASSES), 'counts': ref_cm.tolist()},
         'sim2real_per_record': per_record,
         'sim2real_domain_gap': gap,
-        'sim2real_wall_s': {'simulate': round(t_sim, 1), 'features': round(t_feat, 1), 'fit': round(t_fit, 1),
+        'sim2real_wall_s': {'simulate': round(t_sim, 1), 'features': round(t_feat, 1),
+                            'fit': round(t_fit, 1),
                             'total': round(time.perf_counter() - t_all, 1)},
         'sim2real_matrix': str(Path(m.source).relative_to(ROOT)) if Path(m.source).is_relative_to(ROOT)
         else m.source,
@@ -248,7 +260,8 @@ def domain_gap(Xs, ys, Xr, yr) -> dict:
     fo = load_bearing('SKF_6205_2RS').fault_orders()
     order = {'outer_race': [fo['BPFO']], 'inner_race': [fo['BPFI']], 'ball': [2 * fo['BSF']]}
     order['healthy'] = order['outer_race'] + order['inner_race'] + order['ball']
-    cells = {c: [int(np.searchsorted(ORDER_EDGES, o, side='right') - 1) + len(TIME_FEATURES) for o in v]
+    cells = {c: [
+        int(np.searchsorted(ORDER_EDGES, o, side='right') - 1) + len(TIME_FEATURES) for o in v]
              for c, v in order.items()}
     out = {}
     for c in CLASSES:
@@ -256,7 +269,8 @@ def domain_gap(Xs, ys, Xr, yr) -> dict:
         for name, X, y in (('sim', Xs, ys), ('real', Xr, yr)):
             k = X[y == c]
             row[f'{name}_kurtosis'] = round(float(np.median(k[:, 0])), 2) if len(k) else None
-            row[f'{name}_fault_order_depth'] = round(float(np.median(10 ** k[:, cells[c]].max(axis=1))), 3) \
+            row[f'{name}_fault_order_depth'] = round(
+                float(np.median(10 ** k[:, cells[c]].max(axis=1))), 3) \
                 if len(k) else None
         out[c] = row
     return out
@@ -265,21 +279,27 @@ def domain_gap(Xs, ys, Xr, yr) -> dict:
 def report_md(r: dict, m) -> str:
     cm = np.array(r['sim2real_confusion']['counts'])
     ref = np.array(r['sim2real_real_trained_confusion']['counts'])
-    L = ['# Sim-to-real: trained on simulated CWRU-stand records only, tested on the real ones', '',
-         'Generated by `make sim2real` (tools/sim2real.py); method in docs/datasets.md "Sim-to-real".', '',
+    L = ['# Sim-to-real: trained on simulated CWRU-stand records only, tested on the real ones',
+         '',
+         'Generated by `make sim2real` (tools/sim2real.py); method in docs/datasets.md '
+         '"Sim-to-real".', '',
          f'- training set: `{r["sim2real_matrix"]}`, {r["sim2real_sim_cases"]} simulated records '
          f'({m.model_mode} model, {m.duration_s:g} s each), {r["sim2real_sim_windows"]} windows of 1 s',
          f'- test set: the {len(r["sim2real_per_record"])} real CWRU records in ../shared/data/real/cwru, '
          f'{r["sim2real_real_windows"]} windows of 1 s (drive-end channel)',
          f'- classifier: random forest, {json.dumps(FOREST)}', '',
-         f'**Accuracy on real windows (never seen in training): {r["sim2real_accuracy"]:.3f}** (goal 0.9)', '',
+         f'**Accuracy on real windows (never seen in training): {r["sim2real_accuracy"]:.3f}** '
+         '(goal 0.9)', '',
          *_cm_md(cm, 'Confusion, trained on simulation'), '',
          '| real record | truth | windows | right | predicted |', '|---|---|---|---|---|']
     for n, v in r['sim2real_per_record'].items():
         L.append(f'| {n} | {v["truth"]} | {v["windows"]} | {v["correct"]} | '
                  + ', '.join(f'{k} {c}' for k, c in v['predicted'].items() if c) + ' |')
-    L += ['', f'Reference, the same classifier trained on real windows (2-fold by time: first half of every '
-          f'record / second half, and the other way round): **{r["sim2real_real_trained_accuracy"]:.3f}**', '',
+    L += ['',
+          'Reference, the same classifier trained on real windows (2-fold by time: first half of '
+          'every '
+          'record / second half, and the other way round): '
+          f'**{r["sim2real_real_trained_accuracy"]:.3f}**', '',
           *_cm_md(ref, 'Confusion, trained on real windows'), '',
           f'In-domain check, trained on simulated seeds 0-1 and tested on seed 2: '
           f'{r["sim2real_in_domain_accuracy"]:.3f}.', '',
@@ -299,7 +319,8 @@ def classify(files, out: Path) -> int:
     import joblib
     meta = json.loads((out / 'model.json').read_text())
     if sha256_file(out / 'model.joblib') != meta['model_sha256']:
-        print(f'sim2real: {out / "model.joblib"} does not match the sha256 in model.json', file=sys.stderr)
+        print(f'sim2real: {out / "model.joblib"} does not match the sha256 in model.json',
+              file=sys.stderr)
         return 2
     clf = joblib.load(out / 'model.joblib')
     for f in files:
@@ -307,23 +328,27 @@ def classify(files, out: Path) -> int:
         x, fs, shaft, cond = bag_channel(p) if p.is_dir() else real_record(p)
         pred = clf.predict(features_of(x, fs, shaft))
         counts = {k: int(np.sum(pred == k)) for k in meta['classes']}
-        print(f'{p.name}: label {cond or "?"}; windows ' + ', '.join(f'{k} {v}' for k, v in counts.items() if v))
+        print(f'{p.name}: label {cond or "?"}; windows ' + ', '.join(f'{k} {v}' for k,
+                                                                     v in counts.items() if v))
     return 0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--workers', type=int, help='local simulation processes (default every core)')
-    ap.add_argument('--out', type=Path, default=ROOT / 'build' / 'sim2real', help='data set and model folder')
+    ap.add_argument('--out', type=Path, default=ROOT / 'build' / 'sim2real',
+                    help='data set and model folder')
     ap.add_argument('--reports', type=Path, default=ROOT / 'reports')
-    ap.add_argument('--classify', nargs='+', metavar='FILE', help='classify these records (CWRU .mat or bags) '
+    ap.add_argument('--classify', nargs='+', metavar='FILE',
+                    help='classify these records (CWRU .mat or bags) '
                     'with the saved model and exit')
     a = ap.parse_args(argv)
     if a.classify:
         return classify(a.classify, a.out)
     os.environ.setdefault('PYTHONHASHSEED', '0')
     r = run(a.out, a.reports, a.workers)
-    print(f'sim2real: accuracy on {r["sim2real_real_windows"]} real windows {r["sim2real_accuracy"]:.3f} '
+    print(f'sim2real: accuracy on {r["sim2real_real_windows"]} real windows '
+          f'{r["sim2real_accuracy"]:.3f} '
           f'(trained on {r["sim2real_sim_windows"]} simulated windows only); trained on real windows '
           f'{r["sim2real_real_trained_accuracy"]:.3f}; reports/sim2real.md')
     return 0

@@ -85,7 +85,8 @@ def background_noise(n, speed_rad_s, seed):
     s = sensor_model('PCB_356A17')
     lo, hi = s.noise_band_hz
     sigma_sensor = s.noise_rms_m_s2 / math.sqrt(hi - lo) * math.sqrt(FS / 2.0)
-    sigma_struct = rig.paths[0].structural_noise_m_s2 * (speed_rad_s / rig.reference_speed_rad_s) ** 2
+    sigma_struct = rig.paths[0].structural_noise_m_s2 * (
+        speed_rad_s / rig.reference_speed_rad_s) ** 2
     sigma = math.hypot(sigma_sensor, sigma_struct)
     return np.random.default_rng(seed).normal(0.0, sigma, n), sigma
 
@@ -198,12 +199,14 @@ def main() -> int:
                 th = h * bpoo * n_hz
                 _, _, db = line_level_db(f, s, th, df_raw)
                 _, _, dbe = line_level_db(fe, se, th, fe[1] - fe[0])
-                _, _, db0 = line_level_db(*amplitude_spectrum(y, FS, nfft=PAD * next_pow2(len(y))), th, df_raw)
+                _, _, db0 = line_level_db(*amplitude_spectrum(y, FS, nfft=PAD * next_pow2(len(y))),
+                                          th, df_raw)
                 row[f'spectrum_db_{h}x'] = db
                 row[f'ses_db_{h}x'] = dbe
                 row[f'noise_free_spectrum_db_{h}x'] = db0
                 # the same line in the noise record alone: what the bearing adds is the difference
-                row[f'ses_noise_alone_db_{h}x'] = line_level_db(f_noise, s_noise, th, f_noise[1] - f_noise[0])[2]
+                row[f'ses_noise_alone_db_{h}x'] = line_level_db(f_noise, s_noise, th,
+                                                                f_noise[1] - f_noise[0])[2]
             row['noise_rms_m_s2'] = noise_rms
             row['signal_rms_m_s2'] = float(np.std(y))
             if cond == 'healthy':
@@ -288,19 +291,22 @@ def markdown(r) -> str:
                  f"{x['theory_hz']:.4f} | {x['model_hz']:.4f} | {x['error_pct']:+.3f} | "
                  f"{x['cage_slip_pct']:+.3f} |")
     L += ['', 'Same lines in the squared envelope spectrum (band '
-          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing mode):", '',
+          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing "
+          "mode):", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] |', '|---|---|---|---|---|']
     for x in r['table2_envelope']:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} |")
-    L += ['', "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the simulation "
+    L += ['',
+          "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the simulation "
           "node's default), SES:", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] | imposed cage slip [%] |',
           '|---|---|---|---|---|---|']
     for x in r['table2_reduced']:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} | {x['cage_slip_pct']:.1f} |")
-    L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)', '',
+    L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)',
+          '',
           '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
     for x in r['table3']:
         L.append(f"| {x['harmonic']}xBPOO | {x['theory_order']:.4f} | {x['model_order']:.4f} | "

@@ -26,10 +26,12 @@ def main() -> int:
 
     def log(kind, topic):
         return lambda info: print(f'MATCH {kind} {topic} {info.current_count}', flush=True)
-    keep = [node.create_publisher(String, t, 10, event_callbacks=PublisherEventCallbacks(matched=log('pub', t)))
+    keep = [node.create_publisher(String, t, 10,
+                                  event_callbacks=PublisherEventCallbacks(matched=log('pub', t)))
             for t in a.pub]
     keep += [node.create_subscription(String, t, lambda m: None, 10,
-                                      event_callbacks=SubscriptionEventCallbacks(matched=log('sub', t)))
+                                      event_callbacks=SubscriptionEventCallbacks(
+                                          matched=log('sub', t)))
              for t in a.sub]
     print(f'READY {len(keep)}', flush=True)
     stop = []

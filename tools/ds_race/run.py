@@ -68,7 +68,8 @@ class Host:
     def __init__(self, ns):
         self.ns = ns
         self.holder = subprocess.Popen(
-            ['ip', 'netns', 'exec', ns, 'unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+            ['ip', 'netns', 'exec', ns, 'unshare', '--mount', '--propagation', 'private', 'sh',
+             '-c',
              'mount -t tmpfs -o size=512m tmpfs /dev/shm && echo ready && exec sleep 100000'],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
         assert self.holder.stdout.readline().strip() == 'ready'
@@ -107,7 +108,8 @@ def make_hosts(tag):
     for h in 'AB':
         sh('ip', 'netns', 'add', ns[h])
         sh('ip', 'netns', 'exec', ns[h], 'ip', 'link', 'set', 'lo', 'up')
-    sh('ip', 'link', 'add', dev['A'], 'netns', ns['A'], 'type', 'veth', 'peer', 'name', dev['B'], 'netns', ns['B'])
+    sh('ip', 'link', 'add', dev['A'], 'netns', ns['A'], 'type', 'veth', 'peer', 'name', dev['B'],
+       'netns', ns['B'])
     for h in 'AB':
         sh('ip', 'netns', 'exec', ns[h], 'ip', 'addr', 'add', f'{ADDR[h]}/24', 'dev', dev[h])
         sh('ip', 'netns', 'exec', ns[h], 'ip', 'link', 'set', dev[h], 'up')
@@ -118,7 +120,8 @@ def link_down(ns):
     """The veth ends that the kernel does not report running yet (operstate not 'up')."""
     out = []
     for h in 'AB':
-        state = sh('ip', 'netns', 'exec', ns[h], 'cat', f'/sys/class/net/vdr{h}{ns[h][4:]}/operstate',
+        state = sh('ip', 'netns', 'exec', ns[h], 'cat',
+                   f'/sys/class/net/vdr{h}{ns[h][4:]}/operstate',
                    check=False).stdout.strip()
         if state != 'up':
             out.append(f'{h}:{state}')
@@ -158,8 +161,10 @@ def matched(log_path):
 def one_run(args, hosts, env_of, log_dir):
     wrap = (['strace', '-f', '-qq', '-s', '2048', '-xx', '-e', 'trace=sendto,sendmsg,recvfrom,recvmsg,bind',
              '-o', str(log_dir / 'server.strace')] if args.strace_server else [])
-    server = hosts['A'].start('server', [*wrap, sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
-                                         '-i', '0', '-l', ADDR['A'], '-p', str(PORT)], env_of('server'), log_dir)
+    server = hosts['A'].start('server', [*wrap, sys.executable, str(
+        ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
+                                         '-i', '0', '-l', ADDR['A'], '-p',
+                                         str(PORT)], env_of('server'), log_dir)
     t0 = time.monotonic()
     while 'Server is running' not in server.log_path.read_text():
         assert server.poll() is None and time.monotonic() - t0 < 30, server.log_path.read_text()
@@ -217,22 +222,30 @@ def one_run(args, hosts, env_of, log_dir):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--runs', type=int, default=20)
     ap.add_argument('--timeout', type=float, default=20.0)
     ap.add_argument('--order', choices=['b-then-a', 'all', 'serial'], default='b-then-a')
     ap.add_argument('--roles', default='diag=C,rec=S,probe=S',
                     help='C (CLIENT) or S (SUPER_CLIENT) per participant; sim is always C')
-    ap.add_argument('--shm', choices=['on', 'off'], default='on', help='off: a UDP-only profile in every process')
-    ap.add_argument('--profile', help='FASTRTPS_DEFAULT_PROFILES_FILE of every participant (default: the env\'s)')
-    ap.add_argument('--server-profile', action='store_true', help='the server gets the same profile too')
-    ap.add_argument('--reuse-hosts', action='store_true', help='one pair of hosts for all runs (shm left over)')
+    ap.add_argument('--shm', choices=['on', 'off'], default='on',
+                    help='off: a UDP-only profile in every process')
+    ap.add_argument(
+        '--profile',
+        help='FASTRTPS_DEFAULT_PROFILES_FILE of every participant (default: the env\'s)')
+    ap.add_argument('--server-profile', action='store_true',
+                    help='the server gets the same profile too')
+    ap.add_argument('--reuse-hosts', action='store_true',
+                    help='one pair of hosts for all runs (shm left over)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0))
     ap.add_argument('--logs', default=None)
     ap.add_argument('--wait-link', action='store_true',
                     help='start nothing before both veth ends are running (operstate up)')
-    ap.add_argument('--settle', type=float, default=0.0, help='wait this long after making the hosts [s]')
-    ap.add_argument('--strace-server', action='store_true', help='strace the server (server.strace in the run logs)')
+    ap.add_argument('--settle', type=float, default=0.0,
+                    help='wait this long after making the hosts [s]')
+    ap.add_argument('--strace-server', action='store_true',
+                    help='strace the server (server.strace in the run logs)')
     args = ap.parse_args()
     if os.geteuid() != 0:
         sys.exit('ds_race: needs root (network namespaces)')
@@ -241,7 +254,8 @@ def main():
     log_root.mkdir(parents=True, exist_ok=True)
     udp = log_root / 'udp_only.xml'
     udp.write_text(UDP_ONLY)
-    profile = str(udp) if args.shm == 'off' else (args.profile or os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', ''))
+    profile = str(udp) if args.shm == 'off' else (
+        args.profile or os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', ''))
 
     def env_of(name):
         env = dict(os.environ)
@@ -289,10 +303,12 @@ def main():
             if missing:
                 fails += 1
                 print(f'run {i:2d}: FAIL after {elapsed:.1f} s (load {load:.1f}); missing '
-                      + ', '.join(f'{n} {k} {t} ({got[n].get((k, t), 0)}/{v})' for (n, k, t), v in missing.items()),
+                      + ', '.join(f'{n} {k} {t} ({got[n].get((k, t), 0)}/{v})' for (n, k, t),
+                                  v in missing.items()),
                       flush=True)
                 for h in 'AB':
-                    print(f'  ss -uapn host {h}:\n' + ''.join(f'    {ln}\n' for ln in ss[h].splitlines()), flush=True)
+                    print(f'  ss -uapn host {h}:\n' + ''.join(
+                        f'    {ln}\n' for ln in ss[h].splitlines()), flush=True)
             else:
                 print(f'run {i:2d}: ok in {elapsed:.1f} s (load {load:.1f})', flush=True)
             print(f'        link at start: {", ".join(down) or "up"}'
@@ -300,7 +316,8 @@ def main():
     finally:
         if args.reuse_hosts:
             drop_hosts(ns, hosts)
-    print(f'ds_race: {fails} of {args.runs} runs failed ({time.monotonic() - t_start:.0f} s; load avg '
+    print(f'ds_race: {fails} of {args.runs} runs failed ({time.monotonic() - t_start:.0f} s; load '
+          'avg '
           f'{" ".join(f"{x:.1f}" for x in os.getloadavg())})', flush=True)
     if not args.logs:
         shutil.rmtree(log_root, ignore_errors=True) if not fails else None
