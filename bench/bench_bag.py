@@ -185,7 +185,8 @@ def recorder_loss_10x() -> dict:
 def _late_talker():
     """tests/bag_late_talker.py as a module (the late-topic test's talker and its log reader)."""
     import importlib.util
-    spec = importlib.util.spec_from_file_location('bag_late_talker', ROOT / 'tests' / 'bag_late_talker.py')
+    spec = importlib.util.spec_from_file_location('bag_late_talker',
+                                                  ROOT / 'tests' / 'bag_late_talker.py')
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -195,17 +196,21 @@ def recorder_late_topic_ms(n_topics: int = 8) -> dict:
     """Appearance -> subscription delay of topics that appear while the recorder runs [ms]."""
     env = _env()
     with tempfile.TemporaryDirectory() as d:
-        rec = subprocess.Popen(RIG_RUN + ['bearing_bag', 'recorder', '--ros-args', '-p', f'output:={Path(d) / "late"}'],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        rec = subprocess.Popen(RIG_RUN + ['bearing_bag', 'recorder', '--ros-args', '-p',
+                                          f'output:={Path(d) / "late"}'],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
         try:
             talk = subprocess.run([sys.executable, str(ROOT / 'tests' / 'bag_late_talker.py'), str(n_topics),
-                                   '0.23', '200', '400', '100'], env=env, capture_output=True, text=True, timeout=120)
+                                   '0.23', '200', '400',
+                                   '100'], env=env, capture_output=True, text=True, timeout=120)
         finally:
             rec.send_signal(signal.SIGINT)
             out, _ = rec.communicate(timeout=60)
     delays_s = _late_talker().subscription_delays_s(talk.stdout, out)
     if talk.returncode != 0 or len(delays_s) != n_topics:
-        raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): {len(delays_s)} of '
+        raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): '
+                           f'{len(delays_s)} of '
                            f'{n_topics} topics subscribed; {out[-1500:]}')
     delays = np.array(list(delays_s.values())) * 1e3
     return {'recorder_late_topic_ms': round(float(np.median(delays)), 1),
@@ -285,7 +290,8 @@ def player_rate_cap(env) -> float:
     # the refusal names the range: 'allowed: LO .. HI' (bearing_common.node.declare)
     m = re.search(r'allowed: [\d.e+-]+ \.\. ([\d.e+]+)', out.stdout + out.stderr)
     if out.returncode != 2 or m is None:
-        raise RuntimeError(f'the player did not refuse rate 1e9 with its range (exit {out.returncode}): '
+        raise RuntimeError('the player did not refuse rate 1e9 with its range (exit '
+                           f'{out.returncode}): '
                            f'{(out.stdout + out.stderr)[-800:]}')
     return float(m.group(1))
 
@@ -310,7 +316,8 @@ def player_max_rate() -> dict:
         arrivals = {s[0]: [] for s in STREAMS}
         for s in STREAMS:
             node.create_subscription(AccelerometerBlock, f'/accel/{s[0]}',
-                                     lambda _m, info, lst=arrivals[s[0]]: lst.append(info['received_timestamp'] * 1e-9),
+                                     lambda _m, info, lst=arrivals[s[0]]: lst.append(
+                                         info['received_timestamp'] * 1e-9),
                                      QoSProfile(depth=1000), raw=True)
         try:
             for rate in [r for r in PLAYER_RATES if r < cap] + [cap]:
@@ -320,7 +327,8 @@ def player_max_rate() -> dict:
                 received = sum(len(v) for v in arrivals.values())
                 j = judge_rate(arrivals, rate)
                 ok = received == total and abs(j['measured'] / rate - 1) <= RATE_TOL
-                detail[f'{rate:g}x'] = {'measured': round(j['measured'], 3), 'jitter_ms': round(j['jitter_ms'], 1),
+                detail[f'{rate:g}x'] = {'measured': round(j['measured'], 3),
+                                        'jitter_ms': round(j['jitter_ms'], 1),
                                         'received': received, 'of': total, 'ok': ok}
                 print(f'[bench_bag] player at {rate:g}x: {detail[f"{rate:g}x"]}', flush=True)
                 if not ok:

@@ -38,7 +38,8 @@ def _files():
 
 def _cpu_s():
     import resource
-    return sum(getattr(resource.getrusage(w), f) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+    return sum(getattr(resource.getrusage(w), f) for w in (resource.RUSAGE_SELF,
+                                                           resource.RUSAGE_CHILDREN)
                for f in ('ru_utime', 'ru_stime'))
 
 

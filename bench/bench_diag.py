@@ -87,9 +87,11 @@ def rig_streams(rpm_t, rpm, duration_s, switch_s=None, always_damaged=False, see
             else np.full(chain.n_model, rad_s[0])
         for k, v in chain.process(b.accel_m_s2, w).items():
             out.setdefault(k, []).append(v)
-    streams = {s.sensor_id: (s.rate_hz, np.concatenate(out[s.sensor_id], axis=1), list(s.channel_names))
+    streams = {s.sensor_id: (s.rate_hz, np.concatenate(out[s.sensor_id], axis=1),
+                             list(s.channel_names))
                for s in chain.cfg.streams}
-    # shaft angle knots as shaft_state would publish them (100 Hz), exact for piecewise-linear speed
+    # shaft angle knots as shaft_state would publish
+    # them (100 Hz), exact for piecewise-linear speed
     kt = np.arange(0.0, duration_s + 0.5, 0.01)
     w = np.interp(kt, rpm_t, rad_s) if rad_s.size > 1 else np.full(kt.size, rad_s[0])
     ka = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(kt))])
@@ -97,7 +99,8 @@ def rig_streams(rpm_t, rpm, duration_s, switch_s=None, always_damaged=False, see
 
 
 def cwru(name):
-    """(drive-end x [m/s^2], fs [Hz], shaft_hz [Hz]) by bearing_bag's CWRU loader (fs from the file name)."""
+    """(drive-end x [m/s^2], fs [Hz], shaft_hz [Hz]) by bearing_bag's CWRU loader (fs from the file
+    name)."""
     rec = load_cwru(REAL / 'cwru' / f'{name}.mat')
     x, fs = rec.channel('drive_end')
     return x, fs, rec.shaft_hz
@@ -150,7 +153,8 @@ def node_rtf(streams, kt, ka, blocks=0.1, repeat=5):
         for i in range(nb):
             for k, (fs, x, ch) in streams.items():
                 n = int(round(blocks * fs))
-                m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n, num_samples=n,
+                m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n,
+                                       num_samples=n,
                                        channel_names=ch, channel_axes=['+x'] * len(ch))
                 t0 = i * blocks
                 m.header.stamp.sec, m.header.stamp.nanosec = int(t0), int(round((t0 % 1) * 1e9))
@@ -197,7 +201,8 @@ def _block_msgs(streams, t_from, blocks=0.1):
     for i in range(int(round(dur / blocks))):
         for k, (fs, x, ch) in streams.items():
             n = int(round(blocks * fs))
-            m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n, num_samples=n,
+            m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n,
+                                   num_samples=n,
                                    channel_names=ch, channel_axes=['+x'] * len(ch))
             t0 = t_from + i * blocks
             m.header.stamp.sec, m.header.stamp.nanosec = int(t0), int(round((t0 % 1) * 1e9))
@@ -231,7 +236,8 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
         ts = t_from + t
         s.header.stamp.sec, s.header.stamp.nanosec = int(ts), int(round((ts % 1) * 1e9))
         states.append((ts, serialize_message(s)))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(isolated_domain_id()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env = dict(os.environ, ROS_DOMAIN_ID=str(isolated_domain_id()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ.update({k: env[k] for k in saved})
@@ -260,7 +266,8 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
                    and sub.get_publisher_count() >= 1):
             rclpy.spin_once(node, timeout_sec=0.05)
             if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f'the diagnostic node did not come up (exit {proc.poll()}); log {log.name}')
+                raise RuntimeError(f'the diagnostic node did not come up (exit {proc.poll()}); '
+                                   f'log {log.name}')
         ps = psutil.Process(proc.pid)
         bi = si = n_seen = 0
         cpu = []
@@ -287,7 +294,8 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
             if bi == len(blocks) and time.monotonic() - t_last_result > 3.0:
                 break                    # everything sent and no result for 3 s: the node is done
             if proc.poll() is not None:
-                raise RuntimeError(f'the diagnostic node exited ({proc.returncode}); log {log.name}')
+                raise RuntimeError(f'the diagnostic node exited ({proc.returncode}); log '
+                                   f'{log.name}')
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the DDS run took more than {timeout_s:g} s; log {log.name}')
     finally:
@@ -359,12 +367,14 @@ def ensure_peers():
     except ImportError:
         # constrained by the suite's own pins, so the peers never move numpy/scipy under the tests
         subprocess.check_call([sys.executable, '-m', 'pip', 'install', '-q', '-r',
-                               str(ROOT / 'requirements-bench.txt'), '-c', str(ROOT / 'requirements-common.txt')])
+                               str(ROOT / 'requirements-bench.txt'), '-c',
+                               str(ROOT / 'requirements-common.txt')])
         importlib.invalidate_caches()
 
 
 def strongest_fault_line(f, spec, fault_hz, tol=0.03):
-    """(fault type, line frequency, error to theory) of the strongest SES line near any fault frequency."""
+    """(fault type, line frequency, error to theory) of the strongest SES line near any fault
+    frequency."""
     best = (None, 0.0, 0.0, -1.0)
     for k, fh in fault_hz.items():
         if fh * (1 + tol) >= f[-1] or fh < 3 * (f[1] - f[0]):
@@ -413,20 +423,23 @@ def peers():
         t_ours, (r, k, ev) = timed(ours)
         res = {'ours': {'time_s': round(t_ours, 4), 'fault': k if ev.evidence else None,
                         'line_hz': round(ev.lines[0].measured_hz, 3),
-                        'error_pct': round(100 * (ev.lines[0].measured_hz / ev.expected_hz - 1), 3),
+                        'error_pct': round(100 * (ev.lines[0].measured_hz / ev.expected_hz - 1),
+                                           3),
                         'band_hz': [round(v) for v in r.band]},
                'truth': truth}
 
         from bearing_diag.dsp.envelope import envelope_spectrum
         from bearing_diag.dsp.kurtogram import fast_kurtogram
 
-        def ours_kurt_ses():            # like for like with openconmo: kurtogram + SES, no detection
+        def ours_kurt_ses():            # like for like with openconmo:
+                                        # kurtogram + SES, no detection
             X = segment_dft(x, dtype=np.float32)
             b = fast_kurtogram(x, fs, X=X).best
             return envelope_spectrum(x, fs, b.low_hz, b.high_hz, X=X)
 
         def ours_ses():                 # like for like with pybearing: SES of a given band
-            return envelope_spectrum(x, fs, r.band[0], r.band[1], X=segment_dft(x, dtype=np.float32))
+            return envelope_spectrum(x, fs, r.band[0], r.band[1],
+                                     X=segment_dft(x, dtype=np.float32))
         t_ks, (f, X) = timed(ours_kurt_ses)
         res['ours_kurtogram_ses'] = {'time_s': round(t_ks, 4), **strongest_fault_line(f, X, fh)}
         t_s, (f, X) = timed(ours_ses)
@@ -434,21 +447,26 @@ def peers():
 
         def oc_kurt_ses():
             _, _, _, fc, bw = oc_kurtogram(x.copy(), fs, nlevel=7)
-            b, a = scipy.signal.butter(4, [max(1.0, fc - bw / 2), min(fs / 2 - 1, fc + bw / 2)], 'bandpass', fs=fs)
+            b, a = scipy.signal.butter(4, [max(1.0, fc - bw / 2), min(fs / 2 - 1, fc + bw / 2)],
+                                       'bandpass', fs=fs)
             f, X = oc_envelope(scipy.signal.filtfilt(b, a, x), fs)
             return f, np.abs(X), (fc - bw / 2, fc + bw / 2)
         t, (f, X, band) = timed(oc_kurt_ses)
-        res['openconmo_kurtogram_ses'] = {'time_s': round(t, 4), 'ratio_to_ours': round(t / t_ks, 2),
-                                          'band_hz': [round(v) for v in band], **strongest_fault_line(f, X, fh)}
+        res['openconmo_kurtogram_ses'] = {'time_s': round(t, 4),
+                                          'ratio_to_ours': round(t / t_ks, 2),
+                                          'band_hz': [round(v) for v in band],
+                                          **strongest_fault_line(f, X, fh)}
 
         def oc_bench():
             import contextlib
             import io
-            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(
+                    io.StringIO()):
                 _, _, f, X = benchmark_method(x.copy(), fs)     # prints and shows progress bars
             return f, np.abs(X)
         t, (f, X) = timed(oc_bench, repeat=1)
-        res['openconmo_benchmark_method'] = {'time_s': round(t, 4), 'ratio_to_ours': round(t / t_ours, 2),
+        res['openconmo_benchmark_method'] = {'time_s': round(t, 4),
+                                             'ratio_to_ours': round(t / t_ours, 2),
                                              **strongest_fault_line(f, X, fh)}
 
         def pb():
@@ -459,7 +477,8 @@ def peers():
             return f, np.abs(np.fft.rfft(e2)) * 2 / e2.size
         t, (f, X) = timed(pb)
         res['pybearing_envelope'] = {'time_s': round(t, 4), 'ratio_to_ours': round(t / t_s, 2),
-                                     'band_hz': [round(v) for v in r.band], **strongest_fault_line(f, X, fh)}
+                                     'band_hz': [round(v) for v in r.band],
+                                     **strongest_fault_line(f, X, fh)}
         out[rec] = res
     # order tracking on the seed's ramp (240 -> 400 rpm in 9.6 s), triaxial y (load direction)
     T = 9.6
@@ -477,7 +496,8 @@ def peers():
         ev = r.evidence[0]['BPFO']
         return ev.lines[0].measured_hz / r.shaft_hz
     t_ours, bpoo = timed(ours_cot)
-    e_w, w2, fs_e = windowed_squared_envelope(segment_dft(y, 'boxcar'), y.size, fs, band[0], band[1], 'boxcar')
+    e_w, w2, fs_e = windowed_squared_envelope(segment_dft(y, 'boxcar'), y.size, fs, band[0],
+                                              band[1], 'boxcar')
     e = e_w              # squared envelope of the whole ramp (boxcar: no window weighting)
 
     def rota_cot():
@@ -504,9 +524,11 @@ def peers():
                                'error_pct': round(100 * (bpoo / er['BPFO'] - 1), 3)},
         'ours_cot_same_envelope': {'time_s': round(t_same, 4), 'bpoo': round(bpoo_same, 4),
                                    'error_pct': round(100 * (bpoo_same / er['BPFO'] - 1), 3)},
-        'rota_order_cot_same_envelope': {'time_s': round(t_rota, 4), 'ratio_to_ours': round(t_rota / t_same, 2),
+        'rota_order_cot_same_envelope': {'time_s': round(t_rota, 4),
+                                         'ratio_to_ours': round(t_rota / t_same, 2),
                                          'bpoo': round(bpoo_rota, 4),
-                                         'error_pct': round(100 * (bpoo_rota / er['BPFO'] - 1), 3)},
+                                         'error_pct': round(100 * (bpoo_rota / er['BPFO'] - 1),
+                                                            3)},
         'note': 'model cage slip 1 %: the true line is 1 % under theory',
     }
     return out

@@ -114,7 +114,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     speed_cmds = []
     for r in rigs:
         sp = ['-p', 'preset:=seed_600rpm']
-        sim = ['-p', 'condition:=outer_race', '-p', f'model_mode:={mode}', '-p', 'start_after_subscribers:=1']
+        sim = ['-p', 'condition:=outer_race', '-p', f'model_mode:={mode}', '-p',
+               'start_after_subscribers:=1']
         if mode == 'multibody':
             sim += ['-p', f'integrator:={MB_INTEGRATOR}']
         remap = []
@@ -160,7 +161,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died or started is None:
-        raise RuntimeError(f'{n} {mode} rigs: node(s) exited or never streamed ({died}); log {log.name}:\n'
+        raise RuntimeError(f'{n} {mode} rigs: node(s) exited or never streamed ({died}); log '
+                           f'{log.name}:\n'
                            f'{text[-1500:]}')
     cpu = {}
     if cpu0 and cpu1:
@@ -196,7 +198,8 @@ def _realtime(n, mode, soak_s):
     load = os.getloadavg()[0]
     blocks, started, cpu = _fleet_run(n, mode, False, soak_s)
     worst, late, lost, total = _judge(blocks, started, soak_s)
-    res = {'rigs': n, 'ok': worst <= LATE_LIMIT and lost == 0, 'late': late, 'lost': lost, 'blocks': total,
+    res = {'rigs': n, 'ok': worst <= LATE_LIMIT and lost == 0, 'late': late, 'lost': lost,
+           'blocks': total,
            'worst_rig_late_pct': round(100 * worst, 3), 'load_before': round(load, 2),
            'cpu_pct_per_process': {k: round(sum(v) / len(v), 1) for k, v in cpu.items()}}
     print(f'[bench_fleet] {mode} x{n}: {res}', flush=True)
@@ -246,15 +249,19 @@ def run() -> dict:
     out = {}
     best, tried = _max_rigs('reduced', int(os.environ.get('BENCH_FLEET_START', '6')), soak, top)
     out['fleet_rigs_realtime_reduced'] = best
-    out['fleet_rigs_realtime_reduced_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
+    out['fleet_rigs_realtime_reduced_runs'] = {str(k): {kk: vv for kk,
+                                                        vv in v.items() if kk != 'rigs'}
                                                for k, v in sorted(tried.items())}
     ok = [v for v in tried.values() if v['ok'] and v['rigs'] == best]
     if ok:
-        out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'], 'load_before': ok[0]['load_before']}
-    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '5')), soak, top)
+        out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'],
+                                    'load_before': ok[0]['load_before']}
+    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '5')), soak,
+                            top)
     out['fleet_rigs_realtime_multibody'] = best
     out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
-    out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
+    out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk,
+                                                          vv in v.items() if kk != 'rigs'}
                                                  for k, v in sorted(tried.items())}
     rtf, cpu = _clock_rtf_total(int(os.environ.get('BENCH_FLEET_CLOCK_RIGS', '2')),
                                 float(os.environ.get('BENCH_FLEET_CLOCK_S', '30')))

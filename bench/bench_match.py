@@ -24,5 +24,6 @@ def run() -> dict:
         raise RuntimeError('tools/match.py failed')
     doc = json.loads((reports / 'match.json').read_text())
     checks = [c for r in doc['results'] for c in r['checks']]
-    return {'match_records_within_tolerance': doc['records_within_tolerance'], 'match_records': doc['records'],
+    return {'match_records_within_tolerance': doc['records_within_tolerance'],
+            'match_records': doc['records'],
             'match_checks_passed': sum(c['pass'] for c in checks), 'match_checks': len(checks)}

@@ -66,7 +66,8 @@ def _case(mode: str, fs: float, dur: float, integ: str = 'fast', max_step=None) 
     import psutil
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
                         mode=mode, fs=fs, dur=dur, integ=integ, max_step=max_step)
-    p = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    p = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE,
                          text=True, env=dict(os.environ))
     peak, deadline = 0.0, time.monotonic() + 600
     proc = psutil.Process(p.pid)
@@ -81,7 +82,8 @@ def _case(mode: str, fs: float, dur: float, integ: str = 'fast', max_step=None) 
         time.sleep(0.02)
     out, err = p.communicate()
     if p.returncode != 0:
-        raise RuntimeError(f'{mode} case ({integ}, {fs:g} Hz) exited {p.returncode}: {err[-1500:]}')
+        raise RuntimeError(
+            f'{mode} case ({integ}, {fs:g} Hz) exited {p.returncode}: {err[-1500:]}')
     res = json.loads(out.strip().splitlines()[-1])
     res['peak_rss_mb'] = max(res['peak_rss_mb'], peak)
     return res
@@ -93,7 +95,8 @@ ACCURACY_CASES = (
     ('outer_race_100rpm', 'outer_race', ([0.0, 1e6], [100.0, 100.0]), 0.2, 3.0),
     ('healthy_600rpm', None, ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
     ('outer_race_600rpm', 'outer_race', ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
-    ('outer_race_ramp_240_400rpm', 'outer_race', ([0.0, 0.2, 2.6], [240.0, 240.0, 400.0]), 0.2, 2.4),
+    ('outer_race_ramp_240_400rpm', 'outer_race', ([0.0, 0.2, 2.6], [240.0, 240.0, 400.0]), 0.2,
+     2.4),
     ('inner_race_400rpm', 'inner_race', ([0.0, 1e6], [400.0, 400.0]), 0.2, 1.5),
     ('ball_600rpm', 'ball', ([0.0, 1e6], [600.0, 600.0]), 0.2, 1.5),
 )
@@ -109,7 +112,8 @@ def _accuracy_figures(integrator, defect, knots, settle, dur, max_step_s=None):
     from bearing_sim.model import Defect, ModelConfig
     from bearing_sim.model.run import simulate
     from model_accuracy import run_figures
-    cfg = ModelConfig(output_rate_hz=FS_ACCURACY, defect=None if defect is None else Defect(kind=defect),
+    cfg = ModelConfig(output_rate_hz=FS_ACCURACY,
+                      defect=None if defect is None else Defect(kind=defect),
                       integrator=integrator, max_step_s=max_step_s)
     kt, rpm = knots
     kw = [r * 2 * math.pi / 60 for r in rpm]
@@ -126,7 +130,8 @@ def fast_vs_reference() -> dict:
     """Accuracy of the fast integrator against the reference (and of the reference at half its
     step against itself), per case; see the module docstring."""
     import sys
-    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag', ROOT / 'tools'):
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag',
+              ROOT / 'tools'):
         if str(p) not in sys.path:
             sys.path.insert(0, str(p))
     from model_accuracy import compare_figures
@@ -179,7 +184,8 @@ def plot_spectra(path) -> None:
     vs reference integrator, and the SES of the spalled bearing with its BPFO lines."""
     import math
     import sys
-    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag', ROOT / 'tools'):
+    for p in (ROOT / 'bearing_sim', ROOT / 'bearing_common', ROOT / 'bearing_diag',
+              ROOT / 'tools'):
         if str(p) not in sys.path:
             sys.path.insert(0, str(p))
     import matplotlib
@@ -202,7 +208,8 @@ def plot_spectra(path) -> None:
             y = acc[int(0.2 * FS_ACCURACY):, 1]
             f, p = welch(y, FS_ACCURACY, nperseg=2048)
             band = f <= 0.4 * FS_ACCURACY
-            ax[col].semilogy(f[band], p[band], style, lw=0.8, label=f'{integ} (step {1e6 * _step(cfg):.2f} us)')
+            ax[col].semilogy(f[band], p[band], style, lw=0.8,
+                             label=f'{integ} (step {1e6 * _step(cfg):.2f} us)')
             if col == 0:
                 lo, hi = housing_band_hz(cfg)
                 fe, se = envelope_spectrum(y, FS_ACCURACY, lo, hi)

@@ -40,7 +40,8 @@ def _env():
 
 def _start(exe, args, log):
     return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
-                             '--ros-args', *args], env=_env(), stdout=log, stderr=subprocess.STDOUT,
+                             '--ros-args',
+                             *args], env=_env(), stdout=log, stderr=subprocess.STDOUT,
                             start_new_session=True)
 
 
@@ -63,7 +64,8 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     from rclpy.qos import QoSProfile
 
     from bearing_msgs.msg import AccelerometerBlock
-    os.environ.update({k: v for k, v in _env().items() if k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    os.environ.update({k: v for k, v in _env().items() if k in ('ROS_DOMAIN_ID',
+                                                                'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     rclpy.init()
     node = rclpy.create_node('bench_rig_listener')
     blocks = {k: [] for k in RATES}
@@ -71,7 +73,8 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
         node.create_subscription(
             AccelerometerBlock, f'{ns}/accel/{sid}',
             lambda m, sid=sid: blocks[sid].append((time.time(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                                                   m.first_sample_index, m.num_samples)), QoSProfile(depth=200))
+                                                   m.first_sample_index,
+                                                   m.num_samples)), QoSProfile(depth=200))
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_', suffix='.log', delete=False)
     procs = [_start('speed_profile', ['-r', f'__ns:={ns}', *sp_args], log),
              _start('simulation', ['-r', f'__ns:={ns}', *sim_args], log)]
@@ -99,10 +102,13 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
 
 def _fast_rtf(mode, stream_s):
     n = int(round(stream_s / BLOCK_S))
-    blocks, log = _run('/bench_rig_fast', ['-p', 'use_sim_time:=true', '-p', 'preset:=seed_600rpm'],
-                       ['-p', 'fast_clock:=true', '-p', 'condition:=outer_race', '-p', f'model_mode:={mode}',
+    blocks, log = _run('/bench_rig_fast',
+                       ['-p', 'use_sim_time:=true', '-p', 'preset:=seed_600rpm'],
+                       ['-p', 'fast_clock:=true', '-p', 'condition:=outer_race', '-p',
+                        f'model_mode:={mode}',
                         '-p', f'duration_s:={stream_s}', '-p', 'start_after_subscribers:=1'],
-                       lambda b: all(len(v) >= n for v in b.values()), timeout_s=120 + 200 * stream_s)
+                       lambda b: all(len(v) >= n for v in b.values()),
+                       timeout_s=120 + 200 * stream_s)
     rtf = []
     if log.startswith('EXITED EARLY'):
         raise RuntimeError(log.splitlines()[0])
@@ -135,23 +141,27 @@ def _soak(soak_s):
         lat.append(d)
         late += int(np.sum(d > BLOCK_S))
         if os.environ.get('BENCH_RIG_VERBOSE'):
-            print(sid, 'late blocks at', [(int(i // n), round(float(x), 3)) for i, x in zip(idx, d) if x > BLOCK_S])
+            print(sid, 'late blocks at',
+                  [(int(i // n), round(float(x), 3)) for i, x in zip(idx, d) if x > BLOCK_S])
         total += len(v)
     lat = np.concatenate(lat) * 1e3
     if log.startswith('EXITED EARLY'):
         # a soak cut short (exit code 0 = the node got SIGINT/SIGTERM from outside) measured less
         # than its name says: no figure
-        raise RuntimeError(f'the {soak_s:g} s soak was cut short after {total / 2 * BLOCK_S:.1f} s: '
+        raise RuntimeError(f'the {soak_s:g} s soak was cut short after {total / 2 * BLOCK_S:.1f} '
+                           's: '
                            f'{log.splitlines()[0]}')
     res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
     return (res,
-            {'median': round(float(np.median(lat)), 2), 'p99': round(float(np.percentile(lat, 99)), 2),
+            {'median': round(float(np.median(lat)), 2),
+             'p99': round(float(np.percentile(lat, 99)), 2),
              'max': round(float(lat.max()), 2)})
 
 
 def run() -> dict:
     out = {'rig_stream_rtf': _fast_rtf('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60'))),
-           'rig_stream_rtf_multibody': _fast_rtf('multibody', float(os.environ.get('BENCH_RIG_MB_S', '30')))}
+           'rig_stream_rtf_multibody': _fast_rtf('multibody',
+                                                 float(os.environ.get('BENCH_RIG_MB_S', '30')))}
     late, latency = _soak(float(os.environ.get('BENCH_RIG_SOAK_S', '600')))
     out['rig_late_blocks'] = late
     out['rig_block_latency_ms'] = latency

@@ -45,8 +45,10 @@ def run() -> dict:
         node.create_subscription(
             AccelerometerBlock, f'{ns}/accel/{sid}',
             lambda m, sid=sid: blocks[sid].append((time.time(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                                                   m.first_sample_index, m.num_samples)), QoSProfile(depth=200))
-    log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_stale_', suffix='.log', delete=False)
+                                                   m.first_sample_index,
+                                                   m.num_samples)), QoSProfile(depth=200))
+    log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_stale_', suffix='.log',
+                                      delete=False)
     sp = _start('speed_profile', ['-r', f'__ns:={ns}', '-p', 'preset:=seed_600rpm'], log)
     sim = _start('simulation', ['-r', f'__ns:={ns}', '-p', 'start_after_subscribers:=1'], log)
     t_killed = None
@@ -85,7 +87,8 @@ def run() -> dict:
     return {'rig_stale_hold_latency_ms': {'median': round(float(np.median(lat)), 1),
                                           'p99': round(float(np.percentile(lat, 99)), 1),
                                           'max': round(float(lat.max()), 1), 'blocks': n_held},
-            'rig_stale_hold_late_blocks': {'late': late, 'lost': lost, 'blocks': n_held, 'dead_s': dead_s}}
+            'rig_stale_hold_late_blocks': {'late': late, 'lost': lost, 'blocks': n_held,
+                                           'dead_s': dead_s}}
 
 
 if __name__ == '__main__':

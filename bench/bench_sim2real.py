@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tools'))
 
 KEYS = ('sim2real_accuracy', 'sim2real_confusion', 'sim2real_real_trained_accuracy',
-        'sim2real_in_domain_accuracy', 'sim2real_real_windows', 'sim2real_sim_windows', 'sim2real_wall_s')
+        'sim2real_in_domain_accuracy', 'sim2real_real_windows', 'sim2real_sim_windows',
+        'sim2real_wall_s')
 
 
 def run() -> dict:

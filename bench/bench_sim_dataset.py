@@ -6,7 +6,8 @@ memory and its children's are its own) on cases of the shipped CWRU-stand matrix
 one short warm-up case in the same process (numba's cache loaded):
 
 - ``dataset_sim_s_per_s_reduced``: simulated seconds (settling included) per wall second, one
-  worker (in-process, so per core), reduced model, ``REDUCED_CASES`` cases of 3 + 0.5 s, bags written.
+  worker (in-process, so per core), reduced model, ``REDUCED_CASES`` cases of 3 + 0.5 s, bags
+  written.
 - ``dataset_sim_s_per_s_multibody``: the same for the multibody model (fast integrator), 2 cases
   of 1 + 0.2 s.
 - ``dataset_sim_speedup_1_to_2_workers``: wall time of the reduced cases with 1 worker / with 2

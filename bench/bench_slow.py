@@ -1,4 +1,5 @@
-"""The slow-machine stand-in (`make bench`): the default rig where the machine is about half as fast.
+"""The slow-machine stand-in (`make bench`): the default rig where the machine is about half as
+fast.
 
 Stand-in: one core (``taskset -c BENCH_SLOW_CORE``, default 0) shared with as many busy-loop
 processes pinned there (0 to ``BENCH_SLOW_MAX_BURNERS``, default 3) as it takes for the reference
@@ -63,12 +64,15 @@ def _pinned_burners(n):
 def _reference_rtf() -> float:
     """The reference integrator pinned to the stand-in's core, beside its burners [x real time]."""
     import json
-    code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'), mode='multibody',
+    code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
+                        mode='multibody',
                         fs=25600.0, dur=3.0, integ='reference', max_step=None)
-    out = subprocess.run(['taskset', '-c', str(CORE), sys.executable, '-c', code], capture_output=True, text=True,
+    out = subprocess.run(['taskset', '-c', str(CORE), sys.executable, '-c', code],
+                         capture_output=True, text=True,
                          timeout=600)
     if out.returncode != 0:
-        raise RuntimeError(f'reference case on the stand-in exited {out.returncode}: {out.stderr[-1500:]}')
+        raise RuntimeError(f'reference case on the stand-in exited {out.returncode}: '
+                           f'{out.stderr[-1500:]}')
     return round(json.loads(out.stdout.strip().splitlines()[-1])['rtf'], 2)
 
 
@@ -81,10 +85,12 @@ def _yardstick(n_burners) -> float:
 
 
 def _rig(ns, diagnostic, recorder):
-    return {'namespace': ns, 'preset': 'seed_600rpm', 'condition': 'outer_race', 'diagnostic': diagnostic,
+    return {'namespace': ns, 'preset': 'seed_600rpm', 'condition': 'outer_race',
+            'diagnostic': diagnostic,
             'recorder': recorder,
             # this process is one more consumer of both accel topics: the stream waits for it too
-            'parameters': {'simulation': {'start_after_subscribers': int(diagnostic) + int(recorder) + 1}}}
+            'parameters': {
+                'simulation': {'start_after_subscribers': int(diagnostic) + int(recorder) + 1}}}
 
 
 def _cpu_seconds(launcher):
@@ -134,9 +140,12 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QoSProfile(depth=50))
     log = open(tmp / 'fleet.out', 'w+b')
     burners = _pinned_burners(n_burners)
-    launcher = subprocess.Popen(['taskset', '-c', str(CORE), sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
-                                 'bearing_fleet', 'fleet', str(fleet_file), '--log-dir', str(tmp / 'logs')],
-                                env=env, cwd=tmp, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    launcher = subprocess.Popen(['taskset', '-c', str(CORE), sys.executable, str(
+        ROOT / 'tools' / 'bin' / 'rig-run'),
+                                 'bearing_fleet', 'fleet', str(fleet_file), '--log-dir',
+                                 str(tmp / 'logs')],
+                                env=env, cwd=tmp, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
     started = cpu0 = cpu1 = t_end = None
     completed = False
     deadline = time.monotonic() + 300 + soak_s
@@ -170,7 +179,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died is not None or not completed:
-        raise RuntimeError(f'{len(rigs)} rig(s) on the stand-in: the launcher exited ({died}) or never streamed, '
+        raise RuntimeError(f'{len(rigs)} rig(s) on the stand-in: the launcher exited ({died}) or '
+                           'never streamed, '
                            f'or the soak was cut short; log {tmp / "fleet.out"}:\n{text[-2000:]}')
     cpu = {}
     for pid, (kind, t1) in (cpu1 or {}).items():
@@ -182,22 +192,26 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
 
 def _latency_ms(streams, started_wall, soak_s):
     t0 = started_wall * 1e9
-    lat = [recv - (stamp + k / RATES[sid] * 1e9) for sid, v in streams.items() for recv, stamp, _, k in v
+    lat = [recv - (stamp + k / RATES[sid] * 1e9) for sid, v in streams.items() for recv, stamp, _,
+           k in v
            if t0 <= stamp < t0 + soak_s * 1e9]
     lat = np.array(lat) * 1e-6
-    return {'median': round(float(np.median(lat)), 2), 'p99': round(float(np.percentile(lat, 99)), 2),
+    return {'median': round(float(np.median(lat)), 2),
+            'p99': round(float(np.percentile(lat, 99)), 2),
             'max': round(float(lat.max()), 2)}
 
 
 def run() -> dict:
     if shutil.which('taskset') is None:
-        raise RuntimeError('taskset (util-linux) is not on PATH: the slow-machine stand-in pins processes with it')
+        raise RuntimeError('taskset (util-linux) is not on PATH: the slow-machine stand-in pins '
+                           'processes with it')
     if CORE not in os.sched_getaffinity(0):
         raise RuntimeError(f'BENCH_SLOW_CORE={CORE} is not a core this process may run on '
                            f'({sorted(os.sched_getaffinity(0))})')
     for n_burners in range(MAX_BURNERS + 1):
         rtf = _yardstick(n_burners)
-        print(f'[bench_slow] reference integrator on core {CORE} beside {n_burners} busy loop(s): {rtf}x real time',
+        print(f'[bench_slow] reference integrator on core {CORE} beside {n_burners} busy loop(s): '
+              f'{rtf}x real time',
               flush=True)
         if rtf <= SLOW_RTF:
             break
@@ -212,7 +226,8 @@ def run() -> dict:
     t = timing.get('bench_slow_rig', {})
     out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k] for k in ('compute_ratio', 'compute_cpu_ratio',
                                                                                 'late_blocks') if k in t}}
-    print(f'[bench_slow] one default rig: {out["rig_late_blocks_slow"]}, latency {out["rig_block_latency_ms_slow"]}, '
+    print(f'[bench_slow] one default rig: {out["rig_late_blocks_slow"]}, latency '
+          f'{out["rig_block_latency_ms_slow"]}, '
           f'{out["rig_slow_cpu_pct"]}', flush=True)
     fleet_s = float(os.environ.get('BENCH_SLOW_FLEET_S', '300'))
     rigs = ['bench_slow_mb_0', 'bench_slow_mb_1']
@@ -220,10 +235,12 @@ def run() -> dict:
     worst, late, lost, total = _judge(blocks, started, fleet_s)
     out['fleet_late_fraction_slow_multibody'] = round(worst, 5)
     out['fleet_late_fraction_slow_multibody_detail'] = {
-        'rigs': len(rigs), 'late': late, 'lost': lost, 'blocks': total, 'soak_s': fleet_s, 'ok': worst <= LATE_LIMIT,
+        'rigs': len(rigs), 'late': late, 'lost': lost, 'blocks': total, 'soak_s': fleet_s,
+        'ok': worst <= LATE_LIMIT,
         'cpu_pct_per_process': cpu,
         'compute_ratio': {r: timing.get(r, {}).get('compute_ratio') for r in rigs}}
-    print(f'[bench_slow] two multibody rigs: {out["fleet_late_fraction_slow_multibody_detail"]}', flush=True)
+    print(f'[bench_slow] two multibody rigs: {out["fleet_late_fraction_slow_multibody_detail"]}',
+          flush=True)
     out['rig_slow_standin_reference_rtf_after'] = _yardstick(n_burners)
     return out
 

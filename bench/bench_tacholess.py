@@ -16,8 +16,8 @@ from the vibration by :class:`~bearing_diag.dsp.speed.TachoLessSpeed` (1-40 Hz):
   the speed given, of all (``tacholess_detail`` per recording: true rpm, first estimate,
   error %, windows to lock, detected types given / estimated);
 - ``tacholess_ms_per_window`` [ms]: the tracker's CPU time per window (best of 5) on a
-  CWRU 12 kHz 2-channel 16384-sample, a 48 kHz and a 48.8 kHz 65536-sample window, next to the harmonic-sum
-  estimate it replaces (``..._harmonic_sum``) and the window's analysis itself
+  CWRU 12 kHz 2-channel 16384-sample, a 48 kHz and a 48.8 kHz 65536-sample window, next to the
+  harmonic-sum estimate it replaces (``..._harmonic_sum``) and the window's analysis itself
   (``..._analysis``, :func:`analyze_window` with fault search): the tracker runs only when
   no speed input exists, once per window.
 
@@ -54,7 +54,8 @@ def _recordings():
 
 
 def _detected(out, orders):
-    return sorted(k for k in orders if any(any(d.detected for d in dets if d.fault_type == k) for _, dets in out))
+    return sorted(k for k in orders if any(
+        any(d.detected for d in dets if d.fault_type == k) for _, dets in out))
 
 
 def _best_ms(fn, repeat=5):
@@ -92,7 +93,8 @@ def run() -> dict:
                         'first_estimate_rpm': round(60 * locked[0], 1) if locked else None,
                         'first_error_pct': round(100 * (locked[0] / shaft - 1), 3) if locked else None,
                         'max_error_pct': round(max(e), 3) if e else None,
-                        'windows_to_lock': first + 1, 'windows': len(hz), 'locked_windows': len(locked),
+                        'windows_to_lock': first + 1, 'windows': len(hz),
+                        'locked_windows': len(locked),
                         'detected_given': dg, 'detected_estimated': de}
         if fs not in windows:
             n = 1 << int(np.ceil(np.log2(fs)))
@@ -105,7 +107,8 @@ def run() -> dict:
             'tracker': round(_best_ms(lambda: tr.update(w, fs)), 2),
             'harmonic_sum': round(_best_ms(lambda: estimate_shaft_hz(
                 *amplitude_spectrum(w[0], fs, dtype=np.float32), 1.0, 40.0)), 2),
-            'analysis': round(_best_ms(lambda: analyze_window(w, fs, 0.0, AnalysisConfig(), orders, shaft)), 2),
+            'analysis': round(
+                _best_ms(lambda: analyze_window(w, fs, 0.0, AnalysisConfig(), orders, shaft)), 2),
         }
     return {
         'tacholess_speed_error_pct': round(max(errs), 3),
