@@ -18,7 +18,8 @@ def subscription_delays_s(talker_output: str, recorder_output: str) -> dict:
     'subscribed to' log line, for every late topic the recorder subscribed to."""
     appeared = {t: float(v) for t, v in re.findall(r'appeared (\S+) at ([\d.]+)', talker_output)}
     subscribed = {t: float(v) for v, t in
-                  re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)', recorder_output)}
+                  re.findall(r'\[(\d+\.\d+)\] \[recorder\]: subscribed to (/late/\S+)',
+                             recorder_output)}
     return {t: subscribed[t] - appeared[t] for t in appeared if t in subscribed}
 
 

@@ -32,9 +32,11 @@ def main() -> int:
             size[sid] = int(m.num_samples)
         return cb
     for sid in idx:
-        node.create_subscription(AccelerometerBlock, f'accel/{sid}', on_block(sid), QoSProfile(depth=200))
+        node.create_subscription(AccelerometerBlock, f'accel/{sid}', on_block(sid),
+                                 QoSProfile(depth=200))
     node.create_subscription(FaultDetection, 'fault_detection',
-                             lambda m: faults.append((m.sensor_id, m.fault_type, bool(m.detected))),
+                             lambda m: faults.append(
+                                 (m.sensor_id, m.fault_type, bool(m.detected))),
                              QoSProfile(depth=200))
     print('PROBE listening', flush=True)
 

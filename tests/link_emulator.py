@@ -39,17 +39,20 @@ def main() -> int:
         fds[name] = open_tap(name)
         subprocess.run(['ip', 'link', 'set', name, 'netns', ns], check=True)
     for name in (if_a, if_b):       # room for a burst, as a wire's far end has
-        subprocess.run(['ip', '-n', ns_a if name == if_a else ns_b, 'link', 'set', name, 'txqueuelen', '10000'],
+        subprocess.run(['ip', '-n', ns_a if name == if_a else ns_b, 'link', 'set', name,
+                        'txqueuelen', '10000'],
                        check=True)
     # The wire must not wait for the CPU behind the rigs it connects (a starved relay would
     # add delay and loss beyond DELAY_S and LOSS): real-time priority; it sleeps in select().
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
     except (PermissionError, AttributeError, OSError) as exc:
-        print(f'note: no real-time priority ({exc}); delay and loss may exceed the settings under load',
+        print(f'note: no real-time priority ({exc}); delay and loss may exceed the settings under '
+              'load',
               flush=True)
     other = {fds[if_a]: fds[if_b], fds[if_b]: fds[if_a]}
-    queues = {fds[if_a]: deque(), fds[if_b]: deque()}      # frames to write to that fd: (due, frame)
+    queues = {fds[if_a]: deque(), fds[if_b]: deque()}      # frames to write to
+                                                           # that fd: (due, frame)
     stats = {if_a: [0, 0], if_b: [0, 0]}                    # per source: forwarded, dropped
     names = {v: k for k, v in fds.items()}
     rng = random.Random(seed)
@@ -83,7 +86,8 @@ def main() -> int:
                 try:
                     os.write(fd, q.popleft()[1])
                 except (BlockingIOError, OSError):
-                    pass                # the device's queue is full: the frame is lost, as on a wire
+                    pass                # the device's queue is full: the
+                                        # frame is lost, as on a wire
     for name, (fwd, drop) in stats.items():
         print(f'from {name}: forwarded {fwd} dropped {drop}', flush=True)
     return 0

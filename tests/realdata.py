@@ -11,12 +11,14 @@ REAL = Path(__file__).resolve().parents[1].parent / 'shared' / 'data' / 'real'
 
 def _need(path: Path) -> Path:
     if not path.exists():
-        pytest.fail(f'real recording {path} is missing; the tests need ../shared/data/real next to the repo')
+        pytest.fail(f'real recording {path} is missing; the tests need ../shared/data/real next '
+                    'to the repo')
     return path
 
 
 def cwru(name: str, channel: str = 'drive_end'):
-    """(x [m/s^2], fs [Hz], shaft_hz [Hz]) of one channel of the CWRU record ``name`` (file stem)."""
+    """(x [m/s^2], fs [Hz], shaft_hz [Hz]) of one channel of the CWRU record ``name`` (file
+    stem)."""
     rec = load_cwru(_need(REAL / 'cwru' / f'{name}.mat'))
     x, fs = rec.channel(channel)
     return x, fs, rec.shaft_hz

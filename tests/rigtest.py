@@ -1,4 +1,5 @@
-"""Integration-test helpers; the process handling lives in tools/rigproc.py (shared with the demo)."""
+"""Integration-test helpers; the process handling lives in tools/rigproc.py (shared with the
+demo)."""
 import sys
 from pathlib import Path
 

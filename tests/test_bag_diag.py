@@ -162,7 +162,8 @@ def _from_first_windows(bag, out, first_s):
     w = BagWriter(out)
     for t in topics:
         i = r.topics[t]
-        w.add_topic(t, i.type, i.offered_qos_profiles, i.type_description_hash or None, i.definition)
+        w.add_topic(t, i.type, i.offered_qos_profiles, i.type_description_hash or None,
+                    i.definition)
     first_in_bag = {}
     for m in r.messages(topics):
         b = deserialize_message(bytes(m.data), AccelerometerBlock)
@@ -202,8 +203,10 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
     assert rec.wait_for_output('recording', 60.0), rec.output()
     live, blocks = Collector(), Collector()
     sub = rclpy_node.create_subscription(FaultDetection, 'fault_detection', live, 500)
-    accel_subs = [rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks, 100),
-                  rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', Collector(), 100)]
+    accel_subs = [rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', blocks,
+                                                 100),
+                  rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', Collector(),
+                                                 100)]
     _matched(rclpy_node, sub)
     # Real time (not the /clock mode, which runs as fast as the model): the live
     # diagnostic node must not be overrun on a loaded machine, or live != replay.

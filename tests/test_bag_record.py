@@ -201,7 +201,8 @@ def test_topics_that_appear_later_are_recorded_from_their_first_message(start_no
                               env=ros_env(), stdout=open(log, 'w'), stderr=subprocess.STDOUT)
     assert talker.wait(timeout=90) == 0, log.read_text()
     assert rec.stop() == 0, rec.output()
-    delays_ms = {t: round(d * 1e3) for t, d in subscription_delays_s(log.read_text(), rec.output()).items()}
+    delays_ms = {t: round(d * 1e3) for t,
+                 d in subscription_delays_s(log.read_text(), rec.output()).items()}
     print('appearance -> subscription [ms]:', delays_ms)
     with AnyReader([bag]) as r:
         got = {}
@@ -211,7 +212,8 @@ def test_topics_that_appear_later_are_recorded_from_their_first_message(start_no
     assert sorted(got) == [f'/late/t{i}' for i in range(n_topics)], (sorted(got), rec.output())
     missing = {t: count - len(v) for t, v in got.items() if v != list(range(count))}
     first = {t: v[0] for t, v in got.items()}
-    assert not missing, (f'messages missing per topic {missing}, first counter in the bag {first}, '
+    assert not missing, (f'messages missing per topic {missing}, first counter in the bag '
+                         f'{first}, '
                          f'appearance -> subscription [ms] {delays_ms}')
     from bearing_bag.reader import BagReader
     offered = {t: {p['durability'] for p in i.offered_qos_profiles}

@@ -15,7 +15,8 @@ def test_simulated_ball_defect_is_bsf_not_bpfi():
     pattern rule (bearing_diag.dsp.detection, step 9) BPFI was detected in every window
     but the first: 2 BSF + 2 FTF, slipped 1.5 %, lies in BPFI's slip range."""
     orders = load_bearing('SKF_6205_2RS').fault_orders()
-    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0, defect=Defect(kind='ball'))
+    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0,
+                      defect=Defect(kind='ball'))
     w = 1797 * 2 * math.pi / 60
     _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
     x = acc[int(0.2 * 25600):].T

@@ -26,7 +26,8 @@ def test_repeat_records_the_range_and_a_partial_run_keeps_the_rest(tmp_path):
     (benches / 'bench_other.py').write_text("def run():\n    return {'other_mb_s': 7.5}\n")
     assert bench.main(['other'], benches, reports) == 0
     first = json.loads((reports / 'bench.json').read_text())
-    assert bench.main(['--repeat', '3', '--only', 'fake_rtf,fake_note', 'fake'], benches, reports) == 0
+    assert bench.main(['--repeat', '3', '--only', 'fake_rtf,fake_note', 'fake'], benches,
+                      reports) == 0
     out = json.loads((reports / 'bench.json').read_text())
     assert out['fake_rtf'] == 2.0                                   # the median of 3, 1, 2
     assert {k: out['_runs']['fake_rtf'][k] for k in ('min', 'median', 'max', 'n')} == \
@@ -34,7 +35,8 @@ def test_repeat_records_the_range_and_a_partial_run_keeps_the_rest(tmp_path):
     assert out['fake_note'] == 'run 2' and out['_runs']['fake_note']['n'] == 3
     assert 'fake_soak' not in out                                   # not in --only
     assert out['other_mb_s'] == 7.5                                 # kept from the first run ...
-    assert out['_runs']['other_mb_s'] == {**first['_runs']['other_mb_s'], 'stale': True}   # ... dated, stale
+    # ... dated, stale
+    assert out['_runs']['other_mb_s'] == {**first['_runs']['other_mb_s'], 'stale': True}
     md = (reports / 'bench.md').read_text()
     assert f"| `fake_rtf` | 2.0 | 1.0 - 3.0 | 3 | {out['_runs']['fake_rtf']['date_utc']} |" in md
     assert f"| `other_mb_s` | 7.5 |  | 1 | {first['_runs']['other_mb_s']['date_utc']} **stale** |" in md
@@ -57,7 +59,8 @@ def test_keys_not_refreshed_are_marked_stale_and_a_full_run_clears_them(tmp_path
     (benches / 'bench_a.py').write_text("def run():\n    return {'a_rtf': 2.5}\n")
     assert bench.main([], benches, reports) == 0                     # full run: all fresh
     out = json.loads((reports / 'bench.json').read_text())
-    assert out['_meta']['stale_keys'] == [] and 'a_gone' not in out     # no longer measured: dropped
+    # no longer measured: dropped
+    assert out['_meta']['stale_keys'] == [] and 'a_gone' not in out
     assert out['a_rtf'] == 2.5 and out['b_mb_s'] == 7.5
 
 
@@ -68,7 +71,8 @@ def test_a_failing_module_or_an_unmeasured_key_fails_the_run_and_leaves_its_keys
     (benches / 'bench_b.py').write_text("def run():\n    return {'b_rigs': 3}\n")
     assert bench.main([], benches, reports) == 0
     (benches / 'bench_a.py').write_text("def run():\n    raise RuntimeError('node exited')\n")
-    (benches / 'bench_b.py').write_text("def run():\n    return {'b_rigs': 'failed: node exited'}\n")
+    (benches / 'bench_b.py').write_text("def run():\n    return {'b_rigs': 'failed: node "
+                                        "exited'}\n")
     assert bench.main([], benches, reports) == 1
     out = json.loads((reports / 'bench.json').read_text())
     assert set(out['_meta']['errors']) == {'bench_a', 'bench_b'}
@@ -87,15 +91,20 @@ def test_measured_table_is_generated_between_the_markers_and_shows_stale_rows(tm
     assert bench.main([], benches, reports) == 0
     assert bench.main(['model'], benches, reports) == 0
     readme = tmp_path / 'README.md'
-    readme.write_text(f'# x\n\nbefore\n{measured_table.BEGIN}\nOLD TABLE\n{measured_table.END}\nafter\n')
-    assert measured_table.main(['--readme', str(readme), '--reports', str(reports), '--check']) == 1
+    readme.write_text(f'# x\n\nbefore\n{measured_table.BEGIN}\nOLD '
+                      f'TABLE\n{measured_table.END}\nafter\n')
+    assert measured_table.main(
+        ['--readme', str(readme), '--reports', str(reports), '--check']) == 1
     assert measured_table.main(['--readme', str(readme), '--reports', str(reports)]) == 0
     text = readme.read_text()
     assert text.startswith('# x\n\nbefore\n') and text.endswith('after\n') and 'OLD TABLE' not in text
-    assert '12.5x real time' in text and '3.4x real time' in text      # the figure and the yardstick
+    # the figure and the yardstick
+    assert '12.5x real time' in text and '3.4x real time' in text
     row = next(line for line in text.splitlines() if line.startswith('| Rig stream'))
-    assert '*(stale,' in row                                          # not refreshed by the last run
-    assert measured_table.main(['--readme', str(readme), '--reports', str(reports), '--check']) == 0
+    # not refreshed by the last run
+    assert '*(stale,' in row
+    assert measured_table.main(
+        ['--readme', str(readme), '--reports', str(reports), '--check']) == 0
 
 
 def test_the_readme_table_is_the_one_generated_from_the_committed_reports():

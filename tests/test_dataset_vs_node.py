@@ -9,7 +9,8 @@ import pytest
 from rigtest import ROOT, Collector, spin_until, spin_until_quiet, wait_matched
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-BAGS = {'cwru_OR007_6_0': '12k_Drive_End_OR007@6_0_130.mat', 'cwru_IR007_0': '12k_Drive_End_IR007_0_105.mat'}
+BAGS = {'cwru_OR007_6_0': '12k_Drive_End_OR007@6_0_130.mat',
+        'cwru_IR007_0': '12k_Drive_End_IR007_0_105.mat'}
 CWRU = ROOT.parent / 'shared' / 'data' / 'real' / 'cwru'
 
 
@@ -20,7 +21,8 @@ def _key(sensor, t0_s, fault_type, channel, detected, consecutive):
 
 
 
-@pytest.mark.parametrize('bag, speed', [(b, 'given') for b in sorted(BAGS)] + [('cwru_IR007_0', 'estimate')])
+@pytest.mark.parametrize('bag, speed',
+                         [(b, 'given') for b in sorted(BAGS)] + [('cwru_IR007_0', 'estimate')])
 def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag, speed):
     """speed 'given': the bag's shaft_state is played (order domain); 'estimate': only the
     accelerometer topic is played, and both estimate the speed from the vibration."""
@@ -47,10 +49,12 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
     assert diag.alive(), diag.output()
     node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.fault_type,
                        m.channel_name, m.detected, m.consecutive_windows) for m in got.msgs())
-    batch = analyze_file(path, Settings(bearing='SKF_6205_2RS', channels=('drive_end',), speed=speed))
+    batch = analyze_file(path,
+                         Settings(bearing='SKF_6205_2RS', channels=('drive_end',), speed=speed))
     assert not batch.error, batch.error
     assert batch.speed_source == ('given: shaft_state' if speed == 'given' else 'estimated')
-    ours = sorted(_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected, v.consecutive_windows)
+    ours = sorted(_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected,
+                       v.consecutive_windows)
                   for v in batch.verdicts)
     # every window of the bag with a speed, the first one included (the player waited for
     # the node); without a speed input the first windows wait for 3 agreeing estimates
@@ -73,12 +77,15 @@ def test_recording_files_give_the_verdicts_of_their_bags():
         t0 = BagReader(ROOT / 'bags' / bag).start_ns * 1e-9
         # per bearing: the drive-end SKF 6205 on drive_end (the labelled one, the input's own
         # fields) and the fan-end SKF 6203 on fan_end, from the bag's custom_data as from the .mat
-        assert [(r.bearing, r.channels) for r in a.bearings] == [(r.bearing, r.channels) for r in b.bearings] \
+        assert [(r.bearing, r.channels) for r in a.bearings] == [
+            (r.bearing, r.channels) for r in b.bearings] \
             == [('SKF_6205_2RS', 'drive_end'), ('SKF_6203_2RS', 'fan_end')]
         for ra, rb in zip([a] + a.bearings, [b] + b.bearings):
-            ka = [_key(v.sensor, v.t0_s - t0, v.fault_type, v.channel, v.detected, v.consecutive_windows)
+            ka = [_key(v.sensor, v.t0_s - t0, v.fault_type, v.channel, v.detected,
+                       v.consecutive_windows)
                   for v in ra.verdicts]
-            kb = [_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected, v.consecutive_windows)
+            kb = [_key(v.sensor, v.t0_s, v.fault_type, v.channel, v.detected,
+                       v.consecutive_windows)
                   for v in rb.verdicts]
             assert ka == kb and ka
         assert a.channels == b.channels == 'drive_end'

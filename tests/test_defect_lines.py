@@ -24,7 +24,8 @@ def _ses_peak(kind, order, rpm=600.0, dur=2.0):
     return fp, th
 
 
-@pytest.mark.parametrize('kind,key,mult', [('outer_race', 'BPFO', 1.0), ('inner_race', 'BPFI', 1.0),
+@pytest.mark.parametrize('kind,key,mult',
+                         [('outer_race', 'BPFO', 1.0), ('inner_race', 'BPFI', 1.0),
                                            ('ball', 'BSF', 2.0)])
 def test_defect_kind_excites_its_characteristic_frequency(kind, key, mult):
     """Reduced mode without slip: the envelope line sits at the kinematic frequency

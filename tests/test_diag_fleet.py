@@ -26,10 +26,13 @@ def as_int(b):
 
 
 def start_rig(start_node, node, ns, condition, diag_sub, fault_sub, n_diag):
-    """The rig's nodes; its stream starts once the test has matched the ``n_diag``-th diagnostic node."""
+    """The rig's nodes; its stream starts once the test has matched the ``n_diag``-th diagnostic
+    node."""
     remap = ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock']
-    diag = start_node('bearing_diag', 'diagnostic', '--ros-args', *remap, '-p', 'use_sim_time:=true',
-                      '-p', 'diagnostics_period_s:=0.5', '-p', 'stale_timeout_s:=5.0', '-p', 'publish_spectra:=false')
+    diag = start_node('bearing_diag', 'diagnostic', '--ros-args', *remap, '-p',
+                      'use_sim_time:=true',
+                      '-p', 'diagnostics_period_s:=0.5', '-p', 'stale_timeout_s:=5.0', '-p',
+                      'publish_spectra:=false')
     assert diag.wait_for_output('diagnosing bearing ER16K', 60.0), diag.output()
     matched = wait_matched(node, [fault_sub]) and spin_until(
         node, lambda: diag_sub.get_publisher_count() >= n_diag, 60.0)
@@ -37,7 +40,8 @@ def start_rig(start_node, node, ns, condition, diag_sub, fault_sub, n_diag):
     start_node('bearing_sim', 'speed_profile', '--ros-args', *remap, '-p', 'use_sim_time:=true',
                '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
     sim = start_node('bearing_sim', 'simulation', '--ros-args', *remap, '-p', 'fast_clock:=true',
-                     '-p', f'condition:={condition}', '-p', 'duration_s:=8.0', '-p', 'start_after_subscribers:=1')
+                     '-p', f'condition:={condition}', '-p', 'duration_s:=8.0', '-p',
+                     'start_after_subscribers:=1')
     return diag, sim
 
 
@@ -58,8 +62,11 @@ def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
                 for a in diags.msgs() for s in a.status if s.name == name]
 
     def done():
-        healthy = [v for lv, msg, _, v in seen('/rig1/diagnostic: triaxial') if lv == ok and msg == 'no bearing fault']
-        return (any(lv == err and 'BPFO' in msg for lv, msg, _, _ in seen('/rig2/diagnostic: triaxial'))
+        healthy = [
+            v for lv, msg, _,
+            v in seen('/rig1/diagnostic: triaxial') if lv == ok and msg == 'no bearing fault']
+        return (any(lv == err and 'BPFO' in msg for lv, msg, _,
+                    _ in seen('/rig2/diagnostic: triaxial'))
                 and len(healthy) >= 3)
     assert spin_until(rclpy_node, done, 240.0), (
         {n: seen(n)[-2:] for n in ('/rig1/diagnostic: triaxial', '/rig2/diagnostic: triaxial')},

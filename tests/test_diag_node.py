@@ -65,7 +65,8 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
             continue
         pub.publish(block(i, x[i:i + blk], fs))
         i += blk
-        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no
+                                                             # loss on a busy machine
     t_stop = time.monotonic()
     # STALE within stale_timeout + a diagnostics period after the data stops
     def stale():
@@ -134,7 +135,8 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
     assert spin_until(rclpy_node, lambda: pub.get_subscription_count() > 0, 20.0)
     for i in range(0, t.size - 1200 + 1, 1200):
         pub.publish(block(i, x[i:i + 1200], fs, sensor='est'))
-        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no
+                                                             # loss on a busy machine
 
     def estimate():
         for a in diags.msgs()[::-1]:
@@ -146,19 +148,22 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
     assert spin_until(rclpy_node, lambda: estimate() is not None, 10.0), node.output()
     # 0.2 %: the harmonic-sum estimate refined on 5 harmonics of a 1.37 s window (bin 0.73 Hz)
     assert estimate() == pytest.approx(60 * shaft, rel=0.002)
-    speed_status = [s for a in diags.msgs() for s in a.status if s.name == '/diagnostic: shaft speed']
+    speed_status = [
+        s for a in diags.msgs() for s in a.status if s.name == '/diagnostic: shaft speed']
     assert any('estimated from the vibration' in s.message for s in speed_status)
 
 
 def test_parameters_load_from_a_params_file(start_node, tmp_path):
     good = tmp_path / 'diag.yaml'
-    good.write_text('diagnostic:\n  ros__parameters:\n    bearing: MFPT_NICE\n    band_mode: fixed\n'
+    good.write_text('diagnostic:\n  ros__parameters:\n    bearing: MFPT_NICE\n    band_mode: '
+                    'fixed\n'
                     '    band_low_hz: 2000.0\n    band_high_hz: 5000.0\n    window_s: 2.0\n')
     ok = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(good))
     assert ok.wait_for_output('diagnosing bearing MFPT_NICE', 30.0), ok.output()
     assert 'window 2 s' in ok.output() and 'band fixed' in ok.output()
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('diagnostic:\n  ros__parameters:\n    band_mode: fixed\n    band_low_hz: 5000.0\n'
+    bad.write_text('diagnostic:\n  ros__parameters:\n    band_mode: fixed\n    band_low_hz: '
+                   '5000.0\n'
                    '    band_high_hz: 2000.0\n')
     p = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(bad))
     p.proc.wait(timeout=30)
@@ -185,7 +190,8 @@ def test_malformed_and_nan_blocks_are_reported_and_the_node_keeps_running(rclpy_
         if i == 2400:
             m.num_samples = 1000                     # data holds 1200: malformed
         pub.publish(m)
-        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no loss on a busy machine
+        spin_until(rclpy_node, lambda: False, 0.04)          # ~2.5x real time: no
+                                                             # loss on a busy machine
 
     def messages():
         return [s.message for a in diags.msgs() for s in a.status if s.name == '/diagnostic: bad']

@@ -27,7 +27,8 @@ NICE = load_bearing('MFPT_NICE').fault_orders()
 def run(x, fs, shaft_hz, orders):
     out = diagnose_recording(x, fs, orders, shaft_hz)
     assert out, 'record shorter than one window'
-    det = {k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
+    det = {
+        k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
     lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1 for _, dets in out for d in dets
                  if d.fault_type == k and d.detected] for k in orders}
     return out, det, lines
@@ -82,7 +83,8 @@ def test_cwru_normal_48k_raises_no_alarm():
 
 
 # ---------------------------------------------------------------- no speed input (tacho-less)
-RECORDS = [('cwru', '12k_Drive_End_OR007@6_0_130', SKF), ('cwru', '12k_Drive_End_OR007@6_1_131', SKF),
+RECORDS = [('cwru', '12k_Drive_End_OR007@6_0_130', SKF),
+           ('cwru', '12k_Drive_End_OR007@6_1_131', SKF),
            ('cwru', '12k_Drive_End_IR007_0_105', SKF), ('cwru', '12k_Drive_End_B007_0_118', SKF),
            ('cwru', 'normal_0_97', SKF), ('mfpt', 'InnerRaceFault_vload_1', NICE),
            ('mfpt', 'OuterRaceFault_vload_1', NICE)]

@@ -35,9 +35,9 @@ CWRU = ['12k_Drive_End_B007_0_118', '12k_Drive_End_IR007_0_105', '12k_Drive_End_
 @pytest.mark.parametrize('name', CWRU)
 def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
     """The node's windows (1 s -> 16384 samples at 12 kHz, overlap 0.75; 65536 at 48 kHz).
-    Truth: the record's RPM variable. Tolerance 0.5 % (the tacho-less goal, docs/diagnostics.md). On OR007 the
-    harmonic-sum estimate alone locks on f/5 or 3f/5 (the fault lattice a BPFO + b f with
-    BPFO ~ 18 f/5); the envelope's fault series decides for f. A window may be
+    Truth: the record's RPM variable. Tolerance 0.5 % (the tacho-less goal, docs/diagnostics.md).
+    On OR007 the harmonic-sum estimate alone locks on f/5 or 3f/5 (the fault lattice a BPFO + b f
+    with BPFO ~ 18 f/5); the envelope's fault series decides for f. A window may be
     'uncertain' (search paused), never locked on a wrong speed."""
     x, fs, shaft = cwru(name)
     tr = TachoLessSpeed(1.0, 40.0, SKF)
@@ -47,7 +47,8 @@ def test_cwru_speed_is_locked_within_half_a_percent_from_the_first_window(name):
     err = np.array([r.shaft_hz / shaft - 1 for r in locked])
     assert np.all(np.abs(err) < 0.005), f'{err.min():+.3%} .. {err.max():+.3%}'
     assert len(locked) >= 0.9 * len(res)
-    # how sure it says it is: at most 0.5 %, and the error within 2 x that (measured: 1.5 x at worst)
+    # how sure it says it is: at most 0.5 %, and the
+    # error within 2 x that (measured: 1.5 x at worst)
     unc = np.array([r.uncertainty for r in locked])
     assert np.all((unc > 0) & (unc <= 0.005)), unc
     assert np.all(np.abs(err) <= 2.0 * unc), err / unc
@@ -90,9 +91,11 @@ def test_inner_race_modulation_keeps_the_speed_against_another_machines_shaft_li
     f, a = amplitude_spectrum(x, fs)
     amps = [refine_peak(f, a, h * shaft, 0.02 * h * shaft)[1] for h in range(1, 7)]
     t = np.arange(x.size) / fs
-    y = x + sum(1.5 * amps[h - 1] * np.cos(2 * np.pi * h * 0.731 * shaft * t + h) for h in range(1, 7))
+    y = x + sum(
+        1.5 * amps[h - 1] * np.cos(2 * np.pi * h * 0.731 * shaft * t + h) for h in range(1, 7))
     out = diagnose_recording(y, fs, SKF, None, hop_s=None, flush=True)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in SKF}
+    det = {
+        k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in SKF}
     assert det['BPFI'] >= 8 and det['BPFO'] == 0, det
     mod = [r.speed.estimate for r, _ in out if r.speed.estimate.source == 'comb+BPFI']
     assert len(mod) >= 8

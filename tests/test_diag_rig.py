@@ -17,7 +17,8 @@ def as_int(b):
     return b[0] if isinstance(b, (bytes, bytearray)) else int(b)
 
 
-def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_end(rclpy_node, start_node):
+def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_end(rclpy_node,
+                                                                                   start_node):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
     from bearing_msgs.msg import FaultDetection, OrderTrack, Spectrum
@@ -35,7 +36,8 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     # comes before, and a diagnostic node that missed the states analysed its windows on the
     # vibration estimate (frequency domain), not on shaft_state (docs/rig.md).
     speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
-                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0', '-p', 'wait_for_subscribers:=2')
+                       '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0', '-p',
+                       'wait_for_subscribers:=2')
     assert diag.wait_for_output('/shaft_state: matched 1', 60.0), diag.output()
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', 'condition:=outer_race', '-p', 'duration_s:=8.0',
@@ -44,15 +46,18 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
         bpfo = [m for m in faults.msgs() if m.fault_type == 'BPFO' and m.detected]
         return len(bpfo) >= 6 and {m.sensor_id for m in bpfo} == {'triaxial', 'uniaxial'}
     ok = spin_until(rclpy_node, done, 120.0)
-    assert ok, (f'{len(faults)} detections\n--- diag:\n{diag.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
+    assert ok, (f'{len(faults)} detections\n--- diag:\n{diag.output()[-2000:]}\n--- '
+                f'sim:\n{sim.output()[-2000:]}'
                 f'\n--- speed:\n{speed.output()[-1000:]}')
     msgs = faults.msgs()
     bpfo = [m for m in msgs if m.fault_type == 'BPFO' and m.detected]
     assert not any(m.detected for m in msgs if m.fault_type == 'BPFI')
     theory = 3.572 * 10.0                                 # ER16K BPFO multiple x 10 Hz shaft
     for m in bpfo:
-        assert m.shaft_speed_rad_s == pytest.approx(2 * 3.141592653589793 * 10.0, rel=2e-3)   # from shaft_state
-        assert -3.0 < 100 * (m.measured_hz / theory - 1) < 0.5          # the model's cage slips 1 %
+        # from shaft_state
+        assert m.shaft_speed_rad_s == pytest.approx(2 * 3.141592653589793 * 10.0, rel=2e-3)
+        # the model's cage slips 1 %
+        assert -3.0 < 100 * (m.measured_hz / theory - 1) < 0.5
     assert {m.sensor_id for m in bpfo} == {'triaxial', 'uniaxial'}
     assert spin_until(rclpy_node, lambda: len(orders) > 0 and len(tracks) > 0, 10.0)
     o = orders.msgs()[0]
@@ -61,14 +66,17 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     assert 'BPFO' in t.order_names and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3)
 
     def stale():                 # data and speed both stopped with the stream
-        mine = [a for a in diags.msgs() if any(s.name == '/diagnostic: triaxial' for s in a.status)]
-        for a in mine[-2:]:        # the diagnostic node's arrays (the simulation publishes its own)
+        mine = [
+            a for a in diags.msgs() if any(s.name == '/diagnostic: triaxial' for s in a.status)]
+        for a in mine[-2:]:        # the diagnostic node's arrays (the
+                                   # simulation publishes its own)
             st = {s.name: as_int(s.level) for s in a.status}
             if (st.get('/diagnostic: triaxial') == as_int(DiagnosticStatus.STALE)
                     and st.get('/diagnostic: shaft speed') == as_int(DiagnosticStatus.STALE)):
                 return True
         return False
-    assert spin_until(rclpy_node, stale, 30.0), [(s.name, s.message) for a in diags.msgs()[-1:] for s in a.status]
+    assert spin_until(rclpy_node, stale, 30.0), [
+        (s.name, s.message) for a in diags.msgs()[-1:] for s in a.status]
     # while the fault held, the sensor status was ERROR and the speed came from shaft_state
     seen = [(as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
             for a in diags.msgs() for s in a.status if s.name == '/diagnostic: triaxial']
@@ -78,9 +86,11 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     keys = ('data_age_s', 'window_start_s', 'speed_source')
     timeline = sorted([(t - t0, 'status', as_int(s.level), s.message,
                         [kv.value for kv in s.values if kv.key in keys])
-                       for t, a in diags.items for s in a.status if s.name == '/diagnostic: triaxial']
+                       for t,
+                       a in diags.items for s in a.status if s.name == '/diagnostic: triaxial']
                       + [(t - t0, 'detection', m.sensor_id, m.channel_name, m.detected, m.header.stamp.sec
                           + m.header.stamp.nanosec * 1e-9) for t, m in faults.items if m.fault_type == 'BPFO'],
                       key=lambda r: r[0])
-    assert err and all(v.get('speed_source') == 'shaft_state' and v.get('analysis_domain') == 'order'
+    assert err and all(v.get('speed_source') == 'shaft_state' and v.get(
+        'analysis_domain') == 'order'
                        for v in err), '\n'.join(f'{r[0]:7.2f} {r[1:]}' for r in timeline)

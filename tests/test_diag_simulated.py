@@ -19,15 +19,18 @@ ER16K = load_bearing('ER16K').fault_orders()
 
 def simulate(speed_t_s, speed_rpm, duration_s, cage_slip=0.0, defect=True):
     from bearing_sim.model import BearingModel, Defect, ModelConfig
-    cfg = ModelConfig(bearing='ER16K', radial_load_n=500.0, mode='reduced', output_rate_hz=FS, seed=1,
+    cfg = ModelConfig(bearing='ER16K', radial_load_n=500.0, mode='reduced', output_rate_hz=FS,
+                      seed=1,
                       cage_slip=cage_slip,
                       defect=Defect(kind='outer_race', diameter_m=2e-3, depth_m=0.2e-3) if defect else None)
     m = BearingModel(cfg)
     blk = m.advance(int(round(duration_s * FS)), speed_t_s, np.asarray(speed_rpm) * 2 * np.pi / 60)
-    x = blk.accel_m_s2.T                                      # (2, n): x horizontal, y vertical (load)
+    x = blk.accel_m_s2.T                                      # (2, n): x horizontal,
+                                                              # y vertical (load)
     # What a sensor records: the rig's PCB 356A17 electrical noise (datasheet resolution).
     from bearing_sim.rig.sensors import sensor_model, white_noise_rms
-    return x + np.random.default_rng(7).normal(0.0, white_noise_rms(sensor_model('PCB_356A17'), FS), x.shape)
+    return x + np.random.default_rng(7).normal(0.0, white_noise_rms(sensor_model('PCB_356A17'),
+                                                                    FS), x.shape)
 
 
 @pytest.mark.parametrize('rpm', [100, 200, 400, 600])
@@ -96,9 +99,11 @@ def test_healthy_rig_raises_no_fault_and_damaged_rig_shows_bpfo():
         for sensor, (fs, x) in streams.items():
             n = int(4.0 * fs)
             res = analyze_window(x[:, :n], fs, 0.0, AnalysisConfig(window_s=4.0), ER16K, 10.0)
-            found += [(sensor, c, k) for c, ch in enumerate(res.evidence) for k, e in ch.items() if e.evidence]
+            found += [(sensor, c, k) for c, ch in enumerate(res.evidence) for k,
+                      e in ch.items() if e.evidence]
         if defect is None:
             assert found == []
         else:
             assert {k for _, _, k in found} == {'BPFO'}
-            assert len(found) >= 2                     # at least the load-direction channel of each sensor
+            assert len(found) >= 2                     # at least the load-direction
+                                                       # channel of each sensor

@@ -7,7 +7,8 @@ from rigtest import ROOT
 
 def _bash(*flags, script):
     env = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin',
-           'VENV': os.environ.get('VENV', str(ROOT / '.venv'))}           # a fresh login-like shell
+           # a fresh login-like shell
+           'VENV': os.environ.get('VENV', str(ROOT / '.venv'))}
     return subprocess.run(['bash', *flags, '-c', script], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=60)
 

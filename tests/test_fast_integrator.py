@@ -31,7 +31,8 @@ DUR_S = 0.5
 
 
 def _figures(integrator, w=W600, dur_s=DUR_S, max_step_s=None):
-    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator, max_step_s=max_step_s)
+    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator,
+                      max_step_s=max_step_s)
     _, acc, st = simulate(cfg, [0.0, 1e6], [w, w], SETTLE_S + dur_s)
     i0 = int(SETTLE_S * FS)
     bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * w / (2 * math.pi)
@@ -89,7 +90,8 @@ def _low_band_bpfo_lines(integrator, max_step_s=None):
     """Amplitudes [m/s^2] of the 1x/2x BPFO lines of the vertical acceleration below 100 Hz
     (what validate's order tracking sees), 2 mm spall at 600 rpm."""
     from scipy.signal import butter, sosfiltfilt
-    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator, max_step_s=max_step_s)
+    cfg = ModelConfig(output_rate_hz=FS, defect=Defect(), integrator=integrator,
+                      max_step_s=max_step_s)
     _, acc, _ = simulate(cfg, [0.0, 1e6], [W600, W600], SETTLE_S + DUR_S)
     y = sosfiltfilt(butter(8, 100.0, fs=FS, output='sos'), acc[int(SETTLE_S * FS):, 1])
     bpfo_hz = cfg.bearing_data.fault_orders()['BPFO'] * W600 / (2 * math.pi)

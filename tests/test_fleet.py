@@ -71,14 +71,17 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
         'status_period_s': 1.0, 'stop_timeout_s': 20.0, 'monitor': False, 'bag_dir': str(bags),
         'defaults': {'preset': 'seed_600rpm'},
         'rigs': [
-            {'namespace': 'rig1', 'condition': 'outer_race', 'fast_clock': True, 'duration_s': DURATION_S,
+            {'namespace': 'rig1', 'condition': 'outer_race', 'fast_clock': True,
+             'duration_s': DURATION_S,
              'recorder': True},
-            {'namespace': 'rig2', 'diagnostic': False, 'parameters': {'simulation': {'radial_load_n': -5.0}}},
+            {'namespace': 'rig2', 'diagnostic': False,
+             'parameters': {'simulation': {'radial_load_n': -5.0}}},
         ]}))
     out = open(tmp_path / 'fleet.out', 'w+')
     fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
                               str(fleet_file), '--log-dir', str(logs)],
-                             env=ros_env(), stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+                             env=ros_env(), stdout=out, stderr=subprocess.STDOUT,
+                             start_new_session=True)
     text = lambda: (tmp_path / 'fleet.out').read_text()                                  # noqa: E731
     sim1 = lambda: (logs / 'rig1.simulation.log').read_text() if (logs / 'rig1.simulation.log').exists() else ''  # noqa: E731,E501
     try:
@@ -116,7 +119,8 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
 def test_invalid_fleet_file_exits_2_naming_the_rig_and_field(tmp_path):
     f = tmp_path / 'bad.yaml'
     f.write_text('rigs:\n  - namespace: rig1\n  - namespace: rig2\n    conditon: outer_race\n')
-    r = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet', str(f)],
+    r = subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet',
+                        'fleet', str(f)],
                        env=ros_env(), capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "rigs[1] (rig2): unknown key 'conditon'" in r.stderr, r.stderr
@@ -132,8 +136,10 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
     agg = Collector()
     rclpy_node.create_subscription(DiagnosticArray, '/diagnostics_agg', agg, 50)
     pub = rclpy_node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-    mon = start_node('bearing_fleet', 'fleet_monitor', '--ros-args', '-p', 'rigs:=[rig1, rig2, rig3]',
-                     '-p', 'stale_timeout_s:=2.0', '-p', 'publish_period_s:=0.2', '-p', 'print_period_s:=1.0')
+    mon = start_node('bearing_fleet', 'fleet_monitor', '--ros-args', '-p',
+                     'rigs:=[rig1, rig2, rig3]',
+                     '-p', 'stale_timeout_s:=2.0', '-p', 'publish_period_s:=0.2', '-p',
+                     'print_period_s:=1.0')
     assert mon.wait_for_output('aggregating', 60), mon.output()
 
     def rigs_in(arr):
@@ -146,7 +152,8 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
                            _status('/rig1/diagnostic: shaft speed', 0, 'from shaft_state', 'rig1')]
         arr.status += [_status('/rig2/diagnostic: triaxial', 2, 'bearing fault: BPFO@y (35.37 Hz, 20.9 dB), '
                                'BPFO@z (35.37 Hz, 22.0 dB)', 'rig2'),
-                       _status('/rig2/diagnostic: uniaxial', 2, 'bearing fault: BPFO@uniaxial_a (35.37 Hz, 30.1 dB)',
+                       _status('/rig2/diagnostic: uniaxial', 2,
+                               'bearing fault: BPFO@uniaxial_a (35.37 Hz, 30.1 dB)',
                                'rig2'),
                        _status('/rig2/diagnostic: shaft speed', 0, 'from shaft_state', 'rig2')]
         pub.publish(arr)
@@ -172,8 +179,10 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
     # rig1 stops reporting: after stale_timeout_s it is STALE, rig2 still ERROR
     state['rig1'] = False
     stale = lambda r: r.get('/rig1') is not None and r['/rig1'].level == b'\x03' and r['/rig2'].level == b'\x02'  # noqa: E731,E501
-    assert spin_until(rclpy_node, seen(stale), 30.0), [(s.name, s.level) for a in agg.msgs()[-1:] for s in a.status]
-    assert mon.wait_for_output('BPFO on triaxial, uniaxial', 10), mon.output()      # the printed table
+    assert spin_until(rclpy_node, seen(stale), 30.0), [
+        (s.name, s.level) for a in agg.msgs()[-1:] for s in a.status]
+    # the printed table
+    assert mon.wait_for_output('BPFO on triaxial, uniaxial', 10), mon.output()
 
 
 def _free_udp_port():
@@ -191,7 +200,8 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
     port = _free_udp_port()
     env = ros_env({'ROS_DISCOVERY_SERVER': f'127.0.0.1:{port}'})
     server_out = open(tmp_path / 'server.out', 'w+')
-    server = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
+    server = subprocess.Popen([sys.executable, str(
+        ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
                                '-i', '0', '-l', '127.0.0.1', '-p', str(port)], env=ros_env(),
                               stdout=server_out, stderr=subprocess.STDOUT, start_new_session=True)
     logs, bags = tmp_path / 'logs', tmp_path / 'bags'
@@ -205,23 +215,27 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
     sim = lambda: (logs / 'ds1.simulation.log').read_text() if (logs / 'ds1.simulation.log').exists() else ''  # noqa: E731,E501
     fleet = None
     try:
-        assert _wait_for(lambda: 'Server is running' in (tmp_path / 'server.out').read_text(), 30), \
+        assert _wait_for(lambda: 'Server is running' in (tmp_path / 'server.out').read_text(),
+                         30), \
             (tmp_path / 'server.out').read_text()
         fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
                                   str(fleet_file), '--log-dir', str(logs)],
-                                 env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+                                 env=env, stdout=out, stderr=subprocess.STDOUT,
+                                 start_new_session=True)
         assert _wait_for(lambda: 'duration_s reached' in sim(), 180), sim()[-3000:] + text()[-3000:]
         assert 'discovery server: recorders as super clients' in text(), text()
         fleet.send_signal(signal.SIGTERM)
         assert fleet.wait(timeout=60) == 0, text()
     finally:
-        if fleet is not None and fleet.poll() is None:      # a failed check: stop it as a user would
+        if fleet is not None and fleet.poll() is None:      # a failed check: stop
+                                                            # it as a user would
             fleet.send_signal(signal.SIGTERM)
             try:
                 fleet.wait(timeout=60)
             except subprocess.TimeoutExpired:
                 fleet.kill()
-        for p in _fleet_processes(logs):                      # nothing of the fleet outlives the test
+        for p in _fleet_processes(logs):                      # nothing of the fleet
+                                                              # outlives the test
             try:
                 p.kill()
             except psutil.Error:

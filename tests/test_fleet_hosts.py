@@ -58,7 +58,8 @@ def _sh(*cmd, check=True):
 class _Proc:
     def __init__(self, name, cmd, env, log_dir):
         self.log_path = log_dir / f'{name}.log'
-        self.proc = subprocess.Popen(cmd, env=env, stdout=open(self.log_path, 'w'), stderr=subprocess.STDOUT,
+        self.proc = subprocess.Popen(cmd, env=env, stdout=open(self.log_path, 'w'),
+                                     stderr=subprocess.STDOUT,
                                      start_new_session=True)
 
     def output(self):
@@ -81,7 +82,8 @@ class Host:
     def __init__(self, netns: str, log_dir: Path):
         self.netns = netns
         self.holder = subprocess.Popen(
-            ['ip', 'netns', 'exec', netns, 'unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+            ['ip', 'netns', 'exec', netns, 'unshare', '--mount', '--propagation', 'private', 'sh',
+             '-c',
              'mount -t tmpfs -o size=512m tmpfs /dev/shm && echo ready && exec sleep 100000'],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
         line = self.holder.stdout.readline().strip()
@@ -118,7 +120,8 @@ def _kernel_has_netem() -> bool:
     ns = f'brigQ{os.getpid() % 100000}'
     _sh('ip', 'netns', 'add', ns)
     try:
-        return _sh('ip', 'netns', 'exec', ns, 'tc', 'qdisc', 'add', 'dev', 'lo', 'root', 'netem', 'delay', '1ms',
+        return _sh('ip', 'netns', 'exec', ns, 'tc', 'qdisc', 'add', 'dev', 'lo', 'root', 'netem',
+                   'delay', '1ms',
                    check=False).returncode == 0
     finally:
         _sh('ip', 'netns', 'del', ns, check=False)
@@ -141,7 +144,8 @@ def _wait_running(netns: str, dev: str, timeout_s: float = 30.0) -> None:
         if state in ('up', 'unknown'):
             return
         time.sleep(0.02)
-    pytest.fail(f'{dev} in {netns} not running {timeout_s:g} s after it was set up (operstate {state!r})')
+    pytest.fail(f'{dev} in {netns} not running {timeout_s:g} s after it was set up (operstate '
+                f'{state!r})')
 
 
 @pytest.fixture
@@ -162,7 +166,8 @@ def two_hosts(tmp_path):
         for h in 'AB':
             r = _sh('ip', 'netns', 'add', ns[h], check=False)
             if r.returncode != 0:
-                pytest.fail(f'cannot create network namespace {ns[h]}: {r.stderr.strip()} (needs root and '
+                pytest.fail(f'cannot create network namespace {ns[h]}: {r.stderr.strip()} (needs '
+                            'root and '
                             'a kernel with network namespaces)')
             _sh('ip', 'netns', 'exec', ns[h], 'ip', 'link', 'set', 'lo', 'up')
         hosts = [Host(ns['A'], tmp_path), Host(ns['B'], tmp_path)]
@@ -174,7 +179,8 @@ def two_hosts(tmp_path):
                 # two TAP devices (tests/link_emulator.py) in place of the veth pair.
                 emu = subprocess.Popen([sys.executable, str(HERE / 'link_emulator.py'), ns['A'], dev['A'], ns['B'],
                                         dev['B'], str(delay_s), str(loss), '1'],
-                                       stdout=open(tmp_path / 'link_emulator.log', 'w'), stderr=subprocess.STDOUT)
+                                       stdout=open(tmp_path / 'link_emulator.log', 'w'),
+                                       stderr=subprocess.STDOUT)
                 emulators.append(emu)
                 deadline = time.monotonic() + 20
                 while 'ready' not in (tmp_path / 'link_emulator.log').read_text():
@@ -182,7 +188,8 @@ def two_hosts(tmp_path):
                         (tmp_path / 'link_emulator.log').read_text()
                     time.sleep(0.05)
             else:
-                _sh('ip', 'link', 'add', dev['A'], 'netns', ns['A'], 'type', 'veth', 'peer', 'name', dev['B'],
+                _sh('ip', 'link', 'add', dev['A'], 'netns', ns['A'], 'type', 'veth', 'peer',
+                    'name', dev['B'],
                     'netns', ns['B'])
             for h in 'AB':
                 x = ('ip', 'netns', 'exec', ns[h])
@@ -191,7 +198,8 @@ def two_hosts(tmp_path):
                 if multicast:
                     _sh(*x, 'ip', 'route', 'add', '224.0.0.0/4', 'dev', dev[h])
                 if netem:
-                    _sh(*x, 'tc', 'qdisc', 'add', 'dev', dev[h], 'root', 'netem', 'delay', f'{delay_s * 1e3:g}ms',
+                    _sh(*x, 'tc', 'qdisc', 'add', 'dev', dev[h], 'root', 'netem', 'delay',
+                        f'{delay_s * 1e3:g}ms',
                         'loss', f'{loss * 100:g}%')
             for h in 'AB':
                 _wait_running(ns[h], dev[h])
@@ -238,11 +246,14 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
     # Every process of both hosts at once (the link runs already, see two_hosts): the simulation
     # streams once it has seen the three subscribers; the speed profile, below, once the recorder
     # has matched the simulation on its own side.
-    diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5', env=env)
+    diag = b.node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'diagnostics_period_s:=0.5',
+                  env=env)
     rec = b.node('bearing_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
-                 '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]', env={**env, **(recorder_env or {})})
+                 '-p', 'topics:=[accel/triaxial, accel/uniaxial, fault_detection]',
+                 env={**env, **(recorder_env or {})})
     probe = b.run('probe', [sys.executable, str(HERE / 'fleet_probe.py'), str(N_BLOCKS),
-                            os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env, **(probe_env or {})})
+                            os.environ.get('FLEET_PROBE_TIMEOUT', '150')], {**env,
+                                                                            **(probe_env or {})})
     sim = a.node('bearing_sim', 'simulation', '--ros-args', '-p', 'condition:=outer_race',
                  '-p', f'duration_s:={DURATION_S}', '-p', 'start_after_subscribers:=3', env=env)
     # The bag must hold every block: the profile (no block before its first state) starts once
@@ -251,10 +262,12 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
     for topic in ('/accel/triaxial', '/accel/uniaxial'):
         assert rec.wait_for_output(matched_text(topic, 1), 150.0), \
             f'--- recorder:\n{rec.output()[-2000:]}\n--- sim:\n{sim.output()[-2000:]}'
-    speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', env=env)
+    speed = a.node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm',
+                   env=env)
     def logs():
         # first what the processes are doing (a CI excerpt may keep only the start and the end)
-        procs = {'sim': sim.proc, 'speed': speed.proc, 'diag': diag.proc, 'recorder': rec.proc, 'probe': probe.proc}
+        procs = {'sim': sim.proc, 'speed': speed.proc, 'diag': diag.proc, 'recorder': rec.proc,
+                 'probe': probe.proc}
         state = ', '.join(f'{k} ' + ('running' if p.poll() is None else f'exited {p.returncode}')
                           for k, p in procs.items())
         waiting = [ln for ln in sim.output().splitlines() if 'waiting for' in ln][-1:]
@@ -271,7 +284,8 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
     report = json.loads(text.split('PROBE done ', 1)[1].splitlines()[0])
     assert report['bpfo_detected'] >= 1 and not report['detected_other'], report
     assert rec.stop(signal.SIGINT) == 0, rec.output()
-    # the blocks crossed the link: host B's veth received at least their payload, three subscribers'
+    # the blocks crossed the link: host B's veth received
+    # at least their payload, three subscribers'
     # worth (diagnostic, recorder, probe: DDS sends each reader its own copy over UDP)
     payload = N_BLOCKS * sum(rate * BLOCK_S * ch * 4 for rate, ch in zip(RATES.values(), (3, 2)))
     assert b.rx_bytes() >= 3 * payload, (b.rx_bytes(), payload)
@@ -281,7 +295,8 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
         idx = sorted(i for i, _, _ in blocks[sid])
         assert all(k == n for _, k, _ in blocks[sid]), sid
         # every block, once: 0, n, 2n, ... (N_BLOCKS - 1) n
-        assert idx == [k * n for k in range(N_BLOCKS)], (sid, len(idx), sorted(set(range(0, N_BLOCKS * n, n))
+        assert idx == [k * n for k in range(N_BLOCKS)], (sid, len(idx),
+                                                         sorted(set(range(0, N_BLOCKS * n, n))
                                                                                  - set(idx))[:20], logs())
     return report
 
@@ -304,7 +319,8 @@ def test_rig_and_consumers_on_two_hosts_with_multicast_discovery(two_hosts, tmp_
 def test_rig_and_consumers_on_two_hosts_with_the_discovery_server(two_hosts, tmp_path):
     a, b, link = two_hosts
     link(multicast=False)                          # no multicast route: only the server joins them
-    server = a.run('discovery_server', [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
+    server = a.run('discovery_server',
+                   [sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-discovery-server'),
                                         '-i', '0', '-l', ADDR['A'], '-p', str(DS_PORT)], ros_env())
     deadline = time.monotonic() + 30
     while 'Server is running' not in server.output():

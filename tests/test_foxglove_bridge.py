@@ -280,7 +280,8 @@ def test_topics_appear_and_vanish_and_a_latched_state_reaches_a_late_client(star
         assert 'transient_local' in bridge.output()
         rclpy_node.destroy_publisher(pub)
         assert client.pump(lambda: '/late/state' not in client.channels, 20.0), bridge.output()
-        assert bridge.wait_for_output('removed /late/state', 20.0), bridge.output()   # logged after the unadvertise
+        # logged after the unadvertise
+        assert bridge.wait_for_output('removed /late/state', 20.0), bridge.output()
     finally:
         client.close()
 
@@ -370,7 +371,8 @@ def test_a_client_that_reads_nothing_loses_its_own_messages_only_and_it_is_repor
         _check_blocks(fast, '/accel/uniaxial', 'uniaxial', UNI_RATE_HZ, UNI_CHANNELS)
         # The other one's messages were dropped, said so in the log and on /diagnostics.
         assert 'does not keep up' in bridge.output(), bridge.output()[-3000:]
-        assert spin_until(rclpy_node, lambda: any(s.level == b'\x01' for s in _bridge_status(arrays)),
+        assert spin_until(rclpy_node,
+                          lambda: any(s.level == b'\x01' for s in _bridge_status(arrays)),
                           20.0), [s.message for s in _bridge_status(arrays)]
         warn = next(s for s in _bridge_status(arrays) if s.level == b'\x01')
         assert 'do not keep up' in warn.message and 'foxglove.sdk.v1' in warn.message

@@ -46,7 +46,8 @@ def _ses_lines_db(rigid_cage: bool):
     lo, hi, _ = validate.housing_band(cfg)
     fe, se = envelope_spectrum(y + noise, fs, lo, hi)
     bpfo = cfg.bearing_data.fault_orders()['BPFO'] * n_hz
-    return np.array([validate.line_level_db(fe, se, k * bpfo, fe[1] - fe[0])[2] for k in (1, 2, 3)])
+    return np.array(
+        [validate.line_level_db(fe, se, k * bpfo, fe[1] - fe[0])[2] for k in (1, 2, 3)])
 
 
 @pytest.fixture(scope='module')

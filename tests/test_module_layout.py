@@ -24,5 +24,6 @@ def test_all_is_the_first_statement_after_the_imports(path):
 
 @pytest.mark.parametrize('path', MODULES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_loggers_warn_with_warning(path):
-    bad = [i + 1 for i, ln in enumerate(path.read_text().splitlines()) if re.search(r'\.warn\(', ln)]
+    bad = [i + 1 for i,
+           ln in enumerate(path.read_text().splitlines()) if re.search(r'\.warn\(', ln)]
     assert not bad, f'{path}: .warn( at line(s) {bad}; use .warning('

@@ -14,8 +14,10 @@ from rigtest import ROOT, ros_env
 
 pytestmark = pytest.mark.integration
 BAG = str(ROOT / 'bags' / 'cwru_OR007_6_0')
-DATASETS_YAML = ROOT / 'bearing_common' / 'bearing_common' / 'datasets.yaml'    # diagnostics-only entries
-NODES = {   # executable -> (package, positional arguments, a declared parameter, a misspelling of it)
+# diagnostics-only entries
+DATASETS_YAML = ROOT / 'bearing_common' / 'bearing_common' / 'datasets.yaml'
+NODES = {   # executable -> (package, positional arguments,
+            # a declared parameter, a misspelling of it)
     'speed_profile': ('bearing_sim', [], 'preset', 'presett'),
     'simulation': ('bearing_sim', [], 'condition', 'conditon'),
     'diagnostic': ('bearing_diag', [], 'bearing', 'bearng'),
@@ -54,7 +56,8 @@ def _cases(tmp):
     out += [
         ('recorder-range', ['bearing_bag', 'recorder', '--ros-args', '-p', 'chunk_size_kb:=1'], 2,
          ["parameter 'chunk_size_kb'"]),
-        ('recorder-output-exists', ['bearing_bag', 'recorder', '--ros-args', '-p', f'output:={full}'], 2,
+        ('recorder-output-exists',
+         ['bearing_bag', 'recorder', '--ros-args', '-p', f'output:={full}'], 2,
          [f"parameter 'output': {full}: exists and is not an empty folder"]),
         ('player-range', ['bearing_bag', 'player', BAG, '--ros-args', '-p', 'rate:=5000.0'], 2,
          ["parameter 'rate' = 5000.0 is not valid (allowed: 0.1 .. 1000.0)"]),
@@ -63,7 +66,8 @@ def _cases(tmp):
         ('player-no-such-bag', ['bearing_bag', 'player', str(tmp / 'nope')], 2,
          [f"parameter 'bag': {tmp / 'nope'}: no such bag folder or file"]),
         ('player-two-bags', ['bearing_bag', 'player', BAG, BAG], 2, ['unexpected argument(s)']),
-        ('player-unknown-topic', ['bearing_bag', 'player', BAG, '--ros-args', '-p', 'topics:=[nope]'], 2,
+        ('player-unknown-topic',
+         ['bearing_bag', 'player', BAG, '--ros-args', '-p', 'topics:=[nope]'], 2,
          ["parameter 'topics': no topic /nope in"]),
         ('player-not-a-bag', ['bearing_bag', 'player', str(junk)], 1, ['not an MCAP file']),
         ('bag_repair-no-such-path', ['bearing_bag', 'bag_repair', str(tmp / 'nope')], 2,
@@ -74,15 +78,19 @@ def _cases(tmp):
         ('bag_repair-not-mcap', ['bearing_bag', 'bag_repair', str(junk)], 1, ['not an MCAP file']),
         ('bag_convert-no-such-file', ['bearing_bag', 'bag_convert', str(tmp / 'x.mat')], 2,
          ['no such file']),
-        ('bag_convert-output-exists', ['bearing_bag', 'bag_convert', str(junk), '-o', str(full)], 2,
+        ('bag_convert-output-exists', ['bearing_bag', 'bag_convert', str(junk), '-o', str(full)],
+         2,
          ['exists and is not an empty folder']),
-        ('simulation-diagnostics-only-entry', ['bearing_sim', 'simulation', '--ros-args', '-p', 'bearing:=SKF_6203_2RS',
+        ('simulation-diagnostics-only-entry',
+         ['bearing_sim', 'simulation', '--ros-args', '-p', 'bearing:=SKF_6203_2RS',
                                                '-p', f'catalog_file:={DATASETS_YAML}'], 2,
-         ["bearing 'SKF_6203_2RS'", 'diagnostics-only entry: the physics model also needs inner_groove_radius_m']),
+         ["bearing 'SKF_6203_2RS'",
+          'diagnostics-only entry: the physics model also needs inner_groove_radius_m']),
         ('simulation-no-such-catalog', ['bearing_sim', 'simulation', '--ros-args', '-p',
                                         f'catalog_file:={tmp / "nope.yaml"}'], 2,
          [f"parameter 'bearing' / 'catalog_file': catalog {tmp / 'nope.yaml'}: cannot read it"]),
-        ('bag_convert-block-duration', ['bearing_bag', 'bag_convert', str(junk), '--block-duration', '0'], 2,
+        ('bag_convert-block-duration',
+         ['bearing_bag', 'bag_convert', str(junk), '--block-duration', '0'], 2,
          ['--block-duration 0.0 s is out of range']),
     ]
     return out

@@ -95,7 +95,8 @@ OVERRIDES = {'foxglove_bridge': {'port': 0, 'address': '127.0.0.1'}}
 
 @pytest.fixture(scope='module')
 def declared(tmp_path_factory):
-    """node name -> {parameter: default} as each node declares them (no overrides but OVERRIDES)."""
+    """node name -> {parameter: default} as each node declares them (no overrides but
+    OVERRIDES)."""
     import os
 
     import rclpy
@@ -114,7 +115,8 @@ def declared(tmp_path_factory):
     rclpy.init(args=['x', '--ros-args', '--params-file', str(params)])
     out = {}
     try:
-        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder, lambda: Player(str(BAG)),
+        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder,
+                     lambda: Player(str(BAG)),
                      FleetMonitorNode, FoxgloveBridge):
             node = make()
             out[node.get_name()] = {n: p.value for n, p in node._parameters.items()}
@@ -148,7 +150,8 @@ def test_docs_table_lists_every_parameter_with_its_default(declared, node, md, h
 
 
 def _rig_yaml():
-    for p in (ROOT / 'bearing_sim' / 'config' / 'rig.yaml',                 # ROS convention <pkg>/config
+    # ROS convention <pkg>/config
+    for p in (ROOT / 'bearing_sim' / 'config' / 'rig.yaml',
               ROOT / 'bearing_sim' / 'bearing_sim' / 'config' / 'rig.yaml'):
         if p.is_file():
             return yaml.safe_load(p.read_text())
@@ -160,7 +163,8 @@ def test_shipped_rig_yaml_holds_the_declared_defaults(declared, node):
     """rig.yaml says it lists every parameter with its default (except preset); what both
     rig nodes share (the gearbox) sits once in its ``/**`` section, which applies to every node."""
     doc = _rig_yaml()
-    params = {**doc.get('/**', {}).get('ros__parameters', {}), **doc[f'/**/{node}']['ros__parameters']}
+    params = {**doc.get('/**', {}).get('ros__parameters', {}),
+              **doc[f'/**/{node}']['ros__parameters']}
     have = declared[node]
     assert sorted(set(params) - set(have)) == [], f'rig.yaml sets parameters {node} does not declare'
     assert sorted(set(have) - set(params) - AUTOMATIC) == [], f'rig.yaml misses parameters of {node}'

@@ -34,7 +34,8 @@ def test_accelerometer_block_crosses_processes(rclpy_node, tmp_path):
         data = np.frombuffer(m.data, dtype=np.float32).reshape(3, n)
         i = np.arange(m.first_sample_index, m.first_sample_index + n)
         # Content is a pure function of the stream sample index (see plumbing_talker.py).
-        np.testing.assert_allclose(data[0], np.sin(2 * np.pi * 100.0 * i / m.sample_rate_hz), atol=1e-6)
+        np.testing.assert_allclose(data[0], np.sin(2 * np.pi * 100.0 * i / m.sample_rate_hz),
+                                   atol=1e-6)
         np.testing.assert_array_equal(data[1], np.float32(0.5))
         np.testing.assert_array_equal(data[2], (i % 7).astype(np.float32))
         # Header stamp = time of the first sample.
@@ -55,7 +56,8 @@ def test_domain_is_isolated_from_other_domains(rclpy_node, tmp_path):
     env = ros_env({'ROS_DOMAIN_ID': other})
     talker = subprocess.Popen([sys.executable, str(HERE / 'plumbing_talker.py')], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
-    listener = subprocess.Popen([sys.executable, str(HERE / 'plumbing_listener.py'), '40'], env=env,
+    listener = subprocess.Popen([sys.executable, str(HERE / 'plumbing_listener.py'), '40'],
+                                env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         # Spin here for as long as the other domain's listener needs to hear the talker,

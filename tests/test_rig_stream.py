@@ -35,7 +35,8 @@ def _subscribe(node, ns=''):
 
     from bearing_msgs.msg import AccelerometerBlock, BearingHealth
     got = {'triaxial': Collector(), 'uniaxial': Collector(), 'health': Collector()}
-    subs = [node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid], QoSProfile(depth=200))
+    subs = [node.create_subscription(AccelerometerBlock, f'{ns}accel/{sid}', got[sid],
+                                     QoSProfile(depth=200))
             for sid in ('triaxial', 'uniaxial')]
     node.create_subscription(BearingHealth, f'{ns}bearing_health', got['health'],
                              QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -77,7 +78,8 @@ def _channel(msgs, name):
 
 
 def _envelope_spectrum(x, fs):
-    """Squared envelope spectrum (Randall & Antoni 2011): band-pass 0.5-10 kHz, |analytic|^2, Hann."""
+    """Squared envelope spectrum (Randall & Antoni 2011): band-pass 0.5-10 kHz, |analytic|^2,
+    Hann."""
     sos = signal.butter(4, [500.0, 10000.0], 'bandpass', fs=fs, output='sos')
     e = np.abs(signal.hilbert(signal.sosfiltfilt(sos, x))) ** 2
     e -= e.mean()
@@ -92,20 +94,24 @@ def _run_fast(start_node, rclpy_node, condition, duration_s=6.0, model_mode=None
     rclpy_node.create_subscription(Clock, '/clock', got['clock'], 100)
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', 'fast_clock:=true',
                      '-p', f'condition:={condition}', '-p', f'duration_s:={duration_s}',
-                     '-p', 'start_after_subscribers:=1', *(['-p', f'model_mode:={model_mode}'] if model_mode else []))
+                     '-p', 'start_after_subscribers:=1',
+                     *(['-p', f'model_mode:={model_mode}'] if model_mode else []))
     _wait_matched(rclpy_node, subs, sim)
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
                '-p', 'preset:=seed_600rpm')
     n_blocks = int(round(duration_s / BLOCK_S))
-    ok = spin_until(rclpy_node, lambda: len(got['triaxial']) >= n_blocks and len(got['uniaxial']) >= n_blocks,
+    ok = spin_until(rclpy_node,
+                    lambda: len(got['triaxial']) >= n_blocks and len(got['uniaxial']) >= n_blocks,
                     timeout=90.0)
     assert ok, f'got {len(got["triaxial"])}/{len(got["uniaxial"])} of {n_blocks} blocks; ' \
                f'simulation log:\n{sim.output()[-3000:]}'
-    spin_until(rclpy_node, lambda: False, timeout=0.5)      # anything beyond duration_s would show up now
+    spin_until(rclpy_node, lambda: False, timeout=0.5)      # anything beyond duration_s
+                                                            # would show up now
     return got, sim, n_blocks
 
 
-@pytest.mark.parametrize('condition, model_mode', [('outer_race', None), ('healthy', None), ('outer_race', 'reduced')])
+@pytest.mark.parametrize('condition, model_mode',
+                         [('outer_race', None), ('healthy', None), ('outer_race', 'reduced')])
 def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition, model_mode):
     """The default model (multibody) and the reduced one, each through the whole rig chain."""
     got, sim, n_blocks = _run_fast(start_node, rclpy_node, condition, model_mode=model_mode)
@@ -117,7 +123,8 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition, model_mode
     _check_stream(uni, 'uniaxial', 51200.0, 2, ['uniaxial_a', 'uniaxial_b'])
     assert _t(tri[0].header.stamp) == _t(uni[0].header.stamp)        # both streams start together
     health = got['health'].msgs()
-    assert health and health[0].condition == condition and list(health[0].first_sample_indices) == [0, 0]
+    assert health and health[0].condition == condition and list(
+        health[0].first_sample_indices) == [0, 0]
     # /clock (owned by the simulation) only moves forward and has passed the end of every block.
     clock = [_t(c.clock) for c in got['clock'].msgs()]
     assert clock and all(b >= a for a, b in zip(clock, clock[1:]))
@@ -146,7 +153,8 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition, model_mode
     assert f_line == pytest.approx(bpfo, rel=0.02)
     if model_mode == 'reduced':     # the imposed slip puts the line 1 % below the kinematic BPFO
         assert f_line == pytest.approx((1 - CAGE_SLIP) * bpfo, rel=0.005)
-    else:   # multibody: the slip comes out of the dynamics and is a few 0.1 % (README, cage slip sign)
+    else:   # multibody: the slip comes out of the dynamics
+            # and is a few 0.1 % (README, cage slip sign)
         assert f_line == pytest.approx(bpfo, rel=0.005)
 
 
@@ -161,10 +169,12 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     rclpy_node.create_subscription(ShaftState, '/rig2/shaft_state', states, 100)
     rclpy_node.create_subscription(Tachometer, '/rig2/tachometer', tach, 100)
     # The shipped parameter file (preset seed_600rpm) applies in any namespace (/** keys).
-    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS),
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2',
+                     '--params-file', str(PARAMS),
                      '-p', 'start_after_subscribers:=1')
     _wait_matched(rclpy_node, subs, sim)
-    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2', '--params-file', str(PARAMS))
+    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2',
+                    '--params-file', str(PARAMS))
     assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5, timeout=60.0), sim.output()[-3000:]
     client = AsyncParameterClient(rclpy_node, '/rig2/simulation')
     assert client.wait_for_services(timeout_sec=10.0)
@@ -182,7 +192,8 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     n_before = len(got['uniaxial'])
     t_request = time.time()
     assert set_params(condition='outer_race', defect_depth_m=0.2e-3).successful
-    assert spin_until(rclpy_node, lambda: any(h.condition == 'outer_race' for h in got['health'].msgs()),
+    assert spin_until(rclpy_node,
+                      lambda: any(h.condition == 'outer_race' for h in got['health'].msgs()),
                       timeout=10.0), sim.output()[-3000:]
     assert spin_until(rclpy_node, lambda: len(got['uniaxial']) >= n_before + 5, timeout=10.0)
     h = [h for h in got['health'].msgs() if h.condition == 'outer_race'][0]
@@ -211,14 +222,17 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     assert spin_until(rclpy_node, lambda: len(states) > 25 and
                       sum(len(m.pulse_offsets_s) for m in tach.msgs()) > 10, timeout=10.0)
     st = states.msgs()
-    ts_ns = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in st], dtype=np.int64)
-    assert len(st) > 25 and np.all(np.abs(np.diff(ts_ns) - 20_000_000) <= 1), (len(st), np.diff(ts_ns)[:20])
+    ts_ns = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in st],
+                     dtype=np.int64)
+    assert len(st) > 25 and np.all(np.abs(np.diff(ts_ns) - 20_000_000) <= 1), (len(st),
+                                                                               np.diff(ts_ns)[:20])
     assert all(m.shaft_id == 'intermediate' and m.speed_rad_s == pytest.approx(20 * math.pi) and
                m.motor_speed_rad_s == pytest.approx(50 * math.pi) for m in st)
     np.testing.assert_allclose(np.diff([m.angle_rad for m in st]), 20 * math.pi * 0.020, rtol=1e-9)
     # tachometer: one pulse per revolution = every 0.1 s, running index continuous over messages.
     tm = tach.msgs()
-    pulses = np.concatenate([(m.header.stamp.sec - tm[0].header.stamp.sec)   # relative: ns resolution
+    # relative: ns resolution
+    pulses = np.concatenate([(m.header.stamp.sec - tm[0].header.stamp.sec)
                              + (m.header.stamp.nanosec - tm[0].header.stamp.nanosec) * 1e-9
                              + np.asarray(m.pulse_offsets_s) for m in tm])
     idx = np.concatenate([m.first_pulse_index + np.arange(len(m.pulse_offsets_s)) for m in tm])
@@ -237,7 +251,8 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
 ])
 def test_bad_parameters_exit_non_zero_naming_the_parameter(start_node, exe, args, name):
     p = start_node('bearing_sim', exe, '--ros-args', *args)
-    p.proc.wait(timeout=120)     # an upper bound: start-up (numba, rclpy) is slow on a loaded machine
+    p.proc.wait(timeout=120)     # an upper bound: start-up (numba,
+                                 # rclpy) is slow on a loaded machine
     assert p.proc.returncode not in (0, None)
     assert name in p.output(), p.output()
 
@@ -252,7 +267,8 @@ def test_fast_clock_keeps_its_final_time_for_a_late_subscriber(start_node, rclpy
     assert sim.wait_for_output('streaming stopped', 30.0), sim.output()[-2000:]
     late = Collector()
     rclpy_node.create_subscription(Clock, '/clock', late, 10)      # after the end of the stream
-    assert spin_until(rclpy_node, lambda: any(_t(c.clock) >= end - 1e-9 for c in late.msgs()), 15.0), \
+    assert spin_until(rclpy_node, lambda: any(_t(c.clock) >= end - 1e-9 for c in late.msgs()),
+                      15.0), \
         ([_t(c.clock) for c in late.msgs()], end, sim.output()[-2000:])
 
 
@@ -262,7 +278,8 @@ def test_fast_clock_runs_are_deterministic(start_node, rclpy_node):
     runs = []
     for _ in range(2):
         got, sim, _n = _run_fast(start_node, rclpy_node, 'outer_race', duration_s=1.0)
-        runs.append([bytes(m.data) for m in got['uniaxial'].msgs()] + [bytes(m.data) for m in got['triaxial'].msgs()])
+        runs.append([bytes(m.data) for m in got['uniaxial'].msgs()] + [
+            bytes(m.data) for m in got['triaxial'].msgs()])
         sim.stop()
         for c in got.values():
             c.items.clear()

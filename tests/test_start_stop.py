@@ -13,7 +13,8 @@ percent of the stops.
 
 The seed of the random moments is printed, so a failure can be replayed
 (``BEARING_STRESS_SEED=<seed>``). ``BEARING_STRESS_PACKAGES`` maps executables to other
-packages, so the same test runs against an older install (e.g. ``recorder:bearing_diag,player:bearing_diag``).
+packages, so the same test runs against an older install (e.g.
+``recorder:bearing_diag,player:bearing_diag``).
 """
 import os
 import random
@@ -30,19 +31,22 @@ ROUNDS = 4                  # 2 with SIGINT, 2 with SIGTERM; 8-12 stops per exec
 CWRU_BAG = ROOT / 'bags' / 'cwru_OR007_6_0'
 
 # What each executable logs once it is working (then the random moment starts).
-READY = {'speed_profile': 'profile:', 'simulation': 'first shaft_state', 'diagnostic': 'diagnosing bearing',
+READY = {'speed_profile': 'profile:', 'simulation': 'first shaft_state',
+         'diagnostic': 'diagnosing bearing',
          'recorder': 'subscribed to', 'player': 'playing'}
 
 
 #: The package of each executable (docs/architecture.md).
-PACKAGE = {'speed_profile': 'bearing_sim', 'simulation': 'bearing_sim', 'diagnostic': 'bearing_diag',
+PACKAGE = {'speed_profile': 'bearing_sim', 'simulation': 'bearing_sim',
+           'diagnostic': 'bearing_diag',
            'recorder': 'bearing_bag', 'player': 'bearing_bag'}
 
 
 def _package_of(exe: str) -> str:
     """The package of ``exe``; ``BEARING_STRESS_PACKAGES=exe:pkg,...`` overrides it, to run the
     test against an older install where executables lived in other packages."""
-    extra = dict(kv.split(':') for kv in os.environ.get('BEARING_STRESS_PACKAGES', '').split(',') if kv)
+    extra = dict(
+        kv.split(':') for kv in os.environ.get('BEARING_STRESS_PACKAGES', '').split(',') if kv)
     return extra.get(exe, PACKAGE[exe])
 
 
@@ -63,11 +67,13 @@ def _systems(tmp_path, k):
                         '-p', 'topics:=[/accel/uniaxial]', '-r', '__ns:=/replay'])]),
         ('/clock rig', [
             ('speed_profile', ['--ros-args', *rig, '-p', 'use_sim_time:=true']),
-            ('simulation', ['--ros-args', '-p', 'condition:=outer_race', '-p', 'fast_clock:=true']),
+            ('simulation',
+             ['--ros-args', '-p', 'condition:=outer_race', '-p', 'fast_clock:=true']),
             ('diagnostic', ['--ros-args', '-p', 'bearing:=ER16K', '-p', 'use_sim_time:=true'])]),
         ('bag replay', [
             ('player', [str(CWRU_BAG), '--ros-args', '-p', 'loop:=true']),
-            ('diagnostic', ['--ros-args', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS',
+            ('diagnostic',
+             ['--ros-args', '-p', 'use_sim_time:=true', '-p', 'bearing:=SKF_6205_2RS',
                             '-p', 'channels:=[drive_end]']),
             ('recorder', ['--ros-args', '-p', f'output:={tmp_path / f"replay{k}"}',
                           '-p', 'topics:=[accel/uniaxial]'])]),
@@ -79,19 +85,22 @@ def test_every_executable_stops_cleanly_at_random_moments(start_node, tmp_path):
     rnd = random.Random(seed)
     print(f'BEARING_STRESS_SEED={seed}')
     pkgs = {exe: _package_of(exe) for exe in READY}
-    domains = [int(os.environ['ROS_DOMAIN_ID']), another_isolated_domain_id(), another_isolated_domain_id()]
+    domains = [int(os.environ['ROS_DOMAIN_ID']), another_isolated_domain_id(),
+               another_isolated_domain_id()]
     failures, stops = [], {}
     for k in range(ROUNDS):
         sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
         started = [(label, exe, start_node(pkgs[exe], exe, *args, env={'ROS_DOMAIN_ID': dom}))
-                   for (label, procs), dom in zip(_systems(tmp_path, k), domains) for exe, args in procs]
+                   for (label, procs), dom in zip(_systems(tmp_path, k), domains) for exe,
+                   args in procs]
         for _, exe, p in started:
             # Generous bound: a loaded machine may take long to import and JIT; a node that
             # never gets there is stopped anyway and its exit is checked the same way.
             p.wait_for_output(READY[exe], 90.0)
         # Each process gets its own random moment within the next 2 s, while the others run.
         t0 = time.monotonic()
-        for at, (_, _, p) in sorted(((rnd.uniform(0.0, 2.0), s) for s in started), key=lambda x: x[0]):
+        for at, (_, _, p) in sorted(((rnd.uniform(0.0, 2.0), s) for s in started),
+                                    key=lambda x: x[0]):
             time.sleep(max(0.0, t0 + at - time.monotonic()))
             if p.alive():
                 p.proc.send_signal(sig)
@@ -103,7 +112,8 @@ def test_every_executable_stops_cleanly_at_random_moments(start_node, tmp_path):
             out = p.output()
             stops[exe] = stops.get(exe, 0) + 1
             if code != 0 or 'Traceback' in out:
-                failures.append(f'{label}, round {k}, {exe} on {sig.name}: exit {code}\n' + out[-1500:])
+                failures.append(
+                    f'{label}, round {k}, {exe} on {sig.name}: exit {code}\n' + out[-1500:])
     print('stops per executable:', stops, 'failures:', len(failures))
     assert not failures, f'{len(failures)} unclean stops (seed {seed}):\n' + '\n\n'.join(failures)
     assert min(stops.values()) >= 2 * ROUNDS

@@ -44,38 +44,47 @@ def start_rig(rclpy_node, start_node, tmp_path, ns, sim_args, prefix=()):
     rclpy_node.create_subscription(AccelerometerBlock, f'/{ns}/accel/triaxial', blocks, 200)
     sim = NodeProcess('bearing_sim', 'simulation', ['--ros-args', '-r', f'__ns:=/{ns}', *sim_args],
                       ros_env(), tmp_path, prefix=prefix)
-    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', f'__ns:=/{ns}', '-p', 'preset:=seed_600rpm')
+    sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', f'__ns:=/{ns}', '-p',
+                    'preset:=seed_600rpm')
     return sim, sp, diags, blocks
 
 
-def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(rclpy_node, start_node, tmp_path):
+def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(rclpy_node,
+                                                                               start_node,
+                                                                               tmp_path):
     burner = subprocess.Popen(['taskset', '-c', '0', sys.executable, '-c', 'while True: pass'])
     sim = None
     try:
         sim, sp, diags, blocks = start_rig(
             rclpy_node, start_node, tmp_path, 'slow_rig',
-            ['-p', 'integrator:=reference', '-p', 'model_rate_hz:=307200.0'], prefix=('taskset', '-c', '0'))
-        assert spin_until(rclpy_node, lambda: len(blocks) > 0, 180.0), (sim.output()[-2000:], sp.output()[-1000:])
+            ['-p', 'integrator:=reference', '-p', 'model_rate_hz:=307200.0'],
+            prefix=('taskset', '-c', '0'))
+        assert spin_until(rclpy_node, lambda: len(blocks) > 0, 180.0), (sim.output()[-2000:],
+                                                                        sp.output()[-1000:])
         t_first = blocks.items[0][0]
         name = '/slow_rig/simulation: stream timing'
 
         def warned():
             return [s for s in timing_statuses(diags, name) if s[1] == 1 and s[0] > t_first]
-        assert spin_until(rclpy_node, warned, 30.0), (timing_statuses(diags, name)[-3:], sim.output()[-2000:])
+        assert spin_until(rclpy_node, warned, 30.0), (timing_statuses(diags, name)[-3:],
+                                                      sim.output()[-2000:])
         t, _, msg, vals, hw = warned()[0]
         assert t - t_first <= WARN_WITHIN_S, (t - t_first, msg)
         assert hw == 'slow_rig/daq'
         assert msg.startswith('cannot keep up: a block takes ') and 'model_mode:=reduced' in msg, msg
         assert float(vals['compute_ratio']) > 0.7, vals
         # before the first block the same name said OK, not streaming yet: one name throughout
-        assert {s[2] for s in timing_statuses(diags, name) if s[0] < t_first} <= {'not streaming yet'}
+        assert {s[2] for s in timing_statuses(diags, name) if s[0] < t_first} <= {'not streaming '
+                                                                                  'yet'}
         # the log: one warning with the ratio and every remedy, before the status said it
         assert sim.wait_for_output('cannot keep up in real time', 5.0), sim.output()[-2000:]
         line = next(ln for ln in sim.output().splitlines() if 'cannot keep up in real time' in ln)
         assert '[WARN]' in line and '% of its period' in line, line
-        for remedy in ('model_mode:=reduced', 'fast_clock:=true', 'use_sim_time:=true', 'fewer rigs per machine'):
+        for remedy in ('model_mode:=reduced', 'fast_clock:=true', 'use_sim_time:=true',
+                       'fewer rigs per machine'):
             assert remedy in line, (remedy, line)
-        print(f'first block -> WARN on /diagnostics {t - t_first:.2f} s; compute ratio {vals["compute_ratio"]} '
+        print(f'first block -> WARN on /diagnostics {t - t_first:.2f} s; compute ratio '
+              f'{vals["compute_ratio"]} '
               f'(CPU {vals["compute_cpu_ratio"]}); {msg}')
     finally:
         burner.kill()
@@ -85,15 +94,18 @@ def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(r
 
 
 def test_a_cheap_rig_reads_ok_with_its_compute_ratio(rclpy_node, start_node, tmp_path):
-    sim, sp, diags, blocks = start_rig(rclpy_node, start_node, tmp_path, 'quick_rig', ['-p', 'model_mode:=reduced'])
+    sim, sp, diags, blocks = start_rig(rclpy_node, start_node, tmp_path, 'quick_rig',
+                                       ['-p', 'model_mode:=reduced'])
     try:
-        assert spin_until(rclpy_node, lambda: len(blocks) > 0, 120.0), (sim.output()[-2000:], sp.output()[-1000:])
+        assert spin_until(rclpy_node, lambda: len(blocks) > 0, 120.0), (sim.output()[-2000:],
+                                                                        sp.output()[-1000:])
         t_first = blocks.items[0][0]
         name = '/quick_rig/simulation: stream timing'
         spin_until(rclpy_node, lambda: False, WARN_WITHIN_S + 3.0)
         after = [s for s in timing_statuses(diags, name) if s[0] > t_first]
         assert len(after) >= WARN_WITHIN_S, after                        # one a second
-        assert all(lv == 0 for _, lv, _, _, _ in after), [(round(t - t_first, 1), m) for t, lv, m, _, _ in after]
+        assert all(lv == 0 for _, lv, _, _, _ in after), [(round(t - t_first, 1), m) for t, lv, m,
+                                                          _, _ in after]
         checked = [s for s in after if s[2].startswith('keeping up: a block takes ')]
         assert checked and checked[0][0] - t_first <= WARN_WITHIN_S, after[:6]
         ratios = [float(v['compute_ratio']) for _, _, _, v, _ in checked]
