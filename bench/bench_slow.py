@@ -215,8 +215,8 @@ def run() -> dict:
               flush=True)
         if rtf <= SLOW_RTF:
             break
-    out = {'rig_slow_standin': f'every process of the rig pinned to core {CORE} (taskset -c {CORE}) beside '
-                               f'{n_burners} busy-loop process(es) pinned there',
+    out = {'rig_slow_standin': f'every process of the rig pinned to core {CORE} (taskset -c '
+                               f'{CORE}) beside {n_burners} busy-loop process(es) pinned there',
            'rig_slow_standin_reference_rtf': rtf}
     soak = float(os.environ.get('BENCH_RIG_SOAK_S', '600'))
     blocks, started, cpu, timing = _standin_run(['bench_slow_rig'], True, True, soak, n_burners)

@@ -14,8 +14,9 @@ def _bash(*flags, script):
 
 
 def test_env_sh_under_nounset():
-    r = _bash('-u', script='. tools/env.sh && echo "root=$BEARING_RIG_ROOT" && case $- in *u*) echo nounset;; esac'
-                           ' && command -v rig-run && python -c "import rclpy, bearing_msgs.msg"')
+    r = _bash('-u', script='. tools/env.sh && echo "root=$BEARING_RIG_ROOT" && case $- in *u*) '
+                           'echo nounset;; esac && command -v rig-run && python -c "import '
+                           'rclpy, bearing_msgs.msg"')
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert f'root={ROOT}' in lines and 'nounset' in lines

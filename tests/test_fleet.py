@@ -150,8 +150,8 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
         if rig1:
             arr.status += [_status('/rig1/diagnostic: triaxial', 0, 'no bearing fault', 'rig1'),
                            _status('/rig1/diagnostic: shaft speed', 0, 'from shaft_state', 'rig1')]
-        arr.status += [_status('/rig2/diagnostic: triaxial', 2, 'bearing fault: BPFO@y (35.37 Hz, 20.9 dB), '
-                               'BPFO@z (35.37 Hz, 22.0 dB)', 'rig2'),
+        arr.status += [_status('/rig2/diagnostic: triaxial', 2, 'bearing fault: BPFO@y (35.37 '
+                               'Hz, 20.9 dB), BPFO@z (35.37 Hz, 22.0 dB)', 'rig2'),
                        _status('/rig2/diagnostic: uniaxial', 2,
                                'bearing fault: BPFO@uniaxial_a (35.37 Hz, 30.1 dB)',
                                'rig2'),

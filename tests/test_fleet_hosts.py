@@ -271,10 +271,10 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
         state = ', '.join(f'{k} ' + ('running' if p.poll() is None else f'exited {p.returncode}')
                           for k, p in procs.items())
         waiting = [ln for ln in sim.output().splitlines() if 'waiting for' in ln][-1:]
-        return (f'{state}; sim: {waiting[0] if waiting else "streamed"}\n'
-                f'--- diag (host B):\n{diag.output()[-1500:]}\n--- recorder:\n{rec.output()[-1500:]}\n'
-                f'--- probe:\n{probe.output()[-1500:]}\n--- speed:\n{speed.output()[-800:]}\n'
-                f'--- sim (host A):\n{sim.output()[-2500:]}')
+        return (f'{state}; sim: {waiting[0] if waiting else "streamed"}\n--- diag (host '
+                f'B):\n{diag.output()[-1500:]}\n--- recorder:\n{rec.output()[-1500:]}\n--- '
+                f'probe:\n{probe.output()[-1500:]}\n--- speed:\n{speed.output()[-800:]}\n--- sim '
+                f'(host A):\n{sim.output()[-2500:]}')
     try:
         rc = probe.proc.wait(timeout=170)      # the probe gives up after 150 s itself
     except subprocess.TimeoutExpired:

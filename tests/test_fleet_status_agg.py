@@ -222,9 +222,8 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
         [rows['/rig2'] for rows in late2]
     assert list((tmp_path / 'bags').glob('rig2_*')), 'the shipped file records rig2'
     print(f'rig1 first block -> OK for good {t_ok - t_first:.2f} s (after its first block: '
-          f'{early}); rig2 first '
-          f'block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; {len(after)} OK / {len(steady)} BPFO '
-          'summaries')
+          f'{early}); rig2 first block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; '
+          f'{len(after)} OK / {len(steady)} BPFO summaries')
 
 
 def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_ok(rclpy_node,

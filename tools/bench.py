@@ -119,8 +119,8 @@ def main(argv=None, bench_dir: Path = ROOT / 'bench', reports: Path = REPORTS) -
     parser.add_argument('--repeat', type=int, default=1, help='runs of each module (default 1)')
     parser.add_argument('--only', default='', help='comma-separated keys to merge (default: all)')
     parser.add_argument('--reports', type=Path, default=None,
-                        help='write bench.json/bench.md there instead of reports/ (e.g. a trial run with '
-                             'short settings; the README is then left alone)')
+                        help='write bench.json/bench.md there instead of reports/ (e.g. a trial '
+                             'run with short settings; the README is then left alone)')
     ns = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if ns.reports is not None:
         reports = ns.reports

@@ -321,8 +321,9 @@ def main(argv=None) -> int:
     ap.add_argument('--quick', action='store_true',
                     help='shortened pipeline (600 rpm, healthy and damaged, 3 s each) for the integration test')
     ap.add_argument('--model-mode', default='multibody', choices=('reduced', 'multibody'),
-                    help='bearing model of the simulation node (default: the multi-body model of the seed; '
-                         'reduced: massless balls with an imposed cage slip, see docs/model.md)')
+                    help='bearing model of the simulation node (default: the multi-body model of '
+                         'the seed; reduced: massless balls with an imposed cage slip, see '
+                         'docs/model.md)')
     ap.add_argument('--out', default=str(ROOT / 'reports'), help='report folder')
     ap.add_argument('--bags', default=str(ROOT / 'bags'), help='folder for the recorded bags')
     ap.add_argument('--real-bag', default=str(ROOT / 'bags' / 'cwru_OR007_6_0'),
@@ -359,9 +360,8 @@ def main(argv=None) -> int:
             ap.error(f'unknown scenario(s) {", ".join(unknown)}; valid: {", ".join(s.name for s in scenarios)}')
         scenarios = [s for s in scenarios if s.name in args.only]
     print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s '
-          'simulated, '
-          f'model {args.model_mode}) + replay of {real_bag.name}; ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; '
-          f'bags -> {bag_root}', flush=True)
+          f'simulated, model {args.model_mode}) + replay of {real_bag.name}; '
+          f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; bags -> {bag_root}', flush=True)
     progress = Progress(scenarios)
     watch = ClockWatch()
     runs = []

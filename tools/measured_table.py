@@ -94,8 +94,9 @@ def rows(r: Reports) -> list:
     if m and m.get('results'):
         checks = [c for x in m['results'] for c in x['checks']]
         out.append(('`make match`: real CWRU records whose simulated twin is within every tolerance',
-                    f"{m['records_within_tolerance']} of {m['records']} ({sum(c['pass'] for c in checks)} of "
-                    f"{len(checks)} checks)", 'all', '[match](reports/match.md)'))
+                    f"{m['records_within_tolerance']} of {m['records']} "
+                    f"({sum(c['pass'] for c in checks)} of {len(checks)} "
+                    "checks)", 'all', '[match](reports/match.md)'))
 
     def bench(what, keys, text, goal, link):
         out.append((what, text + r.stale(keys), goal, link))
@@ -174,8 +175,8 @@ def rows(r: Reports) -> list:
           '[datasets](docs/datasets.md#speed)')
     s = r.sim2real
     if s:
-        out.append(('Sim-to-real: real CWRU 1 s windows right, classifier trained on simulation only '
-                    '(trained on real windows)',
+        out.append(('Sim-to-real: real CWRU 1 s windows right, classifier trained on simulation '
+                    'only (trained on real windows)',
                     f"{s['sim2real_accuracy']:.3f} of {s['sim2real_real_windows']} "
                     f"({s['sim2real_real_trained_accuracy']:.3f})", '>= 0.9',
                     '[sim2real](reports/sim2real.md)'))
@@ -187,10 +188,10 @@ def table(r: Reports) -> str:
     mach = m.get('machine', {})
     yard = m.get('yardstick', {}).get('value', r.bench.get('sim_multibody_reference_rtf', '?'))
     head = (f"Machine: {mach.get('cpu_model', 'unknown CPU')}, {mach.get('cpu_count', '?')} "
-            "cores; its yardstick, the "
-            f"reference integrator, ran {yard}x real time{r.stale(['sim_multibody_reference_rtf'])}. "
-            f"Bench run {m.get('date_utc', 'never')}"
-            f"{' (partial)' if m.get('partial') else ''}; all keys with dates: [reports/bench.md](reports/bench.md).")
+            f"cores; its yardstick, the reference integrator, ran {yard}x real "
+            f"time{r.stale(['sim_multibody_reference_rtf'])}. Bench run "
+            f"{m.get('date_utc', 'never')}{' (partial)' if m.get('partial') else ''}; all keys "
+            "with dates: [reports/bench.md](reports/bench.md).")
     lines = [head, '', '| what | measured | goal | detail |', '|---|---|---|---|']
     lines += [f'| {a} | {b} | {c} | {d} |' for a, b, c, d in rows(r)]
     return '\n'.join(lines)

@@ -402,13 +402,14 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
 
 def _write_md(path: Path, s: dict, results) -> None:
     L = ['# The seed\'s experiment on the node suite', '',
-         f'Written by `make demo`{" --quick" if s["quick"] else ""} from the bags it recorded; bearing model '
-         f'`{s["model_mode"]}` (docs/model.md). Monitored bearing ER16K on the intermediate shaft; damage: 2 mm '
-         'outer-race spall. "Model" values were measured by the diagnostic node (`table/diagnostic`, one long '
-         'window per test, sensor uniaxial_a) from the published accelerometer stream: the fundamental is the '
-         'node\'s own `FaultDetection.measured_hz`, 2x is the sub-bin peak of the node\'s published squared '
-         'envelope spectrum. Theory: seed Eq. 11 with the catalog geometry. Seed values: the experiment of '
-         'Leturiondo et al. 2016, Table 2, where its text keeps them.', '',
+         f'Written by `make demo`{" --quick" if s["quick"] else ""} from the bags it recorded; '
+         f'bearing model `{s["model_mode"]}` (docs/model.md). Monitored bearing ER16K on the '
+         'intermediate shaft; damage: 2 mm outer-race spall. "Model" values were measured by '
+         'the diagnostic node (`table/diagnostic`, one long window per test, sensor uniaxial_a) '
+         'from the published accelerometer stream: the fundamental is the node\'s own '
+         '`FaultDetection.measured_hz`, 2x is the sub-bin peak of the node\'s published squared '
+         'envelope spectrum. Theory: seed Eq. 11 with the catalog geometry. Seed values: the '
+         'experiment of Leturiondo et al. 2016, Table 2, where its text keeps them.', '',
          '## Table 2: BPFO and 2xBPFO at constant speed', '',
          _md_table(s['table2'], [('speed_rpm', 'shaft rpm'), ('motor_rpm', 'motor rpm'), ('harmonic', 'harmonic'),
                                  ('model_hz', 'model [Hz]'), ('theory_hz', 'theory [Hz]'),
@@ -432,8 +433,8 @@ def _write_md(path: Path, s: dict, results) -> None:
           'The seed\'s model agreed with its experiment within 2 % and with theory within 3.25 %.',
           '',
           '## Healthy vs damaged: does the diagnostic node tell them apart?', '',
-          'Rolling detection: the node with its defaults (1 s windows, 3 consecutive windows of evidence). '
-          'Long window: the table instance.', '',
+          'Rolling detection: the node with its defaults (1 s windows, 3 consecutive windows of '
+          'evidence). Long window: the table instance.', '',
           _md_table(s['health'], [('scenario', 'scenario'), ('condition', 'condition'),
                                   ('table_bpfo_detected', 'BPFO (long window)'),
                                   ('table_bpfo_snr_db', 'SNR [dB]'),
@@ -446,8 +447,9 @@ def _write_md(path: Path, s: dict, results) -> None:
         if f.startswith(('spectrum_', 'envelope_', 'ramp_')):
             L += [f'![{f}](figures/{f})', '']
     L += ['## Real data: CWRU OR007@6, 0 hp, replayed through the same node', '',
-          f'Bag `{s["real_data"]["bag"]}` played by `player` with /clock; shaft {60 * s["real_data"]["shaft_hz"]:.0f} '
-          'rpm from the bag\'s `shaft_state`; bearing SKF_6205_2RS.', '',
+          f'Bag `{s["real_data"]["bag"]}` played by `player` with /clock; shaft '
+          f'{60 * s["real_data"]["shaft_hz"]:.0f} rpm from the bag\'s `shaft_state`; bearing '
+          'SKF_6205_2RS.', '',
           _md_table(s['real_data']['faults'], [('fault', 'fault'), ('windows', 'windows'),
                                                ('alarm_windows', 'alarm windows'),
                                                ('expected_hz', 'expected [Hz]'),

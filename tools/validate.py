@@ -340,8 +340,9 @@ def markdown(r) -> str:
                  f"{f3('noise_free_spectrum_db')} | {'yes' if x['pass'] else 'NO'} |")
     c = r['checks']
     L += ['', '## Physical checks', '',
-          f"- Static load sharing (zero clearance): Q_max Z / F_r = {c['stribeck']['ratio_qmax_z_over_fr']:.3f} "
-          f"(Stribeck: 4.37; 9 discrete balls with one at the bottom: 4.385).",
+          "- Static load sharing (zero clearance): Q_max Z / F_r = "
+          f"{c['stribeck']['ratio_qmax_z_over_fr']:.3f} (Stribeck: 4.37; 9 discrete balls with "
+          "one at the bottom: 4.385).",
           f"- Hertz constants K_n [N/m^1.5]: inner {c['k_n_n_m15']['inner']:.4g}, outer "
           f"{c['k_n_n_m15']['outer']:.4g}, ball in series {c['k_n_n_m15']['ball_total']:.4g}.",
           f"- Integration step {c['integration']['step_s'] * 1e6:.3f} us "

@@ -251,8 +251,8 @@ def _loadmat(path: Path) -> dict:
         return loadmat(str(path), squeeze_me=True, struct_as_record=False)
     except (OSError, ValueError, NotImplementedError, TypeError, MatReadError) as exc:
         raise BagError(f'{path}: cannot read as a MATLAB .mat file ({exc}); give a CWRU or MFPT '
-                       '.mat '
-                       'file (MATLAB v5-v7.2), or export the data as CSV with a metadata YAML') from None
+                       '.mat file (MATLAB v5-v7.2), or export the data as CSV with a metadata '
+                       'YAML') from None
 
 
 _CWRU_RE = re.compile(r'^(?P<fs>\d+)k_(?P<end>Drive_End|Fan_End)_(?P<fault>(?P<kind>OR|IR|B)'
@@ -432,11 +432,12 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
             f = split(ln)
             if len(f) != width:
                 raise BagError(f'{path}: line {k} has {len(f)} columns, line {body[0][0]} has '
-                               f'{width} '
-                               f'(delimiter {delim!r}); every line needs the same columns') from None
+                               f'{width} (delimiter {delim!r}); every line needs the same '
+                               'columns') from None
             if not numeric(f):
                 raise BagError(f'{path}: line {k} is not numbers ({ln.strip()[:60]!r}, delimiter '
-                               f'{delim!r}); only the first line may be a header of channel names') from None
+                               f'{delim!r}); only the first line may be a header of channel '
+                               'names') from None
         raise
     if header is not None and len(header) != arr.shape[1]:
         raise BagError(f'{path}: the header (line {first_nonblank + 1}) names {len(header)} '

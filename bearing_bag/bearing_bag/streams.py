@@ -72,6 +72,7 @@ def read_channel(path, channel: str) -> Tuple[np.ndarray, float, Dict[str, str]]
     i0 = parts[0][0]
     for (k, x), (k2, _) in zip(parts, parts[1:]):
         if k + x.size != k2:
-            raise BagError(f'{path}: channel {channel!r} has a gap or overlap at sample {k + x.size - i0} '
-                           f'(next block starts at {k2 - i0}); the record is not contiguous')
+            raise BagError(f'{path}: channel {channel!r} has a gap or overlap at sample '
+                           f'{k + x.size - i0} (next block starts at {k2 - i0}); the record is '
+                           'not contiguous')
     return np.concatenate([p[1] for p in parts]), rates.pop(), dict(r.custom_data)

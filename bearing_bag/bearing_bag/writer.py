@@ -137,8 +137,8 @@ class BagWriter:
             probe.write_bytes(b'')
             probe.unlink()
         except OSError as exc:
-            raise BagError(f'{self.bag_dir}: cannot create the bag folder ({exc.strerror or exc}); '
-                           'choose a writable output path') from None
+            raise BagError(f'{self.bag_dir}: cannot create the bag folder '
+                           f'({exc.strerror or exc}); choose a writable output path') from None
         self.name = self.bag_dir.name
         self._topics: Dict[str, _Topic] = {}
         self._files: List[FileInfo] = []

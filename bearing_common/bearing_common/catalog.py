@@ -119,9 +119,9 @@ class Bearing:
         missing = self.missing_model_fields
         if missing:
             raise CatalogError(f'bearing {self.name!r} (catalog {self.catalog}) is a '
-                               'diagnostics-only '
-                               f'entry: {user} also needs {", ".join(missing)}; add them to the entry '
-                               '(see bearing_common/bearing_common/bearings.yaml for a full one)')
+                               f'diagnostics-only entry: {user} also needs {", ".join(missing)}; '
+                               'add them to the entry (see '
+                               'bearing_common/bearing_common/bearings.yaml for a full one)')
 
     @property
     def element_mass_kg(self) -> float:
@@ -302,7 +302,8 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
         files = ', '.join(
             str(f) for f in [Path(path or CATALOG_PATH)] + catalog_files(extra_catalog))
         raise CatalogError(f'unknown bearing {name!r}; valid names: {", ".join(sorted(entries))} '
-                           f'(catalog {files}; add an entry to a user catalog file, see docs/diagnostics.md)')
+                           f'(catalog {files}; add an entry to a user catalog file, see '
+                           'docs/diagnostics.md)')
     raw, where = entries[name]
     e = dict(raw)
     where_s = f'catalog {where}'

@@ -282,7 +282,8 @@ def import_message_type(type_name: str):
         return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
     except (ImportError, AttributeError):
         raise MessageTypeError(f'message type {type_name} is not installed (no Python module '
-                               f'{pkg}.{kind} with {name}); build/source the package that defines it') from None
+                               f'{pkg}.{kind} with {name}); build/source the package that '
+                               'defines it') from None
 
 
 def stamp_to_ns(stamp) -> int:

@@ -64,8 +64,9 @@ def _parser() -> argparse.ArgumentParser:
                     help='comma-separated channels to analyse (default: the '
                     "recording's fault channel, e.g. drive_end, else all)")
     ap.add_argument('--speed', choices=('given', 'estimate'), default='given',
-                    help='given: the speed in the recording (shaft_state, tachometer, RPM); estimate: '
-                    'ignore it and estimate the speed from the vibration, as the node does without one')
+                    help='given: the speed in the recording (shaft_state, tachometer, RPM); '
+                    'estimate: ignore it and estimate the speed from the vibration, as the node '
+                    'does without one')
     ap.add_argument('--shaft-speed-rpm', type=float, default=0.0,
                     help="constant speed for inputs without one (the node's shaft_speed_rpm)")
     ap.add_argument('--meta', default='', help='metadata YAML for a single CSV/WAV input')

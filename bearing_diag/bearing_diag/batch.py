@@ -182,8 +182,8 @@ def find_inputs(paths: Iterable) -> Tuple[List[Path], List[Tuple[str, str]]]:
             n = len(out)
             walk(p)
             if len(out) == n:
-                problems.append((str(p), 'no recording (.mat, or .csv/.tsv/.wav with a .yaml beside it) '
-                                         'and no bag in this folder'))
+                problems.append((str(p), 'no recording (.mat, or .csv/.tsv/.wav with a .yaml '
+                                         'beside it) and no bag in this folder'))
         else:
             out.append(p)
     return out, problems
@@ -289,16 +289,16 @@ def _open(path: Path, settings: Settings):
                                           'tachometer'}))
         if path.suffix.lower() not in RECORDING_SUFFIXES:
             raise DatasetError(f'{path}: not a recording or a bag (suffix {path.suffix!r}); give '
-                               '.mat '
-                               '(CWRU/MFPT), .csv/.tsv/.txt/.wav with a metadata .yaml, or a bag folder')
+                               '.mat (CWRU/MFPT), .csv/.tsv/.txt/.wav with a metadata .yaml, or '
+                               'a bag folder')
         kind = detect_kind(path)
         meta = None
         if kind == 'generic':
             meta = Path(settings.meta) if settings.meta else path.with_suffix('.yaml')
             if not meta.is_file():
                 raise DatasetError(f'{path}: no metadata YAML ({meta.name} beside it); write one '
-                                   'with '
-                                   'bearing, condition, sample_rate_hz and the speed (docs/bags.md)')
+                                   'with bearing, condition, sample_rate_hz and the speed '
+                                   '(docs/bags.md)')
         extra = [settings.catalog_file] if settings.catalog_file else None
         rec = load_recording(path, meta, kind, extra_catalog=extra)
         cats = converter_catalogs(extra)
@@ -371,8 +371,8 @@ class _BearingRun:
         if d is None:
             if self.channels and not set(self.channels) & set(names):
                 raise DatasetError(f'{self.path}: none of the channels {self.channels} is in '
-                                   f'stream {sensor!r} '
-                                   f'(it has {", ".join(names)}); give --channels with some of these')
+                                   f'stream {sensor!r} (it has {", ".join(names)}); give '
+                                   '--channels with some of these')
             d = self.streams[sensor] = StreamDiagnoser(s.analysis_config(),
                                                        self.bearing.fault_orders(),
                                                        s.hop_s or None, s.kurtogram_every,
@@ -567,7 +567,8 @@ def read_labels(path) -> Dict[str, str]:
         if not row or not ''.join(row).strip():
             continue
         if len(row) < 2 or row[1].strip() not in CLASSES:
-            raise DatasetError(f'{path}: line {k}: truth {row[1].strip() if len(row) > 1 else ""!r} is not one of '
+            raise DatasetError(f'{path}: line {k}: truth '
+                               f'{row[1].strip() if len(row) > 1 else ""!r} is not one of '
                                f'{", ".join(CLASSES)}')
         out[_label_key(row[0].strip())] = row[1].strip()
     return out

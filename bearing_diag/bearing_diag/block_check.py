@@ -100,8 +100,9 @@ class BlockCheck:
             if abs(off) > 1.0 / fs + 1e-9 and 'header.stamp' not in self._warned:
                 self._warned.add('header.stamp')
                 v.warnings.append(f'header.stamp {stamp_s:.9f} s is {off * fs:+.1f} samples off '
-                                  f'first_sample_index / sample_rate_hz ({want:.9f} s from the stream\'s '
-                                  'first block); block analysed, stamps taken as given')
+                                  f'first_sample_index / sample_rate_hz ({want:.9f} s from the '
+                                  'stream\'s first block); block analysed, stamps taken as '
+                                  'given')
         self._expected = first_index + num_samples
         self._last_stamp = stamp_s
         return v

@@ -104,7 +104,8 @@ def configure(p: dict) -> DiagConfig:
             f"parameter 'band_mode': {p['band_mode']!r}; use one of {', '.join(BAND_MODES)}")
     if p['band_mode'] == 'fixed' and not (p['band_low_hz'] < p['band_high_hz']):
         raise ParameterError("parameters 'band_low_hz'/'band_high_hz': band_mode fixed needs "
-                             f"band_low_hz < band_high_hz (got {p['band_low_hz']}, {p['band_high_hz']})")
+                             f"band_low_hz < band_high_hz (got {p['band_low_hz']}, "
+                             f"{p['band_high_hz']})")
     if p['min_harmonics'] > p['harmonics']:
         raise ParameterError(f"parameter 'min_harmonics' ({p['min_harmonics']}) must not exceed "
                              f"'harmonics' ({p['harmonics']})")

@@ -90,8 +90,9 @@ class DiagnosticNode(Node):
         hop = (f'hop {self.hop_s:g} s' if self.hop_s else
                f'overlap {p["overlap"]:g}' if p['overlap'] >= 0 else 'overlap auto')
         self.get_logger().info(
-            f'diagnosing bearing {self.bearing.name} on {", ".join(p["accel_topics"])}; '
-            f'window {p["window_s"]:g} s, {hop}, band {p["band_mode"]}, speed: {self.arbiter.configured()}')
+            f'diagnosing bearing {self.bearing.name} on {", ".join(p["accel_topics"])}; window '
+            f'{p["window_s"]:g} s, {hop}, band {p["band_mode"]}, speed: '
+            f'{self.arbiter.configured()}')
 
     # ---------------------------------------------------------------- speed source
     def _estimator(self, sensor: str) -> VibrationEstimator:

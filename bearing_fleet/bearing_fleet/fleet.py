@@ -249,9 +249,8 @@ class FleetRunner:
         if not self.remote_servers or running_interfaces():
             return True
         self.say('no network interface is running yet; nodes started now would announce only '
-                 '127.0.0.1 and '
-                 f'the discovery server at {", ".join(self.remote_servers)} could never reach them: waiting up '
-                 f'to {timeout_s:g} s')
+                 f'127.0.0.1 and the discovery server at {", ".join(self.remote_servers)} could '
+                 f'never reach them: waiting up to {timeout_s:g} s')
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and self.stop_requested is None:
             time.sleep(0.2)
@@ -420,11 +419,11 @@ def main(args=None):
     if not runner.wait_for_network():
         if runner.stop_requested is not None:
             return 0
-        print(f'[fleet] no network interface is running after {NETWORK_WAIT_S:g} s: the discovery '
-              'server at '
-              f'{", ".join(runner.remote_servers)} could never reach nodes started now (they would announce '
-              'only 127.0.0.1); bring the network up first (systemd: After=network-online.target), or run the '
-              'server on this host (ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr,
+        print(f'[fleet] no network interface is running after {NETWORK_WAIT_S:g} s: the '
+              f'discovery server at {", ".join(runner.remote_servers)} could never reach nodes '
+              'started now (they would announce only 127.0.0.1); bring the network up first '
+              '(systemd: After=network-online.target), or run the server on this host '
+              '(ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr,
               flush=True)
         return 1
     try:

@@ -269,10 +269,11 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
         b = load_bearing(rig.monitored.catalog, extra_catalog=catalog_file or None)
         too_big = [s for s in sizes if s >= b.element_diameter_m]
         if too_big:
-            raise MatrixError(f'{src}: {size_key}: {too_big[0] / INCH_M:.4g} in ({too_big[0]:.4g} '
-                              'm) is not smaller '
-                              f'than the ball of {b.name} ({b.element_diameter_m / INCH_M:.4g} in, '
-                              f'{b.element_diameter_m:.4g} m); give sizes below the ball diameter')
+            raise MatrixError(f'{src}: {size_key}: {too_big[0] / INCH_M:.4g} in '
+                              f'({too_big[0]:.4g} m) is not smaller than the ball of {b.name} '
+                              f'({b.element_diameter_m / INCH_M:.4g} in, '
+                              f'{b.element_diameter_m:.4g} m); give sizes below the ball '
+                              'diameter')
     elif size_key != 'the rig file\'s defect.diameter_m' or 'defect_clocks' in doc:
         raise MatrixError(f'{src}: defect sizes or clocks are given but conditions is only '
                           'healthy; add '
@@ -281,9 +282,8 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     if 'defect_clocks' in doc:
         if 'outer_race' not in conds:
             raise MatrixError(f'{src}: defect_clocks is for the outer race only (the inner race '
-                              'and the balls '
-                              'turn, so their defect has no fixed position); add outer_race to conditions or '
-                              'drop defect_clocks')
+                              'and the balls turn, so their defect has no fixed position); add '
+                              'outer_race to conditions or drop defect_clocks')
         clocks = _num_list(src, 'defect_clocks', doc, positive=False)
         off = [c for c in clocks if not 0 <= c <= 12]
         if off:
@@ -421,9 +421,8 @@ def completed_row(c: Case, out_dir) -> Optional[Dict[str, str]]:
     done = json.loads(side.read_text(encoding='utf-8'))
     if done.get('settings') != json.loads(json.dumps(_settings_key(c))):
         raise MatrixError(f'{out_dir / c.case_id} was simulated with other settings (or another '
-                          'version of '
-                          'the rig file) than the matrix gives now; write to a new -o DIR, or delete that '
-                          'folder to have it redone')
+                          'version of the rig file) than the matrix gives now; write to a new '
+                          '-o DIR, or delete that folder to have it redone')
     return done['row']
 
 

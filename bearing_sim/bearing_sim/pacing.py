@@ -63,9 +63,9 @@ def real_time_step(sched: BlockSchedule, track: ShaftSpeedTrack, now_ns: int,
     if action != HOLD:
         return action == COMPUTE, None
     warning = None if sched.holding else (
-        f'shaft_state stale: last state at stream time {track.last_time_s:.3f} s, block needs {b:.3f} s; '
-        f'holding {float(track.speed[-1]):.3f} rad/s until states come again. Check that '
-        'speed_profile is running')
+        f'shaft_state stale: last state at stream time {track.last_time_s:.3f} s, block needs '
+        f'{b:.3f} s; holding {float(track.speed[-1]):.3f} rad/s until states come again. Check '
+        'that speed_profile is running')
     track.hold_until(b)
     sched.held()
     return True, warning
@@ -113,9 +113,9 @@ class ClockOwnerCheck:
             names = ', '.join(sorted({f'{ns}/{name}' if named else 'a node discovery has not named yet'
                                       for ns, name in others}))
             raise ParameterError('parameter fast_clock: another node publishes /clock on this '
-                                 'domain '
-                                 f'({names}); only one node per ROS domain may own /clock. Stop it, run '
-                                 'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
+                                 f'domain ({names}); only one node per ROS domain may own '
+                                 '/clock. Stop it, run this rig in real time '
+                                 '(fast_clock:=false), or use another ROS_DOMAIN_ID')
         return self.seen + self.discovery_s
 
     def watch(self, publishers: Callable[[], Iterable[Tuple[str, str]]], deadline: float,

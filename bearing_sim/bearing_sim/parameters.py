@@ -34,9 +34,9 @@ RPM_MAX = 6000.0
 #: The rig's gearbox, read by both nodes (speed_profile: the first stage maps motor to shaft;
 #: simulation: shaft orders and gear meshes). config/rig.yaml gives it once for both.
 GEAR_TEETH = Param('gear_teeth', list(Gearbox().teeth),
-                   'the rig gearbox: teeth z1 (input pinion), z2 '
-                   '(intermediate gear), z3 (intermediate pinion), z4 (output gear); motor/shaft = z2/z1. '
-                   'speed_profile and simulation must have the same (config/rig.yaml sets both)')
+                   'the rig gearbox: teeth z1 (input pinion), z2 (intermediate gear), z3 '
+                   '(intermediate pinion), z4 (output gear); motor/shaft = z2/z1. speed_profile '
+                   'and simulation must have the same (config/rig.yaml sets both)')
 
 #: The rig file both nodes start from (a shipped rig's name or a path; docs/rig_file.md) and its
 #: load setting. Parameters given on the command line or in a params file override its fields.
@@ -83,8 +83,8 @@ SIMULATION = (
           'catalog name of the monitored bearing: ' + ', '.join(bearing_names())
           + ', or an entry of catalog_file'),
     Param('catalog_file', '',
-          'user catalog YAML that adds or overrides bearing entries (the model needs '
-          'the model fields as well as the kinematic ones; docs/diagnostics.md); empty = $BEARING_CATALOG'),
+          'user catalog YAML that adds or overrides bearing entries (the model needs the model '
+          'fields as well as the kinematic ones; docs/diagnostics.md); empty = $BEARING_CATALOG'),
     Param('condition', 'healthy', 'health state: ' + ', '.join(CONDITIONS), read_only=False,
           choices=CONDITIONS),
     Param('defect_diameter_m', 2.0e-3, 'spall length along the rolling direction [m]', 1e-6, 0.05,
@@ -101,15 +101,15 @@ SIMULATION = (
           'bearings slip 1-2 %, so fault lines sit that much below the kinematic value)', 0.0,
           0.2),
     Param('model_mode', 'multibody',
-          "bearing model: 'multibody' (the seed's Newton-Euler model, cage "
-          "slip from the dynamics; 4-7x real time through the rig with the fast integrator) or 'reduced' "
+          "bearing model: 'multibody' (the seed's Newton-Euler model, cage slip from the "
+          "dynamics; 4-7x real time through the rig with the fast integrator) or 'reduced' "
           "(massless balls, imposed cage_slip; ~2.5x faster through the rig)",
           choices=('reduced', 'multibody')),
     Param('integrator', 'fast',
-          "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact "
-          "linearly implicit, within the accuracy goals on the damaged cases wherever the reference is "
-          "converged) or 'reference' (the original 2.44 us explicit steps, 2.6x the CPU); docs/model.md, "
-          "Fast integrator",
+          "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact linearly "
+          "implicit, within the accuracy goals on the damaged cases wherever the reference is "
+          "converged) or 'reference' (the original 2.44 us explicit steps, 2.6x the CPU); "
+          "docs/model.md, Fast integrator",
           choices=('fast', 'reference')),
     Param('model_rate_hz', 51200.0,
           'internal rate of the model and signal chain [Hz]; every stream rate '

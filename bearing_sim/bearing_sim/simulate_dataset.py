@@ -21,12 +21,13 @@ from pathlib import Path
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='simulate_dataset', formatter_class=argparse.RawDescriptionHelpFormatter,
-        description='Simulate a labelled data set from a matrix file: one bag per case (the layout of '
-        'simulate_record) and a manifest.csv. See docs/datasets.md.',
-        epilog='Local workers are processes (concurrent.futures.ProcessPoolExecutor, one case per process '
-        'at a time: the model is CPU-bound Python/numpy, so threads would share one core). With --scheduler '
-        'the cases run on a Dask cluster (dask scheduler / dask worker ADDRESS); DIR must then be the same '
-        'path on every worker. Run again with the same -o DIR to resume: complete cases are skipped.')
+        description='Simulate a labelled data set from a matrix file: one bag per case (the '
+        'layout of simulate_record) and a manifest.csv. See docs/datasets.md.',
+        epilog='Local workers are processes (concurrent.futures.ProcessPoolExecutor, one case '
+        'per process at a time: the model is CPU-bound Python/numpy, so threads would share one '
+        'core). With --scheduler the cases run on a Dask cluster (dask scheduler / dask worker '
+        'ADDRESS); DIR must then be the same path on every worker. Run again with the same -o '
+        'DIR to resume: complete cases are skipped.')
     p.add_argument('matrix', nargs='?',
                    help='matrix file (YAML) or shipped matrix name (--list lists them)')
     p.add_argument('-o', '--output', metavar='DIR',
@@ -113,7 +114,8 @@ def main(args=None) -> int:
     bad = [r for r in results if r.error]
     ok = len(results) - len(bad)
     print(f'simulate_dataset: {ok} of {len(results)} cases in {out} '
-          f'({sum(r.skipped for r in results)} were already there); manifest {out / "manifest.csv"}')
+          f'({sum(r.skipped for r in results)} were already there); manifest '
+          f'{out / "manifest.csv"}')
     for r in bad:
         print(f'simulate_dataset: failed: {r.error}', file=sys.stderr)
     return 1 if bad else 0

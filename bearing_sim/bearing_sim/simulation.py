@@ -191,7 +191,8 @@ class SimulationNode(Node):
         request_s = self.sched.stream_time_s(now_ns)
         self.pending_health = (new, defect, request_s)
         self.get_logger().info(f'health switch requested at stream time {request_s:.6f} s: '
-                               f'{health_text(new)}; effective at the first block boundary after it')
+                               f'{health_text(new)}; effective at the first block boundary after '
+                               'it')
         return SetParametersResult(successful=True)
 
     def _publish_health(self, k: int) -> None:
@@ -241,8 +242,8 @@ class SimulationNode(Node):
             if self.fast and abs(t_ns - self.fast_clock.clock_ns) > 10 ** 9:
                 self.get_logger().warning(
                     f'shaft_state is stamped {t_ns * 1e-9:.3f} s but /clock is '
-                    f'{self.fast_clock.clock_ns * 1e-9:.3f} s: '
-                    'run speed_profile with use_sim_time:=true, or the rig will only run in real time')
+                    f'{self.fast_clock.clock_ns * 1e-9:.3f} s: run speed_profile with '
+                    'use_sim_time:=true, or the rig will only run in real time')
             self._publish_health(0)
         if not self.track.add(self.sched.stream_time_s(t_ns), msg.speed_rad_s,
                               msg.motor_speed_rad_s):
@@ -284,8 +285,8 @@ class SimulationNode(Node):
         sched.advance()
         self.track.prune_before(sched.window(sched.k)[0])
         if sched.done:
-            self.get_logger().info(f'duration_s reached: {sched.k} blocks ({sched.k * self.block_s:g} s) '
-                                   'published; streaming stopped')
+            self.get_logger().info(f'duration_s reached: {sched.k} blocks '
+                                   f'({sched.k * self.block_s:g} s) published; streaming stopped')
 
     def _on_timer(self) -> None:
         """Real-time pacing: publish every block whose end the clock has passed."""
@@ -312,8 +313,9 @@ class SimulationNode(Node):
                 self.late_blocks += 1
                 self.get_logger().warning(
                     f'block {k} published {late_s * 1e3:.0f} ms after its end (computing it took '
-                    f'{(time.monotonic() - t_wall) * 1e3:.0f} ms; the rest was waiting for the CPU or for '
-                    f'shaft_state); {self.late_blocks} late so far', throttle_duration_sec=5.0)
+                    f'{(time.monotonic() - t_wall) * 1e3:.0f} ms; the rest was waiting for the '
+                    f'CPU or for shaft_state); {self.late_blocks} late so '
+                    'far', throttle_duration_sec=5.0)
 
     def _timed(self, t_wall: float, t_cpu: float, late_s: float) -> None:
         """A block computed since ``t_wall`` / ``t_cpu`` (steady / thread CPU clock [s]),
@@ -360,8 +362,9 @@ class SimulationNode(Node):
             self._publish_clock()
         if warn:
             self.get_logger().warning(
-                f'waiting for shaft_state at /clock {self.fast_clock.clock_ns * 1e-9:.3f} s: run speed_profile '
-                'with use_sim_time:=true in the same namespace', throttle_duration_sec=5.0)
+                f'waiting for shaft_state at /clock {self.fast_clock.clock_ns * 1e-9:.3f} s: run '
+                'speed_profile with use_sim_time:=true in the same '
+                'namespace', throttle_duration_sec=5.0)
 
 
 def main(args=None):

@@ -121,8 +121,9 @@ class SpeedProfileNode(Node):
         w0 = float(self.shaft.speed(0.0))
         self.get_logger().info(
             f'profile: {motor.description}; shaft speed at start {rad_s_to_rpm(w0):.1f} rpm '
-            f'({w0:.3f} rad/s), motor/shaft ratio {self.motor_ratio:g} (rig {rig.name}); shaft_state at '
-            f'{self.rate_hz:g} Hz, tachometer {self.ppr} pulse(s)/rev at {self.tach_rate_hz:g} Hz'
+            f'({w0:.3f} rad/s), motor/shaft ratio {self.motor_ratio:g} (rig {rig.name}); '
+            f'shaft_state at {self.rate_hz:g} Hz, tachometer {self.ppr} pulse(s)/rev at '
+            f'{self.tach_rate_hz:g} Hz'
             + ('; following /clock' if self.sim_time else ''))
 
     # -- publishing ---------------------------------------------------------------------

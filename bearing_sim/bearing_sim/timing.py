@@ -123,7 +123,8 @@ class StreamTiming:
             return None
         return (f'cannot keep up in real time: computing a {self.block_s:g} s block takes '
                 f'{self.ratio() * 100:.0f} % of its period ({self._times_text()}; more than '
-                f'{WARN_RATIO * 100:.0f} % leaves no margin, and blocks will be late). Remedies: {REMEDIES}')
+                f'{WARN_RATIO * 100:.0f} % leaves no margin, and blocks will be late). Remedies: '
+                f'{REMEDIES}')
 
     def _expire(self, now: float) -> None:
         while self.late_times and now - self.late_times[0][0] > LATE_WINDOW_S:
@@ -176,10 +177,10 @@ class StreamTiming:
         elif len(self.late_times) > round(LATE_WARN_SHARE * LATE_WINDOW_S / self.block_s, 6):
             level = WARN
             message = (f'{len(self.late_times)} blocks late in the last {LATE_WINDOW_S:g} s '
-                       '(worst '
-                       f'{max(x for _, x in self.late_times) * 1e3:.0f} ms after its end) while a block takes '
-                       f'{self.ratio() * 100:.0f} % of its period: the process waited for the CPU (other '
-                       f'processes) or for shaft_state; {REMEDIES}')
+                       f'(worst {max(x for _, x in self.late_times) * 1e3:.0f} ms after its end) '
+                       f'while a block takes {self.ratio() * 100:.0f} % of its period: the '
+                       'process waited for the CPU (other processes) or for shaft_state; '
+                       f'{REMEDIES}')
         else:
             message = f'keeping up: a block takes {self.ratio() * 100:.0f} % of its period'
         return Status(level, name, message, hardware_id, tuple(vals))

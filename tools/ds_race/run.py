@@ -276,8 +276,9 @@ def main():
         if roles.get(name) == 'S':
             env['ROS_SUPER_CLIENT'] = 'TRUE'
         return env
-    print(f'ds_race: order={args.order} roles={args.roles} shm={args.shm} profile={profile or "(none)"} '
-          f'domain={args.domain} reuse_hosts={args.reuse_hosts} logs={log_root}', flush=True)
+    print(f'ds_race: order={args.order} roles={args.roles} shm={args.shm} '
+          f'profile={profile or "(none)"} domain={args.domain} reuse_hosts={args.reuse_hosts} '
+          f'logs={log_root}', flush=True)
     fails = 0
     tag = str(os.getpid() % 10000)
     ns, hosts = (make_hosts(tag) if args.reuse_hosts else (None, None))

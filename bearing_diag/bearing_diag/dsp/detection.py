@@ -497,7 +497,8 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
                 loser.found = False
                 note(lev,
                      f'{_name(loser, lev)} at {loser.measured_hz:.2f} Hz is {_name(win, wev)}, '
-                          f'whose kinematic line is closer ({min(da, db):.2%} vs {max(da, db):.2%})')
+                          f'whose kinematic line is closer ({min(da, db):.2%} vs '
+                          f'{max(da, db):.2%})')
     for ev in evidences:
         ev.evidence = bool(ev.evidence and _holds(ev, min_harmonics))
     inner = [ev for ev in evidences if ev.fault_type == 'BPFI' and ev.evidence]

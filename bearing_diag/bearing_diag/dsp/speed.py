@@ -505,9 +505,9 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     f_min_hz = max(f_min_hz, 8.0 * df)
     if not (0 < f_min_hz < f_max_hz):
         raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this '
-                         'resolution '
-                         f'({df:g} Hz bins, {harmonics} harmonics below {freqs[-1]:g} Hz); lengthen the '
-                         f'window or change speed_search_min_hz/speed_search_max_hz')
+                         f'resolution ({df:g} Hz bins, {harmonics} harmonics below {freqs[-1]:g} '
+                         'Hz); lengthen the window or change '
+                         'speed_search_min_hz/speed_search_max_hz')
     # only the comb's band is needed: (harmonics + 1) x f_max plus a floor block
     kc = min(amp.shape[-1],
              int((harmonics + 1) * f_max_hz / df) + max(9, int(0.5 * f_min_hz / df)) + 2)

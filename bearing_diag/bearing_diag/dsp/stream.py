@@ -94,8 +94,9 @@ class StreamBuffer:
         channels = tuple(channels)
         if self.fs is not None and (fs != self.fs or channels != self.channels):
             events.append(StreamEvent('format', self._expected or 0, first_index,
-                                      f'sample rate or channels changed ({self.fs} Hz {self.channels} -> '
-                                      f'{fs} Hz {channels}); analysis restarted'))
+                                      f'sample rate or channels changed ({self.fs} Hz '
+                                      f'{self.channels} -> {fs} Hz {channels}); analysis '
+                                      'restarted'))
             self._buf = None
             self._expected = None
         if self._buf is None:
@@ -108,8 +109,8 @@ class StreamBuffer:
             what = (f'{first_index - self._expected} samples missing' if kind == 'gap'
                     else f'block repeats or precedes {self._expected - first_index} samples')
             events.append(StreamEvent(kind, self._expected, first_index,
-                                      f'first_sample_index {first_index}, expected {self._expected}: '
-                                      f'{what}; window reset'))
+                                      f'first_sample_index {first_index}, expected '
+                                      f'{self._expected}: {what}; window reset'))
             self._len = 0
         if self._len == 0:
             self._start_index = first_index
@@ -268,7 +269,8 @@ class StreamDiagnoser:
         idx = [i for i, c in enumerate(channels) if c in self.want_channels]
         if not idx:
             raise ValueError(f'none of the channels {list(self.want_channels)} is in the stream '
-                             f'(it has {list(channels)}); set the channels parameter to some of these')
+                             f'(it has {list(channels)}); set the channels parameter to some of '
+                             'these')
         return idx
 
     def push(self, first_index: int, fs: float, channels: Sequence[str], data, stamp_s: float,
@@ -284,8 +286,8 @@ class StreamDiagnoser:
             raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
         pre = []
         if self.buffer is not None and fs != self.fs:
-            pre.append(StreamEvent('format', 0, first_index, f'sample rate changed {self.fs:g} -> {fs:g} Hz; '
-                                   'analysis restarted'))
+            pre.append(StreamEvent('format', 0, first_index, f'sample rate changed {self.fs:g} '
+                                   f'-> {fs:g} Hz; analysis restarted'))
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
             ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)),
@@ -335,20 +337,23 @@ class StreamDiagnoser:
         if tail is None:
             if held > 0 and b._last_end is None:
                 events.append(StreamEvent('short', b._start_index, b._start_index + held,
-                                          f'stream ended after {held} samples ({held / b.fs:.3g} s), fewer than '
-                                          f'the shortest analysis window ({MIN_WINDOW} samples); not analysed'))
+                                          f'stream ended after {held} samples ({held / b.fs:.3g} '
+                                          's), fewer than the shortest analysis window '
+                                          f'({MIN_WINDOW} samples); not analysed'))
             return events, out
         x, start, t0, short = tail
         m = x.shape[-1]
         if short:
             events.append(StreamEvent('short', start, start + m,
-                                      f'stream ended after {held} samples ({held / b.fs:.3g} s), shorter than the '
-                                      f'{b.n}-sample window; its last {m} samples ({m / b.fs:.3g} s) analysed with '
-                                      f'a {m}-sample window ({b.fs / m:.3g} Hz bins instead of {b.fs / b.n:.3g} Hz)'))
+                                      f'stream ended after {held} samples ({held / b.fs:.3g} s), '
+                                      f'shorter than the {b.n}-sample window; its last {m} '
+                                      f'samples ({m / b.fs:.3g} s) analysed with a {m}-sample '
+                                      f'window ({b.fs / m:.3g} Hz bins instead of '
+                                      f'{b.fs / b.n:.3g} Hz)'))
         else:
             events.append(StreamEvent('tail', start, start + m,
-                                      f'stream ended: the last {m} samples ({m / b.fs:.3g} s, ending at the last '
-                                      f'sample) analysed as a final window'))
+                                      f'stream ended: the last {m} samples ({m / b.fs:.3g} s, '
+                                      'ending at the last sample) analysed as a final window'))
         self._analyse(x, start, t0, list(b.channels), speed_for_window, events, out)
         return events, out
 
