@@ -55,7 +55,13 @@ add_source_paths()
 
 from bearing_bag.recordings import load_cwru  # noqa: E402
 from bearing_common.catalog import load_bearing  # noqa: E402
-from bearing_diag.dsp.analysis import AnalysisConfig, SpeedInfo, StreamDiagnoser, analyze_window, constant_speed  # noqa: E402
+from bearing_diag.dsp.analysis import (  # noqa: E402
+    AnalysisConfig,
+    SpeedInfo,
+    StreamDiagnoser,
+    analyze_window,
+    constant_speed,
+)
 from bearing_diag.dsp.envelope import segment_dft  # noqa: E402
 from bearing_diag.dsp.spectrum import refine_peak  # noqa: E402
 

@@ -39,7 +39,11 @@ add_source_paths()
 
 from bearing_bag.recordings import load_recording  # noqa: E402
 from bearing_common.catalog import load_bearing  # noqa: E402
-from bearing_diag.dsp.analysis import AnalysisConfig, analyze_window, diagnose_recording  # noqa: E402
+from bearing_diag.dsp.analysis import (  # noqa: E402
+    AnalysisConfig,
+    analyze_window,
+    diagnose_recording,
+)
 from bearing_diag.dsp.spectrum import amplitude_spectrum  # noqa: E402
 from bearing_diag.dsp.speed import TachoLessSpeed, estimate_shaft_hz  # noqa: E402
 

@@ -26,7 +26,13 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 import yaml
 
-from bearing_common.catalog import CONDITIONS, DATASETS_CATALOG_PATH, CatalogError, catalog_files, load_bearing
+from bearing_common.catalog import (
+    CONDITIONS,
+    DATASETS_CATALOG_PATH,
+    CatalogError,
+    catalog_files,
+    load_bearing,
+)
 from bearing_common.units import (  # noqa: F401
     INCH_M,
     LBF_N,

@@ -24,7 +24,15 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from .errors import BagError
-from .metadata import METADATA_FILE, FileInfo, TopicInfo, build_metadata, dump_metadata, read_metadata, write_metadata
+from .metadata import (
+    METADATA_FILE,
+    FileInfo,
+    TopicInfo,
+    build_metadata,
+    dump_metadata,
+    read_metadata,
+    write_metadata,
+)
 from .qos import parse_qos_profiles
 from .reader import MCAP_MAGIC, check_mcap_file
 from .writer import LIBRARY, _DirectFile

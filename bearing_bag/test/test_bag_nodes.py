@@ -5,7 +5,13 @@ from bearing_bag.qos import make_profile
 
 def test_rclpy_qos_to_profile_and_back():
     from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        LivelinessPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
 
     from bearing_bag.player import qos_from_profiles
     from bearing_bag.recorder import qos_to_dict

@@ -9,7 +9,13 @@ import yaml
 
 from bearing_bag import BagError
 from bearing_bag.convert import recording_to_bag
-from bearing_bag.recordings import STANDARD_GRAVITY_M_S2, bag_name, block_bounds, load_generic, load_recording
+from bearing_bag.recordings import (
+    STANDARD_GRAVITY_M_S2,
+    bag_name,
+    block_bounds,
+    load_generic,
+    load_recording,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED_REAL = ROOT.parent / 'shared' / 'data' / 'real'      # CI: ../shared next to the clone

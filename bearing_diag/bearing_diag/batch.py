@@ -36,7 +36,13 @@ import numpy as np
 from bearing_bag.convert import SPEED_STATE_PERIOD_S, typestore
 from bearing_bag.errors import BagError
 from bearing_bag.reader import BagReader
-from bearing_bag.recordings import block_bounds, channel_bearings, converter_catalogs, detect_kind, load_recording
+from bearing_bag.recordings import (
+    block_bounds,
+    channel_bearings,
+    converter_catalogs,
+    detect_kind,
+    load_recording,
+)
 from bearing_common.catalog import FAULT_TYPES, CatalogError, load_bearing
 from bearing_diag.dsp.analysis import (
     DEFAULT_KURTOGRAM_EVERY,

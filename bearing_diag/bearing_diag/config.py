@@ -12,7 +12,12 @@ from typing import Dict, Optional, Sequence, Set
 
 from bearing_common.errors import ParameterError
 from bearing_common.node import Param, bearing_parameter
-from bearing_diag.dsp.analysis import BAND_MODES, DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, AnalysisConfig
+from bearing_diag.dsp.analysis import (
+    BAND_MODES,
+    DEFAULT_KURTOGRAM_EVERY,
+    DEFAULT_OVERLAP,
+    AnalysisConfig,
+)
 from bearing_diag.dsp.detection import DetectionConfig
 
 __all__ = ['PARAMS', 'DiagConfig', 'configure']

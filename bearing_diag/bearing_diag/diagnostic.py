@@ -21,14 +21,32 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from bearing_common.node import declare_all, match_logging, run_node, seconds_to_stamp, stamp_to_seconds
+from bearing_common.node import (
+    declare_all,
+    match_logging,
+    run_node,
+    seconds_to_stamp,
+    stamp_to_seconds,
+)
 from bearing_diag import messages as msgs
 from bearing_diag.block_check import BlockCheck
 from bearing_diag.config import PARAMS, configure
 from bearing_diag.dsp.analysis import StreamDiagnoser, WindowResult
-from bearing_diag.speed_arbiter import PendingBlocks, SpeedArbiter, VibrationEstimator, node_estimator
+from bearing_diag.speed_arbiter import (
+    PendingBlocks,
+    SpeedArbiter,
+    VibrationEstimator,
+    node_estimator,
+)
 from bearing_diag.status import StatusBoard, WindowSummary, rig_id, speed_status
-from bearing_msgs.msg import AccelerometerBlock, FaultDetection, OrderTrack, ShaftState, Spectrum, Tachometer
+from bearing_msgs.msg import (
+    AccelerometerBlock,
+    FaultDetection,
+    OrderTrack,
+    ShaftState,
+    Spectrum,
+    Tachometer,
+)
 
 
 class DiagnosticNode(Node):

@@ -10,7 +10,14 @@
 
 from bearing_fleet.errors import FleetFileError
 from bearing_fleet.fleet_file import Fleet, NodeSpec, Rig, load_fleet, parse_fleet
-from bearing_fleet.health import RigSummary, StatusItem, StatusStore, format_table, rig_of, summarize
+from bearing_fleet.health import (
+    RigSummary,
+    StatusItem,
+    StatusStore,
+    format_table,
+    rig_of,
+    summarize,
+)
 
 __all__ = ['FleetFileError', 'Fleet', 'NodeSpec', 'Rig', 'load_fleet', 'parse_fleet',
            'RigSummary', 'StatusItem', 'StatusStore', 'format_table', 'rig_of', 'summarize']

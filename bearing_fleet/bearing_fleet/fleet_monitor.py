@@ -25,7 +25,14 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from bearing_common.node import Param, declare_all, run_node
-from bearing_fleet.health import NO_RIG, StatusItem, StatusStore, format_table, normalize_rig, summarize
+from bearing_fleet.health import (
+    NO_RIG,
+    StatusItem,
+    StatusStore,
+    format_table,
+    normalize_rig,
+    summarize,
+)
 
 
 def level_int(level) -> int:

@@ -40,10 +40,22 @@ from bearing_common.node import (
 )
 from bearing_common.status import diagnostic_array, rig_id
 from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
-from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_defect, health_text, updated_health
+from bearing_sim.health import (
+    HEALTH_PARAMS,
+    defect_fields,
+    health_defect,
+    health_text,
+    updated_health,
+)
 from bearing_sim.model import BearingModel, ModelConfig, ModelDivergedError
 from bearing_sim.pacing import CLOCK_DISCOVERY_S, ClockOwnerCheck, FastClock, real_time_step
-from bearing_sim.parameters import SIMULATION, parameter_of, rig_config, rig_defaults, rig_parameters
+from bearing_sim.parameters import (
+    SIMULATION,
+    parameter_of,
+    rig_config,
+    rig_defaults,
+    rig_parameters,
+)
 from bearing_sim.rig.chain import RigChain
 from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.speed_track import ShaftSpeedTrack

@@ -19,7 +19,14 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .detection import Confirmation, DetectionConfig, FaultEvidence, evidence_weight
-from .plan import DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, MIN_WINDOW, AnalysisConfig, auto_overlap, window_samples
+from .plan import (
+    DEFAULT_KURTOGRAM_EVERY,
+    DEFAULT_OVERLAP,
+    MIN_WINDOW,
+    AnalysisConfig,
+    auto_overlap,
+    window_samples,
+)
 from .window import WindowResult, analyze_window
 
 __all__ = ['StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection', 'StreamDiagnoser']

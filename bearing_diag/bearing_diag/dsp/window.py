@@ -18,7 +18,13 @@ import numpy as np
 import scipy.fft as sfft
 
 from .detection import RACE_FAULTS, FaultEvidence, detect_faults
-from .envelope import decimated_window, prewhiten, segment_dft, windowed_ses, windowed_squared_envelope
+from .envelope import (
+    decimated_window,
+    prewhiten,
+    segment_dft,
+    windowed_ses,
+    windowed_squared_envelope,
+)
 from .kurtogram import fast_kurtogram
 from .order import COT_OVERSAMPLE, angle_at, lowpass_decimate, resample_to_angle
 from .plan import AnalysisConfig

@@ -2,7 +2,13 @@
 import numpy as np
 import pytest
 
-from bearing_diag.dsp.envelope import band_bins, envelope_spectrum, prewhiten, segment_dft, squared_envelope
+from bearing_diag.dsp.envelope import (
+    band_bins,
+    envelope_spectrum,
+    prewhiten,
+    segment_dft,
+    squared_envelope,
+)
 from bearing_diag.dsp.spectrum import refine_peak
 
 

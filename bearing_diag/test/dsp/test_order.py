@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from bearing_diag.dsp.order import angle_at, angle_from_pulses, lowpass_decimate, order_spectrum, resample_to_angle
+from bearing_diag.dsp.order import (
+    angle_at,
+    angle_from_pulses,
+    lowpass_decimate,
+    order_spectrum,
+    resample_to_angle,
+)
 from bearing_diag.dsp.spectrum import amplitude_spectrum, refine_peak
 
 
