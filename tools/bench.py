@@ -82,7 +82,8 @@ def summarize(values: list, date_utc: str) -> dict:
 def _table(results: dict) -> list:
     meta = results['_meta']
     m, y = meta['machine'], meta.get('yardstick', {})
-    yard = (f"reference integrator {y['value']}x real time ({y['date_utc']}{', stale' if y.get('stale') else ''})"
+    yard = (f"reference integrator {y['value']}x real time "
+            f"({y['date_utc']}{', stale' if y.get('stale') else ''})"
             if y.get('value') is not None else 'reference integrator not measured')
     lines = ['# Benchmarks', '',
              f"Machine: {m.get('cpu_model', '?')}, {m.get('cpu_count', '?')} cores; yardstick: {yard}. "

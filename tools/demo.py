@@ -357,7 +357,8 @@ def main(argv=None) -> int:
     if args.only:
         unknown = sorted(set(args.only) - {s.name for s in scenarios})
         if unknown:
-            ap.error(f'unknown scenario(s) {", ".join(unknown)}; valid: {", ".join(s.name for s in scenarios)}')
+            ap.error(f'unknown scenario(s) {", ".join(unknown)}; valid: '
+                     f'{", ".join(s.name for s in scenarios)}')
         scenarios = [s for s in scenarios if s.name in args.only]
     print(f'[demo] {len(scenarios)} rig scenarios ({sum(s.duration_s for s in scenarios):.1f} s '
           f'simulated, model {args.model_mode}) + replay of {real_bag.name}; '
@@ -380,7 +381,8 @@ def main(argv=None) -> int:
     (out / 'demo.json').write_text(json.dumps(summary, indent=2) + '\n')
     el = time.monotonic() - progress.t0
     print(f'[demo] done in {int(el // 60)}:{int(el % 60):02d}')
-    print(f'[demo] report: {out / "demo.md"} (figures in {out / "figures"}), data: {out / "demo.json"}')
+    print(f'[demo] report: {out / "demo.md"} (figures in {out / "figures"}), data: '
+          f'{out / "demo.json"}')
     print(f'[demo] bags:   {bag_root}/ (one per scenario; open with Foxglove, rosbags, or '
           f'rig-run bearing_bag player <bag>)')
     return 0

@@ -354,8 +354,10 @@ def markdown(r) -> str:
              f"{'goal met' if sm['table2_pass'] else 'GOAL NOT MET'} (<= {s['goal_pct']} %).")
     L.append(f"- Table 3: max |error| {sm['table3_max_abs_error_pct']:.3f} % -> "
              f"{'goal met' if sm['table3_pass'] else 'GOAL NOT MET'}.")
-    L.append(f"- Damaged lines stand out (SES above {thr} dB): {'met' if sm['damaged_pass'] else 'NOT MET'}.")
-    L.append(f"- Healthy lines below {thr} dB in the SES: {'met' if sm['healthy_pass'] else 'NOT MET'}.")
+    L.append(f"- Damaged lines stand out (SES above {thr} dB): "
+             f"{'met' if sm['damaged_pass'] else 'NOT MET'}.")
+    L.append(f"- Healthy lines below {thr} dB in the SES: "
+             f"{'met' if sm['healthy_pass'] else 'NOT MET'}.")
     L.append(f"- Damaged over healthy SES margin: min {sm['min_ses_margin_db']:.1f} dB "
              f"({'met' if sm['margin_pass'] else 'NOT MET'}, goal >= {MARGIN_DB:.0f} dB).")
     L.append(f"- Wall time {sm['wall_s']:.0f} s.")

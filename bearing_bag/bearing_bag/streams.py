@@ -65,7 +65,8 @@ def read_channel(path, channel: str) -> Tuple[np.ndarray, float, Dict[str, str]]
         parts.append((int(b.first_sample_index), d.reshape(len(names), ns)[names.index(channel)]))
         rates.add(float(b.sample_rate_hz))
     if not parts:
-        raise BagError(f'{path}: no accelerometer channel {channel!r}; channels: {", ".join(sorted(seen)) or "none"}')
+        raise BagError(f'{path}: no accelerometer channel {channel!r}; channels: '
+                       f'{", ".join(sorted(seen)) or "none"}')
     if len(rates) != 1:
         raise BagError(f'{path}: channel {channel!r} comes at several rates {sorted(rates)} Hz')
     parts.sort(key=lambda p: p[0])

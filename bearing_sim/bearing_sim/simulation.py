@@ -216,7 +216,8 @@ class SimulationNode(Node):
         ns_to_stamp(t_ns, m.header.stamp)
         m.header.frame_id = 'housing'
         self.pub_health.publish(m)
-        self.get_logger().info(f'bearing_health: {health_text(self.health)} from t = {t_ns * 1e-9:.6f} s, '
+        self.get_logger().info(f'bearing_health: {health_text(self.health)} from t = '
+                               f'{t_ns * 1e-9:.6f} s, '
                                + ', '.join(f'{s} sample {v}' for s, v in first.items()))
 
     def _subscribers_ready(self) -> bool:
