@@ -208,8 +208,7 @@ def _block_msgs(streams, t_from, blocks=0.1):
         for k, (fs, x, ch) in streams.items():
             n = int(round(blocks * fs))
             m = AccelerometerBlock(sensor_id=k, sample_rate_hz=fs, first_sample_index=i * n,
-                                   num_samples=n,
-                                   channel_names=ch, channel_axes=['+x'] * len(ch))
+                                   num_samples=n, channel_names=ch, channel_axes=['+x'] * len(ch))
             t0 = t_from + i * blocks
             m.header.stamp.sec, m.header.stamp.nanosec = int(t0), int(round((t0 % 1) * 1e9))
             m.data = array.array('f', np.ascontiguousarray(x[:, i * n:(i + 1) * n]).tobytes())
@@ -243,8 +242,7 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
         s.header.stamp.sec, s.header.stamp.nanosec = int(ts), int(round((ts % 1) * 1e9))
         states.append((ts, serialize_message(s)))
     env = dict(os.environ, ROS_DOMAIN_ID=str(isolated_domain_id()),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ.update({k: env[k] for k in saved})
     ns = '/bench_diag_dds'

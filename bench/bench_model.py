@@ -67,8 +67,7 @@ def _case(mode: str, fs: float, dur: float, integ: str = 'fast', max_step=None) 
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
                         mode=mode, fs=fs, dur=dur, integ=integ, max_step=max_step)
     p = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE,
-                         text=True, env=dict(os.environ))
+                         stderr=subprocess.PIPE, text=True, env=dict(os.environ))
     peak, deadline = 0.0, time.monotonic() + 600
     proc = psutil.Process(p.pid)
     while p.poll() is None:

@@ -154,8 +154,7 @@ def _soak(soak_s):
     res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
     return (res,
             {'median': round(float(np.median(lat)), 2),
-             'p99': round(float(np.percentile(lat, 99)), 2),
-             'max': round(float(lat.max()), 2)})
+             'p99': round(float(np.percentile(lat, 99)), 2), 'max': round(float(lat.max()), 2)})
 
 
 def run() -> dict:

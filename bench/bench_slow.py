@@ -65,11 +65,9 @@ def _reference_rtf() -> float:
     """The reference integrator pinned to the stand-in's core, beside its burners [x real time]."""
     import json
     code = _CASE.format(sim=str(ROOT / 'bearing_sim'), common=str(ROOT / 'bearing_common'),
-                        mode='multibody',
-                        fs=25600.0, dur=3.0, integ='reference', max_step=None)
+                        mode='multibody', fs=25600.0, dur=3.0, integ='reference', max_step=None)
     out = subprocess.run(['taskset', '-c', str(CORE), sys.executable, '-c', code],
-                         capture_output=True, text=True,
-                         timeout=600)
+                         capture_output=True, text=True, timeout=600)
     if out.returncode != 0:
         raise RuntimeError(f'reference case on the stand-in exited {out.returncode}: '
                            f'{out.stderr[-1500:]}')
@@ -86,8 +84,7 @@ def _yardstick(n_burners) -> float:
 
 def _rig(ns, diagnostic, recorder):
     return {'namespace': ns, 'preset': 'seed_600rpm', 'condition': 'outer_race',
-            'diagnostic': diagnostic,
-            'recorder': recorder,
+            'diagnostic': diagnostic, 'recorder': recorder,
             # this process is one more consumer of both accel topics: the stream waits for it too
             'parameters': {
                 'simulation': {'start_after_subscribers': int(diagnostic) + int(recorder) + 1}}}
@@ -197,8 +194,7 @@ def _latency_ms(streams, started_wall, soak_s):
            if t0 <= stamp < t0 + soak_s * 1e9]
     lat = np.array(lat) * 1e-6
     return {'median': round(float(np.median(lat)), 2),
-            'p99': round(float(np.percentile(lat, 99)), 2),
-            'max': round(float(lat.max()), 2)}
+            'p99': round(float(np.percentile(lat, 99)), 2), 'max': round(float(lat.max()), 2)}
 
 
 def run() -> dict:
@@ -211,8 +207,7 @@ def run() -> dict:
     for n_burners in range(MAX_BURNERS + 1):
         rtf = _yardstick(n_burners)
         print(f'[bench_slow] reference integrator on core {CORE} beside {n_burners} busy loop(s): '
-              f'{rtf}x real time',
-              flush=True)
+              f'{rtf}x real time', flush=True)
         if rtf <= SLOW_RTF:
             break
     out = {'rig_slow_standin': f'every process of the rig pinned to core {CORE} (taskset -c '
@@ -236,8 +231,7 @@ def run() -> dict:
     out['fleet_late_fraction_slow_multibody'] = round(worst, 5)
     out['fleet_late_fraction_slow_multibody_detail'] = {
         'rigs': len(rigs), 'late': late, 'lost': lost, 'blocks': total, 'soak_s': fleet_s,
-        'ok': worst <= LATE_LIMIT,
-        'cpu_pct_per_process': cpu,
+        'ok': worst <= LATE_LIMIT, 'cpu_pct_per_process': cpu,
         'compute_ratio': {r: timing.get(r, {}).get('compute_ratio') for r in rigs}}
     print(f'[bench_slow] two multibody rigs: {out["fleet_late_fraction_slow_multibody_detail"]}',
           flush=True)

@@ -20,8 +20,7 @@ ER16K = load_bearing('ER16K').fault_orders()
 def simulate(speed_t_s, speed_rpm, duration_s, cage_slip=0.0, defect=True):
     from bearing_sim.model import BearingModel, Defect, ModelConfig
     cfg = ModelConfig(bearing='ER16K', radial_load_n=500.0, mode='reduced', output_rate_hz=FS,
-                      seed=1,
-                      cage_slip=cage_slip,
+                      seed=1, cage_slip=cage_slip,
                       defect=Defect(kind='outer_race', diameter_m=2e-3, depth_m=0.2e-3) if defect else None)
     m = BearingModel(cfg)
     blk = m.advance(int(round(duration_s * FS)), speed_t_s, np.asarray(speed_rpm) * 2 * np.pi / 60)

@@ -72,8 +72,7 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
         'defaults': {'preset': 'seed_600rpm'},
         'rigs': [
             {'namespace': 'rig1', 'condition': 'outer_race', 'fast_clock': True,
-             'duration_s': DURATION_S,
-             'recorder': True},
+             'duration_s': DURATION_S, 'recorder': True},
             {'namespace': 'rig2', 'diagnostic': False,
              'parameters': {'simulation': {'radial_load_n': -5.0}}},
         ]}))
@@ -153,8 +152,7 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
         arr.status += [_status('/rig2/diagnostic: triaxial', 2, 'bearing fault: BPFO@y (35.37 '
                                'Hz, 20.9 dB), BPFO@z (35.37 Hz, 22.0 dB)', 'rig2'),
                        _status('/rig2/diagnostic: uniaxial', 2,
-                               'bearing fault: BPFO@uniaxial_a (35.37 Hz, 30.1 dB)',
-                               'rig2'),
+                               'bearing fault: BPFO@uniaxial_a (35.37 Hz, 30.1 dB)', 'rig2'),
                        _status('/rig2/diagnostic: shaft speed', 0, 'from shaft_state', 'rig2')]
         pub.publish(arr)
 

@@ -59,8 +59,7 @@ class _Proc:
     def __init__(self, name, cmd, env, log_dir):
         self.log_path = log_dir / f'{name}.log'
         self.proc = subprocess.Popen(cmd, env=env, stdout=open(self.log_path, 'w'),
-                                     stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+                                     stderr=subprocess.STDOUT, start_new_session=True)
 
     def output(self):
         return self.log_path.read_text(errors='replace')
@@ -121,8 +120,7 @@ def _kernel_has_netem() -> bool:
     _sh('ip', 'netns', 'add', ns)
     try:
         return _sh('ip', 'netns', 'exec', ns, 'tc', 'qdisc', 'add', 'dev', 'lo', 'root', 'netem',
-                   'delay', '1ms',
-                   check=False).returncode == 0
+                   'delay', '1ms', check=False).returncode == 0
     finally:
         _sh('ip', 'netns', 'del', ns, check=False)
 
@@ -189,8 +187,7 @@ def two_hosts(tmp_path):
                     time.sleep(0.05)
             else:
                 _sh('ip', 'link', 'add', dev['A'], 'netns', ns['A'], 'type', 'veth', 'peer',
-                    'name', dev['B'],
-                    'netns', ns['B'])
+                    'name', dev['B'], 'netns', ns['B'])
             for h in 'AB':
                 x = ('ip', 'netns', 'exec', ns[h])
                 _sh(*x, 'ip', 'addr', 'add', f'{ADDR[h]}/24', 'dev', dev[h])
@@ -199,8 +196,7 @@ def two_hosts(tmp_path):
                     _sh(*x, 'ip', 'route', 'add', '224.0.0.0/4', 'dev', dev[h])
                 if netem:
                     _sh(*x, 'tc', 'qdisc', 'add', 'dev', dev[h], 'root', 'netem', 'delay',
-                        f'{delay_s * 1e3:g}ms',
-                        'loss', f'{loss * 100:g}%')
+                        f'{delay_s * 1e3:g}ms', 'loss', f'{loss * 100:g}%')
             for h in 'AB':
                 _wait_running(ns[h], dev[h])
             return 'tc netem' if netem else ('user-space TAP link' if delay_s or loss else 'veth')

@@ -116,8 +116,7 @@ def declared(tmp_path_factory):
     out = {}
     try:
         for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder,
-                     lambda: Player(str(BAG)),
-                     FleetMonitorNode, FoxgloveBridge):
+                     lambda: Player(str(BAG)), FleetMonitorNode, FoxgloveBridge):
             node = make()
             out[node.get_name()] = {n: p.value for n, p in node._parameters.items()}
             for hook in ('finish', 'stop'):          # the recorder's writer, the player's thread

@@ -170,8 +170,7 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     rclpy_node.create_subscription(Tachometer, '/rig2/tachometer', tach, 100)
     # The shipped parameter file (preset seed_600rpm) applies in any namespace (/** keys).
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-r', '__ns:=/rig2',
-                     '--params-file', str(PARAMS),
-                     '-p', 'start_after_subscribers:=1')
+                     '--params-file', str(PARAMS), '-p', 'start_after_subscribers:=1')
     _wait_matched(rclpy_node, subs, sim)
     sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2',
                     '--params-file', str(PARAMS))

@@ -11,15 +11,13 @@ def test_bag_channel_gives_the_simulated_samples_and_speed(tmp_path):
     from bearing_sim.record import RecordSettings, simulate_recording
     from bearing_sim.rig.rig_file import load_rig
     doc = {'rig': 'cwru_stand', 'conditions': ['inner_race'], 'defect_sizes_in': [0.021],
-           'loads': ['2 hp'],
-           'duration_s': 0.3, 'settle_s': 0.1, 'model_mode': 'reduced'}
+           'loads': ['2 hp'], 'duration_s': 0.3, 'settle_s': 0.1, 'model_mode': 'reduced'}
     (case,) = expand(parse_matrix(doc))
     assert not run_dataset([case], tmp_path, workers=1)[0].error
     x, fs, shaft_hz, cond = sim2real.bag_channel(tmp_path / case.case_id)
     rec = simulate_recording(load_rig('cwru_stand'), RecordSettings(
         condition='inner_race', defect_diameter_m=case.defect_diameter_m, load='2 hp',
-        duration_s=0.3,
-        settle_s=0.1, seed=case.seed, model_mode='reduced'))
+        duration_s=0.3, settle_s=0.1, seed=case.seed, model_mode='reduced'))
     st = rec.streams[0]
     # the bag holds float32 samples of the same record
     np.testing.assert_array_equal(

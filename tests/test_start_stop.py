@@ -32,14 +32,12 @@ CWRU_BAG = ROOT / 'bags' / 'cwru_OR007_6_0'
 
 # What each executable logs once it is working (then the random moment starts).
 READY = {'speed_profile': 'profile:', 'simulation': 'first shaft_state',
-         'diagnostic': 'diagnosing bearing',
-         'recorder': 'subscribed to', 'player': 'playing'}
+         'diagnostic': 'diagnosing bearing', 'recorder': 'subscribed to', 'player': 'playing'}
 
 
 #: The package of each executable (docs/architecture.md).
 PACKAGE = {'speed_profile': 'bearing_sim', 'simulation': 'bearing_sim',
-           'diagnostic': 'bearing_diag',
-           'recorder': 'bearing_bag', 'player': 'bearing_bag'}
+           'diagnostic': 'bearing_diag', 'recorder': 'bearing_bag', 'player': 'bearing_bag'}
 
 
 def _package_of(exe: str) -> str:

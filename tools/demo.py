@@ -214,8 +214,7 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
           # it listens to both accel topics (so that the rig can wait for all three consumers
           # of each) and analyses the uniaxial stream only
           '-p', "accel_topics:=['/accel/uniaxial', '/accel/triaxial']", '-p',
-          "sensors:=['uniaxial']",
-          '-r', 'shaft_state:=/shaft_state',
+          "sensors:=['uniaxial']", '-r', 'shaft_state:=/shaft_state',
           '-r', 'tachometer:=/tachometer', '-p', f'window_s:={sc.table_window_s}',
           '-p', f'hop_s:={table_hop}', '-p', 'persistence:=1')
     start('bearing_sim', 'speed_profile', '-p', 'use_sim_time:=true', '-p', f'preset:={sc.preset}')

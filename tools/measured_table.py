@@ -104,8 +104,7 @@ def rows(r: Reports) -> list:
     bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)',
           ['sim_multibody_rtf'],
           r.fig('sim_multibody_rtf', 'x real time') + r.per_yardstick('sim_multibody_rtf'),
-          '>= 10x',
-          '[model](docs/model.md#performance)')
+          '>= 10x', '[model](docs/model.md#performance)')
     bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'],
           r.fig('sim_reduced_rtf', 'x real time') + r.per_yardstick('sim_reduced_rtf'),
           '>= 50x', '[model](docs/model.md#performance)')
@@ -135,8 +134,7 @@ def rows(r: Reports) -> list:
     bench('Rigs one machine holds in real time, multibody (reduced)',
           ['fleet_rigs_realtime_multibody', 'fleet_rigs_realtime_reduced'],
           f"{r.fig('fleet_rigs_realtime_multibody')} ({r.fig('fleet_rigs_realtime_reduced')})",
-          '>= 2 (>= 4)',
-          '[fleet](docs/fleet.md#how-many-rigs-one-machine-holds)')
+          '>= 2 (>= 4)', '[fleet](docs/fleet.md#how-many-rigs-one-machine-holds)')
     bench('Diagnostic node over DDS, own process (pipeline alone), x real time',
           ['diag_rtf_node_dds', 'diag_rtf_pipeline'],
           f"{r.fig('diag_rtf_node_dds', 'x')} ({r.fig('diag_rtf_pipeline', 'x')})", '>= 50x',
@@ -148,8 +146,7 @@ def rows(r: Reports) -> list:
     bench('Recorder: lost at 10x the rig rates; late topic subscribed after (max)',
           ['recorder_loss_10x', 'recorder_late_topic_ms_max'],
           f"{r.fig('recorder_loss_10x', ' lost')}; {r.fig('recorder_late_topic_ms_max', ' ms')}",
-          '0; < 500 ms',
-          '[bags](docs/bags.md)')
+          '0; < 500 ms', '[bags](docs/bags.md)')
     cap = r.value('player_rate_cap')
     top = r.value('player_max_rate')
     capped = ' (the `rate` parameter\'s maximum)' if cap is not None and top == cap else ''
@@ -160,8 +157,7 @@ def rows(r: Reports) -> list:
     bench('Tacho-less speed error, CWRU (verdicts as with a speed input)',
           ['tacholess_speed_error_cwru_pct', 'tacholess_verdicts_equal'],
           f"{r.fig('tacholess_speed_error_cwru_pct', ' %')} ({r.fig('tacholess_verdicts_equal')})",
-          '<= 0.5 %',
-          '[diagnostics](docs/diagnostics.md)')
+          '<= 0.5 %', '[diagnostics](docs/diagnostics.md)')
     bench('Foxglove bridge: accel blocks forwarded under load, both subprotocols; CPU per rig',
           ['foxglove_bridge_accel_forwarded_fraction', 'foxglove_bridge_cpu_pct_per_rig'],
           f"{r.fig('foxglove_bridge_accel_forwarded_fraction')}; "
@@ -216,8 +212,7 @@ def main(argv=None) -> int:
     if ns.check:
         if new != text:
             print(f'{ns.readme}: the Measured table differs from reports/*.json; run '
-                  'tools/measured_table.py',
-                  file=sys.stderr)
+                  'tools/measured_table.py', file=sys.stderr)
             return 1
         return 0
     if new != text:

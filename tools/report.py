@@ -417,8 +417,7 @@ def _write_md(path: Path, s: dict, results) -> None:
                                  ('seed_experiment_hz', 'seed experiment [Hz]'),
                                  ('vs_seed_experiment_pct', 'model vs seed experiment'),
                                  ('seed_model_hz', "seed's model [Hz]"),
-                                 ('resolution_hz', 'bin [Hz]'),
-                                 ('snr_db', 'SNR [dB]')]), '']
+                                 ('resolution_hz', 'bin [Hz]'), ('snr_db', 'SNR [dB]')]), '']
     if s['table2']:
         worst = max(abs(r['error_pct']) for r in s['table2'])
         L += [f'Largest difference to theory: {worst:.2f} % (the seed\'s model: up to 1.59 %).',
@@ -431,8 +430,7 @@ def _write_md(path: Path, s: dict, results) -> None:
                                   ('resolution_orders', 'bin [orders]')]),
           '',
           'The seed\'s model agreed with its experiment within 2 % and with theory within 3.25 %.',
-          '',
-          '## Healthy vs damaged: does the diagnostic node tell them apart?', '',
+          '', '## Healthy vs damaged: does the diagnostic node tell them apart?', '',
           'Rolling detection: the node with its defaults (1 s windows, 3 consecutive windows of '
           'evidence). Long window: the table instance.', '',
           _md_table(s['health'], [('scenario', 'scenario'), ('condition', 'condition'),

@@ -306,8 +306,7 @@ def markdown(r) -> str:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} | {x['cage_slip_pct']:.1f} |")
     L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)',
-          '',
-          '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
+          '', '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
     for x in r['table3']:
         L.append(f"| {x['harmonic']}xBPOO | {x['theory_order']:.4f} | {x['model_order']:.4f} | "
                  f"{x['error_pct']:+.3f} |")

@@ -161,8 +161,7 @@ def _tach_messages(ts, ser, rec: Recording, block_duration_s: float, start_time_
         t_ns = sample_time_ns(start_time_ns, first, ref.sample_rate_hz)
         t_ref = (t_ns - start_time_ns) * 1e-9
         m = Tach(_header(ts, t_ns, rec.shaft_id), rec.shaft_id, int(rec.pulses_per_revolution),
-                 int(i0),
-                 np.ascontiguousarray(np.maximum(p[i0:i1] - t_ref, 0.0)))
+                 int(i0), np.ascontiguousarray(np.maximum(p[i0:i1] - t_ref, 0.0)))
         yield t_ns, 1, '/tachometer', ser(m, Tach.__msgtype__)
 
 

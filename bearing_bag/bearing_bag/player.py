@@ -60,8 +60,7 @@ PARAMS = (
     Param('clock_hz', 100.0, '/clock publication rate [Hz of wall time]', 1.0, 1000.0),
     Param('delay_s', 0.0, 'wait before the first message [s]', 0.0, 3600.0),
     Param('wait_for_subscribers', 0,
-          'wait until every played topic has this many matched subscriptions',
-          0, 1000),
+          'wait until every played topic has this many matched subscriptions', 0, 1000),
 )
 
 

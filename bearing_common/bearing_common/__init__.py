@@ -15,5 +15,4 @@ from .catalog import CONDITIONS, FAULT_TYPES, Bearing, bearing_names, bpfo_hz, l
 from .errors import CatalogError, ParameterError
 
 __all__ = ['CONDITIONS', 'FAULT_TYPES', 'Bearing', 'CatalogError', 'ParameterError',
-           'bearing_names', 'bpfo_hz',
-           'load_bearing']
+           'bearing_names', 'bpfo_hz', 'load_bearing']

@@ -40,8 +40,7 @@ __all__ = ['ParameterError', 'MessageTypeError', 'Param', 'declare', 'declare_al
            'parameter_error_text',
            'import_message_type', 'stamp_to_ns', 'ns_to_stamp', 'stamp_to_seconds',
            'seconds_to_stamp', 'refuse_unknown_parameters', 'bearing_parameter', 'matched_text',
-           'match_logging',
-           'matched_policies', 'match_offered_qos', 'run_node']
+           'match_logging', 'matched_policies', 'match_offered_qos', 'run_node']
 
 
 class MessageTypeError(ValueError):
@@ -201,8 +200,7 @@ def parameter_error_text(exc) -> str:
         return _no_value_text(m.group(1) if m else text.rsplit(': ', 1)[-1], None)
     if isinstance(exc, InvalidParameterTypeException):
         m = re.search(r"parameter '([^']*)' to '(.*)' of type '(\w+)', expecting type "
-                      r"'(?:Type\.)?(\w+)'",
-                      text)
+                      r"'(?:Type\.)?(\w+)'", text)
         if m:
             name, value, given, wanted = m.groups()
             hint = ''

@@ -13,8 +13,7 @@ import numpy as np
 from scipy.constants import g as STANDARD_GRAVITY_M_S2  # 9.80665 m/s^2 (CGPM 1901, exact)
 
 __all__ = ['STANDARD_GRAVITY_M_S2', 'NS_PER_S', 'RAD_S_PER_RPM', 'INCH_M', 'LBF_N', 'HP_W',
-           'rpm_to_rad_s',
-           'rad_s_to_rpm', 'g_to_m_s2', 'seconds_to_ns', 'ns_to_seconds']
+           'rpm_to_rad_s', 'rad_s_to_rpm', 'g_to_m_s2', 'seconds_to_ns', 'ns_to_seconds']
 
 #: Nanoseconds per second (ROS time stamps are integer nanoseconds).
 NS_PER_S = 1_000_000_000

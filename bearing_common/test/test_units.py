@@ -49,7 +49,6 @@ def test_conditions_are_the_bearing_health_message_constants():
     from bearing_msgs.msg import BearingHealth
     assert CONDITIONS == tuple(getattr(BearingHealth, n) for n in
                                ('CONDITION_HEALTHY', 'CONDITION_OUTER_RACE',
-                                'CONDITION_INNER_RACE',
-                                'CONDITION_BALL'))
+                                'CONDITION_INNER_RACE', 'CONDITION_BALL'))
     assert sorted(CONDITIONS) == sorted(getattr(BearingHealth, n) for n in dir(BearingHealth)
                                         if n.startswith('CONDITION_'))

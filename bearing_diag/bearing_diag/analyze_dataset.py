@@ -103,8 +103,7 @@ def main(args=None) -> int:
                         shaft_speed_rpm=ns.shaft_speed_rpm, meta=ns.meta)
     try:
         results = run_batch(inputs, settings, ns.workers, ns.scheduler,
-                            progress=not ns.no_progress,
-                            scheduler_timeout_s=ns.scheduler_timeout)
+                            progress=not ns.no_progress, scheduler_timeout_s=ns.scheduler_timeout)
     except OSError as exc:             # Dask: scheduler not reachable
                                        # (a TimeoutError is an OSError)
         print(f'analyze_dataset: error: cannot reach the Dask scheduler {ns.scheduler!r} ({exc}); '

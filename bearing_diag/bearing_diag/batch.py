@@ -203,8 +203,7 @@ def node_speed(settings: Settings, fault_orders: Dict[str, float]) -> SpeedArbit
     received at time 0 and never go stale (a file has no receive time)."""
     return SpeedArbiter(settings.shaft_speed_rpm,
                         lambda sensor: node_estimator(settings.speed_search_min_hz,
-                                                      settings.speed_search_max_hz,
-                                                      fault_orders),
+                                                      settings.speed_search_max_hz, fault_orders),
                         math.inf)
 
 
@@ -268,8 +267,7 @@ def _bag_events(reader, settings: Settings) -> Iterator[tuple]:
         elif given and kind == 'bearing_msgs/Tachometer':
             t = ts.deserialize_cdr(m.data, 'bearing_msgs/msg/Tachometer')
             yield ('tach', _stamp(t.header.stamp), np.asarray(t.pulse_offsets_s),
-                   int(t.first_pulse_index),
-                   int(t.pulses_per_revolution))
+                   int(t.first_pulse_index), int(t.pulses_per_revolution))
 
 
 def _stamp(st) -> float:
@@ -382,8 +380,7 @@ class _BearingRun:
             d = self.streams[sensor] = StreamDiagnoser(s.analysis_config(),
                                                        self.bearing.fault_orders(),
                                                        s.hop_s or None, s.kurtogram_every,
-                                                       self.channels or None,
-                                                       s.overlap)
+                                                       self.channels or None, s.overlap)
         self._collect(sensor,
                       *d.push(first, fs, names, data, stamp, self.speed.callback(sensor)[0]))
 
@@ -392,8 +389,7 @@ class _BearingRun:
                                                  # as the node at end of stream
             self._collect(sensor, *d.flush(self.speed.callback(sensor)[0]))
         _summarise(self.path, self.settings, self.res, self.streams, self.channels, self.windows,
-                   self.shaft_hz,
-                   has_speed, self.speed)
+                   self.shaft_hz, has_speed, self.speed)
         return self.res
 
     def _collect(self, sensor: str, evs, out) -> None:

@@ -80,8 +80,7 @@ class DiagnosticNode(Node):
         self.accel_topics = [self.resolve_topic_name(topic) for topic in p['accel_topics']]
         for topic, resolved in zip(p['accel_topics'], self.accel_topics):
             self.create_subscription(AccelerometerBlock, topic, lambda msg,
-                                     t=resolved: self._on_block(msg, t),
-                                     qos(p['queue_depth']),
+                                     t=resolved: self._on_block(msg, t), qos(p['queue_depth']),
                                      event_callbacks=match_logging(self, topic))
         # speed messages come ~20x as often as blocks
         # (200 Hz vs 10 Hz on the rig): keep as much time
@@ -138,8 +137,7 @@ class DiagnosticNode(Node):
     def _on_tachometer(self, msg: Tachometer) -> None:
         first = self.arbiter.topic_seen() is None
         self.arbiter.add_pulses(stamp_to_seconds(msg.header.stamp), msg.pulse_offsets_s,
-                                msg.first_pulse_index,
-                                msg.pulses_per_revolution, self._now())
+                                msg.first_pulse_index, msg.pulses_per_revolution, self._now())
         self._speed_arrived('tachometer', first)
 
     # ---------------------------------------------------------------- data

@@ -60,8 +60,7 @@ def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: 
     frequency)."""
     ev = det.evidence
     m = FaultDetection(header=Header(stamp=stamp), fault_type=det.fault_type, bearing=bearing,
-                       sensor_id=sensor,
-                       channel_name=det.channel, detected=bool(det.detected),
+                       sensor_id=sensor, channel_name=det.channel, detected=bool(det.detected),
                        consecutive_windows=int(det.consecutive_windows),
                        shaft_speed_rad_s=2.0 * math.pi * shaft_hz,
                        expected_hz=float(ev.expected_hz))

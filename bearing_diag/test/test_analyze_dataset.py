@@ -64,8 +64,7 @@ def test_dask_cluster_gives_the_local_table(tmp_path):
     """A real Dask cluster (scheduler + one worker process on loopback) started by the test."""
     distributed = pytest.importorskip('distributed')
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  host='127.0.0.1',
-                                  dashboard_address=None) as cluster:
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
         code, _, err = _run(OR, IR, '--scheduler', cluster.scheduler_address, '-o',
                             tmp_path / 'dask.csv')
     assert code == 0, err

@@ -55,8 +55,7 @@ CASES = [
     ('shaft_state covers not, tachometer does', dict(shaft_state=(5, 8), tachometer=(0, 3)),
      'tachometer', None, True),
     ('a topic came but covers not: stale, no fallback to the parameter',
-     dict(rpm=1800.0, shaft_state=(5, 8)),
-     'stale', 0.0, False),
+     dict(rpm=1800.0, shaft_state=(5, 8)), 'stale', 0.0, False),
 ]
 
 

@@ -34,8 +34,7 @@ VERDICTS = [
     ('speed topic stopped covering', win(source='stale', shaft_hz=0.0), STALE,
      'fault search paused'),
     ('estimate not locked, with candidates',
-     win(source='estimate_unstable', shaft_hz=0.0, estimate=UNLOCKED),
-     WARN, 'speed uncertain'),
+     win(source='estimate_unstable', shaft_hz=0.0, estimate=UNLOCKED), WARN, 'speed uncertain'),
     ('shaft at standstill', win(shaft_hz=0.0), STALE, 'standstill'),
     ('parameter speed, healthy', win(source='parameter', shaft_hz=29.9), OK, 'no bearing fault'),
 ]
@@ -54,8 +53,7 @@ def test_uncertain_estimate_names_the_candidates():
 
 def status(windows=(), last=None, age=0.1, notes=(), restarted=''):
     return sensor_status('/rig1/diagnostic: triaxial', 'rig1/triaxial', 'ER16K', age, 2.0,
-                         list(windows), last,
-                         notes, restarted)
+                         list(windows), last, notes, restarted)
 
 
 FAULT = win(detected=['BPFO@x (35.40 Hz, 30.1 dB)'], stamp=1.0)
@@ -73,8 +71,7 @@ SENSOR = [
     ('data stopped: STALE over the last verdict', dict(last=FAULT, age=2.5), STALE,
      'no data for 2.5 s'),
     ('data stopped: STALE over a healthy window since the last status',
-     dict(windows=[win()], last=win(), age=2.5),
-     STALE, 'no data for 2.5 s'),
+     dict(windows=[win()], last=win(), age=2.5), STALE, 'no data for 2.5 s'),
     ('a fault found after the data stopped still shows once, with the data age',
      dict(windows=[FAULT], last=FAULT, age=2.5), ERROR,
      'bearing fault: BPFO@x (35.40 Hz, 30.1 dB); no data for 2.5 s'),
@@ -110,8 +107,7 @@ CONFIDENT = EstimateState(23.7, True, True, 2.5, 5, '1422.0 rpm')
 SPEED = [
     ('shaft_state live', 'shaft_state', 0.1, 0.0, None, OK, 'shaft_state', 'from shaft_state'),
     ('shaft_state live overrides the parameter, and says so', 'shaft_state', 0.1, 1797.0, None, OK,
-     'shaft_state',
-     'overrides the parameter shaft_speed_rpm = 1797'),
+     'shaft_state', 'overrides the parameter shaft_speed_rpm = 1797'),
     ('shaft_state stopped', 'shaft_state', 2.5, 0.0, None, STALE, 'shaft_state',
      'stopped 2.5 s ago'),
     ('tachometer', 'tachometer', 0.1, 0.0, None, OK, 'tachometer', 'from tachometer'),

@@ -423,8 +423,7 @@ def main(args=None):
               f'discovery server at {", ".join(runner.remote_servers)} could never reach nodes '
               'started now (they would announce only 127.0.0.1); bring the network up first '
               '(systemd: After=network-online.target), or run the server on this host '
-              '(ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr,
-              flush=True)
+              '(ROS_DISCOVERY_SERVER=127.0.0.1:PORT)', file=sys.stderr, flush=True)
         return 1
     try:
         runner.start(stamp)

@@ -58,14 +58,11 @@ NODE_EXECUTABLES = {
 }
 #: what a rig's recorder records by default (relative names: the rig's own topics).
 RECORDER_TOPICS = ('shaft_state', 'tachometer', 'accel/triaxial', 'accel/uniaxial',
-                   'bearing_health',
-                   'fault_detection')
+                   'bearing_health', 'fault_detection')
 FLEET_KEYS = ('domain_id', 'on_failure', 'status_period_s', 'stop_timeout_s', 'monitor', 'bag_dir',
-              'defaults',
-              'rigs')
+              'defaults', 'rigs')
 RIG_KEYS = ('namespace', 'preset', 'profile', 'condition', 'model_mode', 'bearing', 'fast_clock',
-            'duration_s',
-            'diagnostic', 'recorder', 'parameters')
+            'duration_s', 'diagnostic', 'recorder', 'parameters')
 _SEGMENT = re.compile(r'[A-Za-z][A-Za-z0-9_]*')
 
 
@@ -380,11 +377,9 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
         on_failure=_typed(source, 'on_failure', 'on_failure', g('on_failure', 'keep_running'), str,
                           choices=ON_FAILURE),
         status_period_s=_typed(source, 'status_period_s', 'status_period_s',
-                               g('status_period_s', 5.0), float,
-                               0.0, 86400.0),
+                               g('status_period_s', 5.0), float, 0.0, 86400.0),
         stop_timeout_s=_typed(source, 'stop_timeout_s', 'stop_timeout_s',
-                              g('stop_timeout_s', 10.0), float,
-                              0.1, 600.0),
+                              g('stop_timeout_s', 10.0), float, 0.1, 600.0),
         monitor=_typed(source, 'monitor', 'monitor', g('monitor', True), bool),
         bag_dir=_typed(source, 'bag_dir', 'bag_dir', g('bag_dir', 'bags'), str))
 

@@ -53,8 +53,7 @@ def test_split_name(name, parts):
     ('bearing fault: BPFO', (), ['BPFO']),
     # as the diagnostic node writes it: name@channel (frequency, SNR), per channel
     ('bearing fault: BPFO@y (35.37 Hz, 20.9 dB), BPFO@z (35.37 Hz, 22.0 dB), BSF@x (12.1 Hz, 9.0 '
-     'dB)', (),
-     ['BPFO', 'BSF']),
+     'dB)', (), ['BPFO', 'BSF']),
     ('bearing fault: BPFI@uniaxial_a (88.01 Hz, 30.2 dB); block gap: 2 missing', (), ['BPFI']),
     ('bearing fault: BPFO, BSF; gap of 2 blocks', (), ['BPFO', 'BSF']),
     ('fault evidence, not yet persistent: BPFI', (), []),

@@ -120,8 +120,7 @@ class ClockOwnerCheck:
 
     def watch(self, publishers: Callable[[], Iterable[Tuple[str, str]]], deadline: float,
               now: Callable[[], float] = time.monotonic,
-              sleep: Callable[[float], None] = time.sleep,
-              period_s: float = 0.05) -> None:
+              sleep: Callable[[float], None] = time.sleep, period_s: float = 0.05) -> None:
         """At start-up (before the node spins): :meth:`look` once per ``period_s`` until
         ``deadline`` [s] (and, while an unnamed publisher is waited for, until its naming
         time). After that the node looks once per keep-alive tick until its first block is out,

@@ -24,8 +24,7 @@ from .rig.rig_file import DEFAULT_RIG, RigFile, load_rig, rig_names
 from .rig.sensors import SENSOR_MODELS
 
 __all__ = ['GEAR_TEETH', 'RIG', 'LOAD', 'SIMULATION', 'SPEED_PROFILE', 'rig_config',
-           'rig_defaults',
-           'speed_profile_defaults', 'rig_parameters', 'parameter_of']
+           'rig_defaults', 'speed_profile_defaults', 'rig_parameters', 'parameter_of']
 
 PROFILES = ('constant', 'ramp', 'steps', 'file')
 RPM_MAX = 6000.0
@@ -109,8 +108,7 @@ SIMULATION = (
           "multibody model's integrator: 'fast' (6.5 us steps, stiff ball contact linearly "
           "implicit, within the accuracy goals on the damaged cases wherever the reference is "
           "converged) or 'reference' (the original 2.44 us explicit steps, 2.6x the CPU); "
-          "docs/model.md, Fast integrator",
-          choices=('fast', 'reference')),
+          "docs/model.md, Fast integrator", choices=('fast', 'reference')),
     Param('model_rate_hz', 51200.0,
           'internal rate of the model and signal chain [Hz]; every stream rate '
           'must divide it', 1000.0, 400000.0),
@@ -148,8 +146,7 @@ SIMULATION = (
     Param('housing_participation', [0.25, 0.1],
           'effective-mass share of each casing mode (sum <= 1)'),
     Param('structural_noise_m_s2', 0.3,
-          'broadband structure-borne noise at the reference speed [m/s^2 rms]',
-          0.0, 100.0),
+          'broadband structure-borne noise at the reference speed [m/s^2 rms]', 0.0, 100.0),
     Param('sensor_noise', True, 'add the electrical noise of the accelerometers'),
     Param('triaxial_sensor_model', 'PCB_356A17', 'triaxial accelerometer model',
           choices=tuple(SENSOR_MODELS)),
@@ -177,8 +174,7 @@ _PATH_PARAMETERS = {'modes_hz': 'housing_modes_hz', 'damping': 'housing_damping_
 _RIG_FIELDS = {'model_rate_hz': False, 'block_duration_s': False, 'shaft_1x_m_s2': True,
                'shaft_harmonics': False,
                'mesh_m_s2': True, 'mesh_harmonics': False, 'mesh_modulation': False,
-               'sensor_noise': False,
-               'seed': False}
+               'sensor_noise': False, 'seed': False}
 
 
 def parameter_of(field: str) -> str:

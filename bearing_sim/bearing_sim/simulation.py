@@ -95,8 +95,7 @@ class SimulationNode(Node):
         model_cfg = dict(bearing=self.bearing_data, radial_load_n=p['radial_load_n'],
                          mode=p['model_mode'],
                          integrator=p['integrator'], output_rate_hz=self.model_rate_hz,
-                         seed=p['seed'],
-                         cage_slip=p['cage_slip'], **self.rig.mount())
+                         seed=p['seed'], cage_slip=p['cage_slip'], **self.rig.mount())
         try:
             self.model = BearingModel(ModelConfig(defect=defect, **model_cfg))
         except ValueError as exc:
@@ -369,8 +368,7 @@ class SimulationNode(Node):
         if not self.sched.done and self.sched.k == 0:
             self.owner_check.look(self._clock_publishers(), time.monotonic())
         t_ns, warn = self.fast_clock.tick(time.monotonic(), self.sched.done,
-                                          self._subscribers_ready,
-                                          self.sched.timeout_s)
+                                          self._subscribers_ready, self.sched.timeout_s)
         if t_ns is not None:
             self._publish_clock()
         if warn:

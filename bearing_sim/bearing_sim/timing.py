@@ -37,8 +37,7 @@ import numpy as np
 from bearing_common.status import OK, WARN, Status
 
 __all__ = ['WARN_RATIO', 'CHECK_BLOCKS', 'CHECK_S', 'RECENT_BLOCKS', 'LATE_WINDOW_S',
-           'LATE_WARN_SHARE',
-           'ITEM', 'REMEDIES', 'StreamTiming']
+           'LATE_WARN_SHARE', 'ITEM', 'REMEDIES', 'StreamTiming']
 
 #: A block whose computation takes more than this share of its period leaves no margin.
 WARN_RATIO = 0.7

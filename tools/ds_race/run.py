@@ -121,8 +121,7 @@ def link_down(ns):
     out = []
     for h in 'AB':
         state = sh('ip', 'netns', 'exec', ns[h], 'cat',
-                   f'/sys/class/net/vdr{h}{ns[h][4:]}/operstate',
-                   check=False).stdout.strip()
+                   f'/sys/class/net/vdr{h}{ns[h][4:]}/operstate', check=False).stdout.strip()
         if state != 'up':
             out.append(f'{h}:{state}')
     return out

@@ -45,8 +45,7 @@ __all__ = ['BAND_MODES', 'DEFAULT_OVERLAP', 'DEFAULT_KURTOGRAM_EVERY', 'AUTO_OVE
            'auto_overlap', 'AnalysisConfig', 'window_samples', 'MIN_WINDOW', 'WindowPlan',
            'plan_windows',
            'WindowResult', 'analyze_window', 'StreamEvent', 'StreamBuffer', 'FaultTracker',
-           'Detection',
-           'SpeedInfo', 'StreamDiagnoser', 'constant_speed', 'tacholess_speed',
+           'Detection', 'SpeedInfo', 'StreamDiagnoser', 'constant_speed', 'tacholess_speed',
            'diagnose_recording']
 
 

@@ -641,8 +641,7 @@ class TachoLessSpeed:
         """
         env: list = []
         cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders,
-                                 self.harmonics,
-                                 envelope_out=env)
+                                 self.harmonics, envelope_out=env)
         self._windows.append(cands)
         del self._windows[:-self.history]
         r = self._pool()
@@ -666,8 +665,7 @@ class TachoLessSpeed:
             return r
         unc = c.resolution if math.isfinite(c.resolution) else float('nan')
         return TachoLessResult(c.shaft_hz, 'locked', r.candidates, r.windows_used, r.margin,
-                               float(unc),
-                               f'comb+{src}')
+                               float(unc), f'comb+{src}')
 
     def _modulation_winner(self, cands, r, env):
         """(candidate, source) of the one distinct speed whose fault modulation explains the

@@ -237,8 +237,7 @@ class StreamDiagnoser:
     """
 
     def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float],
-                 hop_s: Optional[float] = None,
-                 kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY,
+                 hop_s: Optional[float] = None, kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY,
                  channels: Optional[Sequence[str]] = None,
                  overlap: float = DEFAULT_OVERLAP, confirm_early: bool = True):
         cfg.validate()
