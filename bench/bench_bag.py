@@ -343,7 +343,8 @@ def player_max_rate() -> dict:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
-    limit = f'missed at {broke:g}x' if broke is not None else f'the rate parameter maximum ({cap:g}x)'
+    limit = (f'missed at {broke:g}x' if broke is not None
+             else f'the rate parameter maximum ({cap:g}x)')
     return {'player_max_rate': best, 'player_max_rate_limit': limit, 'player_rate_cap': cap,
             'player_rates': detail}
 

@@ -330,7 +330,8 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
             raise RuntimeError(f'{k}: {len(v)} results after {warm_s:g} s of data; log {log.name}')
         rtf.append((v[-1][1] - v[0][1]) / (v[-1][0] - v[0][0]))
     cpu = cpu[:-1]                   # not the wait for the tail window
-    busy = 100 * (cpu[-1][1] - cpu[0][1]) / max(cpu[-1][0] - cpu[0][0], 1e-9) if len(cpu) > 1 else float('nan')
+    busy = (100 * (cpu[-1][1] - cpu[0][1]) / max(cpu[-1][0] - cpu[0][0], 1e-9) if len(cpu) > 1
+            else float('nan'))
     return min(rtf), rss, busy
 
 

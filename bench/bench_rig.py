@@ -94,7 +94,8 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died and not until(blocks):
-        note = f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): {died}; log {log.name}'
+        note = (f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): '
+                f'{died}; log {log.name}')
         print(f'[bench_rig] {note}', file=sys.stderr)
         text = 'EXITED EARLY: ' + note + '\n' + text
     return blocks, text

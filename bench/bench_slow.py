@@ -101,7 +101,8 @@ def _cpu_seconds(launcher):
     for p in kids:
         try:
             cmd = ' '.join(p.cmdline())
-            kind = next((k for k in ('speed_profile', 'simulation', 'diagnostic', 'recorder') if f'/{k}' in cmd),
+            kind = next((k for k in ('speed_profile', 'simulation', 'diagnostic', 'recorder')
+                         if f'/{k}' in cmd),
                         None)
             if kind:
                 t = p.cpu_times()

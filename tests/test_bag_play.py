@@ -109,7 +109,8 @@ def test_cwru_bag_topic_selection_offset_and_rate(rclpy_node, start_node, tmp_pa
     # 8.1 s of bag in 1.62 s of wall time at rate 5: measured at this subscriber within
     # 5 +- 0.4 (8 %), so 6.25 (a 25 % pacing error) fails.
     t = [ts for ts, _ in blocks.items]
-    assert _measured_rate(t, [m.first_sample_index / 12000 for m in got]) == pytest.approx(5.0, abs=0.4)
+    assert (_measured_rate(t, [m.first_sample_index / 12000 for m in got])
+            == pytest.approx(5.0, abs=0.4))
     # The bag starts at the recording's date (MAT-file header: Mon Jan 31 13:59:43 2000),
     # so /clock runs from there + the 2 s offset, never from 0 ("time not set").
     start_s = datetime(2000, 1, 31, 13, 59, 43, tzinfo=timezone.utc).timestamp()

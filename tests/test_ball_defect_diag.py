@@ -21,7 +21,8 @@ def test_simulated_ball_defect_is_bsf_not_bpfi():
     _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
     x = acc[int(0.2 * 25600):].T
     out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+           for k in orders}
     assert det['BSF'] >= len(out) - 1
     assert det['BPFI'] == 0 and det['BPFO'] == 0, det
 
@@ -41,7 +42,8 @@ def test_multibody_ball_defect_is_bsf_not_bpfi():
     _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
     x = acc[int(0.2 * 25600):].T
     out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+           for k in orders}
     assert len(out) == 3
     assert det['BSF'] == 2, det
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det

@@ -39,7 +39,8 @@ def test_repeat_records_the_range_and_a_partial_run_keeps_the_rest(tmp_path):
     assert out['_runs']['other_mb_s'] == {**first['_runs']['other_mb_s'], 'stale': True}
     md = (reports / 'bench.md').read_text()
     assert f"| `fake_rtf` | 2.0 | 1.0 - 3.0 | 3 | {out['_runs']['fake_rtf']['date_utc']} |" in md
-    assert f"| `other_mb_s` | 7.5 |  | 1 | {first['_runs']['other_mb_s']['date_utc']} **stale** |" in md
+    assert (f"| `other_mb_s` | 7.5 |  | 1 | {first['_runs']['other_mb_s']['date_utc']} **stale** |"
+            in md)
 
 
 def test_keys_not_refreshed_are_marked_stale_and_a_full_run_clears_them(tmp_path):
@@ -97,7 +98,8 @@ def test_measured_table_is_generated_between_the_markers_and_shows_stale_rows(tm
         ['--readme', str(readme), '--reports', str(reports), '--check']) == 1
     assert measured_table.main(['--readme', str(readme), '--reports', str(reports)]) == 0
     text = readme.read_text()
-    assert text.startswith('# x\n\nbefore\n') and text.endswith('after\n') and 'OLD TABLE' not in text
+    assert (text.startswith('# x\n\nbefore\n') and text.endswith('after\n')
+            and 'OLD TABLE' not in text)
     # the figure and the yardstick
     assert '12.5x real time' in text and '3.4x real time' in text
     row = next(line for line in text.splitlines() if line.startswith('| Rig stream'))

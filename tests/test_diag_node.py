@@ -87,7 +87,8 @@ def test_outer_race_record_gives_bpfo_gap_resets_and_stale_when_data_stops(rclpy
         assert m.shaft_speed_rad_s == pytest.approx(2 * np.pi * rpm / 60, rel=1e-9)
         assert m.channel_name == 'drive_end' and m.bearing == 'SKF_6205_2RS'
         # the reason says what the detection stands on (given speed: the search range)
-        assert m.reason.startswith('BPFO series') and 'declarable -3.00%..+1.00%' in m.reason, m.reason
+        assert (m.reason.startswith('BPFO series')
+                and 'declarable -3.00%..+1.00%' in m.reason), m.reason
     # the gap reset persistence: the count restarts at 1 after it, then climbs again
     counts = [m.consecutive_windows for m in bpfo]
     peak = counts.index(max(counts[:len(counts) // 2 + 5]))
@@ -124,7 +125,8 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
     fs, shaft = 12000.0, 23.7                               # 1422 rpm
     rng = np.random.default_rng(0)
     t = np.arange(int(8 * fs)) / fs
-    x = sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6)) + rng.normal(0, 0.2, t.size)
+    x = (sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6))
+         + rng.normal(0, 0.2, t.size))
     node = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'bearing:=SKF_6205_2RS',
                       '-p', 'accel_topics:=[accel/est]', '-p', 'diagnostics_period_s:=0.25',
                       '-p', 'publish_spectra:=false')

@@ -104,7 +104,8 @@ def test_tacholess_verdict_equals_the_verdict_with_the_speed_given(kind, name, o
     assert len(given) == len(est)
 
     def detected(out):
-        return {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+        return {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+                for k in orders}
     dg, de = detected(given), detected(est)
     assert {k for k, v in dg.items() if v} == {k for k, v in de.items() if v}, (dg, de)
     for k, v in dg.items():

@@ -63,7 +63,8 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
     o = orders.msgs()[0]
     assert o.axis == Spectrum.AXIS_ORDER and o.kind == Spectrum.KIND_ORDER
     t = tracks.msgs()[-1]
-    assert 'BPFO' in t.order_names and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3)
+    assert ('BPFO' in t.order_names
+            and t.orders[t.order_names.index('BPFO')] == pytest.approx(3.572, rel=1e-3))
 
     def stale():                 # data and speed both stopped with the stream
         mine = [

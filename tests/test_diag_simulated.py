@@ -84,7 +84,8 @@ def rig_streams(rpm, duration_s, defect=None):
         b = m.advance(chain.n_model, [0.0], [w])
         for k, v in chain.process(b.accel_m_s2, np.full(chain.n_model, w)).items():
             out.setdefault(k, []).append(v)
-    return {s.sensor_id: (s.rate_hz, np.concatenate(out[s.sensor_id], axis=1)) for s in chain.cfg.streams}
+    return {s.sensor_id: (s.rate_hz, np.concatenate(out[s.sensor_id], axis=1))
+            for s in chain.cfg.streams}
 
 
 def test_healthy_rig_raises_no_fault_and_damaged_rig_shows_bpfo():

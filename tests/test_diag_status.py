@@ -73,7 +73,8 @@ def test_a_block_with_a_zero_or_negative_sample_rate_is_warn_never_error(rclpy_n
     msgs[30].sample_rate_hz = -12000.0
     send(rclpy_node, pub, msgs)
     # windows go on after the bad blocks (they are skipped, the stream sees a gap)
-    assert spin_until(rclpy_node, lambda: any(m.header.stamp.sec >= 3 for m in faults.msgs()), 20.0), node.output()
+    assert spin_until(rclpy_node, lambda: any(m.header.stamp.sec >= 3 for m in faults.msgs()),
+                      20.0), node.output()
     spin_until(rclpy_node, lambda: False, 0.5)
     seen = statuses(diags, 'rate')
     assert any(lv == as_int(DiagnosticStatus.WARN) and 'sample_rate_hz' in msg for _, lv,
@@ -172,7 +173,8 @@ def test_a_short_detection_between_two_statuses_is_reported_as_error_once(rclpy_
     send(rclpy_node, pub, [block(i, x[i:i + BLK], 'short') for i in range(0, x.size, BLK)])
     ok, err = as_int(DiagnosticStatus.OK), as_int(DiagnosticStatus.ERROR)
     # two more statuses after the burst: the one holding its windows, and the next
-    assert spin_until(rclpy_node, lambda: len(statuses(diags, 'short', t_send)) >= 2, 20.0), node.output()[-2000:]
+    assert spin_until(rclpy_node, lambda: len(statuses(diags, 'short', t_send)) >= 2,
+                      20.0), node.output()[-2000:]
     detected = [m for m in faults.msgs() if m.fault_type == 'BPFO' and m.detected]
     assert detected, 'the outer-race part raised no BPFO detection'
     assert all(m.header.stamp.sec < 1.6 for m in detected), [m.header.stamp.sec for m in detected]

@@ -90,7 +90,8 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
         report = text().split('/rig2/simulation (bearing_sim/simulation) exited on its own', 1)[1]
         assert 'radial_load_n' in report.split('[fleet] t =', 1)[0], report
         # ... while rig1 streams to the end of its duration on its own /clock
-        assert _wait_for(lambda: 'duration_s reached' in sim1(), 120), sim1()[-3000:] + text()[-3000:]
+        assert _wait_for(lambda: 'duration_s reached' in sim1(),
+                         120), sim1()[-3000:] + text()[-3000:]
         assert fleet.poll() is None, text()
         rows = [line for line in text().splitlines() if line.startswith('/rig1 ')]
         assert rows and '4/4 up' in rows[-1], rows[-3:]
@@ -164,11 +165,13 @@ def test_fleet_monitor_says_which_rig_has_which_fault_and_which_went_stale(rclpy
     state = {'rig1': True}
     both = lambda r: ('/rig1' in r and r['/rig1'].level == b'\x00' and '/rig2' in r  # noqa: E731
                       and r['/rig2'].level == b'\x02')
-    assert spin_until(rclpy_node, seen(both), 30.0), [(s.name, s.level, s.message) for a in agg.msgs()[-1:]
+    assert spin_until(rclpy_node, seen(both), 30.0), [(s.name, s.level, s.message)
+                                                      for a in agg.msgs()[-1:]
                                                       for s in a.status]
     r = rigs_in(agg.msgs()[-1])
     assert r['/rig2'].message == 'BPFO on triaxial, uniaxial'
-    assert {kv.key: kv.value for kv in r['/rig2'].values}['faults'] == 'BPFO@triaxial, BPFO@uniaxial'
+    assert ({kv.key: kv.value for kv in r['/rig2'].values}['faults']
+            == 'BPFO@triaxial, BPFO@uniaxial')
     assert r['/rig2'].hardware_id == 'rig2'
     assert r['/rig3'].level == b'\x03' and r['/rig3'].message == 'no status received'
     children = [s.name for s in agg.msgs()[-1].status if s.name.startswith('/rig2/')]
@@ -220,7 +223,8 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
                                   str(fleet_file), '--log-dir', str(logs)],
                                  env=env, stdout=out, stderr=subprocess.STDOUT,
                                  start_new_session=True)
-        assert _wait_for(lambda: 'duration_s reached' in sim(), 180), sim()[-3000:] + text()[-3000:]
+        assert _wait_for(lambda: 'duration_s reached' in sim(),
+                         180), sim()[-3000:] + text()[-3000:]
         assert 'discovery server: recorders as super clients' in text(), text()
         fleet.send_signal(signal.SIGTERM)
         assert fleet.wait(timeout=60) == 0, text()

@@ -31,7 +31,8 @@ def imported_suite_packages(pkg: str) -> dict:
 
 def declared(pkg: str) -> set:
     root = ET.parse(ROOT / pkg / 'package.xml').getroot()
-    return {e.text.strip() for tag in ('depend', 'exec_depend', 'build_export_depend') for e in root.iter(tag)}
+    return {e.text.strip() for tag in ('depend', 'exec_depend', 'build_export_depend')
+            for e in root.iter(tag)}
 
 
 @pytest.mark.parametrize('pkg', PYTHON_PACKAGES)

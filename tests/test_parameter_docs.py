@@ -46,7 +46,8 @@ def _value(text: str):
 def doc_table(md: str, heading: str) -> dict:
     """name -> documented default of the first parameter table after ``heading``."""
     lines = (DOCS / md).read_text().splitlines()
-    start = next(i for i, ln in enumerate(lines) if ln.startswith('#') and ln.lstrip('#').strip().startswith(heading))
+    start = next(i for i, ln in enumerate(lines)
+                 if ln.startswith('#') and ln.lstrip('#').strip().startswith(heading))
     rows, in_table = {}, False
     for ln in lines[start + 1:]:
         if ln.startswith('#'):

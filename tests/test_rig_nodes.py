@@ -55,7 +55,8 @@ def test_gear_teeth_mismatch_between_the_nodes_is_refused(start_node, rclpy_node
     sim = start_node('bearing_sim', 'simulation', '--ros-args')
     assert _exit_code(sim) == 2, sim.output()[-2000:]
     out = sim.output()
-    assert 'parameter gear_teeth' in out and '[32, 80, 48, 72]' in out and 'speed_profile' in out, out[-2000:]
+    assert ('parameter gear_teeth' in out and '[32, 80, 48, 72]' in out
+            and 'speed_profile' in out), out[-2000:]
 
 
 def test_same_gear_teeth_from_the_shared_config_run(start_node, rclpy_node):
@@ -84,7 +85,8 @@ def test_invalid_rig_parameter_is_named_exactly(start_node, exe, value, name):
     p = start_node('bearing_sim', exe, '--ros-args', '-p', value)
     assert _exit_code(p, 60.0) == 2, p.output()[-2000:]
     fatal = [ln for ln in p.output().splitlines() if 'FATAL' in ln]
-    assert fatal and f'parameter {name}: ' in fatal[0] and 'parameters ' not in fatal[0], p.output()[-2000:]
+    assert (fatal and f'parameter {name}: ' in fatal[0]
+            and 'parameters ' not in fatal[0]), p.output()[-2000:]
 
 
 def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
@@ -101,7 +103,8 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     spin_until(rclpy_node, lambda: len(tach) > 0, timeout=1.0)
     assert len(tach) == 0, 'the profile started before anything subscribed to shaft_state'
     sim = start_node('bearing_sim', 'simulation', '--ros-args')
-    assert spin_until(rclpy_node, lambda: len(blocks) >= 3 and len(tach) > 0, timeout=90.0), sim.output()[-2000:]
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 3 and len(tach) > 0,
+                      timeout=90.0), sim.output()[-2000:]
     first_tach = tach.msgs()[0]
     assert first_tach.first_pulse_index == 0
     origin = _t(first_tach.header.stamp)
@@ -140,13 +143,15 @@ def test_cwru_stand_rig_file_runs_both_nodes(start_node, rclpy_node):
     start_node('bearing_sim', 'speed_profile', '--ros-args', *rig, '-p', 'use_sim_time:=true')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 5, timeout=90.0), sim.output()[-3000:]
     b = blocks.msgs()[0]
-    assert list(b.channel_names) == ['drive_end', 'fan_end', 'base'] and list(b.channel_axes) == ['+z'] * 3
+    assert (list(b.channel_names) == ['drive_end', 'fan_end', 'base']
+            and list(b.channel_axes) == ['+z'] * 3)
     assert b.sample_rate_hz == 12000.0 and b.num_samples == 1200 and b.header.frame_id == 'housing'
     s = states.msgs()[0]
     assert s.speed_rad_s == pytest.approx(1750 * 2 * math.pi / 60, rel=1e-9)
     assert s.ratio_to_motor == 1.0 and s.shaft_id == 'motor'
     out = sim.output()
-    assert 'rig cwru_stand' in out and "load '2 hp'" in out and 'overridden by parameters:' in out, out[-2000:]
+    assert ('rig cwru_stand' in out and "load '2 hp'" in out
+            and 'overridden by parameters:' in out), out[-2000:]
     assert 'seed' in out.split('overridden by parameters:')[1].split(';')[0]
 
 

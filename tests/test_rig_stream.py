@@ -65,7 +65,8 @@ def _check_stream(msgs, sid, rate, n_ch, names):
         assert m.sensor_id == sid and m.sample_rate_hz == rate and m.num_samples == n
         assert list(m.channel_names) == names and len(m.data) == n_ch * n
     idx = [m.first_sample_index for m in msgs]
-    assert idx[0] == 0 and all(b - a == n for a, b in zip(idx, idx[1:])), f'{sid}: gap/overlap in {idx}'
+    assert (idx[0] == 0
+            and all(b - a == n for a, b in zip(idx, idx[1:]))), f'{sid}: gap/overlap in {idx}'
     t0 = _t(msgs[0].header.stamp)
     err = [abs(_t(m.header.stamp) - (t0 + m.first_sample_index / rate)) for m in msgs]
     assert max(err) < 1e-6, f'{sid}: stamps drift from t0 + index/rate by up to {max(err)} s'
@@ -174,7 +175,8 @@ def test_real_time_rig_in_a_namespace_switches_health_at_run_time(start_node, rc
     _wait_matched(rclpy_node, subs, sim)
     sp = start_node('bearing_sim', 'speed_profile', '--ros-args', '-r', '__ns:=/rig2',
                     '--params-file', str(PARAMS))
-    assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5, timeout=60.0), sim.output()[-3000:]
+    assert spin_until(rclpy_node, lambda: len(got['triaxial']) >= 5,
+                      timeout=60.0), sim.output()[-3000:]
     client = AsyncParameterClient(rclpy_node, '/rig2/simulation')
     assert client.wait_for_services(timeout_sec=10.0)
 

@@ -71,7 +71,8 @@ def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(r
         t, _, msg, vals, hw = warned()[0]
         assert t - t_first <= WARN_WITHIN_S, (t - t_first, msg)
         assert hw == 'slow_rig/daq'
-        assert msg.startswith('cannot keep up: a block takes ') and 'model_mode:=reduced' in msg, msg
+        assert (msg.startswith('cannot keep up: a block takes ')
+                and 'model_mode:=reduced' in msg), msg
         assert float(vals['compute_ratio']) > 0.7, vals
         # before the first block the same name said OK, not streaming yet: one name throughout
         assert {s[2] for s in timing_statuses(diags, name) if s[0] < t_first} <= {'not streaming '

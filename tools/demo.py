@@ -143,7 +143,8 @@ class ClockWatch:
         would satisfy the next run's subscriber counts before its own nodes listen."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            if not any(self.node.count_subscribers(t) or self.node.count_publishers(t) for t in topics):
+            if not any(self.node.count_subscribers(t) or self.node.count_publishers(t)
+                       for t in topics):
                 return
             self.spin(0.1)
         left = {t: (self.node.count_publishers(t), self.node.count_subscribers(t)) for t in topics}
@@ -288,7 +289,8 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
           '-p', "channels:=['drive_end']")
     # Play the measurement topics once the diagnostic node and the recorder both listen.
     deadline = time.monotonic() + 60.0
-    while watch.node.count_subscribers('/accel/uniaxial') < 1 or watch.node.count_subscribers('/shaft_state') < 1:
+    while (watch.node.count_subscribers('/accel/uniaxial') < 1
+           or watch.node.count_subscribers('/shaft_state') < 1):
         watch.spin(0.1)
         run.check_alive('the replay start')
         if time.monotonic() > deadline:

@@ -29,7 +29,8 @@ class Reports:
         def load(name):
             p = Path(reports) / name
             return json.loads(p.read_text()) if p.exists() else {}
-        self.bench, self.validation, self.demo = load('bench.json'), load('validation.json'), load('demo.json')
+        self.bench, self.validation, self.demo = (load('bench.json'), load('validation.json'),
+                                                  load('demo.json'))
         self.match = load('match.json')
         self.sim2real = load('sim2real.json')
         self.runs = self.bench.get('_runs', {})

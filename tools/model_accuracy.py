@@ -39,7 +39,8 @@ def band_rms(accel_m_s2: np.ndarray, fs_hz: float) -> np.ndarray:
 def housing_band_hz(cfg: ModelConfig):
     """Demodulation band around the housing mode, as tools/validate.py uses: (0.5 f_h, 4 f_h)."""
     b = cfg.bearing_data
-    f_h = math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg)) / (2 * math.pi)
+    f_h = (math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg))
+           / (2 * math.pi))
     return 0.5 * f_h, min(4.0 * f_h, PASS_EDGE * cfg.output_rate_hz)
 
 

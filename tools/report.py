@@ -354,7 +354,8 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
     figs.mkdir(parents=True, exist_ok=True)
     results = {sc.name: ScenarioResult(sc, bag) for sc, bag in runs}
 
-    t2, t3, health = table2_rows(results, bearing, gearbox), table3_rows(results, bearing), healthy_rows(results)
+    t2, t3, health = (table2_rows(results, bearing, gearbox), table3_rows(results, bearing),
+                      healthy_rows(results))
     by_speed = defaultdict(list)
     for r in results.values():
         key = r.sc.shaft_rpm if r.sc.shaft_rpm is not None else 'ramp'

@@ -90,7 +90,8 @@ def real_record(path):
     from bearing_bag.recordings import load_cwru
     rec = load_cwru(path)
     st = rec.streams[0]
-    return st.data_m_s2[st.channel_names.index(CHANNEL)], st.sample_rate_hz, rec.shaft_hz, rec.condition
+    return (st.data_m_s2[st.channel_names.index(CHANNEL)], st.sample_rate_hz, rec.shaft_hz,
+            rec.condition)
 
 
 def features_of(x, fs, shaft_hz):
@@ -169,9 +170,11 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         Xs.append(f)
         ys += [cond] * len(f)
         seed_idx += [int(r['seed_index'])] * len(f)
-        like_real += [r['fault_label'] in ('normal', 'IR007', 'OR007@6', 'B007') and r['load'] in ('0 hp', '1 hp')] \
+        like_real += [r['fault_label'] in ('normal', 'IR007', 'OR007@6', 'B007')
+                      and r['load'] in ('0 hp', '1 hp')] \
             * len(f)
-    Xs, ys, seed_idx, like_real = np.vstack(Xs), np.array(ys), np.array(seed_idx), np.array(like_real)
+    Xs, ys, seed_idx, like_real = (np.vstack(Xs), np.array(ys), np.array(seed_idx),
+                                   np.array(like_real))
     # real windows
     real = []
     for p in sorted(REAL.glob('*.mat')):

@@ -116,7 +116,8 @@ def noise_line_thresholds_db(bpfo_order, lo_hz, hi_hz, records=NOISE_RECORDS,
 
 def housing_band(cfg):
     b = cfg.bearing_data
-    f_h = math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg)) / (2 * math.pi)
+    f_h = (math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg))
+           / (2 * math.pi))
     return 0.5 * f_h, min(4.0 * f_h, 0.4 * FS), f_h
 
 

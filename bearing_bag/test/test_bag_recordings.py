@@ -253,7 +253,8 @@ def test_cwru_fan_end_record_is_labelled_with_the_fan_end_bearing(tmp_path):
 
 
 def test_cwru_default_bag_names_do_not_collide():
-    names = {bag_name(Path(n)) for n in ('12k_Drive_End_IR007_0_105.mat', '48k_Drive_End_IR007_0_109.mat',
+    names = {bag_name(Path(n))
+             for n in ('12k_Drive_End_IR007_0_105.mat', '48k_Drive_End_IR007_0_109.mat',
                                          '12k_Fan_End_IR007_0_278.mat',
                                          '12k_Drive_End_IR007_1_106.mat',
                                          '12k_Drive_End_OR007@6_0_130.mat',

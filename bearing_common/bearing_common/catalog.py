@@ -203,7 +203,8 @@ def _validate(b: Bearing) -> None:
     if b.radial_clearance_m is not None and b.radial_clearance_m < 0:
         raise bad('radial_clearance_m', 'must be >= 0')
     grooves = (b.inner_groove_radius_m, b.outer_groove_radius_m)
-    if b.element_type == 'ball' and None not in grooves and min(grooves) < 0.5 * b.element_diameter_m:
+    if (b.element_type == 'ball' and None not in grooves
+        and min(grooves) < 0.5 * b.element_diameter_m):
         raise bad('groove radius', 'must be at least half the ball diameter (conformity >= 0.5)')
     spacing = math.pi * b.pitch_diameter_m / b.num_elements
     if spacing <= b.element_diameter_m:
@@ -328,7 +329,8 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
     if missing or unknown:
         raise CatalogError(f'bearing {name!r}: '
                            + '; '.join(([f'missing {", ".join(missing)}'] if missing else [])
-                                       + ([f'unknown field(s) {", ".join(unknown)}'] if unknown else []))
+                                       + ([f'unknown field(s) {", ".join(unknown)}'] if unknown
+                                          else []))
                            + f' ({where_s}; every entry needs: ' + ', '.join(KINEMATIC_FIELDS)
                            + '; the physics model also: ' + ', '.join(MODEL_FIELDS) + ')')
     float_fields = {f.name for f in fields(Bearing) if 'float' in str(f.type)}

@@ -82,7 +82,8 @@ def test_declare_all_gives_what_ros2_param_describe_shows():
                                                 'topics': ['']}
         rate, depth, mode = node.describe_parameters(['rate_hz', 'depth', 'mode'])
         assert rate.description == 'publish rate [Hz]' and rate.read_only
-        assert (rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value) == (1.0, 100.0)
+        assert ((rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value)
+                == (1.0, 100.0))
         assert (depth.integer_range[0].from_value, depth.integer_range[0].to_value) == (1, 50)
         assert not mode.read_only and mode.additional_constraints == 'one of: a, b'
     finally:

@@ -434,7 +434,8 @@ def _summarise(path, settings, res: BearingResult, streams, channels, windows, s
     """The per-bearing summary: alarms and evidence per fault type, speed used."""
     if not streams:
         raise DatasetError(f'{path}: no accelerometer data (no AccelerometerBlock messages'
-                           + (f' of sensors {", ".join(settings.sensors)}' if settings.sensors else '') + ')')
+                           + (f' of sensors {", ".join(settings.sensors)}' if settings.sensors
+                              else '') + ')')
     res.channels = ','.join(sorted({v.channel for v in res.verdicts} or set(channels)))
     res.windows = max(windows.values()) if windows else 0
     for k in FAULT_TYPES:
@@ -601,7 +602,8 @@ def format_confusion(classes: Sequence[str], counts: np.ndarray) -> str:
         lines.append(c.ljust(w + 6) + ''.join(str(v).rjust(w) for v in counts[i]))
     n = counts.sum()
     acc = np.trace(counts) / n if n else math.nan
-    lines.append(f'{n} labelled files, {np.trace(counts)} correct ({100 * acc:.0f} %)' if n else 'no labelled file')
+    lines.append(f'{n} labelled files, {np.trace(counts)} correct ({100 * acc:.0f} %)' if n
+                 else 'no labelled file')
     return '\n'.join(lines)
 
 

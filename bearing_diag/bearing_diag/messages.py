@@ -66,7 +66,8 @@ def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: 
                        expected_hz=float(ev.expected_hz))
     mhz = ev.measured_hz if ev.harmonics_found else 0.0
     m.measured_hz = float(mhz)
-    m.error_pct = float(100.0 * (mhz - ev.expected_hz) / ev.expected_hz) if mhz and ev.expected_hz else 0.0
+    m.error_pct = (float(100.0 * (mhz - ev.expected_hz) / ev.expected_hz) if mhz and ev.expected_hz
+                   else 0.0)
     m.harmonics_searched = len(ev.lines)
     m.harmonics_found = ev.harmonics_found
     fund = ev.lines[0] if ev.lines else None

@@ -179,7 +179,8 @@ class SpeedArbiter:
 
     def configured(self) -> str:
         """What the parameters say, for the start-up log."""
-        then = (f'else the parameter shaft_speed_rpm = {self.shaft_speed_rpm:g} rpm' if self.shaft_speed_rpm > 0
+        then = (f'else the parameter shaft_speed_rpm = {self.shaft_speed_rpm:g} rpm'
+                if self.shaft_speed_rpm > 0
                 else 'else estimated from the vibration (shaft_speed_rpm not given)')
         return f'shaft_state or tachometer when they arrive (they override the parameter), {then}'
 
@@ -266,7 +267,8 @@ class PendingBlocks:
         out = []
         while q:
             w = q[0]
-            if not (self.arbiter.covers(w.t_end_s, now) or now - w.t_rx > self.arbiter.stale_timeout_s
+            if not (self.arbiter.covers(w.t_end_s, now)
+                    or now - w.t_rx > self.arbiter.stale_timeout_s
                     or len(q) > self.max_pending):
                 break
             out.append(q.popleft().item)

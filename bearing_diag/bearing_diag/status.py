@@ -76,7 +76,8 @@ def window_verdict(w: WindowSummary) -> Tuple[int, str]:
     if w.speed_source == 'stale':
         return STALE, 'shaft speed stopped arriving; fault search paused'
     if w.speed_source == 'estimate_unstable':
-        cands = f' (candidates: {w.estimate.candidates})' if w.estimate is not None and w.estimate.candidates else ''
+        cands = (f' (candidates: {w.estimate.candidates})'
+                 if w.estimate is not None and w.estimate.candidates else '')
         return WARN, ('speed uncertain: the estimate from the vibration is not locked' + cands
                       + '; fault search paused; set shaft_speed_rpm or publish shaft_state')
     if w.shaft_hz <= 0:
@@ -168,9 +169,11 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
     vals = [('parameter_shaft_speed_rpm', f'{parameter_rpm:g}')]
     if topic is not None:
         src = topic
-        over = f' (overrides the parameter shaft_speed_rpm = {parameter_rpm:g})' if parameter_rpm > 0 else ''
+        over = (f' (overrides the parameter shaft_speed_rpm = {parameter_rpm:g})'
+                if parameter_rpm > 0 else '')
         if topic_age_s > stale_timeout_s:
-            level, message = STALE, f'{topic} stopped {topic_age_s:.1f} s ago; fault search paused{over}'
+            level, message = (
+                STALE, f'{topic} stopped {topic_age_s:.1f} s ago; fault search paused{over}')
         else:
             level, message = OK, f'from {topic}{over}'
         vals.append(('speed_age_s', f'{topic_age_s:.2f}'))
@@ -182,7 +185,8 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
         level = OK if estimate.confident else WARN
         message = f'estimated from the vibration: {60 * estimate.shaft_hz:.1f} rpm'
         if not estimate.confident:
-            message += f' (speed uncertain; candidates {estimate.candidates}; give shaft_speed_rpm)'
+            message += (f' (speed uncertain; candidates {estimate.candidates}; give '
+                        'shaft_speed_rpm)')
         vals += [('speed_estimate_rpm', f'{60 * estimate.shaft_hz:.1f}'),
                  ('speed_estimate_margin', f'{estimate.margin:.2f}')]
         if math.isfinite(estimate.uncertainty):

@@ -44,7 +44,8 @@ def test_cwru_outer_and_inner_race_get_their_fault_and_no_other():
     # the drive-end bearing on its own channel, speed from the record (as the bag's shaft_state)
     assert o.bearing == 'SKF_6205_2RS' and o.channels == 'drive_end'
     assert o.speed_source == 'given: shaft_state' and o.speed_rpm == pytest.approx(1796, rel=1e-9)
-    assert o.predicted == 'outer_race' and o.alarms['BPFO'] >= o.windows // 2 and o.alarms['BPFI'] == 0
+    assert (o.predicted == 'outer_race' and o.alarms['BPFO'] >= o.windows // 2
+            and o.alarms['BPFI'] == 0)
     assert i.predicted == 'inner_race' and i.alarms['BPFI'] >= 1 and i.alarms['BPFO'] == 0
     # 10.1 s at 12 kHz, 16384-sample windows, hop 4096 (auto overlap 0.75): at least 26 windows
     assert o.windows >= 26
@@ -68,7 +69,8 @@ def test_each_channel_is_analysed_with_the_bearing_it_sits_on():
     assert fe.predicted == 'healthy' and fe.windows == de.windows and fe.speed_rpm == de.speed_rpm
     # given one bearing and its channel, one node's worth, as before
     only = analyze_file(OR, Settings(bearing='SKF_6205_2RS', channels=('drive_end',)))
-    assert [b.bearing for b in only.bearings] == ['SKF_6205_2RS'] and _verdicts(only) == _verdicts(o)
+    assert ([b.bearing for b in only.bearings] == ['SKF_6205_2RS']
+            and _verdicts(only) == _verdicts(o))
 
 
 @pytest.mark.parametrize('path', [NORMAL, IR, B007], ids=lambda p: p.name)

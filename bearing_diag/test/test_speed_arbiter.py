@@ -156,7 +156,8 @@ def test_node_estimator_locks_on_a_shaft_series():
     states = []
     for k in range(4):
         t = (np.arange(n) + k * n) / fs
-        x = sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6)) + rng.normal(0, 0.2, n)
+        x = (sum(0.5 / h * np.cos(2 * np.pi * h * shaft * t + h) for h in range(1, 6))
+             + rng.normal(0, 0.2, n))
         states.append(est.update(x[None], fs))
     assert all(s.locked and s.confident for s in states[1:])
     # 0.5 %: the accuracy goal for the tacho-less speed (bin 0.73 Hz, refined on the harmonics)

@@ -249,4 +249,5 @@ def test_board_restart_can_keep_the_new_streams_notes():
     b.note('x', 'channel_axes has 0 entries for 1 channel_names', 0.0)
     b.restart('x', 'stream restarted at first_sample_index 0', notes=False)
     st = b.report(0.5, sp)[1]
-    assert st.level == WARN and 'collecting the first window' in st.message and 'channel_axes' in st.message
+    assert (st.level == WARN and 'collecting the first window' in st.message
+            and 'channel_axes' in st.message)

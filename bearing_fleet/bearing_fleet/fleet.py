@@ -270,8 +270,10 @@ class FleetRunner:
         n = len(self.children) + len(self.pending)
         self.say(f'starting {n} processes for {len(self.fleet.rigs)} rig(s) '
                  f'({", ".join(r.namespace for r in self.fleet.rigs)}); logs in {self.log_dir}'
-                 + (f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending else '')
-                 + ('; discovery server: recorders as super clients' if self.discovery_server else ''))
+                 + (f'; {len(self.pending)} wait for their consumers (start_after)' if self.pending
+                    else '')
+                 + ('; discovery server: recorders as super clients' if self.discovery_server
+                    else ''))
         self.release_pending()
 
     def release_pending(self) -> None:
@@ -303,7 +305,8 @@ class FleetRunner:
             c.reported = True
             if c.signalled:
                 continue
-            how = f'exit code {rc}' if rc >= 0 else f'killed by signal {-rc} ({signal.Signals(-rc).name})'
+            how = (f'exit code {rc}' if rc >= 0
+                   else f'killed by signal {-rc} ({signal.Signals(-rc).name})')
             if rc != 0:
                 self.failures.append(f'{c.label}: {how}')
             self.say(f'{c.label} ({c.spec.package}/{c.spec.executable}) exited on its own: {how}; '
@@ -344,7 +347,8 @@ class FleetRunner:
             for c in group:
                 c.interrupt()
             end = time.monotonic() + self.fleet.stop_timeout_s
-            while time.monotonic() < end and any(c.poll() is None for c in group) and self.signals < 2:
+            while (time.monotonic() < end and any(c.poll() is None for c in group)
+                   and self.signals < 2):
                 time.sleep(POLL_S)
             for c in group:
                 if c.poll() is None:

@@ -74,7 +74,8 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
                                        'p.yaml']
     # defaults merge per node; the rig's own value wins
     assert sim2.parameters['seed'] == 1 and sim2.parameters['radial_load_n'] == 800.0
-    assert sim2.parameters['condition'] == 'outer_race' and by['/rig1/simulation'].parameters['condition'] == 'healthy'
+    assert (sim2.parameters['condition'] == 'outer_race'
+            and by['/rig1/simulation'].parameters['condition'] == 'healthy')
     # the stream waits for the rig's diagnostic node and recorder, so neither misses a block
     assert sim2.parameters['start_after_subscribers'] == 2
     assert by['/rig1/simulation'].parameters['start_after_subscribers'] == 1

@@ -446,7 +446,8 @@ def run_case(c: Case, out_dir) -> CaseResult:
                            load=c.load, duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed,
                            model_mode=c.model_mode,
                            integrator=c.integrator, motor_speed_rpm=c.motor_speed_rpm,
-                           rates_hz=({st.sensor_id: c.rate_hz for st in rig.config.streams} if c.rate_hz else {}),
+                           rates_hz=({st.sensor_id: c.rate_hz for st in rig.config.streams}
+                                     if c.rate_hz else {}),
                            sensor_noise=c.sensor_noise, catalog_file=c.catalog_file)
         rec = simulate_recording(rig, s, rig_name=Path(c.rig).stem)
         part = out_dir / '.partial' / c.case_id

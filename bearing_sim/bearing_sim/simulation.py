@@ -79,7 +79,8 @@ class SimulationNode(Node):
         p.update(declare_all(self, [q for q in SIMULATION if q not in first], defaults))
         refuse_unknown_parameters(self)      # before the model warm-up, which takes seconds
         given = sorted(set(self._parameter_overrides) & set(p) - {'rig', 'load'})
-        self.bearing, self.model_rate_hz, self.block_s = p['bearing'], p['model_rate_hz'], p['block_duration_s']
+        self.bearing, self.model_rate_hz, self.block_s = (p['bearing'], p['model_rate_hz'],
+                                                          p['block_duration_s'])
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
         self.bearing_data = bearing_parameter(self.bearing, p['catalog_file'])
         self.health = {k: p[k] for k in HEALTH_PARAMS}
@@ -242,7 +243,8 @@ class SimulationNode(Node):
                                  'simulation the '
                                  'same rig and gear_teeth (config/rig.yaml sets both)')
         if not self.sched.started:
-            if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0) or not self._subscribers_ready():
+            if (not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0)
+                or not self._subscribers_ready()):
                 return
             if not self.sched.accepts_start(t_ns, self.get_clock().now().nanoseconds,
                                             real_time=not self.fast):
@@ -311,7 +313,8 @@ class SimulationNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         for _ in range(20):     # bounded, so subscriptions get served between bursts
             k = self.sched.k
-            age = math.inf if self.last_state_wall is None else time.monotonic() - self.last_state_wall
+            age = (math.inf if self.last_state_wall is None
+                   else time.monotonic() - self.last_state_wall)
             compute, warning = real_time_step(self.sched, self.track, now_ns, age)
             if warning:
                 self.get_logger().warning(warning, throttle_duration_sec=5.0)

@@ -89,12 +89,14 @@ class SpeedProfileNode(Node):
                                  'be '
                                  f'between 0 and {RPM_MAX} rpm')
         try:
-            self.gearbox = Gearbox.from_teeth(p['gear_teeth']) if 'gear_teeth' in given else rig.config.gearbox
+            self.gearbox = (Gearbox.from_teeth(p['gear_teeth']) if 'gear_teeth' in given
+                            else rig.config.gearbox)
         except RigConfigError as exc:
             raise ParameterError(f'parameter gear_teeth: {exc.reason}') from None
         self.motor_ratio = self.gearbox.motor_ratio
         self.rate_hz, self.tach_rate_hz = p['publish_rate_hz'], p['tachometer_rate_hz']
-        self.ppr, self.shaft_id, self.min_subs = p['pulses_per_revolution'], p['shaft_id'], p['wait_for_subscribers']
+        self.ppr, self.shaft_id, self.min_subs = (p['pulses_per_revolution'], p['shaft_id'],
+                                                  p['wait_for_subscribers'])
         try:
             motor = build_profile(kind, preset, p)
         except ProfileError as exc:

@@ -212,7 +212,8 @@ def one_run(args, hosts, env_of, log_dir):
     ss = None
     if missing:
         ss = {h: sh('ip', 'netns', 'exec', hosts[h].ns, 'ss', '-uapn', check=False).stdout
-              + ''.join(ln + '\n' for ln in sh('ip', 'netns', 'exec', hosts[h].ns, 'cat', '/proc/net/snmp',
+              + ''.join(ln + '\n'
+                        for ln in sh('ip', 'netns', 'exec', hosts[h].ns, 'cat', '/proc/net/snmp',
                                                 check=False).stdout.splitlines() if ln.startswith('Udp:'))
               for h in 'AB'}
     for h in hosts.values():

@@ -121,7 +121,8 @@ def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: floa
             # <=>  hop <= (N - n) / (min_windows - 1)
             hop_max = (n_samples - n) // (min_windows - 1) if min_windows > 1 else n
             hop = min(int(round(n * (1.0 - overlap))), hop_max)
-            if hop >= max(1, int(math.ceil(n * (1.0 - max_overlap) - 1e-9))) or n // 2 < MIN_WINDOW:
+            if (hop >= max(1, int(math.ceil(n * (1.0 - max_overlap) - 1e-9)))
+                or n // 2 < MIN_WINDOW):
                 hop = max(1, hop)
                 break
         if n // 2 < MIN_WINDOW:

@@ -611,7 +611,8 @@ class TachoLessSpeed:
                              f'(got {history}, {min_margin}, {cluster_tol})')
         self.f_min_hz, self.f_max_hz = float(f_min_hz), float(f_max_hz)
         self.fault_orders = dict(fault_orders or {})
-        self.history, self.min_margin, self.cluster_tol = int(history), float(min_margin), float(cluster_tol)
+        self.history, self.min_margin, self.cluster_tol = (int(history), float(min_margin),
+                                                           float(cluster_tol))
         self.harmonics = int(harmonics)
         self.min_lines = int(min_lines)
         self._windows: list = []
@@ -653,7 +654,8 @@ class TachoLessSpeed:
             for past in reversed(self._mod[:-1]):
                 if past is None:
                     continue
-                here = [c for c in cands if c.lines >= 1 and abs(c.shaft_hz / past[0] - 1) <= self.cluster_tol]
+                here = [c for c in cands
+                        if c.lines >= 1 and abs(c.shaft_hz / past[0] - 1) <= self.cluster_tol]
                 if here:
                     won = (here[0], past[1])
                 break
@@ -682,7 +684,8 @@ class TachoLessSpeed:
         sup = [(c, *modulation_support(c.shaft_hz, dfe, se, self.fault_orders)) for c in hyp]
         top = max(n for _, _, n in sup)
         winners = [(c, src) for c, src, n in sup if n == top]
-        if top < self.MIN_SIDEBANDS or any(abs(w[0].shaft_hz / winners[0][0].shaft_hz - 1) > self.cluster_tol
+        if top < self.MIN_SIDEBANDS or any(abs(w[0].shaft_hz / winners[0][0].shaft_hz - 1)
+                                           > self.cluster_tol
                                            for w in winners[1:]):
             return None
         return winners[0]
@@ -731,10 +734,12 @@ class TachoLessSpeed:
         mine = [c for c in latest if abs(c.shaft_hz / best.shaft_hz - 1) <= self.cluster_tol]
         contradicted = bool(latest) and not mine and latest[0].lines >= self.min_lines
         if mine and latest and latest[0] is not mine[0]:
-            contradicted = latest[0].lines >= self.min_lines and latest[0].score > mine[0].score * self.min_margin
+            contradicted = (latest[0].lines >= self.min_lines
+                            and latest[0].score > mine[0].score * self.min_margin)
         clear = clusters[0][6] >= self.min_lines          # seen with clear
                                                           # harmonics in some window
-        state = 'locked' if (margin >= self.min_margin and clear and not contradicted) else 'uncertain'
+        state = ('locked' if (margin >= self.min_margin and clear and not contradicted)
+                 else 'uncertain')
         # how sure: the refinement's own error, or the spread of the pooled window values
         # about the median reported, whichever is larger
         spread = float(np.max(np.abs(np.asarray(clusters[0][4]) / best.shaft_hz - 1.0)))

@@ -329,7 +329,8 @@ def test_record_shorter_than_the_window_is_analysed_at_flush_with_a_shorter_wind
     _, out = d.push(0, fs, ['x'], x[None], 0.0, constant_speed(10.0))
     assert out == []
     ev, out = d.flush(constant_speed(10.0))
-    assert [e.kind for e in ev] == ['short'] and '16384 samples' in ev[0].message and '32768' in ev[0].message
+    assert ([e.kind for e in ev] == ['short'] and '16384 samples' in ev[0].message
+            and '32768' in ev[0].message)
     res, dets = out[0]
     assert res.n == 16384 and res.t0_s == pytest.approx((20480 - 16384) / fs)
     assert any(dd.fault_type == 'BPFO' and dd.evidence.evidence for dd in dets)

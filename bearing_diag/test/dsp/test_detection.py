@@ -255,7 +255,8 @@ def test_an_inner_race_series_is_declared_bpfi_with_what_it_stands_on():
 def _ev(snr_db):
     from bearing_diag.dsp.detection import FaultEvidence, HarmonicLine
     ev = FaultEvidence('BPFO', 100.0)
-    ev.lines = [HarmonicLine(h, 100.0 * h, 100.0 * h, 1.0, 0.1, snr_db, found=snr_db >= 8.0) for h in (1, 2)]
+    ev.lines = [HarmonicLine(h, 100.0 * h, 100.0 * h, 1.0, 0.1, snr_db, found=snr_db >= 8.0)
+                for h in (1, 2)]
     ev.evidence = snr_db >= 8.0
     return ev
 
@@ -323,4 +324,5 @@ def test_a_ball_spinning_slower_than_the_cage_is_still_bsf():
         assert ev['BSF'].evidence == want and ev['BSF'].pattern == want, ev['BSF'].reason
         assert not ev['BPFI'].evidence and not ev['BPFO'].evidence
         if want:
-            assert 'ball pattern 2xBSF' in ev['BSF'].reason and 'declarable -5.00%..+1.00%' in ev['BSF'].reason
+            assert ('ball pattern 2xBSF' in ev['BSF'].reason
+                    and 'declarable -5.00%..+1.00%' in ev['BSF'].reason)

@@ -128,7 +128,8 @@ def test_speed_step_is_uncertain_at_once_and_relocks_on_the_new_speed():
     rng = np.random.default_rng(7)
 
     def win(f):
-        return (sum(np.cos(2 * np.pi * h * f * t + h) / h for h in range(1, 7)) + rng.normal(0, 0.3, n))[None]
+        return (sum(np.cos(2 * np.pi * h * f * t + h) / h for h in range(1, 7))
+                + rng.normal(0, 0.3, n))[None]
     tr = TachoLessSpeed(1.0, 40.0, SKF)
     before = [tr.update(win(20.0), fs) for _ in range(5)]
     assert all(r.locked and r.shaft_hz == pytest.approx(20.0, rel=1e-3) for r in before)
