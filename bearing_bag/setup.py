@@ -15,7 +15,8 @@ setup(
     zip_safe=False,
     maintainer='bearing-rig maintainers',
     maintainer_email='maintainers@bearing-rig.invalid',
-    description='rosbag2-compatible MCAP bags: library, dataset loaders, recorder, player, converters, repair.',
+    description='rosbag2-compatible MCAP bags: library, dataset loaders, recorder, player, '
+                'converters, repair.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -15,6 +15,7 @@ setup(
     zip_safe=False,
     maintainer='bearing-rig maintainers',
     maintainer_email='maintainers@bearing-rig.invalid',
-    description='Leaf package of the bearing rig: bearing catalog, units and constants, node helpers.',
+    description='Leaf package of the bearing rig: bearing catalog, units and constants, node '
+                'helpers.',
     license='Apache-2.0',
 )

@@ -18,7 +18,8 @@ setup(
     zip_safe=False,
     maintainer='bearing-rig maintainers',
     maintainer_email='maintainers@bearing-rig.invalid',
-    description='Fleet of emulated rigs: fleet launcher and the fleet_monitor diagnostics aggregator.',
+    description='Fleet of emulated rigs: fleet launcher and the fleet_monitor diagnostics '
+                'aggregator.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

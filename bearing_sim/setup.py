@@ -19,7 +19,8 @@ setup(
     zip_safe=False,
     maintainer='bearing-rig maintainers',
     maintainer_email='maintainers@bearing-rig.invalid',
-    description='Gearbox test-rig emulator: speed profile, multi-body bearing model, simulation node.',
+    description='Gearbox test-rig emulator: speed profile, multi-body bearing model, simulation '
+                'node.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

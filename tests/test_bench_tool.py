@@ -22,7 +22,8 @@ def test_repeat_records_the_range_and_a_partial_run_keeps_the_rest(tmp_path):
         'def run():\n'
         '    k = int(C.read_text()) if C.exists() else 0\n'
         '    C.write_text(str(k + 1))\n'
-        "    return {'fake_rtf': [3.0, 1.0, 2.0][k % 3], 'fake_note': f'run {k}', 'fake_soak': k}\n")
+        "    return {'fake_rtf': [3.0, 1.0, 2.0][k % 3], 'fake_note': f'run {k}', 'fake_soak': "
+        "k}\n")
     (benches / 'bench_other.py').write_text("def run():\n    return {'other_mb_s': 7.5}\n")
     assert bench.main(['other'], benches, reports) == 0
     first = json.loads((reports / 'bench.json').read_text())

@@ -86,10 +86,11 @@ def _table(results: dict) -> list:
             f"({y['date_utc']}{', stale' if y.get('stale') else ''})"
             if y.get('value') is not None else 'reference integrator not measured')
     lines = ['# Benchmarks', '',
-             f"Machine: {m.get('cpu_model', '?')}, {m.get('cpu_count', '?')} cores; yardstick: {yard}. "
-             f"Run {meta['date_utc']} ({'partial' if meta.get('partial') else 'full'}). Each key is from the "
-             'latest run of its module (date per key); *stale* = not refreshed by the latest run. Numbers from '
-             'repeated runs (`tools/bench.py --repeat N`) are the median and the range min - max over the n runs.',
+             f"Machine: {m.get('cpu_model', '?')}, {m.get('cpu_count', '?')} cores; yardstick: "
+             f"{yard}. Run {meta['date_utc']} ({'partial' if meta.get('partial') else 'full'}). "
+             "Each key is from the latest run of its module (date per key); *stale* = not "
+             "refreshed by the latest run. Numbers from repeated runs (`tools/bench.py --repeat "
+             "N`) are the median and the range min - max over the n runs.",
              '', '| key | value (median) | range over runs | runs | date (UTC) |',
              '|---|---|---|---|---|']
     runs = results.get('_runs', {})

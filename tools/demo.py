@@ -320,7 +320,8 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--quick', action='store_true',
-                    help='shortened pipeline (600 rpm, healthy and damaged, 3 s each) for the integration test')
+                    help='shortened pipeline (600 rpm, healthy and damaged, 3 s each) for the '
+                         'integration test')
     ap.add_argument('--model-mode', default='multibody', choices=('reduced', 'multibody'),
                     help='bearing model of the simulation node (default: the multi-body model of '
                          'the seed; reduced: massless balls with an imposed cage slip, see '
@@ -334,7 +335,8 @@ def main(argv=None) -> int:
     ap.add_argument('--scenario-timeout-s', type=float, default=300.0,
                     help='longest wall time one scenario may take to simulate [s]')
     ap.add_argument('--drain-timeout-s', type=float, default=30.0,
-                    help='longest wait for the last long analysis window after the rig finished [s]')
+                    help='longest wait for the last long analysis window after the rig finished '
+                         '[s]')
     ap.add_argument('--only', nargs='*', default=None, metavar='SCENARIO',
                     help='run only these scenarios (e.g. 400rpm_healthy ramp_outer_race)')
     args = ap.parse_args(argv)

@@ -120,7 +120,8 @@ def rows(r: Reports) -> list:
           '[rig](docs/rig.md#performance)')
     late = r.value('rig_late_blocks')
     bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
-          f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late else 'not measured',
+          f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late
+          else 'not measured',
           '0 / 0', '[rig](docs/rig.md#performance)')
     slow = r.value('rig_late_blocks_slow')
     bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two '

@@ -306,8 +306,8 @@ def report_md(r: dict, m) -> str:
           'records (0.007 in, outer race @6, 0-1 hp) and over the real windows. Kurtosis of the '
           'window (3 = Gaussian) and the pre-whitened SES modulation depth in the cell of the '
           'fault order (BPFO, BPFI, 2xBSF; healthy: the largest of the three) [-]:', '',
-          '| class | kurtosis sim | kurtosis real | fault-order depth sim | fault-order depth real |',
-          '|---|---|---|---|---|',
+          '| class | kurtosis sim | kurtosis real | fault-order depth sim | fault-order depth '
+          'real |', '|---|---|---|---|---|',
           *[f'| {c} | {g["sim_kurtosis"]} | {g["real_kurtosis"]} | {g["sim_fault_order_depth"]} | '
             f'{g["real_fault_order_depth"]} |' for c, g in r['sim2real_domain_gap'].items()], '',
           'Wall time [s]: ' + ', '.join(f'{k} {v}' for k, v in r['sim2real_wall_s'].items()) + '.']

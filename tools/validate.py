@@ -312,22 +312,23 @@ def markdown(r) -> str:
         L.append(f"| {x['harmonic']}xBPOO | {x['theory_order']:.4f} | {x['model_order']:.4f} | "
                  f"{x['error_pct']:+.3f} |")
     L += ['', '## Healthy vs damaged: lines at k x BPFO over the local floor [dB]', '',
-          "Model output plus the rig's broadband floor: structural noise of bearing_sim.rig.chain "
-          "(0.3 m/s^2 rms at 600 rpm, scaled with speed^2) and the PCB 356A17's electrical noise "
-          f"(together {s['noise_rms_m_s2_at_600rpm']:.3g} m/s^2 rms at 600 rpm). Floor: {s['floor']}. "
-          f"Criteria, on the squared envelope spectrum (SES, band {s['envelope_band_hz'][0]:.0f}-"
-          f"{s['envelope_band_hz'][1]:.0f} Hz): a line stands out when it is above the level that "
-          f"the same measurement on the noise alone exceeds with probability {s['false_alarm_per_line']:g} "
-          f"({s['noise_records']} Monte-Carlo noise records: {thr} dB for k = 1/2/3). Healthy passes "
-          "when every line k = 1..3 is below it; damaged passes when the lines at 1x and 2x are "
-          f"above it; and the damaged lines must stand >= {MARGIN_DB:.0f} dB "
-          "above the healthy ones. (The noise alone exceeds a fixed 10 dB on 2-7 % of the lines.) "
-          "In the plain spectrum the lines k = 1..3 lie in the noise for both "
-          "conditions (an outer-race spall's low harmonics are weak in acceleration; its comb is "
-          "strong around the housing mode, which is what the SES demodulates). "
-          'The noise-free column is the model alone: a healthy bearing still has a weak, '
-          'perfectly periodic varying-compliance excitation at the ball-pass rate, which stands '
-          'out of a noise-free floor and, after demodulation (SES), even of the rig noise.', '',
+          "Model output plus the rig's broadband floor: structural noise of "
+          "bearing_sim.rig.chain (0.3 m/s^2 rms at 600 rpm, scaled with speed^2) and the PCB "
+          f"356A17's electrical noise (together {s['noise_rms_m_s2_at_600rpm']:.3g} m/s^2 rms at "
+          f"600 rpm). Floor: {s['floor']}. Criteria, on the squared envelope spectrum (SES, band "
+          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz): a line stands out "
+          "when it is above the level that the same measurement on the noise alone exceeds with "
+          f"probability {s['false_alarm_per_line']:g} ({s['noise_records']} Monte-Carlo noise "
+          f"records: {thr} dB for k = 1/2/3). Healthy passes when every line k = 1..3 is below "
+          "it; damaged passes when the lines at 1x and 2x are above it; and the damaged lines "
+          f"must stand >= {MARGIN_DB:.0f} dB above the healthy ones. (The noise alone exceeds a "
+          "fixed 10 dB on 2-7 % of the lines.) In the plain spectrum the lines k = 1..3 lie in "
+          "the noise for both conditions (an outer-race spall's low harmonics are weak in "
+          "acceleration; its comb is strong around the housing mode, which is what the SES "
+          "demodulates). The noise-free column is the model alone: a healthy bearing still has "
+          "a weak, perfectly periodic varying-compliance excitation at the ball-pass rate, "
+          "which stands out of a noise-free floor and, after demodulation (SES), even of the "
+          "rig noise.", '',
           '| rpm | condition | rms model / noise [m/s^2] | spectrum 1x/2x/3x | SES 1x/2x/3x '
           '| SES of the noise alone 1x/2x/3x | noise-free spectrum 1x/2x/3x | pass |',
           '|---|---|---|---|---|---|---|---|']

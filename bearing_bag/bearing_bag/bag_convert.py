@@ -41,7 +41,8 @@ def main(args=None) -> int:
                              "recording's date (MAT-file header, YAML start_time), else "
                              f'{DEFAULT_START_TIME_NS // 10**9} = 2000-01-01T00:00:00Z')
     parser.add_argument('--catalog-file', type=Path,
-                        help='user bearing catalog (YAML) adding/overriding entries (default: $BEARING_CATALOG)')
+                        help='user bearing catalog (YAML) adding/overriding entries (default: '
+                             '$BEARING_CATALOG)')
     ns = parser.parse_args(sys.argv[1:] if args is None else args)
     if not (math.isfinite(ns.block_duration) and 0.001 <= ns.block_duration <= 10.0):
         parser.error(f'--block-duration {ns.block_duration} s is out of range; use 0.001..10 s')

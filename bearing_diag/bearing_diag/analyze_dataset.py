@@ -106,10 +106,9 @@ def main(args=None) -> int:
                             progress=not ns.no_progress, scheduler_timeout_s=ns.scheduler_timeout)
     except OSError as exc:             # Dask: scheduler not reachable
                                        # (a TimeoutError is an OSError)
-        print(f'analyze_dataset: error: cannot reach the Dask scheduler {ns.scheduler!r} ({exc}); '
-              'start '
-              "one with 'dask scheduler' and workers with 'dask worker ADDRESS', or drop --scheduler",
-              file=sys.stderr)
+        print(f"analyze_dataset: error: cannot reach the Dask scheduler {ns.scheduler!r} "
+              f"({exc}); start one with 'dask scheduler' and workers with 'dask worker ADDRESS', "
+              "or drop --scheduler", file=sys.stderr)
         return 2
     if ns.output:
         write_table(results, ns.output, truth)

@@ -511,7 +511,8 @@ TABLE_COLUMNS = (['file', 'bearing', 'label', 'channels', 'speed_rpm', 'speed_so
                  + ['predicted', 'truth', 'error'])
 
 
-def table_rows(results: Sequence[FileResult], truth: Optional[Dict[str, str]] = None) -> List[Dict[str, str]]:
+def table_rows(results: Sequence[FileResult],
+               truth: Optional[Dict[str, str]] = None) -> List[Dict[str, str]]:
     """One row per input and bearing (:data:`TABLE_COLUMNS`); the recording's label and its
     truth go on the row of the bearing they are about; a failed input has one row."""
     rows = []

@@ -55,7 +55,8 @@ def order_track(stamp, sensor: str, channel: str, c: int, res: WindowResult) -> 
     return m
 
 
-def fault_detection(det: Detection, stamp, bearing: str, sensor: str, shaft_hz: float) -> FaultDetection:
+def fault_detection(det: Detection, stamp, bearing: str, sensor: str,
+                    shaft_hz: float) -> FaultDetection:
     """FaultDetection of one Detection (evidence in Hz; error_pct against the kinematic
     frequency)."""
     ev = det.evidence

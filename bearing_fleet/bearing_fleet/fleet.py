@@ -89,7 +89,8 @@ def has_ipv4_address(interface: str) -> bool:
     return True
 
 
-def running_interfaces(sys_class_net: str = '/sys/class/net', has_ipv4=has_ipv4_address) -> List[str]:
+def running_interfaces(sys_class_net: str = '/sys/class/net',
+                       has_ipv4=has_ipv4_address) -> List[str]:
     """Network interfaces other than loopback that the kernel reports running (operstate up,
     or unknown as for TAP devices) and that have an IPv4 address: the ones a Fast DDS
     participant created now would announce. It reads the interfaces once, at creation, and

@@ -35,6 +35,7 @@ def _nodes(context, *args, **kwargs):
 def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument('fleet_file', default_value='two_rigs',
-                              description='fleet YAML file, or the name of a bundled one (two_rigs)'),
+                              description='fleet YAML file, or the name of a bundled one '
+                                          '(two_rigs)'),
         OpaqueFunction(function=_nodes),
     ])

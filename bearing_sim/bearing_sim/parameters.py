@@ -240,7 +240,8 @@ def rig_config(p: dict, rig: Optional[RigFile] = None, given: Iterable[str] = ()
             continue
         if sid not in streams:
             raise RigConfigError(f'{sid}.{what}' if what != 'angles_rad' else f'{sid}.axes',
-                                 f'rig {rig.name} has no stream {sid!r}; its streams: {", ".join(streams)}')
+                                 f'rig {rig.name} has no stream {sid!r}; its streams: '
+                                 f'{", ".join(streams)}')
         s = streams[sid]
         if what == 'angles_rad':
             axes = default_streams(uniaxial_angles_rad=p[name])[1].axes

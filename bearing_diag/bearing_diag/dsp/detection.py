@@ -591,7 +591,8 @@ def reject_off_speed(evidences: Dict[str, FaultEvidence], cfg: DetectionConfig =
         note(ev,
              f'line at {fm:.2f} Hz is {d:+.2%} from {ev.expected_hz:.2f} Hz, outside '
              f'{lo:+.2%}..{hi:+.2%} '
-                 f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance * factor:.1%}, catalog +/-{cfg.order_tolerance:.2%}, '
+                 f'(slip 0..{2.0 / 3.0 * cfg.slip_tolerance * factor:.1%}, catalog '
+                 f'+/-{cfg.order_tolerance:.2%}, '
                  f'speed +/-{u:.2%})')
 
 

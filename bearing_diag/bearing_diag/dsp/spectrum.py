@@ -35,7 +35,8 @@ def next_pow2(n: int) -> int:
     return 1 << max(0, int(np.ceil(np.log2(max(1, int(n))))))
 
 
-def windowed_dft(x, window: str = 'hann', nfft: Optional[int] = None, dtype=np.float64) -> np.ndarray:
+def windowed_dft(x, window: str = 'hann', nfft: Optional[int] = None,
+                 dtype=np.float64) -> np.ndarray:
     """Rfft of the windowed segment(s): the one FFT a window's analysis needs.
 
     Parameters
