@@ -210,8 +210,7 @@ def recorder_late_topic_ms(n_topics: int = 8) -> dict:
     delays_s = _late_talker().subscription_delays_s(talk.stdout, out)
     if talk.returncode != 0 or len(delays_s) != n_topics:
         raise RuntimeError(f'late-topic run incomplete (talker exit {talk.returncode}): '
-                           f'{len(delays_s)} of '
-                           f'{n_topics} topics subscribed; {out[-1500:]}')
+                           f'{len(delays_s)} of {n_topics} topics subscribed; {out[-1500:]}')
     delays = np.array(list(delays_s.values())) * 1e3
     return {'recorder_late_topic_ms': round(float(np.median(delays)), 1),
             'recorder_late_topic_ms_max': round(float(delays.max()), 1)}
@@ -291,8 +290,7 @@ def player_rate_cap(env) -> float:
     m = re.search(r'allowed: [\d.e+-]+ \.\. ([\d.e+]+)', out.stdout + out.stderr)
     if out.returncode != 2 or m is None:
         raise RuntimeError('the player did not refuse rate 1e9 with its range (exit '
-                           f'{out.returncode}): '
-                           f'{(out.stdout + out.stderr)[-800:]}')
+                           f'{out.returncode}): {(out.stdout + out.stderr)[-800:]}')
     return float(m.group(1))
 
 

@@ -162,8 +162,7 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     text = log.read().decode(errors='replace')
     if died or started is None:
         raise RuntimeError(f'{n} {mode} rigs: node(s) exited or never streamed ({died}); log '
-                           f'{log.name}:\n'
-                           f'{text[-1500:]}')
+                           f'{log.name}:\n{text[-1500:]}')
     cpu = {}
     if cpu0 and cpu1:
         for pid, (kind, t1) in cpu1.items():

@@ -94,8 +94,8 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died and not until(blocks):
-        note = (f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit code): '
-                f'{died}; log {log.name}')
+        note = (f'node(s) exited early after {time.monotonic() - t_begin:.0f} s (exe, exit '
+                f'code): {died}; log {log.name}')
         print(f'[bench_rig] {note}', file=sys.stderr)
         text = 'EXITED EARLY: ' + note + '\n' + text
     return blocks, text
@@ -150,8 +150,7 @@ def _soak(soak_s):
         # a soak cut short (exit code 0 = the node got SIGINT/SIGTERM from outside) measured less
         # than its name says: no figure
         raise RuntimeError(f'the {soak_s:g} s soak was cut short after {total / 2 * BLOCK_S:.1f} '
-                           's: '
-                           f'{log.splitlines()[0]}')
+                           f's: {log.splitlines()[0]}')
     res = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak_s}
     return (res,
             {'median': round(float(np.median(lat)), 2),

@@ -178,8 +178,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     text = log.read().decode(errors='replace')
     if died is not None or not completed:
         raise RuntimeError(f'{len(rigs)} rig(s) on the stand-in: the launcher exited ({died}) or '
-                           'never streamed, '
-                           f'or the soak was cut short; log {tmp / "fleet.out"}:\n{text[-2000:]}')
+                           'never streamed, or the soak was cut short; log '
+                           f'{tmp / "fleet.out"}:\n{text[-2000:]}')
     cpu = {}
     for pid, (kind, t1) in (cpu1 or {}).items():
         if pid in cpu0:
@@ -223,8 +223,7 @@ def run() -> dict:
     out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k] for k in ('compute_ratio', 'compute_cpu_ratio',
                                                                                 'late_blocks') if k in t}}
     print(f'[bench_slow] one default rig: {out["rig_late_blocks_slow"]}, latency '
-          f'{out["rig_block_latency_ms_slow"]}, '
-          f'{out["rig_slow_cpu_pct"]}', flush=True)
+          f'{out["rig_block_latency_ms_slow"]}, {out["rig_slow_cpu_pct"]}', flush=True)
     fleet_s = float(os.environ.get('BENCH_SLOW_FLEET_S', '300'))
     rigs = ['bench_slow_mb_0', 'bench_slow_mb_1']
     blocks, started, cpu, timing = _standin_run(rigs, False, False, fleet_s, n_burners)

@@ -47,8 +47,8 @@ def main() -> int:
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
     except (PermissionError, AttributeError, OSError) as exc:
-        print(f'note: no real-time priority ({exc}); delay and loss may exceed the settings under '
-              'load', flush=True)
+        print(f'note: no real-time priority ({exc}); delay and loss may exceed the settings '
+              'under load', flush=True)
     other = {fds[if_a]: fds[if_b], fds[if_b]: fds[if_a]}
     queues = {fds[if_a]: deque(), fds[if_b]: deque()}      # frames to write to
                                                            # that fd: (due, frame)

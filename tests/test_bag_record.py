@@ -213,8 +213,7 @@ def test_topics_that_appear_later_are_recorded_from_their_first_message(start_no
     missing = {t: count - len(v) for t, v in got.items() if v != list(range(count))}
     first = {t: v[0] for t, v in got.items()}
     assert not missing, (f'messages missing per topic {missing}, first counter in the bag '
-                         f'{first}, '
-                         f'appearance -> subscription [ms] {delays_ms}')
+                         f'{first}, appearance -> subscription [ms] {delays_ms}')
     from bearing_bag.reader import BagReader
     offered = {t: {p['durability'] for p in i.offered_qos_profiles}
                for t, i in BagReader(bag).topics.items() if t.startswith('/late/')}

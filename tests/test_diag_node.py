@@ -158,15 +158,14 @@ def test_speed_is_estimated_from_the_vibration_and_reported(rclpy_node, start_no
 def test_parameters_load_from_a_params_file(start_node, tmp_path):
     good = tmp_path / 'diag.yaml'
     good.write_text('diagnostic:\n  ros__parameters:\n    bearing: MFPT_NICE\n    band_mode: '
-                    'fixed\n'
-                    '    band_low_hz: 2000.0\n    band_high_hz: 5000.0\n    window_s: 2.0\n')
+                    'fixed\n    band_low_hz: 2000.0\n    band_high_hz: 5000.0\n    window_s: '
+                    '2.0\n')
     ok = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(good))
     assert ok.wait_for_output('diagnosing bearing MFPT_NICE', 30.0), ok.output()
     assert 'window 2 s' in ok.output() and 'band fixed' in ok.output()
     bad = tmp_path / 'bad.yaml'
     bad.write_text('diagnostic:\n  ros__parameters:\n    band_mode: fixed\n    band_low_hz: '
-                   '5000.0\n'
-                   '    band_high_hz: 2000.0\n')
+                   '5000.0\n    band_high_hz: 2000.0\n')
     p = start_node('bearing_diag', 'diagnostic', '--ros-args', '--params-file', str(bad))
     p.proc.wait(timeout=30)
     assert p.proc.returncode == 2 and 'band_low_hz' in p.output()

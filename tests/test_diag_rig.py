@@ -47,8 +47,7 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
         return len(bpfo) >= 6 and {m.sensor_id for m in bpfo} == {'triaxial', 'uniaxial'}
     ok = spin_until(rclpy_node, done, 120.0)
     assert ok, (f'{len(faults)} detections\n--- diag:\n{diag.output()[-2000:]}\n--- '
-                f'sim:\n{sim.output()[-2000:]}'
-                f'\n--- speed:\n{speed.output()[-1000:]}')
+                f'sim:\n{sim.output()[-2000:]}\n--- speed:\n{speed.output()[-1000:]}')
     msgs = faults.msgs()
     bpfo = [m for m in msgs if m.fault_type == 'BPFO' and m.detected]
     assert not any(m.detected for m in msgs if m.fault_type == 'BPFI')

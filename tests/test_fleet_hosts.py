@@ -165,8 +165,7 @@ def two_hosts(tmp_path):
             r = _sh('ip', 'netns', 'add', ns[h], check=False)
             if r.returncode != 0:
                 pytest.fail(f'cannot create network namespace {ns[h]}: {r.stderr.strip()} (needs '
-                            'root and '
-                            'a kernel with network namespaces)')
+                            'root and a kernel with network namespaces)')
             _sh('ip', 'netns', 'exec', ns[h], 'ip', 'link', 'set', 'lo', 'up')
         hosts = [Host(ns['A'], tmp_path), Host(ns['B'], tmp_path)]
 

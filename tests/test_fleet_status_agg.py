@@ -325,5 +325,4 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
     up = [st for t, st in d if t >= t_ok2]
     assert up and all(lv == OK for st in up for lv, _ in st.values()), up[:2]
     print(f'first block -> rig OK {t_ok - t_first:.2f} s; kill -> rig ERROR {t_err - t_kill:.2f} '
-          's; '
-          f'restarted first block -> rig OK {t_ok2 - t_first2:.2f} s')
+          f's; restarted first block -> rig OK {t_ok2 - t_first2:.2f} s')

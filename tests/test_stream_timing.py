@@ -85,8 +85,7 @@ def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(r
                        'fewer rigs per machine'):
             assert remedy in line, (remedy, line)
         print(f'first block -> WARN on /diagnostics {t - t_first:.2f} s; compute ratio '
-              f'{vals["compute_ratio"]} '
-              f'(CPU {vals["compute_cpu_ratio"]}); {msg}')
+              f'{vals["compute_ratio"]} (CPU {vals["compute_cpu_ratio"]}); {msg}')
     finally:
         burner.kill()
         burner.wait(timeout=10)

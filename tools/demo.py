@@ -149,8 +149,7 @@ class ClockWatch:
             self.spin(0.1)
         left = {t: (self.node.count_publishers(t), self.node.count_subscribers(t)) for t in topics}
         print('[demo] WARNING: endpoints of the previous run still in the graph after '
-              f'{timeout_s} s '
-              f'(publishers, subscribers): {left}', file=sys.stderr)
+              f'{timeout_s} s (publishers, subscribers): {left}', file=sys.stderr)
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -252,9 +251,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
         run.check_alive(sc.name)
         if time.monotonic() > drain_end:
             print(f'[demo] WARNING: {sc.name}: the long-window node did not publish its last '
-                  'window '
-                  f'(t0 = {last_window_t0:.2f} s; last seen {watch.last_table_t:.2f} s) within '
-                  f'{args.drain_timeout_s} s after the rig finished', file=sys.stderr)
+                  f'window (t0 = {last_window_t0:.2f} s; last seen {watch.last_table_t:.2f} s) '
+                  f'within {args.drain_timeout_s} s after the rig finished', file=sys.stderr)
             break
     watch.spin(1.0)   # let the last detections reach the recorder
     progress.show(i, sc.name, sc.duration_s, sc.duration_s, force=True)
@@ -271,8 +269,7 @@ def check_bag(bag: Path, published: Dict[str, int]) -> None:
     for topic, n in sorted(published.items()):
         if counts.get(topic, 0) < n:
             print(f'[demo] WARNING: {bag.name}: the bag has {counts.get(topic, 0)} messages of '
-                  f'{topic}, '
-                  f'the demo received {n}', file=sys.stderr)
+                  f'{topic}, the demo received {n}', file=sys.stderr)
 
 
 def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: dict,

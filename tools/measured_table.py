@@ -125,8 +125,7 @@ def rows(r: Reports) -> list:
           '0 / 0', '[rig](docs/rig.md#performance)')
     slow = r.value('rig_late_blocks_slow')
     bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two '
-          'multibody rigs, '
-          'worst late fraction',
+          'multibody rigs, worst late fraction',
           ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody',
            'rig_slow_standin_reference_rtf'],
           (f"{slow['late']} / {slow['lost']} of {slow['blocks']} in {slow['soak_s']:g} s; "

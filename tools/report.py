@@ -221,8 +221,7 @@ def fig_spectra(pair, bearing, gearbox: Gearbox, path: Path, kind: str) -> None:
         '')
     motor_rpm = gearbox.first_stage_ratio * rpm
     fig.suptitle(f'{title}, shaft {rpm:.0f} rpm (motor {motor_rpm:.0f} rpm), sensor '
-                 f'{pair[0].sensor}/'
-                 f'{pair[0].channel}{window}')
+                 f'{pair[0].sensor}/{pair[0].channel}{window}')
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -152,9 +152,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         import joblib
         import sklearn
     except ImportError as exc:
-        raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the benchmark '
-                         'extras) or '
-                         'pip install -r requirements-bench.txt') from None
+        raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the '
+                         'benchmark extras) or pip install -r requirements-bench.txt') from None
 
     from bearing_diag.dsp.features import ANALYSIS_RATE_HZ, ORDER_EDGES, feature_names
     t_all = time.perf_counter()
@@ -295,9 +294,8 @@ def report_md(r: dict, m) -> str:
         L.append(f'| {n} | {v["truth"]} | {v["windows"]} | {v["correct"]} | '
                  + ', '.join(f'{k} {c}' for k, c in v['predicted'].items() if c) + ' |')
     L += ['',
-          'Reference, the same classifier trained on real windows (2-fold by time: first half of '
-          'every '
-          'record / second half, and the other way round): '
+          'Reference, the same classifier trained on real windows (2-fold by time: first half '
+          'of every record / second half, and the other way round): '
           f'**{r["sim2real_real_trained_accuracy"]:.3f}**', '',
           *_cm_md(ref, 'Confusion, trained on real windows'), '',
           f'In-domain check, trained on simulated seeds 0-1 and tested on seed 2: '

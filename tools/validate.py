@@ -291,7 +291,7 @@ def markdown(r) -> str:
         L.append(f"| {x['speed_rpm']:.0f} ({x['motor_rpm']:.0f}) | {x['harmonic']}xBPFO | "
                  f"{x['theory_hz']:.4f} | {x['model_hz']:.4f} | {x['error_pct']:+.3f} | "
                  f"{x['cage_slip_pct']:+.3f} |")
-    L += ['', 'Same lines in the squared envelope spectrum (band '
+    L += ['', "Same lines in the squared envelope spectrum (band "
           f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing "
           "mode):", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] |', '|---|---|---|---|---|']
@@ -299,8 +299,8 @@ def markdown(r) -> str:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} |")
     L += ['',
-          "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the simulation "
-          "node's default), SES:", '',
+          "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the "
+          "simulation node's default), SES:", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] | imposed cage slip [%] |',
           '|---|---|---|---|---|---|']
     for x in r['table2_reduced']:

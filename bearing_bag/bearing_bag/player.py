@@ -83,8 +83,7 @@ class Player(Node):
             unknown = sorted(set(self.topics) - set(self.reader.topics))
             if unknown:
                 raise ParameterError(f"parameter 'topics': no topic {', '.join(unknown)} in "
-                                     f"{path}; "
-                                     f"topics: {', '.join(sorted(self.reader.topics))}")
+                                     f"{path}; topics: {', '.join(sorted(self.reader.topics))}")
         self.rate = p['rate']
         self.loop = p['loop']
         self.start_offset_ns = int(p['start_offset_s'] * 1e9)

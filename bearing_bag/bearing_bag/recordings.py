@@ -427,8 +427,8 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
     body = [(k, ln) for k, ln in enumerate(lines[start:], start + 1) if ln.strip()]
     if not body:
         raise BagError(f'{path}: no data lines: line {start} ({lines[start - 1].strip()[:60]!r}) '
-                       'reads as a header '
-                       'and nothing follows; the file needs one column of numbers per channel')
+                       'reads as a header and nothing follows; the file needs one column of '
+                       'numbers per channel')
     try:
         arr = np.loadtxt(io.StringIO('\n'.join(ln for _, ln in body)),
                          delimiter=None if delim == ' ' else delim, ndmin=2, dtype=np.float64)
@@ -447,8 +447,7 @@ def read_delimited(path: Path) -> Tuple[np.ndarray, Optional[List[str]], str]:
         raise
     if header is not None and len(header) != arr.shape[1]:
         raise BagError(f'{path}: the header (line {first_nonblank + 1}) names {len(header)} '
-                       'columns, the '
-                       f'data have {arr.shape[1]} (delimiter {delim!r})')
+                       f'columns, the data have {arr.shape[1]} (delimiter {delim!r})')
     return arr, header, delim
 
 
@@ -483,9 +482,8 @@ def tach_pulse_times(x, fs: float, threshold: Optional[float] = None,
 
 def _speed_from_pulses(pulses_s: np.ndarray, ppr: int, path: Path) -> float:
     if pulses_s.size < 2:
-        raise BagError(f'{path}: the tachometer channel has {pulses_s.size} pulse(s); it needs at '
-                       'least 2 '
-                       '(check tach_column, tach_threshold)')
+        raise BagError(f'{path}: the tachometer channel has {pulses_s.size} pulse(s); it needs '
+                       'at least 2 (check tach_column, tach_threshold)')
     return 2 * math.pi / ppr * (pulses_s.size - 1) / (pulses_s[-1] - pulses_s[0])
 
 
@@ -544,8 +542,7 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
         speed = 2 * math.pi * float(meta['shaft_hz'])
     elif 'tach_column' not in meta and 'speed_column' not in meta:
         raise BagError(f'{meta_path}: give the shaft speed as shaft_speed_rpm or shaft_hz, or '
-                       'name a '
-                       'tach_column or speed_column of the data file')
+                       'name a tach_column or speed_column of the data file')
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise BagError(f'{meta_path}: shaft speed must be a finite number > 0')
     units = str(meta.get('units', 'g'))
@@ -567,8 +564,7 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
         elif suffix in ('.csv', '.txt', '.tsv', '.dat'):
             if fs_meta is None:
                 raise BagError(f'{meta_path}: missing key \'sample_rate_hz\' (required for CSV: '
-                               'the '
-                               'sample rate of the data file [Hz])')
+                               'the sample rate of the data file [Hz])')
             fs = float(fs_meta)
             arr, header, _ = read_delimited(data_path)
         else:
@@ -626,8 +622,7 @@ def load_generic(data_path, meta_path, extra_catalog=None) -> Recording:
         w = raw[special['speed_column']] * SPEED_UNITS[su]
         if np.any(w < 0):
             raise BagError(f'{data_path}: speed column {names[special["speed_column"]]} has '
-                           'negative values; '
-                           'give the speed magnitude')
+                           'negative values; give the speed magnitude')
         profile = (np.arange(w.size) / fs, w)
         if speed is None:
             speed = float(np.mean(w))

@@ -60,8 +60,8 @@ def read_channel(path, channel: str) -> Tuple[np.ndarray, float, Dict[str, str]]
         d = np.asarray(b.data, dtype=np.float64)
         if d.size != ns * len(names):
             raise BagError(f'{path}: a block of {b.sensor_id} holds {d.size} values for '
-                           f'{len(names)} channels '
-                           f'x {ns} samples; repair the bag (bag_repair) or convert it again')
+                           f'{len(names)} channels x {ns} samples; repair the bag (bag_repair) '
+                           'or convert it again')
         parts.append((int(b.first_sample_index), d.reshape(len(names), ns)[names.index(channel)]))
         rates.add(float(b.sample_rate_hz))
     if not parts:

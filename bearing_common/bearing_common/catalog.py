@@ -318,8 +318,7 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
             lubricant = Lubricant(**{k: float(v) for k, v in lubricants[lubricant].items()})
     except KeyError as exc:
         raise CatalogError(f'bearing {name!r} ({where_s}): material or lubricant {exc} is not in '
-                           'the '
-                           'catalog') from None
+                           'the catalog') from None
     except (TypeError, ValueError) as exc:
         raise CatalogError(
             f'bearing {name!r} ({where_s}): bad material or lubricant ({exc})') from None

@@ -174,8 +174,8 @@ def declare(node, name: str, default, description: str, lo=None, hi=None, read_o
         raise ParameterError(f'parameter {name!r} = {value!r}: give a finite number{rng}')
     if isinstance(value, (list, tuple)) and any(
             isinstance(v, float) and not math.isfinite(v) for v in value):
-        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a finite '
-                             'number')
+        raise ParameterError(f'parameter {name!r} = {list(value)!r}: every entry must be a '
+                             'finite number')
     if choices and value not in choices:
         raise ParameterError(f'parameter {name!r} = {value!r} is not one of {", ".join(choices)}')
     return value

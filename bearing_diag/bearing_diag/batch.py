@@ -285,8 +285,7 @@ def _open(path: Path, settings: Settings):
             bearing = settings.bearing or cd.get('bearing', '')
             if not bearing:
                 raise DatasetError(f'{path}: the bag does not say which bearing it holds (no '
-                                   'custom_data '
-                                   'bearing); give --bearing NAME')
+                                   'custom_data bearing); give --bearing NAME')
             return ('bag', bearing, cd.get('condition', ''), channel_bearings(cd),
                     _bag_events(r, settings),
                     bool(set(r.topics) & {'/shaft_state', '/tachometer', 'shaft_state',
@@ -326,8 +325,7 @@ def analyze_file(path, settings: Settings = Settings()) -> FileResult:
     except Exception as exc:                                # noqa: BLE001 -- the batch goes on
         tb = traceback.extract_tb(exc.__traceback__)[-1]
         res.error = (f'{path}: unexpected {type(exc).__name__}: {exc} (at '
-                     f'{Path(tb.filename).name}:{tb.lineno}); '
-                     'please report it with this file')
+                     f'{Path(tb.filename).name}:{tb.lineno}); please report it with this file')
     return res
 
 

@@ -72,14 +72,12 @@ class BlockCheck:
         if not (math.isfinite(fs) and fs > 0):
             v.accept = False
             v.warnings.append(f'malformed block: sample_rate_hz = {fs!r}, not a finite positive '
-                              'number; '
-                              'block skipped')
+                              'number; block skipped')
             return v
         if channel_names == 0 or num_samples == 0 or data_size != channel_names * num_samples:
             v.accept = False
-            v.warnings.append(f'malformed block: {data_size} samples for {channel_names} channels '
-                              'x '
-                              f'{num_samples}; block skipped')
+            v.warnings.append(f'malformed block: {data_size} samples for {channel_names} '
+                              f'channels x {num_samples}; block skipped')
             return v
         if (self._expected is not None and first_index < self._expected
                 and (first_index == 0 or stamp_s < self._last_stamp - self.restart_jump_s)):
@@ -89,8 +87,7 @@ class BlockCheck:
         if channel_axes != channel_names and 'channel_axes' not in self._warned:
             self._warned.add('channel_axes')
             v.warnings.append(f'channel_axes has {channel_axes} entries for {channel_names} '
-                              'channel_names '
-                              '(one axis per channel expected); block analysed')
+                              'channel_names (one axis per channel expected); block analysed')
         if self._anchor is None or self._anchor[2] != fs:
             self._anchor = (first_index, stamp_s, fs)
         else:

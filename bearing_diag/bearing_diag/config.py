@@ -46,8 +46,8 @@ PARAMS = (
     Param('hop_s', 0.0, 'time between analyses [s]; 0 = from the window and overlap', 0.0, 600.0),
     Param('window', 'hann', 'window of the amplitude spectrum (scipy.signal.get_window name)'),
     Param('band_mode', 'auto',
-          'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, '
-          'whitened, fixed'),
+          'envelope band: auto (kurtogram + pre-whitened, best evidence), kurtogram, whitened, '
+          'fixed'),
     Param('band_low_hz', 0.0, 'fixed demodulation band, low edge [Hz] (band_mode fixed)', 0.0,
           1e6),
     Param('band_high_hz', 0.0, 'fixed demodulation band, high edge [Hz] (band_mode fixed)', 0.0,

@@ -155,8 +155,7 @@ class DiagnosticNode(Node):
             len(msg.channel_axes), len(msg.data))
         if v.restart:
             self.get_logger().info(f'{sensor}: stream restarted at first_sample_index '
-                                   f'{msg.first_sample_index}; '
-                                   'its analysis starts over')
+                                   f'{msg.first_sample_index}; its analysis starts over')
             self.board.restart(sensor,
                                f'stream restarted at first_sample_index {msg.first_sample_index}')
         for text in v.warnings:            # a skipped block may repeat:

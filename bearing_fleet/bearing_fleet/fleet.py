@@ -115,9 +115,9 @@ def find_executable(package: str, executable: str) -> str:
     try:
         prefix = get_package_prefix(package)
     except PackageNotFoundError:
-        raise FleetFileError(f'package {package!r} is not in the ament index (AMENT_PREFIX_PATH); '
-                             'build the '
-                             'workspace (make build) and source it (. tools/env.sh)') from None
+        raise FleetFileError(f'package {package!r} is not in the ament index '
+                             '(AMENT_PREFIX_PATH); build the workspace (make build) and source '
+                             'it (. tools/env.sh)') from None
     path = os.path.join(prefix, 'lib', package, executable)
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         raise FleetFileError(f'no executable {executable!r} in package {package!r} ({path})')
@@ -310,9 +310,8 @@ class FleetRunner:
                    else f'killed by signal {-rc} ({signal.Signals(-rc).name})')
             if rc != 0:
                 self.failures.append(f'{c.label}: {how}')
-            self.say(f'{c.label} ({c.spec.package}/{c.spec.executable}) exited on its own: {how}; '
-                     'last lines of '
-                     f'{c.log_path}:\n' + ''.join(
+            self.say(f'{c.label} ({c.spec.package}/{c.spec.executable}) exited on its own: '
+                     f'{how}; last lines of {c.log_path}:\n' + ''.join(
                          f'    {line}\n' for line in tail(c.log_path).splitlines()))
             if rc != 0 and self.fleet.on_failure == 'stop_fleet' and self.stop_requested is None:
                 self.stop_requested = f'{c.label} failed and on_failure is stop_fleet'
@@ -371,8 +370,7 @@ def _parse_args(argv):
                                  '(every node of every rig in its own process).')
     ap.add_argument('fleet_file', help='fleet YAML file, or the name of a bundled one (two_rigs)')
     ap.add_argument('--duration', type=float, default=0.0,
-                    help='stop after this many seconds [s]; 0 = run '
-                    'until Ctrl-C / SIGTERM')
+                    help='stop after this many seconds [s]; 0 = run until Ctrl-C / SIGTERM')
     ap.add_argument('--log-dir', default='',
                     help='folder for the nodes\' logs and parameters files '
                     '(default: $ROS_LOG_DIR or ~/.ros/log, in fleet_<date>-<time>)')

@@ -359,8 +359,8 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
         for other_ns, other in seen.items():
             if rig.namespace == other_ns:
                 raise _err(source, label,
-                           f'namespace {rig.namespace} is also the namespace of {other}: '
-                                          'every rig needs its own')
+                           f'namespace {rig.namespace} is also the namespace of {other}: every '
+                                          'rig needs its own')
             if rig.namespace.startswith(other_ns + '/') or other_ns.startswith(
                     rig.namespace + '/'):
                 raise _err(source, label,

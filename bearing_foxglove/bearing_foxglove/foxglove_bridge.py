@@ -77,8 +77,8 @@ PARAMS = (
     Param('address', '0.0.0.0',
           'interface address to bind (0.0.0.0 = all, 127.0.0.1 = this host only)'),
     Param('topic_whitelist', ['.*'],
-          'regular expressions; a topic is served when its full name matches '
-          'one of them as a whole'),
+          'regular expressions; a topic is served when its full name matches one of them as a '
+          'whole'),
     Param('min_qos_depth', 25,
           'lower clamp of the subscription depth [messages]; the queue that absorbs '
           'executor stalls (25 = 2.5 s of accel blocks)', 1, 100000),

@@ -198,8 +198,7 @@ def _num_list(src, key, doc, positive=True) -> Tuple[float, ...]:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or \
                 (positive and x <= 0):
             raise MatrixError(f'{src}: {key}: {x!r} is not a number{" > 0" if positive else ""}; '
-                              'give a list '
-                              'of numbers, e.g. [0.007, 0.014]')
+                              'give a list of numbers, e.g. [0.007, 0.014]')
         out.append(float(x))
     if not out:
         raise MatrixError(f'{src}: {key} is an empty list; give at least one value or leave the '
@@ -230,8 +229,7 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
                           + '; '.join(f'{k} ({v})' for k, v in _TOP_FIELDS.items()))
     if doc.get('dataset_version', MATRIX_VERSION) != MATRIX_VERSION:
         raise MatrixError(f'{src}: dataset_version {doc.get("dataset_version")!r}: this '
-                          'simulate_dataset '
-                          f'reads version {MATRIX_VERSION}')
+                          f'simulate_dataset reads version {MATRIX_VERSION}')
     for req in ('rig', 'conditions'):
         if req not in doc:
             raise MatrixError(f'{src}: the field {req} is missing ({_TOP_FIELDS[req]})')
@@ -276,8 +274,8 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
                               'diameter')
     elif size_key != 'the rig file\'s defect.diameter_m' or 'defect_clocks' in doc:
         raise MatrixError(f'{src}: defect sizes or clocks are given but conditions is only '
-                          'healthy; add '
-                          'inner_race, outer_race or ball, or drop the defect fields')
+                          'healthy; add inner_race, outer_race or ball, or drop the defect '
+                          'fields')
     clocks: Tuple[Optional[float], ...] = (None,)
     if 'defect_clocks' in doc:
         if 'outer_race' not in conds:
@@ -295,8 +293,7 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     bad = [x for x in loads if x not in names]
     if bad or not loads:
         raise MatrixError(f'{src}: loads: {", ".join(map(repr, bad)) or "empty"}: rig {rig.name} '
-                          'has the load '
-                          f'settings {", ".join(map(repr, names))}')
+                          f'has the load settings {", ".join(map(repr, names))}')
     speeds = _num_list(src, 'motor_speeds_rpm', doc) if 'motor_speeds_rpm' in doc else (None,)
     seeds = doc.get('seeds', 1)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
@@ -383,8 +380,7 @@ def expand(m: Matrix) -> List[Case]:
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
         raise MatrixError(f'{m.source}: cases {dup[:3]} occur twice (a size or speed listed '
-                          'twice?); list '
-                          'each value once')
+                          'twice?); list each value once')
     return cases
 
 
@@ -532,8 +528,7 @@ class Progress:
         left = '?' if not math.isfinite(eta) else (
             f'{eta / 60:.1f} min' if eta >= 90 else f'{eta:.0f} s')
         return (f'{self.done}/{self.total} cases ({self.skipped} already there, {self.failed} '
-                'failed), '
-                f'{self.sim_rate:.2f} simulated s/s, {left} left')
+                f'failed), {self.sim_rate:.2f} simulated s/s, {left} left')
 
 
 def run_dataset(cases: Sequence[Case], out_dir, workers: Optional[int] = None,

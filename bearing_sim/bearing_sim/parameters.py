@@ -116,8 +116,8 @@ SIMULATION = (
     Param('uniaxial_rate_hz', 51200.0, 'uniaxial stream sample rate [Hz]', 100.0, 400000.0),
     Param('block_duration_s', 0.1, 'duration of one published block [s]', 0.001, 10.0),
     Param('fast_clock', False,
-          'own /clock and run as fast as the model computes (refused when another '
-          'node publishes /clock)'),
+          'own /clock and run as fast as the model computes (refused when another node publishes '
+          '/clock)'),
     Param('duration_s', 0.0, 'stop streaming after this much stream time [s]; 0 = never', 0.0,
           1e9),
     Param('start_after_subscribers', 0,

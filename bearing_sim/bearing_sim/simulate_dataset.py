@@ -39,8 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--workers', type=int, metavar='N',
                    help='local worker processes (default: every core)')
     p.add_argument('--scheduler', metavar='ADDRESS',
-                   help='Dask distributed scheduler (e.g. tcp://10.0.0.5:8786); '
-                   'default: local processes')
+                   help='Dask distributed scheduler (e.g. tcp://10.0.0.5:8786); default: local '
+                   'processes')
     p.add_argument('--scheduler-timeout', type=float, default=20.0, metavar='S',
                    help='seconds to try to reach the scheduler (default 20)')
     p.add_argument('--no-progress', action='store_true', help='no progress lines on stderr')
@@ -97,8 +97,7 @@ def main(args=None) -> int:
     except KeyboardInterrupt:
         done = sum(1 for c in cases if (out / '.cases' / f'{c.case_id}.json').is_file())
         print(f'simulate_dataset: interrupted; {done} of {len(cases)} cases complete in {out}. '
-              'Run the same '
-              'command again to resume.', file=sys.stderr)
+              'Run the same command again to resume.', file=sys.stderr)
         return 130
     except MatrixError as exc:
         p.error(str(exc))
@@ -106,9 +105,9 @@ def main(args=None) -> int:
                                        # (a TimeoutError is an OSError)
         if not a.scheduler:
             raise
-        print(f'simulate_dataset: error: cannot reach the Dask scheduler {a.scheduler!r} ({exc}); '
-              'start one '
-              "with 'dask scheduler' and workers with 'dask worker ADDRESS', or drop --scheduler",
+        print(f"simulate_dataset: error: cannot reach the Dask scheduler {a.scheduler!r} "
+              f"({exc}); start one with 'dask scheduler' and workers with 'dask worker ADDRESS', "
+              "or drop --scheduler",
               file=sys.stderr)
         return 2
     bad = [r for r in results if r.error]

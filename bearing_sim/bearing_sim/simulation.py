@@ -147,8 +147,7 @@ class SimulationNode(Node):
             + f'{self.bearing} {p["model_mode"]} model at {self.model_rate_hz:g} Hz, condition '
             f'{self.health["condition"]}; '
             'streams: ' + ', '.join(f'accel/{s.sensor_id} {len(s.channel_names)} ch at '
-                                    f'{s.rate_hz:g} Hz '
-                                    f'({s.sensor_model})' for s in self.streams)
+                                    f'{s.rate_hz:g} Hz ({s.sensor_model})' for s in self.streams)
             + f'; blocks of {self.block_s:g} s; gear teeth {list(self.gearbox.teeth)}; '
             + ('fast /clock mode' if self.fast else 'real-time pacing')
             + f'; DAQ filter delay compensated ({self.chain.lookahead_s * 1e3:.2f} ms lookahead)')
@@ -157,8 +156,8 @@ class SimulationNode(Node):
         """run_node's message for a failure in a callback."""
         if isinstance(exc, ModelDivergedError):
             return (f'bearing model diverged at block {self.sched.k}: {exc}; nothing of that '
-                    'block was '
-                    'published. Lower defect_depth_m or radial_load_n, or use model_mode reduced')
+                    'block was published. Lower defect_depth_m or radial_load_n, or use '
+                    'model_mode reduced')
         import traceback
         return f'{type(exc).__name__}: {exc}\n{traceback.format_exc()}'
 
@@ -228,8 +227,7 @@ class SimulationNode(Node):
         seen = {k: sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
                           for i in self.get_subscriptions_info_by_topic(p.topic_name)) for k, p in self.pubs.items()}
         self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic '
-                               'before '
-                               f'starting the stream (now {counts}; discovered: {seen})',
+                               f'before starting the stream (now {counts}; discovered: {seen})',
                                throttle_duration_sec=5.0)
         return False
 
@@ -240,8 +238,8 @@ class SimulationNode(Node):
         mismatch = self.gearbox.ratio_mismatch(msg.ratio_to_motor)
         if mismatch:
             raise ParameterError(f'parameter gear_teeth: {mismatch}; give speed_profile and '
-                                 'simulation the '
-                                 'same rig and gear_teeth (config/rig.yaml sets both)')
+                                 'simulation the same rig and gear_teeth (config/rig.yaml sets '
+                                 'both)')
         if not self.sched.started:
             if (not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0)
                 or not self._subscribers_ready()):
@@ -263,8 +261,8 @@ class SimulationNode(Node):
                               msg.motor_speed_rad_s):
             if not (math.isfinite(msg.speed_rad_s) and msg.speed_rad_s >= 0):
                 self.get_logger().warning(f'ignoring shaft_state with speed {msg.speed_rad_s!r} '
-                                          'rad/s '
-                                          '(must be finite and >= 0)', throttle_duration_sec=5.0)
+                                          'rad/s (must be finite and >= '
+                                          '0)', throttle_duration_sec=5.0)
             return
         self.last_state_wall = time.monotonic()
         self.sched.state_received()
@@ -307,8 +305,7 @@ class SimulationNode(Node):
         if not self.sched.started:
             if not self.any_state:
                 self.get_logger().warning('no shaft_state received yet: is speed_profile running '
-                                          '(same '
-                                          'namespace)?', throttle_duration_sec=5.0)
+                                          '(same namespace)?', throttle_duration_sec=5.0)
             return
         now_ns = self.get_clock().now().nanoseconds
         for _ in range(20):     # bounded, so subscriptions get served between bursts

@@ -85,9 +85,8 @@ class SpeedProfileNode(Node):
             raise ParameterError(f'parameter preset = {preset!r} is unknown; valid presets: '
                                  f'{", ".join(preset_names())}')
         if any((not math.isfinite(v)) or v < 0 or v > RPM_MAX for v in p['steps_rpm']):
-            raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed must '
-                                 'be '
-                                 f'between 0 and {RPM_MAX} rpm')
+            raise ParameterError(f'parameter steps_rpm = {list(p["steps_rpm"])}: every speed '
+                                 f'must be between 0 and {RPM_MAX} rpm')
         try:
             self.gearbox = (Gearbox.from_teeth(p['gear_teeth']) if 'gear_teeth' in given
                             else rig.config.gearbox)
@@ -185,8 +184,8 @@ class SpeedProfileNode(Node):
         if n >= self.min_subs:
             return True
         self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on shaft_state before '
-                               'starting the '
-                               f'profile (now {n}; wait_for_subscribers:=0 starts at once)',
+                               f'starting the profile (now {n}; wait_for_subscribers:=0 starts '
+                               'at once)',
                                throttle_duration_sec=5.0)
         return False
 
@@ -219,8 +218,7 @@ class SpeedProfileNode(Node):
             # its side of the match is complete and every later state reaches it.
             self.pub_state.publish(self._state(now_ns))
             self.get_logger().info('/clock re-sent at profile time 0 and not moved yet: sending '
-                                   'the state at '
-                                   'time 0 again', throttle_duration_sec=5.0)
+                                   'the state at time 0 again', throttle_duration_sec=5.0)
             return
         self.clock_moved = self.clock_moved or now_ns > self.origin_ns
         self.publish_due(now_ns, clock_aligned=True)

@@ -56,8 +56,7 @@ LATE_WARN_SHARE = 0.01
 ITEM = 'stream timing'
 #: What to do when the stream cannot keep up.
 REMEDIES = ('model_mode:=reduced (several times cheaper), fast_clock:=true with '
-            'use_sim_time:=true '
-            'consumers (no deadline), or fewer rigs per machine')
+            'use_sim_time:=true consumers (no deadline), or fewer rigs per machine')
 
 
 class StreamTiming:
@@ -130,9 +129,8 @@ class StreamTiming:
             self.late_times.popleft()
 
     def _times_text(self) -> str:
-        return (f'median of the last {len(self.wall)} blocks: {np.median(self.wall) * 1e3:.1f} ms '
-                'wall, '
-                f'{np.median(self.cpu) * 1e3:.1f} ms CPU')
+        return (f'median of the last {len(self.wall)} blocks: {np.median(self.wall) * 1e3:.1f} '
+                f'ms wall, {np.median(self.cpu) * 1e3:.1f} ms CPU')
 
     def status(self, name: str, hardware_id: str, now: float, started: bool = True) -> Status:
         """The ``stream timing`` status at ``now`` [s].
@@ -165,8 +163,8 @@ class StreamTiming:
         elif not self.real_time:
             r = self.ratio()
             message = (f'fast /clock mode (no deadline): a block takes {r * 100:.0f} % of its '
-                       'period, '
-                       f'{1 / r:.1f}x real time' if r > 0 else 'fast /clock mode (no deadline)')
+                       f'period, {1 / r:.1f}x real '
+                       'time' if r > 0 else 'fast /clock mode (no deadline)')
         elif not self.checked:
             message = f'measuring the compute per block ({self.blocks} of {CHECK_BLOCKS} blocks)'
         elif self.over:

@@ -317,9 +317,8 @@ def main():
     finally:
         if args.reuse_hosts:
             drop_hosts(ns, hosts)
-    print(f'ds_race: {fails} of {args.runs} runs failed ({time.monotonic() - t_start:.0f} s; load '
-          'avg '
-          f'{" ".join(f"{x:.1f}" for x in os.getloadavg())})', flush=True)
+    print(f'ds_race: {fails} of {args.runs} runs failed ({time.monotonic() - t_start:.0f} s; '
+          f'load avg {" ".join(f"{x:.1f}" for x in os.getloadavg())})', flush=True)
     if not args.logs:
         shutil.rmtree(log_root, ignore_errors=True) if not fails else None
     return 1 if fails else 0

@@ -453,8 +453,8 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
         fam = np.array([k * fr + j * shaft for k in (1, 2, 3) for j in (-2, -1, 0, 1, 2)])
         if np.any(np.abs(fam - m2) <= max(2.0 * df, 0.005 * m2)):
             note(ball,
-                 f'the 2xBSF line at {m2 * unit_hz:.2f} Hz lies on the {race} family k {race} + j '
-                 'f_shaft')
+                 f'the 2xBSF line at {m2 * unit_hz:.2f} Hz lies on the {race} family k {race} + '
+                 'j f_shaft')
             ball.pattern = False
             ball.evidence = _holds(ball, cfg.min_harmonics)
             return

@@ -110,9 +110,9 @@ def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: floa
         raise ValueError(f'need 0 <= overlap <= max_overlap < 1 and min_windows >= 1 '
                          f'(got {overlap}, {max_overlap}, {min_windows})')
     if n_samples < MIN_WINDOW:
-        raise ValueError(f'record of {n_samples} samples ({n_samples / fs:.3g} s) is shorter than '
-                         'the shortest '
-                         f'analysis window ({MIN_WINDOW} samples); it cannot be analysed')
+        raise ValueError(f'record of {n_samples} samples ({n_samples / fs:.3g} s) is shorter '
+                         f'than the shortest analysis window ({MIN_WINDOW} samples); it cannot '
+                         'be analysed')
     want = window_samples(window_s, fs)
     n = want
     while True:
@@ -134,8 +134,8 @@ def plan_windows(n_samples: int, fs: float, window_s: float = 1.0, overlap: floa
     notes = []
     if n < want:
         notes.append(f'window shortened from {want} to {n} samples ({n / fs:.3g} s, {fs / n:.3g} '
-                     'Hz bins): '
-                     f'the record ({n_samples / fs:.3g} s) holds too few {want}-sample windows')
+                     f'Hz bins): the record ({n_samples / fs:.3g} s) holds too few {want}-sample '
+                     'windows')
     if windows < min_windows:
         notes.append(f'only {windows} window(s), fewer than the {min_windows} wanted')
     return WindowPlan(n, hop, 1.0 - hop / n, windows, n / fs, '; '.join(notes))

@@ -85,15 +85,14 @@ def estimate_shaft_hz(freqs, amplitude, f_min_hz: float, f_max_hz: float,
         f_max_hz = min(f_max_hz, f[-1] / harmonics)
         if not (0 < f_min_hz < f_max_hz):
             raise ValueError(f'speed search range [{f_min_hz}, {f_max_hz}] Hz is empty or beyond '
-                             'the '
-                             f'spectrum (max {f[-1]:g} Hz / {harmonics} harmonics)')
+                             f'the spectrum (max {f[-1]:g} Hz / {harmonics} harmonics)')
     # the fundamental must lie >= 8 bins from DC: below, the whitening median is biased by
     # the spectrum's rise towards DC and sub-harmonics win
     f_min_hz = max(f_min_hz, 8.0 * df)
     if f_min_hz >= f_max_hz:
         raise ValueError(f'speed search range [{f_min_hz:g}, {f_max_hz:g}] Hz is empty at this '
-                         'resolution '
-                         f'({df:g} Hz bins); lengthen the window or raise speed_search_max_hz')
+                         f'resolution ({df:g} Hz bins); lengthen the window or raise '
+                         'speed_search_max_hz')
     width = max(9, int(round(0.5 * f_min_hz / df)) * 2 + 1)
     s = maximum_filter1d(np.log(np.maximum(whiten_median(a, width), 1.0)), size=3, mode='nearest')
     cand = np.arange(max(1, int(math.ceil(f_min_hz / df))), int(f_max_hz / df) + 1)
