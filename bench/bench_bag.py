@@ -201,8 +201,8 @@ def recorder_late_topic_ms(n_topics: int = 8) -> dict:
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)
         try:
-            talk = subprocess.run([sys.executable, str(ROOT / 'tests' / 'bag_late_talker.py'), str(n_topics),
-                                   '0.23', '200', '400',
+            talk = subprocess.run([sys.executable, str(ROOT / 'tests' / 'bag_late_talker.py'),
+                                   str(n_topics), '0.23', '200', '400',
                                    '100'], env=env, capture_output=True, text=True, timeout=120)
         finally:
             rec.send_signal(signal.SIGINT)
@@ -284,7 +284,8 @@ def judge_rate(arrivals: dict, rate: float, block_s: float = 0.1) -> dict:
 
 def player_rate_cap(env) -> float:
     """The player's largest accepted ``rate``, from its own refusal of a larger one."""
-    out = subprocess.run(RIG_RUN + ['bearing_bag', 'player', str(ROOT / 'bags' / 'cwru_OR007_6_0'), '--ros-args',
+    out = subprocess.run(RIG_RUN + ['bearing_bag', 'player', str(ROOT / 'bags' / 'cwru_OR007_6_0'),
+                                    '--ros-args',
                                     '-p', 'rate:=1e9'], env=env, capture_output=True, text=True, timeout=60)
     # the refusal names the range: 'allowed: LO .. HI' (bearing_common.node.declare)
     m = re.search(r'allowed: [\d.e+-]+ \.\. ([\d.e+]+)', out.stdout + out.stderr)

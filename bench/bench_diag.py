@@ -247,7 +247,8 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
     os.environ.update({k: env[k] for k in saved})
     ns = '/bench_diag_dds'
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_diag_dds_', suffix='.log', delete=False)
-    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_diag', 'diagnostic',
+    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_diag', 'diagnostic',
                              '--ros-args', '-r', f'__ns:={ns}', '-p', 'bearing:=ER16K'],
                             env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     rclpy.init()

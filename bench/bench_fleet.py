@@ -63,7 +63,8 @@ ENV = None
 
 
 def _start(exe, ns, args, log):
-    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
+    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_sim', exe,
                              '--ros-args', '-r', f'__ns:={ns}', *args], env=ENV, stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
 
@@ -93,9 +94,11 @@ def _block_subscriptions(node, rigs):
     for r in rigs:
         for sid in RATES:
             def cb(m, info, lst=blocks[r][sid]):
-                lst.append((info['received_timestamp'], m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
+                lst.append((info['received_timestamp'],
+                            m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
                             m.first_sample_index, m.num_samples))
-            subs.append(node.create_subscription(AccelerometerBlock, f'/{r.strip("/")}/accel/{sid}', cb,
+            subs.append(node.create_subscription(AccelerometerBlock,
+                                                 f'/{r.strip("/")}/accel/{sid}', cb,
                                                  QoSProfile(depth=200)))
     return blocks, subs
 

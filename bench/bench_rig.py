@@ -39,8 +39,8 @@ def _env():
 
 
 def _start(exe, args, log):
-    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
-                             '--ros-args',
+    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_sim', exe, '--ros-args',
                              *args], env=_env(), stdout=log, stderr=subprocess.STDOUT,
                             start_new_session=True)
 
@@ -72,8 +72,9 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     for sid in RATES:
         node.create_subscription(
             AccelerometerBlock, f'{ns}/accel/{sid}',
-            lambda m, sid=sid: blocks[sid].append((time.time(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                                                   m.first_sample_index,
+            lambda m, sid=sid: blocks[sid].append((time.time(),
+                                                   m.header.stamp.sec * 10 ** 9
+                                                   + m.header.stamp.nanosec, m.first_sample_index,
                                                    m.num_samples)), QoSProfile(depth=200))
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_', suffix='.log', delete=False)
     procs = [_start('speed_profile', ['-r', f'__ns:={ns}', *sp_args], log),

@@ -44,8 +44,9 @@ def run() -> dict:
     for sid in RATES:
         node.create_subscription(
             AccelerometerBlock, f'{ns}/accel/{sid}',
-            lambda m, sid=sid: blocks[sid].append((time.time(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                                                   m.first_sample_index,
+            lambda m, sid=sid: blocks[sid].append((time.time(),
+                                                   m.header.stamp.sec * 10 ** 9
+                                                   + m.header.stamp.nanosec, m.first_sample_index,
                                                    m.num_samples)), QoSProfile(depth=200))
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_stale_', suffix='.log',
                                       delete=False)

@@ -61,7 +61,8 @@ print(json.dumps({'wall_s': wall, 'cpu_s': cpu_s, 'sim_s': sum(c.simulated_s for
 
 def _measure(mode, n, dur, settle, workers):
     with tempfile.TemporaryDirectory(prefix='bench_sim_dataset_') as d:
-        r = subprocess.run([sys.executable, '-c', _CHILD, str(ROOT), mode, str(n), str(dur), str(settle),
+        r = subprocess.run([sys.executable, '-c', _CHILD, str(ROOT), mode, str(n), str(dur),
+                            str(settle),
                             str(workers), d], capture_output=True, text=True, timeout=1800)
     if r.returncode != 0:
         raise RuntimeError(f'run_dataset ({mode}, {workers} workers) failed: {r.stderr[-2000:]}')

@@ -124,7 +124,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     tmp = Path(tempfile.mkdtemp(prefix='bench_slow_'))
     fleet_file = tmp / 'fleet.yaml'
-    fleet_file.write_text(yaml.safe_dump({'monitor': False, 'status_period_s': 0.0, 'bag_dir': str(tmp / 'bags'),
+    fleet_file.write_text(yaml.safe_dump({'monitor': False, 'status_period_s': 0.0,
+                                          'bag_dir': str(tmp / 'bags'),
                                           'rigs': [_rig(r, diagnostic, recorder) for r in rigs]}))
     rclpy.init()
     node = rclpy.create_node('bench_slow_listener')
@@ -220,7 +221,8 @@ def run() -> dict:
     out['rig_late_blocks_slow'] = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak}
     out['rig_block_latency_ms_slow'] = _latency_ms(blocks['bench_slow_rig'], started, soak)
     t = timing.get('bench_slow_rig', {})
-    out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k] for k in ('compute_ratio', 'compute_cpu_ratio',
+    out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k] for k in ('compute_ratio',
+                                                                              'compute_cpu_ratio',
                                                                                 'late_blocks') if k in t}}
     print(f'[bench_slow] one default rig: {out["rig_late_blocks_slow"]}, latency '
           f'{out["rig_block_latency_ms_slow"]}, {out["rig_slow_cpu_pct"]}', flush=True)

@@ -47,7 +47,8 @@ def test_replayed_bag_verdicts_equal_analyze_dataset(rclpy_node, start_node, bag
     diag.wait_for_output('stream ended', 60.0)
     spin_until_quiet(rclpy_node, got, quiet_s=3.0, timeout=60.0)
     assert diag.alive(), diag.output()
-    node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.fault_type,
+    node = sorted(_key(m.sensor_id, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                       m.fault_type,
                        m.channel_name, m.detected, m.consecutive_windows) for m in got.msgs())
     batch = analyze_file(path,
                          Settings(bearing='SKF_6205_2RS', channels=('drive_end',), speed=speed))

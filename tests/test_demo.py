@@ -14,8 +14,8 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 def test_quick_demo_report_tables_figures_and_detection(tmp_path):
     out, bags = tmp_path / 'reports', tmp_path / 'bags'
     env = ros_env()
-    proc = subprocess.run([sys.executable, str(ROOT / 'tools' / 'demo.py'), '--quick', '--out', str(out),
-                           '--bags',
+    proc = subprocess.run([sys.executable, str(ROOT / 'tools' / 'demo.py'), '--quick', '--out',
+                           str(out), '--bags',
                            str(bags)], env=env, capture_output=True, text=True, timeout=400)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     summary = json.loads((out / 'demo.json').read_text())

@@ -29,7 +29,8 @@ def run(x, fs, shaft_hz, orders):
     assert out, 'record shorter than one window'
     det = {
         k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
-    lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1 for _, dets in out for d in dets
+    lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1
+                 for _, dets in out for d in dets
                  if d.fault_type == k and d.detected] for k in orders}
     return out, det, lines
 

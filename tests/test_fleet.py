@@ -77,8 +77,8 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
              'parameters': {'simulation': {'radial_load_n': -5.0}}},
         ]}))
     out = open(tmp_path / 'fleet.out', 'w+')
-    fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
-                              str(fleet_file), '--log-dir', str(logs)],
+    fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                              'bearing_fleet', 'fleet', str(fleet_file), '--log-dir', str(logs)],
                              env=ros_env(), stdout=out, stderr=subprocess.STDOUT,
                              start_new_session=True)
     text = lambda: (tmp_path / 'fleet.out').read_text()                                  # noqa: E731
@@ -209,7 +209,8 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
     fleet_file = tmp_path / 'fleet.yaml'
     fleet_file.write_text(yaml.safe_dump({
         'status_period_s': 1.0, 'monitor': False, 'bag_dir': str(bags),
-        'rigs': [{'namespace': 'ds1', 'preset': 'seed_600rpm', 'condition': 'outer_race', 'fast_clock': True,
+        'rigs': [{'namespace': 'ds1', 'preset': 'seed_600rpm', 'condition': 'outer_race',
+                  'fast_clock': True,
                   'duration_s': DURATION_S, 'recorder': True, 'diagnostic': False}]}))
     out = open(tmp_path / 'fleet.out', 'w+')
     text = lambda: (tmp_path / 'fleet.out').read_text()                                  # noqa: E731
@@ -219,7 +220,8 @@ def test_fleet_with_a_discovery_server_records_every_block(tmp_path):
         assert _wait_for(lambda: 'Server is running' in (tmp_path / 'server.out').read_text(),
                          30), \
             (tmp_path / 'server.out').read_text()
-        fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
+        fleet = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                                  'bearing_fleet', 'fleet',
                                   str(fleet_file), '--log-dir', str(logs)],
                                  env=env, stdout=out, stderr=subprocess.STDOUT,
                                  start_new_session=True)

@@ -174,8 +174,8 @@ def two_hosts(tmp_path):
             if (delay_s or loss) and not netem:
                 # This kernel has no sch_netem: the same delay and loss by a user-space link of
                 # two TAP devices (tests/link_emulator.py) in place of the veth pair.
-                emu = subprocess.Popen([sys.executable, str(HERE / 'link_emulator.py'), ns['A'], dev['A'], ns['B'],
-                                        dev['B'], str(delay_s), str(loss), '1'],
+                emu = subprocess.Popen([sys.executable, str(HERE / 'link_emulator.py'), ns['A'],
+                                        dev['A'], ns['B'], dev['B'], str(delay_s), str(loss), '1'],
                                        stdout=open(tmp_path / 'link_emulator.log', 'w'),
                                        stderr=subprocess.STDOUT)
                 emulators.append(emu)

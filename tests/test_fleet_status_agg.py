@@ -118,7 +118,8 @@ def start_fleet(tmp_path, fleet_file):
     (process, its output so far, the time just before it started [s, monotonic])."""
     out = open(tmp_path / 'fleet.out', 'w+')
     t_start = time.monotonic()                    # the launcher's "t = 0" is a little later
-    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
+    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_fleet', 'fleet',
                              str(fleet_file), '--log-dir', str(tmp_path / 'logs')],
                             env=ros_env(), cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT,
                             start_new_session=True)

@@ -94,10 +94,11 @@ def rows(r: Reports) -> list:
     m = r.match
     if m and m.get('results'):
         checks = [c for x in m['results'] for c in x['checks']]
-        out.append(('`make match`: real CWRU records whose simulated twin is within every tolerance',
+        out.append(('`make match`: real CWRU records whose simulated twin is within every '
+                    'tolerance',
                     f"{m['records_within_tolerance']} of {m['records']} "
-                    f"({sum(c['pass'] for c in checks)} of {len(checks)} "
-                    "checks)", 'all', '[match](reports/match.md)'))
+                    f"({sum(c['pass'] for c in checks)} of {len(checks)} checks)",
+                    'all', '[match](reports/match.md)'))
 
     def bench(what, keys, text, goal, link):
         out.append((what, text + r.stale(keys), goal, link))

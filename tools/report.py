@@ -163,7 +163,8 @@ def table3_rows(results: Dict[str, ScenarioResult], bearing) -> List[dict]:
         o2 = refine_peak(o, vals, 2 * o1, 2 * r.order.axis_resolution)[0]
         for h, om in ((1, o1), (2, o2)):
             th = h * theory
-            rows.append({'harmonic': h, 'theory_order': round(th, 4), 'model_order': round(float(om), 4),
+            rows.append({'harmonic': h, 'theory_order': round(th, 4),
+                         'model_order': round(float(om), 4),
                          'error_pct': round(100 * (om - th) / th, 3),
                          'seed_theory_order': SEED_TABLE3_THEORY[h],
                          'resolution_orders': round(r.env_order.axis_resolution, 4)})
@@ -411,7 +412,8 @@ def _write_md(path: Path, s: dict, results) -> None:
          'envelope spectrum. Theory: seed Eq. 11 with the catalog geometry. Seed values: the '
          'experiment of Leturiondo et al. 2016, Table 2, where its text keeps them.', '',
          '## Table 2: BPFO and 2xBPFO at constant speed', '',
-         _md_table(s['table2'], [('speed_rpm', 'shaft rpm'), ('motor_rpm', 'motor rpm'), ('harmonic', 'harmonic'),
+         _md_table(s['table2'], [('speed_rpm', 'shaft rpm'), ('motor_rpm', 'motor rpm'),
+                                 ('harmonic', 'harmonic'),
                                  ('model_hz', 'model [Hz]'), ('theory_hz', 'theory [Hz]'),
                                  ('error_pct', 'model vs theory'),
                                  ('seed_experiment_hz', 'seed experiment [Hz]'),

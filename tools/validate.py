@@ -167,8 +167,8 @@ def main() -> int:
         for h in (1, 2):
             th = h * bpoo * n_hz
             fp, _ = refine_peak(f, s, th, SEARCH_FRAC * th)
-            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * Gearbox().first_stage_ratio, 'harmonic': h,
-                                  'theory_hz': th, 'model_hz': fp,
+            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * Gearbox().first_stage_ratio,
+                                  'harmonic': h, 'theory_hz': th, 'model_hz': fp,
                                   'error_pct': 100.0 * (fp - th) / th,
                                   'cage_slip_pct': 100.0 * slip})
             fpe, _ = refine_peak(se_f, se_s, th, SEARCH_FRAC * th)

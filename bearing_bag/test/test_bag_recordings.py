@@ -230,7 +230,8 @@ def _cwru_like(tmp_path, name, rec, fs=12000.0, n=24000, rpm=1797.0):
     from scipy.io import savemat
     rng = np.random.default_rng(rec)
     p = tmp_path / name
-    savemat(p, {f'X{rec:03d}_DE_time': rng.normal(0, 0.1, (n, 1)), f'X{rec:03d}_FE_time': rng.normal(0, 0.1, (n, 1)),
+    savemat(p, {f'X{rec:03d}_DE_time': rng.normal(0, 0.1, (n, 1)),
+                f'X{rec:03d}_FE_time': rng.normal(0, 0.1, (n, 1)),
                 f'X{rec:03d}_BA_time': rng.normal(0, 0.1, (n, 1)),
                 f'X{rec:03d}RPM': np.array([[rpm]])})
     return p

@@ -220,9 +220,8 @@ def _no_value_text(name: str, default) -> str:
     like = f'; leave it out for the default {default!r}' if default is not None else \
         '; leave it out for its default'
     return (f"parameter '{name}' has no value: an empty list ([]) has no type in ROS 2 "
-            "parameters, "
-            f"so it cannot be given on the command line or in a params file. Give at least one "
-            f'entry, e.g. -p "{name}:=[a, b]"{like}')
+            f"parameters, so it cannot be given on the command line or in a params file. Give at "
+            f'least one entry, e.g. -p "{name}:=[a, b]"{like}')
 
 
 def unknown_parameters(node) -> list:

@@ -125,8 +125,7 @@ def main(args=None) -> int:
         print(format_confusion(classes, counts))
         if unlabelled:
             print(f'analyze_dataset: {len(unlabelled)} analysed input(s) without a label in '
-                  f'{ns.labels}: '
-                  + ', '.join(Path(u).name for u in unlabelled))
+                  f'{ns.labels}: ' + ', '.join(Path(u).name for u in unlabelled))
     failed = [r for r in results if r.error]
     for p, m in problems:
         print(f'analyze_dataset: skipped {p}: {m}', file=sys.stderr)

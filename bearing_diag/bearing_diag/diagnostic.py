@@ -125,8 +125,8 @@ class DiagnosticNode(Node):
     def _speed_arrived(self, topic: str, first: bool) -> None:
         if first and self.arbiter.overridden():
             self.get_logger().warning(f'{topic} arrived: the speed now comes from {topic}, which '
-                                      'overrides '
-                                   f"the parameter shaft_speed_rpm = {self.p['shaft_speed_rpm']:g}")
+                                      'overrides the parameter shaft_speed_rpm = '
+                                      f"{self.p['shaft_speed_rpm']:g}")
         self._flush_all()
 
     def _on_shaft_state(self, msg: ShaftState) -> None:
@@ -237,16 +237,19 @@ class DiagnosticNode(Node):
             if self.p['publish_spectra']:
                 args = (stamp, sensor, ch)
                 kw = dict(res=res, window=self.p['window'], overlap=overlap)
-                self.pub_spec.publish(msgs.spectrum(*args, Spectrum.KIND_AMPLITUDE, Spectrum.AXIS_FREQUENCY,
+                self.pub_spec.publish(msgs.spectrum(*args, Spectrum.KIND_AMPLITUDE,
+                                                    Spectrum.AXIS_FREQUENCY,
                                                     res.freqs_hz, res.amplitude[c], **kw))
-                self.pub_env.publish(msgs.spectrum(*args, Spectrum.KIND_ENVELOPE, Spectrum.AXIS_FREQUENCY,
+                self.pub_env.publish(msgs.spectrum(*args, Spectrum.KIND_ENVELOPE,
+                                                   Spectrum.AXIS_FREQUENCY,
                                                    res.ses_freqs_hz, res.ses[c], band=True, **kw))
                 if res.orders is not None:
-                    self.pub_ord.publish(msgs.spectrum(*args, Spectrum.KIND_ORDER, Spectrum.AXIS_ORDER,
+                    self.pub_ord.publish(msgs.spectrum(*args, Spectrum.KIND_ORDER,
+                                                       Spectrum.AXIS_ORDER,
                                                        res.orders, res.order_amplitude[c], **kw))
                 if res.env_orders is not None:
-                    self.pub_env_ord.publish(msgs.spectrum(*args, Spectrum.KIND_ENVELOPE, Spectrum.AXIS_ORDER,
-                                                           res.env_orders,
+                    self.pub_env_ord.publish(msgs.spectrum(*args, Spectrum.KIND_ENVELOPE,
+                                                           Spectrum.AXIS_ORDER, res.env_orders,
                                                            res.env_order_amplitude[c], band=True,
                                                            **kw))
         if res.order_tracks:

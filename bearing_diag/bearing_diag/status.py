@@ -316,11 +316,12 @@ class StatusBoard:
     def report(self, now: float, speed: Status) -> List[Status]:
         """Every status at ``now`` (``data``, the sensors by name, then ``speed``); starts the
         next "since the last status" period."""
-        out = [data_status(self.name('data'), f'{self.hardware_id}/accel', self.topics, self.topic_rx, now,
-                           self.stale_timeout_s)]
+        out = [data_status(self.name('data'), f'{self.hardware_id}/accel', self.topics,
+                           self.topic_rx, now, self.stale_timeout_s)]
         for sensor, s in sorted(self.sensors.items()):
             notes = [t for t, until in s.notes if now <= until]
-            out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}', self.bearing,
+            out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}',
+                                     self.bearing,
                                      now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes,
                                      s.restarted))
             s.since = []

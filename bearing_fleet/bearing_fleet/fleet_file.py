@@ -201,7 +201,8 @@ class Fleet:
         for r in self.rigs:
             for n in r.nodes():
                 if n.node == 'recorder' and not n.parameters.get('output'):
-                    n = dataclasses.replace(n, parameters={**n.parameters, 'output': r.bag_output(self.bag_dir,
+                    n = dataclasses.replace(n, parameters={**n.parameters,
+                                                           'output': r.bag_output(self.bag_dir,
                                                                                                   stamp)})
                 out.append(n)
         return out

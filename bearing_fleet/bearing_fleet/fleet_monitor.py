@@ -42,7 +42,8 @@ def level_int(level) -> int:
 
 def items_from_msg(msg: DiagnosticArray, received_s: float) -> list:
     """StatusItems of a DiagnosticArray received at ``received_s`` (steady clock) [s]."""
-    return [StatusItem(name=s.name, level=level_int(s.level), message=s.message, hardware_id=s.hardware_id,
+    return [StatusItem(name=s.name, level=level_int(s.level), message=s.message,
+                       hardware_id=s.hardware_id,
                        received_s=received_s, values=tuple((kv.key, kv.value) for kv in s.values))
             for s in msg.status]
 
@@ -96,9 +97,9 @@ class FleetMonitorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['publish_period_s'], self._publish, clock=steady)
         self._last_print = time.monotonic()
-        self.get_logger().info('aggregating /diagnostics per rig onto /diagnostics_agg; known '
-                               'rigs: '
-                               f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
+        self.get_logger().info(
+            'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
+            f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         self.store.update(items_from_msg(msg, time.monotonic()))

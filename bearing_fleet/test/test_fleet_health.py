@@ -119,5 +119,5 @@ def test_table_lists_every_rig_with_its_message():
     lines = text.splitlines()
     assert lines[0].split() == ['rig', 'level', 'age_s', 'nodes', 'state']
     assert lines[1].split()[:2] == ['/rig1', 'STALE'] and '4/4 up' in lines[1]
-    assert lines[2].split()[:3] == ['/rig2', 'ERROR', '0.0'] and lines[2].endswith('BPFO on '
-                                                                                   'triaxial')
+    assert (lines[2].split()[:3] == ['/rig2', 'ERROR', '0.0']
+            and lines[2].endswith('BPFO on triaxial'))

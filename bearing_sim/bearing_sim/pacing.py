@@ -110,7 +110,8 @@ class ClockOwnerCheck:
             self.seen = now
         named = all(name != UNKNOWN_NODE_NAME for _, name in others)
         if named or now - self.seen >= self.discovery_s:
-            names = ', '.join(sorted({f'{ns}/{name}' if named else 'a node discovery has not named yet'
+            names = ', '.join(sorted({f'{ns}/{name}' if named
+                                      else 'a node discovery has not named yet'
                                       for ns, name in others}))
             raise ParameterError('parameter fast_clock: another node publishes /clock on this '
                                  f'domain ({names}); only one node per ROS domain may own '

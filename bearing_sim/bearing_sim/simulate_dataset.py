@@ -107,8 +107,7 @@ def main(args=None) -> int:
             raise
         print(f"simulate_dataset: error: cannot reach the Dask scheduler {a.scheduler!r} "
               f"({exc}); start one with 'dask scheduler' and workers with 'dask worker ADDRESS', "
-              "or drop --scheduler",
-              file=sys.stderr)
+              "or drop --scheduler", file=sys.stderr)
         return 2
     bad = [r for r in results if r.error]
     ok = len(results) - len(bad)

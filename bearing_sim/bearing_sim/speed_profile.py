@@ -185,8 +185,7 @@ class SpeedProfileNode(Node):
             return True
         self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on shaft_state before '
                                f'starting the profile (now {n}; wait_for_subscribers:=0 starts '
-                               'at once)',
-                               throttle_duration_sec=5.0)
+                               'at once)', throttle_duration_sec=5.0)
         return False
 
     def _on_timer(self) -> None:

@@ -158,7 +158,8 @@ def matched(log_path):
 
 
 def one_run(args, hosts, env_of, log_dir):
-    wrap = (['strace', '-f', '-qq', '-s', '2048', '-xx', '-e', 'trace=sendto,sendmsg,recvfrom,recvmsg,bind',
+    wrap = (['strace', '-f', '-qq', '-s', '2048', '-xx', '-e',
+             'trace=sendto,sendmsg,recvfrom,recvmsg,bind',
              '-o', str(log_dir / 'server.strace')] if args.strace_server else [])
     server = hosts['A'].start('server', [*wrap, sys.executable, str(
         ROOT / 'tools' / 'bin' / 'rig-discovery-server'),

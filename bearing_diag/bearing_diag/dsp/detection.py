@@ -431,10 +431,9 @@ def resolve_ball(evidences: Dict[str, FaultEvidence], freqs, ses, shaft: float,
             ev.explained_by = 'BSF'
             note(ev,
                  f'explained by the ball pattern: the {race} line at {fi * unit_hz:.2f} Hz lies '
-                 'on '
-                     f'k BSF + j FTF, and ' + ('no BPFI +/- f_shaft sideband stands (the inner '
-                                               'race turns)'
-                                              if race == 'BPFI' else 'its series is weaker than the pattern'))
+                 f'on k BSF + j FTF, and '
+                 + ('no BPFI +/- f_shaft sideband stands (the inner race turns)'
+                    if race == 'BPFI' else 'its series is weaker than the pattern'))
             continue
         for x in ball.sidebands:
             if x.found and abs(x.measured_hz / unit_hz - fi) <= max(2.0 * df, 0.005 * fi):
@@ -604,8 +603,7 @@ def _held_reason(ev: FaultEvidence, lo: float, hi: float) -> str:
     if ev.pattern and not (ev.lines and ev.lines[0].found and ev.harmonics_found > 1):
         sb = [x for x in ev.sidebands if x.found]
         what = (f'ball pattern 2xBSF {ev.lines[1].measured_hz:.2f} Hz, {ev.lines[1].snr_db:.1f} '
-                'dB, with '
-                + ', '.join(f'{x.sideband:+d} FTF' for x in sb))
+                f'dB, with ' + ', '.join(f'{x.sideband:+d} FTF' for x in sb))
     else:
         snr = ev.lines[0].snr_db if ev.lines else float('nan')
         what = f'{ev.fault_type} series {ev.harmonics_found}/{len(ev.lines)} lines, {snr:.1f} dB'

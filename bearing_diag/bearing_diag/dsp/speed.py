@@ -713,8 +713,8 @@ class TachoLessSpeed:
                         break
                 else:
                     seen.add(len(clusters))
-                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz], c.lines, c.lines,
-                                     c.resolution])
+                    clusters.append([c.shaft_hz, c.score, c.comb, c.explained, [c.shaft_hz],
+                                     c.lines, c.lines, c.resolution])
         nw = len(self._windows)
         if not clusters:
             return TachoLessResult(0.0, 'uncertain', [], nw, 0.0)
