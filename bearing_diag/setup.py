@@ -14,7 +14,8 @@ setup(
     zip_safe=False,
     maintainer='bearing-rig maintainers',
     maintainer_email='maintainers@bearing-rig.invalid',
-    description='Bearing diagnostics: spectra, envelope analysis, order tracking, fault detection.',
+    description='Bearing diagnostics: spectra, envelope analysis, order tracking, fault '
+                'detection.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -391,8 +391,9 @@ def match_offered_qos(offers: Iterable, depth: int):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
                       reliability=ReliabilityPolicy.RELIABLE if reliability == 'reliable'
                       else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if durability == 'transient_local'
-                      else DurabilityPolicy.VOLATILE)
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL
+                                  if durability == 'transient_local'
+                                  else DurabilityPolicy.VOLATILE))
 
 
 # ---------------------------------------------------------------------------- start / stop

@@ -231,8 +231,8 @@ def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Map
         (f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
     if not got:
         return Status(STALE, name,
-                      'no accelerometer data received yet' + (f' on {", ".join(topics)}' if topics
-                                                                           else ''), hardware_id, tuple(vals))
+                      'no accelerometer data received yet'
+                      + (f' on {", ".join(topics)}' if topics else ''), hardware_id, tuple(vals))
     stopped = [t for t in got if now - last_rx[t] > stale_timeout_s]
     live = [t for t in got if t not in stopped]
     if stopped:

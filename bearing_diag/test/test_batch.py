@@ -129,8 +129,8 @@ def test_bad_inputs_fail_alone_with_the_file_and_the_fix(tmp_path):
     # the batch went on
     assert not res[OR.name].error and res[OR.name].predicted == 'outer_race'
     bad = analyze_file(OR, Settings(channels=('accel_x',)))
-    assert "none of the channels ['accel_x'] is in stream 'uniaxial' (it has drive_end, fan_end, base); " \
-           'give --channels' in bad.error
+    assert "none of the channels ['accel_x'] is in stream 'uniaxial' (it has drive_end, " \
+           "fan_end, base); give --channels" in bad.error
 
 
 def test_folders_expand_to_recordings_and_bags(tmp_path):

@@ -263,7 +263,9 @@ class FleetRunner:
     def start(self, stamp: str) -> None:
         deadline = time.monotonic() + START_AFTER_TIMEOUT_S
         for spec, cmd in self.commands(stamp):
-            log = self.log_dir / f'{(spec.rig.strip("/").replace("/", "_") + ".") if spec.rig else ""}{spec.node}.log'
+            log = self.log_dir / (
+                f'{(spec.rig.strip("/").replace("/", "_") + ".") if spec.rig else ""}'
+                f'{spec.node}.log')
             if spec.start_after:
                 self.pending.append((spec, cmd, log, deadline))
             else:
@@ -291,7 +293,8 @@ class FleetRunner:
                 continue
             if missing:
                 why = f'{", ".join(sorted(set(exited)))} exited' if exited else \
-                    f'no "{missing[0][1]}" in the {missing[0][0]} log within {START_AFTER_TIMEOUT_S:g} s'
+                    f'no "{missing[0][1]}" in the {missing[0][0]} log within ' \
+                    f'{START_AFTER_TIMEOUT_S:g} s'
                 self.say(f'starting {spec.fqn} anyway: {why}')
             self.pending.remove(item)
             self.children.append(Child(spec, cmd, self.env(spec), log))

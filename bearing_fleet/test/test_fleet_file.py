@@ -89,7 +89,8 @@ def test_nodes_of_a_rig_carry_its_namespace_and_parameters():
     # ... and the speed profile (no block before its first state) until those consumers have
     # matched the simulation on their side (their log line, bearing_common.node.match_logging)
     assert by['/plant/rig2/speed_profile'].start_after == tuple(
-        (c, f'/plant/rig2/accel/{s}: matched') for c in ('recorder', 'diagnostic') for s in ('triaxial', 'uniaxial'))
+        (c, f'/plant/rig2/accel/{s}: matched') for c in ('recorder', 'diagnostic')
+        for s in ('triaxial', 'uniaxial'))
     assert by['/rig1/speed_profile'].start_after == (('diagnostic',
                                                       '/rig1/accel/triaxial: matched'),
                                                      ('diagnostic',

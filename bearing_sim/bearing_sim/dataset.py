@@ -437,7 +437,8 @@ def run_case(c: Case, out_dir) -> CaseResult:
             return CaseResult(c.case_id, row, time.perf_counter() - t0, skipped=True)
         rig = load_rig(c.rig, extra_catalog=c.catalog_file or None)
         s = RecordSettings(condition=c.condition,
-                           defect_diameter_m=c.defect_diameter_m if c.condition != 'healthy' else None,
+                           defect_diameter_m=(c.defect_diameter_m if c.condition != 'healthy'
+                                              else None),
                            defect_depth_m=c.defect_depth_m, defect_clock=c.defect_clock,
                            load=c.load, duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed,
                            model_mode=c.model_mode,
@@ -460,7 +461,8 @@ def run_case(c: Case, out_dir) -> CaseResult:
                'rig': p['rig'], 'rig_sha256': c.rig_sha256,
                'fault_label': p['fault_label'], 'condition': c.condition,
                'defect_diameter_m': p['defect_diameter_m'],
-               'defect_size_in': f'{c.defect_diameter_m / INCH_M:.3f}' if c.condition != 'healthy' else '0',
+               'defect_size_in': (f'{c.defect_diameter_m / INCH_M:.3f}'
+                                  if c.condition != 'healthy' else '0'),
                'defect_depth_m': p['defect_depth_m'], 'defect_clock': p['defect_clock'],
                'load': p['load'], 'motor_speed_rpm': p['motor_speed_rpm'],
                'shaft_speed_rpm': repr(rec.shaft_hz * 60.0),

@@ -235,8 +235,8 @@ def rig_config(p: dict, rig: Optional[RigFile] = None, given: Iterable[str] = ()
     streams = {s.sensor_id: s for s in cfg.streams}
     for name in sorted(given):
         sid, _, what = name.partition('_')
-        if what not in ('rate_hz', 'sensor_model', 'sensitivity_error', 'angles_rad') or sid not in ('triaxial',
-                                                                                                      'uniaxial'):
+        if (what not in ('rate_hz', 'sensor_model', 'sensitivity_error', 'angles_rad')
+                or sid not in ('triaxial', 'uniaxial')):
             continue
         if sid not in streams:
             raise RigConfigError(f'{sid}.{what}' if what != 'angles_rad' else f'{sid}.axes',

@@ -113,7 +113,8 @@ class SimulationNode(Node):
         self.any_state = False
         self.late_blocks = 0
         self.pubs = {s.sensor_id: self.create_publisher(AccelerometerBlock, f'accel/{s.sensor_id}',
-                                                        QoSProfile(depth=50)) for s in self.streams}
+                                                        QoSProfile(depth=50))
+                     for s in self.streams}
         self.pub_health = self.create_publisher(
             BearingHealth, 'bearing_health',
             QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -225,7 +226,8 @@ class SimulationNode(Node):
         if min(counts.values()) >= self.min_subs:
             return True
         seen = {k: sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
-                          for i in self.get_subscriptions_info_by_topic(p.topic_name)) for k, p in self.pubs.items()}
+                          for i in self.get_subscriptions_info_by_topic(p.topic_name))
+                for k, p in self.pubs.items()}
         self.get_logger().info(f'waiting for {self.min_subs} subscriber(s) on every accel topic '
                                f'before starting the stream (now {counts}; discovered: {seen})',
                                throttle_duration_sec=5.0)
