@@ -285,8 +285,8 @@ def judge_rate(arrivals: dict, rate: float, block_s: float = 0.1) -> dict:
 def player_rate_cap(env) -> float:
     """The player's largest accepted ``rate``, from its own refusal of a larger one."""
     out = subprocess.run(RIG_RUN + ['bearing_bag', 'player', str(ROOT / 'bags' / 'cwru_OR007_6_0'),
-                                    '--ros-args',
-                                    '-p', 'rate:=1e9'], env=env, capture_output=True, text=True, timeout=60)
+                                    '--ros-args', '-p', 'rate:=1e9'],
+                         env=env, capture_output=True, text=True, timeout=60)
     # the refusal names the range: 'allowed: LO .. HI' (bearing_common.node.declare)
     m = re.search(r'allowed: [\d.e+-]+ \.\. ([\d.e+]+)', out.stdout + out.stderr)
     if out.returncode != 2 or m is None:

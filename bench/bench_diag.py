@@ -498,7 +498,8 @@ def peers():
 
     def ours_cot():
         r = analyze_window(y[None], fs, 0.0, AnalysisConfig(band_mode='fixed', band_low_hz=band[0],
-                                                            band_high_hz=band[1]), er, angle_knots=(kt, ka))
+                                                            band_high_hz=band[1]),
+                           er, angle_knots=(kt, ka))
         ev = r.evidence[0]['BPFO']
         return ev.lines[0].measured_hz / r.shaft_hz
     t_ours, bpoo = timed(ours_cot)

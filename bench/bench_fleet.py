@@ -151,7 +151,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
                 cpu0, t_cpu0 = _cpu(procs), time.monotonic()
                 t_end = time.monotonic() + seconds
             if fast and started is not None and all(
-                    len(blocks[r][s]) >= round(clock_stream_s / BLOCK_S) for r in rigs for s in RATES):
+                    len(blocks[r][s]) >= round(clock_stream_s / BLOCK_S)
+                    for r in rigs for s in RATES):
                 break
             if not fast and t_end is not None and time.monotonic() >= t_end + 1.0:
                 break

@@ -221,9 +221,9 @@ def run() -> dict:
     out['rig_late_blocks_slow'] = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak}
     out['rig_block_latency_ms_slow'] = _latency_ms(blocks['bench_slow_rig'], started, soak)
     t = timing.get('bench_slow_rig', {})
-    out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k] for k in ('compute_ratio',
-                                                                              'compute_cpu_ratio',
-                                                                                'late_blocks') if k in t}}
+    out['rig_slow_cpu_pct'] = {**cpu, **{f'stream_timing_{k}': t[k]
+                                         for k in ('compute_ratio', 'compute_cpu_ratio',
+                                                   'late_blocks') if k in t}}
     print(f'[bench_slow] one default rig: {out["rig_late_blocks_slow"]}, latency '
           f'{out["rig_block_latency_ms_slow"]}, {out["rig_slow_cpu_pct"]}', flush=True)
     fleet_s = float(os.environ.get('BENCH_SLOW_FLEET_S', '300'))

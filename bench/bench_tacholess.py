@@ -95,7 +95,8 @@ def run() -> dict:
         share.append(len(locked) / max(1, len(hz)))
         detail[name] = {'true_rpm': round(60 * shaft, 1),
                         'first_estimate_rpm': round(60 * locked[0], 1) if locked else None,
-                        'first_error_pct': round(100 * (locked[0] / shaft - 1), 3) if locked else None,
+                        'first_error_pct': (round(100 * (locked[0] / shaft - 1), 3) if locked
+                                            else None),
                         'max_error_pct': round(max(e), 3) if e else None,
                         'windows_to_lock': first + 1, 'windows': len(hz),
                         'locked_windows': len(locked),

@@ -26,7 +26,8 @@ def block(k: int) -> AccelerometerBlock:
     m.channel_names = ['x', 'y', 'z']
     m.channel_axes = ['+x', '+y', '+z']
     i = np.arange(k * N, (k + 1) * N)
-    data = np.stack([np.sin(2 * np.pi * 100.0 * i / FS), 0.5 * np.ones(N), i % 7]).astype(np.float32)
+    data = np.stack([np.sin(2 * np.pi * 100.0 * i / FS), 0.5 * np.ones(N),
+                     i % 7]).astype(np.float32)
     m.data = array.array('f', data.tobytes())
     return m
 

@@ -239,8 +239,8 @@ def test_simulated_rig_recorded_and_replayed_gives_the_same_detections(rclpy_nod
           {s: (round(first_live[s], 3), round(first_in_bag[s], 3)) for s in first_live})
     for sensor, t in first_live.items():
         assert first_in_bag[sensor] <= t + 1e-6, \
-            f'{sensor}: the bag starts at {first_in_bag[sensor]:.3f} s, after the live node\'s first ' \
-            f'window at {t:.3f} s: the recorder missed blocks'
+            f'{sensor}: the bag starts at {first_in_bag[sensor]:.3f} s, after the live ' \
+            f'node\'s first window at {t:.3f} s: the recorder missed blocks'
 
     diag2 = start_node('bearing_diag', 'diagnostic', *diag_args)
     assert diag2.wait_for_output('diagnosing bearing ER16K', 30.0), diag2.output()

@@ -87,8 +87,8 @@ def test_two_rigs_each_status_follows_its_own_rig(rclpy_node, start_node):
     # stream timing, once a second: the fast streams can end before it first came) and its rig;
     # none is shared
     timing = ('/rig1/simulation: stream timing', '/rig2/simulation: stream timing')
-    assert spin_until(rclpy_node, lambda: all(seen(n) for n in timing), 30.0), (s1.output()[-1500:],
-                                                                              s2.output()[-1500:])
+    assert spin_until(rclpy_node, lambda: all(seen(n) for n in timing), 30.0), \
+        (s1.output()[-1500:], s2.output()[-1500:])
     by_rig = {'rig1': set(), 'rig2': set()}
     for a in diags.msgs():
         for s in a.status:

@@ -40,10 +40,12 @@ PERSISTENCE = DetectionConfig().persistence
 
 def assert_detected(det, lines, fault, other, persistence=PERSISTENCE):
     usable = det[fault][persistence - 1:]
-    assert sum(usable) >= 0.5 * len(usable), f'{fault} detected in {sum(usable)}/{len(usable)} windows'
+    assert sum(usable) >= 0.5 * len(usable), \
+        f'{fault} detected in {sum(usable)}/{len(usable)} windows'
     assert not any(det[other]), f'{other} reported on a {fault} fault'
     err = np.array(lines[fault])
-    assert np.all((err > -0.03) & (err < 0.01)), f'{fault} line off theory by {err.min():.3%}..{err.max():.3%}'
+    assert np.all((err > -0.03) & (err < 0.01)), \
+        f'{fault} line off theory by {err.min():.3%}..{err.max():.3%}'
 
 
 def test_cwru_outer_race_0hp_is_bpfo():

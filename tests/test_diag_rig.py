@@ -89,8 +89,8 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
                        for t,
                        a in diags.items for s in a.status if s.name == '/diagnostic: triaxial']
                       + [(t - t0, 'detection', m.sensor_id, m.channel_name, m.detected,
-                          m.header.stamp.sec
-                          + m.header.stamp.nanosec * 1e-9) for t, m in faults.items if m.fault_type == 'BPFO'],
+                          m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
+                         for t, m in faults.items if m.fault_type == 'BPFO'],
                       key=lambda r: r[0])
     assert err and all(v.get('speed_source') == 'shaft_state' and v.get(
         'analysis_domain') == 'order'

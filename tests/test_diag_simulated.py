@@ -21,7 +21,8 @@ def simulate(speed_t_s, speed_rpm, duration_s, cage_slip=0.0, defect=True):
     from bearing_sim.model import BearingModel, Defect, ModelConfig
     cfg = ModelConfig(bearing='ER16K', radial_load_n=500.0, mode='reduced', output_rate_hz=FS,
                       seed=1, cage_slip=cage_slip,
-                      defect=Defect(kind='outer_race', diameter_m=2e-3, depth_m=0.2e-3) if defect else None)
+                      defect=(Defect(kind='outer_race', diameter_m=2e-3, depth_m=0.2e-3) if defect
+                              else None))
     m = BearingModel(cfg)
     blk = m.advance(int(round(duration_s * FS)), speed_t_s, np.asarray(speed_rpm) * 2 * np.pi / 60)
     x = blk.accel_m_s2.T                                      # (2, n): x horizontal,

@@ -108,7 +108,8 @@ def test_after_a_publisher_restart_the_status_starts_from_collecting(rclpy_node,
     y = np.random.default_rng(6).normal(0.0, 1.0, int(3 * FS))
     send(rclpy_node, pub, [block(i, y[i:i + BLK], 'rst') for i in range(0, y.size, BLK)])
     assert spin_until(rclpy_node, lambda: any('no bearing fault' in msg for _, _, msg in
-                                              statuses(diags, 'rst', t_stale)), 20.0), statuses(diags, 'rst', t_stale)
+                                              statuses(diags, 'rst', t_stale)), 20.0), \
+        statuses(diags, 'rst', t_stale)
     after = [(lv, msg) for _, lv, msg in statuses(diags, 'rst', t_stale)]
     assert not any(lv == err for lv, _ in after), after
     first = next(msg for lv, msg in after if lv != stale)

@@ -85,8 +85,8 @@ def test_fleet_reports_a_dead_node_keeps_the_other_rig_and_stops_everything(tmp_
     sim1 = lambda: (logs / 'rig1.simulation.log').read_text() if (logs / 'rig1.simulation.log').exists() else ''  # noqa: E731,E501
     try:
         # the broken node is reported with its exit code (2: bad parameter) and its last log lines
-        assert _wait_for(lambda: '/rig2/simulation (bearing_sim/simulation) exited on its own: exit code 2' in text(),
-                         90), text()
+        assert _wait_for(lambda: '/rig2/simulation (bearing_sim/simulation) exited on its own: '
+                                 'exit code 2' in text(), 90), text()
         report = text().split('/rig2/simulation (bearing_sim/simulation) exited on its own', 1)[1]
         assert 'radial_load_n' in report.split('[fleet] t =', 1)[0], report
         # ... while rig1 streams to the end of its duration on its own /clock

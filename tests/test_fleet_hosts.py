@@ -138,7 +138,8 @@ def _wait_running(netns: str, dev: str, timeout_s: float = 30.0) -> None:
     deadline = time.monotonic() + timeout_s
     state = ''
     while time.monotonic() < deadline:
-        state = _sh('ip', 'netns', 'exec', netns, 'cat', f'/sys/class/net/{dev}/operstate', check=False).stdout.strip()
+        state = _sh('ip', 'netns', 'exec', netns, 'cat', f'/sys/class/net/{dev}/operstate',
+                    check=False).stdout.strip()
         if state in ('up', 'unknown'):
             return
         time.sleep(0.02)
@@ -290,9 +291,8 @@ def _run_case(a: Host, b: Host, tmp_path: Path, env: dict, recorder_env=None, pr
         idx = sorted(i for i, _, _ in blocks[sid])
         assert all(k == n for _, k, _ in blocks[sid]), sid
         # every block, once: 0, n, 2n, ... (N_BLOCKS - 1) n
-        assert idx == [k * n for k in range(N_BLOCKS)], (sid, len(idx),
-                                                         sorted(set(range(0, N_BLOCKS * n, n))
-                                                                                 - set(idx))[:20], logs())
+        assert idx == [k * n for k in range(N_BLOCKS)], \
+            (sid, len(idx), sorted(set(range(0, N_BLOCKS * n, n)) - set(idx))[:20], logs())
     return report
 
 

@@ -257,7 +257,8 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
 
         def stopped():
             return [(t, msg, v) for t, lv, msg, v in rig_summaries(agg, '/rig1', after=t_kill)
-                    if lv == ERROR and '/rig1/accel/triaxial stopped' in msg and '/rig1/accel/uniaxial stopped' in msg]
+                    if lv == ERROR and '/rig1/accel/triaxial stopped' in msg
+                    and '/rig1/accel/uniaxial stopped' in msg]
         assert spin_until(rclpy_node, stopped, 30.0), rig_summaries(agg, '/rig1',
                                                                     after=t_kill)[-3:]
         t_err, msg, vals = stopped()[0]
@@ -285,7 +286,8 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
             (tmp_path / 'sim2.log').read_text()[-2000:]
         t_first2 = blocks['/rig1'].first(t_restart)
         assert next(i for t, i in blocks['/rig1'].items if t == t_first2) < last_index
-        ok2 = lambda: [t for t, lv, _, _ in rig_summaries(agg, '/rig1', after=t_first2) if lv == OK]  # noqa: E731
+        ok2 = lambda: [t for t, lv, _, _ in rig_summaries(agg, '/rig1', after=t_first2)  # noqa: E731
+                       if lv == OK]
         assert spin_until(rclpy_node, ok2, FIRST_OK_S + 10.0), rig_summaries(agg, '/rig1',
                                                                              after=t_restart)[-3:]
         t_ok2 = ok2()[0]
@@ -321,7 +323,8 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
                                                   st in d if set(st) != NAMES][:3]
     down = [st for t, st in d if t_err <= t <= t_restart]
     assert down and all(st['data'][0] == STALE and '/rig1/accel/triaxial stopped' in st['data'][1]
-                        and '/rig1/accel/uniaxial stopped' in st['data'][1] for st in down), down[:2]
+                        and '/rig1/accel/uniaxial stopped' in st['data'][1]
+                        for st in down), down[:2]
     assert all(st['triaxial'][0] == STALE and st['shaft speed'][0] == OK for st in down), down[:2]
     up = [st for t, st in d if t >= t_ok2]
     assert up and all(lv == OK for st in up for lv, _ in st.values()), up[:2]

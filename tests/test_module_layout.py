@@ -19,7 +19,8 @@ def test_all_is_the_first_statement_after_the_imports(path):
         return
     imports = [i for i, n in enumerate(body) if isinstance(n, (ast.Import, ast.ImportFrom))]
     first = max(imports) + 1 if imports else (1 if isinstance(body[0], ast.Expr) else 0)
-    assert at[0] == first, f'{path}: __all__ at line {body[at[0]].lineno}, not right after the imports'
+    assert at[0] == first, \
+        f'{path}: __all__ at line {body[at[0]].lineno}, not right after the imports'
 
 
 @pytest.mark.parametrize('path', MODULES, ids=lambda p: str(p.relative_to(ROOT)))

@@ -21,7 +21,9 @@ def imported_suite_packages(pkg: str) -> dict:
     for f in sorted((ROOT / pkg / pkg).rglob('*.py')):
         for node in ast.walk(ast.parse(f.read_text(), str(f))):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
-                     [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else [])
+                     [node.module]
+                     if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module
+                     else [])
             for n in names:
                 top = n.split('.')[0]
                 if top in PACKAGES and top != pkg:

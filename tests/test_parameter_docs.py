@@ -64,7 +64,8 @@ def doc_table(md: str, heading: str) -> dict:
         values = _split_top(cells[1]) if len(names) > 1 else [cells[1]]
         if len(values) == 1:
             values *= len(names)                # one default for all names of the row
-        assert len(values) == len(names), f'{md}: row {ln!r}: {len(names)} names, {len(values)} defaults'
+        assert len(values) == len(names), \
+            f'{md}: row {ln!r}: {len(names)} names, {len(values)} defaults'
         for n, v in zip(names, values):
             rows[n] = v
     assert rows, f'no parameter table after {heading!r} in {md}'
@@ -142,8 +143,10 @@ NOT_A_VALUE = {('player', 'bag')} | {(n, p) for n, ps in OVERRIDES.items() for p
 def test_docs_table_lists_every_parameter_with_its_default(declared, node, md, heading):
     doc = doc_table(md, heading)
     have = declared[node]
-    assert sorted(set(doc) - set(have)) == [], f'{md} documents parameters that {node} does not declare'
-    assert sorted(set(have) - set(doc) - AUTOMATIC) == [], f'{node} declares parameters {md} does not list'
+    assert sorted(set(doc) - set(have)) == [], \
+        f'{md} documents parameters that {node} does not declare'
+    assert sorted(set(have) - set(doc) - AUTOMATIC) == [], \
+        f'{node} declares parameters {md} does not list'
     wrong = {n: (doc[n], have[n]) for n in doc
              if (node, n) not in NOT_A_VALUE and not _same(_value(doc[n]), have[n])}
     assert not wrong, f'{md} defaults (documented, declared) differ: {wrong}'
@@ -166,8 +169,10 @@ def test_shipped_rig_yaml_holds_the_declared_defaults(declared, node):
     params = {**doc.get('/**', {}).get('ros__parameters', {}),
               **doc[f'/**/{node}']['ros__parameters']}
     have = declared[node]
-    assert sorted(set(params) - set(have)) == [], f'rig.yaml sets parameters {node} does not declare'
-    assert sorted(set(have) - set(params) - AUTOMATIC) == [], f'rig.yaml misses parameters of {node}'
+    assert sorted(set(params) - set(have)) == [], \
+        f'rig.yaml sets parameters {node} does not declare'
+    assert sorted(set(have) - set(params) - AUTOMATIC) == [], \
+        f'rig.yaml misses parameters of {node}'
     wrong = {n: (v, have[n]) for n, v in params.items() if n != 'preset' and not _same(v, have[n])}
     assert not wrong, f'rig.yaml values (file, declared default) differ: {wrong}'
 

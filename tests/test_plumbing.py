@@ -69,5 +69,6 @@ def test_domain_is_isolated_from_other_domains(rclpy_node, tmp_path):
         listener.kill()
         talker.terminate()
         talker.wait(timeout=10)
-    assert listener.returncode == 0, f'the listener on domain {other} did not hear the talker: {heard}'
+    assert listener.returncode == 0, \
+        f'the listener on domain {other} did not hear the talker: {heard}'
     assert len(got) == 0

@@ -75,7 +75,8 @@ def _check_stream(msgs, sid, rate, n_ch, names):
 def _channel(msgs, name):
     c = list(msgs[0].channel_names).index(name)
     n = msgs[0].num_samples
-    return np.concatenate([np.frombuffer(m.data, np.float32).reshape(-1, n)[c] for m in msgs]).astype(float)
+    return np.concatenate([np.frombuffer(m.data, np.float32).reshape(-1, n)[c]
+                           for m in msgs]).astype(float)
 
 
 def _envelope_spectrum(x, fs):

@@ -390,7 +390,8 @@ def build(runs, replay_bag: Path, real_bag: Path, out: Path, model_mode: str, qu
         real_rows.append({'fault': fault, 'windows': len({_t(d.header.stamp) for d in ds}),
                           'alarm_windows': len({_t(d.header.stamp) for d in alarmed}),
                           'expected_hz': round(best.expected_hz, 2) if best else None,
-                          'measured_hz': round(best.measured_hz, 2) if best and best.measured_hz else None,
+                          'measured_hz': (round(best.measured_hz, 2)
+                                          if best and best.measured_hz else None),
                           'best_snr_db': round(float(best.snr_db), 1) if best else None})
 
     summary = {'model_mode': model_mode, 'quick': quick, 'table2': t2, 'table3': t3,

@@ -214,7 +214,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     model = out / 'model.joblib'
     joblib.dump(clf, model)
     shutil.copyfile(data / 'manifest.csv', out / 'model_training_manifest.csv')
-    meta = {'format': 'joblib (scikit-learn persistence; loading runs pickle: load only files you trust)',
+    meta = {'format': 'joblib (scikit-learn persistence; loading runs pickle: load only files '
+                      'you trust)',
             'model_sha256': sha256_file(model),
             'classifier': 'sklearn.ensemble.RandomForestClassifier',
             'params': FOREST, 'classes': list(clf.classes_), 'feature_names': feature_names(),
@@ -241,8 +242,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         'sim2real_wall_s': {'simulate': round(t_sim, 1), 'features': round(t_feat, 1),
                             'fit': round(t_fit, 1),
                             'total': round(time.perf_counter() - t_all, 1)},
-        'sim2real_matrix': str(Path(m.source).relative_to(ROOT)) if Path(m.source).is_relative_to(ROOT)
-        else m.source,
+        'sim2real_matrix': (str(Path(m.source).relative_to(ROOT))
+                            if Path(m.source).is_relative_to(ROOT) else m.source),
         'sim2real_model': {k: meta[k] for k in ('classifier', 'params', 'model_sha256', 'format')},
     }
     reports.mkdir(parents=True, exist_ok=True)

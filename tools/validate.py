@@ -127,7 +127,8 @@ def main() -> int:
                         'zero_padding': PAD, 'peak': 'bearing_diag.dsp.spectrum.refine_peak',
                         'goal_pct': GOAL_PCT, 'false_alarm_per_line': FALSE_ALARM,
                         'noise_records': NOISE_RECORDS,
-                        'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without +-{FLOOR_EXCL_BINS}'},
+                        'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without '
+                                 f'+-{FLOOR_EXCL_BINS}'},
            'table2': [], 'table2_envelope': [], 'table2_reduced': [], 'table3': [], 'healthy': [],
            'checks': {}}
     base = ModelConfig(output_rate_hz=FS)

@@ -187,7 +187,8 @@ def one_run(args, hosts, env_of, log_dir):
             time.sleep(0.05)
     b = [n for n in GRAPH if GRAPH[n][0] == 'B']
     (log_dir / 'links.txt').write_text(''.join(
-        sh('ip', 'netns', 'exec', hosts[h].ns, 'ip', '-o', 'link', 'show', check=False).stdout for h in 'AB'))
+        sh('ip', 'netns', 'exec', hosts[h].ns, 'ip', '-o', 'link', 'show', check=False).stdout
+        for h in 'AB'))
     if args.order == 'all':
         for n in GRAPH:
             start(n)
@@ -215,7 +216,8 @@ def one_run(args, hosts, env_of, log_dir):
         ss = {h: sh('ip', 'netns', 'exec', hosts[h].ns, 'ss', '-uapn', check=False).stdout
               + ''.join(ln + '\n'
                         for ln in sh('ip', 'netns', 'exec', hosts[h].ns, 'cat', '/proc/net/snmp',
-                                                check=False).stdout.splitlines() if ln.startswith('Udp:'))
+                                     check=False).stdout.splitlines()
+                        if ln.startswith('Udp:'))
               for h in 'AB'}
     for h in hosts.values():
         h.stop_procs()
