@@ -37,25 +37,29 @@ sys.path.insert(0, sys.argv[1] + '/tools')
 from srcpath import add_source_paths
 add_source_paths()
 from bearing_sim.dataset import expand, parse_matrix, run_dataset
-mode, n, dur, settle, workers, out = sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), \
-    int(sys.argv[6]), sys.argv[7]
+mode, n, dur, settle, workers, out = sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), \
+    float(sys.argv[5]), int(sys.argv[6]), sys.argv[7]
 base = {'rig': 'cwru_stand', 'conditions': ['healthy', 'inner_race', 'outer_race', 'ball'],
-        'defect_sizes_in': [0.007, 0.014, 0.021], 'defect_clocks': [6], 'loads': ['0 hp', '1 hp', '2 hp', '3 hp'],
+        'defect_sizes_in': [0.007, 0.014, 0.021], 'defect_clocks': [6],
+        'loads': ['0 hp', '1 hp', '2 hp', '3 hp'],
         'model_mode': mode, 'rate_hz': 12000.0}
-warm = expand(parse_matrix(dict(base, conditions=['outer_race'], defect_sizes_in=[0.014], loads=['0 hp'],
-                                duration_s=0.1, settle_s=0.0)))
+warm = expand(parse_matrix(dict(base, conditions=['outer_race'], defect_sizes_in=[0.014],
+                                loads=['0 hp'], duration_s=0.1, settle_s=0.0)))
 run_dataset(warm, out + '/warm', workers=1)
 cases = expand(parse_matrix(dict(base, duration_s=dur, settle_s=settle, seed_base=7)))[:n]
 def cpu():
-    return sum(getattr(resource.getrusage(w), f) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+    return sum(getattr(resource.getrusage(w), f)
+               for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
                for f in ('ru_utime', 'ru_stime'))
 t, c = time.perf_counter(), cpu()
 res = run_dataset(cases, out + '/run', workers=workers)
 wall, cpu_s = time.perf_counter() - t, cpu() - c
 bad = [r.error for r in res if r.error]
-print(json.dumps({'wall_s': wall, 'cpu_s': cpu_s, 'sim_s': sum(c.simulated_s for c in cases), 'errors': bad,
+print(json.dumps({'wall_s': wall, 'cpu_s': cpu_s, 'sim_s': sum(c.simulated_s for c in cases),
+                  'errors': bad,
                   'self_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-                  'child_rss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
+                  'child_rss_mb':
+                      resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
 '''
 
 
