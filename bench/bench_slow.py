@@ -139,8 +139,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QoSProfile(depth=50))
     log = open(tmp / 'fleet.out', 'w+b')
     burners = _pinned_burners(n_burners)
-    launcher = subprocess.Popen(['taskset', '-c', str(CORE), sys.executable, str(
-        ROOT / 'tools' / 'bin' / 'rig-run'),
+    launcher = subprocess.Popen(['taskset', '-c', str(CORE), sys.executable,
+                                 str(ROOT / 'tools' / 'bin' / 'rig-run'),
                                  'bearing_fleet', 'fleet', str(fleet_file), '--log-dir',
                                  str(tmp / 'logs')],
                                 env=env, cwd=tmp, stdout=log, stderr=subprocess.STDOUT,

@@ -92,6 +92,6 @@ def test_rig_outer_race_fault_is_found_in_the_order_domain_and_stale_after_the_e
                           m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
                          for t, m in faults.items if m.fault_type == 'BPFO'],
                       key=lambda r: r[0])
-    assert err and all(v.get('speed_source') == 'shaft_state' and v.get(
-        'analysis_domain') == 'order'
+    assert err and all(v.get('speed_source') == 'shaft_state'
+                       and v.get('analysis_domain') == 'order'
                        for v in err), '\n'.join(f'{r[0]:7.2f} {r[1:]}' for r in timeline)

@@ -229,8 +229,8 @@ def test_every_status_name_stays_and_data_says_which_topic_delivers(rclpy_node, 
     t_stale = time.monotonic()
     down = arrays(t_stale - 0.1)
     _, st = down[-1]
-    assert st['/diagnostic: data'][0] == stale and st['/diagnostic: data'][1].startswith(
-        '/accel/life stopped'), st
+    assert (st['/diagnostic: data'][0] == stale
+            and st['/diagnostic: data'][1].startswith('/accel/life stopped')), st
     assert st['/diagnostic: life'][0] == stale and st['/diagnostic: shaft speed'][0] == ok, st
     # a new stream from index 0 on the same topic, now from an outer-race record
     y, _ = cwru_de('12k_Drive_End_OR007@6_0_130')
@@ -243,7 +243,7 @@ def test_every_status_name_stays_and_data_says_which_topic_delivers(rclpy_node, 
     t_end = time.monotonic()
     alarm = [st for _, st in arrays(t_new, t_end) if st['/diagnostic: life'][0] == err]
     assert alarm and all('BPFO' in st['/diagnostic: life'][1] for st in alarm), alarm[:2]
-    assert all(st['/diagnostic: data'] == (ok, 'receiving /accel/life') and st[
-        '/diagnostic: shaft speed'][0] == ok
+    assert all(st['/diagnostic: data'] == (ok, 'receiving /accel/life')
+               and st['/diagnostic: shaft speed'][0] == ok
                for st in alarm), alarm[:2]
     assert all(set(st) == names for _, st in arrays(t0 + 1.0)), 'a status name left the report'

@@ -125,8 +125,8 @@ def test_fast_clock_rig_at_600_rpm(start_node, rclpy_node, condition, model_mode
     _check_stream(uni, 'uniaxial', 51200.0, 2, ['uniaxial_a', 'uniaxial_b'])
     assert _t(tri[0].header.stamp) == _t(uni[0].header.stamp)        # both streams start together
     health = got['health'].msgs()
-    assert health and health[0].condition == condition and list(
-        health[0].first_sample_indices) == [0, 0]
+    assert (health and health[0].condition == condition
+            and list(health[0].first_sample_indices) == [0, 0])
     # /clock (owned by the simulation) only moves forward and has passed the end of every block.
     clock = [_t(c.clock) for c in got['clock'].msgs()]
     assert clock and all(b >= a for a, b in zip(clock, clock[1:]))

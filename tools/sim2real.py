@@ -191,8 +191,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     pred = clf.predict(Xr)
     acc = float(np.mean(pred == yr))
     cm = confusion(yr, pred)
-    per_record = {n: {'truth': c, 'windows': int(len(f)), 'correct': int(
-        np.sum(pred[rec_of == n] == c)),
+    per_record = {n: {'truth': c, 'windows': int(len(f)),
+                      'correct': int(np.sum(pred[rec_of == n] == c)),
                       'predicted': {k: int(np.sum(pred[rec_of == n] == k)) for k in CLASSES}}
                   for n, c, f in real}
     # 2. in-domain: simulated seeds 0-1 -> seed 2

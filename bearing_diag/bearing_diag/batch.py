@@ -504,8 +504,8 @@ def run_batch(paths: Sequence, settings: Settings = Settings(), workers: Optiona
 # ---------------------------------------------------------------- outputs
 
 TABLE_COLUMNS = (['file', 'bearing', 'label', 'channels', 'speed_rpm', 'speed_source', 'windows']
-                 + [f'{k}_verdict' for k in FAULT_TYPES] + [
-                     f'{k}_alarm_windows' for k in FAULT_TYPES]
+                 + [f'{k}_verdict' for k in FAULT_TYPES]
+                 + [f'{k}_alarm_windows' for k in FAULT_TYPES]
                  + ['predicted', 'truth', 'error'])
 
 

@@ -123,8 +123,8 @@ def test_bad_inputs_fail_alone_with_the_file_and_the_fix(tmp_path):
     assert "notes.txt: no data lines: line 1 ('hello') reads as a header" in res['notes.txt'].error
     assert 'one column of numbers per channel' in res['notes.txt'].error
     assert "nofs.yaml: missing key 'sample_rate_hz'" in res['nofs.csv'].error
-    assert 'lonely.csv: no metadata YAML (lonely.yaml beside it); write one' in res[
-        'lonely.csv'].error
+    assert ('lonely.csv: no metadata YAML (lonely.yaml beside it); write one'
+            in res['lonely.csv'].error)
     assert 'junk.mat: cannot read as a MATLAB .mat file' in res['junk.mat'].error
     # the batch went on
     assert not res[OR.name].error and res[OR.name].predicted == 'outer_race'

@@ -95,8 +95,8 @@ def test_sensor_status_values_describe_the_window_shown():
     st = status(windows=[win(stamp=0.0), FAULT, win(stamp=2.0)], last=win(stamp=2.0))
     v = dict(st.values)
     assert v['window_start_s'] == '1.000' and v['windows_since_last_status'] == '3'
-    assert v['speed_source'] == 'shaft_state' and v['analysis_domain'] == 'order' and v[
-        'bearing'] == 'ER16K'
+    assert (v['speed_source'] == 'shaft_state' and v['analysis_domain'] == 'order'
+            and v['bearing'] == 'ER16K')
     est = dict(status(last=win(source='estimate', shaft_hz=29.9,
                                    estimate=EstimateState(29.9, True, True, 2.0, 5))).values)
     assert est['speed_estimate_rpm'] == '1794.0' and est['speed_source'] == 'estimate'

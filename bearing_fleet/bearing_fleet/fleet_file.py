@@ -362,8 +362,8 @@ def parse_fleet(doc: Any, source: str = '<fleet>', presets: Optional[Sequence[st
                 raise _err(source, label,
                            f'namespace {rig.namespace} is also the namespace of {other}: every '
                                           'rig needs its own')
-            if rig.namespace.startswith(other_ns + '/') or other_ns.startswith(
-                    rig.namespace + '/'):
+            if (rig.namespace.startswith(other_ns + '/')
+                    or other_ns.startswith(rig.namespace + '/')):
                 raise _err(source, label,
                            f'namespace {rig.namespace} nests with {other} ({other_ns}): their '
                                           'topics would mix; give rigs sibling namespaces')

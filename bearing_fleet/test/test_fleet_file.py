@@ -105,14 +105,14 @@ def test_fast_clock_rigs_get_a_clock_of_their_own():
     assert by['/a/simulation'].remaps == {'/clock': '/a/clock'}
     assert by['/a/simulation'].parameters['fast_clock'] is True
     assert by['/a/speed_profile'].parameters['use_sim_time'] is True
-    assert '-r' in by['/a/speed_profile'].ros_args() and '/clock:=/a/clock' in by[
-        '/a/speed_profile'].ros_args()
+    assert ('-r' in by['/a/speed_profile'].ros_args()
+            and '/clock:=/a/clock' in by['/a/speed_profile'].ros_args())
     assert by['/a/simulation'].parameters['start_after_subscribers'] == 0     # nobody to wait for
     assert by['/a/speed_profile'].start_after == ()
     # the simulation
     assert by['/a/speed_profile'].parameters['wait_for_subscribers'] == 1
-    assert by['/b/simulation'].remaps == {} and 'use_sim_time' not in by[
-        '/b/speed_profile'].parameters
+    assert (by['/b/simulation'].remaps == {}
+            and 'use_sim_time' not in by['/b/speed_profile'].parameters)
 
 
 def test_the_sample_fleet_file_is_valid(tmp_path):

@@ -345,8 +345,8 @@ def search_ball_pattern(freqs, ses, bsf: float, ftf: float,
     f = np.asarray(freqs, dtype=np.float64)
     s = np.asarray(ses, dtype=np.float64)
     ev = search_fault_lines(f, s, 'BSF', bsf, cfg, shaft, unit_hz)
-    if not (bsf > 0 and ftf > 0 and math.isfinite(bsf) and math.isfinite(ftf)) or len(
-            ev.lines) < 2:
+    if (not (bsf > 0 and ftf > 0 and math.isfinite(bsf) and math.isfinite(ftf))
+        or len(ev.lines) < 2):
         return ev
     df = f[1] - f[0]
     to_order = 1.0 / shaft if shaft > 0 else float('nan')
@@ -491,8 +491,8 @@ def arbitrate(evidences: Sequence[FaultEvidence], df: float, min_harmonics: int 
             if abs(ln_a.measured_hz - ln_b.measured_hz) <= tol:
                 da = abs(ln_a.measured_hz - ln_a.expected_hz) / ln_a.expected_hz
                 db = abs(ln_b.measured_hz - ln_b.expected_hz) / ln_b.expected_hz
-                (loser, lev), (win, wev) = ((ln_a, ev_a), (ln_b, ev_b)) if da > db else (
-                    (ln_b, ev_b), (ln_a, ev_a))
+                (loser, lev), (win, wev) = (((ln_a, ev_a), (ln_b, ev_b)) if da > db
+                                            else ((ln_b, ev_b), (ln_a, ev_a)))
                 loser.found = False
                 note(lev,
                      f'{_name(loser, lev)} at {loser.measured_hz:.2f} Hz is {_name(win, wev)}, '

@@ -368,8 +368,8 @@ def envelope_lines(s_env, df_env: float, f_hi_hz: float, min_bins: float = 4.0, 
         return np.zeros(0), np.zeros(0)
     seg = s[k0:kmax]
     # raw (unfiltered) maxima: a plateau of the max filter marks the line's bin
-    pk = np.where((seg[1:-1] >= seg[:-2]) & (seg[1:-1] > seg[2:]) & (
-        seg[1:-1] > math.log(LINE_LEVEL)))[0] + 1
+    pk = np.where((seg[1:-1] >= seg[:-2]) & (seg[1:-1] > seg[2:])
+                  & (seg[1:-1] > math.log(LINE_LEVEL)))[0] + 1
     if pk.size > top:
         pk = pk[np.argsort(seg[pk])[::-1][:top]]
     return (pk + k0) * df_env, seg[pk]
@@ -535,8 +535,8 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     e_w, w2, fs_e = windowed_squared_envelope(prewhiten(X), n, fs, 2.0 * fs / n, fs / 2.56, window)
     fe, ses = windowed_ses(e_w, w2, fs_e)
     dfe = fe[1] - fe[0]
-    omax = max([3.0] + [v for v in (fault_orders or {}).values()] + [
-        2 * (fault_orders or {}).get('BSF', 0.0)])
+    omax = max([3.0] + [v for v in (fault_orders or {}).values()]
+               + [2 * (fault_orders or {}).get('BSF', 0.0)])
     f_hi = 3.2 * omax * f_max_hz
     ke = min(ses.shape[-1], int(f_hi / dfe) + max(9, int(0.5 * f_min_hz / dfe)) + 2)
     se = log_whitened(ses[..., :ke], dfe, f_min_hz).mean(axis=0)

@@ -230,8 +230,8 @@ def test_a_line_outside_the_estimated_speeds_uncertainty_is_not_declared():
     assert 'declarable -3.00%..+1.00%' in given['BPFO'].reason
     est = detect_faults(F, s, FH, DetectionConfig(), SHAFT, speed_uncertainty=0.002)
     assert not est['BPFO'].evidence
-    assert 'outside -2.95%..+0.95%' in est['BPFO'].reason and 'speed +/-0.20%' in est[
-        'BPFO'].reason
+    assert ('outside -2.95%..+0.95%' in est['BPFO'].reason
+            and 'speed +/-0.20%' in est['BPFO'].reason)
     # the same series at 1.2 % slip is declared with the estimated speed too
     s = floor(5)
     for h, a in ((1, 0.05), (2, 0.03), (3, 0.02)):
