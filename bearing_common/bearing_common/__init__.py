@@ -5,8 +5,8 @@ Modules
 catalog   the bearing catalog, the kinematic fault frequencies, the health conditions (no ROS)
 units     SI units and constants: standard gravity, rpm <-> rad/s, ns <-> s, inch, lbf, hp (no ROS)
 errors    CatalogError, ParameterError
-status    REP-107 statuses as plain data, the rig's hardware_id, the DiagnosticArray of a list of
-them
+status    REP-107 statuses as plain data, the rig's hardware_id, the DiagnosticArray of a list
+          of them
 node      node helpers: Param tables, declare_all, QoS matching, parameter errors, message types,
           stamps, run_node (rclpy)
 """

@@ -255,8 +255,8 @@ def catalog_files(extra_catalog: Union[None, PathLike, Sequence[PathLike]] = Non
     return [Path(p).expanduser() for p in extra]
 
 
-def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict,
-                                                              dict]:
+def _merged(path: Optional[PathLike],
+            extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict, dict]:
     """(name -> (entry, file), materials, lubricants) of the base catalog and the user files,
     later files overriding earlier ones entry by entry."""
     entries: Dict[str, Tuple[dict, str]] = {}

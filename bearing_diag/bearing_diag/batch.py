@@ -329,8 +329,8 @@ def analyze_file(path, settings: Settings = Settings()) -> FileResult:
     return res
 
 
-def bearing_channels(settings: Settings, bearing: str, chmap: Dict[str, str]) -> Dict[str,
-                                                                                      List[str]]:
+def bearing_channels(settings: Settings, bearing: str,
+                     chmap: Dict[str, str]) -> Dict[str, List[str]]:
     """Which bearings to analyse, each with its channels (an empty list: all channels), as
     one diagnostic node per bearing: see :class:`Settings` (``bearing``: the recording's
     bearing or the one given; ``chmap``: the recording's channel -> bearing map)."""
@@ -576,9 +576,8 @@ def read_labels(path) -> Dict[str, str]:
     return out
 
 
-def confusion_matrix(results: Sequence[FileResult], truth: Dict[str, str]) -> Tuple[List[str],
-                                                                                    np.ndarray,
-                                                                                    List[str]]:
+def confusion_matrix(results: Sequence[FileResult],
+                     truth: Dict[str, str]) -> Tuple[List[str], np.ndarray, List[str]]:
     """(classes, counts[truth, predicted], unlabelled files) over the analysed inputs with a
     label."""
     counts = np.zeros((len(CLASSES), len(CLASSES)), dtype=int)

@@ -134,8 +134,8 @@ def window_features(x, fs: float, shaft_hz: float) -> np.ndarray:
     return np.concatenate([time_statistics(x), ses_order_profile(x, fs, shaft_hz)])
 
 
-def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0) -> Tuple[np.ndarray,
-                                                                                  np.ndarray]:
+def record_windows(x, fs: float, shaft_hz: float,
+                   window_s: float = 1.0) -> Tuple[np.ndarray, np.ndarray]:
     """Features of the non-overlapping windows of a record, resampled to :data:`ANALYSIS_RATE_HZ`.
 
     Parameters

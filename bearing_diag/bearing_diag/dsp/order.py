@@ -98,8 +98,8 @@ def angle_at(t_s, knot_t_s, knot_angle_rad) -> np.ndarray:
     return out
 
 
-def lowpass_decimate(x, fs: float, cutoff_hz: float, oversample: float = 2.5) -> Tuple[np.ndarray,
-                                                                                       float]:
+def lowpass_decimate(x, fs: float, cutoff_hz: float,
+                     oversample: float = 2.5) -> Tuple[np.ndarray, float]:
     """Ideal (DFT) low-pass to ``cutoff_hz`` and resampling to a power-of-two multiple of fs / n.
 
     Parameters

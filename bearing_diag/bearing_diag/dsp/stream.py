@@ -184,8 +184,8 @@ class FaultTracker:
         self._p = Confirmation(persistence)
         self.snr_db = float(snr_db)
 
-    def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str,
-                                                                               Tuple[bool, int]]:
+    def update(self, channel: str,
+               evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
         return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k,
                 ev in evidence.items()}
 
