@@ -63,7 +63,8 @@ ENV = None
 
 
 def _start(exe, ns, args, log):
-    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', exe,
+    return subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_sim', exe,
                              '--ros-args', '-r', f'__ns:={ns}', *args], env=ENV, stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
 
@@ -93,9 +94,11 @@ def _block_subscriptions(node, rigs):
     for r in rigs:
         for sid in RATES:
             def cb(m, info, lst=blocks[r][sid]):
-                lst.append((info['received_timestamp'], m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
+                lst.append((info['received_timestamp'],
+                            m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
                             m.first_sample_index, m.num_samples))
-            subs.append(node.create_subscription(AccelerometerBlock, f'/{r.strip("/")}/accel/{sid}', cb,
+            subs.append(node.create_subscription(AccelerometerBlock,
+                                                 f'/{r.strip("/")}/accel/{sid}', cb,
                                                  QoSProfile(depth=200)))
     return blocks, subs
 
@@ -114,7 +117,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     speed_cmds = []
     for r in rigs:
         sp = ['-p', 'preset:=seed_600rpm']
-        sim = ['-p', 'condition:=outer_race', '-p', f'model_mode:={mode}', '-p', 'start_after_subscribers:=1']
+        sim = ['-p', 'condition:=outer_race', '-p', f'model_mode:={mode}', '-p',
+               'start_after_subscribers:=1']
         if mode == 'multibody':
             sim += ['-p', f'integrator:={MB_INTEGRATOR}']
         remap = []
@@ -147,7 +151,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
                 cpu0, t_cpu0 = _cpu(procs), time.monotonic()
                 t_end = time.monotonic() + seconds
             if fast and started is not None and all(
-                    len(blocks[r][s]) >= round(clock_stream_s / BLOCK_S) for r in rigs for s in RATES):
+                    len(blocks[r][s]) >= round(clock_stream_s / BLOCK_S)
+                    for r in rigs for s in RATES):
                 break
             if not fast and t_end is not None and time.monotonic() >= t_end + 1.0:
                 break
@@ -160,8 +165,8 @@ def _fleet_run(n, mode, fast, seconds, clock_stream_s=0.0):
     log.seek(0)
     text = log.read().decode(errors='replace')
     if died or started is None:
-        raise RuntimeError(f'{n} {mode} rigs: node(s) exited or never streamed ({died}); log {log.name}:\n'
-                           f'{text[-1500:]}')
+        raise RuntimeError(f'{n} {mode} rigs: node(s) exited or never streamed ({died}); log '
+                           f'{log.name}:\n{text[-1500:]}')
     cpu = {}
     if cpu0 and cpu1:
         for pid, (kind, t1) in cpu1.items():
@@ -196,7 +201,8 @@ def _realtime(n, mode, soak_s):
     load = os.getloadavg()[0]
     blocks, started, cpu = _fleet_run(n, mode, False, soak_s)
     worst, late, lost, total = _judge(blocks, started, soak_s)
-    res = {'rigs': n, 'ok': worst <= LATE_LIMIT and lost == 0, 'late': late, 'lost': lost, 'blocks': total,
+    res = {'rigs': n, 'ok': worst <= LATE_LIMIT and lost == 0, 'late': late, 'lost': lost,
+           'blocks': total,
            'worst_rig_late_pct': round(100 * worst, 3), 'load_before': round(load, 2),
            'cpu_pct_per_process': {k: round(sum(v) / len(v), 1) for k, v in cpu.items()}}
     print(f'[bench_fleet] {mode} x{n}: {res}', flush=True)
@@ -246,15 +252,19 @@ def run() -> dict:
     out = {}
     best, tried = _max_rigs('reduced', int(os.environ.get('BENCH_FLEET_START', '6')), soak, top)
     out['fleet_rigs_realtime_reduced'] = best
-    out['fleet_rigs_realtime_reduced_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
+    out['fleet_rigs_realtime_reduced_runs'] = {str(k): {kk: vv for kk,
+                                                        vv in v.items() if kk != 'rigs'}
                                                for k, v in sorted(tried.items())}
     ok = [v for v in tried.values() if v['ok'] and v['rigs'] == best]
     if ok:
-        out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'], 'load_before': ok[0]['load_before']}
-    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '5')), soak, top)
+        out['fleet_cpu_per_rig'] = {**ok[0]['cpu_pct_per_process'],
+                                    'load_before': ok[0]['load_before']}
+    best, tried = _max_rigs('multibody', int(os.environ.get('BENCH_FLEET_MB_START', '5')), soak,
+                            top)
     out['fleet_rigs_realtime_multibody'] = best
     out['fleet_rigs_realtime_multibody_integrator'] = MB_INTEGRATOR
-    out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk, vv in v.items() if kk != 'rigs'}
+    out['fleet_rigs_realtime_multibody_runs'] = {str(k): {kk: vv for kk,
+                                                          vv in v.items() if kk != 'rigs'}
                                                  for k, v in sorted(tried.items())}
     rtf, cpu = _clock_rtf_total(int(os.environ.get('BENCH_FLEET_CLOCK_RIGS', '2')),
                                 float(os.environ.get('BENCH_FLEET_CLOCK_S', '30')))

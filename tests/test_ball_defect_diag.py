@@ -15,12 +15,14 @@ def test_simulated_ball_defect_is_bsf_not_bpfi():
     pattern rule (bearing_diag.dsp.detection, step 9) BPFI was detected in every window
     but the first: 2 BSF + 2 FTF, slipped 1.5 %, lies in BPFI's slip range."""
     orders = load_bearing('SKF_6205_2RS').fault_orders()
-    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0, defect=Defect(kind='ball'))
+    cfg = ModelConfig(bearing='SKF_6205_2RS', mode='reduced', output_rate_hz=25600.0,
+                      defect=Defect(kind='ball'))
     w = 1797 * 2 * math.pi / 60
     _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
     x = acc[int(0.2 * 25600):].T
     out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+           for k in orders}
     assert det['BSF'] >= len(out) - 1
     assert det['BPFI'] == 0 and det['BPFO'] == 0, det
 
@@ -40,7 +42,8 @@ def test_multibody_ball_defect_is_bsf_not_bpfi():
     _, acc, _ = simulate(cfg, [0.0, 10.0], [w, w], 2.2, keep_states=False)
     x = acc[int(0.2 * 25600):].T
     out = diagnose_recording(x, 25600.0, orders, 1797 / 60)
-    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+    det = {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+           for k in orders}
     assert len(out) == 3
     assert det['BSF'] == 2, det
     assert det['BPFI'] == 0 and det['BPFO'] == 0 and det['FTF'] == 0, det

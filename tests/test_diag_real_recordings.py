@@ -27,8 +27,10 @@ NICE = load_bearing('MFPT_NICE').fault_orders()
 def run(x, fs, shaft_hz, orders):
     out = diagnose_recording(x, fs, orders, shaft_hz)
     assert out, 'record shorter than one window'
-    det = {k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
-    lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1 for _, dets in out for d in dets
+    det = {
+        k: [any(d.detected for d in dets if d.fault_type == k) for _, dets in out] for k in orders}
+    lines = {k: [d.evidence.measured_hz / d.evidence.expected_hz - 1
+                 for _, dets in out for d in dets
                  if d.fault_type == k and d.detected] for k in orders}
     return out, det, lines
 
@@ -38,10 +40,12 @@ PERSISTENCE = DetectionConfig().persistence
 
 def assert_detected(det, lines, fault, other, persistence=PERSISTENCE):
     usable = det[fault][persistence - 1:]
-    assert sum(usable) >= 0.5 * len(usable), f'{fault} detected in {sum(usable)}/{len(usable)} windows'
+    assert sum(usable) >= 0.5 * len(usable), \
+        f'{fault} detected in {sum(usable)}/{len(usable)} windows'
     assert not any(det[other]), f'{other} reported on a {fault} fault'
     err = np.array(lines[fault])
-    assert np.all((err > -0.03) & (err < 0.01)), f'{fault} line off theory by {err.min():.3%}..{err.max():.3%}'
+    assert np.all((err > -0.03) & (err < 0.01)), \
+        f'{fault} line off theory by {err.min():.3%}..{err.max():.3%}'
 
 
 def test_cwru_outer_race_0hp_is_bpfo():
@@ -82,7 +86,8 @@ def test_cwru_normal_48k_raises_no_alarm():
 
 
 # ---------------------------------------------------------------- no speed input (tacho-less)
-RECORDS = [('cwru', '12k_Drive_End_OR007@6_0_130', SKF), ('cwru', '12k_Drive_End_OR007@6_1_131', SKF),
+RECORDS = [('cwru', '12k_Drive_End_OR007@6_0_130', SKF),
+           ('cwru', '12k_Drive_End_OR007@6_1_131', SKF),
            ('cwru', '12k_Drive_End_IR007_0_105', SKF), ('cwru', '12k_Drive_End_B007_0_118', SKF),
            ('cwru', 'normal_0_97', SKF), ('mfpt', 'InnerRaceFault_vload_1', NICE),
            ('mfpt', 'OuterRaceFault_vload_1', NICE)]
@@ -102,7 +107,8 @@ def test_tacholess_verdict_equals_the_verdict_with_the_speed_given(kind, name, o
     assert len(given) == len(est)
 
     def detected(out):
-        return {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out) for k in orders}
+        return {k: sum(any(d.detected for d in dets if d.fault_type == k) for _, dets in out)
+                for k in orders}
     dg, de = detected(given), detected(est)
     assert {k for k, v in dg.items() if v} == {k for k, v in de.items() if v}, (dg, de)
     for k, v in dg.items():

@@ -7,14 +7,16 @@ from rigtest import ROOT
 
 def _bash(*flags, script):
     env = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin',
-           'VENV': os.environ.get('VENV', str(ROOT / '.venv'))}           # a fresh login-like shell
+           # a fresh login-like shell
+           'VENV': os.environ.get('VENV', str(ROOT / '.venv'))}
     return subprocess.run(['bash', *flags, '-c', script], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=60)
 
 
 def test_env_sh_under_nounset():
-    r = _bash('-u', script='. tools/env.sh && echo "root=$BEARING_RIG_ROOT" && case $- in *u*) echo nounset;; esac'
-                           ' && command -v rig-run && python -c "import rclpy, bearing_msgs.msg"')
+    r = _bash('-u', script='. tools/env.sh && echo "root=$BEARING_RIG_ROOT" && case $- in *u*) '
+                           'echo nounset;; esac && command -v rig-run && python -c "import '
+                           'rclpy, bearing_msgs.msg"')
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert f'root={ROOT}' in lines and 'nounset' in lines

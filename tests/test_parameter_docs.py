@@ -46,7 +46,8 @@ def _value(text: str):
 def doc_table(md: str, heading: str) -> dict:
     """name -> documented default of the first parameter table after ``heading``."""
     lines = (DOCS / md).read_text().splitlines()
-    start = next(i for i, ln in enumerate(lines) if ln.startswith('#') and ln.lstrip('#').strip().startswith(heading))
+    start = next(i for i, ln in enumerate(lines)
+                 if ln.startswith('#') and ln.lstrip('#').strip().startswith(heading))
     rows, in_table = {}, False
     for ln in lines[start + 1:]:
         if ln.startswith('#'):
@@ -63,7 +64,8 @@ def doc_table(md: str, heading: str) -> dict:
         values = _split_top(cells[1]) if len(names) > 1 else [cells[1]]
         if len(values) == 1:
             values *= len(names)                # one default for all names of the row
-        assert len(values) == len(names), f'{md}: row {ln!r}: {len(names)} names, {len(values)} defaults'
+        assert len(values) == len(names), \
+            f'{md}: row {ln!r}: {len(names)} names, {len(values)} defaults'
         for n, v in zip(names, values):
             rows[n] = v
     assert rows, f'no parameter table after {heading!r} in {md}'
@@ -95,7 +97,8 @@ OVERRIDES = {'foxglove_bridge': {'port': 0, 'address': '127.0.0.1'}}
 
 @pytest.fixture(scope='module')
 def declared(tmp_path_factory):
-    """node name -> {parameter: default} as each node declares them (no overrides but OVERRIDES)."""
+    """node name -> {parameter: default} as each node declares them (no overrides but
+    OVERRIDES)."""
     import os
 
     import rclpy
@@ -114,8 +117,8 @@ def declared(tmp_path_factory):
     rclpy.init(args=['x', '--ros-args', '--params-file', str(params)])
     out = {}
     try:
-        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder, lambda: Player(str(BAG)),
-                     FleetMonitorNode, FoxgloveBridge):
+        for make in (SpeedProfileNode, SimulationNode, DiagnosticNode, Recorder,
+                     lambda: Player(str(BAG)), FleetMonitorNode, FoxgloveBridge):
             node = make()
             out[node.get_name()] = {n: p.value for n, p in node._parameters.items()}
             for hook in ('finish', 'stop'):          # the recorder's writer, the player's thread
@@ -140,15 +143,18 @@ NOT_A_VALUE = {('player', 'bag')} | {(n, p) for n, ps in OVERRIDES.items() for p
 def test_docs_table_lists_every_parameter_with_its_default(declared, node, md, heading):
     doc = doc_table(md, heading)
     have = declared[node]
-    assert sorted(set(doc) - set(have)) == [], f'{md} documents parameters that {node} does not declare'
-    assert sorted(set(have) - set(doc) - AUTOMATIC) == [], f'{node} declares parameters {md} does not list'
+    assert sorted(set(doc) - set(have)) == [], \
+        f'{md} documents parameters that {node} does not declare'
+    assert sorted(set(have) - set(doc) - AUTOMATIC) == [], \
+        f'{node} declares parameters {md} does not list'
     wrong = {n: (doc[n], have[n]) for n in doc
              if (node, n) not in NOT_A_VALUE and not _same(_value(doc[n]), have[n])}
     assert not wrong, f'{md} defaults (documented, declared) differ: {wrong}'
 
 
 def _rig_yaml():
-    for p in (ROOT / 'bearing_sim' / 'config' / 'rig.yaml',                 # ROS convention <pkg>/config
+    # ROS convention <pkg>/config
+    for p in (ROOT / 'bearing_sim' / 'config' / 'rig.yaml',
               ROOT / 'bearing_sim' / 'bearing_sim' / 'config' / 'rig.yaml'):
         if p.is_file():
             return yaml.safe_load(p.read_text())
@@ -160,10 +166,13 @@ def test_shipped_rig_yaml_holds_the_declared_defaults(declared, node):
     """rig.yaml says it lists every parameter with its default (except preset); what both
     rig nodes share (the gearbox) sits once in its ``/**`` section, which applies to every node."""
     doc = _rig_yaml()
-    params = {**doc.get('/**', {}).get('ros__parameters', {}), **doc[f'/**/{node}']['ros__parameters']}
+    params = {**doc.get('/**', {}).get('ros__parameters', {}),
+              **doc[f'/**/{node}']['ros__parameters']}
     have = declared[node]
-    assert sorted(set(params) - set(have)) == [], f'rig.yaml sets parameters {node} does not declare'
-    assert sorted(set(have) - set(params) - AUTOMATIC) == [], f'rig.yaml misses parameters of {node}'
+    assert sorted(set(params) - set(have)) == [], \
+        f'rig.yaml sets parameters {node} does not declare'
+    assert sorted(set(have) - set(params) - AUTOMATIC) == [], \
+        f'rig.yaml misses parameters of {node}'
     wrong = {n: (v, have[n]) for n, v in params.items() if n != 'preset' and not _same(v, have[n])}
     assert not wrong, f'rig.yaml values (file, declared default) differ: {wrong}'
 

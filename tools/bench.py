@@ -82,14 +82,17 @@ def summarize(values: list, date_utc: str) -> dict:
 def _table(results: dict) -> list:
     meta = results['_meta']
     m, y = meta['machine'], meta.get('yardstick', {})
-    yard = (f"reference integrator {y['value']}x real time ({y['date_utc']}{', stale' if y.get('stale') else ''})"
+    yard = (f"reference integrator {y['value']}x real time "
+            f"({y['date_utc']}{', stale' if y.get('stale') else ''})"
             if y.get('value') is not None else 'reference integrator not measured')
     lines = ['# Benchmarks', '',
-             f"Machine: {m.get('cpu_model', '?')}, {m.get('cpu_count', '?')} cores; yardstick: {yard}. "
-             f"Run {meta['date_utc']} ({'partial' if meta.get('partial') else 'full'}). Each key is from the "
-             'latest run of its module (date per key); *stale* = not refreshed by the latest run. Numbers from '
-             'repeated runs (`tools/bench.py --repeat N`) are the median and the range min - max over the n runs.',
-             '', '| key | value (median) | range over runs | runs | date (UTC) |', '|---|---|---|---|---|']
+             f"Machine: {m.get('cpu_model', '?')}, {m.get('cpu_count', '?')} cores; yardstick: "
+             f"{yard}. Run {meta['date_utc']} ({'partial' if meta.get('partial') else 'full'}). "
+             "Each key is from the latest run of its module (date per key); *stale* = not "
+             "refreshed by the latest run. Numbers from repeated runs (`tools/bench.py --repeat "
+             "N`) are the median and the range min - max over the n runs.",
+             '', '| key | value (median) | range over runs | runs | date (UTC) |',
+             '|---|---|---|---|---|']
     runs = results.get('_runs', {})
     for k in sorted(k for k in results if not k.startswith('_')):
         v, r = results[k], runs.get(k, {})
@@ -107,7 +110,8 @@ def _table(results: dict) -> list:
 def _yardstick(results: dict, machine: dict) -> dict:
     r = results.get('_runs', {}).get(YARDSTICK_KEY, {})
     return {'cpu_model': machine['cpu_model'], 'cpu_count': machine['cpu_count'],
-            'key': YARDSTICK_KEY, 'value': results.get(YARDSTICK_KEY), 'date_utc': r.get('date_utc'),
+            'key': YARDSTICK_KEY, 'value': results.get(YARDSTICK_KEY),
+            'date_utc': r.get('date_utc'),
             'stale': bool(r.get('stale', YARDSTICK_KEY not in results))}
 
 
@@ -117,8 +121,8 @@ def main(argv=None, bench_dir: Path = ROOT / 'bench', reports: Path = REPORTS) -
     parser.add_argument('--repeat', type=int, default=1, help='runs of each module (default 1)')
     parser.add_argument('--only', default='', help='comma-separated keys to merge (default: all)')
     parser.add_argument('--reports', type=Path, default=None,
-                        help='write bench.json/bench.md there instead of reports/ (e.g. a trial run with '
-                             'short settings; the README is then left alone)')
+                        help='write bench.json/bench.md there instead of reports/ (e.g. a trial '
+                             'run with short settings; the README is then left alone)')
     ns = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if ns.reports is not None:
         reports = ns.reports

@@ -85,7 +85,8 @@ def background_noise(n, speed_rad_s, seed):
     s = sensor_model('PCB_356A17')
     lo, hi = s.noise_band_hz
     sigma_sensor = s.noise_rms_m_s2 / math.sqrt(hi - lo) * math.sqrt(FS / 2.0)
-    sigma_struct = rig.paths[0].structural_noise_m_s2 * (speed_rad_s / rig.reference_speed_rad_s) ** 2
+    sigma_struct = rig.paths[0].structural_noise_m_s2 * (
+        speed_rad_s / rig.reference_speed_rad_s) ** 2
     sigma = math.hypot(sigma_sensor, sigma_struct)
     return np.random.default_rng(seed).normal(0.0, sigma, n), sigma
 
@@ -115,7 +116,8 @@ def noise_line_thresholds_db(bpfo_order, lo_hz, hi_hz, records=NOISE_RECORDS,
 
 def housing_band(cfg):
     b = cfg.bearing_data
-    f_h = math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg)) / (2 * math.pi)
+    f_h = (math.sqrt(cfg.housing_stiffness_n_m / (b.outer_ring_mass_kg + cfg.housing_mass_kg))
+           / (2 * math.pi))
     return 0.5 * f_h, min(4.0 * f_h, 0.4 * FS), f_h
 
 
@@ -125,7 +127,8 @@ def main() -> int:
                         'zero_padding': PAD, 'peak': 'bearing_diag.dsp.spectrum.refine_peak',
                         'goal_pct': GOAL_PCT, 'false_alarm_per_line': FALSE_ALARM,
                         'noise_records': NOISE_RECORDS,
-                        'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without +-{FLOOR_EXCL_BINS}'},
+                        'floor': f'median of +-{FLOOR_HALF_BINS} raw bins without '
+                                 f'+-{FLOOR_EXCL_BINS}'},
            'table2': [], 'table2_envelope': [], 'table2_reduced': [], 'table3': [], 'healthy': [],
            'checks': {}}
     base = ModelConfig(output_rate_hz=FS)
@@ -165,8 +168,8 @@ def main() -> int:
         for h in (1, 2):
             th = h * bpoo * n_hz
             fp, _ = refine_peak(f, s, th, SEARCH_FRAC * th)
-            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * Gearbox().first_stage_ratio, 'harmonic': h,
-                                  'theory_hz': th, 'model_hz': fp,
+            out['table2'].append({'speed_rpm': rpm, 'motor_rpm': rpm * Gearbox().first_stage_ratio,
+                                  'harmonic': h, 'theory_hz': th, 'model_hz': fp,
                                   'error_pct': 100.0 * (fp - th) / th,
                                   'cage_slip_pct': 100.0 * slip})
             fpe, _ = refine_peak(se_f, se_s, th, SEARCH_FRAC * th)
@@ -198,12 +201,14 @@ def main() -> int:
                 th = h * bpoo * n_hz
                 _, _, db = line_level_db(f, s, th, df_raw)
                 _, _, dbe = line_level_db(fe, se, th, fe[1] - fe[0])
-                _, _, db0 = line_level_db(*amplitude_spectrum(y, FS, nfft=PAD * next_pow2(len(y))), th, df_raw)
+                _, _, db0 = line_level_db(*amplitude_spectrum(y, FS, nfft=PAD * next_pow2(len(y))),
+                                          th, df_raw)
                 row[f'spectrum_db_{h}x'] = db
                 row[f'ses_db_{h}x'] = dbe
                 row[f'noise_free_spectrum_db_{h}x'] = db0
                 # the same line in the noise record alone: what the bearing adds is the difference
-                row[f'ses_noise_alone_db_{h}x'] = line_level_db(f_noise, s_noise, th, f_noise[1] - f_noise[0])[2]
+                row[f'ses_noise_alone_db_{h}x'] = line_level_db(f_noise, s_noise, th,
+                                                                f_noise[1] - f_noise[0])[2]
             row['noise_rms_m_s2'] = noise_rms
             row['signal_rms_m_s2'] = float(np.std(y))
             if cond == 'healthy':
@@ -287,41 +292,44 @@ def markdown(r) -> str:
         L.append(f"| {x['speed_rpm']:.0f} ({x['motor_rpm']:.0f}) | {x['harmonic']}xBPFO | "
                  f"{x['theory_hz']:.4f} | {x['model_hz']:.4f} | {x['error_pct']:+.3f} | "
                  f"{x['cage_slip_pct']:+.3f} |")
-    L += ['', 'Same lines in the squared envelope spectrum (band '
-          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing mode):", '',
+    L += ['', "Same lines in the squared envelope spectrum (band "
+          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz, around the housing "
+          "mode):", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] |', '|---|---|---|---|---|']
     for x in r['table2_envelope']:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} |")
-    L += ['', "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the simulation "
-          "node's default), SES:", '',
+    L += ['',
+          "Reduced mode (massless balls, kinematic cage with the default 1 % slip; the "
+          "simulation node's default), SES:", '',
           '| shaft rpm | line | Eq. 11 [Hz] | model [Hz] | error [%] | imposed cage slip [%] |',
           '|---|---|---|---|---|---|']
     for x in r['table2_reduced']:
         L.append(f"| {x['speed_rpm']:.0f} | {x['harmonic']}xBPFO | {x['theory_hz']:.4f} | "
                  f"{x['model_hz']:.4f} | {x['error_pct']:+.3f} | {x['cage_slip_pct']:.1f} |")
-    L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)', '',
-          '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
+    L += ['', '## Table 3: ramp 240 -> 400 rpm in 9.6 s, order spectrum (computed order tracking)',
+          '', '| line | theory [orders] | model [orders] | error [%] |', '|---|---|---|---|']
     for x in r['table3']:
         L.append(f"| {x['harmonic']}xBPOO | {x['theory_order']:.4f} | {x['model_order']:.4f} | "
                  f"{x['error_pct']:+.3f} |")
     L += ['', '## Healthy vs damaged: lines at k x BPFO over the local floor [dB]', '',
-          "Model output plus the rig's broadband floor: structural noise of bearing_sim.rig.chain "
-          "(0.3 m/s^2 rms at 600 rpm, scaled with speed^2) and the PCB 356A17's electrical noise "
-          f"(together {s['noise_rms_m_s2_at_600rpm']:.3g} m/s^2 rms at 600 rpm). Floor: {s['floor']}. "
-          f"Criteria, on the squared envelope spectrum (SES, band {s['envelope_band_hz'][0]:.0f}-"
-          f"{s['envelope_band_hz'][1]:.0f} Hz): a line stands out when it is above the level that "
-          f"the same measurement on the noise alone exceeds with probability {s['false_alarm_per_line']:g} "
-          f"({s['noise_records']} Monte-Carlo noise records: {thr} dB for k = 1/2/3). Healthy passes "
-          "when every line k = 1..3 is below it; damaged passes when the lines at 1x and 2x are "
-          f"above it; and the damaged lines must stand >= {MARGIN_DB:.0f} dB "
-          "above the healthy ones. (The noise alone exceeds a fixed 10 dB on 2-7 % of the lines.) "
-          "In the plain spectrum the lines k = 1..3 lie in the noise for both "
-          "conditions (an outer-race spall's low harmonics are weak in acceleration; its comb is "
-          "strong around the housing mode, which is what the SES demodulates). "
-          'The noise-free column is the model alone: a healthy bearing still has a weak, '
-          'perfectly periodic varying-compliance excitation at the ball-pass rate, which stands '
-          'out of a noise-free floor and, after demodulation (SES), even of the rig noise.', '',
+          "Model output plus the rig's broadband floor: structural noise of "
+          "bearing_sim.rig.chain (0.3 m/s^2 rms at 600 rpm, scaled with speed^2) and the PCB "
+          f"356A17's electrical noise (together {s['noise_rms_m_s2_at_600rpm']:.3g} m/s^2 rms at "
+          f"600 rpm). Floor: {s['floor']}. Criteria, on the squared envelope spectrum (SES, band "
+          f"{s['envelope_band_hz'][0]:.0f}-{s['envelope_band_hz'][1]:.0f} Hz): a line stands out "
+          "when it is above the level that the same measurement on the noise alone exceeds with "
+          f"probability {s['false_alarm_per_line']:g} ({s['noise_records']} Monte-Carlo noise "
+          f"records: {thr} dB for k = 1/2/3). Healthy passes when every line k = 1..3 is below "
+          "it; damaged passes when the lines at 1x and 2x are above it; and the damaged lines "
+          f"must stand >= {MARGIN_DB:.0f} dB above the healthy ones. (The noise alone exceeds a "
+          "fixed 10 dB on 2-7 % of the lines.) In the plain spectrum the lines k = 1..3 lie in "
+          "the noise for both conditions (an outer-race spall's low harmonics are weak in "
+          "acceleration; its comb is strong around the housing mode, which is what the SES "
+          "demodulates). The noise-free column is the model alone: a healthy bearing still has "
+          "a weak, perfectly periodic varying-compliance excitation at the ball-pass rate, "
+          "which stands out of a noise-free floor and, after demodulation (SES), even of the "
+          "rig noise.", '',
           '| rpm | condition | rms model / noise [m/s^2] | spectrum 1x/2x/3x | SES 1x/2x/3x '
           '| SES of the noise alone 1x/2x/3x | noise-free spectrum 1x/2x/3x | pass |',
           '|---|---|---|---|---|---|---|---|']
@@ -334,8 +342,9 @@ def markdown(r) -> str:
                  f"{f3('noise_free_spectrum_db')} | {'yes' if x['pass'] else 'NO'} |")
     c = r['checks']
     L += ['', '## Physical checks', '',
-          f"- Static load sharing (zero clearance): Q_max Z / F_r = {c['stribeck']['ratio_qmax_z_over_fr']:.3f} "
-          f"(Stribeck: 4.37; 9 discrete balls with one at the bottom: 4.385).",
+          "- Static load sharing (zero clearance): Q_max Z / F_r = "
+          f"{c['stribeck']['ratio_qmax_z_over_fr']:.3f} (Stribeck: 4.37; 9 discrete balls with "
+          "one at the bottom: 4.385).",
           f"- Hertz constants K_n [N/m^1.5]: inner {c['k_n_n_m15']['inner']:.4g}, outer "
           f"{c['k_n_n_m15']['outer']:.4g}, ball in series {c['k_n_n_m15']['ball_total']:.4g}.",
           f"- Integration step {c['integration']['step_s'] * 1e6:.3f} us "
@@ -347,8 +356,10 @@ def markdown(r) -> str:
              f"{'goal met' if sm['table2_pass'] else 'GOAL NOT MET'} (<= {s['goal_pct']} %).")
     L.append(f"- Table 3: max |error| {sm['table3_max_abs_error_pct']:.3f} % -> "
              f"{'goal met' if sm['table3_pass'] else 'GOAL NOT MET'}.")
-    L.append(f"- Damaged lines stand out (SES above {thr} dB): {'met' if sm['damaged_pass'] else 'NOT MET'}.")
-    L.append(f"- Healthy lines below {thr} dB in the SES: {'met' if sm['healthy_pass'] else 'NOT MET'}.")
+    L.append(f"- Damaged lines stand out (SES above {thr} dB): "
+             f"{'met' if sm['damaged_pass'] else 'NOT MET'}.")
+    L.append(f"- Healthy lines below {thr} dB in the SES: "
+             f"{'met' if sm['healthy_pass'] else 'NOT MET'}.")
     L.append(f"- Damaged over healthy SES margin: min {sm['min_ses_margin_db']:.1f} dB "
              f"({'met' if sm['margin_pass'] else 'NOT MET'}, goal >= {MARGIN_DB:.0f} dB).")
     L.append(f"- Wall time {sm['wall_s']:.0f} s.")

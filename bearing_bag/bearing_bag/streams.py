@@ -59,18 +59,21 @@ def read_channel(path, channel: str) -> Tuple[np.ndarray, float, Dict[str, str]]
         ns = int(b.num_samples)
         d = np.asarray(b.data, dtype=np.float64)
         if d.size != ns * len(names):
-            raise BagError(f'{path}: a block of {b.sensor_id} holds {d.size} values for {len(names)} channels '
-                           f'x {ns} samples; repair the bag (bag_repair) or convert it again')
+            raise BagError(f'{path}: a block of {b.sensor_id} holds {d.size} values for '
+                           f'{len(names)} channels x {ns} samples; repair the bag (bag_repair) '
+                           'or convert it again')
         parts.append((int(b.first_sample_index), d.reshape(len(names), ns)[names.index(channel)]))
         rates.add(float(b.sample_rate_hz))
     if not parts:
-        raise BagError(f'{path}: no accelerometer channel {channel!r}; channels: {", ".join(sorted(seen)) or "none"}')
+        raise BagError(f'{path}: no accelerometer channel {channel!r}; channels: '
+                       f'{", ".join(sorted(seen)) or "none"}')
     if len(rates) != 1:
         raise BagError(f'{path}: channel {channel!r} comes at several rates {sorted(rates)} Hz')
     parts.sort(key=lambda p: p[0])
     i0 = parts[0][0]
     for (k, x), (k2, _) in zip(parts, parts[1:]):
         if k + x.size != k2:
-            raise BagError(f'{path}: channel {channel!r} has a gap or overlap at sample {k + x.size - i0} '
-                           f'(next block starts at {k2 - i0}); the record is not contiguous')
+            raise BagError(f'{path}: channel {channel!r} has a gap or overlap at sample '
+                           f'{k + x.size - i0} (next block starts at {k2 - i0}); the record is '
+                           'not contiguous')
     return np.concatenate([p[1] for p in parts]), rates.pop(), dict(r.custom_data)

@@ -98,7 +98,8 @@ class Bearing:
     outer_ring_mass_kg: Optional[float] = None
     cage_mass_kg: Optional[float] = None
     cage_sheet_thickness_m: Optional[float] = None    # pressed-steel cage: sheet thickness
-    cage_bar_width_m: Optional[float] = None          # ... and width of the bars between the pockets
+    cage_bar_width_m: Optional[float] = None          # ... and width of the
+                                                      # bars between the pockets
     material: Optional[Material] = None
     lubricant: Optional[Lubricant] = None
     notes: str = ''
@@ -117,9 +118,10 @@ class Bearing:
         """
         missing = self.missing_model_fields
         if missing:
-            raise CatalogError(f'bearing {self.name!r} (catalog {self.catalog}) is a diagnostics-only '
-                               f'entry: {user} also needs {", ".join(missing)}; add them to the entry '
-                               '(see bearing_common/bearing_common/bearings.yaml for a full one)')
+            raise CatalogError(f'bearing {self.name!r} (catalog {self.catalog}) is a '
+                               f'diagnostics-only entry: {user} also needs {", ".join(missing)}; '
+                               'add them to the entry (see '
+                               'bearing_common/bearing_common/bearings.yaml for a full one)')
 
     @property
     def element_mass_kg(self) -> float:
@@ -201,7 +203,8 @@ def _validate(b: Bearing) -> None:
     if b.radial_clearance_m is not None and b.radial_clearance_m < 0:
         raise bad('radial_clearance_m', 'must be >= 0')
     grooves = (b.inner_groove_radius_m, b.outer_groove_radius_m)
-    if b.element_type == 'ball' and None not in grooves and min(grooves) < 0.5 * b.element_diameter_m:
+    if (b.element_type == 'ball' and None not in grooves
+        and min(grooves) < 0.5 * b.element_diameter_m):
         raise bad('groove radius', 'must be at least half the ball diameter (conformity >= 0.5)')
     spacing = math.pi * b.pitch_diameter_m / b.num_elements
     if spacing <= b.element_diameter_m:
@@ -252,7 +255,8 @@ def catalog_files(extra_catalog: Union[None, PathLike, Sequence[PathLike]] = Non
     return [Path(p).expanduser() for p in extra]
 
 
-def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict, dict]:
+def _merged(path: Optional[PathLike],
+            extra_catalog) -> Tuple[Dict[str, Tuple[dict, str]], dict, dict]:
     """(name -> (entry, file), materials, lubricants) of the base catalog and the user files,
     later files overriding earlier ones entry by entry."""
     entries: Dict[str, Tuple[dict, str]] = {}
@@ -268,7 +272,8 @@ def _merged(path: Optional[PathLike], extra_catalog) -> Tuple[Dict[str, Tuple[di
 
 
 def bearing_names(path: Optional[Path] = None, extra_catalog=None) -> list:
-    """Names of the bearings in the catalog (and the user catalog files, see :func:`load_bearing`)."""
+    """Names of the bearings in the catalog (and the user catalog files, see
+    :func:`load_bearing`)."""
     return sorted(_merged(path, extra_catalog)[0])
 
 
@@ -295,9 +300,11 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
     """
     entries, materials, lubricants = _merged(path, extra_catalog)
     if name not in entries:
-        files = ', '.join(str(f) for f in [Path(path or CATALOG_PATH)] + catalog_files(extra_catalog))
+        files = ', '.join(
+            str(f) for f in [Path(path or CATALOG_PATH)] + catalog_files(extra_catalog))
         raise CatalogError(f'unknown bearing {name!r}; valid names: {", ".join(sorted(entries))} '
-                           f'(catalog {files}; add an entry to a user catalog file, see docs/diagnostics.md)')
+                           f'(catalog {files}; add an entry to a user catalog file, see '
+                           'docs/diagnostics.md)')
     raw, where = entries[name]
     e = dict(raw)
     where_s = f'catalog {where}'
@@ -310,17 +317,19 @@ def load_bearing(name: str, path: Optional[Path] = None, extra_catalog=None) -> 
         if lubricant is not None:
             lubricant = Lubricant(**{k: float(v) for k, v in lubricants[lubricant].items()})
     except KeyError as exc:
-        raise CatalogError(f'bearing {name!r} ({where_s}): material or lubricant {exc} is not in the '
-                           'catalog') from None
+        raise CatalogError(f'bearing {name!r} ({where_s}): material or lubricant {exc} is not in '
+                           'the catalog') from None
     except (TypeError, ValueError) as exc:
-        raise CatalogError(f'bearing {name!r} ({where_s}): bad material or lubricant ({exc})') from None
+        raise CatalogError(
+            f'bearing {name!r} ({where_s}): bad material or lubricant ({exc})') from None
     known = {f.name for f in fields(Bearing)} - {'name', 'catalog'}
     required = [f for f in KINEMATIC_FIELDS]
     missing, unknown = [f for f in required if f not in e], sorted(set(e) - known)
     if missing or unknown:
         raise CatalogError(f'bearing {name!r}: '
                            + '; '.join(([f'missing {", ".join(missing)}'] if missing else [])
-                                       + ([f'unknown field(s) {", ".join(unknown)}'] if unknown else []))
+                                       + ([f'unknown field(s) {", ".join(unknown)}'] if unknown
+                                          else []))
                            + f' ({where_s}; every entry needs: ' + ', '.join(KINEMATIC_FIELDS)
                            + '; the physics model also: ' + ', '.join(MODEL_FIELDS) + ')')
     float_fields = {f.name for f in fields(Bearing) if 'float' in str(f.type)}

@@ -76,7 +76,8 @@ def window_verdict(w: WindowSummary) -> Tuple[int, str]:
     if w.speed_source == 'stale':
         return STALE, 'shaft speed stopped arriving; fault search paused'
     if w.speed_source == 'estimate_unstable':
-        cands = f' (candidates: {w.estimate.candidates})' if w.estimate is not None and w.estimate.candidates else ''
+        cands = (f' (candidates: {w.estimate.candidates})'
+                 if w.estimate is not None and w.estimate.candidates else '')
         return WARN, ('speed uncertain: the estimate from the vibration is not locked' + cands
                       + '; fault search paused; set shaft_speed_rpm or publish shaft_state')
     if w.shaft_hz <= 0:
@@ -97,7 +98,8 @@ def _window_values(w: WindowSummary) -> List[Tuple[str, str]]:
     return vals
 
 
-def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, stale_timeout_s: float,
+def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float,
+                  stale_timeout_s: float,
                   windows: Sequence[WindowSummary], last: Optional[WindowSummary],
                   notes: Sequence[str] = (), restarted: str = '') -> Status:
     """Status of one sensor.
@@ -131,7 +133,8 @@ def sensor_status(name: str, hardware_id: str, bearing: str, data_age_s: float, 
     elif last is not None:
         level, message = window_verdict(last)
     else:
-        level, message = OK, 'collecting the first window' + (f' ({restarted})' if restarted else '')
+        level, message = OK, 'collecting the first window' + (
+            f' ({restarted})' if restarted else '')
     if data_age_s > stale_timeout_s:
         stale = f'no data for {data_age_s:.1f} s'
         if windows and level == ERROR:      # a fault found since the last status still shows once
@@ -166,9 +169,11 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
     vals = [('parameter_shaft_speed_rpm', f'{parameter_rpm:g}')]
     if topic is not None:
         src = topic
-        over = f' (overrides the parameter shaft_speed_rpm = {parameter_rpm:g})' if parameter_rpm > 0 else ''
+        over = (f' (overrides the parameter shaft_speed_rpm = {parameter_rpm:g})'
+                if parameter_rpm > 0 else '')
         if topic_age_s > stale_timeout_s:
-            level, message = STALE, f'{topic} stopped {topic_age_s:.1f} s ago; fault search paused{over}'
+            level, message = (
+                STALE, f'{topic} stopped {topic_age_s:.1f} s ago; fault search paused{over}')
         else:
             level, message = OK, f'from {topic}{over}'
         vals.append(('speed_age_s', f'{topic_age_s:.2f}'))
@@ -180,7 +185,8 @@ def speed_status(name: str, hardware_id: str, topic: Optional[str], topic_age_s:
         level = OK if estimate.confident else WARN
         message = f'estimated from the vibration: {60 * estimate.shaft_hz:.1f} rpm'
         if not estimate.confident:
-            message += f' (speed uncertain; candidates {estimate.candidates}; give shaft_speed_rpm)'
+            message += (f' (speed uncertain; candidates {estimate.candidates}; give '
+                        'shaft_speed_rpm)')
         vals += [('speed_estimate_rpm', f'{60 * estimate.shaft_hz:.1f}'),
                  ('speed_estimate_margin', f'{estimate.margin:.2f}')]
         if math.isfinite(estimate.uncertainty):
@@ -221,10 +227,12 @@ def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Map
     got = [t for t in topics if t in last_rx]
     silent = [t for t in topics if t not in last_rx]
     vals = [('topics', ', '.join(topics))]
-    vals += [(f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
+    vals += [
+        (f'{t} age_s', f'{now - last_rx[t]:.2f}' if t in last_rx else 'none yet') for t in topics]
     if not got:
-        return Status(STALE, name, 'no accelerometer data received yet' + (f' on {", ".join(topics)}' if topics
-                                                                           else ''), hardware_id, tuple(vals))
+        return Status(STALE, name,
+                      'no accelerometer data received yet'
+                      + (f' on {", ".join(topics)}' if topics else ''), hardware_id, tuple(vals))
     stopped = [t for t in got if now - last_rx[t] > stale_timeout_s]
     live = [t for t in got if t not in stopped]
     if stopped:
@@ -232,7 +240,8 @@ def data_status(name: str, hardware_id: str, topics: Sequence[str], last_rx: Map
         if live:
             message += f'; receiving {", ".join(live)}'
         return Status(STALE, name, message, hardware_id, tuple(vals))
-    message = f'receiving {", ".join(live)}' + (f' (nothing yet on {", ".join(silent)})' if silent else '')
+    message = f'receiving {", ".join(live)}' + (
+        f' (nothing yet on {", ".join(silent)})' if silent else '')
     return Status(OK, name, message, hardware_id, tuple(vals))
 
 
@@ -307,12 +316,14 @@ class StatusBoard:
     def report(self, now: float, speed: Status) -> List[Status]:
         """Every status at ``now`` (``data``, the sensors by name, then ``speed``); starts the
         next "since the last status" period."""
-        out = [data_status(self.name('data'), f'{self.hardware_id}/accel', self.topics, self.topic_rx, now,
-                           self.stale_timeout_s)]
+        out = [data_status(self.name('data'), f'{self.hardware_id}/accel', self.topics,
+                           self.topic_rx, now, self.stale_timeout_s)]
         for sensor, s in sorted(self.sensors.items()):
             notes = [t for t, until in s.notes if now <= until]
-            out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}', self.bearing,
-                                     now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes, s.restarted))
+            out.append(sensor_status(self.name(sensor), f'{self.hardware_id}/{sensor}',
+                                     self.bearing,
+                                     now - s.last_rx, self.stale_timeout_s, s.since, s.last, notes,
+                                     s.restarted))
             s.since = []
         out.append(speed)
         return out

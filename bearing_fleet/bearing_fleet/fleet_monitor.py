@@ -25,7 +25,14 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from bearing_common.node import Param, declare_all, run_node
-from bearing_fleet.health import NO_RIG, StatusItem, StatusStore, format_table, normalize_rig, summarize
+from bearing_fleet.health import (
+    NO_RIG,
+    StatusItem,
+    StatusStore,
+    format_table,
+    normalize_rig,
+    summarize,
+)
 
 
 def level_int(level) -> int:
@@ -35,7 +42,8 @@ def level_int(level) -> int:
 
 def items_from_msg(msg: DiagnosticArray, received_s: float) -> list:
     """StatusItems of a DiagnosticArray received at ``received_s`` (steady clock) [s]."""
-    return [StatusItem(name=s.name, level=level_int(s.level), message=s.message, hardware_id=s.hardware_id,
+    return [StatusItem(name=s.name, level=level_int(s.level), message=s.message,
+                       hardware_id=s.hardware_id,
                        received_s=received_s, values=tuple((kv.key, kv.value) for kv in s.values))
             for s in msg.status]
 
@@ -45,15 +53,19 @@ def summary_statuses(summaries) -> list:
     out = []
     for s in summaries:
         st = DiagnosticStatus(level=bytes([s.level]), name=s.rig,
-                              hardware_id='' if s.rig == NO_RIG else s.rig.strip('/'), message=s.message)
-        st.values = [KeyValue(key='faults', value=', '.join(f'{f}@{sensor}' for sensor, f in s.faults)),
+                              hardware_id='' if s.rig == NO_RIG else s.rig.strip('/'),
+                              message=s.message)
+        st.values = [KeyValue(key='faults',
+                              value=', '.join(f'{f}@{sensor}' for sensor, f in s.faults)),
                      KeyValue(key='stale_items', value=', '.join(s.stale)),
-                     KeyValue(key='last_status_age_s', value='inf' if s.age_s == float('inf') else f'{s.age_s:.2f}'),
+                     KeyValue(key='last_status_age_s',
+                              value='inf' if s.age_s == float('inf') else f'{s.age_s:.2f}'),
                      KeyValue(key='items', value=str(len(s.items)))]
         out.append(st)
         for it, lv in s.items:
             name = it.name if it.name.startswith(s.rig + '/') else f'{s.rig}/{it.name}'
-            c = DiagnosticStatus(level=bytes([lv]), name=name, hardware_id=it.hardware_id, message=it.message)
+            c = DiagnosticStatus(level=bytes([lv]), name=name, hardware_id=it.hardware_id,
+                                 message=it.message)
             c.values = [KeyValue(key=k, value=v) for k, v in it.values]
             out.append(c)
     return out
@@ -62,7 +74,8 @@ def summary_statuses(summaries) -> list:
 #: The aggregator's parameters (docs/fleet.md, "The aggregator").
 PARAMS = (
     Param('rigs', [''], 'rig namespaces listed even before their first status'),
-    Param('stale_timeout_s', 5.0, 'an item with no status for this long is STALE [s]', 0.1, 3600.0),
+    Param('stale_timeout_s', 5.0, 'an item with no status for this long is STALE [s]', 0.1,
+          3600.0),
     Param('publish_period_s', 1.0, 'period of /diagnostics_agg [s]', 0.05, 60.0),
     Param('print_period_s', 5.0, 'print the table this often [s]; 0 = never', 0.0, 3600.0),
 )
@@ -78,13 +91,15 @@ class FleetMonitorNode(Node):
         self.print_period_s = p['print_period_s']
         self.rigs = [normalize_rig(r) for r in p['rigs'] if r and r.strip('/')]
         self.store = StatusStore()
-        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QoSProfile(depth=100))
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                 QoSProfile(depth=100))
         self.pub = self.create_publisher(DiagnosticArray, '/diagnostics_agg', QoSProfile(depth=10))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['publish_period_s'], self._publish, clock=steady)
         self._last_print = time.monotonic()
-        self.get_logger().info(f'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
-                               f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
+        self.get_logger().info(
+            'aggregating /diagnostics per rig onto /diagnostics_agg; known rigs: '
+            f'{", ".join(self.rigs) or "none (rigs appear with their first status)"}')
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         self.store.update(items_from_msg(msg, time.monotonic()))

@@ -63,9 +63,9 @@ def real_time_step(sched: BlockSchedule, track: ShaftSpeedTrack, now_ns: int,
     if action != HOLD:
         return action == COMPUTE, None
     warning = None if sched.holding else (
-        f'shaft_state stale: last state at stream time {track.last_time_s:.3f} s, block needs {b:.3f} s; '
-        f'holding {float(track.speed[-1]):.3f} rad/s until states come again. Check that '
-        'speed_profile is running')
+        f'shaft_state stale: last state at stream time {track.last_time_s:.3f} s, block needs '
+        f'{b:.3f} s; holding {float(track.speed[-1]):.3f} rad/s until states come again. Check '
+        'that speed_profile is running')
     track.hold_until(b)
     sched.held()
     return True, warning
@@ -110,16 +110,18 @@ class ClockOwnerCheck:
             self.seen = now
         named = all(name != UNKNOWN_NODE_NAME for _, name in others)
         if named or now - self.seen >= self.discovery_s:
-            names = ', '.join(sorted({f'{ns}/{name}' if named else 'a node discovery has not named yet'
+            names = ', '.join(sorted({f'{ns}/{name}' if named
+                                      else 'a node discovery has not named yet'
                                       for ns, name in others}))
-            raise ParameterError(f'parameter fast_clock: another node publishes /clock on this domain '
-                                 f'({names}); only one node per ROS domain may own /clock. Stop it, run '
-                                 'this rig in real time (fast_clock:=false), or use another ROS_DOMAIN_ID')
+            raise ParameterError('parameter fast_clock: another node publishes /clock on this '
+                                 f'domain ({names}); only one node per ROS domain may own '
+                                 '/clock. Stop it, run this rig in real time '
+                                 '(fast_clock:=false), or use another ROS_DOMAIN_ID')
         return self.seen + self.discovery_s
 
     def watch(self, publishers: Callable[[], Iterable[Tuple[str, str]]], deadline: float,
-              now: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
-              period_s: float = 0.05) -> None:
+              now: Callable[[], float] = time.monotonic,
+              sleep: Callable[[float], None] = time.sleep, period_s: float = 0.05) -> None:
         """At start-up (before the node spins): :meth:`look` once per ``period_s`` until
         ``deadline`` [s] (and, while an unnamed publisher is waited for, until its naming
         time). After that the node looks once per keep-alive tick until its first block is out,
@@ -194,4 +196,5 @@ class FastClock:
             self.clock_ns = 0
             return 0, False
         idle_s = now - self.last_progress
-        return (self.clock_ns if idle_s > RESEND_IDLE_S else None), idle_s > max(state_timeout_s, 1.0)
+        return (self.clock_ns if idle_s > RESEND_IDLE_S else None), idle_s > max(state_timeout_s,
+                                                                                 1.0)

@@ -19,7 +19,14 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .detection import Confirmation, DetectionConfig, FaultEvidence, evidence_weight
-from .plan import DEFAULT_KURTOGRAM_EVERY, DEFAULT_OVERLAP, MIN_WINDOW, AnalysisConfig, auto_overlap, window_samples
+from .plan import (
+    DEFAULT_KURTOGRAM_EVERY,
+    DEFAULT_OVERLAP,
+    MIN_WINDOW,
+    AnalysisConfig,
+    auto_overlap,
+    window_samples,
+)
 from .window import WindowResult, analyze_window
 
 __all__ = ['StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection', 'StreamDiagnoser']
@@ -28,7 +35,8 @@ __all__ = ['StreamEvent', 'StreamBuffer', 'FaultTracker', 'Detection', 'StreamDi
 @dataclass
 class StreamEvent:
     kind: str          # 'gap', 'overlap' (repeat/reorder), 'format' (rate or channels changed),
-    #                    'nonfinite', 'tail' (flush analysed the end), 'short' (record shorter than the window)
+    #                    'nonfinite', 'tail' (flush analysed the end),
+    #                    'short' (record shorter than the window)
     expected_index: int
     got_index: int
     message: str
@@ -56,7 +64,8 @@ class StreamBuffer:
         self._start_index = 0       # stream index of _buf[:, 0]
         self._expected = None       # next first_sample_index
         self._next_window = None    # stream index of the next window's start
-        self._last_end = None       # stream index after the last window handed out (None: none yet)
+        self._last_end = None       # stream index after the last window
+                                    # handed out (None: none yet)
         self._t_ref = (0, 0.0)      # (stream index, time [s]) of the latest block
 
     def reset(self) -> None:
@@ -92,21 +101,23 @@ class StreamBuffer:
         channels = tuple(channels)
         if self.fs is not None and (fs != self.fs or channels != self.channels):
             events.append(StreamEvent('format', self._expected or 0, first_index,
-                                      f'sample rate or channels changed ({self.fs} Hz {self.channels} -> '
-                                      f'{fs} Hz {channels}); analysis restarted'))
+                                      f'sample rate or channels changed ({self.fs} Hz '
+                                      f'{self.channels} -> {fs} Hz {channels}); analysis '
+                                      'restarted'))
             self._buf = None
             self._expected = None
         if self._buf is None:
             self.fs, self.channels = fs, channels
-            self._buf = np.empty((len(channels), 2 * self.n + max(self.hop, data.shape[1])), np.float32)
+            self._buf = np.empty((len(channels), 2 * self.n + max(self.hop, data.shape[1])),
+                                 np.float32)
             self._len = 0
         if self._expected is not None and first_index != self._expected:
             kind = 'gap' if first_index > self._expected else 'overlap'
             what = (f'{first_index - self._expected} samples missing' if kind == 'gap'
                     else f'block repeats or precedes {self._expected - first_index} samples')
             events.append(StreamEvent(kind, self._expected, first_index,
-                                      f'first_sample_index {first_index}, expected {self._expected}: '
-                                      f'{what}; window reset'))
+                                      f'first_sample_index {first_index}, expected '
+                                      f'{self._expected}: {what}; window reset'))
             self._len = 0
         if self._len == 0:
             self._start_index = first_index
@@ -120,7 +131,8 @@ class StreamBuffer:
             self._len = keep
             if self._len + ns > self._buf.shape[1]:
                 self._buf = np.concatenate([self._buf[:, :self._len],
-                                            np.empty((self._buf.shape[0], ns + self.n), np.float32)], axis=1)
+                                            np.empty((self._buf.shape[0], ns + self.n),
+                                                     np.float32)], axis=1)
         self._buf[:, self._len:self._len + ns] = data
         self._len += ns
         self._expected = first_index + ns
@@ -149,7 +161,8 @@ class StreamBuffer:
             return None
         end = self._start_index + self._len
         if self._last_end is not None and self._last_end >= end:
-            return None                                         # the last window ended at the last sample
+            return None                                         # the last window ended
+                                                                # at the last sample
         if self._len >= self.n:
             m, short = self.n, False
         else:
@@ -171,8 +184,10 @@ class FaultTracker:
         self._p = Confirmation(persistence)
         self.snr_db = float(snr_db)
 
-    def update(self, channel: str, evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
-        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k, ev in evidence.items()}
+    def update(self, channel: str,
+               evidence: Dict[str, FaultEvidence]) -> Dict[str, Tuple[bool, int]]:
+        return {k: self._p.update((channel, k), evidence_weight(ev, self.snr_db)) for k,
+                ev in evidence.items()}
 
     def reset(self) -> None:
         self._p.reset()
@@ -191,7 +206,8 @@ class Detection:
 
 
 class StreamDiagnoser:
-    """The per-stream pipeline of the diagnostic node: buffer -> windows -> analysis -> persistence.
+    """The per-stream pipeline of the diagnostic node: buffer -> windows -> analysis ->
+    persistence.
 
     Parameters
     ----------
@@ -220,8 +236,9 @@ class StreamDiagnoser:
         steady state (healthy, or fault already detected).
     """
 
-    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float], hop_s: Optional[float] = None,
-                 kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY, channels: Optional[Sequence[str]] = None,
+    def __init__(self, cfg: AnalysisConfig, fault_orders: Dict[str, float],
+                 hop_s: Optional[float] = None, kurtogram_every: int = DEFAULT_KURTOGRAM_EVERY,
+                 channels: Optional[Sequence[str]] = None,
                  overlap: float = DEFAULT_OVERLAP, confirm_early: bool = True):
         cfg.validate()
         if hop_s is not None and not (hop_s > 0 and math.isfinite(hop_s)):
@@ -258,11 +275,13 @@ class StreamDiagnoser:
         idx = [i for i, c in enumerate(channels) if c in self.want_channels]
         if not idx:
             raise ValueError(f'none of the channels {list(self.want_channels)} is in the stream '
-                             f'(it has {list(channels)}); set the channels parameter to some of these')
+                             f'(it has {list(channels)}); set the channels parameter to some of '
+                             'these')
         return idx
 
     def push(self, first_index: int, fs: float, channels: Sequence[str], data, stamp_s: float,
-             speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+             speed_for_window) -> Tuple[List[StreamEvent],
+                                        List[Tuple[WindowResult, List[Detection]]]]:
         """Feed one block (see :meth:`StreamBuffer.push`); returns (events, analysed windows).
 
         ``speed_for_window(t0_s, t1_s, x, fs) -> SpeedInfo`` supplies the shaft speed (and
@@ -273,11 +292,12 @@ class StreamDiagnoser:
             raise ValueError(f'sample_rate_hz must be a finite positive number (got {fs!r})')
         pre = []
         if self.buffer is not None and fs != self.fs:
-            pre.append(StreamEvent('format', 0, first_index, f'sample rate changed {self.fs:g} -> {fs:g} Hz; '
-                                   'analysis restarted'))
+            pre.append(StreamEvent('format', 0, first_index, f'sample rate changed {self.fs:g} '
+                                   f'-> {fs:g} Hz; analysis restarted'))
         if self.buffer is None or fs != self.fs:
             n = window_samples(self.cfg.window_s, fs)
-            ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)), fs)
+            ov = self.overlap if self.overlap >= 0 else auto_overlap(len(self._select(channels)),
+                                                                     fs)
             hop = max(1, int(round(self.hop_s * fs)) if self.hop_s is not None
                       else int(round(n * (1.0 - ov))))
             self.effective_overlap = 1.0 - hop / n
@@ -300,7 +320,8 @@ class StreamDiagnoser:
             self._analyse(x, start, t0, names, speed_for_window, events, out)
         return events, out
 
-    def flush(self, speed_for_window) -> Tuple[List[StreamEvent], List[Tuple[WindowResult, List[Detection]]]]:
+    def flush(self, speed_for_window) -> Tuple[List[StreamEvent],
+                                               List[Tuple[WindowResult, List[Detection]]]]:
         """Analyse the tail of a stream that ended (end of a recording, last block of a bag).
 
         The window ending at the last sample is analysed when the scheduled windows left
@@ -322,27 +343,31 @@ class StreamDiagnoser:
         if tail is None:
             if held > 0 and b._last_end is None:
                 events.append(StreamEvent('short', b._start_index, b._start_index + held,
-                                          f'stream ended after {held} samples ({held / b.fs:.3g} s), fewer than '
-                                          f'the shortest analysis window ({MIN_WINDOW} samples); not analysed'))
+                                          f'stream ended after {held} samples ({held / b.fs:.3g} '
+                                          's), fewer than the shortest analysis window '
+                                          f'({MIN_WINDOW} samples); not analysed'))
             return events, out
         x, start, t0, short = tail
         m = x.shape[-1]
         if short:
             events.append(StreamEvent('short', start, start + m,
-                                      f'stream ended after {held} samples ({held / b.fs:.3g} s), shorter than the '
-                                      f'{b.n}-sample window; its last {m} samples ({m / b.fs:.3g} s) analysed with '
-                                      f'a {m}-sample window ({b.fs / m:.3g} Hz bins instead of {b.fs / b.n:.3g} Hz)'))
+                                      f'stream ended after {held} samples ({held / b.fs:.3g} s), '
+                                      f'shorter than the {b.n}-sample window; its last {m} '
+                                      f'samples ({m / b.fs:.3g} s) analysed with a {m}-sample '
+                                      f'window ({b.fs / m:.3g} Hz bins instead of '
+                                      f'{b.fs / b.n:.3g} Hz)'))
         else:
             events.append(StreamEvent('tail', start, start + m,
-                                      f'stream ended: the last {m} samples ({m / b.fs:.3g} s, ending at the last '
-                                      f'sample) analysed as a final window'))
+                                      f'stream ended: the last {m} samples ({m / b.fs:.3g} s, '
+                                      'ending at the last sample) analysed as a final window'))
         self._analyse(x, start, t0, list(b.channels), speed_for_window, events, out)
         return events, out
 
     def _analyse(self, x, start, t0, names, speed_for_window, events, out) -> None:
         fs = self.fs
         if not np.all(np.isfinite(x)):
-            events.append(StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
+            events.append(
+                StreamEvent('nonfinite', 0, 0, 'window holds NaN or Inf samples; skipped'))
             self.tracker.reset()
             return
         n = x.shape[-1]
@@ -364,7 +389,8 @@ class StreamDiagnoser:
                 dets.append(Detection(names[c], k, d, cnt, ev[k], res.evidence_band[c][k]))
         out.append((res, dets))
         held = {dd.fault_type for dd in dets if dd.detected}
-        if self.confirm_early and any(dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
+        if self.confirm_early and any(
+                dd.consecutive_windows >= 1 and dd.fault_type not in held for dd in dets):
             # new evidence: confirm it with a window half a window later instead of a full hop
             self.buffer.schedule(start + n // 2)
 
@@ -384,4 +410,5 @@ def _changed(old, new) -> bool:
     if r0.shape != r1.shape:
         return True
     ratio = np.where(r0 > 0, r1 / np.maximum(r0, 1e-300), np.inf)
-    return bool(np.any((ratio > 1.5) | (ratio < 1 / 1.5) | (np.abs(k1 - k0) > 1.0 + 0.5 * np.abs(k0))))
+    return bool(
+        np.any((ratio > 1.5) | (ratio < 1 / 1.5) | (np.abs(k1 - k0) > 1.0 + 0.5 * np.abs(k0))))
