@@ -1,4 +1,5 @@
-"""What a user of the fleet sees on /diagnostics_agg, the launcher's table and /diagnostics, over DDS.
+"""What a user of the fleet sees on /diagnostics_agg, the launcher's table and /diagnostics,
+over DDS.
 
 - The shipped ``two_rigs.yaml`` (rig1 healthy, rig2 2 mm outer-race spall, reduced model,
   real time, rig2 recorded) through the ``fleet`` launcher for 60 s of streaming: rig1
@@ -31,7 +32,8 @@ from rigtest import ROOT, Collector, ros_env, spin_until
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
-NAMES = {'data', 'triaxial', 'uniaxial', 'shaft speed'}       # the diagnostic node's, with both sensors
+NAMES = {'data', 'triaxial', 'uniaxial', 'shaft speed'}       # the diagnostic node's,
+                                                              # with both sensors
 RUN_S = 60.0
 #: First block of a rig -> the rig OK for good on /diagnostics_agg [s]: one /diagnostics period of
 #: the diagnostic node (1 s) for its data status to say "receiving", one /diagnostics_agg period
@@ -40,7 +42,8 @@ FIRST_OK_S = 5.0
 #: Stream stopped -> the rig ERROR naming it [s]: the diagnostic node's stale_timeout_s (2 s),
 #: its /diagnostics period (1 s), the aggregator's period (1 s), and 3 s as above.
 STOPPED_S = 7.0
-TABLE_ROW = re.compile(r'^(/\w+)\s+(OK|WARN|ERROR|STALE)\s+(\S+)\s+(\d+/\d+ up(?: \([^)]*\))?)\s+(.*)$')
+TABLE_ROW = re.compile(r'^(/\w+)\s+(OK|WARN|ERROR|STALE)\s+(\S+)\s+(\d+/\d+ up(?: '
+                       r'\([^)]*\))?)\s+(.*)$')
 
 
 def as_int(b):
@@ -87,7 +90,8 @@ def discount_earned_timing(t, level, msg, late, window_s=60.0):
     if len(rest) == len(parts) or not any(t - window_s - 2.0 < x < t for x in late):
         return level, msg
     warn_only = level in (WARN, 'WARN')
-    return ((OK if isinstance(level, int) else 'OK') if warn_only and not rest else level), '; '.join(rest) or 'OK'
+    ok = OK if isinstance(level, int) else 'OK'
+    return (ok if warn_only and not rest else level), '; '.join(rest) or 'OK'
 
 
 def rig_summaries(agg, rig, after=-1.0, before=float('inf')):
@@ -127,7 +131,8 @@ def with_every_name(statuses, names):
 
 
 def tables(text):
-    """The launcher's status tables: a list of (t [s] since the launcher started, {rig: (level, message)})."""
+    """The launcher's status tables: a list of (t [s] since the launcher started, {rig: (level,
+    message)})."""
     out = []
     for chunk in text.split('[fleet] t = ')[1:]:
         rows = {}
@@ -146,7 +151,8 @@ def start_fleet(tmp_path, fleet_file):
     (process, its output so far, the time just before it started [s, monotonic])."""
     out = open(tmp_path / 'fleet.out', 'w+')
     t_start = time.monotonic()                    # the launcher's "t = 0" is a little later
-    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_fleet', 'fleet',
+    proc = subprocess.Popen([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'),
+                             'bearing_fleet', 'fleet',
                              str(fleet_file), '--log-dir', str(tmp_path / 'logs')],
                             env=ros_env(), cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT,
                             start_new_session=True)
@@ -185,12 +191,15 @@ def subscribe(node, rigs):
 
 def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_node, tmp_path):
     agg, diags, blocks = subscribe(rclpy_node, ['/rig1', '/rig2'])
-    fleet, text, t_start = start_fleet(tmp_path, ROOT / 'bearing_fleet' / 'config' / 'two_rigs.yaml')
+    fleet, text, t_start = start_fleet(tmp_path,
+                                       ROOT / 'bearing_fleet' / 'config' / 'two_rigs.yaml')
     try:
-        assert spin_until(rclpy_node, lambda: blocks['/rig1'].first() and blocks['/rig2'].first(), 180.0), \
+        assert spin_until(rclpy_node,
+                          lambda: blocks['/rig1'].first() and blocks['/rig2'].first(), 180.0), \
             text()[-3000:]
         t_first = blocks['/rig1'].first()
-        spin_until(rclpy_node, lambda: fleet.poll() is not None, t_first + RUN_S - time.monotonic())
+        spin_until(rclpy_node, lambda: fleet.poll() is not None,
+                   t_first + RUN_S - time.monotonic())
         assert fleet.poll() is None, text()[-3000:]
         t_end = time.monotonic()
     finally:
@@ -200,8 +209,10 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     # rig1: OK within FIRST_OK_S of its first block, then OK on every /diagnostics_agg to the end
     r1 = rig_summaries(agg, '/rig1', before=t_end)
     t_ok = ok_from(r1)
-    early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if t > t_first and (t_ok is None or t < t_ok)]
-    assert t_ok is not None, [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:]
+    early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1
+             if t > t_first and (t_ok is None or t < t_ok)]
+    assert t_ok is not None, \
+        [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:]
     assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, early)
     after = [(t, lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
     assert len(after) >= RUN_S - FIRST_OK_S - 5, len(after)            # one per second
@@ -211,8 +222,10 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
          [round(x - t_first, 1) for x in late1])
     # ... and so is each of its items on /diagnostics, whose names stay the same throughout
     d1, t_all = with_every_name(node_statuses(diags, '/rig1/diagnostic', before=t_end), NAMES)
-    assert t_all is not None and t_all - t_first <= FIRST_OK_S, node_statuses(diags, '/rig1/diagnostic')[:8]
-    assert all(set(st) == NAMES for _, st in d1), [sorted(st) for _, st in d1 if set(st) != NAMES][:3]
+    assert t_all is not None and t_all - t_first <= FIRST_OK_S, \
+        node_statuses(diags, '/rig1/diagnostic')[:8]
+    assert all(set(st) == NAMES for _, st in d1), \
+        [sorted(st) for _, st in d1 if set(st) != NAMES][:3]
     d1 = [(t, st) for t, st in d1 if t >= t_ok]
     assert all(lv == OK for _, st in d1 for lv, _ in st.values()), \
         [st for _, st in d1 if any(lv != OK for lv, _ in st.values())][:3]
@@ -222,7 +235,8 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     # (both sensors' persistence reached) to the end
     r2 = rig_summaries(agg, '/rig2', before=t_end)
     t_err = next((t for t, lv, msg, _ in r2 if lv == ERROR and 'BPFO' in msg), None)
-    assert t_err is not None and t_err < t_end - 30.0, [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r2][-10:]
+    assert t_err is not None and t_err < t_end - 30.0, \
+        [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r2][-10:]
     late2 = late_receipts(blocks['/rig2'])
     steady = [(round(t - t_first, 1), *discount_earned_timing(t, lv, msg, late2), v)
               for t, lv, msg, v in r2 if t >= t_err + 10.0]
@@ -238,24 +252,28 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     # so these tables were printed after t_ok), rig2 BPFO in every table 10 s after its first ERROR
     tabs = tables(text())
     late = [(t, rows) for t, rows in tabs if t_start + t > t_ok + 1.0]
-    assert len(late) >= 8, (len(late), text()[-2000:])                 # a table every 5 s for ~55 s
-    assert all(discount_earned_timing(t_start + t, *rows['/rig1'], late1) == ('OK', 'OK') for t, rows in late), \
+    assert len(late) >= 8, (len(late), text()[-2000:])         # a table every 5 s for ~55 s
+    assert all(discount_earned_timing(t_start + t, *rows['/rig1'], late1) == ('OK', 'OK')
+               for t, rows in late), \
         [rows['/rig1'] for _, rows in late]
     tabs2 = [(t, rows) for t, rows in tabs if t_start + t > t_err + 10.0]
     assert tabs2 and all(discount_earned_timing(t_start + t, *rows['/rig2'], late2)
                          == ('ERROR', 'BPFO on triaxial, uniaxial') for t, rows in tabs2), \
         [rows['/rig2'] for _, rows in tabs2]
     assert list((tmp_path / 'bags').glob('rig2_*')), 'the shipped file records rig2'
-    print(f'rig1 first block -> OK for good {t_ok - t_first:.2f} s (after its first block: {early}); rig2 first '
-          f'block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; {len(after)} OK / {len(steady)} BPFO '
+    print(f'rig1 first block -> OK for good {t_ok - t_first:.2f} s (after its first block: '
+          f'{early}); rig2 first block -> ERROR BPFO {t_err - blocks["/rig2"].first():.2f} s; '
+          f'{len(after)} OK / {len(steady)} BPFO '
           'summaries')
 
 
-def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_ok(rclpy_node, tmp_path):
+def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_ok(rclpy_node,
+                                                                                   tmp_path):
     fleet_file = tmp_path / 'fleet.yaml'
     fleet_file.write_text(yaml.safe_dump({
         'status_period_s': 2.0, 'monitor': True,
-        'rigs': [{'namespace': 'rig1', 'preset': 'seed_600rpm', 'condition': 'healthy', 'model_mode': 'reduced'}]}))
+        'rigs': [{'namespace': 'rig1', 'preset': 'seed_600rpm', 'condition': 'healthy',
+                  'model_mode': 'reduced'}]}))
     agg, diags, blocks = subscribe(rclpy_node, ['/rig1'])
     logs = tmp_path / 'logs'
     fleet, text, _ = start_fleet(tmp_path, fleet_file)
@@ -263,7 +281,8 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
     try:
         assert spin_until(rclpy_node, lambda: blocks['/rig1'].first(), 180.0), text()[-3000:]
         t_first = blocks['/rig1'].first()
-        assert spin_until(rclpy_node, lambda: any(lv == OK for _, lv, _, _ in rig_summaries(agg, '/rig1')),
+        assert spin_until(rclpy_node,
+                          lambda: any(lv == OK for _, lv, _, _ in rig_summaries(agg, '/rig1')),
                           FIRST_OK_S + 10.0), rig_summaries(agg, '/rig1')[-3:]
         t_ok = next(t for t, lv, _, _ in rig_summaries(agg, '/rig1') if lv == OK)
         assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, rig_summaries(agg, '/rig1')[-8:])
@@ -278,16 +297,20 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
 
         def stopped():
             return [(t, msg, v) for t, lv, msg, v in rig_summaries(agg, '/rig1', after=t_kill)
-                    if lv == ERROR and '/rig1/accel/triaxial stopped' in msg and '/rig1/accel/uniaxial stopped' in msg]
-        assert spin_until(rclpy_node, stopped, 30.0), rig_summaries(agg, '/rig1', after=t_kill)[-3:]
+                    if lv == ERROR and '/rig1/accel/triaxial stopped' in msg
+                    and '/rig1/accel/uniaxial stopped' in msg]
+        assert spin_until(rclpy_node, stopped, 30.0), rig_summaries(agg, '/rig1',
+                                                                    after=t_kill)[-3:]
         t_err, msg, vals = stopped()[0]
         assert t_err - t_kill <= STOPPED_S, (t_err - t_kill, msg)
         assert msg.startswith('data stale (/rig1/accel/triaxial stopped'), msg
-        # not STALE: the shaft speed still arrives, so one item is live (the aggregator's rule); the
+        # not STALE: the shaft speed still arrives, so
+        # one item is live (the aggregator's rule); the
         # killed simulation's own stream timing stopped too, stale once the monitor's
         # stale_timeout_s (5 s) passed since its last copy
         stale = set(vals['stale_items'].split(', ')) - {'/rig1/simulation: stream timing'}
-        assert stale == {'/rig1/diagnostic: data', '/rig1/diagnostic: triaxial', '/rig1/diagnostic: uniaxial'}, vals
+        assert stale == {'/rig1/diagnostic: data', '/rig1/diagnostic: triaxial',
+                         '/rig1/diagnostic: uniaxial'}, vals
         assert 'killed by signal 9 (SIGKILL)' in text()
         spin_until(rclpy_node, lambda: False, 3.0)             # the rig stays down a while
 
@@ -295,17 +318,21 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
         # (it starts once the diagnostic node's subscription is there; this test's own
         # subscription may match the new publisher a few blocks later)
         last_index = blocks['/rig1'].items[-1][1]
-        sim2 = subprocess.Popen(cmd, env=ros_env(), cwd=tmp_path, stdout=open(tmp_path / 'sim2.log', 'wb'),
+        sim2 = subprocess.Popen(cmd, env=ros_env(), cwd=tmp_path,
+                                stdout=open(tmp_path / 'sim2.log', 'wb'),
                                 stderr=subprocess.STDOUT, start_new_session=True)
         t_restart = time.monotonic()
         assert spin_until(rclpy_node, lambda: blocks['/rig1'].first(t_restart), 120.0), \
             (tmp_path / 'sim2.log').read_text()[-2000:]
         t_first2 = blocks['/rig1'].first(t_restart)
         assert next(i for t, i in blocks['/rig1'].items if t == t_first2) < last_index
-        ok2 = lambda: [t for t, lv, _, _ in rig_summaries(agg, '/rig1', after=t_first2) if lv == OK]  # noqa: E731
-        assert spin_until(rclpy_node, ok2, FIRST_OK_S + 10.0), rig_summaries(agg, '/rig1', after=t_restart)[-3:]
+        ok2 = lambda: [t for t, lv, _, _ in rig_summaries(agg, '/rig1', after=t_first2)  # noqa: E731
+                       if lv == OK]
+        assert spin_until(rclpy_node, ok2, FIRST_OK_S + 10.0), rig_summaries(agg, '/rig1',
+                                                                             after=t_restart)[-3:]
         t_ok2 = ok2()[0]
-        assert t_ok2 - t_first2 <= FIRST_OK_S, (t_ok2 - t_first2, rig_summaries(agg, '/rig1', after=t_restart))
+        assert t_ok2 - t_first2 <= FIRST_OK_S, (t_ok2 - t_first2,
+                                                rig_summaries(agg, '/rig1', after=t_restart))
         spin_until(rclpy_node, lambda: False, 15.0)
         t_end = time.monotonic()
     finally:
@@ -317,22 +344,29 @@ def test_a_killed_simulation_names_the_stopped_stream_and_a_restarted_one_reads_
                 sim2.kill()
         rc = stop_fleet(fleet, logs)
     assert rc == 1 and 'failed: /rig1/simulation: killed by signal 9' in text(), text()[-2000:]
-    down = [(round(t - t_kill, 1), lv, m) for t, lv, m, _ in rig_summaries(agg, '/rig1', after=t_err, before=t_restart)]
-    assert len(down) >= 2 and all(lv == ERROR and m.startswith('data stale (/rig1/accel/triaxial stopped')
-                                  and '/rig1/accel/uniaxial stopped' in m for _, lv, m in down), down
-    back = [(round(t - t_first2, 1), lv, m) for t, lv, m, _ in rig_summaries(agg, '/rig1', after=t_ok2, before=t_end)]
+    down = [(round(t - t_kill, 1), lv, m) for t, lv, m,
+            _ in rig_summaries(agg, '/rig1', after=t_err, before=t_restart)]
+    assert len(down) >= 2 and all(lv == ERROR and m.startswith('data stale (/rig1/accel/triaxial '
+                                                               'stopped')
+                                  and '/rig1/accel/uniaxial stopped' in m for _, lv,
+                                  m in down), down
+    back = [(round(t - t_first2, 1), lv, m) for t, lv, m,
+            _ in rig_summaries(agg, '/rig1', after=t_ok2, before=t_end)]
     assert len(back) >= 12 and all(lv == OK for _, lv, _ in back), back
 
     # the diagnostic node alone: the same four names in every /diagnostics array from the first
     # block on; data OK while receiving, STALE naming both topics while the stream is down
     d, t_all = with_every_name(node_statuses(diags, '/rig1/diagnostic', before=t_end), NAMES)
-    assert t_all is not None and t_all - t_first <= FIRST_OK_S, node_statuses(diags, '/rig1/diagnostic')[:8]
-    assert all(set(st) == NAMES for _, st in d), [sorted(st) for _, st in d if set(st) != NAMES][:3]
+    assert t_all is not None and t_all - t_first <= FIRST_OK_S, node_statuses(
+        diags, '/rig1/diagnostic')[:8]
+    assert all(set(st) == NAMES for _, st in d), [sorted(st) for _,
+                                                  st in d if set(st) != NAMES][:3]
     down = [st for t, st in d if t_err <= t <= t_restart]
     assert down and all(st['data'][0] == STALE and '/rig1/accel/triaxial stopped' in st['data'][1]
-                        and '/rig1/accel/uniaxial stopped' in st['data'][1] for st in down), down[:2]
+                        and '/rig1/accel/uniaxial stopped' in st['data'][1]
+                        for st in down), down[:2]
     assert all(st['triaxial'][0] == STALE and st['shaft speed'][0] == OK for st in down), down[:2]
     up = [st for t, st in d if t >= t_ok2]
     assert up and all(lv == OK for st in up for lv, _ in st.values()), up[:2]
-    print(f'first block -> rig OK {t_ok - t_first:.2f} s; kill -> rig ERROR {t_err - t_kill:.2f} s; '
-          f'restarted first block -> rig OK {t_ok2 - t_first2:.2f} s')
+    print(f'first block -> rig OK {t_ok - t_first:.2f} s; kill -> rig ERROR {t_err - t_kill:.2f} '
+          f's; restarted first block -> rig OK {t_ok2 - t_first2:.2f} s')

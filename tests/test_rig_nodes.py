@@ -55,7 +55,8 @@ def test_gear_teeth_mismatch_between_the_nodes_is_refused(start_node, rclpy_node
     sim = start_node('bearing_sim', 'simulation', '--ros-args')
     assert _exit_code(sim) == 2, sim.output()[-2000:]
     out = sim.output()
-    assert 'parameter gear_teeth' in out and '[32, 80, 48, 72]' in out and 'speed_profile' in out, out[-2000:]
+    assert ('parameter gear_teeth' in out and '[32, 80, 48, 72]' in out
+            and 'speed_profile' in out), out[-2000:]
 
 
 def test_same_gear_teeth_from_the_shared_config_run(start_node, rclpy_node):
@@ -64,14 +65,16 @@ def test_same_gear_teeth_from_the_shared_config_run(start_node, rclpy_node):
     got = Collector()
     rclpy_node.create_subscription(AccelerometerBlock, 'accel/uniaxial', got, 50)
     teeth = 'gear_teeth:=[30, 90, 48, 72]'
-    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', '-p', teeth)
+    start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm', '-p',
+               teeth)
     sim = start_node('bearing_sim', 'simulation', '--ros-args', '-p', teeth)
     assert spin_until(rclpy_node, lambda: len(got) >= 3, timeout=90.0), sim.output()[-2000:]
     assert sim.alive()
 
 
 @pytest.mark.parametrize('exe, value, name', [
-    ('simulation', 'triaxial_rate_hz:=20000.0', 'triaxial_rate_hz'),      # does not divide 51.2 kHz
+    # does not divide 51.2 kHz
+    ('simulation', 'triaxial_rate_hz:=20000.0', 'triaxial_rate_hz'),
     ('simulation', 'block_duration_s:=0.10001', 'block_duration_s'),     # not whole samples
     ('simulation', 'housing_damping_ratios:=[0.03, 1.5]', 'housing_damping_ratios'),
     ('simulation', 'shaft_1x_m_s2:=[0.2, 0.3]', 'shaft_1x_m_s2'),
@@ -82,7 +85,8 @@ def test_invalid_rig_parameter_is_named_exactly(start_node, exe, value, name):
     p = start_node('bearing_sim', exe, '--ros-args', '-p', value)
     assert _exit_code(p, 60.0) == 2, p.output()[-2000:]
     fatal = [ln for ln in p.output().splitlines() if 'FATAL' in ln]
-    assert fatal and f'parameter {name}: ' in fatal[0] and 'parameters ' not in fatal[0], p.output()[-2000:]
+    assert (fatal and f'parameter {name}: ' in fatal[0]
+            and 'parameters ' not in fatal[0]), p.output()[-2000:]
 
 
 def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
@@ -94,11 +98,13 @@ def test_real_time_ramp_stream_starts_at_the_ramp_start(start_node, rclpy_node):
     rclpy_node.create_subscription(Tachometer, 'tachometer', tach, 100)
     rclpy_node.create_subscription(AccelerometerBlock, 'accel/triaxial', blocks, 50)
     start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_ramp')
-    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('tachometer') >= 1, timeout=30.0)
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('tachometer') >= 1,
+                      timeout=30.0)
     spin_until(rclpy_node, lambda: len(tach) > 0, timeout=1.0)
     assert len(tach) == 0, 'the profile started before anything subscribed to shaft_state'
     sim = start_node('bearing_sim', 'simulation', '--ros-args')
-    assert spin_until(rclpy_node, lambda: len(blocks) >= 3 and len(tach) > 0, timeout=90.0), sim.output()[-2000:]
+    assert spin_until(rclpy_node, lambda: len(blocks) >= 3 and len(tach) > 0,
+                      timeout=90.0), sim.output()[-2000:]
     first_tach = tach.msgs()[0]
     assert first_tach.first_pulse_index == 0
     origin = _t(first_tach.header.stamp)
@@ -128,30 +134,35 @@ def test_cwru_stand_rig_file_runs_both_nodes(start_node, rclpy_node):
     state_sub = rclpy_node.create_subscription(ShaftState, 'shaft_state', states, 100)
     rig = ['-p', 'rig:=cwru_stand', '-p', 'load:=2 hp']
     # the profile first, for two consumers (the simulation and this test), and this side of the
-    # test's subscription matched before the simulation's /clock can move: a fast 0.5 s run is
+    # test's subscription matched before the simulation can move /clock: a fast 0.5 s run is
     # over in well under a second, so a late match would miss every state
-    speed = start_node('bearing_sim', 'speed_profile', '--ros-args', *rig, '-p', 'use_sim_time:=true',
-                       '-p', 'wait_for_subscribers:=2')
+    speed = start_node('bearing_sim', 'speed_profile', '--ros-args', *rig,
+                       '-p', 'use_sim_time:=true', '-p', 'wait_for_subscribers:=2')
     assert wait_matched(rclpy_node, [state_sub]), speed.output()[-2000:]
-    sim = start_node('bearing_sim', 'simulation', '--ros-args', *rig, '-p', 'fast_clock:=true', '-p', 'seed:=3',
-                     '-p', 'duration_s:=0.5', '-p', 'start_after_subscribers:=1', '-p', 'model_mode:=reduced')
+    sim = start_node('bearing_sim', 'simulation', '--ros-args', *rig, '-p', 'fast_clock:=true',
+                     '-p', 'seed:=3', '-p', 'duration_s:=0.5', '-p', 'start_after_subscribers:=1',
+                     '-p', 'model_mode:=reduced')
     assert spin_until(rclpy_node, lambda: len(blocks) >= 5, timeout=90.0), sim.output()[-3000:]
     b = blocks.msgs()[0]
-    assert list(b.channel_names) == ['drive_end', 'fan_end', 'base'] and list(b.channel_axes) == ['+z'] * 3
+    assert (list(b.channel_names) == ['drive_end', 'fan_end', 'base']
+            and list(b.channel_axes) == ['+z'] * 3)
     assert b.sample_rate_hz == 12000.0 and b.num_samples == 1200 and b.header.frame_id == 'housing'
     s = states.msgs()[0]
     assert s.speed_rad_s == pytest.approx(1750 * 2 * math.pi / 60, rel=1e-9)
     assert s.ratio_to_motor == 1.0 and s.shaft_id == 'motor'
     out = sim.output()
-    assert 'rig cwru_stand' in out and "load '2 hp'" in out and 'overridden by parameters:' in out, out[-2000:]
+    assert ('rig cwru_stand' in out and "load '2 hp'" in out
+            and 'overridden by parameters:' in out), out[-2000:]
     assert 'seed' in out.split('overridden by parameters:')[1].split(';')[0]
 
 
 @pytest.mark.parametrize('exe, args, words', [
-    ('simulation', ['rig:=cwru'], ['parameter rig', 'unknown rig name', 'cwru_stand', 'seed_gearbox']),
+    ('simulation', ['rig:=cwru'],
+     ['parameter rig', 'unknown rig name', 'cwru_stand', 'seed_gearbox']),
     ('speed_profile', ['rig:=cwru'], ['parameter rig', 'unknown rig name', 'cwru_stand']),
     ('simulation', ['rig:=cwru_stand', 'load:=5 hp'], ['parameter load', "'3 hp'"]),
-    ('simulation', ['rig:=cwru_stand', 'triaxial_rate_hz:=25600.0'], ['parameter triaxial_rate_hz', 'no stream']),
+    ('simulation', ['rig:=cwru_stand', 'triaxial_rate_hz:=25600.0'],
+     ['parameter triaxial_rate_hz', 'no stream']),
 ])
 def test_rig_file_errors_exit_2_naming_the_parameter(start_node, exe, args, words):
     p = start_node('bearing_sim', exe, '--ros-args', *[x for a in args for x in ('-p', a)])
@@ -160,13 +171,15 @@ def test_rig_file_errors_exit_2_naming_the_parameter(start_node, exe, args, word
     assert fatal and all(w in fatal[0] for w in words), p.output()[-2000:]
 
 
-def test_speed_profile_resends_the_first_state_while_the_clock_stands_at_its_start(start_node, rclpy_node):
+def test_speed_profile_resends_the_first_state_while_the_clock_stands_at_its_start(start_node,
+                                                                                   rclpy_node):
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
 
     from bearing_msgs.msg import ShaftState
     early, late = Collector(), Collector()
-    subs = [rclpy_node.create_subscription(ShaftState, 'shaft_state', early, QoSProfile(depth=100))]
+    subs = [
+        rclpy_node.create_subscription(ShaftState, 'shaft_state', early, QoSProfile(depth=100))]
     clock = rclpy_node.create_publisher(Clock, '/clock', 10)
     speed = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'use_sim_time:=true',
                        '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
@@ -181,15 +194,18 @@ def test_speed_profile_resends_the_first_state_while_the_clock_stands_at_its_sta
     # profile time 0 at the first clock speed_profile takes (once it counts a subscriber)
     assert clock_until(0, lambda: len(early) > 0), speed.output()[-2000:]
     # a subscriber whose side of the match completes after that state was sent never got it
-    subs.append(rclpy_node.create_subscription(ShaftState, 'shaft_state', late, QoSProfile(depth=100)))
+    subs.append(
+        rclpy_node.create_subscription(ShaftState, 'shaft_state', late, QoSProfile(depth=100)))
     assert wait_matched(rclpy_node, subs[1:]), speed.output()[-2000:]
     assert clock_until(0, lambda: len(late) > 0), (len(early), speed.output()[-2000:])
     assert all(stamp_to_ns(m.header.stamp) == 0 for m in early.msgs() + late.msgs())
     m = late.msgs()[0]
-    assert m.speed_rad_s == pytest.approx(2 * math.pi * 1500.0 / 60.0 / 2.5)    # motor 1500 rpm, 80/32
+    # motor 1500 rpm, 80/32
+    assert m.speed_rad_s == pytest.approx(2 * math.pi * 1500.0 / 60.0 / 2.5)
     # the clock moves: states up to it; repeated clocks at a time past 0 send nothing again
     for _ in range(3):
         clock.publish(Clock(clock=ns_to_stamp(30_000_000)))
-    assert clock_until(60_000_000, lambda: any(stamp_to_ns(m.header.stamp) == 60_000_000 for m in late.msgs()))
+    assert clock_until(60_000_000,
+                       lambda: any(stamp_to_ns(m.header.stamp) == 60_000_000 for m in late.msgs()))
     stamps = [t for t in (stamp_to_ns(m.header.stamp) for m in late.msgs()) if t > 0]
     assert stamps == sorted(set(stamps)) and stamps[-1] == 60_000_000, stamps
