@@ -198,7 +198,8 @@ def test_a_stalled_client_loses_its_own_messages_only():
             starts = [w for w in warnings if 'does not keep up' in w]
             ends = [w for w in warnings if 'caught up after' in w]
             assert 'does not keep up' in warnings[0] and str(limit) in warnings[0]
-            assert all(('does not keep up' in w) == (i % 2 == 0) for i, w in enumerate(warnings)), warnings
+            assert all(('does not keep up' in w) == (i % 2 == 0)
+                       for i, w in enumerate(warnings)), warnings
             assert len(starts) + len(ends) == len(warnings)
     finally:
         srv.stop()
