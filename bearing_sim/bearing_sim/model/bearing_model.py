@@ -20,7 +20,12 @@ from .cage import bearing_cage_pocket_stiffness
 from .config import Defect, ModelConfig, ModelDivergedError
 from .defect_geometry import effective_radius, spall_drop
 from .ehl import film_coefficients
-from .hertz import ball_flat_stiffness, ball_race_half_width_coefficients, ball_race_stiffness, series_stiffness
+from .hertz import (
+    ball_flat_stiffness,
+    ball_race_half_width_coefficients,
+    ball_race_stiffness,
+    series_stiffness,
+)
 from .load_sharing import ball_loads
 
 V0_MIN_M_S = 0.5          # floor of the impact velocity in seed Eq. 1 (persistent contacts)
@@ -163,8 +168,8 @@ class BearingModel:
         kt = np.atleast_1d(np.asarray(speed_t_s, dtype=float))
         kw = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
         if kt.ndim != 1 or kt.shape != kw.shape or kt.size == 0:
-            raise ValueError('speed_t_s and speed_rad_s must be 1-D arrays of the same length >= 1 '
-                             f'(got shapes {kt.shape} and {kw.shape})')
+            raise ValueError('speed_t_s and speed_rad_s must be 1-D arrays of the same length '
+                             f'>= 1 (got shapes {kt.shape} and {kw.shape})')
         if not (np.all(np.isfinite(kt)) and np.all(np.isfinite(kw))):
             raise ValueError('speed_t_s / speed_rad_s contain NaN or inf; give finite knots')
         if np.any(kw < 0):
@@ -190,7 +195,8 @@ class BearingModel:
             parts.append(self._advance(min(piece, k0 + n - self._k), kt, kw))
         states = {k: np.concatenate([b.states[k] for b in parts]) for k in parts[0].states}
         return BearingBlock(t0_s=t0, first_sample_index=k0, sample_rate_hz=fs,
-                            accel_m_s2=np.concatenate([b.accel_m_s2 for b in parts]), states=states)
+                            accel_m_s2=np.concatenate([b.accel_m_s2 for b in parts]),
+                            states=states)
 
     def _advance(self, n: int, kt: np.ndarray, kw: np.ndarray) -> BearingBlock:
         """Integrate ``n`` output samples (arguments already validated)."""
@@ -225,10 +231,10 @@ class BearingModel:
             rec_spin = np.repeat(spin[:, None], self.z, axis=1)
         if status != 0 or not np.all(np.isfinite(acc)):
             raise ModelDivergedError(
-                f'bearing model diverged (non-finite or runaway state) between t = {g0 * dt:.6f} s '
-                f'and {(g0 + count) * dt:.6f} s (mode {self.config.mode}, integrator '
-                f'{self.config.integrator}, step {dt:.3g} s); '
-                f'reduce max_step_s or the load/speed')
+                'bearing model diverged (non-finite or runaway state) between '
+                f't = {g0 * dt:.6f} s and {(g0 + count) * dt:.6f} s (mode {self.config.mode}, '
+                f'integrator {self.config.integrator}, step {dt:.3g} s); reduce max_step_s or '
+                'the load/speed')
         self._g_sim = target
         self._dec.push(acc)
         rec = {'cage_speed_rad_s': rec_wc, 'max_contact_force_n': rec_fmax,
@@ -314,7 +320,8 @@ class BearingModel:
         outer = D[kn.D_KIND] == 1
         r_race = self.outer_race_radius_m if outer else self.inner_race_radius_m
         arc = r_race * math.remainder(psi - D[kn.D_ANGLE], 2 * math.pi)
-        drop = spall_drop(arc, D[kn.D_HALF], D[kn.D_DEPTH], D[kn.D_REFFO] if outer else D[kn.D_REFFI])
+        drop = spall_drop(arc, D[kn.D_HALF], D[kn.D_DEPTH],
+                          D[kn.D_REFFO] if outer else D[kn.D_REFFI])
         return (0.0, drop) if outer else (drop, 0.0)
 
     def _start(self, omega0: float) -> None:

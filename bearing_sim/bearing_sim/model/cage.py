@@ -21,7 +21,8 @@ from __future__ import annotations
 import math
 
 
-def cage_bar_length(pitch_diameter_m: float, element_diameter_m: float, num_elements: int) -> float:
+def cage_bar_length(pitch_diameter_m: float, element_diameter_m: float,
+                    num_elements: int) -> float:
     """Length of a cage bar between two neighbouring pockets on the pitch circle [m].
 
     ``pi d_m / Z - D``: the pitch spacing of the balls less one ball diameter.
@@ -67,7 +68,8 @@ def cage_pocket_stiffness(youngs_modulus_pa: float, bar_width_m: float,
 
 
 def bearing_cage_pocket_stiffness(bearing) -> float:
-    """:func:`cage_pocket_stiffness` of a catalog bearing (``bearing_common.catalog.Bearing``) [N/m]."""
+    """:func:`cage_pocket_stiffness` of a catalog bearing (``bearing_common.catalog.Bearing``)
+    [N/m]."""
     return cage_pocket_stiffness(
         bearing.material.youngs_modulus_pa, bearing.cage_bar_width_m,
         bearing.cage_sheet_thickness_m,

@@ -190,8 +190,8 @@ class ModelConfig:
             raise ValueError(f'bearing must be a catalog name ({", ".join(bearing_names())}), '
                              f'got {self.bearing!r}') from None
         if b.element_type != 'ball':
-            raise ValueError(f'bearing {b.name!r} has {b.element_type} elements; the model has ball '
-                             f'contacts only (Hertz n = 3/2): choose a ball bearing '
+            raise ValueError(f'bearing {b.name!r} has {b.element_type} elements; the model has '
+                             'ball contacts only (Hertz n = 3/2): choose a ball bearing '
                              f'({", ".join(bearing_names())})')
         try:
             b.require_model_fields('the physics model')
@@ -209,8 +209,10 @@ class ModelConfig:
         _finite('housing_stiffness_n_m', self.housing_stiffness_n_m, 1e5, 1e12)
         _finite('housing_damping_ratio', self.housing_damping_ratio, 0.0, 1.0)
         _finite('restitution', self.restitution, 0.0, 1.0, lo_open=True)
-        _finite('cage_pocket_clearance_m', self.cage_pocket_clearance_m, 0.0, 0.2 * b.element_diameter_m)
-        _finite('cage_guide_clearance_m', self.cage_guide_clearance_m, 0.0, 0.2 * b.element_diameter_m)
+        _finite('cage_pocket_clearance_m', self.cage_pocket_clearance_m, 0.0,
+                0.2 * b.element_diameter_m)
+        _finite('cage_guide_clearance_m', self.cage_guide_clearance_m, 0.0,
+                0.2 * b.element_diameter_m)
         _finite('cage_slip', self.cage_slip, 0.0, 0.5)
         _finite('ball_diameter_variation_m', self.ball_diameter_variation_m, 0.0,
                 0.01 * b.element_diameter_m)

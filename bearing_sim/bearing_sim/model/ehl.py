@@ -45,7 +45,8 @@ def central_film_thickness(speed_m_s: float, load_n: float, rx_m: float, kappa: 
     u = viscosity_pa_s * speed_m_s / (reduced_modulus_pa * rx_m)
     g = pressure_viscosity_pa_inv * reduced_modulus_pa
     w = load_n / (reduced_modulus_pa * rx_m ** 2)
-    return 2.69 * rx_m * u ** 0.67 * g ** 0.53 * w ** -0.067 * (1.0 - 0.61 * math.exp(-0.73 * kappa))
+    return (2.69 * rx_m * u ** 0.67 * g ** 0.53 * w ** -0.067
+            * (1.0 - 0.61 * math.exp(-0.73 * kappa)))
 
 
 def film_coefficients(bearing) -> Tuple[Tuple[float, float], Tuple[float, float]]:

@@ -81,7 +81,8 @@ def hertz_point_stiffness(sum_rho_1_m: float, f_rho: float, youngs_modulus_pa: f
 
 def contact_half_width_coefficient(sum_rho_1_m: float, f_rho: float, youngs_modulus_pa: float,
                                    poisson_ratio: float) -> float:
-    """Coefficient ``c_b`` of the contact ellipse's semi-minor axis, ``b = c_b Q^(1/3)`` [m/N^(1/3)].
+    """Coefficient ``c_b`` of the contact ellipse's semi-minor axis, ``b = c_b Q^(1/3)``
+    [m/N^(1/3)].
 
     Harris & Kotzalas ch. 6: ``b = b* (3 Q eta / (2 sum_rho))^(1/3)``, ``b* = (2 E(m) /
     (pi kappa))^(1/3)`` (kappa the ellipticity a/b, E the complete elliptic integral of the

@@ -23,10 +23,11 @@ from numba import njit
 
 from .defect_geometry import contact_drop
 
-__all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_weight', 'film_theta_weight',
-           'film_traction', 'tanh_fast', 'film_traction_secant', 'film_step_fast', 'hertz_damped_force',
-           'series_hertz_deflection', 'series_hertz_deflection_from', 'step_rings', 'step_rings_kick_drift',
-           'multibody_run', 'multibody_run_fast', 'reduced_run']
+__all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_weight',
+           'film_theta_weight', 'film_traction', 'tanh_fast', 'film_traction_secant',
+           'film_step_fast', 'hertz_damped_force', 'series_hertz_deflection',
+           'series_hertz_deflection_from', 'step_rings', 'step_rings_kick_drift', 'multibody_run',
+           'multibody_run_fast', 'reduced_run']
 
 # fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid
 _FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
@@ -248,7 +249,8 @@ def hertz_damped_force(delta_m, delta_dot_m_s, k_n, delta_dot0_m_s, damping_fact
     P. Flores et al., Kinematics and dynamics of multibody systems with imperfect joints,
     Springer 2008.
     """
-    f = k_n * delta_m * math.sqrt(delta_m) * (1.0 + damping_factor * delta_dot_m_s / delta_dot0_m_s)
+    f = (k_n * delta_m * math.sqrt(delta_m)
+         * (1.0 + damping_factor * delta_dot_m_s / delta_dot0_m_s))
     return f if f > 0.0 else 0.0
 
 
@@ -298,7 +300,8 @@ def _arc(nx, ny, ux, uy, radius):
 
 
 @njit(cache=True, inline='always')
-def step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, vyi, xo, yo, vxo, vyo):
+def step_rings(S, acc, k, dt, mi, mo, fxi, fyi, fxo, fyo, xi, yi, thi, wi, vxi, vyi, xo, yo, vxo,
+               vyo):
     """One semi-implicit Euler step of the inner ring (+ shaft share) and the outer ring
     (+ housing) under the summed forces [N]; masses in kg, step ``dt`` in s.
 
@@ -421,9 +424,10 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     int
         0 = ok, 1 = non-finite or runaway state (the caller raises ModelDivergedError).
     """
-    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min, mumax,
-     knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin, hci, hco, pci,
-     pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang, reffi, reffo, coslim) = \
+    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min,
+     mumax, knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin,
+     hci, hco, pci, pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang,
+     reffi, reffo, coslim) = \
         _multibody_parameters(P, D, omega[0], S[S_WC])
     for k in range(n_steps):
         wi = omega[k]
@@ -746,9 +750,10 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
 def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
                           acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every, defect_substeps):
     """The steps of :func:`multibody_run_fast`, on the transposed ball states ``Bt``."""
-    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min, mumax,
-     knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin, hci, hco, pci,
-     pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang, reffi, reffo, coslim) = \
+    (Z, rb, ri, ro, cr, ki, ko, kc, kg, mb, ib, mi, mo, mc, ic, fr, grav, kh, ch, dfac, v0min,
+     mumax, knee, umin, cdrag, cspin, rm, cp, cg, ccage, c1, s1, sq, hmin, hon, bci, bco, bmin,
+     hci, hco, pci, pco, eta0, alpha, fmin, bar_ratio, k3i, k3o, ufac, dkind, dhalf, ddepth, dang,
+     reffi, reffo, coslim) = \
         _multibody_parameters(P, D, omega[0], S[S_WC])
     near = S[S_NEAR] != 0.0     # a ball over the defect in the last step: take it in substeps
     h = dt / defect_substeps if near else dt     # the last (sub)step
@@ -1011,8 +1016,8 @@ def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0
                 tc += rm * sg * fc
                 # ---- ball dynamics: normal explicit, tangential + spin implicit in traction
                 fbx = (fni + fsi) * nx + fti * tx - (fno + fso) * mx + fto * qx + fcx - cdrag * bvx
-                fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy - cdrag * bvy \
-                    - mb * grav
+                fby = (fni + fsi) * ny + fti * ty - (fno + fso) * my + fto * qy + fcy \
+                    - cdrag * bvy - mb * grav
                 tb = -rb * fti + rb * fto - cspin * bw
                 ft = fbx * tx + fby * ty
                 fn = fbx * nx + fby * ny
@@ -1054,7 +1059,8 @@ def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0
                 muo -= go * (dvt + rb * dw)
                 fti = mui * fni
                 fto = muo * fno
-                # carried film coefficients: theta-method mu_new = mu_old + (mu_theta - mu_old) / theta
+                # carried film coefficients: theta-method
+                # mu_new = mu_old + (mu_theta - mu_old) / theta
                 if fni > 0.0:
                     V0[j, C_MUI] += (mui - V0[j, C_MUI]) * ith_i
                 if fno > 0.0:
@@ -1189,9 +1195,11 @@ def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
                 # the ball's load from the undamaged approach of the series pair, Q^(1/3)
                 q3 = k3tot * math.sqrt(max(rx * cj + ry * sj - cr, 0.0))
                 if dkind == 1 and cj * udx + sj * udy > coslim:
-                    depth = contact_drop(_arc(cj, sj, udx, udy, ro), dhalf, ddepth, reffo, bco * q3)
+                    depth = contact_drop(_arc(cj, sj, udx, udy, ro), dhalf, ddepth, reffo,
+                                         bco * q3)
                 elif dkind == 2 and cj * udx + sj * udy > coslim:
-                    depth = contact_drop(_arc(cj, sj, udx, udy, ri), dhalf, ddepth, reffi, bci * q3)
+                    depth = contact_drop(_arc(cj, sj, udx, udy, ri), dhalf, ddepth, reffi,
+                                         bci * q3)
                 elif dkind == 3 and j == 0:
                     if cj * udx + sj * udy > coslim:
                         depth = contact_drop(_arc(cj, sj, udx, udy, rb), dhalf, ddepth, reffo,
