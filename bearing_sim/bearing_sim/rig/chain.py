@@ -3,9 +3,11 @@
 Per block, at the rig's internal rate (the bearing model's output rate, 51.2 kHz by default)::
 
     bearing outer ring (x, y)  ----+  per structural path (sensor position):
-    shaft harmonics, gear meshes --+--> gains, housing modes (x, y, z) --> accelerometer --> DAQ filter
-    broadband structural noise ----+    (transmissibility)                (per stream)       + decimation
-                                                                                             -> stream rate
+    shaft harmonics, gear meshes --+--> gains, housing modes (x, y, z) --> accelerometer -->
+                                                                                     DAQ filter
+    broadband structural noise ----+    (transmissibility)                (per stream)
+                                                                                     + decimation
+                                                                                     -> stream rate
 
 The bearing acceleration comes from :mod:`bearing_sim.model` (passed in by the caller, so
 this module has no dependency on how it is computed). The DAQ filter delays every stream
@@ -66,11 +68,13 @@ class StreamSpec:
     @property
     def model(self) -> SensorModel:
         """The sensor model (a :data:`~bearing_sim.rig.sensors.SENSOR_MODELS` entry or inline)."""
-        return self.sensor_model if isinstance(self.sensor_model, SensorModel) else sensor_model(self.sensor_model)
+        return (self.sensor_model if isinstance(self.sensor_model, SensorModel)
+                else sensor_model(self.sensor_model))
 
 
 def default_streams(triaxial_rate_hz: float = 25600.0, uniaxial_rate_hz: float = 51200.0,
-                    uniaxial_angles_rad: Sequence[float] = (math.pi / 2, 0.0)) -> Tuple[StreamSpec, StreamSpec]:
+                    uniaxial_angles_rad: Sequence[float] = (math.pi / 2, 0.0),
+                    ) -> Tuple[StreamSpec, StreamSpec]:
     """The seed's sensors: a PCB 356A17 triaxial (x, y, z) and two IMI 608A11 uniaxials mounted
     radially at ``uniaxial_angles_rad`` from +x towards +y (default: vertical, horizontal)."""
     uni_axes = tuple((math.cos(a), math.sin(a), 0.0) for a in uniaxial_angles_rad)
@@ -125,11 +129,13 @@ class StructuralPath:
         f = f'paths.{self.name}.'
         modes = list(self.modes_hz)
         if not all(0 < m < 0.5 * fs for m in modes):
-            raise RigConfigError(f + 'modes_hz', f'{modes}: each mode must lie between 0 and model_rate_hz/2 '
-                                 f'= {0.5 * fs} Hz')
+            raise RigConfigError(f + 'modes_hz',
+                                 f'{modes}: each mode must lie between 0 and model_rate_hz/2 = '
+                                 f'{0.5 * fs} Hz')
         for name in ('damping', 'participation'):
             if len(getattr(self, name)) != len(modes):
-                raise RigConfigError(f + name, f'{list(getattr(self, name))}: give one value per mode '
+                raise RigConfigError(f + name,
+                                     f'{list(getattr(self, name))}: give one value per mode '
                                      f'({len(modes)} modes: {modes})')
         if not all(0 < z < 1 for z in self.damping):
             raise RigConfigError(f + 'damping', f'{list(self.damping)}: each ratio in (0, 1)')
@@ -142,15 +148,20 @@ class StructuralPath:
                 raise RigConfigError(f + name, f'{v}: must be a finite number >= 0')
         for i, line in enumerate(self.lines):
             if len(line) != 3:
-                raise RigConfigError(f'{f}lines[{i}]', f'{line}: give (frequency_hz, amplitude_m_s2, stream_rate_hz)')
+                raise RigConfigError(
+                    f'{f}lines[{i}]',
+                    f'{line}: give (frequency_hz, amplitude_m_s2, stream_rate_hz)')
             hz, amp, rate = (float(x) for x in line)
             if not (math.isfinite(hz) and 0 < hz < 0.5 * fs):
-                raise RigConfigError(f'{f}lines[{i}].frequency_hz', f'{hz}: must lie between 0 and '
+                raise RigConfigError(f'{f}lines[{i}].frequency_hz',
+                                     f'{hz}: must lie between 0 and '
                                      f'model_rate_hz/2 = {0.5 * fs} Hz')
             if not (math.isfinite(amp) and amp >= 0):
-                raise RigConfigError(f'{f}lines[{i}].amplitude_m_s2', f'{amp}: must be a finite rms >= 0 m/s^2')
+                raise RigConfigError(f'{f}lines[{i}].amplitude_m_s2',
+                                     f'{amp}: must be a finite rms >= 0 m/s^2')
             if not (math.isfinite(rate) and rate >= 0):
-                raise RigConfigError(f'{f}lines[{i}].stream_rate_hz', f'{rate}: a stream rate in Hz, or 0 for any')
+                raise RigConfigError(f'{f}lines[{i}].stream_rate_hz',
+                                     f'{rate}: a stream rate in Hz, or 0 for any')
 
 
 @dataclass
@@ -185,8 +196,9 @@ class RigConfig:
             raise RigConfigError('model_rate_hz', f'{fs} Hz: must be > 0')
         n = self.block_duration_s * fs
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise RigConfigError('block_duration_s', f'{self.block_duration_s} s x model rate {fs} Hz = {n} '
-                                 'samples; choose a block duration that is a whole number of samples')
+            raise RigConfigError('block_duration_s',
+                                 f'{self.block_duration_s} s x model rate {fs} Hz = {n} samples; '
+                                 'choose a block duration that is a whole number of samples')
         if not self.paths:
             raise RigConfigError('paths', 'give at least one structural path (sensor position)')
         names = [pa.name for pa in self.paths]
@@ -196,39 +208,50 @@ class RigConfig:
             pa.check(fs)
         ids = [s.sensor_id for s in self.streams]
         if len(set(ids)) != len(ids):
-            raise RigConfigError('streams', f'{ids}: stream (sensor) ids must be unique (one topic each)')
+            raise RigConfigError('streams',
+                                 f'{ids}: stream (sensor) ids must be unique (one topic each)')
         for s in self.streams:
             f = fs / s.rate_hz if s.rate_hz > 0 else math.inf
             if abs(f - round(f)) > 1e-9 or round(f) < 1:
-                raise RigConfigError(f'{s.sensor_id}.rate_hz', f'{s.rate_hz} Hz must divide the model rate '
-                                     f'{fs} Hz (integer decimation); e.g. 25600 or 51200 Hz with a 51200 Hz model')
+                raise RigConfigError(f'{s.sensor_id}.rate_hz',
+                                     f'{s.rate_hz} Hz must divide the model rate {fs} Hz '
+                                     '(integer decimation); e.g. 25600 or 51200 Hz with a '
+                                     '51200 Hz model')
             if int(round(n)) % int(round(f)):
-                raise RigConfigError('block_duration_s', f'a block of {int(round(n))} model samples does not '
+                raise RigConfigError('block_duration_s',
+                                     f'a block of {int(round(n))} model samples does not '
                                      f'split into whole samples at {s.rate_hz} Hz ({s.sensor_id})')
             if not s.axes:
                 raise RigConfigError(f'{s.sensor_id}.axes', 'give at least one measuring axis')
             if not isinstance(s.sensor_model, SensorModel) and s.sensor_model not in SENSOR_MODELS:
-                raise RigConfigError(f'{s.sensor_id}.sensor_model', f'{s.sensor_model!r} is not one of '
+                raise RigConfigError(f'{s.sensor_id}.sensor_model',
+                                     f'{s.sensor_model!r} is not one of '
                                      f'{", ".join(sorted(SENSOR_MODELS))}')
             if len(s.channel_names) != len(s.axes) or len(set(s.channel_names)) != len(s.axes):
-                raise RigConfigError(f'{s.sensor_id}.channel_names', f'{list(s.channel_names)}: give one '
+                raise RigConfigError(f'{s.sensor_id}.channel_names',
+                                     f'{list(s.channel_names)}: give one '
                                      f'unique name per measuring axis ({len(s.axes)} axes)')
             for name, seq in (('positions', s.positions), ('axis_labels', s.axis_labels)):
                 if seq and len(seq) != len(s.axes):
-                    raise RigConfigError(f'{s.sensor_id}.{name}', f'{list(seq)}: give one per channel '
+                    raise RigConfigError(f'{s.sensor_id}.{name}',
+                                         f'{list(seq)}: give one per channel '
                                          f'({len(s.axes)} channels) or none')
             bad = [p for p in s.positions if p not in names]
             if bad:
-                raise RigConfigError(f'{s.sensor_id}.positions', f'{bad} not among the structural paths {names}')
+                raise RigConfigError(f'{s.sensor_id}.positions',
+                                     f'{bad} not among the structural paths {names}')
         n_shafts, n_stages = len(self.gearbox.stages) + 1, len(self.gearbox.stages)
         if len(self.shaft_1x_m_s2) != n_shafts or min(self.shaft_1x_m_s2) < 0:
-            raise RigConfigError('shaft_1x_m_s2', f'{list(self.shaft_1x_m_s2)}: give {n_shafts} amplitudes >= 0 '
+            raise RigConfigError('shaft_1x_m_s2',
+                                 f'{list(self.shaft_1x_m_s2)}: give {n_shafts} amplitudes >= 0 '
                                  f'(one per shaft: {", ".join(self.gearbox.shaft_names)})')
         if len(self.mesh_m_s2) != n_stages or (n_stages and min(self.mesh_m_s2) < 0):
-            raise RigConfigError('mesh_m_s2', f'{list(self.mesh_m_s2)}: give {n_stages} amplitudes >= 0 '
-                                 '(one per gear stage)')
+            raise RigConfigError('mesh_m_s2',
+                                 f'{list(self.mesh_m_s2)}: give {n_stages} amplitudes >= 0 (one '
+                                 'per gear stage)')
         if not self.reference_speed_rad_s > 0:
-            raise RigConfigError('reference_speed_rad_s', f'{self.reference_speed_rad_s}: must be > 0')
+            raise RigConfigError('reference_speed_rad_s',
+                                 f'{self.reference_speed_rad_s}: must be > 0')
 
     def channel_paths(self, s: StreamSpec) -> List[int]:
         """Index into :attr:`paths` of each channel of stream ``s``."""
@@ -257,15 +280,17 @@ class RigChain:
         self.n_model = int(round(cfg.block_duration_s * fs))
         self.factors = {s.sensor_id: int(round(fs / s.rate_hz)) for s in cfg.streams}
         numtaps = max(numtaps_for(f) for f in self.factors.values())
-        self.decimators = {s.sensor_id: DaqDecimator(self.factors[s.sensor_id], numtaps, len(s.axes))
+        self.decimators = {s.sensor_id: DaqDecimator(self.factors[s.sensor_id], numtaps,
+                                                     len(s.axes))
                            for s in cfg.streams}
         self.delay_samples = next(iter(self.decimators.values())).delay_samples
         self.lookahead_s = self.delay_samples / fs
         self.n_stream = {k: self.n_model // f for k, f in self.factors.items()}
-        self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3) for pa in cfg.paths]
+        self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3)
+                         for pa in cfg.paths]
         seeds = np.random.SeedSequence(cfg.seed).spawn(3 + len(cfg.streams))
-        self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error, cfg.sensor_noise,
-                                                   seeds[2 + i])
+        self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error,
+                                                   cfg.sensor_noise, seeds[2 + i])
                         for i, s in enumerate(cfg.streams)}
         # Channels of each stream grouped into runs at one position: (path index, first, end).
         self._runs = {}
@@ -280,8 +305,8 @@ class RigChain:
         self._rng = np.random.default_rng(seeds[0])
         self._phases = np.random.default_rng(seeds[1]).uniform(
             0, 2 * np.pi, number_of_phases(cfg.shaft_harmonics, cfg.mesh_harmonics, cfg.gearbox))
-        self._lines = drivetrain_table(cfg.gearbox, cfg.shaft_1x_m_s2, cfg.shaft_harmonics, cfg.mesh_m_s2,
-                                       cfg.mesh_harmonics, self._phases)
+        self._lines = drivetrain_table(cfg.gearbox, cfg.shaft_1x_m_s2, cfg.shaft_harmonics,
+                                       cfg.mesh_m_s2, cfg.mesh_harmonics, self._phases)
         self.theta_rad = 0.0          # monitored shaft angle at the last processed sample
         self.dt = 1.0 / fs
         # tonal lines of each stream: (first channel, end channel, frequency [Hz], peak [m/s^2],
@@ -293,33 +318,39 @@ class RigChain:
             for p, a, e in self._runs[s.sensor_id]:
                 for hz, amp, rate in cfg.paths[p].lines:
                     if amp > 0 and (rate == 0 or abs(rate - s.rate_hz) < 1e-6 * s.rate_hz):
-                        tones.append((a, e, hz, math.sqrt(2.0) * amp, rng_lines.uniform(0, 2 * np.pi)))
+                        tones.append(
+                            (a, e, hz, math.sqrt(2.0) * amp, rng_lines.uniform(0, 2 * np.pi)))
             self._tones[s.sensor_id] = tones
         self._n_done = 0              # internal samples processed (time of the tonal lines)
 
-    def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray, path: int = 0) -> np.ndarray:
+    def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray,
+                      path: int = 0) -> np.ndarray:
         """Acceleration at the mounting of structural path ``path`` [m/s^2], ``(n, 3)``: bearing +
-        drivetrain + noise. Advances the shaft angle: call it once per block for each path, in order."""
+        drivetrain + noise. Advances the shaft angle: call it once per block for each path, in
+        order."""
         c, pa = self.cfg, self.cfg.paths[path]
         w = np.ascontiguousarray(shaft_speed_rad_s, dtype=float)
         b = np.ascontiguousarray(bearing_xy, dtype=float)
         if w.shape != (b.shape[0],):
-            raise ValueError(f'shaft speed has shape {w.shape}; expected ({b.shape[0]},), one per bearing sample')
+            raise ValueError(f'shaft speed has shape {w.shape}; expected ({b.shape[0]},), one '
+                             'per bearing sample')
         if pa.bearing_gain != 1.0:
             b = b * pa.bearing_gain
         lines = self._lines
         if pa.drivetrain_gain != 1.0:
             lines = (lines[0], lines[1] * pa.drivetrain_gain) + tuple(lines[2:])
-        noise = (self._rng.normal(0.0, pa.structural_noise_m_s2, (w.size, 3)) if pa.structural_noise_m_s2 > 0
+        noise = (self._rng.normal(0.0, pa.structural_noise_m_s2, (w.size, 3))
+                 if pa.structural_noise_m_s2 > 0
                  else np.zeros((0, 0)))
         x = np.empty((w.size, 3))
-        theta = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b, noise,
-                                      *lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
+        theta = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b,
+                                      noise, *lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
         if path == len(c.paths) - 1:
             self.theta_rad = theta
         return x
 
-    def process(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
+    def process(self, bearing_xy: np.ndarray,
+                shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
         """One block: bearing acceleration ``(n_model, 2)`` [m/s^2] and the shaft speed at each
         internal sample [rad/s] -> ``{sensor_id: (n_channels, n_stream) float32}`` [m/s^2]."""
         b = np.asarray(bearing_xy, dtype=float)
@@ -327,7 +358,8 @@ class RigChain:
             raise ValueError(f'bearing block has shape {b.shape}; expected ({self.n_model}, 2)')
         if not np.all(np.isfinite(b)):
             raise ValueError('bearing block contains NaN or inf; the model diverged')
-        housed = [h.process(self.housing_input(b, shaft_speed_rad_s, i)) for i, h in enumerate(self.housings)]
+        housed = [h.process(self.housing_input(b, shaft_speed_rad_s, i))
+                  for i, h in enumerate(self.housings)]
         out = {}
         for s in self.cfg.streams:
             dec = self.decimators[s.sensor_id]

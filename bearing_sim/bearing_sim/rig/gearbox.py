@@ -1,4 +1,5 @@
-"""The rig's drivetrain (direct drive or spur stages) and the periodic vibration it puts on the housing.
+"""The rig's drivetrain (direct drive or spur stages) and the periodic vibration it puts on the
+housing.
 
 The seed (SpectraQuest Gearbox Prognostics Simulator, seed section 3): shafts ``input``
 (driven by the motor) with pinion z1, ``intermediate`` (the monitored bearing's shaft) with
@@ -33,7 +34,8 @@ from .errors import RigConfigError
 from .kernels import drivetrain_lines
 
 #: Names of the shafts of a drivetrain of 0, 1 or 2 stages when the rig file names none.
-DEFAULT_SHAFT_NAMES = {1: ('motor',), 2: ('input', 'output'), 3: ('input', 'intermediate', 'output')}
+DEFAULT_SHAFT_NAMES = {1: ('motor',), 2: ('input', 'output'),
+                       3: ('input', 'intermediate', 'output')}
 SHAFTS = DEFAULT_SHAFT_NAMES[3]
 
 #: Direction cosines (x horizontal, y vertical, z axial) of the gear-mesh force of each
@@ -76,20 +78,27 @@ class Gearbox:
         stages = tuple(tuple(st) for st in self.stages)
         for s, st in enumerate(stages):
             if len(st) != 2:
-                raise RigConfigError('gearbox', f'stage {s} = {list(st)}: give [driver teeth, driven teeth]')
+                raise RigConfigError('gearbox',
+                                     f'stage {s} = {list(st)}: give [driver teeth, driven teeth]')
             for name, z in zip(('driver', 'driven'), st):
                 if isinstance(z, bool) or int(z) != z or z < 8:
                     label = f'z{2 * s + (1 if name == "driver" else 2)}'
-                    raise RigConfigError('gearbox', f'teeth {label} = {z}: a spur gear needs an integer >= 8 '
-                                         'teeth (below ~17 teeth it undercuts; 8 is the hard floor here)')
+                    raise RigConfigError('gearbox',
+                                         f'teeth {label} = {z}: a spur gear needs an integer >= '
+                                         '8 teeth (below ~17 teeth it undercuts; 8 is the hard '
+                                         'floor here)')
         object.__setattr__(self, 'stages', tuple((int(a), int(b)) for a, b in stages))
         n = len(stages) + 1
         if not (isinstance(self.monitored_shaft, int) and 0 <= self.monitored_shaft < n):
-            raise RigConfigError('gearbox', f'monitored shaft {self.monitored_shaft!r}: give a shaft index '
+            raise RigConfigError('gearbox',
+                                 f'monitored shaft {self.monitored_shaft!r}: give a shaft index '
                                  f'0..{n - 1} (0 = motor shaft)')
-        names = tuple(self.shaft_names) or DEFAULT_SHAFT_NAMES.get(n, tuple(f'shaft_{i}' for i in range(n)))
+        names = (tuple(self.shaft_names)
+                 or DEFAULT_SHAFT_NAMES.get(n, tuple(f'shaft_{i}' for i in range(n))))
         if len(names) != n or len(set(names)) != n:
-            raise RigConfigError('gearbox', f'shaft names {list(names)}: give {n} different names, one per shaft')
+            raise RigConfigError('gearbox',
+                                 f'shaft names {list(names)}: give {n} different names, one '
+                                 'per shaft')
         object.__setattr__(self, 'shaft_names', names)
 
     @classmethod
@@ -106,8 +115,10 @@ class Gearbox:
         """
         teeth = list(teeth)
         if len(teeth) % 2 or len(teeth) > 8:
-            raise RigConfigError('gearbox', f'{teeth}: give the teeth of each stage as pairs [z1, z2, z3, z4] '
-                                 '(driver, driven; up to 4 stages), or none for a direct drive')
+            raise RigConfigError('gearbox',
+                                 f'{teeth}: give the teeth of each stage as pairs '
+                                 '[z1, z2, z3, z4] (driver, driven; up to 4 stages), or none '
+                                 'for a direct drive')
         stages = tuple((teeth[i], teeth[i + 1]) for i in range(0, len(teeth), 2))
         return cls(stages, (1 if stages else 0) if monitored_shaft is None else monitored_shaft)
 
@@ -131,8 +142,9 @@ class Gearbox:
         if ratio_to_motor == 0.0 or abs(ratio_to_motor / expected - 1.0) <= rtol:
             return None
         return (f'shaft_state says shaft/motor = {ratio_to_motor:.6g} (motor/shaft '
-                f'{1.0 / ratio_to_motor if ratio_to_motor else float("inf"):.6g}), but the gearbox '
-                f'{list(self.teeth)} gives shaft/motor = {expected:.6g} (motor/shaft {self.motor_ratio:.6g})')
+                f'{1.0 / ratio_to_motor if ratio_to_motor else float("inf"):.6g}), but the '
+                f'gearbox {list(self.teeth)} gives shaft/motor = {expected:.6g} (motor/shaft '
+                f'{self.motor_ratio:.6g})')
 
     @property
     def motor_ratio(self) -> float:
@@ -201,21 +213,24 @@ def drivetrain_vibration(theta_rad, speed_rad_s, gearbox: Gearbox, shaft_1x_m_s2
     """
     theta = np.asarray(theta_rad, dtype=float)
     scale = (np.asarray(speed_rad_s, dtype=float) / reference_speed_rad_s) ** 2
-    table = drivetrain_table(gearbox, shaft_1x_m_s2, shaft_harmonics, mesh_m_s2, mesh_harmonics, phases_rad)
+    table = drivetrain_table(gearbox, shaft_1x_m_s2, shaft_harmonics, mesh_m_s2, mesh_harmonics,
+                             phases_rad)
     out = np.empty((theta.size, 3))
     if theta.size:
         theta0 = float(theta[0])
-        drivetrain_lines(theta0, theta - theta0, scale, *table, mesh_modulation, SHAFT_AXIAL_SHARE, out)
+        drivetrain_lines(theta0, theta - theta0, scale, *table, mesh_modulation,
+                         SHAFT_AXIAL_SHARE, out)
     return out
 
 
 def drivetrain_table(gearbox: Gearbox, shaft_1x_m_s2: Sequence[float], shaft_harmonics: int,
-                     mesh_m_s2: Sequence[float], mesh_harmonics: int, phases_rad: np.ndarray) -> tuple:
+                     mesh_m_s2: Sequence[float], mesh_harmonics: int,
+                     phases_rad: np.ndarray) -> tuple:
     """The lines of :func:`drivetrain_vibration` as arrays for :func:`.kernels.drivetrain_lines`.
 
-    Each line is Re / Im of ``c_h z^h`` with ``z = exp(i order theta)`` and ``c_h = a_h exp(i phase_h)``:
-    one complex exponential per shaft and mesh, the harmonics by Horner's rule (no sine per
-    harmonic).
+    Each line is Re / Im of ``c_h z^h`` with ``z = exp(i order theta)`` and
+    ``c_h = a_h exp(i phase_h)``: one complex exponential per shaft and mesh, the harmonics by
+    Horner's rule (no sine per harmonic).
 
     Returns
     -------
@@ -242,12 +257,14 @@ def drivetrain_table(gearbox: Gearbox, shaft_1x_m_s2: Sequence[float], shaft_har
             coef[n_shafts + st, h - 1] = mesh_m_s2[st] / h * np.exp(1j * phases_rad[k + h - 1])
         k += mesh_harmonics
     line_orders = np.array(list(orders.values()) + list(gearbox.mesh_orders()))
-    mesh_shafts = np.array([[st, st + 1] for st in range(n_stages)], dtype=np.int64).reshape(n_stages, 2)
+    mesh_shafts = np.array([[st, st + 1] for st in range(n_stages)],
+                           dtype=np.int64).reshape(n_stages, 2)
     mesh_dirs = np.array([MESH_DIRECTIONS[st % 2] for st in range(n_stages)]).reshape(n_stages, 3)
     return line_orders, coef, mesh_shafts, mesh_dirs
 
 
-def number_of_phases(shaft_harmonics: int, mesh_harmonics: int, gearbox: Optional[Gearbox] = None) -> int:
+def number_of_phases(shaft_harmonics: int, mesh_harmonics: int,
+                     gearbox: Optional[Gearbox] = None) -> int:
     """How many fixed phases :func:`drivetrain_vibration` needs (``gearbox`` None: the seed's)."""
     g = gearbox or Gearbox()
     return len(g.stages + (0,)) * shaft_harmonics + len(g.stages) * mesh_harmonics

@@ -78,13 +78,15 @@ class HousingModes:
 
     def __init__(self, modes_hz, damping, participation, fs_hz: float, n_dirs: int = 3):
         if not (len(modes_hz) == len(damping) == len(participation)):
-            raise ValueError('housing modes: give as many damping ratios and participation factors as '
-                             f'mode frequencies (got {len(modes_hz)}, {len(damping)}, {len(participation)})')
+            raise ValueError('housing modes: give as many damping ratios and participation '
+                             f'factors as mode frequencies (got {len(modes_hz)}, {len(damping)}, '
+                             f'{len(participation)})')
         if any(not (0 <= p <= 1) for p in participation) or sum(participation) > 1 + 1e-9:
-            raise ValueError(f'housing participation factors {list(participation)} must each be in [0, 1] '
-                             'and sum to <= 1 (they are shares of the effective mass)')
+            raise ValueError(f'housing participation factors {list(participation)} must each be '
+                             'in [0, 1] and sum to <= 1 (they are shares of the effective mass)')
         self.participation = np.array([float(p) for p in participation])
-        self.sos = np.array([second_order_highpass_sos(f, z, fs_hz) for f, z in zip(modes_hz, damping)])
+        self.sos = np.array(
+            [second_order_highpass_sos(f, z, fs_hz) for f, z in zip(modes_hz, damping)])
         self.sos = self.sos.reshape(len(self.participation), -1, 6)
         self.zi = np.zeros((len(self.participation), n_dirs, self.sos.shape[1], 2))
 
@@ -92,7 +94,8 @@ class HousingModes:
         """Filter one block ``x`` of shape ``(n, n_dirs)`` [m/s^2]; returns the same shape."""
         x = np.ascontiguousarray(x, dtype=float)
         if x.ndim != 2 or x.shape[1] != self.zi.shape[1]:
-            raise ValueError(f'housing block has shape {x.shape}; expected (n, {self.zi.shape[1]})')
+            raise ValueError(
+                f'housing block has shape {x.shape}; expected (n, {self.zi.shape[1]})')
         y = np.empty_like(x)
         housing_modes(x, self.sos, self.zi, self.participation, y)
         return y

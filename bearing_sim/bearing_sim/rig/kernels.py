@@ -37,10 +37,12 @@ _PIO2_2 = 6.07710050630396597660e-11
 _PIO2_3 = 2.02226624871116645580e-21
 _TWO_OVER_PI = 6.36619772367581382433e-01
 # fdlibm __kernel_sin / __kernel_cos on [-pi/4, pi/4] (errors below 2^-58).
-_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S1, _S2, _S3 = (-1.66666666666666324348e-01, 8.33333333332248946124e-03,
+                 -1.98412698298579493134e-04)
 _S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
 _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
-_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+_C4, _C5, _C6 = (-2.75573143513906633035e-07, 2.08757232129817482790e-09,
+                 -1.13596475577881948265e-11)
 
 
 @njit(cache=True, inline='always', error_model='numpy')
@@ -63,7 +65,8 @@ def sincos(x):
     s = r + z * r * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     hz = 0.5 * z
     w = 1.0 - hz
-    c = w + (((1.0 - w) - hz) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
+    c = w + (((1.0 - w) - hz)
+             + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
     m = q - 4.0 * math.floor(0.25 * q)          # quadrant 0..3
     odd = (m == 1.0) | (m == 3.0)
     sq = c if odd else s
@@ -104,13 +107,13 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
     zr, zi = _phasors(theta0, phi, orders)
     rr, ri, g = _line_sums(zr, zi, coef, mesh_shafts.shape[0])
     for i in range(phi.size):
-        out[i, 0], out[i, 1], out[i, 2] = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs,
-                                                 mesh_modulation, axial_share)
+        out[i, 0], out[i, 1], out[i, 2] = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts,
+                                                 mesh_dirs, mesh_modulation, axial_share)
 
 
 @njit(cache=True, error_model='numpy')
-def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, coef, mesh_shafts, mesh_dirs,
-                  mesh_modulation, axial_share, out):
+def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, coef, mesh_shafts,
+                  mesh_dirs, mesh_modulation, axial_share, out):
     """Acceleration at the housing mounting of one block: drivetrain lines + bearing + noise.
 
     Parameters
@@ -152,7 +155,8 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
     rr, ri, g = _line_sums(zr, zi, coef, mesh_shafts.shape[0])
     noisy = noise.shape[0] > 0
     for i in range(n):
-        x, y, z = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs, mesh_modulation, axial_share)
+        x, y, z = _lines(i, zr, rr, ri, g, scale[i], mesh_shafts, mesh_dirs, mesh_modulation,
+                         axial_share)
         x += bearing[i, 0]
         y += bearing[i, 1]
         if noisy:
@@ -167,7 +171,8 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
 
 @njit(cache=True, inline='always', error_model='numpy')
 def _phasors(theta0, phi, orders):
-    """``exp(i orders[k] (theta0 + phi))`` of every line k and sample, as (real, imaginary) arrays."""
+    """``exp(i orders[k] (theta0 + phi))`` of every line k and sample, as (real, imaginary)
+    arrays."""
     n = phi.size
     zr = np.empty((orders.size, n))
     zi = np.empty((orders.size, n))

@@ -80,22 +80,24 @@ class SpeedProfile:
         t = np.asarray(self.t_s, dtype=float)
         w = np.asarray(self.speed_rad_s, dtype=float)
         if t.ndim != 1 or t.size == 0 or t.shape != w.shape:
-            raise ProfileError('a speed profile needs at least one knot, with as many times as speeds '
-                               f'(got {t.size} times, {w.size} speeds)')
+            raise ProfileError('a speed profile needs at least one knot, with as many times as '
+                               f'speeds (got {t.size} times, {w.size} speeds)')
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(w))):
-            raise ProfileError(f'speed profile {self.description!r}: times and speeds must be finite numbers; '
-                               'remove NaN/inf entries')
+            raise ProfileError(f'speed profile {self.description!r}: times and speeds must be '
+                               'finite numbers; remove NaN/inf entries')
         if t[0] < 0:
             raise ProfileError(f'speed profile {self.description!r}: first knot time is {t[0]} s; '
                                'profile times start at 0 s')
         if np.any(np.diff(t) <= 0):
             i = int(np.argmax(np.diff(t) <= 0))
-            raise ProfileError(f'speed profile {self.description!r}: knot times must increase strictly '
-                               f'(knot {i + 1} at {t[i + 1]} s follows {t[i]} s); give a speed step a short '
-                               'transition time instead of two knots at the same time')
+            raise ProfileError(f'speed profile {self.description!r}: knot times must increase '
+                               f'strictly (knot {i + 1} at {t[i + 1]} s follows {t[i]} s); give '
+                               'a speed step a short transition time instead of two knots at '
+                               'the same time')
         if np.any(w < 0):
-            raise ProfileError(f'speed profile {self.description!r}: speed {w.min()} rad/s is negative; '
-                               'speeds must be >= 0 (the rig turns in its nominal direction)')
+            raise ProfileError(f'speed profile {self.description!r}: speed {w.min()} rad/s is '
+                               'negative; speeds must be >= 0 (the rig turns in its nominal '
+                               'direction)')
         # Pre-computed segment data: angle at each knot, acceleration of each segment.
         acc = np.diff(w) / np.diff(t) if t.size > 1 else np.zeros(0)
         ang = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))]) + w[0] * t[0]
@@ -126,7 +128,8 @@ class SpeedProfile:
         return np.where(t < self._t[0], 0.0, self._a[i])
 
     def angle(self, t):
-        """Unwrapped angle [rad] since profile time 0 at time(s) ``t`` >= 0 [s] (exact integral)."""
+        """Unwrapped angle [rad] since profile time 0 at time(s) ``t`` >= 0 [s] (exact
+        integral)."""
         t, i = self._segment(t)
         tau = t - self._t[i]
         before = t < self._t[0]
@@ -213,8 +216,10 @@ def constant_profile(motor_rpm: float) -> SpeedProfile:
     return SpeedProfile((0.0,), (float(rpm_to_rad_s(motor_rpm)),), f'constant {motor_rpm} rpm')
 
 
-def ramp_profile(start_rpm: float, end_rpm: float, duration_s: float, delay_s: float = 0.0) -> SpeedProfile:
-    """Hold ``start_rpm`` for ``delay_s``, then change linearly to ``end_rpm`` in ``duration_s`` [s]."""
+def ramp_profile(start_rpm: float, end_rpm: float, duration_s: float,
+                 delay_s: float = 0.0) -> SpeedProfile:
+    """Hold ``start_rpm`` for ``delay_s``, then change linearly to ``end_rpm`` in ``duration_s``
+    [s]."""
     if not duration_s > 0:
         raise ProfileError(f'ramp duration is {duration_s} s; it must be > 0')
     if not delay_s >= 0:
@@ -222,10 +227,12 @@ def ramp_profile(start_rpm: float, end_rpm: float, duration_s: float, delay_s: f
     t = ([0.0] if delay_s > 0 else []) + [delay_s, delay_s + duration_s]
     w = ([start_rpm] if delay_s > 0 else []) + [start_rpm, end_rpm]
     return SpeedProfile(tuple(t), tuple(rpm_to_rad_s(w)),
-                        f'ramp {start_rpm} -> {end_rpm} rpm in {duration_s} s', delay_s + duration_s)
+                        f'ramp {start_rpm} -> {end_rpm} rpm in {duration_s} s',
+                        delay_s + duration_s)
 
 
-def steps_profile(steps_rpm: Sequence[float], step_duration_s: float, transition_s: float) -> SpeedProfile:
+def steps_profile(steps_rpm: Sequence[float], step_duration_s: float,
+                  transition_s: float) -> SpeedProfile:
     """Speed steps: each of ``steps_rpm`` holds for ``step_duration_s`` [s]; the change to the
     next one is a linear ramp of ``transition_s`` [s] at the start of its step."""
     steps = [float(s) for s in steps_rpm]
@@ -234,8 +241,8 @@ def steps_profile(steps_rpm: Sequence[float], step_duration_s: float, transition
     if not step_duration_s > 0:
         raise ProfileError(f'step duration is {step_duration_s} s; it must be > 0')
     if not (0 < transition_s < step_duration_s):
-        raise ProfileError(f'step transition is {transition_s} s; it must be > 0 and shorter than the '
-                           f'step duration ({step_duration_s} s)')
+        raise ProfileError(f'step transition is {transition_s} s; it must be > 0 and shorter '
+                           f'than the step duration ({step_duration_s} s)')
     t, w = [0.0], [steps[0]]
     for i, s in enumerate(steps[1:], start=1):
         t += [i * step_duration_s, i * step_duration_s + transition_s]
@@ -250,7 +257,8 @@ def _knots_from_rows(rows: Iterable, where: str) -> Tuple[list, list]:
         try:
             ti, ri = float(row[0]), float(row[1])
         except (TypeError, ValueError, IndexError):
-            raise ProfileError(f'{where}: row {n + 1} is {row!r}; each knot is [time_s, motor_rpm]') from None
+            raise ProfileError(
+                f'{where}: row {n + 1} is {row!r}; each knot is [time_s, motor_rpm]') from None
         t.append(ti)
         w.append(ri)
     return t, w
@@ -264,8 +272,8 @@ def load_profile_file(path) -> SpeedProfile:
     """
     p = Path(path)
     if not p.is_file():
-        raise ProfileError(f'speed profile file {str(p)!r} does not exist; give a YAML or CSV path '
-                           f'or a preset name ({", ".join(preset_names())})')
+        raise ProfileError(f'speed profile file {str(p)!r} does not exist; give a YAML or CSV '
+                           f'path or a preset name ({", ".join(preset_names())})')
     if p.suffix.lower() in ('.yaml', '.yml'):
         try:
             doc = yaml.safe_load(p.read_text(encoding='utf-8'))
@@ -307,5 +315,6 @@ def preset_names() -> list:
 def load_preset(name: str) -> SpeedProfile:
     """The bundled motor profile ``name`` (see :func:`preset_names`)."""
     if name not in preset_names():
-        raise ProfileError(f'unknown speed profile preset {name!r}; valid presets: {", ".join(preset_names())}')
+        raise ProfileError(f'unknown speed profile preset {name!r}; valid presets: '
+                           f'{", ".join(preset_names())}')
     return load_profile_file(config_dir() / f'{name}.yaml')

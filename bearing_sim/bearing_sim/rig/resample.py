@@ -41,8 +41,10 @@ def daq_fir(factor: int, numtaps: int, passband: float = 0.45) -> np.ndarray:
 
 
 def numtaps_for(factor: int, passband: float = 0.45, stop_db: float = 80.0) -> int:
-    """Odd number of taps meeting ``stop_db`` from ``0.5 fs_out`` with the pass band flat to ``passband fs_out``."""
-    width = (0.5 - passband) / factor * 2.0          # transition width, relative to the input Nyquist
+    """Odd number of taps meeting ``stop_db`` from ``0.5 fs_out`` with the pass band flat to
+    ``passband fs_out``."""
+    width = (0.5 - passband) / factor * 2.0          # transition width, relative
+                                                     # to the input Nyquist
     n, _ = signal.kaiserord(stop_db, width)
     return int(n) | 1
 
@@ -84,7 +86,8 @@ class DaqDecimator:
         """Filter and decimate one block ``x`` (n_channels, n) -> (n_channels, n // factor)."""
         n = x.shape[1]
         if n % self.factor:
-            raise ValueError(f'block of {n} samples is not a multiple of the decimation factor {self.factor}')
+            raise ValueError(f'block of {n} samples is not a multiple of the decimation factor '
+                             f'{self.factor}')
         full = self._block(n)
         m = self.h.size - 1
         if x is not self._input:
@@ -95,7 +98,8 @@ class DaqDecimator:
         if spectrum is None:
             spectrum = self._spectra[nfft] = fft.rfft(self.h, nfft)
         # circular convolution of length >= the buffer: its samples m.. are the linear 'valid' ones
-        y = fft.irfft(fft.rfft(full, nfft, axis=1) * spectrum, nfft, axis=1)[:, m:full.shape[1]:self.factor]
+        y = fft.irfft(fft.rfft(full, nfft, axis=1) * spectrum, nfft,
+                      axis=1)[:, m:full.shape[1]:self.factor]
         full[:, :m] = full[:, n:]
         return y
 

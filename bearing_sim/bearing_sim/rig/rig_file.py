@@ -20,7 +20,12 @@ from typing import Dict, List, Tuple
 
 import yaml
 
-from bearing_common.catalog import DATASETS_CATALOG_PATH, CatalogError, bearing_names, catalog_files
+from bearing_common.catalog import (
+    DATASETS_CATALOG_PATH,
+    CatalogError,
+    bearing_names,
+    catalog_files,
+)
 from bearing_common.units import rpm_to_rad_s
 
 from .chain import RigConfig, StreamSpec, StructuralPath
@@ -28,15 +33,17 @@ from .errors import RigConfigError, RigFileError
 from .gearbox import Gearbox
 from .sensors import SENSOR_MODELS, SensorModel
 
-__all__ = ['RigFile', 'RigBearing', 'LoadSetting', 'load_rig', 'rig_names', 'rigs_dir', 'DEFAULT_RIG',
-           'RIG_FILE_VERSION', 'clock_to_angle_rad']
+__all__ = ['RigFile', 'RigBearing', 'LoadSetting', 'load_rig', 'rig_names', 'rigs_dir',
+           'DEFAULT_RIG', 'RIG_FILE_VERSION', 'clock_to_angle_rad']
 
 RIG_FILE_VERSION = 1
 DEFAULT_RIG = 'seed_gearbox'
-#: The bearing model's load acts in -y, so its load zone centre is at -pi/2 (counter-clockwise from +x).
+#: The bearing model's load acts in -y, so its load zone centre is at -pi/2 (counter-clockwise
+#: from +x).
 MODEL_LOAD_ZONE_RAD = -math.pi / 2
 #: ModelConfig fields a bearing's ``mount`` may set (the bearing block: housing and shaft).
-MOUNT_FIELDS = ('shaft_mass_kg', 'housing_mass_kg', 'housing_stiffness_n_m', 'housing_damping_ratio')
+MOUNT_FIELDS = ('shaft_mass_kg', 'housing_mass_kg', 'housing_stiffness_n_m',
+                'housing_damping_ratio')
 
 
 def rigs_dir() -> Path:
@@ -135,15 +142,19 @@ class RigFile:
         """
         names = [b.name for b in self.bearings]
         if bearing not in names:
-            raise ValueError(f'rig {self.name} has no bearing {bearing!r}; its bearings: {", ".join(names)}')
+            raise ValueError(f'rig {self.name} has no bearing {bearing!r}; its bearings: '
+                             f'{", ".join(names)}')
         g = self.config.gearbox
         b = self.bearings[names.index(bearing)]
         if b.shaft != g.shaft_names[g.monitored_shaft]:
-            raise ValueError(f'bearing {bearing!r} sits on shaft {b.shaft!r}; only a bearing on the monitored shaft '
-                             f'({g.shaft_names[g.monitored_shaft]!r}) can be simulated')
-        paths = tuple(replace(p, bearing_gain=self.path_gains[p.name].get(bearing, 0.0)) for p in self.config.paths)
+            raise ValueError(f'bearing {bearing!r} sits on shaft {b.shaft!r}; only a bearing on '
+                             f'the monitored shaft ({g.shaft_names[g.monitored_shaft]!r}) can be '
+                             'simulated')
+        paths = tuple(replace(p, bearing_gain=self.path_gains[p.name].get(bearing, 0.0))
+                      for p in self.config.paths)
         return replace(self, config=replace(self.config, paths=paths),
-                       bearings=tuple(replace(x, monitored=x.name == bearing) for x in self.bearings))
+                       bearings=tuple(replace(x, monitored=x.name == bearing)
+                                      for x in self.bearings))
 
     def load(self, name: str = '') -> LoadSetting:
         """The load setting ``name`` ('' = the default); ValueError listing the settings."""
@@ -191,8 +202,10 @@ class _Reader:
         for k in v:
             if k not in allowed:
                 near = difflib.get_close_matches(str(k), allowed, n=1)
-                self.fail(f'{where}.{k}' if where else str(k), 'unknown field' + (
-                    f' (did you mean {near[0]!r}?)' if near else '') + f'; allowed here: {", ".join(allowed)}')
+                self.fail(f'{where}.{k}' if where else str(k),
+                          'unknown field'
+                          + (f' (did you mean {near[0]!r}?)' if near else '')
+                          + f'; allowed here: {", ".join(allowed)}')
         for k in required:
             if k not in v:
                 self.fail(f'{where}.{k}' if where else k, 'missing; this field is required')
@@ -204,7 +217,8 @@ class _Reader:
         v = float(v)
         u = f' {unit}' if unit else ''
         if lo is not None and (v <= lo if lo_open else v < lo):
-            self.fail(where, f'{v:g}{u} is out of range: must be {">" if lo_open else ">="} {lo:g}{u}'
+            self.fail(where,
+                      f'{v:g}{u} is out of range: must be {">" if lo_open else ">="} {lo:g}{u}'
                       + (f' and <= {hi:g}{u}' if hi is not None else ''))
         if hi is not None and v > hi:
             self.fail(where, f'{v:g}{u} is out of range: must be <= {hi:g}{u}')
@@ -241,8 +255,9 @@ def resolve_rig(name_or_path: str) -> Path:
     p = Path(s).expanduser()
     if s.endswith(('.yaml', '.yml')) or '/' in s:
         if not p.is_file():
-            raise RigFileError(s, '', f'no such file; give a path to a rig file (YAML) or a shipped rig name: '
-                               f'{", ".join(rig_names())}')
+            raise RigFileError(s, '',
+                               'no such file; give a path to a rig file (YAML) or a shipped rig '
+                               f'name: {", ".join(rig_names())}')
         return p
     f = rigs_dir() / f'{s}.yaml'
     if not f.is_file():
@@ -251,7 +266,8 @@ def resolve_rig(name_or_path: str) -> Path:
     return f
 
 
-def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None, check_catalog: bool = True) -> RigFile:
+def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None,
+             check_catalog: bool = True) -> RigFile:
     """Load and validate a rig file (a shipped rig's name or a path); ``extra_catalog``: user
     catalog file(s) the bearings' catalog names may come from (as the nodes' ``catalog_file``);
     ``check_catalog`` False: the names are not looked up (a node that needs no bearing data).
@@ -269,14 +285,18 @@ def load_rig(name_or_path: str = DEFAULT_RIG, extra_catalog=None, check_catalog:
     return parse_rig(doc, str(path), extra_catalog, check_catalog)
 
 
-def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: bool = True) -> RigFile:
-    """A rig file's YAML tree (as loaded) -> :class:`RigFile` (RigFileError on any invalid field)."""
+def parse_rig(doc, source: str = '<rig>', extra_catalog=None,
+              check_catalog: bool = True) -> RigFile:
+    """A rig file's YAML tree (as loaded) -> :class:`RigFile` (RigFileError on any invalid
+    field)."""
     r = _Reader(source)
-    top = r.mapping(doc, '', required=('rig_file_version', 'name', 'drivetrain', 'bearings', 'load', 'paths',
-                                       'streams'),
-                    optional=('description', 'model_rate_hz', 'block_duration_s', 'defect', 'sources'))
+    top = r.mapping(doc, '', required=('rig_file_version', 'name', 'drivetrain', 'bearings',
+                                       'load', 'paths', 'streams'),
+                    optional=('description', 'model_rate_hz', 'block_duration_s', 'defect',
+                              'sources'))
     if top['rig_file_version'] != RIG_FILE_VERSION:
-        r.fail('rig_file_version', f'{top["rig_file_version"]!r}: this suite reads version {RIG_FILE_VERSION}')
+        r.fail('rig_file_version',
+               f'{top["rig_file_version"]!r}: this suite reads version {RIG_FILE_VERSION}')
     name = r.text(top['name'], 'name')
     fs = r.number(top.get('model_rate_hz', 51200.0), 'model_rate_hz', 1000.0, 400000.0, 'Hz')
     block = r.number(top.get('block_duration_s', 0.1), 'block_duration_s', 0.001, 10.0, 's')
@@ -285,18 +305,20 @@ def parse_rig(doc, source: str = '<rig>', extra_catalog=None, check_catalog: boo
     bearings = _bearings(r, top['bearings'], gearbox, extra_catalog, check_catalog)
     loads, default_load, load_zone_clock = _loads(r, top['load'])
     monitored = next(b.name for b in bearings if b.monitored)
-    paths, path_bearings, gains = _paths(r, top['paths'], fs, {b.name for b in bearings}, monitored)
+    paths, path_bearings, gains = _paths(r, top['paths'], fs, {b.name for b in bearings},
+                                         monitored)
     paths = tuple(replace(p, bearing_gain=gains[p.name].get(monitored, 0.0)) for p in paths)
     streams = _streams(r, top['streams'], [p.name for p in paths])
     defect = _defect(r, top.get('defect', {}))
 
-    cfg = RigConfig(model_rate_hz=fs, block_duration_s=block, streams=streams, gearbox=gearbox, paths=paths, **dt)
+    cfg = RigConfig(model_rate_hz=fs, block_duration_s=block, streams=streams, gearbox=gearbox,
+                    paths=paths, **dt)
     try:
         cfg.check()
     except RigConfigError as exc:
         r.fail(_file_field(exc.field, cfg), exc.reason)
-    return RigFile(name, str(top.get('description', '')), source, cfg, bearings, loads, default_load,
-                   load_zone_clock, defect, path_bearings, gains)
+    return RigFile(name, str(top.get('description', '')), source, cfg, bearings, loads,
+                   default_load, load_zone_clock, defect, path_bearings, gains)
 
 
 def _file_field(field: str, cfg: RigConfig) -> str:
@@ -309,7 +331,8 @@ def _file_field(field: str, cfg: RigConfig) -> str:
         f = {'modes_hz': 'modes', 'damping': 'modes', 'participation': 'modes'}.get(f, f)
         return f'paths[{names.index(pname)}].{f}' if pname in names else field
     if head in ids:
-        f = {'axes': 'channels', 'positions': 'channels', 'axis_labels': 'channels'}.get(rest, rest)
+        f = {'axes': 'channels', 'positions': 'channels',
+             'axis_labels': 'channels'}.get(rest, rest)
         return f'streams[{ids.index(head)}].{f}'
     return {'shaft_1x_m_s2': 'drivetrain.shaft_1x_m_s2', 'mesh_m_s2': 'drivetrain.mesh_m_s2',
             'gearbox': 'drivetrain.stages'}.get(field, field)
@@ -317,23 +340,29 @@ def _file_field(field: str, cfg: RigConfig) -> str:
 
 def _drivetrain(r: _Reader, d) -> Tuple[Gearbox, dict]:
     w = 'drivetrain'
-    d = r.mapping(d, w, required=('stages', 'monitored_shaft', 'reference_shaft_speed_rpm', 'shaft_1x_m_s2'),
-                  optional=('shafts', 'shaft_harmonics', 'mesh_m_s2', 'mesh_harmonics', 'mesh_modulation'))
+    d = r.mapping(d, w, required=('stages', 'monitored_shaft', 'reference_shaft_speed_rpm',
+                                  'shaft_1x_m_s2'),
+                  optional=('shafts', 'shaft_harmonics', 'mesh_m_s2', 'mesh_harmonics',
+                            'mesh_modulation'))
     stages = []
     for i, st in enumerate(r.seq(d['stages'], f'{w}.stages')):
         st = r.seq(st, f'{w}.stages[{i}]', 2)
         if len(st) != 2:
             r.fail(f'{w}.stages[{i}]', f'{st}: give [driver teeth, driven teeth]')
-        stages.append(tuple(r.integer(z, f'{w}.stages[{i}][{j}]', 8, 10000) for j, z in enumerate(st)))
-    shafts = tuple(r.text(s, f'{w}.shafts[{i}]') for i, s in enumerate(r.seq(d.get('shafts', []), f'{w}.shafts')))
+        stages.append(
+            tuple(r.integer(z, f'{w}.stages[{i}][{j}]', 8, 10000) for j, z in enumerate(st)))
+    shafts = tuple(r.text(s, f'{w}.shafts[{i}]')
+                   for i, s in enumerate(r.seq(d.get('shafts', []), f'{w}.shafts')))
     if shafts and len(shafts) != len(stages) + 1:
-        r.fail(f'{w}.shafts', f'{list(shafts)}: give {len(stages) + 1} names (one per shaft: the motor shaft, '
+        r.fail(f'{w}.shafts',
+               f'{list(shafts)}: give {len(stages) + 1} names (one per shaft: the motor shaft, '
                'then one per stage)')
     try:
         probe = Gearbox(tuple(stages), 0, shafts)
         m = d['monitored_shaft']
         if m not in probe.shaft_names:
-            r.fail(f'{w}.monitored_shaft', f'{m!r} is not one of the shafts {list(probe.shaft_names)}')
+            r.fail(f'{w}.monitored_shaft',
+                   f'{m!r} is not one of the shafts {list(probe.shaft_names)}')
         gearbox = Gearbox(tuple(stages), probe.shaft_names.index(m), shafts)
     except RigConfigError as exc:
         r.fail(f'{w}.stages', exc.reason)
@@ -348,36 +377,47 @@ def _drivetrain(r: _Reader, d) -> Tuple[Gearbox, dict]:
     if len(mesh) != len(stages):
         r.fail(f'{w}.mesh_m_s2', f'{list(mesh)}: give {len(stages)} amplitudes (one per stage)')
     dt = dict(shaft_1x_m_s2=one_x, mesh_m_s2=mesh,
-              shaft_harmonics=r.integer(d.get('shaft_harmonics', 3), f'{w}.shaft_harmonics', 0, 20),
+              shaft_harmonics=r.integer(d.get('shaft_harmonics', 3), f'{w}.shaft_harmonics', 0,
+                                        20),
               mesh_harmonics=r.integer(d.get('mesh_harmonics', 3), f'{w}.mesh_harmonics', 0, 10),
-              mesh_modulation=r.number(d.get('mesh_modulation', 0.0), f'{w}.mesh_modulation', 0.0, 0.5),
+              mesh_modulation=r.number(d.get('mesh_modulation', 0.0), f'{w}.mesh_modulation', 0.0,
+                                       0.5),
               reference_speed_rad_s=rpm_to_rad_s(r.number(d['reference_shaft_speed_rpm'],
-                                                          f'{w}.reference_shaft_speed_rpm', 1.0, 1e5, 'rpm')))
+                                                          f'{w}.reference_shaft_speed_rpm', 1.0,
+                                                          1e5, 'rpm')))
     return gearbox, dt
 
 
-def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog, check_catalog: bool = True) -> Tuple[RigBearing, ...]:
+def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog,
+              check_catalog: bool = True) -> Tuple[RigBearing, ...]:
     try:
         model_names = bearing_names(extra_catalog=extra_catalog)
-        all_names = bearing_names(extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
-    except CatalogError:        # an unreadable user catalog: its reader names it when the bearing is loaded
+        all_names = bearing_names(
+            extra_catalog=catalog_files(extra_catalog) + [DATASETS_CATALOG_PATH])
+    except CatalogError:
+        # an unreadable user catalog: its reader names it when the bearing is loaded
         check_catalog = False
     out = []
     for i, b in enumerate(r.seq(v, 'bearings', 1)):
         w = f'bearings[{i}]'
-        b = r.mapping(b, w, required=('name', 'catalog', 'shaft'), optional=('monitored', 'mount', 'notes'))
+        b = r.mapping(b, w, required=('name', 'catalog', 'shaft'),
+                      optional=('monitored', 'mount', 'notes'))
         cat = r.text(b['catalog'], f'{w}.catalog')
         mon = r.boolean(b.get('monitored', False), f'{w}.monitored')
         if check_catalog and cat not in (model_names if mon else all_names):
             r.fail(f'{w}.catalog', f'{cat!r} is not in the bearing catalog' + (
-                ' with the fields the model needs' if mon else '') + f'; known: '
-                f'{", ".join(model_names if mon else all_names)} (a user catalog: the catalog_file parameter)')
+                ' with the fields the model needs' if mon else '') + '; known: '
+                f'{", ".join(model_names if mon else all_names)} (a user catalog: the '
+                'catalog_file parameter)')
         if b['shaft'] not in gearbox.shaft_names:
-            r.fail(f'{w}.shaft', f'{b["shaft"]!r} is not one of the shafts {list(gearbox.shaft_names)}')
+            r.fail(f'{w}.shaft',
+                   f'{b["shaft"]!r} is not one of the shafts {list(gearbox.shaft_names)}')
         mount = r.mapping(b.get('mount', {}), f'{w}.mount', optional=MOUNT_FIELDS)
         lim = {'shaft_mass_kg': (0.0, 1e4, 'kg'), 'housing_mass_kg': (0.0, 1e4, 'kg'),
-               'housing_stiffness_n_m': (0.0, 1e13, 'N/m'), 'housing_damping_ratio': (0.0, 1.0, '')}
-        mt = tuple((k, r.number(x, f'{w}.mount.{k}', lim[k][0], lim[k][1], lim[k][2], lo_open=True))
+               'housing_stiffness_n_m': (0.0, 1e13, 'N/m'),
+               'housing_damping_ratio': (0.0, 1.0, '')}
+        mt = tuple((k, r.number(x, f'{w}.mount.{k}', lim[k][0], lim[k][1], lim[k][2],
+                                lo_open=True))
                    for k, x in mount.items())
         out.append(RigBearing(r.text(b['name'], f'{w}.name'), cat, b['shaft'], mon, mt))
     names = [b.name for b in out]
@@ -385,22 +425,27 @@ def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog, check_catalog: boo
         r.fail('bearings', f'{names}: bearing names must be unique')
     mon = [i for i, b in enumerate(out) if b.monitored]
     if len(mon) != 1:
-        r.fail('bearings', f'{len(mon)} bearings are monitored: mark exactly one with monitored: true (the '
+        r.fail('bearings',
+               f'{len(mon)} bearings are monitored: mark exactly one with monitored: true (the '
                'bearing model simulates that one; the others are listed for the diagnostics)')
     if out[mon[0]].shaft != gearbox.shaft_names[gearbox.monitored_shaft]:
-        r.fail(f'bearings[{mon[0]}].shaft', f'{out[mon[0]].shaft!r}: the monitored bearing must sit on '
+        r.fail(f'bearings[{mon[0]}].shaft',
+               f'{out[mon[0]].shaft!r}: the monitored bearing must sit on '
                f'drivetrain.monitored_shaft ({gearbox.shaft_names[gearbox.monitored_shaft]!r})')
     return tuple(out)
 
 
 def _loads(r: _Reader, v) -> Tuple[Tuple[LoadSetting, ...], str, float]:
-    d = r.mapping(v, 'load', required=('settings',), optional=('default', 'load_zone_clock', 'notes'))
+    d = r.mapping(v, 'load', required=('settings',),
+                  optional=('default', 'load_zone_clock', 'notes'))
     out = []
     for i, s in enumerate(r.seq(d['settings'], 'load.settings', 1)):
         w = f'load.settings[{i}]'
-        s = r.mapping(s, w, required=('name', 'motor_speed_rpm', 'radial_load_n'), optional=('notes',))
+        s = r.mapping(s, w, required=('name', 'motor_speed_rpm', 'radial_load_n'),
+                      optional=('notes',))
         out.append(LoadSetting(str(r.text(str(s['name']), f'{w}.name')),
-                               r.number(s['motor_speed_rpm'], f'{w}.motor_speed_rpm', 0.0, 6000.0, 'rpm'),
+                               r.number(s['motor_speed_rpm'], f'{w}.motor_speed_rpm', 0.0, 6000.0,
+                                        'rpm'),
                                r.number(s['radial_load_n'], f'{w}.radial_load_n', 0.0, 1e5, 'N')))
     names = [s.name for s in out]
     if len(set(names)) != len(names):
@@ -412,79 +457,96 @@ def _loads(r: _Reader, v) -> Tuple[Tuple[LoadSetting, ...], str, float]:
     return tuple(out), default, clock
 
 
-def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str) -> Tuple[Tuple[StructuralPath, ...],
-                                                                             Dict[str, str], dict]:
+def _paths(r: _Reader, v, fs: float, bearing_names,
+           monitored: str) -> Tuple[Tuple[StructuralPath, ...], Dict[str, str], dict]:
     out, on, gains = [], {}, {}
     for i, p in enumerate(r.seq(v, 'paths', 1)):
         w = f'paths[{i}]'
         p = r.mapping(p, w, required=('name', 'modes'), optional=(
-            'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2', 'lines',
-            'notes'))
+            'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2',
+            'lines', 'notes'))
         hz, zeta, part = [], [], []
         for j, m in enumerate(r.seq(p['modes'], f'{w}.modes')):
             wm = f'{w}.modes[{j}]'
             m = r.mapping(m, wm, required=('frequency_hz', 'damping_ratio', 'participation'))
-            hz.append(r.number(m['frequency_hz'], f'{wm}.frequency_hz', 0.0, 0.5 * fs, 'Hz', lo_open=True))
-            zeta.append(r.number(m['damping_ratio'], f'{wm}.damping_ratio', 0.0, 1.0, lo_open=True))
+            hz.append(r.number(m['frequency_hz'], f'{wm}.frequency_hz', 0.0, 0.5 * fs, 'Hz',
+                               lo_open=True))
+            zeta.append(
+                r.number(m['damping_ratio'], f'{wm}.damping_ratio', 0.0, 1.0, lo_open=True))
             part.append(r.number(m['participation'], f'{wm}.participation', 0.0, 1.0))
         if sum(part) > 1:
-            r.fail(f'{w}.modes', f'participations {part} sum to {sum(part):g}: they are shares of the effective '
-                   'mass, sum <= 1')
+            r.fail(f'{w}.modes',
+                   f'participations {part} sum to {sum(part):g}: they are shares of the '
+                   'effective mass, sum <= 1')
         name = r.text(p['name'], f'{w}.name')
         if 'bearing' in p:
             if p['bearing'] not in bearing_names:
-                r.fail(f'{w}.bearing', f'{p["bearing"]!r} is not one of the bearings {sorted(bearing_names)}')
+                r.fail(f'{w}.bearing',
+                       f'{p["bearing"]!r} is not one of the bearings {sorted(bearing_names)}')
             on[name] = p['bearing']
         if 'bearing_gain' in p and 'bearing_gains' in p:
-            r.fail(f'{w}.bearing_gain', 'give bearing_gains (per bearing) or bearing_gain (the monitored '
-                   'bearing\'s), not both')
+            r.fail(f'{w}.bearing_gain',
+                   'give bearing_gains (per bearing) or bearing_gain (the monitored bearing\'s), '
+                   'not both')
         if 'bearing_gain' in p:
             gains[name] = {monitored: r.number(p['bearing_gain'], f'{w}.bearing_gain', 0.0, 1e3)}
         else:
-            bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains', optional=tuple(sorted(bearing_names)))
-            gains[name] = {b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
+            bg = r.mapping(p.get('bearing_gains', {}), f'{w}.bearing_gains',
+                           optional=tuple(sorted(bearing_names)))
+            gains[name] = {
+                b: r.number(g, f'{w}.bearing_gains.{b}', 0.0, 1e3) for b, g in bg.items()}
         lines = []
         for j, ln in enumerate(r.seq(p.get('lines', []), f'{w}.lines')):
             wl = f'{w}.lines[{j}]'
-            ln = r.mapping(ln, wl, required=('frequency_hz', 'amplitude_m_s2'), optional=('stream_rate_hz', 'notes'))
-            lines.append((r.number(ln['frequency_hz'], f'{wl}.frequency_hz', 0.0, 0.5 * fs, 'Hz', lo_open=True),
-                          r.number(ln['amplitude_m_s2'], f'{wl}.amplitude_m_s2', 0.0, 100.0, 'm/s^2'),
-                          r.number(ln.get('stream_rate_hz', 0.0), f'{wl}.stream_rate_hz', 0.0, 1e7, 'Hz')))
+            ln = r.mapping(ln, wl, required=('frequency_hz', 'amplitude_m_s2'),
+                           optional=('stream_rate_hz', 'notes'))
+            lines.append((r.number(ln['frequency_hz'], f'{wl}.frequency_hz', 0.0, 0.5 * fs, 'Hz',
+                                   lo_open=True),
+                          r.number(ln['amplitude_m_s2'], f'{wl}.amplitude_m_s2', 0.0, 100.0,
+                                   'm/s^2'),
+                          r.number(ln.get('stream_rate_hz', 0.0), f'{wl}.stream_rate_hz', 0.0, 1e7,
+                                   'Hz')))
         out.append(StructuralPath(
             name, tuple(hz), tuple(zeta), tuple(part), 0.0,
             r.number(p.get('drivetrain_gain', 1.0), f'{w}.drivetrain_gain', 0.0, 1e3),
-            r.number(p.get('structural_noise_m_s2', 0.0), f'{w}.structural_noise_m_s2', 0.0, 100.0, 'm/s^2'),
+            r.number(p.get('structural_noise_m_s2', 0.0), f'{w}.structural_noise_m_s2', 0.0, 100.0,
+                     'm/s^2'),
             tuple(lines)))
     return tuple(out), on, gains
 
 
-_SENSOR_FIELDS = ('name', 'sensitivity_v_per_m_s2', 'range_m_s2', 'resonance_hz', 'resonance_damping',
+_SENSOR_FIELDS = ('name', 'sensitivity_v_per_m_s2', 'range_m_s2', 'resonance_hz',
+                  'resonance_damping',
                   'highpass_hz', 'noise_rms_m_s2', 'noise_band_hz', 'cross_axis', 'notes')
 
 
 def _sensor_model(r: _Reader, v, w: str, range_m_s2) -> SensorModel:
     if isinstance(v, str):
         if v not in SENSOR_MODELS:
-            r.fail(w, f'{v!r} is not one of {", ".join(sorted(SENSOR_MODELS))}; or give the model inline '
-                   f'(fields: {", ".join(_SENSOR_FIELDS)})')
+            r.fail(w,
+                   f'{v!r} is not one of {", ".join(sorted(SENSOR_MODELS))}; or give the model '
+                   f'inline (fields: {", ".join(_SENSOR_FIELDS)})')
         model = SENSOR_MODELS[v]
     else:
         d = r.mapping(v, w, required=_SENSOR_FIELDS[:-1], optional=('notes',))
         band = r.seq(d['noise_band_hz'], f'{w}.noise_band_hz', 2)
         if len(band) != 2:
             r.fail(f'{w}.noise_band_hz', f'{band}: give [low, high] in Hz')
-        lo, hi = (r.number(b, f'{w}.noise_band_hz[{i}]', 0.0, None, 'Hz') for i, b in enumerate(band))
+        lo, hi = (r.number(b, f'{w}.noise_band_hz[{i}]', 0.0, None, 'Hz')
+                  for i, b in enumerate(band))
         if not hi > lo:
             r.fail(f'{w}.noise_band_hz', f'{band}: high must be above low')
         model = SensorModel(
             r.text(d['name'], f'{w}.name'),
-            r.number(d['sensitivity_v_per_m_s2'], f'{w}.sensitivity_v_per_m_s2', 0.0, None, 'V/(m/s^2)', True),
+            r.number(d['sensitivity_v_per_m_s2'], f'{w}.sensitivity_v_per_m_s2', 0.0, None,
+                     'V/(m/s^2)', True),
             r.number(d['range_m_s2'], f'{w}.range_m_s2', 0.0, None, 'm/s^2', True),
             r.number(d['resonance_hz'], f'{w}.resonance_hz', 0.0, None, 'Hz', True),
             r.number(d['resonance_damping'], f'{w}.resonance_damping', 0.0, 1.0, '', True),
             r.number(d['highpass_hz'], f'{w}.highpass_hz', 0.0, None, 'Hz', True),
             r.number(d['noise_rms_m_s2'], f'{w}.noise_rms_m_s2', 0.0, None, 'm/s^2'),
-            (lo, hi), r.number(d['cross_axis'], f'{w}.cross_axis', 0.0, 1.0), str(d.get('notes', '')))
+            (lo, hi), r.number(d['cross_axis'], f'{w}.cross_axis', 0.0, 1.0),
+            str(d.get('notes', '')))
     if range_m_s2 is not None:
         model = replace(model, range_m_s2=range_m_s2)
     return model
@@ -494,9 +556,11 @@ def _streams(r: _Reader, v, path_names) -> Tuple[StreamSpec, ...]:
     out = []
     for i, s in enumerate(r.seq(v, 'streams', 1)):
         w = f'streams[{i}]'
-        s = r.mapping(s, w, required=('sensor_id', 'sensor_model', 'rate_hz', 'frame_id', 'channels'),
+        s = r.mapping(s, w,
+                      required=('sensor_id', 'sensor_model', 'rate_hz', 'frame_id', 'channels'),
                       optional=('range_m_s2', 'sensitivity_error', 'notes'))
-        rng = (r.number(s['range_m_s2'], f'{w}.range_m_s2', 0.0, None, 'm/s^2', True) if 'range_m_s2' in s
+        rng = (r.number(s['range_m_s2'], f'{w}.range_m_s2', 0.0, None, 'm/s^2', True)
+               if 'range_m_s2' in s
                else None)
         model = s['sensor_model'] if isinstance(s['sensor_model'], str) and rng is None else \
             _sensor_model(r, s['sensor_model'], f'{w}.sensor_model', rng)
@@ -508,12 +572,14 @@ def _streams(r: _Reader, v, path_names) -> Tuple[StreamSpec, ...]:
             c = r.mapping(c, wc, required=('name', 'position', 'axis'), optional=('axis_label',))
             names.append(r.text(c['name'], f'{wc}.name'))
             if c['position'] not in path_names:
-                r.fail(f'{wc}.position', f'{c["position"]!r} is not one of the paths {list(path_names)}')
+                r.fail(f'{wc}.position',
+                       f'{c["position"]!r} is not one of the paths {list(path_names)}')
             pos.append(c['position'])
             ax = r.seq(c['axis'], f'{wc}.axis', 3)
             ax = tuple(r.number(a, f'{wc}.axis[{k}]') for k, a in enumerate(ax))
             if len(ax) != 3 or math.hypot(*ax) < 1e-9:
-                r.fail(f'{wc}.axis', f'{list(ax)}: give a non-zero [x, y, z] direction in the housing frame '
+                r.fail(f'{wc}.axis',
+                       f'{list(ax)}: give a non-zero [x, y, z] direction in the housing frame '
                        '(x horizontal, y vertical up, z axial)')
             axes.append(ax)
             labels.append(str(c['axis_label']) if 'axis_label' in c else None)
@@ -521,12 +587,16 @@ def _streams(r: _Reader, v, path_names) -> Tuple[StreamSpec, ...]:
             r.fail(f'{w}.channels', f'channel names {names} must be unique within the stream')
         if any(lab is not None for lab in labels):
             if any(lab is None for lab in labels):
-                r.fail(f'{w}.channels', 'give axis_label on every channel of the stream or on none')
+                r.fail(f'{w}.channels',
+                       'give axis_label on every channel of the stream or on none')
         sid = r.text(s['sensor_id'], f'{w}.sensor_id')
         single = all(p == path_names[0] for p in pos)
-        out.append(StreamSpec(sid, r.number(s['rate_hz'], f'{w}.rate_hz', 0.0, 400000.0, 'Hz', True), model,
+        out.append(StreamSpec(sid,
+                              r.number(s['rate_hz'], f'{w}.rate_hz', 0.0, 400000.0, 'Hz', True),
+                              model,
                               tuple(names), tuple(axes), r.text(s['frame_id'], f'{w}.frame_id'),
-                              r.number(s.get('sensitivity_error', 0.0), f'{w}.sensitivity_error', -0.5, 0.5),
+                              r.number(s.get('sensitivity_error', 0.0), f'{w}.sensitivity_error',
+                                       -0.5, 0.5),
                               () if single else tuple(pos),
                               tuple(labels) if labels[0] is not None else ()))
     ids = [s.sensor_id for s in out]
@@ -537,7 +607,8 @@ def _streams(r: _Reader, v, path_names) -> Tuple[StreamSpec, ...]:
 
 def _defect(r: _Reader, v) -> Dict[str, float]:
     d = r.mapping(v, 'defect', optional=('diameter_m', 'depth_m', 'width_m', 'notes'))
-    return {'diameter_m': r.number(d.get('diameter_m', 2.0e-3), 'defect.diameter_m', 0.0, 0.05, 'm', True),
+    return {'diameter_m': r.number(d.get('diameter_m', 2.0e-3), 'defect.diameter_m', 0.0, 0.05,
+                                   'm', True),
             'depth_m': r.number(d.get('depth_m', 0.2e-3), 'defect.depth_m', 0.0, 0.01, 'm', True),
             'width_m': r.number(d.get('width_m', 0.0), 'defect.width_m', 0.0, 0.05, 'm')}
 

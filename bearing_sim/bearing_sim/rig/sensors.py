@@ -54,7 +54,8 @@ SENSOR_MODELS = {
     # = 13.7 kHz.
     'PCB_356A17': SensorModel('PCB_356A17', 0.500 / G0, 10.0 * G0, 13.7e3, 0.03, 0.164,
                               5e-5 * G0, (1.0, 10e3), 0.05,
-                              'triaxial, 500 mV/g; corner and resonance derived from the +-5 % range'),
+                              'triaxial, 500 mV/g; corner and resonance derived from the '
+                              '+-5 % range'),
     # IMI (PCB) 608A11: uniaxial industrial ICP, 100 mV/g, +-50 g pk, frequency range
     # (+-3 dB) 0.5 Hz - 10 kHz, mounted resonance ~23 kHz, broadband resolution 350 ug rms
     # (1 Hz - 10 kHz), transverse sensitivity <= 7 %. -3 dB at 0.5 Hz = first-order corner.
@@ -67,7 +68,8 @@ SENSOR_MODELS = {
 def sensor_model(name: str) -> SensorModel:
     """The catalog entry ``name`` of :data:`SENSOR_MODELS` (ValueError listing the valid names)."""
     if name not in SENSOR_MODELS:
-        raise ValueError(f'unknown accelerometer model {name!r}; valid models: {", ".join(sorted(SENSOR_MODELS))}')
+        raise ValueError(f'unknown accelerometer model {name!r}; valid models: '
+                         f'{", ".join(sorted(SENSOR_MODELS))}')
     return SENSOR_MODELS[name]
 
 
@@ -97,7 +99,8 @@ def sensor_sos(model: SensorModel, fs_hz: float) -> np.ndarray:
 
 
 def white_noise_rms(model: SensorModel, fs_hz: float) -> float:
-    """Rms [m/s^2] of white noise at ``fs_hz`` whose rms in the datasheet band equals the resolution."""
+    """Rms [m/s^2] of white noise at ``fs_hz`` whose rms in the datasheet band equals the
+    resolution."""
     lo, hi = model.noise_band_hz
     band = min(hi, 0.5 * fs_hz) - lo
     return model.noise_rms_m_s2 * math.sqrt(0.5 * fs_hz / band)
@@ -145,23 +148,28 @@ class Accelerometer:
         return self.projection.shape[0]
 
     def measure(self, accel_xyz: np.ndarray, out: np.ndarray, offset: int = 0) -> None:
-        """Measure one block of housing acceleration ``(n, 3)`` [m/s^2] into ``out[:, offset:offset + n]``
-        (``out``: ``(n_ch, >= offset + n)`` float64, channel-major) [m/s^2]."""
+        """Measure one block of housing acceleration ``(n, 3)`` [m/s^2] into
+        ``out[:, offset:offset + n]`` (``out``: ``(n_ch, >= offset + n)`` float64,
+        channel-major) [m/s^2]."""
         a = np.ascontiguousarray(accel_xyz, dtype=float)
         if a.ndim != 2 or a.shape[1] != 3:
             raise ValueError(f'housing acceleration has shape {a.shape}; expected (n, 3)')
         if not (out.dtype == np.float64 and out.ndim == 2 and out.shape[0] == self.n_channels
                 and out.shape[1] >= offset + a.shape[0] >= a.shape[0]):
-            raise ValueError(f'output buffer {out.dtype} {out.shape} cannot take {self.n_channels} channels x '
+            raise ValueError(f'output buffer {out.dtype} {out.shape} cannot take '
+                             f'{self.n_channels} channels x '
                              f'{a.shape[0]} samples from column {offset}')
-        noise = (self.rng.normal(0.0, self.noise_rms, (a.shape[0], self.n_channels)) if self.noise_rms > 0
+        noise = (self.rng.normal(0.0, self.noise_rms, (a.shape[0], self.n_channels))
+                 if self.noise_rms > 0
                  else np.zeros((0, 0)))
-        accelerometer(a, self.projection, self.sos, self.zi, self.gain, noise, self.model.range_m_s2, out, offset)
+        accelerometer(a, self.projection, self.sos, self.zi, self.gain, noise,
+                      self.model.range_m_s2, out, offset)
 
     def measure_channels(self, groups, out: np.ndarray) -> None:
         """Measure one block whose channels sit at different positions into ``out`` (``(n_ch, n)``
         float64) [m/s^2]: ``groups`` is ``[(accel_xyz (n, 3), first channel, end channel), ...]``
-        covering every channel once. The noise of all channels is drawn together, as in :meth:`measure`."""
+        covering every channel once. The noise of all channels is drawn together, as in
+        :meth:`measure`."""
         n = out.shape[1]
         noise = (self.rng.normal(0.0, self.noise_rms, (n, self.n_channels)) if self.noise_rms > 0
                  else np.zeros((0, 0)))
@@ -170,10 +178,12 @@ class Accelerometer:
             if x.shape != (n, 3):
                 raise ValueError(f'housing acceleration has shape {x.shape}; expected ({n}, 3)')
             accelerometer(x, self.projection[a:e], self.sos, self.zi[a:e], self.gain,
-                          noise[:, a:e] if noise.size else noise, self.model.range_m_s2, out[a:e], 0)
+                          noise[:, a:e] if noise.size else noise, self.model.range_m_s2, out[a:e],
+                          0)
 
     def process(self, accel_xyz: np.ndarray) -> np.ndarray:
-        """Measure one block of housing acceleration ``(n, 3)`` [m/s^2]; returns ``(n, n_ch)`` [m/s^2]."""
+        """Measure one block of housing acceleration ``(n, 3)`` [m/s^2]; returns ``(n, n_ch)``
+        [m/s^2]."""
         out = np.empty((self.n_channels, np.shape(accel_xyz)[0]))
         self.measure(accel_xyz, out)
         return out.T

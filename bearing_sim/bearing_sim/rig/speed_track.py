@@ -67,7 +67,8 @@ class ShaftSpeedTrack:
         return self.t[i0:i1 + 1], self.speed[i0:i1 + 1]
 
     def speed_at(self, t_s) -> np.ndarray:
-        """Linearly interpolated shaft speed [rad/s] at time(s) ``t_s`` (held outside the knots)."""
+        """Linearly interpolated shaft speed [rad/s] at time(s) ``t_s`` (held outside the
+        knots)."""
         return np.interp(t_s, self.t, self.speed)
 
     def motor_ratio(self) -> float:
@@ -77,7 +78,8 @@ class ShaftSpeedTrack:
         return float(self.motor[-1] / self.speed[-1])
 
     def prune_before(self, t_s: float) -> None:
-        """Forget knots no longer needed for blocks starting at or after ``t_s`` (keeps one before)."""
+        """Forget knots no longer needed for blocks starting at or after ``t_s`` (keeps one
+        before)."""
         i = int(np.searchsorted(self.t, t_s, side='right')) - 1
         if i > 0:
             self.t, self.speed, self.motor = self.t[i:], self.speed[i:], self.motor[i:]

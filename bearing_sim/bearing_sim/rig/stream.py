@@ -65,16 +65,19 @@ class BlockSchedule:
     """
 
     def __init__(self, block_duration_s: float, lookahead_s: float, rates_hz: Mapping[str, float],
-                 samples_per_block: Mapping[str, int], duration_s: float = 0.0, timeout_s: float = 0.5):
+                 samples_per_block: Mapping[str, int], duration_s: float = 0.0,
+                 timeout_s: float = 0.5):
         self.block_s = float(block_duration_s)
         self.block_ns = self.block_s * NS_PER_S
         self.lookahead_s = float(lookahead_s)
         self.rates_hz = dict(rates_hz)
         self.n_block = {k: int(v) for k, v in samples_per_block.items()}
         self.timeout_s = float(timeout_s)
-        self.max_blocks = (int(math.ceil(duration_s / self.block_s - 1e-9)) if duration_s > 0 else None)
+        self.max_blocks = (int(math.ceil(duration_s / self.block_s - 1e-9)) if duration_s > 0
+                           else None)
         #: Samples into a block of the first one carrying a switch made at its boundary.
-        self.switch_offset = {k: int(math.ceil(self.lookahead_s * r - 1e-9)) for k, r in self.rates_hz.items()}
+        self.switch_offset = {
+            k: int(math.ceil(self.lookahead_s * r - 1e-9)) for k, r in self.rates_hz.items()}
         self.t_start_ns: Optional[int] = None
         self.k = 0                  # next block to compute
         self.holding = False        # real time: holding the last speed since the last state
@@ -167,7 +170,8 @@ class BlockSchedule:
             return NOT_DUE
         if covered:
             return COMPUTE
-        if state_age_s > self.timeout_s and (self.holding or (now_ns - end) * 1e-9 > self.timeout_s):
+        if state_age_s > self.timeout_s and (self.holding
+                                             or (now_ns - end) * 1e-9 > self.timeout_s):
             return HOLD
         return WAIT
 
