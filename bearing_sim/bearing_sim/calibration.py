@@ -16,8 +16,8 @@ natural frequency [Hz], damping ratio, participation (effective-mass share).
 :func:`fit_path` finds these from the PSD of a healthy real record:
 
 1. both spectra are smoothed by a running median of their logarithm over
-   ``smooth_hz`` (:func:`log_median`, 150 Hz by default): lines narrower than about half of it (shaft
-   harmonics, electrical interference, e.g. the CWRU healthy record's 4.14 kHz line with
+   ``smooth_hz`` (:func:`log_median`, 150 Hz by default): lines narrower than about half of it
+   (shaft harmonics, electrical interference, e.g. the CWRU healthy record's 4.14 kHz line with
    its +/- 120 Hz sidebands) are not structure and would pull a mode onto them. They are
    reported separately (:func:`narrow_lines`);
 2. start (modal peak picking): the largest peaks of the smoothed real PSD by prominence,
@@ -54,8 +54,8 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 from scipy import ndimage, optimize, signal
 
-__all__ = ['PathFit', 'transmissibility', 'model_psd', 'log_median', 'narrow_lines', 'pick_modes', 'fit_path',
-           'white_rms', 'white_psd', 'record_psd', 'flat_path', 'PSD_BIN_HZ']
+__all__ = ['PathFit', 'transmissibility', 'model_psd', 'log_median', 'narrow_lines', 'pick_modes',
+           'fit_path', 'white_rms', 'white_psd', 'record_psd', 'flat_path', 'PSD_BIN_HZ']
 
 #: Resolution of :func:`record_psd` [Hz]: fine enough for modes with half-power bands >= ~50 Hz,
 #: coarse enough to average a few-second record over tens of segments.
@@ -73,12 +73,15 @@ class PathFit:
     structural_noise_psd: float          # N_s [(m/s^2)^2/Hz], white, at the housing
     electrical_noise_psd: float          # N_e [(m/s^2)^2/Hz], white, at the sensor
     band_hz: Tuple[float, float] = (0.0, 0.0)
-    rms_error_db: float = float('nan')   # rms of 10 log10(model / smoothed real) over the band [dB]
-    lines: List[Tuple[float, float]] = field(default_factory=list)   # narrow lines (f [Hz], rms [m/s^2])
+    # rms of 10 log10(model / smoothed real) over the band [dB]
+    rms_error_db: float = float('nan')
+    # narrow lines (f [Hz], rms [m/s^2])
+    lines: List[Tuple[float, float]] = field(default_factory=list)
     start: Optional['PathFit'] = None    # the peak-picking start
 
     def as_dict(self) -> dict:
-        d = {'modes_hz': [float(v) for v in self.modes_hz], 'damping': [float(v) for v in self.damping],
+        d = {'modes_hz': [float(v) for v in self.modes_hz],
+             'damping': [float(v) for v in self.damping],
              'participation': [float(v) for v in self.participation], 'gain': float(self.gain),
              'structural_noise_psd_m2_s4_hz': float(self.structural_noise_psd),
              'electrical_noise_psd_m2_s4_hz': float(self.electrical_noise_psd),
@@ -116,12 +119,14 @@ def flat_path(path):
 
 
 def white_rms(psd: float, fs_hz: float) -> float:
-    """Rms [m/s^2] of white noise of one-sided PSD ``psd`` [(m/s^2)^2/Hz] sampled at ``fs_hz`` [Hz]."""
+    """Rms [m/s^2] of white noise of one-sided PSD ``psd`` [(m/s^2)^2/Hz] sampled at ``fs_hz``
+    [Hz]."""
     return math.sqrt(psd * 0.5 * fs_hz)
 
 
 def white_psd(rms_m_s2: float, fs_hz: float) -> float:
-    """One-sided PSD [(m/s^2)^2/Hz] of white noise of rms ``rms_m_s2`` [m/s^2] at ``fs_hz`` [Hz]."""
+    """One-sided PSD [(m/s^2)^2/Hz] of white noise of rms ``rms_m_s2`` [m/s^2] at ``fs_hz``
+    [Hz]."""
     return rms_m_s2 ** 2 / (0.5 * fs_hz)
 
 
@@ -191,8 +196,10 @@ def narrow_lines(f_hz, psd, smooth_hz: float = 150.0, over_db: float = 10.0,
 
 
 def pick_modes(f_hz, psd_smooth, max_modes: int = 4, min_prominence_db: float = 6.0,
-               band_hz: Optional[Tuple[float, float]] = None) -> Tuple[List[float], List[float], List[float]]:
-    """Modal peak picking on a smoothed PSD: (frequencies [Hz], damping ratios, peak over base [-]).
+               band_hz: Optional[Tuple[float, float]] = None,
+               ) -> Tuple[List[float], List[float], List[float]]:
+    """Modal peak picking on a smoothed PSD: (frequencies [Hz], damping ratios, peak over base
+    [-]).
 
     The ``max_modes`` most prominent peaks (``min_prominence_db`` at least) in ``band_hz``;
     damping from the half-power (-3 dB) width of each peak, ``zeta = df / (2 f)``; the
@@ -218,8 +225,8 @@ def pick_modes(f_hz, psd_smooth, max_modes: int = 4, min_prominence_db: float = 
 
 
 def _unpack(x, k: int):
-    return np.exp(x[:k]), np.exp(x[k:2 * k]), x[2 * k:3 * k], math.exp(x[3 * k]), math.exp(x[3 * k + 1]), \
-        math.exp(x[3 * k + 2])
+    return (np.exp(x[:k]), np.exp(x[k:2 * k]), x[2 * k:3 * k], math.exp(x[3 * k]),
+            math.exp(x[3 * k + 1]), math.exp(x[3 * k + 2]))
 
 
 def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes: int = 4,
@@ -271,13 +278,15 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     if not (f.ndim == 1 and real.shape == f.shape == src.shape and f.size > 8):
         raise ValueError(f'frequencies, real and source PSDs must be 1-D of one length > 8 '
                          f'(got {f.shape}, {real.shape}, {src.shape})')
-    if not (np.all(np.isfinite(real)) and np.all(real >= 0) and np.all(np.isfinite(src)) and np.all(src >= 0)):
+    if not (np.all(np.isfinite(real)) and np.all(real >= 0) and np.all(np.isfinite(src))
+            and np.all(src >= 0)):
         raise ValueError('PSDs must be finite and >= 0')
     lo, hi = band_hz
     sel = (f >= lo) & (f < hi)
     if sel.sum() < 16:
-        raise ValueError(f'fit band [{lo:g}, {hi:g}] Hz holds {int(sel.sum())} bins of the spectrum '
-                         f'(0..{f[-1]:g} Hz); give a band inside it with at least 16 bins')
+        raise ValueError(f'fit band [{lo:g}, {hi:g}] Hz holds {int(sel.sum())} bins of the '
+                         f'spectrum (0..{f[-1]:g} Hz); give a band inside it with at least '
+                         '16 bins')
     real_s = log_median(f, real, smooth_hz)
     src_s = log_median(f, src, smooth_hz) if np.any(src > 0) else src
     fb, rb, sb = f[sel], real_s[sel], src_s[sel]
@@ -294,15 +303,18 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     start = PathFit(fr, zeta, part, 1.0, n_s, n_e, (lo, hi))
     k = len(fr)
 
-    x0 = np.concatenate([np.log(fr), np.log(zeta), part, [0.0, math.log(n_s), math.log(max(n_e, 1e-30))]])
-    lb = np.concatenate([np.log(np.array(fr) * 0.85), np.full(k, math.log(0.002)), np.full(k, 1e-4),
+    x0 = np.concatenate(
+        [np.log(fr), np.log(zeta), part, [0.0, math.log(n_s), math.log(max(n_e, 1e-30))]])
+    lb = np.concatenate([np.log(np.array(fr) * 0.85), np.full(k, math.log(0.002)),
+                         np.full(k, 1e-4),
                          [math.log(0.1), x0[3 * k + 1] - 12, x0[3 * k + 2] - 20]])
     ub = np.concatenate([np.log(np.array(fr) * 1.15), np.full(k, math.log(0.3)), np.ones(k),
                          [math.log(10.0), x0[3 * k + 1] + 12, x0[3 * k + 1] + 6]])
     fixed_ne = electrical_noise_psd is not None
     if fixed_ne:                               # held: a degenerate box around the value
         if not (math.isfinite(electrical_noise_psd) and electrical_noise_psd >= 0):
-            raise ValueError(f'electrical_noise_psd {electrical_noise_psd!r}: must be a finite number >= 0')
+            raise ValueError(f'electrical_noise_psd {electrical_noise_psd!r}: must be a finite '
+                             'number >= 0')
         x0[3 * k + 2] = math.log(max(electrical_noise_psd, 1e-300))
         lb[3 * k + 2], ub[3 * k + 2] = x0[3 * k + 2] - 1e-9, x0[3 * k + 2] + 1e-9
     else:
@@ -317,14 +329,15 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
         return np.concatenate([r, [gain_prior * math.log(g) * math.sqrt(r.size),
                                    100.0 * max(0.0, float(np.sum(p)) - 1.0) * math.sqrt(r.size)]])
 
-    sol = optimize.least_squares(residual, x0, bounds=(lb, ub), loss='soft_l1', f_scale=0.5, x_scale='jac')
+    sol = optimize.least_squares(residual, x0, bounds=(lb, ub), loss='soft_l1', f_scale=0.5,
+                                 x_scale='jac')
     m, z, p, g, ns, ne = _unpack(sol.x, k)
     if fixed_ne:
         ne = float(electrical_noise_psd)
     if p.sum() > 1.0:
         p = p / p.sum()
-    fit = PathFit(list(map(float, m)), list(map(float, z)), list(map(float, p)), float(g), float(ns), float(ne),
-                  (lo, hi), start=start)
+    fit = PathFit(list(map(float, m)), list(map(float, z)), list(map(float, p)), float(g),
+                  float(ns), float(ne), (lo, hi), start=start)
     err = 10 * np.log10(model_psd(fb, sb, fit) / rb)
     fit.rms_error_db = float(np.sqrt(np.mean(err ** 2)))
     fit.lines = narrow_lines(f, real, smooth_hz, band_hz=(lo, hi))

@@ -1,4 +1,5 @@
-"""A simulated record of a rig at constant speed, without DDS: the library path of the simulation node.
+"""A simulated record of a rig at constant speed, without DDS: the library path of the simulation
+node.
 
 :func:`simulate_recording` runs the bearing model and the rig's signal chain block by block
 (:class:`~bearing_sim.rig.stream.BlockSchedule`, :func:`~bearing_sim.rig.stream.model_inputs`,
@@ -95,7 +96,8 @@ def fault_label(condition: str, diameter_m: float, clock: Optional[float]) -> st
 
 
 def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
-    """Simulate a constant-speed record of ``rig``; returns a :class:`bearing_bag.recordings.Recording`.
+    """Simulate a constant-speed record of ``rig``; returns a
+    :class:`bearing_bag.recordings.Recording`.
 
     Raises
     ------
@@ -116,61 +118,76 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
     cfg = dataclasses.replace(
         cfg, seed=int(s.seed), sensor_noise=bool(s.sensor_noise),
         model_rate_hz=float(s.model_rate_hz or cfg.model_rate_hz),
-        streams=tuple(dataclasses.replace(st, rate_hz=float(s.rates_hz.get(st.sensor_id, st.rate_hz)))
-                      for st in cfg.streams))
+        streams=tuple(
+            dataclasses.replace(st, rate_hz=float(s.rates_hz.get(st.sensor_id, st.rate_hz)))
+            for st in cfg.streams))
     chain = RigChain(cfg)
     bearing = load_bearing(rig.monitored.catalog, extra_catalog=s.catalog_file or None)
     clock = None
     if s.condition == 'outer_race':
         clock = rig.load_zone_clock if s.defect_clock is None else float(s.defect_clock)
     elif s.defect_clock is not None:
-        raise ValueError(f'defect clock position is for the outer race only (condition {s.condition}: the '
-                         'inner race and the balls turn, so their defect has no fixed position)')
+        raise ValueError('defect clock position is for the outer race only (condition '
+                         f'{s.condition}: the inner race and the balls turn, so their defect has '
+                         'no fixed position)')
     health = {'condition': s.condition,
-              'defect_diameter_m': rig.defect['diameter_m'] if s.defect_diameter_m is None else s.defect_diameter_m,
-              'defect_depth_m': rig.defect['depth_m'] if s.defect_depth_m is None else s.defect_depth_m,
-              'defect_width_m': rig.defect['width_m'] if s.defect_width_m is None else s.defect_width_m,
-              'defect_angle_rad': clock_to_angle_rad(clock, rig.load_zone_clock) if clock is not None
-              else -math.pi / 2}
+              'defect_diameter_m': (rig.defect['diameter_m'] if s.defect_diameter_m is None
+                                    else s.defect_diameter_m),
+              'defect_depth_m': (rig.defect['depth_m'] if s.defect_depth_m is None
+                                 else s.defect_depth_m),
+              'defect_width_m': (rig.defect['width_m'] if s.defect_width_m is None
+                                 else s.defect_width_m),
+              'defect_angle_rad': (clock_to_angle_rad(clock, rig.load_zone_clock)
+                                   if clock is not None else -math.pi / 2)}
     defect = health_defect(health, bearing)
-    model = BearingModel(ModelConfig(bearing=bearing, radial_load_n=radial, defect=defect, mode=s.model_mode,
-                                     integrator=s.integrator, output_rate_hz=cfg.model_rate_hz, seed=int(s.seed),
+    model = BearingModel(ModelConfig(bearing=bearing, radial_load_n=radial, defect=defect,
+                                     mode=s.model_mode, integrator=s.integrator,
+                                     output_rate_hz=cfg.model_rate_hz, seed=int(s.seed),
                                      **rig.mount()))
     w_shaft = rpm_to_rad_s(motor_rpm) / cfg.gearbox.motor_ratio
     n_settle = int(math.ceil(max(s.settle_s, 0.0) / cfg.block_duration_s - 1e-9))
     n_keep = int(math.ceil(s.duration_s / cfg.block_duration_s - 1e-9))
     if n_keep < 1:
-        raise ValueError(f'duration {s.duration_s} s: give at least one block ({cfg.block_duration_s} s)')
-    sched = BlockSchedule(cfg.block_duration_s, chain.lookahead_s, {st.sensor_id: st.rate_hz for st in cfg.streams},
+        raise ValueError(f'duration {s.duration_s} s: give at least one block '
+                         f'({cfg.block_duration_s} s)')
+    sched = BlockSchedule(cfg.block_duration_s, chain.lookahead_s,
+                          {st.sensor_id: st.rate_hz for st in cfg.streams},
                           chain.n_stream, duration_s=(n_settle + n_keep) * cfg.block_duration_s)
     sched.start(0)
-    track = ShaftSpeedTrack()          # constant speed: knots at the start and beyond the last window
+    track = ShaftSpeedTrack()          # constant speed: knots at the
+                                       # start and beyond the last window
     track.add(0.0, w_shaft, rpm_to_rad_s(motor_rpm))
     track.add(sched.window(n_settle + n_keep)[1] + 1.0, w_shaft, rpm_to_rad_s(motor_rpm))
     parts = {st.sensor_id: [] for st in cfg.streams}
     while not sched.done:
-        kt, kw, w = model_inputs(track, sched.window(sched.k), sched.lookahead_s, chain.n_model, cfg.model_rate_hz)
+        kt, kw, w = model_inputs(track, sched.window(sched.k), sched.lookahead_s, chain.n_model,
+                                 cfg.model_rate_hz)
         out = chain.process(model.advance(chain.n_model, kt, kw).accel_m_s2, w)
         if sched.k >= n_settle:
             for sid, x in out.items():
                 parts[sid].append(x)
         sched.advance()
-    streams = [Stream(st.sensor_id, st.frame_id, list(st.channel_names), st.channel_axes, float(st.rate_hz),
-                      np.concatenate(parts[st.sensor_id], axis=1).astype(np.float64)) for st in cfg.streams]
+    streams = [Stream(st.sensor_id, st.frame_id, list(st.channel_names), st.channel_axes,
+                      float(st.rate_hz),
+                      np.concatenate(parts[st.sensor_id], axis=1).astype(np.float64))
+               for st in cfg.streams]
     label = fault_label(s.condition, health['defect_diameter_m'], clock)
     on_monitored = [c for c, b in rig.channel_bearings().items() if b == rig.monitored.catalog]
     prov = {'dataset': 'simulated by bearing_sim simulate_record', 'rig': rig_name or rig.name,
-            'rig_file': rig.source, 'fault_label': label, 'condition': s.condition, 'load': setting.name,
+            'rig_file': rig.source, 'fault_label': label, 'condition': s.condition,
+            'load': setting.name,
             'motor_speed_rpm': repr(motor_rpm), 'radial_load_n': repr(radial),
             'defect_diameter_m': repr(float(health['defect_diameter_m'])) if defect else '0.0',
             'defect_depth_m': repr(float(health['defect_depth_m'])) if defect else '0.0',
             'defect_clock': '' if clock is None else f'{clock:g}',
             'defect_angle_rad': repr(float(health['defect_angle_rad'])) if defect else '',
             'seed': str(int(s.seed)), 'model_mode': s.model_mode, 'integrator': s.integrator,
-            'model_rate_hz': repr(float(cfg.model_rate_hz)), 'settle_s': repr(n_settle * cfg.block_duration_s),
-            'fault_channel': on_monitored[0] if on_monitored else '', 'fault_bearing': rig.monitored.name,
-            'units_in_source': 'm/s^2'}
+            'model_rate_hz': repr(float(cfg.model_rate_hz)),
+            'settle_s': repr(n_settle * cfg.block_duration_s),
+            'fault_channel': on_monitored[0] if on_monitored else '',
+            'fault_bearing': rig.monitored.name, 'units_in_source': 'm/s^2'}
     return Recording(streams, w_shaft, rig.monitored.catalog, s.condition,
                      float(health['defect_diameter_m']) if defect else 0.0, setting.name,
                      cfg.gearbox.shaft_names[cfg.gearbox.monitored_shaft], prov,
-                     ratio_to_motor=1.0 / cfg.gearbox.motor_ratio, channel_bearings=rig.channel_bearings())
+                     ratio_to_motor=1.0 / cfg.gearbox.motor_ratio,
+                     channel_bearings=rig.channel_bearings())

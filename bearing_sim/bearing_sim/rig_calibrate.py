@@ -1,6 +1,7 @@
 """rig_calibrate: fit a rig file's structural path and noise to a healthy recording of the rig.
 
-    rig-run bearing_sim rig_calibrate --rig cwru_stand --healthy normal_0_97.mat -o fitted.yaml --figure fit.png
+    rig-run bearing_sim rig_calibrate --rig cwru_stand --healthy normal_0_97.mat -o fitted.yaml
+        --figure fit.png
 
 How a user brings their own rig: the physics of a fault comes from the bearing model, the
 transfer path from their data. Steps:
@@ -32,21 +33,26 @@ __all__ = ['main', 'build_parser']
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog='rig_calibrate', description='Fit the structural path and noise of one sensor position of a rig '
-        'file to a healthy recording of the rig; write the fitted rig file and a figure of real vs simulated '
-        'spectra (docs/match.md).')
+        prog='rig_calibrate',
+        description='Fit the structural path and noise of one sensor position of a rig file to a '
+        'healthy recording of the rig; write the fitted rig file and a figure of real vs '
+        'simulated spectra (docs/match.md).')
     p.add_argument('--rig', required=True, help='shipped rig name or path to a rig file')
     p.add_argument('--healthy', required=True, metavar='PATH',
-                   help='healthy recording of the rig: a file bag_convert reads (.mat, .csv/.wav + .yaml) or a '
-                   'bag folder')
-    p.add_argument('-o', '--output', required=True, metavar='YAML', help='fitted rig file to write')
+                   help='healthy recording of the rig: a file bag_convert reads (.mat, .csv/.wav '
+                        '+ .yaml) or a bag folder')
+    p.add_argument('-o', '--output', required=True, metavar='YAML',
+                   help='fitted rig file to write')
     p.add_argument('--figure', metavar='PNG', help='figure of real vs simulated spectra to write')
-    p.add_argument('--channel', default='', help='channel of the recording (and of the rig) to fit; default the '
+    p.add_argument('--channel', default='',
+                   help='channel of the recording (and of the rig) to fit; default the '
                    'channel on the monitored bearing')
-    p.add_argument('--load', default='', metavar='NAME', help="rig load setting of the recording (e.g. '0 hp'); "
+    p.add_argument('--load', default='', metavar='NAME',
+                   help="rig load setting of the recording (e.g. '0 hp'); "
                    'default the rig\'s default')
     p.add_argument('--band', type=float, nargs=2, metavar=('LO', 'HI'),
-                   help='fit band [Hz]; default 100 Hz to 0.45 x the rig stream\'s rate (what its DAQ passes)')
+                   help='fit band [Hz]; default 100 Hz to 0.45 x the rig stream\'s rate (what '
+                        'its DAQ passes)')
     p.add_argument('--max-modes', type=int, default=4, help='most modes fitted (default 4)')
     p.add_argument('--duration', type=float, default=5.0, metavar='S',
                    help='simulated source duration [s] (default 5)')
@@ -55,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _read_healthy(p, path: Path, channel: str, want_channel):
-    """(x [m/s^2], fs [Hz], shaft rpm or None, channel) of the healthy input; p.error on a bad one."""
+    """(x [m/s^2], fs [Hz], shaft rpm or None, channel) of the healthy input; p.error on a bad
+    one."""
     from bearing_bag.errors import BagError
     try:
         if path.is_dir():
@@ -74,8 +81,8 @@ def _read_healthy(p, path: Path, channel: str, want_channel):
     except (BagError, OSError, ValueError) as exc:
         p.error(f'--healthy {path}: {exc}')
     if cond and cond != 'healthy':
-        p.error(f'--healthy {path}: the recording is labelled {cond!r}; calibration needs a healthy one (the '
-                'fault physics comes from the model)')
+        p.error(f'--healthy {path}: the recording is labelled {cond!r}; calibration needs a '
+                'healthy one (the fault physics comes from the model)')
     return x, fs, rpm, ch
 
 
@@ -96,18 +103,20 @@ def _simulate(rig, settings, paths):
 
 def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: str, bearing: str,
                     record_rate_hz: float = 0.0) -> dict:
-    """The rig file's YAML tree with ``paths[index]`` set from a :class:`~bearing_sim.calibration.PathFit`.
+    """The rig file's YAML tree with ``paths[index]`` set from a
+    :class:`~bearing_sim.calibration.PathFit`.
 
     ``bearing`` is the rig bearing the fit simulated (its name in the file): its gain is set, in
-    ``bearing_gains`` when the path lists gains per bearing (the others kept), else in ``bearing_gain``.
-    The fit's narrow lines become the path's ``lines``, in streams at ``record_rate_hz`` [Hz] only
-    (0: any stream).
+    ``bearing_gains`` when the path lists gains per bearing (the others kept), else in
+    ``bearing_gain``. The fit's narrow lines become the path's ``lines``, in streams at
+    ``record_rate_hz`` [Hz] only (0: any stream).
     """
     from .calibration import white_rms
     out = dict(doc)
     paths = [dict(p) for p in doc['paths']]
     p = paths[index]
-    p['modes'] = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4), 'participation': round(q, 4)}
+    p['modes'] = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4),
+                   'participation': round(q, 4)}
                   for f, z, q in zip(fit.modes_hz, fit.damping, fit.participation)]
     if 'bearing_gains' in p:
         p['bearing_gains'] = {**dict(p['bearing_gains'] or {}), bearing: round(fit.gain, 4)}
@@ -119,8 +128,9 @@ def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: st
     # this record
     p['lines'] = [{'frequency_hz': round(lf, 1), 'amplitude_m_s2': round(lr, 4),
                    'stream_rate_hz': float(record_rate_hz)} for lf, lr in fit.lines]
-    p['notes'] = (f'fitted by rig_calibrate to {source} in {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz '
-                  f'(rms log-PSD error {fit.rms_error_db:.2f} dB)')
+    p['notes'] = (f'fitted by rig_calibrate to {source} in '
+                  f'{fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz (rms log-PSD error '
+                  f'{fit.rms_error_db:.2f} dB)')
     paths[index] = p
     out['paths'] = paths
     return out
@@ -135,8 +145,10 @@ def figure(path: Path, f, real, sim, source, fit, title: str) -> None:
     fig, ax = plt.subplots(figsize=(10, 4.5))
     ax.semilogy(f, real, lw=0.5, color='0.6', label='real (healthy)')
     ax.semilogy(f, log_median(f, real), lw=1.2, color='k', label='real, running median')
-    ax.semilogy(f, log_median(f, sim), lw=1.2, color='tab:red', label='simulated with the fitted path, running median')
-    ax.semilogy(f, log_median(f, source), lw=0.8, color='tab:blue', ls='--', label='source (flat path)')
+    ax.semilogy(f, log_median(f, sim), lw=1.2, color='tab:red',
+                label='simulated with the fitted path, running median')
+    ax.semilogy(f, log_median(f, source), lw=0.8, color='tab:blue', ls='--',
+                label='source (flat path)')
     for m in fit.modes_hz:
         ax.axvline(m, color='tab:red', ls=':', lw=0.7)
     ax.axvspan(*fit.band_hz, color='tab:green', alpha=0.05, label='fit band')
@@ -166,7 +178,8 @@ def main(args=None) -> int:
     if a.max_modes < 1:
         p.error(f'--max-modes {a.max_modes}: give at least 1')
     if not (math.isfinite(a.duration) and a.duration >= 1.0):
-        p.error(f'--duration {a.duration:g}: give at least 1 s (the PSD averages 10 Hz bins over it)')
+        p.error(f'--duration {a.duration:g}: give at least 1 s (the PSD averages 10 Hz bins '
+                'over it)')
     try:
         rig = load_rig(a.rig)
     except RigFileError as exc:
@@ -179,8 +192,8 @@ def main(args=None) -> int:
         on = [c for c, b in rig.channel_bearings().items() if b == rig.monitored.catalog]
         cands = [c for c in on if names is None or c in names]
         if not cands:
-            p.error(f'the recording has no channel of rig {rig.name} on its monitored bearing ({", ".join(on)}); '
-                    'give --channel NAME')
+            p.error(f'the recording has no channel of rig {rig.name} on its monitored bearing '
+                    f'({", ".join(on)}); give --channel NAME')
         return cands[0]
 
     x, fs, rpm, channel = _read_healthy(p, healthy, a.channel, want_channel)
@@ -196,12 +209,14 @@ def main(args=None) -> int:
     motor_rpm = rpm * rig.config.gearbox.motor_ratio if rpm else setting.motor_speed_rpm
     band = tuple(a.band) if a.band else (100.0, 0.45 * min(stream.rate_hz, fs))
     if not (0 <= band[0] < band[1] <= 0.5 * fs):
-        p.error(f'--band {band[0]:g} {band[1]:g}: give 0 <= LO < HI <= fs/2 = {0.5 * fs:g} Hz of the recording')
+        p.error(f'--band {band[0]:g} {band[1]:g}: give 0 <= LO < HI <= fs/2 = {0.5 * fs:g} Hz of '
+                'the recording')
     old = rig.config.paths[index]
     paths = list(rig.config.paths)
     paths[index] = flat_path(old)
     s = RecordSettings(condition='healthy', load=setting.name, duration_s=a.duration, seed=a.seed,
-                       rates_hz={stream.sensor_id: fs}, motor_speed_rpm=motor_rpm, sensor_noise=False)
+                       rates_hz={stream.sensor_id: fs}, motor_speed_rpm=motor_rpm,
+                       sensor_noise=False)
     try:
         src_rec = _simulate(rig, s, paths)
     except (RigConfigError, ValueError) as exc:
@@ -217,17 +232,20 @@ def main(args=None) -> int:
     except ValueError as exc:
         p.error(f'fit: {exc}')
     doc = yaml.safe_load(Path(rig.source).read_text())
-    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name, rig.monitored.name, fs)
+    doc = fitted_document(doc, index, fit, rig.config.model_rate_hz, healthy.name,
+                          rig.monitored.name, fs)
     out = Path(a.output)
-    header = (f'# {rig.name}: paths[{index}] ({old.name}) fitted by rig_calibrate to {healthy.name} '
-              f'({channel}, {fs:g} Hz, {motor_rpm:.0f} rpm motor); the rest as in {Path(rig.source).name}.\n')
+    header = (f'# {rig.name}: paths[{index}] ({old.name}) fitted by rig_calibrate to '
+              f'{healthy.name} ({channel}, {fs:g} Hz, {motor_rpm:.0f} rpm motor); the rest as in '
+              f'{Path(rig.source).name}.\n')
     out.write_text(header + yaml.safe_dump(doc, sort_keys=False, width=110))
-    print(f'fitted paths[{index}] ({old.name}) of rig {rig.name} to {healthy} ({channel}, {fs:g} Hz) in '
-          f'{band[0]:g}-{band[1]:g} Hz: rms log-PSD error {fit.rms_error_db:.2f} dB')
+    print(f'fitted paths[{index}] ({old.name}) of rig {rig.name} to {healthy} ({channel}, '
+          f'{fs:g} Hz) in {band[0]:g}-{band[1]:g} Hz: rms log-PSD error {fit.rms_error_db:.2f} dB')
     for m, z, q in zip(fit.modes_hz, fit.damping, fit.participation):
         print(f'  mode {m:8.1f} Hz  damping {z:.4f}  participation {q:.4f}')
     ns = doc['paths'][index]['structural_noise_m_s2']
-    print(f'  bearing gain {fit.gain:.4f}; structure-borne noise {ns:g} m/s^2 rms at {rig.config.model_rate_hz:g} Hz; '
+    print(f'  bearing gain {fit.gain:.4f}; structure-borne noise {ns:g} m/s^2 rms at '
+          f'{rig.config.model_rate_hz:g} Hz; '
           f'electrical noise held at the {stream.model.name} datasheet value')
     if fit.lines:
         print('  narrow lines of the real record (not structure, not fitted): '
