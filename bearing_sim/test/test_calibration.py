@@ -2,9 +2,10 @@
 
 The record is made the way the rig makes one: a source at the housing (band-limited noise of known
 PSD), white structure-borne noise, both through the rig's own housing filter
-(:class:`bearing_sim.rig.housing.HousingModes`), plus white electrical noise; its Welch PSD (10 Hz bins,
-20 s: ~400 averages, so each bin scatters by ~0.2 dB) is what the fit sees, with the source's PSD
-computed from its filter. Tolerances: the fit's resolution and the model's known bias, stated per test.
+(:class:`bearing_sim.rig.housing.HousingModes`), plus white electrical noise; its Welch PSD (10 Hz
+bins, 20 s: ~400 averages, so each bin scatters by ~0.2 dB) is what the fit sees, with the source's
+PSD computed from its filter. Tolerances: the fit's resolution and the model's known bias, stated
+per test.
 """
 import math
 
@@ -29,7 +30,8 @@ from bearing_sim.rig.housing import HousingModes, housing_transmissibility
 
 FS = 48000.0
 MODES = ([1800.0, 3000.0, 5200.0], [0.03, 0.03, 0.04], [0.2, 0.4, 0.15])
-GAIN, NS_RMS, NE_RMS = 0.5, 0.4, 0.02        # gain [-], structural and electrical noise rms at FS [m/s^2]
+# gain [-], structural and electrical noise rms at FS [m/s^2]
+GAIN, NS_RMS, NE_RMS = 0.5, 0.4, 0.02
 
 
 def _record(seconds=20.0, seed=7, line=None):
@@ -38,7 +40,8 @@ def _record(seconds=20.0, seed=7, line=None):
     sos = signal.butter(4, [2000.0, 8000.0], btype='bandpass', fs=FS, output='sos')
     src = signal.sosfilt(sos, rng.normal(0.0, 3.0, n))
     h = HousingModes(*MODES, FS, n_dirs=1)
-    y = h.process((GAIN * src + rng.normal(0.0, NS_RMS, n))[:, None])[:, 0] + rng.normal(0.0, NE_RMS, n)
+    y = (h.process((GAIN * src + rng.normal(0.0, NS_RMS, n))[:, None])[:, 0]
+         + rng.normal(0.0, NE_RMS, n))
     if line is not None:
         y = y + line[1] * math.sqrt(2) * np.sin(2 * np.pi * line[0] * np.arange(n) / FS)
     f, p = signal.welch(y, FS, nperseg=4800)
@@ -49,7 +52,8 @@ def _record(seconds=20.0, seed=7, line=None):
 
 def test_transmissibility_is_the_rig_housing_filter():
     f = np.linspace(10.0, 20000.0, 500)
-    assert transmissibility(f, *MODES) == pytest.approx(np.abs(housing_transmissibility(f, *MODES)) ** 2, rel=1e-12)
+    assert (transmissibility(f, *MODES)
+            == pytest.approx(np.abs(housing_transmissibility(f, *MODES)) ** 2, rel=1e-12))
 
 
 def test_white_noise_rms_and_psd_are_inverse():
@@ -61,8 +65,8 @@ def test_fit_recovers_known_modes_gain_and_noise():
     f, p, src = _record()
     fit = fit_path(f, p, src, (200.0, 12000.0), max_modes=3)
     # frequencies within 1 % (the smoothing leaves the peak where it is; 10 Hz bins), damping and
-    # participation within 15 % (their product sets the peak height, their ratio its width: both seen
-    # through a 150 Hz running median, which widens a 108-416 Hz half-power band a little)
+    # participation within 15 % (their product sets the peak height, their ratio its width: both
+    # seen through a 150 Hz running median, which widens a 108-416 Hz half-power band a little)
     assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
     assert fit.damping == pytest.approx(MODES[1], rel=0.15)
     assert fit.participation == pytest.approx(MODES[2], rel=0.15)
@@ -84,7 +88,8 @@ def test_held_electrical_noise_stays_and_the_rest_is_still_found():
 
 def test_narrow_line_is_reported_not_fitted_as_a_mode():
     # An electrical line of 0.2 m/s^2 rms at 4140 Hz: the modes do not move onto it, and it is
-    # reported with its rms within 10 % (its power spreads over the Hann window's 3 bins, all counted).
+    # reported with its rms within 10 % (its power spreads over the Hann window's 3 bins, all
+    # counted).
     f, p, src = _record(line=(4140.0, 0.2))
     fit = fit_path(f, p, src, (200.0, 12000.0), max_modes=3)
     assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
@@ -108,7 +113,8 @@ def test_flat_path_passes_the_sources_unchanged():
     p = StructuralPath('drive_end', (3000.0, 4000.0), (0.05, 0.03), (0.4, 0.1), 0.5, 0.7, 0.4)
     flat = flat_path(p)
     f = np.linspace(10.0, 20000.0, 300)
-    assert transmissibility(f, flat.modes_hz, flat.damping, flat.participation) == pytest.approx(1.0, abs=1e-12)
+    assert (transmissibility(f, flat.modes_hz, flat.damping, flat.participation)
+            == pytest.approx(1.0, abs=1e-12))
     kept = (flat.name, flat.bearing_gain, flat.drivetrain_gain, flat.structural_noise_m_s2)
     assert kept == ('drive_end', 1.0, 0.7, 0.0)
     flat.check(48000.0)                                  # a valid path of the rig
@@ -125,7 +131,8 @@ def test_record_psd_integrates_to_the_mean_square():
 def test_model_psd_adds_the_noises():
     f = np.array([100.0, 1000.0])
     fit = PathFit([], [], [], 2.0, 1e-4, 1e-6)
-    assert model_psd(f, np.array([1e-3, 0.0]), fit) == pytest.approx([4e-3 + 1e-4 + 1e-6, 1e-4 + 1e-6])
+    assert model_psd(f, np.array([1e-3, 0.0]), fit) == pytest.approx([4e-3 + 1e-4 + 1e-6,
+                                                                      1e-4 + 1e-6])
 
 
 def test_log_median_and_lines_leave_a_smooth_spectrum_alone():
@@ -155,4 +162,5 @@ def test_fitted_document_sets_the_simulated_bearings_gain_in_either_schema():
     assert out['modes'] == [{'frequency_hz': 3000.0, 'damping_ratio': 0.04, 'participation': 0.3}]
     single = {'paths': [{'name': 'de', 'modes': [], 'bearing_gain': 0.5}]}
     assert fitted_document(single, 0, fit, FS, 'rec.mat', 'de')['paths'][0]['bearing_gain'] == 0.8
-    assert per_bearing['paths'][0]['bearing_gains'] == {'de': 0.5, 'fe': 0.1}      # the input is not changed
+    # the input is not changed
+    assert per_bearing['paths'][0]['bearing_gains'] == {'de': 0.5, 'fe': 0.1}

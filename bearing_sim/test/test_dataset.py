@@ -1,4 +1,5 @@
-"""simulate_dataset: matrix validation, case expansion, determinism, resume, local and Dask engines.
+"""simulate_dataset: matrix validation, case expansion, determinism, resume, local and Dask
+engines.
 
 The bags are real simulations (reduced model, 0.2 s records) written by the real bag writer; the
 determinism test compares the sha256 of every file of two independent runs.
@@ -42,7 +43,8 @@ def _cli(*args):
     """simulate_dataset in its own process, importing the packages from the source tree."""
     from srcpath import PACKAGES, ROOT
     env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join([str(ROOT / p) for p in PACKAGES] + [env.get('PYTHONPATH', '')])
+    env['PYTHONPATH'] = os.pathsep.join([str(ROOT / p) for p in PACKAGES]
+                                        + [env.get('PYTHONPATH', '')])
     r = subprocess.run([sys.executable, '-m', 'bearing_sim.simulate_dataset', *map(str, args)],
                        capture_output=True, text=True, timeout=600, env=env)
     return r.returncode, r.stdout, r.stderr
@@ -57,14 +59,16 @@ def _digests(d: Path):
 
 def test_shipped_cwru_matrix_has_the_cwru_cases():
     cases = expand(load_matrix('cwru_stand'))
-    # healthy 1 + inner 3 sizes + outer 3 sizes x 3 clocks + ball 3 sizes = 16 faults, x 4 loads x 3 seeds
+    # healthy 1 + inner 3 sizes + outer 3 sizes x 3 clocks + ball 3 sizes = 16 faults,
+    # x 4 loads x 3 seeds
     assert len(cases) == 16 * 4 * 3
     assert len({c.case_id for c in cases}) == len(cases)
     assert len({c.seed for c in cases}) == len(cases)
     assert all(c.defect_clock is None for c in cases if c.condition != 'outer_race')
     assert {c.defect_clock for c in cases if c.condition == 'outer_race'} == {3.0, 6.0, 12.0}
     assert all(c.defect_diameter_m == 0.0 for c in cases if c.condition == 'healthy')
-    assert {round(c.defect_diameter_m / 2.54e-5, 6) for c in cases if c.condition == 'ball'} == {7.0, 14.0, 21.0}
+    assert ({round(c.defect_diameter_m / 2.54e-5, 6) for c in cases if c.condition == 'ball'}
+            == {7.0, 14.0, 21.0})
 
 
 def test_shipped_seed_matrix_expands():
@@ -112,7 +116,8 @@ def test_cli_bad_matrix_exits_2_before_anything_runs(tmp_path):
 def test_cli_help_names_every_option():
     code, out, _ = _cli('--help')
     assert code == 0
-    for opt in ('-o', '--workers', '--scheduler', '--dry-run', '--list', '--no-progress', 'resume'):
+    for opt in ('-o', '--workers', '--scheduler', '--dry-run', '--list', '--no-progress',
+                'resume'):
         assert opt in out
 
 
@@ -177,16 +182,17 @@ def test_dask_cluster_gives_the_local_bags(tmp_path):
     m = _matrix_file(tmp_path)
     code, _, err = _cli(m, '-o', tmp_path / 'local', '--workers', '1', '--no-progress')
     assert code == 0, err
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host='127.0.0.1',
-                                  dashboard_address=None) as cluster:
-        code, _, err = _cli(m, '-o', tmp_path / 'dask', '--scheduler', cluster.scheduler_address, '--no-progress')
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
+        code, _, err = _cli(m, '-o', tmp_path / 'dask', '--scheduler', cluster.scheduler_address,
+                            '--no-progress')
     assert code == 0, err
     assert _digests(tmp_path / 'dask') == _digests(tmp_path / 'local')
 
 
 def test_unreachable_scheduler_exits_2_naming_it(tmp_path):
-    code, _, err = _cli(_matrix_file(tmp_path), '-o', tmp_path / 'o', '--scheduler', 'tcp://127.0.0.1:9',
-                        '--scheduler-timeout', '2')
+    code, _, err = _cli(_matrix_file(tmp_path), '-o', tmp_path / 'o', '--scheduler',
+                        'tcp://127.0.0.1:9', '--scheduler-timeout', '2')
     assert code == 2 and "cannot reach the Dask scheduler 'tcp://127.0.0.1:9'" in err
 
 
@@ -202,8 +208,8 @@ def test_a_changed_rig_file_is_a_changed_case(tmp_path):
     assert read_manifest(out / 'manifest.csv')[0]['rig_sha256'] == __import__('hashlib').sha256(
         rig.read_bytes()).hexdigest()
     text = rig.read_text()
-    changed = re.sub(r'structural_noise_m_s2: ([0-9.]+)', lambda m: f'structural_noise_m_s2: {float(m[1]) + 0.1}',
-                     text, count=1)
+    changed = re.sub(r'structural_noise_m_s2: ([0-9.]+)',
+                     lambda m: f'structural_noise_m_s2: {float(m[1]) + 0.1}', text, count=1)
     assert changed != text
     rig.write_text(changed)
     with pytest.raises(MatrixError, match='another version of the rig file'):
@@ -213,8 +219,8 @@ def test_a_changed_rig_file_is_a_changed_case(tmp_path):
 def test_shipped_seed_gearbox_matrix_runs(tmp_path):
     """Two cases of the shipped seed-gearbox matrix, shortened: the speed axis reaches the bag."""
     doc = yaml.safe_load((PKG / 'config' / 'datasets' / 'seed_gearbox.yaml').read_text())
-    doc.update(conditions=['outer_race'], defect_sizes_m=[0.001], motor_speeds_rpm=[500, 1500], seeds=1,
-               duration_s=0.2, settle_s=0.1)
+    doc.update(conditions=['outer_race'], defect_sizes_m=[0.001], motor_speeds_rpm=[500, 1500],
+               seeds=1, duration_s=0.2, settle_s=0.1)
     res = run_dataset(expand(parse_matrix(doc, 'seed_gearbox.yaml')), tmp_path, workers=1)
     assert not any(r.error for r in res), [r.error for r in res]
     rows = {r['case_id']: r for r in read_manifest(tmp_path / 'manifest.csv')}
@@ -222,21 +228,24 @@ def test_shipped_seed_gearbox_matrix_runs(tmp_path):
     assert set(rows) == {'OR039@6_nominal_500rpm_s0', 'OR039@6_nominal_1500rpm_s0'}
     # the monitored shaft turns at the motor speed / 2.5 (the first stage, 32:80)
     for r in rows.values():
-        assert float(r['shaft_speed_rpm']) == pytest.approx(float(r['motor_speed_rpm']) * 32 / 80, rel=1e-9)
+        assert float(r['shaft_speed_rpm']) == pytest.approx(float(r['motor_speed_rpm']) * 32 / 80,
+                                                            rel=1e-9)
 
 
 def test_sigterm_stops_the_run_and_a_second_run_finishes_it_with_the_same_bags(tmp_path):
     """A real interruption: SIGTERM to simulate_dataset while its two workers write bags."""
     import signal
     import time
-    # 16 cases of 1.1 simulated s: > 1 s of work left when the first case is complete, even at 15 s/s
+    # 16 cases of 1.1 simulated s: > 1 s of work left when the first case is complete,
+    # even at 15 s/s
     m = _matrix_file(tmp_path, conditions=['healthy', 'inner_race', 'outer_race', 'ball'],
                      loads=['0 hp', '1 hp', '2 hp', '3 hp'], duration_s=1.0)
     from srcpath import PACKAGES, ROOT
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / p) for p in PACKAGES]
                                                       + [os.environ.get('PYTHONPATH', '')]))
     out = tmp_path / 'out'
-    proc = subprocess.Popen([sys.executable, '-m', 'bearing_sim.simulate_dataset', str(m), '-o', str(out),
+    proc = subprocess.Popen([sys.executable, '-m', 'bearing_sim.simulate_dataset', str(m), '-o',
+                             str(out),
                              '--workers', '2'], stderr=subprocess.PIPE, text=True, env=env)
     t_end = time.monotonic() + 300
     while time.monotonic() < t_end and not any((out / '.cases').glob('*.json')):

@@ -7,8 +7,8 @@ from bearing_common.catalog import load_bearing
 from bearing_sim.health import defect_fields, health_defect, updated_health
 
 ER16K = load_bearing('ER16K')
-H0 = {'condition': 'healthy', 'defect_diameter_m': 2e-3, 'defect_depth_m': 0.2e-3, 'defect_width_m': 0.0,
-      'defect_angle_rad': -math.pi / 2}
+H0 = {'condition': 'healthy', 'defect_diameter_m': 2e-3, 'defect_depth_m': 0.2e-3,
+      'defect_width_m': 0.0, 'defect_angle_rad': -math.pi / 2}
 
 
 def test_healthy_has_no_defect_and_zero_fields():

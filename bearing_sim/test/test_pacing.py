@@ -28,7 +28,8 @@ def test_real_time_step_waits_for_the_block_end_then_computes_a_covered_block():
     sched, track = _schedule(), ShaftSpeedTrack()
     track.add(0.0, 10.0, 25.0)
     track.add(0.2, 10.0, 25.0)
-    assert real_time_step(sched, track, int(0.05 * NS), 0.0) == (False, None)    # not due before 0.1 s
+    # not due before 0.1 s
+    assert real_time_step(sched, track, int(0.05 * NS), 0.0) == (False, None)
     assert real_time_step(sched, track, int(0.1 * NS), 0.0) == (True, None)
 
 
@@ -43,7 +44,8 @@ def test_real_time_step_holds_the_speed_once_states_are_stale_and_warns_once():
     assert compute and 'holding 12.000 rad/s' in warning and 'block needs 0.100 s' in warning
     assert track.covers(0.0, 0.1) and sched.holding
     sched.advance()
-    compute, warning = real_time_step(sched, track, int(0.7 * NS), math.inf)    # still holding: no new warning
+    # still holding: no new warning
+    compute, warning = real_time_step(sched, track, int(0.7 * NS), math.inf)
     assert compute and warning is None
 
 
@@ -55,9 +57,12 @@ def test_no_other_clock_publisher_passes():
 
 def test_a_named_second_owner_is_refused_at_once_naming_it():
     c = ClockOwnerCheck(('/', 'simulation'))
-    with pytest.raises(ParameterError, match=r'another node publishes /clock on this domain \(/player\); only one'):
+    with pytest.raises(
+            ParameterError,
+            match=r'another node publishes /clock on this domain \(/player\); only one'):
         c.look([('/', 'simulation'), ('/', 'player')], 0.0)
-    with pytest.raises(ParameterError, match=r'\(/simulation\)'):           # a second node of the same name
+    # a second node of the same name
+    with pytest.raises(ParameterError, match=r'\(/simulation\)'):
         ClockOwnerCheck(('/', 'simulation')).look([('/', 'simulation'), ('/', 'simulation')], 0.0)
 
 
@@ -80,12 +85,14 @@ def test_watch_looks_until_the_deadline_and_sleeps_between_looks():
 
     def sleep(dt):
         t[0] += dt
-    ClockOwnerCheck(('/', 'simulation')).watch(publishers, 0.3, now=lambda: t[0], sleep=sleep, period_s=0.1)
+    ClockOwnerCheck(('/', 'simulation')).watch(publishers, 0.3, now=lambda: t[0], sleep=sleep,
+                                               period_s=0.1)
     assert looks == pytest.approx([0.0, 0.1, 0.2, 0.3])
     t[0] = 0.0
     with pytest.raises(ParameterError):
-        ClockOwnerCheck(('/', 'simulation')).watch(lambda: [('/', 'player')] if t[0] >= 0.2 else [], 1.0,
-                                                    now=lambda: t[0], sleep=sleep, period_s=0.1)
+        ClockOwnerCheck(('/', 'simulation')).watch(
+            lambda: [('/', 'player')] if t[0] >= 0.2 else [], 1.0, now=lambda: t[0], sleep=sleep,
+            period_s=0.1)
 
 
 def test_fast_clock_starts_at_zero_with_its_consumers_and_only_moves_forward():

@@ -22,34 +22,42 @@ def _yaml_params(node: str) -> dict:
     return out
 
 
-@pytest.mark.parametrize('node, table', [('speed_profile', SPEED_PROFILE), ('simulation', SIMULATION)])
+@pytest.mark.parametrize('node, table',
+                         [('speed_profile', SPEED_PROFILE), ('simulation', SIMULATION)])
 def test_rig_yaml_lists_every_parameter_with_its_default(node, table):
     given = _yaml_params(node)
     declared = {p.name: p.default for p in table}
-    assert set(given) == set(declared), f'{node}: rig.yaml and the node differ in {set(given) ^ set(declared)}'
+    assert set(given) == set(declared), \
+        f'{node}: rig.yaml and the node differ in {set(given) ^ set(declared)}'
     for name, default in declared.items():
         if name == 'preset':        # the file selects a preset; the node default is none
             assert default == '' and given[name] in preset_names()
             continue
-        assert given[name] == pytest.approx(default), f'{node}.{name}: rig.yaml {given[name]!r}, node {default!r}'
+        assert given[name] == pytest.approx(default), \
+            f'{node}.{name}: rig.yaml {given[name]!r}, node {default!r}'
 
 
 @pytest.mark.parametrize('table', [SPEED_PROFILE, SIMULATION])
 def test_docs_parameter_tables_name_every_parameter(table):
     doc = (ROOT / 'docs' / 'rig.md').read_text()
-    in_tables = set(re.findall(r'^\|[^|]*?`(\w+)`', doc, re.M)) | set(re.findall(r'`(\w+)`(?=[^|\n]*\|)', doc))
+    in_tables = (set(re.findall(r'^\|[^|]*?`(\w+)`', doc, re.M))
+                 | set(re.findall(r'`(\w+)`(?=[^|\n]*\|)', doc)))
     missing = [p.name for p in table if p.name not in in_tables]
     assert not missing, f'docs/rig.md has no table row for {missing}'
 
 
 def test_gearbox_has_one_source():
-    """Both nodes declare the same gear_teeth entry, and the seed ratio constant is its first stage."""
-    assert sum(p is GEAR_TEETH for p in SPEED_PROFILE) == 1 and sum(p is GEAR_TEETH for p in SIMULATION) == 1
+    """Both nodes declare the same gear_teeth entry, and the seed ratio constant is its first
+    stage."""
+    assert (sum(p is GEAR_TEETH for p in SPEED_PROFILE) == 1
+            and sum(p is GEAR_TEETH for p in SIMULATION) == 1)
     assert not any(p.name == 'first_stage_ratio' for p in SPEED_PROFILE)
-    assert SEED_FIRST_STAGE_RATIO == Gearbox.from_teeth(GEAR_TEETH.default).first_stage_ratio == 80 / 32
+    assert (SEED_FIRST_STAGE_RATIO == Gearbox.from_teeth(GEAR_TEETH.default).first_stage_ratio
+            == 80 / 32)
     doc = yaml.safe_load((config_dir() / 'rig.yaml').read_text())
     assert 'gear_teeth' in doc['/**']['ros__parameters']
-    assert all('gear_teeth' not in doc[f'/**/{n}']['ros__parameters'] for n in ('speed_profile', 'simulation'))
+    assert all('gear_teeth' not in doc[f'/**/{n}']['ros__parameters']
+               for n in ('speed_profile', 'simulation'))
 
 
 def test_config_dir_is_the_source_tree_when_run_from_it():
@@ -71,10 +79,13 @@ def test_simulation_defaults_are_the_rig_library_defaults():
 def test_every_rig_field_maps_to_a_simulation_parameter():
     names = set(DEFAULTS)
     fields = [f.name for f in dataclasses.fields(RigConfig) if f.name not in ('streams', 'paths')]
-    fields += [f'paths.housing.{k}' for k in ('modes_hz', 'damping', 'participation', 'structural_noise_m_s2')]
-    fields += [f'{s.sensor_id}.{k}' for s in RigConfig().streams for k in ('rate_hz', 'sensor_model')]
+    fields += [f'paths.housing.{k}'
+               for k in ('modes_hz', 'damping', 'participation', 'structural_noise_m_s2')]
+    fields += [f'{s.sensor_id}.{k}' for s in RigConfig().streams
+               for k in ('rate_hz', 'sensor_model')]
     fields += ['uniaxial.axes']
-    assert all(parameter_of(f) in names for f in fields), [f for f in fields if parameter_of(f) not in names]
+    assert all(parameter_of(f) in names for f in fields), \
+        [f for f in fields if parameter_of(f) not in names]
 
 
 @pytest.mark.parametrize('name, value', [

@@ -2,18 +2,27 @@
 import pytest
 
 from bearing_common.status import OK, WARN
-from bearing_sim.timing import CHECK_BLOCKS, CHECK_S, LATE_WINDOW_S, REMEDIES, WARN_RATIO, StreamTiming
+from bearing_sim.timing import (
+    CHECK_BLOCKS,
+    CHECK_S,
+    LATE_WINDOW_S,
+    REMEDIES,
+    WARN_RATIO,
+    StreamTiming,
+)
 
 NAME, HW = '/rig1/simulation: stream timing', 'rig1/daq'
 T = 0.1
 
 
 def run(timing, walls, t0=100.0, late=None, cpu=None):
-    """Feed blocks that take ``walls`` [s] each (back to back from ``t0``); the warnings returned."""
+    """Feed blocks that take ``walls`` [s] each (back to back from ``t0``); the warnings
+    returned."""
     now, out = t0, []
     for i, w in enumerate(walls):
         now += max(w, T)
-        out.append(timing.block(w, w if cpu is None else cpu, 0.0 if late is None else late[i], now))
+        out.append(
+            timing.block(w, w if cpu is None else cpu, 0.0 if late is None else late[i], now))
     return now, out
 
 
@@ -28,7 +37,8 @@ def test_before_the_stream_and_while_measuring_it_is_ok():
     now, warns = run(t, [0.09] * (CHECK_BLOCKS - 1))
     assert warns == [None] * (CHECK_BLOCKS - 1)              # 90 % but not decided yet
     st = t.status(NAME, HW, now)
-    assert st.level == OK and st.message == f'measuring the compute per block ({CHECK_BLOCKS - 1} of 10 blocks)'
+    assert (st.level == OK
+            and st.message == f'measuring the compute per block ({CHECK_BLOCKS - 1} of 10 blocks)')
 
 
 def test_a_cheap_stream_is_ok_with_its_ratio():
@@ -43,12 +53,14 @@ def test_a_cheap_stream_is_ok_with_its_ratio():
 def test_an_expensive_stream_warns_once_at_the_check_naming_ratio_and_remedies():
     t = StreamTiming(T)
     now, warns = run(t, [0.08] * 30)
-    assert [i for i, w in enumerate(warns) if w] == [CHECK_BLOCKS - 1]       # once, at the 10th block
+    # once, at the 10th block
+    assert [i for i, w in enumerate(warns) if w] == [CHECK_BLOCKS - 1]
     w = warns[CHECK_BLOCKS - 1]
     assert 'takes 80 % of its period' in w and 'more than 70 %' in w and REMEDIES in w
     assert 'model_mode:=reduced' in w and 'fast_clock:=true' in w and 'fewer rigs per machine' in w
     st = t.status(NAME, HW, now)
-    assert st.level == WARN and st.message.startswith('cannot keep up: a block takes 80 % of its period (> 70 %')
+    assert st.level == WARN and st.message.startswith('cannot keep up: a block takes 80 % of its '
+                                                      'period (> 70 %')
     assert values(st)['compute_ratio'] == '0.800'
 
 
@@ -91,8 +103,9 @@ def test_late_blocks_warn_from_more_than_one_percent_of_a_minute(lates, level):
     st = t.status(NAME, HW, now)
     assert st.level == level and values(st)['late_blocks'] == str(len(lates))
     if level == WARN:
-        assert st.message.startswith('7 blocks late in the last 60 s (worst 250 ms after its end) while a block '
-                                     'takes 10 % of its period: the process waited for the CPU')
+        assert st.message.startswith('7 blocks late in the last 60 s (worst 250 ms after its '
+                                     'end) while a block takes 10 % of its period: the process '
+                                     'waited for the CPU')
     # ... and the window moves on: OK again LATE_WINDOW_S later, the total kept
     st = t.status(NAME, HW, now + LATE_WINDOW_S + 0.1)
     assert st.level == OK and values(st)['late_blocks'] == str(len(lates))
@@ -110,7 +123,8 @@ def test_fast_clock_mode_has_no_deadline():
     now, warns = run(t, [0.2] * 20)
     st = t.status(NAME, HW, now)
     assert not any(warns) and st.level == OK
-    assert st.message == 'fast /clock mode (no deadline): a block takes 200 % of its period, 0.5x real time'
+    assert (st.message
+            == 'fast /clock mode (no deadline): a block takes 200 % of its period, 0.5x real time')
 
 
 def test_warn_ratio_is_seventy_percent():

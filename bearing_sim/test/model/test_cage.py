@@ -6,7 +6,11 @@ import pytest
 from scipy.optimize import brentq
 
 from bearing_common.catalog import load_bearing
-from bearing_sim.model.cage import bearing_cage_pocket_stiffness, cage_bar_length, cage_pocket_stiffness
+from bearing_sim.model.cage import (
+    bearing_cage_pocket_stiffness,
+    cage_bar_length,
+    cage_pocket_stiffness,
+)
 from bearing_sim.model.hertz import ball_flat_stiffness
 from bearing_sim.model.kernels import series_hertz_deflection, series_hertz_deflection_from
 
@@ -76,6 +80,7 @@ def test_warm_started_series_root_is_the_root(start):
     # below or above the root (start x the root; 0 = cold start) it lands on the root
     ratio = 9.6e9 / 3.2e6       # ER16K: pocket Hertz constant / bar stiffness [m^-1/2]
     for delta in (1e-9, 1e-7, 3e-6, 5e-5):
-        root = brentq(lambda x, d=delta: x + ratio * x ** 1.5 - d, 0.0, delta, xtol=1e-22, rtol=1e-15)
+        root = brentq(lambda x, d=delta: x + ratio * x ** 1.5 - d, 0.0, delta, xtol=1e-22,
+                      rtol=1e-15)
         warm = series_hertz_deflection_from(delta, ratio, start * root)
         assert warm == pytest.approx(root, rel=1e-9), delta

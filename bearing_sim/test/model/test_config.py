@@ -26,7 +26,8 @@ def test_bad_config_names_the_parameter(kw, word):
 def test_unknown_bearing_lists_the_valid_names():
     with pytest.raises(ValueError) as exc:
         ModelConfig(bearing='6205')
-    assert 'ER16K' in str(exc.value) and 'SKF_6205_2RS' in str(exc.value) and 'MFPT_NICE' in str(exc.value)
+    assert ('ER16K' in str(exc.value) and 'SKF_6205_2RS' in str(exc.value)
+            and 'MFPT_NICE' in str(exc.value))
 
 
 def test_ball_diameter_not_below_pitch_diameter_is_rejected(tmp_path):
@@ -78,14 +79,16 @@ def test_bad_sample_count(model):
         model.advance(0, [0.0], [1.0])
 
 
-def test_diagnostics_only_catalog_entry_is_refused_naming_the_missing_fields(tmp_path, monkeypatch):
+def test_diagnostics_only_catalog_entry_is_refused_naming_the_missing_fields(tmp_path,
+                                                                             monkeypatch):
     import yaml
     p = tmp_path / 'user.yaml'
     p.write_text(yaml.safe_dump({'bearings': {'FAN': {
         'element_type': 'ball', 'num_elements': 8, 'element_diameter_m': 6.7e-3,
         'pitch_diameter_m': 28.5e-3, 'contact_angle_rad': 0.0}}}))
     monkeypatch.setenv('BEARING_CATALOG', str(p))
-    with pytest.raises(ValueError, match=r"bearing: bearing 'FAN' .*user.yaml.* diagnostics-only entry: "
+    with pytest.raises(ValueError,
+                       match=r"bearing: bearing 'FAN' .*user.yaml.* diagnostics-only entry: "
                                          r'the physics model also needs inner_groove_radius_m'):
         ModelConfig(bearing='FAN')
 

@@ -35,7 +35,8 @@ def test_contact_wider_than_the_pit_bridges_it():
     point = spall_drop(0.0, half, depth, r)
     wide = contact_drop(0.0, half, depth, r, b)
     assert point == pytest.approx(half ** 2 / (2 * r), rel=1e-3)
-    assert wide == pytest.approx(half ** 3 / (4 * r * b) * (1 - half ** 2 / (10 * b ** 2)), rel=0.01)
+    assert wide == pytest.approx(half ** 3 / (4 * r * b) * (1 - half ** 2 / (10 * b ** 2)),
+                                 rel=0.01)
     assert wide < 0.45 * point
     # the contact feels the pit before its centre reaches it, and not beyond h + b
     assert contact_drop(half + 0.5 * b, half, depth, r, b) > 0.0

@@ -23,7 +23,8 @@ def test_half_width_of_sphere_on_flat_is_classical_hertz():
     d, f = 7.9375e-3, 100.0
     e_star = E / (2 * (1 - NU ** 2))
     a = (3 * f * (d / 2) / (4 * e_star)) ** (1 / 3)
-    assert contact_half_width_coefficient(4 / d, 0.0, E, NU) * f ** (1 / 3) == pytest.approx(a, rel=1e-9)
+    assert (contact_half_width_coefficient(4 / d, 0.0, E, NU) * f ** (1 / 3)
+            == pytest.approx(a, rel=1e-9))
 
 
 @pytest.mark.parametrize('outer', [False, True])
@@ -72,12 +73,12 @@ def test_traction_knee_limits():
     lub = b.lubricant
     knee, mu = lub.traction_sr_knee, lub.traction_mu_max
     u = 0.5
-    s_heavy = kn.traction_knee(knee, mu, 240.0 ** (1 / 3), u ** -0.33, c_h, c_p, lub.dynamic_viscosity_pa_s,
-                               lub.pressure_viscosity_pa_inv)
+    s_heavy = kn.traction_knee(knee, mu, 240.0 ** (1 / 3), u ** -0.33, c_h, c_p,
+                               lub.dynamic_viscosity_pa_s, lub.pressure_viscosity_pa_inv)
     assert s_heavy == pytest.approx(knee, rel=1e-3)
     q = 1.0
-    s_light = kn.traction_knee(knee, mu, q ** (1 / 3), u ** -0.33, c_h, c_p, lub.dynamic_viscosity_pa_s,
-                               lub.pressure_viscosity_pa_inv)
+    s_light = kn.traction_knee(knee, mu, q ** (1 / 3), u ** -0.33, c_h, c_p,
+                               lub.dynamic_viscosity_pa_s, lub.pressure_viscosity_pa_inv)
     # independent: b and a = kappa b from Hertz, h from Hamrock-Dowson, eta from Barus
     s, f = ball_race_curvatures(b.element_diameter_m, b.inner_raceway_diameter_m,
                                 b.inner_groove_radius_m, outer=False)
@@ -111,7 +112,8 @@ def test_ball_diameters_follow_the_grade_and_the_seed():
     starts with a larger load (static equilibrium)."""
     w = [62.8]
     def radii(seed, v=0.5e-6):
-        m = BearingModel(ModelConfig(output_rate_hz=25600.0, seed=seed, ball_diameter_variation_m=v))
+        m = BearingModel(
+            ModelConfig(output_rate_hz=25600.0, seed=seed, ball_diameter_variation_m=v))
         m.advance(1, [0.0], w)
         return m._B[:, kn.B_DR].copy()
     r0 = radii(0)

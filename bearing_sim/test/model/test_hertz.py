@@ -23,7 +23,8 @@ def test_sphere_on_flat_equals_classical_hertz():
     # F = 4/3 E* sqrt(R) delta^1.5, 1/E* = 2 (1 - nu^2) / E (Johnson, Contact Mechanics, Eq. 4.22)
     d = 7.9375e-3
     e_star = E / (2 * (1 - NU ** 2))
-    assert ball_flat_stiffness(d, E, NU) == pytest.approx(4 / 3 * e_star * math.sqrt(d / 2), rel=1e-9)
+    assert ball_flat_stiffness(d, E, NU) == pytest.approx(4 / 3 * e_star * math.sqrt(d / 2),
+                                                          rel=1e-9)
 
 
 def test_ellipticity_round_trip():

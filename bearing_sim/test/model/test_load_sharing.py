@@ -13,7 +13,8 @@ def test_stribeck_zero_clearance():
     # Stribeck: Q_max ~ 4.37 F_r / Z; 9 discrete balls, one at the bottom:
     # F_r = Q_max (1 + 2 cos(40)^2.5 + 2 cos(80)^2.5) -> Q_max Z / F_r = 4.385
     loads, e = ball_loads(1000.0, 1e10, 9)
-    expected = 9 / (1 + 2 * math.cos(math.radians(40)) ** 2.5 + 2 * math.cos(math.radians(80)) ** 2.5)
+    expected = 9 / (1 + 2 * math.cos(math.radians(40)) ** 2.5
+                    + 2 * math.cos(math.radians(80)) ** 2.5)
     assert loads.max() * 9 / 1000.0 == pytest.approx(expected, rel=1e-6)
     assert loads.max() * 9 / 1000.0 == pytest.approx(4.37, rel=0.01)
     # deflection of the bottom ball: Q = K delta^1.5

@@ -42,8 +42,8 @@ def test_seed_rig_file_gives_bit_identical_streams():
     a = _run(RigConfig(seed=4), dict(bearing='ER16K', radial_load_n=500.0, defect=defect, seed=4,
                                      mode='reduced'))
     cfg = RigConfig(**{**rig.config.__dict__, 'seed': 4})
-    b = _run(cfg, dict(bearing=rig.monitored.catalog, radial_load_n=rig.load().radial_load_n, defect=defect,
-                       seed=4, mode='reduced', **rig.mount()))
+    b = _run(cfg, dict(bearing=rig.monitored.catalog, radial_load_n=rig.load().radial_load_n,
+                       defect=defect, seed=4, mode='reduced', **rig.mount()))
     for x, y in zip(a, b):
         assert x.keys() == y.keys()
         for sid in x:
@@ -63,14 +63,19 @@ def test_cwru_stand_positions_see_different_paths():
     chain = RigChain(RigConfig(**{**cfg.__dict__, 'sensor_noise': False, 'paths': tuple(
         type(p)(**{**p.__dict__, 'structural_noise_m_s2': 0.0}) for p in cfg.paths)}))
     t = np.arange(chain.n_model) / cfg.model_rate_hz
-    bearing = np.stack([np.zeros_like(t), 10.0 * np.sin(2 * np.pi * 3000.0 * t)], axis=1)   # 3 kHz vertical
+    # 3 kHz vertical
+    bearing = np.stack([np.zeros_like(t), 10.0 * np.sin(2 * np.pi * 3000.0 * t)], axis=1)
     x = chain.process(bearing, np.full(chain.n_model, 188.0))['uniaxial'][:, 600:]
     rms = x.std(axis=1)
     assert rms[0] > 3 * rms[1] > 0 and rms[1] > rms[2] > 0     # the bearing is under drive_end
-    fe = rig.simulating('fan_end')                               # a fan-end fault: the other bearing
-    assert fe.monitored.catalog == 'SKF_6203_2RS' and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05]
-    assert [p.bearing_gain for p in cfg.paths] == [1.0027, 0.1, 0.05]     # drive end: rig_calibrate's fit
-    with pytest.raises(ValueError, match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
+    # a fan-end fault: the other bearing
+    fe = rig.simulating('fan_end')
+    assert (fe.monitored.catalog == 'SKF_6203_2RS'
+            and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05])
+    # drive end: rig_calibrate's fit
+    assert [p.bearing_gain for p in cfg.paths] == [1.0027, 0.1, 0.05]
+    with pytest.raises(ValueError,
+                       match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
         rig.simulating('motor_end')
 
 
@@ -106,28 +111,34 @@ def _edit(path, value):
 
 
 @pytest.mark.parametrize('path, value, field, words', [
-    ('paths[0].modes[0].dampin', 0.03, 'paths[0].modes[0].dampin', ['unknown field', "did you mean 'damping_ratio'"]),
+    ('paths[0].modes[0].dampin', 0.03, 'paths[0].modes[0].dampin',
+     ['unknown field', "did you mean 'damping_ratio'"]),
     ('drivetrain.stagez', [], 'drivetrain.stagez', ['unknown field']),
-    ('paths[0].modes[1].frequency_hz', 30000.0, 'paths[0].modes[1].frequency_hz', ['out of range', 'Hz']),
+    ('paths[0].modes[1].frequency_hz', 30000.0, 'paths[0].modes[1].frequency_hz',
+     ['out of range', 'Hz']),
     ('paths[0].modes[0].damping_ratio', 1.5, 'paths[0].modes[0].damping_ratio', ['out of range']),
-    ('load.settings[0].radial_load_n', -5.0, 'load.settings[0].radial_load_n', ['out of range', 'N']),
-    ('load.settings[0].motor_speed_rpm', '1500 rpm', 'load.settings[0].motor_speed_rpm', ['not a finite number']),
-    ('streams[1].sensor_model', 'IMI_999', 'streams[1].sensor_model', ['not one of', 'IMI_608A11']),
+    ('load.settings[0].radial_load_n', -5.0, 'load.settings[0].radial_load_n',
+     ['out of range', 'N']),
+    ('load.settings[0].motor_speed_rpm', '1500 rpm', 'load.settings[0].motor_speed_rpm',
+     ['not a finite number']),
+    ('streams[1].sensor_model', 'IMI_999', 'streams[1].sensor_model',
+     ['not one of', 'IMI_608A11']),
     ('streams[1].rate_hz', 30000.0, 'streams[1].rate_hz', ['must divide the model rate']),
     ('streams[0].channels[0].position', 'lid', 'streams[0].channels[0].position', ["'housing'"]),
     ('bearings[0].catalog', 'NOPE', 'bearings[0].catalog', ['not in the bearing catalog']),
     ('bearings[0].monitored', False, 'bearings', ['exactly one']),
-    ('paths[0].bearing_gains', {'intermediat': 1.0}, 'paths[0].bearing_gains.intermediat', ["'intermediate'"]),
+    ('paths[0].bearing_gains', {'intermediat': 1.0}, 'paths[0].bearing_gains.intermediat',
+     ["'intermediate'"]),
     ('drivetrain.shaft_1x_m_s2', [0.2, 0.3], 'drivetrain.shaft_1x_m_s2', ['give 3 amplitudes']),
     ('drivetrain.stages', [[32, 80], [48, 5]], 'drivetrain.stages[1][1]', ['out of range']),
     ('drivetrain.monitored_shaft', 'lay', 'drivetrain.monitored_shaft', ['not one of the shafts']),
     ('load.default', 'heavy', 'load.default', ['nominal']),
     ('name', KeyError, 'name', ['missing']),
     ('rig_file_version', 2, 'rig_file_version', ['version 1']),
-    ('paths[0].lines', [{'frequency_hz': 30000.0, 'amplitude_m_s2': 0.1}], 'paths[0].lines[0].frequency_hz',
-     ['out of range', 'Hz']),
-    ('paths[0].lines', [{'frequency_hz': 100.0, 'amplitude_m_s2': -0.1}], 'paths[0].lines[0].amplitude_m_s2',
-     ['out of range', 'm/s^2']),
+    ('paths[0].lines', [{'frequency_hz': 30000.0, 'amplitude_m_s2': 0.1}],
+     'paths[0].lines[0].frequency_hz', ['out of range', 'Hz']),
+    ('paths[0].lines', [{'frequency_hz': 100.0, 'amplitude_m_s2': -0.1}],
+     'paths[0].lines[0].amplitude_m_s2', ['out of range', 'm/s^2']),
     ('paths[0].lines', [{'frequency_hz': 100.0, 'amplitude': 0.1}], 'paths[0].lines[0].amplitude',
      ['unknown field', "did you mean 'amplitude_m_s2'"]),
 ])
@@ -140,7 +151,8 @@ def test_invalid_fields_are_named_by_their_dotted_path(path, value, field, words
 
 
 def test_unknown_rig_name_lists_the_shipped_rigs(tmp_path):
-    with pytest.raises(RigFileError, match='unknown rig name; shipped rigs: .*cwru_stand.*seed_gearbox'):
+    with pytest.raises(RigFileError,
+                       match='unknown rig name; shipped rigs: .*cwru_stand.*seed_gearbox'):
         load_rig('cwru')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('name: [unclosed\n')
@@ -167,7 +179,8 @@ def test_tonal_lines_reach_their_streams_only(rate):
         type(p)(**{**p.__dict__, 'structural_noise_m_s2': 0.0}) for p in cfg.paths)})
     chain = RigChain(cfg)
     zero = np.zeros((chain.n_model, 2))
-    out = np.concatenate([chain.process(zero, np.full(chain.n_model, 188.0))['uniaxial'] for _ in range(4)], axis=1)
+    out = np.concatenate(
+        [chain.process(zero, np.full(chain.n_model, 188.0))['uniaxial'] for _ in range(4)], axis=1)
     x, fan = (out[c, out.shape[1] // 4:].astype(float) for c in (0, 1))
     assert _line_rms(x, rate, 160.0) == pytest.approx(0.0778, rel=0.01)
     if rate == 48000.0:

@@ -3,7 +3,12 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bearing_sim.rig.gearbox import Gearbox, drivetrain_table, drivetrain_vibration, number_of_phases
+from bearing_sim.rig.gearbox import (
+    Gearbox,
+    drivetrain_table,
+    drivetrain_vibration,
+    number_of_phases,
+)
 from bearing_sim.rig.housing import HousingModes, second_order_highpass_sos
 from bearing_sim.rig.kernels import sincos
 from bearing_sim.rig.resample import DaqDecimator, daq_fir
@@ -33,7 +38,8 @@ def test_drivetrain_lines_equal_the_complex_exponentials_they_replace():
     theta = 1234.5 + np.cumsum(w) / FS
     ph = np.random.default_rng(1).uniform(0, 2 * np.pi, number_of_phases(3, 2))
     x = drivetrain_vibration(theta, w, g, (0.2, 0.3, 0.15), 3, (2.0, 1.2), 2, 0.2, 62.8, ph)
-    orders, coef, mesh_shafts, mesh_dirs = drivetrain_table(g, (0.2, 0.3, 0.15), 3, (2.0, 1.2), 2, ph)
+    orders, coef, mesh_shafts, mesh_dirs = drivetrain_table(g, (0.2, 0.3, 0.15), 3, (2.0, 1.2), 2,
+                                                            ph)
     z = np.exp(1j * orders[:, None] * theta[None, :])
     line = [sum(coef[k, h] * z[k] ** (h + 1) for h in range(coef.shape[1])) for k in range(5)]
     scale = (w / 62.8) ** 2
@@ -69,7 +75,8 @@ def test_accelerometer_is_scipy_sosfilt_bit_for_bit(name):
     p, zi = acc.projection, np.zeros((acc.sos.shape[0], 2, 2))
     for a in range(0, x.shape[0], 5120):
         blk = x[a:a + 5120]
-        y, zi = signal.sosfilt(acc.sos, blk[:, :1] * p[:, 0] + blk[:, 1:2] * p[:, 1] + blk[:, 2:] * p[:, 2],
+        y, zi = signal.sosfilt(acc.sos,
+                               blk[:, :1] * p[:, 0] + blk[:, 1:2] * p[:, 1] + blk[:, 2:] * p[:, 2],
                                axis=0, zi=zi)
         y = np.clip(y * acc.gain + rng.normal(0.0, acc.noise_rms, y.shape), -acc.model.range_m_s2,
                     acc.model.range_m_s2)

@@ -12,7 +12,13 @@ from bearing_sim.rig.errors import RigConfigError
 from bearing_sim.rig.gearbox import Gearbox, drivetrain_vibration, number_of_phases
 from bearing_sim.rig.housing import HousingModes, housing_transmissibility
 from bearing_sim.rig.resample import DaqDecimator, numtaps_for
-from bearing_sim.rig.sensors import SENSOR_MODELS, Accelerometer, sensor_model, sensor_response, sensor_sos
+from bearing_sim.rig.sensors import (
+    SENSOR_MODELS,
+    Accelerometer,
+    sensor_model,
+    sensor_response,
+    sensor_sos,
+)
 from bearing_sim.rig.speed_track import ShaftSpeedTrack
 
 FS = 51200.0
@@ -27,7 +33,8 @@ def _line_amplitude(x, fs, f):
 
 def test_gearbox_ratios_and_mesh_orders():
     g = Gearbox.from_teeth([32, 80, 48, 72])
-    assert g == Gearbox() and g.first_stage_ratio == g.motor_ratio == 2.5   # seed: motor 1500 -> shaft 600 rpm
+    # seed: motor 1500 -> shaft 600 rpm
+    assert g == Gearbox() and g.first_stage_ratio == g.motor_ratio == 2.5
     assert g.shaft_orders()['output'] == pytest.approx(48 / 72)
     assert g.mesh_orders() == (80.0, 48.0)   # mesh 1 = z1 f_in = z2 f_int
     with pytest.raises(ValueError, match='z3'):
@@ -35,12 +42,14 @@ def test_gearbox_ratios_and_mesh_orders():
 
 
 def test_direct_drive_and_other_monitored_shafts():
-    d = Gearbox.from_teeth([])                       # the CWRU stand: the motor shaft carries the bearings
+    d = Gearbox.from_teeth([])                       # the CWRU stand: the motor
+                                                     # shaft carries the bearings
     assert d.shaft_names == ('motor',) and d.motor_ratio == 1.0 and d.mesh_orders() == ()
     o = Gearbox(((20, 60),), monitored_shaft=1)      # one 3:1 stage, bearing on the output shaft
     assert o.motor_ratio == 3.0 and o.mesh_orders() == (60.0,)   # mesh = z_driven f_output
     i = Gearbox(((20, 60),), monitored_shaft=0)      # the same, bearing on the input shaft
-    assert i.shaft_orders() == {'input': 1.0, 'output': pytest.approx(1 / 3)} and i.mesh_orders() == (20.0,)
+    assert (i.shaft_orders() == {'input': 1.0, 'output': pytest.approx(1 / 3)}
+            and i.mesh_orders() == (20.0,))
     with pytest.raises(RigConfigError, match='monitored shaft 2'):
         Gearbox(((20, 60),), monitored_shaft=2)
 
@@ -49,10 +58,12 @@ def test_drivetrain_lines_sit_at_shaft_orders_and_mesh_with_sidebands():
     g = Gearbox()
     f_int = 10.0                                   # 600 rpm
     w = 2 * np.pi * f_int
-    n = int(3 * FS)                                # 3 s: 1/3 Hz bins, every line (6.67 Hz output shaft too) on a bin
+    # 3 s: 1/3 Hz bins, every line (6.67 Hz output shaft too) on a bin
+    n = int(3 * FS)
     t = np.arange(n) / FS
     ph = np.zeros(number_of_phases(3, 3))
-    x = drivetrain_vibration(w * t, np.full(n, w), g, (0.05, 0.08, 0.04), 3, (0.5, 0.3), 3, 0.2, w, ph)
+    x = drivetrain_vibration(w * t, np.full(n, w), g, (0.05, 0.08, 0.04), 3, (0.5, 0.3), 3, 0.2, w,
+                             ph)
     # Intermediate shaft 1x: 0.08 in x and in y (rotating: full amplitude on each radial axis).
     assert _line_amplitude(x[:, 0], FS, 10.0) == pytest.approx(0.08, rel=1e-3)
     assert _line_amplitude(x[:, 1], FS, 10.0) == pytest.approx(0.08, rel=1e-3)
@@ -66,9 +77,11 @@ def test_drivetrain_lines_sit_at_shaft_orders_and_mesh_with_sidebands():
     for sb in (790.0, 810.0, 775.0, 825.0):
         assert _line_amplitude(x[:, 0], FS, sb) == pytest.approx(0.1 * carrier, rel=1e-3)
     # Mesh 2 at 48 x 10 = 480 Hz.
-    assert _line_amplitude(x[:, 1], FS, 480.0) == pytest.approx(0.3 * math.sin(math.radians(160)), rel=1e-3)
+    assert _line_amplitude(x[:, 1], FS, 480.0) == pytest.approx(0.3 * math.sin(math.radians(160)),
+                                                                rel=1e-3)
     # Inertial scaling: half the speed -> a quarter of the acceleration.
-    x2 = drivetrain_vibration(w / 2 * t, np.full(n, w / 2), g, (0.05, 0.08, 0.04), 3, (0.5, 0.3), 3, 0.2, w, ph)
+    x2 = drivetrain_vibration(w / 2 * t, np.full(n, w / 2), g, (0.05, 0.08, 0.04), 3, (0.5, 0.3),
+                              3, 0.2, w, ph)
     assert _line_amplitude(x2[:, 0], FS, 400.0) == pytest.approx(carrier / 4, rel=1e-3)
 
 
@@ -131,7 +144,8 @@ def test_sensor_gain_cross_axis_and_clipping():
     x[:, 0] = np.sin(2 * np.pi * 100 * t)          # 1 m/s^2 along the axis
     x[:, 1] = 10 * np.sin(2 * np.pi * 160 * t)     # 10 m/s^2 across it
     y = acc.process(x)[n:, 0]
-    assert _line_amplitude(y, FS, 100.0) == pytest.approx(1.03, rel=2e-3)          # +3 % sensitivity
+    # +3 % sensitivity
+    assert _line_amplitude(y, FS, 100.0) == pytest.approx(1.03, rel=2e-3)
     assert _line_amplitude(y, FS, 160.0) == pytest.approx(10 * m.cross_axis * 1.03, rel=5e-3)
     big = Accelerometer(m, [(1, 0, 0)], FS, noise=False).process(np.full((1000, 3), 500.0))
     assert np.max(np.abs(big)) <= m.range_m_s2                # +-10 g range
@@ -146,10 +160,13 @@ def test_daq_decimator_passes_the_band_rejects_aliases_and_reports_its_delay():
         y = d.process(np.sin(2 * np.pi * f * i / FS)[:, None])[:, 0]
         j = np.arange(y.size)[n // 2:]
         # Output sample j is the input at index 2 j - delay.
-        np.testing.assert_allclose(y[n // 2:], expected * np.sin(2 * np.pi * f * (2 * j - d.delay_samples) / FS),
+        np.testing.assert_allclose(y[n // 2:],
+                                   expected
+                                   * np.sin(2 * np.pi * f * (2 * j - d.delay_samples) / FS),
                                    atol=2e-3)
     d2 = DaqDecimator(2, taps, 1)
-    y = d2.process(np.sin(2 * np.pi * 20000.0 * i / FS)[:, None])[n // 2:, 0]   # would alias to 5.6 kHz
+    # would alias to 5.6 kHz
+    y = d2.process(np.sin(2 * np.pi * 20000.0 * i / FS)[:, None])[n // 2:, 0]
     assert np.max(np.abs(y)) < 1e-4                                            # >= 80 dB down
 
 
@@ -171,9 +188,11 @@ def test_chain_is_continuous_across_blocks():
     bearing = rng.normal(size=(b.n_model, 2))
     w = np.linspace(30.0, 40.0, b.n_model)
     one = b.process(bearing, w)
-    halves = [a.process(bearing[:a.n_model], w[:a.n_model]), a.process(bearing[a.n_model:], w[a.n_model:])]
+    halves = [a.process(bearing[:a.n_model], w[:a.n_model]),
+              a.process(bearing[a.n_model:], w[a.n_model:])]
     for sid in one:
-        np.testing.assert_allclose(np.concatenate([h[sid] for h in halves], axis=1), one[sid], atol=1e-5)
+        np.testing.assert_allclose(np.concatenate([h[sid] for h in halves], axis=1), one[sid],
+                                   atol=1e-5)
     assert one['triaxial'].shape == (3, 5120) and one['uniaxial'].shape == (2, 10240)
 
 
@@ -220,12 +239,14 @@ def _path(**change):
 @pytest.mark.parametrize('change, field', [
     ({'model_rate_hz': 0.0}, 'model_rate_hz'),
     ({'block_duration_s': 0.1 + 1 / 102400}, 'block_duration_s'),            # half a model sample
-    ({'model_rate_hz': 51200.0, 'block_duration_s': 1 / 51200}, 'block_duration_s'),  # 1 sample: no 25.6 kHz
+    # 1 sample: no 25.6 kHz
+    ({'model_rate_hz': 51200.0, 'block_duration_s': 1 / 51200}, 'block_duration_s'),
     ({'shaft_1x_m_s2': (0.2, 0.3)}, 'shaft_1x_m_s2'),
     ({'shaft_1x_m_s2': (0.2, -0.3, 0.1)}, 'shaft_1x_m_s2'),
     ({'mesh_m_s2': (2.0, 1.2, 1.0)}, 'mesh_m_s2'),
     ({'reference_speed_rad_s': 0.0}, 'reference_speed_rad_s'),
-    ({'paths': (_path(modes_hz=(5600.0, 30000.0)),)}, 'paths.housing.modes_hz'),   # above fs/2 = 25.6 kHz
+    # above fs/2 = 25.6 kHz
+    ({'paths': (_path(modes_hz=(5600.0, 30000.0)),)}, 'paths.housing.modes_hz'),
     ({'paths': (_path(damping=(0.03,)),)}, 'paths.housing.damping'),
     ({'paths': (_path(damping=(0.03, 1.5)),)}, 'paths.housing.damping'),
     ({'paths': (_path(participation=(0.25,)),)}, 'paths.housing.participation'),
@@ -233,22 +254,27 @@ def _path(**change):
     ({'paths': (_path(bearing_gain=-1.0),)}, 'paths.housing.bearing_gain'),
     ({'paths': (_path(), _path())}, 'paths'),
     ({'paths': ()}, 'paths'),
-    ({'streams': (dataclasses.replace(default_streams()[0], positions=('housing', 'base', 'housing')),)},
+    ({'streams': (dataclasses.replace(default_streams()[0],
+                                      positions=('housing', 'base', 'housing')),)},
      'triaxial.positions'),
-    ({'streams': (default_streams()[0], dataclasses.replace(default_streams()[1], axes=()))}, 'uniaxial.axes'),
-    ({'streams': (dataclasses.replace(default_streams()[0], sensor_model='X1'), default_streams()[1])},
+    ({'streams': (default_streams()[0], dataclasses.replace(default_streams()[1], axes=()))},
+     'uniaxial.axes'),
+    ({'streams': (dataclasses.replace(default_streams()[0], sensor_model='X1'),
+                  default_streams()[1])},
      'triaxial.sensor_model'),
     ({'streams': default_streams(uniaxial_rate_hz=30000.0)}, 'uniaxial.rate_hz'),
 ])
 def test_rig_config_errors_name_their_field(change, field):
-    """Each invalid field raises RigConfigError naming that field (so the node can name its parameter)."""
+    """Each invalid field raises RigConfigError naming that field (so the node can name its
+    parameter)."""
     with pytest.raises(RigConfigError) as e:
         RigChain(RigConfig(**change))
     assert e.value.field == field and str(e.value).startswith(field + ': ')
     assert isinstance(e.value, ValueError)
 
 
-@pytest.mark.parametrize('teeth', [[32, 80, 48], [32, 80, 48, 72, 10], [32, 7, 48, 72], [32, 80.5, 48, 72]])
+@pytest.mark.parametrize('teeth',
+                         [[32, 80, 48], [32, 80, 48, 72, 10], [32, 7, 48, 72], [32, 80.5, 48, 72]])
 def test_gearbox_from_teeth_names_the_gearbox(teeth):
     with pytest.raises(RigConfigError) as e:
         Gearbox.from_teeth(teeth)

@@ -21,8 +21,10 @@ RPM = 2 * math.pi / 60
 
 @pytest.mark.parametrize('motor_rpm, shaft_rpm, seconds', [(250, 100, 36), (500, 200, 18),
                                                              (1000, 400, 9), (1500, 600, 6)])
-def test_seed_constant_presets_give_the_seed_shaft_speeds_and_60_turns(motor_rpm, shaft_rpm, seconds):
-    # Seed section 3: motor 250/500/1000/1500 rpm -> shaft 100/200/400/600 rpm; 60 turns = test length.
+def test_seed_constant_presets_give_the_seed_shaft_speeds_and_60_turns(motor_rpm, shaft_rpm,
+                                                                       seconds):
+    # Seed section 3: motor 250/500/1000/1500 rpm -> shaft 100/200/400/600 rpm;
+    # 60 turns = test length.
     p = load_preset(f'seed_{shaft_rpm}rpm')
     shaft = p.scaled(1 / SEED_FIRST_STAGE_RATIO)
     assert float(p.speed(1.0)) == pytest.approx(motor_rpm * RPM, rel=1e-12)
@@ -46,7 +48,8 @@ def test_seed_ramp_preset_is_240_to_400_rpm_in_9_6_s():
 
 
 def test_presets_are_listed():
-    assert {'seed_100rpm', 'seed_200rpm', 'seed_400rpm', 'seed_600rpm', 'seed_ramp'} <= set(preset_names())
+    assert ({'seed_100rpm', 'seed_200rpm', 'seed_400rpm', 'seed_600rpm', 'seed_ramp'}
+            <= set(preset_names()))
     with pytest.raises(ProfileError, match='seed_600rpm'):
         load_preset('seed_601rpm')
 
@@ -65,11 +68,13 @@ def test_tachometer_pulses_on_a_ramp_solve_the_quadratic_angle_law():
     p = ramp_profile(600, 1000, 9.6).scaled(0.4)
     k0, t = p.pulse_times(-1.0, 9.6)
     # Each pulse k is where angle = 2 pi k; and the count equals the turns done.
-    np.testing.assert_allclose(p.angle(t), 2 * np.pi * np.arange(k0, k0 + t.size), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(p.angle(t), 2 * np.pi * np.arange(k0, k0 + t.size), rtol=0,
+                               atol=1e-9)
     assert t.size == math.floor(float(p.angle(9.6)) / (2 * math.pi) + 1e-12) + 1
     # Consecutive intervals partition the pulses: no pulse lost or repeated at the edges.
     edges = np.arange(0, 9.61, 0.05)
-    got = [p.pulse_times(-1.0, edges[0])[1]] + [p.pulse_times(a, b)[1] for a, b in zip(edges, edges[1:])]
+    got = ([p.pulse_times(-1.0, edges[0])[1]]
+           + [p.pulse_times(a, b)[1] for a, b in zip(edges, edges[1:])])
     np.testing.assert_allclose(np.concatenate(got), t, atol=1e-12)
 
 
@@ -118,7 +123,8 @@ def test_bad_files_name_the_problem(tmp_path):
 
 
 @pytest.mark.parametrize('profile', [
-    SpeedProfile((0.5, 2.0, 4.0, 6.0), (10.0, 30.0, 30.0, 5.0)),     # starts late, ramps up, holds, down
+    # starts late, ramps up, holds, down
+    SpeedProfile((0.5, 2.0, 4.0, 6.0), (10.0, 30.0, 30.0, 5.0)),
     SpeedProfile((0.0,), (20.0,)),                                  # one knot: constant
 ])
 def test_scalar_state_equals_the_array_evaluation(profile):

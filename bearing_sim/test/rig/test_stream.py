@@ -19,14 +19,15 @@ T0_NS = 1_765_000_000_123_456_789     # an epoch stamp with odd nanoseconds
 
 
 def schedule(block_s=0.1, duration_s=0.0, timeout_s=0.5, t0_ns=T0_NS):
-    s = BlockSchedule(block_s, LOOKAHEAD_S, RATES, {k: int(round(r * block_s)) for k, r in RATES.items()},
+    s = BlockSchedule(block_s, LOOKAHEAD_S, RATES,
+                      {k: int(round(r * block_s)) for k, r in RATES.items()},
                       duration_s=duration_s, timeout_s=timeout_s)
     s.start(t0_ns)
     return s
 
 
-@pytest.mark.parametrize('block_s, block_ns', [(0.1, 100_000_000), (0.005, 5_000_000), (0.025, 25_000_000),
-                                               (1.0, 1_000_000_000)])
+@pytest.mark.parametrize('block_s, block_ns', [(0.1, 100_000_000), (0.005, 5_000_000),
+                                               (0.025, 25_000_000), (1.0, 1_000_000_000)])
 @pytest.mark.parametrize('k', [0, 1, 7, 1000, 10 ** 6, 10 ** 7])
 def test_stamp_and_index_follow_from_k_alone(block_s, block_ns, k):
     s = schedule(block_s)
@@ -37,7 +38,8 @@ def test_stamp_and_index_follow_from_k_alone(block_s, block_ns, k):
         n = int(round(rate * block_s))
         assert s.first_sample_index(k, sid) == k * n
         # stamp = stamp_0 + index / rate (the message contract), to the nanosecond
-        assert s.stamp_ns(k) - T0_NS == pytest.approx(s.first_sample_index(k, sid) / rate * 1e9, abs=1)
+        assert s.stamp_ns(k) - T0_NS == pytest.approx(s.first_sample_index(k, sid) / rate * 1e9,
+                                                      abs=1)
 
 
 def test_stamps_do_not_depend_on_which_blocks_came_before():
@@ -91,7 +93,8 @@ def test_stream_time_of_a_node_time():
     assert s.stream_time_s(T0_NS + 250_000_000) == pytest.approx(0.25, abs=1e-12)
 
 
-@pytest.mark.parametrize('duration_s, blocks', [(0.0, None), (2.0, 20), (0.3, 3), (0.35, 4), (6.0, 60)])
+@pytest.mark.parametrize('duration_s, blocks',
+                         [(0.0, None), (2.0, 20), (0.3, 3), (0.35, 4), (6.0, 60)])
 def test_duration_gives_a_whole_number_of_blocks(duration_s, blocks):
     s = schedule(duration_s=duration_s)
     assert s.max_blocks == blocks
@@ -105,7 +108,8 @@ def test_duration_gives_a_whole_number_of_blocks(duration_s, blocks):
 
 
 @pytest.mark.parametrize('age_ns, real_time, ok', [
-    (0, True, True), (100_000_000, True, True), (100_000_001, True, False), (5 * 10 ** 9, False, True),
+    (0, True, True), (100_000_000, True, True), (100_000_001, True, False),
+    (5 * 10 ** 9, False, True),
 ])
 def test_start_on_a_current_state_only_in_real_time(age_ns, real_time, ok):
     s = BlockSchedule(0.1, LOOKAHEAD_S, RATES, {'triaxial': 2560, 'uniaxial': 5120})
@@ -176,7 +180,8 @@ def test_state_after_a_hold_makes_the_speed_live_again():
     assert s.holding
     s.state_received()
     assert not s.holding
-    assert s.real_time_action(s.end_ns(0), False, 0.6) == WAIT       # needs a 0.5 s overdue block again
+    # needs a 0.5 s overdue block again
+    assert s.real_time_action(s.end_ns(0), False, 0.6) == WAIT
 
 
 @pytest.mark.parametrize('block_s', [0.1, 0.005, 0.025])
@@ -203,8 +208,10 @@ def test_model_inputs_of_a_ramp():
         track.add(t, ramp(t), 2.5 * ramp(t))
     a, b = 0.30197265625, 0.40197265625
     kt, kw, w = model_inputs(track, (a, b), LOOKAHEAD_S, n, fs)
-    assert kt[0] == pytest.approx(a - LOOKAHEAD_S, abs=1e-12) and kt[-1] == pytest.approx(b - LOOKAHEAD_S, abs=1e-12)
-    assert np.all(np.diff(kt) > 0) and kt.size == 2 + 20        # ends + the 20 knots strictly inside
+    assert (kt[0] == pytest.approx(a - LOOKAHEAD_S, abs=1e-12)
+            and kt[-1] == pytest.approx(b - LOOKAHEAD_S, abs=1e-12))
+    assert np.all(np.diff(kt) > 0) and kt.size == 2 + 20        # ends + the 20 knots
+                                                                # strictly inside
     assert kw == pytest.approx(ramp(kt + LOOKAHEAD_S), abs=1e-9)
     assert w.size == n and w == pytest.approx(ramp(a + np.arange(n) / fs), abs=1e-9)
     assert math.isclose(float(w[0]), ramp(a), abs_tol=1e-12)
