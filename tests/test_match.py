@@ -1,10 +1,11 @@
 """Real CWRU records against their simulated twins, held to the match tolerances (docs/match.md).
 
-Two of the records (the outer-race fault at 0 hp and the healthy record), each against the twin that
-``make match`` simulates (``cwru_stand`` rig, same condition, size, clock, load, speed and rate, seed 0),
-compared by ``tools/match.py``: diagnostic verdict identical, fault line within 0.5 %, RMS within
-+/-3 dB, kurtosis and crest factor within +/-30 %, SES lines at 1x-3x within +/-6 dB, band powers
-within +/-6 dB where the real band holds >= 5 % (the tolerances are ``match.TOLERANCES``).
+Two of the records (the outer-race fault at 0 hp and the healthy record), each against the twin
+that ``make match`` simulates (``cwru_stand`` rig, same condition, size, clock, load, speed and
+rate, seed 0), compared by ``tools/match.py``: diagnostic verdict identical, fault line within
+0.5 %, RMS within +/-3 dB, kurtosis and crest factor within +/-30 %, SES lines at 1x-3x within
++/-6 dB, band powers within +/-6 dB where the real band holds >= 5 % (the tolerances are
+``match.TOLERANCES``).
 
 Every check must pass except those in ``KNOWN_MISSES``, which must still miss (strict: a check that
 starts to pass fails here until it is taken off the list); docs/match.md says why each misses.
@@ -19,9 +20,10 @@ pytestmark = pytest.mark.slow
 #: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
 KNOWN_MISSES = {
     '12k_Drive_End_OR007@6_0_130': {
-        'RMS': 'the path fitted to the healthy record attenuates the block mode at 3.4 kHz, where the '
-               'model\'s healthy bearing is louder than the stand\'s (-7 dB)',
-        'kurtosis': 'the model\'s impacts are identical and stand on a quiet floor (kurtosis 14 vs 7.6)',
+        'RMS': 'the path fitted to the healthy record attenuates the block mode at 3.4 kHz, '
+               'where the model\'s healthy bearing is louder than the stand\'s (-7 dB)',
+        'kurtosis': 'the model\'s impacts are identical and stand on a quiet floor '
+                    '(kurtosis 14 vs 7.6)',
         'band 2.5-3.5 kHz': 'the same attenuation at the block mode',
         'band 3.5-4.5 kHz': 'the same attenuation, on the mode\'s upper flank'},
     'normal_0_97': {},      # every check within tolerance
@@ -38,13 +40,16 @@ def results(tmp_path_factory):
 def test_twin_within_tolerance_except_the_known_misses(results, record):
     checks = {c['check']: c for c in results[record]['checks']}
     known = KNOWN_MISSES[record]
-    assert set(known) <= set(checks), f'known misses {sorted(set(known) - set(checks))} are not checks of {record}'
+    assert set(known) <= set(checks), \
+        f'known misses {sorted(set(known) - set(checks))} are not checks of {record}'
     missed = {k: c for k, c in checks.items() if not c['pass'] and k not in known}
     assert not missed, f'{record}: twin outside tolerance in ' + '; '.join(
-        f"{k}: real {c['real']}, simulated {c['simulated']}, error {c['error']}, tolerance {c['tolerance']}"
+        f"{k}: real {c['real']}, simulated {c['simulated']}, error {c['error']}, tolerance "
+        f"{c['tolerance']}"
         for k, c in missed.items())
     now_pass = [k for k in known if checks[k]['pass']]
-    assert not now_pass, f'{record}: {now_pass} now within tolerance; take them off KNOWN_MISSES and docs/match.md'
+    assert not now_pass, \
+        f'{record}: {now_pass} now within tolerance; take them off KNOWN_MISSES and docs/match.md'
 
 
 def test_healthy_twin_raises_no_alarm(results):

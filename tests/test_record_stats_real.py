@@ -1,4 +1,5 @@
-"""The record statistics on the real CWRU recordings against the numbers the rig's match starts from.
+"""The record statistics on the real CWRU recordings against the numbers the rig's match starts
+from.
 
 Reference: the table of the CWRU comparison (docs/match.md), computed from the drive-end channel of
 12k_Drive_End_OR007@6_0_130.mat: RMS 0.67 g, kurtosis 7.7, crest factor 5.4, band shares 2.5-3.5 /
@@ -26,8 +27,10 @@ def test_or007_statistics_match_the_reference_table():
     assert share[3:] == pytest.approx([77, 21, 1], abs=0.5)
     assert share[0] == pytest.approx(0, abs=0.5)
     assert [2 * db for db in st['ses_line_db']] == pytest.approx([56.1, 54.3, 52.7], abs=1.0)
-    # the lines sit 0.3 % above 1x/2x/3x BPFO (CWRU's geometry vs the catalog's, docs/diagnostics.md)
-    assert [f / (h * bpfo) for h, f in zip((1, 2, 3), st['ses_line_hz'])] == pytest.approx([1.003] * 3, abs=0.002)
+    # the lines sit 0.3 % above 1x/2x/3x BPFO (CWRU's geometry vs the catalog's,
+    # docs/diagnostics.md)
+    assert ([f / (h * bpfo) for h, f in zip((1, 2, 3), st['ses_line_hz'])]
+            == pytest.approx([1.003] * 3, abs=0.002))
 
 
 def test_healthy_record_has_no_fault_line():

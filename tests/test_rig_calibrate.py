@@ -22,8 +22,9 @@ FAULTY = REAL / 'cwru' / '12k_Drive_End_OR007@6_0_130.mat'
 
 
 def _run(*args, timeout=300):
-    return subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim', 'rig_calibrate',
-                           *map(str, args)], env=ros_env(), capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, str(ROOT / 'tools' / 'bin' / 'rig-run'), 'bearing_sim',
+                           'rig_calibrate', *map(str, args)],
+                          env=ros_env(), capture_output=True, text=True, timeout=timeout)
 
 
 def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
@@ -51,8 +52,8 @@ def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
 
 
 def test_a_bag_that_bag_convert_wrote_gives_the_same_fit(tmp_path):
-    # The bag holds the .mat file's samples as float32 and its speed rounded to 1e-6 rpm: the fit is
-    # the file's (same simulated source, seed 0) to 0.5 % in mode frequency, gain and noise and
+    # The bag holds the .mat file's samples as float32 and its speed rounded to 1e-6 rpm: the fit
+    # is the file's (same simulated source, seed 0) to 0.5 % in mode frequency, gain and noise and
     # 0.005 in damping and participation (what float32 rounding moves a least-squares optimum by).
     from bearing_bag.convert import recording_to_bag
     from bearing_bag.recordings import load_recording
@@ -68,7 +69,8 @@ def test_a_bag_that_bag_convert_wrote_gives_the_same_fit(tmp_path):
         assert mb['frequency_hz'] == pytest.approx(mm['frequency_hz'], rel=0.005)
         assert mb['damping_ratio'] == pytest.approx(mm['damping_ratio'], abs=0.005)
         assert mb['participation'] == pytest.approx(mm['participation'], abs=0.005)
-    assert bag['bearing_gains']['drive_end'] == pytest.approx(mat['bearing_gains']['drive_end'], rel=0.005)
+    assert bag['bearing_gains']['drive_end'] == pytest.approx(mat['bearing_gains']['drive_end'],
+                                                              rel=0.005)
     assert bag['structural_noise_m_s2'] == pytest.approx(mat['structural_noise_m_s2'], rel=0.005)
 
 

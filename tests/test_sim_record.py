@@ -17,8 +17,8 @@ G = 9.80665
 
 
 def _run(*args, timeout=300):
-    return subprocess.run(['rig-run', 'bearing_sim', 'simulate_record', *args], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(['rig-run', 'bearing_sim', 'simulate_record', *args],
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def _read(bag):
@@ -33,20 +33,23 @@ def _read(bag):
 
 def _custom(bag):
     import yaml
-    return yaml.safe_load((Path(bag) / 'metadata.yaml').read_text())['rosbag2_bagfile_information']['custom_data']
+    return (yaml.safe_load((Path(bag) / 'metadata.yaml').read_text())
+            ['rosbag2_bagfile_information']['custom_data'])
 
 
 def _channels(blocks):
-    return np.concatenate([np.frombuffer(b.data, np.float32).reshape(len(b.channel_names), b.num_samples)
-                           for b in blocks], axis=1)
+    return np.concatenate(
+        [np.frombuffer(b.data, np.float32).reshape(len(b.channel_names), b.num_samples)
+         for b in blocks], axis=1)
 
 
 @pytest.fixture(scope='module')
 def or007(tmp_path_factory):
-    """A simulated CWRU OR007@6, 0 hp record (2 s) and the real one through bag_convert's writer."""
+    """A simulated CWRU OR007@6, 0 hp record (2 s) and the real one through bag_convert's
+    writer."""
     d = tmp_path_factory.mktemp('simrec')
-    r = _run('--rig', 'cwru_stand', '--condition', 'outer_race', '--defect-size-in', '0.007', '--defect-clock', '6',
-             '--load-hp', '0', '--duration', '2', '-o', str(d / 'sim'))
+    r = _run('--rig', 'cwru_stand', '--condition', 'outer_race', '--defect-size-in', '0.007',
+             '--defect-clock', '6', '--load-hp', '0', '--duration', '2', '-o', str(d / 'sim'))
     assert r.returncode == 0, r.stderr[-3000:]
     recording_to_bag(load_recording(REAL_OR), d / 'real')
     return d / 'sim', d / 'real'
@@ -60,14 +63,17 @@ def test_simulated_record_has_the_real_records_layout(or007):
     for f in ('channel_names', 'channel_axes', 'sample_rate_hz', 'num_samples'):
         assert getattr(bs[0], f) == getattr(br[0], f), f
     assert bs[0].header.frame_id == br[0].header.frame_id == 'housing'
-    assert list(bs[0].channel_names) == ['drive_end', 'fan_end', 'base'] and bs[0].sample_rate_hz == 12000.0
-    assert len(bs) == 20 and [b.first_sample_index for b in bs] == [1200 * k for k in range(20)]   # 2 s
+    assert (list(bs[0].channel_names) == ['drive_end', 'fan_end', 'base']
+            and bs[0].sample_rate_hz == 12000.0)
+    # 2 s
+    assert len(bs) == 20 and [b.first_sample_index for b in bs] == [1200 * k for k in range(20)]
     cs, cr = _custom(sim), _custom(real)
-    for k in ('bearing', 'condition', 'load', 'shaft_id', 'channels.uniaxial', 'sample_rate_hz.uniaxial',
-              'channel_bearings', 'speed_source', 'block_duration_s'):
+    for k in ('bearing', 'condition', 'load', 'shaft_id', 'channels.uniaxial',
+              'sample_rate_hz.uniaxial', 'channel_bearings', 'speed_source', 'block_duration_s'):
         assert cs[k] == cr[k], k
     assert cs['fault_label'] == cr['fault_label'] == 'OR007@6'
-    assert cs['provenance.dataset'].startswith('simulated') and cs['provenance.rig'] == 'cwru_stand'
+    assert (cs['provenance.dataset'].startswith('simulated')
+            and cs['provenance.rig'] == 'cwru_stand')
     assert cs['provenance.seed'] == '0' and cs['provenance.model_mode'] == 'multibody'
     # Units: both m/s^2. The drive-end rms of the two agree within 10 dB (a record left in g would
     # be 20 dB low); the rig file's path is a first estimate, so no closer bound is held here.
@@ -96,21 +102,23 @@ def test_outer_race_line_is_at_bpfo_of_the_catalog_geometry(or007):
 
 
 def test_load_setting_sets_the_speed_and_rates_are_options(tmp_path):
-    r = _run('--rig', 'cwru_stand', '--condition', 'inner_race', '--load-hp', '2', '--rate-hz', '48000',
-             '--duration', '0.2', '--settle', '0', '--model-mode', 'reduced', '-o', str(tmp_path / 'b'))
+    r = _run('--rig', 'cwru_stand', '--condition', 'inner_race', '--load-hp', '2', '--rate-hz',
+             '48000', '--duration', '0.2', '--settle', '0', '--model-mode', 'reduced', '-o',
+             str(tmp_path / 'b'))
     assert r.returncode == 0, r.stderr[-3000:]
     m, _ = _read(tmp_path / 'b')
     assert m['/shaft_state'][0].speed_rad_s == pytest.approx(1750 * 2 * np.pi / 60, rel=1e-12)
     b = m['/accel/uniaxial']
     assert b[0].sample_rate_hz == 48000.0 and b[0].num_samples == 4800 and len(b) == 2
-    assert _custom(tmp_path / 'b')['fault_label'] == 'IR007' and _custom(tmp_path / 'b')['load'] == '2 hp'
+    assert (_custom(tmp_path / 'b')['fault_label'] == 'IR007'
+            and _custom(tmp_path / 'b')['load'] == '2 hp')
 
 
 def test_fan_end_fault_is_in_the_fan_end_bearing(tmp_path):
-    """--bearing fan_end: the model simulates the SKF 6203-2RS (its BPFI, 4.947 x shaft, differs from
-    the drive end's 5.415); the label says so as bag_convert's does for a fan-end record."""
-    r = _run('--rig', 'cwru_stand', '--bearing', 'fan_end', '--condition', 'inner_race', '--defect-size-in', '0.007',
-             '--duration', '1', '-o', str(tmp_path / 'fe'))
+    """--bearing fan_end: the model simulates the SKF 6203-2RS (its BPFI, 4.947 x shaft, differs
+    from the drive end's 5.415); the label says so as bag_convert's does for a fan-end record."""
+    r = _run('--rig', 'cwru_stand', '--bearing', 'fan_end', '--condition', 'inner_race',
+             '--defect-size-in', '0.007', '--duration', '1', '-o', str(tmp_path / 'fe'))
     assert r.returncode == 0, r.stderr[-3000:]
     c = _custom(tmp_path / 'fe')
     assert c['bearing'] == 'SKF_6203_2RS' and c['provenance.fault_channel'] == 'fan_end'
@@ -119,12 +127,15 @@ def test_fan_end_fault_is_in_the_fan_end_bearing(tmp_path):
 
 @pytest.mark.parametrize('args, words', [
     (['--rig', 'no_such_rig'], ['unknown rig name', 'cwru_stand', 'seed_gearbox']),
-    (['--rig', 'cwru_stand', '--condition', 'inner_race', '--defect-clock', '6'], ['--defect-clock', 'outer_race']),
+    (['--rig', 'cwru_stand', '--condition', 'inner_race', '--defect-clock', '6'],
+     ['--defect-clock', 'outer_race']),
     (['--rig', 'cwru_stand', '--load-hp', '7'], ['no load setting', "'7 hp'", "'3 hp'"]),
-    (['--rig', 'cwru_stand', '--condition', 'ball', '--defect-size-in', '0.6'], ['larger than the ball', 'smaller']),
+    (['--rig', 'cwru_stand', '--condition', 'ball', '--defect-size-in', '0.6'],
+     ['larger than the ball', 'smaller']),
     (['--rig', 'cwru_stand', '--rate-hz', '10000'], ['10000', 'must divide the model rate']),
     (['--rig', 'cwru_stand', '--duration', '-1'], ['--duration']),
-    (['--rig', 'cwru_stand', '--bearing', 'middle'], ["no bearing 'middle'", 'drive_end, fan_end']),
+    (['--rig', 'cwru_stand', '--bearing', 'middle'],
+     ["no bearing 'middle'", 'drive_end, fan_end']),
 ])
 def test_bad_options_exit_2_naming_the_problem(tmp_path, args, words):
     r = _run(*args, '-o', str(tmp_path / 'out'), timeout=120)
@@ -141,8 +152,9 @@ def test_existing_output_is_kept_unless_forced_and_help_lists_every_option(tmp_p
     assert r.returncode == 2 and '--force' in r.stderr and (out / 'keep.txt').exists()
     h = _run('--help', timeout=120)
     assert h.returncode == 0
-    for opt in ('--rig', '--list-rigs', '--condition', '--defect-size-in', '--defect-clock', '--load-hp',
-                '--duration', '--rate-hz', '--model-rate-hz', '--model-mode', '--seed', '--force', '-o'):
+    for opt in ('--rig', '--list-rigs', '--condition', '--defect-size-in', '--defect-clock',
+                '--load-hp', '--duration', '--rate-hz', '--model-rate-hz', '--model-mode',
+                '--seed', '--force', '-o'):
         assert opt in h.stdout, opt
     ls = _run('--list-rigs', timeout=120)
     assert ls.returncode == 0 and 'cwru_stand' in ls.stdout and 'seed_gearbox' in ls.stdout

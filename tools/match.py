@@ -60,7 +60,8 @@ TOLERANCES = {'fault_line_rel': 0.005, 'rms_db': 3.0, 'kurtosis_rel': 0.30, 'cre
               'ses_line_db': 6.0, 'band_db': 6.0}
 BAND_MIN_SHARE = 0.05
 
-_NAME = re.compile(r'^(?P<fs>\d+)k_Drive_End_(?P<kind>OR|IR|B)(?P<size>\d{3})(?:@(?P<clock>\d+))?_(?P<hp>\d)_\d+$')
+_NAME = re.compile(r'^(?P<fs>\d+)k_Drive_End_(?P<kind>OR|IR|B)(?P<size>\d{3})'
+                   r'(?:@(?P<clock>\d+))?_(?P<hp>\d)_\d+$')
 _NORMAL = re.compile(r'^normal_(?P<hp>\d)_\d+$')
 
 
@@ -88,12 +89,14 @@ def twin_spec(path: Path) -> dict:
 
 
 def diagnose(path: Path, fault: Optional[str]) -> dict:
-    """The node's verdict on the drive-end bearing of an input, its fault line, any alarm elsewhere."""
+    """The node's verdict on the drive-end bearing of an input, its fault line, any alarm
+    elsewhere."""
     r = analyze_file(path)
     if r.error:
         raise RuntimeError(r.error)
     lines = [v.measured_hz for v in r.verdicts
-             if v.detected and v.fault_type == fault and v.channel == CHANNEL and v.measured_hz > 0]
+             if (v.detected and v.fault_type == fault and v.channel == CHANNEL
+                 and v.measured_hz > 0)]
     return {'predicted': r.predicted, 'alarms': dict(r.alarms), 'windows': r.windows,
             'fault_line_hz': float(np.median(lines)) if lines else None,
             'alarms_any_bearing': {b.bearing: b.predicted for b in r.bearings}}
@@ -104,22 +107,25 @@ def _db(a: float, b: float) -> float:
 
 
 def compare(spec: dict, real: dict, sim: dict, real_diag: dict, sim_diag: dict) -> List[dict]:
-    """Every comparison of one record with its twin: name, real, simulated, error, tolerance, pass."""
+    """Every comparison of one record with its twin: name, real, simulated, error, tolerance,
+    pass."""
     t = TOLERANCES
     out = []
 
     def check(name, r, s, err, tol, ok, unit=''):
-        out.append({'check': name, 'real': r, 'simulated': s, 'error': err, 'tolerance': tol, 'unit': unit,
-                    'pass': bool(ok)})
+        out.append({'check': name, 'real': r, 'simulated': s, 'error': err, 'tolerance': tol,
+                    'unit': unit, 'pass': bool(ok)})
 
     check('verdict', real_diag['predicted'], sim_diag['predicted'], None, 'identical',
           real_diag['predicted'] == sim_diag['predicted'])
     if spec['condition'] == 'healthy':
-        check('no alarm (twin)', 'healthy', sim_diag['predicted'], None, 'healthy', sim_diag['predicted'] == 'healthy')
+        check('no alarm (twin)', 'healthy', sim_diag['predicted'], None, 'healthy',
+              sim_diag['predicted'] == 'healthy')
     fr, fsim = real_diag['fault_line_hz'], sim_diag['fault_line_hz']
     if fr is not None:
         e = (fsim / fr - 1.0) if fsim else float('nan')
-        check('fault line', fr, fsim, e, t['fault_line_rel'], fsim is not None and abs(e) <= t['fault_line_rel'], 'Hz')
+        check('fault line', fr, fsim, e, t['fault_line_rel'],
+              fsim is not None and abs(e) <= t['fault_line_rel'], 'Hz')
     e = 20.0 * math.log10(sim['rms_m_s2'] / real['rms_m_s2'])
     check('RMS', real['rms_g'], sim['rms_g'], e, t['rms_db'], abs(e) <= t['rms_db'], 'g / dB')
     for key, name in (('kurtosis', 'kurtosis'), ('crest_factor', 'crest factor')):
@@ -129,50 +135,58 @@ def compare(spec: dict, real: dict, sim: dict, real_diag: dict, sim_diag: dict) 
     if spec['condition'] != 'healthy':
         for h, (r_db, s_db) in enumerate(zip(real['ses_line_db'], sim['ses_line_db']), start=1):
             e = s_db - r_db
-            check(f'SES line {h}x', r_db, s_db, e, t['ses_line_db'], abs(e) <= t['ses_line_db'], 'dB')
-    for (lo, hi), pr, ps, share in zip(real['bands_hz'], real['band_power_m2_s4'], sim['band_power_m2_s4'],
-                                       real['band_share']):
+            check(f'SES line {h}x', r_db, s_db, e, t['ses_line_db'], abs(e) <= t['ses_line_db'],
+                  'dB')
+    for (lo, hi), pr, ps, share in zip(real['bands_hz'], real['band_power_m2_s4'],
+                                       sim['band_power_m2_s4'], real['band_share']):
         if share < BAND_MIN_SHARE:
             continue
         e = _db(ps, pr)
-        check(f'band {lo / 1000:g}-{hi / 1000:g} kHz', share, sim['band_share'][real['bands_hz'].index([lo, hi])],
+        check(f'band {lo / 1000:g}-{hi / 1000:g} kHz', share,
+              sim['band_share'][real['bands_hz'].index([lo, hi])],
               e, t['band_db'], abs(e) <= t['band_db'], 'share / dB')
     return out
 
 
 def twin_settings(spec: dict, rig, seed: int = 0, duration_s: Optional[float] = None):
-    """The :class:`bearing_sim.record.RecordSettings` of the twin of ``spec`` on the loaded ``rig``."""
+    """The :class:`bearing_sim.record.RecordSettings` of the twin of ``spec`` on the loaded
+    ``rig``."""
     from bearing_common.units import INCH_M
     from bearing_sim.record import RecordSettings
     return RecordSettings(condition=spec['condition'],
-                          defect_diameter_m=spec['defect_size_in'] * INCH_M if spec['defect_size_in'] else None,
+                          defect_diameter_m=(spec['defect_size_in'] * INCH_M
+                                             if spec['defect_size_in'] else None),
                           defect_clock=spec['defect_clock'], load=f"{spec['load_hp']} hp",
                           duration_s=duration_s or spec['duration_s'], seed=seed,
                           rates_hz={st.sensor_id: spec['rate_hz'] for st in rig.config.streams},
                           motor_speed_rpm=spec['rpm'] * rig.config.gearbox.motor_ratio)
 
 
-def simulate_twin(spec: dict, out: Path, rig: str = RIG, seed: int = 0, duration_s: Optional[float] = None) -> Path:
-    """Simulate the twin of ``spec`` (same condition, size, position, load, speed, rate) into the bag ``out``."""
+def simulate_twin(spec: dict, out: Path, rig: str = RIG, seed: int = 0,
+                  duration_s: Optional[float] = None) -> Path:
+    """Simulate the twin of ``spec`` (same condition, size, position, load, speed, rate) into the
+    bag ``out``."""
     from bearing_bag.convert import recording_to_bag
     from bearing_sim.record import simulate_recording
     from bearing_sim.rig.rig_file import load_rig
     r = load_rig(rig)
-    recording_to_bag(simulate_recording(r, twin_settings(spec, r, seed, duration_s), rig_name=rig), out)
+    recording_to_bag(
+        simulate_recording(r, twin_settings(spec, r, seed, duration_s), rig_name=rig), out)
     return out
 
 
 def flat_path_statistics(spec: dict, fault_hz: float, rig: str = RIG, seed: int = 0,
                          duration_s: Optional[float] = None) -> dict:
-    """Record statistics of the twin with a flat drive-end path (no modes, gain 1, no noise): what the
-    bearing model and its mount give at the housing before the fitted path shapes them."""
+    """Record statistics of the twin with a flat drive-end path (no modes, gain 1, no noise): what
+    the bearing model and its mount give at the housing before the fitted path shapes them."""
     import dataclasses
 
     from bearing_sim.calibration import flat_path
     from bearing_sim.record import simulate_recording
     from bearing_sim.rig.rig_file import load_rig
     r = load_rig(rig)
-    k = next(i for s in r.config.streams for c, i in zip(s.channel_names, r.config.channel_paths(s)) if c == CHANNEL)
+    k = next(i for s in r.config.streams
+             for c, i in zip(s.channel_names, r.config.channel_paths(s)) if c == CHANNEL)
     paths = list(r.config.paths)
     paths[k] = flat_path(paths[k])
     r = dataclasses.replace(r, config=dataclasses.replace(r.config, paths=tuple(paths)))
@@ -182,7 +196,8 @@ def flat_path_statistics(spec: dict, fault_hz: float, rig: str = RIG, seed: int 
 
 
 def median_psd(x, fs: float, band_hz=(500.0, 5400.0)) -> float:
-    """Median of a record's Welch PSD (10 Hz bins) in a band [(m/s^2)^2/Hz]: its broadband floor."""
+    """Median of a record's Welch PSD (10 Hz bins) in a band [(m/s^2)^2/Hz]: its broadband
+    floor."""
     from bearing_sim.calibration import record_psd
     f, p = record_psd(x, fs)
     return float(np.median(p[(f >= band_hz[0]) & (f < min(band_hz[1], 0.45 * fs))]))
@@ -194,16 +209,18 @@ def resonances(x, fs: float, max_modes: int = 4, band_hz=(500.0, 5400.0)) -> Lis
     largest (``p ~ 2 zeta sqrt(height)``)."""
     from bearing_sim.calibration import log_median, pick_modes, record_psd
     f, p = record_psd(x, fs)
-    fr, z, h = pick_modes(f, log_median(f, p), max_modes, band_hz=(band_hz[0], min(band_hz[1], 0.45 * fs)))
+    fr, z, h = pick_modes(f, log_median(f, p), max_modes,
+                          band_hz=(band_hz[0], min(band_hz[1], 0.45 * fs)))
     part = [2 * zz * math.sqrt(hh) for zz, hh in zip(z, h)]
     top = max(part) if part else 1.0
     return [{'frequency_hz': float(a), 'damping': float(b), 'height_db': float(10 * math.log10(c)),
              'relative_participation': float(q / top)} for a, b, c, q in zip(fr, z, h, part)]
 
 
-def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0, duration_s: Optional[float] = None,
-                 figure: Optional[Path] = None) -> dict:
-    """Simulate the twin of one real record and compare the two (the dict of reports/match.json)."""
+def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0,
+                 duration_s: Optional[float] = None, figure: Optional[Path] = None) -> dict:
+    """Simulate the twin of one real record and compare the two (the dict of
+    reports/match.json)."""
     spec = twin_spec(path)
     fault = FAULT_TYPE.get(spec['condition'])
     t0 = time.perf_counter()
@@ -223,7 +240,8 @@ def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0, duration
         fig_pair(x_real, fs_real, x_sim, fs_sim, f_hz, fault or 'BPFO', spec, figure)
     return {'record': spec['record'], 'spec': spec, 'fault_type': fault, 'fault_hz': f_hz,
             'real': real, 'simulated': sim, 'simulated_flat_path': flat,
-            'real_resonances': resonances(x_real, fs_real), 'real_floor_psd': median_psd(x_real, fs_real),
+            'real_resonances': resonances(x_real, fs_real),
+            'real_floor_psd': median_psd(x_real, fs_real),
             'real_diag': real_diag, 'simulated_diag': sim_diag,
             'checks': checks, 'within_tolerance': all(c['pass'] for c in checks),
             'simulation_wall_s': round(sim_s, 1), 'figure': figure.name if figure else None}
@@ -232,7 +250,8 @@ def match_record(path: Path, work: Path, rig: str = RIG, seed: int = 0, duration
 # ---------------------------------------------------------------- figures and report
 
 def fig_pair(x_real, fs_real, x_sim, fs_sim, fault_hz, fault, spec, path: Path) -> None:
-    """Spectrum, squared envelope spectrum and 0.1 s of the waveform: real (left) and simulated (right)."""
+    """Spectrum, squared envelope spectrum and 0.1 s of the waveform: real (left) and simulated
+    (right)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -252,7 +271,8 @@ def fig_pair(x_real, fs_real, x_sim, fs_sim, fault_hz, fault, spec, path: Path) 
         a = ax[1, col]
         a.plot(fe[sel], s[sel], lw=0.6, color='k')
         for h in (1, 2, 3):
-            a.axvline(h * fault_hz, color='tab:red', ls='--', lw=0.7, label=f'{fault} harmonics' if h == 1 else None)
+            a.axvline(h * fault_hz, color='tab:red', ls='--', lw=0.7,
+                      label=f'{fault} harmonics' if h == 1 else None)
         a.set_yscale('log')
         a.set_xlabel('envelope frequency [Hz]')
         a.set_ylabel('SES [(m/s$^2$)$^2$]')
@@ -304,45 +324,53 @@ def write_report(results: List[dict], reports: Path, meta: dict) -> None:
            'records': len(results), 'records_within_tolerance': n_ok, 'results': results}
     (reports / 'match.json').write_text(json.dumps(doc, indent=1, default=float) + '\n')
     md = ['# Real CWRU records against their simulated twins', '',
-          'Written by `make match` (tools/match.py); what is compared and why the tolerances are what they '
-          f'are: [docs/match.md](../docs/match.md). Rig `{meta["rig"]}`, drive-end channel, '
-          f'seed {meta["seed"]}, {meta["date_utc"]}.', '',
+          'Written by `make match` (tools/match.py); what is compared and why the tolerances '
+          f'are what they are: [docs/match.md](../docs/match.md). Rig `{meta["rig"]}`, drive-end '
+          f'channel, seed {meta["seed"]}, {meta["date_utc"]}.', '',
           f'**{n_ok} of {len(results)} records within every tolerance.**', '',
           '| record | checks passed | misses |', '|---|---|---|']
     for r in results:
-        miss = [f"{c['check']} ({_err(c) or c['simulated']})" for c in r['checks'] if not c['pass']]
-        md.append(f"| {r['record']} | {sum(c['pass'] for c in r['checks'])} of {len(r['checks'])} | "
-                  f"{', '.join(miss) or '-'} |")
+        miss = [f"{c['check']} ({_err(c) or c['simulated']})" for c in r['checks']
+                if not c['pass']]
+        md.append(f"| {r['record']} | {sum(c['pass'] for c in r['checks'])} of "
+                  f"{len(r['checks'])} | {', '.join(miss) or '-'} |")
     md += ['', '## Before the path: the twin with a flat drive-end path', '',
-           'The same twin with the drive-end path flat (no modes, bearing gain 1, no structure-borne or '
-           'electrical noise): what the bearing model and its mount give at the housing.', '',
-           '| record | RMS real / twin / flat [g] | kurtosis real / twin / flat | share 2.5-3.5 kHz real / twin / flat '
-           '| share 3.5-4.5 kHz real / twin / flat |', '|---|---|---|---|---|']
+           'The same twin with the drive-end path flat (no modes, bearing gain 1, no '
+           'structure-borne or electrical noise): what the bearing model and its mount give at '
+           'the housing.', '',
+           '| record | RMS real / twin / flat [g] | kurtosis real / twin / flat '
+           '| share 2.5-3.5 kHz real / twin / flat | share 3.5-4.5 kHz real / twin / flat |',
+           '|---|---|---|---|---|']
     for r in results:
         a, b, c = r['real'], r['simulated'], r['simulated_flat_path']
         md.append(f"| {r['record']} | {a['rms_g']:.3f} / {b['rms_g']:.3f} / {c['rms_g']:.3f} | "
                   f"{a['kurtosis']:.1f} / {b['kurtosis']:.1f} / {c['kurtosis']:.1f} | "
-                  + ' | '.join(f"{100 * a['band_share'][i]:.0f} / {100 * b['band_share'][i]:.0f} / "
-                               f"{100 * c['band_share'][i]:.0f} %" for i in (3, 4)) + ' |')
+                  + ' | '.join(f"{100 * a['band_share'][i]:.0f} / {100 * b['band_share'][i]:.0f} "
+                               f"/ {100 * c['band_share'][i]:.0f} %" for i in (3, 4)) + ' |')
     md += ['', '## Resonances of the real records (peak picking, drive end, 0.5-5.4 kHz)', '',
-           'Half-power damping on the 150 Hz running median of the PSD (`bearing_sim.calibration.pick_modes`); '
-           'participation relative to the record\'s largest. Not used by the fit (that takes the healthy '
-           'record only: docs/match.md).', '', '| record | resonances: frequency, damping, height, relative '
-           'participation | median PSD 0.5-5.4 kHz |', '|---|---|---|']
+           'Half-power damping on the 150 Hz running median of the PSD '
+           '(`bearing_sim.calibration.pick_modes`); participation relative to the record\'s '
+           'largest. Not used by the fit (that takes the healthy record only: '
+           'docs/match.md).', '',
+           '| record | resonances: frequency, damping, height, relative participation '
+           '| median PSD 0.5-5.4 kHz |', '|---|---|---|']
     for r in results:
-        res = '; '.join(f"{m['frequency_hz']:.0f} Hz, {m['damping']:.3f}, {m['height_db']:.0f} dB, "
-                        f"{m['relative_participation']:.2f}" for m in r['real_resonances'])
+        res = '; '.join(f"{m['frequency_hz']:.0f} Hz, {m['damping']:.3f}, "
+                        f"{m['height_db']:.0f} dB, {m['relative_participation']:.2f}"
+                        for m in r['real_resonances'])
         md.append(f"| {r['record']} | {res} | {r['real_floor_psd']:.2g} (m/s^2)^2/Hz |")
     for r in results:
         s = r['spec']
         md += ['', f"## {r['record']}", '',
                f"{s['condition']}, {s['defect_size_in']:g} in"
                + (f", {s['defect_clock']} o'clock" if s['defect_clock'] else '')
-               + f", {s['load_hp']} hp, {s['rpm']:.0f} rpm, {s['rate_hz'] / 1000:g} kHz, {s['duration_s']:.2f} s; "
-               f"simulated in {r['simulation_wall_s']:g} s.", '',
-               '| check | real | simulated | error | tolerance | pass |', '|---|---|---|---|---|---|']
+               + f", {s['load_hp']} hp, {s['rpm']:.0f} rpm, {s['rate_hz'] / 1000:g} kHz, "
+               f"{s['duration_s']:.2f} s; simulated in {r['simulation_wall_s']:g} s.", '',
+               '| check | real | simulated | error | tolerance | pass |',
+               '|---|---|---|---|---|---|']
         for c in r['checks']:
-            md.append(f"| {c['check']} | {_fmt(c['real'], c['unit'])} | {_fmt(c['simulated'], c['unit'])} | "
+            md.append(f"| {c['check']} | {_fmt(c['real'], c['unit'])} | "
+                      f"{_fmt(c['simulated'], c['unit'])} | "
                       f"{_err(c)} | {_tol(c)} | {'yes' if c['pass'] else '**no**'} |")
         if r['figure']:
             md += ['', f"![{r['record']}](figures/{r['figure']})"]
@@ -351,12 +379,16 @@ def write_report(results: List[dict], reports: Path, meta: dict) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('records', nargs='*', help='file stems of the records (all .mat files in --data when none)')
+    ap.add_argument('records', nargs='*',
+                    help='file stems of the records (all .mat files in --data when none)')
     ap.add_argument('--data', type=Path, default=DATA, help='folder of the real CWRU records')
-    ap.add_argument('--reports', type=Path, default=ROOT / 'reports', help='where match.md/.json go')
-    ap.add_argument('--duration', type=float, default=None, help='twin duration [s] (default: the real record\'s)')
+    ap.add_argument('--reports', type=Path, default=ROOT / 'reports',
+                    help='where match.md/.json go')
+    ap.add_argument('--duration', type=float, default=None,
+                    help='twin duration [s] (default: the real record\'s)')
     ap.add_argument('--seed', type=int, default=0, help='seed of the simulation')
-    ap.add_argument('--rig', default=RIG, help='rig name or rig file of the twins (default cwru_stand)')
+    ap.add_argument('--rig', default=RIG,
+                    help='rig name or rig file of the twins (default cwru_stand)')
     a = ap.parse_args(argv)
     files = sorted(a.data.glob('*.mat'))
     if a.records:
@@ -378,11 +410,12 @@ def main(argv=None) -> int:
             miss = [c['check'] for c in r['checks'] if not c['pass']]
             print(f"{f.stem}: {'within tolerance' if not miss else 'misses ' + ', '.join(miss)}")
             results.append(r)
-    meta = {'seed': a.seed, 'rig': a.rig, 'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+    meta = {'seed': a.seed, 'rig': a.rig,
+            'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
             'data': os.path.relpath(a.data, ROOT), 'duration_s': a.duration}
     write_report(results, a.reports, meta)
-    print(f"match: {sum(r['within_tolerance'] for r in results)} of {len(results)} records within tolerance; "
-          f"{a.reports / 'match.md'}")
+    print(f"match: {sum(r['within_tolerance'] for r in results)} of {len(results)} records "
+          f"within tolerance; {a.reports / 'match.md'}")
     return 0
 
 

@@ -44,7 +44,8 @@ G = STANDARD_GRAVITY_M_S2
 #: Frequency bands of :func:`band_powers` [Hz], as edges: 0-0.5, 0.5-1.5, ..., 4.5-6 kHz.
 BANDS_HZ = (0.0, 500.0, 1500.0, 2500.0, 3500.0, 4500.0, 6000.0)
 #: Demodulation band of the record's SES [Hz] (capped at fs / 2): it holds the structural
-#: resonances that bearing impacts excite on the CWRU stand and above the shaft and drivetrain lines.
+#: resonances that bearing impacts excite on the CWRU stand and above the shaft and drivetrain
+#: lines.
 SES_BAND_HZ = (500.0, 6000.0)
 
 
@@ -73,7 +74,8 @@ def rms(x) -> float:
 
 
 def kurtosis(x) -> float:
-    """Pearson's kurtosis ``E[x^4] / E[x^2]^2`` of the mean-free record [-] (3 for Gaussian noise)."""
+    """Pearson's kurtosis ``E[x^4] / E[x^2]^2`` of the mean-free record [-] (3 for Gaussian
+    noise)."""
     x = _centred(x)
     m2 = float(np.mean(x * x))
     return float(np.mean(x ** 4) / (m2 * m2)) if m2 > 0 else float('nan')
@@ -86,8 +88,10 @@ def crest_factor(x) -> float:
     return float(np.max(np.abs(x)) / r) if r > 0 else float('nan')
 
 
-def band_powers(x, fs: float, edges_hz: Sequence[float] = BANDS_HZ) -> Tuple[np.ndarray, np.ndarray]:
-    """Mean square of the record in the bands ``[edges[i], edges[i+1])`` and its share of the total.
+def band_powers(x, fs: float,
+                edges_hz: Sequence[float] = BANDS_HZ) -> Tuple[np.ndarray, np.ndarray]:
+    """Mean square of the record in the bands ``[edges[i], edges[i+1])`` and its share of the
+    total.
 
     From the periodogram of the mean-free record (rectangular window: by Parseval the
     bins add up to the mean square exactly). A band beyond ``fs / 2`` holds nothing.
@@ -153,7 +157,8 @@ def ses_lines_db(x, fs: float, fault_hz: float, harmonics: int = 3,
     x = _centred(x)
     lo, hi = band_hz
     f, s = envelope_spectrum(x, fs, lo, min(hi, 0.5 * fs))
-    cfg = DetectionConfig(harmonics=harmonics, snr_db=0.0, min_harmonics=1)   # the node's search, no threshold
+    # the node's search, no threshold
+    cfg = DetectionConfig(harmonics=harmonics, snr_db=0.0, min_harmonics=1)
     ev = search_fault_lines(f, s, 'fault', fault_hz, cfg)
     return [(float(ln.measured_hz), float(ln.snr_db)) for ln in ev.lines]
 
@@ -192,6 +197,8 @@ def record_statistics(x, fs: float, fault_hz: Optional[float] = None,
         'band_power_m2_s4': [float(p) for p in power], 'band_share': [float(s) for s in share]}
     if fault_hz is not None:
         lines = ses_lines_db(x, fs, fault_hz, band_hz=band_hz)
-        out.update({'fault_hz': float(fault_hz), 'ses_band_hz': [float(band_hz[0]), float(min(band_hz[1], 0.5 * fs))],
-                    'ses_line_hz': [ln[0] for ln in lines], 'ses_line_db': [ln[1] for ln in lines]})
+        out.update({'fault_hz': float(fault_hz),
+                    'ses_band_hz': [float(band_hz[0]), float(min(band_hz[1], 0.5 * fs))],
+                    'ses_line_hz': [ln[0] for ln in lines],
+                    'ses_line_db': [ln[1] for ln in lines]})
     return out
