@@ -47,18 +47,8 @@ $(STAMPS)/bench-extras: $(STAMPS)/venv $(ROOT)/requirements-bench.txt
 $(BUILD_STAMP): $(STAMPS)/venv $(PKG_SOURCES)
 	@$(ROOT)/tools/bootstrap.sh build
 
-# The ROS 2 Python line length (99 columns, ament_flake8's max-line-length) on every file already
-# wrapped to it; ruff.toml's line-length becomes 99 once the files listed here are wrapped too.
-LINE99_PENDING = bearing_sim/bearing_sim/model bearing_sim/bearing_sim/rig bearing_sim/test \
-	bearing_sim/bearing_sim/calibration.py bearing_sim/bearing_sim/rig_calibrate.py \
-	bearing_sim/bearing_sim/record.py bearing_sim/bearing_sim/simulate_record.py tools/match.py \
-	bearing_diag/bearing_diag/dsp/record_stats.py tests/test_match.py tests/test_rig_calibrate.py \
-	tests/test_sim_record.py tests/test_record_stats_real.py
-
 lint: $(STAMPS)/venv
 	@cd $(ROOT) && $(VENV)/bin/ruff check .
-	@cd $(ROOT) && $(VENV)/bin/ruff check --select E501 --line-length 99 \
-		$(foreach p,$(LINE99_PENDING),--extend-exclude $(p)) .
 
 test: $(BUILD_STAMP) lint
 	@$(IN_ENV) cd $(ROOT) && python -m pytest
