@@ -40,6 +40,10 @@ from rigproc import ROOT, NodeProcess, isolated_domain_id, ros_env  # noqa: E402
 
 TABLE_NS = '/table'
 RIG_TOPICS = ('/accel/uniaxial', '/accel/triaxial', '/shaft_state')
+#: How far before the replay's last /clock its diagnostic node's last window starts at most [s]:
+#: the tail window ends at the last sample and holds 16384 samples (1 s rounded up to a power of
+#: two at 12 kHz: 1.37 s); the window before it starts a hop (0.34 s) earlier.
+REPLAY_LAST_WINDOW_S = 1.5
 
 
 @dataclass
@@ -113,7 +117,10 @@ class ClockWatch:
         self.node = rclpy.create_node('demo_monitor')
         self.sim_t = 0.0
         self.last_table_t = -1.0
+        self.last_window_t = -1.0        # the default-namespace node's latest analysed window
         self.node.create_subscription(Clock, '/clock', self._clock, QoSProfile(depth=10))
+        self.node.create_subscription(FaultDetection, '/fault_detection', self._window,
+                                      QoSProfile(depth=100))
         self.node.create_subscription(FaultDetection, f'{TABLE_NS}/fault_detection', self._det,
                                       QoSProfile(depth=100))
         # What the long-window node published, to check the bag against (message counts).
@@ -131,11 +138,15 @@ class ClockWatch:
         self.last_table_t = max(self.last_table_t,
                                 msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
+    def _window(self, msg) -> None:
+        self.last_window_t = max(self.last_window_t,
+                                 msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
     def _count(self, name: str) -> None:
         self.table_counts[name] = self.table_counts.get(name, 0) + 1
 
     def reset(self) -> None:
-        self.sim_t, self.last_table_t = 0.0, -1.0
+        self.sim_t, self.last_table_t, self.last_window_t = 0.0, -1.0, -1.0
         self.table_counts = {}
 
     def wait_graph_empty(self, topics, timeout_s: float = 30.0) -> None:
@@ -277,6 +288,7 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
     """Replay a real recording through the diagnostic node; record the node's output."""
     bag = bag_root / f'replay_{src_bag.name}'
     watch.wait_graph_empty(RIG_TOPICS)
+    watch.last_window_t = -1.0
     run = Pipeline(env, log_dir)
     start = run.start
     rec = start('bearing_bag', 'recorder', '-p', f'output:={bag}', '-p', 'use_sim_time:=true')
@@ -308,6 +320,18 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
             run.fail(f'replay of {src_bag} did not finish within {args.scenario_timeout_s} s')
     if player.proc.returncode != 0:
         run.fail(f'player exited with {player.proc.returncode}')
+    # The node works through what it has received at its own pace (a loaded machine leaves it
+    # a backlog): wait until its latest window (stamped at its first sample) reaches the last
+    # hop of the record, bounded; then let its last messages reach the recorder.
+    end_t = watch.sim_t
+    drain_end = time.monotonic() + args.drain_timeout_s
+    while watch.last_window_t < end_t - REPLAY_LAST_WINDOW_S:
+        watch.spin(0.2)
+        if time.monotonic() > drain_end:
+            print(f'[demo] WARNING: replay of {src_bag.name}: the diagnostic node did not reach '
+                  f'the end of the record within {args.drain_timeout_s} s (its last window starts '
+                  f'{end_t - watch.last_window_t:.2f} s before the end)', file=sys.stderr)
+            break
     watch.spin(1.5)
     run.stop_recorder_last(rec, bag)
     progress.done += 10.0
