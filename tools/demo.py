@@ -39,6 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rigproc import ROOT, NodeProcess, isolated_domain_id, ros_env  # noqa: E402
 
 TABLE_NS = '/table'
+#: The long-window node's topics this monitor follows (fault_detection first).
+TABLE_WATCHED = ('fault_detection', 'envelope_spectrum', 'order_spectrum', 'spectrum')
 RIG_TOPICS = ('/accel/uniaxial', '/accel/triaxial', '/shaft_state')
 #: How far before the replay's last /clock its diagnostic node's last window starts at most [s]:
 #: the tail window ends at the last sample and holds 16384 samples (1 s rounded up to a power of
@@ -103,6 +105,14 @@ class Progress:
               f'elapsed {int(el // 60)}:{int(el % 60):02d}  left ~{left_s}', flush=True)
 
 
+def diagnostic_outputs(ns: str, watched=('fault_detection',)) -> Dict[str, int]:
+    """Subscribers a diagnostic node's output topics need before the data flows: the recorder
+    (it subscribes to a topic once its publisher appears), and this monitor on ``watched``."""
+    topics = ('spectrum', 'envelope_spectrum', 'order_spectrum', 'envelope_order_spectrum',
+              'order_track', 'fault_detection')
+    return {f'{ns}/{t}': 1 + (t in watched) for t in topics}
+
+
 class ClockWatch:
     """Follows /clock and the table instance's detections from the demo process."""
 
@@ -126,7 +136,7 @@ class ClockWatch:
         # What the long-window node published, to check the bag against (message counts).
         from bearing_msgs.msg import Spectrum
         self.table_counts = {}
-        for topic in ('envelope_spectrum', 'order_spectrum', 'spectrum'):
+        for topic in TABLE_WATCHED[1:]:
             name = f'{TABLE_NS}/{topic}'
             self.node.create_subscription(Spectrum, name, lambda m, n=name: self._count(n),
                                           QoSProfile(depth=100))
@@ -232,7 +242,8 @@ def run_scenario(i: int, sc: Scenario, args, bag_root: Path, log_dir: Path, env:
     # Start the rig only when both diagnostic nodes listen; the recorder subscribes once the
     # accel publishers exist, and the simulation holds its stream until its publishers are
     # matched with all three consumers, so that no one misses the first blocks.
-    need = {'/accel/uniaxial': 2, '/accel/triaxial': 2, '/shaft_state': 3}
+    need = {'/accel/uniaxial': 2, '/accel/triaxial': 2, '/shaft_state': 3,
+            **diagnostic_outputs(''), **diagnostic_outputs(TABLE_NS, TABLE_WATCHED)}  # + recorder
     deadline = time.monotonic() + 60.0
     while any(watch.node.count_subscribers(t) < n for t, n in need.items()):
         watch.spin(0.1)
@@ -298,12 +309,17 @@ def run_replay(i: int, src_bag: Path, args, bag_root: Path, log_dir: Path, env: 
           '-p', "channels:=['drive_end']")
     # Play the measurement topics once the diagnostic node and the recorder both listen.
     deadline = time.monotonic() + 60.0
+    # ... and once the recorder has subscribed to the node's outputs: it finds a topic when its
+    # publisher appears, and without this wait it missed up to two thirds of the windows' results
+    outputs = diagnostic_outputs('')
     while (watch.node.count_subscribers('/accel/uniaxial') < 1
-           or watch.node.count_subscribers('/shaft_state') < 1):
+           or watch.node.count_subscribers('/shaft_state') < 1
+           or any(watch.node.count_subscribers(t) < n for t, n in outputs.items())):
         watch.spin(0.1)
         run.check_alive('the replay start')
         if time.monotonic() > deadline:
-            run.fail('the diagnostic node of the replay did not subscribe within 60 s')
+            run.fail('the diagnostic node or the recorder of the replay did not subscribe '
+                     'within 60 s')
     player = start('bearing_bag', 'player', '-p', f'bag:={src_bag}', '-p',
                    f'rate:={args.replay_rate}',
                    '-p', "topics:=['/accel/uniaxial', '/shaft_state']", '-p',
