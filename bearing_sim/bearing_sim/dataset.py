@@ -44,7 +44,7 @@ from bearing_common.units import INCH_M
 
 from .record import RecordSettings, fault_label, simulate_recording
 from .rig.errors import RigFileError
-from .rig.rig_file import load_rig
+from .rig.rig_file import load_rig, shipped_dir
 
 __all__ = ['MatrixError', 'Matrix', 'Case', 'CaseResult', 'load_matrix', 'parse_matrix', 'expand',
            'case_seed', 'bag_sha256', 'run_case', 'run_dataset', 'write_manifest', 'read_manifest',
@@ -159,13 +159,8 @@ class CaseResult:
 # ---------------------------------------------------------------- matrix files
 
 def datasets_dir() -> Path:
-    """The shipped matrices: ``config/datasets`` of the source tree, else
-    ``share/bearing_sim/datasets``."""
-    pkg_root = Path(__file__).resolve().parents[1]
-    if (pkg_root / 'package.xml').is_file() and (pkg_root / 'config' / 'datasets').is_dir():
-        return pkg_root / 'config' / 'datasets'
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('bearing_sim')) / 'datasets'
+    """The shipped matrices (:func:`~bearing_sim.rig.rig_file.shipped_dir`)."""
+    return shipped_dir('datasets')
 
 
 def dataset_names() -> List[str]:

@@ -34,7 +34,7 @@ from .gearbox import Gearbox
 from .sensors import SENSOR_MODELS, SensorModel
 
 __all__ = ['RigFile', 'RigBearing', 'LoadSetting', 'load_rig', 'rig_names', 'rigs_dir',
-           'DEFAULT_RIG', 'RIG_FILE_VERSION', 'clock_to_angle_rad']
+           'shipped_dir', 'DEFAULT_RIG', 'RIG_FILE_VERSION', 'clock_to_angle_rad']
 
 RIG_FILE_VERSION = 1
 DEFAULT_RIG = 'seed_gearbox'
@@ -46,14 +46,20 @@ MOUNT_FIELDS = ('shaft_mass_kg', 'housing_mass_kg', 'housing_stiffness_n_m',
                 'housing_damping_ratio')
 
 
-def rigs_dir() -> Path:
-    """The folder of the shipped rig files: ``config/rigs`` of the source tree when this module
-    runs from it, else the installed ``share/bearing_sim/rigs``."""
+def shipped_dir(kind: str) -> Path:
+    """A folder of shipped files of ``bearing_sim`` (``'rigs'``, ``'datasets'``): ``config/<kind>``
+    of the source tree when this module runs from it, else the installed
+    ``share/bearing_sim/<kind>``."""
     pkg_root = Path(__file__).resolve().parents[2]
-    if (pkg_root / 'package.xml').is_file() and (pkg_root / 'config' / 'rigs').is_dir():
-        return pkg_root / 'config' / 'rigs'
+    if (pkg_root / 'package.xml').is_file() and (pkg_root / 'config' / kind).is_dir():
+        return pkg_root / 'config' / kind
     from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('bearing_sim')) / 'rigs'
+    return Path(get_package_share_directory('bearing_sim')) / kind
+
+
+def rigs_dir() -> Path:
+    """The folder of the shipped rig files (:func:`shipped_dir`)."""
+    return shipped_dir('rigs')
 
 
 def rig_names() -> List[str]:
