@@ -87,6 +87,8 @@ class RigEmulator:
                                    timeout_s=p['shaft_state_timeout_s'])
         self.track = ShaftSpeedTrack()   # knots in stream time (s since the stream start)
         self.pending_health = None       # (health, defect, request stream time [s])
+        self._begun = False              # block sched.k has begun (its health is settled)
+        self._parts = []                 # its model samples integrated ahead (precompute)
 
     def warm_up(self) -> None:
         """One throw-away block through a scratch model and chain: JIT compilation and first-call
@@ -167,7 +169,11 @@ class RigEmulator:
 
     def take_health_switch(self) -> bool:
         """Whether a pending health switch takes effect with the next block (``sched.k``); it
-        becomes :attr:`health` if so."""
+        becomes :attr:`health` if so. Once per block, before any of its model samples: the
+        first call for a block decides, later ones answer False."""
+        if self._begun:
+            return False
+        self._begun = True
         if (self.pending_health is None
                 or not self.sched.switch_effective(self.sched.k, self.pending_health[2])):
             return False
@@ -177,8 +183,47 @@ class RigEmulator:
         return True
 
     # -- blocks ------------------------------------------------------------------------------
+    def precompute(self) -> bool:
+        """Real time: integrate the bearing model over the part of the next block's model
+        window that the received shaft states already cover.
+
+        A block is due only once the clock passes its end, but its speed arrives during it
+        (a state every 20 ms by default); the model's samples up to the last state are
+        integrated as the states come, so that when the block is due only the rest of the
+        model and the chain remain. The samples are those one call over the whole window gives,
+        bit for bit (:meth:`~bearing_sim.model.BearingModel.samples_covered`).
+
+        Returns
+        -------
+        bool
+            Whether a pending health switch took effect with this block (publish it).
+
+        Raises
+        ------
+        bearing_sim.model.ModelDivergedError
+        """
+        sched, track = self.sched, self.track
+        if not sched.started or sched.done:
+            return False
+        a, b = sched.window(sched.k)
+        t = track.last_time_s
+        if not (a < t < b) or track.t[0] > a:
+            return False                  # nothing of the window yet, or all of it (compute)
+        switched = self.take_health_switch()
+        kt, kw = track.knots(a, t)
+        inner = kt > a
+        kt = np.concatenate([[a], kt[inner]]) - sched.lookahead_s
+        kw = np.concatenate([[track.speed_at(a)], kw[inner]])
+        n_model = self.chain.n_model
+        end = min(self.model.samples_covered(kt), (sched.k + 1) * n_model - 1)
+        n = end - self.model.sample_index
+        if n > 0:
+            self._parts.append(self.model.advance(n, kt, kw).accel_m_s2)
+        return switched
+
     def compute(self) -> dict:
-        """The samples of the next block (``sched.k``) by sensor id [m/s^2], channels x samples.
+        """The samples of the next block (``sched.k``) by sensor id [m/s^2], channels x samples:
+        the rest of its model window (after :meth:`precompute`) and the chain.
 
         Raises
         ------
@@ -187,9 +232,16 @@ class RigEmulator:
         kt, kw, w = model_inputs(self.track, self.sched.window(self.sched.k),
                                  self.sched.lookahead_s, self.chain.n_model,
                                  self.p['model_rate_hz'])
-        return self.chain.process(self.model.advance(self.chain.n_model, kt, kw).accel_m_s2, w)
+        self.take_health_switch()         # settled already by the caller: keeps the order
+        rest = (self.sched.k + 1) * self.chain.n_model - self.model.sample_index
+        accel = self.model.advance(rest, kt, kw).accel_m_s2
+        if self._parts:
+            accel = np.concatenate(self._parts + [accel])
+        return self.chain.process(accel, w)
 
     def advance(self) -> None:
         """The next block was published: on to the one after, dropping speed knots before it."""
         self.sched.advance()
         self.track.prune_before(self.sched.window(self.sched.k)[0])
+        self._begun = False
+        self._parts = []

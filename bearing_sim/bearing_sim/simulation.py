@@ -55,6 +55,7 @@ class SimulationNode(Node):
         self.sched, self.track = self.emu.sched, self.emu.track
         self.last_state_wall = None
         self.any_state = False
+        self._ahead = (0.0, 0.0)     # wall, CPU [s] spent on the next block ahead (precompute)
         self.pubs = {s.sensor_id: self.create_publisher(AccelerometerBlock, f'accel/{s.sensor_id}',
                                                         QoSProfile(depth=50))
                      for s in self.streams}
@@ -189,6 +190,7 @@ class SimulationNode(Node):
         elif not self.fast:
             self._on_timer()        # the state that completes a due
                                     # block's coverage: compute it now
+            self._precompute()
 
     # -- block production ---------------------------------------------------------------------
     def _compute_block(self) -> None:
@@ -211,6 +213,17 @@ class SimulationNode(Node):
             self.get_logger().info(f'duration_s reached: {sched.k} blocks '
                                    f'({sched.k * self.block_s:g} s) published; streaming stopped')
 
+    def _precompute(self) -> None:
+        """Real time: the next block's model samples as far as the states received allow
+        (:meth:`RigEmulator.precompute`), so that only the rest is left when the block is due;
+        the time it takes counts to that block's compute (stream timing)."""
+        t_wall, t_cpu = time.monotonic(), time.thread_time()
+        k = self.sched.k
+        if self.emu.precompute():
+            self._publish_health(k)
+        self._ahead = (self._ahead[0] + time.monotonic() - t_wall,
+                       self._ahead[1] + time.thread_time() - t_cpu)
+
     def _on_timer(self) -> None:
         """Real-time pacing: publish every block whose end the clock has passed."""
         if not self.sched.started:
@@ -231,7 +244,9 @@ class SimulationNode(Node):
             t_wall, t_cpu = time.monotonic(), time.thread_time()
             self._compute_block()
             late_s = self.sched.late_s(k, self.get_clock().now().nanoseconds)
-            self._timed(t_wall, t_cpu, late_s)
+            # the block's compute includes what was done ahead of it
+            self._timed(t_wall - self._ahead[0], t_cpu - self._ahead[1], late_s)
+            self._ahead = (0.0, 0.0)
             if late_s > self.block_s:       # a real-time miss, with where the time went
                 self.get_logger().warning(
                     late_text(k, late_s, time.monotonic() - t_wall, self.timing.late),

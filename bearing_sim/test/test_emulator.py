@@ -19,7 +19,7 @@ def params(rig, **given):
     """The node's parameter values: the table's defaults, the rig file's, then ``given``."""
     p = defaults(SIMULATION)
     p.update(rig_defaults(rig))
-    p.update(model_mode='reduced', **given)
+    p.update({'model_mode': 'reduced', **given})
     return p
 
 
@@ -122,3 +122,43 @@ def test_a_second_request_builds_on_the_pending_one(seed_rig):
     blocks(emu, 1)
     assert emu.take_health_switch()
     assert (emu.health['condition'], emu.health['defect_depth_m']) == ('outer_race', 1e-4)
+
+
+@pytest.mark.parametrize('mode', ['multibody', 'reduced'])
+def test_integrating_a_block_as_its_states_arrive_gives_the_same_samples(seed_rig, mode):
+    """precompute (real time: the model integrated up to each state as it comes) against one
+    call per block: bit for bit, on a speed ramp (a sample integrated past the last state would
+    see a held speed and differ), with a health switch in between."""
+    p = params(seed_rig, model_mode=mode)
+    ratio = RigEmulator(p, seed_rig).gearbox.motor_ratio
+    states = [(0.001 + 0.02 * j, W_SHAFT * (1.0 + 0.5 * j / 30)) for j in range(40)]
+
+    integrated = []                   # samples of the current block integrated ahead
+
+    def run(ahead):
+        emu = RigEmulator(p, seed_rig)
+        emu.sched.start(0)
+        out, fed = [], 0
+        for k in range(5):
+            if k == 2:
+                emu.request_health([('condition', 'outer_race')], int(0.15e9))
+            while not emu.track.covers(*emu.sched.window(k)):
+                t, w = states[fed]
+                emu.track.add(t, w, w * ratio)
+                fed += 1
+                if ahead:
+                    emu.precompute()
+                    integrated.append(emu.model.sample_index - k * emu.chain.n_model)
+            if not ahead:
+                emu.take_health_switch()
+            out.append(emu.compute())
+            emu.advance()
+        return out, emu.health['condition'], emu
+
+    whole, ahead = run(False), run(True)
+    assert whole[1] == ahead[1] == 'outer_race'
+    assert ahead[2].model.sample_index == 5 * ahead[2].chain.n_model
+    assert max(integrated) > 0.7 * ahead[2].chain.n_model     # most of a block ahead
+    for x, y in zip(whole[0], ahead[0]):
+        for k in x:
+            assert np.array_equal(x[k], y[k])

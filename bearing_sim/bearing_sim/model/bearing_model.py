@@ -116,6 +116,33 @@ class BearingModel:
         """Time of the next output sample [s]."""
         return self._k / self.config.output_rate_hz
 
+    def samples_covered(self, speed_t_s) -> int:
+        """The output sample index up to which knots ending at ``speed_t_s[-1]`` [s] suffice.
+
+        :meth:`advance` integrates ``delay`` steps beyond its last output sample (the output
+        anti-alias filter is centred), each at the speed at its midpoint. Up to the returned
+        index (exclusive) every step's midpoint lies at or before the last knot, so advancing
+        there now and on later with more knots gives the samples one call over all the knots
+        gives, bit for bit (np.interp uses only the two knots around a time). Used to integrate
+        a block as its shaft states arrive (:meth:`bearing_sim.emulator.RigEmulator.precompute`).
+
+        Parameters
+        ----------
+        speed_t_s : array_like
+            Knot times [s], as for :meth:`advance`.
+
+        Returns
+        -------
+        int
+            An absolute output sample index (may be <= :attr:`sample_index`: nothing yet).
+        """
+        t_last = float(np.asarray(speed_t_s, dtype=float)[-1])
+        R, dt, delay = self.factor, self.dt_s, self._dec.delay
+        steps = int(math.floor(t_last / dt + 0.5))      # steps g < steps have midpoints <= t_last
+        while steps > 0 and (float(steps - 1) + 0.5) * dt > t_last:
+            steps -= 1                                  # the exact float test advance makes
+        return (steps - delay) // R
+
     def set_defect(self, defect: Optional[Defect]) -> None:
         """Switch the health state; effective from the next integrated step."""
         D = self._D
