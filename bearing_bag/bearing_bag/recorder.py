@@ -415,7 +415,7 @@ class Recorder(Node):
 
 
 def main(args=None) -> int:
-    return run_node(Recorder, args, name='recorder', fatal_errors=(BagError,))
+    return run_node(Recorder, args, name='recorder', fatal_errors=(BagError,), executor='events')
 
 
 if __name__ == '__main__':

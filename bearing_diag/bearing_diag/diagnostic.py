@@ -283,7 +283,7 @@ class DiagnosticNode(Node):
 
 
 def main(args=None):
-    return run_node(DiagnosticNode, args, name='diagnostic')
+    return run_node(DiagnosticNode, args, name='diagnostic', executor='events')
 
 
 if __name__ == '__main__':

@@ -223,7 +223,9 @@ class RigEmulator:
 
     def compute(self) -> dict:
         """The samples of the next block (``sched.k``) by sensor id [m/s^2], channels x samples:
-        the rest of its model window (after :meth:`precompute`) and the chain.
+        the rest of its model window (after :meth:`precompute`) and the chain. A health switch
+        due at the block takes effect first (:meth:`take_health_switch`; call that before to
+        learn whether it did).
 
         Raises
         ------
@@ -232,7 +234,7 @@ class RigEmulator:
         kt, kw, w = model_inputs(self.track, self.sched.window(self.sched.k),
                                  self.sched.lookahead_s, self.chain.n_model,
                                  self.p['model_rate_hz'])
-        self.take_health_switch()         # settled already by the caller: keeps the order
+        self.take_health_switch()         # a no-op when the caller (the node) took it first
         rest = (self.sched.k + 1) * self.chain.n_model - self.model.sample_index
         accel = self.model.advance(rest, kt, kw).accel_m_s2
         if self._parts:
