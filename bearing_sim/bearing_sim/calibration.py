@@ -65,7 +65,7 @@ from scipy import ndimage, optimize, signal
 
 __all__ = ['PathFit', 'transmissibility', 'model_psd', 'log_median', 'narrow_lines', 'pick_modes',
            'fit_path', 'white_rms', 'white_psd', 'record_psd', 'flat_path', 'PSD_BIN_HZ',
-           'ORDER_BIN_HZ', 'line_psd', 'line_at', 'order_lines', 'follows_speed',
+           'ORDER_BIN_HZ', 'line_at', 'order_lines', 'follows_speed',
            'fit_noise_highpass']
 
 #: Resolution of :func:`record_psd` [Hz]: fine enough for modes with half-power bands >= ~50 Hz,
@@ -106,7 +106,8 @@ class PathFit:
 def record_psd(x, fs_hz: float, bin_hz: float = PSD_BIN_HZ) -> Tuple[np.ndarray, np.ndarray]:
     """Welch PSD of a mean-free record with ``bin_hz`` [Hz] bins (Hann, half overlap; default
     :data:`PSD_BIN_HZ`; a finer one keeps the shaft harmonics of a slow machine out of the
-    running median the fit compares with, at the cost of fewer averages).
+    running median the fit compares with, at the cost of fewer averages; :data:`ORDER_BIN_HZ`
+    for lines). A record shorter than one segment gets one segment of its length.
 
     Returns
     -------
@@ -116,20 +117,12 @@ def record_psd(x, fs_hz: float, bin_hz: float = PSD_BIN_HZ) -> Tuple[np.ndarray,
         One-sided PSD [(m/s^2)^2/Hz].
     """
     x = np.asarray(x, dtype=float)
-    return signal.welch(x - x.mean(), fs_hz, nperseg=int(round(fs_hz / bin_hz)))
+    return signal.welch(x - x.mean(), fs_hz, nperseg=min(int(round(fs_hz / bin_hz)), x.size))
 
 
-#: Resolution of :func:`line_psd` [Hz]: separates the harmonics of a slow shaft and a line that
-#: moves with a 1 % speed change (2 Hz at 160 Hz) from one that stays.
+#: Resolution of :func:`record_psd` for lines [Hz]: separates the harmonics of a slow shaft and
+#: a line that moves with a 1 % speed change (2 Hz at 160 Hz) from one that stays.
 ORDER_BIN_HZ = 0.25
-
-
-def line_psd(x, fs_hz: float, bin_hz: float = ORDER_BIN_HZ) -> Tuple[np.ndarray, np.ndarray]:
-    """Welch PSD with ``bin_hz`` [Hz] bins (Hann, half overlap) for lines: (f [Hz], PSD
-    [(m/s^2)^2/Hz]); a record shorter than two segments gets one segment of its length."""
-    x = np.asarray(x, dtype=float)
-    n = min(int(round(fs_hz / bin_hz)), x.size)
-    return signal.welch(x - x.mean(), fs_hz, nperseg=n)
 
 
 def line_at(f_hz, psd, hz: float, search_hz: float, floor_hz: float = 20.0,
@@ -161,7 +154,7 @@ def order_lines(f_hz, psd, shaft_hz: float, max_order: int = 10, over_db: float 
     Parameters
     ----------
     f_hz, psd : ndarray
-        A fine PSD (:func:`line_psd`) [Hz], [(m/s^2)^2/Hz].
+        A fine PSD (:func:`record_psd` with :data:`ORDER_BIN_HZ`) [Hz], [(m/s^2)^2/Hz].
     shaft_hz : float
         The record's shaft rate [Hz].
     max_order : int

@@ -161,21 +161,22 @@ def fit_orders(x, fs: float, rpm: float, fit, source_x, n_orders: int, reference
         ``fit.lines`` without those that became orders.
     """
     from .calibration import (
+        ORDER_BIN_HZ,
         PSD_BIN_HZ,
         follows_speed,
         line_at,
-        line_psd,
         order_lines,
+        record_psd,
         transmissibility,
     )
     fr = rpm / 60.0
-    f, psd = line_psd(x, fs)
-    fs_src, psd_src = line_psd(source_x, fs)
+    f, psd = record_psd(x, fs, ORDER_BIN_HZ)
+    fs_src, psd_src = record_psd(source_x, fs, ORDER_BIN_HZ)
     found = [(float(k), hz, rms) for k, hz, rms in order_lines(f, psd, fr, n_orders)]
     kept = []
     if speed_record is not None:
         xb, fsb, rpm_b = speed_record
-        fb, pb = line_psd(xb, fsb)          # once: the same for every line
+        fb, pb = record_psd(xb, fsb, ORDER_BIN_HZ)          # once: the same for every line
     for lf, lr in fit.lines:
         if any(abs(lf - h) <= PSD_BIN_HZ for _, h, _ in found):
             continue                  # a harmonic found above, seen in the coarse spectrum
@@ -277,6 +278,8 @@ def main(args=None) -> int:
     a = p.parse_args(sys.argv[1:] if args is None else args)
     import yaml
 
+    from bearing_common.units import rad_s_to_rpm
+
     from .calibration import (
         PathFit,
         fit_noise_highpass,
@@ -375,9 +378,9 @@ def main(args=None) -> int:
                     'that follows the speed from one that stays')
         speed_record = (xb, fsb, rpm_b)
     orders = None
+    ref_rpm = rad_s_to_rpm(rig.config.reference_speed_rad_s)
     if a.orders or speed_record:
         shaft_rpm = rpm if rpm else rig.shaft_speed_rpm(setting.name)
-        ref_rpm = rig.config.reference_speed_rad_s * 30.0 / math.pi
         orders, kept = fit_orders(x, fs, shaft_rpm, fit, xs, a.orders, ref_rpm, speed_record)
         fit.lines = kept
     doc = yaml.safe_load(Path(rig.source).read_text())
@@ -401,7 +404,6 @@ def main(args=None) -> int:
                  if a.noise_highpass else ''))
     else:
         _print_fit(doc, index, old, rig, healthy, channel, fs, band, fit, stream)
-    ref_rpm = rig.config.reference_speed_rad_s * 30.0 / math.pi
     for o in orders or []:
         print(f'  order {o["order"]:g}: {o["amplitude_m_s2"]:.4g} m/s^2 rms at the housing at '
               f'{ref_rpm:g} rpm, x (speed / reference)^{o["speed_exponent"]:g}')

@@ -14,12 +14,12 @@ import pytest
 from scipy import signal
 
 from bearing_sim.calibration import (
+    ORDER_BIN_HZ,
     PathFit,
     fit_noise_highpass,
     fit_path,
     flat_path,
     follows_speed,
-    line_psd,
     log_median,
     model_psd,
     narrow_lines,
@@ -186,7 +186,7 @@ def test_order_lines_finds_the_shaft_harmonics_at_their_rms():
     # noise under the main lobe and the Welch estimate's scatter at 10 averages)
     fs, fr = 12000.0, 29.93
     x = _tones(fs, 20.0, [(fr, 0.02), (2 * fr, 0.01), (4 * fr, 0.03)])
-    f, p = line_psd(x, fs)
+    f, p = record_psd(x, fs, ORDER_BIN_HZ)
     found = {k: (hz, rms) for k, hz, rms in order_lines(f, p, fr, 6)}
     assert set(found) == {1, 2, 4}
     for k, rms in ((1, 0.02), (2, 0.01), (4, 0.03)):
@@ -200,7 +200,7 @@ def test_follows_speed_tells_an_order_from_a_fixed_line():
     fs = 12000.0
     ratio = 1773.0 / 1796.0
     b = _tones(fs, 10.0, [(161.75 * ratio, 0.05), (360.0, 0.05)], seed=4)
-    f, p = line_psd(b, fs)
+    f, p = record_psd(b, fs, ORDER_BIN_HZ)
     assert follows_speed(161.75, f, p, ratio) is True
     assert follows_speed(360.0, f, p, ratio) is False
     assert follows_speed(1000.0, f, p, ratio) is None
