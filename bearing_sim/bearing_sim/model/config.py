@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Optional, Union
+from typing import Optional, Tuple, Union
 
 from bearing_common.catalog import Bearing, CatalogError, bearing_names, load_bearing
 
@@ -20,6 +20,12 @@ INTEGRATORS = ('fast', 'reference')
 #: a 6205): a deep-groove bearing's fits and temperatures take its clearance a few micrometres
 #: below zero at most; a larger negative value is a typing error (mm for m, diametral for radial).
 OPERATING_PRELOAD_LIMIT = 0.0025
+
+
+def operating_clearance_range_m(element_diameter_m: float) -> Tuple[float, float]:
+    """The operating clearances the model takes [m], both ends included: from a preload of
+    :data:`OPERATING_PRELOAD_LIMIT` x the ball diameter (negative) to a clearance of 1 % of it."""
+    return -OPERATING_PRELOAD_LIMIT * element_diameter_m, 0.01 * element_diameter_m
 
 
 class ModelDivergedError(RuntimeError):
@@ -220,7 +226,7 @@ class ModelConfig:
             raise ValueError(f'bearing: {exc}') from None
         if self.operating_clearance_m is not None:
             _finite('operating_clearance_m', self.operating_clearance_m,
-                    -OPERATING_PRELOAD_LIMIT * b.element_diameter_m, 0.01 * b.element_diameter_m)
+                    *operating_clearance_range_m(b.element_diameter_m))
             b = dataclasses.replace(b, radial_clearance_m=float(self.operating_clearance_m))
         object.__setattr__(self, 'bearing_data', b)
         _finite('radial_load_n', self.radial_load_n, 0.0, 1e6)

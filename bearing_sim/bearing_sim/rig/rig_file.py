@@ -25,9 +25,11 @@ from bearing_common.catalog import (
     CatalogError,
     bearing_names,
     catalog_files,
+    load_bearing,
 )
 from bearing_common.units import rpm_to_rad_s
 
+from ..model.config import operating_clearance_range_m
 from .chain import RigConfig, StreamSpec, StructuralPath
 from .errors import RigConfigError, RigFileError
 from .gearbox import Gearbox
@@ -435,7 +437,14 @@ def _bearings(r: _Reader, v, gearbox: Gearbox, extra_catalog,
         lim = {'shaft_mass_kg': (0.0, 1e4, 'kg'), 'housing_mass_kg': (0.0, 1e4, 'kg'),
                'housing_stiffness_n_m': (0.0, 1e13, 'N/m'),
                'housing_damping_ratio': (0.0, 1.0, ''), 'defect_noise_force_n': (0.0, 1e5, 'N'),
-               'operating_clearance_m': (-2e-5, 1e-4, 'm')}
+               'operating_clearance_m': (None, None, 'm')}
+        if 'operating_clearance_m' in mount and check_catalog:
+            # the model's own range for this bearing's balls (checked again when it is built)
+            try:
+                d = load_bearing(cat, extra_catalog=extra_catalog).element_diameter_m
+                lim['operating_clearance_m'] = (*operating_clearance_range_m(d), 'm')
+            except CatalogError:
+                pass                  # its reader names the problem when the model loads it
         closed = ('defect_noise_force_n', 'operating_clearance_m')     # may be at their bound
         mt = tuple((k, r.number(x, f'{w}.mount.{k}', lim[k][0], lim[k][1], lim[k][2],
                                 lo_open=k not in closed))

@@ -230,3 +230,27 @@ def test_an_order_line_above_the_model_nyquist_is_refused():
         parse_rig(doc, 'test.yaml')
     assert e.value.field == 'paths[0].orders[0].order', str(e.value)
     assert 'above model_rate_hz/2 = 20000 Hz' in str(e.value) and 'lower order' in str(e.value)
+
+
+@pytest.mark.parametrize('catalog', ['ER16K', 'SKF_6203_2RS', 'SKF_6205_2RS'])
+def test_the_rig_file_takes_the_operating_clearances_the_model_takes(catalog):
+    """One range, the model's, for each bearing's balls: a clearance the model refuses is refused
+    when the rig file loads, naming the field (a fixed range in metres took 8e-5 m for the
+    6203, whose model refuses more than 1 % of its 6.75 mm ball)."""
+    from bearing_common.catalog import load_bearing
+    d = load_bearing(catalog).element_diameter_m
+    for value in (-0.003 * d, -0.002 * d, 0.009 * d, 0.011 * d):
+        doc = _edit('bearings[0].catalog', catalog)
+        doc['bearings'][0].setdefault('mount', {})['operating_clearance_m'] = value
+        try:
+            ModelConfig(bearing=catalog, operating_clearance_m=value)
+            model_takes = True
+        except ValueError:
+            model_takes = False
+        if model_takes:
+            parse_rig(doc, 'test.yaml')
+        else:
+            with pytest.raises(RigFileError) as e:
+                parse_rig(doc, 'test.yaml')
+            assert e.value.field == 'bearings[0].mount.operating_clearance_m', str(e.value)
+        assert model_takes == (-0.0025 * d <= value <= 0.01 * d)
