@@ -246,12 +246,7 @@ def modulation_support(shaft_hz: float, df_env: float, s_env, fault_orders) -> T
         return 4 <= k < s.size - 1 and s[k - 1:k + 2].max() > lvl
 
     best = ('', 0)
-    models = []
-    if fo.get('BPFI', 0) > 0:
-        models += [('BPFI', k * fo['BPFI'], 1.0) for k in (1, 2)]
-    if fo.get('BSF', 0) > 0 and fo.get('FTF', 0) > 0:
-        models.append(('BSF', 2.0 * fo['BSF'], fo['FTF']))
-    for src, order, spacing in models:
+    for src, order, spacing in _modulation_models(fo):
         below, above = MOD_SLIP[src]
         k = peak(order * shaft_hz * (1 - below), order * shaft_hz * (1 + above))
         if k is None:
@@ -269,6 +264,23 @@ def modulation_support(shaft_hz: float, df_env: float, s_env, fault_orders) -> T
 #: load; the multibody model's cage runs 1.8 % slow on a CWRU 6205 at 1797 rpm). A speed from
 #: the cage spacing is taken at the range's centre, off by at most its half width.
 CAGE_SLIP = (0.0, 0.02)
+#: The cage slip a speed from the cage spacing is taken at (the centre of CAGE_SLIP) [-].
+CAGE_SLIP_CENTRE = 0.5 * (CAGE_SLIP[0] + CAGE_SLIP[1])
+
+
+def _modulation_models(fault_orders, cage_slip: float = 0.0) -> list:
+    """The modulated fault lines a speed is read from: ``(source, carrier order, sideband
+    spacing order)`` of ``k BPFI`` (k = 1, 2; shaft-rate sidebands) and ``2 BSF`` (sidebands at
+    the cage rate, ``FTF (1 - cage_slip)``), those the ``fault_orders`` have."""
+    fo = fault_orders
+    models = []
+    if fo.get('BPFI', 0) > 0:
+        models += [('BPFI', k * fo['BPFI'], 1.0) for k in (1, 2)]
+    if fo.get('BSF', 0) > 0 and fo.get('FTF', 0) > 0:
+        models.append(('BSF', 2.0 * fo['BSF'], fo['FTF'] * (1.0 - cage_slip)))
+    return models
+
+
 #: Pattern lines (sidebands and shaft or cage lines) a modulation estimate needs, the
 #: ``+/- 1`` pair included (a pair alone: two noise lines at equal distance from a strong one).
 MIN_PATTERN_LINES = 3
@@ -304,13 +316,8 @@ def _modulation_pattern(f0: float, src: str, df: float, s, fe, ses, fault_orders
     of ``f`` is that propagated through the fit (``sigma sqrt((A^T A)^-1_ff) / f``).
     """
     lvl = math.log(LINE_LEVEL)
-    fo = fault_orders
-    if src == 'BPFI':
-        carriers, spacing = [k * fo['BPFI'] for k in (1, 2)], 1.0
-    else:
-        carriers = [2.0 * fo['BSF']]
-        slip_c = 0.5 * (CAGE_SLIP[0] + CAGE_SLIP[1])
-        spacing = fo['FTF'] * (1.0 - slip_c)
+    mine = [(o, d) for m, o, d in _modulation_models(fault_orders, CAGE_SLIP_CENTRE) if m == src]
+    carriers, spacing = [o for o, _ in mine], mine[0][1]
     below, above = MOD_SLIP[src]
     n = s.size
 
@@ -438,12 +445,7 @@ def modulation_estimates(df_env: float, s_env, ses, fault_orders, f_min_hz: floa
     fo = dict(fault_orders or {})
     df = float(df_env)
     fe = np.arange(a.size) * df
-    models = []
-    if fo.get('BPFI', 0) > 0:
-        models += [('BPFI', k * fo['BPFI'], 1.0) for k in (1, 2)]
-    if fo.get('BSF', 0) > 0 and fo.get('FTF', 0) > 0:
-        models.append(('BSF', 2.0 * fo['BSF'],
-                       fo['FTF'] * (1.0 - 0.5 * (CAGE_SLIP[0] + CAGE_SLIP[1]))))
+    models = _modulation_models(fo, CAGE_SLIP_CENTRE)
     if not models:
         return []
     f_hi = min(s.size, a.size) * df
