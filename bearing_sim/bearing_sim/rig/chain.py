@@ -292,6 +292,21 @@ class RigConfig:
         return [names.index(p) for p in s.positions] if s.positions else [0] * len(s.axes)
 
 
+def _speed_samples(shaft_speed_rad_s, n: int) -> np.ndarray:
+    """The shaft speed at each of a block's ``n`` samples as a contiguous float array [rad/s].
+
+    Raises
+    ------
+    ValueError
+        When it is not one speed per sample.
+    """
+    w = np.ascontiguousarray(shaft_speed_rad_s, dtype=float)
+    if w.shape != (n,):
+        raise ValueError(f'shaft speed has shape {w.shape}; expected ({n},), one per bearing '
+                         'sample')
+    return w
+
+
 class RigChain:
     """Streaming signal chain of :class:`RigConfig` (state carried from block to block).
 
@@ -375,16 +390,16 @@ class RigChain:
                                  np.array([v[2] for v in pa.orders], dtype=float)))
 
     def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray,
-                      path: int = 0) -> np.ndarray:
+                      path: int = 0, angles=None) -> np.ndarray:
         """Acceleration at the mounting of structural path ``path`` [m/s^2], ``(n, 3)``: bearing +
         drivetrain + noise. Advances the shaft angle: call it once per block for each path, in
-        order."""
+        order. ``angles``: the block's :func:`.kernels.shaft_angles` of ``shaft_speed_rad_s``
+        when the caller has them (the same for every path), else computed here."""
         c, pa = self.cfg, self.cfg.paths[path]
-        w = np.ascontiguousarray(shaft_speed_rad_s, dtype=float)
         b = np.ascontiguousarray(bearing_xy, dtype=float)
-        if w.shape != (b.shape[0],):
-            raise ValueError(f'shaft speed has shape {w.shape}; expected ({b.shape[0]},), one '
-                             'per bearing sample')
+        w = _speed_samples(shaft_speed_rad_s, b.shape[0])
+        phi, q = (kernels.shaft_angles(self.dt, w, c.reference_speed_rad_s) if angles is None
+                  else angles)
         if pa.bearing_gain != 1.0:
             b = b * pa.bearing_gain
         lines = self._lines
@@ -397,12 +412,12 @@ class RigChain:
         if hp is not None and noise.size:
             noise, hp[1][:] = signal.sosfilt(hp[0], noise, axis=0, zi=hp[1])
         x = np.empty((w.size, 3))
-        theta = kernels.housing_input(self.theta_rad, self.dt, w, c.reference_speed_rad_s, b,
-                                      noise, *lines, c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
+        theta = kernels.housing_input(self.theta_rad, phi, q, b, noise, *lines,
+                                      c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
         orders, coef, expo = self._orders[path]
         if orders.size:                # the path's own lines: drivetrain_gain does not apply
-            kernels.order_lines(self.theta_rad, self.dt, w, c.reference_speed_rad_s, orders,
-                                coef, expo, SHAFT_AXIAL_SHARE, x)
+            kernels.order_lines(self.theta_rad, phi, q, orders, coef, expo, SHAFT_AXIAL_SHARE,
+                                x)
         if path == len(c.paths) - 1:
             self.theta_rad = theta
         return x
@@ -416,7 +431,9 @@ class RigChain:
             raise ValueError(f'bearing block has shape {b.shape}; expected ({self.n_model}, 2)')
         if not np.all(np.isfinite(b)):
             raise ValueError('bearing block contains NaN or inf; the model diverged')
-        housed = [h.process(self.housing_input(b, shaft_speed_rad_s, i))
+        w = _speed_samples(shaft_speed_rad_s, self.n_model)
+        angles = kernels.shaft_angles(self.dt, w, self.cfg.reference_speed_rad_s)
+        housed = [h.process(self.housing_input(b, w, i, angles))
                   for i, h in enumerate(self.housings)]
         out = {}
         for s in self.cfg.streams:

@@ -10,6 +10,7 @@ formulas are in the stage's module: :mod:`.gearbox`, :mod:`.housing`, :mod:`.sen
 - :func:`drivetrain_lines`: the shaft harmonics and gear meshes of a block, each line's
   phase taken relative to the block's first angle (so the reduction works on small angles
   however long the run, and the absolute phase is one C-library call per line and block);
+- :func:`shaft_angles`: the shaft angle and speed ratio of a block, once for every path;
 - :func:`housing_input`: those lines plus the bearing's acceleration and the structural noise;
 - :func:`order_lines`: a structural path's own shaft-order lines (the same phasors, each line
   with its own speed exponent), added to a block of :func:`housing_input`;
@@ -30,8 +31,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ['sincos', 'drivetrain_lines', 'housing_input', 'order_lines', 'housing_modes',
-           'accelerometer']
+__all__ = ['sincos', 'drivetrain_lines', 'shaft_angles', 'housing_input', 'order_lines',
+           'housing_modes', 'accelerometer']
 
 # pi/2 in three parts of 33 significant bits each (fdlibm's pio2_1, pio2_2, pio2_3): q * part
 # is exact for |q| < 2^20, so the reduction is exact to ~1e-37 rad for |x| < 1.6e6 rad.
@@ -115,21 +116,42 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
 
 
 @njit(cache=True, error_model='numpy')
-def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, coef, mesh_shafts,
-                  mesh_dirs, mesh_modulation, axial_share, out):
+def shaft_angles(dt, speed, reference_speed):
+    """The shaft angle of each sample of a block after its start and the speed over the
+    reference speed, which :func:`housing_input` and :func:`order_lines` take.
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    speed : (n,) ndarray
+        Intermediate shaft speed at each sample [rad/s].
+    reference_speed : float
+        Speed at which the line amplitudes and the noise rms hold [rad/s].
+
+    Returns
+    -------
+    phi : (n,) ndarray
+        ``dt * (speed[0] + ... + speed[i])`` [rad].
+    q : (n,) ndarray
+        ``speed / reference_speed`` [-].
+    """
+    return _angles(dt, speed, reference_speed)
+
+
+@njit(cache=True, error_model='numpy')
+def housing_input(theta0, phi, q, bearing, noise, orders, coef, mesh_shafts, mesh_dirs,
+                  mesh_modulation, axial_share, out):
     """Acceleration at the housing mounting of one block: drivetrain lines + bearing + noise.
 
     Parameters
     ----------
     theta0 : float
         Intermediate shaft angle at the last sample of the previous block [rad].
-    dt : float
-        Sample interval [s].
-    speed : (n,) ndarray
-        Intermediate shaft speed at each sample [rad/s]; the angle of sample ``i`` is
-        ``theta0 + dt * (speed[0] + ... + speed[i])``.
-    reference_speed : float
-        Speed at which the line amplitudes and the noise rms hold [rad/s].
+    phi, q : (n,) ndarray
+        The block's shaft angles after ``theta0`` [rad] and speeds over the reference speed
+        [-] (:func:`shaft_angles`); the line amplitudes and the noise rms hold at the
+        reference speed.
     bearing : (n, 2) ndarray
         Outer-ring acceleration x, y [m/s^2].
     noise : (n, 3) ndarray
@@ -145,8 +167,7 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
     float
         Shaft angle at the block's last sample [rad].
     """
-    n = speed.size
-    phi, q = _angles(dt, speed, reference_speed)
+    n = phi.size
     scale = q * q
     zr, zi = _phasors(theta0, phi, orders)
     rr, ri, g = _line_sums(zr, zi, coef, mesh_shafts.shape[0])
@@ -167,18 +188,19 @@ def housing_input(theta0, dt, speed, reference_speed, bearing, noise, orders, co
 
 
 @njit(cache=True, error_model='numpy')
-def order_lines(theta0, dt, speed, reference_speed, orders, coef, exponents, axial_share, out):
+def order_lines(theta0, phi, q, orders, coef, exponents, axial_share, out):
     """Add a path's shaft-order lines to one block of :func:`housing_input` (in place).
 
     Line ``k`` is the rotating excitation ``x + i y = c_k exp(i orders[k] theta)`` scaled by
     ``(w / w_ref)**exponents[k]``, its axial share ``axial_share y``, like the shaft lines of
-    :func:`drivetrain_lines`; the angle is the one :func:`housing_input` integrates (same
-    arithmetic, so the lines stay locked to the drivetrain's).
+    :func:`drivetrain_lines`; the angle is the one :func:`housing_input` takes (the same
+    ``phi``, so the lines stay locked to the drivetrain's). The speed scaling is computed once
+    for each run of lines with the same exponent (a rig file's harmonics share one).
 
     Parameters
     ----------
-    theta0, dt, speed, reference_speed
-        As :func:`housing_input` [rad, s, rad/s, rad/s].
+    theta0, phi, q
+        As :func:`housing_input` [rad, rad, -].
     orders : (n_o,) ndarray
         Each line's frequency as a multiple of the monitored shaft speed.
     coef : (n_o,) complex ndarray
@@ -190,15 +212,17 @@ def order_lines(theta0, dt, speed, reference_speed, orders, coef, exponents, axi
     out : (n, 3) ndarray
         Added to [m/s^2].
     """
-    n = speed.size
-    phi, q = _angles(dt, speed, reference_speed)
+    n = phi.size
     zr, zi = _phasors(theta0, phi, orders)
+    sc = np.empty(n)
     for k in range(orders.size):
         cr, ci, e = coef[k].real, coef[k].imag, exponents[k]
+        if k == 0 or e != exponents[k - 1]:
+            for i in range(n):
+                sc[i] = q[i] ** e
         for i in range(n):
-            sc = q[i] ** e
-            x = (cr * zr[k, i] - ci * zi[k, i]) * sc
-            y = (cr * zi[k, i] + ci * zr[k, i]) * sc
+            x = (cr * zr[k, i] - ci * zi[k, i]) * sc[i]
+            y = (cr * zi[k, i] + ci * zr[k, i]) * sc[i]
             out[i, 0] += x
             out[i, 1] += y
             out[i, 2] += axial_share * y
