@@ -29,13 +29,13 @@ __all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_
            'series_hertz_deflection_from', 'step_rings', 'step_rings_kick_drift', 'multibody_run',
            'multibody_run_fast', 'reduced_run']
 
-# fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid
-_FASTMATH = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}
-# the fast integrator without 'reassoc': its loop is a separate njit function, and numba links a
-# second copy of it into the wrapper's module and optimises it there again (the linking scheme
-# discussed in numba/numba#9570); reassociation lets the two copies round differently, and a
-# fresh compile and a load from the on-disk cache gave different bits (test_cache_state.py)
-_FASTMATH_FAST = _FASTMATH - {'reassoc'}
+# fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid, and
+# without 'reassoc': numba links a second copy of a kernel's callees into the wrapper's module
+# and optimises it there again (the linking scheme discussed in numba/numba#9570);
+# reassociation lets the copies round differently, so a fresh compile and a load from the
+# on-disk cache gave different bits (the fast integrator first; then the reduced model, whose
+# fresh compile in a process also changed the fast integrator's bits; test_cache_state.py)
+_FASTMATH = {'nsz', 'arcp', 'contract', 'afn'}
 
 # indices of the parameter vector P
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,
@@ -684,7 +684,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH_FAST)
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                        acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every,
                        defect_substeps):
@@ -754,7 +754,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     return status
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH_FAST)
+@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
 def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
                           acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every, defect_substeps):
     """The steps of :func:`multibody_run_fast`, on the transposed ball states ``Bt``."""

@@ -17,34 +17,42 @@ import hashlib
 import numpy as np
 from bearing_sim.model import Defect, ModelConfig
 from bearing_sim.model.run import simulate
+import sys
 # 2 mm outer-race spall: the multibody fast integrator (the default), the reference, the reduced
-for c, dur in ((ModelConfig(defect=Defect()), 0.05),
-               (ModelConfig(defect=Defect(), integrator='reference'), 0.01),
-               (ModelConfig(defect=Defect(), mode='reduced'), 0.05)):
+cases = {'fast': (ModelConfig(defect=Defect()), 0.05),
+         'reference': (ModelConfig(defect=Defect(), integrator='reference'), 0.01),
+         'reduced': (ModelConfig(defect=Defect(), mode='reduced'), 0.05)}
+for c, dur in (cases[k] for k in sys.argv[1:]):
     _, a, _ = simulate(c, np.array([0.0, 1.0]), np.array([40.0, 40.0]), dur, keep_states=False)
     print(a.shape[0], hashlib.sha256(a.tobytes()).hexdigest())
 '''
 
 
-def _run(cache_dir) -> list:
+def _run(cache_dir, kernels) -> list:
     """Each simulation's sample count and acceleration digest, from a process of its own."""
     from srcpath import PACKAGES, ROOT
     env = dict(os.environ)
     env['NUMBA_CACHE_DIR'] = str(cache_dir)
     env['PYTHONPATH'] = os.pathsep.join([str(ROOT / p) for p in PACKAGES]
                                         + [env.get('PYTHONPATH', '')])
-    r = subprocess.run([sys.executable, '-c', _RUN], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, '-c', _RUN, *kernels], capture_output=True, text=True,
                        timeout=900, env=env)
     assert r.returncode == 0, r.stderr
     return r.stdout.split('\n')[:-1]
 
 
 @pytest.mark.slow
-def test_model_same_bits_compiled_and_cached(tmp_path):
+@pytest.mark.parametrize('kernels, samples', [
+    (('fast', 'reference', 'reduced'), [2560, 512, 2560]),
+    # the reduced model compiled alone, and before the fast integrator: with 'reassoc' its
+    # fresh compile and its cache load differed, and so did the fast integrator after it
+    (('reduced', 'fast'), [2560, 2560]),
+])
+def test_model_same_bits_compiled_and_cached(tmp_path, kernels, samples):
     cache = tmp_path / 'numba'
-    compiled = _run(cache)
-    assert len(list(cache.rglob('*.nbc'))) >= 3, 'the first run wrote no numba cache'
-    cached = _run(cache)
+    compiled = _run(cache, kernels)
+    assert len(list(cache.rglob('*.nbc'))) >= len(kernels), 'the first run wrote no numba cache'
+    cached = _run(cache, kernels)
     # 51.2 kHz output: each run returned all of its samples
-    assert [int(line.split()[0]) for line in compiled] == [2560, 512, 2560]
+    assert [int(line.split()[0]) for line in compiled] == samples
     assert cached == compiled
