@@ -30,12 +30,12 @@ __all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_
            'multibody_run_fast', 'reduced_run']
 
 # fast-math without 'nnan'/'ninf', so that the divergence check (isfinite) stays valid, and
-# without 'reassoc': numba links a second copy of a kernel's callees into the wrapper's module
-# and optimises it there again (the linking scheme discussed in numba/numba#9570);
-# reassociation lets the copies round differently, so a fresh compile and a load from the
-# on-disk cache gave different bits (the fast integrator first; then the reduced model, whose
-# fresh compile in a process also changed the fast integrator's bits; test_cache_state.py)
-_FASTMATH = {'nsz', 'arcp', 'contract', 'afn'}
+# without 'reassoc' and 'contract': numba links a second copy of a kernel's callees into the
+# wrapper's module and optimises it there again (the linking scheme discussed in
+# numba/numba#9570); reassociation and fused multiply-adds let the copies round differently, so
+# the bits depended on the cache state and on what the process had compiled before
+# (test_cache_state.py)
+_FASTMATH = {'nsz', 'arcp', 'afn'}
 
 # indices of the parameter vector P
 (P_Z, P_RB, P_RI, P_RO, P_CR, P_KI, P_KO, P_KC, P_KG, P_MB, P_IB, P_MI, P_MO, P_MC, P_IC,

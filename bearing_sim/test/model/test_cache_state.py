@@ -20,6 +20,11 @@ from bearing_sim.model.run import simulate
 import sys
 # 2 mm outer-race spall: the multibody fast integrator (the default), the reference, the reduced
 cases = {'fast': (ModelConfig(defect=Defect()), 0.05),
+         # a CWRU-stand ball spall: SKF 6205 at 48 kHz
+         'fast_6205': (ModelConfig(bearing='SKF_6205_2RS', output_rate_hz=48000.0,
+                                   radial_load_n=400.0,
+                                   defect=Defect(kind='ball', diameter_m=5.3e-4,
+                                                 depth_m=2.8e-4)), 0.03),
          'reference': (ModelConfig(defect=Defect(), integrator='reference'), 0.01),
          'reduced': (ModelConfig(defect=Defect(), mode='reduced'), 0.05)}
 for c, dur in (cases[k] for k in sys.argv[1:]):
@@ -56,3 +61,13 @@ def test_model_same_bits_compiled_and_cached(tmp_path, kernels, samples):
     # 51.2 kHz output: each run returned all of its samples
     assert [int(line.split()[0]) for line in compiled] == samples
     assert cached == compiled
+
+
+@pytest.mark.slow
+def test_model_same_bits_whatever_the_process_compiled_before(tmp_path):
+    """The fast integrator's bits compiled after the reduced model and the reference, and
+    compiled alone in another cache: with fused multiply-adds allowed they differed."""
+    after = _run(tmp_path / 'a', ('reduced', 'reference', 'fast_6205'))[-1]
+    alone = _run(tmp_path / 'b', ('fast_6205',))[0]
+    assert int(alone.split()[0]) == 1440
+    assert after == alone
