@@ -32,7 +32,7 @@ from .rig.chain import RigChain
 from .rig.errors import RigConfigError
 from .rig.rig_file import RigFile
 from .rig.speed_track import ShaftSpeedTrack
-from .rig.stream import BlockSchedule, model_inputs
+from .rig.stream import BlockSchedule, model_inputs, window_knots
 
 __all__ = ['RigEmulator']
 
@@ -210,10 +210,7 @@ class RigEmulator:
         if not (a < t < b) or track.t[0] > a:
             return False                  # nothing of the window yet, or all of it (compute)
         switched = self.take_health_switch()
-        kt, kw = track.knots(a, t)
-        inner = kt > a
-        kt = np.concatenate([[a], kt[inner]]) - sched.lookahead_s
-        kw = np.concatenate([[track.speed_at(a)], kw[inner]])
+        kt, kw = window_knots(track, (a, t), sched.lookahead_s)
         n_model = self.chain.n_model
         end = min(self.model.samples_covered(kt), (sched.k + 1) * n_model - 1)
         n = end - self.model.sample_index

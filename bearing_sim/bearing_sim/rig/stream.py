@@ -37,7 +37,7 @@ import numpy as np
 from bearing_common.units import NS_PER_S
 
 __all__ = ['BlockSchedule', 'NOT_DUE', 'WAIT', 'COMPUTE', 'HOLD', 'DONE', 'REAL_TIME_MARGIN_NS',
-           'model_inputs']
+           'model_inputs', 'window_knots']
 
 #: :meth:`BlockSchedule.real_time_action` answers.
 NOT_DUE = 'not_due'      # the clock has not passed the end of the next block
@@ -239,10 +239,20 @@ def model_inputs(track, window: Tuple[float, float], lookahead_s: float, n_model
     speed_rad_s : ndarray
         Shaft speed at each model sample of the window [rad/s] (for the drivetrain).
     """
+    kt, kw = window_knots(track, window, lookahead_s)
+    w = track.speed_at(window[0] + np.arange(n_model) / model_rate_hz)
+    return kt, kw, w
+
+
+def window_knots(track, window: Tuple[float, float],
+                 lookahead_s: float) -> Tuple[np.ndarray, np.ndarray]:
+    """The speed knots the bearing model takes over ``window`` (stream time [s]): one at each
+    end (interpolated) and the received ones between, times in model time (minus
+    ``lookahead_s``) [s], speeds [rad/s]. A window that ends at a received knot (the part of a
+    block the states cover so far) gets that knot's own speed."""
     a, b = window
     kt, kw = track.knots(a, b)
     inner = (kt > a) & (kt < b)
     kt = np.concatenate([[a], kt[inner], [b]])
     kw = np.concatenate([[track.speed_at(a)], kw[inner], [track.speed_at(b)]])
-    w = track.speed_at(a + np.arange(n_model) / model_rate_hz)
-    return kt - lookahead_s, kw, w
+    return kt - lookahead_s, kw
