@@ -27,8 +27,13 @@ _U, _W = np.polynomial.legendre.leggauss(_N_CONTACT)
 _W = _W * 0.75 * (1.0 - _U * _U)
 _W = _W / _W.sum()
 
+# inline='always' (numba IR inlining into each caller), not a separately compiled callee: a
+# callee's cached machine code is the one the first caller compiled, in that caller's fast-math
+# context, and the model kernels linked whichever copy the cache held (a contact_drop first
+# compiled under fastmath=True changed the kernels' bits; test_cache_state.py)
 
-@njit(cache=True)
+
+@njit(cache=True, inline='always')
 def spall_drop(s_m, half_length_m, depth_m, r_eff_m):
     """Drop [m] of the ball centre at arc position ``s_m`` from the spall's centre.
 
@@ -62,7 +67,7 @@ def spall_drop(s_m, half_length_m, depth_m, r_eff_m):
     return drop if drop < depth_m else depth_m
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def contact_drop(s_m, half_length_m, depth_m, r_eff_m, b_m):
     """Drop [m] felt by a Hertz contact of half-width ``b_m`` centred at ``s_m``.
 

@@ -34,7 +34,9 @@ __all__ = ['KNEE_EVERY', 'FAST_OMEGA_DT', 'traction_knee', 'traction_relaxation_
 # wrapper's module and optimises it there again (the linking scheme discussed in
 # numba/numba#9570); reassociation and fused multiply-adds let the copies round differently, so
 # the bits depended on the cache state and on what the process had compiled before
-# (test_cache_state.py)
+# (test_cache_state.py); for the same reason the kernels' callees are inlined (inline='always'),
+# not linked as separately compiled, cached functions: a cached callee's code is its first
+# caller's (the one exception, _multibody_fast_steps, has its only caller's flags)
 _FASTMATH = {'nsz', 'arcp', 'afn'}
 
 # indices of the parameter vector P

@@ -71,3 +71,37 @@ def test_model_same_bits_whatever_the_process_compiled_before(tmp_path):
     alone = _run(tmp_path / 'b', ('fast_6205',))[0]
     assert int(alone.split()[0]) == 1440
     assert after == alone
+
+
+_FASTMATH_CALLER = r'''
+from numba import njit
+from bearing_sim.model.defect_geometry import contact_drop
+
+
+@njit(fastmath=True)
+def caller(s):
+    return contact_drop(s, 1e-3, 2e-4, 5e-3, 1e-4)
+
+
+print(caller(1e-4))
+'''
+
+
+@pytest.mark.slow
+def test_model_same_bits_whatever_compiled_the_defect_geometry_first(tmp_path):
+    """The spall's drop (defect_geometry.contact_drop) first compiled by another caller under
+    fastmath=True, in the cache the model then runs from: as a separately compiled callee its
+    cached code was that caller's, and the model kernels linked it (the reduced model's bits
+    differed from a clean cache's; a cache left by an older checkout did the same). Inlined
+    into each kernel, it no longer matters."""
+    from srcpath import PACKAGES, ROOT
+    cache = tmp_path / 'poisoned'
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache),
+               PYTHONPATH=os.pathsep.join([str(ROOT / p) for p in PACKAGES]
+                                          + [os.environ.get('PYTHONPATH', '')]))
+    r = subprocess.run([sys.executable, '-c', _FASTMATH_CALLER], capture_output=True,
+                       text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    assert float(r.stdout) > 0.0                   # the caller reached the spall: it compiled
+    kernels = ('reduced', 'fast')
+    assert _run(cache, kernels) == _run(tmp_path / 'clean', kernels)
