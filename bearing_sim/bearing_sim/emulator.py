@@ -118,10 +118,12 @@ class RigEmulator:
                 f'({self.chain.lookahead_s * 1e3:.2f} ms lookahead)')
 
     def diverged_text(self, exc) -> str:
-        """The message for a :class:`~bearing_sim.model.ModelDivergedError` in the stream."""
-        return (f'bearing model diverged at block {self.sched.k}: {exc}; nothing of that '
-                'block was published. Lower defect_depth_m or radial_load_n, or use '
-                'model_mode reduced')
+        """The message for a :class:`~bearing_sim.model.ModelDivergedError` in the stream (of
+        block ``exc.block`` when set, :class:`~bearing_sim.overlap.ModelOverlap`'s; else of the
+        block being computed)."""
+        return (f'bearing model diverged at block {getattr(exc, "block", self.sched.k)}: {exc}; '
+                'nothing of that block was published. Lower defect_depth_m or radial_load_n, or '
+                'use model_mode reduced')
 
     def check_ratio(self, ratio_to_motor: float) -> None:
         """A shaft state's motor/shaft ratio against the rig's gearbox.
@@ -218,6 +220,28 @@ class RigEmulator:
             self._parts.append(self.model.advance(n, kt, kw).accel_m_s2)
         return switched
 
+    def model_window(self) -> Tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """What the model and the chain take for the rest of the next block (``sched.k``):
+        the block's health switch first (:meth:`take_health_switch`; a no-op when the caller
+        took it), then its speed knots and sample counts. It reads the received speed and the
+        model's position, and touches neither.
+
+        Returns
+        -------
+        knot_times_s, knot_speeds_rad_s : ndarray
+            The model's speed knots over the window (model time [s], [rad/s]).
+        n_samples : int
+            The model samples of the window not integrated yet (ahead, :meth:`precompute`).
+        speed_rad_s : ndarray
+            Shaft speed at each model sample of the whole window [rad/s] (the chain's).
+        """
+        kt, kw, w = model_inputs(self.track, self.sched.window(self.sched.k),
+                                 self.sched.lookahead_s, self.chain.n_model,
+                                 self.p['model_rate_hz'])
+        self.take_health_switch()
+        rest = (self.sched.k + 1) * self.chain.n_model - self.model.sample_index
+        return kt, kw, rest, w
+
     def compute(self) -> dict:
         """The samples of the next block (``sched.k``) by sensor id [m/s^2], channels x samples:
         the rest of its model window (after :meth:`precompute`) and the chain. A health switch
@@ -228,11 +252,7 @@ class RigEmulator:
         ------
         bearing_sim.model.ModelDivergedError
         """
-        kt, kw, w = model_inputs(self.track, self.sched.window(self.sched.k),
-                                 self.sched.lookahead_s, self.chain.n_model,
-                                 self.p['model_rate_hz'])
-        self.take_health_switch()         # a no-op when the caller (the node) took it first
-        rest = (self.sched.k + 1) * self.chain.n_model - self.model.sample_index
+        kt, kw, rest, w = self.model_window()
         accel = self.model.advance(rest, kt, kw).accel_m_s2
         if self._parts:
             accel = np.concatenate(self._parts + [accel])

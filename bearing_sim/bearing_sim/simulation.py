@@ -33,6 +33,7 @@ from bearing_msgs.msg import AccelerometerBlock, BearingHealth, ShaftState
 from bearing_sim.emulator import RigEmulator
 from bearing_sim.health import HEALTH_PARAMS, defect_fields, health_text
 from bearing_sim.model import ModelDivergedError
+from bearing_sim.overlap import ModelOverlap
 from bearing_sim.pacing import CLOCK_DISCOVERY_S, ClockOwnerCheck, FastClock, real_time_step
 from bearing_sim.parameters import SIMULATION, declare_rig_parameters, rig_defaults
 from bearing_sim.timing import StreamTiming, late_text, status_names
@@ -78,6 +79,8 @@ class SimulationNode(Node):
             self.owner_check.watch(self._clock_publishers, t_created + CLOCK_DISCOVERY_S)
             self.pub_clock = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
             self.fast_clock = FastClock(time.monotonic())
+            # each block's model on a worker thread, beside the chain of the block before
+            self.overlap = ModelOverlap(self.emu)
             self.create_timer(0.05, self._fast_keepalive,
                               clock=RclClock(clock_type=ClockType.STEADY_TIME))
             self._fast_keepalive()
@@ -85,6 +88,12 @@ class SimulationNode(Node):
             # states drive the blocks; this covers their absence
             self.create_timer(self.block_s / 4, self._on_timer)
         self.get_logger().info(self.emu.describe(self.fast))
+
+    def destroy_node(self):
+        overlap = getattr(self, 'overlap', None)      # /clock mode
+        if overlap is not None:
+            overlap.close()
+        super().destroy_node()
 
     def failure_text(self, exc) -> str:
         """run_node's message for a failure in a callback."""
@@ -194,10 +203,16 @@ class SimulationNode(Node):
 
     # -- block production ---------------------------------------------------------------------
     def _compute_block(self) -> None:
-        sched, k = self.sched, self.sched.k
+        """Real time: the next block, computed and published."""
+        k = self.sched.k
         if self.emu.take_health_switch():
             self._publish_health(k)
-        out = self.emu.compute()
+        self._publish_block(k, self.emu.compute())
+        self.emu.advance()
+        self._log_if_done()
+
+    def _publish_block(self, k: int, out) -> None:
+        sched = self.sched
         for s in self.streams:
             m = AccelerometerBlock(sensor_id=s.sensor_id, sample_rate_hz=float(s.rate_hz),
                                    first_sample_index=sched.first_sample_index(k, s.sensor_id),
@@ -208,7 +223,9 @@ class SimulationNode(Node):
             ns_to_stamp(sched.stamp_ns(k), m.header.stamp)
             m.header.frame_id = s.frame_id
             self.pubs[s.sensor_id].publish(m)
-        self.emu.advance()
+
+    def _log_if_done(self) -> None:
+        sched = self.sched
         if sched.done:
             self.get_logger().info(f'duration_s reached: {sched.k} blocks '
                                    f'({sched.k * self.block_s:g} s) published; streaming stopped')
@@ -245,19 +262,18 @@ class SimulationNode(Node):
             self._compute_block()
             late_s = self.sched.late_s(k, self.get_clock().now().nanoseconds)
             # the block's compute includes what was done ahead of it
-            self._timed(t_wall - self._ahead[0], t_cpu - self._ahead[1], late_s)
+            self._timed(time.monotonic() - t_wall + self._ahead[0],
+                        time.thread_time() - t_cpu + self._ahead[1], late_s)
             self._ahead = (0.0, 0.0)
             if late_s > self.block_s:       # a real-time miss, with where the time went
                 self.get_logger().warning(
                     late_text(k, late_s, time.monotonic() - t_wall, self.timing.late),
                     throttle_duration_sec=5.0)
 
-    def _timed(self, t_wall: float, t_cpu: float, late_s: float) -> None:
-        """A block computed since ``t_wall`` / ``t_cpu`` (steady / thread CPU clock [s]),
-        ``late_s`` [s] after its end: into the stream timing; its warning, if any, logged and on
-        /diagnostics now."""
-        now = time.monotonic()
-        warning = self.timing.block(now - t_wall, time.thread_time() - t_cpu, late_s, now)
+    def _timed(self, wall_s: float, cpu_s: float, late_s: float) -> None:
+        """A block computed in ``wall_s`` [s] (``cpu_s`` of CPU), ``late_s`` [s] after its
+        end: into the stream timing; its warning, if any, logged and on /diagnostics now."""
+        warning = self.timing.block(wall_s, cpu_s, late_s, time.monotonic())
         if warning:
             self.get_logger().warning(warning)
             self._publish_timing()
@@ -284,18 +300,33 @@ class SimulationNode(Node):
             if (sched.max_blocks is None or sched.k + 1 < sched.max_blocks) \
                     and self.fast_clock.move_to(sched.clock_target_ns(sched.k + 1)):
                 self._publish_clock()
-            t_wall, t_cpu = time.monotonic(), time.thread_time()
-            self._compute_block()
-            self._timed(t_wall, t_cpu, 0.0)
+            k = sched.k
+            switched, before = self.overlap.next_block()    # block k's model on the worker
+            self._publish_finished(before)                  # the block before, meanwhile
+            if switched:
+                self._publish_health(k)
             progressed = True
+        if sched.done and self.overlap.pending:     # the last block: nothing left to overlap
+            self._publish_finished(self.overlap.flush())
+            self._log_if_done()
         if progressed:
             self.fast_clock.progressed(time.monotonic())
+
+    def _publish_finished(self, block) -> None:
+        """/clock mode: a block from the model overlap (bearing_sim.overlap), if any, out."""
+        if block is not None:
+            t_wall, t_cpu = time.monotonic(), time.thread_time()
+            self._publish_block(block.k, block.samples)
+            self._timed(block.wall_s + time.monotonic() - t_wall,
+                        block.cpu_s + time.thread_time() - t_cpu, 0.0)
 
     def _fast_keepalive(self) -> None:
         """The keep-alive tick (:meth:`FastClock.tick`); until the first block is out, also a
         look for another /clock owner (once per tick: a callback must not sleep)."""
         if not self.sched.done and self.sched.k == 0:
             self.owner_check.look(self._clock_publishers(), time.monotonic())
+        if self.overlap.integrated:     # the next block's states are late: out with this one
+            self._publish_finished(self.overlap.flush())
         t_ns, warn = self.fast_clock.tick(time.monotonic(), self.sched.done,
                                           self._subscribers_ready, self.sched.timeout_s)
         if t_ns is not None:

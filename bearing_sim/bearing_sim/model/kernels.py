@@ -394,7 +394,7 @@ def _multibody_parameters(P, D, omega0, wc0):
             dhalf, ddepth, dang, reffi, reffo, coslim)
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                   acc, rec_wc, rec_fmax, rec_spin, rec_xi):
     """Integrate the planar multi-body bearing (seed Eqs. 1-10) for ``n_steps`` steps.
@@ -686,7 +686,7 @@ def multibody_run(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=_FASTMATH)
 def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P, D,
                        acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every,
                        defect_substeps):
@@ -756,7 +756,7 @@ def multibody_run_fast(n_steps, dt, omega, g0, rec_every, rec_base, S, B, V0, P,
     return status
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=_FASTMATH)
 def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0, P, D,
                           acc, rec_wc, rec_fmax, rec_spin, rec_xi, knee_every, defect_substeps):
     """The steps of :func:`multibody_run_fast`, on the transposed ball states ``Bt``."""
@@ -1157,7 +1157,7 @@ def _multibody_fast_steps(n_steps, dt, omega, g0, rec_every, rec_base, S, Bt, V0
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=_FASTMATH)
 def reduced_run(n_steps, dt, omega, g0, rec_every, rec_base, S, V0, P, D,
                 acc, rec_wc, rec_fmax, rec_xi):
     """Massless quasi-static balls (Sawalhi & Randall 2008): rings dynamic, cage kinematic.

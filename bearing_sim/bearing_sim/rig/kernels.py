@@ -78,7 +78,7 @@ def sincos(x):
     return (-sq if m >= 2.0 else sq), (-cq if (m == 1.0) | (m == 2.0) else cq)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, mesh_modulation,
                      axial_share, out):
     """Shaft harmonics and gear meshes of one block (:func:`.gearbox.drivetrain_vibration`).
@@ -115,7 +115,7 @@ def drivetrain_lines(theta0, phi, scale, orders, coef, mesh_shafts, mesh_dirs, m
                                                  mesh_dirs, mesh_modulation, axial_share)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def shaft_angles(dt, speed, reference_speed):
     """The shaft angle of each sample of a block after its start and the speed over the
     reference speed, which :func:`housing_input` and :func:`order_lines` take.
@@ -139,7 +139,7 @@ def shaft_angles(dt, speed, reference_speed):
     return _angles(dt, speed, reference_speed)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def housing_input(theta0, phi, q, bearing, noise, orders, coef, mesh_shafts, mesh_dirs,
                   mesh_modulation, axial_share, out):
     """Acceleration at the housing mounting of one block: drivetrain lines + bearing + noise.
@@ -187,7 +187,7 @@ def housing_input(theta0, phi, q, bearing, noise, orders, coef, mesh_shafts, mes
     return theta0 + phi[n - 1] if n else theta0
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def order_lines(theta0, phi, q, orders, coef, exponents, axial_share, out):
     """Add a path's shaft-order lines to one block of :func:`housing_input` (in place).
 
@@ -317,7 +317,7 @@ def _sections(sos, zi, x):
     return x
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def housing_modes(x, sos, zi, participation, out):
     """Housing transmissibility: ``out = x - sum_m p_m H_m(x)``, modes in order.
 
@@ -346,7 +346,7 @@ def housing_modes(x, sos, zi, participation, out):
             out[i, c] = y
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy')
 def accelerometer(x, projection, sos, zi, gain, noise, range_m_s2, out, offset):
     """One accelerometer on one block (:class:`.sensors.Accelerometer`).
 
