@@ -79,17 +79,23 @@ def _run(ns, sp_args, sim_args, until, timeout_s):
     log = tempfile.NamedTemporaryFile('w+b', prefix='bench_rig_', suffix='.log', delete=False)
     procs = [_start('speed_profile', ['-r', f'__ns:={ns}', *sp_args], log),
              _start('simulation', ['-r', f'__ns:={ns}', *sim_args], log)]
+    # the listener shares the two cores with the rig: on rclpy's EventsExecutor (as the nodes),
+    # not the single-threaded one, which rebuilds its wait set in Python on every message
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    executor.add_node(node)
     t_begin = time.monotonic()
     end = t_begin + timeout_s
     died = None
     try:
         while time.monotonic() < end and not until(blocks):
-            rclpy.spin_once(node, timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.05)
             if any(p.poll() is not None for p in procs):
                 died = [(p.args[3], p.returncode) for p in procs if p.poll() is not None]
                 break
     finally:
         _stop(procs)
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     log.seek(0)
