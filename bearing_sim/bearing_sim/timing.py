@@ -94,6 +94,7 @@ class StreamTiming:
         self.blocks = 0
         self.late = 0
         self.t_first: Optional[float] = None        # when the first block's computation started
+        self.t_last: Optional[float] = None         # when the latest block was done
         self.checked = False
         self.over = False                           # the ratio was over
                                                     # WARN_RATIO at the last block
@@ -101,6 +102,14 @@ class StreamTiming:
     def ratio(self) -> float:
         """Median wall time of the latest blocks / block period (nan before the first block)."""
         return float(np.median(self.wall)) / self.block_s if self.wall else float('nan')
+
+    def stream_rate(self) -> float:
+        """Stream seconds per wall second from the first block's start to the latest block
+        (nan before the first block). In /clock mode not 1 / :meth:`ratio`: a block's model
+        and the chain of the block before run at once (bearing_sim.overlap)."""
+        if self.t_first is None or self.t_last <= self.t_first:
+            return float('nan')
+        return self.blocks * self.block_s / (self.t_last - self.t_first)
 
     def cpu_ratio(self) -> float:
         """The same with the blocks' CPU time (the node's own work)."""
@@ -119,6 +128,7 @@ class StreamTiming:
         """
         if self.t_first is None:
             self.t_first = now - wall_s
+        self.t_last = now
         self.blocks += 1
         self.wall.append(float(wall_s))
         self.cpu.append(float(cpu_s))
@@ -175,10 +185,10 @@ class StreamTiming:
         if not started and not self.blocks:
             message = 'not streaming yet'
         elif not self.real_time:
-            r = self.ratio()
-            message = (f'fast /clock mode (no deadline): a block takes {r * 100:.0f} % of its '
-                       f'period, {1 / r:.1f}x real '
-                       'time' if r > 0 else 'fast /clock mode (no deadline)')
+            r, rate = self.ratio(), self.stream_rate()
+            message = (f'fast /clock mode (no deadline): {rate:.1f}x real time; a block\'s '
+                       f'compute takes {r * 100:.0f} % of its period'
+                       if r > 0 and rate > 0 else 'fast /clock mode (no deadline)')
         elif not self.checked:
             message = f'measuring the compute per block ({self.blocks} of {CHECK_BLOCKS} blocks)'
         elif self.over:

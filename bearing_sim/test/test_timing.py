@@ -126,7 +126,23 @@ def test_fast_clock_mode_has_no_deadline():
     st = t.status(NAME, HW, now)
     assert not any(warns) and st.level == OK
     assert (st.message
-            == 'fast /clock mode (no deadline): a block takes 200 % of its period, 0.5x real time')
+            == "fast /clock mode (no deadline): 0.5x real time; a block's compute takes 200 % of "
+               'its period')
+
+
+def test_fast_clock_mode_quotes_the_stream_rate_not_the_compute_of_a_block():
+    """Overlapped blocks (bearing_sim.overlap): each one's compute takes 0.05 s, but one is done
+    every 0.04 s, so the stream runs at 0.1 / 0.04 = 2.5x real time, not 0.1 / 0.05 = 2x."""
+    t = StreamTiming(T, real_time=False)
+    now = 100.0
+    for _ in range(25):
+        now += 0.04
+        t.block(0.05, 0.05, 0.0, now)
+    # the first block started 0.05 s before it was done: 25 blocks in 0.05 + 24 x 0.04 s
+    assert t.stream_rate() == pytest.approx(25 * T / (0.05 + 24 * 0.04), rel=1e-12)
+    st = t.status(NAME, HW, now + 5.0)           # a status after the stream: the same rate
+    assert st.message.startswith('fast /clock mode (no deadline): 2.5x real time; a block') \
+        and '50 % of its period' in st.message, st.message
 
 
 def test_warn_ratio_is_seventy_percent():
