@@ -106,7 +106,7 @@ def rows(r: Reports) -> list:
     bench('Multibody model, fast integrator (`sim_multibody_rtf`, 25.6 kHz)',
           ['sim_multibody_rtf'],
           r.fig('sim_multibody_rtf', 'x real time') + r.per_yardstick('sim_multibody_rtf'),
-          '>= 10x', '[model](docs/model.md#performance)')
+          '>= 10x (>= 6x the reference)', '[model](docs/model.md#performance)')
     bench('Reduced model (`sim_reduced_rtf`)', ['sim_reduced_rtf'],
           r.fig('sim_reduced_rtf', 'x real time') + r.per_yardstick('sim_reduced_rtf'),
           '>= 50x', '[model](docs/model.md#performance)')
@@ -119,6 +119,13 @@ def rows(r: Reports) -> list:
           f"{r.fig('rig_stream_rtf_multibody', 'x')}{r.per_yardstick('rig_stream_rtf_multibody')} "
           f"({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
           '[rig](docs/rig.md#performance)')
+    chain_keys = ['rig_stream_rtf_multibody', 'sim_multibody_rtf', 'rig_stream_rtf',
+                  'sim_reduced_rtf']
+    rig_mb, sim_mb, rig_red, sim_red = (r.bench.get(k) for k in chain_keys)
+    bench('Rig chain: the rig stream over its model alone, multibody (reduced)', chain_keys,
+          f'{rig_mb / sim_mb:.2f} ({rig_red / sim_red:.2f})'
+          if all(isinstance(x, (int, float)) and x > 0 for x in (rig_mb, sim_mb, rig_red, sim_red))
+          else 'not measured', '>= 0.85 (>= 0.5)', '[rig](docs/rig.md#performance)')
     late = r.value('rig_late_blocks')
     bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
           f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late
