@@ -37,8 +37,14 @@ def start_rig(start_node, node, ns, condition, diag_sub, fault_sub, n_diag):
     matched = wait_matched(node, [fault_sub]) and spin_until(
         node, lambda: diag_sub.get_publisher_count() >= n_diag, 60.0)
     assert matched, f'{ns}: the test did not match the diagnostic node\n{diag.output()[-1500:]}'
+    # the profile's first state waits for both consumers (wait_for_subscribers), and the
+    # /clock that triggers it only once the diagnostic node's side of the shaft_state match is
+    # complete: a volatile subscription drops what comes before, and the windows it missed were
+    # analysed on the vibration estimate (as in test_diag_rig)
     start_node('bearing_sim', 'speed_profile', '--ros-args', *remap, '-p', 'use_sim_time:=true',
-               '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0')
+               '-p', 'profile:=constant', '-p', 'motor_speed_rpm:=1500.0', '-p',
+               'wait_for_subscribers:=2')
+    assert diag.wait_for_output(f'/{ns}/shaft_state: matched 1', 60.0), diag.output()[-1500:]
     sim = start_node('bearing_sim', 'simulation', '--ros-args', *remap, '-p', 'fast_clock:=true',
                      '-p', f'condition:={condition}', '-p', 'duration_s:=8.0', '-p',
                      'start_after_subscribers:=1')
