@@ -221,10 +221,10 @@ class RigEmulator:
         return switched
 
     def model_window(self) -> Tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-        """What the model and the chain take for the rest of the next block (``sched.k``):
-        the block's health switch first (:meth:`take_health_switch`; a no-op when the caller
-        took it), then its speed knots and sample counts. It reads the received speed and the
-        model's position, and touches neither.
+        """What the model and the chain take for the rest of the next block (``sched.k``): its
+        speed knots and sample counts. It reads the received speed and the model's position, and
+        touches neither; the block's health switch is the caller's to take before the block's
+        model runs (:meth:`take_health_switch`; :meth:`compute` does).
 
         Returns
         -------
@@ -238,7 +238,6 @@ class RigEmulator:
         kt, kw, w = model_inputs(self.track, self.sched.window(self.sched.k),
                                  self.sched.lookahead_s, self.chain.n_model,
                                  self.p['model_rate_hz'])
-        self.take_health_switch()
         rest = (self.sched.k + 1) * self.chain.n_model - self.model.sample_index
         return kt, kw, rest, w
 
@@ -252,6 +251,7 @@ class RigEmulator:
         ------
         bearing_sim.model.ModelDivergedError
         """
+        self.take_health_switch()
         kt, kw, rest, w = self.model_window()
         accel = self.model.advance(rest, kt, kw).accel_m_s2
         if self._parts:

@@ -115,6 +115,16 @@ def test_a_health_switch_takes_effect_at_the_first_block_boundary_after_it(seed_
     assert not emu.take_health_switch()
 
 
+def test_reading_a_blocks_model_window_leaves_its_health_switch_to_compute(seed_rig):
+    emu = started(RigEmulator(params(seed_rig), seed_rig))
+    emu.request_health([('condition', 'outer_race')], 10 ** 7)
+    blocks(emu, 1)                                          # block 1 is the switch's
+    emu.model_window()
+    assert emu.health['condition'] == 'healthy' and emu.pending_health is not None
+    emu.compute()
+    assert emu.health['condition'] == 'outer_race' and emu.pending_health is None
+
+
 def test_a_second_request_builds_on_the_pending_one(seed_rig):
     emu = started(RigEmulator(params(seed_rig), seed_rig))
     emu.request_health([('condition', 'outer_race')], 10 ** 7)
