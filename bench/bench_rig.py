@@ -11,6 +11,14 @@ Keys:
   period after their last sample (``late``), and blocks missing from the index sequence
   (``lost``), both streams. Goal 0 and 0.
 - ``rig_block_latency_ms``: median / 99th percentile / max of (arrival - end of block) [ms].
+- ``rig_chain_ratio_multibody``, ``rig_chain_ratio_reduced``: the /clock rig stream's rate over
+  the model's alone, the model timed as bench_model times ``sim_multibody_rtf`` /
+  ``sim_reduced_rtf`` (same case, own process) right before and right after the rig run, so
+  that both figures see the same machine: rig / mean(before, after). Goals >= 0.85 and >= 0.5
+  (issue #23). ``rig_chain_model_alone``: per model, the model's two speeds (before, after) and
+  the ratio's range over them, [rig / max, rig / min]. The ratio of the keys of two modules of
+  one run (bench_model's and this one's, measured minutes apart) moves with the machine's speed
+  in between: on this 2-core machine that swung by +-30 % within the hour.
 
 Environment: BENCH_RIG_FAST_S (stream seconds of the /clock run, default 60),
 BENCH_RIG_MB_S (multibody, default 30), BENCH_RIG_SOAK_S (real-time soak, default 600).
@@ -164,10 +172,32 @@ def _soak(soak_s):
              'p99': round(float(np.percentile(lat, 99)), 2), 'max': round(float(lat.max()), 2)})
 
 
+def _model_alone_rtf(mode: str, sim_s: float) -> float:
+    """The bearing model alone in its own process: bench_model's case of ``sim_{mode}_rtf``."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_model import _case
+    return _case(mode, 25600.0, sim_s)['rtf']
+
+
+def _chain_ratio(mode: str, stream_s: float) -> dict:
+    """The rig stream in /clock mode between two runs of its model alone (docstring)."""
+    before = _model_alone_rtf(mode, stream_s)
+    rig = _fast_rtf(mode, stream_s)
+    after = _model_alone_rtf(mode, stream_s)
+    return {'ratio': round(2.0 * rig / (before + after), 3),
+            'range': [round(rig / max(before, after), 3), round(rig / min(before, after), 3)],
+            'rig_rtf': rig, 'model_rtf': [round(before, 2), round(after, 2)]}
+
+
 def run() -> dict:
-    out = {'rig_stream_rtf': _fast_rtf('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60'))),
-           'rig_stream_rtf_multibody': _fast_rtf('multibody',
-                                                 float(os.environ.get('BENCH_RIG_MB_S', '30')))}
+    chain = {'reduced': _chain_ratio('reduced', float(os.environ.get('BENCH_RIG_FAST_S', '60'))),
+             'multibody': _chain_ratio('multibody', float(os.environ.get('BENCH_RIG_MB_S', '30')))}
+    out = {'rig_stream_rtf': chain['reduced']['rig_rtf'],
+           'rig_stream_rtf_multibody': chain['multibody']['rig_rtf'],
+           'rig_chain_ratio_reduced': chain['reduced']['ratio'],
+           'rig_chain_ratio_multibody': chain['multibody']['ratio'],
+           'rig_chain_model_alone': {m: {'model_rtf': c['model_rtf'], 'ratio_range': c['range']}
+                                     for m, c in chain.items()}}
     late, latency = _soak(float(os.environ.get('BENCH_RIG_SOAK_S', '600')))
     out['rig_late_blocks'] = late
     out['rig_block_latency_ms'] = latency

@@ -119,13 +119,25 @@ def rows(r: Reports) -> list:
           f"{r.fig('rig_stream_rtf_multibody', 'x')}{r.per_yardstick('rig_stream_rtf_multibody')} "
           f"({r.fig('rig_stream_rtf', 'x')})", '>= 6x (>= 2x)',
           '[rig](docs/rig.md#performance)')
+    # the model timed right before and after the rig run (bench_rig), and, as the issue first
+    # defined it, over the model's keys of bench_model, measured minutes earlier in the run
+    adjacent_keys = ['rig_chain_ratio_multibody', 'rig_chain_ratio_reduced']
     chain_keys = ['rig_stream_rtf_multibody', 'sim_multibody_rtf', 'rig_stream_rtf',
                   'sim_reduced_rtf']
+    adj_mb, adj_red = (r.bench.get(k) for k in adjacent_keys)
     rig_mb, sim_mb, rig_red, sim_red = (r.bench.get(k) for k in chain_keys)
-    bench('Rig chain: the rig stream over its model alone, multibody (reduced)', chain_keys,
-          f'{rig_mb / sim_mb:.2f} ({rig_red / sim_red:.2f})'
-          if all(isinstance(x, (int, float)) and x > 0 for x in (rig_mb, sim_mb, rig_red, sim_red))
-          else 'not measured', '>= 0.85 (>= 0.5)', '[rig](docs/rig.md#performance)')
+    across = (f'{rig_mb / sim_mb:.2f} ({rig_red / sim_red:.2f})'
+              if all(isinstance(x, (int, float)) and x > 0
+                     for x in (rig_mb, sim_mb, rig_red, sim_red)) else 'not measured')
+    if all(isinstance(x, (int, float)) for x in (adj_mb, adj_red)):
+        chain_fig = (f"{r.fig('rig_chain_ratio_multibody', fmt='{:.2f}')} "
+                     f"({r.fig('rig_chain_ratio_reduced', fmt='{:.2f}')}), the model timed right "
+                     f"before and after the rig; over bench_model's keys, minutes apart: {across}")
+        keys = adjacent_keys + chain_keys
+    else:
+        chain_fig, keys = across, chain_keys
+    bench('Rig chain: the rig stream over its model alone, multibody (reduced)', keys, chain_fig,
+          '>= 0.85 (>= 0.5)', '[rig](docs/rig.md#performance)')
     late = r.value('rig_late_blocks')
     bench('Real-time rig soak: late / lost blocks', ['rig_late_blocks'],
           f"{late['late']} / {late['lost']} of {late['blocks']} in {late['soak_s']:g} s" if late
