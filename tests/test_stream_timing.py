@@ -74,9 +74,13 @@ def test_an_expensive_rig_on_a_shared_core_warns_in_its_log_and_on_diagnostics(r
         assert (msg.startswith('cannot keep up: a block takes ')
                 and 'model_mode:=reduced' in msg), msg
         assert float(vals['compute_ratio']) > 0.7, vals
-        # before the first block the same name said OK, not streaming yet: one name throughout
-        assert {s[2] for s in timing_statuses(diags, name) if s[0] < t_first} <= {'not streaming '
-                                                                                  'yet'}
+        # before the first block arrived here the same name said OK: not streaming yet, or (once
+        # the first states came and the first blocks were computing, or a status overtook the
+        # first block on its way here) measuring; one name throughout
+        before = [(lv, m) for t, lv, m, _, _ in timing_statuses(diags, name) if t < t_first]
+        assert all(lv == 0 and (m == 'not streaming yet'
+                                or m.startswith('measuring the compute per block ('))
+                   for lv, m in before), before
         # the log: one warning with the ratio and every remedy, before the status said it
         assert sim.wait_for_output('cannot keep up in real time', 5.0), sim.output()[-2000:]
         line = next(ln for ln in sim.output().splitlines() if 'cannot keep up in real time' in ln)
