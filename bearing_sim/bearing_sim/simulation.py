@@ -53,8 +53,6 @@ class SimulationNode(Node):
         self.bearing, self.block_s = p['bearing'], p['block_duration_s']
         self.fast, self.min_subs = p['fast_clock'], p['start_after_subscribers']
         self.streams = self.emu.streams
-        # the fields every block of a stream carries, made once (the axes' labels take numpy)
-        self._static = {s.sensor_id: (list(s.channel_names), s.channel_axes) for s in self.streams}
         self._warm_up()
         self.sched, self.track = self.emu.sched, self.emu.track
         self.last_state_wall = None
@@ -217,14 +215,14 @@ class SimulationNode(Node):
     def _publish_block(self, k: int, out) -> None:
         sched = self.sched
         for s in self.streams:
-            names, axes = self._static[s.sensor_id]
             data = array.array('f')
             data.frombytes(memoryview(np.ascontiguousarray(out[s.sensor_id],
                                                            dtype=np.float32)).cast('B'))
             m = AccelerometerBlock(sensor_id=s.sensor_id, sample_rate_hz=float(s.rate_hz),
                                    first_sample_index=sched.first_sample_index(k, s.sensor_id),
                                    num_samples=self.emu.chain.n_stream[s.sensor_id],
-                                   channel_names=names, channel_axes=axes, data=data)
+                                   channel_names=list(s.channel_names),
+                                   channel_axes=s.channel_axes, data=data)
             ns_to_stamp(sched.stamp_ns(k), m.header.stamp)
             m.header.frame_id = s.frame_id
             self.pubs[s.sensor_id].publish(m)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Dict, List, Sequence, Tuple, Union
 
 import numpy as np
@@ -66,7 +67,12 @@ class StreamSpec:
 
     @property
     def channel_axes(self) -> List[str]:
-        return list(self.axis_labels) if self.axis_labels else [axis_label(a) for a in self.axes]
+        """The published ``channel_axes`` (a new list; the labels are made once per stream)."""
+        return list(self._axis_texts)
+
+    @cached_property
+    def _axis_texts(self) -> Tuple[str, ...]:
+        return self.axis_labels or tuple(axis_label(a) for a in self.axes)
 
     @property
     def model(self) -> SensorModel:
