@@ -34,6 +34,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_model import _case  # noqa: E402
+
 BLOCK_S = 0.1
 RATES = {'triaxial': 25600.0, 'uniaxial': 51200.0}
 
@@ -174,8 +177,6 @@ def _soak(soak_s):
 
 def _model_alone_rtf(mode: str, sim_s: float) -> float:
     """The bearing model alone in its own process: bench_model's case of ``sim_{mode}_rtf``."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_model import _case
     return _case(mode, 25600.0, sim_s)['rtf']
 
 
