@@ -1,7 +1,7 @@
 """Real CWRU records against their simulated twins, held to the match tolerances (docs/match.md).
 
-Three of the records (the outer-race fault at 0 hp, the inner-race fault and the healthy record),
-each against the twin
+Four of the records (the outer-race fault at 0 and 1 hp, the inner-race fault and the healthy
+record), each against the twin
 that ``make match`` simulates (``cwru_stand`` rig, same condition, size, clock, load, speed and
 rate, seed 0), compared by ``tools/match.py``: diagnostic verdict identical, fault line within
 0.5 %, RMS within +/-3 dB, kurtosis and crest factor within +/-30 %, SES lines at 1x-3x within
@@ -20,17 +20,22 @@ pytestmark = pytest.mark.slow
 
 #: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
 KNOWN_MISSES = {
-    '12k_Drive_End_OR007@6_0_130': {
-        'RMS': 'the path fitted to the healthy record attenuates the block mode at 3.4 kHz, '
-               'where the model\'s healthy bearing is louder than the stand\'s (-4.3 dB)',
-        'band 3.5-4.5 kHz': 'the same attenuation, on the mode\'s upper flank (-6.1 dB)'},
+    '12k_Drive_End_OR007@6_0_130': {},      # every check within tolerance
+    '12k_Drive_End_OR007@6_1_131': {
+        'kurtosis': 'the twin\'s impacts are more alike than the stand\'s (amplitude spread at '
+                    '0 hp 0.04 against 0.22), and the damaged bearing\'s broadband force, which '
+                    'would lower it, is held at 0.3 N by the 0.021 in fault at 3 o\'clock: '
+                    '+31 %'},
     '12k_Drive_End_IR007_0_105': {
+        'RMS': 'the model\'s inner-race impacts reach the housing as strong as its outer-race '
+               'ones (twin 0.62 against 0.62 g); the stand\'s arrive 7 dB weaker (0.29 against '
+               '0.67 g): +6.6 dB',
         'kurtosis': 'the model\'s inner-race impacts are still stronger in the load zone than '
-                    'round the rest of the race: kurtosis 14.6 vs 5.4',
-        'SES line 3x': 'the same: +6.8 dB',
+                    'round the rest of the race: kurtosis 16.6 vs 5.4',
+        'crest factor': 'the same: +37 %',
         'band 0.5-1.5 kHz': 'the stand\'s inner-race record has broadband energy below 2.5 kHz '
-                            'that neither the model nor the fitted path produce (-8.0 dB)',
-        'band 1.5-2.5 kHz': 'the same (-8.4 dB)'},
+                            'that neither the model nor the fitted path produce (-8.1 dB)',
+        'band 2.5-3.5 kHz': 'the stronger impacts, at the block mode (+9.3 dB)'},
     'normal_0_97': {},      # every check within tolerance
 }
 

@@ -52,6 +52,27 @@ def test_cwru_drive_end_path_is_fitted_and_loads(tmp_path):
     assert rig.name == 'cwru_stand'
 
 
+def test_noise_path_fits_the_noises_modes_and_keeps_the_bearings(tmp_path):
+    # --noise-path on the shipped stand (drive end: modes [], the bearing's vibration as its mount
+    # gives it): the fitted modes go to noise_modes, the bearing's path stays as the file has it,
+    # and the fit is as good as one path for both (under 3 dB, as above)
+    out = tmp_path / 'fitted.yaml'
+    r = _run('--rig', 'cwru_stand', '--healthy', HEALTHY, '--noise-path', '--duration', '2',
+             '-o', out)
+    assert r.returncode == 0, r.stderr
+    assert "the bearing's path held" in r.stdout and 'noise mode' in r.stdout
+    err_db = float(r.stdout.split('rms log-PSD error')[1].split('dB')[0])
+    assert err_db < 3.0
+    path = yaml.safe_load(out.read_text())['paths'][0]
+    assert path['modes'] == []
+    assert 1 <= len(path['noise_modes']) <= 4
+    assert sum(m['participation'] for m in path['noise_modes']) <= 1.0
+    sys.path.insert(0, str(ROOT / 'bearing_sim'))
+    from bearing_sim.rig.rig_file import load_rig
+    de = load_rig(str(out)).config.paths[0]
+    assert de.modes_hz == () and len(de.noise_modes) == len(path['noise_modes'])
+
+
 def test_order_lines_and_the_lines_that_follow_the_speed(tmp_path):
     # normal_0_97 (1796 rpm) with the 1 hp record (1773 rpm) for the speed: the lines at 161.75
     # and 973.25 Hz move to 159.50 and 961.00 Hz there (0.25 Hz PSD), so they are orders 5.404
@@ -107,6 +128,7 @@ def test_a_bag_that_bag_convert_wrote_gives_the_same_fit(tmp_path):
     ({'--speed-record': FAULTY}, 'differ'),            # the same speed as the healthy record
     ({'--speed-record': '/nonexistent.mat'}, 'no such file'),
     ({'--orders': '-1'}, '--orders'),
+    ({'--noise-path': (), '--orders-only': ()}, 'give one of them'),
 ])
 def test_bad_input_exits_2_naming_it(tmp_path, change, text):
     opts = {'--rig': 'cwru_stand', '--healthy': HEALTHY, '-o': tmp_path / 'x.yaml', **change}

@@ -16,6 +16,16 @@ structure-borne noise has little acceleration at low frequency, and a white ``N_
 bury the shaft harmonics there; :func:`fit_noise_highpass`), and the modes ``(f_i, zeta_i, p_i)``:
 natural frequency [Hz], damping ratio, participation (effective-mass share).
 
+With the bearing's path held (``bearing_modes``, a rig file's ``noise_modes``), the
+structure-borne noise takes a path of its own:
+
+    S(f) = |T_b(f)|^2 g^2 S_src(f) + |T(f)|^2 N_s H(f) + N_e,
+
+``T_b`` as the rig file has it and ``T`` fitted. A healthy record shows the bearing only
+where it stands over the floor; elsewhere one path for both gives the bearing the shape
+the fit needs for the noise (a CWRU drive end's: a mode at 640 Hz with 75 % participation, which
+takes 6 dB off every impact at the 3.4 kHz block mode: docs/match.md).
+
 :func:`fit_path` finds these from the PSD of a healthy real record:
 
 1. both spectra are smoothed by a running median of their logarithm over
@@ -90,6 +100,9 @@ class PathFit:
     lines: List[Tuple[float, float]] = field(default_factory=list)
     start: Optional['PathFit'] = None    # the peak-picking start
     noise_highpass_hz: float = 0.0       # f_c of H(f) [Hz]; 0: N_s white
+    # the bearing's own path (modes_hz, damping, participation), held: then the fitted modes are
+    # the structure-borne noise's path (a rig file's noise_modes); None: one path for both
+    bearing_modes: Optional[Tuple[Tuple[float, ...], Tuple[float, ...], Tuple[float, ...]]] = None
 
     def as_dict(self) -> dict:
         d = {'modes_hz': [float(v) for v in self.modes_hz],
@@ -100,7 +113,15 @@ class PathFit:
              'band_hz': [float(v) for v in self.band_hz], 'rms_error_db': float(self.rms_error_db),
              'lines': [[float(a), float(b)] for a, b in self.lines],
              'noise_highpass_hz': float(self.noise_highpass_hz)}
+        if self.bearing_modes is not None:
+            d['bearing_modes'] = [[float(v) for v in m] for m in self.bearing_modes]
         return d
+
+    def bearing_transmissibility(self, f_hz) -> np.ndarray:
+        """``|T(f)|^2`` the bearing and the shaft's lines pass [-]: the held bearing path's, or
+        the fitted one's."""
+        return transmissibility(f_hz, *(self.bearing_modes if self.bearing_modes is not None
+                                        else (self.modes_hz, self.damping, self.participation)))
 
 
 def record_psd(x, fs_hz: float, bin_hz: float = PSD_BIN_HZ) -> Tuple[np.ndarray, np.ndarray]:
@@ -255,7 +276,8 @@ def flat_path(path):
     """
     import dataclasses
     return dataclasses.replace(path, modes_hz=(1000.0,), damping=(0.05,), participation=(0.0,),
-                               bearing_gain=1.0, structural_noise_m_s2=0.0, orders=())
+                               bearing_gain=1.0, structural_noise_m_s2=0.0, orders=(),
+                               noise_modes=None)
 
 
 def white_rms(psd: float, fs_hz: float) -> float:
@@ -297,8 +319,10 @@ def model_psd(f_hz, source_psd, fit: PathFit) -> np.ndarray:
     if fit.noise_highpass_hz > 0:
         q = (f / fit.noise_highpass_hz) ** 4
         ns = ns * q / (1.0 + q)
-    return t2 * (fit.gain ** 2 * np.asarray(source_psd, dtype=float) + ns) \
-        + fit.electrical_noise_psd
+    src = fit.gain ** 2 * np.asarray(source_psd, dtype=float)
+    if fit.bearing_modes is not None:           # two paths: the source's, held, and the noise's
+        return fit.bearing_transmissibility(f) * src + t2 * ns + fit.electrical_noise_psd
+    return t2 * (src + ns) + fit.electrical_noise_psd
 
 
 def _bins(f_hz, width_hz: float) -> int:
@@ -376,7 +400,8 @@ def _unpack(x, k: int):
 
 def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes: int = 4,
              smooth_hz: float = 150.0, min_prominence_db: float = 6.0, gain_prior: float = 1.0,
-             electrical_noise_psd: Optional[float] = None) -> PathFit:
+             electrical_noise_psd: Optional[float] = None,
+             bearing_modes=None) -> PathFit:
     """Fit modes, gain and noise so that :func:`model_psd` matches a healthy real PSD.
 
     Parameters
@@ -405,6 +430,13 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     electrical_noise_psd : float, optional
         Hold ``N_e`` at this value [(m/s^2)^2/Hz] (the sensor's datasheet noise) instead of
         fitting it; a healthy record seldom shows the sensor's own floor.
+    bearing_modes : (modes_hz, damping, participation), optional
+        Hold the path the source passes (the bearing, the drivetrain and the shaft's lines) at
+        these modes and fit the modes as the structure-borne noise's own path
+        (``S = |T_b|^2 g^2 S_src + |T|^2 N_s H + N_e``; a rig file's ``noise_modes``). Where a
+        healthy bearing lies below the record's floor -- most of the band, most of the time --
+        the record cannot tell the bearing's path; one fitted path for both would take the
+        noise's shape for the bearing's (docs/match.md).
 
     Returns
     -------
@@ -445,7 +477,9 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     below = fb < 0.7 * first
     n_s = float(np.median(rb[below])) if below.sum() >= 4 else float(np.min(rb))
     n_e = float(np.median(rb[-max(4, rb.size // 20):])) * 0.3
-    start = PathFit(fr, zeta, part, 1.0, n_s, n_e, (lo, hi))
+    held = (None if bearing_modes is None
+            else tuple(tuple(float(v) for v in m) for m in bearing_modes))
+    start = PathFit(fr, zeta, part, 1.0, n_s, n_e, (lo, hi), bearing_modes=held)
     k = len(fr)
 
     x0 = np.concatenate(
@@ -469,7 +503,7 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
 
     def residual(x):
         m, z, p, g, ns, ne = _unpack(x, k)
-        fit = PathFit(list(m), list(z), list(p), g, ns, ne)
+        fit = PathFit(list(m), list(z), list(p), g, ns, ne, bearing_modes=held)
         r = np.log(model_psd(fb, sb, fit)) - lr
         return np.concatenate([r, [gain_prior * math.log(g) * math.sqrt(r.size),
                                    100.0 * max(0.0, float(np.sum(p)) - 1.0) * math.sqrt(r.size)]])
@@ -482,7 +516,7 @@ def fit_path(f_hz, real_psd, source_psd, band_hz: Tuple[float, float], max_modes
     if p.sum() > 1.0:
         p = p / p.sum()
     fit = PathFit(list(map(float, m)), list(map(float, z)), list(map(float, p)), float(g),
-                  float(ns), float(ne), (lo, hi), start=start)
+                  float(ns), float(ne), (lo, hi), start=start, bearing_modes=held)
     err = 10 * np.log10(model_psd(fb, sb, fit) / rb)
     fit.rms_error_db = float(np.sqrt(np.mean(err ** 2)))
     fit.lines = narrow_lines(f, real, smooth_hz, band_hz=(lo, hi))

@@ -410,13 +410,18 @@ def randomisation(spec: Sequence[Tuple[str, object]], seed: int) -> Dict[str, fl
 def randomised_rig(rig, c: 'Case'):
     """``rig`` with a case's domain randomisation applied to every structural path: structural
     noise x ``10**(noise_floor_db / 20)``, bearing gain x ``10**(path_gain_db / 20)``, every
-    mode's frequency x ``resonance_scale``. The rig itself when nothing is randomised."""
+    mode's frequency (the noise's own modes too) x ``resonance_scale``. The rig itself when
+    nothing is randomised."""
     if c.noise_floor_db == 0.0 and c.path_gain_db == 0.0 and c.resonance_scale == 1.0:
         return rig
     gn, gb = 10.0 ** (c.noise_floor_db / 20.0), 10.0 ** (c.path_gain_db / 20.0)
+    k = c.resonance_scale
     paths = tuple(dataclasses.replace(
         p, structural_noise_m_s2=p.structural_noise_m_s2 * gn, bearing_gain=p.bearing_gain * gb,
-        modes_hz=tuple(f * c.resonance_scale for f in p.modes_hz)) for p in rig.config.paths)
+        modes_hz=tuple(f * k for f in p.modes_hz),
+        noise_modes=(None if p.noise_modes is None
+                     else tuple((f * k, z, q) for f, z, q in p.noise_modes)))
+        for p in rig.config.paths)
     return dataclasses.replace(rig, config=dataclasses.replace(rig.config, paths=paths))
 
 

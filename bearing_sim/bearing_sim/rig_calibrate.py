@@ -13,13 +13,16 @@ transfer path from their data. Steps:
    the source at the housing, :func:`bearing_sim.record.simulate_recording`;
 3. fit modes, bearing gain and structure-borne noise (:func:`bearing_sim.calibration.fit_path`;
    the electrical noise is held at the sensor's datasheet value) so that the simulated
-   PSD matches the real one in the band the rig's stream sees;
+   PSD matches the real one in the band the rig's stream sees. With ``--noise-path`` the
+   modes fitted are the structure-borne noise's own path (the rig file's ``noise_modes``)
+   and the path the bearing's vibration takes stays as the rig file has it (``modes``):
+   a healthy record shows its bearing only where the bearing stands over the floor;
 4. fit the lines locked to the shaft (``--orders``): the healthy record's harmonics
    ``k f_r``, ``k = 1..N``, standing 10 dB over their floor (:func:`bearing_sim.calibration.
    order_lines`), and, given a record of the rig at another speed (``--speed-record``), each
    narrow line whose frequency follows the speed there (:func:`bearing_sim.calibration.
    follows_speed`) as the order ``f / f_r``, no longer a fixed tonal line. The path's order
-   lines pass its modes, so each amplitude is the record's line divided by the fitted
+   lines pass its modes (the bearing's), so each amplitude is the record's line divided by
    ``|T(f)|``, less the rig's drivetrain line at that frequency, at the rig's reference speed;
 5. write the rig file with that position's path replaced (``-o``), simulate the healthy
    record again with it, and plot real against simulated (``--figure``).
@@ -71,6 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='then fit the corner of a second-order high-pass of the structure-borne '
                    'noise, the path held, on a 1 Hz PSD in 20-500 Hz (a '
                    'record whose floor falls towards low frequencies, under its shaft lines)')
+    p.add_argument('--noise-path', action='store_true',
+                   help='fit the modes as the structure-borne noise\'s own path (noise_modes) and '
+                   'keep the path the bearing\'s vibration takes (modes) as the rig file has it: '
+                   'for a record whose bearing lies below its floor (docs/match.md)')
     p.add_argument('--orders-only', action='store_true',
                    help='keep the position\'s path (modes, gains, noise, lines) as the rig file '
                    'has it and fit only its order lines through it (and, with --noise-highpass, '
@@ -167,7 +174,6 @@ def fit_orders(x, fs: float, rpm: float, fit, source_x, n_orders: int, reference
         line_at,
         order_lines,
         record_psd,
-        transmissibility,
     )
     fr = rpm / 60.0
     f, psd = record_psd(x, fs, ORDER_BIN_HZ)
@@ -191,8 +197,7 @@ def fit_orders(x, fs: float, rpm: float, fit, source_x, n_orders: int, reference
             kept.append((lf, lr))
     out = []
     for order, hz, rms in sorted(found):
-        t = math.sqrt(float(transmissibility([hz], fit.modes_hz, fit.damping,
-                                             fit.participation)[0]))
+        t = math.sqrt(float(fit.bearing_transmissibility([hz])[0]))
         _, src, _ = line_at(fs_src, psd_src, hz, 0.005 * hz)
         housing = math.sqrt(max(0.0, (rms / t) ** 2 - src ** 2))
         e = order_exponent(order)
@@ -217,9 +222,14 @@ def fitted_document(doc: dict, index: int, fit, model_rate_hz: float, source: st
     out = dict(doc)
     paths = [dict(p) for p in doc['paths']]
     p = paths[index]
-    p['modes'] = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4),
-                   'participation': math.floor(q * 1e4) / 1e4}     # their sum stays <= 1
-                  for f, z, q in zip(fit.modes_hz, fit.damping, fit.participation)]
+    modes = [{'frequency_hz': round(f, 1), 'damping_ratio': round(z, 4),
+              'participation': math.floor(q * 1e4) / 1e4}     # their sum stays <= 1
+             for f, z, q in zip(fit.modes_hz, fit.damping, fit.participation)]
+    if fit.bearing_modes is not None:       # the noise's own path; the bearing's kept
+        p['noise_modes'] = modes
+    else:                                   # one path for both
+        p['modes'] = modes
+        p.pop('noise_modes', None)
     if 'bearing_gains' in p:
         p['bearing_gains'] = {**dict(p['bearing_gains'] or {}), bearing: round(fit.gain, 4)}
     else:
@@ -295,6 +305,9 @@ def main(args=None) -> int:
     from .rig.sensors import white_noise_rms
     if a.orders < 0:
         p.error(f'--orders {a.orders}: give 0 (no order lines) or more')
+    if a.noise_path and a.orders_only:
+        p.error('--noise-path fits the noise\'s modes and --orders-only keeps every mode: give '
+                'one of them')
     if a.max_modes < 1:
         p.error(f'--max-modes {a.max_modes}: give at least 1')
     if not (math.isfinite(a.duration) and a.duration >= 1.0):
@@ -351,14 +364,22 @@ def main(args=None) -> int:
         if not (a.orders or a.speed_record or a.noise_highpass):
             p.error('--orders-only with --orders 0, no --speed-record and no --noise-highpass '
                     'fits nothing')
-        fit = PathFit(list(old.modes_hz), list(old.damping), list(old.participation),
+        own = old.noise_modes is not None
+        fitted_modes = (tuple(zip(*old.noise_modes)) if own and old.noise_modes
+                        else ((), (), ()) if own
+                        else (old.modes_hz, old.damping, old.participation))
+        fit = PathFit(*(list(v) for v in fitted_modes),
                       old.bearing_gain, white_psd(old.structural_noise_m_s2,
                                                   rig.config.model_rate_hz),
                       ne, band, lines=narrow_lines(f, real, band_hz=band),
-                      noise_highpass_hz=old.structural_noise_highpass_hz)
+                      noise_highpass_hz=old.structural_noise_highpass_hz,
+                      bearing_modes=((old.modes_hz, old.damping, old.participation) if own
+                                     else None))
     try:
         if not a.orders_only:
-            fit = fit_path(f, real, source, band, max_modes=a.max_modes, electrical_noise_psd=ne)
+            fit = fit_path(f, real, source, band, max_modes=a.max_modes, electrical_noise_psd=ne,
+                           bearing_modes=((old.modes_hz, old.damping, old.participation)
+                                          if a.noise_path else None))
         if a.noise_highpass:
             f1, real1 = record_psd(x, fs, 1.0)
             _, src1 = record_psd(xs, fs, 1.0)
@@ -422,8 +443,12 @@ def main(args=None) -> int:
 def _print_fit(doc, index, old, rig, healthy, channel, fs, band, fit, stream):
     print(f'fitted paths[{index}] ({old.name}) of rig {rig.name} to {healthy} ({channel}, '
           f'{fs:g} Hz) in {band[0]:g}-{band[1]:g} Hz: rms log-PSD error {fit.rms_error_db:.2f} dB')
+    what = 'noise mode' if fit.bearing_modes is not None else 'mode'
     for m, z, q in zip(fit.modes_hz, fit.damping, fit.participation):
-        print(f'  mode {m:8.1f} Hz  damping {z:.4f}  participation {q:.4f}')
+        print(f'  {what} {m:8.1f} Hz  damping {z:.4f}  participation {q:.4f}')
+    if fit.bearing_modes is not None:
+        print(f'  the bearing\'s path held as {Path(rig.source).name} has it: modes '
+              + (', '.join(f'{m:g} Hz' for m in fit.bearing_modes[0]) or 'none (T = 1)'))
     ns = doc['paths'][index]['structural_noise_m_s2']
     print(f'  bearing gain {fit.gain:.4f}; structure-borne noise {ns:g} m/s^2 rms at '
           f'{rig.config.model_rate_hz:g} Hz; '

@@ -7,6 +7,7 @@ bins, 20 s: ~400 averages, so each bin scatters by ~0.2 dB) is what the fit sees
 PSD computed from its filter. Tolerances: the fit's resolution and the model's known bias, stated
 per test.
 """
+import dataclasses
 import math
 
 import numpy as np
@@ -79,6 +80,39 @@ def test_fit_recovers_known_modes_gain_and_noise():
     # the model then matches the smoothed record to within its bins' scatter and the median's bias
     assert fit.rms_error_db < 0.5
     assert fit.start is not None and len(fit.start.modes_hz) == 3
+
+
+def test_noise_path_is_found_with_the_bearings_path_held():
+    """The noise through modes of its own, the source through a flat path (a rig file's
+    ``noise_modes`` and ``modes: []``): with the bearing's path held, the fit finds the noise's
+    modes (tolerances as above), and one path for both would not describe the record (the source
+    band 2-8 kHz then passes the noise's modes: its error is several times the two-path fit's).
+    The source at a fifth of the gain above, so that the noise's modes stand over it."""
+    gain = GAIN / 5
+    rng = np.random.default_rng(11)
+    n = int(20.0 * FS)
+    sos = signal.butter(4, [2000.0, 8000.0], btype='bandpass', fs=FS, output='sos')
+    src = signal.sosfilt(sos, rng.normal(0.0, 3.0, n))
+    noise = HousingModes(*MODES, FS, n_dirs=1).process(rng.normal(0.0, NS_RMS, n)[:, None])[:, 0]
+    y = gain * src + noise + rng.normal(0.0, NE_RMS, n)
+    f, p = signal.welch(y, FS, nperseg=4800)
+    _, hs = signal.sosfreqz(sos, worN=f, fs=FS)
+    src_psd = 9.0 * np.abs(hs) ** 2 / (0.5 * FS)
+    ne = white_psd(NE_RMS, FS)
+    fit = fit_path(f, p, src_psd, (200.0, 12000.0), max_modes=3, electrical_noise_psd=ne,
+                   bearing_modes=((), (), ()))
+    assert fit.bearing_modes == ((), (), ())
+    assert fit.modes_hz == pytest.approx(MODES[0], rel=0.01)
+    assert fit.damping == pytest.approx(MODES[1], rel=0.15)
+    assert fit.participation == pytest.approx(MODES[2], rel=0.15)
+    assert fit.gain == pytest.approx(gain, rel=0.15)
+    assert white_rms(fit.structural_noise_psd, FS) == pytest.approx(NS_RMS, rel=0.15)
+    assert fit.rms_error_db < 0.5
+    # the model's two terms: the source flat, the noise through the fitted modes
+    flat = dataclasses.replace(fit, structural_noise_psd=0.0, electrical_noise_psd=0.0)
+    assert model_psd(f, src_psd, flat) == pytest.approx(fit.gain ** 2 * src_psd, rel=1e-12)
+    one = fit_path(f, p, src_psd, (200.0, 12000.0), max_modes=3, electrical_noise_psd=ne)
+    assert one.rms_error_db > 3 * fit.rms_error_db
 
 
 def test_held_electrical_noise_stays_and_the_rest_is_still_found():

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Dict, List, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from scipy import signal
@@ -132,6 +132,13 @@ class StructuralPath:
         Corner [Hz] of a second-order (Butterworth) high-pass the structure-borne noise passes
         (its PSD falls as ``f^4`` below it: a machine's broadband excitation has little
         acceleration at low frequency); 0: white. ``structural_noise_m_s2`` is the rms before it.
+    noise_modes : tuple of (float, float, float), optional
+        The structure-borne noise's own path to the position: modes (frequency [Hz], damping
+        ratio, participation), as ``modes_hz``/``damping``/``participation``. A machine's
+        broadband noise enters the structure elsewhere (motor, coupling, base) and reaches the
+        sensor by another way than the bearing's vibration does. Given, the noise passes these
+        modes and the bearing, the drivetrain and the order lines pass the position's modes;
+        None (the default): the noise passes the position's modes with the rest.
     """
 
     name: str = 'housing'
@@ -144,6 +151,7 @@ class StructuralPath:
     lines: Tuple[Tuple[float, float, float], ...] = ()
     orders: Tuple[Tuple[float, float, float], ...] = ()
     structural_noise_highpass_hz: float = 0.0
+    noise_modes: Optional[Tuple[Tuple[float, float, float], ...]] = None
 
     def check(self, fs: float) -> None:
         """Raises :class:`RigConfigError` with field ``paths.<name>.<field>``."""
@@ -163,6 +171,24 @@ class StructuralPath:
         part = list(self.participation)
         if not (all(0 <= p <= 1 for p in part) and sum(part) <= 1):
             raise RigConfigError(f + 'participation', f'{part}: each in [0, 1], sum <= 1')
+        if self.noise_modes is not None:
+            for i, m in enumerate(self.noise_modes):
+                if len(m) != 3:
+                    raise RigConfigError(f'{f}noise_modes[{i}]',
+                                         f'{m}: give (frequency_hz, damping_ratio, participation)')
+                hz, z, q = (float(v) for v in m)
+                if not (math.isfinite(hz) and 0 < hz < 0.5 * fs):
+                    raise RigConfigError(f'{f}noise_modes[{i}].frequency_hz',
+                                         f'{hz}: must lie between 0 and model_rate_hz/2 = '
+                                         f'{0.5 * fs} Hz')
+                if not 0 < z < 1:
+                    raise RigConfigError(f'{f}noise_modes[{i}].damping_ratio', f'{z}: in (0, 1)')
+                if not 0 <= q <= 1:
+                    raise RigConfigError(f'{f}noise_modes[{i}].participation', f'{q}: in [0, 1]')
+            if sum(float(m[2]) for m in self.noise_modes) > 1:
+                raise RigConfigError(f + 'noise_modes',
+                                     f'participations {[m[2] for m in self.noise_modes]}: sum '
+                                     '<= 1 (shares of the effective mass)')
         for name in ('bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -342,6 +368,12 @@ class RigChain:
         self.n_stream = {k: self.n_model // f for k, f in self.factors.items()}
         self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3)
                          for pa in cfg.paths]
+        # the structure-borne noise's own path where a position has one (noise_modes), else None
+        self._noise_paths = [
+            None if pa.noise_modes is None
+            else HousingModes([m[0] for m in pa.noise_modes], [m[1] for m in pa.noise_modes],
+                              [m[2] for m in pa.noise_modes], fs, 3)
+            for pa in cfg.paths]
         seeds = np.random.SeedSequence(cfg.seed).spawn(3 + len(cfg.streams))
         self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error,
                                                    cfg.sensor_noise, seeds[2 + i])
@@ -387,6 +419,7 @@ class RigChain:
             sos = signal.butter(2, hp, 'highpass', fs=fs, output='sos') if hp > 0 else None
             self._noise_highpass.append(
                 None if sos is None else (sos, np.zeros((sos.shape[0], 2, 3))))
+        self._apart = [None] * len(cfg.paths)   # each block's noise of a noise_modes path
         self._orders = []
         for pa in cfg.paths:
             o = np.array([v[0] for v in pa.orders], dtype=float)
@@ -418,6 +451,10 @@ class RigChain:
         if hp is not None and noise.size:
             noise, hp[1][:] = signal.sosfilt(hp[0], noise, axis=0, zi=hp[1])
         x = np.empty((w.size, 3))
+        if self._noise_paths[path] is not None:
+            # the noise takes its own path (noise_modes): kept apart, at the block's speed
+            self._apart[path] = noise * (q * q)[:, None] if noise.size else None
+            noise = np.zeros((0, 0))
         theta = kernels.housing_input(self.theta_rad, phi, q, b, noise, *lines,
                                       c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
         orders, coef, expo = self._orders[path]
@@ -427,6 +464,19 @@ class RigChain:
         if path == len(c.paths) - 1:
             self.theta_rad = theta
         return x
+
+    def position_acceleration(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray,
+                              path: int = 0, angles=None) -> np.ndarray:
+        """Acceleration at the sensors of structural path ``path`` [m/s^2], ``(n, 3)``: the
+        :meth:`housing_input` through the path's modes, plus, where the path has
+        ``noise_modes``, its structure-borne noise through those. Call it as
+        :meth:`housing_input` (once per block for each path, in order)."""
+        y = self.housings[path].process(
+            self.housing_input(bearing_xy, shaft_speed_rad_s, path, angles))
+        noise_path = self._noise_paths[path]
+        if noise_path is not None and self._apart[path] is not None:
+            y += noise_path.process(self._apart[path])
+        return y
 
     def process(self, bearing_xy: np.ndarray,
                 shaft_speed_rad_s: np.ndarray) -> Dict[str, np.ndarray]:
@@ -439,8 +489,7 @@ class RigChain:
             raise ValueError('bearing block contains NaN or inf; the model diverged')
         w = _speed_samples(shaft_speed_rad_s, self.n_model)
         angles = kernels.shaft_angles(self.dt, w, self.cfg.reference_speed_rad_s)
-        housed = [h.process(self.housing_input(b, w, i, angles))
-                  for i, h in enumerate(self.housings)]
+        housed = [self.position_acceleration(b, w, i, angles) for i in range(len(self.housings))]
         out = {}
         for s in self.cfg.streams:
             dec = self.decimators[s.sensor_id]

@@ -87,7 +87,9 @@ class HousingModes:
         self.participation = np.array([float(p) for p in participation])
         self.sos = np.array(
             [second_order_highpass_sos(f, z, fs_hz) for f, z in zip(modes_hz, damping)])
-        self.sos = self.sos.reshape(len(self.participation), -1, 6)
+        # no modes: T = 1 (the sensor sees its mounting's acceleration)
+        self.sos = self.sos.reshape(len(self.participation), -1, 6) if len(modes_hz) \
+            else np.zeros((0, 1, 6))
         self.zi = np.zeros((len(self.participation), n_dirs, self.sos.shape[1], 2))
 
     def process(self, x: np.ndarray) -> np.ndarray:

@@ -530,20 +530,10 @@ def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str, gearbox: Gea
         w = f'paths[{i}]'
         p = r.mapping(p, w, required=('name', 'modes'), optional=(
             'bearing', 'bearing_gains', 'bearing_gain', 'drivetrain_gain', 'structural_noise_m_s2',
-            'structural_noise_highpass_hz', 'lines', 'orders', 'notes'))
-        hz, zeta, part = [], [], []
-        for j, m in enumerate(r.seq(p['modes'], f'{w}.modes')):
-            wm = f'{w}.modes[{j}]'
-            m = r.mapping(m, wm, required=('frequency_hz', 'damping_ratio', 'participation'))
-            hz.append(r.number(m['frequency_hz'], f'{wm}.frequency_hz', 0.0, 0.5 * fs, 'Hz',
-                               lo_open=True))
-            zeta.append(
-                r.number(m['damping_ratio'], f'{wm}.damping_ratio', 0.0, 1.0, lo_open=True))
-            part.append(r.number(m['participation'], f'{wm}.participation', 0.0, 1.0))
-        if sum(part) > 1:
-            r.fail(f'{w}.modes',
-                   f'participations {part} sum to {sum(part):g}: they are shares of the '
-                   'effective mass, sum <= 1')
+            'structural_noise_highpass_hz', 'noise_modes', 'lines', 'orders', 'notes'))
+        hz, zeta, part = _modes(r, p['modes'], f'{w}.modes', fs)
+        noise_modes = (tuple(zip(*_modes(r, p['noise_modes'], f'{w}.noise_modes', fs)))
+                       if 'noise_modes' in p else None)
         name = r.text(p['name'], f'{w}.name')
         if 'bearing' in p:
             if p['bearing'] not in bearing_names:
@@ -580,8 +570,26 @@ def _paths(r: _Reader, v, fs: float, bearing_names, monitored: str, gearbox: Gea
             tuple(lines),
             _orders(r, p.get('orders', []), w, fs, gearbox, reference_speed_rad_s),
             r.number(p.get('structural_noise_highpass_hz', 0.0),
-                     f'{w}.structural_noise_highpass_hz', 0.0, 0.5 * fs, 'Hz')))
+                     f'{w}.structural_noise_highpass_hz', 0.0, 0.5 * fs, 'Hz'),
+            noise_modes))
     return tuple(out), on, gains
+
+
+def _modes(r: _Reader, v, where: str, fs: float):
+    """A list of ``{frequency_hz, damping_ratio, participation}`` -> (frequencies [Hz], damping
+    ratios, participations), each checked; participations sum to <= 1."""
+    hz, zeta, part = [], [], []
+    for j, m in enumerate(r.seq(v, where)):
+        wm = f'{where}[{j}]'
+        m = r.mapping(m, wm, required=('frequency_hz', 'damping_ratio', 'participation'))
+        hz.append(r.number(m['frequency_hz'], f'{wm}.frequency_hz', 0.0, 0.5 * fs, 'Hz',
+                           lo_open=True))
+        zeta.append(r.number(m['damping_ratio'], f'{wm}.damping_ratio', 0.0, 1.0, lo_open=True))
+        part.append(r.number(m['participation'], f'{wm}.participation', 0.0, 1.0))
+    if sum(part) > 1:
+        r.fail(where, f'participations {part} sum to {sum(part):g}: they are shares of the '
+               'effective mass, sum <= 1')
+    return hz, zeta, part
 
 
 _SENSOR_FIELDS = ('name', 'sensitivity_v_per_m_s2', 'range_m_s2', 'resonance_hz',

@@ -44,10 +44,12 @@ bearings:
                                       # -15..+3 um diametral, -7.5..+1.5 um radial. -4 um: the
                                       # shallowest preload that loads a 12 o'clock defect
                                       # (docs/rig_file.md, cwru_stand)
-      defect_noise_force_n: 0.16      # [N rms] random force between the rings while damaged (debris,
-                                      # roughened surface; docs/model.md, Defects): estimated from
-                                      # OR007@6_0_130 alone, where it puts the twin's SES line at 1x
-                                      # BPFO over its floor on the real one's (docs/match.md)
+      defect_noise_force_n: 0.3       # [N rms] random force between the rings while damaged (debris,
+                                      # roughened surface; docs/model.md, Defects). OR007@6_0_130 bounds
+                                      # it: 0.16 N puts its SES line at 1x BPFO over the floor on the
+                                      # real one's, 0.53 N its floor between impacts; 0.3 N is the most
+                                      # (0.05 N steps) at which the twin of the 0.021 in outer-race
+                                      # fault at 3 o'clock, 1 hp, still shows BPFO (docs/match.md)
   - name: fan_end
     catalog: SKF_6203_2RS       # CWRU: "6203-2RS JEM SKF" (fan end); simulated instead of the drive end
     shaft: motor                # for a fan-end fault (simulate_record --bearing fan_end)
@@ -78,47 +80,58 @@ defect:                         # CWRU EDM faults: 0.007, 0.014, 0.021 in diamet
   width_m: 0.0                  # a round pit: width = diameter
 
 paths:
-  - name: drive_end             # FITTED by rig_calibrate to normal_0_97.mat (drive_end, 48 kHz, 1796 rpm)
-    bearing: drive_end          # in 100-5400 Hz, rms log-PSD error 2.6 dB, with the drive end's operating clearance
-                                # and support stiffness above; the noise's high-pass on a 1 Hz PSD
-                                # in 20-500 Hz; OR007@6_1_131 (1773 rpm) the --speed-record (docs/match.md)
-    modes:
-      - {frequency_hz: 643.1, damping_ratio: 0.3, participation: 0.747}     # shapes the motor's broadband noise
-      - {frequency_hz: 3057.2, damping_ratio: 0.1528, participation: 0.1837} # the housing resonance near 3 kHz
-      - {frequency_hz: 4147.5, damping_ratio: 0.0309, participation: 0.0691}
-    bearing_gains: {drive_end: 1.0008, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
+  - name: drive_end             # FITTED by rig_calibrate --noise-path to normal_0_97.mat (drive_end, 48 kHz,
+    bearing: drive_end          # 1796 rpm) in 100-21000 Hz (what the 48 kHz record holds), rms log-PSD error
+                                # 2.7 dB, with the drive end's operating clearance and support stiffness above;
+                                # the noise's high-pass on a 1 Hz PSD in 20-500 Hz; OR007@6_1_131 (1773 rpm)
+                                # the --speed-record (docs/match.md, The CWRU stand's drive-end path)
+    modes: []                   # the bearing's vibration reaches the sensor on its housing as the mount gives
+                                # it (the 3.4 kHz block mode is the mount's: bearings.drive_end.mount)
+    noise_modes:                # the structure-borne noise's own path (it enters at the motor, the coupling,
+                                # the base): fitted; the first one gives the floor its shape below 1 kHz
+      - {frequency_hz: 640.2, damping_ratio: 0.2881, participation: 0.7053}
+      - {frequency_hz: 3714.1, damping_ratio: 0.1409, participation: 0.2633}
+      - {frequency_hz: 5321.0, damping_ratio: 0.0147, participation: 0.0099}
+      - {frequency_hz: 19731.9, damping_ratio: 0.0059, participation: 0.0014}
+    bearing_gains: {drive_end: 0.9974, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
     drivetrain_gain: 1.0
-    structural_noise_m_s2: 0.9548
-    structural_noise_highpass_hz: 386.6   # under its shaft lines the record's floor falls ~23 dB from 500 to 100 Hz
+    structural_noise_m_s2: 0.8723
+    structural_noise_highpass_hz: 358.1   # under its shaft lines the record's floor falls ~23 dB from 500 to 100 Hz
     lines:                      # rig_calibrate's fixed narrow lines of normal_0_97.mat [m/s^2 rms]. 360 and
       # 1440 Hz (6 and 24 x the 60 Hz mains) stand 28-46 dB over the floor in every shared record (12 and
       # 48 kHz; at 1 hp 360 Hz stays and the strongest line near 1440 Hz is at 1441 Hz), so they are in
-      # any stream. The 4.14 kHz group (120 Hz apart: twice the 60 Hz mains) is 0.42 m/s^2 in the
-      # 48 kHz record and 0.00-0.13 m/s^2 in the 12 kHz fault records: the 48 kHz acquisition's
-      # (docs/rig_file.md, cwru_stand)
+      # any stream. The 4.14 and 8.41 kHz groups (120 Hz apart: twice the 60 Hz mains) are 0.42 and
+      # 0.15 m/s^2 in the 48 kHz record and 0.00-0.13 m/s^2 at 4.14 kHz in the 12 kHz fault records: the
+      # 48 kHz acquisition's (docs/rig_file.md, cwru_stand)
       - {frequency_hz: 360.0, amplitude_m_s2: 0.1126}
       - {frequency_hz: 1440.0, amplitude_m_s2: 0.1088}
       - {frequency_hz: 4020.0, amplitude_m_s2: 0.0828, stream_rate_hz: 48000.0}
       - {frequency_hz: 4140.0, amplitude_m_s2: 0.4164, stream_rate_hz: 48000.0}
       - {frequency_hz: 4260.0, amplitude_m_s2: 0.293, stream_rate_hz: 48000.0}
       - {frequency_hz: 4380.0, amplitude_m_s2: 0.139, stream_rate_hz: 48000.0}
+      - {frequency_hz: 6700.0, amplitude_m_s2: 0.0171, stream_rate_hz: 48000.0}
+      - {frequency_hz: 8290.0, amplitude_m_s2: 0.025, stream_rate_hz: 48000.0}
+      - {frequency_hz: 8410.0, amplitude_m_s2: 0.1506, stream_rate_hz: 48000.0}
+      - {frequency_hz: 8530.0, amplitude_m_s2: 0.0086, stream_rate_hz: 48000.0}
+      - {frequency_hz: 10350.0, amplitude_m_s2: 0.0046, stream_rate_hz: 48000.0}
+      - {frequency_hz: 10470.0, amplitude_m_s2: 0.0038, stream_rate_hz: 48000.0}
     orders:                     # rig_calibrate's shaft-locked lines [m/s^2 rms at the housing, at 1797 rpm]:
       # the harmonics 1-10 x the shaft standing 10 dB over their floor (0.25 Hz PSD), and the two lines
       # that move with the speed from 0 to 1 hp, 161.75 -> 159.50 Hz (5.404 / 5.398 x the shaft) and
       # 973.25 -> 961.00 Hz (32.514 / 32.521 x), which the first fit had as fixed lines at 160 and 970 Hz.
       # Speed exponent 4 for the 1x (unbalance), 2 for the others (docs/rig_file.md, orders)
-      - {order: 1.0, amplitude_m_s2: 0.00326, speed_exponent: 4.0}
-      - {order: 2.0, amplitude_m_s2: 0.00203}
-      - {order: 3.0, amplitude_m_s2: 0.00364}
-      - {order: 4.0, amplitude_m_s2: 0.0294}
-      - {order: 5.0, amplitude_m_s2: 0.01548}
-      - {order: 5.404, amplitude_m_s2: 0.07355}
-      - {order: 6.0, amplitude_m_s2: 0.00343}
-      - {order: 7.0, amplitude_m_s2: 0.00588}
-      - {order: 8.0, amplitude_m_s2: 0.02355}
-      - {order: 9.0, amplitude_m_s2: 0.02081}
-      - {order: 10.0, amplitude_m_s2: 0.01917}
-      - {order: 32.514, amplitude_m_s2: 0.10021}
+      - {order: 1.0, amplitude_m_s2: 0.00327, speed_exponent: 4.0}
+      - {order: 2.0, amplitude_m_s2: 0.00205}
+      - {order: 3.0, amplitude_m_s2: 0.00369}
+      - {order: 4.0, amplitude_m_s2: 0.03019}
+      - {order: 5.0, amplitude_m_s2: 0.01613}
+      - {order: 5.404, amplitude_m_s2: 0.07721}
+      - {order: 6.0, amplitude_m_s2: 0.00364}
+      - {order: 7.0, amplitude_m_s2: 0.00638}
+      - {order: 8.0, amplitude_m_s2: 0.02626}
+      - {order: 9.0, amplitude_m_s2: 0.02389}
+      - {order: 10.0, amplitude_m_s2: 0.02276}
+      - {order: 32.514, amplitude_m_s2: 0.06427}
   - name: fan_end
     bearing: fan_end
     modes:

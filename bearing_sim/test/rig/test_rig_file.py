@@ -86,7 +86,7 @@ def test_cwru_stand_positions_see_different_paths():
     assert (fe.monitored.catalog == 'SKF_6203_2RS'
             and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05])
     # drive end: rig_calibrate's fit
-    assert [p.bearing_gain for p in cfg.paths] == [1.0008, 0.1, 0.05]
+    assert [p.bearing_gain for p in cfg.paths] == [0.9974, 0.1, 0.05]
     with pytest.raises(ValueError,
                        match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
         rig.simulating('motor_end')
@@ -170,6 +170,15 @@ def _edit(path, value):
      ['out of range', 'Hz']),
     ('bearings[0].mount.operating_clearance_m', -5e-5, 'bearings[0].mount.operating_clearance_m',
      ['out of range', 'm']),
+    ('paths[0].noise_modes', [{'frequency_hz': 30000.0, 'damping_ratio': 0.1,
+                               'participation': 0.5}],
+     'paths[0].noise_modes[0].frequency_hz', ['out of range', 'Hz']),
+    ('paths[0].noise_modes', [{'frequency_hz': 600.0, 'damping_ratio': 0.1, 'participation': 0.7},
+                              {'frequency_hz': 3000.0, 'damping_ratio': 0.1,
+                               'participation': 0.7}],
+     'paths[0].noise_modes', ['sum to 1.4', 'sum <= 1']),
+    ('paths[0].noise_modes', [{'frequency_hz': 600.0, 'damping': 0.1, 'participation': 0.5}],
+     'paths[0].noise_modes[0].damping', ['unknown field', "did you mean 'damping_ratio'"]),
 ])
 def test_invalid_fields_are_named_by_their_dotted_path(path, value, field, words):
     with pytest.raises(RigFileError) as e:

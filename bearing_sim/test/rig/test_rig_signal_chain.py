@@ -196,6 +196,41 @@ def test_chain_is_continuous_across_blocks():
     assert one['triaxial'].shape == (3, 5120) and one['uniaxial'].shape == (2, 10240)
 
 
+def test_noise_with_a_path_of_its_own_adds_to_the_bearing_through_the_positions_modes():
+    """A position with ``noise_modes``: its structure-borne noise passes those modes and the
+    bearing and drivetrain lines the position's own, so the stream is (to float32 rounding,
+    sensor noise off: the chain is linear) the sum of two rigs, one with the position's modes and
+    no noise, one with the noise's modes as the position's and neither bearing nor lines. The
+    same seed draws the same noise in both. Against one path for both (the noise through the
+    position's modes too) the noise channel differs by its whole size."""
+    bearing_modes = ((5600.0,), (0.03,), (0.25,))
+    noise_modes = ((1500.0, 0.05, 0.6), (7000.0, 0.04, 0.3))
+    both = _path(modes_hz=bearing_modes[0], damping=bearing_modes[1],
+                 participation=bearing_modes[2], structural_noise_m_s2=2.0,
+                 noise_modes=noise_modes)
+    parts = [dataclasses.replace(both, structural_noise_m_s2=0.0, noise_modes=None),
+             dataclasses.replace(both, modes_hz=tuple(m[0] for m in noise_modes),
+                                 damping=tuple(m[1] for m in noise_modes),
+                                 participation=tuple(m[2] for m in noise_modes),
+                                 bearing_gain=0.0, drivetrain_gain=0.0, noise_modes=None)]
+    rng = np.random.default_rng(4)
+    chains = [RigChain(RigConfig(paths=(p,), seed=9, sensor_noise=False))
+              for p in (both, *parts)]
+    bearing = rng.normal(0.0, 5.0, (chains[0].n_model, 2))
+    w = np.full(chains[0].n_model, 2 * np.pi * 10.0)
+    for _ in range(2):                  # two blocks: every filter state carried
+        out = [c.process(bearing, w) for c in chains]
+    for sid in out[0]:
+        scale = float(np.abs(out[0][sid]).max())
+        np.testing.assert_allclose(out[0][sid], out[1][sid] + out[2][sid], atol=1e-6 * scale)
+    one = RigChain(RigConfig(paths=(dataclasses.replace(both, noise_modes=None),), seed=9,
+                             sensor_noise=False))
+    for _ in range(2):
+        single = one.process(bearing, w)
+    diff = single['triaxial'][2] - out[0]['triaxial'][2]       # z: noise only (no bearing)
+    assert np.std(diff) > 0.3 * np.std(out[0]['triaxial'][2])
+
+
 def test_chain_rejects_rates_it_cannot_produce_and_nan_input():
     tri, uni = default_streams(triaxial_rate_hz=20000.0)
     with pytest.raises(RigConfigError, match='20000.0 Hz must divide the model rate') as e:
@@ -252,6 +287,10 @@ def _path(**change):
     ({'paths': (_path(participation=(0.25,)),)}, 'paths.housing.participation'),
     ({'paths': (_path(participation=(0.6, 0.6)),)}, 'paths.housing.participation'),
     ({'paths': (_path(bearing_gain=-1.0),)}, 'paths.housing.bearing_gain'),
+    ({'paths': (_path(noise_modes=((30000.0, 0.05, 0.2),)),)},
+     'paths.housing.noise_modes[0].frequency_hz'),
+    ({'paths': (_path(noise_modes=((1000.0, 0.05, 0.7), (2000.0, 0.05, 0.7))),)},
+     'paths.housing.noise_modes'),
     ({'paths': (_path(), _path())}, 'paths'),
     ({'paths': ()}, 'paths'),
     ({'streams': (dataclasses.replace(default_streams()[0],
