@@ -29,10 +29,12 @@ beside it, so a slow CPU (CPU close to wall) tells apart from a CPU busy with ot
 
 from __future__ import annotations
 
+# statistics.median, not numpy's: on the 50 recent blocks (a deque) numpy's costs ~60 us per
+# call in its array conversion, this one ~2 us, the same value (the middle one, or the mean of
+# the two middle ones)
+import statistics
 from collections import deque
 from typing import Optional, Tuple
-
-import numpy as np
 
 from bearing_common.status import OK, WARN, Status, rig_id
 
@@ -101,7 +103,7 @@ class StreamTiming:
 
     def ratio(self) -> float:
         """Median wall time of the latest blocks / block period (nan before the first block)."""
-        return float(np.median(self.wall)) / self.block_s if self.wall else float('nan')
+        return float(statistics.median(self.wall)) / self.block_s if self.wall else float('nan')
 
     def stream_rate(self) -> float:
         """Stream seconds per wall second from the first block's start to the latest block
@@ -113,7 +115,7 @@ class StreamTiming:
 
     def cpu_ratio(self) -> float:
         """The same with the blocks' CPU time (the node's own work)."""
-        return float(np.median(self.cpu)) / self.block_s if self.cpu else float('nan')
+        return float(statistics.median(self.cpu)) / self.block_s if self.cpu else float('nan')
 
     def block(self, wall_s: float, cpu_s: float, late_s: float, now: float) -> Optional[str]:
         """Block computed: it took ``wall_s`` [s] (``cpu_s`` of CPU) and left ``late_s`` [s]
@@ -153,8 +155,9 @@ class StreamTiming:
             self.late_times.popleft()
 
     def _times_text(self) -> str:
-        return (f'median of the last {len(self.wall)} blocks: {np.median(self.wall) * 1e3:.1f} '
-                f'ms wall, {np.median(self.cpu) * 1e3:.1f} ms CPU')
+        wall, cpu = statistics.median(self.wall), statistics.median(self.cpu)
+        return (f'median of the last {len(self.wall)} blocks: {wall * 1e3:.1f} ms wall, '
+                f'{cpu * 1e3:.1f} ms CPU')
 
     def status(self, name: str, hardware_id: str, now: float, started: bool = True) -> Status:
         """The ``stream timing`` status at ``now`` [s].
@@ -175,9 +178,9 @@ class StreamTiming:
         if self.wall:
             vals += [('compute_ratio', f'{self.ratio():.3f}'),
                      ('compute_cpu_ratio', f'{self.cpu_ratio():.3f}'),
-                     ('compute_wall_ms_median', f'{np.median(self.wall) * 1e3:.2f}'),
+                     ('compute_wall_ms_median', f'{statistics.median(self.wall) * 1e3:.2f}'),
                      ('compute_wall_ms_max', f'{max(self.wall) * 1e3:.2f}'),
-                     ('compute_cpu_ms_median', f'{np.median(self.cpu) * 1e3:.2f}')]
+                     ('compute_cpu_ms_median', f'{statistics.median(self.cpu) * 1e3:.2f}')]
         if self.late_times:
             worst_ms = max(x for _, x in self.late_times) * 1e3
             vals.append((f'worst_lateness_last_{LATE_WINDOW_S:g}s_ms', f'{worst_ms:.0f}'))
