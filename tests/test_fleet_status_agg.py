@@ -208,7 +208,11 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
 
     # rig1: OK within FIRST_OK_S of its first block, then OK on every /diagnostics_agg to the end
     r1 = rig_summaries(agg, '/rig1', before=t_end)
-    t_ok = ok_from(r1)
+    late1 = late_receipts(blocks['/rig1'])
+    # a stream-timing WARN this side earned (it saw the rig's blocks come late) does not keep rig1
+    # from reading OK, here as in every check below: a loaded machine rightly makes a rig say so
+    t_ok = ok_from([(t, discount_earned_timing(t, lv, msg, late1)[0], msg, v)
+                    for t, lv, msg, v in r1])
     early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1
              if t > t_first and (t_ok is None or t < t_ok)]
     assert t_ok is not None, \
@@ -216,7 +220,6 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, early)
     after = [(t, lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
     assert len(after) >= RUN_S - FIRST_OK_S - 5, len(after)            # one per second
-    late1 = late_receipts(blocks['/rig1'])
     assert all(discount_earned_timing(t, lv, msg, late1) == (OK, 'OK') for t, lv, msg in after), \
         ([(round(t - t_first, 1), lv, msg) for t, lv, msg in after if lv != OK],
          [round(x - t_first, 1) for x in late1])
