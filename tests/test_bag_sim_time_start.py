@@ -35,10 +35,15 @@ def test_diag_started_with_the_player_analyses_every_window(rclpy_node, start_no
     diag = start_node('bearing_diag', 'diagnostic', '--ros-args', '-p', 'use_sim_time:=true',
                       '-p', 'bearing:=SKF_6205_2RS', '-p', "channels:=['drive_end']",
                       '-p', 'publish_spectra:=false')
+    # this witness matched to the node before the player starts: at rate 5 the first two
+    # windows are out 0.3 s after the first block, and on a loaded machine (a make test beside
+    # make bench) neither witness had matched the node's new publisher by then, while the node
+    # itself had analysed them (the windows received were laid from the bag's first block). The
+    # node's own start against the player, which this test is about, is unchanged.
+    assert wait_matched(rclpy_node, [sub], 60.0), diag.output()
     player = start_node('bearing_bag', 'player', '--ros-args', '-p', f'bag:={BAG}',
                         '-p', 'rate:=5.0', '-p', "topics:=['/accel/uniaxial', '/shaft_state']",
                         '-p', 'wait_for_subscribers:=2')
-    assert wait_matched(rclpy_node, [sub], 60.0), diag.output()
     assert spin_until(rclpy_node, lambda: not player.alive(), 90.0), player.output()
     assert player.proc.returncode == 0, player.output()
     assert diag.wait_for_output('stream ended', 30.0), diag.output()
