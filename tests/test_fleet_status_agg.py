@@ -94,6 +94,18 @@ def discount_earned_timing(t, level, msg, late, window_s=60.0):
     return (ok if warn_only and not rest else level), '; '.join(rest) or 'OK'
 
 
+def late_counts(diags, node):
+    """(receive time, late_blocks) of a simulation node's ``stream timing`` status on
+    /diagnostics: how many of its blocks it counted late so far."""
+    out = []
+    for t, a in list(diags.items):
+        for s in a.status:
+            vals = {kv.key: kv.value for kv in s.values}
+            if s.name == f'{node}: stream timing' and 'late_blocks' in vals:
+                out.append((t, int(vals['late_blocks'])))
+    return out
+
+
 def rig_summaries(agg, rig, after=-1.0, before=float('inf')):
     """(receive time, level, message, values) of the rig's status on /diagnostics_agg."""
     return [(t, as_int(s.level), s.message, {kv.key: kv.value for kv in s.values})
@@ -209,6 +221,15 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     # rig1: OK within FIRST_OK_S of its first block, then OK on every /diagnostics_agg to the end
     r1 = rig_summaries(agg, '/rig1', before=t_end)
     late1 = late_receipts(blocks['/rig1'])
+    # Late blocks this side cannot have seen: rig1 counted them before its first status after
+    # this side's first block, and no more after (on a loaded machine the stream's first blocks
+    # come late, and this side matched the new publisher after them). Its WARN for them is as
+    # earned as one for blocks seen late: it counts from this side's first block.
+    counts = late_counts(diags, '/rig1/simulation')
+    assert counts, 'no /rig1/simulation: stream timing status on /diagnostics'
+    before = max((c for t, c in counts if t <= t_first + 2.0), default=0)
+    if before and not any(c > before for t, c in counts if t > t_first + 2.0):
+        late1 = sorted(late1 + [t_first])
     # a stream-timing WARN this side earned (it saw the rig's blocks come late) does not keep rig1
     # from reading OK, here as in every check below: a loaded machine rightly makes a rig say so
     t_ok = ok_from([(t, discount_earned_timing(t, lv, msg, late1)[0], msg, v)
@@ -216,7 +237,9 @@ def test_shipped_two_rigs_healthy_reads_ok_and_faulty_reads_bpfo_for_60_s(rclpy_
     early = [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1
              if t > t_first and (t_ok is None or t < t_ok)]
     assert t_ok is not None, \
-        [(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:]
+        ([(round(t - t_first, 1), lv, m) for t, lv, m, _ in r1 if lv != OK][-5:],
+         'late receipts here', [round(x - t_first, 1) for x in late1],
+         'blocks received', len(blocks['/rig1'].items))
     assert t_ok - t_first <= FIRST_OK_S, (t_ok - t_first, early)
     after = [(t, lv, msg) for t, lv, msg, _ in r1 if t >= t_ok]
     assert len(after) >= RUN_S - FIRST_OK_S - 5, len(after)            # one per second
