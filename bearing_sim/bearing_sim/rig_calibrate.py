@@ -364,9 +364,8 @@ def main(args=None) -> int:
         if not (a.orders or a.speed_record or a.noise_highpass):
             p.error('--orders-only with --orders 0, no --speed-record and no --noise-highpass '
                     'fits nothing')
-        own = old.noise_modes is not None
-        fitted_modes = (tuple(zip(*old.noise_modes)) if own and old.noise_modes
-                        else ((), (), ()) if own
+        own = old.noise_modes is not None       # then the fitted modes are the noise's
+        fitted_modes = (old.noise_mode_columns() if own
                         else (old.modes_hz, old.damping, old.participation))
         fit = PathFit(*(list(v) for v in fitted_modes),
                       old.bearing_gain, white_psd(old.structural_noise_m_s2,

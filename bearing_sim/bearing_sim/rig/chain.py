@@ -153,6 +153,13 @@ class StructuralPath:
     structural_noise_highpass_hz: float = 0.0
     noise_modes: Optional[Tuple[Tuple[float, float, float], ...]] = None
 
+    def noise_mode_columns(self) -> Tuple[Tuple[float, ...], Tuple[float, ...], Tuple[float, ...]]:
+        """``noise_modes`` as (frequencies [Hz], damping ratios, participations), the form of
+        ``modes_hz``/``damping``/``participation``; empty when there are none."""
+        m = self.noise_modes or ()
+        return (tuple(float(v[0]) for v in m), tuple(float(v[1]) for v in m),
+                tuple(float(v[2]) for v in m))
+
     def check(self, fs: float) -> None:
         """Raises :class:`RigConfigError` with field ``paths.<name>.<field>``."""
         f = f'paths.{self.name}.'
@@ -369,11 +376,9 @@ class RigChain:
         self.housings = [HousingModes(pa.modes_hz, pa.damping, pa.participation, fs, 3)
                          for pa in cfg.paths]
         # the structure-borne noise's own path where a position has one (noise_modes), else None
-        self._noise_paths = [
-            None if pa.noise_modes is None
-            else HousingModes([m[0] for m in pa.noise_modes], [m[1] for m in pa.noise_modes],
-                              [m[2] for m in pa.noise_modes], fs, 3)
-            for pa in cfg.paths]
+        self._noise_paths = [None if pa.noise_modes is None
+                             else HousingModes(*pa.noise_mode_columns(), fs, 3)
+                             for pa in cfg.paths]
         seeds = np.random.SeedSequence(cfg.seed).spawn(3 + len(cfg.streams))
         self.sensors = {s.sensor_id: Accelerometer(s.model, s.axes, fs, s.sensitivity_error,
                                                    cfg.sensor_noise, seeds[2 + i])
@@ -419,7 +424,6 @@ class RigChain:
             sos = signal.butter(2, hp, 'highpass', fs=fs, output='sos') if hp > 0 else None
             self._noise_highpass.append(
                 None if sos is None else (sos, np.zeros((sos.shape[0], 2, 3))))
-        self._apart = [None] * len(cfg.paths)   # each block's noise of a noise_modes path
         self._orders = []
         for pa in cfg.paths:
             o = np.array([v[0] for v in pa.orders], dtype=float)
@@ -431,9 +435,15 @@ class RigChain:
     def housing_input(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray,
                       path: int = 0, angles=None) -> np.ndarray:
         """Acceleration at the mounting of structural path ``path`` [m/s^2], ``(n, 3)``: bearing +
-        drivetrain + noise. Advances the shaft angle: call it once per block for each path, in
-        order. ``angles``: the block's :func:`.kernels.shaft_angles` of ``shaft_speed_rad_s``
-        when the caller has them (the same for every path), else computed here."""
+        drivetrain + noise (a path with ``noise_modes``: without its noise, which takes its own
+        way). Advances the shaft angle: call it once per block for each path, in order.
+        ``angles``: the block's :func:`.kernels.shaft_angles` of ``shaft_speed_rad_s`` when the
+        caller has them (the same for every path), else computed here."""
+        return self._inputs(bearing_xy, shaft_speed_rad_s, path, angles)[0]
+
+    def _inputs(self, bearing_xy, shaft_speed_rad_s, path, angles):
+        """(:meth:`housing_input`, the path's structure-borne noise at the block's speed
+        ``(n, 3)`` where it takes its own way (``noise_modes``), else None)."""
         c, pa = self.cfg, self.cfg.paths[path]
         b = np.ascontiguousarray(bearing_xy, dtype=float)
         w = _speed_samples(shaft_speed_rad_s, b.shape[0])
@@ -451,9 +461,10 @@ class RigChain:
         if hp is not None and noise.size:
             noise, hp[1][:] = signal.sosfilt(hp[0], noise, axis=0, zi=hp[1])
         x = np.empty((w.size, 3))
+        apart = None
         if self._noise_paths[path] is not None:
             # the noise takes its own path (noise_modes): kept apart, at the block's speed
-            self._apart[path] = noise * (q * q)[:, None] if noise.size else None
+            apart = noise * (q * q)[:, None] if noise.size else None
             noise = np.zeros((0, 0))
         theta = kernels.housing_input(self.theta_rad, phi, q, b, noise, *lines,
                                       c.mesh_modulation, SHAFT_AXIAL_SHARE, x)
@@ -463,7 +474,7 @@ class RigChain:
                                 x)
         if path == len(c.paths) - 1:
             self.theta_rad = theta
-        return x
+        return x, apart
 
     def position_acceleration(self, bearing_xy: np.ndarray, shaft_speed_rad_s: np.ndarray,
                               path: int = 0, angles=None) -> np.ndarray:
@@ -471,11 +482,10 @@ class RigChain:
         :meth:`housing_input` through the path's modes, plus, where the path has
         ``noise_modes``, its structure-borne noise through those. Call it as
         :meth:`housing_input` (once per block for each path, in order)."""
-        y = self.housings[path].process(
-            self.housing_input(bearing_xy, shaft_speed_rad_s, path, angles))
-        noise_path = self._noise_paths[path]
-        if noise_path is not None and self._apart[path] is not None:
-            y += noise_path.process(self._apart[path])
+        x, apart = self._inputs(bearing_xy, shaft_speed_rad_s, path, angles)
+        y = self.housings[path].process(x)
+        if apart is not None:
+            y += self._noise_paths[path].process(apart)
         return y
 
     def process(self, bearing_xy: np.ndarray,
