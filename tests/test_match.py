@@ -1,7 +1,7 @@
 """Real CWRU records against their simulated twins, held to the match tolerances (docs/match.md).
 
-Four of the records (the outer-race fault at 0 and 1 hp, the inner-race fault and the healthy
-record), each against the twin
+All five records (the ball fault, the outer-race fault at 0 and 1 hp, the inner-race fault and
+the healthy record), each against the twin
 that ``make match`` simulates (``cwru_stand`` rig, same condition, size, clock, load, speed and
 rate, seed 0), compared by ``tools/match.py``: diagnostic verdict identical, fault line within
 0.5 %, RMS within +/-3 dB, kurtosis and crest factor within +/-30 %, SES lines at 1x-3x within
@@ -20,6 +20,8 @@ pytestmark = pytest.mark.slow
 
 #: record -> check -> why the twin misses it today (docs/match.md, "Where the twin misses").
 KNOWN_MISSES = {
+    '12k_Drive_End_B007_0_118': {},         # every check within tolerance: the ball pit is off
+                                            # its rolling track (rig file), defect noise only
     '12k_Drive_End_OR007@6_0_130': {},      # every check within tolerance
     '12k_Drive_End_OR007@6_1_131': {
         'kurtosis': 'the twin\'s impacts are more alike than the stand\'s (amplitude spread at '

@@ -125,7 +125,33 @@ def test_fan_end_fault_is_in_the_fan_end_bearing(tmp_path):
     assert c['channel_bearings'] == 'drive_end=SKF_6205_2RS,fan_end=SKF_6203_2RS'
 
 
+def test_cwru_ball_pit_is_off_its_rolling_track_unless_put_on_it(tmp_path):
+    """cwru_stand's ball spall lies 2 mm from the rolling track (rig file): clear of the race
+    contacts (semi-major axis 0.76 mm at 400 N), so the record is the damaged bearing's defect
+    noise, Gaussian (kurtosis 3 +- 0.5, the real B007_0_118 reads 2.98); put on the track it
+    strikes both races (kurtosis well above: > 6)."""
+    kurt = {}
+    for name, extra in (('off', []), ('on', ['--defect-track-offset-m', '0'])):
+        r = _run('--rig', 'cwru_stand', '--condition', 'ball', '--duration', '2',
+                 '--model-mode', 'reduced', *extra, '-o', str(tmp_path / name))
+        assert r.returncode == 0, r.stderr[-3000:]
+        c = _custom(tmp_path / name)
+        assert c['provenance.defect_meets_races'] == ('true' if extra else 'false')
+        m, _ = _read(tmp_path / name)
+        x = np.concatenate([np.frombuffer(b.data, np.float32).reshape(3, b.num_samples)[0]
+                            for b in m['/accel/uniaxial']]).astype(float)
+        x -= x.mean()
+        kurt[name] = float(np.mean(x ** 4) / np.mean(x ** 2) ** 2)
+    assert kurt['off'] == pytest.approx(3.0, abs=0.5) and kurt['on'] > 6.0, kurt
+
+
 @pytest.mark.parametrize('args, words', [
+    (['--rig', 'cwru_stand', '--condition', 'outer_race', '--defect-track-offset-m', '0.001'],
+     ['--defect-track-offset-m', '--condition ball']),
+    (['--rig', 'cwru_stand', '--condition', 'ball', '--defect-track-offset-m', '-0.001'],
+     ['--defect-track-offset-m', '>= 0']),
+    (['--rig', 'cwru_stand', '--condition', 'ball', '--defect-track-offset-m', '0.01'],
+     ['track_offset_m', 'quarter of its circumference']),
     (['--rig', 'no_such_rig'], ['unknown rig name', 'cwru_stand', 'seed_gearbox']),
     (['--rig', 'cwru_stand', '--condition', 'inner_race', '--defect-clock', '6'],
      ['--defect-clock', 'outer_race']),
@@ -153,6 +179,7 @@ def test_existing_output_is_kept_unless_forced_and_help_lists_every_option(tmp_p
     h = _run('--help', timeout=120)
     assert h.returncode == 0
     for opt in ('--rig', '--list-rigs', '--condition', '--defect-size-in', '--defect-clock',
+                '--defect-track-offset-m',
                 '--load-hp', '--duration', '--rate-hz', '--model-rate-hz', '--model-mode',
                 '--seed', '--force', '-o'):
         assert opt in h.stdout, opt

@@ -62,6 +62,8 @@ _TOP_FIELDS = {
     'defect_sizes_m': 'defect diameters [m] for the faulty conditions',
     'defect_depth_m': 'defect depth [m] (default the rig file\'s)',
     'defect_clocks': 'outer-race clock positions (12 = top)',
+    'defect_track_offsets_m': 'ball spalls\' distances from the rolling track [m] (default the '
+                              'rig file\'s)',
     'loads': "load settings of the rig (e.g. '0 hp')",
     'motor_speeds_rpm': 'constant motor speeds [rpm] overriding the load setting\'s',
     'duration_s': 'recorded duration per case [s]',
@@ -86,6 +88,7 @@ _RANDOMISE = {
 }
 MANIFEST_COLUMNS = ('case_id', 'file', 'sha256', 'rig', 'rig_sha256', 'fault_label', 'condition',
                     'defect_diameter_m', 'defect_size_in', 'defect_depth_m', 'defect_clock',
+                    'defect_track_offset_m', 'defect_meets_races',
                     'load', 'motor_speed_rpm',
                     'shaft_speed_rpm', 'radial_load_n', 'seed_index', 'seed', 'duration_s',
                     'settle_s',
@@ -122,6 +125,8 @@ class Matrix:
     catalog_file: str
     description: str = ''
     rig_sha256: str = ''
+    #: ``defect_track_offsets_m``: (None,) = the rig file's
+    defect_track_offsets_m: Tuple[Optional[float], ...] = (None,)
     #: ``randomise``: (field, value) pairs; ranges as (lo, hi), the jitter as a number.
     randomise: Tuple[Tuple[str, object], ...] = ()
 
@@ -152,6 +157,7 @@ class Case:
     noise_floor_db: float = 0.0       # domain randomisation (the matrix's ``randomise``):
     path_gain_db: float = 0.0         # structural noise and bearing gain of every path [dB],
     resonance_scale: float = 1.0      # factor on every path mode's frequency [-]
+    defect_track_offset_m: Optional[float] = None   # ball only; None = the rig file's
 
     @property
     def simulated_s(self) -> float:
@@ -327,6 +333,19 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
         if off:
             raise MatrixError(f'{src}: defect_clocks: {off[0]:g} is not a clock position 0..12 '
                               '(12 = top)')
+    offsets: Tuple[Optional[float], ...] = (None,)
+    if 'defect_track_offsets_m' in doc:
+        if 'ball' not in conds:
+            raise MatrixError(f'{src}: defect_track_offsets_m is for ball spalls only (a race '
+                              'spall lies on its raceway); add ball to conditions or drop '
+                              'defect_track_offsets_m')
+        offsets = _num_list(src, 'defect_track_offsets_m', doc, positive=False)
+        pole = 0.25 * math.pi * load_bearing(
+            rig.monitored.catalog, extra_catalog=catalog_file or None).element_diameter_m
+        off = [o for o in offsets if not 0 <= o <= pole]
+        if off:
+            raise MatrixError(f'{src}: defect_track_offsets_m: {off[0]:g} m is not a distance '
+                              f'0..{pole:.4g} m on the ball (a quarter of its circumference)')
     loads = doc.get('loads', [rig.default_load])
     loads = [str(x) for x in (loads if isinstance(loads, list) else [loads])]
     names = [s.name for s in rig.loads]
@@ -362,7 +381,7 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
     randomise = _randomise(src, doc.get('randomise'))
     return Matrix(name=str(doc.get('name') or Path(source).stem), source=source, rig=rig_ref,
                   conditions=tuple(conds), defect_sizes_m=sizes, defect_depth_m=depth,
-                  defect_clocks=clocks,
+                  defect_clocks=clocks, defect_track_offsets_m=offsets,
                   loads=tuple(loads), motor_speeds_rpm=speeds, duration_s=duration,
                   settle_s=settle,
                   seeds=seeds, seed_base=seed_base, model_mode=mode, integrator=integ,
@@ -441,12 +460,14 @@ def expand(m: Matrix) -> List[Case]:
     for cond in m.conditions:
         sizes = (0.0,) if cond == 'healthy' else m.defect_sizes_m
         clocks = m.defect_clocks if cond == 'outer_race' else (None,)
-        for size, clock, load, rpm, k in itertools.product(sizes, clocks, m.loads,
-                                                           m.motor_speeds_rpm,
-                                                          range(m.seeds)):
+        offsets = m.defect_track_offsets_m if cond == 'ball' else (None,)
+        for size, clock, offset, load, rpm, k in itertools.product(
+                sizes, clocks, offsets, m.loads, m.motor_speeds_rpm, range(m.seeds)):
             label = _label(cond, size, clock)
+            track = f't{offset * 1e3:g}mm' if offset is not None else ''
             cid = '_'.join(
-                x for x in (_safe(label), _safe(load), f'{rpm:g}rpm' if rpm else '', f's{k}') if x)
+                x for x in (_safe(label), track, _safe(load), f'{rpm:g}rpm' if rpm else '',
+                            f's{k}') if x)
             draw = randomisation(m.randomise, case_seed(m.seed_base, cid + ':randomise'))
             cases.append(Case(case_id=cid, rig=m.rig, condition=cond, defect_diameter_m=size,
                               defect_depth_m=m.defect_depth_m if cond != 'healthy' else None,
@@ -455,7 +476,8 @@ def expand(m: Matrix) -> List[Case]:
                               settle_s=m.settle_s,
                               model_mode=m.model_mode, integrator=m.integrator, rate_hz=m.rate_hz,
                               sensor_noise=m.sensor_noise, block_duration_s=m.block_duration_s,
-                              catalog_file=m.catalog_file, rig_sha256=m.rig_sha256, **draw))
+                              catalog_file=m.catalog_file, rig_sha256=m.rig_sha256,
+                              defect_track_offset_m=offset, **draw))
     ids = [c.case_id for c in cases]
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
@@ -520,7 +542,8 @@ def run_case(c: Case, out_dir) -> CaseResult:
                            defect_diameter_m=(c.defect_diameter_m if c.condition != 'healthy'
                                               else None),
                            defect_depth_m=c.defect_depth_m, defect_clock=c.defect_clock,
-                           load=c.load, duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed,
+                           defect_track_offset_m=c.defect_track_offset_m, load=c.load,
+                           duration_s=c.duration_s, settle_s=c.settle_s, seed=c.seed,
                            model_mode=c.model_mode,
                            integrator=c.integrator, motor_speed_rpm=c.motor_speed_rpm,
                            rates_hz=({st.sensor_id: c.rate_hz for st in rig.config.streams}
@@ -544,6 +567,8 @@ def run_case(c: Case, out_dir) -> CaseResult:
                'defect_size_in': (f'{c.defect_diameter_m / INCH_M:.3f}'
                                   if c.condition != 'healthy' else '0'),
                'defect_depth_m': p['defect_depth_m'], 'defect_clock': p['defect_clock'],
+               'defect_track_offset_m': p['defect_track_offset_m'],
+               'defect_meets_races': p['defect_meets_races'],
                'load': p['load'], 'motor_speed_rpm': p['motor_speed_rpm'],
                'shaft_speed_rpm': repr(rec.shaft_hz * 60.0),
                'radial_load_n': p['radial_load_n'], 'seed_index': str(c.seed_index),

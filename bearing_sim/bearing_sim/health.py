@@ -18,7 +18,7 @@ from .model import Defect
 __all__ = ['HEALTH_PARAMS', 'health_defect', 'updated_health', 'health_text', 'defect_fields']
 
 HEALTH_PARAMS = ('condition', 'defect_diameter_m', 'defect_depth_m', 'defect_width_m',
-                 'defect_angle_rad')
+                 'defect_angle_rad', 'defect_track_offset_m')
 
 
 def health_defect(h: dict, bearing) -> Optional[Defect]:
@@ -34,7 +34,9 @@ def health_defect(h: dict, bearing) -> Optional[Defect]:
     try:
         dfx = Defect(kind=h['condition'], diameter_m=h['defect_diameter_m'],
                      depth_m=h['defect_depth_m'],
-                     width_m=h['defect_width_m'] or None, angle_rad=h['defect_angle_rad'])
+                     width_m=h['defect_width_m'] or None, angle_rad=h['defect_angle_rad'],
+                     track_offset_m=(h.get('defect_track_offset_m', 0.0)
+                                     if h['condition'] == 'ball' else 0.0))
         dfx.check_fits(bearing)
     except ValueError as exc:
         raise ValueError(
@@ -66,13 +68,17 @@ def health_text(h: dict) -> str:
     """One line for the log: 'healthy' or 'outer_race spall 2 mm long, 0.2 mm deep'."""
     if h['condition'] == 'healthy':
         return 'healthy'
+    off = h.get('defect_track_offset_m', 0.0) if h['condition'] == 'ball' else 0.0
     return (f'{h["condition"]} spall {h["defect_diameter_m"] * 1e3:.3g} mm long, '
-            f'{h["defect_depth_m"] * 1e3:.3g} mm deep')
+            f'{h["defect_depth_m"] * 1e3:.3g} mm deep'
+            + (f', {off * 1e3:.3g} mm off the rolling track' if off else ''))
 
 
 def defect_fields(h: dict) -> dict:
     """The defect fields of bearing_msgs/BearingHealth for ``h`` (all 0 when healthy; width 0 =
-    the diameter)."""
+    the diameter). A ball spall's ``defect_track_offset_m`` is not among them: the message keeps
+    its definition, so bags recorded before stay playable; the node's parameter and the log's
+    :func:`health_text` carry it."""
     if h['condition'] == 'healthy':
         return {'defect_diameter_m': 0.0, 'defect_depth_m': 0.0, 'defect_width_m': 0.0,
                 'defect_angle_rad': 0.0}

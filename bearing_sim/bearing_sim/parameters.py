@@ -97,6 +97,9 @@ SIMULATION = (
     Param('defect_angle_rad', -math.pi / 2,
           'spall position, counter-clockwise from +x [rad]; -pi/2 = load '
           'zone (races)', -2 * math.pi, 2 * math.pi, False),
+    Param('defect_track_offset_m', 0.0,
+          'ball spall only: distance on the ball from its rolling track [m]; a spall clear of '
+          'the race contacts strikes nothing (docs/model.md, Defects)', 0.0, 0.02, False),
     Param('radial_load_n', 500.0, 'radial load on the shaft, acting in -y [N]', 0.0, 1e5),
     Param('cage_slip', 0.01,
           'reduced model: cage speed = (1 - cage_slip) x kinematic cage speed (real '
@@ -287,7 +290,9 @@ def rig_defaults(rig: RigFile, load: str = '') -> dict:
     d = {'bearing': rig.monitored.catalog, 'radial_load_n': setting.radial_load_n,
          'model_rate_hz': cfg.model_rate_hz, 'block_duration_s': cfg.block_duration_s,
          'defect_diameter_m': rig.defect['diameter_m'], 'defect_depth_m': rig.defect['depth_m'],
-         'defect_width_m': rig.defect['width_m'], 'shaft_1x_m_s2': list(cfg.shaft_1x_m_s2),
+         'defect_width_m': rig.defect['width_m'],
+         'defect_track_offset_m': rig.defect['track_offset_m'],
+         'shaft_1x_m_s2': list(cfg.shaft_1x_m_s2),
          'shaft_harmonics': cfg.shaft_harmonics, 'mesh_harmonics': cfg.mesh_harmonics,
          'mesh_modulation': cfg.mesh_modulation,
          'reference_shaft_speed_rpm': rad_s_to_rpm(cfg.reference_speed_rad_s),

@@ -47,6 +47,8 @@ class RecordSettings:
         Defect size [m]; width 0 = the diameter. None = the rig's ``defect``.
     defect_clock : float or None
         Outer race only: the defect's clock position (12 = top); None = the load zone centre.
+    defect_track_offset_m : float or None
+        Ball only: the spall's distance from the ball's rolling track [m] (None = the rig's).
     load : str
         Load setting name ('' = the rig's default).
     duration_s : float
@@ -72,6 +74,7 @@ class RecordSettings:
     defect_depth_m: Optional[float] = None
     defect_width_m: Optional[float] = None
     defect_clock: Optional[float] = None
+    defect_track_offset_m: Optional[float] = None
     load: str = ''
     duration_s: float = 10.0
     settle_s: float = 0.5
@@ -130,6 +133,9 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
         raise ValueError('defect clock position is for the outer race only (condition '
                          f'{s.condition}: the inner race and the balls turn, so their defect has '
                          'no fixed position)')
+    if s.defect_track_offset_m is not None and s.condition != 'ball':
+        raise ValueError('defect track offset is for a ball spall only (condition '
+                         f'{s.condition}: a race spall lies on its raceway)')
     health = {'condition': s.condition,
               'defect_diameter_m': (rig.defect['diameter_m'] if s.defect_diameter_m is None
                                     else s.defect_diameter_m),
@@ -138,7 +144,10 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
               'defect_width_m': (rig.defect['width_m'] if s.defect_width_m is None
                                  else s.defect_width_m),
               'defect_angle_rad': (clock_to_angle_rad(clock, rig.load_zone_clock)
-                                   if clock is not None else -math.pi / 2)}
+                                   if clock is not None else -math.pi / 2),
+              'defect_track_offset_m': (rig.defect['track_offset_m']
+                                        if s.defect_track_offset_m is None
+                                        else s.defect_track_offset_m)}
     defect = health_defect(health, bearing)
     model = BearingModel(ModelConfig(bearing=bearing, radial_load_n=radial, defect=defect,
                                      mode=s.model_mode, integrator=s.integrator,
@@ -181,6 +190,10 @@ def simulate_recording(rig: RigFile, s: RecordSettings, rig_name: str = ''):
             'defect_depth_m': repr(float(health['defect_depth_m'])) if defect else '0.0',
             'defect_clock': '' if clock is None else f'{clock:g}',
             'defect_angle_rad': repr(float(health['defect_angle_rad'])) if defect else '',
+            'defect_track_offset_m': (repr(float(defect.track_offset_m))
+                                      if defect and defect.kind == 'ball' else ''),
+            'defect_meets_races': ('' if defect is None
+                                   else str(model.defect_meets_races).lower()),
             'seed': str(int(s.seed)), 'model_mode': s.model_mode, 'integrator': s.integrator,
             'model_rate_hz': repr(float(cfg.model_rate_hz)),
             'settle_s': repr(n_settle * cfg.block_duration_s),

@@ -56,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--defect-clock', type=float, metavar='H',
                    help='outer race only: clock position of the '
                    'defect (12 = top; CWRU: 3, 6 = load zone centre, 12); default the load zone')
+    p.add_argument('--defect-track-offset-m', type=float, metavar='M',
+                   help='ball only: distance on the ball from its rolling track to the spall [m] '
+                   '(0 = on it; a spall clear of the race contacts strikes nothing); default '
+                   'the rig file\'s')
     load = p.add_mutually_exclusive_group()
     load.add_argument('--load', metavar='NAME',
                       help="load setting of the rig file (e.g. '2 hp'); default the rig's "
@@ -120,6 +124,12 @@ def settings_from_args(p: argparse.ArgumentParser, a: argparse.Namespace):
                     'turns, so its defect has no fixed clock position)')
         if not (math.isfinite(a.defect_clock) and 0 <= a.defect_clock <= 12):
             p.error(f'--defect-clock {a.defect_clock:g}: give a clock position 0..12 (12 = top)')
+    if a.defect_track_offset_m is not None:
+        if a.condition != 'ball':
+            p.error('--defect-track-offset-m is for --condition ball only (a race spall lies on '
+                    'its raceway)')
+        if not (math.isfinite(a.defect_track_offset_m) and a.defect_track_offset_m >= 0):
+            p.error(f'--defect-track-offset-m {a.defect_track_offset_m:g}: must be >= 0 m')
     if a.condition == 'healthy' and any(
             v is not None
             for v in (a.defect_size_in, a.defect_diameter_m, a.defect_depth_in, a.defect_depth_m)):
@@ -142,6 +152,7 @@ def settings_from_args(p: argparse.ArgumentParser, a: argparse.Namespace):
         defect_depth_m=(a.defect_depth_in * INCH_M if a.defect_depth_in is not None
                         else a.defect_depth_m),
         defect_width_m=a.defect_width_m, defect_clock=a.defect_clock,
+        defect_track_offset_m=a.defect_track_offset_m,
         load=(f'{a.load_hp} hp' if a.load_hp is not None else (a.load or '')),
         duration_s=a.duration, settle_s=a.settle, seed=a.seed, model_mode=a.model_mode,
         integrator=a.integrator, model_rate_hz=a.model_rate_hz, rates_hz=rates,

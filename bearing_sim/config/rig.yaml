@@ -45,6 +45,7 @@
     defect_depth_m: 0.0002       # run-time switchable
     defect_width_m: 0.0          # 0 = diameter; run-time switchable
     defect_angle_rad: -1.5707963267948966   # load zone; run-time switchable
+    defect_track_offset_m: 0.0   # ball spall's distance from the rolling track [m]; run-time switchable
     radial_load_n: 500.0
     cage_slip: 0.01
     model_mode: multibody        # multibody (the seed's model) | reduced (imposed cage slip)

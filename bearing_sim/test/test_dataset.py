@@ -59,9 +59,9 @@ def _digests(d: Path):
 
 def test_shipped_cwru_matrix_has_the_cwru_cases():
     cases = expand(load_matrix('cwru_stand'))
-    # healthy 1 + inner 3 sizes + outer 3 sizes x 3 clocks + ball 3 sizes = 16 faults,
-    # x 4 loads x 3 seeds
-    assert len(cases) == 16 * 4 * 3
+    # healthy 1 + inner 3 sizes + outer 3 sizes x 3 clocks + ball 3 sizes x 2 track offsets
+    # = 19 faults, x 4 loads x 3 seeds
+    assert len(cases) == 19 * 4 * 3
     assert len({c.case_id for c in cases}) == len(cases)
     assert len({c.seed for c in cases}) == len(cases)
     assert all(c.defect_clock is None for c in cases if c.condition != 'outer_race')
@@ -69,6 +69,19 @@ def test_shipped_cwru_matrix_has_the_cwru_cases():
     assert all(c.defect_diameter_m == 0.0 for c in cases if c.condition == 'healthy')
     assert ({round(c.defect_diameter_m / 2.54e-5, 6) for c in cases if c.condition == 'ball'}
             == {7.0, 14.0, 21.0})
+    assert {c.defect_track_offset_m for c in cases if c.condition == 'ball'} == {0.0, 2.0e-3}
+    assert all(c.defect_track_offset_m is None for c in cases if c.condition != 'ball')
+
+
+def test_track_offsets_are_for_ball_spalls_within_the_ball(tmp_path):
+    f = tmp_path / 'm.yaml'
+    f.write_text('rig: seed_gearbox\nconditions: [outer_race]\ndefect_track_offsets_m: [0.001]\n')
+    with pytest.raises(MatrixError, match='ball spalls only.*add ball'):
+        load_matrix(f)
+    # ER16K ball 7.94 mm: its pole is pi/4 x 7.94 mm = 6.2 mm from the track
+    f.write_text('rig: seed_gearbox\nconditions: [ball]\ndefect_track_offsets_m: [0.0, 0.007]\n')
+    with pytest.raises(MatrixError, match='defect_track_offsets_m: 0.007 m.*quarter'):
+        load_matrix(f)
 
 
 def test_shipped_seed_matrix_expands():

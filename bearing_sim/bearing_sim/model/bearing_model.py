@@ -18,12 +18,13 @@ from . import kernels as kn
 from .antialias import StreamingDecimator
 from .cage import bearing_cage_pocket_stiffness
 from .config import Defect, ModelConfig, ModelDivergedError
-from .defect_geometry import effective_radius, spall_drop
+from .defect_geometry import ball_spall_meets_races, effective_radius, spall_drop
 from .defect_noise import DefectNoise, block_accelerance, radial_stiffness
 from .ehl import film_coefficients
 from .hertz import (
     ball_flat_stiffness,
     ball_race_half_width_coefficients,
+    ball_race_semi_major_coefficients,
     ball_race_stiffness,
     series_stiffness,
 )
@@ -153,6 +154,9 @@ class BearingModel:
         if not isinstance(defect, Defect):
             raise ValueError(f'defect must be a Defect or None, got {defect!r}')
         defect.check_fits(self.bearing)
+        self.defect = defect
+        if not self.defect_meets_races:
+            return              # a ball pit off the rolling track: defect noise, no impacts
         rb, ri, ro = self.ball_radius_m, self.inner_race_radius_m, self.outer_race_radius_m
         kind = {'outer_race': 1, 'inner_race': 2, 'ball': 3}[defect.kind]
         r_surface = {1: ro, 2: ri, 3: rb}[kind]
@@ -170,7 +174,20 @@ class BearingModel:
         b_guard = c_b * (self.config.radial_load_n + 10.0) ** (1.0 / 3.0)
         reach = max(1.5 * half, half + 1.5 * b_guard)
         D[kn.D_COSLIM] = math.cos(min(math.pi, reach / r_surface))
-        self.defect = defect
+
+    @property
+    def defect_meets_races(self) -> bool:
+        """Whether the defect (if any) is ever under a ball-race contact: a race spall always,
+        a ball spall while it reaches the contact band of its rolling track
+        (:func:`~bearing_sim.model.defect_geometry.ball_spall_meets_races`; the widest contact
+        is the heaviest-loaded ball's in static equilibrium under ``radial_load_n``)."""
+        d = self.defect
+        if d is None or d.kind != 'ball' or d.track_offset_m == 0.0:
+            return d is not None
+        q, _ = ball_loads(self.config.radial_load_n, self.k_total, self.z,
+                          self.bearing.radial_clearance_m)
+        a = max(ball_race_semi_major_coefficients(self.bearing)) * float(q.max()) ** (1 / 3)
+        return ball_spall_meets_races(d.track_offset_m, d.width, a)
 
     def advance(self, n_samples: int, speed_t_s, speed_rad_s) -> BearingBlock:
         """Integrate and return the next ``n_samples`` output samples.

@@ -68,6 +68,15 @@ class Defect:
         spall's fixed position (default -pi/2, the centre of the load zone, load in -y);
         the inner-race spall's position at t = 0 (default -pi/2); the ball spall's
         direction on ball 0 at t = 0 (default 0).
+    track_offset_m : float, optional
+        Ball spall only: distance [m] on the ball's surface from the spall's centre to the
+        ball's rolling track, the great circle that meets the races (default 0: on it). A
+        ball's rolling axis is not fixed to the ball, so an EDM pit need not lie on its track.
+        A pit whose edge stays clear of the contact ellipses (offset >= semi-major axis +
+        half the width, :func:`~bearing_sim.model.defect_geometry.ball_spall_meets_races`)
+        never meets a race: the ball rolls past it without impacts, and the damaged bearing
+        shows only its broadband defect noise (``ModelConfig.defect_noise_force_n``). At
+        most a quarter of the ball's circumference (the pole of the track).
     """
 
     kind: str = 'outer_race'
@@ -75,6 +84,7 @@ class Defect:
     depth_m: float = 0.2e-3
     width_m: Optional[float] = None
     angle_rad: Optional[float] = None
+    track_offset_m: float = 0.0
 
     def __post_init__(self):
         if self.kind not in DEFECT_KINDS:
@@ -86,6 +96,10 @@ class Defect:
             _finite('defect.width_m', self.width_m, 0.0, lo_open=True)
         if self.angle_rad is not None:
             _finite('defect.angle_rad', self.angle_rad)
+        _finite('defect.track_offset_m', self.track_offset_m, 0.0)
+        if self.track_offset_m and self.kind != 'ball':
+            raise ValueError(f'defect.track_offset_m is for a ball spall only (a {self.kind} '
+                             f'spall lies on its raceway); give 0 or condition ball')
 
     @property
     def width(self) -> float:
@@ -120,6 +134,11 @@ class Defect:
         if self.depth_m >= thick:
             raise ValueError(f'defect.depth_m = {self.depth_m} m goes through the {self.kind} '
                              f'of {b.name} (< {thick:.4g} m)')
+        pole = 0.25 * math.pi * b.element_diameter_m
+        if self.track_offset_m > pole:
+            raise ValueError(f'defect.track_offset_m = {self.track_offset_m} m is farther from '
+                             f'the rolling track than a ball of {b.name} reaches (<= {pole:.4g} '
+                             f'm, a quarter of its circumference)')
 
 
 @dataclass(frozen=True)

@@ -107,3 +107,35 @@ def effective_radius(ball_radius_m: float, raceway_radius_m: float, outer: bool)
     """Relative radius of curvature of ball and raceway in the rolling direction [m]."""
     inv = 1.0 / ball_radius_m + (-1.0 if outer else 1.0) / raceway_radius_m
     return 1.0 / inv
+
+
+def ball_spall_meets_races(track_offset_m: float, spall_width_m: float,
+                           contact_semi_major_m: float) -> bool:
+    """Whether a spall on a ball reaches under the ball's race contacts.
+
+    A ball touches its races on its rolling track, the great circle normal to its rolling
+    axis, over a band as wide as the contact ellipse's major axis (across the rolling
+    direction, ``2 a``). A pit whose centre lies ``track_offset_m`` from that circle reaches
+    into the band while ``offset < a + w/2``; farther off, the ball rolls past it and no race
+    ever meets it. The axis is not fixed to the ball (it drifts under the cage's and the
+    races' friction), which is why ball faults come and go, and why most of the CWRU stand's
+    ball-fault records show no ball signature (W. A. Smith, R. B. Randall, "Rolling element
+    bearing diagnostics using the Case Western Reserve University data: a benchmark study",
+    MSSP 64-65 (2015) 100-131).
+
+    Parameters
+    ----------
+    track_offset_m : float
+        Distance on the ball's surface from the pit's centre to the rolling track [m], >= 0.
+    spall_width_m : float
+        The pit's extent across the rolling direction [m].
+    contact_semi_major_m : float
+        Semi-major axis ``a`` of the widest race contact the ball makes [m] (Hertz, at the
+        heaviest-loaded ball's static load:
+        :func:`~bearing_sim.model.hertz.ball_race_semi_major_coefficients`).
+
+    Returns
+    -------
+    bool
+    """
+    return track_offset_m < contact_semi_major_m + 0.5 * spall_width_m

@@ -124,6 +124,13 @@ def ball_race_half_width_coefficients(bearing) -> Tuple[float, float]:
     return _per_race(bearing, contact_half_width_coefficient)
 
 
+def ball_race_semi_major_coefficients(bearing) -> Tuple[float, float]:
+    """``(c_a inner, c_a outer)`` [m/N^(1/3)]: the contact ellipse's semi-major axis (across the
+    rolling direction) ``a = c_a Q^(1/3) = kappa b`` of a catalog bearing."""
+    return _per_race(bearing, lambda s, f, e, nu: ellipticity(f)
+                     * contact_half_width_coefficient(s, f, e, nu))
+
+
 def _per_race(bearing, fn) -> Tuple[float, float]:
     mat = bearing.material
     out = []

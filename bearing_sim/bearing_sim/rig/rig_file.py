@@ -128,7 +128,8 @@ class RigFile:
     load_zone_clock : float
         Clock position (12 = top) of the load zone centre.
     defect : dict
-        Default defect size of the rig: ``diameter_m``, ``depth_m``, ``width_m`` (0 = diameter).
+        Default defect of the rig: ``diameter_m``, ``depth_m``, ``width_m`` (0 = diameter),
+        ``track_offset_m`` (a ball spall's distance from its rolling track).
     path_bearings : dict
         Position -> name of the bearing whose housing it is on (positions on no bearing absent).
     path_gains : dict
@@ -683,9 +684,12 @@ def _streams(r: _Reader, v, path_names) -> Tuple[StreamSpec, ...]:
 
 
 def _defect(r: _Reader, v) -> Dict[str, float]:
-    d = r.mapping(v, 'defect', optional=('diameter_m', 'depth_m', 'width_m', 'notes'))
+    d = r.mapping(v, 'defect', optional=('diameter_m', 'depth_m', 'width_m', 'track_offset_m',
+                                         'notes'))
     return {'diameter_m': r.number(d.get('diameter_m', 2.0e-3), 'defect.diameter_m', 0.0, 0.05,
                                    'm', True),
             'depth_m': r.number(d.get('depth_m', 0.2e-3), 'defect.depth_m', 0.0, 0.01, 'm', True),
-            'width_m': r.number(d.get('width_m', 0.0), 'defect.width_m', 0.0, 0.05, 'm')}
+            'width_m': r.number(d.get('width_m', 0.0), 'defect.width_m', 0.0, 0.05, 'm'),
+            'track_offset_m': r.number(d.get('track_offset_m', 0.0), 'defect.track_offset_m', 0.0,
+                                       0.02, 'm')}
 

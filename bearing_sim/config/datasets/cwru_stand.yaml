@@ -9,11 +9,14 @@
 # the rig file cannot know, so a classifier trained on the set cannot rely on it.
 dataset_version: 1
 name: cwru_stand
-description: "CWRU stand, drive end: healthy, inner race, outer race @3/6/12, ball; 0.007/0.014/0.021 in; 0-3 hp; 3 seeds; 4 s at 12 kHz (192 cases)"
+description: "CWRU stand, drive end: healthy, inner race, outer race @3/6/12, ball; 0.007/0.014/0.021 in; 0-3 hp; ball on and off its rolling track; 3 seeds; 4 s at 12 kHz (228 cases)"
 rig: cwru_stand
 conditions: [healthy, inner_race, outer_race, ball]
 defect_sizes_in: [0.007, 0.014, 0.021]   # CWRU EDM fault diameters; depth: the rig file's 0.011 in
 defect_clocks: [3, 6, 12]                # outer race only (6 = centre of the load zone)
+defect_track_offsets_m: [0.0, 2.0e-3]    # ball only: a pit on the rolling track, and one clear of
+                                         # it (the rig file's; most of the stand's ball records show
+                                         # no ball signature: docs/match.md)
 loads: [0 hp, 1 hp, 2 hp, 3 hp]
 seeds: 3                                 # records per case, each with its own seed
 seed_base: 0

@@ -78,6 +78,13 @@ defect:                         # CWRU EDM faults: 0.007, 0.014, 0.021 in diamet
   diameter_m: 1.778e-4          # 0.007 in
   depth_m: 2.794e-4             # 0.011 in
   width_m: 0.0                  # a round pit: width = diameter
+  track_offset_m: 2.0e-3        # ball faults only: the pit's distance on the ball from its rolling track
+                                # (not published; a ball's rolling axis is not fixed to it). 2 mm keeps
+                                # pits of every CWRU size clear of the race contacts (a = 0.76 mm at
+                                # 400 N, + half the pit <= 0.27 mm): the ball rolls past, and the bearing
+                                # shows its defect noise only. Smith & Randall (2015) found no ball
+                                # signature in most of the stand's ball records; B007_0_118's floor is the
+                                # defect noise's within 2 dB (docs/match.md). 0 = a pit that strikes.
 
 paths:
   - name: drive_end             # FITTED by rig_calibrate --noise-path to normal_0_97.mat (drive_end, 48 kHz,

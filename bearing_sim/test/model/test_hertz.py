@@ -8,6 +8,7 @@ from bearing_common.catalog import load_bearing
 from bearing_sim.model.hertz import (
     ball_flat_stiffness,
     ball_race_curvatures,
+    ball_race_semi_major_coefficients,
     ball_race_stiffness,
     curvature_difference,
     dimensionless_deflection,
@@ -77,3 +78,26 @@ def test_bad_curvature_is_rejected():
         hertz_point_stiffness(-1.0, 0.5, E, NU)
     with pytest.raises(ValueError, match='F\\(rho\\)'):
         ellipticity(1.2)
+
+
+@pytest.mark.parametrize('outer', [False, True])
+def test_6205_contact_semi_major_axis_against_hamrock_brewe(outer):
+    """The contact ellipse's semi-major axis (across the rolling direction), which decides
+    whether a ball spall off its rolling track meets a race, against the Hamrock & Brewe
+    (1983) approximation a = (6 k^2 E_int Q R / (pi E'))^(1/3) (Hamrock, Fundamentals of
+    Fluid Film Lubrication, ch. 3), independent of the exact elliptic integrals: 4 %."""
+    b = load_bearing('SKF_6205_2RS')
+    D = b.element_diameter_m
+    d_race = b.outer_raceway_diameter_m if outer else b.inner_raceway_diameter_m
+    r = b.outer_groove_radius_m if outer else b.inner_groove_radius_m
+    inv_rx = 2 / D + (-2 if outer else 2) / d_race
+    inv_ry = 2 / D - 1 / r
+    R = 1 / (inv_rx + inv_ry)
+    k = 1.0339 * ((1 / inv_ry) / (1 / inv_rx)) ** 0.636
+    e_int = 1.0003 + 0.5968 / ((1 / inv_ry) / (1 / inv_rx))
+    mat = b.material
+    e_prime = mat.youngs_modulus_pa / (1 - mat.poisson_ratio ** 2)
+    Q = 195.0                              # the heaviest ball of a 6205 under 400 N
+    a_hand = (6 * k ** 2 * e_int * Q * R / (math.pi * e_prime)) ** (1 / 3)
+    c_in, c_out = ball_race_semi_major_coefficients(b)
+    assert (c_out if outer else c_in) * Q ** (1 / 3) == pytest.approx(a_hand, rel=0.04)
