@@ -113,9 +113,10 @@ def fault_orders():
 
 
 def features_of(x, fs, shaft_hz):
-    """Feature rows of a record's 1 s windows, the fault-line features included."""
+    """Feature rows of a record's 1 s windows, the fault-line features and band shares
+    included."""
     from bearing_diag.dsp.features import record_windows
-    return record_windows(x, fs, shaft_hz, WINDOW_S, fault_orders=fault_orders())[0]
+    return record_windows(x, fs, shaft_hz, WINDOW_S, fault_orders=fault_orders(), bands=True)[0]
 
 
 def defect_loaded(row, load_zone_clock: float = 6.0) -> bool:
@@ -184,7 +185,13 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         raise SystemExit(f'sim2real: {exc}; run it as make sim2real (which installs the '
                          'benchmark extras) or pip install -r requirements-bench.txt') from None
 
-    from bearing_diag.dsp.features import ANALYSIS_RATE_HZ, ORDER_EDGES, feature_names
+    from bearing_diag.dsp.features import (
+        ANALYSIS_RATE_HZ,
+        BAND_EDGES_HZ,
+        BAND_SEGMENT,
+        ORDER_EDGES,
+        feature_names,
+    )
     t_all = time.perf_counter()
     data = out / 'cwru_stand'
     m, res, t_sim = simulate(data, workers)
@@ -234,10 +241,19 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     # 1b. the same, on the features as the issue names them only (time statistics and the SES
     # on a fixed order grid: the forest has to learn where the lines are), without the
     # fault-line features, which tell it where to look
-    grid = np.array([n in set(feature_names()) for n in feature_names(fault_lines=True)])
+    every = feature_names(fault_lines=True, bands=True)
+    grid = np.array([n in set(feature_names()) for n in every])
     pred_grid = forest().fit(Xs[loaded][:, grid], ys[loaded]).predict(Xr[:, grid])
     acc_grid = float(np.mean(pred_grid == yr))
     cm_grid = confusion(yr, pred_grid)
+    # 1c. and without the band shares (time statistics, order grid, fault lines)
+    nb = np.array([n in set(feature_names(fault_lines=True)) for n in every])
+    pred_nb = forest().fit(Xs[loaded][:, nb], ys[loaded]).predict(Xr[:, nb])
+    acc_nb = float(np.mean(pred_nb == yr))
+    hold_nb = seed_idx == seed_idx.max()
+    sim_acc_nb = float(np.mean(
+        forest().fit(Xs[~hold_nb & loaded][:, nb], ys[~hold_nb & loaded])
+        .predict(Xs[hold_nb & loaded][:, nb]) == ys[hold_nb & loaded]))
     # 2. in-domain: simulated seeds 0-1 -> seed 2
     hold = seed_idx == seed_idx.max()
     sim_pred = forest().fit(Xs[~hold & loaded], ys[~hold & loaded]).predict(Xs[hold & loaded])
@@ -262,10 +278,12 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
             'model_sha256': sha256_file(model),
             'classifier': 'sklearn.ensemble.RandomForestClassifier',
             'params': FOREST, 'classes': list(clf.classes_),
-            'feature_names': feature_names(fault_lines=True),
+            'feature_names': feature_names(fault_lines=True, bands=True),
             'features': {'module': 'bearing_diag.dsp.features', 'window_s': WINDOW_S,
                          'channel': CHANNEL, 'analysis_rate_hz': ANALYSIS_RATE_HZ,
-                         'order_edges': ORDER_EDGES.tolist(), 'bearing': BEARING,
+                         'order_edges': ORDER_EDGES.tolist(),
+                         'band_edges_hz': BAND_EDGES_HZ.tolist(),
+                         'band_welch_segment': BAND_SEGMENT, 'bearing': BEARING,
                          'fault_orders': fault_orders()},
             'training_matrix': m.source, 'training_windows': int(loaded.sum()),
             'training_rule': 'every case but outer-race defects at >= '
@@ -281,6 +299,8 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
         'sim2real_accuracy': round(acc, 4),
         'sim2real_confusion': {'classes': list(CLASSES), 'counts': cm.tolist()},
         'sim2real_accuracy_order_grid_only': round(acc_grid, 4),
+        'sim2real_accuracy_without_band_shares': round(acc_nb, 4),
+        'sim2real_in_domain_accuracy_without_band_shares': round(sim_acc_nb, 4),
         'sim2real_confusion_order_grid_only': {'classes': list(CLASSES),
                                                'counts': cm_grid.tolist()},
         'sim2real_real_windows': int(len(yr)),
@@ -342,7 +362,7 @@ def diagnose(clf, Xs, ys, Xr, yr, X_all, label, loaded, level_db, top: int = 10)
     [dB]), which shows the cases that carry no fault signature.
     """
     from bearing_diag.dsp.features import feature_names
-    names = feature_names(fault_lines=True)
+    names = feature_names(fault_lines=True, bands=True)
     imp = clf.feature_importances_
     feats = []
     for i in np.argsort(imp)[::-1][:top]:
@@ -386,6 +406,13 @@ def report_md(r: dict, m) -> str:
               f'**{grid:.3f}**', '',
               *_cm_md(np.array(r['sim2real_confusion_order_grid_only']['counts']),
                       'Confusion, order-grid features only, trained on simulation')]
+    nb = r.get('sim2real_accuracy_without_band_shares')
+    if nb is not None:
+        L += ['', 'Without the band shares (time statistics, order-grid SES and fault lines): '
+              f'**{nb:.3f}** on the real windows, in-domain '
+              f'{r["sim2real_in_domain_accuracy_without_band_shares"]:.3f}: the ball pit off its '
+              'rolling track is, in every dimensionless feature but the spectrum\'s shape, the '
+              'healthy bearing.']
     L += ['',
           'Reference, the same classifier trained on real windows (2-fold by time: first half '
           'of every record / second half, and the other way round): '

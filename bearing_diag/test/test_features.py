@@ -7,10 +7,12 @@ import pytest
 from bearing_common.catalog import load_bearing
 from bearing_diag.dsp.features import (
     ANALYSIS_RATE_HZ,
+    BAND_FEATURES,
     LINE_FEATURES,
     ORDER_EDGES,
     ORDER_GRID,
     TIME_FEATURES,
+    band_power_shares,
     fault_line_features,
     feature_names,
     line_over_floor_db,
@@ -181,3 +183,39 @@ def test_window_features_appends_the_fault_lines():
     assert f.shape == (2, len(feature_names(fault_lines=True)))
     with pytest.raises(ValueError, match='BPFI'):
         fault_line_features(x, FS, SHAFT_HZ, {'BPFO': 3.58})
+
+
+def test_band_shares_of_white_noise_are_equal_and_of_a_tone_all_in_its_band():
+    # white noise: every one of the 12 bands of 500 Hz holds 1/12 of the power (Welch with
+    # 1024-sample segments on 1 s: each band's share within 10 %, log10 within 0.05)
+    v = band_power_shares(np.random.default_rng(3).normal(size=N), FS)
+    assert v.shape == (len(BAND_FEATURES),) == (12,)
+    np.testing.assert_allclose(v, math.log10(1 / 12), atol=0.05)
+    # a 3.4 kHz tone (a resonance's centre): all of it in 3-3.5 kHz; the Hann window's leakage
+    # into the neighbours (> 200 Hz away, 17 bins) is below 1e-6
+    t = np.arange(N) / FS
+    v = band_power_shares(np.sin(2 * np.pi * 3400.0 * t), FS)
+    k = BAND_FEATURES.index('band_share_3_3.5_khz')
+    assert v[k] == pytest.approx(0.0, abs=1e-6)
+    assert np.all(np.delete(v, k) < -6)
+
+
+def test_band_shares_do_not_depend_on_gain_and_need_a_window():
+    x = np.random.default_rng(4).normal(size=N) + np.sin(2 * np.pi * 1000.0 * np.arange(N) / FS)
+    np.testing.assert_allclose(band_power_shares(1000.0 * x, FS), band_power_shares(x, FS),
+                               atol=1e-12)
+    assert np.all(band_power_shares(np.full(N, 2.0), FS) == -9.0)     # no power: the floor
+    with pytest.raises(ValueError, match='shorter than the Welch segment'):
+        band_power_shares(x[:500], FS)
+
+
+def test_window_features_append_the_band_shares_last():
+    x = _impact_train(ORDERS['BPFO'] * SHAFT_HZ)
+    v = window_features(x, FS, SHAFT_HZ, ORDERS, bands=True)
+    names = feature_names(fault_lines=True, bands=True)
+    assert v.shape == (len(names),) and names[-len(BAND_FEATURES):] == list(BAND_FEATURES)
+    np.testing.assert_array_equal(v[:-len(BAND_FEATURES)], window_features(x, FS, SHAFT_HZ,
+                                                                           ORDERS))
+    np.testing.assert_array_equal(v[-len(BAND_FEATURES):], band_power_shares(x, FS))
+    f, _ = record_windows(np.tile(x, 2), FS, SHAFT_HZ, fault_orders=ORDERS, bands=True)
+    assert f.shape == (2, len(names))

@@ -24,6 +24,14 @@ it -- the parts a simulation of an uncalibrated rig cannot know -- and the media
 follows a broadband background, so what is left is the physics: whether the impacts repeat at
 the defect's order.
 
+With ``bands``, the vector ends with the window's *spectral shape*
+(:func:`band_power_shares`, :data:`BAND_FEATURES`): the log10 share of its power in 500 Hz bands
+from 0 to 6 kHz. A share is a ratio within one spectrum, so it does not depend on the chain's
+gain either; it is what tells a damaged bearing excited at random (a ball pit off its rolling
+track: its bearing block's mode is fed, but nothing repeats) from a healthy one, which every
+other feature here sees alike. It is tied to the rig's resonances in Hz, so a classifier that
+uses it holds for the rig it was trained on (with its modes randomised).
+
 Windows at other sample rates are resampled to :data:`ANALYSIS_RATE_HZ` first, so a 48 kHz and
 a 12 kHz record give comparable statistics (the same bandwidth).
 """
@@ -38,9 +46,10 @@ import numpy as np
 
 from .envelope import prewhiten, segment_dft, windowed_ses, windowed_squared_envelope
 
-__all__ = ['ANALYSIS_RATE_HZ', 'ORDER_GRID', 'TIME_FEATURES', 'LINE_FEATURES', 'feature_names',
-           'time_statistics', 'ses_order_profile', 'line_over_floor_db', 'spectral_kurtosis',
-           'fault_line_features', 'window_features', 'record_windows']
+__all__ = ['ANALYSIS_RATE_HZ', 'ORDER_GRID', 'TIME_FEATURES', 'LINE_FEATURES', 'BAND_EDGES_HZ',
+           'BAND_FEATURES', 'feature_names', 'time_statistics', 'ses_order_profile',
+           'line_over_floor_db', 'spectral_kurtosis', 'fault_line_features',
+           'band_power_shares', 'window_features', 'record_windows']
 
 #: Sample rate the features are computed at [Hz] (CWRU's 12 kHz DAQ rate).
 ANALYSIS_RATE_HZ = 12000.0
@@ -50,6 +59,15 @@ ORDER_EDGES = np.round(np.arange(0.2, 11.0 + 1e-9, 0.1), 6)
 #: Centres of the grid cells [orders].
 ORDER_GRID = np.round(0.5 * (ORDER_EDGES[1:] + ORDER_EDGES[:-1]), 6)
 TIME_FEATURES = ('kurtosis', 'skewness', 'crest_factor', 'impulse_factor', 'shape_factor')
+#: Edges of the bands of :func:`band_power_shares` [Hz]: 500 Hz wide, 0 .. 6 kHz (the analysis
+#: rate's Nyquist frequency).
+BAND_EDGES_HZ = np.arange(0.0, 6000.0 + 1e-9, 500.0)
+BAND_FEATURES = tuple(f'band_share_{lo / 1e3:g}_{hi / 1e3:g}_khz'
+                      for lo, hi in zip(BAND_EDGES_HZ[:-1], BAND_EDGES_HZ[1:]))
+#: Welch segment of :func:`band_power_shares` [samples]: 11.7 Hz resolution at 12 kHz.
+BAND_SEGMENT = 1024
+#: Floor of a band's share before the log10 [-].
+SHARE_FLOOR = 1e-9
 #: Floor of the modulation depth before the log10 [-].
 DEPTH_FLOOR = 1e-5
 #: The SES lines of :func:`fault_line_features`: (name, fault order, multiple, sideband order).
@@ -85,11 +103,11 @@ FLOOR_HALF_WIDTH_ORDERS = 0.5
 SK_SEGMENT = 32
 
 
-def feature_names(fault_lines: bool = False) -> List[str]:
+def feature_names(fault_lines: bool = False, bands: bool = False) -> List[str]:
     """Names of the entries of :func:`window_features`, in order (with the fault-line features
-    when ``fault_lines``)."""
+    when ``fault_lines``, then the band shares when ``bands``)."""
     return list(TIME_FEATURES) + [f'ses_order_{o:.2f}' for o in ORDER_GRID] + \
-        (list(LINE_FEATURES) if fault_lines else [])
+        (list(LINE_FEATURES) if fault_lines else []) + (list(BAND_FEATURES) if bands else [])
 
 
 def time_statistics(x) -> np.ndarray:
@@ -303,6 +321,37 @@ def fault_line_features(x, fs: float, shaft_hz: float, fault_orders: Dict[str, f
     return np.nan_to_num(np.array(out), nan=0.0)
 
 
+def band_power_shares(x, fs: float) -> np.ndarray:
+    """log10 of the share of a window's power in each band of :data:`BAND_EDGES_HZ`.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Window [any unit], n >= :data:`BAND_SEGMENT`.
+    fs : float
+        Its sample rate [Hz] (bands above fs/2 hold nothing: :data:`SHARE_FLOOR`).
+
+    Returns
+    -------
+    ndarray, shape (len(BAND_FEATURES),)
+        ``log10(P_band / P_total + SHARE_FLOOR)`` [-], the PSD by Welch's method (Hann,
+        :data:`BAND_SEGMENT` samples, half overlap) of the mean-removed window; a band's power is
+        the sum of the PSD bins in ``[lo, hi)``. A constant (or silent) window gives the floor
+        in every band.
+    """
+    from scipy.signal import welch
+    x = np.asarray(x, dtype=np.float64)
+    if x.size < BAND_SEGMENT:
+        raise ValueError(f'band_power_shares: a window of {x.size} samples is shorter than the '
+                         f'Welch segment ({BAND_SEGMENT}); give a longer window')
+    f, p = welch(x - x.mean(), fs, nperseg=BAND_SEGMENT)
+    total = float(p.sum())
+    if not total > 0:
+        return np.full(len(BAND_FEATURES), math.log10(SHARE_FLOOR))
+    return np.array([math.log10(float(p[(f >= lo) & (f < hi)].sum()) / total + SHARE_FLOOR)
+                     for lo, hi in zip(BAND_EDGES_HZ[:-1], BAND_EDGES_HZ[1:])])
+
+
 def _to_analysis_rate(x: np.ndarray, fs: float) -> np.ndarray:
     if abs(fs - ANALYSIS_RATE_HZ) < 1e-6:
         return x
@@ -315,9 +364,11 @@ def _to_analysis_rate(x: np.ndarray, fs: float) -> np.ndarray:
 
 
 def window_features(x, fs: float, shaft_hz: float,
-                    fault_orders: Optional[Dict[str, float]] = None) -> np.ndarray:
+                    fault_orders: Optional[Dict[str, float]] = None,
+                    bands: bool = False) -> np.ndarray:
     """Feature vector of one window (:func:`feature_names`): time statistics, the SES profile,
-    and with ``fault_orders`` the fault-line features (:func:`fault_line_features`).
+    with ``fault_orders`` the fault-line features (:func:`fault_line_features`), with ``bands``
+    the band shares (:func:`band_power_shares`).
 
     Parameters
     ----------
@@ -329,15 +380,19 @@ def window_features(x, fs: float, shaft_hz: float,
         Shaft frequency [Hz].
     fault_orders : dict, optional
         The bearing's fault orders (:meth:`bearing_common.catalog.Bearing.fault_orders`).
+    bands : bool
+        Append :func:`band_power_shares`.
     """
     parts = [time_statistics(x), ses_order_profile(x, fs, shaft_hz)]
     if fault_orders is not None:
         parts.append(fault_line_features(x, fs, shaft_hz, fault_orders))
+    if bands:
+        parts.append(band_power_shares(x, fs))
     return np.concatenate(parts)
 
 
 def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0,
-                   fault_orders: Optional[Dict[str, float]] = None
+                   fault_orders: Optional[Dict[str, float]] = None, bands: bool = False
                    ) -> Tuple[np.ndarray, np.ndarray]:
     """Features of the non-overlapping windows of a record, resampled to :data:`ANALYSIS_RATE_HZ`.
 
@@ -353,6 +408,8 @@ def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0,
         Window length [s].
     fault_orders : dict, optional
         The bearing's fault orders: the fault-line features are appended.
+    bands : bool
+        Append the band shares (:func:`band_power_shares`).
 
     Returns
     -------
@@ -363,7 +420,7 @@ def record_windows(x, fs: float, shaft_hz: float, window_s: float = 1.0,
     y = _to_analysis_rate(np.asarray(x, dtype=np.float64), float(fs))
     n = int(round(window_s * ANALYSIS_RATE_HZ))
     k = y.size // n
-    feats = [window_features(y[i * n:(i + 1) * n], ANALYSIS_RATE_HZ, shaft_hz, fault_orders)
-             for i in range(k)]
-    return (np.array(feats).reshape(k, len(feature_names(fault_orders is not None))),
+    feats = [window_features(y[i * n:(i + 1) * n], ANALYSIS_RATE_HZ, shaft_hz, fault_orders,
+                             bands) for i in range(k)]
+    return (np.array(feats).reshape(k, len(feature_names(fault_orders is not None, bands))),
             np.arange(k) * window_s)
