@@ -232,6 +232,23 @@ def _number(src, key, doc, default, lo=0.0, lo_open=True):
     return float(v)
 
 
+def _condition_axis(src: str, doc: dict, key: str, conds, condition: str, only: str,
+                    lo: float, hi: float, outside: str) -> Tuple[Optional[float], ...]:
+    """The values of a matrix axis that only ``condition`` has (``(None,)`` when not given):
+    a list of numbers in ``[lo, hi]``; else a :class:`MatrixError` saying it is for ``only``,
+    or that a value ``outside`` the range."""
+    if key not in doc:
+        return (None,)
+    if condition not in conds:
+        raise MatrixError(f'{src}: {key} is for {only}; add {condition} to conditions or drop '
+                          f'{key}')
+    values = _num_list(src, key, doc, positive=False)
+    off = [v for v in values if not lo <= v <= hi]
+    if off:
+        raise MatrixError(f'{src}: {key}: {off[0]:g} {outside}')
+    return values
+
+
 def _randomise(src, spec) -> Tuple[Tuple[str, object], ...]:
     if spec is None:
         return ()
@@ -322,30 +339,17 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
         raise MatrixError(f'{src}: defect sizes or clocks are given but conditions is only '
                           'healthy; add inner_race, outer_race or ball, or drop the defect '
                           'fields')
-    clocks: Tuple[Optional[float], ...] = (None,)
-    if 'defect_clocks' in doc:
-        if 'outer_race' not in conds:
-            raise MatrixError(f'{src}: defect_clocks is for the outer race only (the inner race '
-                              'and the balls turn, so their defect has no fixed position); add '
-                              'outer_race to conditions or drop defect_clocks')
-        clocks = _num_list(src, 'defect_clocks', doc, positive=False)
-        off = [c for c in clocks if not 0 <= c <= 12]
-        if off:
-            raise MatrixError(f'{src}: defect_clocks: {off[0]:g} is not a clock position 0..12 '
-                              '(12 = top)')
-    offsets: Tuple[Optional[float], ...] = (None,)
-    if 'defect_track_offsets_m' in doc:
-        if 'ball' not in conds:
-            raise MatrixError(f'{src}: defect_track_offsets_m is for ball spalls only (a race '
-                              'spall lies on its raceway); add ball to conditions or drop '
-                              'defect_track_offsets_m')
-        offsets = _num_list(src, 'defect_track_offsets_m', doc, positive=False)
-        pole = 0.25 * math.pi * load_bearing(
-            rig.monitored.catalog, extra_catalog=catalog_file or None).element_diameter_m
-        off = [o for o in offsets if not 0 <= o <= pole]
-        if off:
-            raise MatrixError(f'{src}: defect_track_offsets_m: {off[0]:g} m is not a distance '
-                              f'0..{pole:.4g} m on the ball (a quarter of its circumference)')
+    clocks = _condition_axis(src, doc, 'defect_clocks', conds, 'outer_race',
+                             'the outer race only (the inner race and the balls turn, so their '
+                             'defect has no fixed position)', 0.0, 12.0,
+                             'is not a clock position 0..12 (12 = top)')
+    pole = (0.25 * math.pi * load_bearing(rig.monitored.catalog,
+                                          extra_catalog=catalog_file or None).element_diameter_m
+            if 'ball' in conds else math.inf)     # farthest a pit lies from the rolling track
+    offsets = _condition_axis(src, doc, 'defect_track_offsets_m', conds, 'ball',
+                              'ball spalls only (a race spall lies on its raceway)', 0.0, pole,
+                              f'm is not a distance 0..{pole:.4g} m on the ball (a quarter of '
+                              'its circumference)')
     loads = doc.get('loads', [rig.default_load])
     loads = [str(x) for x in (loads if isinstance(loads, list) else [loads])]
     names = [s.name for s in rig.loads]

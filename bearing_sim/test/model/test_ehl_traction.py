@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from hamrock_brewe import hand_contact
 
 from bearing_common.catalog import load_bearing
 from bearing_sim.model import BearingModel, ModelConfig
@@ -31,21 +32,10 @@ def test_half_width_of_sphere_on_flat_is_classical_hertz():
 def test_er16k_half_width_against_hamrock_brewe(outer):
     """Hamrock & Brewe (1983) approximations, b = (6 E_int Q R / (pi k E'))^(1/3); their
     accuracy is ~1-3 %: tolerance 3 %."""
-    b = load_bearing('ER16K')
-    D = b.element_diameter_m
-    d_race = b.outer_raceway_diameter_m if outer else b.inner_raceway_diameter_m
-    r = b.outer_groove_radius_m if outer else b.inner_groove_radius_m
-    inv_rx = 2 / D + (-2 if outer else 2) / d_race
-    inv_ry = 2 / D - 1 / r
-    R = 1 / (inv_rx + inv_ry)
-    alpha = inv_rx / inv_ry
-    k = 1.0339 * alpha ** 0.636
-    e_int = 1.0003 + 0.5968 / alpha
-    e_prime = E / (1 - NU ** 2)
-    Q = 100.0
-    b_hand = (6 * e_int * Q * R / (math.pi * k * e_prime)) ** (1 / 3)
-    c_in, c_out = ball_race_half_width_coefficients(b)
-    assert (c_out if outer else c_in) * Q ** (1 / 3) == pytest.approx(b_hand, rel=0.03)
+    q = 100.0
+    b_hand = hand_contact(load_bearing('ER16K'), outer, q, E, NU).semi_minor_m
+    c_in, c_out = ball_race_half_width_coefficients(load_bearing('ER16K'))
+    assert (c_out if outer else c_in) * q ** (1 / 3) == pytest.approx(b_hand, rel=0.03)
 
 
 def test_film_thickness_scaling_and_magnitude():

@@ -3,6 +3,7 @@
 import math
 
 import pytest
+from hamrock_brewe import hand_contact
 
 from bearing_common.catalog import load_bearing
 from bearing_sim.model.hertz import (
@@ -39,23 +40,9 @@ def test_er16k_k_n_against_hamrock_brewe_hand_computation(outer):
     """Hand computation with the Hamrock & Brewe (1983) approximations of the contact
     ellipse, independent of the exact elliptic integrals used by the model (their stated
     accuracy is a few per cent on the deflection): tolerance 4 % on K_n."""
-    b = load_bearing('ER16K')
-    D = b.element_diameter_m
-    d_race = b.outer_raceway_diameter_m if outer else b.inner_raceway_diameter_m
-    r = b.outer_groove_radius_m if outer else b.inner_groove_radius_m
-    inv_rx = 2 / D + (-2 if outer else 2) / d_race      # rolling direction
-    inv_ry = 2 / D - 1 / r                               # across the groove
-    rx, ry = 1 / inv_rx, 1 / inv_ry
-    R = 1 / (inv_rx + inv_ry)
-    alpha = ry / rx
-    k = 1.0339 * alpha ** 0.636
-    e_int = 1.0003 + 0.5968 / alpha
-    f_int = 1.5277 + 0.6023 * math.log(alpha)
-    e_prime = E / (1 - NU ** 2)
-    Q = 100.0
-    delta = f_int * (9 / (2 * e_int * R) * (Q / (math.pi * k * e_prime)) ** 2) ** (1 / 3)
-    k_hand = Q / delta ** 1.5
-    k_in, k_out = ball_race_stiffness(b)
+    q = 100.0
+    k_hand = q / hand_contact(load_bearing('ER16K'), outer, q, E, NU).approach_m ** 1.5
+    k_in, k_out = ball_race_stiffness(load_bearing('ER16K'))
     assert (k_out if outer else k_in) == pytest.approx(k_hand, rel=0.04)
 
 
@@ -84,20 +71,11 @@ def test_bad_curvature_is_rejected():
 def test_6205_contact_semi_major_axis_against_hamrock_brewe(outer):
     """The contact ellipse's semi-major axis (across the rolling direction), which decides
     whether a ball spall off its rolling track meets a race, against the Hamrock & Brewe
-    (1983) approximation a = (6 k^2 E_int Q R / (pi E'))^(1/3) (Hamrock, Fundamentals of
-    Fluid Film Lubrication, ch. 3), independent of the exact elliptic integrals: 4 %."""
+    (1983) approximation a = (6 k^2 E_int Q R / (pi E'))^(1/3), independent of the exact
+    elliptic integrals: 4 %."""
     b = load_bearing('SKF_6205_2RS')
-    D = b.element_diameter_m
-    d_race = b.outer_raceway_diameter_m if outer else b.inner_raceway_diameter_m
-    r = b.outer_groove_radius_m if outer else b.inner_groove_radius_m
-    inv_rx = 2 / D + (-2 if outer else 2) / d_race
-    inv_ry = 2 / D - 1 / r
-    R = 1 / (inv_rx + inv_ry)
-    k = 1.0339 * ((1 / inv_ry) / (1 / inv_rx)) ** 0.636
-    e_int = 1.0003 + 0.5968 / ((1 / inv_ry) / (1 / inv_rx))
-    mat = b.material
-    e_prime = mat.youngs_modulus_pa / (1 - mat.poisson_ratio ** 2)
-    Q = 195.0                              # the heaviest ball of a 6205 under 400 N
-    a_hand = (6 * k ** 2 * e_int * Q * R / (math.pi * e_prime)) ** (1 / 3)
+    q = 195.0                              # the heaviest ball of a 6205 under 400 N
+    a_hand = hand_contact(b, outer, q, b.material.youngs_modulus_pa,
+                          b.material.poisson_ratio).semi_major_m
     c_in, c_out = ball_race_semi_major_coefficients(b)
-    assert (c_out if outer else c_in) * Q ** (1 / 3) == pytest.approx(a_hand, rel=0.04)
+    assert (c_out if outer else c_in) * q ** (1 / 3) == pytest.approx(a_hand, rel=0.04)
