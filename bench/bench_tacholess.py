@@ -30,7 +30,8 @@ and on simulated records of the CWRU stand (``config/rigs/cwru_stand.yaml``, bea
 :func:`~bearing_sim.record.simulate_recording`, the multibody model, 3 s after 0.5 s
 settling, 12 kHz, seed 0) at every load setting of the rig file (0-3 hp: 1797, 1772, 1750,
 1730 rpm), every EDM size (0.007, 0.014, 0.021 in) of an outer-race (6 o'clock), inner-race
-and ball defect and a healthy bearing, in the drive-end SKF 6205 and in the fan-end SKF 6203
+and ball defect (its pit on the ball's rolling track, so that it strikes: the rig file puts
+the stand's off it) and a healthy bearing, in the drive-end SKF 6205 and in the fan-end SKF 6203
 (80 records), the same two runs over the stream's three channels with the faulty bearing's
 fault orders:
 
@@ -123,7 +124,10 @@ def _sim_records():
                 for size in (SIM_SIZES_IN if cond != 'healthy' else (None,)):
                     rec = simulate_recording(rig, RecordSettings(
                         condition=cond, load=load, bearing=bearing, duration_s=SIM_DURATION_S,
-                        seed=0, defect_diameter_m=None if size is None else size * INCH_M))
+                        seed=0, defect_diameter_m=None if size is None else size * INCH_M,
+                        # a ball pit on its rolling track, which strikes (the rig file puts
+                        # the stand's off it: docs/rig_file.md, cwru_stand)
+                        defect_track_offset_m=0.0 if cond == 'ball' else None))
                     yield (f'{bearing}/{load}/{rec.provenance["fault_label"]}', EXPECTED[cond],
                            rec)
 

@@ -65,8 +65,11 @@ def test_cwru_stand_ball_defect_is_bsf_with_the_speed_given(size_in, load):
     (persistence 2), no other fault in any."""
     from bearing_sim.record import RecordSettings, simulate_recording
     from bearing_sim.rig.rig_file import load_rig
+    # the pit on the ball's rolling track, so that it strikes (the rig file puts the stand's
+    # off it, where it strikes nothing: docs/rig_file.md, cwru_stand)
     rec = simulate_recording(load_rig('cwru_stand'), RecordSettings(
-        condition='ball', defect_diameter_m=size_in * INCH_M, load=load, duration_s=3.0))
+        condition='ball', defect_diameter_m=size_in * INCH_M, load=load, duration_s=3.0,
+        defect_track_offset_m=0.0))
     st = rec.streams[0]
     x = st.data_m_s2[st.channel_names.index('drive_end')]
     orders = load_bearing('SKF_6205_2RS').fault_orders()

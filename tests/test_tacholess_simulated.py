@@ -23,7 +23,10 @@ def _run(condition, load, diameter_in=None, rate_hz=None, bearing='', clock=None
     s = RecordSettings(condition=condition, load=load, duration_s=3.0, seed=0, bearing=bearing,
                        defect_clock=clock,
                        defect_diameter_m=None if diameter_in is None else diameter_in * INCH_M,
-                       rates_hz={} if rate_hz is None else {'uniaxial': rate_hz})
+                       rates_hz={} if rate_hz is None else {'uniaxial': rate_hz},
+                       # a ball pit on its rolling track, which strikes (the rig file puts the
+                       # stand's off it: docs/rig_file.md, cwru_stand)
+                       defect_track_offset_m=0.0 if condition == 'ball' else None)
     rec = simulate_recording(rig, s)
     st = rec.streams[0]
     orders = load_bearing(rec.bearing).fault_orders()
