@@ -246,18 +246,17 @@ def run(out: Path = ROOT / 'build' / 'sim2real', reports: Path = ROOT / 'reports
     pred_grid = forest().fit(Xs[loaded][:, grid], ys[loaded]).predict(Xr[:, grid])
     acc_grid = float(np.mean(pred_grid == yr))
     cm_grid = confusion(yr, pred_grid)
-    # 1c. and without the band shares (time statistics, order grid, fault lines)
-    nb = np.array([n in set(feature_names(fault_lines=True)) for n in every])
-    pred_nb = forest().fit(Xs[loaded][:, nb], ys[loaded]).predict(Xr[:, nb])
-    acc_nb = float(np.mean(pred_nb == yr))
-    hold_nb = seed_idx == seed_idx.max()
-    sim_acc_nb = float(np.mean(
-        forest().fit(Xs[~hold_nb & loaded][:, nb], ys[~hold_nb & loaded])
-        .predict(Xs[hold_nb & loaded][:, nb]) == ys[hold_nb & loaded]))
     # 2. in-domain: simulated seeds 0-1 -> seed 2
     hold = seed_idx == seed_idx.max()
     sim_pred = forest().fit(Xs[~hold & loaded], ys[~hold & loaded]).predict(Xs[hold & loaded])
     sim_acc = float(np.mean(sim_pred == ys[hold & loaded]))
+    # 1c. and without the band shares (time statistics, order grid, fault lines), on the real
+    # windows and in-domain
+    nb = np.array([n in set(feature_names(fault_lines=True)) for n in every])
+    acc_nb = float(np.mean(forest().fit(Xs[loaded][:, nb], ys[loaded]).predict(Xr[:, nb]) == yr))
+    sim_acc_nb = float(np.mean(
+        forest().fit(Xs[~hold & loaded][:, nb], ys[~hold & loaded])
+        .predict(Xs[hold & loaded][:, nb]) == ys[hold & loaded]))
     # 3. reference: trained on real windows, 2-fold by time within every record
     first = np.zeros(len(yr), dtype=bool)
     for n, _, _f in real:

@@ -42,6 +42,7 @@ from bearing_bag.convert import recording_to_bag
 from bearing_common.catalog import CONDITIONS, load_bearing
 from bearing_common.units import INCH_M
 
+from .model.config import max_track_offset_m
 from .record import RecordSettings, fault_label, simulate_recording
 from .rig.errors import RigFileError
 from .rig.rig_file import load_rig, shipped_dir, shipped_names
@@ -343,9 +344,9 @@ def parse_matrix(doc, source: str = '<matrix>') -> Matrix:
                              'the outer race only (the inner race and the balls turn, so their '
                              'defect has no fixed position)', 0.0, 12.0,
                              'is not a clock position 0..12 (12 = top)')
-    pole = (0.25 * math.pi * load_bearing(rig.monitored.catalog,
-                                          extra_catalog=catalog_file or None).element_diameter_m
-            if 'ball' in conds else math.inf)     # farthest a pit lies from the rolling track
+    pole = (max_track_offset_m(load_bearing(rig.monitored.catalog,
+                                            extra_catalog=catalog_file or None))
+            if 'ball' in conds else math.inf)
     offsets = _condition_axis(src, doc, 'defect_track_offsets_m', conds, 'ball',
                               'ball spalls only (a race spall lies on its raceway)', 0.0, pole,
                               f'm is not a distance 0..{pole:.4g} m on the ball (a quarter of '

@@ -46,6 +46,12 @@ def _finite(name: str, v, lo=None, hi=None, lo_open=False) -> float:
     return v
 
 
+def max_track_offset_m(bearing: Bearing) -> float:
+    """Farthest a spall on one of ``bearing``'s balls lies from the ball's rolling track [m]:
+    a quarter of the ball's circumference (the track's pole)."""
+    return 0.25 * math.pi * bearing.element_diameter_m
+
+
 @dataclass(frozen=True)
 class Defect:
     """A localized spall, described as raceway or ball geometry.
@@ -134,7 +140,7 @@ class Defect:
         if self.depth_m >= thick:
             raise ValueError(f'defect.depth_m = {self.depth_m} m goes through the {self.kind} '
                              f'of {b.name} (< {thick:.4g} m)')
-        pole = 0.25 * math.pi * b.element_diameter_m
+        pole = max_track_offset_m(b)
         if self.track_offset_m > pole:
             raise ValueError(f'defect.track_offset_m = {self.track_offset_m} m is farther from '
                              f'the rolling track than a ball of {b.name} reaches (<= {pole:.4g} '
