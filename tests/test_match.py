@@ -23,21 +23,17 @@ KNOWN_MISSES = {
     '12k_Drive_End_B007_0_118': {},         # every check within tolerance: the ball pit is off
                                             # its rolling track (rig file), defect noise only
     '12k_Drive_End_OR007@6_0_130': {},      # every check within tolerance
-    '12k_Drive_End_OR007@6_1_131': {
-        'kurtosis': 'the twin\'s impacts are more alike than the stand\'s (amplitude spread at '
-                    '0 hp 0.04 against 0.22), and the damaged bearing\'s broadband force, which '
-                    'would lower it, is held at 0.3 N by the 0.021 in fault at 3 o\'clock: '
-                    '+31 %'},
+    '12k_Drive_End_OR007@6_1_131': {},      # every check within tolerance
     '12k_Drive_End_IR007_0_105': {
         'RMS': 'the model\'s inner-race impacts reach the housing as strong as its outer-race '
-               'ones (twin 0.62 against 0.62 g); the stand\'s arrive 7 dB weaker (0.29 against '
-               '0.67 g): +6.6 dB',
-        'kurtosis': 'the model\'s inner-race impacts are still stronger in the load zone than '
-                    'round the rest of the race: kurtosis 16.6 vs 5.4',
-        'crest factor': 'the same: +37 %',
-        'band 0.5-1.5 kHz': 'the stand\'s inner-race record has broadband energy below 2.5 kHz '
-                            'that neither the model nor the fitted path produce (-8.1 dB)',
-        'band 2.5-3.5 kHz': 'the stronger impacts, at the block mode (+9.3 dB)'},
+               'ones (twin 0.67 against 0.67 g); the stand\'s arrive 7 dB weaker (0.29 against '
+               '0.67 g): +7.3 dB',
+        'kurtosis': 'the model\'s inner-race impacts are 4 times stronger in the load zone than '
+                    'round the rest of the race, the stand\'s nearly as strong at 12 o\'clock as '
+                    'at 6: kurtosis 14.3 vs 5.4',
+        'band 0.5-1.5 kHz': 'the stand\'s inner-race record rings at 1.2-2.8 kHz as well, which '
+                            'neither the model nor the fitted path produce (-7.8 dB)',
+        'band 2.5-3.5 kHz': 'the stronger impacts, at the block mode (+10.0 dB)'},
     'normal_0_97': {},      # every check within tolerance
 }
 

@@ -35,7 +35,10 @@ bearings:
                                       # the preload below; 79 MN/m at zero clearance) - housing
                                       # 0.5 kg - this spring keeps the block mode where 1.43e8 N/m
                                       # put it with the zero-clearance bearing
-      housing_damping_ratio: 0.05
+      housing_damping_ratio: 0.04     # the stand's resonance as its impacts ring it: half-power damping
+                                      # 0.039-0.044 in the B007 and OR007@6 records (peak picking,
+                                      # reports/match.md) and 0.036 from their envelope decay (0.58 ms
+                                      # against the 0.42 ms of a twin at 0.05; docs/match.md)
       operating_clearance_m: -4.0e-6  # [m] radial, mounted and running (estimate; the stand's
                                       # fits are not published): Normal clearance 5-20 um
                                       # diametral (ISO 5753-1, bore 24-30 mm) less the SKF fit
@@ -96,14 +99,14 @@ paths:
                                 # it (the 3.4 kHz block mode is the mount's: bearings.drive_end.mount)
     noise_modes:                # the structure-borne noise's own path (it enters at the motor, the coupling,
                                 # the base): fitted; the first one gives the floor its shape below 1 kHz
-      - {frequency_hz: 640.2, damping_ratio: 0.2881, participation: 0.7053}
-      - {frequency_hz: 3714.1, damping_ratio: 0.1409, participation: 0.2633}
-      - {frequency_hz: 5321.0, damping_ratio: 0.0147, participation: 0.0099}
-      - {frequency_hz: 19731.9, damping_ratio: 0.0059, participation: 0.0014}
-    bearing_gains: {drive_end: 0.9974, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
+      - {frequency_hz: 639.7, damping_ratio: 0.2907, participation: 0.7078}
+      - {frequency_hz: 3728.4, damping_ratio: 0.1402, participation: 0.2609}
+      - {frequency_hz: 5321.3, damping_ratio: 0.0145, participation: 0.0098}
+      - {frequency_hz: 19732.0, damping_ratio: 0.0059, participation: 0.0014}
+    bearing_gains: {drive_end: 0.997, fan_end: 0.1}   # drive end fitted; the fan-end bearing's share an estimate
     drivetrain_gain: 1.0
-    structural_noise_m_s2: 0.8723
-    structural_noise_highpass_hz: 358.1   # under its shaft lines the record's floor falls ~23 dB from 500 to 100 Hz
+    structural_noise_m_s2: 0.8719
+    structural_noise_highpass_hz: 358.0   # under its shaft lines the record's floor falls ~23 dB from 500 to 100 Hz
     lines:                      # rig_calibrate's fixed narrow lines of normal_0_97.mat [m/s^2 rms]. 360 and
       # 1440 Hz (6 and 24 x the 60 Hz mains) stand 28-46 dB over the floor in every shared record (12 and
       # 48 kHz; at 1 hp 360 Hz stays and the strongest line near 1440 Hz is at 1441 Hz), so they are in

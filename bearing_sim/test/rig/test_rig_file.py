@@ -86,7 +86,7 @@ def test_cwru_stand_positions_see_different_paths():
     assert (fe.monitored.catalog == 'SKF_6203_2RS'
             and [p.bearing_gain for p in fe.config.paths] == [0.1, 0.5, 0.05])
     # drive end: rig_calibrate's fit
-    assert [p.bearing_gain for p in cfg.paths] == [0.9974, 0.1, 0.05]
+    assert [p.bearing_gain for p in cfg.paths] == [0.997, 0.1, 0.05]
     with pytest.raises(ValueError,
                        match="no bearing 'motor_end'; its bearings: drive_end, fan_end"):
         rig.simulating('motor_end')
