@@ -1,11 +1,18 @@
-"""The slow-machine stand-in (`make bench`): the default rig where the machine is about half as
-fast.
+"""The slow-machine stand-in (`make bench`): the default rig on a machine as slow as issue #23's
+(the reference integrator at most 1.5x real time).
 
-Stand-in: one core (``taskset -c BENCH_SLOW_CORE``, default 0) shared with as many busy-loop
-processes pinned there (0 to ``BENCH_SLOW_MAX_BURNERS``, default 3) as it takes for the reference
-integrator, pinned there too, to run at most :data:`SLOW_RTF` (1.5x) real time: the first count
-that does is the stand-in (on a quiet 2-core EPYC at 2.0 GHz, whose reference runs ~2.5x alone:
-one busy loop, ~1.3x). Every process of the rig runs on that core
+Stand-in: the machine of issue #23, a 2-core machine whose reference integrator runs at most
+:data:`SLOW_RTF` (1.5x) real time. The cores ``BENCH_SLOW_CORES`` (default ``0,1``) each get
+busy-loop processes pinned there, as much of them as it takes for the reference integrator,
+pinned to the first of them, to run at most 1.5x: the first level of :data:`LEVELS` that does on
+both of two readings is the stand-in. A level is a number of burners per core and the duty of the
+last one (busy that fraction of every :data:`DUTY_PERIOD_S`, asleep the rest), so that the stand-in
+lands near 1.5x instead of wherever a whole burner puts it. On this 2-core EPYC the reference runs
+1.9-2.3x alone on one core, 1.4-1.5x beside a burner at duty 0.4-0.7 and 1.1x beside a whole one.
+Until 2026-12-25 the stand-in was one core beside whole burners (``BENCH_SLOW_CORES=0`` and a
+whole burner): 0.78-1.14x in the bench runs of that day, a machine up to twice as slow as the
+1.38x one of the issue with one core instead of two (CHANGES.md has its figures). Every process
+of the rig runs on those cores
 (the ``fleet`` launcher is started under ``taskset``, and its node processes inherit the
 affinity); this process, which only measures, is not pinned and judges every block by its DDS
 receive timestamp (so its own scheduling does not count, as in bench_fleet).
@@ -13,9 +20,10 @@ receive timestamp (so its own scheduling does not count, as in bench_fleet).
 Keys:
 - ``rig_slow_standin``: the stand-in, in words.
 - ``rig_slow_standin_reference_rtf``: the stand-in's yardstick: the reference integrator
-  (bench_model's case: multibody, 25.6 kHz, 600 rpm, outer-race spall, 3 s) pinned to that core
-  beside the burners, in x real time, measured before the soaks (<= 1.5 by construction, unless
-  the core is that slow with no burner: other load); ``rig_slow_standin_reference_rtf_after``
+  (bench_model's case: multibody, 25.6 kHz, 600 rpm, outer-race spall, 3 s) pinned to the first
+  core beside its burners, in x real time, the faster of two readings before the soaks (<= 1.5 by
+  construction, unless the core is that slow with no burner: other load);
+  ``rig_slow_standin_reference_rtf_after``
   the same after them (other load on a shared machine changes the stand-in while it runs).
 - ``rig_late_blocks_slow``: the default deployment of one rig (``speed_profile``, ``simulation``
   with its defaults -- multibody, fast integrator -- ``diagnostic``, ``recorder``; seed 600 rpm,
@@ -48,17 +56,58 @@ from bench_fleet import LATE_LIMIT, RATES, _block_subscriptions, _env, _judge  #
 from bench_foxglove import _burners, _stop_burners  # noqa: E402
 from bench_model import _CASE  # noqa: E402
 
-CORE = int(os.environ.get('BENCH_SLOW_CORE', '0'))
+CORES = [int(c) for c in os.environ.get('BENCH_SLOW_CORES', '0,1').split(',')]
+CORE = CORES[0]
+CPU_LIST = ','.join(str(c) for c in CORES)
 MAX_BURNERS = int(os.environ.get('BENCH_SLOW_MAX_BURNERS', '3'))
 #: The stand-in's reference integrator runs at most this fast [x real time].
 SLOW_RTF = 1.5
+#: A partial burner's cycle: busy for duty x this, asleep for the rest [s].
+DUTY_PERIOD_S = 0.02
+#: The stand-in's levels, lightest first: (burners, duty of the last one).
+LEVELS = ([(0, 0.0)] + [(1, round(0.1 * i, 1)) for i in range(1, 11)]
+          + [(n, 1.0) for n in range(2, MAX_BURNERS + 1)])
+
+_PARTIAL_BURNER = '''
+import time
+busy, idle = {busy!r}, {idle!r}
+while True:
+    t = time.perf_counter()
+    while time.perf_counter() - t < busy:
+        pass
+    time.sleep(idle)
+'''
 
 
-def _pinned_burners(n):
-    procs = _burners(n)
-    for p in procs:
-        os.sched_setaffinity(p.pid, {CORE})
+def _pinned_burners(level):
+    """The burners of a stand-in level, pinned to the stand-in's core."""
+    n, duty = level
+    partial = n > 0 and duty < 1.0
+    procs = []
+    for core in CORES:
+        mine = _burners(n - 1 if partial else n)
+        if partial:
+            code = _PARTIAL_BURNER.format(busy=duty * DUTY_PERIOD_S,
+                                          idle=(1 - duty) * DUTY_PERIOD_S)
+            mine.append(subprocess.Popen([sys.executable, '-c', code]))
+        for p in mine:
+            os.sched_setaffinity(p.pid, {core})
+        procs += mine
     return procs
+
+
+def _describe(level):
+    """A stand-in level in words."""
+    n, duty = level
+    if n == 0:
+        return 'no busy loop'
+    partial = duty < 1.0
+    whole = n - 1 if partial else n
+    parts = [f'{whole} busy-loop process(es)'] if whole else []
+    if partial:
+        parts.append(f'one busy-loop process busy {duty:.0%} of every '
+                     f'{DUTY_PERIOD_S * 1e3:.0f} ms')
+    return ' and '.join(parts)
 
 
 def _reference_rtf() -> float:
@@ -74,10 +123,12 @@ def _reference_rtf() -> float:
     return round(json.loads(out.stdout.strip().splitlines()[-1])['rtf'], 2)
 
 
-def _yardstick(n_burners) -> float:
-    burners = _pinned_burners(n_burners)
+def _yardstick(level, readings=1) -> float:
+    """The reference integrator's speed beside a level's burners: the fastest of ``readings``
+    (a busy machine only ever slows a reading down) [x real time]."""
+    burners = _pinned_burners(level)
     try:
-        return _reference_rtf()
+        return max(_reference_rtf() for _ in range(readings))
     finally:
         _stop_burners(burners)
 
@@ -112,7 +163,7 @@ def _cpu_seconds(launcher):
     return out
 
 
-def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
+def _standin_run(rigs, diagnostic, recorder, soak_s, level):
     """Run the rigs through the fleet launcher on the stand-in for ``soak_s`` [s] from the moment
     every rig streams: (blocks per rig and stream [(recv_ns, stamp_ns, index, n)], start wall
     time, CPU % of the core per node kind, last stream timing values per rig)."""
@@ -138,8 +189,8 @@ def _standin_run(rigs, diagnostic, recorder, soak_s, n_burners):
                 timing[s.name.split('/')[1]] = {kv.key: kv.value for kv in s.values}
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QoSProfile(depth=50))
     log = open(tmp / 'fleet.out', 'w+b')
-    burners = _pinned_burners(n_burners)
-    launcher = subprocess.Popen(['taskset', '-c', str(CORE), sys.executable,
+    burners = _pinned_burners(level)
+    launcher = subprocess.Popen(['taskset', '-c', CPU_LIST, sys.executable,
                                  str(ROOT / 'tools' / 'bin' / 'rig-run'),
                                  'bearing_fleet', 'fleet', str(fleet_file), '--log-dir',
                                  str(tmp / 'logs')],
@@ -203,20 +254,21 @@ def run() -> dict:
     if shutil.which('taskset') is None:
         raise RuntimeError('taskset (util-linux) is not on PATH: the slow-machine stand-in pins '
                            'processes with it')
-    if CORE not in os.sched_getaffinity(0):
-        raise RuntimeError(f'BENCH_SLOW_CORE={CORE} is not a core this process may run on '
+    if not set(CORES) <= os.sched_getaffinity(0):
+        raise RuntimeError(f'BENCH_SLOW_CORES={CPU_LIST} are not cores this process may run on '
                            f'({sorted(os.sched_getaffinity(0))})')
-    for n_burners in range(MAX_BURNERS + 1):
-        rtf = _yardstick(n_burners)
-        print(f'[bench_slow] reference integrator on core {CORE} beside {n_burners} busy loop(s): '
+    for level in LEVELS:
+        rtf = _yardstick(level, readings=2)
+        print(f'[bench_slow] reference integrator on core {CORE} beside {_describe(level)}: '
               f'{rtf}x real time', flush=True)
         if rtf <= SLOW_RTF:
             break
-    out = {'rig_slow_standin': f'every process of the rig pinned to core {CORE} (taskset -c '
-                               f'{CORE}) beside {n_burners} busy-loop process(es) pinned there',
+    out = {'rig_slow_standin': f'every process of the rig pinned to core(s) {CPU_LIST} (taskset '
+                               f'-c {CPU_LIST}), each core beside {_describe(level)} pinned '
+                               'there',
            'rig_slow_standin_reference_rtf': rtf}
     soak = float(os.environ.get('BENCH_RIG_SOAK_S', '600'))
-    blocks, started, cpu, timing = _standin_run(['bench_slow_rig'], True, True, soak, n_burners)
+    blocks, started, cpu, timing = _standin_run(['bench_slow_rig'], True, True, soak, level)
     _, late, lost, total = _judge(blocks, started, soak)
     out['rig_late_blocks_slow'] = {'late': late, 'lost': lost, 'blocks': total, 'soak_s': soak}
     out['rig_block_latency_ms_slow'] = _latency_ms(blocks['bench_slow_rig'], started, soak)
@@ -228,7 +280,7 @@ def run() -> dict:
           f'{out["rig_block_latency_ms_slow"]}, {out["rig_slow_cpu_pct"]}', flush=True)
     fleet_s = float(os.environ.get('BENCH_SLOW_FLEET_S', '300'))
     rigs = ['bench_slow_mb_0', 'bench_slow_mb_1']
-    blocks, started, cpu, timing = _standin_run(rigs, False, False, fleet_s, n_burners)
+    blocks, started, cpu, timing = _standin_run(rigs, False, False, fleet_s, level)
     worst, late, lost, total = _judge(blocks, started, fleet_s)
     out['fleet_late_fraction_slow_multibody'] = round(worst, 5)
     out['fleet_late_fraction_slow_multibody_detail'] = {
@@ -237,7 +289,7 @@ def run() -> dict:
         'compute_ratio': {r: timing.get(r, {}).get('compute_ratio') for r in rigs}}
     print(f'[bench_slow] two multibody rigs: {out["fleet_late_fraction_slow_multibody_detail"]}',
           flush=True)
-    out['rig_slow_standin_reference_rtf_after'] = _yardstick(n_burners)
+    out['rig_slow_standin_reference_rtf_after'] = _yardstick(level)
     return out
 
 

@@ -144,7 +144,8 @@ def rows(r: Reports) -> list:
           else 'not measured',
           '0 / 0', '[rig](docs/rig.md#performance)')
     slow = r.value('rig_late_blocks_slow')
-    bench('Slow-machine stand-in (one core beside a busy loop): one default rig late / lost; two '
+    bench('Slow-machine stand-in (issue #23\'s machine: two cores, each beside a busy loop that '
+          'slows the reference integrator to <= 1.5x): one default rig late / lost; two '
           'multibody rigs, worst late fraction',
           ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody',
            'rig_slow_standin_reference_rtf'],
