@@ -79,14 +79,20 @@ while True:
 '''
 
 
-def _pinned_burners(level):
-    """The burners of a stand-in level, pinned to the stand-in's core."""
+def _split(level):
+    """A level as (whole busy loops per core, duty of a partial one or None)."""
     n, duty = level
     partial = n > 0 and duty < 1.0
+    return (n - 1, duty) if partial else (n, None)
+
+
+def _pinned_burners(level):
+    """The burners of a stand-in level, pinned to each of the stand-in's cores."""
+    whole, duty = _split(level)
     procs = []
     for core in CORES:
-        mine = _burners(n - 1 if partial else n)
-        if partial:
+        mine = _burners(whole)
+        if duty is not None:
             code = _PARTIAL_BURNER.format(busy=duty * DUTY_PERIOD_S,
                                           idle=(1 - duty) * DUTY_PERIOD_S)
             mine.append(subprocess.Popen([sys.executable, '-c', code]))
@@ -98,13 +104,11 @@ def _pinned_burners(level):
 
 def _describe(level):
     """A stand-in level in words."""
-    n, duty = level
-    if n == 0:
+    whole, duty = _split(level)
+    if not whole and duty is None:
         return 'no busy loop'
-    partial = duty < 1.0
-    whole = n - 1 if partial else n
     parts = [f'{whole} busy-loop process(es)'] if whole else []
-    if partial:
+    if duty is not None:
         parts.append(f'one busy-loop process busy {duty:.0%} of every '
                      f'{DUTY_PERIOD_S * 1e3:.0f} ms')
     return ' and '.join(parts)

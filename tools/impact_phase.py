@@ -43,6 +43,9 @@ AMPLITUDE_BAND_HZ = (3200.0, 3700.0)
 
 
 def band_envelope(x, fs, band_hz):
+    """Hilbert envelope of a band at the full rate (the diagnostics'
+    :func:`~bearing_diag.dsp.envelope.squared_envelope` decimates to the band: the largest of its
+    few samples per impact gave impacts alike a spread of 0.2)."""
     sos = signal.butter(4, [band_hz[0], band_hz[1]], 'bandpass', fs=fs, output='sos')
     return np.abs(signal.hilbert(signal.sosfiltfilt(sos, x)))
 
@@ -74,8 +77,8 @@ def main(argv=None) -> int:
             match.simulate_twin(spec, twin)
             x_sim, fs_sim, _ = read_channel(twin, match.CHANNEL)
             shaft_hz = spec['rpm'] / 60.0
-            orders = load_bearing(spec['bearing']).fault_orders()
-            fault_hz = orders[match.FAULT_TYPE[spec['condition']]] * shaft_hz
+            fault_hz = load_bearing(spec['bearing']).fault_frequencies_hz(shaft_hz)[
+                match.FAULT_TYPE[spec['condition']]]
             for label, x, fs in (('real', x_real, fs_real), ('twin', x_sim, fs_sim)):
                 s = impact_phase_statistics(x, fs, fault_hz, shaft_hz)
                 print(f"| {name} | {label} | {s['impacts']} | {s['mean']:.2f} | {s['spread']:.2f} "
