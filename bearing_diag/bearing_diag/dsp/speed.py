@@ -410,7 +410,10 @@ def modulation_estimates(df_env: float, s_env, ses, fault_orders, f_min_hz: floa
     of a speed in ``[f_min_hz, f_max_hz]`` (its slip range ``MOD_SLIP``): a line pair at
     equal distances below and above it (within 2 bins) gives a hypothesis, refined by
     :func:`_modulation_pattern` (least squares over the carriers, the sidebands of +/- 1,
-    2 and the modulation lines at 1, 2 x the spacing, each line known to half a bin).
+    2 and the modulation lines at 1, 2 x the spacing, each line known to half a bin). A
+    shaft-rate spacing is also tried as the cage spacing of a ball (a ball pit striking
+    both races puts 2 x BSF - FTF, a 2 x BPFI of a shaft at the cage rate, among the
+    strongest lines while 2 x BSF itself may not be): the reading with more lines stands.
 
     Parameters
     ----------
@@ -469,6 +472,15 @@ def modulation_estimates(df_env: float, s_env, ses, fault_orders, f_min_hz: floa
                 for pu in up:
                     if abs((pu - c) - (c - pl)) <= 2 * df:
                         hyps.append((src, spacing, 0.5 * (pu - pl) / spacing, lo_f, hi_f))
+    # the same lines read the other way: sidebands at the shaft rate of f are the cage
+    # sidebands of a ball at f / cage order (2 x BSF -/+ FTF, 2 x BSF -/+ 2 FTF around
+    # 2 x BSF - FTF read as 2 x BPFI), whose 2 x BSF need not be among the strongest lines;
+    # each reading is refined on its own pattern, and the one with more lines stands
+    ball = [(s_, sp) for s_, _, sp in models if s_ == 'BSF']
+    if ball:
+        hyps += [('BSF', ball[0][1], f0 * sp / ball[0][1], f_min_hz, f_max_hz)
+                 for src, sp, f0, _, _ in list(hyps) if src == 'BPFI'
+                 and f_min_hz <= f0 * sp / ball[0][1] <= f_max_hz]
     out: list = []
     for src, spacing, f0, lo_f, hi_f in hyps:
         got = _modulation_pattern(f0, src, df, s, fe, a, fo)

@@ -260,3 +260,34 @@ def test_a_sideband_pair_alone_is_not_a_speed():
     assert len(est) == 1 and est[0].source == 'BPFI' and est[0].lines == 3
     assert abs(est[0].shaft_hz / f - 1) <= est[0].uncertainty
     assert est[0].slip == pytest.approx(0.01, abs=0.002)
+
+
+def test_a_ball_lattice_read_as_inner_race_sidebands_gives_the_ball_speed():
+    """A ball pit striking both races (the 0.021 in pit on its track): 2 x BSF (3 % slipped)
+    weak, its cage sidebands +/- 1, 2 FTF (cage 1 % slow) and the cage lines FTF, 2 FTF
+    strong, seven stronger lines of something else, so 2 x BSF is not among the strongest.
+    2 x BSF - FTF is also 2 x BPFI of a shaft at the cage rate (2.2 % slipped, inside BPFI's
+    range), with sidebands every FTF: a 'BPFI' reading at 0.39 x the speed explains 5 lines;
+    the ball reading explains 6 (carrier, 4 sidebands, 2 cage lines less the one both share)
+    and comes first, its speed within its stated uncertainty (which holds the cage slip)."""
+    from bearing_diag.dsp.speed import modulation_estimates
+    o = load_bearing('SKF_6205_2RS').fault_orders()
+    f, df = 28.83, 0.25
+    c, ftf = 2 * o['BSF'] * f * 0.97, o['FTF'] * f * 0.99
+    fe = np.arange(int(800 / df)) * df
+
+    def line(hz, level):
+        return level * np.exp(-0.5 * ((fe - hz) / (0.6 * df)) ** 2)
+
+    a = np.ones_like(fe) + line(c, 4.0) + line(c - ftf, 25.0)
+    for hz in (ftf, 2 * ftf, c - 2 * ftf, c + ftf, c + 2 * ftf):
+        a += line(hz, 20.0)
+    for hz in (331.1, 389.7, 433.3, 487.9, 523.1, 601.7, 719.9):
+        a += line(hz, 30.0)             # on no lattice of f: with 2 x BSF - FTF the 8
+        #                                 strongest lines, which carriers are tried among
+    est = modulation_estimates(df, np.log(np.maximum(a, 1.0)), a, o, 5.0, 40.0)
+    assert est and est[0].source == 'BSF', [(e.source, e.shaft_hz, e.lines) for e in est]
+    b = est[0]
+    assert abs(b.shaft_hz / f - 1) <= b.uncertainty, (b.shaft_hz, b.uncertainty)
+    inner = [e for e in est if e.source == 'BPFI']
+    assert all(e.lines < b.lines for e in inner)
