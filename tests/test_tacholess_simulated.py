@@ -110,6 +110,24 @@ def test_ball_cage_sidebands_do_not_override_the_shaft_comb():
         assert e <= 1.5 * u, (e, u)
 
 
+@pytest.mark.parametrize('load', ['0 hp', '3 hp'])
+def test_a_striking_ball_pit_is_found_without_a_tachometer(load):
+    """The drive end's 0.021 in ball pit on its track rings long (mount damping 0.04) and
+    strikes both races: its SES holds 2 x BSF - FTF, which is 2 x BPFI of a shaft at the cage
+    rate, among its strongest lines while 2 x BSF itself is not, and its raw spectrum holds
+    lines every FTF, 5 / 10 FTF within a bin of 2 / 4 x the shaft. Before: 'BPFI sidebands'
+    put the shaft at 0.4 x the speed (3 hp) or the comb, pulled 1.2 % (0 hp), missed the
+    ball; the comb+BSF windows were up to 1.6 x their stated uncertainty off. Now: BSF with
+    and without the speed, every window that proceeds within its tolerance."""
+    orders, shaft, given, est = _run('ball', load, 0.021)
+    assert detected_fault_types(given) == detected_fault_types(est) == ['BSF'], (
+        detected_fault_types(given), detected_fault_types(est))
+    errs = _locked_errors(est, shaft)
+    assert len(errs) >= 2
+    for e, u in errs:
+        assert e <= 1.5 * u, (e, u)
+
+
 @pytest.mark.parametrize('bearing,condition,load,diameter_in,clock,want', [
     ('fan_end', 'ball', '0 hp', 0.007, None, ['BSF']),
     ('fan_end', 'ball', '3 hp', 0.021, None, ['BSF']),

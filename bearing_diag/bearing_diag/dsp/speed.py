@@ -521,6 +521,10 @@ class SpeedCandidate:
     lines: int = 0         # shaft harmonics standing LINE_LEVEL over the floor (of ``harmonics``)
     resolution: float = float('nan')   # relative 1-sigma of the refinement,
                                        # :func:`refinement_uncertainty` [-]
+    cage_clean_hz: float = float('nan')  # refined without the harmonics a cage harmonic
+    #                                      shares a bin with (cage_shared_harmonics) [Hz]
+    cage_clean_resolution: float = float('nan')  # its relative uncertainty [-]
+    cage_clean_lines: int = 0                    # the harmonics it used
 
 
 @dataclass
@@ -673,13 +677,15 @@ def explained_share(shaft_hz: float, line_hz, line_strength, fault_orders, df_en
     return float(ls[hit].sum() / total) if total > 0 else 0.0
 
 
-def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple[float, int]:
+def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int,
+                    skip=()) -> Tuple[float, int]:
     """Shaft frequency below one bin from its clear harmonics (least squares through 0).
 
     Harmonic ``h`` is located with :func:`~bearing_diag.dsp.spectrum.refine_peak` within
     +/- 1 bin of ``h`` times the running estimate, and used when it stands ``LINE_LEVEL``
     over the floor; the running estimate is ``sum(h f_h) / sum(h^2)`` over the lines so
-    far, so each harmonic is searched where the lower ones put it.
+    far, so each harmonic is searched where the lower ones put it. Harmonics in ``skip``
+    are not used (another line family shares their bin: :func:`cage_shared_harmonics`).
 
     Returns (shaft frequency [Hz], number of harmonics used).
     """
@@ -691,6 +697,8 @@ def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple
     for h in range(1, harmonics + 1):
         if h * est + df > f[-1]:
             break
+        if h in skip:
+            continue
         fh, _ = refine_peak(f, amplitude, h * est, df)
         if not math.isfinite(fh):
             continue
@@ -700,6 +708,31 @@ def refine_shaft_hz(freqs, amplitude, s_log, f0: float, harmonics: int) -> Tuple
             est = num / den
             used += 1
     return (est if den > 0 else float(f0)), used
+
+
+def cage_shared_harmonics(ftf_order: float, shaft_hz: float, df: float,
+                          harmonics: int) -> Tuple[int, ...]:
+    """Shaft harmonics ``h`` (1..``harmonics``) that a cage harmonic ``n FTF`` shares a bin
+    with: within ``df`` [Hz] of ``h shaft_hz`` [Hz] for a cage 0..``CAGE_SLIP`` slow.
+
+    A ball fault that strikes modulates its impacts at the cage rate, and its raw spectrum
+    holds lines every FTF; where one falls within a bin of a shaft harmonic the two merge
+    into one peak between them, which pulls a comb refinement (SKF 6205: FTF 0.3983, so
+    5, 10 and 15 FTF lie 0.4 % below 2, 4 and 6 x the shaft)."""
+    if not (ftf_order > 0 and shaft_hz > 0 and df > 0):
+        return ()
+    out = []
+    for h in range(1, harmonics + 1):
+        lo = ftf_order * (1.0 - CAGE_SLIP[1])          # cage orders of that slip range
+        hi = ftf_order * (1.0 - CAGE_SLIP[0])
+        n_lo = max(1, math.floor(h / hi))
+        for n_ in range(n_lo, math.ceil(h / lo) + 1):
+            # distance from h f to the interval n [lo, hi] f, in Hz
+            d = max(0.0, n_ * lo * shaft_hz - h * shaft_hz, h * shaft_hz - n_ * hi * shaft_hz)
+            if d <= df:
+                out.append(h)
+                break
+    return tuple(out)
 
 
 def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_orders=None,
@@ -796,6 +829,7 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
     if no_comb:
         return []
     best_comb = comb[picked[0]]
+    ftf = float((fault_orders or {}).get('FTF', 0.0))
     lf, ls = envelope_lines(se, dfe, f_hi)
     out = []
     for i in picked:
@@ -814,7 +848,18 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
         # the envelope arbitrates between competitive combs only (sub-multiples of the
         # speed whose comb picks up the fault lattice); a weak comb gets no bonus
         e = explained_share(f0, lf, ls, fault_orders, dfe) if c >= COMPETITIVE_COMB else 0.0
-        out.append(SpeedCandidate(f0, c, e, c + e, used, refinement_uncertainty(df, f0, used)))
+        cand = SpeedCandidate(f0, c, e, c + e, used, refinement_uncertainty(df, f0, used))
+        shared = cage_shared_harmonics(ftf, f0, df, harmonics)
+        if shared:           # the same comb without the harmonics a cage line may pull
+            fc, uc = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics, shared)
+            if uc >= 1 and abs(fc / f0 - 1) <= 0.01:
+                cand.cage_clean_hz, cand.cage_clean_lines = fc, uc
+                # known to half a bin per line, on the lowest uc of the harmonics left
+                # (the least favourable uc of them: refine_shaft_hz does not say which)
+                hs = np.array([h for h in range(1, harmonics + 1) if h not in shared][:uc],
+                              dtype=float)
+                cand.cage_clean_resolution = float(0.5 * df / math.sqrt(float(hs @ hs)) / fc)
+        out.append(cand)
     out.sort(key=lambda c: c.score, reverse=True)
     return out
 
@@ -907,11 +952,43 @@ class TachoLessSpeed:
 
         When step 3 finds a pattern, it replaces step 2 (which tests each hypothesis within
         two bins and is the coarser of the two). A speed the modulation decided for carries
-        over to the next pooled windows while it stays a comb hypothesis there.
+        over to the next pooled windows while it stays a comb hypothesis there. A 'comb+BSF'
+        window is then checked against the comb without the shaft harmonics a cage harmonic
+        shares a bin with (:meth:`_cage_clean`).
         """
         env: list = []
         cands = shaft_candidates(x, fs, self.f_min_hz, self.f_max_hz, self.fault_orders,
                                  self.harmonics, envelope_out=env)
+        return self._cage_clean(self._decide(cands, env), cands)
+
+    def _cage_clean(self, r: TachoLessResult, cands) -> TachoLessResult:
+        """A window the ball's cage modulation decided for a comb speed ('comb+BSF') is
+        known only as well as the shaft harmonics that no cage harmonic shares a bin with
+        fix it (``SpeedCandidate.cage_clean_resolution``, :func:`cage_shared_harmonics`):
+        a striking ball's raw lines every FTF merge with the others and pull them (SKF 6205,
+        simulated CWRU 0.021 in pit: the comb 0.3-0.6 % off, beyond the refinement's own
+        0.2-0.4 %). When two or more clean harmonics stand and the comb's value lies outside
+        their uncertainty, the clean value and uncertainty replace the comb's; else (they
+        agree, or the fundamental stands alone) the comb's value stays with the larger of
+        the two uncertainties."""
+        if not (r.locked and r.source == 'comb+BSF'):
+            return r
+        near = [c for c in cands if math.isfinite(c.cage_clean_resolution)
+                and abs(c.shaft_hz / r.shaft_hz - 1) <= self.cluster_tol]
+        if not near:
+            return r
+        c = near[0]
+        if (c.cage_clean_lines >= 2
+                and abs(r.shaft_hz / c.cage_clean_hz - 1) > c.cage_clean_resolution):
+            # a series of its own that the comb's value lies outside of: pulled
+            r.shaft_hz, r.uncertainty = c.cage_clean_hz, c.cage_clean_resolution
+        else:   # they agree, or the fundamental alone: it bounds the comb's value
+            r.uncertainty = (max(r.uncertainty, c.cage_clean_resolution)
+                             if math.isfinite(r.uncertainty) else c.cage_clean_resolution)
+        return r
+
+    def _decide(self, cands, env) -> TachoLessResult:
+        """:meth:`update`'s three sources on this window's ``cands`` and SES ``env``."""
         self._windows.append(cands)
         del self._windows[:-self.history]
         r = self._pool()

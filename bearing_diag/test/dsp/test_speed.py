@@ -291,3 +291,17 @@ def test_a_ball_lattice_read_as_inner_race_sidebands_gives_the_ball_speed():
     assert abs(b.shaft_hz / f - 1) <= b.uncertainty, (b.shaft_hz, b.uncertainty)
     inner = [e for e in est if e.source == 'BPFI']
     assert all(e.lines < b.lines for e in inner)
+
+
+def test_cage_harmonics_that_share_a_bin_with_shaft_harmonics():
+    """SKF 6205 (FTF 0.3983) at 1797 rpm: 5, 10 and 15 FTF lie 0.4 % below 2, 4 and 6 x the
+    shaft, i.e. 0.25, 0.51 and 0.76 Hz (cage at kinematic; a cage up to CAGE_SLIP slower only
+    moves them further down). In 0.732 Hz bins (12 kHz, 16384 samples) 2 and 4 share a bin
+    with a cage line, 6 does not (0.76 Hz); in bins half as wide only 2 does. The odd
+    harmonics lie a third of the cage spacing or more from any cage line."""
+    from bearing_diag.dsp.speed import cage_shared_harmonics
+    ftf = load_bearing('SKF_6205_2RS').fault_orders()['FTF']
+    f = 1797.0 / 60.0
+    assert cage_shared_harmonics(ftf, f, 12000.0 / 16384, 6) == (2, 4)
+    assert cage_shared_harmonics(ftf, f, 6000.0 / 16384, 6) == (2,)
+    assert cage_shared_harmonics(0.0, f, 0.732, 6) == ()
