@@ -148,10 +148,12 @@ def rows(r: Reports) -> list:
           'slows the reference integrator to <= 1.5x): one default rig late / lost; two '
           'multibody rigs, worst late fraction',
           ['rig_late_blocks_slow', 'fleet_late_fraction_slow_multibody',
-           'rig_slow_standin_reference_rtf'],
+           'rig_slow_standin_reference_rtf', 'rig_slow_standin_reference_rtf_after'],
           (f"{slow['late']} / {slow['lost']} of {slow['blocks']} in {slow['soak_s']:g} s; "
            f"{r.fig('fleet_late_fraction_slow_multibody')} (reference integrator there: "
-           f"{r.fig('rig_slow_standin_reference_rtf', 'x')})") if slow else 'not measured',
+           f"{r.fig('rig_slow_standin_reference_rtf', 'x')} before the soaks, "
+           f"{r.fig('rig_slow_standin_reference_rtf_after', 'x')} after)")
+          if slow else 'not measured',
           '0 / 0; <= 0.001', '[rig](docs/rig.md#performance)')
     bench('Rigs one machine holds in real time, multibody (reduced)',
           ['fleet_rigs_realtime_multibody', 'fleet_rigs_realtime_reduced'],
