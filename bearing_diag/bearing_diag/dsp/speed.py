@@ -476,11 +476,11 @@ def modulation_estimates(df_env: float, s_env, ses, fault_orders, f_min_hz: floa
     # sidebands of a ball at f / cage order (2 x BSF -/+ FTF, 2 x BSF -/+ 2 FTF around
     # 2 x BSF - FTF read as 2 x BPFI), whose 2 x BSF need not be among the strongest lines;
     # each reading is refined on its own pattern, and the one with more lines stands
-    ball = [(s_, sp) for s_, _, sp in models if s_ == 'BSF']
-    if ball:
-        hyps += [('BSF', ball[0][1], f0 * sp / ball[0][1], f_min_hz, f_max_hz)
+    cage = next((sp for src, _, sp in models if src == 'BSF'), None)
+    if cage:
+        hyps += [('BSF', cage, f0 * sp / cage, f_min_hz, f_max_hz)
                  for src, sp, f0, _, _ in list(hyps) if src == 'BPFI'
-                 and f_min_hz <= f0 * sp / ball[0][1] <= f_max_hz]
+                 and f_min_hz <= f0 * sp / cage <= f_max_hz]
     out: list = []
     for src, spacing, f0, lo_f, hi_f in hyps:
         got = _modulation_pattern(f0, src, df, s, fe, a, fo)
@@ -555,18 +555,21 @@ class TachoLessResult:
         return ', '.join(f'{60 * c.shaft_hz:.1f} rpm ({c.score:.2f})' for c in self.candidates[:n])
 
 
-def refinement_uncertainty(df: float, shaft_hz: float, lines: int) -> float:
+def refinement_uncertainty(df: float, shaft_hz: float, lines: int, orders=None) -> float:
     """Relative uncertainty [-] of a shaft frequency refined on ``lines`` harmonics.
 
     Each harmonic's peak is taken as known to half a bin ``df`` [Hz] (a conservative bound
     for the sub-bin interpolation); the least-squares fundamental through 0 of harmonics
     ``h = 1..lines`` then has the error ``0.5 df / sqrt(sum h^2)``, relative to
     ``shaft_hz`` [Hz]. A candidate that was not refined (``lines`` 0) is known to half a
-    bin of its fundamental.
+    bin of its fundamental. ``orders``, when given, are the harmonics the ``lines`` come
+    from instead of ``1..lines`` (the first ``lines`` of them).
     """
     if not (shaft_hz > 0 and df > 0):
         return float('nan')
-    h = np.arange(1, max(1, int(lines)) + 1, dtype=float)
+    n = max(1, int(lines))
+    h = (np.arange(1, n + 1, dtype=float) if orders is None
+         else np.asarray(list(orders)[:n], dtype=float))
     return float(0.5 * df / math.sqrt(float((h * h).sum())) / shaft_hz)
 
 
@@ -721,10 +724,10 @@ def cage_shared_harmonics(ftf_order: float, shaft_hz: float, df: float,
     5, 10 and 15 FTF lie 0.4 % below 2, 4 and 6 x the shaft)."""
     if not (ftf_order > 0 and shaft_hz > 0 and df > 0):
         return ()
+    lo = ftf_order * (1.0 - CAGE_SLIP[1])              # cage orders of that slip range
+    hi = ftf_order * (1.0 - CAGE_SLIP[0])
     out = []
     for h in range(1, harmonics + 1):
-        lo = ftf_order * (1.0 - CAGE_SLIP[1])          # cage orders of that slip range
-        hi = ftf_order * (1.0 - CAGE_SLIP[0])
         n_lo = max(1, math.floor(h / hi))
         for n_ in range(n_lo, math.ceil(h / lo) + 1):
             # distance from h f to the interval n [lo, hi] f, in Hz
@@ -854,11 +857,10 @@ def shaft_candidates(x, fs: float, f_min_hz: float, f_max_hz: float, fault_order
             fc, uc = refine_shaft_hz(freqs, a_mean, s, float(grid[i]), harmonics, shared)
             if uc >= 1 and abs(fc / f0 - 1) <= 0.01:
                 cand.cage_clean_hz, cand.cage_clean_lines = fc, uc
-                # known to half a bin per line, on the lowest uc of the harmonics left
-                # (the least favourable uc of them: refine_shaft_hz does not say which)
-                hs = np.array([h for h in range(1, harmonics + 1) if h not in shared][:uc],
-                              dtype=float)
-                cand.cage_clean_resolution = float(0.5 * df / math.sqrt(float(hs @ hs)) / fc)
+                # on the lowest uc of the harmonics left (the least favourable uc of them:
+                # refine_shaft_hz does not say which it used)
+                cand.cage_clean_resolution = refinement_uncertainty(
+                    df, fc, uc, [h for h in range(1, harmonics + 1) if h not in shared])
         out.append(cand)
     out.sort(key=lambda c: c.score, reverse=True)
     return out
