@@ -10,8 +10,10 @@
   seconds per wall second between the first result after 10 s of data and the last (DDS
   receive times; the slower sensor). In it: DDS transport and deserialisation of ~1 MB/s of
   blocks, the executor, the analysis and the publication of every result.
-  ``diag_node_dds_cpu_pct``: the node process' CPU over that run [% of one core] (near 100:
-  the node is the limit; well under: it waits).
+  ``diag_node_dds_cpu_pct``: the node process' CPU over the same span [% of one core] (near
+  100: the node is the limit; well under: it waits). Until 2026-12-25 it was taken up to the
+  stream's tail window, which comes ~3 s after the rest (the stale timeout): that wait read as
+  idle, 50 % instead of ~90 %.
 - ``diag_rtf_node_callbacks``: the same node in this process, its subscription callbacks called
   directly with pre-built messages (no DDS, no executor), median of 5 runs.
 - ``diag_rtf_pipeline``: the dsp pipeline alone (StreamDiagnoser, no messages), median of 5;
@@ -293,7 +295,9 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
                 n_seen, t_last_result = n_res, time.monotonic()
                 try:
                     rss = max(rss, ps.memory_info().rss / 2 ** 20)
-                    cpu.append((time.monotonic(), sum(ps.cpu_times()[:2])))
+                    # on the clock of the receive timestamps (the system clock), so that the
+                    # CPU is taken over the span the rate is (below)
+                    cpu.append((time.time(), sum(ps.cpu_times()[:2])))
                 except psutil.Error:
                     pass
             if bi == len(blocks) and time.monotonic() - t_last_result > 3.0:
@@ -322,6 +326,7 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
             print(k, [(round(a - v[0][0], 3), round(d - t_from, 2)) for a, d in v])
     t_end = blocks[-1][0]
     rtf = []
+    spans = []
     for k, v in results.items():
         # from the first result after warm_s of data to the last regular one: the stream's tail
         # window comes only once the node has seen the stream stop (stale_timeout_s of wall time)
@@ -330,9 +335,12 @@ def node_dds_rtf(streams, kt, ka, lead_s=3.0, warm_s=10.0, timeout_s=600.0):
         if len(v) < 2:
             raise RuntimeError(f'{k}: {len(v)} results after {warm_s:g} s of data; log {log.name}')
         rtf.append((v[-1][1] - v[0][1]) / (v[-1][0] - v[0][0]))
-    cpu = cpu[:-1]                   # not the wait for the tail window
-    busy = (100 * (cpu[-1][1] - cpu[0][1]) / max(cpu[-1][0] - cpu[0][0], 1e-9) if len(cpu) > 1
-            else float('nan'))
+        spans.append((v[0][0], v[-1][0]))
+    # the node's CPU over the same span (not over the wait for the tail window, nor the warm-up)
+    a, b = min(s[0] for s in spans), max(s[1] for s in spans)
+    inside = [c for c in cpu if a - 0.005 <= c[0] <= b + 0.005]
+    busy = (100 * (inside[-1][1] - inside[0][1]) / max(inside[-1][0] - inside[0][0], 1e-9)
+            if len(inside) > 1 else float('nan'))
     return min(rtf), rss, busy
 
 
