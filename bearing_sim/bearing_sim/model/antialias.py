@@ -15,7 +15,7 @@ Proc. IEEE ISCAS 1974; scipy.signal.kaiserord / firwin.
 from __future__ import annotations
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numba import njit
 from scipy.signal import firwin, kaiserord
 
 PASS_EDGE = 0.4      # x fs_out
@@ -40,6 +40,47 @@ def design_decimator(factor: int, fs_out_hz: float):
     return taps, half
 
 
+@njit(cache=True, nogil=True)
+def fir_decimate(seg, rev, factor, n, out):
+    """``out[k, c] = sum_j rev[j] * seg[k * factor + j, c]`` for ``k < n``, summed in tap order.
+
+    The FIR evaluated at the kept samples only. Each channel is split into its ``factor``
+    phases (``seg[q::factor]``, contiguous), so that the inner loop runs over the output
+    samples with independent sums (it vectorises without reassociating them): the same sums
+    in the same order as the dot product of each sample's window with ``rev``, ~4x faster than
+    numpy's product of the strided window view (which is not a BLAS layout).
+
+    Parameters
+    ----------
+    seg : ndarray, (m, channels), m >= (n - 1) * factor + len(rev)
+        Integrator samples [m/s^2].
+    rev : ndarray
+        The taps, reversed.
+    factor : int
+        Decimation factor R.
+    n : int
+        Output samples.
+    out : ndarray, (n, channels)
+        Written [m/s^2].
+    """
+    n_taps = rev.shape[0]
+    m = seg.shape[0]
+    phases = np.empty((factor, (m + factor - 1) // factor))
+    acc = np.empty(n)
+    for c in range(seg.shape[1]):
+        for i in range(m):
+            phases[i % factor, i // factor] = seg[i, c]
+        acc[:] = 0.0
+        for j in range(n_taps):
+            h = rev[j]
+            row = phases[j % factor]
+            p = j // factor
+            for k in range(n):
+                acc[k] += h * row[k + p]
+        for k in range(n):
+            out[k, c] = acc[k]
+
+
 class StreamingDecimator:
     """Centred FIR decimator with carried history (pre-history = zeros = equilibrium)."""
 
@@ -61,11 +102,9 @@ class StreamingDecimator:
         stop = (k0 + n - 1) * R + d - self.first_step + 1
         if start < 0 or stop > len(self._buf):
             raise RuntimeError('decimator: integrator steps missing for the requested samples')
-        seg = self._buf[start:stop]
+        seg = np.ascontiguousarray(self._buf[start:stop])
         out = np.empty((n, seg.shape[1]))
-        for c in range(seg.shape[1]):
-            win = sliding_window_view(seg[:, c], 2 * d + 1)[::R]
-            out[:, c] = win @ self._rev
+        fir_decimate(seg, self._rev, R, n, out)
         # keep what the next block needs: steps from (k0+n)*R - d on
         keep_from = (k0 + n) * R - d - self.first_step
         self._buf = self._buf[keep_from:].copy()

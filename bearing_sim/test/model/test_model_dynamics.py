@@ -117,6 +117,24 @@ def test_antialias_filter_meets_its_spec(factor):
     assert np.max(g[w >= STOP_EDGE]) < -STOP_DB + 0.5
 
 
+@pytest.mark.parametrize('factor', [1, 2, 3, 6, 16])
+def test_fir_decimate_is_the_filter_at_the_kept_samples(factor):
+    """The decimating FIR kernel against scipy's full convolution, every factor-th output
+    kept (an independent evaluation): equal to rounding (1e-12 of the peak), both channels."""
+    from scipy.signal import fftconvolve
+
+    from bearing_sim.model.antialias import fir_decimate
+    taps, delay = design_decimator(factor, FS)
+    n = 700
+    x = np.random.default_rng(factor).standard_normal(((n - 1) * factor + len(taps), 2))
+    out = np.empty((n, 2))
+    fir_decimate(x, taps[::-1].copy(), factor, n, out)
+    for c in range(2):
+        ref = fftconvolve(x[:, c], taps, 'valid')[::factor]
+        assert ref.shape == (n,)
+        np.testing.assert_allclose(out[:, c], ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+
+
 def test_tone_above_nyquist_does_not_alias():
     """End to end through the decimator: a 20 kHz tone fed to a 25.6 kHz stream would
     alias to 5.6 kHz; it comes out >= 80 dB down."""
