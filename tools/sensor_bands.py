@@ -49,6 +49,7 @@ def main(argv=None) -> int:
     names = (argv if argv is not None else sys.argv[1:]) or sorted(
         p.stem for p in match.DATA.glob('*.mat') if p.stem != HEALTHY)
     healthy = load_cwru(match.DATA / f'{HEALTHY}.mat')
+    healthy_channels = {sensor: healthy.channel(sensor) for sensor in SENSORS}   # once
     bands = ', '.join(f'{a / 1e3:g}-{b / 1e3:g}' for a, b in zip(EDGES_HZ[:-1], EDGES_HZ[1:]))
     print(f'| record | sensor | RMS [m/s^2] | beyond {HEALTHY}, per band {bands} kHz [m/s^2] '
           '| beyond it, all bands |')
@@ -57,8 +58,7 @@ def main(argv=None) -> int:
         rec = load_cwru(match.DATA / f'{name}.mat')
         for sensor in SENSORS:
             x, fs = rec.channel(sensor)
-            x0, fs0 = healthy.channel(sensor)
-            ex = band_excess_rms(x, fs, x0, fs0)
+            ex = band_excess_rms(x, fs, *healthy_channels[sensor])
             print(f"| {name} | {sensor} | {rms(x):.2f} | {' / '.join(f'{v:.2f}' for v in ex)} "
                   f'| {float(np.sqrt(np.sum(ex ** 2))):.2f} |')
     return 0
