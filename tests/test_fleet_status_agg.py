@@ -28,6 +28,7 @@ import pytest
 import yaml
 from test_fleet import _fleet_processes
 
+from bearing_sim.timing import REMEDIES
 from rigtest import ROOT, Collector, ros_env, spin_until
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -80,18 +81,22 @@ def late_receipts(fb, block_s=0.1, slack_s=0.05):
     return [t for t, k in ks if t - (pace + k * block_s) > block_s - slack_s]
 
 
+#: The stream-timing part of a rig's summary, ``stream timing: <the status' message>``: that
+#: message has '; ' inside and ends with the remedies, or the launcher's table cut it short.
+TIMING_PART = re.compile(r'(?:^|; )stream timing: (?:.*?' + re.escape(REMEDIES) + r'|.*\.\.\.$)')
+
+
 def discount_earned_timing(t, level, msg, late, window_s=60.0):
     """(level, message) of a rig's summary without its stream-timing part when that part is
     earned: this side saw one of the rig's blocks come late within the status's window. On a
     machine too loaded to keep real time a healthy rig rightly says so (docs/rig.md, "Keeping
     up"); everything else in the summary still counts. ``level`` is an int or a table's text."""
-    parts = msg.split('; ')
-    rest = [x for x in parts if not x.startswith('stream timing')]
-    if len(rest) == len(parts) or not any(t - window_s - 2.0 < x < t for x in late):
+    rest = TIMING_PART.sub('', msg).removeprefix('; ')
+    if rest == msg or not any(t - window_s - 2.0 < x < t for x in late):
         return level, msg
     warn_only = level in (WARN, 'WARN')
     ok = OK if isinstance(level, int) else 'OK'
-    return (ok if warn_only and not rest else level), '; '.join(rest) or 'OK'
+    return (ok if warn_only and not rest else level), rest or 'OK'
 
 
 def late_counts(diags, node):
