@@ -50,14 +50,20 @@ $(BUILD_STAMP): $(STAMPS)/venv $(PKG_SOURCES)
 lint: $(STAMPS)/venv
 	@cd $(ROOT) && $(VENV)/bin/ruff check .
 
+# The suite on pytest-xdist workers, each on an isolated ROS_DOMAIN_ID of its own (tests/conftest.py),
+# a test module on one worker (its module fixtures built once): two workers, or one on a 1-core
+# machine; TEST_WORKERS=0 runs it in this process, serially.
+TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); [ "$$n" -gt 2 ] && n=2; echo $$n)
+PYTEST := python -m pytest -n $(TEST_WORKERS) --dist loadscope
+
 test: $(BUILD_STAMP) lint
-	@$(IN_ENV) cd $(ROOT) && python -m pytest
+	@$(IN_ENV) cd $(ROOT) && $(PYTEST)
 
 test-unit: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python -m pytest bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test bearing_foxglove/test bearing_fleet/test
+	@$(IN_ENV) cd $(ROOT) && $(PYTEST) bearing_common/test bearing_bag/test bearing_sim/test bearing_diag/test bearing_foxglove/test bearing_fleet/test
 
 test-integration: $(BUILD_STAMP)
-	@$(IN_ENV) cd $(ROOT) && python -m pytest tests
+	@$(IN_ENV) cd $(ROOT) && $(PYTEST) tests
 
 demo: $(BUILD_STAMP)
 	@$(IN_ENV) cd $(ROOT) && python tools/demo.py && python tools/measured_table.py

@@ -12,8 +12,13 @@ from rigtest import NodeProcess, isolated_domain_id, ros_env  # noqa: E402
 
 
 def pytest_configure(config):
-    # The test process itself joins the same isolated graph as the nodes it starts.
-    os.environ.setdefault('BEARING_TEST_DOMAIN_ID', str(isolated_domain_id()))
+    # The test process itself joins the same isolated graph as the nodes it starts. Under
+    # pytest-xdist (make test runs two workers) each worker is a run of its own: it inherits
+    # the controller's environment, so it claims a domain of its own rather than share it.
+    if os.environ.get('PYTEST_XDIST_WORKER'):
+        os.environ['BEARING_TEST_DOMAIN_ID'] = str(isolated_domain_id())
+    else:
+        os.environ.setdefault('BEARING_TEST_DOMAIN_ID', str(isolated_domain_id()))
     os.environ['ROS_DOMAIN_ID'] = os.environ['BEARING_TEST_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 

@@ -72,3 +72,19 @@ def test_domain_is_isolated_from_other_domains(rclpy_node, tmp_path):
     assert listener.returncode == 0, \
         f'the listener on domain {other} did not hear the talker: {heard}'
     assert len(got) == 0
+
+
+def test_this_process_holds_the_domain_its_nodes_use():
+    """The run's domain is one this very process holds the lock of. Under pytest-xdist each
+    worker inherits the controller's environment: were that domain kept, both workers' nodes
+    would share one graph (the lock would be this worker's, the domain the controller's)."""
+    import fcntl
+
+    import rigproc
+    domain = int(os.environ['ROS_DOMAIN_ID'])
+    assert rigproc._DOMAIN_LOCK is not None and rigproc._DOMAIN_LOCK[0] == domain
+    assert int(ros_env()['ROS_DOMAIN_ID']) == domain
+    # And the lock is held: another open file description cannot take it.
+    with open(rigproc._DOMAIN_LOCK[1].name, 'w') as f:
+        with pytest.raises(OSError):
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
