@@ -106,12 +106,30 @@ def test_every_executable_stops_cleanly_at_random_moments(start_node, tmp_path):
             try:
                 code = p.proc.wait(timeout=20.0)
             except subprocess.TimeoutExpired:     # did not stop: kill, and count it as a failure
-                code = p.stop(signal.SIGKILL)
+                code = p.kill_with_stacks()       # (its log then says where it hung)
             out = p.output()
             stops[exe] = stops.get(exe, 0) + 1
             if code != 0 or 'Traceback' in out:
                 failures.append(
-                    f'{label}, round {k}, {exe} on {sig.name}: exit {code}\n' + out[-1500:])
+                    f'{label}, round {k}, {exe} on {sig.name}: exit {code}\n' + out[-6000:])
     print('stops per executable:', stops, 'failures:', len(failures))
     assert not failures, f'{len(failures)} unclean stops (seed {seed}):\n' + '\n\n'.join(failures)
     assert min(stops.values()) >= 2 * ROUNDS
+
+
+def test_sigusr1_writes_every_threads_stack_and_the_node_goes_on(start_node):
+    """What the stress test does with a node that does not stop: SIGUSR1 has it write where
+    each of its threads is (Python's faulthandler) into its log, and it keeps working; a later
+    SIGTERM still stops it cleanly."""
+    p = start_node('bearing_sim', 'speed_profile', '--ros-args', '-p', 'preset:=seed_600rpm',
+                   '-p', 'wait_for_subscribers:=0')
+    assert p.wait_for_output(READY['speed_profile'], 90.0), p.output()
+    p.proc.send_signal(signal.SIGUSR1)
+    assert p.wait_for_output('(most recent call first)', 20.0), p.output()
+    time.sleep(1.0)
+    out = p.output()
+    assert p.alive(), out
+    # The main thread is in run_node's spin loop, in this package's node module.
+    assert 'bearing_common/node.py' in out and 'run_node' in out, out
+    assert p.stop(signal.SIGTERM, timeout=20.0) == 0, p.output()
+    assert 'Traceback' not in p.output()

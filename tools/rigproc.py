@@ -113,8 +113,23 @@ class NodeProcess:
                 self.proc.send_signal(sig)
                 self.proc.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
+                self.kill_with_stacks()
+        self._log.flush()
+        return self.proc.returncode
+
+    def kill_with_stacks(self) -> int:
+        """SIGKILL a process that did not stop, after SIGUSR1 had it write every thread's
+        Python stack into its log (``bearing_common.node.run_node`` registers that), so the
+        log says where it hung. Returns the exit code."""
+        if self.proc.poll() is None:
+            try:
+                self.proc.send_signal(signal.SIGUSR1)
+                self.proc.wait(timeout=2.0)
+            except subprocess.TimeoutExpired:
+                pass
+            if self.proc.poll() is None:
                 os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(timeout=5)
+            self.proc.wait(timeout=5)
         self._log.flush()
         return self.proc.returncode
 

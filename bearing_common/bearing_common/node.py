@@ -24,6 +24,7 @@ destroyed, and only then is the context shut down.
 from __future__ import annotations
 
 import difflib
+import faulthandler
 import importlib
 import math
 import re
@@ -399,7 +400,9 @@ def match_offered_qos(offers: Iterable, depth: int):
 # ---------------------------------------------------------------------------- start / stop
 def _stop_event() -> threading.Event:
     """SIGINT/SIGTERM set the returned event; a second signal raises KeyboardInterrupt
-    (to cut a long drain short)."""
+    (to cut a long drain short). SIGUSR1 writes every thread's Python stack to stderr and
+    the node goes on (``kill -USR1 <pid>``: where a node that does not stop is stuck)."""
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     stop = threading.Event()
 
     def handler(signum, frame):
