@@ -127,8 +127,10 @@ class NodeProcess:
                 self.proc.wait(timeout=2.0)
             except subprocess.TimeoutExpired:
                 pass
-            if self.proc.poll() is None:
+            try:        # the whole group: a process that SIGUSR1 ended may have children
                 os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self.proc.wait(timeout=5)
         self._log.flush()
         return self.proc.returncode
